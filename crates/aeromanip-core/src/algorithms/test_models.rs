@@ -1,0 +1,102 @@
+//! Models and random states shared by the algorithm tests.
+#![allow(non_snake_case)]
+
+use crate::model::{BaseKind, JointKind, JointLimits, Model, ModelBuilder, UrdfSource};
+use crate::spatial::{axis_angle_matrix, Inertia, Transform};
+use nalgebra::{Matrix3, Vector3};
+
+/// Deterministic splitmix64 generator: seeded tests without a dependency.
+pub struct Rng(u64);
+
+impl Rng {
+    pub fn new(seed: u64) -> Self {
+        Rng(seed)
+    }
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+    /// Uniform in [lo, hi).
+    pub fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
+    }
+    pub fn vector3(&mut self, r: f64) -> Vector3<f64> {
+        Vector3::new(self.uniform(-r, r), self.uniform(-r, r), self.uniform(-r, r))
+    }
+    pub fn unit3(&mut self) -> Vector3<f64> {
+        loop {
+            let v = self.vector3(1.0);
+            if v.norm() > 0.1 {
+                return v.normalize();
+            }
+        }
+    }
+}
+
+pub fn asset(path: &str) -> String {
+    format!("{}/../../assets/{path}", env!("CARGO_MANIFEST_DIR"))
+}
+
+/// A physical random inertia: principal moments satisfying the triangle inequality, in a
+/// random orientation, about a random centre of mass.
+pub fn random_inertia(rng: &mut Rng) -> Inertia {
+    let mass = rng.uniform(0.2, 3.0);
+    let (a, b) = (rng.uniform(0.01, 0.2), rng.uniform(0.01, 0.2));
+    let c = rng.uniform((a - b).abs() + 1e-3, a + b);
+    let R = axis_angle_matrix(&rng.unit3(), rng.uniform(0.0, 3.0));
+    let I = R * Matrix3::from_diagonal(&Vector3::new(a, b, c)) * R.transpose();
+    Inertia::new(mass, rng.vector3(0.3), I)
+}
+
+/// A random tree of `n` bodies on a floating base (or hanging from the world).
+pub fn random_tree(seed: u64, n: usize, floating: bool) -> Model {
+    let mut rng = Rng::new(seed);
+    let mut b = ModelBuilder::new(format!("random{seed}"));
+    let mut first = 0;
+    if floating {
+        let inertia = random_inertia(&mut rng);
+        b.add_body("base", None, "base_free", JointKind::Free, Transform::identity(), inertia, JointLimits::unlimited())
+            .unwrap();
+        first = 1;
+    }
+    for i in first..n {
+        let parent = if i == 0 { None } else { Some((rng.next_u64() % i as u64) as usize) };
+        let axis = rng.unit3();
+        let kind = if rng.uniform(0.0, 1.0) < 0.75 { JointKind::Revolute { axis } } else { JointKind::Prismatic { axis } };
+        let placement = Transform::new(axis_angle_matrix(&rng.unit3(), rng.uniform(0.0, 3.0)), rng.vector3(0.5));
+        let inertia = random_inertia(&mut rng);
+        b.add_body(&format!("b{i}"), parent, &format!("j{i}"), kind, placement, inertia, JointLimits::unlimited())
+            .unwrap();
+    }
+    b.build().unwrap()
+}
+
+/// The S1000 airframe with an arm URDF mounted 0.12 m below its CoM.
+pub fn s1000_with_arm(arm: &str) -> Model {
+    let body = UrdfSource::from_file(asset("urdf/s1000_body.urdf")).unwrap();
+    let mut b = ModelBuilder::from_urdf(&body, BaseKind::Floating).unwrap();
+    let arm = UrdfSource::from_file(asset(arm)).unwrap();
+    b.attach_urdf(&arm, 0, Transform::from_translation(Vector3::new(0.0, 0.0, -0.12))).unwrap();
+    b.build().unwrap()
+}
+
+pub fn s1000_arm3() -> Model {
+    s1000_with_arm("urdf/arm_3dof.urdf")
+}
+
+/// A random state `(q, v, a)` for `model`, quaternions unit.
+pub fn random_state(model: &Model, rng: &mut Rng) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+    let mut q: Vec<f64> = (0..model.nq).map(|_| rng.uniform(-1.5, 1.5)).collect();
+    for j in &model.joints {
+        if let JointKind::Free = j.kind {
+            let quat = nalgebra::Vector4::new(rng.uniform(-1.0, 1.0), rng.uniform(-1.0, 1.0), rng.uniform(-1.0, 1.0), rng.uniform(-1.0, 1.0)).normalize();
+            q[j.q_index + 3..j.q_index + 7].copy_from_slice(quat.as_slice());
+        }
+    }
+    let v = (0..model.nv).map(|_| rng.uniform(-2.0, 2.0)).collect();
+    let a = (0..model.nv).map(|_| rng.uniform(-2.0, 2.0)).collect();
+    (q, v, a)
+}

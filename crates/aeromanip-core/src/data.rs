@@ -1,0 +1,104 @@
+//! [`Data`]: the preallocated workspace of the algorithms, one per model.
+//!
+//! Grouped by what each field depends on, as MuJoCo's `mjData`: every field says which
+//! function sets it and its size. Nothing here is resized after [`Data::new`], so the
+//! algorithms allocate nothing.
+#![allow(non_snake_case)]
+
+use crate::model::Model;
+use crate::spatial::{Force, Inertia, Motion, Transform};
+use nalgebra::{DMatrix, DVector, Matrix6, Vector6};
+
+/// Workspace of the dynamics algorithms for one [`Model`].
+#[derive(Clone, Debug)]
+pub struct Data {
+    // ---- inputs -------------------------------------------------------------------
+    /// External wrench on each body, in body axes about the body origin; read by
+    /// `rnea`, `aba` and `hybrid_dynamics`. Zero after `new`; the caller sets it.
+    pub f_ext: Vec<Force>,
+
+    // ---- position dependent ---------------------------------------------------------
+    /// Pose of body i in its parent (the world for roots), `X_λi`; set by
+    /// `forward_kinematics` (one per body).
+    pub X_parent: Vec<Transform>,
+    /// Pose of body i in the world, `X_Wi`; set by `forward_kinematics` (one per body).
+    pub X_world: Vec<Transform>,
+    /// Composite inertia of the subtree of body i in body i's frame; set by `crba`.
+    pub composite: Vec<Inertia>,
+    /// Joint-space mass matrix (nv × nv, both triangles); set by `crba`.
+    pub M: DMatrix<f64>,
+
+    // ---- velocity dependent ---------------------------------------------------------
+    /// Spatial velocity of body i in body axes; set by `forward_kinematics_velocity`,
+    /// `rnea`, `aba` (one per body).
+    pub v: Vec<Motion>,
+    /// Spatial acceleration of body i in body axes, offset by −gravity (Featherstone's
+    /// trick) in `rnea`; the true acceleration in `aba` (one per body).
+    pub a: Vec<Motion>,
+    /// Wrench the joint of body i transmits from its parent into body i's subtree, in
+    /// body-i axes; set by `rnea` (one per body).
+    pub f: Vec<Force>,
+
+    // ---- articulated-body workspace (aba) -------------------------------------------
+    /// Articulated-body inertia of body i (6 × 6, body axes); set by `aba`.
+    pub IA: Vec<Matrix6<f64>>,
+    /// Articulated bias force of body i; set by `aba`.
+    pub pA: Vec<Vector6<f64>>,
+    /// `IA S` of one-DOF joint i; set by `aba`.
+    pub U: Vec<Vector6<f64>>,
+    /// `Sᵀ IA S` of one-DOF joint i; set by `aba`.
+    pub D: Vec<f64>,
+    /// `τ − Sᵀ pA` of one-DOF joint i; set by `aba`.
+    pub u: Vec<f64>,
+    /// Velocity-product acceleration `v ×m S q̇` of body i; set by `aba`.
+    pub c: Vec<Motion>,
+
+    // ---- outputs and scratch ----------------------------------------------------------
+    /// Generalised forces (nv); set by `rnea`, and by `hybrid_dynamics` (the full τ).
+    pub tau: DVector<f64>,
+    /// Generalised accelerations (nv); set by `aba` and `hybrid_dynamics`.
+    pub ddq: DVector<f64>,
+    /// Scratch of `hybrid_dynamics`: the free block of M and its Cholesky factor.
+    pub(crate) scratch_matrix: DMatrix<f64>,
+    /// Scratch of `hybrid_dynamics` (nv).
+    pub(crate) scratch_vector: DVector<f64>,
+    /// Scratch of `hybrid_dynamics` (nv): accelerations passed to `rnea`.
+    pub(crate) scratch_accel: DVector<f64>,
+    /// Scratch of `hybrid_dynamics` (nv): indices of the free coordinates.
+    pub(crate) free_index: Vec<usize>,
+}
+
+impl Data {
+    /// Allocates every buffer for `model`.
+    pub fn new(model: &Model) -> Self {
+        let nb = model.body_count();
+        let nv = model.nv;
+        Self {
+            f_ext: vec![Force::zero(); nb],
+            X_parent: vec![Transform::identity(); nb],
+            X_world: vec![Transform::identity(); nb],
+            composite: vec![Inertia::zero(); nb],
+            M: DMatrix::zeros(nv, nv),
+            v: vec![Motion::zero(); nb],
+            a: vec![Motion::zero(); nb],
+            f: vec![Force::zero(); nb],
+            IA: vec![Matrix6::zeros(); nb],
+            pA: vec![Vector6::zeros(); nb],
+            U: vec![Vector6::zeros(); nb],
+            D: vec![0.0; nb],
+            u: vec![0.0; nb],
+            c: vec![Motion::zero(); nb],
+            tau: DVector::zeros(nv),
+            ddq: DVector::zeros(nv),
+            scratch_matrix: DMatrix::zeros(nv, nv),
+            scratch_vector: DVector::zeros(nv),
+            scratch_accel: DVector::zeros(nv),
+            free_index: Vec::with_capacity(nv),
+        }
+    }
+
+    /// Sets every external wrench to zero.
+    pub fn clear_external_forces(&mut self) {
+        self.f_ext.iter_mut().for_each(|f| *f = Force::zero());
+    }
+}

@@ -1,0 +1,198 @@
+//! Programmatic construction of a [`Model`], used by the URDF loader and to assemble a
+//! vehicle body with an arm, or the decoupled model's sliding base.
+
+use super::{Body, Frame, Joint, JointKind, JointLimits, Model, ModelError, STANDARD_GRAVITY_M_S2};
+use crate::spatial::{Inertia, Transform};
+use nalgebra::{SymmetricEigen, Vector3};
+
+/// Builds a [`Model`] body by body, in topological order.
+#[derive(Clone, Debug)]
+pub struct ModelBuilder {
+    name: String,
+    bodies: Vec<Body>,
+    joints: Vec<Joint>,
+    frames: Vec<Frame>,
+    gravity: Vector3<f64>,
+}
+
+impl ModelBuilder {
+    /// An empty model named `name`, with standard gravity along −z.
+    pub fn new(name: impl Into<String>) -> Self {
+        Self {
+            name: name.into(),
+            bodies: Vec::new(),
+            joints: Vec::new(),
+            frames: Vec::new(),
+            gravity: Vector3::new(0.0, 0.0, -STANDARD_GRAVITY_M_S2),
+        }
+    }
+
+    /// Sets the gravity acceleration in the world frame (m/s²).
+    pub fn gravity(mut self, gravity: Vector3<f64>) -> Self {
+        self.gravity = gravity;
+        self
+    }
+
+    /// Number of bodies added so far.
+    pub fn body_count(&self) -> usize {
+        self.bodies.len()
+    }
+
+    /// Adds a body moved by `joint` relative to `parent` (`None`: the world) and returns
+    /// its index. The joint's axis is normalised; a zero axis is an error.
+    pub fn add_body(
+        &mut self,
+        body_name: &str,
+        parent: Option<usize>,
+        joint_name: &str,
+        kind: JointKind,
+        placement: Transform,
+        inertia: Inertia,
+        limits: JointLimits,
+    ) -> Result<usize, ModelError> {
+        if let Some(p) = parent {
+            if p >= self.bodies.len() {
+                return Err(ModelError::UnknownParent { joint: joint_name.into(), parent: p.to_string() });
+            }
+        }
+        if matches!(kind, JointKind::Free) && parent.is_some() {
+            return Err(ModelError::FreeJointNotAtRoot { joint: joint_name.into() });
+        }
+        if self.bodies.iter().any(|b| b.name == body_name) {
+            return Err(ModelError::DuplicateName { kind: "body", name: body_name.into() });
+        }
+        if self.joints.iter().any(|j| j.name == joint_name) {
+            return Err(ModelError::DuplicateName { kind: "joint", name: joint_name.into() });
+        }
+        check_limits(joint_name, &limits)?;
+        let kind = normalized_kind(joint_name, kind)?;
+        let (q_index, v_index) = self
+            .joints
+            .last()
+            .map_or((0, 0), |j| (j.q_index + j.nq(), j.v_index + j.nv()));
+        self.joints.push(Joint { name: joint_name.into(), kind, placement, q_index, v_index, limits });
+        self.bodies.push(Body { name: body_name.into(), inertia, parent });
+        Ok(self.bodies.len() - 1)
+    }
+
+    /// Merges a rigidly attached inertia, given in a frame whose pose in the body is
+    /// `X_BF`, into body `body`.
+    pub fn merge_inertia(&mut self, body: usize, X_BF: &Transform, inertia: &Inertia) {
+        let b = &mut self.bodies[body].inertia;
+        *b = b.plus(&inertia.transformed(X_BF));
+    }
+
+    /// Adds an operational frame fixed to `body` at pose `X_BF`.
+    pub fn add_frame(&mut self, name: &str, body: usize, X_BF: Transform) -> Result<usize, ModelError> {
+        if self.frames.iter().any(|f| f.name == name) {
+            return Err(ModelError::DuplicateName { kind: "frame", name: name.into() });
+        }
+        self.frames.push(Frame { name: name.into(), body, placement: X_BF });
+        Ok(self.frames.len() - 1)
+    }
+
+    /// Finishes the model. Every body must have positive mass, or carry moving children
+    /// (a massless link is allowed only as a connector).
+    pub fn build(self) -> Result<Model, ModelError> {
+        for b in &self.bodies {
+            validate_inertia(&b.name, &b.inertia)?;
+        }
+        let mut children = vec![Vec::new(); self.bodies.len()];
+        for (i, b) in self.bodies.iter().enumerate() {
+            if let Some(p) = b.parent {
+                children[p].push(i);
+            }
+        }
+        let (nq, nv) = self.joints.last().map_or((0, 0), |j| (j.q_index + j.nq(), j.v_index + j.nv()));
+        Ok(Model {
+            name: self.name,
+            bodies: self.bodies,
+            joints: self.joints,
+            frames: self.frames,
+            nq,
+            nv,
+            gravity: self.gravity,
+            children,
+        })
+    }
+}
+
+fn normalized_kind(joint: &str, kind: JointKind) -> Result<JointKind, ModelError> {
+    let unit = |axis: Vector3<f64>| {
+        let n = axis.norm();
+        if !n.is_finite() {
+            return Err(ModelError::NonFinite {
+                element: format!("joint '{joint}'"),
+                field: "axis".into(),
+                value: n,
+            });
+        }
+        if n < 1e-12 {
+            return Err(ModelError::ZeroAxis { joint: joint.into(), axis: axis.into() });
+        }
+        Ok(axis / n)
+    };
+    Ok(match kind {
+        JointKind::Free => JointKind::Free,
+        JointKind::Revolute { axis } => JointKind::Revolute { axis: unit(axis)? },
+        JointKind::Prismatic { axis } => JointKind::Prismatic { axis: unit(axis)? },
+    })
+}
+
+fn check_limits(joint: &str, l: &JointLimits) -> Result<(), ModelError> {
+    for (field, value) in [("lower", l.lower), ("upper", l.upper), ("effort", l.effort), ("velocity", l.velocity)] {
+        if value.is_nan() {
+            return Err(ModelError::NonFinite { element: format!("joint '{joint}' limit"), field: field.into(), value });
+        }
+    }
+    if l.lower > l.upper {
+        return Err(ModelError::InvalidLimits { joint: joint.into(), lower: l.lower, upper: l.upper });
+    }
+    Ok(())
+}
+
+/// Checks that a body's inertia is physical: positive finite mass, finite centre of mass,
+/// a symmetric positive definite rotational inertia whose principal moments satisfy the
+/// triangle inequality (`I1 + I2 ≥ I3`).
+pub(crate) fn validate_inertia(link: &str, inertia: &Inertia) -> Result<(), ModelError> {
+    let m = inertia.mass;
+    if !(m.is_finite() && m > 0.0) {
+        return Err(ModelError::NonPositiveMass { link: link.into(), mass: m });
+    }
+    let finite = inertia.com.iter().chain(inertia.inertia_com.iter()).all(|x| x.is_finite());
+    if !finite {
+        return Err(ModelError::InvalidInertia { link: link.into(), reason: "non-finite entry".into() });
+    }
+    let I = &inertia.inertia_com;
+    let asym = (I - I.transpose()).abs().max();
+    if asym > 1e-12 * (1.0 + I.abs().max()) {
+        return Err(ModelError::InvalidInertia { link: link.into(), reason: format!("not symmetric ({I:?})") });
+    }
+    let eig = SymmetricEigen::new(*I).eigenvalues;
+    let (mut e0, mut e1, mut e2) = (eig[0], eig[1], eig[2]);
+    if e0 > e1 {
+        std::mem::swap(&mut e0, &mut e1);
+    }
+    if e1 > e2 {
+        std::mem::swap(&mut e1, &mut e2);
+    }
+    if e0 > e1 {
+        std::mem::swap(&mut e0, &mut e1);
+    }
+    if e0 <= 0.0 {
+        return Err(ModelError::InvalidInertia {
+            link: link.into(),
+            reason: format!("not positive definite: principal moments {e0:.6e}, {e1:.6e}, {e2:.6e} kg·m²"),
+        });
+    }
+    let tol = 1e-9 * e2;
+    if e0 + e1 < e2 - tol {
+        return Err(ModelError::InvalidInertia {
+            link: link.into(),
+            reason: format!(
+                "principal moments {e0:.6e} + {e1:.6e} < {e2:.6e} kg·m² break the triangle inequality"
+            ),
+        });
+    }
+    Ok(())
+}

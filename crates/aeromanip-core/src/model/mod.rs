@@ -1,0 +1,182 @@
+//! The immutable multibody [`Model`]: bodies in topological order, the joint that moves
+//! each of them, operational frames, and the layout of `q` and `v`.
+//!
+//! Configuration layout: a free (floating-base) joint takes 7 entries of `q`,
+//! `[p_WB (3), quat_WB (x, y, z, w)]`, and 6 of `v`, the spatial velocity of B expressed
+//! in B, angular first: `[ω_B (3), v_Bo_B (3)]`. Revolute and prismatic joints take one
+//! entry of each. Fixed joints are merged into their parent body when a model is built.
+#![allow(non_snake_case)]
+
+mod builder;
+mod error;
+pub mod joint;
+mod urdf;
+
+pub use builder::ModelBuilder;
+pub use error::ModelError;
+pub use joint::{Joint, JointKind, JointLimits};
+pub use urdf::{BaseKind, UrdfSource};
+
+use crate::spatial::{Inertia, Transform};
+use nalgebra::Vector3;
+
+/// Standard gravity (m/s²); the world z axis points up.
+pub const STANDARD_GRAVITY_M_S2: f64 = 9.81;
+
+/// A rigid body of the model: one moving link with every link fixed to it merged in.
+#[derive(Clone, Debug)]
+pub struct Body {
+    /// Name of the body's link (the moving link of the merged group).
+    pub name: String,
+    /// Spatial inertia about the body origin, in body axes.
+    pub inertia: Inertia,
+    /// Index of the parent body; `None` when the body's joint connects it to the world.
+    pub parent: Option<usize>,
+}
+
+/// An operational frame rigidly attached to a body (a merged fixed link, a tool tip).
+#[derive(Clone, Debug)]
+pub struct Frame {
+    /// Name of the frame (the URDF link name for merged links).
+    pub name: String,
+    /// Index of the body it is fixed to.
+    pub body: usize,
+    /// Pose of the frame in the body, `X_BF`.
+    pub placement: Transform,
+}
+
+/// Immutable description of a multibody system. Build it with [`ModelBuilder`] or
+/// [`Model::from_urdf_file`]; pair it with a [`crate::data::Data`] workspace.
+#[derive(Clone, Debug)]
+pub struct Model {
+    /// Name of the model (the URDF robot name, or the builder's).
+    pub name: String,
+    /// Bodies in topological order: a parent always precedes its children.
+    pub bodies: Vec<Body>,
+    /// `joints[i]` moves `bodies[i]` relative to its parent (or the world).
+    pub joints: Vec<Joint>,
+    /// Operational frames.
+    pub frames: Vec<Frame>,
+    /// Number of configuration coordinates.
+    pub nq: usize,
+    /// Number of velocity coordinates (degrees of freedom).
+    pub nv: usize,
+    /// Gravity acceleration in the world frame (m/s²), `(0, 0, −9.81)` by default.
+    pub gravity: Vector3<f64>,
+    /// Children of each body, for subtree walks.
+    children: Vec<Vec<usize>>,
+}
+
+impl Model {
+    /// Number of bodies.
+    pub fn body_count(&self) -> usize {
+        self.bodies.len()
+    }
+
+    /// Index of the body named `name`.
+    pub fn body_index(&self, name: &str) -> Option<usize> {
+        self.bodies.iter().position(|b| b.name == name)
+    }
+
+    /// Index of the joint named `name`.
+    pub fn joint_index(&self, name: &str) -> Option<usize> {
+        self.joints.iter().position(|j| j.name == name)
+    }
+
+    /// Index of the frame named `name`.
+    pub fn frame_index(&self, name: &str) -> Option<usize> {
+        self.frames.iter().position(|f| f.name == name)
+    }
+
+    /// Children of body `i`.
+    pub fn children(&self, i: usize) -> &[usize] {
+        &self.children[i]
+    }
+
+    /// True when body `j` is `i` or one of its descendants.
+    pub fn is_in_subtree(&self, i: usize, mut j: usize) -> bool {
+        loop {
+            if j == i {
+                return true;
+            }
+            match self.bodies[j].parent {
+                Some(p) => j = p,
+                None => return false,
+            }
+        }
+    }
+
+    /// Total mass (kg).
+    pub fn total_mass(&self) -> f64 {
+        self.bodies.iter().map(|b| b.inertia.mass).sum()
+    }
+
+    /// True when the first joint is a free (floating-base) joint.
+    pub fn has_floating_base(&self) -> bool {
+        matches!(self.joints.first().map(|j| &j.kind), Some(JointKind::Free))
+    }
+
+    /// The neutral configuration: identity base pose, zero joint angles.
+    pub fn neutral_configuration(&self) -> Vec<f64> {
+        let mut q = vec![0.0; self.nq];
+        for j in &self.joints {
+            if let JointKind::Free = j.kind {
+                q[j.q_index + 6] = 1.0;
+            }
+        }
+        q
+    }
+
+    /// Names of the velocity coordinates, one per entry of `v` (e.g. `base.wx`, `joint1`).
+    pub fn velocity_names(&self) -> Vec<String> {
+        let mut names = Vec::with_capacity(self.nv);
+        for j in &self.joints {
+            match j.kind {
+                JointKind::Free => {
+                    for c in ["wx", "wy", "wz", "vx", "vy", "vz"] {
+                        names.push(format!("{}.{c}", j.name));
+                    }
+                }
+                _ => names.push(j.name.clone()),
+            }
+        }
+        names
+    }
+
+    /// Checks that `q` and `v` have the model's sizes and finite entries, and that every
+    /// free joint's quaternion is unit to within 1e-6.
+    pub fn check_state(&self, q: &[f64], v: &[f64]) -> Result<(), ModelError> {
+        check_vector("q", q, self.nq)?;
+        check_vector("v", v, self.nv)?;
+        for j in &self.joints {
+            if let JointKind::Free = j.kind {
+                let quat = &q[j.q_index + 3..j.q_index + 7];
+                let norm = quat.iter().map(|x| x * x).sum::<f64>().sqrt();
+                if (norm - 1.0).abs() > 1e-6 {
+                    return Err(ModelError::InvalidState {
+                        field: format!("q (quaternion of joint '{}')", j.name),
+                        reason: format!("norm {norm} is not 1"),
+                    });
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Checks a vector's length and that its entries are finite.
+pub(crate) fn check_vector(field: &str, x: &[f64], expected: usize) -> Result<(), ModelError> {
+    if x.len() != expected {
+        return Err(ModelError::InvalidState {
+            field: field.to_string(),
+            reason: format!("length {} but the model needs {expected}", x.len()),
+        });
+    }
+    if let Some(i) = x.iter().position(|v| !v.is_finite()) {
+        return Err(ModelError::InvalidState {
+            field: format!("{field}[{i}]"),
+            reason: format!("value {} is not finite", x[i]),
+        });
+    }
+    Ok(())
+}

@@ -1,0 +1,328 @@
+//! Models from URDF (urdf-rs), with the validation urdf-rs leaves to its users.
+//!
+//! urdf-rs gives a link without `<inertial>` mass 0 and accepts joints whose parent does
+//! not exist; this loader tells those apart and names the link or joint at fault. Fixed
+//! joints are merged into their parent body and kept as operational frames.
+
+use super::{JointKind, JointLimits, Model, ModelBuilder, ModelError};
+use crate::spatial::{Inertia, Transform};
+use nalgebra::{Matrix3, Vector3};
+use std::collections::HashMap;
+use std::path::Path;
+
+/// How the URDF's root link is attached to the world.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BaseKind {
+    /// The root link is a free-flying body (6 DOF).
+    Floating,
+    /// The root link is the world: its inertia is ignored and its children's joints
+    /// connect to the world.
+    Fixed,
+}
+
+/// A parsed and structurally checked URDF: the robot plus which links carry an
+/// `<inertial>` element (urdf-rs alone cannot say).
+#[derive(Clone, Debug)]
+pub struct UrdfSource {
+    /// The parsed robot.
+    pub robot: urdf_rs::Robot,
+    /// Name of the file or string it came from, for error messages.
+    pub source_name: String,
+    has_inertial: HashMap<String, bool>,
+}
+
+impl UrdfSource {
+    /// Reads and checks a URDF file.
+    pub fn from_file(path: impl AsRef<Path>) -> Result<Self, ModelError> {
+        let path = path.as_ref();
+        let name = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| ModelError::Io { path: name.clone(), message: e.to_string() })?;
+        Self::from_str(&text, &name).map_err(|e| e.in_file(name))
+    }
+
+    /// Parses and checks URDF text; `source_name` names it in errors.
+    pub fn from_str(text: &str, source_name: &str) -> Result<Self, ModelError> {
+        let robot = urdf_rs::read_from_string(text).map_err(|e| ModelError::Parse {
+            source_name: source_name.into(),
+            message: e.to_string(),
+        })?;
+        let has_inertial = scan_inertial_elements(text);
+        let src = UrdfSource { robot, source_name: source_name.into(), has_inertial };
+        src.check_numbers()?;
+        Ok(src)
+    }
+
+    /// Whether link `name` has an `<inertial>` element.
+    pub fn link_has_inertial(&self, name: &str) -> bool {
+        self.has_inertial.get(name).copied().unwrap_or(false)
+    }
+
+    fn check_numbers(&self) -> Result<(), ModelError> {
+        for link in &self.robot.links {
+            let el = format!("link '{}'", link.name);
+            let i = &link.inertial;
+            check_finite(&el, "inertial.mass", &[i.mass.value])?;
+            check_finite(&el, "inertial.origin.xyz", &i.origin.xyz.0)?;
+            check_finite(&el, "inertial.origin.rpy", &i.origin.rpy.0)?;
+            let m = &i.inertia;
+            check_finite(&el, "inertial.inertia", &[m.ixx, m.ixy, m.ixz, m.iyy, m.iyz, m.izz])?;
+        }
+        for joint in &self.robot.joints {
+            let el = format!("joint '{}'", joint.name);
+            check_finite(&el, "origin.xyz", &joint.origin.xyz.0)?;
+            check_finite(&el, "origin.rpy", &joint.origin.rpy.0)?;
+            check_finite(&el, "axis.xyz", &joint.axis.xyz.0)?;
+        }
+        Ok(())
+    }
+
+    /// The root link, after checking the tree: every joint's links exist, each link has
+    /// at most one parent, exactly one root, no cycle.
+    pub fn root_link(&self) -> Result<String, ModelError> {
+        let links: HashMap<&str, ()> = self.robot.links.iter().map(|l| (l.name.as_str(), ())).collect();
+        if links.len() != self.robot.links.len() {
+            let dup = duplicate(self.robot.links.iter().map(|l| l.name.as_str()));
+            return Err(ModelError::DuplicateName { kind: "link", name: dup });
+        }
+        let mut parent_joint: HashMap<&str, &str> = HashMap::new();
+        for j in &self.robot.joints {
+            if !links.contains_key(j.parent.link.as_str()) {
+                return Err(ModelError::UnknownParent { joint: j.name.clone(), parent: j.parent.link.clone() });
+            }
+            if !links.contains_key(j.child.link.as_str()) {
+                return Err(ModelError::UnknownChild { joint: j.name.clone(), child: j.child.link.clone() });
+            }
+            if let Some(first) = parent_joint.insert(&j.child.link, &j.name) {
+                return Err(ModelError::MultipleParents {
+                    link: j.child.link.clone(),
+                    first: first.into(),
+                    second: j.name.clone(),
+                });
+            }
+        }
+        let roots: Vec<String> = self
+            .robot
+            .links
+            .iter()
+            .filter(|l| !parent_joint.contains_key(l.name.as_str()))
+            .map(|l| l.name.clone())
+            .collect();
+        match roots.len() {
+            0 => Err(match self.robot.links.first() {
+                Some(l) => ModelError::Cycle { link: l.name.clone() },
+                None => ModelError::NoRoot,
+            }),
+            1 => {
+                let root = roots[0].clone();
+                self.check_reaches_all(&root)?;
+                Ok(root)
+            }
+            _ => Err(ModelError::MultipleRoots { roots }),
+        }
+    }
+
+    /// With one root and one parent per link, a link the root cannot reach sits on a cycle.
+    fn check_reaches_all(&self, root: &str) -> Result<(), ModelError> {
+        let mut reached = vec![root.to_string()];
+        let mut k = 0;
+        while k < reached.len() {
+            let here = reached[k].clone();
+            reached.extend(self.robot.joints.iter().filter(|j| j.parent.link == here).map(|j| j.child.link.clone()));
+            k += 1;
+        }
+        match self.robot.links.iter().find(|l| !reached.contains(&l.name)) {
+            Some(l) => Err(ModelError::Cycle { link: l.name.clone() }),
+            None => Ok(()),
+        }
+    }
+
+    /// Inertia of link `name` about its link frame, or zero for a link without `<inertial>`.
+    fn link_inertia(&self, name: &str) -> Inertia {
+        let Some(link) = self.robot.links.iter().find(|l| l.name == name) else {
+            return Inertia::zero();
+        };
+        if !self.link_has_inertial(name) {
+            return Inertia::zero();
+        }
+        let i = &link.inertial;
+        let m = &i.inertia;
+        let I = Matrix3::new(m.ixx, m.ixy, m.ixz, m.ixy, m.iyy, m.iyz, m.ixz, m.iyz, m.izz);
+        // urdf gives the inertia about the CoM in the inertial-origin frame: rotate it.
+        let X = Transform::from_rpy_xyz(i.origin.rpy.0, i.origin.xyz.0);
+        Inertia::new(i.mass.value, X.translation, X.rotation * I * X.rotation.transpose())
+    }
+}
+
+fn duplicate<'a>(names: impl Iterator<Item = &'a str>) -> String {
+    let mut seen = std::collections::HashSet::new();
+    for n in names {
+        if !seen.insert(n) {
+            return n.to_string();
+        }
+    }
+    String::new()
+}
+
+fn check_finite(element: &str, field: &str, values: &[f64]) -> Result<(), ModelError> {
+    match values.iter().find(|v| !v.is_finite()) {
+        Some(&value) => Err(ModelError::NonFinite { element: element.into(), field: field.into(), value }),
+        None => Ok(()),
+    }
+}
+
+/// Which links have an `<inertial>` child, by a light scan of the XML text.
+fn scan_inertial_elements(text: &str) -> HashMap<String, bool> {
+    let mut out = HashMap::new();
+    let mut rest = text;
+    while let Some(start) = find_tag(rest, "<link") {
+        rest = &rest[start + 5..];
+        let Some(tag_end) = rest.find('>') else { break };
+        let tag = &rest[..tag_end];
+        let name = attribute(tag, "name").unwrap_or_default();
+        let self_closing = tag.trim_end().ends_with('/');
+        let body = if self_closing {
+            ""
+        } else {
+            let close = rest.find("</link>").unwrap_or(rest.len());
+            &rest[tag_end..close]
+        };
+        out.insert(name, body.contains("<inertial"));
+    }
+    out
+}
+
+/// Position of `<tag` followed by whitespace (so `<link` does not match `<linkage`).
+fn find_tag(text: &str, tag: &str) -> Option<usize> {
+    let mut from = 0;
+    while let Some(i) = text[from..].find(tag) {
+        let at = from + i;
+        match text[at + tag.len()..].chars().next() {
+            Some(c) if c.is_whitespace() || c == '>' || c == '/' => return Some(at),
+            _ => from = at + tag.len(),
+        }
+    }
+    None
+}
+
+fn attribute(tag: &str, key: &str) -> Option<String> {
+    let mut from = 0;
+    while let Some(i) = tag[from..].find(key) {
+        let at = from + i;
+        let after = tag[at + key.len()..].trim_start();
+        let preceded_by_space = at == 0 || tag[..at].ends_with(char::is_whitespace);
+        if preceded_by_space && after.starts_with('=') {
+            let value = after[1..].trim_start();
+            let quote = value.chars().next()?;
+            let inner = &value[1..];
+            return inner.find(quote).map(|end| inner[..end].to_string());
+        }
+        from = at + key.len();
+    }
+    None
+}
+
+impl Model {
+    /// Loads a URDF file; the root link becomes a floating base or the fixed world.
+    pub fn from_urdf_file(path: impl AsRef<Path>, base: BaseKind) -> Result<Model, ModelError> {
+        let path = path.as_ref();
+        let src = UrdfSource::from_file(path)?;
+        Model::from_urdf(&src, base).map_err(|e| e.in_file(path.display().to_string()))
+    }
+
+    /// Builds a model from a checked URDF.
+    pub fn from_urdf(src: &UrdfSource, base: BaseKind) -> Result<Model, ModelError> {
+        ModelBuilder::from_urdf(src, base)?.build()
+    }
+}
+
+impl ModelBuilder {
+    /// A builder holding the bodies of a checked URDF, to which more (an arm) can be
+    /// attached before `build`.
+    pub fn from_urdf(src: &UrdfSource, base: BaseKind) -> Result<ModelBuilder, ModelError> {
+        let root = src.root_link()?;
+        let mut b = ModelBuilder::new(src.robot.name.clone());
+        let root_body = match base {
+            BaseKind::Floating => {
+                check_moving_link(src, &root)?;
+                let inertia = src.link_inertia(&root);
+                let joint_name = format!("{root}_free");
+                let free = JointKind::Free;
+                Some(b.add_body(&root, None, &joint_name, free, Transform::identity(), inertia, JointLimits::unlimited())?)
+            }
+            BaseKind::Fixed => None,
+        };
+        add_subtree(&mut b, src, &root, root_body, Transform::identity())?;
+        Ok(b)
+    }
+
+    /// Attaches the links of a URDF below `parent`: the URDF's root link is fixed to
+    /// `parent` at pose `X_PM` (the mount) and merged into it.
+    pub fn attach_urdf(&mut self, src: &UrdfSource, parent: usize, X_PM: Transform) -> Result<(), ModelError> {
+        let root = src.root_link()?;
+        let inertia = src.link_inertia(&root);
+        self.merge_inertia(parent, &X_PM, &inertia);
+        self.add_frame(&root, parent, X_PM)?;
+        add_subtree(self, src, &root, Some(parent), X_PM)
+    }
+}
+
+fn check_moving_link(src: &UrdfSource, link: &str) -> Result<(), ModelError> {
+    if !src.link_has_inertial(link) {
+        return Err(ModelError::MissingInertial { link: link.into() });
+    }
+    Ok(())
+}
+
+/// Adds the children of `link`, which lives in body `body` at pose `X_BL` (`None`: world).
+fn add_subtree(
+    b: &mut ModelBuilder,
+    src: &UrdfSource,
+    link: &str,
+    body: Option<usize>,
+    X_BL: Transform,
+) -> Result<(), ModelError> {
+    for joint in src.robot.joints.iter().filter(|j| j.parent.link == link) {
+        let child = joint.child.link.as_str();
+        let X_LJ = Transform::from_rpy_xyz(joint.origin.rpy.0, joint.origin.xyz.0);
+        let X_BJ = X_BL.compose(&X_LJ);
+        let axis = Vector3::from(joint.axis.xyz.0);
+        let kind = match joint.joint_type {
+            urdf_rs::JointType::Fixed => None,
+            urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous => Some(JointKind::Revolute { axis }),
+            urdf_rs::JointType::Prismatic => Some(JointKind::Prismatic { axis }),
+            ref other => {
+                return Err(ModelError::UnsupportedJoint { joint: joint.name.clone(), kind: format!("{other:?}").to_lowercase() })
+            }
+        };
+        match kind {
+            None => {
+                // Fixed joint: merge the child into this body (the world ignores mass).
+                if let Some(body) = body {
+                    b.merge_inertia(body, &X_BJ, &src.link_inertia(child));
+                    b.add_frame(child, body, X_BJ)?;
+                }
+                add_subtree(b, src, child, body, X_BJ)?;
+            }
+            Some(kind) => {
+                check_moving_link(src, child)?;
+                let limits = joint_limits(joint);
+                let new = b.add_body(child, body, &joint.name, kind, X_BJ, src.link_inertia(child), limits)?;
+                add_subtree(b, src, child, Some(new), Transform::identity())?;
+            }
+        }
+    }
+    Ok(())
+}
+
+fn joint_limits(joint: &urdf_rs::Joint) -> JointLimits {
+    let l = &joint.limit;
+    let unlimited_position = matches!(joint.joint_type, urdf_rs::JointType::Continuous)
+        || (l.lower == 0.0 && l.upper == 0.0);
+    let positive_or_inf = |x: f64| if x > 0.0 { x } else { f64::INFINITY };
+    JointLimits {
+        lower: if unlimited_position { f64::NEG_INFINITY } else { l.lower },
+        upper: if unlimited_position { f64::INFINITY } else { l.upper },
+        effort: positive_or_inf(l.effort),
+        velocity: positive_or_inf(l.velocity),
+    }
+}

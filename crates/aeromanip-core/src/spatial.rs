@@ -1,0 +1,459 @@
+//! Spatial (6D) algebra: motion and force vectors, rigid transforms, spatial inertia.
+//!
+//! **Vector order: angular first**, as in Featherstone's *Rigid Body Dynamics Algorithms*.
+//! A [`Motion`] is `[ω; v]` (angular velocity, then the linear velocity of the frame's
+//! origin); a [`Force`] is `[n; f]` (moment about the frame's origin, then force). Every
+//! spatial quantity in aeromanip, including the floating-base part of the generalised
+//! velocity `v = [ω_B; v_Bo_B; q̇_arm]`, uses this order.
+//!
+//! A [`Transform`] `X_AB` is the pose of frame B in frame A (rotation `R_AB`, translation
+//! `p_AoBo_A`), as in Drake's monogram notation. `X_AB.act_motion(m_B)` re-expresses a motion
+//! given in B in A; `inv_act_*` goes the other way. Applying the 3×3 pieces is about twice as
+//! fast as building the 6×6 matrices, which exist only for articulated-body inertias.
+#![allow(non_snake_case)]
+
+use nalgebra::{Matrix3, Matrix6, Rotation3, UnitQuaternion, Vector3, Vector6};
+use std::ops::{Add, AddAssign, Mul, Neg, Sub, SubAssign};
+
+/// Skew-symmetric matrix `[x]×` such that `[x]× y = x × y`.
+#[inline]
+pub fn skew(x: &Vector3<f64>) -> Matrix3<f64> {
+    Matrix3::new(0.0, -x.z, x.y, x.z, 0.0, -x.x, -x.y, x.x, 0.0)
+}
+
+macro_rules! spatial_vector {
+    ($name:ident, $ang:ident, $lin:ident, $doc:literal) => {
+        #[doc = $doc]
+        #[derive(Clone, Copy, Debug, PartialEq, Default)]
+        pub struct $name {
+            /// Angular part (first three components).
+            pub $ang: Vector3<f64>,
+            /// Linear part (last three components).
+            pub $lin: Vector3<f64>,
+        }
+
+        impl $name {
+            /// The zero vector.
+            #[inline]
+            pub fn zero() -> Self {
+                Self { $ang: Vector3::zeros(), $lin: Vector3::zeros() }
+            }
+            /// Builds from the angular and the linear part.
+            #[inline]
+            pub fn new($ang: Vector3<f64>, $lin: Vector3<f64>) -> Self {
+                Self { $ang, $lin }
+            }
+            /// From a 6-vector, angular part first.
+            #[inline]
+            pub fn from_vector(x: &Vector6<f64>) -> Self {
+                Self { $ang: x.fixed_rows::<3>(0).into(), $lin: x.fixed_rows::<3>(3).into() }
+            }
+            /// From six slice entries, angular part first.
+            #[inline]
+            pub fn from_slice(x: &[f64]) -> Self {
+                Self {
+                    $ang: Vector3::new(x[0], x[1], x[2]),
+                    $lin: Vector3::new(x[3], x[4], x[5]),
+                }
+            }
+            /// As a 6-vector, angular part first.
+            #[inline]
+            pub fn to_vector(&self) -> Vector6<f64> {
+                let (a, l) = (&self.$ang, &self.$lin);
+                Vector6::new(a.x, a.y, a.z, l.x, l.y, l.z)
+            }
+            /// Writes the six components, angular first, into `out[..6]`.
+            #[inline]
+            pub fn write_to(&self, out: &mut [f64]) {
+                out[..3].copy_from_slice(self.$ang.as_slice());
+                out[3..6].copy_from_slice(self.$lin.as_slice());
+            }
+            /// True when every component is finite.
+            #[inline]
+            pub fn is_finite(&self) -> bool {
+                self.$ang.iter().chain(self.$lin.iter()).all(|x| x.is_finite())
+            }
+        }
+
+        impl Add for $name {
+            type Output = Self;
+            #[inline]
+            fn add(self, o: Self) -> Self {
+                Self { $ang: self.$ang + o.$ang, $lin: self.$lin + o.$lin }
+            }
+        }
+        impl Sub for $name {
+            type Output = Self;
+            #[inline]
+            fn sub(self, o: Self) -> Self {
+                Self { $ang: self.$ang - o.$ang, $lin: self.$lin - o.$lin }
+            }
+        }
+        impl AddAssign for $name {
+            #[inline]
+            fn add_assign(&mut self, o: Self) {
+                self.$ang += o.$ang;
+                self.$lin += o.$lin;
+            }
+        }
+        impl SubAssign for $name {
+            #[inline]
+            fn sub_assign(&mut self, o: Self) {
+                self.$ang -= o.$ang;
+                self.$lin -= o.$lin;
+            }
+        }
+        impl Neg for $name {
+            type Output = Self;
+            #[inline]
+            fn neg(self) -> Self {
+                Self { $ang: -self.$ang, $lin: -self.$lin }
+            }
+        }
+        impl Mul<f64> for $name {
+            type Output = Self;
+            #[inline]
+            fn mul(self, s: f64) -> Self {
+                Self { $ang: self.$ang * s, $lin: self.$lin * s }
+            }
+        }
+    };
+}
+
+spatial_vector!(
+    Motion,
+    angular,
+    linear,
+    "Spatial motion vector `[ω; v]`: a twist or a spatial acceleration, expressed in some frame."
+);
+spatial_vector!(
+    Force,
+    torque,
+    force,
+    "Spatial force vector `[n; f]`: a wrench (moment about the frame origin, force)."
+);
+
+impl Motion {
+    /// Motion cross product `self ×m m` (Featherstone's `crm(self) m`).
+    #[inline]
+    pub fn cross_motion(&self, m: &Motion) -> Motion {
+        Motion {
+            angular: self.angular.cross(&m.angular),
+            linear: self.angular.cross(&m.linear) + self.linear.cross(&m.angular),
+        }
+    }
+    /// Force cross product `self ×f f` (Featherstone's `crf(self) f`).
+    #[inline]
+    pub fn cross_force(&self, f: &Force) -> Force {
+        Force {
+            torque: self.angular.cross(&f.torque) + self.linear.cross(&f.force),
+            force: self.angular.cross(&f.force),
+        }
+    }
+    /// Power pairing `self · f` of a motion with a force.
+    #[inline]
+    pub fn dot(&self, f: &Force) -> f64 {
+        self.angular.dot(&f.torque) + self.linear.dot(&f.force)
+    }
+}
+
+/// Rigid transform `X_AB`: the pose of frame B in frame A.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Transform {
+    /// Orientation of B in A, `R_AB`.
+    pub rotation: Matrix3<f64>,
+    /// Position of B's origin in A, expressed in A, `p_AoBo_A` (m).
+    pub translation: Vector3<f64>,
+}
+
+impl Default for Transform {
+    fn default() -> Self {
+        Self::identity()
+    }
+}
+
+impl Transform {
+    /// The identity transform.
+    #[inline]
+    pub fn identity() -> Self {
+        Self { rotation: Matrix3::identity(), translation: Vector3::zeros() }
+    }
+    /// From a rotation matrix and a translation.
+    #[inline]
+    pub fn new(rotation: Matrix3<f64>, translation: Vector3<f64>) -> Self {
+        Self { rotation, translation }
+    }
+    /// A pure translation.
+    #[inline]
+    pub fn from_translation(translation: Vector3<f64>) -> Self {
+        Self { rotation: Matrix3::identity(), translation }
+    }
+    /// From URDF-style roll–pitch–yaw (fixed-axis X, then Y, then Z) and a translation.
+    pub fn from_rpy_xyz(rpy: [f64; 3], xyz: [f64; 3]) -> Self {
+        let r = Rotation3::from_euler_angles(rpy[0], rpy[1], rpy[2]);
+        Self { rotation: *r.matrix(), translation: Vector3::from(xyz) }
+    }
+    /// Rotation by `angle` (rad) about the unit vector `axis`.
+    #[inline]
+    pub fn from_axis_angle(axis: &Vector3<f64>, angle: f64) -> Self {
+        Self { rotation: axis_angle_matrix(axis, angle), translation: Vector3::zeros() }
+    }
+    /// The orientation as a unit quaternion.
+    pub fn quaternion(&self) -> UnitQuaternion<f64> {
+        UnitQuaternion::from_matrix(&self.rotation)
+    }
+    /// Composition `X_AC = X_AB * X_BC`.
+    #[inline]
+    pub fn compose(&self, X_BC: &Transform) -> Transform {
+        Transform {
+            rotation: self.rotation * X_BC.rotation,
+            translation: self.translation + self.rotation * X_BC.translation,
+        }
+    }
+    /// Inverse `X_BA` of `X_AB`.
+    #[inline]
+    pub fn inverse(&self) -> Transform {
+        let Rt = self.rotation.transpose();
+        Transform { rotation: Rt, translation: -(Rt * self.translation) }
+    }
+    /// Maps a point given in B to A: `p_AoQ_A = p_AoBo_A + R_AB p_BoQ_B`.
+    #[inline]
+    pub fn transform_point(&self, p_BoQ_B: &Vector3<f64>) -> Vector3<f64> {
+        self.translation + self.rotation * p_BoQ_B
+    }
+    /// Re-expresses a motion given in B (about B's origin) in A.
+    #[inline]
+    pub fn act_motion(&self, m_B: &Motion) -> Motion {
+        let angular = self.rotation * m_B.angular;
+        let linear = self.rotation * m_B.linear + self.translation.cross(&angular);
+        Motion { angular, linear }
+    }
+    /// Re-expresses a motion given in A in B.
+    #[inline]
+    pub fn inv_act_motion(&self, m_A: &Motion) -> Motion {
+        let Rt = self.rotation.transpose();
+        Motion {
+            angular: Rt * m_A.angular,
+            linear: Rt * (m_A.linear - self.translation.cross(&m_A.angular)),
+        }
+    }
+    /// Re-expresses a force given in B (moment about B's origin) in A.
+    #[inline]
+    pub fn act_force(&self, f_B: &Force) -> Force {
+        let force = self.rotation * f_B.force;
+        let torque = self.rotation * f_B.torque + self.translation.cross(&force);
+        Force { torque, force }
+    }
+    /// Re-expresses a force given in A in B.
+    #[inline]
+    pub fn inv_act_force(&self, f_A: &Force) -> Force {
+        let Rt = self.rotation.transpose();
+        Force {
+            torque: Rt * (f_A.torque - self.translation.cross(&f_A.force)),
+            force: Rt * f_A.force,
+        }
+    }
+    /// The 6×6 matrix that maps motions from A to B (`inv_act_motion` as a matrix):
+    /// `[[Rᵀ, 0], [−Rᵀ[p]×, Rᵀ]]`.
+    pub fn motion_matrix_a_to_b(&self) -> Matrix6<f64> {
+        let Rt = self.rotation.transpose();
+        let mut X = Matrix6::zeros();
+        X.fixed_view_mut::<3, 3>(0, 0).copy_from(&Rt);
+        X.fixed_view_mut::<3, 3>(3, 3).copy_from(&Rt);
+        X.fixed_view_mut::<3, 3>(3, 0).copy_from(&(-Rt * skew(&self.translation)));
+        X
+    }
+    /// Re-expresses a 6×6 (articulated) inertia given in B in A: `X* I X⁻¹`.
+    ///
+    /// Uses the block structure (`X = [[Rᵀ,0],[−Rᵀ[p],Rᵀ]]` from A to B) rather than two
+    /// dense 6×6 products: rotate the blocks, then shift them by `p`.
+    pub fn act_inertia_matrix(&self, I_B: &Matrix6<f64>) -> Matrix6<f64> {
+        let R = &self.rotation;
+        let Rt = R.transpose();
+        let a = R * I_B.fixed_view::<3, 3>(0, 0) * Rt;
+        let b = R * I_B.fixed_view::<3, 3>(0, 3) * Rt;
+        let d = R * I_B.fixed_view::<3, 3>(3, 3) * Rt;
+        // Shift the rotated inertia by p: with P = [p]× and I_rot = [[a, b], [bᵀ, d]],
+        // I_A = [[1, P], [0, 1]] · I_rot · [[1, 0], [−P, 1]], written out per block.
+        let P = skew(&self.translation);
+        let bt = b.transpose();
+        let b2 = b + P * d;
+        let a2 = a + P * bt - b2 * P;
+        let mut out = Matrix6::zeros();
+        out.fixed_view_mut::<3, 3>(0, 0).copy_from(&a2);
+        out.fixed_view_mut::<3, 3>(0, 3).copy_from(&b2);
+        out.fixed_view_mut::<3, 3>(3, 0).copy_from(&b2.transpose());
+        out.fixed_view_mut::<3, 3>(3, 3).copy_from(&d);
+        out
+    }
+}
+
+/// Rotation matrix of `angle` about the unit vector `axis` (Rodrigues).
+#[inline]
+pub fn axis_angle_matrix(axis: &Vector3<f64>, angle: f64) -> Matrix3<f64> {
+    let (s, c) = angle.sin_cos();
+    let K = skew(axis);
+    Matrix3::identity() + K * s + K * K * (1.0 - c)
+}
+
+/// Rotation matrix `exp([θ]×)` of a rotation vector θ (rad), accurate near zero.
+#[inline]
+pub fn exp_so3(theta: &Vector3<f64>) -> Matrix3<f64> {
+    let t2 = theta.norm_squared();
+    let K = skew(theta);
+    // Taylor series below 1e-4 rad keeps full precision where sin(t)/t cancels.
+    let (a, b) = if t2 < 1e-8 {
+        (1.0 - t2 / 6.0, 0.5 - t2 / 24.0)
+    } else {
+        let t = t2.sqrt();
+        (t.sin() / t, (1.0 - t.cos()) / t2)
+    };
+    Matrix3::identity() + K * a + K * K * b
+}
+
+/// Spatial inertia of a rigid body about its frame origin, stored as mass, centre of mass
+/// and rotational inertia about the centre of mass, all expressed in the body frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Inertia {
+    /// Mass (kg).
+    pub mass: f64,
+    /// Centre of mass in the body frame, `p_BoBcm_B` (m).
+    pub com: Vector3<f64>,
+    /// Rotational inertia about the centre of mass, in body axes (kg·m²).
+    pub inertia_com: Matrix3<f64>,
+}
+
+impl Default for Inertia {
+    fn default() -> Self {
+        Self::zero()
+    }
+}
+
+impl Inertia {
+    /// A massless body.
+    pub fn zero() -> Self {
+        Self { mass: 0.0, com: Vector3::zeros(), inertia_com: Matrix3::zeros() }
+    }
+    /// From mass, centre of mass and inertia about the centre of mass.
+    pub fn new(mass: f64, com: Vector3<f64>, inertia_com: Matrix3<f64>) -> Self {
+        Self { mass, com, inertia_com }
+    }
+    /// Rotational inertia about the frame origin (parallel-axis theorem).
+    pub fn inertia_origin(&self) -> Matrix3<f64> {
+        let c = skew(&self.com);
+        self.inertia_com - self.mass * c * c
+    }
+    /// Momentum `I v` of a body moving with spatial velocity `v`.
+    #[inline]
+    pub fn mul_motion(&self, v: &Motion) -> Force {
+        let vcom = v.linear + v.angular.cross(&self.com);
+        let force = vcom * self.mass;
+        let torque = self.inertia_com * v.angular + self.com.cross(&force);
+        Force { torque, force }
+    }
+    /// The 6×6 matrix of this inertia (angular first).
+    pub fn to_matrix(&self) -> Matrix6<f64> {
+        let c = skew(&self.com);
+        let m = self.mass;
+        let mut I = Matrix6::zeros();
+        I.fixed_view_mut::<3, 3>(0, 0).copy_from(&(self.inertia_com - m * c * c));
+        I.fixed_view_mut::<3, 3>(0, 3).copy_from(&(m * c));
+        I.fixed_view_mut::<3, 3>(3, 0).copy_from(&(-m * c));
+        I.fixed_view_mut::<3, 3>(3, 3).copy_from(&(m * Matrix3::identity()));
+        I
+    }
+    /// Re-expresses an inertia given in B in frame A, where `X_AB` is B's pose in A.
+    pub fn transformed(&self, X_AB: &Transform) -> Inertia {
+        let R = &X_AB.rotation;
+        Inertia {
+            mass: self.mass,
+            com: X_AB.transform_point(&self.com),
+            inertia_com: R * self.inertia_com * R.transpose(),
+        }
+    }
+    /// Sum of two inertias expressed in the same frame (a rigid union of the two bodies).
+    pub fn plus(&self, other: &Inertia) -> Inertia {
+        let mass = self.mass + other.mass;
+        if mass <= 0.0 {
+            return Inertia::zero();
+        }
+        let com = (self.com * self.mass + other.com * other.mass) / mass;
+        let shift = |b: &Inertia| {
+            let d = skew(&(b.com - com));
+            b.inertia_com - b.mass * d * d
+        };
+        Inertia { mass, com, inertia_com: shift(self) + shift(other) }
+    }
+    /// Kinetic energy `½ vᵀ I v` of the body moving with `v`.
+    #[inline]
+    pub fn kinetic_energy(&self, v: &Motion) -> f64 {
+        0.5 * v.dot(&self.mul_motion(v))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sample_transform() -> Transform {
+        Transform::from_rpy_xyz([0.3, -0.7, 1.1], [0.2, -0.5, 0.9])
+    }
+
+    #[test]
+    fn act_and_inverse_act_are_inverse_and_match_the_matrix() {
+        let X = sample_transform();
+        let m = Motion::new(Vector3::new(0.1, -0.4, 0.7), Vector3::new(1.0, 2.0, -3.0));
+        let back = X.inv_act_motion(&X.act_motion(&m));
+        assert!((back.to_vector() - m.to_vector()).norm() < 1e-14);
+        let via_matrix = X.motion_matrix_a_to_b() * m.to_vector();
+        assert!((via_matrix - X.inv_act_motion(&m).to_vector()).norm() < 1e-14);
+        let f = Force::new(Vector3::new(0.3, 0.2, -0.1), Vector3::new(-2.0, 0.5, 4.0));
+        // Power is frame independent.
+        assert!((X.act_motion(&m).dot(&X.act_force(&f)) - m.dot(&f)).abs() < 1e-13);
+        let fb = X.inv_act_force(&X.act_force(&f));
+        assert!((fb.to_vector() - f.to_vector()).norm() < 1e-14);
+    }
+
+    #[test]
+    fn inertia_transform_matches_the_dense_congruence() {
+        let X = sample_transform();
+        let I = Inertia::new(
+            2.5,
+            Vector3::new(0.1, -0.2, 0.3),
+            Matrix3::new(0.4, 0.01, 0.02, 0.01, 0.5, -0.03, 0.02, -0.03, 0.6),
+        );
+        let Xab = X.motion_matrix_a_to_b();
+        let dense = Xab.transpose() * I.to_matrix() * Xab;
+        assert!((X.act_inertia_matrix(&I.to_matrix()) - dense).norm() < 1e-13);
+        assert!((I.transformed(&X).to_matrix() - dense).norm() < 1e-13);
+        let v = Motion::new(Vector3::new(0.3, 0.1, -0.2), Vector3::new(0.5, -1.0, 0.2));
+        let h = I.to_matrix() * v.to_vector();
+        assert!((I.mul_motion(&v).to_vector() - h).norm() < 1e-14);
+    }
+
+    #[test]
+    fn cross_products_are_dual() {
+        let v = Motion::new(Vector3::new(0.3, 0.1, -0.2), Vector3::new(0.5, -1.0, 0.2));
+        let m = Motion::new(Vector3::new(-0.1, 0.4, 0.2), Vector3::new(0.2, 0.3, -0.6));
+        let f = Force::new(Vector3::new(0.7, -0.3, 0.1), Vector3::new(1.0, 0.2, 0.4));
+        // (v ×m m) · f = −m · (v ×f f)
+        assert!((v.cross_motion(&m).dot(&f) + m.dot(&v.cross_force(&f))).abs() < 1e-14);
+    }
+
+    #[test]
+    fn exp_so3_matches_axis_angle_and_is_exact_near_zero() {
+        let axis = Vector3::new(1.0, -2.0, 0.5).normalize();
+        for angle in [1e-9, 1e-5, 0.3, 2.9] {
+            let e = exp_so3(&(axis * angle));
+            assert!((e - axis_angle_matrix(&axis, angle)).norm() < 1e-15 * (1.0 + angle));
+        }
+    }
+
+    #[test]
+    fn sum_of_inertias_is_additive_as_matrices() {
+        let a = Inertia::new(1.0, Vector3::new(0.1, 0.0, -0.2), Matrix3::identity() * 0.01);
+        let b = Inertia::new(3.0, Vector3::new(-0.3, 0.2, 0.1), Matrix3::identity() * 0.05);
+        let sum = a.plus(&b);
+        assert!((sum.to_matrix() - (a.to_matrix() + b.to_matrix())).norm() < 1e-14);
+    }
+}
