@@ -165,3 +165,127 @@ fn tangent_rate(model: &Model, q: &[f64], v: &[f64], theta: &[f64], out: &mut [f
         }
     }
 }
+
+/// Forward dynamics of a bare multibody model under constant generalised forces, as an
+/// RK4 [`Dynamics`]: the reference problem of the conservation tests and benchmarks.
+pub struct FreeDynamics<'m> {
+    /// The model.
+    pub model: &'m Model,
+    /// Its workspace.
+    pub data: crate::data::Data,
+    /// Generalised forces held constant over the step (nv).
+    pub tau: Vec<f64>,
+}
+
+impl<'m> FreeDynamics<'m> {
+    /// Zero forces on `model`.
+    pub fn new(model: &'m Model) -> Self {
+        Self { model, data: crate::data::Data::new(model), tau: vec![0.0; model.nv] }
+    }
+}
+
+impl Dynamics for FreeDynamics<'_> {
+    fn evaluate(&mut self, t: f64, q: &[f64], v: &[f64], _x: &[f64], dv: &mut [f64], _dx: &mut [f64]) -> Result<(), StepError> {
+        match crate::algorithms::aba(self.model, &mut self.data, q, v, &self.tau) {
+            Some(ddq) => {
+                dv.copy_from_slice(ddq.as_slice());
+                Ok(())
+            }
+            None => Err(StepError::Dynamics { time_s: t, reason: "singular articulated inertia".into() }),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::algorithms::test_models::{random_state, random_tree, s1000_arm3, Rng};
+    use crate::algorithms::{forward_kinematics_velocity, kinetic_energy, momentum};
+    use crate::data::Data;
+    use crate::spatial::Inertia;
+    use nalgebra::{Matrix3, Vector3};
+
+    fn zero_gravity(mut model: Model) -> Model {
+        model.gravity = Vector3::zeros();
+        model
+    }
+
+    fn invariants(model: &Model, state: &State) -> (nalgebra::Vector6<f64>, f64) {
+        let mut data = Data::new(model);
+        forward_kinematics_velocity(model, &mut data, &state.q, &state.v);
+        (momentum(model, &data).to_vector(), kinetic_energy(model, &data))
+    }
+
+    fn run(model: &Model, state: &mut State, dt: f64, steps: usize) {
+        let mut sys = FreeDynamics::new(model);
+        let mut rk = Rk4::new(model, 0);
+        for k in 0..steps {
+            rk.step(model, &mut sys, k as f64 * dt, dt, state).unwrap();
+        }
+    }
+
+    fn moving_state(model: &Model, seed: u64) -> State {
+        let mut rng = Rng::new(seed);
+        let (q, v, _) = random_state(model, &mut rng);
+        let v = v.iter().map(|x| 0.5 * x).collect();
+        State { q, v, x: vec![] }
+    }
+
+    #[test]
+    fn momentum_is_conserved_without_gravity_or_input() {
+        for model in [zero_gravity(s1000_arm3()), zero_gravity(random_tree(4, 5, true))] {
+            // Rates up to 0.5 rad/s and 0.5 m/s: the scale of the paper's manoeuvres.
+            let mut state = moving_state(&model, 3);
+            state.v.iter_mut().for_each(|x| *x *= 0.5);
+            let (h0, _) = invariants(&model, &state);
+            run(&model, &mut state, 1e-3, 10_000);
+            let (h1, _) = invariants(&model, &state);
+            let drift = (h1 - h0).amax();
+            assert!(drift < 1e-10, "{}: momentum drift {drift:e}", model.name);
+            let quat = &state.q[3..7];
+            assert!((quat.iter().map(|x| x * x).sum::<f64>() - 1.0).abs() < 1e-14);
+        }
+    }
+
+    #[test]
+    fn energy_error_is_fourth_order() {
+        let model = zero_gravity(s1000_arm3());
+        // Largest energy error over 1 s: the error at one instant can cross zero.
+        let max_drift = |dt: f64| {
+            let mut state = moving_state(&model, 5);
+            // Faster arm motion so the error is well above round-off.
+            for k in 6..model.nv {
+                state.v[k] *= 8.0;
+            }
+            let (_, e0) = invariants(&model, &state);
+            let mut sys = FreeDynamics::new(&model);
+            let mut rk = Rk4::new(&model, 0);
+            let mut worst: f64 = 0.0;
+            for k in 0..(1.0 / dt).round() as usize {
+                rk.step(&model, &mut sys, k as f64 * dt, dt, &mut state).unwrap();
+                worst = worst.max((invariants(&model, &state).1 - e0).abs());
+            }
+            worst
+        };
+        let (coarse, fine) = (max_drift(0.004), max_drift(0.002));
+        let ratio = coarse / fine;
+        assert!((13.0..19.0).contains(&ratio), "energy drift ratio {ratio} (coarse {coarse:e}, fine {fine:e})");
+    }
+
+    #[test]
+    fn torque_free_tumbling_body_keeps_its_energy() {
+        let mut b = crate::model::ModelBuilder::new("box");
+        let inertia = Inertia::new(2.0, Vector3::zeros(), Matrix3::from_diagonal(&Vector3::new(0.1, 0.2, 0.25)));
+        let free = crate::model::JointKind::Free;
+        let limits = crate::model::JointLimits::unlimited();
+        b.add_body("box", None, "free", free, crate::spatial::Transform::identity(), inertia, limits).unwrap();
+        let model = zero_gravity(b.build().unwrap());
+        // Spin near the unstable intermediate axis: the hardest case for the integrator.
+        let mut state = State { q: model.neutral_configuration(), v: vec![0.05, 3.0, 0.05, 0.1, 0.0, 0.0], x: vec![] };
+        let (h0, e0) = invariants(&model, &state);
+        run(&model, &mut state, 1e-3, 20_000);
+        let (h1, e1) = invariants(&model, &state);
+        assert!(((e1 - e0) / e0).abs() < 1e-9, "relative energy drift {:e}", (e1 - e0) / e0);
+        assert!((h1 - h0).amax() < 1e-9);
+    }
+}

@@ -180,3 +180,6 @@ pub(crate) fn check_vector(field: &str, x: &[f64], expected: usize) -> Result<()
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests;

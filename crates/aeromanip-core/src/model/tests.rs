@@ -1,0 +1,174 @@
+//! Validation of URDF input: each malformed file gives an error naming the element.
+
+use super::*;
+
+const LINK_OK: &str = r#"<inertial><origin xyz="0 0 -0.05"/><mass value="1"/><inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.001"/></inertial>"#;
+
+fn robot(body: &str) -> String {
+    format!(r#"<?xml version="1.0"?><robot name="t">{body}</robot>"#)
+}
+
+fn link(name: &str) -> String {
+    format!(r#"<link name="{name}">{LINK_OK}</link>"#)
+}
+
+fn revolute(name: &str, parent: &str, child: &str, axis: &str) -> String {
+    format!(
+        r#"<joint name="{name}" type="revolute"><parent link="{parent}"/><child link="{child}"/><axis xyz="{axis}"/><limit lower="-1" upper="1" effort="5" velocity="2"/></joint>"#
+    )
+}
+
+fn load(text: &str) -> Result<Model, ModelError> {
+    let src = UrdfSource::from_str(text, "test.urdf")?;
+    Model::from_urdf(&src, BaseKind::Floating)
+}
+
+fn error_of(text: &str) -> String {
+    load(text).expect_err("model should be rejected").to_string()
+}
+
+#[test]
+fn valid_two_link_robot_loads_with_limits_and_frames() {
+    let text = robot(&format!(
+        r#"{}{}{}<link name="tip"/><joint name="tool" type="fixed"><parent link="l1"/><child link="tip"/><origin xyz="0 0 -0.1"/></joint>"#,
+        link("base"),
+        link("l1"),
+        revolute("j1", "base", "l1", "1 0 0")
+    ));
+    let m = load(&text).unwrap();
+    assert_eq!((m.nq, m.nv, m.body_count()), (8, 7, 2));
+    assert_eq!(m.joints[1].limits.upper, 1.0);
+    assert!(m.frame_index("tip").is_some());
+}
+
+#[test]
+fn missing_inertial_on_moving_link_is_named() {
+    let text = robot(&format!(r#"{}<link name="arm"/>{}"#, link("base"), revolute("j1", "base", "arm", "1 0 0")));
+    let e = error_of(&text);
+    assert!(e.contains("'arm'") && e.contains("no <inertial>"), "{e}");
+}
+
+#[test]
+fn non_positive_mass_is_named() {
+    let bad = LINK_OK.replace(r#"<mass value="1"/>"#, r#"<mass value="-2"/>"#);
+    let text = robot(&format!(r#"{}<link name="arm">{bad}</link>{}"#, link("base"), revolute("j1", "base", "arm", "1 0 0")));
+    let e = error_of(&text);
+    assert!(e.contains("'arm'") && e.contains("-2"), "{e}");
+}
+
+#[test]
+fn inertia_not_positive_definite_is_named() {
+    let bad = LINK_OK.replace(r#"ixx="0.01""#, r#"ixx="-0.01""#);
+    let text = robot(&format!(r#"{}<link name="arm">{bad}</link>{}"#, link("base"), revolute("j1", "base", "arm", "1 0 0")));
+    let e = error_of(&text);
+    assert!(e.contains("'arm'") && e.contains("positive definite"), "{e}");
+}
+
+#[test]
+fn inertia_breaking_triangle_inequality_is_named() {
+    let bad = LINK_OK.replace(r#"izz="0.001""#, r#"izz="0.05""#);
+    let text = robot(&format!(r#"{}<link name="arm">{bad}</link>{}"#, link("base"), revolute("j1", "base", "arm", "1 0 0")));
+    let e = error_of(&text);
+    assert!(e.contains("'arm'") && e.contains("triangle inequality"), "{e}");
+}
+
+#[test]
+fn unknown_parent_is_named() {
+    let text = robot(&format!("{}{}{}", link("base"), link("arm"), revolute("j1", "ghost", "arm", "1 0 0")));
+    let e = error_of(&text);
+    assert!(e.contains("'j1'") && e.contains("'ghost'"), "{e}");
+}
+
+#[test]
+fn cycle_is_reported() {
+    let text = robot(&format!(
+        "{}{}{}{}{}",
+        link("base"),
+        link("a"),
+        link("b"),
+        revolute("j1", "a", "b", "1 0 0"),
+        revolute("j2", "b", "a", "1 0 0")
+    ));
+    let e = error_of(&text);
+    assert!(e.contains("cycle") && (e.contains("'a'") || e.contains("'b'")), "{e}");
+}
+
+#[test]
+fn several_roots_are_listed() {
+    let text = robot(&format!("{}{}", link("base"), link("stray")));
+    let e = error_of(&text);
+    assert!(e.contains("base") && e.contains("stray"), "{e}");
+}
+
+#[test]
+fn zero_axis_is_named() {
+    let text = robot(&format!("{}{}{}", link("base"), link("arm"), revolute("j1", "base", "arm", "0 0 0")));
+    let e = error_of(&text);
+    assert!(e.contains("'j1'") && e.contains("zero axis"), "{e}");
+}
+
+#[test]
+fn non_finite_number_is_named() {
+    let text = robot(&format!(
+        "{}{}{}",
+        link("base"),
+        link("arm"),
+        revolute("j1", "base", "arm", "1 0 0").replace("<axis", r#"<origin xyz="0 NaN 0"/><axis"#)
+    ));
+    let e = error_of(&text);
+    assert!(e.contains("'j1'") && e.contains("origin.xyz"), "{e}");
+}
+
+#[test]
+fn limits_with_lower_above_upper_are_named() {
+    let j = revolute("j1", "base", "arm", "1 0 0").replace(r#"lower="-1" upper="1""#, r#"lower="2" upper="1""#);
+    let text = robot(&format!("{}{}{}", link("base"), link("arm"), j));
+    let e = error_of(&text);
+    assert!(e.contains("'j1'") && e.contains("lower limit 2"), "{e}");
+}
+
+#[test]
+fn unsupported_joint_type_is_named() {
+    let j = revolute("j1", "base", "arm", "1 0 0").replace("revolute", "planar");
+    let text = robot(&format!("{}{}{}", link("base"), link("arm"), j));
+    let e = error_of(&text);
+    assert!(e.contains("'j1'") && e.contains("planar"), "{e}");
+}
+
+#[test]
+fn malformed_xml_and_missing_file_name_the_file() {
+    let e = UrdfSource::from_str("<robot name='x'><link name=", "broken.urdf").unwrap_err().to_string();
+    assert!(e.contains("broken.urdf"), "{e}");
+    let e = Model::from_urdf_file("/nonexistent/arm.urdf", BaseKind::Fixed).unwrap_err().to_string();
+    assert!(e.contains("/nonexistent/arm.urdf"), "{e}");
+}
+
+#[test]
+fn errors_in_a_file_name_the_file_and_the_link() {
+    let dir = std::env::temp_dir().join(format!("aeromanip-urdf-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("massless.urdf");
+    std::fs::write(&path, robot(&format!(r#"{}<link name="arm"/>{}"#, link("base"), revolute("j1", "base", "arm", "1 0 0")))).unwrap();
+    let e = Model::from_urdf_file(&path, BaseKind::Floating).unwrap_err().to_string();
+    std::fs::remove_dir_all(&dir).ok();
+    assert!(e.contains("massless.urdf") && e.contains("'arm'"), "{e}");
+}
+
+#[test]
+fn shipped_assets_load() {
+    for (file, nv, mass) in [("s1000_body.urdf", 6, 9.0), ("arm_1dof.urdf", 7, 1.0), ("arm_3dof.urdf", 9, 1.315)] {
+        let path = format!("{}/../../assets/urdf/{file}", env!("CARGO_MANIFEST_DIR"));
+        let m = Model::from_urdf_file(&path, BaseKind::Floating);
+        if file == "s1000_body.urdf" {
+            let m = m.unwrap();
+            assert_eq!(m.nv, nv);
+            assert!((m.total_mass() - mass).abs() < 1e-12);
+        } else {
+            // Arm roots are massless mounting frames (1-DOF) or a servo (3-DOF): attach them
+            // to a body rather than fly them; as fixed-base models they load.
+            let fixed = Model::from_urdf_file(&path, BaseKind::Fixed).unwrap();
+            assert_eq!(fixed.nv, nv - 6);
+            let _ = m;
+        }
+    }
+}

@@ -1,0 +1,1 @@
+pub mod planar_1dof;
