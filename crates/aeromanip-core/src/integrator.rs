@@ -40,6 +40,54 @@ pub struct State {
     pub x: Vec<f64>,
 }
 
+/// The manifold of the configuration `q`: how to move along a tangent increment and what
+/// the tangent rate is for a velocity `v`. Implemented by [`Model`] (free joints as
+/// SO(3) × R³) and by [`EuclideanSpace`] (plain vectors).
+pub trait ConfigurationSpace {
+    /// Number of configuration coordinates.
+    fn nq(&self) -> usize;
+    /// Number of velocity coordinates.
+    fn nv(&self) -> usize;
+    /// `q = q0 ⊕ Θ`.
+    fn retract(&self, q0: &[f64], theta: &[f64], q: &mut [f64]);
+    /// Rate of the local coordinate Θ at `q`, `v`, when `q = q0 ⊕ Θ`.
+    fn tangent_rate(&self, q: &[f64], v: &[f64], theta: &[f64], out: &mut [f64]);
+}
+
+impl ConfigurationSpace for Model {
+    fn nq(&self) -> usize {
+        self.nq
+    }
+    fn nv(&self) -> usize {
+        self.nv
+    }
+    fn retract(&self, q0: &[f64], theta: &[f64], q: &mut [f64]) {
+        retract(self, q0, theta, q)
+    }
+    fn tangent_rate(&self, q: &[f64], v: &[f64], theta: &[f64], out: &mut [f64]) {
+        tangent_rate(self, q, v, theta, out)
+    }
+}
+
+/// `Rⁿ` with `q̇ = v`: for models such as the paper's small-angle UAV equations.
+#[derive(Clone, Copy, Debug)]
+pub struct EuclideanSpace(pub usize);
+
+impl ConfigurationSpace for EuclideanSpace {
+    fn nq(&self) -> usize {
+        self.0
+    }
+    fn nv(&self) -> usize {
+        self.0
+    }
+    fn retract(&self, q0: &[f64], theta: &[f64], q: &mut [f64]) {
+        q.iter_mut().zip(q0).zip(theta).for_each(|((q, a), b)| *q = a + b);
+    }
+    fn tangent_rate(&self, _q: &[f64], v: &[f64], _theta: &[f64], out: &mut [f64]) {
+        out.copy_from_slice(v);
+    }
+}
+
 /// Classical fourth-order Runge–Kutta with preallocated stages; a step allocates nothing.
 #[derive(Clone, Debug)]
 pub struct Rk4 {
@@ -54,11 +102,11 @@ pub struct Rk4 {
 
 impl Rk4 {
     /// Workspace for `model` with `nx` extra states.
-    pub fn new(model: &Model, nx: usize) -> Self {
-        let nv = model.nv;
+    pub fn new(space: &impl ConfigurationSpace, nx: usize) -> Self {
+        let nv = space.nv();
         let z = |n: usize| [vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]];
         Self {
-            q_stage: vec![0.0; model.nq],
+            q_stage: vec![0.0; space.nq()],
             v_stage: vec![0.0; nv],
             x_stage: vec![0.0; nx],
             theta: vec![0.0; nv],
@@ -69,7 +117,7 @@ impl Rk4 {
     }
 
     /// Advances `state` from `t` by `dt`.
-    pub fn step(&mut self, model: &Model, sys: &mut impl Dynamics, t: f64, dt: f64, state: &mut State) -> Result<(), StepError> {
+    pub fn step(&mut self, space: &impl ConfigurationSpace, sys: &mut impl Dynamics, t: f64, dt: f64, state: &mut State) -> Result<(), StepError> {
         const C: [f64; 4] = [0.0, 0.5, 0.5, 1.0];
         for s in 0..4 {
             if s == 0 {
@@ -80,7 +128,7 @@ impl Rk4 {
             } else {
                 let h = C[s] * dt;
                 axpy_into(&mut self.theta, h, &self.kq[s - 1], None);
-                retract(model, &state.q, &self.theta, &mut self.q_stage);
+                space.retract(&state.q, &self.theta, &mut self.q_stage);
                 axpy_into(&mut self.v_stage, h, &self.kv[s - 1], Some(&state.v));
                 axpy_into(&mut self.x_stage, h, &self.kx[s - 1], Some(&state.x));
             }
@@ -88,13 +136,13 @@ impl Rk4 {
             sys.evaluate(ts, &self.q_stage, &self.v_stage, &self.x_stage, &mut self.kv[s], &mut self.kx[s])?;
             check_finite(ts, "dv", &self.kv[s])?;
             check_finite(ts, "dx", &self.kx[s])?;
-            tangent_rate(model, &self.q_stage, &self.v_stage, &self.theta, &mut self.kq[s]);
+            space.tangent_rate(&self.q_stage, &self.v_stage, &self.theta, &mut self.kq[s]);
         }
         let w = dt / 6.0;
         for k in 0..self.theta.len() {
             self.theta[k] = w * (self.kq[0][k] + 2.0 * (self.kq[1][k] + self.kq[2][k]) + self.kq[3][k]);
         }
-        retract(model, &state.q, &self.theta, &mut self.q_stage);
+        space.retract(&state.q, &self.theta, &mut self.q_stage);
         state.q.copy_from_slice(&self.q_stage);
         combine(&mut state.v, w, &self.kv);
         combine(&mut state.x, w, &self.kx);

@@ -8,9 +8,12 @@
 //! workspace, and algorithms as free functions in [`algorithms`], one per file.
 
 pub mod algorithms;
+pub mod assets;
 pub mod control;
 pub mod data;
 pub mod integrator;
 pub mod model;
+pub mod sim;
 pub mod spatial;
+pub mod trajectory;
 pub mod vehicle;

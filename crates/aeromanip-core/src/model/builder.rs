@@ -82,6 +82,11 @@ impl ModelBuilder {
         *b = b.plus(&inertia.transformed(X_BF));
     }
 
+    /// The frame named `name`, if added.
+    pub fn frame(&self, name: &str) -> Option<&Frame> {
+        self.frames.iter().find(|f| f.name == name)
+    }
+
     /// Adds an operational frame fixed to `body` at pose `X_BF`.
     pub fn add_frame(&mut self, name: &str, body: usize, X_BF: Transform) -> Result<usize, ModelError> {
         if self.frames.iter().any(|f| f.name == name) {
@@ -91,16 +96,20 @@ impl ModelBuilder {
         Ok(self.frames.len() - 1)
     }
 
-    /// Finishes the model. Every body must have positive mass, or carry moving children
-    /// (a massless link is allowed only as a connector).
+    /// Finishes the model. Every body must have a physical inertia (positive mass), except
+    /// massless connectors that carry children (e.g. the carriage of a two-axis slider).
     pub fn build(self) -> Result<Model, ModelError> {
-        for b in &self.bodies {
-            validate_inertia(&b.name, &b.inertia)?;
-        }
         let mut children = vec![Vec::new(); self.bodies.len()];
         for (i, b) in self.bodies.iter().enumerate() {
             if let Some(p) = b.parent {
                 children[p].push(i);
+            }
+        }
+        for (b, kids) in self.bodies.iter().zip(&children) {
+            // A massless connector (a slider carriage) is fine if something hangs from it.
+            let massless = b.inertia.mass == 0.0 && b.inertia.inertia_com == nalgebra::Matrix3::zeros();
+            if !(massless && !kids.is_empty()) {
+                validate_inertia(&b.name, &b.inertia)?;
             }
         }
         let (nq, nv) = self.joints.last().map_or((0, 0), |j| (j.q_index + j.nq(), j.v_index + j.nv()));

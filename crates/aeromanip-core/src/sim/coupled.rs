@@ -1,0 +1,172 @@
+//! The coupled model: UAV and arm as one floating-base multibody system.
+//!
+//! The arm either follows its trajectory exactly (hybrid dynamics: the base is free, the
+//! joints prescribed — the paper's "prescribed motion") or is driven by a joint servo
+//! whose torques are held between control samples (forward dynamics).
+#![allow(non_snake_case)]
+
+use super::rotors::RotorBank;
+use crate::algorithms::{aba, hybrid_dynamics, reaction_wrench_on_parent, rnea};
+use crate::data::Data;
+use crate::integrator::{Dynamics, StepError};
+use crate::model::Model;
+use crate::spatial::Force;
+use crate::trajectory::JointTrajectory;
+use nalgebra::Vector3;
+
+/// How the arm joints move.
+#[derive(Clone, Debug)]
+pub enum ArmDrive {
+    /// The UAV carries no arm.
+    None,
+    /// Joints follow the trajectory exactly; the needed torques are an output.
+    Prescribed(JointTrajectory),
+    /// Joints are driven by torques held between control samples (`held_torque_n_m`).
+    Servo { trajectory: JointTrajectory, held_torque_n_m: Vec<f64> },
+}
+
+impl ArmDrive {
+    /// The reference trajectory, if the UAV has an arm.
+    pub fn trajectory(&self) -> Option<&JointTrajectory> {
+        match self {
+            ArmDrive::None => None,
+            ArmDrive::Prescribed(t) | ArmDrive::Servo { trajectory: t, .. } => Some(t),
+        }
+    }
+}
+
+/// How the UAV base moves.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BaseMotion {
+    /// Free flight under the rotor wrench: the coupled model.
+    Free,
+    /// Stage A of the paper's decoupled model: the base slides freely on a horizontal
+    /// guide (world x and y), cannot rotate or move vertically, and feels no rotor wrench.
+    HorizontalSlide,
+}
+
+/// Plant of the coupled model, as an RK4 [`Dynamics`]. State: `q` and `v` of the model
+/// (base first, then arm joints), `x` the rotor speeds.
+#[derive(Clone, Debug)]
+pub struct CoupledPlant {
+    /// Model without payload, and with the payload merged into the gripper link.
+    pub models: [Model; 2],
+    /// Index into `models` of the active one (1 while the payload is held).
+    pub active: usize,
+    /// Workspace (same layout for both models).
+    pub data: Data,
+    /// The rotors.
+    pub rotors: RotorBank,
+    /// The arm's motion.
+    pub arm: ArmDrive,
+    /// How the base moves.
+    pub base: BaseMotion,
+    prescribed: Vec<bool>,
+    tau: Vec<f64>,
+    accel: Vec<f64>,
+    arm_q: Vec<f64>,
+    arm_v: Vec<f64>,
+    scratch_dv: Vec<f64>,
+    scratch_dx: Vec<f64>,
+}
+
+impl CoupledPlant {
+    /// A plant over `models` (without, with payload), rotors and arm drive.
+    pub fn new(models: [Model; 2], rotors: RotorBank, arm: ArmDrive, base: BaseMotion) -> Self {
+        let model = &models[0];
+        let nv = model.nv;
+        let arm_prescribed = matches!(arm, ArmDrive::Prescribed(_));
+        // On the guide, rotation (v[0..3]) and vertical motion (v[5]) are held at zero:
+        // prescribed with zero acceleration. The base starts at rest and level.
+        let slide = base == BaseMotion::HorizontalSlide;
+        let prescribed = (0..nv).map(|k| if k < 6 { slide && !(k == 3 || k == 4) } else { arm_prescribed }).collect();
+        let na = nv - 6;
+        Self {
+            data: Data::new(model),
+            prescribed,
+            tau: vec![0.0; nv],
+            accel: vec![0.0; nv],
+            arm_q: vec![0.0; na],
+            arm_v: vec![0.0; na],
+            scratch_dv: vec![0.0; nv],
+            scratch_dx: vec![0.0; rotors.count()],
+            models,
+            active: 0,
+            rotors,
+            arm,
+            base,
+        }
+    }
+
+    /// The active model.
+    pub fn model(&self) -> &Model {
+        &self.models[self.active]
+    }
+
+    /// Number of arm joints.
+    pub fn arm_joint_count(&self) -> usize {
+        self.models[0].nv - 6
+    }
+
+    /// Puts the arm joints exactly on their trajectory at time `t` (prescribed drive only),
+    /// removing the integrator's round-off drift from the prescribed motion.
+    pub fn snap_arm_to_trajectory(&mut self, t: f64, q: &mut [f64], v: &mut [f64]) {
+        if let ArmDrive::Prescribed(traj) = &self.arm {
+            traj.sample(t, &mut self.arm_q, &mut self.arm_v, &mut self.accel[6..]);
+            q[7..].copy_from_slice(&self.arm_q);
+            v[6..].copy_from_slice(&self.arm_v);
+        }
+    }
+
+    /// Evaluates the dynamics at `(t, q, v, x)`, then the joint torques and the wrench
+    /// the arm exerts on the UAV body (body axes, about its CoM). Returns the wrench;
+    /// the torques are in `joint_torques_out`.
+    pub fn arm_reaction(&mut self, t: f64, q: &[f64], v: &[f64], x: &[f64], joint_torques_out: &mut [f64]) -> Result<Force, StepError> {
+        let mut dv = std::mem::take(&mut self.scratch_dv);
+        let mut dx = std::mem::take(&mut self.scratch_dx);
+        let evaluated = self.evaluate(t, q, v, x, &mut dv, &mut dx);
+        let model = &self.models[self.active];
+        let tau = rnea(model, &mut self.data, q, v, &dv);
+        joint_torques_out.copy_from_slice(&tau.as_slice()[6..]);
+        let mut w = Force::zero();
+        for &child in model.children(0) {
+            w += reaction_wrench_on_parent(model, &self.data, child);
+        }
+        self.scratch_dv = dv;
+        self.scratch_dx = dx;
+        evaluated.map(|_| w)
+    }
+}
+
+impl Dynamics for CoupledPlant {
+    fn evaluate(&mut self, t: f64, q: &[f64], v: &[f64], x: &[f64], dv: &mut [f64], dx: &mut [f64]) -> Result<(), StepError> {
+        let w_B = Vector3::new(v[0], v[1], v[2]);
+        let wrench = self.rotors.evaluate(x, dx, &w_B);
+        if self.base == BaseMotion::Free {
+            self.tau[..3].copy_from_slice(wrench.torque_B.as_slice());
+            self.tau[3..6].copy_from_slice(wrench.force_B.as_slice());
+        }
+        let model = &self.models[self.active];
+        let solved = match &self.arm {
+            ArmDrive::None => aba(model, &mut self.data, q, v, &self.tau).is_some(),
+            ArmDrive::Prescribed(traj) => {
+                traj.sample(t, &mut self.arm_q, &mut self.arm_v, &mut self.accel[6..]);
+                hybrid_dynamics(model, &mut self.data, q, v, &self.tau, &self.accel, &self.prescribed).is_some()
+            }
+            ArmDrive::Servo { held_torque_n_m, .. } if self.base == BaseMotion::Free => {
+                self.tau[6..].copy_from_slice(held_torque_n_m);
+                aba(model, &mut self.data, q, v, &self.tau).is_some()
+            }
+            ArmDrive::Servo { held_torque_n_m, .. } => {
+                // On the guide the base dofs are prescribed: hybrid with free arm joints.
+                self.tau[6..].copy_from_slice(held_torque_n_m);
+                hybrid_dynamics(model, &mut self.data, q, v, &self.tau, &self.accel, &self.prescribed).is_some()
+            }
+        };
+        if !solved {
+            return Err(StepError::Dynamics { time_s: t, reason: "singular mass matrix".into() });
+        }
+        dv.copy_from_slice(self.data.ddq.as_slice());
+        Ok(())
+    }
+}

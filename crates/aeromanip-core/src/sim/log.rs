@@ -1,0 +1,125 @@
+//! The time series a simulation records, column by column, at the log rate.
+//!
+//! Columns are preallocated for the whole run, so recording allocates nothing. Arrays of
+//! per-joint or per-rotor values are stored row-major: sample `k`, joint `j` is at
+//! `k * joint_count + j`.
+
+use serde::Serialize;
+
+/// Allocation outcome of a control sample, as stored in the log.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum AllocationCode {
+    /// Every rotor within its limits.
+    Solved = 0,
+    /// Some rotor at a limit; the wrench asked for could not be produced exactly.
+    Saturated = 1,
+    /// The QP failed and the clipped pseudo-inverse was used.
+    FellBack = 2,
+}
+
+/// Recorded signals of one run.
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct SimLog {
+    /// Names of the arm joints (columns of the joint arrays).
+    pub joint_names: Vec<String>,
+    /// Number of rotors (columns of the rotor arrays).
+    pub rotor_count: usize,
+    /// Integration step (ns); log time of sample k is `step[k] * step_ns`.
+    pub step_ns: u64,
+    /// Step counter of each sample.
+    pub step: Vec<u64>,
+    /// Time of each sample (s), `step * step_ns / 1e9`.
+    pub time_s: Vec<f64>,
+    /// UAV CoM position in the world `p_WB` (m).
+    pub position_m: Vec<[f64; 3]>,
+    /// UAV CoM velocity in world axes (m/s).
+    pub velocity_m_s: Vec<[f64; 3]>,
+    /// Roll, pitch, yaw (ZYX Euler angles of B in W, rad).
+    pub attitude_rad: Vec<[f64; 3]>,
+    /// Body angular velocity ω_B (rad/s).
+    pub angular_velocity_rad_s: Vec<[f64; 3]>,
+    /// Orientation quaternion of B in W (x, y, z, w).
+    pub quaternion_xyzw: Vec<[f64; 4]>,
+    /// Arm joint positions (rad), row-major samples × joints.
+    pub joint_position_rad: Vec<f64>,
+    /// Arm joint rates (rad/s), row-major samples × joints.
+    pub joint_velocity_rad_s: Vec<f64>,
+    /// Arm joint torques (N·m), row-major samples × joints.
+    pub joint_torque_n_m: Vec<f64>,
+    /// Rotor speeds (rad/s), row-major samples × rotors.
+    pub rotor_speed_rad_s: Vec<f64>,
+    /// Rotor thrusts (N), row-major samples × rotors.
+    pub rotor_thrust_n: Vec<f64>,
+    /// Force the arm exerts on the UAV, body axes (N).
+    pub reaction_force_n: Vec<[f64; 3]>,
+    /// Torque the arm exerts on the UAV about its CoM, body axes (N·m).
+    pub reaction_torque_n_m: Vec<[f64; 3]>,
+    /// Controller outputs U1 (N), U2, U3, U4 (N·m).
+    pub control_u: Vec<[f64; 4]>,
+    /// Allocation outcome of the latest control sample.
+    pub allocation_status: Vec<AllocationCode>,
+    /// Number of rotors at a limit after allocation.
+    pub saturated_rotors: Vec<u32>,
+}
+
+impl SimLog {
+    /// An empty log with room for `capacity` samples.
+    pub fn with_capacity(joint_names: Vec<String>, rotor_count: usize, step_ns: u64, capacity: usize) -> Self {
+        let nj = joint_names.len();
+        Self {
+            joint_names,
+            rotor_count,
+            step_ns,
+            step: Vec::with_capacity(capacity),
+            time_s: Vec::with_capacity(capacity),
+            position_m: Vec::with_capacity(capacity),
+            velocity_m_s: Vec::with_capacity(capacity),
+            attitude_rad: Vec::with_capacity(capacity),
+            angular_velocity_rad_s: Vec::with_capacity(capacity),
+            quaternion_xyzw: Vec::with_capacity(capacity),
+            joint_position_rad: Vec::with_capacity(capacity * nj),
+            joint_velocity_rad_s: Vec::with_capacity(capacity * nj),
+            joint_torque_n_m: Vec::with_capacity(capacity * nj),
+            rotor_speed_rad_s: Vec::with_capacity(capacity * rotor_count),
+            rotor_thrust_n: Vec::with_capacity(capacity * rotor_count),
+            reaction_force_n: Vec::with_capacity(capacity),
+            reaction_torque_n_m: Vec::with_capacity(capacity),
+            control_u: Vec::with_capacity(capacity),
+            allocation_status: Vec::with_capacity(capacity),
+            saturated_rotors: Vec::with_capacity(capacity),
+        }
+    }
+
+    /// Number of samples.
+    pub fn len(&self) -> usize {
+        self.step.len()
+    }
+
+    /// True when nothing was recorded.
+    pub fn is_empty(&self) -> bool {
+        self.step.is_empty()
+    }
+
+    /// Number of arm joints.
+    pub fn joint_count(&self) -> usize {
+        self.joint_names.len()
+    }
+
+    /// Log time of sample `k` (ns), from the integer step counter.
+    pub fn log_time_ns(&self, k: usize) -> u64 {
+        self.step[k] * self.step_ns
+    }
+
+    /// Joint positions of sample `k`.
+    pub fn joints_at(&self, k: usize) -> &[f64] {
+        let nj = self.joint_count();
+        &self.joint_position_rad[k * nj..(k + 1) * nj]
+    }
+
+    /// Rotor speeds of sample `k`.
+    pub fn rotor_speeds_at(&self, k: usize) -> &[f64] {
+        let nr = self.rotor_count;
+        &self.rotor_speed_rad_s[k * nr..(k + 1) * nr]
+    }
+}

@@ -1,0 +1,15 @@
+//! Simulation: scenarios, plants (coupled, decoupled, corrected; nonlinear or paper UAV),
+//! and the run loop with control, allocation, events and logging.
+
+pub mod assembly;
+pub mod coupled;
+pub mod log;
+pub mod measurement;
+pub mod rotors;
+pub mod scenario;
+pub mod simulation;
+pub mod uav_only;
+
+pub use log::{AllocationCode, SimLog};
+pub use scenario::{Compensation, ModelKind, Scenario, ScenarioError, ScenarioFile, UavModelKind};
+pub use simulation::{RunSummary, SimError, Simulation};

@@ -1,0 +1,60 @@
+//! The rotors as the plant sees them: held speed commands, motor-lag states, failures.
+#![allow(non_snake_case)]
+
+use crate::vehicle::{BodyWrench, Vehicle};
+use nalgebra::Vector3;
+
+/// Rotor speeds between control samples. Motors with lag have their speed in the
+/// integrator's extra state `x` (one entry per rotor); motors without lag follow the
+/// held command instantly.
+#[derive(Clone, Debug)]
+pub struct RotorBank {
+    /// The vehicle whose rotors these are.
+    pub vehicle: Vehicle,
+    /// Speed commands held since the last control sample (rad/s).
+    pub command_rad_s: Vec<f64>,
+    /// Rotors that have failed (speed forced to zero).
+    pub failed: Vec<bool>,
+    speed: Vec<f64>,
+    rate: Vec<f64>,
+}
+
+impl RotorBank {
+    /// All rotors commanded to `initial_speed_rad_s`.
+    pub fn new(vehicle: Vehicle, initial_speed_rad_s: &[f64]) -> Self {
+        let n = vehicle.rotor_count();
+        Self { vehicle, command_rad_s: initial_speed_rad_s.to_vec(), failed: vec![false; n], speed: vec![0.0; n], rate: vec![0.0; n] }
+    }
+
+    /// Number of rotors, also the number of extra states.
+    pub fn count(&self) -> usize {
+        self.command_rad_s.len()
+    }
+
+    /// Current speeds given the lag states `x`; writes the motor-lag rates into `dx`.
+    /// Returns the rotors' wrench on the body for body rate `w_B`.
+    pub fn evaluate(&mut self, x: &[f64], dx: &mut [f64], w_B: &Vector3<f64>) -> BodyWrench {
+        for (i, rotor) in self.vehicle.rotors().iter().enumerate() {
+            // A failed motor is modelled as commanded to zero (it spins down with its lag).
+            let target = if self.failed[i] { 0.0 } else { rotor.clamp_speed_rad_s(self.command_rad_s[i]) };
+            let lag = rotor.has_motor_lag();
+            self.speed[i] = if lag { x[i] } else { target };
+            self.rate[i] = if lag { (target - x[i]) / rotor.time_constant_s } else { 0.0 };
+            dx[i] = self.rate[i];
+        }
+        self.vehicle.body_wrench(&self.speed, &self.rate, w_B)
+    }
+
+    /// Speeds of the last `evaluate` (rad/s).
+    pub fn speeds(&self) -> &[f64] {
+        &self.speed
+    }
+
+    /// Speeds implied by the states `x` and the held commands, without evaluating rates.
+    pub fn speeds_now(&self, x: &[f64], out: &mut [f64]) {
+        for (i, rotor) in self.vehicle.rotors().iter().enumerate() {
+            let target = if self.failed[i] { 0.0 } else { rotor.clamp_speed_rad_s(self.command_rad_s[i]) };
+            out[i] = if rotor.has_motor_lag() { x[i] } else { target };
+        }
+    }
+}

@@ -1,0 +1,467 @@
+//! Scenario files (TOML): what to simulate, with which vehicle, arm, gains and options.
+//!
+//! A scenario names its vehicle file and arm URDF by path relative to itself. Shipped
+//! scenarios are embedded (see [`crate::assets`]) and load by name: `pick-place`,
+//! `swing-1dof`, `hover`, `rotor-failure`. Any field can be overridden by its dotted key
+//! (`simulation.step_s`, `payload.mass_kg`, …) before the scenario is built.
+
+use crate::assets;
+use crate::control::FlightControllerConfig;
+use crate::model::{ModelError, UrdfSource};
+use crate::trajectory::SegmentSpec;
+use crate::vehicle::{AllocatorChoice, Vehicle, VehicleError};
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+use thiserror::Error;
+
+/// Why a scenario could not be loaded.
+#[derive(Debug, Error)]
+pub enum ScenarioError {
+    /// The file could not be read.
+    #[error("cannot read scenario '{path}': {message}")]
+    Io { path: String, message: String },
+    /// TOML syntax, unknown key or wrong type; toml's message gives line, column and key.
+    #[error("scenario '{source_name}': {message}")]
+    Parse { source_name: String, message: String },
+    /// No shipped scenario of that name.
+    #[error("no shipped scenario named '{name}' (shipped: {known})")]
+    UnknownScenario { name: String, known: String },
+    /// A field has a value that cannot work.
+    #[error("scenario '{source_name}': {field} = {value}: {reason}")]
+    InvalidField { source_name: String, field: String, value: String, reason: String },
+    /// An override names no field of the scenario, or has the wrong type.
+    #[error("override '{key}': {reason}")]
+    InvalidOverride { key: String, reason: String },
+    /// The vehicle file is invalid.
+    #[error("scenario '{source_name}': {error}")]
+    Vehicle { source_name: String, error: VehicleError },
+    /// A URDF is invalid.
+    #[error("scenario '{source_name}': {error}")]
+    Model { source_name: String, error: ModelError },
+}
+
+/// Which model of the arm–UAV interaction to simulate.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum ModelKind {
+    /// UAV and arm as one floating-base multibody system (the exact reference).
+    #[default]
+    Coupled,
+    /// The paper's decoupled model: the arm on a sliding base, its reaction applied to the UAV.
+    Decoupled,
+    /// Decoupled with the arm folded into a time-varying composite rigid body.
+    Corrected,
+}
+
+impl ModelKind {
+    /// The name used in files, the CLI and summaries.
+    pub fn name(self) -> &'static str {
+        match self {
+            ModelKind::Coupled => "coupled",
+            ModelKind::Decoupled => "decoupled",
+            ModelKind::Corrected => "corrected",
+        }
+    }
+}
+
+/// Equations of the UAV in the decoupled models (the coupled model is always the full
+/// nonlinear multibody system).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum UavModelKind {
+    /// Full nonlinear rigid body.
+    #[default]
+    Nonlinear,
+    /// The paper's small-angle hover model, eq. (1).
+    Paper,
+}
+
+/// How the arm joints are driven in the coupled model.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum ArmDriveKind {
+    /// Exactly on the trajectory (hybrid dynamics).
+    #[default]
+    Prescribed,
+    /// A PD servo with inverse-dynamics feed-forward and the URDF's effort limits.
+    Servo,
+}
+
+/// What the flight controller does about the arm.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Compensation {
+    /// The paper's controller: altitude and attitude only.
+    #[default]
+    None,
+    /// Close the x/y position loop.
+    PositionHold,
+    /// Feed the arm's reaction wrench forward into U.
+    FeedForward,
+    /// Both.
+    FeedForwardAndPositionHold,
+}
+
+impl Compensation {
+    /// Whether the x/y loop is closed.
+    pub fn position_hold(self) -> bool {
+        matches!(self, Compensation::PositionHold | Compensation::FeedForwardAndPositionHold)
+    }
+    /// Whether the reaction wrench is fed forward.
+    pub fn feed_forward(self) -> bool {
+        matches!(self, Compensation::FeedForward | Compensation::FeedForwardAndPositionHold)
+    }
+}
+
+/// Time settings and model choices.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimulationSettings {
+    /// Simulated time (s).
+    pub duration_s: f64,
+    /// RK4 step (s). Default 0.001.
+    #[serde(default = "default_step_s")]
+    pub step_s: f64,
+    /// Flight controller rate (Hz); its period must be a whole number of steps. Default 500.
+    #[serde(default = "default_control_rate_hz")]
+    pub control_rate_hz: f64,
+    /// Log rate (Hz); its period must be a whole number of steps. Default 100.
+    #[serde(default = "default_log_rate_hz")]
+    pub log_rate_hz: f64,
+    /// Interaction model. Default coupled.
+    #[serde(default)]
+    pub model: ModelKind,
+    /// UAV equations of the decoupled models. Default nonlinear.
+    #[serde(default)]
+    pub uav_model: UavModelKind,
+    /// Arm drive of the coupled model. Default prescribed.
+    #[serde(default)]
+    pub arm_drive: ArmDriveKind,
+    /// Arm compensation by the flight controller. Default none.
+    #[serde(default)]
+    pub compensation: Compensation,
+}
+
+fn default_step_s() -> f64 {
+    0.001
+}
+fn default_control_rate_hz() -> f64 {
+    500.0
+}
+fn default_log_rate_hz() -> f64 {
+    100.0
+}
+
+/// The state a scenario starts from (an equilibrium: see `Simulation::new`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct InitialState {
+    /// UAV CoM position in the world (m). Default the origin.
+    #[serde(default)]
+    pub position_m: [f64; 3],
+    /// Arm joint angles (deg). Default: the trajectory's start, or zeros.
+    #[serde(default)]
+    pub joint_positions_deg: Option<Vec<f64>>,
+}
+
+/// The arm's trajectory, starting from the initial joint angles.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct TrajectorySettings {
+    /// Moves and dwells, in order.
+    #[serde(default)]
+    pub segments: Vec<SegmentSpec>,
+}
+
+/// A payload grasped by the gripper.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PayloadSettings {
+    /// Mass (kg); 0 disables the payload.
+    pub mass_kg: f64,
+    /// Frame of the arm it attaches to. Default `gripper_tip`.
+    #[serde(default = "default_payload_frame")]
+    pub frame: String,
+    /// When it is grasped (s).
+    pub attach_at_s: f64,
+    /// When it is released (s); never if absent.
+    #[serde(default)]
+    pub release_at_s: Option<f64>,
+}
+
+fn default_payload_frame() -> String {
+    "gripper_tip".into()
+}
+
+/// PD gains of the arm servo (arm_drive = servo).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ServoSettings {
+    /// Proportional gain (N·m/rad), every joint. Default 40.
+    #[serde(default = "default_servo_kp")]
+    pub kp_n_m_per_rad: f64,
+    /// Derivative gain (N·m·s/rad), every joint. Default 2.
+    #[serde(default = "default_servo_kd")]
+    pub kd_n_m_s_per_rad: f64,
+}
+
+impl Default for ServoSettings {
+    fn default() -> Self {
+        Self { kp_n_m_per_rad: default_servo_kp(), kd_n_m_s_per_rad: default_servo_kd() }
+    }
+}
+fn default_servo_kp() -> f64 {
+    40.0
+}
+fn default_servo_kd() -> f64 {
+    2.0
+}
+
+/// A rotor that stops during the run.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RotorFailureSettings {
+    /// Index of the rotor (0-based, order of the vehicle file).
+    pub rotor: usize,
+    /// When it fails (s).
+    pub at_s: f64,
+    /// Whether the allocator is told (its bounds updated). Default true.
+    #[serde(default = "default_true")]
+    pub allocator_informed: bool,
+}
+
+fn default_true() -> bool {
+    true
+}
+
+/// When a run counts as diverged.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DivergenceLimits {
+    /// Largest roll or pitch (deg) before the run stops as diverged. Default 80.
+    #[serde(default = "default_max_tilt_deg")]
+    pub max_tilt_deg: f64,
+    /// Largest distance from the start position (m). Default 100.
+    #[serde(default = "default_max_excursion_m")]
+    pub max_excursion_m: f64,
+}
+
+impl Default for DivergenceLimits {
+    fn default() -> Self {
+        Self { max_tilt_deg: default_max_tilt_deg(), max_excursion_m: default_max_excursion_m() }
+    }
+}
+fn default_max_tilt_deg() -> f64 {
+    80.0
+}
+fn default_max_excursion_m() -> f64 {
+    100.0
+}
+
+fn default_mount() -> [f64; 3] {
+    [0.0, 0.0, -0.12]
+}
+
+fn default_allocator() -> AllocatorChoice {
+    AllocatorChoice::PseudoInverse
+}
+
+/// The contents of a scenario file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScenarioFile {
+    /// Scenario name.
+    pub name: String,
+    /// What it shows.
+    #[serde(default)]
+    pub description: String,
+    /// Vehicle file, relative to the scenario.
+    pub vehicle: String,
+    /// Arm URDF, relative to the scenario; none for a bare UAV.
+    #[serde(default)]
+    pub arm: Option<String>,
+    /// Position of the arm's root link in the UAV body frame (m). Default 0.12 m below the CoM.
+    #[serde(default = "default_mount")]
+    pub mount_xyz_m: [f64; 3],
+    /// Time and model settings.
+    pub simulation: SimulationSettings,
+    /// Initial state.
+    #[serde(default)]
+    pub initial: InitialState,
+    /// Arm trajectory.
+    #[serde(default)]
+    pub trajectory: TrajectorySettings,
+    /// Payload grasped on the way.
+    #[serde(default)]
+    pub payload: Option<PayloadSettings>,
+    /// Flight controller gains (defaults: DESIGN.md §5).
+    #[serde(default)]
+    pub controller: FlightControllerConfig,
+    /// Thrust allocator. Default pseudo-inverse.
+    #[serde(default = "default_allocator")]
+    pub allocator: AllocatorChoice,
+    /// Arm servo gains.
+    #[serde(default)]
+    pub servo: ServoSettings,
+    /// A rotor failure.
+    #[serde(default)]
+    pub rotor_failure: Option<RotorFailureSettings>,
+    /// Divergence limits.
+    #[serde(default)]
+    pub limits: DivergenceLimits,
+}
+
+/// Where a scenario's files come from.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ScenarioOrigin {
+    /// Embedded: path relative to `assets/`.
+    Embedded(String),
+    /// On disk.
+    File(PathBuf),
+}
+
+/// A scenario with its vehicle and URDFs loaded and checked.
+#[derive(Clone, Debug)]
+pub struct Scenario {
+    /// The settings (after overrides).
+    pub file: ScenarioFile,
+    /// Name of its source, for messages.
+    pub source_name: String,
+    /// Where it came from (relative paths resolve against it).
+    pub origin: ScenarioOrigin,
+    /// The vehicle.
+    pub vehicle: Vehicle,
+    /// The airframe URDF.
+    pub body_urdf: UrdfSource,
+    /// The arm URDF, if any.
+    pub arm_urdf: Option<UrdfSource>,
+}
+
+impl ScenarioFile {
+    /// Parses scenario TOML; `source_name` names it in errors.
+    pub fn parse(text: &str, source_name: &str) -> Result<Self, ScenarioError> {
+        toml::from_str(text).map_err(|e| ScenarioError::Parse { source_name: source_name.into(), message: e.to_string() })
+    }
+
+    /// Sets the field at dotted `key` (e.g. `simulation.step_s`) to `value`, checking
+    /// that the key exists and the type fits.
+    pub fn set(&mut self, key: &str, value: toml::Value) -> Result<(), ScenarioError> {
+        let bad = |reason: String| ScenarioError::InvalidOverride { key: key.into(), reason };
+        let mut root = toml::Value::try_from(&*self).map_err(|e| bad(e.to_string()))?;
+        let parts: Vec<&str> = key.split('.').collect();
+        let mut node = &mut root;
+        for (i, part) in parts.iter().enumerate() {
+            let table = node.as_table_mut().ok_or_else(|| bad(format!("'{}' is not a table", parts[..i].join("."))))?;
+            if i + 1 == parts.len() {
+                table.insert((*part).to_string(), value.clone());
+                break;
+            }
+            node = table.entry((*part).to_string()).or_insert_with(|| toml::Value::Table(Default::default()));
+        }
+        let updated: ScenarioFile = root.try_into().map_err(|e: toml::de::Error| bad(e.message().to_string()))?;
+        *self = updated;
+        Ok(())
+    }
+}
+
+impl Scenario {
+    /// Loads a shipped scenario by name.
+    pub fn builtin(name: &str) -> Result<Self, ScenarioError> {
+        let path = format!("scenarios/{name}.toml");
+        let text = assets::embedded(&path).ok_or_else(|| ScenarioError::UnknownScenario {
+            name: name.into(),
+            known: assets::scenario_names().join(", "),
+        })?;
+        let file = ScenarioFile::parse(text, &format!("{name} (shipped)"))?;
+        Self::resolve(file, format!("{name} (shipped)"), ScenarioOrigin::Embedded(path))
+    }
+
+    /// Loads a scenario file from disk.
+    pub fn from_file(path: impl AsRef<Path>) -> Result<Self, ScenarioError> {
+        let path = path.as_ref();
+        let name = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| ScenarioError::Io { path: name.clone(), message: e.to_string() })?;
+        let file = ScenarioFile::parse(&text, &name)?;
+        Self::resolve(file, name, ScenarioOrigin::File(path.to_path_buf()))
+    }
+
+    /// A shipped scenario name, or else a path.
+    pub fn load(name_or_path: &str) -> Result<Self, ScenarioError> {
+        if assets::embedded(&format!("scenarios/{name_or_path}.toml")).is_some() {
+            Self::builtin(name_or_path)
+        } else if Path::new(name_or_path).exists() || name_or_path.ends_with(".toml") {
+            Self::from_file(name_or_path)
+        } else {
+            Self::builtin(name_or_path)
+        }
+    }
+
+    /// Re-loads the vehicle and URDFs after `file` was changed (by overrides).
+    pub fn with_file(&self, file: ScenarioFile) -> Result<Self, ScenarioError> {
+        Self::resolve(file, self.source_name.clone(), self.origin.clone())
+    }
+
+    /// Applies dotted-key overrides and reloads.
+    pub fn with_overrides(&self, overrides: &[(String, toml::Value)]) -> Result<Self, ScenarioError> {
+        let mut file = self.file.clone();
+        for (k, v) in overrides {
+            file.set(k, v.clone())?;
+        }
+        self.with_file(file)
+    }
+
+    fn resolve(file: ScenarioFile, source_name: String, origin: ScenarioOrigin) -> Result<Self, ScenarioError> {
+        let vehicle_text = read_relative(&origin, &file.vehicle, &source_name, "vehicle")?;
+        let vehicle_name = describe(&origin, &file.vehicle);
+        let vehicle = Vehicle::from_toml_str(&vehicle_text.0, &vehicle_name)
+            .map_err(|error| ScenarioError::Vehicle { source_name: source_name.clone(), error })?;
+        let vehicle_origin = relative_origin(&origin, &file.vehicle);
+        let body_path = vehicle.body_urdf_path().to_string_lossy().to_string();
+        let body_urdf = load_urdf(&vehicle_origin, &body_path, &source_name, "vehicle.body_urdf")?;
+        let arm_urdf = match &file.arm {
+            Some(arm) => Some(load_urdf(&origin, arm, &source_name, "arm")?),
+            None => None,
+        };
+        Ok(Scenario { file, source_name, origin, vehicle, body_urdf, arm_urdf })
+    }
+}
+
+fn relative_origin(origin: &ScenarioOrigin, relative: &str) -> ScenarioOrigin {
+    match origin {
+        ScenarioOrigin::Embedded(base) => ScenarioOrigin::Embedded(assets::join(base, relative)),
+        ScenarioOrigin::File(base) => ScenarioOrigin::File(base.parent().unwrap_or(Path::new(".")).join(relative)),
+    }
+}
+
+fn describe(origin: &ScenarioOrigin, relative: &str) -> String {
+    match relative_origin(origin, relative) {
+        ScenarioOrigin::Embedded(p) => format!("{p} (shipped)"),
+        ScenarioOrigin::File(p) => p.display().to_string(),
+    }
+}
+
+/// Reads a file named relative to `origin`: embedded assets first for embedded origins.
+fn read_relative(origin: &ScenarioOrigin, relative: &str, source_name: &str, field: &str) -> Result<(String, String), ScenarioError> {
+    let target = relative_origin(origin, relative);
+    let missing = |reason: String| ScenarioError::InvalidField {
+        source_name: source_name.into(),
+        field: field.into(),
+        value: format!("'{relative}'"),
+        reason,
+    };
+    match target {
+        ScenarioOrigin::Embedded(p) => match assets::embedded(&p) {
+            Some(text) => Ok((text.to_string(), format!("{p} (shipped)"))),
+            None => Err(missing(format!("no shipped asset '{p}'"))),
+        },
+        ScenarioOrigin::File(p) => match std::fs::read_to_string(&p) {
+            Ok(text) => Ok((text, p.display().to_string())),
+            Err(e) => Err(missing(format!("cannot read '{}': {e}", p.display()))),
+        },
+    }
+}
+
+fn load_urdf(origin: &ScenarioOrigin, relative: &str, source_name: &str, field: &str) -> Result<UrdfSource, ScenarioError> {
+    let (text, name) = read_relative(origin, relative, source_name, field)?;
+    UrdfSource::from_str(&text, &name).map_err(|error| ScenarioError::Model { source_name: source_name.into(), error: error.in_file(name) })
+}

@@ -1,0 +1,857 @@
+//! The run loop: plant, flight controller sampled at its own rate, allocation, events
+//! (payload, rotor failure), logging and divergence checks, for one model kind.
+#![allow(non_snake_case)]
+
+use super::assembly::coupled_model;
+use super::coupled::{ArmDrive, BaseMotion, CoupledPlant};
+use super::log::{AllocationCode, SimLog};
+use super::measurement::{rotation_from_euler_zyx, UavKinematics};
+use super::rotors::RotorBank;
+use super::scenario::{ArmDriveKind, ModelKind, Scenario, ScenarioError, UavModelKind};
+use super::uav_only::{ArmLoad, CompositeArm, UavEquations, UavOnlyPlant};
+use crate::algorithms::rnea;
+use crate::control::{ControlError, FlightController, FlightSetpoint, FlightState};
+use crate::integrator::{ConfigurationSpace, Dynamics, EuclideanSpace, Rk4, State, StepError};
+use crate::model::joint::matrix_to_quaternion;
+use crate::model::{JointKind, JointLimits, Model, ModelBuilder};
+use crate::spatial::{Force, Transform};
+use crate::trajectory::{JointTrajectory, TrajectoryError};
+use crate::vehicle::{AllocationMatrix, AllocationReport, AllocationStatus, Allocator, AllocatorChoice, PseudoInverseAllocator, QpAllocator, Vehicle, VehicleError};
+use nalgebra::{Vector3, Vector4};
+use serde::Serialize;
+use std::ops::ControlFlow;
+use thiserror::Error;
+
+/// Why a simulation could not be built or did not finish.
+#[derive(Debug, Error)]
+pub enum SimError {
+    /// The scenario is invalid.
+    #[error(transparent)]
+    Scenario(#[from] ScenarioError),
+    /// A setting the scenario gives is invalid.
+    #[error("scenario '{source_name}': {message}")]
+    Invalid { source_name: String, message: String },
+    /// The run diverged.
+    #[error("simulation diverged at t = {time_s:.3} s: {reason}")]
+    Diverged { time_s: f64, reason: String },
+    /// The caller stopped the run (e.g. Ctrl-C).
+    #[error("simulation interrupted at t = {time_s:.3} s")]
+    Interrupted { time_s: f64 },
+}
+
+impl From<StepError> for SimError {
+    fn from(e: StepError) -> Self {
+        match e {
+            StepError::Diverged { time_s, quantity, index, value } => {
+                SimError::Diverged { time_s, reason: format!("{quantity}[{index}] = {value}") }
+            }
+            StepError::Dynamics { time_s, reason } => SimError::Diverged { time_s, reason },
+        }
+    }
+}
+
+/// The plant being integrated.
+#[derive(Clone, Debug)]
+enum Plant {
+    Coupled(Box<CoupledPlant>),
+    UavOnly(Box<UavOnlyPlant>),
+}
+
+impl Dynamics for Plant {
+    fn evaluate(&mut self, t: f64, q: &[f64], v: &[f64], x: &[f64], dv: &mut [f64], dx: &mut [f64]) -> Result<(), StepError> {
+        match self {
+            Plant::Coupled(p) => p.evaluate(t, q, v, x, dv, dx),
+            Plant::UavOnly(p) => p.evaluate(t, q, v, x, dv, dx),
+        }
+    }
+}
+
+impl Plant {
+    fn rotors(&self) -> &RotorBank {
+        match self {
+            Plant::Coupled(p) => &p.rotors,
+            Plant::UavOnly(p) => &p.rotors,
+        }
+    }
+    fn rotors_mut(&mut self) -> &mut RotorBank {
+        match self {
+            Plant::Coupled(p) => &mut p.rotors,
+            Plant::UavOnly(p) => &mut p.rotors,
+        }
+    }
+}
+
+/// The configuration manifold of the plant.
+#[derive(Clone, Debug)]
+enum Space {
+    Multibody(Model),
+    Euclidean(EuclideanSpace),
+}
+
+impl ConfigurationSpace for Space {
+    fn nq(&self) -> usize {
+        match self {
+            Space::Multibody(m) => m.nq,
+            Space::Euclidean(e) => e.nq(),
+        }
+    }
+    fn nv(&self) -> usize {
+        match self {
+            Space::Multibody(m) => m.nv,
+            Space::Euclidean(e) => e.nv(),
+        }
+    }
+    fn retract(&self, q0: &[f64], theta: &[f64], q: &mut [f64]) {
+        match self {
+            Space::Multibody(m) => m.retract(q0, theta, q),
+            Space::Euclidean(e) => e.retract(q0, theta, q),
+        }
+    }
+    fn tangent_rate(&self, q: &[f64], v: &[f64], theta: &[f64], out: &mut [f64]) {
+        match self {
+            Space::Multibody(m) => m.tangent_rate(q, v, theta, out),
+            Space::Euclidean(e) => e.tangent_rate(q, v, theta, out),
+        }
+    }
+}
+
+/// One of the two allocators, unboxed so a simulation is `Send`.
+#[derive(Debug)]
+enum AnyAllocator {
+    PseudoInverse(PseudoInverseAllocator),
+    Qp(Box<QpAllocator>),
+}
+
+impl AnyAllocator {
+    fn new(matrix: AllocationMatrix, choice: &AllocatorChoice) -> Result<Self, VehicleError> {
+        Ok(match choice {
+            AllocatorChoice::PseudoInverse => AnyAllocator::PseudoInverse(PseudoInverseAllocator::new(matrix)),
+            AllocatorChoice::Qp(settings) => AnyAllocator::Qp(Box::new(QpAllocator::new(matrix, settings.clone())?)),
+        })
+    }
+    fn allocate(&mut self, u: &Vector4<f64>, out: &mut [f64]) -> AllocationReport {
+        match self {
+            AnyAllocator::PseudoInverse(a) => a.allocate(u, out),
+            AnyAllocator::Qp(a) => a.allocate(u, out),
+        }
+    }
+}
+
+/// Summary of a run: the numbers the paper reports, and how fast it ran.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct RunSummary {
+    /// Scenario name.
+    pub scenario: String,
+    /// Model kind (`coupled`, `decoupled`, `corrected`).
+    pub model: String,
+    /// UAV equations (`nonlinear`, `paper`).
+    pub uav_model: String,
+    /// Simulated time (s).
+    pub duration_s: f64,
+    /// RK4 step (s).
+    pub step_s: f64,
+    /// Number of steps.
+    pub steps: u64,
+    /// Lateral (world y) displacement of the UAV at the end, from its start (m).
+    pub final_lateral_m: f64,
+    /// Largest |lateral displacement| (m).
+    pub peak_lateral_m: f64,
+    /// Horizontal distance from the start at the end (m).
+    pub final_horizontal_m: f64,
+    /// Largest |roll| (deg).
+    pub peak_roll_deg: f64,
+    /// Largest |pitch| (deg).
+    pub peak_pitch_deg: f64,
+    /// Largest |altitude − start altitude| (m).
+    pub peak_altitude_error_m: f64,
+    /// Largest rotor speed as a fraction of its limit.
+    pub peak_rotor_use: f64,
+    /// Time with the allocation saturated (s).
+    pub saturation_s: f64,
+    /// Wall-clock time of the run (s); not deterministic, excluded from logs.
+    pub wall_s: f64,
+    /// Simulated seconds per wall second.
+    pub realtime_factor: f64,
+}
+
+/// A simulation of one scenario with one model kind.
+pub struct Simulation {
+    scenario: Scenario,
+    kind: ModelKind,
+    plant: Plant,
+    space: Space,
+    rk4: Rk4,
+    state: State,
+    controller: FlightController,
+    allocator: AnyAllocator,
+    setpoint: FlightSetpoint,
+    trajectory: Option<JointTrajectory>,
+    step_s: f64,
+    step: u64,
+    total_steps: u64,
+    control_every: u64,
+    log_every: u64,
+    payload_steps: Option<(u64, u64)>,
+    failure_step: Option<u64>,
+    feed_forward: bool,
+    u: Vector4<f64>,
+    report: AllocationReport,
+    speed_sq: Vec<f64>,
+    speeds: Vec<f64>,
+    joint_q: Vec<f64>,
+    joint_v: Vec<f64>,
+    joint_a: Vec<f64>,
+    joint_torque: Vec<f64>,
+    saturated_steps: u64,
+    start_position: Vector3<f64>,
+    log: SimLog,
+    wall_s: f64,
+}
+
+impl std::fmt::Debug for Simulation {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Simulation").field("scenario", &self.scenario.file.name).field("model", &self.kind).field("step", &self.step).finish()
+    }
+}
+
+fn invalid(scenario: &Scenario, message: impl Into<String>) -> SimError {
+    SimError::Invalid { source_name: scenario.source_name.clone(), message: message.into() }
+}
+
+/// Number of steps in `period_s`, which must be a whole multiple of `step_s`.
+fn steps_per(scenario: &Scenario, field: &str, period_s: f64, step_s: f64) -> Result<u64, SimError> {
+    let n = (period_s / step_s).round();
+    if !(n >= 1.0 && ((n * step_s - period_s).abs() <= 1e-9 * period_s)) {
+        return Err(invalid(scenario, format!("{field}: period {period_s} s is not a whole number of steps of {step_s} s")));
+    }
+    Ok(n as u64)
+}
+
+fn step_of(time_s: f64, step_s: f64) -> u64 {
+    (time_s / step_s).round().max(0.0) as u64
+}
+
+impl Simulation {
+    /// Builds the simulation of `scenario` and puts it in its trimmed initial state.
+    pub fn new(scenario: &Scenario) -> Result<Self, SimError> {
+        let sc = scenario.clone();
+        let file = &sc.file;
+        let s = &file.simulation;
+        let positive = |field: &str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(invalid(&sc, format!("{field} = {v}: must be positive and finite")))
+            }
+        };
+        positive("simulation.step_s", s.step_s)?;
+        positive("simulation.duration_s", s.duration_s)?;
+        positive("simulation.control_rate_hz", s.control_rate_hz)?;
+        positive("simulation.log_rate_hz", s.log_rate_hz)?;
+        let step_s = s.step_s;
+        let control_every = steps_per(&sc, "simulation.control_rate_hz", 1.0 / s.control_rate_hz, step_s)?;
+        let log_every = steps_per(&sc, "simulation.log_rate_hz", 1.0 / s.log_rate_hz, step_s)?;
+        let total_steps = step_of(s.duration_s, step_s);
+        let payload_kg = file.payload.as_ref().map_or(0.0, |p| p.mass_kg);
+        if !(payload_kg.is_finite() && payload_kg >= 0.0) {
+            return Err(invalid(&sc, format!("payload.mass_kg = {payload_kg}: must be ≥ 0")));
+        }
+        let models = [coupled_model(&sc, 0.0)?, coupled_model(&sc, payload_kg)?];
+        let trajectory = Self::trajectory(&sc, &models[0])?;
+        let weight = (models[1].total_mass()) * -models[0].gravity.z;
+        sc.vehicle.check_can_lift(weight).map_err(|e| invalid(&sc, e.to_string()))?;
+        let mut controller_config = file.controller.clone();
+        let period = control_every as f64 * step_s;
+        for pid in [&mut controller_config.altitude, &mut controller_config.roll, &mut controller_config.pitch, &mut controller_config.yaw, &mut controller_config.position_x, &mut controller_config.position_y] {
+            pid.sample_period_s = period;
+        }
+        controller_config.position_loop |= s.compensation.position_hold();
+        let feed_forward = s.compensation.feed_forward();
+        let uav_mass = models[0].bodies[0].inertia.mass;
+        let controller_mass = if feed_forward && s.model != ModelKind::Corrected { uav_mass } else { models[0].total_mass() };
+        let control_error = |e: ControlError| invalid(&sc, format!("controller.{e}"));
+        let controller = FlightController::new(controller_config, controller_mass).map_err(control_error)?;
+        let allocator = AnyAllocator::new(sc.vehicle.allocation().clone(), &file.allocator).map_err(|e| invalid(&sc, e.to_string()))?;
+        let n_rotors = sc.vehicle.rotor_count();
+        let rotors = RotorBank::new(sc.vehicle.clone(), &vec![0.0; n_rotors]);
+        let start_position = Vector3::from(file.initial.position_m);
+        let arm_start: Vec<f64> = trajectory.as_ref().map_or(vec![], |t| {
+            let mut q = vec![0.0; t.joint_count()];
+            let (mut v, mut a) = (q.clone(), q.clone());
+            t.sample(0.0, &mut q, &mut v, &mut a);
+            q
+        });
+        let (plant, space, state) = Self::plant(&sc, &models, trajectory.clone(), rotors, &arm_start, start_position, step_s, total_steps)?;
+        let nj = arm_start.len();
+        if let Some(f) = &file.rotor_failure {
+            if f.rotor >= n_rotors {
+                return Err(invalid(&sc, format!("rotor_failure.rotor = {}: the vehicle has {n_rotors} rotors (0..{})", f.rotor, n_rotors - 1)));
+            }
+        }
+        let payload_steps = file.payload.as_ref().filter(|p| p.mass_kg > 0.0).map(|p| {
+            (step_of(p.attach_at_s, step_s), p.release_at_s.map_or(u64::MAX, |r| step_of(r, step_s)))
+        });
+        let joint_names = models[0].joints.iter().skip(1).map(|j| j.name.clone()).collect();
+        let capacity = (total_steps / log_every + 2) as usize;
+        let step_ns = (step_s * 1e9).round() as u64;
+        let nx = state.x.len();
+        let rk4 = Rk4::new(&space, nx);
+        let mut sim = Simulation {
+            kind: s.model,
+            plant,
+            space,
+            rk4,
+            state,
+            controller,
+            allocator,
+            setpoint: FlightSetpoint { position_m: start_position, roll_rad: 0.0, pitch_rad: 0.0, yaw_rad: 0.0 },
+            trajectory,
+            step_s,
+            step: 0,
+            total_steps,
+            control_every,
+            log_every,
+            payload_steps,
+            failure_step: file.rotor_failure.as_ref().map(|f| step_of(f.at_s, step_s)),
+            feed_forward,
+            u: Vector4::zeros(),
+            report: AllocationReport { status: AllocationStatus::Solved, produced: Vector4::zeros(), deficit: Vector4::zeros(), saturated_rotors: 0 },
+            speed_sq: vec![0.0; n_rotors],
+            speeds: vec![0.0; n_rotors],
+            joint_q: vec![0.0; nj],
+            joint_v: vec![0.0; nj],
+            joint_a: vec![0.0; nj],
+            joint_torque: vec![0.0; nj],
+            saturated_steps: 0,
+            start_position,
+            log: SimLog::with_capacity(joint_names, n_rotors, step_ns, capacity),
+            wall_s: 0.0,
+            scenario: sc,
+        };
+        sim.trim()?;
+        sim.record()?;
+        Ok(sim)
+    }
+
+    fn trajectory(sc: &Scenario, model: &Model) -> Result<Option<JointTrajectory>, SimError> {
+        let nj = model.nv - 6;
+        if sc.arm_urdf.is_none() {
+            return Ok(None);
+        }
+        let names: Vec<String> = model.joints.iter().skip(1).map(|j| j.name.clone()).collect();
+        let start: Vec<f64> = match &sc.file.initial.joint_positions_deg {
+            Some(deg) => deg.iter().map(|d| d.to_radians()).collect(),
+            None => vec![0.0; nj],
+        };
+        if start.len() != nj {
+            return Err(invalid(sc, format!("initial.joint_positions_deg has {} values but the arm has {nj} joints ({})", start.len(), names.join(", "))));
+        }
+        let traj_error = |e: TrajectoryError| invalid(sc, format!("trajectory: {e}"));
+        let traj = JointTrajectory::from_specs(start, &sc.file.trajectory.segments).map_err(traj_error)?;
+        let limits: Vec<&JointLimits> = model.joints.iter().skip(1).map(|j| &j.limits).collect();
+        let lower: Vec<f64> = limits.iter().map(|l| l.lower).collect();
+        let upper: Vec<f64> = limits.iter().map(|l| l.upper).collect();
+        let speed: Vec<f64> = limits.iter().map(|l| l.velocity).collect();
+        traj.check_limits(&lower, &upper, &names).map_err(traj_error)?;
+        traj.check_velocity_limits(&speed, &names).map_err(traj_error)?;
+        Ok(Some(traj))
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn plant(
+        sc: &Scenario,
+        models: &[Model; 2],
+        trajectory: Option<JointTrajectory>,
+        rotors: RotorBank,
+        arm_start: &[f64],
+        p0: Vector3<f64>,
+        step_s: f64,
+        total_steps: u64,
+    ) -> Result<(Plant, Space, State), SimError> {
+        let s = &sc.file.simulation;
+        let nx = rotors.count();
+        let uav_inertia = models[0].bodies[0].inertia;
+        let gravity = models[0].gravity;
+        match s.model {
+            ModelKind::Coupled => {
+                let arm = match (trajectory, s.arm_drive) {
+                    (None, _) => ArmDrive::None,
+                    (Some(t), ArmDriveKind::Prescribed) => ArmDrive::Prescribed(t),
+                    (Some(t), ArmDriveKind::Servo) => ArmDrive::Servo { held_torque_n_m: vec![0.0; t.joint_count()], trajectory: t },
+                };
+                let mut q = models[0].neutral_configuration();
+                q[..3].copy_from_slice(p0.as_slice());
+                q[7..].copy_from_slice(arm_start);
+                let state = State { v: vec![0.0; models[0].nv], q, x: vec![0.0; nx] };
+                let plant = CoupledPlant::new(models.clone(), rotors, arm, BaseMotion::Free);
+                Ok((Plant::Coupled(Box::new(plant)), Space::Multibody(models[0].clone()), state))
+            }
+            ModelKind::Decoupled | ModelKind::Corrected => {
+                let load = match (s.model, trajectory) {
+                    (_, None) => ArmLoad::None,
+                    (ModelKind::Decoupled, Some(t)) => stage_a(sc, models, t, step_s, total_steps)?,
+                    (_, Some(t)) => ArmLoad::Composite(Box::new(CompositeArm::new(models.clone(), t))),
+                };
+                let equations = match s.uav_model {
+                    UavModelKind::Nonlinear => UavEquations::Nonlinear,
+                    UavModelKind::Paper if s.model == ModelKind::Corrected => {
+                        return Err(invalid(sc, "simulation.uav_model = \"paper\" is not available with model = \"corrected\" (the composite body needs the nonlinear equations)"))
+                    }
+                    UavModelKind::Paper => UavEquations::Paper,
+                };
+                let plant = UavOnlyPlant::new(uav_inertia, gravity, rotors, load, equations);
+                let (space, q, nv) = match equations {
+                    UavEquations::Nonlinear => {
+                        let body = single_body_model(models)?;
+                        let mut q = body.neutral_configuration();
+                        q[..3].copy_from_slice(p0.as_slice());
+                        (Space::Multibody(body), q, 6)
+                    }
+                    UavEquations::Paper => (Space::Euclidean(EuclideanSpace(6)), vec![p0.x, p0.y, p0.z, 0.0, 0.0, 0.0], 6),
+                };
+                let state = State { q, v: vec![0.0; nv], x: vec![0.0; nx] };
+                Ok((Plant::UavOnly(Box::new(plant)), space, state))
+            }
+        }
+    }
+
+    /// Starts in equilibrium: the rotor speeds and controller integrators that hold the
+    /// UAV level and still with the arm at its start (the arm's static load included).
+    fn trim(&mut self) -> Result<(), SimError> {
+        let needed = self.static_wrench_needed();
+        let u_trim = Vector4::new(needed.force.z, needed.torque.x, needed.torque.y, needed.torque.z);
+        let report = self.allocator.allocate(&u_trim, &mut self.speed_sq);
+        if report.status != AllocationStatus::Solved {
+            return Err(invalid(&self.scenario, format!("the rotors cannot hold the initial state in hover (missing U = {:?})", report.deficit.as_slice())));
+        }
+        crate::vehicle::speeds_from_squared(&self.speed_sq, &mut self.speeds);
+        let rotors = self.plant.rotors_mut();
+        rotors.command_rad_s.copy_from_slice(&self.speeds);
+        self.state.x.copy_from_slice(&self.speeds);
+        let ff = if self.feed_forward { self.feed_forward_u() } else { Vector4::zeros() };
+        self.controller.preset_trim(&(u_trim - ff));
+        self.u = u_trim;
+        self.report = report;
+        Ok(())
+    }
+
+    /// Body wrench (about the UAV CoM, body axes) the rotors must give for the UAV to
+    /// stay at rest at t = 0.
+    fn static_wrench_needed(&mut self) -> Force {
+        match &mut self.plant {
+            Plant::Coupled(p) => {
+                let model = p.model().clone();
+                let zeros = vec![0.0; model.nv];
+                let tau = rnea(&model, &mut p.data, &self.state.q, &zeros, &zeros);
+                Force::from_slice(&tau.as_slice()[..6])
+            }
+            Plant::UavOnly(p) => {
+                let mut dv = [0.0; 6];
+                let mut dx = vec![0.0; self.state.x.len()];
+                // With zero rotor speeds the accelerations are those of gravity and arm alone.
+                let saved = std::mem::take(&mut p.rotors.command_rad_s);
+                p.rotors.command_rad_s = vec![0.0; saved.len()];
+                let zero_x = vec![0.0; self.state.x.len()];
+                let _ = p.evaluate(0.0, &self.state.q, &self.state.v, &zero_x, &mut dv, &mut dx);
+                p.rotors.command_rad_s = saved;
+                let (inertia, arm) = (p.inertia, p.last_arm_wrench);
+                match p.equations {
+                    UavEquations::Paper => {
+                        let g = -p.gravity.z;
+                        Force::new(-arm.torque, Vector3::new(0.0, 0.0, inertia.mass * g - arm.force.z))
+                    }
+                    UavEquations::Nonlinear => {
+                        let (inertia, arm) = match &mut p.load {
+                            super::uav_only::ArmLoad::Composite(c) => c.at(0.0),
+                            _ => (inertia, arm),
+                        };
+                        let weight = inertia.mass * p.gravity;
+                        -(Force::new(inertia.com.cross(&weight), weight) + arm)
+                    }
+                }
+            }
+        }
+    }
+
+    /// Feed-forward of the arm's reaction wrench: `−[f_z, n_x, n_y, n_z]` in body axes.
+    fn feed_forward_u(&mut self) -> Vector4<f64> {
+        let w = self.arm_wrench_now().unwrap_or_else(|_| Force::zero());
+        Vector4::new(-w.force.z, -w.torque.x, -w.torque.y, -w.torque.z)
+    }
+
+    /// Wrench the arm exerts on the UAV now (body axes), and the joint torques into
+    /// `self.joint_torque`.
+    fn arm_wrench_now(&mut self) -> Result<Force, SimError> {
+        let t = self.time_s();
+        let R = self.current_rotation();
+        match &mut self.plant {
+            Plant::Coupled(p) => {
+                if p.arm_joint_count() == 0 {
+                    return Ok(Force::zero());
+                }
+                let (q, v, x) = (&self.state.q, &self.state.v, &self.state.x);
+                Ok(p.arm_reaction(t, q, v, x, &mut self.joint_torque)?)
+            }
+            Plant::UavOnly(p) => {
+                Ok(p.arm_wrench_at(t, &R, &mut self.joint_torque))
+            }
+        }
+    }
+
+    fn current_rotation(&self) -> nalgebra::Matrix3<f64> {
+        let k = self.kinematics();
+        rotation_from_euler_zyx(&k.attitude_rad)
+    }
+
+    /// Current UAV kinematics.
+    pub fn kinematics(&self) -> UavKinematics {
+        let (q, v) = (&self.state.q, &self.state.v);
+        match &self.space {
+            Space::Multibody(_) => UavKinematics::from_free_joint(q, v),
+            Space::Euclidean(_) => {
+                let rpy = Vector3::new(q[3], q[4], q[5]);
+                let R = rotation_from_euler_zyx(&rpy);
+                let quat = matrix_to_quaternion(&R);
+                UavKinematics {
+                    position_m: Vector3::new(q[0], q[1], q[2]),
+                    velocity_m_s: Vector3::new(v[0], v[1], v[2]),
+                    attitude_rad: rpy,
+                    attitude_rate_rad_s: Vector3::new(v[3], v[4], v[5]),
+                    angular_velocity_rad_s: Vector3::new(v[3], v[4], v[5]),
+                    quaternion_xyzw: quat,
+                }
+            }
+        }
+    }
+
+    /// Simulated time (s), from the step counter.
+    pub fn time_s(&self) -> f64 {
+        self.step as f64 * self.step_s
+    }
+
+    /// Steps taken so far.
+    pub fn step_count(&self) -> u64 {
+        self.step
+    }
+
+    /// Steps in the whole run.
+    pub fn total_steps(&self) -> u64 {
+        self.total_steps
+    }
+
+    /// The integrated state.
+    pub fn state(&self) -> &State {
+        &self.state
+    }
+
+    /// The recorded log.
+    pub fn log(&self) -> &SimLog {
+        &self.log
+    }
+
+    /// The scenario.
+    pub fn scenario(&self) -> &Scenario {
+        &self.scenario
+    }
+
+    /// The model kind.
+    pub fn model_kind(&self) -> ModelKind {
+        self.kind
+    }
+
+    /// The latest controller output `U` (after feed-forward).
+    pub fn control_output(&self) -> Vector4<f64> {
+        self.u
+    }
+
+    /// Moves the position set-point (m) the position loop holds (altitude always).
+    pub fn set_position_setpoint(&mut self, position_m: Vector3<f64>) {
+        self.setpoint.position_m = position_m;
+    }
+
+    /// One controller sample at the current state.
+    fn control(&mut self) -> Result<(), SimError> {
+        let k = self.kinematics();
+        self.check_divergence(&k)?;
+        let state = FlightState {
+            position_m: k.position_m,
+            velocity_m_s: Some(k.velocity_m_s),
+            euler_rad: k.attitude_rad,
+            euler_rate_rad_s: Some(k.attitude_rate_rad_s),
+        };
+        let mut u = self.controller.update(&self.setpoint, &state);
+        if self.feed_forward {
+            u += self.feed_forward_u();
+        }
+        self.report = self.allocator.allocate(&u, &mut self.speed_sq);
+        crate::vehicle::speeds_from_squared(&self.speed_sq, &mut self.speeds);
+        self.plant.rotors_mut().command_rad_s.copy_from_slice(&self.speeds);
+        self.u = u;
+        if self.report.status != AllocationStatus::Solved {
+            self.saturated_steps += self.control_every;
+        }
+        self.servo()
+    }
+
+    /// PD servo with inverse-dynamics feed-forward (base assumed unaccelerated),
+    /// clamped to each joint's effort limit; held until the next sample.
+    fn servo(&mut self) -> Result<(), SimError> {
+        let t = self.time_s();
+        let settings = self.scenario.file.servo.clone();
+        let Plant::Coupled(p) = &mut self.plant else { return Ok(()) };
+        let ArmDrive::Servo { trajectory, held_torque_n_m } = &mut p.arm else { return Ok(()) };
+        trajectory.sample(t, &mut self.joint_q, &mut self.joint_v, &mut self.joint_a);
+        let model = &p.models[p.active];
+        let mut q_ref = self.state.q.clone();
+        q_ref[7..].copy_from_slice(&self.joint_q);
+        let mut v_ref = self.state.v.clone();
+        v_ref[6..].copy_from_slice(&self.joint_v);
+        let mut a_ref = vec![0.0; model.nv];
+        a_ref[6..].copy_from_slice(&self.joint_a);
+        let tau_ff = rnea(model, &mut p.data, &q_ref, &v_ref, &a_ref);
+        for j in 0..held_torque_n_m.len() {
+            let e = self.joint_q[j] - self.state.q[7 + j];
+            let de = self.joint_v[j] - self.state.v[6 + j];
+            let limit = model.joints[1 + j].limits.effort;
+            let tau = tau_ff[6 + j] + settings.kp_n_m_per_rad * e + settings.kd_n_m_s_per_rad * de;
+            held_torque_n_m[j] = tau.clamp(-limit, limit);
+        }
+        Ok(())
+    }
+
+    fn check_divergence(&self, k: &UavKinematics) -> Result<(), SimError> {
+        let limits = &self.scenario.file.limits;
+        let t = self.time_s();
+        let tilt = k.attitude_rad.x.abs().max(k.attitude_rad.y.abs()).to_degrees();
+        if tilt > limits.max_tilt_deg {
+            return Err(SimError::Diverged {
+                time_s: t,
+                reason: format!(
+                    "UAV tilted to roll {:.1}°, pitch {:.1}° (limit {} °, limits.max_tilt_deg) at position {:?} m",
+                    k.attitude_rad.x.to_degrees(),
+                    k.attitude_rad.y.to_degrees(),
+                    limits.max_tilt_deg,
+                    k.position_m.as_slice()
+                ),
+            });
+        }
+        let distance = (k.position_m - self.start_position).norm();
+        if distance > limits.max_excursion_m {
+            return Err(SimError::Diverged {
+                time_s: t,
+                reason: format!("UAV {distance:.1} m from its start (limit {} m, limits.max_excursion_m) at {:?} m", limits.max_excursion_m, k.position_m.as_slice()),
+            });
+        }
+        Ok(())
+    }
+
+    /// Applies the events due at the current step: payload grasp/release, rotor failure.
+    fn events(&mut self) -> Result<(), SimError> {
+        if let Some((attach, release)) = self.payload_steps {
+            let held = self.step >= attach && self.step < release;
+            match &mut self.plant {
+                Plant::Coupled(p) => p.active = held as usize,
+                Plant::UavOnly(p) => p.set_payload_held(held),
+            }
+        }
+        if Some(self.step) == self.failure_step {
+            self.fail_rotor()?;
+        }
+        Ok(())
+    }
+
+    fn fail_rotor(&mut self) -> Result<(), SimError> {
+        let Some(f) = self.scenario.file.rotor_failure.clone() else { return Ok(()) };
+        self.plant.rotors_mut().failed[f.rotor] = true;
+        if f.allocator_informed {
+            // The allocator learns the rotor is gone: its speed bound drops to (almost) zero.
+            let mut rotors = self.scenario.vehicle.rotors().to_vec();
+            rotors[f.rotor].speed_min_rad_s = 0.0;
+            rotors[f.rotor].speed_max_rad_s = 1e-6;
+            let degraded = Vehicle::new(self.scenario.vehicle.name(), self.scenario.vehicle.body_urdf_path(), rotors)
+                .map_err(|e| invalid(&self.scenario, e.to_string()))?;
+            self.allocator = AnyAllocator::new(degraded.allocation().clone(), &self.scenario.file.allocator).map_err(|e| invalid(&self.scenario, e.to_string()))?;
+        }
+        Ok(())
+    }
+
+    /// Advances one RK4 step (with a controller sample first when one is due).
+    pub fn step(&mut self) -> Result<(), SimError> {
+        self.events()?;
+        if self.step % self.control_every == 0 {
+            self.control()?;
+        }
+        let t = self.time_s();
+        self.rk4.step(&self.space, &mut self.plant, t, self.step_s, &mut self.state)?;
+        self.step += 1;
+        if let Plant::Coupled(p) = &mut self.plant {
+            let t1 = self.step as f64 * self.step_s;
+            p.snap_arm_to_trajectory(t1, &mut self.state.q, &mut self.state.v);
+        }
+        if self.step % self.log_every == 0 {
+            self.record()?;
+        }
+        Ok(())
+    }
+
+    /// Advances `n` steps, or to the end of the run if that comes first.
+    pub fn step_n(&mut self, n: u64) -> Result<(), SimError> {
+        for _ in 0..n {
+            if self.step >= self.total_steps {
+                break;
+            }
+            self.step()?;
+        }
+        Ok(())
+    }
+
+    /// Runs to the end. `progress` is called every `progress_every` steps with the steps
+    /// done and in all; returning `ControlFlow::Break` stops the run as interrupted.
+    pub fn run(&mut self, progress_every: u64, mut progress: impl FnMut(u64, u64) -> ControlFlow<()>) -> Result<RunSummary, SimError> {
+        let start = std::time::Instant::now();
+        let every = progress_every.max(1);
+        while self.step < self.total_steps {
+            self.step()?;
+            if self.step % every == 0 && progress(self.step, self.total_steps).is_break() {
+                self.wall_s += start.elapsed().as_secs_f64();
+                return Err(SimError::Interrupted { time_s: self.time_s() });
+            }
+        }
+        self.wall_s += start.elapsed().as_secs_f64();
+        Ok(self.summary())
+    }
+
+    /// Runs to the end without progress reports.
+    pub fn run_to_end(&mut self) -> Result<RunSummary, SimError> {
+        self.run(u64::MAX, |_, _| ControlFlow::Continue(()))
+    }
+
+    /// Appends the current state to the log.
+    fn record(&mut self) -> Result<(), SimError> {
+        let k = self.kinematics();
+        let t = self.time_s();
+        let wrench = self.arm_wrench_now()?;
+        let log = &mut self.log;
+        log.step.push(self.step);
+        log.time_s.push(t);
+        log.position_m.push(k.position_m.into());
+        log.velocity_m_s.push(k.velocity_m_s.into());
+        log.attitude_rad.push(k.attitude_rad.into());
+        log.angular_velocity_rad_s.push(k.angular_velocity_rad_s.into());
+        log.quaternion_xyzw.push(k.quaternion_xyzw);
+        match (&self.plant, &self.trajectory) {
+            (Plant::Coupled(p), _) if p.arm_joint_count() > 0 => {
+                log.joint_position_rad.extend_from_slice(&self.state.q[7..]);
+                log.joint_velocity_rad_s.extend_from_slice(&self.state.v[6..]);
+            }
+            (Plant::UavOnly(_), Some(traj)) => {
+                traj.sample(t, &mut self.joint_q, &mut self.joint_v, &mut self.joint_a);
+                log.joint_position_rad.extend_from_slice(&self.joint_q);
+                log.joint_velocity_rad_s.extend_from_slice(&self.joint_v);
+            }
+            _ => {}
+        }
+        log.joint_torque_n_m.extend_from_slice(&self.joint_torque);
+        let rotors = self.plant.rotors();
+        rotors.speeds_now(&self.state.x, &mut self.speeds);
+        log.rotor_speed_rad_s.extend_from_slice(&self.speeds);
+        for (r, w) in rotors.vehicle.rotors().iter().zip(&self.speeds) {
+            log.rotor_thrust_n.push(r.thrust_N(*w));
+        }
+        log.reaction_force_n.push(wrench.force.into());
+        log.reaction_torque_n_m.push(wrench.torque.into());
+        log.control_u.push(self.u.into());
+        log.allocation_status.push(match self.report.status {
+            AllocationStatus::Solved => AllocationCode::Solved,
+            AllocationStatus::Saturated => AllocationCode::Saturated,
+            AllocationStatus::FellBack => AllocationCode::FellBack,
+        });
+        log.saturated_rotors.push(self.report.saturated_rotor_count());
+        Ok(())
+    }
+
+    /// Summary of the run so far.
+    pub fn summary(&self) -> RunSummary {
+        let log = &self.log;
+        let p0 = self.start_position;
+        let last = log.position_m.last().copied().unwrap_or(p0.into());
+        let max_abs = |f: &dyn Fn(usize) -> f64| (0..log.len()).map(f).fold(0.0f64, |a, b| a.max(b.abs()));
+        let peak_rotor_use = {
+            let limits: Vec<f64> = self.scenario.vehicle.rotors().iter().map(|r| r.speed_max_rad_s).collect();
+            let nr = limits.len();
+            log.rotor_speed_rad_s.iter().enumerate().fold(0.0f64, |a, (i, w)| a.max(w / limits[i % nr]))
+        };
+        let duration_s = self.time_s();
+        let s = &self.scenario.file.simulation;
+        RunSummary {
+            scenario: self.scenario.file.name.clone(),
+            model: self.kind.name().into(),
+            uav_model: match (self.kind, s.uav_model) {
+                (ModelKind::Coupled, _) => "multibody".into(),
+                (_, UavModelKind::Nonlinear) => "nonlinear".into(),
+                (_, UavModelKind::Paper) => "paper".into(),
+            },
+            duration_s,
+            step_s: self.step_s,
+            steps: self.step,
+            final_lateral_m: last[1] - p0.y,
+            peak_lateral_m: max_abs(&|k| log.position_m[k][1] - p0.y),
+            final_horizontal_m: ((last[0] - p0.x).powi(2) + (last[1] - p0.y).powi(2)).sqrt(),
+            peak_roll_deg: max_abs(&|k| log.attitude_rad[k][0]).to_degrees(),
+            peak_pitch_deg: max_abs(&|k| log.attitude_rad[k][1]).to_degrees(),
+            peak_altitude_error_m: max_abs(&|k| log.position_m[k][2] - p0.z),
+            peak_rotor_use,
+            saturation_s: self.saturated_steps.min(self.step) as f64 * self.step_s,
+            wall_s: self.wall_s,
+            realtime_factor: if self.wall_s > 0.0 { duration_s / self.wall_s } else { f64::INFINITY },
+        }
+    }
+
+    /// The coupled model of this scenario (for visualisation of any model kind).
+    pub fn visual_model(&self) -> Result<Model, SimError> {
+        Ok(coupled_model(&self.scenario, 0.0)?)
+    }
+}
+
+/// A model of the UAV body alone (the arm's fixed parts merged), for stage B's manifold.
+fn single_body_model(models: &[Model; 2]) -> Result<Model, SimError> {
+    let mut b = ModelBuilder::new("uav");
+    let body = &models[0].bodies[0];
+    b.add_body(&body.name, None, &models[0].joints[0].name, JointKind::Free, Transform::identity(), body.inertia, JointLimits::unlimited())
+        .and_then(|_| b.build())
+        .map_err(|e| SimError::Invalid { source_name: models[0].name.clone(), message: e.to_string() })
+}
+
+/// Stage A of the paper's decoupled model: the arm on a base of the UAV's mass sliding
+/// freely on a horizontal guide, neither rotating nor moving vertically. Records the
+/// wrench the arm exerts on the base (world axes = base axes, about the UAV CoM) every
+/// half step, so that stage B's RK4 finds a sample at each of its stage times.
+fn stage_a(sc: &Scenario, models: &[Model; 2], trajectory: JointTrajectory, step_s: f64, total_steps: u64) -> Result<ArmLoad, SimError> {
+    let h = 0.5 * step_s;
+    let rotors = RotorBank::new(sc.vehicle.clone(), &vec![0.0; sc.vehicle.rotor_count()]);
+    let mut plant = CoupledPlant::new(models.clone(), rotors, ArmDrive::Prescribed(trajectory.clone()), BaseMotion::HorizontalSlide);
+    let model = models[0].clone();
+    let mut q = model.neutral_configuration();
+    let nj = trajectory.joint_count();
+    let (mut qa, mut va, mut aa) = (vec![0.0; nj], vec![0.0; nj], vec![0.0; nj]);
+    trajectory.sample(0.0, &mut qa, &mut va, &mut aa);
+    q[7..].copy_from_slice(&qa);
+    let nx = plant.rotors.count();
+    let mut state = State { q, v: vec![0.0; model.nv], x: vec![0.0; nx] };
+    let mut rk4 = Rk4::new(&model, nx);
+    let n = 2 * total_steps + 2;
+    let payload = sc.file.payload.as_ref().filter(|p| p.mass_kg > 0.0);
+    let mut samples = Vec::with_capacity(n as usize);
+    let mut torques = Vec::with_capacity(n as usize * nj);
+    let mut tau = vec![0.0; nj];
+    for k in 0..n {
+        let t = k as f64 * h;
+        plant.active = payload.is_some_and(|p| t >= p.attach_at_s && p.release_at_s.is_none_or(|r| t < r)) as usize;
+        let w = plant.arm_reaction(t, &state.q, &state.v, &state.x, &mut tau)?;
+        samples.push(w);
+        torques.extend_from_slice(&tau);
+        rk4.step(&model, &mut plant, t, h, &mut state)?;
+        plant.snap_arm_to_trajectory(t + h, &mut state.q, &mut state.v);
+    }
+    Ok(ArmLoad::Recorded { samples, sample_dt_s: h, joint_torques: torques })
+}

@@ -1,0 +1,232 @@
+//! Stage B of the decoupled models: the UAV alone, driven by its rotors and by the arm's
+//! load — either the wrench recorded in stage A (the paper's method) or, for the
+//! corrected variant, the arm folded into a time-varying composite rigid body.
+//!
+//! Two UAV models share this file: the full nonlinear rigid body (Newton–Euler in body
+//! axes, quaternion attitude) and the paper's eq. (1), the small-angle hover model with
+//! the rotors' gyroscopic term `I_zr Ω`, `Ω = Ω1 − Ω2 + Ω3 − …` (eq. 2).
+#![allow(non_snake_case)]
+
+use super::rotors::RotorBank;
+use crate::algorithms::{crba, reaction_wrench_on_parent, rnea};
+use crate::data::Data;
+use crate::integrator::{Dynamics, StepError};
+use crate::model::joint::quaternion_to_matrix;
+use crate::model::Model;
+use crate::spatial::{Force, Inertia, Motion};
+use crate::trajectory::JointTrajectory;
+use nalgebra::{Matrix3, Vector3, Vector6};
+
+/// What the arm does to the UAV in stage B.
+#[derive(Clone, Debug)]
+pub enum ArmLoad {
+    /// No arm.
+    None,
+    /// The paper's decoupled model: the reaction wrench recorded on the sliding base of
+    /// stage A, in world axes about the UAV CoM, sampled every `sample_dt_s` from t = 0.
+    /// `joint_torques` (row-major samples × joints) are the motor torques stage A needed.
+    Recorded { samples: Vec<Force>, sample_dt_s: f64, joint_torques: Vec<f64> },
+    /// The corrected decoupled model: the arm rides rigidly with the UAV (composite
+    /// inertia of UAV + arm at the arm's configuration at t), and adds the wrench of its
+    /// motion relative to the UAV, computed on a fixed base without gravity.
+    Composite(Box<CompositeArm>),
+}
+
+/// Composite rigid body of the UAV and an arm following a known trajectory.
+#[derive(Clone, Debug)]
+pub struct CompositeArm {
+    /// The coupled models (without, with payload), gravity set to zero.
+    pub models: [Model; 2],
+    /// The coupled models with gravity, for the joint torques a hovering UAV's arm needs.
+    with_gravity: [Model; 2],
+    /// Index of the active model (1 while the payload is held).
+    pub active: usize,
+    data: Data,
+    trajectory: JointTrajectory,
+    q: Vec<f64>,
+    v: Vec<f64>,
+    a: Vec<f64>,
+}
+
+impl CompositeArm {
+    /// From the coupled models (without, with payload) and the arm's trajectory.
+    pub fn new(with_gravity: [Model; 2], trajectory: JointTrajectory) -> Self {
+        let mut models = with_gravity.clone();
+        for m in &mut models {
+            m.gravity = Vector3::zeros();
+        }
+        let data = Data::new(&models[0]);
+        let q = models[0].neutral_configuration();
+        let nv = models[0].nv;
+        Self { data, trajectory, q, v: vec![0.0; nv], a: vec![0.0; nv], models, with_gravity, active: 0 }
+    }
+
+    /// Composite inertia of UAV + arm about the UAV CoM in body axes, and the wrench the
+    /// arm's relative motion exerts on the UAV (body axes), at time t.
+    pub fn at(&mut self, t: f64) -> (Inertia, Force) {
+        let (q, v, a) = (&mut self.q, &mut self.v, &mut self.a);
+        self.trajectory.sample(t, &mut q[7..], &mut v[6..], &mut a[6..]);
+        let model = &self.models[self.active];
+        rnea(model, &mut self.data, q, v, a);
+        let mut w = Force::zero();
+        for &child in model.children(0) {
+            w += reaction_wrench_on_parent(model, &self.data, child);
+        }
+        crba(model, &mut self.data, q);
+        (self.data.composite[0], w)
+    }
+
+    /// Joint torques the arm needs at t on a level, unaccelerated UAV, with gravity.
+    pub fn joint_torques(&mut self, t: f64, out: &mut [f64]) {
+        let (q, v, a) = (&mut self.q, &mut self.v, &mut self.a);
+        self.trajectory.sample(t, &mut q[7..], &mut v[6..], &mut a[6..]);
+        let tau = rnea(&self.with_gravity[self.active], &mut self.data, q, v, a);
+        out.copy_from_slice(&tau.as_slice()[6..]);
+    }
+}
+
+impl ArmLoad {
+    /// Recorded wrench at t (world axes), from the nearest sample; zero past the table.
+    fn recorded_at(samples: &[Force], sample_dt_s: f64, t: f64) -> Force {
+        let k = (t / sample_dt_s).round() as usize;
+        samples.get(k).or(samples.last()).copied().unwrap_or_else(Force::zero)
+    }
+}
+
+/// Which equations the UAV obeys in stage B.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum UavEquations {
+    /// Full nonlinear rigid body: `q = [p_WB, quat]`, `v = [ω_B, v_B]`.
+    Nonlinear,
+    /// The paper's eq. (1): `q = [x, y, z, φ, θ, ψ]`, `v` their rates.
+    Paper,
+}
+
+/// The UAV alone, as an RK4 [`Dynamics`]; `x` holds the rotor speeds.
+#[derive(Clone, Debug)]
+pub struct UavOnlyPlant {
+    /// Inertia of the UAV body (with the arm's fixed parts merged in), about its CoM.
+    pub inertia: Inertia,
+    /// Gravity (m/s²), world axes.
+    pub gravity: Vector3<f64>,
+    /// The rotors.
+    pub rotors: RotorBank,
+    /// The arm's effect.
+    pub load: ArmLoad,
+    /// Equations of motion.
+    pub equations: UavEquations,
+    /// Wrench the arm exerted on the UAV at the last evaluation (body axes).
+    pub last_arm_wrench: Force,
+    speed_sq: Vec<f64>,
+}
+
+impl UavOnlyPlant {
+    /// A UAV of `inertia` with `rotors`, loaded by `load`.
+    pub fn new(inertia: Inertia, gravity: Vector3<f64>, rotors: RotorBank, load: ArmLoad, equations: UavEquations) -> Self {
+        let n = rotors.count();
+        Self { inertia, gravity, rotors, load, equations, last_arm_wrench: Force::zero(), speed_sq: vec![0.0; n] }
+    }
+
+    /// Inertia and arm wrench (body axes) at time t with orientation `R_WB`.
+    fn load_at(&mut self, t: f64, R_WB: &Matrix3<f64>) -> (Inertia, Force) {
+        match &mut self.load {
+            ArmLoad::None => (self.inertia, Force::zero()),
+            ArmLoad::Recorded { samples, sample_dt_s, .. } => {
+                let w_W = ArmLoad::recorded_at(samples, *sample_dt_s, t);
+                let Rt = R_WB.transpose();
+                (self.inertia, Force::new(Rt * w_W.torque, Rt * w_W.force))
+            }
+            ArmLoad::Composite(arm) => arm.at(t),
+        }
+    }
+
+    /// Holds or releases the payload (the corrected model's composite body changes; the
+    /// recorded wrench of the decoupled model already includes it).
+    pub fn set_payload_held(&mut self, held: bool) {
+        if let ArmLoad::Composite(arm) = &mut self.load {
+            arm.active = held as usize;
+        }
+    }
+
+    /// The arm's wrench on the UAV at t (body axes, orientation `R_WB`) and the joint
+    /// torques into `joint_torques_out`.
+    pub fn arm_wrench_at(&mut self, t: f64, R_WB: &Matrix3<f64>, joint_torques_out: &mut [f64]) -> Force {
+        if let ArmLoad::Recorded { sample_dt_s, joint_torques, .. } = &self.load {
+            let nj = joint_torques_out.len();
+            let k = ((t / *sample_dt_s).round() as usize).min(joint_torques.len() / nj.max(1) - 1);
+            joint_torques_out.copy_from_slice(&joint_torques[k * nj..(k + 1) * nj]);
+        }
+        if let ArmLoad::Composite(arm) = &mut self.load {
+            arm.joint_torques(t, joint_torques_out);
+        }
+        self.load_at(t, R_WB).1
+    }
+
+    fn evaluate_nonlinear(&mut self, t: f64, q: &[f64], v: &[f64], x: &[f64], dv: &mut [f64], dx: &mut [f64]) -> Result<(), StepError> {
+        let R = quaternion_to_matrix(&q[3..7]);
+        let vel = Motion::from_slice(&v[..6]);
+        let rotor = self.rotors.evaluate(x, dx, &vel.angular);
+        let (inertia, arm) = self.load_at(t, &R);
+        self.last_arm_wrench = arm;
+        let weight = inertia.mass * (R.transpose() * self.gravity);
+        let gravity = Force::new(inertia.com.cross(&weight), weight);
+        let applied = Force::new(rotor.torque_B, rotor.force_B) + gravity + arm;
+        // Newton–Euler in body axes: I v̇ + v ×* (I v) = f.
+        let bias = vel.cross_force(&inertia.mul_motion(&vel));
+        let rhs: Vector6<f64> = (applied - bias).to_vector();
+        let accel = inertia
+            .to_matrix()
+            .cholesky()
+            .ok_or_else(|| StepError::Dynamics { time_s: t, reason: "UAV inertia not positive definite".into() })?
+            .solve(&rhs);
+        dv.copy_from_slice(accel.as_slice());
+        Ok(())
+    }
+
+    /// The paper's eq. (1), with the arm wrench added to the translational equations in
+    /// world axes and to the rotational ones about the body axes.
+    fn evaluate_paper(&mut self, t: f64, q: &[f64], v: &[f64], x: &[f64], dv: &mut [f64], dx: &mut [f64]) -> Result<(), StepError> {
+        let (phi, theta) = (q[3], q[4]);
+        let (dphi, dtheta, dpsi) = (v[3], v[4], v[5]);
+        // Rotor speeds and lag; the small-angle model takes ω_B ≈ Euler rates.
+        self.rotors.evaluate(x, dx, &Vector3::new(dphi, dtheta, dpsi));
+        let speeds = self.rotors.speeds();
+        for (s, w) in self.speed_sq.iter_mut().zip(speeds) {
+            *s = w * w;
+        }
+        let u = self.rotors.vehicle.allocation().control_input(&self.speed_sq);
+        let spin: f64 = self.rotors.vehicle.rotors().iter().zip(speeds).map(|(r, w)| r.spin_sign() * w).sum();
+        let i_zr = self.rotors.vehicle.rotors().first().map_or(0.0, |r| r.inertia_kg_m2);
+        let (arm_W, arm_B) = match &mut self.load {
+            ArmLoad::None => (Vector3::zeros(), Vector3::zeros()),
+            ArmLoad::Recorded { samples, sample_dt_s, .. } => {
+                let w = ArmLoad::recorded_at(samples, *sample_dt_s, t);
+                (w.force, w.torque)
+            }
+            ArmLoad::Composite(_) => {
+                return Err(StepError::Dynamics { time_s: t, reason: "the corrected model needs the nonlinear UAV equations".into() })
+            }
+        };
+        self.last_arm_wrench = Force::new(arm_B, arm_W);
+        let m = self.inertia.mass;
+        let I = self.inertia.inertia_com;
+        let (ix, iy, iz) = (I[(0, 0)], I[(1, 1)], I[(2, 2)]);
+        let g = -self.gravity.z;
+        dv[0] = (theta * u[0] + arm_W.x) / m;
+        dv[1] = (-phi * u[0] + arm_W.y) / m;
+        dv[2] = (-m * g + u[0] + arm_W.z) / m;
+        dv[3] = (dtheta * dpsi * (iy - iz) - i_zr * dtheta * spin + u[1] + arm_B.x) / ix;
+        dv[4] = (dphi * dpsi * (iz - ix) + i_zr * dphi * spin + u[2] + arm_B.y) / iy;
+        dv[5] = (dphi * dtheta * (ix - iy) + u[3] + arm_B.z) / iz;
+        Ok(())
+    }
+}
+
+impl Dynamics for UavOnlyPlant {
+    fn evaluate(&mut self, t: f64, q: &[f64], v: &[f64], x: &[f64], dv: &mut [f64], dx: &mut [f64]) -> Result<(), StepError> {
+        match self.equations {
+            UavEquations::Nonlinear => self.evaluate_nonlinear(t, q, v, x, dv, dx),
+            UavEquations::Paper => self.evaluate_paper(t, q, v, x, dv, dx),
+        }
+    }
+}

@@ -1,0 +1,276 @@
+//! Multirotor vehicle: rotors, allocation matrix and thrust allocators.
+//!
+//! A [`Vehicle`] is loaded once from a TOML vehicle file (format in [`config`]) and is
+//! immutable afterwards. Per-step functions ([`rotors_body_wrench`], [`Allocator::allocate`],
+//! [`Vehicle::motor_speed_rates`]) allocate nothing.
+#![allow(non_snake_case)]
+
+pub mod allocation;
+pub mod config;
+pub mod error;
+pub mod qp;
+pub mod rotor;
+
+use std::path::{Path, PathBuf};
+
+use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
+
+pub use allocation::{
+    speeds_from_squared, AllocationMatrix, AllocationReport, AllocationStatus, Allocator,
+    PseudoInverseAllocator, MAX_ROTORS,
+};
+pub use error::VehicleError;
+pub use qp::{QpAllocator, QpAllocatorSettings};
+pub use rotor::{rotors_angular_momentum_B, rotors_body_wrench, BodyWrench, Rotor, Spin};
+
+use allocation::check_rotor_count;
+use config::VehicleFile;
+
+/// A multirotor: its rotors, the airframe's URDF, and the allocation matrices.
+#[derive(Debug, Clone)]
+pub struct Vehicle {
+    name: String,
+    body_urdf_path: PathBuf,
+    rotors: Vec<Rotor>,
+    allocation: AllocationMatrix,
+}
+
+impl Vehicle {
+    /// Builds a vehicle from rotors given in code. Validates every rotor (errors name
+    /// `rotors[i].<field>`) and that the rotors can produce every control input.
+    pub fn new(
+        name: impl Into<String>,
+        body_urdf_path: impl Into<PathBuf>,
+        rotors: Vec<Rotor>,
+    ) -> Result<Self, VehicleError> {
+        check_rotor_count(rotors.len())?;
+        for (index, rotor) in rotors.iter().enumerate() {
+            rotor.validate(&format!("rotors[{index}]"))?;
+        }
+        let allocation = AllocationMatrix::from_rotors(&rotors)?;
+        Ok(Vehicle {
+            name: name.into(),
+            body_urdf_path: body_urdf_path.into(),
+            rotors,
+            allocation,
+        })
+    }
+
+    /// Parses a vehicle file's text. `source_name` labels errors (usually the file
+    /// name); `body_urdf` is kept as written (relative paths stay relative).
+    pub fn from_toml_str(text: &str, source_name: &str) -> Result<Self, VehicleError> {
+        let file = VehicleFile::parse(text, source_name)?;
+        let rotors = file.rotors().map_err(|e| e.in_source(source_name))?;
+        Vehicle::new(file.name, file.body_urdf, rotors).map_err(|e| e.in_source(source_name))
+    }
+
+    /// Reads and parses a vehicle file; `body_urdf` is resolved relative to the file's
+    /// folder. The only function here that does I/O.
+    pub fn from_file(path: impl AsRef<Path>) -> Result<Self, VehicleError> {
+        let path = path.as_ref();
+        let text = std::fs::read_to_string(path).map_err(|source| VehicleError::Io {
+            path: path.to_owned(),
+            source,
+        })?;
+        let mut vehicle = Vehicle::from_toml_str(&text, &path.display().to_string())?;
+        if vehicle.body_urdf_path.is_relative() {
+            let folder = path.parent().unwrap_or_else(|| Path::new(""));
+            vehicle.body_urdf_path = folder.join(&vehicle.body_urdf_path);
+        }
+        Ok(vehicle)
+    }
+
+    /// Name from the vehicle file.
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// Path of the airframe's URDF (relative to the vehicle file's folder already
+    /// applied when loaded with [`Vehicle::from_file`]).
+    pub fn body_urdf_path(&self) -> &Path {
+        &self.body_urdf_path
+    }
+
+    /// The rotors, in file order.
+    pub fn rotors(&self) -> &[Rotor] {
+        &self.rotors
+    }
+
+    /// Number of rotors N.
+    pub fn rotor_count(&self) -> usize {
+        self.rotors.len()
+    }
+
+    /// Allocation matrices of the rotors.
+    pub fn allocation(&self) -> &AllocationMatrix {
+        &self.allocation
+    }
+
+    /// A pseudo-inverse allocator for this vehicle.
+    pub fn pseudo_inverse_allocator(&self) -> PseudoInverseAllocator {
+        PseudoInverseAllocator::new(self.allocation.clone())
+    }
+
+    /// A QP allocator for this vehicle.
+    pub fn qp_allocator(&self, settings: QpAllocatorSettings) -> Result<QpAllocator, VehicleError> {
+        QpAllocator::new(self.allocation.clone(), settings)
+    }
+
+    /// The allocator a scenario asks for, boxed (`Send`, so runs can go to threads).
+    pub fn allocator(
+        &self,
+        choice: &AllocatorChoice,
+    ) -> Result<Box<dyn Allocator + Send>, VehicleError> {
+        Ok(match choice {
+            AllocatorChoice::PseudoInverse => Box::new(self.pseudo_inverse_allocator()),
+            AllocatorChoice::Qp(settings) => Box::new(self.qp_allocator(settings.clone())?),
+        })
+    }
+
+    /// Thrust along body +z with every rotor at its maximum speed, N.
+    pub fn max_thrust_N(&self) -> f64 {
+        self.allocation.max_thrust_N()
+    }
+
+    /// Fails with [`VehicleError::CannotLift`] (naming both numbers) unless the rotors at
+    /// full speed out-thrust `weight_N` (N, finite and ≥ 0).
+    pub fn check_can_lift(&self, weight_N: f64) -> Result<(), VehicleError> {
+        error::check_non_negative(|| "weight_N".into(), weight_N)?;
+        let max_thrust_N = self.max_thrust_N();
+        if max_thrust_N > weight_N {
+            Ok(())
+        } else {
+            Err(VehicleError::CannotLift {
+                max_thrust_N,
+                weight_N,
+            })
+        }
+    }
+
+    /// Total rotor wrench on the body (see [`rotors_body_wrench`]).
+    pub fn body_wrench(
+        &self,
+        speed_rad_s: &[f64],
+        speed_rate_rad_s2: &[f64],
+        angular_velocity_B: &Vector3<f64>,
+    ) -> BodyWrench {
+        rotors_body_wrench(
+            &self.rotors,
+            speed_rad_s,
+            speed_rate_rad_s2,
+            angular_velocity_B,
+        )
+    }
+
+    /// Motor lag derivatives `Ω̇_i = (clamp(Ω_cmd,i) − Ω_i)/τ_i` into `out_rate_rad_s2`
+    /// (0 for motors without lag, whose speed the caller sets to the clamped command).
+    pub fn motor_speed_rates(
+        &self,
+        speed_rad_s: &[f64],
+        command_rad_s: &[f64],
+        out_rate_rad_s2: &mut [f64],
+    ) {
+        assert_eq!(speed_rad_s.len(), self.rotor_count(), "one speed per rotor");
+        assert_eq!(
+            command_rad_s.len(),
+            self.rotor_count(),
+            "one command per rotor"
+        );
+        assert_eq!(
+            out_rate_rad_s2.len(),
+            self.rotor_count(),
+            "one rate per rotor"
+        );
+        let states = speed_rad_s.iter().zip(command_rad_s);
+        for ((out, rotor), (&speed, &command)) in
+            out_rate_rad_s2.iter_mut().zip(&self.rotors).zip(states)
+        {
+            *out = rotor.speed_rate_rad_s2(speed, command);
+        }
+    }
+}
+
+/// Which allocator a scenario uses (`allocator = "pseudo_inverse"` or
+/// `[allocator.qp]` with [`QpAllocatorSettings`] fields).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum AllocatorChoice {
+    /// [`PseudoInverseAllocator`].
+    PseudoInverse,
+    /// [`QpAllocator`] with its settings.
+    Qp(QpAllocatorSettings),
+}
+
+impl Default for AllocatorChoice {
+    fn default() -> Self {
+        AllocatorChoice::Qp(QpAllocatorSettings::default())
+    }
+}
+
+#[cfg(test)]
+pub(crate) mod test_vehicle {
+    //! The S1000 asset, for tests in this module tree.
+    use super::Vehicle;
+
+    /// Path of the S1000 vehicle file, from the crate folder.
+    pub const S1000_PATH: &str = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../assets/vehicles/s1000.toml"
+    );
+
+    /// The S1000 loaded from the asset.
+    pub fn s1000() -> Vehicle {
+        Vehicle::from_file(S1000_PATH).expect("the S1000 asset loads")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[derive(Deserialize)]
+    struct Scenario {
+        allocator: AllocatorChoice,
+    }
+
+    #[test]
+    fn allocator_choice_reads_from_scenario_toml() {
+        let pinv: Scenario = toml::from_str("allocator = \"pseudo_inverse\"").unwrap();
+        assert_eq!(pinv.allocator, AllocatorChoice::PseudoInverse);
+        let qp: Scenario = toml::from_str("[allocator.qp]\nfast_path = false").unwrap();
+        let expected = QpAllocatorSettings {
+            fast_path: false,
+            ..Default::default()
+        };
+        assert_eq!(qp.allocator, AllocatorChoice::Qp(expected));
+        assert!(toml::from_str::<Scenario>("allocator = \"lsq\"").is_err());
+        let vehicle = test_vehicle::s1000();
+        for choice in [pinv.allocator, qp.allocator] {
+            let mut allocator = vehicle.allocator(&choice).unwrap();
+            let mut speed_sq = [0.0; 8];
+            let report =
+                allocator.allocate(&nalgebra::Vector4::new(88.29, 0.0, 0.0, 0.0), &mut speed_sq);
+            assert_eq!(report.status, AllocationStatus::Solved);
+        }
+    }
+
+    #[test]
+    fn allocators_and_vehicle_can_move_between_threads() {
+        fn assert_send<T: Send + Sync>() {}
+        assert_send::<Vehicle>();
+        assert_send::<PseudoInverseAllocator>();
+        assert_send::<QpAllocator>();
+    }
+
+    #[test]
+    fn motor_speed_rates_follow_commands() {
+        let vehicle = test_vehicle::s1000();
+        let mut rates = [0.0; 8];
+        vehicle.motor_speed_rates(&[400.0; 8], &[430.0; 8], &mut rates);
+        assert!(
+            rates.iter().all(|&r| (r - 1000.0).abs() < 1e-9),
+            "{rates:?}"
+        );
+    }
+}
