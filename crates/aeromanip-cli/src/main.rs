@@ -1,1 +1,162 @@
-fn main() { println!("aeromanip"); }
+//! `aeromanip`: runs the paper's scenarios (or any scenario file), compares the coupled,
+//! decoupled and corrected models, writes MCAP logs for Foxglove and SVG plots.
+//!
+//! Exit codes: 0 ok, 2 bad input, 3 simulation diverged, 130 interrupted.
+
+mod commands;
+mod report;
+
+use clap::{Args, Parser, Subcommand, ValueEnum};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Parser, Debug)]
+#[command(name = "aeromanip", version, about = "Fast simulator of aerial manipulators: a multirotor UAV carrying a robot arm")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// The paper's §V: 3-DOF arm pick-and-place under the S1000 (scenario `pick-place`).
+    PickPlace(RunArgs),
+    /// The paper's §IV: 1-DOF arm swing 0° → 65° → 0° (scenario `swing-1dof`).
+    Swing(RunArgs),
+    /// The S1000 alone, trimmed in hover (scenario `hover`).
+    Hover(RunArgs),
+    /// One rotor stops in hover (scenario `rotor-failure`).
+    RotorFailure(RunArgs),
+    /// Runs a scenario file, or a shipped scenario by name.
+    Run {
+        /// Scenario TOML file, or a shipped name (pick-place, swing-1dof, hover, rotor-failure).
+        scenario: String,
+        #[command(flatten)]
+        args: RunArgs,
+    },
+    /// Runs the coupled, decoupled and corrected models of one scenario and prints their
+    /// differences.
+    Compare {
+        /// Scenario file or shipped name.
+        #[arg(default_value = "pick-place")]
+        scenario: String,
+        #[command(flatten)]
+        args: RunArgs,
+    },
+    /// Prints mass, centre of mass, inertia, joints and degrees of freedom of a URDF,
+    /// a vehicle file or a scenario.
+    Inspect {
+        /// A `.urdf`, a vehicle `.toml`, a scenario `.toml`, or a shipped scenario name.
+        file: String,
+    },
+}
+
+/// The interaction model (`--model`).
+#[derive(Clone, Copy, Debug, ValueEnum)]
+enum ModelArg {
+    Coupled,
+    Decoupled,
+    Corrected,
+}
+
+/// UAV equations of the decoupled models (`--uav-model`).
+#[derive(Clone, Copy, Debug, ValueEnum)]
+enum UavModelArg {
+    Nonlinear,
+    Paper,
+}
+
+/// Thrust allocator (`--allocator`).
+#[derive(Clone, Copy, Debug, ValueEnum)]
+enum AllocatorArg {
+    /// Pseudo-inverse with clipping.
+    Pinv,
+    /// Quadratic program with rotor bounds (clarabel).
+    Qp,
+}
+
+/// Compensation of the arm by the flight controller (`--compensation`).
+#[derive(Clone, Copy, Debug, ValueEnum)]
+enum CompensationArg {
+    None,
+    PositionHold,
+    FeedForward,
+    /// Feed-forward of the reaction wrench plus position hold.
+    Both,
+}
+
+/// Arm drive of the coupled model (`--arm-drive`).
+#[derive(Clone, Copy, Debug, ValueEnum)]
+enum ArmDriveArg {
+    Prescribed,
+    Servo,
+}
+
+#[derive(Args, Debug, Clone)]
+struct RunArgs {
+    /// Interaction model.
+    #[arg(long, value_enum)]
+    model: Option<ModelArg>,
+    /// UAV equations of the decoupled models.
+    #[arg(long, value_enum)]
+    uav_model: Option<UavModelArg>,
+    /// Thrust allocator.
+    #[arg(long, value_enum)]
+    allocator: Option<AllocatorArg>,
+    /// Arm drive.
+    #[arg(long, value_enum)]
+    arm_drive: Option<ArmDriveArg>,
+    /// Compensation of the arm's effect.
+    #[arg(long, value_enum)]
+    compensation: Option<CompensationArg>,
+    /// RK4 step (s).
+    #[arg(long, value_name = "SECONDS")]
+    step: Option<f64>,
+    /// Simulated time (s).
+    #[arg(long, value_name = "SECONDS")]
+    duration: Option<f64>,
+    /// Payload mass grasped by the gripper (kg).
+    #[arg(long, value_name = "KG")]
+    payload: Option<f64>,
+    /// Log rate (Hz).
+    #[arg(long, value_name = "HZ")]
+    log_rate: Option<f64>,
+    /// Any scenario field by dotted key, e.g. `--set controller.roll.kp=150` (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    set: Vec<String>,
+    /// MCAP log to write (default: SCENARIO-MODEL.mcap in the current directory).
+    #[arg(long, value_name = "FILE.mcap")]
+    out: Option<PathBuf>,
+    /// Write no MCAP log.
+    #[arg(long, conflicts_with = "out")]
+    no_log: bool,
+    /// SVG plot of lateral displacement, altitude and roll against time.
+    #[arg(long, value_name = "FILE.svg")]
+    plot: Option<PathBuf>,
+    /// Machine-readable summary on stdout.
+    #[arg(long)]
+    json: bool,
+    /// No progress bar and no summary text.
+    #[arg(long)]
+    quiet: bool,
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let outcome = match cli.command {
+        Command::PickPlace(args) => commands::run("pick-place", &args),
+        Command::Swing(args) => commands::run("swing-1dof", &args),
+        Command::Hover(args) => commands::run("hover", &args),
+        Command::RotorFailure(args) => commands::run("rotor-failure", &args),
+        Command::Run { scenario, args } => commands::run(&scenario, &args),
+        Command::Compare { scenario, args } => commands::compare(&scenario, &args),
+        Command::Inspect { file } => commands::inspect(&file),
+    };
+    match outcome {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(e.exit_code())
+        }
+    }
+}

@@ -2,6 +2,7 @@
 //! and the run loop with control, allocation, events and logging.
 
 pub mod assembly;
+pub mod compare;
 pub mod coupled;
 pub mod log;
 pub mod measurement;
@@ -10,6 +11,7 @@ pub mod scenario;
 pub mod simulation;
 pub mod uav_only;
 
+pub use compare::{compare, run_batch, run_scenario, Comparison, RunResult};
 pub use log::{AllocationCode, SimLog};
 pub use scenario::{Compensation, ModelKind, Scenario, ScenarioError, ScenarioFile, UavModelKind};
 pub use simulation::{RunSummary, SimError, Simulation};

@@ -14,7 +14,7 @@ use crate::control::{ControlError, FlightController, FlightSetpoint, FlightState
 use crate::integrator::{ConfigurationSpace, Dynamics, EuclideanSpace, Rk4, State, StepError};
 use crate::model::joint::matrix_to_quaternion;
 use crate::model::{JointKind, JointLimits, Model, ModelBuilder};
-use crate::spatial::{Force, Transform};
+use crate::spatial::{Force, Motion, Transform};
 use crate::trajectory::{JointTrajectory, TrajectoryError};
 use crate::vehicle::{AllocationMatrix, AllocationReport, AllocationStatus, Allocator, AllocatorChoice, PseudoInverseAllocator, QpAllocator, Vehicle, VehicleError};
 use nalgebra::{Vector3, Vector4};
@@ -328,7 +328,7 @@ impl Simulation {
             wall_s: 0.0,
             scenario: sc,
         };
-        sim.trim()?;
+        sim.trim(Self::static_wrench_needed(&models[0], &arm_start, &start_position))?;
         sim.record()?;
         Ok(sim)
     }
@@ -417,8 +417,7 @@ impl Simulation {
 
     /// Starts in equilibrium: the rotor speeds and controller integrators that hold the
     /// UAV level and still with the arm at its start (the arm's static load included).
-    fn trim(&mut self) -> Result<(), SimError> {
-        let needed = self.static_wrench_needed();
+    fn trim(&mut self, needed: Force) -> Result<(), SimError> {
         let u_trim = Vector4::new(needed.force.z, needed.torque.x, needed.torque.y, needed.torque.z);
         let report = self.allocator.allocate(&u_trim, &mut self.speed_sq);
         if report.status != AllocationStatus::Solved {
@@ -435,42 +434,17 @@ impl Simulation {
         Ok(())
     }
 
-    /// Body wrench (about the UAV CoM, body axes) the rotors must give for the UAV to
-    /// stay at rest at t = 0.
-    fn static_wrench_needed(&mut self) -> Force {
-        match &mut self.plant {
-            Plant::Coupled(p) => {
-                let model = p.model().clone();
-                let zeros = vec![0.0; model.nv];
-                let tau = rnea(&model, &mut p.data, &self.state.q, &zeros, &zeros);
-                Force::from_slice(&tau.as_slice()[..6])
-            }
-            Plant::UavOnly(p) => {
-                let mut dv = [0.0; 6];
-                let mut dx = vec![0.0; self.state.x.len()];
-                // With zero rotor speeds the accelerations are those of gravity and arm alone.
-                let saved = std::mem::take(&mut p.rotors.command_rad_s);
-                p.rotors.command_rad_s = vec![0.0; saved.len()];
-                let zero_x = vec![0.0; self.state.x.len()];
-                let _ = p.evaluate(0.0, &self.state.q, &self.state.v, &zero_x, &mut dv, &mut dx);
-                p.rotors.command_rad_s = saved;
-                let (inertia, arm) = (p.inertia, p.last_arm_wrench);
-                match p.equations {
-                    UavEquations::Paper => {
-                        let g = -p.gravity.z;
-                        Force::new(-arm.torque, Vector3::new(0.0, 0.0, inertia.mass * g - arm.force.z))
-                    }
-                    UavEquations::Nonlinear => {
-                        let (inertia, arm) = match &mut p.load {
-                            super::uav_only::ArmLoad::Composite(c) => c.at(0.0),
-                            _ => (inertia, arm),
-                        };
-                        let weight = inertia.mass * p.gravity;
-                        -(Force::new(inertia.com.cross(&weight), weight) + arm)
-                    }
-                }
-            }
-        }
+    /// Body wrench (about the UAV CoM, body axes) the rotors must give to hold the
+    /// coupled system still, level, with the arm at rest in its start configuration. Every
+    /// model kind starts from this same physical equilibrium.
+    fn static_wrench_needed(model: &Model, arm_start: &[f64], p0: &Vector3<f64>) -> Force {
+        let mut data = crate::data::Data::new(model);
+        let mut q = model.neutral_configuration();
+        q[..3].copy_from_slice(p0.as_slice());
+        q[7..].copy_from_slice(arm_start);
+        let zeros = vec![0.0; model.nv];
+        let tau = rnea(model, &mut data, &q, &zeros, &zeros);
+        Force::from_slice(&tau.as_slice()[..6])
     }
 
     /// Feed-forward of the arm's reaction wrench: `−[f_z, n_x, n_y, n_z]` in body axes.
@@ -493,7 +467,8 @@ impl Simulation {
                 Ok(p.arm_reaction(t, q, v, x, &mut self.joint_torque)?)
             }
             Plant::UavOnly(p) => {
-                Ok(p.arm_wrench_at(t, &R, &mut self.joint_torque))
+                let v_B = Motion::from_slice(&self.state.v[..6]);
+                Ok(p.arm_wrench_at(t, &R, &v_B, &mut self.joint_torque))
             }
         }
     }

@@ -62,8 +62,15 @@ impl CompositeArm {
     }
 
     /// Composite inertia of UAV + arm about the UAV CoM in body axes, and the wrench the
-    /// arm's relative motion exerts on the UAV (body axes), at time t.
-    pub fn at(&mut self, t: f64) -> (Inertia, Force) {
+    /// arm's motion relative to the UAV adds to the composite body moving with `v_B`.
+    ///
+    /// The base row of the coupled equations in momentum form is
+    /// `d/dt(Ic v_B + h_rel) + v_B ×* (Ic v_B + h_rel) = w_ext`, with `h_rel` the arm's
+    /// momentum relative to the UAV. The composite body integrates `Ic v̇_B + v_B ×* Ic v_B`;
+    /// the rest is returned: `−ḣ_rel − İc v_B − v_B ×* h_rel`. `ḣ_rel` comes from RNEA on a
+    /// fixed base without gravity (it is the wrench the arm's motion needs), `İc v_B` from
+    /// each link's relative velocity (`İ = v ×* I − I v ×`).
+    pub fn at(&mut self, t: f64, v_B: &Motion) -> (Inertia, Force) {
         let (q, v, a) = (&mut self.q, &mut self.v, &mut self.a);
         self.trajectory.sample(t, &mut q[7..], &mut v[6..], &mut a[6..]);
         let model = &self.models[self.active];
@@ -72,6 +79,17 @@ impl CompositeArm {
         for &child in model.children(0) {
             w += reaction_wrench_on_parent(model, &self.data, child);
         }
+        let mut h_rel = Force::zero();
+        let X_W0_inv = self.data.X_world[0].inverse();
+        for i in 1..model.body_count() {
+            let X_0i = X_W0_inv.compose(&self.data.X_world[i]);
+            let I_0 = model.bodies[i].inertia.transformed(&X_0i);
+            let v_rel = X_0i.act_motion(&self.data.v[i]);
+            h_rel += I_0.mul_motion(&v_rel);
+            // İ v_B of this link.
+            w -= v_rel.cross_force(&I_0.mul_motion(v_B)) - I_0.mul_motion(&v_rel.cross_motion(v_B));
+        }
+        w -= v_B.cross_force(&h_rel);
         crba(model, &mut self.data, q);
         (self.data.composite[0], w)
     }
@@ -127,8 +145,9 @@ impl UavOnlyPlant {
         Self { inertia, gravity, rotors, load, equations, last_arm_wrench: Force::zero(), speed_sq: vec![0.0; n] }
     }
 
-    /// Inertia and arm wrench (body axes) at time t with orientation `R_WB`.
-    fn load_at(&mut self, t: f64, R_WB: &Matrix3<f64>) -> (Inertia, Force) {
+    /// Inertia and arm wrench (body axes) at time t with orientation `R_WB` and body
+    /// velocity `v_B`.
+    fn load_at(&mut self, t: f64, R_WB: &Matrix3<f64>, v_B: &Motion) -> (Inertia, Force) {
         match &mut self.load {
             ArmLoad::None => (self.inertia, Force::zero()),
             ArmLoad::Recorded { samples, sample_dt_s, .. } => {
@@ -136,7 +155,7 @@ impl UavOnlyPlant {
                 let Rt = R_WB.transpose();
                 (self.inertia, Force::new(Rt * w_W.torque, Rt * w_W.force))
             }
-            ArmLoad::Composite(arm) => arm.at(t),
+            ArmLoad::Composite(arm) => arm.at(t, v_B),
         }
     }
 
@@ -150,7 +169,7 @@ impl UavOnlyPlant {
 
     /// The arm's wrench on the UAV at t (body axes, orientation `R_WB`) and the joint
     /// torques into `joint_torques_out`.
-    pub fn arm_wrench_at(&mut self, t: f64, R_WB: &Matrix3<f64>, joint_torques_out: &mut [f64]) -> Force {
+    pub fn arm_wrench_at(&mut self, t: f64, R_WB: &Matrix3<f64>, v_B: &Motion, joint_torques_out: &mut [f64]) -> Force {
         if let ArmLoad::Recorded { sample_dt_s, joint_torques, .. } = &self.load {
             let nj = joint_torques_out.len();
             let k = ((t / *sample_dt_s).round() as usize).min(joint_torques.len() / nj.max(1) - 1);
@@ -159,14 +178,14 @@ impl UavOnlyPlant {
         if let ArmLoad::Composite(arm) = &mut self.load {
             arm.joint_torques(t, joint_torques_out);
         }
-        self.load_at(t, R_WB).1
+        self.load_at(t, R_WB, v_B).1
     }
 
     fn evaluate_nonlinear(&mut self, t: f64, q: &[f64], v: &[f64], x: &[f64], dv: &mut [f64], dx: &mut [f64]) -> Result<(), StepError> {
         let R = quaternion_to_matrix(&q[3..7]);
         let vel = Motion::from_slice(&v[..6]);
         let rotor = self.rotors.evaluate(x, dx, &vel.angular);
-        let (inertia, arm) = self.load_at(t, &R);
+        let (inertia, arm) = self.load_at(t, &R, &vel);
         self.last_arm_wrench = arm;
         let weight = inertia.mass * (R.transpose() * self.gravity);
         let gravity = Force::new(inertia.com.cross(&weight), weight);
@@ -227,6 +246,51 @@ impl Dynamics for UavOnlyPlant {
         match self.equations {
             UavEquations::Nonlinear => self.evaluate_nonlinear(t, q, v, x, dv, dx),
             UavEquations::Paper => self.evaluate_paper(t, q, v, x, dv, dx),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::algorithms::hybrid_dynamics;
+    use crate::algorithms::test_models::{s1000_arm3, Rng};
+    use crate::model::joint::quaternion_to_matrix;
+
+    /// The composite body plus the relative-motion wrench reproduces the coupled model's
+    /// base acceleration at any state: the corrected model is the coupled base equation
+    /// rewritten, with the arm's terms computed from its trajectory alone.
+    #[test]
+    fn composite_arm_matches_coupled_base_acceleration() {
+        let model = s1000_arm3();
+        let traj = JointTrajectory::pick_place_reference();
+        let mut arm = CompositeArm::new([model.clone(), model.clone()], traj.clone());
+        let mut data = Data::new(&model);
+        let mut rng = Rng::new(3);
+        for k in 0..10 {
+            let t = 0.9 * k as f64 + 0.3;
+            let mut q = model.neutral_configuration();
+            let quat = nalgebra::Vector4::new(rng.uniform(-0.2, 0.2), rng.uniform(-0.2, 0.2), rng.uniform(-0.2, 0.2), 1.0).normalize();
+            q[3..7].copy_from_slice(quat.as_slice());
+            let mut v = vec![0.0; model.nv];
+            for x in v.iter_mut().take(6) {
+                *x = rng.uniform(-0.5, 0.5);
+            }
+            let mut a = vec![0.0; model.nv];
+            traj.sample(t, &mut q[7..], &mut v[6..], &mut a[6..]);
+            let w_rotor: Vec<f64> = (0..6).map(|_| rng.uniform(-5.0, 5.0)).chain([0.0; 3]).collect();
+            let prescribed: Vec<bool> = (0..model.nv).map(|i| i >= 6).collect();
+            hybrid_dynamics(&model, &mut data, &q, &v, &w_rotor, &a, &prescribed).unwrap();
+            let expected = data.ddq.rows(0, 6).clone_owned();
+
+            let vel = Motion::from_slice(&v[..6]);
+            let (inertia, w_arm) = arm.at(t, &vel);
+            let R = quaternion_to_matrix(&q[3..7]);
+            let weight = inertia.mass * (R.transpose() * model.gravity);
+            let gravity = Force::new(inertia.com.cross(&weight), weight);
+            let f = Force::from_slice(&w_rotor[..6]) + gravity + w_arm - vel.cross_force(&inertia.mul_motion(&vel));
+            let got = inertia.to_matrix().cholesky().unwrap().solve(&f.to_vector());
+            assert!((&got - &expected).amax() < 1e-10, "t = {t}: {got:?} vs {expected:?}");
         }
     }
 }

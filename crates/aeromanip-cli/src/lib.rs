@@ -1,0 +1,2 @@
+pub mod mcap_log;
+pub mod plot;

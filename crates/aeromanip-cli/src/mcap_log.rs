@@ -1,0 +1,1377 @@
+//! MCAP logging of a simulation run, with Foxglove's well-known schemas so the log opens
+//! in Foxglove with a 3D view (`/tf`, `/scene`) and plots (the time-series topics).
+//!
+//! Every message is JSON (`message_encoding = "json"`) with a `jsonschema` schema named by
+//! the schema's `title` (`foxglove.FrameTransforms`, `aeromanip.UavState`, ...); the
+//! schemas are embedded from `src/schemas/`. Channels, in channel-id order:
+//!
+//! | topic | schema | messages |
+//! |---|---|---|
+//! | `/tf` | `foxglove.FrameTransforms` | one per sample: `world → base_link`, each arm body in its parent body, each operational frame in its body |
+//! | `/scene` | `foxglove.SceneUpdate` | one, at the first sample: airframe, rotor discs, arm links, gripper (`frame_locked`) |
+//! | `/uav/state` | `aeromanip.UavState` | one per sample |
+//! | `/arm/joints` | `aeromanip.ArmJoints` | one per sample |
+//! | `/rotors` | `aeromanip.Rotors` | one per sample |
+//! | `/arm/reaction_wrench` | `aeromanip.ReactionWrench` | one per sample |
+//! | `/control` | `aeromanip.Control` | one per sample |
+//! | `/allocation` | `aeromanip.Allocation` | one per sample |
+//!
+//! A metadata record `aeromanip.run` names the scenario, model kind, versions and step;
+//! `aeromanip.summary` carries the run summary when one is given.
+//!
+//! Log time of sample k is `step[k] * step_ns` (integer ns), never a float. The output is
+//! a pure function of the inputs (no wall clock, fixed record order), so identical runs
+//! give identical bytes. The file is written under a temporary name in the target folder
+//! and renamed at the end: a failed write never leaves a file under the requested name.
+#![allow(non_snake_case)]
+
+use std::collections::BTreeMap;
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+use aeromanip_core::algorithms::forward_kinematics;
+use aeromanip_core::data::Data;
+use aeromanip_core::model::joint::matrix_to_quaternion;
+use aeromanip_core::model::{JointKind, Model};
+use aeromanip_core::sim::{AllocationCode, SimLog};
+use aeromanip_core::spatial::Transform;
+use aeromanip_core::vehicle::{Spin, Vehicle};
+use mcap::records::{MessageHeader, Metadata};
+use mcap::{Compression, WriteOptions};
+use nalgebra::{Matrix3, Vector3};
+use serde::Serialize;
+
+/// Name of the root frame of `/tf`.
+pub const WORLD_FRAME: &str = "world";
+
+/// Embedded JSON schemas: `(schema name = title, schema text)`.
+pub const SCHEMAS: [(&str, &str); 8] = [
+    (
+        "foxglove.FrameTransforms",
+        include_str!("schemas/foxglove.FrameTransforms.json"),
+    ),
+    (
+        "foxglove.SceneUpdate",
+        include_str!("schemas/foxglove.SceneUpdate.json"),
+    ),
+    (
+        "aeromanip.UavState",
+        include_str!("schemas/aeromanip.UavState.json"),
+    ),
+    (
+        "aeromanip.ArmJoints",
+        include_str!("schemas/aeromanip.ArmJoints.json"),
+    ),
+    (
+        "aeromanip.Rotors",
+        include_str!("schemas/aeromanip.Rotors.json"),
+    ),
+    (
+        "aeromanip.ReactionWrench",
+        include_str!("schemas/aeromanip.ReactionWrench.json"),
+    ),
+    (
+        "aeromanip.Control",
+        include_str!("schemas/aeromanip.Control.json"),
+    ),
+    (
+        "aeromanip.Allocation",
+        include_str!("schemas/aeromanip.Allocation.json"),
+    ),
+];
+
+/// `(topic, schema name)` of every channel, in channel-id order.
+pub const CHANNELS: [(&str, &str); 8] = [
+    ("/tf", "foxglove.FrameTransforms"),
+    ("/scene", "foxglove.SceneUpdate"),
+    ("/uav/state", "aeromanip.UavState"),
+    ("/arm/joints", "aeromanip.ArmJoints"),
+    ("/rotors", "aeromanip.Rotors"),
+    ("/arm/reaction_wrench", "aeromanip.ReactionWrench"),
+    ("/control", "aeromanip.Control"),
+    ("/allocation", "aeromanip.Allocation"),
+];
+
+/// Topics with exactly one message per log sample.
+pub const TIME_SERIES_TOPICS: [&str; 7] = [
+    "/tf",
+    "/uav/state",
+    "/arm/joints",
+    "/rotors",
+    "/arm/reaction_wrench",
+    "/control",
+    "/allocation",
+];
+
+/// What to log: one run and what it ran on.
+#[derive(Clone, Copy, Debug)]
+pub struct McapRun<'a> {
+    /// Scenario name (e.g. `pick-place`).
+    pub scenario: &'a str,
+    /// Model kind (e.g. `coupled`, `decoupled`).
+    pub model_kind: &'a str,
+    /// Multibody model whose first joint is the UAV's free joint; arm joints are matched to
+    /// the log's `joint_names` by name. Used for `/tf` and `/scene`.
+    pub model: &'a Model,
+    /// The vehicle (rotor geometry and limits); must have the log's rotor count.
+    pub vehicle: &'a Vehicle,
+    /// The recorded time series.
+    pub log: &'a SimLog,
+    /// Optional run summary, stored in the `aeromanip.summary` metadata record.
+    pub summary_json: Option<&'a serde_json::Value>,
+}
+
+/// What [`write_mcap`] wrote.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct McapStats {
+    /// Log samples written.
+    pub sample_count: usize,
+    /// Messages over all channels.
+    pub message_count: u64,
+    /// Channels.
+    pub channel_count: usize,
+    /// Size of the file (bytes).
+    pub bytes: u64,
+}
+
+/// Why an MCAP log could not be written. Every variant names the requested path.
+#[derive(Debug, thiserror::Error)]
+pub enum LogError {
+    /// The run cannot be logged as given (inconsistent log, model or vehicle).
+    #[error("cannot write MCAP log '{}': {reason}", .path.display())]
+    Input { path: PathBuf, reason: String },
+    /// File system error (creating, writing or renaming the file).
+    #[error("cannot write MCAP log '{}': {source}", .path.display())]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    /// The MCAP writer failed.
+    #[error("cannot write MCAP log '{}': MCAP writer: {source}", .path.display())]
+    Mcap {
+        path: PathBuf,
+        #[source]
+        source: mcap::McapError,
+    },
+    /// A message could not be serialised.
+    #[error("cannot write MCAP log '{}': JSON: {source}", .path.display())]
+    Json {
+        path: PathBuf,
+        #[source]
+        source: serde_json::Error,
+    },
+}
+
+/// Writes `run` to the MCAP file `path` (lz4 chunks, JSON messages).
+///
+/// The file appears under `path` only when complete; on error no file is left there (nor a
+/// temporary one), and an existing file at `path` is left untouched.
+pub fn write_mcap(path: &Path, run: &McapRun) -> Result<McapStats, LogError> {
+    let input = |reason: String| LogError::Input {
+        path: path.to_owned(),
+        reason,
+    };
+    check_run(run).map_err(input)?;
+    let plan = Plan::new(run).map_err(input)?;
+
+    let temp = TempFile::create(path)?;
+    let file = temp.file.try_clone().map_err(|source| LogError::Io {
+        path: path.to_owned(),
+        source,
+    })?;
+    let mut counts = write_records(path, run, &plan, BufWriter::new(file))?;
+    temp.file.sync_all().map_err(|source| LogError::Io {
+        path: path.to_owned(),
+        source,
+    })?;
+    let bytes = temp.commit()?;
+    counts.bytes = bytes;
+    Ok(counts)
+}
+
+// ---- input checks ------------------------------------------------------------------------
+
+/// Checks column lengths, rotor count, finiteness and the time base of the run.
+fn check_run(run: &McapRun) -> Result<(), String> {
+    let log = run.log;
+    let n = log.step.len();
+    let nj = log.joint_count();
+    let nr = log.rotor_count;
+    let lengths: [(&str, usize, usize); 18] = [
+        ("time_s", log.time_s.len(), n),
+        ("position_m", log.position_m.len(), n),
+        ("velocity_m_s", log.velocity_m_s.len(), n),
+        ("attitude_rad", log.attitude_rad.len(), n),
+        (
+            "angular_velocity_rad_s",
+            log.angular_velocity_rad_s.len(),
+            n,
+        ),
+        ("quaternion_xyzw", log.quaternion_xyzw.len(), n),
+        ("joint_position_rad", log.joint_position_rad.len(), n * nj),
+        (
+            "joint_velocity_rad_s",
+            log.joint_velocity_rad_s.len(),
+            n * nj,
+        ),
+        ("joint_torque_n_m", log.joint_torque_n_m.len(), n * nj),
+        ("rotor_speed_rad_s", log.rotor_speed_rad_s.len(), n * nr),
+        ("rotor_thrust_n", log.rotor_thrust_n.len(), n * nr),
+        ("reaction_force_n", log.reaction_force_n.len(), n),
+        ("reaction_torque_n_m", log.reaction_torque_n_m.len(), n),
+        ("control_u", log.control_u.len(), n),
+        ("allocation_status", log.allocation_status.len(), n),
+        ("saturated_rotors", log.saturated_rotors.len(), n),
+        ("step", n, n),
+        ("joint_names", nj, nj),
+    ];
+    for (name, len, expected) in lengths {
+        if len != expected {
+            return Err(format!(
+                "log column `{name}` has {len} entries, expected {expected} ({n} samples)"
+            ));
+        }
+    }
+    if nr != run.vehicle.rotor_count() {
+        return Err(format!(
+            "log has {nr} rotors but vehicle '{}' has {}",
+            run.vehicle.name(),
+            run.vehicle.rotor_count()
+        ));
+    }
+    if log.step_ns == 0 {
+        return Err("log step_ns is 0".into());
+    }
+    for k in 0..n {
+        if k > 0 && log.step[k] < log.step[k - 1] {
+            return Err(format!(
+                "log step counter decreases at sample {k} ({} after {})",
+                log.step[k],
+                log.step[k - 1]
+            ));
+        }
+    }
+    if let Some(&last) = log.step.last() {
+        if last.checked_mul(log.step_ns).is_none() {
+            return Err(format!(
+                "log time of step {last} × {} ns overflows u64",
+                log.step_ns
+            ));
+        }
+    }
+    let mut columns: Vec<(&str, Box<dyn Iterator<Item = f64> + '_>, usize)> = vec![
+        (
+            "position_m",
+            Box::new(log.position_m.iter().flatten().copied()),
+            3,
+        ),
+        (
+            "velocity_m_s",
+            Box::new(log.velocity_m_s.iter().flatten().copied()),
+            3,
+        ),
+        (
+            "attitude_rad",
+            Box::new(log.attitude_rad.iter().flatten().copied()),
+            3,
+        ),
+        (
+            "angular_velocity_rad_s",
+            Box::new(log.angular_velocity_rad_s.iter().flatten().copied()),
+            3,
+        ),
+        (
+            "quaternion_xyzw",
+            Box::new(log.quaternion_xyzw.iter().flatten().copied()),
+            4,
+        ),
+        (
+            "joint_position_rad",
+            Box::new(log.joint_position_rad.iter().copied()),
+            nj,
+        ),
+        (
+            "joint_velocity_rad_s",
+            Box::new(log.joint_velocity_rad_s.iter().copied()),
+            nj,
+        ),
+        (
+            "joint_torque_n_m",
+            Box::new(log.joint_torque_n_m.iter().copied()),
+            nj,
+        ),
+        (
+            "rotor_speed_rad_s",
+            Box::new(log.rotor_speed_rad_s.iter().copied()),
+            nr,
+        ),
+        (
+            "rotor_thrust_n",
+            Box::new(log.rotor_thrust_n.iter().copied()),
+            nr,
+        ),
+        (
+            "reaction_force_n",
+            Box::new(log.reaction_force_n.iter().flatten().copied()),
+            3,
+        ),
+        (
+            "reaction_torque_n_m",
+            Box::new(log.reaction_torque_n_m.iter().flatten().copied()),
+            3,
+        ),
+        (
+            "control_u",
+            Box::new(log.control_u.iter().flatten().copied()),
+            4,
+        ),
+        ("time_s", Box::new(log.time_s.iter().copied()), 1),
+    ];
+    for (name, values, width) in columns.iter_mut() {
+        if let Some((i, x)) = values.enumerate().find(|(_, x)| !x.is_finite()) {
+            return Err(format!(
+                "log column `{name}` is not finite at sample {} ({x}): JSON has no NaN or infinity",
+                i / *width
+            ));
+        }
+    }
+    for (k, q) in log.quaternion_xyzw.iter().enumerate() {
+        let norm = q.iter().map(|x| x * x).sum::<f64>().sqrt();
+        if (norm - 1.0).abs() > 1e-6 {
+            return Err(format!(
+                "log quaternion at sample {k} has norm {norm}, not 1"
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Everything about the model needed per sample, resolved once.
+struct Plan {
+    /// Index of the free joint's first `q` entry.
+    free_q_index: usize,
+    /// `(log joint column, q index)` of each logged arm joint.
+    joint_q: Vec<(usize, usize)>,
+    /// Name of the root body (`base_link`).
+    root_name: String,
+    /// Indices of the operational frames to publish (those not named like a body).
+    frames: Vec<usize>,
+    /// Rotor speed limits (rad/s).
+    speed_max_rad_s: Vec<f64>,
+}
+
+impl Plan {
+    fn new(run: &McapRun) -> Result<Self, String> {
+        let model = run.model;
+        let (root_joint, root_body) = match (model.joints.first(), model.bodies.first()) {
+            (Some(j), Some(b)) if matches!(j.kind, JointKind::Free) => (j, b),
+            _ => {
+                return Err(format!(
+                    "model '{}' has no floating base: its first joint must be the UAV's free joint",
+                    model.name
+                ))
+            }
+        };
+        if let Some(j) = model
+            .joints
+            .iter()
+            .skip(1)
+            .find(|j| matches!(j.kind, JointKind::Free))
+        {
+            return Err(format!(
+                "model '{}' has a second free joint '{}'",
+                model.name, j.name
+            ));
+        }
+        let mut joint_q = Vec::with_capacity(run.log.joint_count());
+        for (col, name) in run.log.joint_names.iter().enumerate() {
+            let j = model.joint_index(name).ok_or_else(|| {
+                format!(
+                    "log joint '{name}' is not a joint of model '{}'",
+                    model.name
+                )
+            })?;
+            joint_q.push((col, model.joints[j].q_index));
+        }
+        let frames = model
+            .frames
+            .iter()
+            .enumerate()
+            .filter(|(_, f)| f.name != WORLD_FRAME && model.body_index(&f.name).is_none())
+            .map(|(i, _)| i)
+            .collect();
+        Ok(Plan {
+            free_q_index: root_joint.q_index,
+            joint_q,
+            root_name: root_body.name.clone(),
+            frames,
+            speed_max_rad_s: run
+                .vehicle
+                .rotors()
+                .iter()
+                .map(|r| r.speed_max_rad_s)
+                .collect(),
+        })
+    }
+}
+
+// ---- message types (field order = JSON key order) ------------------------------------------
+
+#[derive(Serialize, Clone, Copy)]
+struct Time {
+    sec: u64,
+    nsec: u32,
+}
+
+impl Time {
+    fn from_ns(ns: u64) -> Self {
+        Time {
+            sec: ns / 1_000_000_000,
+            nsec: (ns % 1_000_000_000) as u32,
+        }
+    }
+}
+
+#[derive(Serialize, Clone, Copy)]
+struct Duration {
+    sec: i64,
+    nsec: u32,
+}
+
+#[derive(Serialize, Clone, Copy)]
+struct Vec3 {
+    x: f64,
+    y: f64,
+    z: f64,
+}
+
+impl From<[f64; 3]> for Vec3 {
+    fn from(v: [f64; 3]) -> Self {
+        Vec3 {
+            x: v[0],
+            y: v[1],
+            z: v[2],
+        }
+    }
+}
+
+impl From<Vector3<f64>> for Vec3 {
+    fn from(v: Vector3<f64>) -> Self {
+        Vec3 {
+            x: v.x,
+            y: v.y,
+            z: v.z,
+        }
+    }
+}
+
+#[derive(Serialize, Clone, Copy)]
+struct Quat {
+    x: f64,
+    y: f64,
+    z: f64,
+    w: f64,
+}
+
+impl From<[f64; 4]> for Quat {
+    fn from(q: [f64; 4]) -> Self {
+        Quat {
+            x: q[0],
+            y: q[1],
+            z: q[2],
+            w: q[3],
+        }
+    }
+}
+
+impl From<&Matrix3<f64>> for Quat {
+    fn from(R: &Matrix3<f64>) -> Self {
+        Quat::from(matrix_to_quaternion(R))
+    }
+}
+
+const IDENTITY: Quat = Quat {
+    x: 0.0,
+    y: 0.0,
+    z: 0.0,
+    w: 1.0,
+};
+
+#[derive(Serialize)]
+struct FrameTransform<'a> {
+    timestamp: Time,
+    parent_frame_id: &'a str,
+    child_frame_id: &'a str,
+    translation: Vec3,
+    rotation: Quat,
+}
+
+#[derive(Serialize)]
+struct FrameTransforms<'a> {
+    transforms: &'a [FrameTransform<'a>],
+}
+
+#[derive(Serialize, Clone, Copy)]
+struct Pose {
+    position: Vec3,
+    orientation: Quat,
+}
+
+#[derive(Serialize, Clone, Copy)]
+struct Color {
+    r: f64,
+    g: f64,
+    b: f64,
+    a: f64,
+}
+
+const fn rgba(r: f64, g: f64, b: f64, a: f64) -> Color {
+    Color { r, g, b, a }
+}
+
+#[derive(Serialize)]
+struct Cube {
+    pose: Pose,
+    size: Vec3,
+    color: Color,
+}
+
+#[derive(Serialize)]
+struct Cylinder {
+    pose: Pose,
+    size: Vec3,
+    bottom_scale: f64,
+    top_scale: f64,
+    color: Color,
+}
+
+#[derive(Serialize)]
+struct KeyValue {
+    key: &'static str,
+    value: String,
+}
+
+/// Placeholder element type of the primitive arrays we leave empty.
+type Unused = [u8; 0];
+
+#[derive(Serialize)]
+struct SceneEntity {
+    timestamp: Time,
+    frame_id: String,
+    id: String,
+    lifetime: Duration,
+    frame_locked: bool,
+    metadata: Vec<KeyValue>,
+    arrows: Vec<Unused>,
+    cubes: Vec<Cube>,
+    spheres: Vec<Unused>,
+    cylinders: Vec<Cylinder>,
+    lines: Vec<Unused>,
+    triangles: Vec<Unused>,
+    texts: Vec<Unused>,
+    models: Vec<Unused>,
+}
+
+impl SceneEntity {
+    fn new(timestamp: Time, frame_id: &str, id: String, kind: &str) -> Self {
+        SceneEntity {
+            timestamp,
+            frame_id: frame_id.to_owned(),
+            id,
+            lifetime: Duration { sec: 0, nsec: 0 },
+            frame_locked: true,
+            metadata: vec![KeyValue {
+                key: "part",
+                value: kind.to_owned(),
+            }],
+            arrows: Vec::new(),
+            cubes: Vec::new(),
+            spheres: Vec::new(),
+            cylinders: Vec::new(),
+            lines: Vec::new(),
+            triangles: Vec::new(),
+            texts: Vec::new(),
+            models: Vec::new(),
+        }
+    }
+}
+
+#[derive(Serialize)]
+struct SceneUpdate {
+    deletions: Vec<Unused>,
+    entities: Vec<SceneEntity>,
+}
+
+#[derive(Serialize)]
+struct UavState {
+    timestamp: Time,
+    step: u64,
+    position_m: Vec3,
+    velocity_m_s: Vec3,
+    roll_rad: f64,
+    pitch_rad: f64,
+    yaw_rad: f64,
+    roll_deg: f64,
+    pitch_deg: f64,
+    yaw_deg: f64,
+    angular_velocity_rad_s: Vec3,
+    orientation: Quat,
+}
+
+#[derive(Serialize)]
+struct ArmJoints<'a> {
+    timestamp: Time,
+    step: u64,
+    name: &'a [String],
+    position_rad: &'a [f64],
+    position_deg: &'a [f64],
+    velocity_rad_s: &'a [f64],
+    torque_n_m: &'a [f64],
+}
+
+#[derive(Serialize)]
+struct Rotors<'a> {
+    timestamp: Time,
+    step: u64,
+    speed_rad_s: &'a [f64],
+    speed_fraction: &'a [f64],
+    thrust_n: &'a [f64],
+    total_thrust_n: f64,
+}
+
+#[derive(Serialize)]
+struct ReactionWrench<'a> {
+    timestamp: Time,
+    step: u64,
+    frame_id: &'a str,
+    force_n: Vec3,
+    torque_n_m: Vec3,
+}
+
+#[derive(Serialize)]
+struct Control {
+    timestamp: Time,
+    step: u64,
+    u1_n: f64,
+    u2_n_m: f64,
+    u3_n_m: f64,
+    u4_n_m: f64,
+}
+
+#[derive(Serialize)]
+struct Allocation {
+    timestamp: Time,
+    step: u64,
+    status: &'static str,
+    saturated_rotors: u32,
+}
+
+fn allocation_status_name(code: AllocationCode) -> &'static str {
+    match code {
+        AllocationCode::Solved => "solved",
+        AllocationCode::Saturated => "saturated",
+        AllocationCode::FellBack => "fell_back",
+    }
+}
+
+// ---- writing -------------------------------------------------------------------------------
+
+/// Writes every record through an MCAP writer over `sink` and finishes it.
+fn write_records<W: Write + std::io::Seek>(
+    path: &Path,
+    run: &McapRun,
+    plan: &Plan,
+    sink: W,
+) -> Result<McapStats, LogError> {
+    let mcap_err = |source| LogError::Mcap {
+        path: path.to_owned(),
+        source,
+    };
+    let json_err = |source| LogError::Json {
+        path: path.to_owned(),
+        source,
+    };
+    let mut w = WriteOptions::new()
+        .compression(Some(Compression::Lz4))
+        .profile("")
+        .create(sink)
+        .map_err(mcap_err)?;
+
+    let mut schema_ids = BTreeMap::new();
+    for (name, text) in SCHEMAS {
+        let compact = minify_json(text);
+        schema_ids.insert(
+            name,
+            w.add_schema(name, "jsonschema", compact.as_bytes())
+                .map_err(mcap_err)?,
+        );
+    }
+    let mut channel = [0u16; CHANNELS.len()];
+    for (c, (topic, schema)) in CHANNELS.iter().enumerate() {
+        channel[c] = w
+            .add_channel(schema_ids[schema], topic, "json", &BTreeMap::new())
+            .map_err(mcap_err)?;
+    }
+    let [tf_ch, scene_ch, uav_ch, joints_ch, rotors_ch, wrench_ch, control_ch, alloc_ch] = channel;
+
+    for record in metadata_records(run) {
+        w.write_metadata(&record).map_err(mcap_err)?;
+    }
+
+    let log = run.log;
+    let n = log.len();
+    let nj = log.joint_count();
+    let nr = log.rotor_count;
+    let mut sequence = [0u32; CHANNELS.len()];
+    let mut message_count = 0u64;
+    let mut buf = Vec::with_capacity(4096);
+    let mut emit = |w: &mut mcap::Writer<W>, channel_id: u16, log_time: u64, data: &[u8]| {
+        let slot = channel.iter().position(|&c| c == channel_id).unwrap_or(0);
+        let header = MessageHeader {
+            channel_id,
+            sequence: sequence[slot],
+            log_time,
+            publish_time: log_time,
+        };
+        sequence[slot] += 1;
+        message_count += 1;
+        w.write_to_known_channel(&header, data).map_err(mcap_err)
+    };
+
+    // The scene, once, at the first sample (time 0 for an empty log).
+    let t0_ns = if n > 0 { log.log_time_ns(0) } else { 0 };
+    let scene = scene_update(run, plan, Time::from_ns(t0_ns));
+    buf.clear();
+    serde_json::to_writer(&mut buf, &scene).map_err(json_err)?;
+    emit(&mut w, scene_ch, t0_ns, &buf)?;
+
+    let model = run.model;
+    let mut data = Data::new(model);
+    let mut q = model.neutral_configuration();
+    let frame_names: Vec<&str> = plan
+        .frames
+        .iter()
+        .map(|&f| model.frames[f].name.as_str())
+        .collect();
+    let mut transforms = Vec::with_capacity(model.body_count() + plan.frames.len());
+    let mut position_deg = vec![0.0; nj];
+    let mut speed_fraction = vec![0.0; nr];
+
+    for k in 0..n {
+        let t_ns = log.log_time_ns(k);
+        let stamp = Time::from_ns(t_ns);
+        let step = log.step[k];
+
+        // /tf: the base pose straight from the log, the arm from forward kinematics.
+        let p = log.position_m[k];
+        let quat = log.quaternion_xyzw[k];
+        q[plan.free_q_index..plan.free_q_index + 3].copy_from_slice(&p);
+        q[plan.free_q_index + 3..plan.free_q_index + 7].copy_from_slice(&quat);
+        let joints = log.joints_at(k);
+        for &(col, qi) in &plan.joint_q {
+            q[qi] = joints[col];
+        }
+        forward_kinematics(model, &mut data, &q);
+        transforms.clear();
+        transforms.push(FrameTransform {
+            timestamp: stamp,
+            parent_frame_id: WORLD_FRAME,
+            child_frame_id: &plan.root_name,
+            translation: p.into(),
+            rotation: quat.into(),
+        });
+        for (i, body) in model.bodies.iter().enumerate().skip(1) {
+            let X = &data.X_parent[i];
+            let parent = body
+                .parent
+                .map_or(WORLD_FRAME, |p| model.bodies[p].name.as_str());
+            transforms.push(frame_transform(stamp, parent, &body.name, X));
+        }
+        for (&f, name) in plan.frames.iter().zip(&frame_names) {
+            let frame = &model.frames[f];
+            transforms.push(frame_transform(
+                stamp,
+                &model.bodies[frame.body].name,
+                name,
+                &frame.placement,
+            ));
+        }
+        buf.clear();
+        serde_json::to_writer(
+            &mut buf,
+            &FrameTransforms {
+                transforms: &transforms,
+            },
+        )
+        .map_err(json_err)?;
+        emit(&mut w, tf_ch, t_ns, &buf)?;
+
+        let att = log.attitude_rad[k];
+        let msg = UavState {
+            timestamp: stamp,
+            step,
+            position_m: p.into(),
+            velocity_m_s: log.velocity_m_s[k].into(),
+            roll_rad: att[0],
+            pitch_rad: att[1],
+            yaw_rad: att[2],
+            roll_deg: att[0].to_degrees(),
+            pitch_deg: att[1].to_degrees(),
+            yaw_deg: att[2].to_degrees(),
+            angular_velocity_rad_s: log.angular_velocity_rad_s[k].into(),
+            orientation: quat.into(),
+        };
+        buf.clear();
+        serde_json::to_writer(&mut buf, &msg).map_err(json_err)?;
+        emit(&mut w, uav_ch, t_ns, &buf)?;
+
+        for (d, r) in position_deg.iter_mut().zip(joints) {
+            *d = r.to_degrees();
+        }
+        let rows = k * nj..(k + 1) * nj;
+        let msg = ArmJoints {
+            timestamp: stamp,
+            step,
+            name: &log.joint_names,
+            position_rad: joints,
+            position_deg: &position_deg,
+            velocity_rad_s: &log.joint_velocity_rad_s[rows.clone()],
+            torque_n_m: &log.joint_torque_n_m[rows],
+        };
+        buf.clear();
+        serde_json::to_writer(&mut buf, &msg).map_err(json_err)?;
+        emit(&mut w, joints_ch, t_ns, &buf)?;
+
+        let speeds = log.rotor_speeds_at(k);
+        for ((fr, s), max) in speed_fraction
+            .iter_mut()
+            .zip(speeds)
+            .zip(&plan.speed_max_rad_s)
+        {
+            *fr = s / max;
+        }
+        let thrust = &log.rotor_thrust_n[k * nr..(k + 1) * nr];
+        let msg = Rotors {
+            timestamp: stamp,
+            step,
+            speed_rad_s: speeds,
+            speed_fraction: &speed_fraction,
+            thrust_n: thrust,
+            total_thrust_n: thrust.iter().sum(),
+        };
+        buf.clear();
+        serde_json::to_writer(&mut buf, &msg).map_err(json_err)?;
+        emit(&mut w, rotors_ch, t_ns, &buf)?;
+
+        let msg = ReactionWrench {
+            timestamp: stamp,
+            step,
+            frame_id: &plan.root_name,
+            force_n: log.reaction_force_n[k].into(),
+            torque_n_m: log.reaction_torque_n_m[k].into(),
+        };
+        buf.clear();
+        serde_json::to_writer(&mut buf, &msg).map_err(json_err)?;
+        emit(&mut w, wrench_ch, t_ns, &buf)?;
+
+        let u = log.control_u[k];
+        let msg = Control {
+            timestamp: stamp,
+            step,
+            u1_n: u[0],
+            u2_n_m: u[1],
+            u3_n_m: u[2],
+            u4_n_m: u[3],
+        };
+        buf.clear();
+        serde_json::to_writer(&mut buf, &msg).map_err(json_err)?;
+        emit(&mut w, control_ch, t_ns, &buf)?;
+
+        let msg = Allocation {
+            timestamp: stamp,
+            step,
+            status: allocation_status_name(log.allocation_status[k]),
+            saturated_rotors: log.saturated_rotors[k],
+        };
+        buf.clear();
+        serde_json::to_writer(&mut buf, &msg).map_err(json_err)?;
+        emit(&mut w, alloc_ch, t_ns, &buf)?;
+    }
+
+    w.finish().map_err(mcap_err)?;
+    let mut sink = w.into_inner();
+    sink.flush().map_err(|source| LogError::Io {
+        path: path.to_owned(),
+        source,
+    })?;
+    Ok(McapStats {
+        sample_count: n,
+        message_count,
+        channel_count: CHANNELS.len(),
+        bytes: 0,
+    })
+}
+
+/// `text` without the whitespace between JSON tokens (key order kept, strings untouched).
+fn minify_json(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    let (mut in_string, mut escaped) = (false, false);
+    for c in text.chars() {
+        if in_string {
+            out.push(c);
+            if escaped {
+                escaped = false;
+            } else if c == '\\' {
+                escaped = true;
+            } else if c == '"' {
+                in_string = false;
+            }
+        } else if c == '"' {
+            in_string = true;
+            out.push(c);
+        } else if !c.is_whitespace() {
+            out.push(c);
+        }
+    }
+    out
+}
+
+fn frame_transform<'a>(
+    timestamp: Time,
+    parent: &'a str,
+    child: &'a str,
+    X: &Transform,
+) -> FrameTransform<'a> {
+    FrameTransform {
+        timestamp,
+        parent_frame_id: parent,
+        child_frame_id: child,
+        translation: X.translation.into(),
+        rotation: Quat::from(&X.rotation),
+    }
+}
+
+/// The `aeromanip.run` record, and `aeromanip.summary` when a summary is given.
+fn metadata_records(run: &McapRun) -> Vec<Metadata> {
+    let log = run.log;
+    let mut m = BTreeMap::new();
+    m.insert("scenario".to_owned(), run.scenario.to_owned());
+    m.insert("model_kind".to_owned(), run.model_kind.to_owned());
+    m.insert(
+        "aeromanip_version".to_owned(),
+        env!("CARGO_PKG_VERSION").to_owned(),
+    );
+    m.insert("model".to_owned(), run.model.name.clone());
+    m.insert("vehicle".to_owned(), run.vehicle.name().to_owned());
+    m.insert("step_ns".to_owned(), log.step_ns.to_string());
+    m.insert("sample_count".to_owned(), log.len().to_string());
+    m.insert("joint_names".to_owned(), log.joint_names.join(","));
+    m.insert("rotor_count".to_owned(), log.rotor_count.to_string());
+    let mut records = vec![Metadata {
+        name: "aeromanip.run".to_owned(),
+        metadata: m,
+    }];
+    if let Some(summary) = run.summary_json {
+        let mut s = BTreeMap::new();
+        match summary {
+            serde_json::Value::Object(map) => {
+                for (key, value) in map {
+                    let text = match value {
+                        serde_json::Value::String(t) => t.clone(),
+                        other => other.to_string(),
+                    };
+                    s.insert(key.clone(), text);
+                }
+            }
+            other => {
+                s.insert("summary".to_owned(), other.to_string());
+            }
+        }
+        records.push(Metadata {
+            name: "aeromanip.summary".to_owned(),
+            metadata: s,
+        });
+    }
+    records
+}
+
+// ---- scene geometry ------------------------------------------------------------------------
+
+const CARBON: Color = rgba(0.15, 0.15, 0.17, 1.0);
+const BATTERY: Color = rgba(0.85, 0.72, 0.12, 1.0);
+const ROTOR_CCW: Color = rgba(0.20, 0.45, 0.90, 0.45);
+const ROTOR_CW: Color = rgba(0.90, 0.30, 0.20, 0.45);
+const MOTOR: Color = rgba(0.35, 0.35, 0.38, 1.0);
+const ALUMINIUM: Color = rgba(0.75, 0.75, 0.78, 1.0);
+const SERVO: Color = rgba(0.10, 0.10, 0.10, 1.0);
+const GRIPPER: Color = rgba(0.95, 0.55, 0.10, 1.0);
+
+/// Quaternion turning +z onto the direction `d` (identity for a zero vector).
+fn quat_z_to(d: &Vector3<f64>) -> Quat {
+    let n = d.norm();
+    if n < 1e-12 {
+        return IDENTITY;
+    }
+    let u = d / n;
+    let c = u.z; // cos of the angle between +z and u
+    if c < -1.0 + 1e-12 {
+        return Quat {
+            x: 1.0,
+            y: 0.0,
+            z: 0.0,
+            w: 0.0,
+        };
+    }
+    // Half-angle form: q = (z × u, 1 + z·u) normalised.
+    let axis = Vector3::z().cross(&u);
+    let w = 1.0 + c;
+    let norm = (axis.norm_squared() + w * w).sqrt();
+    Quat {
+        x: axis.x / norm,
+        y: axis.y / norm,
+        z: axis.z / norm,
+        w: w / norm,
+    }
+}
+
+/// A cylinder of diameter `diameter` from point `a` to point `b`.
+fn segment(a: Vector3<f64>, b: Vector3<f64>, diameter: f64, color: Color) -> Cylinder {
+    let d = b - a;
+    Cylinder {
+        pose: Pose {
+            position: ((a + b) * 0.5).into(),
+            orientation: quat_z_to(&d),
+        },
+        size: Vec3 {
+            x: diameter,
+            y: diameter,
+            z: d.norm(),
+        },
+        bottom_scale: 1.0,
+        top_scale: 1.0,
+        color,
+    }
+}
+
+/// A box of `size` centred at `c`, its z axis along `dir`.
+fn block(c: Vector3<f64>, dir: &Vector3<f64>, size: [f64; 3], color: Color) -> Cube {
+    Cube {
+        pose: Pose {
+            position: c.into(),
+            orientation: quat_z_to(dir),
+        },
+        size: size.into(),
+        color,
+    }
+}
+
+/// Airframe, rotor discs, arm links and tool of the model, each locked to its frame.
+fn scene_update(run: &McapRun, plan: &Plan, stamp: Time) -> SceneUpdate {
+    let model = run.model;
+    let rotors = run.vehicle.rotors();
+    let mut entities = Vec::new();
+
+    // Airframe on the root body: booms from the hub to each rotor, centre plate, batteries.
+    let mut body = SceneEntity::new(stamp, &plan.root_name, "airframe".into(), "airframe");
+    let hub_height = if rotors.is_empty() {
+        0.0
+    } else {
+        rotors.iter().map(|r| r.position_m.z).sum::<f64>() / rotors.len() as f64
+    };
+    let radius = rotors
+        .iter()
+        .map(|r| r.position_m.xy().norm())
+        .fold(0.0, f64::max);
+    let plate_diameter = if radius > 0.0 {
+        (0.6 * radius).clamp(0.1, 0.4)
+    } else {
+        0.3
+    };
+    let hub = Vector3::new(0.0, 0.0, hub_height);
+    body.cylinders.push(Cylinder {
+        pose: Pose {
+            position: hub.into(),
+            orientation: IDENTITY,
+        },
+        size: Vec3 {
+            x: plate_diameter,
+            y: plate_diameter,
+            z: 0.04,
+        },
+        bottom_scale: 1.0,
+        top_scale: 1.0,
+        color: CARBON,
+    });
+    for r in rotors {
+        let end = Vector3::new(r.position_m.x, r.position_m.y, hub_height);
+        if (end - hub).norm() > 1e-9 {
+            body.cylinders.push(segment(hub, end, 0.025, CARBON));
+        }
+    }
+    body.cubes.push(block(
+        Vector3::new(0.0, 0.0, -0.04),
+        &Vector3::z(),
+        [0.20, 0.15, 0.08],
+        BATTERY,
+    ));
+    entities.push(body);
+
+    // Rotors: a motor can and a translucent disc per rotor, coloured by spin direction.
+    let mut spacing = f64::INFINITY;
+    for (i, a) in rotors.iter().enumerate() {
+        for b in &rotors[i + 1..] {
+            spacing = spacing.min((a.position_m - b.position_m).norm());
+        }
+    }
+    let disc = if spacing.is_finite() {
+        (0.9 * spacing).min(0.5)
+    } else {
+        0.38
+    };
+    for (i, r) in rotors.iter().enumerate() {
+        let mut e = SceneEntity::new(stamp, &plan.root_name, format!("rotor_{i}"), "rotor");
+        let axis = r.axis_B;
+        let orientation = quat_z_to(&axis);
+        let unit = axis.normalize();
+        e.cylinders.push(Cylinder {
+            pose: Pose {
+                position: (r.position_m - unit * 0.02).into(),
+                orientation,
+            },
+            size: Vec3 {
+                x: 0.045,
+                y: 0.045,
+                z: 0.04,
+            },
+            bottom_scale: 1.0,
+            top_scale: 1.0,
+            color: MOTOR,
+        });
+        e.cylinders.push(Cylinder {
+            pose: Pose {
+                position: (r.position_m + unit * 0.005).into(),
+                orientation,
+            },
+            size: Vec3 {
+                x: disc,
+                y: disc,
+                z: 0.006,
+            },
+            bottom_scale: 1.0,
+            top_scale: 1.0,
+            color: if r.spin == Spin::Ccw {
+                ROTOR_CCW
+            } else {
+                ROTOR_CW
+            },
+        });
+        e.metadata.push(KeyValue {
+            key: "spin",
+            value: if r.spin == Spin::Ccw { "ccw" } else { "cw" }.into(),
+        });
+        entities.push(e);
+    }
+
+    // Arm links: a servo at the joint, a tube from the joint to the next joint (or tool
+    // frame, or twice the centre of mass for a leaf link).
+    for (i, b) in model.bodies.iter().enumerate().skip(1) {
+        let mut e = SceneEntity::new(stamp, &b.name, format!("link_{}", b.name), "arm_link");
+        let origin = Vector3::zeros();
+        let end = model
+            .children(i)
+            .first()
+            .map(|&c| model.joints[c].placement.translation)
+            .or_else(|| {
+                model
+                    .frames
+                    .iter()
+                    .find(|f| f.body == i)
+                    .map(|f| f.placement.translation)
+            })
+            .unwrap_or(b.inertia.com * 2.0);
+        if end.norm() > 1e-9 {
+            e.cylinders.push(segment(origin, end, 0.025, ALUMINIUM));
+        }
+        if let Some(axis) = model.joints[i].subspace().map(|s| s.angular) {
+            if axis.norm() > 0.5 {
+                e.cylinders.push(Cylinder {
+                    pose: Pose {
+                        position: origin.into(),
+                        orientation: quat_z_to(&axis),
+                    },
+                    size: Vec3 {
+                        x: 0.04,
+                        y: 0.04,
+                        z: 0.045,
+                    },
+                    bottom_scale: 1.0,
+                    top_scale: 1.0,
+                    color: SERVO,
+                });
+            }
+        }
+        entities.push(e);
+    }
+
+    // Operational frames: the arm mount on the airframe, a gripper block at a tool frame.
+    for &f in &plan.frames {
+        let frame = &model.frames[f];
+        if frame.body == 0 {
+            let mut e =
+                SceneEntity::new(stamp, &frame.name, format!("mount_{}", frame.name), "mount");
+            e.cubes.push(block(
+                Vector3::zeros(),
+                &Vector3::z(),
+                [0.04, 0.03, 0.05],
+                SERVO,
+            ));
+            entities.push(e);
+        } else {
+            // Back toward the body origin, in the frame's axes: the gripper sits there.
+            let back = frame.placement.rotation.transpose() * (-frame.placement.translation);
+            let dir = if back.norm() > 1e-9 {
+                back.normalize()
+            } else {
+                Vector3::z()
+            };
+            let mut e =
+                SceneEntity::new(stamp, &frame.name, format!("tool_{}", frame.name), "tool");
+            e.cubes
+                .push(block(dir * 0.025, &dir, [0.03, 0.06, 0.05], GRIPPER));
+            entities.push(e);
+        }
+    }
+
+    SceneUpdate {
+        deletions: Vec::new(),
+        entities,
+    }
+}
+
+// ---- atomic file ---------------------------------------------------------------------------
+
+/// A temporary file `.NAME.tmp-PID` next to the target; removed on drop unless committed.
+struct TempFile {
+    target: PathBuf,
+    temp: PathBuf,
+    file: File,
+    committed: bool,
+}
+
+impl TempFile {
+    fn create(target: &Path) -> Result<Self, LogError> {
+        let name = target.file_name().ok_or_else(|| LogError::Input {
+            path: target.to_owned(),
+            reason: "the path names no file".into(),
+        })?;
+        let dir = match target.parent() {
+            Some(p) if !p.as_os_str().is_empty() => p.to_owned(),
+            _ => PathBuf::from("."),
+        };
+        let temp = dir.join(format!(
+            ".{}.tmp-{}",
+            name.to_string_lossy(),
+            std::process::id()
+        ));
+        let file = File::create(&temp).map_err(|source| LogError::Io {
+            path: target.to_owned(),
+            source,
+        })?;
+        Ok(TempFile {
+            target: target.to_owned(),
+            temp,
+            file,
+            committed: false,
+        })
+    }
+
+    /// Renames the temporary file onto the target; returns its size.
+    fn commit(mut self) -> Result<u64, LogError> {
+        let io = |source| LogError::Io {
+            path: self.target.clone(),
+            source,
+        };
+        let bytes = self.file.metadata().map_err(io)?.len();
+        std::fs::rename(&self.temp, &self.target).map_err(io)?;
+        self.committed = true;
+        Ok(bytes)
+    }
+}
+
+impl Drop for TempFile {
+    fn drop(&mut self) {
+        if !self.committed {
+            let _ = std::fs::remove_file(&self.temp);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn embedded_schemas_parse_and_are_titled_by_their_name() {
+        for (name, text) in SCHEMAS {
+            let v: serde_json::Value =
+                serde_json::from_str(text).unwrap_or_else(|e| panic!("{name}: {e}"));
+            assert_eq!(v["title"], name, "schema title");
+            assert_eq!(v["type"], "object");
+        }
+        for (_, schema) in CHANNELS {
+            assert!(SCHEMAS.iter().any(|(n, _)| *n == schema));
+        }
+    }
+
+    #[test]
+    fn minified_schemas_are_the_same_json() {
+        for (name, text) in SCHEMAS {
+            let compact = minify_json(text);
+            assert!(
+                compact.len() < text.len() && !compact.contains('\n'),
+                "{name}"
+            );
+            let a: serde_json::Value = serde_json::from_str(text).unwrap();
+            let b: serde_json::Value = serde_json::from_str(&compact).unwrap();
+            assert_eq!(a, b, "{name}");
+        }
+        assert_eq!(
+            minify_json(r#"{ "a b": "c \" d" , "e": [1, 2] }"#),
+            r#"{"a b":"c \" d","e":[1,2]}"#
+        );
+    }
+
+    #[test]
+    fn time_splits_nanoseconds() {
+        let t = Time::from_ns(12_345_678_901);
+        assert_eq!((t.sec, t.nsec), (12, 345_678_901));
+    }
+
+    #[test]
+    fn quat_z_to_turns_z_onto_direction() {
+        for d in [
+            Vector3::new(1.0, 0.0, 0.0),
+            Vector3::new(0.0, -2.0, 0.0),
+            Vector3::new(0.0, 0.0, 3.0),
+            Vector3::new(0.0, 0.0, -1.0),
+            Vector3::new(0.3, -0.4, 0.5),
+        ] {
+            let q = quat_z_to(&d);
+            let uq = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
+                q.w, q.x, q.y, q.z,
+            ));
+            let z = uq * Vector3::z();
+            assert!((z - d.normalize()).norm() < 1e-12, "{d:?} -> {z:?}");
+        }
+    }
+
+    #[test]
+    fn empty_primitive_arrays_serialise_as_empty_json_arrays() {
+        let e = SceneEntity::new(Time::from_ns(0), "base_link", "x".into(), "test");
+        let v = serde_json::to_value(&e).unwrap();
+        assert_eq!(v["arrows"], serde_json::json!([]));
+        assert_eq!(v["lifetime"], serde_json::json!({"sec": 0, "nsec": 0}));
+    }
+}

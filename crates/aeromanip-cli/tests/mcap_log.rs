@@ -1,0 +1,500 @@
+//! MCAP log: written for a synthetic run and read back with the mcap crate's reader.
+#![allow(non_snake_case)]
+
+mod common;
+
+use std::collections::{BTreeMap, HashMap};
+use std::path::Path;
+
+use aeromanip_cli::mcap_log::{write_mcap, LogError, McapRun, CHANNELS, TIME_SERIES_TOPICS};
+use aeromanip_core::algorithms::{forward_kinematics, frame_pose};
+use aeromanip_core::data::Data;
+use aeromanip_core::model::joint::quaternion_to_matrix;
+use aeromanip_core::model::Model;
+use aeromanip_core::sim::SimLog;
+use aeromanip_core::vehicle::Vehicle;
+use common::{files_in, model, scratch_dir, synthetic_log, vehicle};
+use nalgebra::{Matrix3, Vector3};
+use serde_json::{json, Value};
+
+const SAMPLES: usize = 50;
+
+fn run<'a>(
+    model: &'a Model,
+    vehicle: &'a Vehicle,
+    log: &'a SimLog,
+    summary: Option<&'a Value>,
+) -> McapRun<'a> {
+    McapRun {
+        scenario: "pick-place",
+        model_kind: "coupled",
+        model,
+        vehicle,
+        log,
+        summary_json: summary,
+    }
+}
+
+// ---- hand-rolled schema check ----------------------------------------------------------------
+
+/// Checks `value` against the subset of JSON Schema our schemas use: `type`, `required`
+/// (recursively through `properties` and array `items`), `enum`, `oneOf` of consts,
+/// `minimum`, `maximum`. Returns the number of required fields checked.
+fn check_against_schema(
+    schema: &Value,
+    value: &Value,
+    at: &str,
+    errors: &mut Vec<String>,
+) -> usize {
+    let mut checked = 0;
+    if let Some(t) = schema.get("type") {
+        let types: Vec<&str> = match t {
+            Value::String(s) => vec![s.as_str()],
+            Value::Array(a) => a.iter().filter_map(Value::as_str).collect(),
+            _ => vec![],
+        };
+        let ok = types.iter().any(|t| match *t {
+            "object" => value.is_object(),
+            "array" => value.is_array(),
+            "number" => value.is_number(),
+            "integer" => value.is_i64() || value.is_u64(),
+            "string" => value.is_string(),
+            "boolean" => value.is_boolean(),
+            "null" => value.is_null(),
+            _ => false,
+        });
+        if !ok {
+            errors.push(format!("{at}: {value} is not of type {t}"));
+            return checked;
+        }
+    }
+    if let Some(e) = schema.get("enum").and_then(Value::as_array) {
+        if !e.contains(value) {
+            errors.push(format!("{at}: {value} not in enum {e:?}"));
+        }
+    }
+    if let Some(one_of) = schema.get("oneOf").and_then(Value::as_array) {
+        if !one_of.iter().any(|o| o.get("const") == Some(value)) {
+            errors.push(format!("{at}: {value} matches no oneOf const"));
+        }
+    }
+    if let Some(x) = value.as_f64() {
+        if schema
+            .get("minimum")
+            .and_then(Value::as_f64)
+            .is_some_and(|m| x < m)
+        {
+            errors.push(format!("{at}: {x} below minimum"));
+        }
+        if schema
+            .get("maximum")
+            .and_then(Value::as_f64)
+            .is_some_and(|m| x > m)
+        {
+            errors.push(format!("{at}: {x} above maximum"));
+        }
+    }
+    if let Some(obj) = value.as_object() {
+        for r in schema
+            .get("required")
+            .and_then(Value::as_array)
+            .into_iter()
+            .flatten()
+        {
+            let key = r.as_str().unwrap();
+            checked += 1;
+            if !obj.contains_key(key) {
+                errors.push(format!("{at}: missing required field `{key}`"));
+            }
+        }
+        if let Some(props) = schema.get("properties").and_then(Value::as_object) {
+            for (key, sub) in props {
+                if let Some(v) = obj.get(key) {
+                    checked += check_against_schema(sub, v, &format!("{at}.{key}"), errors);
+                }
+            }
+        }
+    }
+    if let (Some(items), Some(arr)) = (schema.get("items"), value.as_array()) {
+        for (i, v) in arr.iter().enumerate() {
+            checked += check_against_schema(items, v, &format!("{at}[{i}]"), errors);
+        }
+    }
+    checked
+}
+
+#[test]
+fn schema_check_catches_missing_nested_fields() {
+    let schema: Value = serde_json::from_str(aeromanip_cli::mcap_log::SCHEMAS[0].1).unwrap();
+    let good = json!({"transforms": [{"timestamp": {"sec": 1, "nsec": 2}, "parent_frame_id": "world",
+        "child_frame_id": "base_link", "translation": {"x": 0.0, "y": 0.0, "z": 0.0},
+        "rotation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0}}]});
+    let mut errors = Vec::new();
+    assert!(check_against_schema(&schema, &good, "$", &mut errors) > 10);
+    assert!(errors.is_empty(), "{errors:?}");
+    let mut bad = good.clone();
+    bad["transforms"][0]["rotation"]
+        .as_object_mut()
+        .unwrap()
+        .remove("w");
+    bad["transforms"][0]["timestamp"]["nsec"] = json!(1_000_000_000u64);
+    check_against_schema(&schema, &bad, "$", &mut errors);
+    assert_eq!(errors.len(), 2, "{errors:?}");
+}
+
+// ---- reading back ------------------------------------------------------------------------------
+
+struct ReadBack {
+    /// topic → (schema name, schema encoding, message encoding, parsed schema)
+    channels: BTreeMap<String, (String, String, String, Value)>,
+    /// topic → (log time, sequence, parsed message)
+    messages: BTreeMap<String, Vec<(u64, u32, Value)>>,
+    metadata: BTreeMap<String, BTreeMap<String, String>>,
+}
+
+fn read_back(path: &Path) -> ReadBack {
+    let bytes = std::fs::read(path).unwrap();
+    let summary = mcap::Summary::read(&bytes)
+        .unwrap()
+        .expect("summary section");
+    let mut channels = BTreeMap::new();
+    for ch in summary.channels.values() {
+        let schema = ch.schema.as_ref().expect("channel has a schema");
+        let parsed: Value = serde_json::from_slice(&schema.data).expect("schema is JSON");
+        channels.insert(
+            ch.topic.clone(),
+            (
+                schema.name.clone(),
+                schema.encoding.clone(),
+                ch.message_encoding.clone(),
+                parsed,
+            ),
+        );
+    }
+    let mut messages: BTreeMap<String, Vec<(u64, u32, Value)>> = BTreeMap::new();
+    for m in mcap::MessageStream::new(&bytes).unwrap() {
+        let m = m.unwrap();
+        let v: Value = serde_json::from_slice(&m.data)
+            .unwrap_or_else(|e| panic!("message on {} is not JSON: {e}", m.channel.topic));
+        messages
+            .entry(m.channel.topic.clone())
+            .or_default()
+            .push((m.log_time, m.sequence, v));
+    }
+    let mut metadata = BTreeMap::new();
+    for index in &summary.metadata_indexes {
+        let md = mcap::read::metadata(&bytes, index).unwrap();
+        metadata.insert(md.name, md.metadata);
+    }
+    ReadBack {
+        channels,
+        messages,
+        metadata,
+    }
+}
+
+fn vec3(v: &Value) -> Vector3<f64> {
+    Vector3::new(
+        v["x"].as_f64().unwrap(),
+        v["y"].as_f64().unwrap(),
+        v["z"].as_f64().unwrap(),
+    )
+}
+
+fn rot(v: &Value) -> Matrix3<f64> {
+    let q: Vec<f64> = ["x", "y", "z", "w"]
+        .iter()
+        .map(|k| v[*k].as_f64().unwrap())
+        .collect();
+    quaternion_to_matrix(&q)
+}
+
+#[test]
+fn mcap_reads_back_with_every_channel_schema_and_message() {
+    let (model, vehicle, log) = (model(), vehicle(), synthetic_log(SAMPLES, 0.0));
+    let summary = json!({"final_y_m": 0.0598, "max_roll_deg": 2.9, "allocator": "qp"});
+    let dir = scratch_dir("readback");
+    let path = dir.join("run.mcap");
+    let stats = write_mcap(&path, &run(&model, &vehicle, &log, Some(&summary))).unwrap();
+    assert_eq!(stats.sample_count, SAMPLES);
+    assert_eq!(
+        stats.message_count,
+        (TIME_SERIES_TOPICS.len() * SAMPLES + 1) as u64
+    );
+    assert_eq!(stats.channel_count, CHANNELS.len());
+    assert_eq!(stats.bytes, std::fs::metadata(&path).unwrap().len());
+    assert_eq!(
+        files_in(&dir),
+        ["run.mcap"],
+        "no temporary file left behind"
+    );
+
+    let rb = read_back(&path);
+    // Every channel, with its schema named by the schema's title.
+    assert_eq!(rb.channels.len(), CHANNELS.len());
+    for (topic, schema_name) in CHANNELS {
+        let (name, encoding, message_encoding, schema) = &rb.channels[topic];
+        assert_eq!(name, schema_name, "{topic}");
+        assert_eq!(encoding, "jsonschema");
+        assert_eq!(message_encoding, "json");
+        assert_eq!(schema["title"], *schema_name);
+    }
+
+    // Every message has every field its schema requires, recursively.
+    let mut required_checked = 0;
+    for (topic, msgs) in &rb.messages {
+        let schema = &rb.channels[topic].3;
+        for (_, _, m) in msgs {
+            let mut errors = Vec::new();
+            required_checked += check_against_schema(schema, m, topic, &mut errors);
+            assert!(errors.is_empty(), "{errors:?}");
+        }
+    }
+    assert!(
+        required_checked > 5_000,
+        "the check walked {required_checked} required fields"
+    );
+
+    // Counts, monotonic times, sequence numbers, log time from the step counter.
+    assert_eq!(rb.messages["/scene"].len(), 1);
+    assert_eq!(rb.messages["/scene"][0].0, log.log_time_ns(0));
+    for (topic, msgs) in &rb.messages {
+        assert!(
+            msgs.windows(2).all(|w| w[0].0 <= w[1].0),
+            "{topic}: log times decrease"
+        );
+        assert!(
+            msgs.iter().enumerate().all(|(i, m)| m.1 == i as u32),
+            "{topic}: sequence"
+        );
+    }
+    for topic in TIME_SERIES_TOPICS {
+        let msgs = &rb.messages[topic];
+        assert_eq!(msgs.len(), SAMPLES, "{topic}: one message per sample");
+        for (k, (t, _, m)) in msgs.iter().enumerate() {
+            assert_eq!(*t, log.log_time_ns(k), "{topic}");
+            let stamp = if topic == "/tf" {
+                &m["transforms"][0]["timestamp"]
+            } else {
+                &m["timestamp"]
+            };
+            let ns =
+                stamp["sec"].as_u64().unwrap() * 1_000_000_000 + stamp["nsec"].as_u64().unwrap();
+            assert_eq!(ns, log.log_time_ns(k), "{topic}: header stamp");
+        }
+    }
+
+    // Values: a spot check of each time series at one sample.
+    let k = 37;
+    let uav = &rb.messages["/uav/state"][k].2;
+    assert_eq!(
+        uav["position_m"]["y"].as_f64().unwrap(),
+        log.position_m[k][1]
+    );
+    assert_eq!(
+        uav["roll_deg"].as_f64().unwrap(),
+        log.attitude_rad[k][0].to_degrees()
+    );
+    let joints = &rb.messages["/arm/joints"][k].2;
+    assert_eq!(joints["name"], json!(["joint1", "joint2", "joint3"]));
+    assert_eq!(
+        joints["position_rad"][2].as_f64().unwrap(),
+        log.joints_at(k)[2]
+    );
+    let rotors = &rb.messages["/rotors"][k].2;
+    assert_eq!(rotors["speed_rad_s"].as_array().unwrap().len(), 8);
+    let frac = rotors["speed_fraction"][3].as_f64().unwrap();
+    assert!((frac - log.rotor_speeds_at(k)[3] / 650.0).abs() < 1e-15);
+    let alloc = &rb.messages["/allocation"][5].2;
+    assert_eq!(alloc["status"], "saturated");
+    assert_eq!(alloc["saturated_rotors"], 2);
+    assert_eq!(
+        rb.messages["/control"][k].2["u1_n"].as_f64().unwrap(),
+        log.control_u[k][0]
+    );
+    assert_eq!(
+        rb.messages["/arm/reaction_wrench"][k].2["force_n"]["z"]
+            .as_f64()
+            .unwrap(),
+        log.reaction_force_n[k][2]
+    );
+
+    // /tf: a tree rooted at `world`; chaining it reproduces forward kinematics.
+    let mut data = Data::new(&model);
+    for k in [0, 23, SAMPLES - 1] {
+        let tf = rb.messages["/tf"][k].2["transforms"]
+            .as_array()
+            .unwrap()
+            .clone();
+        let mut parent_of: HashMap<String, (String, Matrix3<f64>, Vector3<f64>)> = HashMap::new();
+        for t in &tf {
+            let child = t["child_frame_id"].as_str().unwrap().to_string();
+            let entry = (
+                t["parent_frame_id"].as_str().unwrap().to_string(),
+                rot(&t["rotation"]),
+                vec3(&t["translation"]),
+            );
+            assert!(
+                parent_of.insert(child.clone(), entry).is_none(),
+                "frame {child} published twice"
+            );
+        }
+        for name in [
+            "base_link",
+            "link1",
+            "link2",
+            "link3",
+            "arm_mount",
+            "gripper_tip",
+        ] {
+            assert!(parent_of.contains_key(name), "{name} missing from /tf");
+        }
+        assert_eq!(parent_of["base_link"].0, "world");
+        let world_pose = |name: &str| {
+            let (mut R, mut p) = (Matrix3::identity(), Vector3::zeros());
+            let mut f = name.to_string();
+            for _ in 0..32 {
+                if f == "world" {
+                    return (R, p);
+                }
+                let (parent, R_pf, p_pf) = &parent_of[&f];
+                p = R_pf * p + p_pf;
+                R = R_pf * R;
+                f = parent.clone();
+            }
+            panic!("{name} does not reach world");
+        };
+        let mut q = model.neutral_configuration();
+        q[..3].copy_from_slice(&log.position_m[k]);
+        q[3..7].copy_from_slice(&log.quaternion_xyzw[k]);
+        q[7..10].copy_from_slice(log.joints_at(k));
+        forward_kinematics(&model, &mut data, &q);
+        let tip = frame_pose(&model, &data, model.frame_index("gripper_tip").unwrap());
+        let (R, p) = world_pose("gripper_tip");
+        assert!(
+            (p - tip.translation).norm() < 1e-12,
+            "tip position {p} vs {}",
+            tip.translation
+        );
+        assert!((R - tip.rotation).norm() < 1e-12);
+        let (_, p3) = world_pose("link3");
+        assert!((p3 - data.X_world[model.body_index("link3").unwrap()].translation).norm() < 1e-12);
+    }
+
+    // /scene: airframe, 8 rotors, 3 links, mount and gripper, each on a published frame.
+    let scene = &rb.messages["/scene"][0].2;
+    let entities = scene["entities"].as_array().unwrap();
+    assert_eq!(entities.len(), 1 + 8 + 3 + 2);
+    let frames: Vec<String> = rb.messages["/tf"][0].2["transforms"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|t| t["child_frame_id"].as_str().unwrap().to_string())
+        .collect();
+    for e in entities {
+        assert!(
+            frames.iter().any(|f| f == e["frame_id"].as_str().unwrap()),
+            "{}",
+            e["frame_id"]
+        );
+        assert_eq!(e["frame_locked"], true);
+        let primitives =
+            e["cubes"].as_array().unwrap().len() + e["cylinders"].as_array().unwrap().len();
+        assert!(primitives > 0, "entity {} draws nothing", e["id"]);
+    }
+    let rotor_discs = entities
+        .iter()
+        .filter(|e| e["id"].as_str().unwrap().starts_with("rotor_"))
+        .count();
+    assert_eq!(rotor_discs, 8);
+
+    // Metadata.
+    let md = &rb.metadata["aeromanip.run"];
+    assert_eq!(md["scenario"], "pick-place");
+    assert_eq!(md["model_kind"], "coupled");
+    assert_eq!(md["aeromanip_version"], env!("CARGO_PKG_VERSION"));
+    assert_eq!(md["sample_count"], SAMPLES.to_string());
+    let s = &rb.metadata["aeromanip.summary"];
+    assert_eq!(s["allocator"], "qp");
+    assert_eq!(s["final_y_m"], "0.0598");
+}
+
+#[test]
+fn identical_inputs_give_identical_bytes() {
+    let (model, vehicle, log) = (model(), vehicle(), synthetic_log(SAMPLES, 0.3));
+    let summary = json!({"b": 1, "a": [1.5, 2.25]});
+    let dir = scratch_dir("deterministic");
+    let (a, b) = (dir.join("a.mcap"), dir.join("b.mcap"));
+    write_mcap(&a, &run(&model, &vehicle, &log, Some(&summary))).unwrap();
+    write_mcap(&b, &run(&model, &vehicle, &log, Some(&summary))).unwrap();
+    let (ba, bb) = (std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
+    assert!(ba.len() > 1000);
+    assert!(ba == bb, "two writes of the same run differ");
+    // And overwriting an existing file replaces it with the same bytes.
+    write_mcap(&a, &run(&model, &vehicle, &log, Some(&summary))).unwrap();
+    assert!(std::fs::read(&a).unwrap() == bb);
+}
+
+#[test]
+fn write_into_missing_directory_fails_naming_the_path_and_leaves_nothing() {
+    let (model, vehicle, log) = (model(), vehicle(), synthetic_log(SAMPLES, 0.0));
+    let dir = scratch_dir("missing-dir");
+    let path = dir.join("no/such/dir/run.mcap");
+    let err = write_mcap(&path, &run(&model, &vehicle, &log, None)).unwrap_err();
+    assert!(matches!(err, LogError::Io { .. }), "{err:?}");
+    assert!(
+        err.to_string().contains(&path.display().to_string()),
+        "{err}"
+    );
+    assert!(!path.exists());
+    assert_eq!(files_in(&dir), Vec::<String>::new());
+}
+
+#[test]
+fn inconsistent_or_non_finite_logs_fail_and_keep_the_previous_file() {
+    let (model, vehicle, log) = (model(), vehicle(), synthetic_log(SAMPLES, 0.0));
+    let dir = scratch_dir("bad-input");
+    let path = dir.join("run.mcap");
+    write_mcap(&path, &run(&model, &vehicle, &log, None)).unwrap();
+    let before = std::fs::read(&path).unwrap();
+
+    let mut short = log.clone();
+    short.control_u.pop();
+    let err = write_mcap(&path, &run(&model, &vehicle, &short, None)).unwrap_err();
+    assert!(
+        err.to_string().contains("control_u") && err.to_string().contains("run.mcap"),
+        "{err}"
+    );
+
+    let mut nan = log.clone();
+    nan.joint_velocity_rad_s[3 * 12 + 1] = f64::NAN;
+    let err = write_mcap(&path, &run(&model, &vehicle, &nan, None)).unwrap_err();
+    assert!(
+        err.to_string().contains("joint_velocity_rad_s") && err.to_string().contains("sample 12"),
+        "{err}"
+    );
+
+    let mut unknown = log.clone();
+    unknown.joint_names[1] = "elbow".into();
+    let err = write_mcap(&path, &run(&model, &vehicle, &unknown, None)).unwrap_err();
+    assert!(err.to_string().contains("elbow"), "{err}");
+
+    assert!(
+        std::fs::read(&path).unwrap() == before,
+        "a failed write touched the existing file"
+    );
+    assert_eq!(files_in(&dir), ["run.mcap"]);
+}
+
+#[test]
+fn empty_log_gives_a_valid_file_with_only_the_scene() {
+    let (model, vehicle) = (model(), vehicle());
+    let log = synthetic_log(0, 0.0);
+    let dir = scratch_dir("empty");
+    let path = dir.join("empty.mcap");
+    let stats = write_mcap(&path, &run(&model, &vehicle, &log, None)).unwrap();
+    assert_eq!(stats.message_count, 1);
+    let rb = read_back(&path);
+    assert_eq!(rb.channels.len(), CHANNELS.len());
+    assert_eq!(rb.messages.keys().collect::<Vec<_>>(), ["/scene"]);
+}

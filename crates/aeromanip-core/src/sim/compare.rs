@@ -1,0 +1,127 @@
+//! Coupled vs decoupled vs corrected on one scenario, and batches of runs in parallel.
+
+use super::scenario::{ModelKind, Scenario};
+use super::simulation::{RunSummary, SimError, Simulation};
+use super::SimLog;
+use serde::Serialize;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
+
+/// One finished run: its summary and log.
+#[derive(Clone, Debug)]
+pub struct RunResult {
+    /// Summary numbers.
+    pub summary: RunSummary,
+    /// Recorded time series.
+    pub log: SimLog,
+}
+
+/// Runs `scenario` to the end with the model kind it names.
+pub fn run_scenario(scenario: &Scenario) -> Result<RunResult, SimError> {
+    let mut sim = Simulation::new(scenario)?;
+    let summary = sim.run_to_end()?;
+    Ok(RunResult { summary, log: sim.log().clone() })
+}
+
+/// The scenario with its model kind replaced.
+pub fn with_model(scenario: &Scenario, kind: ModelKind) -> Scenario {
+    let mut s = scenario.clone();
+    s.file.simulation.model = kind;
+    s
+}
+
+/// Errors of the decoupled and corrected models against the coupled one.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ModelDiscrepancy {
+    /// Final lateral displacement minus the coupled model's (m).
+    pub final_lateral_error_m: f64,
+    /// That error relative to the coupled model's final lateral displacement.
+    pub final_lateral_relative_error: f64,
+    /// Largest |y − y_coupled| over the run (m), at common log times.
+    pub max_lateral_error_m: f64,
+    /// Largest |roll − roll_coupled| (deg).
+    pub max_roll_error_deg: f64,
+    /// Largest |z − z_coupled| (m).
+    pub max_altitude_error_m: f64,
+}
+
+/// The three models on one scenario.
+#[derive(Clone, Debug)]
+pub struct Comparison {
+    /// Scenario name.
+    pub scenario: String,
+    /// Coupled (reference), decoupled, corrected, in that order.
+    pub runs: Vec<(ModelKind, RunResult)>,
+}
+
+impl Comparison {
+    /// The run of `kind`.
+    pub fn run(&self, kind: ModelKind) -> &RunResult {
+        &self.runs.iter().find(|(k, _)| *k == kind).expect("every kind is run").1
+    }
+
+    /// Error of `kind` against the coupled model.
+    pub fn error(&self, kind: ModelKind) -> ModelDiscrepancy {
+        let reference = self.run(ModelKind::Coupled);
+        let other = self.run(kind);
+        let (a, b) = (&reference.log, &other.log);
+        let n = a.len().min(b.len());
+        let max_diff = |f: &dyn Fn(&SimLog, usize) -> f64| (0..n).map(|k| (f(a, k) - f(b, k)).abs()).fold(0.0, f64::max);
+        let final_ref = reference.summary.final_lateral_m;
+        let final_error = other.summary.final_lateral_m - final_ref;
+        ModelDiscrepancy {
+            final_lateral_error_m: final_error,
+            final_lateral_relative_error: if final_ref != 0.0 { final_error / final_ref.abs() } else { 0.0 },
+            max_lateral_error_m: max_diff(&|l, k| l.position_m[k][1]),
+            max_roll_error_deg: max_diff(&|l, k| l.attitude_rad[k][0]).to_degrees(),
+            max_altitude_error_m: max_diff(&|l, k| l.position_m[k][2]),
+        }
+    }
+}
+
+/// Runs the coupled, decoupled and corrected models of `scenario` (in parallel threads).
+pub fn compare(scenario: &Scenario) -> Result<Comparison, SimError> {
+    let kinds = [ModelKind::Coupled, ModelKind::Decoupled, ModelKind::Corrected];
+    let scenarios: Vec<Scenario> = kinds.iter().map(|&k| with_model(scenario, k)).collect();
+    let results = run_batch(&scenarios, 3);
+    let mut runs = Vec::with_capacity(3);
+    for (kind, result) in kinds.into_iter().zip(results) {
+        runs.push((kind, result?));
+    }
+    Ok(Comparison { scenario: scenario.file.name.clone(), runs })
+}
+
+/// Runs every scenario on up to `threads` threads; results in input order, each
+/// identical to a serial run (runs share nothing).
+pub fn run_batch(scenarios: &[Scenario], threads: usize) -> Vec<Result<RunResult, SimError>> {
+    let next = AtomicUsize::new(0);
+    let slots: Vec<Mutex<Option<Result<RunResult, SimError>>>> = scenarios.iter().map(|_| Mutex::new(None)).collect();
+    let workers = threads.clamp(1, scenarios.len().max(1));
+    std::thread::scope(|scope| {
+        for _ in 0..workers {
+            scope.spawn(|| loop {
+                let i = next.fetch_add(1, Ordering::Relaxed);
+                let Some(scenario) = scenarios.get(i) else { break };
+                let result = run_scenario(scenario);
+                *slots[i].lock().unwrap_or_else(|e| e.into_inner()) = Some(result);
+            });
+        }
+    });
+    slots.into_iter().map(|s| s.into_inner().unwrap_or_else(|e| e.into_inner()).expect("every slot filled")).collect()
+}
+
+/// Number of threads to use by default: the machine's parallelism.
+pub fn default_threads() -> usize {
+    std::thread::available_parallelism().map_or(1, |n| n.get())
+}
+
+#[cfg(test)]
+mod send_check {
+    // The Python bindings hold a simulation across calls and release the GIL while it runs.
+    fn assert_send<T: Send>() {}
+    #[test]
+    fn simulation_is_send() {
+        assert_send::<super::Simulation>();
+        assert_send::<super::Scenario>();
+    }
+}
