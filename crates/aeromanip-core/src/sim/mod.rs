@@ -15,3 +15,6 @@ pub use compare::{compare, run_batch, run_scenario, Comparison, RunResult};
 pub use log::{AllocationCode, SimLog};
 pub use scenario::{Compensation, ModelKind, Scenario, ScenarioError, ScenarioFile, UavModelKind};
 pub use simulation::{RunSummary, SimError, Simulation};
+
+#[cfg(test)]
+mod tests;

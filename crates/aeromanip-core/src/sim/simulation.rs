@@ -544,6 +544,14 @@ impl Simulation {
         self.setpoint.position_m = position_m;
     }
 
+    /// Sets the attitude set-points (rad); roll and pitch add to the position loop's output
+    /// when it is on.
+    pub fn set_attitude_setpoint(&mut self, roll_rad: f64, pitch_rad: f64, yaw_rad: f64) {
+        self.setpoint.roll_rad = roll_rad;
+        self.setpoint.pitch_rad = pitch_rad;
+        self.setpoint.yaw_rad = yaw_rad;
+    }
+
     /// One controller sample at the current state.
     fn control(&mut self) -> Result<(), SimError> {
         let k = self.kinematics();

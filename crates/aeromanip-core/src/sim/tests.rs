@@ -1,0 +1,242 @@
+//! Closed-loop checks of the simulation against references: hover trim, the linear
+//! closed-loop design, the paper's numbers, the decoupled models against the coupled
+//! one, compensation, rotor failure, determinism, and bad input.
+
+use super::*;
+use crate::vehicle::Vehicle;
+use nalgebra::Vector3;
+use toml::Value;
+
+fn scenario(name: &str, overrides: &[(&str, Value)]) -> Scenario {
+    let o: Vec<(String, Value)> = overrides.iter().map(|(k, v)| (k.to_string(), v.clone())).collect();
+    Scenario::builtin(name).unwrap().with_overrides(&o).unwrap()
+}
+
+fn s(v: &str) -> Value {
+    Value::String(v.into())
+}
+
+fn run(sc: &Scenario) -> (RunSummary, SimLog) {
+    let mut sim = Simulation::new(sc).unwrap();
+    let summary = sim.run_to_end().unwrap();
+    (summary, sim.log().clone())
+}
+
+#[test]
+fn hover_trim_is_the_analytic_rotor_speed_and_holds_position_for_60_s() {
+    let sc = scenario("hover", &[]);
+    let vehicle = Vehicle::from_toml_str(crate::assets::embedded("vehicles/s1000.toml").unwrap(), "s1000").unwrap();
+    let k_f = vehicle.rotors()[0].thrust_coefficient;
+    let expected = (9.0 * 9.81 / (8.0 * k_f)).sqrt();
+    let mut sim = Simulation::new(&sc).unwrap();
+    for &w in &sim.state().x {
+        assert!((w - expected).abs() < 1e-9, "rotor speed {w} vs √(m g / 8 k_f) = {expected}");
+    }
+    sim.run_to_end().unwrap();
+    let p0 = Vector3::new(0.0, 0.0, 10.0);
+    let drift = sim.log().position_m.iter().map(|p| (Vector3::from(*p) - p0).norm()).fold(0.0, f64::max);
+    assert!(drift < 1e-9, "hover drifted {drift:e} m over 60 s");
+    assert_eq!(sim.log().len(), 6001);
+}
+
+/// Step response of the linear closed loop: `J ẍ = u`, PID with D on the measurement,
+/// first-order motor lag `τ` on u, sampled-and-held control. Integrated finely.
+fn linear_step(kp: f64, ki: f64, kd: f64, inertia: f64, lag_s: f64, step: f64, duration_s: f64) -> Vec<(f64, f64)> {
+    let h = 1e-4;
+    let (mut x, mut xd, mut integral, mut u) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
+    let mut out = Vec::new();
+    for k in 0..(duration_s / h) as usize {
+        integral += ki * (step - x) * h;
+        let cmd = kp * (step - x) + integral - kd * xd;
+        u += if lag_s > 0.0 { (cmd - u) / lag_s * h } else { cmd - u };
+        let xdd = u / inertia;
+        xd += xdd * h;
+        x += xd * h;
+        out.push((k as f64 * h, x));
+    }
+    out
+}
+
+/// Overshoot (fraction of the step) and 2 % settling time of a response.
+fn overshoot_and_settling(response: &[(f64, f64)], step: f64) -> (f64, f64) {
+    let peak = response.iter().map(|r| r.1).fold(f64::MIN, f64::max);
+    let settle = response.iter().rev().find(|r| (r.1 - step).abs() > 0.02 * step.abs()).map_or(0.0, |r| r.0);
+    ((peak - step) / step, settle)
+}
+
+fn simulated_step(sc: &Scenario, duration_s: f64, set: impl Fn(&mut Simulation), read: impl Fn(&SimLog, usize) -> f64) -> Vec<(f64, f64)> {
+    let mut sim = Simulation::new(sc).unwrap();
+    let x0 = read(sim.log(), 0);
+    set(&mut sim);
+    sim.step_n((duration_s / 1e-3) as u64).unwrap();
+    let log = sim.log();
+    (0..log.len()).map(|k| (log.time_s[k], read(log, k) - x0)).collect()
+}
+
+#[test]
+fn altitude_step_matches_the_linear_design() {
+    let sc = scenario("hover", &[("simulation.duration_s", Value::Float(20.0))]);
+    let step = 0.1;
+    let sim = simulated_step(&sc, 15.0, |s| s.set_position_setpoint(Vector3::new(0.0, 0.0, 10.0 + step)), |l, k| l.position_m[k][2]);
+    // Per unit mass: gains (14.4, 9.0, 6.4), poles −1, −2.7 ± 1.3j; rotors lag 0.03 s.
+    let linear = linear_step(14.4, 9.0, 6.4, 1.0, 0.03, step, 15.0);
+    let (os_sim, ts_sim) = overshoot_and_settling(&sim, step);
+    let (os_lin, ts_lin) = overshoot_and_settling(&linear, step);
+    assert!((os_sim - os_lin).abs() <= 0.1 * os_lin.abs().max(0.01), "overshoot {os_sim} vs linear {os_lin}");
+    assert!((ts_sim - ts_lin).abs() <= 0.1 * ts_lin, "settling {ts_sim} s vs linear {ts_lin} s");
+}
+
+#[test]
+fn roll_step_matches_the_linear_design() {
+    let sc = scenario("hover", &[("simulation.duration_s", Value::Float(5.0))]);
+    let step = 2f64.to_radians();
+    let sim = simulated_step(&sc, 3.0, |s| s.set_attitude_setpoint(step, 0.0, 0.0), |l, k| l.attitude_rad[k][0]);
+    let linear = linear_step(120.0, 513.0, 12.0, 0.40, 0.03, step, 3.0);
+    let (os_sim, ts_sim) = overshoot_and_settling(&sim, step);
+    let (os_lin, ts_lin) = overshoot_and_settling(&linear, step);
+    assert!((os_sim - os_lin).abs() <= 0.1 * os_lin.abs().max(0.01), "overshoot {os_sim} vs linear {os_lin}");
+    assert!((ts_sim - ts_lin).abs() <= 0.1 * ts_lin, "settling {ts_sim} s vs linear {ts_lin} s");
+}
+
+#[test]
+fn paper_numbers_are_reproduced_and_the_decoupled_error_explained() {
+    // Paper §IV: ≈ 0.06 m, decoupled within ≈ 10 %; §V: ≈ 0.11 m.
+    for (name, paper_m) in [("swing-1dof", 0.06), ("pick-place", 0.11)] {
+        let c = compare(&scenario(name, &[])).unwrap();
+        let coupled = c.run(ModelKind::Coupled).summary.final_lateral_m.abs();
+        assert!((coupled - paper_m).abs() < 0.15 * paper_m, "{name}: coupled {coupled} m vs paper {paper_m} m");
+        let decoupled = c.error(ModelKind::Decoupled).final_lateral_relative_error.abs();
+        assert!((0.05..0.15).contains(&decoupled), "{name}: decoupled error {decoupled}");
+        // The corrected model is the coupled base equation rewritten: only round-off and
+        // RK4 stage differences remain.
+        let corrected = c.error(ModelKind::Corrected);
+        assert!(corrected.max_lateral_error_m < 1e-6, "{name}: corrected {corrected:?}");
+    }
+}
+
+#[test]
+fn decoupled_error_grows_with_the_arm_to_uav_mass_ratio() {
+    // Scale the airframe's mass and inertia: the arm's share of the system grows as the
+    // UAV gets lighter, and so does the decoupled model's error.
+    let mut errors = Vec::new();
+    for scale in [2.0, 1.0, 0.5] {
+        let mut sc = scenario("pick-place", &[("simulation.duration_s", Value::Float(15.0))]);
+        let inertial = &mut sc.body_urdf.robot.links[0].inertial;
+        inertial.mass.value *= scale;
+        for i in [&mut inertial.inertia.ixx, &mut inertial.inertia.iyy, &mut inertial.inertia.izz] {
+            *i *= scale;
+        }
+        let c = compare(&sc).unwrap();
+        let peak = c.run(ModelKind::Coupled).summary.peak_lateral_m;
+        errors.push(c.error(ModelKind::Decoupled).max_lateral_error_m / peak);
+    }
+    assert!(errors[0] < errors[1] && errors[1] < errors[2], "relative decoupled errors {errors:?}");
+}
+
+#[test]
+fn paper_uav_model_agrees_for_small_motions_and_differs_for_large_ones() {
+    let roll_response = |uav_model: &str, roll_deg: f64| {
+        let sc = scenario("hover", &[("simulation.model", s("decoupled")), ("simulation.uav_model", s(uav_model)), ("simulation.duration_s", Value::Float(3.0))]);
+        let mut sim = Simulation::new(&sc).unwrap();
+        sim.set_attitude_setpoint(roll_deg.to_radians(), 0.0, 0.0);
+        sim.run_to_end().unwrap();
+        let log = sim.log().clone();
+        (log.position_m.last().unwrap()[1], log.position_m.last().unwrap()[2] - 10.0)
+    };
+    let (y_small_paper, _) = roll_response("paper", 0.5);
+    let (y_small_full, _) = roll_response("nonlinear", 0.5);
+    assert!((y_small_paper - y_small_full).abs() < 0.01 * y_small_full.abs(), "small roll: {y_small_paper} vs {y_small_full}");
+    let (y_big_paper, z_big_paper) = roll_response("paper", 30.0);
+    let (y_big_full, z_big_full) = roll_response("nonlinear", 30.0);
+    // Large angles: sin φ ≠ φ and the vertical thrust drops by cos φ in the full model.
+    assert!((y_big_paper - y_big_full).abs() > 0.03 * y_big_full.abs(), "large roll: {y_big_paper} vs {y_big_full}");
+    assert!(z_big_full < z_big_paper - 0.005, "altitude loss {z_big_full} vs {z_big_paper}");
+}
+
+#[test]
+fn feed_forward_and_position_hold_remove_95_percent_of_the_drift() {
+    let (none, _) = run(&scenario("pick-place", &[]));
+    let (both, _) = run(&scenario("pick-place", &[("simulation.compensation", s("feed_forward_and_position_hold"))]));
+    let reduction = 1.0 - both.final_lateral_m.abs() / none.final_lateral_m.abs();
+    assert!(reduction >= 0.95, "lateral error {} → {} m ({:.1} % less)", none.final_lateral_m, both.final_lateral_m, 100.0 * reduction);
+}
+
+#[test]
+fn qp_allocator_rides_out_a_rotor_failure() {
+    let (summary, log) = run(&scenario("rotor-failure", &[]));
+    assert!(summary.peak_roll_deg < 5.0 && summary.peak_pitch_deg < 5.0, "{summary:?}");
+    assert!(summary.peak_altitude_error_m < 0.2, "{summary:?}");
+    let k = log.time_s.iter().position(|&t| t > 3.0).unwrap();
+    assert!(log.rotor_speed_rad_s[k * 8] < 1e-6, "rotor 0 should have stopped");
+}
+
+#[test]
+fn repeated_runs_are_bit_identical() {
+    for model in ["coupled", "decoupled", "corrected"] {
+        let sc = scenario("pick-place", &[("simulation.model", s(model)), ("simulation.duration_s", Value::Float(6.0)), ("allocator", Value::Table([("qp".to_string(), Value::Table(Default::default()))].into_iter().collect()))]);
+        let (a, la) = run(&sc);
+        let (b, lb) = run(&sc);
+        assert_eq!(serde_json::to_string(&la).unwrap(), serde_json::to_string(&lb).unwrap(), "{model}: logs differ");
+        assert_eq!((a.final_lateral_m.to_bits(), a.peak_roll_deg.to_bits()), (b.final_lateral_m.to_bits(), b.peak_roll_deg.to_bits()));
+    }
+    // And in parallel threads, whatever their number.
+    let sc = scenario("pick-place", &[("simulation.duration_s", Value::Float(3.0))]);
+    let batch = run_batch(&[sc.clone(), sc.clone(), sc.clone()], 3);
+    let serial = run_scenario(&sc).unwrap();
+    for r in batch {
+        assert_eq!(serde_json::to_string(&r.unwrap().log).unwrap(), serde_json::to_string(&serial.log).unwrap());
+    }
+}
+
+fn error_of(sc: Result<Scenario, ScenarioError>) -> String {
+    match sc {
+        Err(e) => e.to_string(),
+        Ok(sc) => Simulation::new(&sc).expect_err("should be rejected").to_string(),
+    }
+}
+
+#[test]
+fn bad_scenarios_give_errors_that_name_the_file_and_key() {
+    let base = crate::assets::embedded("scenarios/pick-place.toml").unwrap();
+    let parse = |text: &str| ScenarioFile::parse(text, "bad.toml").map(|_| ()).unwrap_err().to_string();
+    let e = parse(&base.replace("[simulation]", "[simulation]\nstep_size = 0.001"));
+    assert!(e.contains("bad.toml") && e.contains("step_size") && e.contains("line"), "{e}");
+    let e = parse(&base.replace("duration_s = 30.0", "duration_s = \"long\""));
+    assert!(e.contains("bad.toml") && e.contains("duration_s"), "{e}");
+
+    let builtin = Scenario::builtin("pick-place").unwrap();
+    let e = error_of(builtin.with_overrides(&[("simulation.step_s".into(), Value::Float(0.0))]));
+    assert!(e.contains("simulation.step_s") && e.contains('0'), "{e}");
+    let e = error_of(builtin.with_overrides(&[("simulation.step_s".into(), Value::Float(-0.001))]));
+    assert!(e.contains("simulation.step_s"), "{e}");
+    let unreachable = Value::Array(vec![Value::Table(
+        [("to_deg".to_string(), Value::Array(vec![Value::Float(150.0), Value::Float(0.0), Value::Float(0.0)])), ("duration_s".to_string(), Value::Float(5.0))].into_iter().collect(),
+    )]);
+    let e = error_of(builtin.with_overrides(&[("trajectory.segments".into(), unreachable)]));
+    assert!(e.contains("joint1") && e.contains("150"), "{e}");
+    let e = error_of(builtin.with_overrides(&[("simulation.no_such_key".into(), Value::Float(1.0))]));
+    assert!(e.contains("no_such_key"), "{e}");
+    let e = error_of(Scenario::builtin("no-such-scenario"));
+    assert!(e.contains("no-such-scenario") && e.contains("pick-place"), "{e}");
+}
+
+#[test]
+fn a_diverging_run_stops_with_time_and_place() {
+    // Roll gains of the wrong sign: the attitude loop pushes the UAV over.
+    let sc = scenario("hover", &[("controller.roll.kp", Value::Float(-200.0))]);
+    let mut sim = match Simulation::new(&sc) {
+        Ok(sim) => sim,
+        Err(e) => {
+            // Negative gains are rejected up front, which is fine too: then diverge by
+            // an absurd integral gain with a slow controller.
+            assert!(e.to_string().contains("roll.kp"), "{e}");
+            let sc = scenario("hover", &[("simulation.control_rate_hz", Value::Float(10.0)), ("controller.roll.kp", Value::Float(5000.0))]);
+            Simulation::new(&sc).unwrap()
+        }
+    };
+    sim.set_attitude_setpoint(0.01, 0.0, 0.0);
+    let e = sim.run_to_end().expect_err("should diverge");
+    let text = e.to_string();
+    assert!(matches!(e, SimError::Diverged { .. }), "{text}");
+    assert!(text.contains("t = ") && text.contains("roll") && text.contains("position"), "{text}");
+}
