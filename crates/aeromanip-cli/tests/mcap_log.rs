@@ -498,3 +498,41 @@ fn empty_log_gives_a_valid_file_with_only_the_scene() {
     assert_eq!(rb.channels.len(), CHANNELS.len());
     assert_eq!(rb.messages.keys().collect::<Vec<_>>(), ["/scene"]);
 }
+
+/// Real runs of every model kind (not a synthetic log) read back: every channel, every
+/// message valid against its schema, one message per log sample, monotonic times.
+#[test]
+fn real_runs_of_each_model_read_back_valid() {
+    use aeromanip_core::sim::{Scenario, Simulation};
+    for model_kind in ["coupled", "decoupled", "corrected"] {
+        let sc = Scenario::builtin("pick-place")
+            .unwrap()
+            .with_overrides(&[
+                ("simulation.duration_s".into(), toml::Value::Float(2.0)),
+                ("simulation.model".into(), toml::Value::String(model_kind.into())),
+            ])
+            .unwrap();
+        let mut sim = Simulation::new(&sc).unwrap();
+        sim.run_to_end().unwrap();
+        let visual = sim.visual_model().unwrap();
+        let dir = scratch_dir(&format!("real-{model_kind}"));
+        let path = dir.join("run.mcap");
+        let mcap_run = McapRun { scenario: "pick-place", model_kind, model: &visual, vehicle: &sc.vehicle, log: sim.log(), summary_json: None };
+        write_mcap(&path, &mcap_run).unwrap();
+        let rb = read_back(&path);
+        assert_eq!(rb.channels.len(), CHANNELS.len());
+        let samples = sim.log().len();
+        assert_eq!(samples, 201);
+        for topic in TIME_SERIES_TOPICS {
+            let msgs = &rb.messages[&topic.to_string()];
+            assert_eq!(msgs.len(), samples, "{model_kind} {topic}");
+            assert!(msgs.windows(2).all(|w| w[0].0 <= w[1].0), "{model_kind} {topic}: times not monotonic");
+            let schema = &rb.channels[&topic.to_string()].3;
+            for (_, _, m) in msgs {
+                let mut errors = Vec::new();
+                check_against_schema(schema, m, topic, &mut errors);
+                assert!(errors.is_empty(), "{model_kind}: {errors:?}");
+            }
+        }
+    }
+}

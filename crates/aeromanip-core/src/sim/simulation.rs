@@ -610,11 +610,11 @@ impl Simulation {
             return Err(SimError::Diverged {
                 time_s: t,
                 reason: format!(
-                    "UAV tilted to roll {:.1}°, pitch {:.1}° (limit {} °, limits.max_tilt_deg) at position {:?} m",
+                    "UAV tilted to roll {:.1}°, pitch {:.1}° (limit {}°, limits.max_tilt_deg) at position {} m",
                     k.attitude_rad.x.to_degrees(),
                     k.attitude_rad.y.to_degrees(),
                     limits.max_tilt_deg,
-                    k.position_m.as_slice()
+                    format_point(&k.position_m)
                 ),
             });
         }
@@ -622,7 +622,7 @@ impl Simulation {
         if distance > limits.max_excursion_m {
             return Err(SimError::Diverged {
                 time_s: t,
-                reason: format!("UAV {distance:.1} m from its start (limit {} m, limits.max_excursion_m) at {:?} m", limits.max_excursion_m, k.position_m.as_slice()),
+                reason: format!("UAV {distance:.1} m from its start (limit {} m, limits.max_excursion_m) at position {} m", limits.max_excursion_m, format_point(&k.position_m)),
             });
         }
         Ok(())
@@ -794,6 +794,10 @@ impl Simulation {
     pub fn visual_model(&self) -> Result<Model, SimError> {
         Ok(coupled_model(&self.scenario, 0.0)?)
     }
+}
+
+fn format_point(p: &Vector3<f64>) -> String {
+    format!("[{:.3}, {:.3}, {:.3}]", p.x, p.y, p.z)
 }
 
 /// A model of the UAV body alone (the arm's fixed parts merged), for stage B's manifold.
