@@ -193,28 +193,30 @@ fn default_payload_frame() -> String {
     "gripper_tip".into()
 }
 
-/// PD gains of the arm servo (arm_drive = servo).
+/// Arm servo (arm_drive = servo): per-joint PD around inverse-dynamics feed-forward, with
+/// gains `kp = ω² M_jj`, `kd = 2 ζ ω M_jj` from each joint's inertia `M_jj` at the start
+/// configuration, so that light distal joints stay stable at the control rate.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ServoSettings {
-    /// Proportional gain (N·m/rad), every joint. Default 40.
-    #[serde(default = "default_servo_kp")]
-    pub kp_n_m_per_rad: f64,
-    /// Derivative gain (N·m·s/rad), every joint. Default 2.
-    #[serde(default = "default_servo_kd")]
-    pub kd_n_m_s_per_rad: f64,
+    /// Closed-loop bandwidth ω of each joint (rad/s). Default 30.
+    #[serde(default = "default_servo_bandwidth")]
+    pub bandwidth_rad_s: f64,
+    /// Damping ratio ζ. Default 1 (critically damped).
+    #[serde(default = "default_servo_damping")]
+    pub damping_ratio: f64,
 }
 
 impl Default for ServoSettings {
     fn default() -> Self {
-        Self { kp_n_m_per_rad: default_servo_kp(), kd_n_m_s_per_rad: default_servo_kd() }
+        Self { bandwidth_rad_s: default_servo_bandwidth(), damping_ratio: default_servo_damping() }
     }
 }
-fn default_servo_kp() -> f64 {
-    40.0
+fn default_servo_bandwidth() -> f64 {
+    30.0
 }
-fn default_servo_kd() -> f64 {
-    2.0
+fn default_servo_damping() -> f64 {
+    1.0
 }
 
 /// A rotor that stops during the run.

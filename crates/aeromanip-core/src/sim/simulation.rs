@@ -202,6 +202,7 @@ pub struct Simulation {
     joint_v: Vec<f64>,
     joint_a: Vec<f64>,
     joint_torque: Vec<f64>,
+    servo_gains: Vec<(f64, f64)>,
     saturated_steps: u64,
     start_position: Vector3<f64>,
     log: SimLog,
@@ -322,6 +323,7 @@ impl Simulation {
             joint_v: vec![0.0; nj],
             joint_a: vec![0.0; nj],
             joint_torque: vec![0.0; nj],
+            servo_gains: servo_gains(&sc, &models[0], &arm_start)?,
             saturated_steps: 0,
             start_position,
             log: SimLog::with_capacity(joint_names, n_rotors, step_ns, capacity),
@@ -431,7 +433,7 @@ impl Simulation {
         self.controller.preset_trim(&(u_trim - ff));
         self.u = u_trim;
         self.report = report;
-        Ok(())
+        self.servo()
     }
 
     /// Body wrench (about the UAV CoM, body axes) the rotors must give to hold the
@@ -580,7 +582,6 @@ impl Simulation {
     /// clamped to each joint's effort limit; held until the next sample.
     fn servo(&mut self) -> Result<(), SimError> {
         let t = self.time_s();
-        let settings = self.scenario.file.servo.clone();
         let Plant::Coupled(p) = &mut self.plant else { return Ok(()) };
         let ArmDrive::Servo { trajectory, held_torque_n_m } = &mut p.arm else { return Ok(()) };
         trajectory.sample(t, &mut self.joint_q, &mut self.joint_v, &mut self.joint_a);
@@ -592,12 +593,11 @@ impl Simulation {
         let mut a_ref = vec![0.0; model.nv];
         a_ref[6..].copy_from_slice(&self.joint_a);
         let tau_ff = rnea(model, &mut p.data, &q_ref, &v_ref, &a_ref);
-        for j in 0..held_torque_n_m.len() {
+        for (j, &(kp, kd)) in self.servo_gains.iter().enumerate() {
             let e = self.joint_q[j] - self.state.q[7 + j];
             let de = self.joint_v[j] - self.state.v[6 + j];
             let limit = model.joints[1 + j].limits.effort;
-            let tau = tau_ff[6 + j] + settings.kp_n_m_per_rad * e + settings.kd_n_m_s_per_rad * de;
-            held_torque_n_m[j] = tau.clamp(-limit, limit);
+            held_torque_n_m[j] = (tau_ff[6 + j] + kp * e + kd * de).clamp(-limit, limit);
         }
         Ok(())
     }
@@ -794,6 +794,21 @@ impl Simulation {
     pub fn visual_model(&self) -> Result<Model, SimError> {
         Ok(coupled_model(&self.scenario, 0.0)?)
     }
+}
+
+/// Servo gains `(kp, kd)` per arm joint from the joint-space inertia at the start.
+fn servo_gains(sc: &Scenario, model: &Model, arm_start: &[f64]) -> Result<Vec<(f64, f64)>, SimError> {
+    let servo = &sc.file.servo;
+    let positive = |v: f64| v.is_finite() && v > 0.0;
+    if !(positive(servo.bandwidth_rad_s) && positive(servo.damping_ratio)) {
+        return Err(invalid(sc, format!("servo: bandwidth_rad_s = {} and damping_ratio = {} must be positive", servo.bandwidth_rad_s, servo.damping_ratio)));
+    }
+    let mut data = crate::data::Data::new(model);
+    let mut q = model.neutral_configuration();
+    q[7..].copy_from_slice(arm_start);
+    let M = crate::algorithms::crba(model, &mut data, &q);
+    let w = servo.bandwidth_rad_s;
+    Ok((6..model.nv).map(|k| (w * w * M[(k, k)], 2.0 * servo.damping_ratio * w * M[(k, k)])).collect())
 }
 
 fn format_point(p: &Vector3<f64>) -> String {

@@ -240,3 +240,35 @@ fn a_diverging_run_stops_with_time_and_place() {
     assert!(matches!(e, SimError::Diverged { .. }), "{text}");
     assert!(text.contains("t = ") && text.contains("roll") && text.contains("position"), "{text}");
 }
+
+#[test]
+fn servo_drive_tracks_the_trajectory_and_matches_prescribed_motion() {
+    let (prescribed, lp) = run(&scenario("pick-place", &[]));
+    let (servo, ls) = run(&scenario("pick-place", &[("simulation.arm_drive", s("servo"))]));
+    let worst = lp.joint_position_rad.iter().zip(&ls.joint_position_rad).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+    assert!(worst.to_degrees() < 0.1, "servo tracking error {:.3}°", worst.to_degrees());
+    let d = (servo.final_lateral_m - prescribed.final_lateral_m).abs();
+    assert!(d < 0.05 * prescribed.final_lateral_m.abs(), "servo {servo:?} vs prescribed {prescribed:?}");
+    // Torques respect the URDF effort limits (6, 4, 2 N·m).
+    for (k, tau) in ls.joint_torque_n_m.iter().enumerate() {
+        assert!(tau.abs() <= [6.0, 4.0, 2.0][k % 3] + 1e-12);
+    }
+}
+
+#[test]
+fn payload_adds_its_weight_at_grasp_and_removes_it_at_release() {
+    let kg = 0.5;
+    let sc = scenario(
+        "pick-place",
+        &[("payload.mass_kg", Value::Float(kg)), ("payload.attach_at_s", Value::Float(5.5)), ("payload.release_at_s", Value::Float(20.0)), ("simulation.duration_s", Value::Float(30.0))],
+    );
+    let (_, log) = run(&sc);
+    let thrust_at = |t: f64| {
+        let k = log.time_s.iter().position(|&x| x >= t).unwrap();
+        log.control_u[k][0]
+    };
+    let (before, held, after) = (thrust_at(5.0), thrust_at(19.5), thrust_at(29.5));
+    // The altitude loop's integrator picks the weight up: ±5 % of m g.
+    assert!(((held - before) - kg * 9.81).abs() < 0.05 * kg * 9.81, "thrust {before} → {held} N");
+    assert!((after - before).abs() < 0.05 * kg * 9.81, "thrust after release {after} N vs {before} N");
+}
