@@ -98,15 +98,32 @@ fn roll_step_matches_the_linear_design() {
     assert!((ts_sim - ts_lin).abs() <= 0.1 * ts_lin, "settling {ts_sim} s vs linear {ts_lin} s");
 }
 
+/// Moving arm mass over the mass of the UAV body (with the arm's fixed parts).
+fn arm_to_uav_mass_ratio(sc: &Scenario) -> f64 {
+    let m = assembly::coupled_model(sc, 0.0).unwrap();
+    let uav = m.bodies[0].inertia.mass;
+    (m.total_mass() - uav) / uav
+}
+
+/// How much larger the decoupled model's final lateral drift is than the coupled one's.
+fn overestimate(c: &Comparison) -> f64 {
+    c.run(ModelKind::Decoupled).summary.final_lateral_m / c.run(ModelKind::Coupled).summary.final_lateral_m - 1.0
+}
+
 #[test]
 fn paper_numbers_are_reproduced_and_the_decoupled_error_explained() {
     // Paper §IV: ≈ 0.06 m, decoupled within ≈ 10 %; §V: ≈ 0.11 m.
     for (name, paper_m) in [("swing-1dof", 0.06), ("pick-place", 0.11)] {
-        let c = compare(&scenario(name, &[])).unwrap();
+        let sc = scenario(name, &[]);
+        let c = compare(&sc).unwrap();
         let coupled = c.run(ModelKind::Coupled).summary.final_lateral_m.abs();
         assert!((coupled - paper_m).abs() < 0.15 * paper_m, "{name}: coupled {coupled} m vs paper {paper_m} m");
-        let decoupled = c.error(ModelKind::Decoupled).final_lateral_relative_error.abs();
-        assert!((0.05..0.15).contains(&decoupled), "{name}: decoupled error {decoupled}");
+        // The drift comes from the tilted thrust. In stage B it accelerates the UAV's mass
+        // alone, while in reality (and in stage A's sliding base, which never tilts) it
+        // accelerates UAV and arm: the decoupled drift is too large by the mass ratio.
+        let decoupled = overestimate(&c);
+        let ratio = arm_to_uav_mass_ratio(&sc);
+        assert!((decoupled - ratio).abs() < 0.002, "{name}: decoupled error {decoupled} vs mass ratio {ratio}");
         // The corrected model is the coupled base equation rewritten: only round-off and
         // RK4 stage differences remain.
         let corrected = c.error(ModelKind::Corrected);
@@ -117,9 +134,8 @@ fn paper_numbers_are_reproduced_and_the_decoupled_error_explained() {
 #[test]
 fn decoupled_error_grows_with_the_arm_to_uav_mass_ratio() {
     // Scale the airframe's mass and inertia: the arm's share of the system grows as the
-    // UAV gets lighter, and so does the decoupled model's error.
-    let mut errors = Vec::new();
-    for scale in [2.0, 1.0, 0.5] {
+    // UAV gets lighter, and the decoupled model's error follows the mass ratio.
+    for scale in [2.0, 0.5] {
         let mut sc = scenario("pick-place", &[("simulation.duration_s", Value::Float(15.0))]);
         let inertial = &mut sc.body_urdf.robot.links[0].inertial;
         inertial.mass.value *= scale;
@@ -127,10 +143,10 @@ fn decoupled_error_grows_with_the_arm_to_uav_mass_ratio() {
             *i *= scale;
         }
         let c = compare(&sc).unwrap();
-        let peak = c.run(ModelKind::Coupled).summary.peak_lateral_m;
-        errors.push(c.error(ModelKind::Decoupled).max_lateral_error_m / peak);
+        let error = overestimate(&c);
+        let ratio = arm_to_uav_mass_ratio(&sc);
+        assert!((error - ratio).abs() < 0.02 * ratio, "UAV mass ×{scale}: error {error} vs mass ratio {ratio}");
     }
-    assert!(errors[0] < errors[1] && errors[1] < errors[2], "relative decoupled errors {errors:?}");
 }
 
 #[test]
