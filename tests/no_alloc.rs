@@ -5,6 +5,7 @@ use aeromanip_core::algorithms::{aba, crba, hybrid_dynamics, rnea};
 use aeromanip_core::data::Data;
 use aeromanip_core::integrator::{FreeDynamics, Rk4, State};
 use aeromanip_core::model::{BaseKind, Model, ModelBuilder, UrdfSource};
+use aeromanip_core::sim::{Scenario, Simulation};
 use aeromanip_core::spatial::Transform;
 use nalgebra::Vector3;
 use std::alloc::{GlobalAlloc, Layout, System};
@@ -73,4 +74,17 @@ fn dynamics_and_rk4_steps_allocate_nothing() {
         }
     });
     assert_eq!(n, 0, "rk4 steps");
+
+    // Whole closed-loop steps (controller, allocation, rotors, RK4, logging) of every
+    // model kind, past the first control and log samples.
+    for model_kind in ["coupled", "decoupled", "corrected"] {
+        let sc = Scenario::builtin("pick-place")
+            .unwrap()
+            .with_overrides(&[("simulation.model".into(), toml::Value::String(model_kind.into()))])
+            .unwrap();
+        let mut sim = Simulation::new(&sc).unwrap();
+        sim.step_n(100).unwrap();
+        let n = allocations_during(|| sim.step_n(2000).unwrap());
+        assert_eq!(n, 0, "{model_kind}: closed-loop steps");
+    }
 }
