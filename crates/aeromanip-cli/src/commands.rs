@@ -2,7 +2,7 @@
 
 use crate::report;
 use crate::{AllocatorArg, ArmDriveArg, CompensationArg, ModelArg, RunArgs, UavModelArg};
-use aeromanip_cli::mcap_log::{write_mcap, McapRun};
+use aeromanip_cli::mcap_log::write_run_mcap;
 use aeromanip_cli::plot::write_svg;
 use aeromanip_core::sim::{compare as compare_models, ModelKind, RunSummary, Scenario, SimError, Simulation};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -175,29 +175,8 @@ fn log_path(args: &RunArgs, scenario: &Scenario, kind: ModelKind) -> Option<Path
     Some(args.out.clone().unwrap_or_else(|| PathBuf::from(format!("{}-{}.mcap", scenario.file.name, kind.name()))))
 }
 
-/// The summary stored in the log: everything but the wall-clock numbers, so that a
-/// repeated run writes a bit-identical file.
-fn deterministic_summary(summary: &RunSummary) -> serde_json::Value {
-    let mut value = serde_json::to_value(summary).unwrap_or_default();
-    if let Some(map) = value.as_object_mut() {
-        map.remove("wall_s");
-        map.remove("realtime_factor");
-    }
-    value
-}
-
 fn write_log(path: &Path, sim: &Simulation, summary: &RunSummary) -> Result<(), CliError> {
-    let model = sim.visual_model()?;
-    let summary_json = deterministic_summary(summary);
-    let run = McapRun {
-        scenario: &sim.scenario().file.name,
-        model_kind: sim.model_kind().name(),
-        model: &model,
-        vehicle: &sim.scenario().vehicle,
-        log: sim.log(),
-        summary_json: Some(&summary_json),
-    };
-    write_mcap(path, &run).map_err(bad)?;
+    write_run_mcap(path, sim.scenario(), sim.model_kind(), sim.log(), summary).map_err(bad)?;
     Ok(())
 }
 
@@ -208,19 +187,7 @@ pub fn compare(name: &str, args: &RunArgs) -> Result<(), CliError> {
     if let Some(out) = &args.out {
         for (kind, run) in &comparison.runs {
             let path = with_model_suffix(out, kind.name());
-            let sc = aeromanip_core::sim::compare::with_model(&scenario, *kind);
-            let sim = Simulation::new(&sc)?;
-            let model = sim.visual_model()?;
-            let summary_json = deterministic_summary(&run.summary);
-            let mcap = McapRun {
-                scenario: &scenario.file.name,
-                model_kind: kind.name(),
-                model: &model,
-                vehicle: &scenario.vehicle,
-                log: &run.log,
-                summary_json: Some(&summary_json),
-            };
-            write_mcap(&path, &mcap).map_err(bad)?;
+            write_run_mcap(&path, &scenario, *kind, &run.log, &run.summary).map_err(bad)?;
         }
     }
     if let Some(path) = &args.plot {

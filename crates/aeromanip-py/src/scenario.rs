@@ -1,0 +1,223 @@
+//! `Scenario`: a scenario file (shipped name or path) with its overrides applied.
+//!
+//! Overrides come as keywords with units in their names (`duration_s=2.0`,
+//! `payload_kg=0.2`, `model="decoupled"`), mapped to the dotted keys of the scenario file
+//! by [`KEYWORDS`], or as a generic `overrides={"dotted.key": value}` dict.
+
+use crate::convert::{py_to_toml, serde_to_py};
+use crate::errors::to_py_err;
+use aeromanip_core::assets;
+use aeromanip_core::sim::Scenario;
+use pyo3::exceptions::{PyTypeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyString};
+
+/// Override keywords and the dotted scenario keys they set.
+pub const KEYWORDS: &[(&str, &str)] = &[
+    ("duration_s", "simulation.duration_s"),
+    ("step_s", "simulation.step_s"),
+    ("control_rate_hz", "simulation.control_rate_hz"),
+    ("log_rate_hz", "simulation.log_rate_hz"),
+    ("model", "simulation.model"),
+    ("uav_model", "simulation.uav_model"),
+    ("arm_drive", "simulation.arm_drive"),
+    ("compensation", "simulation.compensation"),
+    ("allocator", "allocator"),
+    ("payload_kg", "payload.mass_kg"),
+    ("payload_attach_s", "payload.attach_at_s"),
+    ("initial_position_m", "initial.position_m"),
+    ("initial_joint_positions_deg", "initial.joint_positions_deg"),
+    ("mount_xyz_m", "mount_xyz_m"),
+    ("max_tilt_deg", "limits.max_tilt_deg"),
+    ("max_excursion_m", "limits.max_excursion_m"),
+];
+
+/// The dotted-key overrides of keyword arguments `kwargs` and a generic `overrides` dict.
+pub fn collect_overrides(
+    overrides: Option<&Bound<'_, PyDict>>,
+    kwargs: Option<&Bound<'_, PyDict>>,
+) -> PyResult<Vec<(String, toml::Value)>> {
+    let mut out: Vec<(String, toml::Value)> = Vec::new();
+    if let Some(d) = overrides {
+        for (k, v) in d.iter() {
+            let key: String = k.extract().map_err(|_| {
+                PyTypeError::new_err(
+                    "overrides: keys must be dotted scenario keys (str), e.g. 'simulation.step_s'",
+                )
+            })?;
+            out.push((key.clone(), py_to_toml(&v, &key)?));
+        }
+    }
+    if let Some(d) = kwargs {
+        for (k, v) in d.iter() {
+            let word: String = k.extract()?;
+            let Some((_, key)) = KEYWORDS.iter().find(|(w, _)| *w == word) else {
+                let known: Vec<&str> = KEYWORDS.iter().map(|(w, _)| *w).collect();
+                return Err(PyTypeError::new_err(format!(
+                    "unexpected override keyword '{word}' (known: {}; give any other scenario field as overrides={{'dotted.key': value}})",
+                    known.join(", ")
+                )));
+            };
+            if out.iter().any(|(k, _)| k == key) {
+                return Err(PyTypeError::new_err(format!(
+                    "'{key}' is overridden twice (by keyword '{word}' and in overrides)"
+                )));
+            }
+            let mut value = py_to_toml(&v, key)?;
+            // `allocator="qp"` is the table `[allocator.qp]` with default settings.
+            if *key == "allocator" && value.as_str() == Some("qp") {
+                let mut table = toml::Table::new();
+                table.insert("qp".into(), toml::Value::Table(toml::Table::new()));
+                value = toml::Value::Table(table);
+            }
+            out.push((key.to_string(), value));
+        }
+    }
+    Ok(out)
+}
+
+/// A scenario from a `Scenario`, a shipped name or a path (str or os.PathLike), with
+/// overrides applied.
+pub fn scenario_arg(
+    obj: &Bound<'_, PyAny>,
+    overrides: Option<&Bound<'_, PyDict>>,
+    kwargs: Option<&Bound<'_, PyDict>>,
+) -> PyResult<Scenario> {
+    let list = collect_overrides(overrides, kwargs)?;
+    let base = if let Ok(s) = obj.cast::<PyScenario>() {
+        s.borrow().scenario.clone()
+    } else {
+        let text = name_or_path(obj)?;
+        let py = obj.py();
+        py.detach(|| Scenario::load(&text)).map_err(to_py_err)?
+    };
+    if list.is_empty() {
+        Ok(base)
+    } else {
+        let py = obj.py();
+        py.detach(|| base.with_overrides(&list)).map_err(to_py_err)
+    }
+}
+
+/// A shipped scenario name or a path, from str or os.PathLike.
+fn name_or_path(obj: &Bound<'_, PyAny>) -> PyResult<String> {
+    if obj.is_instance_of::<PyString>() {
+        return obj.extract();
+    }
+    let py = obj.py();
+    let fspath = py.import("os")?.getattr("fspath")?;
+    let path = fspath.call1((obj,)).map_err(|_| {
+        let type_name = obj
+            .get_type()
+            .name()
+            .map(|n| n.to_string())
+            .unwrap_or_else(|_| "?".into());
+        PyTypeError::new_err(format!(
+            "scenario must be a Scenario, a shipped scenario name or a path, got {type_name}"
+        ))
+    })?;
+    path.extract::<String>()
+        .map_err(|_| PyValueError::new_err("scenario path must be valid UTF-8 text"))
+}
+
+/// A scenario: what to simulate, with which vehicle, arm, gains and options.
+///
+/// `Scenario(name_or_path, *, overrides=None, **keywords)`: a shipped name (see
+/// `scenario_names()`) or a TOML file, with keyword overrides (`duration_s`, `step_s`,
+/// `control_rate_hz`, `log_rate_hz`, `model`, `uav_model`, `arm_drive`, `compensation`,
+/// `allocator`, `payload_kg`, `payload_attach_s`, `initial_position_m`,
+/// `initial_joint_positions_deg`, `mount_xyz_m`, `max_tilt_deg`, `max_excursion_m`) and
+/// any other field as `overrides={"dotted.key": value}`.
+#[pyclass(module = "aeromanip._aeromanip", name = "Scenario", frozen)]
+pub struct PyScenario {
+    pub scenario: Scenario,
+}
+
+#[pymethods]
+impl PyScenario {
+    #[new]
+    #[pyo3(signature = (name_or_path, /, *, overrides = None, **keywords))]
+    fn py_new(
+        name_or_path: &Bound<'_, PyAny>,
+        overrides: Option<&Bound<'_, PyDict>>,
+        keywords: Option<&Bound<'_, PyDict>>,
+    ) -> PyResult<Self> {
+        Ok(Self {
+            scenario: scenario_arg(name_or_path, overrides, keywords)?,
+        })
+    }
+
+    /// Names of the shipped scenarios.
+    #[staticmethod]
+    fn names() -> Vec<&'static str> {
+        assets::scenario_names()
+    }
+
+    /// A copy with more overrides applied (same keywords as the constructor).
+    #[pyo3(signature = (*, overrides = None, **keywords))]
+    fn with_overrides(
+        slf: &Bound<'_, Self>,
+        overrides: Option<&Bound<'_, PyDict>>,
+        keywords: Option<&Bound<'_, PyDict>>,
+    ) -> PyResult<Self> {
+        Ok(Self {
+            scenario: scenario_arg(slf.as_any(), overrides, keywords)?,
+        })
+    }
+
+    /// Scenario name (e.g. `pick-place`).
+    #[getter]
+    fn name(&self) -> &str {
+        &self.scenario.file.name
+    }
+
+    /// What the scenario shows.
+    #[getter]
+    fn description(&self) -> &str {
+        &self.scenario.file.description
+    }
+
+    /// Where it was loaded from, as error messages name it.
+    #[getter]
+    fn source_name(&self) -> &str {
+        &self.scenario.source_name
+    }
+
+    /// Interaction model: `coupled`, `decoupled` or `corrected`.
+    #[getter]
+    fn model(&self) -> &'static str {
+        self.scenario.file.simulation.model.name()
+    }
+
+    /// Simulated time (s).
+    #[getter]
+    fn duration_s(&self) -> f64 {
+        self.scenario.file.simulation.duration_s
+    }
+
+    /// RK4 step (s).
+    #[getter]
+    fn step_s(&self) -> f64 {
+        self.scenario.file.simulation.step_s
+    }
+
+    /// Every setting of the scenario file (after overrides) as nested dicts; absent
+    /// optional sections are None.
+    fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        serde_to_py(py, &self.scenario.file)
+    }
+
+    /// The scenario file (after overrides) as TOML text.
+    fn to_toml(&self) -> PyResult<String> {
+        toml::to_string(&self.scenario.file).map_err(|e| PyValueError::new_err(e.to_string()))
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Scenario('{}', model='{}', duration_s={})",
+            self.scenario.file.name,
+            self.model(),
+            self.duration_s()
+        )
+    }
+}

@@ -1,0 +1,841 @@
+//! `Simulator`, `RunResult`, `Comparison` and the functions that run scenarios (one,
+//! three models, or a batch on threads).
+//!
+//! Every long call releases the GIL and takes it back every [`CHECK_EVERY_STEPS`] steps (a
+//! batch: every [`CHECK_EVERY`]) to run Python's signal handlers, so Ctrl-C raises
+//! `KeyboardInterrupt` in the caller; the run stops at a step boundary and the simulator
+//! stays usable.
+
+use crate::convert::{matrix, real_vector, rows, serde_to_py, vector};
+use crate::errors::to_py_err;
+use crate::scenario::{scenario_arg, PyScenario};
+use aeromanip_cli::mcap_log::write_run_mcap;
+use aeromanip_core::sim::compare::{default_threads, with_model};
+use aeromanip_core::sim::{
+    AllocationCode, Comparison, ModelKind, RunResult, RunSummary, Scenario, SimError, SimLog,
+    Simulation,
+};
+use nalgebra::Vector3;
+use numpy::{PyArray1, PyArray2};
+use pyo3::exceptions::{PyRuntimeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+use std::ops::ControlFlow;
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{mpsc, Mutex, MutexGuard};
+use std::time::Duration;
+
+/// Steps between two checks for Ctrl-C (and progress calls) in a single run.
+pub const CHECK_EVERY_STEPS: u64 = 2000;
+/// Wall time between two checks for Ctrl-C while a batch runs.
+pub const CHECK_EVERY: Duration = Duration::from_millis(50);
+
+/// Names of the allocation status codes, indexed by code.
+pub const ALLOCATION_STATUS_NAMES: [&str; 3] = ["solved", "saturated", "fell_back"];
+
+fn allocation_code(code: AllocationCode) -> i8 {
+    match code {
+        AllocationCode::Solved => 0,
+        AllocationCode::Saturated => 1,
+        AllocationCode::FellBack => 2,
+    }
+}
+
+/// The summary as a dict of its serde fields (the CLI's `--json` fields).
+fn summary_dict<'py>(py: Python<'py>, summary: &RunSummary) -> PyResult<Bound<'py, PyAny>> {
+    let dict = serde_to_py(py, summary)?;
+    // JSON has no infinity: put back what serde_json turned into null.
+    if !summary.realtime_factor.is_finite() {
+        dict.set_item("realtime_factor", summary.realtime_factor)?;
+    }
+    Ok(dict)
+}
+
+/// Runs `sim` to the end with the GIL released, checking for signals and calling
+/// `progress(done, total)` every [`CHECK_EVERY_STEPS`] steps. An exception from either
+/// stops the run and is raised as is.
+fn run_checked(
+    py: Python<'_>,
+    sim: &mut Simulation,
+    progress: Option<Py<PyAny>>,
+) -> PyResult<RunSummary> {
+    let mut pending: Option<PyErr> = None;
+    let result = py.detach(|| {
+        sim.run(CHECK_EVERY_STEPS, |done, total| {
+            Python::attach(|py| {
+                let outcome = py.check_signals().and_then(|_| match &progress {
+                    Some(callback) => callback.call1(py, (done, total)).map(drop),
+                    None => Ok(()),
+                });
+                match outcome {
+                    Ok(()) => ControlFlow::Continue(()),
+                    Err(e) => {
+                        pending = Some(e);
+                        ControlFlow::Break(())
+                    }
+                }
+            })
+        })
+    });
+    match (result, pending) {
+        (Ok(summary), _) => Ok(summary),
+        (Err(SimError::Interrupted { .. }), Some(e)) => Err(e),
+        (Err(e), _) => Err(to_py_err(e)),
+    }
+}
+
+/// One finished run of the batch runner.
+type Outcome = Result<RunResult, SimError>;
+
+/// Runs every scenario on up to `threads` threads, results in input order; each run is
+/// the same computation as a serial `Simulation::run_to_end`. The GIL is released; the
+/// calling thread checks for signals every [`CHECK_EVERY`] and on one cancels the rest.
+///
+/// (Core's `run_batch` cannot be cancelled; this is it with a cancellation flag.)
+fn batch(py: Python<'_>, scenarios: &[Scenario], threads: usize) -> PyResult<Vec<Outcome>> {
+    let n = scenarios.len();
+    let cancel = AtomicBool::new(false);
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let slots: Vec<Mutex<Option<Outcome>>> = (0..n).map(|_| Mutex::new(None)).collect();
+    let workers = threads.clamp(1, n.max(1));
+    let mut pending: Option<PyErr> = None;
+    py.detach(|| {
+        std::thread::scope(|scope| {
+            let (done_tx, done_rx) = mpsc::channel::<()>();
+            for _ in 0..workers {
+                let done_tx = done_tx.clone();
+                let (cancel, next, slots) = (&cancel, &next, &slots);
+                scope.spawn(move || loop {
+                    let i = next.fetch_add(1, Ordering::Relaxed);
+                    let Some(scenario) = scenarios.get(i) else {
+                        break;
+                    };
+                    if cancel.load(Ordering::Relaxed) {
+                        break;
+                    }
+                    let outcome = Simulation::new(scenario).and_then(|mut sim| {
+                        let stop = |_, _| {
+                            if cancel.load(Ordering::Relaxed) {
+                                ControlFlow::Break(())
+                            } else {
+                                ControlFlow::Continue(())
+                            }
+                        };
+                        let summary = sim.run(CHECK_EVERY_STEPS, stop)?;
+                        Ok(RunResult {
+                            summary,
+                            log: sim.log().clone(),
+                        })
+                    });
+                    *slots[i].lock().unwrap_or_else(|e| e.into_inner()) = Some(outcome);
+                    let _ = done_tx.send(());
+                });
+            }
+            drop(done_tx);
+            let mut finished = 0;
+            while finished < n {
+                match done_rx.recv_timeout(CHECK_EVERY) {
+                    Ok(()) => finished += 1,
+                    Err(mpsc::RecvTimeoutError::Timeout) => {}
+                    Err(mpsc::RecvTimeoutError::Disconnected) => break,
+                }
+                // After each finished run and at least every CHECK_EVERY.
+                if let Err(e) = Python::attach(|py| py.check_signals()) {
+                    pending = Some(e);
+                    cancel.store(true, Ordering::Relaxed);
+                    break;
+                }
+            }
+        })
+    });
+    if let Some(e) = pending {
+        return Err(e);
+    }
+    let mut out = Vec::with_capacity(n);
+    for (i, slot) in slots.into_iter().enumerate() {
+        match slot.into_inner().unwrap_or_else(|e| e.into_inner()) {
+            Some(outcome) => out.push(outcome),
+            None => {
+                return Err(PyRuntimeError::new_err(format!(
+                    "batch run {i} did not finish (a worker thread panicked)"
+                )))
+            }
+        }
+    }
+    Ok(out)
+}
+
+fn thread_count(threads: Option<usize>) -> PyResult<usize> {
+    match threads {
+        None => Ok(default_threads()),
+        Some(0) => Err(PyValueError::new_err(
+            "threads must be >= 1 (or None for one per core)",
+        )),
+        Some(n) => Ok(n),
+    }
+}
+
+// ---- RunResult --------------------------------------------------------------------------
+
+/// The recorded time series and summary of one run. Every signal is a new NumPy array,
+/// one row per log sample (`len(result)` samples at the scenario's log rate).
+#[pyclass(module = "aeromanip._aeromanip", name = "RunResult", frozen)]
+pub struct PyRunResult {
+    result: RunResult,
+    scenario: Scenario,
+    kind: ModelKind,
+}
+
+impl PyRunResult {
+    fn new(result: RunResult, scenario: Scenario) -> Self {
+        let kind = scenario.file.simulation.model;
+        Self {
+            result,
+            scenario,
+            kind,
+        }
+    }
+
+    fn log(&self) -> &SimLog {
+        &self.result.log
+    }
+
+    fn joints<'py>(&self, py: Python<'py>, values: &[f64]) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let nj = self.log().joint_count();
+        let n = values.len().checked_div(nj).unwrap_or(self.log().len());
+        matrix(py, values.to_vec(), n, nj)
+    }
+
+    fn rotors<'py>(&self, py: Python<'py>, values: &[f64]) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let nr = self.log().rotor_count;
+        matrix(py, values.to_vec(), self.log().len(), nr)
+    }
+}
+
+#[pymethods]
+impl PyRunResult {
+    /// Names of the allocation status codes: `allocation_status_names[code]`.
+    #[classattr]
+    fn allocation_status_names() -> (&'static str, &'static str, &'static str) {
+        (
+            ALLOCATION_STATUS_NAMES[0],
+            ALLOCATION_STATUS_NAMES[1],
+            ALLOCATION_STATUS_NAMES[2],
+        )
+    }
+
+    /// Scenario name.
+    #[getter]
+    fn scenario(&self) -> &str {
+        &self.scenario.file.name
+    }
+
+    /// Model kind of the run (`coupled`, `decoupled`, `corrected`).
+    #[getter]
+    fn model(&self) -> &'static str {
+        self.kind.name()
+    }
+
+    /// Summary numbers: the fields of `aeromanip ... --json` (`final_lateral_m`,
+    /// `peak_roll_deg`, ..., `wall_s`, `realtime_factor`).
+    #[getter]
+    fn summary<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        summary_dict(py, &self.result.summary)
+    }
+
+    /// Arm joint names (columns of the joint arrays).
+    #[getter]
+    fn joint_names(&self) -> Vec<String> {
+        self.log().joint_names.clone()
+    }
+
+    /// Number of rotors (columns of the rotor arrays).
+    #[getter]
+    fn rotor_count(&self) -> usize {
+        self.log().rotor_count
+    }
+
+    /// Integration step (ns); sample k was logged at `step[k] * step_ns` ns.
+    #[getter]
+    fn step_ns(&self) -> u64 {
+        self.log().step_ns
+    }
+
+    /// Step counter of each sample, shape (n,), uint64.
+    #[getter]
+    fn step<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<u64>> {
+        PyArray1::from_slice(py, &self.log().step)
+    }
+
+    /// Time of each sample (s), shape (n,).
+    #[getter]
+    fn time_s<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        vector(py, &self.log().time_s)
+    }
+
+    /// UAV CoM position in the world `p_WB` (m), shape (n, 3).
+    #[getter]
+    fn position_m<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        rows(py, &self.log().position_m)
+    }
+
+    /// UAV CoM velocity in world axes (m/s), shape (n, 3).
+    #[getter]
+    fn velocity_m_s<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        rows(py, &self.log().velocity_m_s)
+    }
+
+    /// Roll, pitch, yaw: ZYX Euler angles of the body in the world (rad), shape (n, 3).
+    #[getter]
+    fn attitude_rad<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        rows(py, &self.log().attitude_rad)
+    }
+
+    /// Body angular velocity ω_B (rad/s), shape (n, 3).
+    #[getter]
+    fn angular_velocity_rad_s<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        rows(py, &self.log().angular_velocity_rad_s)
+    }
+
+    /// Orientation quaternion of the body in the world (x, y, z, w), shape (n, 4).
+    #[getter]
+    fn quaternion_xyzw<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        rows(py, &self.log().quaternion_xyzw)
+    }
+
+    /// Arm joint positions (rad), shape (n, joints).
+    #[getter]
+    fn joint_position_rad<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        self.joints(py, &self.log().joint_position_rad)
+    }
+
+    /// Arm joint rates (rad/s), shape (n, joints).
+    #[getter]
+    fn joint_velocity_rad_s<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        self.joints(py, &self.log().joint_velocity_rad_s)
+    }
+
+    /// Arm joint torques (N·m), shape (n, joints).
+    #[getter]
+    fn joint_torque_n_m<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        self.joints(py, &self.log().joint_torque_n_m)
+    }
+
+    /// Rotor speeds (rad/s), shape (n, rotors).
+    #[getter]
+    fn rotor_speed_rad_s<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        self.rotors(py, &self.log().rotor_speed_rad_s)
+    }
+
+    /// Rotor thrusts (N), shape (n, rotors).
+    #[getter]
+    fn rotor_thrust_n<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        self.rotors(py, &self.log().rotor_thrust_n)
+    }
+
+    /// Force the arm exerts on the UAV, body axes (N), shape (n, 3).
+    #[getter]
+    fn reaction_force_n<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        rows(py, &self.log().reaction_force_n)
+    }
+
+    /// Torque the arm exerts on the UAV about its CoM, body axes (N·m), shape (n, 3).
+    #[getter]
+    fn reaction_torque_n_m<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        rows(py, &self.log().reaction_torque_n_m)
+    }
+
+    /// Controller outputs U1 (N), U2, U3, U4 (N·m), shape (n, 4).
+    #[getter]
+    fn control_u<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        rows(py, &self.log().control_u)
+    }
+
+    /// Allocation outcome of the latest control sample, shape (n,), int8 codes into
+    /// `allocation_status_names` (0 solved, 1 saturated, 2 fell_back).
+    #[getter]
+    fn allocation_status<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<i8>> {
+        let codes: Vec<i8> = self
+            .log()
+            .allocation_status
+            .iter()
+            .map(|c| allocation_code(*c))
+            .collect();
+        PyArray1::from_vec(py, codes)
+    }
+
+    /// Number of rotors at a limit after allocation, shape (n,), uint32.
+    #[getter]
+    fn saturated_rotors<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<u32>> {
+        PyArray1::from_slice(py, &self.log().saturated_rotors)
+    }
+
+    /// Every signal as a dict of arrays (the getters' names), plus `joint_names`.
+    fn to_dict<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyDict>> {
+        let dict = PyDict::new(slf.py());
+        for name in SIGNALS {
+            dict.set_item(*name, slf.getattr(*name)?)?;
+        }
+        dict.set_item("joint_names", slf.get().joint_names())?;
+        Ok(dict)
+    }
+
+    /// Writes the run to an MCAP file (Foxglove schemas): byte for byte the file the CLI's
+    /// `--out FILE.mcap` writes for the same run. Returns the number of bytes written.
+    fn write_mcap(&self, py: Python<'_>, path: PathBuf) -> PyResult<u64> {
+        let stats = py.detach(|| write_run_mcap(&path, &self.scenario, self.kind, &self.result.log, &self.result.summary));
+        match stats {
+            Ok(stats) => Ok(stats.bytes),
+            Err(e) => Err(to_py_err(e)),
+        }
+    }
+
+    fn __len__(&self) -> usize {
+        self.log().len()
+    }
+
+    fn __repr__(&self) -> String {
+        let s = &self.result.summary;
+        format!(
+            "RunResult(scenario='{}', model='{}', samples={}, duration_s={}, final_lateral_m={:.6})",
+            s.scenario,
+            s.model,
+            self.log().len(),
+            s.duration_s,
+            s.final_lateral_m
+        )
+    }
+}
+
+/// The array signals of a `RunResult`, by getter name.
+pub const SIGNALS: &[&str] = &[
+    "step",
+    "time_s",
+    "position_m",
+    "velocity_m_s",
+    "attitude_rad",
+    "angular_velocity_rad_s",
+    "quaternion_xyzw",
+    "joint_position_rad",
+    "joint_velocity_rad_s",
+    "joint_torque_n_m",
+    "rotor_speed_rad_s",
+    "rotor_thrust_n",
+    "reaction_force_n",
+    "reaction_torque_n_m",
+    "control_u",
+    "allocation_status",
+    "saturated_rotors",
+];
+
+// ---- Simulator --------------------------------------------------------------------------
+
+/// Two new 1-D arrays.
+type VectorPair<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>);
+
+struct SimulatorState {
+    sim: Simulation,
+    setpoint_m: [f64; 3],
+}
+
+/// A simulation of one scenario, stepped from Python or run to the end.
+///
+/// `Simulator(scenario, *, overrides=None, **keywords)` takes a `Scenario`, a shipped name
+/// or a path, with the same overrides as `Scenario`. It starts trimmed in hover at t = 0.
+#[pyclass(module = "aeromanip._aeromanip", name = "Simulator", frozen)]
+pub struct PySimulator {
+    inner: Mutex<SimulatorState>,
+}
+
+impl PySimulator {
+    fn lock(&self) -> PyResult<MutexGuard<'_, SimulatorState>> {
+        self.inner
+            .try_lock()
+            .map_err(|_| PyRuntimeError::new_err("this Simulator is running in another thread"))
+    }
+}
+
+#[pymethods]
+impl PySimulator {
+    #[new]
+    #[pyo3(signature = (scenario, /, *, overrides = None, **keywords))]
+    fn py_new(
+        py: Python<'_>,
+        scenario: &Bound<'_, PyAny>,
+        overrides: Option<&Bound<'_, PyDict>>,
+        keywords: Option<&Bound<'_, PyDict>>,
+    ) -> PyResult<Self> {
+        let sc = scenario_arg(scenario, overrides, keywords)?;
+        let setpoint_m = sc.file.initial.position_m;
+        let sim = py.detach(|| Simulation::new(&sc)).map_err(to_py_err)?;
+        Ok(Self {
+            inner: Mutex::new(SimulatorState { sim, setpoint_m }),
+        })
+    }
+
+    /// Advances `n` RK4 steps (fewer at the end of the run); returns the steps taken.
+    #[pyo3(signature = (n = 1))]
+    fn step(&self, py: Python<'_>, n: u64) -> PyResult<u64> {
+        let mut st = self.lock()?;
+        let start = st.sim.step_count();
+        let mut left = n;
+        while left > 0 && st.sim.step_count() < st.sim.total_steps() {
+            let chunk = left.min(CHECK_EVERY_STEPS);
+            let sim = &mut st.sim;
+            if chunk < 64 {
+                sim.step_n(chunk).map_err(to_py_err)?;
+            } else {
+                py.detach(|| sim.step_n(chunk)).map_err(to_py_err)?;
+                py.check_signals()?;
+            }
+            left -= chunk;
+        }
+        Ok(st.sim.step_count() - start)
+    }
+
+    /// Runs to the end and returns the whole run. `progress(done_steps, total_steps)` is
+    /// called every few thousand steps; an exception it raises (or Ctrl-C) stops the run.
+    #[pyo3(signature = (*, progress = None))]
+    fn run(&self, py: Python<'_>, progress: Option<Py<PyAny>>) -> PyResult<PyRunResult> {
+        let mut st = self.lock()?;
+        let summary = run_checked(py, &mut st.sim, progress)?;
+        let result = RunResult {
+            summary,
+            log: st.sim.log().clone(),
+        };
+        Ok(PyRunResult::new(result, st.sim.scenario().clone()))
+    }
+
+    /// The run so far (summary and log up to now).
+    fn result(&self) -> PyResult<PyRunResult> {
+        let st = self.lock()?;
+        let result = RunResult {
+            summary: st.sim.summary(),
+            log: st.sim.log().clone(),
+        };
+        Ok(PyRunResult::new(result, st.sim.scenario().clone()))
+    }
+
+    /// Summary of the run so far (dict).
+    #[getter]
+    fn summary<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let st = self.lock()?;
+        summary_dict(py, &st.sim.summary())
+    }
+
+    /// The integrated state: `q`, `v` (multibody coordinates of the plant: the full UAV +
+    /// arm for the coupled model, the UAV alone otherwise), `x` (motor speeds, rad/s),
+    /// `time_s` and `step`.
+    #[getter]
+    fn state<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let st = self.lock()?;
+        let s = st.sim.state();
+        let dict = PyDict::new(py);
+        dict.set_item("q", vector(py, &s.q))?;
+        dict.set_item("v", vector(py, &s.v))?;
+        dict.set_item("x", vector(py, &s.x))?;
+        dict.set_item("time_s", st.sim.time_s())?;
+        dict.set_item("step", st.sim.step_count())?;
+        Ok(dict)
+    }
+
+    /// UAV kinematics now: `position_m`, `velocity_m_s` (world axes), `attitude_rad`
+    /// (roll, pitch, yaw), `angular_velocity_rad_s` (body axes), `quaternion_xyzw`.
+    #[getter]
+    fn kinematics<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let st = self.lock()?;
+        let k = st.sim.kinematics();
+        let dict = PyDict::new(py);
+        dict.set_item("position_m", vector(py, k.position_m.as_slice()))?;
+        dict.set_item("velocity_m_s", vector(py, k.velocity_m_s.as_slice()))?;
+        dict.set_item("attitude_rad", vector(py, k.attitude_rad.as_slice()))?;
+        dict.set_item(
+            "angular_velocity_rad_s",
+            vector(py, k.angular_velocity_rad_s.as_slice()),
+        )?;
+        dict.set_item("quaternion_xyzw", vector(py, &k.quaternion_xyzw))?;
+        Ok(dict)
+    }
+
+    /// Arm joint positions (rad) and rates (rad/s) now: from the state for the coupled
+    /// model, from the latest log sample for the decoupled and corrected models (whose
+    /// state is the UAV alone). Empty arrays for a bare UAV.
+    #[getter]
+    fn arm_state<'py>(&self, py: Python<'py>) -> PyResult<VectorPair<'py>> {
+        let st = self.lock()?;
+        let log = st.sim.log();
+        let nj = log.joint_count();
+        let s = st.sim.state();
+        if s.q.len() == 7 + nj && s.v.len() == 6 + nj {
+            return Ok((vector(py, &s.q[7..]), vector(py, &s.v[6..])));
+        }
+        let k = log.len().saturating_sub(1);
+        let range = k * nj..(k + 1) * nj;
+        let q = log.joint_position_rad.get(range.clone()).unwrap_or(&[]);
+        let v = log.joint_velocity_rad_s.get(range).unwrap_or(&[]);
+        Ok((vector(py, q), vector(py, v)))
+    }
+
+    /// Latest controller output U1 (N), U2, U3, U4 (N·m), shape (4,).
+    #[getter]
+    fn control_u<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let st = self.lock()?;
+        Ok(vector(py, st.sim.control_output().as_slice()))
+    }
+
+    /// Moves the position set-point (m, world, shape (3,)). The altitude loop always
+    /// tracks z; x and y are tracked only when the position loop is on (scenario
+    /// `compensation` = `position_hold` or `feed_forward_and_position_hold`).
+    fn set_position_setpoint(&self, position_m: &Bound<'_, PyAny>) -> PyResult<()> {
+        let p = real_vector(position_m, "position_m", 3, "3")?;
+        let mut st = self.lock()?;
+        st.sim.set_position_setpoint(Vector3::new(p[0], p[1], p[2]));
+        st.setpoint_m = [p[0], p[1], p[2]];
+        Ok(())
+    }
+
+    /// The position set-point (m), shape (3,); starts at the scenario's initial position.
+    #[getter]
+    fn position_setpoint_m<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let st = self.lock()?;
+        Ok(vector(py, &st.setpoint_m))
+    }
+
+    /// Simulated time (s).
+    #[getter]
+    fn time_s(&self) -> PyResult<f64> {
+        Ok(self.lock()?.sim.time_s())
+    }
+
+    /// Steps taken.
+    #[getter]
+    fn step_count(&self) -> PyResult<u64> {
+        Ok(self.lock()?.sim.step_count())
+    }
+
+    /// Steps of the whole run.
+    #[getter]
+    fn total_steps(&self) -> PyResult<u64> {
+        Ok(self.lock()?.sim.total_steps())
+    }
+
+    /// Whether the run has reached its duration.
+    #[getter]
+    fn done(&self) -> PyResult<bool> {
+        let st = self.lock()?;
+        Ok(st.sim.step_count() >= st.sim.total_steps())
+    }
+
+    /// RK4 step (s).
+    #[getter]
+    fn step_s(&self) -> PyResult<f64> {
+        Ok(self.lock()?.sim.scenario().file.simulation.step_s)
+    }
+
+    /// Model kind (`coupled`, `decoupled`, `corrected`).
+    #[getter]
+    fn model(&self) -> PyResult<&'static str> {
+        Ok(self.lock()?.sim.model_kind().name())
+    }
+
+    /// The scenario being simulated.
+    #[getter]
+    fn scenario(&self) -> PyResult<PyScenario> {
+        Ok(PyScenario {
+            scenario: self.lock()?.sim.scenario().clone(),
+        })
+    }
+
+    fn __repr__(&self) -> PyResult<String> {
+        let st = self.lock()?;
+        Ok(format!(
+            "Simulator(scenario='{}', model='{}', step={}/{})",
+            st.sim.scenario().file.name,
+            st.sim.model_kind().name(),
+            st.sim.step_count(),
+            st.sim.total_steps()
+        ))
+    }
+}
+
+// ---- Comparison ---------------------------------------------------------------------------
+
+/// The coupled (reference), decoupled and corrected models on one scenario.
+#[pyclass(module = "aeromanip._aeromanip", name = "Comparison", frozen)]
+pub struct PyComparison {
+    scenario: String,
+    runs: Py<PyDict>,
+    errors: Py<PyDict>,
+}
+
+#[pymethods]
+impl PyComparison {
+    /// Scenario name.
+    #[getter]
+    fn scenario(&self) -> &str {
+        &self.scenario
+    }
+
+    /// `{"coupled": RunResult, "decoupled": RunResult, "corrected": RunResult}`.
+    #[getter]
+    fn runs<'py>(&self, py: Python<'py>) -> Bound<'py, PyDict> {
+        self.runs
+            .bind(py)
+            .copy()
+            .unwrap_or_else(|_| PyDict::new(py))
+    }
+
+    /// Errors against the coupled model, `{"decoupled": {...}, "corrected": {...}}`, each
+    /// with `final_lateral_error_m`, `final_lateral_relative_error`, `max_lateral_error_m`,
+    /// `max_roll_error_deg`, `max_altitude_error_m`.
+    #[getter]
+    fn errors<'py>(&self, py: Python<'py>) -> Bound<'py, PyDict> {
+        self.errors
+            .bind(py)
+            .copy()
+            .unwrap_or_else(|_| PyDict::new(py))
+    }
+
+    fn __getitem__<'py>(&self, py: Python<'py>, model: &str) -> PyResult<Bound<'py, PyAny>> {
+        self.runs
+            .bind(py)
+            .get_item(model)?
+            .ok_or_else(|| pyo3::exceptions::PyKeyError::new_err(model.to_string()))
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Comparison(scenario='{}', models=['coupled', 'decoupled', 'corrected'])",
+            self.scenario
+        )
+    }
+}
+
+// ---- functions ----------------------------------------------------------------------------
+
+/// Loads a scenario: `load_scenario(name_or_path, *, overrides=None, **keywords)`.
+#[pyfunction]
+#[pyo3(signature = (name_or_path, /, *, overrides = None, **keywords))]
+pub fn load_scenario(
+    name_or_path: &Bound<'_, PyAny>,
+    overrides: Option<&Bound<'_, PyDict>>,
+    keywords: Option<&Bound<'_, PyDict>>,
+) -> PyResult<PyScenario> {
+    Ok(PyScenario {
+        scenario: scenario_arg(name_or_path, overrides, keywords)?,
+    })
+}
+
+/// Names of the shipped scenarios.
+#[pyfunction]
+pub fn scenario_names() -> Vec<&'static str> {
+    aeromanip_core::assets::scenario_names()
+}
+
+/// Runs a scenario to the end: `run(scenario, *, progress=None, overrides=None, **keywords)`.
+#[pyfunction]
+#[pyo3(signature = (scenario, /, *, progress = None, overrides = None, **keywords))]
+pub fn run(
+    py: Python<'_>,
+    scenario: &Bound<'_, PyAny>,
+    progress: Option<Py<PyAny>>,
+    overrides: Option<&Bound<'_, PyDict>>,
+    keywords: Option<&Bound<'_, PyDict>>,
+) -> PyResult<PyRunResult> {
+    let sc = scenario_arg(scenario, overrides, keywords)?;
+    let mut sim = py.detach(|| Simulation::new(&sc)).map_err(to_py_err)?;
+    let summary = run_checked(py, &mut sim, progress)?;
+    Ok(PyRunResult::new(
+        RunResult {
+            summary,
+            log: sim.log().clone(),
+        },
+        sc,
+    ))
+}
+
+/// Runs the coupled, decoupled and corrected models of a scenario in parallel.
+#[pyfunction]
+#[pyo3(signature = (scenario, /, *, threads = None, overrides = None, **keywords))]
+pub fn compare(
+    py: Python<'_>,
+    scenario: &Bound<'_, PyAny>,
+    threads: Option<usize>,
+    overrides: Option<&Bound<'_, PyDict>>,
+    keywords: Option<&Bound<'_, PyDict>>,
+) -> PyResult<PyComparison> {
+    let sc = scenario_arg(scenario, overrides, keywords)?;
+    let threads = thread_count(threads)?.min(3);
+    let kinds = [
+        ModelKind::Coupled,
+        ModelKind::Decoupled,
+        ModelKind::Corrected,
+    ];
+    let scenarios: Vec<Scenario> = kinds.iter().map(|&k| with_model(&sc, k)).collect();
+    let outcomes = batch(py, &scenarios, threads)?;
+    let mut runs = Vec::with_capacity(3);
+    for (kind, outcome) in kinds.into_iter().zip(outcomes) {
+        runs.push((kind, outcome.map_err(to_py_err)?));
+    }
+    let comparison = Comparison {
+        scenario: sc.file.name.clone(),
+        runs,
+    };
+    let errors = PyDict::new(py);
+    for kind in [ModelKind::Decoupled, ModelKind::Corrected] {
+        errors.set_item(kind.name(), serde_to_py(py, &comparison.error(kind))?)?;
+    }
+    let run_dict = PyDict::new(py);
+    for ((kind, result), scenario) in comparison.runs.into_iter().zip(scenarios) {
+        run_dict.set_item(
+            kind.name(),
+            Bound::new(py, PyRunResult::new(result, scenario))?,
+        )?;
+    }
+    Ok(PyComparison {
+        scenario: comparison.scenario,
+        runs: run_dict.unbind(),
+        errors: errors.unbind(),
+    })
+}
+
+/// Runs many scenarios on `threads` threads (None: one per core) with the GIL released;
+/// results in input order, each identical to a serial run. A failed run raises its error,
+/// or with `return_exceptions=True` takes its place in the list as the exception.
+#[pyfunction]
+#[pyo3(signature = (scenarios, /, *, threads = None, return_exceptions = false))]
+pub fn run_batch<'py>(
+    py: Python<'py>,
+    scenarios: &Bound<'py, PyAny>,
+    threads: Option<usize>,
+    return_exceptions: bool,
+) -> PyResult<Bound<'py, PyList>> {
+    let threads = thread_count(threads)?;
+    let mut list = Vec::new();
+    for (i, item) in scenarios.try_iter()?.enumerate() {
+        let item = item?;
+        list.push(scenario_arg(&item, None, None).map_err(|e| {
+            let message = format!("scenarios[{i}]: {}", e.value(py));
+            let new = PyErr::from_type(e.get_type(py), message);
+            new.set_cause(py, Some(e));
+            new
+        })?);
+    }
+    let outcomes = batch(py, &list, threads)?;
+    let out = PyList::empty(py);
+    for (outcome, scenario) in outcomes.into_iter().zip(list) {
+        match outcome {
+            Ok(result) => out.append(Bound::new(py, PyRunResult::new(result, scenario))?)?,
+            Err(e) if return_exceptions => out.append(to_py_err(e).into_value(py))?,
+            Err(e) => return Err(to_py_err(e)),
+        }
+    }
+    Ok(out)
+}
+
+/// Number of threads `run_batch` uses by default (the machine's parallelism).
+#[pyfunction]
+pub fn default_thread_count() -> usize {
+    default_threads()
+}

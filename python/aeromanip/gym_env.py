@@ -1,0 +1,210 @@
+"""Gymnasium environment: shape the UAV's position set-point while the arm works.
+
+Needs ``gymnasium`` (``pip install aeromanip[gym]``); importing this module registers the
+environment as ``aeromanip/AerialManipulation-v0``.
+
+Design
+------
+The scenario's arm trajectory runs as scripted (pick-and-place by default). The flight
+controller closes its x/y position loop (``compensation="position_hold"``) on a set-point
+that the agent moves: the **action** is the set-point's horizontal offset from the hover
+point, ``a ∈ [-1, 1]²`` scaled by ``max_setpoint_offset_m``, held for one env step
+(``control_period_s``, 20 ms by default = 20 RK4 steps). The altitude set-point stays at
+the hover altitude. A good policy leans the set-point against the arm's reaction so the
+UAV itself stays put.
+
+**Observation** (float32): UAV position error from the hover point (m, 3), velocity (m/s,
+world axes, 3), roll/pitch/yaw (rad, 3), body rates (rad/s, 3), then the arm's joint
+positions (rad) and rates (rad/s).
+
+**Reward** per step: ``-(e_x² + e_y² + e_z²) - action_cost · |a|²`` with e in metres (the
+lateral and altitude errors squared plus a small action cost), and
+``-termination_penalty`` once if the episode terminates early.
+
+**Episode**: the scenario's duration (``duration_s=`` shortens it); ``truncated`` at its
+end, ``terminated`` when the UAV diverges (tilt or excursion past the scenario's limits)
+or strays more than ``max_position_error_m`` from the hover point.
+
+**Randomisation**: ``reset(seed=...)`` draws the payload mass grasped by the gripper
+uniformly from ``payload_range_kg`` with ``self.np_random`` (scenarios with a payload
+section only, such as ``pick-place``); ``reset(options={"payload_kg": m})`` fixes it.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Mapping, Optional, SupportsFloat, Tuple
+
+import numpy as np
+
+try:
+    import gymnasium
+    from gymnasium import spaces
+except ImportError as exc:  # pragma: no cover - exercised only without gymnasium
+    raise ImportError(
+        "aeromanip.gym_env needs gymnasium: pip install 'aeromanip[gym]'"
+    ) from exc
+
+from . import _aeromanip as native
+
+__all__ = ["AerialManipulationEnv", "ENV_ID"]
+
+#: Gymnasium id of :class:`AerialManipulationEnv`.
+ENV_ID = "aeromanip/AerialManipulation-v0"
+
+_POSITION_LOOP = ("position_hold", "feed_forward_and_position_hold")
+
+
+class AerialManipulationEnv(gymnasium.Env):
+    """Position set-point shaping for a UAV whose arm follows a scripted trajectory.
+
+    Args:
+        scenario: a shipped scenario name, a path or a :class:`aeromanip.Scenario`.
+        control_period_s: simulated time of one env step (s); a whole number of RK4 steps.
+        max_setpoint_offset_m: set-point offset (m) of a full action ``|a_i| = 1``.
+        payload_range_kg: ``(low, high)`` of the payload mass drawn at each reset (kg).
+        action_cost: weight of ``|a|²`` in the reward.
+        max_position_error_m: distance from the hover point that ends the episode (m).
+        termination_penalty: reward given once when the episode terminates early.
+        overrides: dotted-key scenario overrides (as :class:`aeromanip.Scenario`).
+        **keywords: keyword scenario overrides (``duration_s=12.0``, ``model=...``).
+            ``compensation`` defaults to ``"position_hold"`` and must close the position
+            loop, or the set-point would do nothing.
+    """
+
+    metadata: dict[str, Any] = {"render_modes": []}
+
+    def __init__(
+        self,
+        scenario: Any = "pick-place",
+        *,
+        control_period_s: float = 0.02,
+        max_setpoint_offset_m: float = 0.3,
+        payload_range_kg: Tuple[float, float] = (0.0, 0.3),
+        action_cost: float = 0.01,
+        max_position_error_m: float = 2.0,
+        termination_penalty: float = 10.0,
+        overrides: Optional[Mapping[str, Any]] = None,
+        render_mode: Optional[str] = None,
+        **keywords: Any,
+    ) -> None:
+        super().__init__()
+        if render_mode is not None:
+            raise ValueError(f"render_mode {render_mode!r} is not supported (no rendering)")
+        self.render_mode = None
+        keywords.setdefault("compensation", "position_hold")
+        if keywords["compensation"] not in _POSITION_LOOP:
+            raise ValueError(
+                f"compensation={keywords['compensation']!r} leaves the position loop open, so the "
+                f"set-point action would do nothing; use one of {_POSITION_LOOP}"
+            )
+        self._base = native.Scenario(scenario, overrides=dict(overrides or {}), **keywords)
+        low, high = (float(payload_range_kg[0]), float(payload_range_kg[1]))
+        if not (0.0 <= low <= high and np.isfinite(high)):
+            raise ValueError(f"payload_range_kg must satisfy 0 <= low <= high, got {payload_range_kg}")
+        self._has_payload = self._base.to_dict().get("payload") is not None
+        self.payload_range_kg = (low, high)
+        self.max_setpoint_offset_m = float(max_setpoint_offset_m)
+        self.action_cost = float(action_cost)
+        self.max_position_error_m = float(max_position_error_m)
+        self.termination_penalty = float(termination_penalty)
+
+        steps = control_period_s / self._base.step_s
+        self.steps_per_action = int(round(steps))
+        if self.steps_per_action < 1 or abs(self.steps_per_action - steps) > 1e-6:
+            raise ValueError(
+                f"control_period_s = {control_period_s} s is not a whole number of RK4 steps "
+                f"of {self._base.step_s} s"
+            )
+        self.control_period_s = self.steps_per_action * self._base.step_s
+
+        self._sim = native.Simulator(self._base)
+        self._hover_point_m = self._sim.position_setpoint_m
+        self.joint_count = len(self._sim.arm_state[0])
+        size = 12 + 2 * self.joint_count
+        self.observation_space = spaces.Box(-np.inf, np.inf, shape=(size,), dtype=np.float32)
+        self.action_space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
+        self.payload_kg = 0.0
+
+    # ---- gymnasium API ------------------------------------------------------------------
+
+    def reset(
+        self, *, seed: Optional[int] = None, options: Optional[dict[str, Any]] = None
+    ) -> Tuple[np.ndarray, dict[str, Any]]:
+        super().reset(seed=seed)
+        options = options or {}
+        if "payload_kg" in options:
+            payload = float(options["payload_kg"])
+        elif self._has_payload:
+            payload = float(self.np_random.uniform(*self.payload_range_kg))
+        else:
+            payload = 0.0
+        if self._has_payload:
+            scenario = self._base.with_overrides(payload_kg=payload)
+        elif payload != 0.0:
+            raise ValueError(f"scenario '{self._base.name}' has no payload section to set payload_kg in")
+        else:
+            scenario = self._base
+        self.payload_kg = payload
+        self._sim = native.Simulator(scenario)
+        self._hover_point_m = self._sim.position_setpoint_m
+        return self._observation(), self._info()
+
+    def step(self, action: Any) -> Tuple[np.ndarray, SupportsFloat, bool, bool, dict[str, Any]]:
+        a = np.clip(np.asarray(action, dtype=np.float64).reshape(2), -1.0, 1.0)
+        setpoint = self._hover_point_m.copy()
+        setpoint[:2] += self.max_setpoint_offset_m * a
+        self._sim.set_position_setpoint(setpoint)
+        terminated = False
+        try:
+            self._sim.step(self.steps_per_action)
+        except native.DivergenceError:
+            terminated = True
+        obs = self._observation()
+        error = obs[:3].astype(np.float64)
+        reward = -float(error @ error) - self.action_cost * float(a @ a)
+        if not terminated and float(np.linalg.norm(error)) > self.max_position_error_m:
+            terminated = True
+        if terminated:
+            reward -= self.termination_penalty
+        truncated = (not terminated) and self._sim.done
+        return obs, reward, terminated, truncated, self._info()
+
+    def render(self) -> None:
+        return None
+
+    # ---- helpers ------------------------------------------------------------------------
+
+    @property
+    def simulator(self) -> native.Simulator:
+        """The simulator of the current episode."""
+        return self._sim
+
+    def _observation(self) -> np.ndarray:
+        k = self._sim.kinematics
+        q, v = self._sim.arm_state
+        obs = np.concatenate(
+            [
+                k["position_m"] - self._hover_point_m,
+                k["velocity_m_s"],
+                k["attitude_rad"],
+                k["angular_velocity_rad_s"],
+                q,
+                v,
+            ]
+        )
+        return obs.astype(np.float32)
+
+    def _info(self) -> dict[str, Any]:
+        return {
+            "time_s": self._sim.time_s,
+            "payload_kg": self.payload_kg,
+            "setpoint_m": self._sim.position_setpoint_m,
+        }
+
+
+def _register() -> None:
+    if ENV_ID not in gymnasium.registry:
+        gymnasium.register(id=ENV_ID, entry_point="aeromanip.gym_env:AerialManipulationEnv")
+
+
+_register()

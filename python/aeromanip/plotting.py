@@ -1,0 +1,95 @@
+"""Figures in the style of the paper's Fig. 4 and 5 (needs ``matplotlib``).
+
+Three panels against time: lateral displacement y, altitude change and roll; one line per
+model (coupled solid blue, decoupled dashed red, corrected dotted green).
+"""
+
+from __future__ import annotations
+
+import os
+from typing import Any, Mapping, Optional, Sequence, Union
+
+import numpy as np
+
+from . import _aeromanip as native
+
+__all__ = ["MODEL_STYLES", "plot_paper_figure"]
+
+#: Line style of each model kind: (label, colour, line style).
+MODEL_STYLES: dict[str, tuple[str, str, str]] = {
+    "coupled": ("coupled (reference)", "tab:blue", "-"),
+    "decoupled": ("decoupled (paper)", "tab:red", "--"),
+    "corrected": ("corrected decoupled", "tab:green", ":"),
+}
+
+# The coupled reference is drawn wide underneath, so that a model lying on it (the
+# corrected one usually does) still shows both lines.
+_LINE_WIDTH = {"coupled": 3.0}
+
+Results = Union[native.Comparison, Mapping[str, native.RunResult], Sequence[native.RunResult]]
+
+
+def _runs(results: Results) -> list[tuple[str, native.RunResult]]:
+    if isinstance(results, native.Comparison):
+        items = list(results.runs.items())
+    elif isinstance(results, Mapping):
+        items = list(results.items())
+    else:
+        items = [(r.model, r) for r in results]
+    if not items:
+        raise ValueError("plot_paper_figure: no runs to plot")
+    order = list(MODEL_STYLES)
+    return sorted(items, key=lambda kv: order.index(kv[0]) if kv[0] in order else len(order))
+
+
+def plot_paper_figure(
+    results: Results,
+    path: Union[str, "os.PathLike[str]", None] = None,
+    *,
+    title: Optional[str] = None,
+    dpi: int = 150,
+) -> Any:
+    """Draws lateral displacement, altitude change and roll against time for each run.
+
+    Args:
+        results: a :class:`aeromanip.Comparison`, a ``{model: RunResult}`` mapping, or a
+            sequence of :class:`aeromanip.RunResult` (labelled by their ``model``).
+        path: where to save the figure (PNG, SVG, PDF by extension); not saved if None.
+        title: figure title; by default the scenario name.
+        dpi: resolution of a saved raster image.
+
+    Returns:
+        The ``matplotlib.figure.Figure`` (made without pyplot, so no display is needed).
+    """
+    try:
+        from matplotlib.figure import Figure
+    except ImportError as exc:  # pragma: no cover - exercised only without matplotlib
+        raise ImportError("aeromanip.plotting needs matplotlib: pip install 'aeromanip[plot]'") from exc
+
+    runs = _runs(results)
+    fig = Figure(figsize=(7.0, 7.5), layout="constrained")
+    axes = fig.subplots(3, 1, sharex=True)
+    for model, run in runs:
+        label, colour, style = MODEL_STYLES.get(model, (model, None, "-."))
+        t = run.time_s
+        p = run.position_m
+        roll_deg = np.degrees(run.attitude_rad[:, 0])
+        kwargs = dict(color=colour, linestyle=style, linewidth=_LINE_WIDTH.get(model, 1.8), label=label)
+        axes[0].plot(t, p[:, 1] - p[0, 1], **kwargs)
+        axes[1].plot(t, 1000.0 * (p[:, 2] - p[0, 2]), **kwargs)
+        axes[2].plot(t, roll_deg, **kwargs)
+    axes[0].set_ylabel("lateral displacement y (m)")
+    axes[1].set_ylabel("altitude change (mm)")
+    axes[2].set_ylabel("roll (deg)")
+    axes[2].set_xlabel("time (s)")
+    for ax in axes:
+        ax.grid(True, alpha=0.3)
+        ax.axhline(0.0, color="0.6", linewidth=0.6)
+    t_end = max(float(run.time_s[-1]) for _, run in runs)
+    axes[2].set_xlim(0.0, t_end)
+    axes[0].legend(loc="best", fontsize="small", frameon=False)
+    scenario = runs[0][1].scenario
+    fig.suptitle(title if title is not None else f"{scenario}: coupled vs decoupled models")
+    if path is not None:
+        fig.savefig(os.fspath(path), dpi=dpi)
+    return fig

@@ -1,0 +1,90 @@
+"""The Gymnasium environment: the checker passes, seeding is deterministic, episodes end."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+gymnasium = pytest.importorskip("gymnasium")
+
+from aeromanip.gym_env import ENV_ID, AerialManipulationEnv  # noqa: E402
+
+
+# The observation is unbounded (velocities, rates): the checker's note about it is expected.
+@pytest.mark.filterwarnings("ignore:.*Box observation space (minimum|maximum) value is:UserWarning")
+def test_env_checker_passes() -> None:
+    from gymnasium.utils.env_checker import check_env
+
+    env = AerialManipulationEnv("pick-place", duration_s=2.0)
+    check_env(env, skip_render_check=True)
+
+
+def test_spaces_and_first_observation() -> None:
+    env = AerialManipulationEnv(duration_s=2.0)
+    assert env.observation_space.shape == (18,)  # 12 UAV values + 3 joint angles + 3 rates
+    assert env.action_space.shape == (2,)
+    obs, info = env.reset(seed=1)
+    assert obs.dtype == np.float32 and env.observation_space.contains(obs)
+    np.testing.assert_array_equal(obs[:12], 0.0)  # trimmed hover at the set-point
+    np.testing.assert_allclose(np.degrees(obs[12:15]), [90.0, -160.0, 140.0], rtol=1e-6)
+    assert 0.0 <= info["payload_kg"] <= 0.3
+
+
+def test_seeded_resets_are_deterministic() -> None:
+    env = AerialManipulationEnv(duration_s=1.0)
+
+    def rollout(seed: int):
+        obs, info = env.reset(seed=seed)
+        env.action_space.seed(seed)
+        trace = [obs]
+        rewards = []
+        for _ in range(20):
+            obs, reward, terminated, truncated, _ = env.step(env.action_space.sample())
+            trace.append(obs)
+            rewards.append(reward)
+        return info["payload_kg"], np.array(trace), np.array(rewards)
+
+    a, b, c = rollout(7), rollout(7), rollout(8)
+    assert a[0] == b[0] != c[0]
+    np.testing.assert_array_equal(a[1], b[1])
+    np.testing.assert_array_equal(a[2], b[2])
+    assert np.all(a[2] <= 0.0)
+
+
+def test_episode_truncates_at_the_scenario_end() -> None:
+    env = AerialManipulationEnv(duration_s=1.0, control_period_s=0.05)
+    env.reset(seed=0, options={"payload_kg": 0.0})
+    steps = 0
+    while True:
+        _, reward, terminated, truncated, info = env.step(np.zeros(2))
+        steps += 1
+        assert np.isfinite(reward)
+        if terminated or truncated:
+            break
+    assert truncated and not terminated and steps == 20
+    assert info["time_s"] == pytest.approx(1.0)
+
+
+def test_the_action_moves_the_setpoint() -> None:
+    env = AerialManipulationEnv("hover", duration_s=4.0)
+    env.reset(seed=0)
+    for _ in range(100):
+        obs, *_ = env.step(np.array([0.0, 1.0]))
+    assert obs[1] > 0.1  # the UAV followed the set-point 0.3 m to +y
+    assert env.simulator.position_setpoint_m[1] == pytest.approx(0.3)
+
+
+def test_bad_settings_are_rejected() -> None:
+    with pytest.raises(ValueError, match="position loop open"):
+        AerialManipulationEnv(compensation="none")
+    with pytest.raises(ValueError, match="whole number of RK4 steps"):
+        AerialManipulationEnv(control_period_s=0.0205)
+    with pytest.raises(ValueError, match="no payload section"):
+        AerialManipulationEnv("hover").reset(options={"payload_kg": 0.1})
+
+
+def test_registered_with_gymnasium() -> None:
+    env = gymnasium.make(ENV_ID, duration_s=1.0)
+    obs, _ = env.reset(seed=3)
+    assert obs.shape == (18,)
+    env.close()

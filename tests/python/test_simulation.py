@@ -1,0 +1,280 @@
+"""Scenarios, overrides, the Simulator, run results, errors and interruption."""
+
+from __future__ import annotations
+
+import os
+import signal
+import threading
+import time
+
+import numpy as np
+import pytest
+
+import aeromanip
+
+DETERMINISTIC = lambda summary: {k: v for k, v in summary.items() if k not in ("wall_s", "realtime_factor")}  # noqa: E731
+
+
+def assert_same_run(a: aeromanip.RunResult, b: aeromanip.RunResult) -> None:
+    assert DETERMINISTIC(a.summary) == DETERMINISTIC(b.summary)
+    da, db = a.to_dict(), b.to_dict()
+    assert da.keys() == db.keys()
+    for name in da:
+        if isinstance(da[name], np.ndarray):
+            assert da[name].dtype == db[name].dtype, name
+            np.testing.assert_array_equal(da[name], db[name], err_msg=name)
+        else:
+            assert da[name] == db[name], name
+
+
+# ---- scenarios and overrides -------------------------------------------------------------
+
+
+def test_shipped_scenarios_load() -> None:
+    names = aeromanip.scenario_names()
+    assert set(names) == {"pick-place", "swing-1dof", "hover", "rotor-failure"}
+    assert aeromanip.Scenario.names() == names
+    for name in names:
+        sc = aeromanip.load_scenario(name)
+        assert sc.name == name
+        assert sc.to_dict()["name"] == name
+        assert f"name = \"{name}\"" in sc.to_toml()
+
+
+def test_keyword_overrides_map_to_dotted_keys() -> None:
+    sc = aeromanip.load_scenario(
+        "pick-place",
+        duration_s=2,
+        step_s=0.0005,
+        control_rate_hz=250.0,
+        log_rate_hz=50,
+        model="decoupled",
+        uav_model="paper",
+        compensation="feed_forward_and_position_hold",
+        allocator="qp",
+        payload_kg=0.25,
+        initial_position_m=[1.0, 2.0, 3.0],
+        max_tilt_deg=45,
+    )
+    d = sc.to_dict()
+    s = d["simulation"]
+    assert (s["duration_s"], s["step_s"], s["control_rate_hz"], s["log_rate_hz"]) == (2.0, 0.0005, 250.0, 50.0)
+    assert (s["model"], s["uav_model"], s["compensation"]) == ("decoupled", "paper", "feed_forward_and_position_hold")
+    assert d["allocator"] == {"qp": d["allocator"]["qp"]} and isinstance(d["allocator"]["qp"], dict)
+    assert d["payload"]["mass_kg"] == 0.25
+    assert d["initial"]["position_m"] == [1.0, 2.0, 3.0]
+    assert d["limits"]["max_tilt_deg"] == 45.0
+    assert sc.model == "decoupled" and sc.duration_s == 2.0 and sc.step_s == 0.0005
+    assert set(aeromanip.OVERRIDE_KEYWORDS) >= {"duration_s", "payload_kg", "model"}
+    assert aeromanip.OVERRIDE_KEYWORDS["payload_kg"] == "payload.mass_kg"
+
+
+def test_generic_overrides_and_with_overrides() -> None:
+    sc = aeromanip.load_scenario("swing-1dof", overrides={"controller.roll.kp": 150.0, "simulation.duration_s": 3.0})
+    assert sc.to_dict()["controller"]["roll"]["kp"] == 150.0
+    shorter = sc.with_overrides(duration_s=np.float64(1.5))
+    assert shorter.duration_s == 1.5 and sc.duration_s == 3.0  # a copy; the original stays
+    assert aeromanip.Scenario(shorter).duration_s == 1.5
+
+
+def test_scenario_from_a_path(repo, tmp_path) -> None:
+    sc = aeromanip.load_scenario(repo / "assets" / "scenarios" / "swing-1dof.toml", duration_s=1.0)
+    assert sc.name == "swing-1dof"
+    assert sc.source_name.endswith("swing-1dof.toml")
+    shipped = aeromanip.run("swing-1dof", duration_s=1.0)
+    assert_same_run(aeromanip.run(sc), shipped)
+
+
+def test_unknown_keyword_is_a_type_error() -> None:
+    with pytest.raises(TypeError, match="unexpected override keyword 'duration'.*overrides="):
+        aeromanip.load_scenario("hover", duration=3.0)
+    with pytest.raises(TypeError, match="overridden twice"):
+        aeromanip.load_scenario("hover", duration_s=1.0, overrides={"simulation.duration_s": 2.0})
+    with pytest.raises(TypeError, match="values must be bool, int, float, str"):
+        aeromanip.load_scenario("hover", duration_s=object())
+
+
+# ---- errors --------------------------------------------------------------------------------
+
+
+def test_exception_tree() -> None:
+    for cls in (aeromanip.ModelError, aeromanip.ScenarioError, aeromanip.SimulationError, aeromanip.LogError):
+        assert issubclass(cls, aeromanip.AeromanipError)
+    assert issubclass(aeromanip.DivergenceError, aeromanip.SimulationError)
+    assert issubclass(aeromanip.AeromanipError, Exception)
+
+
+def test_errors_map_to_their_classes(tmp_path) -> None:
+    with pytest.raises(aeromanip.ModelError, match=r"^cannot read '.*missing\.urdf'"):
+        aeromanip.Model.from_urdf(tmp_path / "missing.urdf")
+    with pytest.raises(aeromanip.ModelError, match="invalid URDF 'bad'"):
+        aeromanip.Model.from_urdf_string("<robot", source_name="bad")
+    with pytest.raises(aeromanip.ScenarioError, match=r"^no shipped scenario named 'nope' \(shipped: "):
+        aeromanip.load_scenario("nope")
+    with pytest.raises(aeromanip.ScenarioError, match=r"^cannot read scenario '.*missing\.toml'"):
+        aeromanip.load_scenario(str(tmp_path / "missing.toml"))
+    with pytest.raises(aeromanip.ScenarioError, match=r"^override 'simulation\.nope'"):
+        aeromanip.load_scenario("hover", overrides={"simulation.nope": 1})
+    with pytest.raises(aeromanip.ScenarioError, match=r"simulation\.step_s = -0\.001: must be positive"):
+        aeromanip.Simulator("hover", step_s=-0.001)
+    with pytest.raises(aeromanip.ScenarioError, match="is not a whole number of steps"):
+        aeromanip.run("hover", step_s=0.0007)
+    with pytest.raises(aeromanip.DivergenceError, match=r"^simulation diverged at t = .*limits\.max_tilt_deg"):
+        aeromanip.run("pick-place", max_tilt_deg=0.01)
+    with pytest.raises(aeromanip.LogError, match="cannot write MCAP log"):
+        aeromanip.run("hover", duration_s=0.05).write_mcap(tmp_path / "no" / "such" / "dir" / "x.mcap")
+
+
+# ---- runs ----------------------------------------------------------------------------------
+
+
+def test_run_result_arrays() -> None:
+    r = aeromanip.run("pick-place", duration_s=2.0, log_rate_hz=50.0)
+    n = len(r)
+    assert n == 101  # t = 0 and every 20 ms
+    assert r.scenario == "pick-place" and r.model == "coupled"
+    assert r.joint_names == ["joint1", "joint2", "joint3"] and r.rotor_count == 8
+    assert r.step_ns == 1_000_000
+    np.testing.assert_array_equal(r.step, np.arange(n) * 20)
+    assert r.step.dtype == np.uint64
+    np.testing.assert_allclose(r.time_s, np.arange(n) * 0.02, atol=1e-12)
+    shapes = {
+        "position_m": (n, 3), "velocity_m_s": (n, 3), "attitude_rad": (n, 3), "angular_velocity_rad_s": (n, 3),
+        "quaternion_xyzw": (n, 4), "joint_position_rad": (n, 3), "joint_velocity_rad_s": (n, 3),
+        "joint_torque_n_m": (n, 3), "rotor_speed_rad_s": (n, 8), "rotor_thrust_n": (n, 8),
+        "reaction_force_n": (n, 3), "reaction_torque_n_m": (n, 3), "control_u": (n, 4),
+        "allocation_status": (n,), "saturated_rotors": (n,),
+    }
+    for name, shape in shapes.items():
+        value = getattr(r, name)
+        assert value.shape == shape, name
+        assert np.all(np.isfinite(value)), name
+    assert r.allocation_status.dtype == np.int8
+    assert r.allocation_status_names == aeromanip.ALLOCATION_STATUS_NAMES == ("solved", "saturated", "fell_back")
+    np.testing.assert_allclose(np.linalg.norm(r.quaternion_xyzw, axis=1), 1.0, atol=1e-12)
+    np.testing.assert_allclose(np.degrees(r.joint_position_rad[0]), [90.0, -160.0, 140.0], atol=1e-12)
+    # A fresh copy each time: editing one does not change the result.
+    p = r.position_m
+    p[:] = 0.0
+    assert np.any(r.position_m != 0.0)
+    s = r.summary
+    assert s["steps"] == 2000 and s["model"] == "coupled" and s["duration_s"] == 2.0
+    assert set(r.to_dict()) >= set(shapes) | {"time_s", "step", "joint_names"}
+
+
+def test_bare_uav_has_empty_joint_arrays() -> None:
+    r = aeromanip.run("hover", duration_s=0.1)
+    assert r.joint_names == [] and r.joint_position_rad.shape == (len(r), 0)
+
+
+def test_stepping_equals_running() -> None:
+    whole = aeromanip.run("pick-place", duration_s=3.0)
+    sim = aeromanip.Simulator("pick-place", duration_s=3.0)
+    assert sim.total_steps == 3000 and sim.step_count == 0 and not sim.done
+    assert sim.step() == 1
+    assert sim.step(499) == 499
+    assert sim.time_s == pytest.approx(0.5)
+    state = sim.state
+    assert state["q"].shape == (10,) and state["v"].shape == (9,) and state["x"].shape == (8,)
+    assert state["step"] == 500
+    q, v = sim.arm_state
+    np.testing.assert_array_equal(q, state["q"][7:])
+    np.testing.assert_array_equal(v, state["v"][6:])
+    k = sim.kinematics
+    np.testing.assert_array_equal(k["position_m"], state["q"][:3])
+    assert sim.step(10_000) == 2500  # stops at the end
+    assert sim.done and sim.step(5) == 0
+    assert_same_run(sim.result(), whole)
+    assert_same_run(sim.run(), whole)  # nothing left to run
+
+
+def test_decoupled_arm_state_comes_from_the_log() -> None:
+    sim = aeromanip.Simulator("pick-place", duration_s=1.0, model="decoupled")
+    assert sim.model == "decoupled"
+    sim.step(100)
+    q, v = sim.arm_state
+    assert q.shape == (3,) and v.shape == (3,)
+    assert sim.state["q"].shape == (7,)
+    np.testing.assert_array_equal(q, sim.result().joint_position_rad[-1])
+
+
+def test_position_setpoint_moves_the_uav() -> None:
+    sim = aeromanip.Simulator("hover", duration_s=25.0, compensation="position_hold")
+    start = sim.position_setpoint_m
+    target = start + [0.0, 0.5, 0.0]
+    sim.set_position_setpoint(target)
+    r = sim.run()
+    assert r.position_m[-1, 1] == pytest.approx(0.5, abs=0.01)
+    assert r.position_m[0, 1] == 0.0
+
+
+# ---- the GIL and interruption ---------------------------------------------------------------
+
+
+def test_runs_release_the_gil() -> None:
+    ticks = 0
+    worker = threading.Thread(target=aeromanip.run, args=("pick-place",), kwargs={"duration_s": 40.0})
+    worker.start()
+    while worker.is_alive():
+        ticks += 1
+    worker.join()
+    assert ticks > 10_000  # the main thread ran while the simulation did
+
+
+def test_progress_callback_and_resume_after_interruption() -> None:
+    calls = []
+
+    def progress(done: int, total: int) -> None:
+        calls.append((done, total))
+        if len(calls) == 3:
+            raise KeyboardInterrupt
+
+    sim = aeromanip.Simulator("pick-place", duration_s=10.0)
+    with pytest.raises(KeyboardInterrupt):
+        sim.run(progress=progress)
+    assert calls[0][1] == 10_000 and 0 < sim.step_count < sim.total_steps
+    stopped_at = sim.step_count
+    resumed = sim.run()  # the simulator stays usable and continues where it stopped
+    assert sim.step_count == 10_000 > stopped_at
+    assert_same_run(resumed, aeromanip.run("pick-place", duration_s=10.0))
+
+
+class _Interrupted(Exception):
+    pass
+
+
+@pytest.fixture()
+def sigint_raises():
+    """SIGINT raises _Interrupted (not KeyboardInterrupt, which would stop pytest if the
+    signal landed outside the test's `raises`)."""
+
+    def handler(signum, frame):
+        raise _Interrupted
+
+    previous = signal.signal(signal.SIGINT, handler)
+    yield
+    signal.signal(signal.SIGINT, previous)
+
+
+def _interrupt_soon(delay_s: float = 0.2) -> threading.Timer:
+    timer = threading.Timer(delay_s, os.kill, (os.getpid(), signal.SIGINT))
+    timer.start()
+    return timer
+
+
+def test_ctrl_c_stops_a_long_run(sigint_raises) -> None:
+    start = time.perf_counter()
+    timer = _interrupt_soon()
+    with pytest.raises(_Interrupted):
+        aeromanip.run("pick-place", duration_s=3000.0)  # ~40 s if not stopped
+    timer.join()
+    assert time.perf_counter() - start < 5.0
+
+
+def test_ctrl_c_stops_a_batch(sigint_raises) -> None:
+    start = time.perf_counter()
+    timer = _interrupt_soon()
+    with pytest.raises(_Interrupted):
+        aeromanip.run_batch([aeromanip.load_scenario("pick-place", duration_s=3000.0)] * 4, threads=2)
+    timer.join()
+    assert time.perf_counter() - start < 5.0
