@@ -65,7 +65,7 @@ pub fn summary_text(scenario: &Scenario, s: &RunSummary, log: Option<&Path>, sam
 pub fn comparison_text(scenario: &Scenario, c: &Comparison) -> String {
     let mut out = String::new();
     let _ = writeln!(out, "{} — coupled vs decoupled vs corrected ({} allocator)", c.scenario, allocator_name(scenario));
-    let _ = writeln!(out, "  {:<10} {:>12} {:>11} {:>10} {:>12} {:>13} {:>12}", "model", "final y (m)", "peak y (m)", "roll (°)", "Δ final y", "max |Δy| (m)", "max |Δroll|");
+    let _ = writeln!(out, "  {:<10} {:<10} {:>12} {:>11} {:>10} {:>12} {:>13} {:>12}", "model", "UAV", "final y (m)", "peak y (m)", "roll (°)", "Δ final y", "max |Δy| (m)", "max |Δroll|");
     for (kind, run) in &c.runs {
         let s = &run.summary;
         let (delta, max_dy, max_droll) = if *kind == ModelKind::Coupled {
@@ -80,8 +80,9 @@ pub fn comparison_text(scenario: &Scenario, c: &Comparison) -> String {
         };
         let _ = writeln!(
             out,
-            "  {:<10} {:>+12.4} {:>11.4} {:>10.4} {:>12} {:>13} {:>12}",
+            "  {:<10} {:<10} {:>+12.4} {:>11.4} {:>10.4} {:>12} {:>13} {:>12}",
             kind.name(),
+            s.uav_model,
             s.final_lateral_m,
             s.peak_lateral_m,
             s.peak_roll_deg,

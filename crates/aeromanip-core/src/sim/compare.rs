@@ -80,9 +80,12 @@ impl Comparison {
 }
 
 /// Runs the coupled, decoupled and corrected models of `scenario` (in parallel threads).
+/// The corrected model always uses the nonlinear UAV equations (its composite body needs
+/// them); its summary's `uav_model` says so.
 pub fn compare(scenario: &Scenario) -> Result<Comparison, SimError> {
     let kinds = [ModelKind::Coupled, ModelKind::Decoupled, ModelKind::Corrected];
-    let scenarios: Vec<Scenario> = kinds.iter().map(|&k| with_model(scenario, k)).collect();
+    let mut scenarios: Vec<Scenario> = kinds.iter().map(|&k| with_model(scenario, k)).collect();
+    scenarios[2].file.simulation.uav_model = super::UavModelKind::Nonlinear;
     let results = run_batch(&scenarios, 3);
     let mut runs = Vec::with_capacity(3);
     for (kind, result) in kinds.into_iter().zip(results) {
