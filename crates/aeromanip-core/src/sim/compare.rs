@@ -35,7 +35,8 @@ pub fn with_model(scenario: &Scenario, kind: ModelKind) -> Scenario {
 pub struct ModelDiscrepancy {
     /// Final lateral displacement minus the coupled model's (m).
     pub final_lateral_error_m: f64,
-    /// That error relative to the coupled model's final lateral displacement.
+    /// Final lateral displacement over the coupled model's, minus 1: +0.1 means a drift
+    /// 10 % larger in the same direction.
     pub final_lateral_relative_error: f64,
     /// Largest |y − y_coupled| over the run (m), at common log times.
     pub max_lateral_error_m: f64,
@@ -71,7 +72,7 @@ impl Comparison {
         let final_error = other.summary.final_lateral_m - final_ref;
         ModelDiscrepancy {
             final_lateral_error_m: final_error,
-            final_lateral_relative_error: if final_ref != 0.0 { final_error / final_ref.abs() } else { 0.0 },
+            final_lateral_relative_error: if final_ref != 0.0 { other.summary.final_lateral_m / final_ref - 1.0 } else { 0.0 },
             max_lateral_error_m: max_diff(&|l, k| l.position_m[k][1]),
             max_roll_error_deg: max_diff(&|l, k| l.attitude_rad[k][0]).to_degrees(),
             max_altitude_error_m: max_diff(&|l, k| l.position_m[k][2]),
