@@ -42,7 +42,12 @@ fn s1000_arm3() -> Model {
     let body = UrdfSource::from_file(asset("s1000_body.urdf")).unwrap();
     let arm = UrdfSource::from_file(asset("arm_3dof.urdf")).unwrap();
     let mut b = ModelBuilder::from_urdf(&body, BaseKind::Floating).unwrap();
-    b.attach_urdf(&arm, 0, Transform::from_translation(Vector3::new(0.0, 0.0, -0.12))).unwrap();
+    b.attach_urdf(
+        &arm,
+        0,
+        Transform::from_translation(Vector3::new(0.0, 0.0, -0.12)),
+    )
+    .unwrap();
     b.build().unwrap()
 }
 
@@ -57,9 +62,27 @@ fn dynamics_and_rk4_steps_allocate_nothing() {
     let a = vec![0.2; model.nv];
     let tau = vec![0.5; model.nv];
     let prescribed: Vec<bool> = (0..model.nv).map(|k| k >= 6).collect();
-    assert_eq!(allocations_during(|| { rnea(&model, &mut data, &q, &v, &a); }), 0, "rnea");
-    assert_eq!(allocations_during(|| { crba(&model, &mut data, &q); }), 0, "crba");
-    assert_eq!(allocations_during(|| { aba(&model, &mut data, &q, &v, &tau); }), 0, "aba");
+    assert_eq!(
+        allocations_during(|| {
+            rnea(&model, &mut data, &q, &v, &a);
+        }),
+        0,
+        "rnea"
+    );
+    assert_eq!(
+        allocations_during(|| {
+            crba(&model, &mut data, &q);
+        }),
+        0,
+        "crba"
+    );
+    assert_eq!(
+        allocations_during(|| {
+            aba(&model, &mut data, &q, &v, &tau);
+        }),
+        0,
+        "aba"
+    );
     let n = allocations_during(|| {
         hybrid_dynamics(&model, &mut data, &q, &v, &tau, &a, &prescribed);
     });
@@ -67,10 +90,15 @@ fn dynamics_and_rk4_steps_allocate_nothing() {
 
     let mut sys = FreeDynamics::new(&model);
     let mut rk = Rk4::new(&model, 0);
-    let mut state = State { q: q.clone(), v: v.clone(), x: vec![] };
+    let mut state = State {
+        q: q.clone(),
+        v: v.clone(),
+        x: vec![],
+    };
     let n = allocations_during(|| {
         for k in 0..100 {
-            rk.step(&model, &mut sys, k as f64 * 1e-3, 1e-3, &mut state).unwrap();
+            rk.step(&model, &mut sys, k as f64 * 1e-3, 1e-3, &mut state)
+                .unwrap();
         }
     });
     assert_eq!(n, 0, "rk4 steps");
@@ -80,7 +108,10 @@ fn dynamics_and_rk4_steps_allocate_nothing() {
     for model_kind in ["coupled", "decoupled", "corrected"] {
         let sc = Scenario::builtin("pick-place")
             .unwrap()
-            .with_overrides(&[("simulation.model".into(), toml::Value::String(model_kind.into()))])
+            .with_overrides(&[(
+                "simulation.model".into(),
+                toml::Value::String(model_kind.into()),
+            )])
             .unwrap();
         let mut sim = Simulation::new(&sc).unwrap();
         sim.step_n(100).unwrap();

@@ -5,7 +5,10 @@
 
 mod common;
 
-use aeromanip_core::algorithms::{aba, crba, forward_kinematics_velocity, kinetic_energy, potential_energy, reaction_wrench_on_parent, rnea};
+use aeromanip_core::algorithms::{
+    aba, crba, forward_kinematics_velocity, kinetic_energy, potential_energy,
+    reaction_wrench_on_parent, rnea,
+};
 use aeromanip_core::data::Data;
 use aeromanip_core::model::{BaseKind, Model, ModelBuilder, UrdfSource};
 use aeromanip_core::spatial::Transform;
@@ -22,7 +25,12 @@ fn s1000_arm1() -> Model {
     let body = UrdfSource::from_file(asset("urdf/s1000_body.urdf")).unwrap();
     let arm = UrdfSource::from_file(asset("urdf/arm_1dof.urdf")).unwrap();
     let mut b = ModelBuilder::from_urdf(&body, BaseKind::Floating).unwrap();
-    b.attach_urdf(&arm, 0, Transform::from_translation(Vector3::new(0.0, 0.0, -0.12))).unwrap();
+    b.attach_urdf(
+        &arm,
+        0,
+        Transform::from_translation(Vector3::new(0.0, 0.0, -0.12)),
+    )
+    .unwrap();
     b.build().unwrap()
 }
 
@@ -105,7 +113,10 @@ fn mass_matrix_matches_planar_lagrange() {
         let expected = planar::mass_matrix(&p, &qp);
         for r in 0..4 {
             for c in 0..4 {
-                assert!((reduced[(r, c)] - expected[(r, c)]).abs() < TOL, "M[{r},{c}] at q = {qp:?}");
+                assert!(
+                    (reduced[(r, c)] - expected[(r, c)]).abs() < TOL,
+                    "M[{r},{c}] at q = {qp:?}"
+                );
             }
         }
     }
@@ -124,7 +135,10 @@ fn inverse_dynamics_matches_planar_equations_and_reaction_wrench() {
         let f_W = roll(qp[2]) * Vector3::new(tau[3], tau[4], tau[5]);
         let Q = Vector4::new(f_W.y, f_W.z, tau[0], tau[6]);
         let expected = planar::mass_matrix(&p, &qp) * qddp + planar::bias(&p, &qp, &qdp);
-        assert!((Q - expected).amax() < TOL, "M q̈ + b: {Q:?} vs {expected:?}");
+        assert!(
+            (Q - expected).amax() < TOL,
+            "M q̈ + b: {Q:?} vs {expected:?}"
+        );
         // Out-of-plane components vanish.
         assert!(tau[1].abs() < TOL && tau[2].abs() < TOL && tau[3].abs() < TOL);
         assert!((tau[6] - planar::joint_torque_required(&p, &qp, &qdp, &qddp)).abs() < TOL);
@@ -132,8 +146,15 @@ fn inverse_dynamics_matches_planar_equations_and_reaction_wrench() {
         let w = reaction_wrench_on_parent(&model, &data, 1);
         let f_on_uav = roll(qp[2]) * w.force;
         let (fy, fz, tx) = planar::reaction_on_uav(&p, &qp, &qdp, &qddp);
-        assert!((f_on_uav.y - fy).abs() < TOL && (f_on_uav.z - fz).abs() < TOL, "reaction force");
-        assert!((w.torque.x - tx).abs() < TOL, "reaction torque {} vs {tx}", w.torque.x);
+        assert!(
+            (f_on_uav.y - fy).abs() < TOL && (f_on_uav.z - fz).abs() < TOL,
+            "reaction force"
+        );
+        assert!(
+            (w.torque.x - tx).abs() < TOL,
+            "reaction torque {} vs {tx}",
+            w.torque.x
+        );
         assert!(f_on_uav.x.abs() < TOL && w.torque.y.abs() < TOL && w.torque.z.abs() < TOL);
     }
 }
@@ -149,7 +170,10 @@ fn forward_dynamics_matches_planar_solution_under_thrust_and_torques() {
         let tau = [u2, 0.0, 0.0, 0.0, 0.0, u1, tau_arm];
         let ddq = aba(&model, &mut data, &q, &v, &tau).unwrap().clone();
         let Q = planar::generalized_forces(&p, &qp, u1, u2, tau_arm);
-        let expected = planar::mass_matrix(&p, &qp).lu().solve(&(Q - planar::bias(&p, &qp, &qdp))).unwrap();
+        let expected = planar::mass_matrix(&p, &qp)
+            .lu()
+            .solve(&(Q - planar::bias(&p, &qp, &qdp)))
+            .unwrap();
         // Back to world accelerations: p̈ = R (v̇_B + ω × v_B).
         let w = Vector3::new(v[0], 0.0, 0.0);
         let v_B = Vector3::new(v[3], v[4], v[5]);
@@ -168,7 +192,9 @@ fn energies_match_planar_expressions() {
     for (qp, qdp, _) in random_planar_states(10) {
         let (q, v) = to_3d(&qp, &qdp);
         forward_kinematics_velocity(&model, &mut data, &q, &v);
-        assert!((kinetic_energy(&model, &data) - planar::kinetic_energy(&p, &qp, &qdp)).abs() < TOL);
+        assert!(
+            (kinetic_energy(&model, &data) - planar::kinetic_energy(&p, &qp, &qdp)).abs() < TOL
+        );
         assert!((potential_energy(&model, &data) - planar::potential_energy(&p, &qp)).abs() < TOL);
     }
 }

@@ -139,8 +139,14 @@ pub fn link_com_acceleration(
     let (phd, psid) = (qd[2], qd[2] + qd[3]);
     let psidd = qdd[2] + qdd[3];
     Vector2::new(
-        qdd[0] + p.d * cf * qdd[2] + p.c * cp * psidd - p.d * sf * phd * phd - p.c * sp * psid * psid,
-        qdd[1] + p.d * sf * qdd[2] + p.c * sp * psidd + p.d * cf * phd * phd + p.c * cp * psid * psid,
+        qdd[0] + p.d * cf * qdd[2] + p.c * cp * psidd
+            - p.d * sf * phd * phd
+            - p.c * sp * psid * psid,
+        qdd[1]
+            + p.d * sf * qdd[2]
+            + p.c * sp * psidd
+            + p.d * cf * phd * phd
+            + p.c * cp * psid * psid,
     )
 }
 
@@ -199,7 +205,13 @@ pub fn bias(p: &Params, q: &Vector4<f64>, qd: &Vector4<f64>) -> Vector4<f64> {
 }
 
 /// Generalised forces Q = (−U1 sφ, U1 cφ, U2, τ).
-pub fn generalized_forces(p: &Params, q: &Vector4<f64>, u1: f64, u2: f64, tau: f64) -> Vector4<f64> {
+pub fn generalized_forces(
+    p: &Params,
+    q: &Vector4<f64>,
+    u1: f64,
+    u2: f64,
+    tau: f64,
+) -> Vector4<f64> {
     let _ = p;
     let (sf, cf) = q[2].sin_cos();
     Vector4::new(-u1 * sf, u1 * cf, u2, tau)

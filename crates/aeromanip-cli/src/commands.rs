@@ -4,7 +4,9 @@ use crate::report;
 use crate::{AllocatorArg, ArmDriveArg, CompensationArg, ModelArg, RunArgs, UavModelArg};
 use aeromanip_cli::mcap_log::write_run_mcap;
 use aeromanip_cli::plot::write_svg;
-use aeromanip_core::sim::{compare as compare_models, ModelKind, RunSummary, Scenario, SimError, Simulation};
+use aeromanip_core::sim::{
+    compare as compare_models, ModelKind, RunSummary, Scenario, SimError, Simulation,
+};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::io::IsTerminal;
 use std::ops::ControlFlow;
@@ -35,7 +37,9 @@ impl CliError {
 impl std::fmt::Display for CliError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
-            CliError::BadInput(m) | CliError::Diverged(m) | CliError::Interrupted(m) => f.write_str(m),
+            CliError::BadInput(m) | CliError::Diverged(m) | CliError::Interrupted(m) => {
+                f.write_str(m)
+            }
         }
     }
 }
@@ -80,10 +84,24 @@ fn overrides(args: &RunArgs) -> Result<Vec<(String, toml::Value)>, CliError> {
         put("simulation.model", Str(name.into()));
     }
     if let Some(m) = args.uav_model {
-        put("simulation.uav_model", Str(match m { UavModelArg::Nonlinear => "nonlinear", UavModelArg::Paper => "paper" }.into()));
+        put(
+            "simulation.uav_model",
+            Str(match m {
+                UavModelArg::Nonlinear => "nonlinear",
+                UavModelArg::Paper => "paper",
+            }
+            .into()),
+        );
     }
     if let Some(a) = args.arm_drive {
-        put("simulation.arm_drive", Str(match a { ArmDriveArg::Prescribed => "prescribed", ArmDriveArg::Servo => "servo" }.into()));
+        put(
+            "simulation.arm_drive",
+            Str(match a {
+                ArmDriveArg::Prescribed => "prescribed",
+                ArmDriveArg::Servo => "servo",
+            }
+            .into()),
+        );
     }
     if let Some(c) = args.compensation {
         let name = match c {
@@ -97,17 +115,27 @@ fn overrides(args: &RunArgs) -> Result<Vec<(String, toml::Value)>, CliError> {
     if let Some(a) = args.allocator {
         let value = match a {
             AllocatorArg::Pinv => Str("pseudo_inverse".into()),
-            AllocatorArg::Qp => toml::Value::Table([("qp".to_string(), toml::Value::Table(Default::default()))].into_iter().collect()),
+            AllocatorArg::Qp => toml::Value::Table(
+                [("qp".to_string(), toml::Value::Table(Default::default()))]
+                    .into_iter()
+                    .collect(),
+            ),
         };
         put("allocator", value);
     }
-    for (key, value) in [("simulation.step_s", args.step), ("simulation.duration_s", args.duration), ("simulation.log_rate_hz", args.log_rate)] {
+    for (key, value) in [
+        ("simulation.step_s", args.step),
+        ("simulation.duration_s", args.duration),
+        ("simulation.log_rate_hz", args.log_rate),
+    ] {
         if let Some(v) = value {
             put(key, Float(v));
         }
     }
     for item in &args.set {
-        let (key, value) = item.split_once('=').ok_or_else(|| bad(format!("--set '{item}': expected KEY=VALUE")))?;
+        let (key, value) = item
+            .split_once('=')
+            .ok_or_else(|| bad(format!("--set '{item}': expected KEY=VALUE")))?;
         put(key.trim(), parse_value(value.trim()));
     }
     if let Some(kg) = args.payload {
@@ -134,9 +162,11 @@ fn progress_bar(args: &RunArgs, total: u64) -> ProgressBar {
         return ProgressBar::hidden();
     }
     let bar = ProgressBar::new(total);
-    let style = ProgressStyle::with_template("{spinner} {msg} [{bar:40}] {percent:>3}% ({elapsed} elapsed, ETA {eta})")
-        .unwrap_or_else(|_| ProgressStyle::default_bar())
-        .progress_chars("=> ");
+    let style = ProgressStyle::with_template(
+        "{spinner} {msg} [{bar:40}] {percent:>3}% ({elapsed} elapsed, ETA {eta})",
+    )
+    .unwrap_or_else(|_| ProgressStyle::default_bar())
+    .progress_chars("=> ");
     bar.set_style(style);
     bar
 }
@@ -146,7 +176,11 @@ pub fn run(name: &str, args: &RunArgs) -> Result<(), CliError> {
     let scenario = load_scenario(name, args)?;
     let mut sim = Simulation::new(&scenario)?;
     let bar = progress_bar(args, sim.total_steps());
-    bar.set_message(format!("{} ({})", scenario.file.name, sim.model_kind().name()));
+    bar.set_message(format!(
+        "{} ({})",
+        scenario.file.name,
+        sim.model_kind().name()
+    ));
     let result = sim.run(1000, |done, _| {
         bar.set_position(done);
         ControlFlow::Continue(())
@@ -158,12 +192,22 @@ pub fn run(name: &str, args: &RunArgs) -> Result<(), CliError> {
         write_log(path, &sim, &summary)?;
     }
     if let Some(path) = &args.plot {
-        write_svg(path, &report::plot_title(&scenario), &[(sim.model_kind().name(), sim.log())]).map_err(bad)?;
+        write_svg(
+            path,
+            &report::plot_title(&scenario),
+            &[(sim.model_kind().name(), sim.log())],
+        )
+        .map_err(bad)?;
     }
     if args.json {
         emit(&(serde_json::to_string_pretty(&summary).map_err(bad)? + "\n"));
     } else if !args.quiet {
-        emit(&report::summary_text(&scenario, &summary, log_path.as_deref(), sim.log().len()));
+        emit(&report::summary_text(
+            &scenario,
+            &summary,
+            log_path.as_deref(),
+            sim.log().len(),
+        ));
     }
     Ok(())
 }
@@ -172,7 +216,11 @@ fn log_path(args: &RunArgs, scenario: &Scenario, kind: ModelKind) -> Option<Path
     if args.no_log {
         return None;
     }
-    Some(args.out.clone().unwrap_or_else(|| PathBuf::from(format!("{}-{}.mcap", scenario.file.name, kind.name()))))
+    Some(
+        args.out.clone().unwrap_or_else(|| {
+            PathBuf::from(format!("{}-{}.mcap", scenario.file.name, kind.name()))
+        }),
+    )
 }
 
 fn write_log(path: &Path, sim: &Simulation, summary: &RunSummary) -> Result<(), CliError> {
@@ -191,11 +239,18 @@ pub fn compare(name: &str, args: &RunArgs) -> Result<(), CliError> {
         }
     }
     if let Some(path) = &args.plot {
-        let runs: Vec<(&str, &aeromanip_core::sim::SimLog)> = comparison.runs.iter().map(|(k, r)| (k.name(), &r.log)).collect();
+        let runs: Vec<(&str, &aeromanip_core::sim::SimLog)> = comparison
+            .runs
+            .iter()
+            .map(|(k, r)| (k.name(), &r.log))
+            .collect();
         write_svg(path, &report::plot_title(&scenario), &runs).map_err(bad)?;
     }
     if args.json {
-        emit(&(serde_json::to_string_pretty(&report::comparison_json(&comparison)).map_err(bad)? + "\n"));
+        emit(
+            &(serde_json::to_string_pretty(&report::comparison_json(&comparison)).map_err(bad)?
+                + "\n"),
+        );
     } else if !args.quiet {
         emit(&report::comparison_text(&scenario, &comparison));
     }
@@ -204,8 +259,12 @@ pub fn compare(name: &str, args: &RunArgs) -> Result<(), CliError> {
 
 /// `out.mcap` → `out-coupled.mcap`.
 fn with_model_suffix(path: &Path, model: &str) -> PathBuf {
-    let stem = path.file_stem().map_or("compare".into(), |s| s.to_string_lossy().to_string());
-    let ext = path.extension().map_or("mcap".into(), |e| e.to_string_lossy().to_string());
+    let stem = path
+        .file_stem()
+        .map_or("compare".into(), |s| s.to_string_lossy().to_string());
+    let ext = path
+        .extension()
+        .map_or("mcap".into(), |e| e.to_string_lossy().to_string());
     path.with_file_name(format!("{stem}-{model}.{ext}"))
 }
 

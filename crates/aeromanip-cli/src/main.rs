@@ -11,7 +11,11 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 #[derive(Parser, Debug)]
-#[command(name = "aeromanip", version, about = "Fast simulator of aerial manipulators: a multirotor UAV carrying a robot arm")]
+#[command(
+    name = "aeromanip",
+    version,
+    about = "Fast simulator of aerial manipulators: a multirotor UAV carrying a robot arm"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,

@@ -1397,9 +1397,11 @@ pub fn write_run_mcap(
     log: &SimLog,
     summary: &aeromanip_core::sim::RunSummary,
 ) -> Result<McapStats, LogError> {
-    let model = aeromanip_core::sim::assembly::coupled_model(scenario, 0.0).map_err(|e| LogError::Input {
-        path: path.to_owned(),
-        reason: e.to_string(),
+    let model = aeromanip_core::sim::assembly::coupled_model(scenario, 0.0).map_err(|e| {
+        LogError::Input {
+            path: path.to_owned(),
+            reason: e.to_string(),
+        }
     })?;
     let summary_json = deterministic_summary(summary);
     let run = McapRun {

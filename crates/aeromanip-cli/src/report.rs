@@ -35,7 +35,12 @@ fn allocator_name(scenario: &Scenario) -> &'static str {
 }
 
 /// The end-of-run summary.
-pub fn summary_text(scenario: &Scenario, s: &RunSummary, log: Option<&Path>, samples: usize) -> String {
+pub fn summary_text(
+    scenario: &Scenario,
+    s: &RunSummary,
+    log: Option<&Path>,
+    samples: usize,
+) -> String {
     let mut out = String::new();
     let _ = writeln!(
         out,
@@ -47,16 +52,50 @@ pub fn summary_text(scenario: &Scenario, s: &RunSummary, log: Option<&Path>, sam
         s.duration_s,
         s.step_s * 1e3
     );
-    let reference = paper_reference(&s.scenario).map(|r| format!("   ({r})")).unwrap_or_default();
-    let _ = writeln!(out, "  final lateral displacement  {:>+9.4} m{reference}", s.final_lateral_m);
-    let _ = writeln!(out, "  peak lateral displacement   {:>9.4} m", s.peak_lateral_m);
-    let _ = writeln!(out, "  peak roll                   {:>9.4} °", s.peak_roll_deg);
-    let _ = writeln!(out, "  peak altitude error         {:>9.4} m", s.peak_altitude_error_m);
-    let _ = writeln!(out, "  peak rotor use              {:>9.1} % of the speed limit", 100.0 * s.peak_rotor_use);
-    let _ = writeln!(out, "  saturation                  {:>9.3} s", s.saturation_s);
-    let _ = writeln!(out, "  wall time                   {:>9.3} s ({:.0}× real time)", s.wall_s, s.realtime_factor);
+    let reference = paper_reference(&s.scenario)
+        .map(|r| format!("   ({r})"))
+        .unwrap_or_default();
+    let _ = writeln!(
+        out,
+        "  final lateral displacement  {:>+9.4} m{reference}",
+        s.final_lateral_m
+    );
+    let _ = writeln!(
+        out,
+        "  peak lateral displacement   {:>9.4} m",
+        s.peak_lateral_m
+    );
+    let _ = writeln!(
+        out,
+        "  peak roll                   {:>9.4} °",
+        s.peak_roll_deg
+    );
+    let _ = writeln!(
+        out,
+        "  peak altitude error         {:>9.4} m",
+        s.peak_altitude_error_m
+    );
+    let _ = writeln!(
+        out,
+        "  peak rotor use              {:>9.1} % of the speed limit",
+        100.0 * s.peak_rotor_use
+    );
+    let _ = writeln!(
+        out,
+        "  saturation                  {:>9.3} s",
+        s.saturation_s
+    );
+    let _ = writeln!(
+        out,
+        "  wall time                   {:>9.3} s ({:.0}× real time)",
+        s.wall_s, s.realtime_factor
+    );
     if let Some(path) = log {
-        let _ = writeln!(out, "  log                         {} ({samples} samples; open it in Foxglove)", path.display());
+        let _ = writeln!(
+            out,
+            "  log                         {} ({samples} samples; open it in Foxglove)",
+            path.display()
+        );
     }
     out
 }
@@ -64,8 +103,24 @@ pub fn summary_text(scenario: &Scenario, s: &RunSummary, log: Option<&Path>, sam
 /// The comparison table.
 pub fn comparison_text(scenario: &Scenario, c: &Comparison) -> String {
     let mut out = String::new();
-    let _ = writeln!(out, "{} — coupled vs decoupled vs corrected ({} allocator)", c.scenario, allocator_name(scenario));
-    let _ = writeln!(out, "  {:<10} {:<10} {:>12} {:>11} {:>10} {:>12} {:>13} {:>12}", "model", "UAV", "final y (m)", "peak y (m)", "roll (°)", "Δ final y", "max |Δy| (m)", "max |Δroll|");
+    let _ = writeln!(
+        out,
+        "{} — coupled vs decoupled vs corrected ({} allocator)",
+        c.scenario,
+        allocator_name(scenario)
+    );
+    let _ = writeln!(
+        out,
+        "  {:<10} {:<10} {:>12} {:>11} {:>10} {:>12} {:>13} {:>12}",
+        "model",
+        "UAV",
+        "final y (m)",
+        "peak y (m)",
+        "roll (°)",
+        "Δ final y",
+        "max |Δy| (m)",
+        "max |Δroll|"
+    );
     for (kind, run) in &c.runs {
         let s = &run.summary;
         let (delta, max_dy, max_droll) = if *kind == ModelKind::Coupled {
@@ -92,7 +147,10 @@ pub fn comparison_text(scenario: &Scenario, c: &Comparison) -> String {
         );
     }
     if let Some(r) = paper_reference(&c.scenario) {
-        let _ = writeln!(out, "  ({r}; paper §IV: decoupled within ≈ 10 % of coupled)");
+        let _ = writeln!(
+            out,
+            "  ({r}; paper §IV: decoupled within ≈ 10 % of coupled)"
+        );
     }
     out
 }
@@ -102,9 +160,15 @@ pub fn comparison_json(c: &Comparison) -> serde_json::Value {
     let mut models = serde_json::Map::new();
     let mut errors = serde_json::Map::new();
     for (kind, run) in &c.runs {
-        models.insert(kind.name().into(), serde_json::to_value(&run.summary).unwrap_or_default());
+        models.insert(
+            kind.name().into(),
+            serde_json::to_value(&run.summary).unwrap_or_default(),
+        );
         if *kind != ModelKind::Coupled {
-            errors.insert(kind.name().into(), serde_json::to_value(c.error(*kind)).unwrap_or_default());
+            errors.insert(
+                kind.name().into(),
+                serde_json::to_value(c.error(*kind)).unwrap_or_default(),
+            );
         }
     }
     serde_json::json!({ "scenario": c.scenario, "models": models, "errors_vs_coupled": errors })
@@ -113,11 +177,15 @@ pub fn comparison_json(c: &Comparison) -> serde_json::Value {
 /// `inspect`: a URDF, a vehicle file, or a scenario.
 pub fn inspect_text(file: &str) -> Result<String, String> {
     let path = Path::new(file);
-    let is_urdf = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("urdf"));
+    let is_urdf = path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("urdf"));
     if is_urdf {
         let src = UrdfSource::from_file(path).map_err(|e| e.to_string())?;
         // Robots without a free root (arms) are shown on a fixed base.
-        let model = Model::from_urdf(&src, BaseKind::Floating).or_else(|_| Model::from_urdf(&src, BaseKind::Fixed)).map_err(|e| e.in_file(file).to_string())?;
+        let model = Model::from_urdf(&src, BaseKind::Floating)
+            .or_else(|_| Model::from_urdf(&src, BaseKind::Fixed))
+            .map_err(|e| e.in_file(file).to_string())?;
         return Ok(model_text(&model, &format!("URDF {file}")));
     }
     let text = std::fs::read_to_string(path).ok();
@@ -129,7 +197,10 @@ pub fn inspect_text(file: &str) -> Result<String, String> {
     }
     let scenario = Scenario::load(file).map_err(|e| e.to_string())?;
     let model = coupled_model(&scenario, 0.0).map_err(|e| e.to_string())?;
-    let mut out = model_text(&model, &format!("scenario {} ({})", scenario.file.name, scenario.source_name));
+    let mut out = model_text(
+        &model,
+        &format!("scenario {} ({})", scenario.file.name, scenario.source_name),
+    );
     out.push_str(&vehicle_text(&scenario.vehicle));
     Ok(out)
 }
@@ -141,8 +212,18 @@ fn model_text(model: &Model, title: &str) -> String {
     forward_kinematics(model, &mut data, &q);
     let (mass, com) = center_of_mass(model, &data);
     let _ = writeln!(out, "{title}: model '{}'", model.name);
-    let _ = writeln!(out, "  degrees of freedom nv = {}, configuration size nq = {}, bodies = {}", model.nv, model.nq, model.body_count());
-    let _ = writeln!(out, "  total mass {mass:.4} kg, centre of mass at q = 0: [{:.4}, {:.4}, {:.4}] m", com.x, com.y, com.z);
+    let _ = writeln!(
+        out,
+        "  degrees of freedom nv = {}, configuration size nq = {}, bodies = {}",
+        model.nv,
+        model.nq,
+        model.body_count()
+    );
+    let _ = writeln!(
+        out,
+        "  total mass {mass:.4} kg, centre of mass at q = 0: [{:.4}, {:.4}, {:.4}] m",
+        com.x, com.y, com.z
+    );
     let _ = writeln!(out, "  bodies (fixed links merged):");
     for b in &model.bodies {
         let i = &b.inertia;
@@ -157,14 +238,26 @@ fn model_text(model: &Model, title: &str) -> String {
     for j in &model.joints {
         let kind = match &j.kind {
             JointKind::Free => "free (6 DOF)".to_string(),
-            JointKind::Revolute { axis } => format!("revolute about [{:.3}, {:.3}, {:.3}]", axis.x, axis.y, axis.z),
-            JointKind::Prismatic { axis } => format!("prismatic along [{:.3}, {:.3}, {:.3}]", axis.x, axis.y, axis.z),
+            JointKind::Revolute { axis } => format!(
+                "revolute about [{:.3}, {:.3}, {:.3}]",
+                axis.x, axis.y, axis.z
+            ),
+            JointKind::Prismatic { axis } => format!(
+                "prismatic along [{:.3}, {:.3}, {:.3}]",
+                axis.x, axis.y, axis.z
+            ),
         };
         let limits = if matches!(j.kind, JointKind::Free) {
             String::new()
         } else {
             let l = &j.limits;
-            format!(", limits [{:.1}°, {:.1}°], effort {} N·m, speed {} rad/s", l.lower.to_degrees(), l.upper.to_degrees(), l.effort, l.velocity)
+            format!(
+                ", limits [{:.1}°, {:.1}°], effort {} N·m, speed {} rad/s",
+                l.lower.to_degrees(),
+                l.upper.to_degrees(),
+                l.effort,
+                l.velocity
+            )
         };
         let _ = writeln!(out, "    {:<14} {kind}{limits}", j.name);
     }
@@ -177,7 +270,13 @@ fn model_text(model: &Model, title: &str) -> String {
 
 fn vehicle_text(v: &Vehicle) -> String {
     let mut out = String::new();
-    let _ = writeln!(out, "vehicle '{}': {} rotors, max thrust {:.1} N", v.name(), v.rotor_count(), v.max_thrust_N());
+    let _ = writeln!(
+        out,
+        "vehicle '{}': {} rotors, max thrust {:.1} N",
+        v.name(),
+        v.rotor_count(),
+        v.max_thrust_N()
+    );
     for (i, r) in v.rotors().iter().enumerate() {
         let _ = writeln!(
             out,

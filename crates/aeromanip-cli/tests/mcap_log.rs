@@ -509,7 +509,10 @@ fn real_runs_of_each_model_read_back_valid() {
             .unwrap()
             .with_overrides(&[
                 ("simulation.duration_s".into(), toml::Value::Float(2.0)),
-                ("simulation.model".into(), toml::Value::String(model_kind.into())),
+                (
+                    "simulation.model".into(),
+                    toml::Value::String(model_kind.into()),
+                ),
             ])
             .unwrap();
         let mut sim = Simulation::new(&sc).unwrap();
@@ -517,7 +520,14 @@ fn real_runs_of_each_model_read_back_valid() {
         let visual = sim.visual_model().unwrap();
         let dir = scratch_dir(&format!("real-{model_kind}"));
         let path = dir.join("run.mcap");
-        let mcap_run = McapRun { scenario: "pick-place", model_kind, model: &visual, vehicle: &sc.vehicle, log: sim.log(), summary_json: None };
+        let mcap_run = McapRun {
+            scenario: "pick-place",
+            model_kind,
+            model: &visual,
+            vehicle: &sc.vehicle,
+            log: sim.log(),
+            summary_json: None,
+        };
         write_mcap(&path, &mcap_run).unwrap();
         let rb = read_back(&path);
         assert_eq!(rb.channels.len(), CHANNELS.len());
@@ -526,7 +536,10 @@ fn real_runs_of_each_model_read_back_valid() {
         for topic in TIME_SERIES_TOPICS {
             let msgs = &rb.messages[&topic.to_string()];
             assert_eq!(msgs.len(), samples, "{model_kind} {topic}");
-            assert!(msgs.windows(2).all(|w| w[0].0 <= w[1].0), "{model_kind} {topic}: times not monotonic");
+            assert!(
+                msgs.windows(2).all(|w| w[0].0 <= w[1].0),
+                "{model_kind} {topic}: times not monotonic"
+            );
             let schema = &rb.channels[&topic.to_string()].3;
             for (_, _, m) in msgs {
                 let mut errors = Vec::new();

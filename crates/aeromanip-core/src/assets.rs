@@ -6,28 +6,58 @@
 
 /// `(path relative to assets/, contents)` of every embedded file.
 pub const EMBEDDED: &[(&str, &str)] = &[
-    ("vehicles/s1000.toml", include_str!("../../../assets/vehicles/s1000.toml")),
-    ("urdf/s1000_body.urdf", include_str!("../../../assets/urdf/s1000_body.urdf")),
-    ("urdf/arm_1dof.urdf", include_str!("../../../assets/urdf/arm_1dof.urdf")),
-    ("urdf/arm_3dof.urdf", include_str!("../../../assets/urdf/arm_3dof.urdf")),
-    ("scenarios/swing-1dof.toml", include_str!("../../../assets/scenarios/swing-1dof.toml")),
-    ("scenarios/pick-place.toml", include_str!("../../../assets/scenarios/pick-place.toml")),
-    ("scenarios/hover.toml", include_str!("../../../assets/scenarios/hover.toml")),
-    ("scenarios/rotor-failure.toml", include_str!("../../../assets/scenarios/rotor-failure.toml")),
+    (
+        "vehicles/s1000.toml",
+        include_str!("../../../assets/vehicles/s1000.toml"),
+    ),
+    (
+        "urdf/s1000_body.urdf",
+        include_str!("../../../assets/urdf/s1000_body.urdf"),
+    ),
+    (
+        "urdf/arm_1dof.urdf",
+        include_str!("../../../assets/urdf/arm_1dof.urdf"),
+    ),
+    (
+        "urdf/arm_3dof.urdf",
+        include_str!("../../../assets/urdf/arm_3dof.urdf"),
+    ),
+    (
+        "scenarios/swing-1dof.toml",
+        include_str!("../../../assets/scenarios/swing-1dof.toml"),
+    ),
+    (
+        "scenarios/pick-place.toml",
+        include_str!("../../../assets/scenarios/pick-place.toml"),
+    ),
+    (
+        "scenarios/hover.toml",
+        include_str!("../../../assets/scenarios/hover.toml"),
+    ),
+    (
+        "scenarios/rotor-failure.toml",
+        include_str!("../../../assets/scenarios/rotor-failure.toml"),
+    ),
 ];
 
 /// Contents of the embedded asset at `path` (relative to `assets/`, `..` segments
 /// resolved), if there is one.
 pub fn embedded(path: &str) -> Option<&'static str> {
     let normal = normalize(path);
-    EMBEDDED.iter().find(|(p, _)| *p == normal).map(|(_, text)| *text)
+    EMBEDDED
+        .iter()
+        .find(|(p, _)| *p == normal)
+        .map(|(_, text)| *text)
 }
 
 /// Names of the shipped scenarios (file stems under `scenarios/`).
 pub fn scenario_names() -> Vec<&'static str> {
     EMBEDDED
         .iter()
-        .filter_map(|(p, _)| p.strip_prefix("scenarios/").and_then(|f| f.strip_suffix(".toml")))
+        .filter_map(|(p, _)| {
+            p.strip_prefix("scenarios/")
+                .and_then(|f| f.strip_suffix(".toml"))
+        })
         .collect()
 }
 

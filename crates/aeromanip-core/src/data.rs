@@ -58,14 +58,6 @@ pub struct Data {
     pub tau: DVector<f64>,
     /// Generalised accelerations (nv); set by `aba` and `hybrid_dynamics`.
     pub ddq: DVector<f64>,
-    /// Scratch of `hybrid_dynamics`: the free block of M and its Cholesky factor.
-    pub(crate) scratch_matrix: DMatrix<f64>,
-    /// Scratch of `hybrid_dynamics` (nv).
-    pub(crate) scratch_vector: DVector<f64>,
-    /// Scratch of `hybrid_dynamics` (nv): accelerations passed to `rnea`.
-    pub(crate) scratch_accel: DVector<f64>,
-    /// Scratch of `hybrid_dynamics` (nv): indices of the free coordinates.
-    pub(crate) free_index: Vec<usize>,
 }
 
 impl Data {
@@ -90,10 +82,6 @@ impl Data {
             c: vec![Motion::zero(); nb],
             tau: DVector::zeros(nv),
             ddq: DVector::zeros(nv),
-            scratch_matrix: DMatrix::zeros(nv, nv),
-            scratch_vector: DVector::zeros(nv),
-            scratch_accel: DVector::zeros(nv),
-            free_index: Vec::with_capacity(nv),
         }
     }
 

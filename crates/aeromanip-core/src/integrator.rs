@@ -8,7 +8,7 @@
 //! free joints are integrated in world axes, `ṗ = R v_B`. Quaternions stay unit.
 #![allow(non_snake_case)]
 
-use crate::model::{joint::quaternion_rotate_body, joint::quaternion_to_matrix, JointKind, Model};
+use crate::model::{joint::quaternion_rotate_body, JointKind, Model};
 use nalgebra::Vector3;
 use thiserror::Error;
 
@@ -17,7 +17,12 @@ use thiserror::Error;
 pub enum StepError {
     /// A state or a derivative became NaN or infinite.
     #[error("simulation diverged at t = {time_s:.6} s: {quantity}[{index}] = {value}")]
-    Diverged { time_s: f64, quantity: &'static str, index: usize, value: f64 },
+    Diverged {
+        time_s: f64,
+        quantity: &'static str,
+        index: usize,
+        value: f64,
+    },
     /// The dynamics could not be evaluated (e.g. a singular inertia).
     #[error("dynamics failed at t = {time_s:.6} s: {reason}")]
     Dynamics { time_s: f64, reason: String },
@@ -26,7 +31,15 @@ pub enum StepError {
 /// A continuous-time system `v̇ = f(t, q, v, x)`, `ẋ = g(t, q, v, x)`.
 pub trait Dynamics {
     /// Writes the accelerations `dv` (nv) and the rates of the other states `dx` (nx).
-    fn evaluate(&mut self, t: f64, q: &[f64], v: &[f64], x: &[f64], dv: &mut [f64], dx: &mut [f64]) -> Result<(), StepError>;
+    fn evaluate(
+        &mut self,
+        t: f64,
+        q: &[f64],
+        v: &[f64],
+        x: &[f64],
+        dv: &mut [f64],
+        dx: &mut [f64],
+    ) -> Result<(), StepError>;
 }
 
 /// State integrated by [`Rk4`].
@@ -81,7 +94,10 @@ impl ConfigurationSpace for EuclideanSpace {
         self.0
     }
     fn retract(&self, q0: &[f64], theta: &[f64], q: &mut [f64]) {
-        q.iter_mut().zip(q0).zip(theta).for_each(|((q, a), b)| *q = a + b);
+        q.iter_mut()
+            .zip(q0)
+            .zip(theta)
+            .for_each(|((q, a), b)| *q = a + b);
     }
     fn tangent_rate(&self, _q: &[f64], v: &[f64], _theta: &[f64], out: &mut [f64]) {
         out.copy_from_slice(v);
@@ -117,7 +133,14 @@ impl Rk4 {
     }
 
     /// Advances `state` from `t` by `dt`.
-    pub fn step(&mut self, space: &impl ConfigurationSpace, sys: &mut impl Dynamics, t: f64, dt: f64, state: &mut State) -> Result<(), StepError> {
+    pub fn step(
+        &mut self,
+        space: &impl ConfigurationSpace,
+        sys: &mut impl Dynamics,
+        t: f64,
+        dt: f64,
+        state: &mut State,
+    ) -> Result<(), StepError> {
         const C: [f64; 4] = [0.0, 0.5, 0.5, 1.0];
         for s in 0..4 {
             if s == 0 {
@@ -133,14 +156,22 @@ impl Rk4 {
                 axpy_into(&mut self.x_stage, h, &self.kx[s - 1], Some(&state.x));
             }
             let ts = t + C[s] * dt;
-            sys.evaluate(ts, &self.q_stage, &self.v_stage, &self.x_stage, &mut self.kv[s], &mut self.kx[s])?;
+            sys.evaluate(
+                ts,
+                &self.q_stage,
+                &self.v_stage,
+                &self.x_stage,
+                &mut self.kv[s],
+                &mut self.kx[s],
+            )?;
             check_finite(ts, "dv", &self.kv[s])?;
             check_finite(ts, "dx", &self.kx[s])?;
             space.tangent_rate(&self.q_stage, &self.v_stage, &self.theta, &mut self.kq[s]);
         }
         let w = dt / 6.0;
         for k in 0..self.theta.len() {
-            self.theta[k] = w * (self.kq[0][k] + 2.0 * (self.kq[1][k] + self.kq[2][k]) + self.kq[3][k]);
+            self.theta[k] =
+                w * (self.kq[0][k] + 2.0 * (self.kq[1][k] + self.kq[2][k]) + self.kq[3][k]);
         }
         space.retract(&state.q, &self.theta, &mut self.q_stage);
         state.q.copy_from_slice(&self.q_stage);
@@ -157,7 +188,11 @@ impl Rk4 {
 /// which for Θ means the stage increment from `q0`).
 fn axpy_into(out: &mut [f64], h: f64, k: &[f64], base: Option<&[f64]>) {
     match base {
-        Some(b) => out.iter_mut().zip(b).zip(k).for_each(|((o, b), k)| *o = b + h * k),
+        Some(b) => out
+            .iter_mut()
+            .zip(b)
+            .zip(k)
+            .for_each(|((o, b), k)| *o = b + h * k),
         None => out.iter_mut().zip(k).for_each(|(o, k)| *o = h * k),
     }
 }
@@ -169,8 +204,26 @@ fn combine(y: &mut [f64], w: f64, k: &[Vec<f64>; 4]) {
 }
 
 fn check_finite(time_s: f64, quantity: &'static str, x: &[f64]) -> Result<(), StepError> {
+    // Σ 0·xᵢ is NaN exactly when some xᵢ is NaN or infinite: one branch-free pass (four
+    // partial sums), and the search for the index only on failure.
+    let mut acc = [0.0f64; 4];
+    let mut chunks = x.chunks_exact(4);
+    for c in &mut chunks {
+        for k in 0..4 {
+            acc[k] += c[k] * 0.0;
+        }
+    }
+    let tail: f64 = chunks.remainder().iter().map(|v| v * 0.0).sum();
+    if !(acc[0] + acc[1] + acc[2] + acc[3] + tail).is_nan() {
+        return Ok(());
+    }
     match x.iter().position(|v| !v.is_finite()) {
-        Some(index) => Err(StepError::Diverged { time_s, quantity, index, value: x[index] }),
+        Some(index) => Err(StepError::Diverged {
+            time_s,
+            quantity,
+            index,
+            value: x[index],
+        }),
         None => Ok(()),
     }
 }
@@ -204,8 +257,13 @@ fn tangent_rate(model: &Model, q: &[f64], v: &[f64], theta: &[f64], out: &mut [f
                 let th = Vector3::new(theta[iv], theta[iv + 1], theta[iv + 2]);
                 let tw = th.cross(&w);
                 let rate = w + 0.5 * tw + th.cross(&tw) / 12.0;
-                let R = quaternion_to_matrix(&q[iq + 3..iq + 7]);
-                let p_dot = R * Vector3::new(v[iv + 3], v[iv + 4], v[iv + 5]);
+                // ṗ = R(quat) v_B, rotating by the quaternion directly:
+                // v + 2w (u × v) + 2 u × (u × v) with quat = (u, w).
+                let qq = &q[iq + 3..iq + 7];
+                let (u, qw) = (Vector3::new(qq[0], qq[1], qq[2]), qq[3]);
+                let vb = Vector3::new(v[iv + 3], v[iv + 4], v[iv + 5]);
+                let t = u.cross(&vb) * 2.0;
+                let p_dot = vb + t * qw + u.cross(&t);
                 out[iv..iv + 3].copy_from_slice(rate.as_slice());
                 out[iv + 3..iv + 6].copy_from_slice(p_dot.as_slice());
             }
@@ -228,18 +286,33 @@ pub struct FreeDynamics<'m> {
 impl<'m> FreeDynamics<'m> {
     /// Zero forces on `model`.
     pub fn new(model: &'m Model) -> Self {
-        Self { model, data: crate::data::Data::new(model), tau: vec![0.0; model.nv] }
+        Self {
+            model,
+            data: crate::data::Data::new(model),
+            tau: vec![0.0; model.nv],
+        }
     }
 }
 
 impl Dynamics for FreeDynamics<'_> {
-    fn evaluate(&mut self, t: f64, q: &[f64], v: &[f64], _x: &[f64], dv: &mut [f64], _dx: &mut [f64]) -> Result<(), StepError> {
+    fn evaluate(
+        &mut self,
+        t: f64,
+        q: &[f64],
+        v: &[f64],
+        _x: &[f64],
+        dv: &mut [f64],
+        _dx: &mut [f64],
+    ) -> Result<(), StepError> {
         match crate::algorithms::aba(self.model, &mut self.data, q, v, &self.tau) {
             Some(ddq) => {
                 dv.copy_from_slice(ddq.as_slice());
                 Ok(())
             }
-            None => Err(StepError::Dynamics { time_s: t, reason: "singular articulated inertia".into() }),
+            None => Err(StepError::Dynamics {
+                time_s: t,
+                reason: "singular articulated inertia".into(),
+            }),
         }
     }
 }
@@ -261,7 +334,10 @@ mod tests {
     fn invariants(model: &Model, state: &State) -> (nalgebra::Vector6<f64>, f64) {
         let mut data = Data::new(model);
         forward_kinematics_velocity(model, &mut data, &state.q, &state.v);
-        (momentum(model, &data).to_vector(), kinetic_energy(model, &data))
+        (
+            momentum(model, &data).to_vector(),
+            kinetic_energy(model, &data),
+        )
     }
 
     fn run(model: &Model, state: &mut State, dt: f64, steps: usize) {
@@ -281,7 +357,10 @@ mod tests {
 
     #[test]
     fn momentum_is_conserved_without_gravity_or_input() {
-        for model in [zero_gravity(s1000_arm3()), zero_gravity(random_tree(4, 5, true))] {
+        for model in [
+            zero_gravity(s1000_arm3()),
+            zero_gravity(random_tree(4, 5, true)),
+        ] {
             // Rates up to 0.5 rad/s and 0.5 m/s: the scale of the paper's manoeuvres.
             let mut state = moving_state(&model, 3);
             state.v.iter_mut().for_each(|x| *x *= 0.5);
@@ -310,30 +389,55 @@ mod tests {
             let mut rk = Rk4::new(&model, 0);
             let mut worst: f64 = 0.0;
             for k in 0..(1.0 / dt).round() as usize {
-                rk.step(&model, &mut sys, k as f64 * dt, dt, &mut state).unwrap();
+                rk.step(&model, &mut sys, k as f64 * dt, dt, &mut state)
+                    .unwrap();
                 worst = worst.max((invariants(&model, &state).1 - e0).abs());
             }
             worst
         };
         let (coarse, fine) = (max_drift(0.004), max_drift(0.002));
         let ratio = coarse / fine;
-        assert!((13.0..19.0).contains(&ratio), "energy drift ratio {ratio} (coarse {coarse:e}, fine {fine:e})");
+        assert!(
+            (13.0..19.0).contains(&ratio),
+            "energy drift ratio {ratio} (coarse {coarse:e}, fine {fine:e})"
+        );
     }
 
     #[test]
     fn torque_free_tumbling_body_keeps_its_energy() {
         let mut b = crate::model::ModelBuilder::new("box");
-        let inertia = Inertia::new(2.0, Vector3::zeros(), Matrix3::from_diagonal(&Vector3::new(0.1, 0.2, 0.25)));
+        let inertia = Inertia::new(
+            2.0,
+            Vector3::zeros(),
+            Matrix3::from_diagonal(&Vector3::new(0.1, 0.2, 0.25)),
+        );
         let free = crate::model::JointKind::Free;
         let limits = crate::model::JointLimits::unlimited();
-        b.add_body("box", None, "free", free, crate::spatial::Transform::identity(), inertia, limits).unwrap();
+        b.add_body(
+            "box",
+            None,
+            "free",
+            free,
+            crate::spatial::Transform::identity(),
+            inertia,
+            limits,
+        )
+        .unwrap();
         let model = zero_gravity(b.build().unwrap());
         // Spin near the unstable intermediate axis: the hardest case for the integrator.
-        let mut state = State { q: model.neutral_configuration(), v: vec![0.05, 3.0, 0.05, 0.1, 0.0, 0.0], x: vec![] };
+        let mut state = State {
+            q: model.neutral_configuration(),
+            v: vec![0.05, 3.0, 0.05, 0.1, 0.0, 0.0],
+            x: vec![],
+        };
         let (h0, e0) = invariants(&model, &state);
         run(&model, &mut state, 1e-3, 20_000);
         let (h1, e1) = invariants(&model, &state);
-        assert!(((e1 - e0) / e0).abs() < 1e-9, "relative energy drift {:e}", (e1 - e0) / e0);
+        assert!(
+            ((e1 - e0) / e0).abs() < 1e-9,
+            "relative energy drift {:e}",
+            (e1 - e0) / e0
+        );
         assert!((h1 - h0).amax() < 1e-9);
     }
 }

@@ -36,7 +36,10 @@ macro_rules! spatial_vector {
             /// The zero vector.
             #[inline]
             pub fn zero() -> Self {
-                Self { $ang: Vector3::zeros(), $lin: Vector3::zeros() }
+                Self {
+                    $ang: Vector3::zeros(),
+                    $lin: Vector3::zeros(),
+                }
             }
             /// Builds from the angular and the linear part.
             #[inline]
@@ -46,7 +49,10 @@ macro_rules! spatial_vector {
             /// From a 6-vector, angular part first.
             #[inline]
             pub fn from_vector(x: &Vector6<f64>) -> Self {
-                Self { $ang: x.fixed_rows::<3>(0).into(), $lin: x.fixed_rows::<3>(3).into() }
+                Self {
+                    $ang: x.fixed_rows::<3>(0).into(),
+                    $lin: x.fixed_rows::<3>(3).into(),
+                }
             }
             /// From six slice entries, angular part first.
             #[inline]
@@ -71,7 +77,10 @@ macro_rules! spatial_vector {
             /// True when every component is finite.
             #[inline]
             pub fn is_finite(&self) -> bool {
-                self.$ang.iter().chain(self.$lin.iter()).all(|x| x.is_finite())
+                self.$ang
+                    .iter()
+                    .chain(self.$lin.iter())
+                    .all(|x| x.is_finite())
             }
         }
 
@@ -79,14 +88,20 @@ macro_rules! spatial_vector {
             type Output = Self;
             #[inline]
             fn add(self, o: Self) -> Self {
-                Self { $ang: self.$ang + o.$ang, $lin: self.$lin + o.$lin }
+                Self {
+                    $ang: self.$ang + o.$ang,
+                    $lin: self.$lin + o.$lin,
+                }
             }
         }
         impl Sub for $name {
             type Output = Self;
             #[inline]
             fn sub(self, o: Self) -> Self {
-                Self { $ang: self.$ang - o.$ang, $lin: self.$lin - o.$lin }
+                Self {
+                    $ang: self.$ang - o.$ang,
+                    $lin: self.$lin - o.$lin,
+                }
             }
         }
         impl AddAssign for $name {
@@ -107,14 +122,20 @@ macro_rules! spatial_vector {
             type Output = Self;
             #[inline]
             fn neg(self) -> Self {
-                Self { $ang: -self.$ang, $lin: -self.$lin }
+                Self {
+                    $ang: -self.$ang,
+                    $lin: -self.$lin,
+                }
             }
         }
         impl Mul<f64> for $name {
             type Output = Self;
             #[inline]
             fn mul(self, s: f64) -> Self {
-                Self { $ang: self.$ang * s, $lin: self.$lin * s }
+                Self {
+                    $ang: self.$ang * s,
+                    $lin: self.$lin * s,
+                }
             }
         }
     };
@@ -176,27 +197,42 @@ impl Transform {
     /// The identity transform.
     #[inline]
     pub fn identity() -> Self {
-        Self { rotation: Matrix3::identity(), translation: Vector3::zeros() }
+        Self {
+            rotation: Matrix3::identity(),
+            translation: Vector3::zeros(),
+        }
     }
     /// From a rotation matrix and a translation.
     #[inline]
     pub fn new(rotation: Matrix3<f64>, translation: Vector3<f64>) -> Self {
-        Self { rotation, translation }
+        Self {
+            rotation,
+            translation,
+        }
     }
     /// A pure translation.
     #[inline]
     pub fn from_translation(translation: Vector3<f64>) -> Self {
-        Self { rotation: Matrix3::identity(), translation }
+        Self {
+            rotation: Matrix3::identity(),
+            translation,
+        }
     }
     /// From URDF-style roll–pitch–yaw (fixed-axis X, then Y, then Z) and a translation.
     pub fn from_rpy_xyz(rpy: [f64; 3], xyz: [f64; 3]) -> Self {
         let r = Rotation3::from_euler_angles(rpy[0], rpy[1], rpy[2]);
-        Self { rotation: *r.matrix(), translation: Vector3::from(xyz) }
+        Self {
+            rotation: *r.matrix(),
+            translation: Vector3::from(xyz),
+        }
     }
     /// Rotation by `angle` (rad) about the unit vector `axis`.
     #[inline]
     pub fn from_axis_angle(axis: &Vector3<f64>, angle: f64) -> Self {
-        Self { rotation: axis_angle_matrix(axis, angle), translation: Vector3::zeros() }
+        Self {
+            rotation: axis_angle_matrix(axis, angle),
+            translation: Vector3::zeros(),
+        }
     }
     /// The orientation as a unit quaternion.
     pub fn quaternion(&self) -> UnitQuaternion<f64> {
@@ -214,7 +250,10 @@ impl Transform {
     #[inline]
     pub fn inverse(&self) -> Transform {
         let Rt = self.rotation.transpose();
-        Transform { rotation: Rt, translation: -(Rt * self.translation) }
+        Transform {
+            rotation: Rt,
+            translation: -(Rt * self.translation),
+        }
     }
     /// Maps a point given in B to A: `p_AoQ_A = p_AoBo_A + R_AB p_BoQ_B`.
     #[inline]
@@ -260,7 +299,8 @@ impl Transform {
         let mut X = Matrix6::zeros();
         X.fixed_view_mut::<3, 3>(0, 0).copy_from(&Rt);
         X.fixed_view_mut::<3, 3>(3, 3).copy_from(&Rt);
-        X.fixed_view_mut::<3, 3>(3, 0).copy_from(&(-Rt * skew(&self.translation)));
+        X.fixed_view_mut::<3, 3>(3, 0)
+            .copy_from(&(-Rt * skew(&self.translation)));
         X
     }
     /// Re-expresses a 6×6 (articulated) inertia given in B in A: `X* I X⁻¹`.
@@ -268,32 +308,176 @@ impl Transform {
     /// Uses the block structure (`X = [[Rᵀ,0],[−Rᵀ[p],Rᵀ]]` from A to B) rather than two
     /// dense 6×6 products: rotate the blocks, then shift them by `p`.
     pub fn act_inertia_matrix(&self, I_B: &Matrix6<f64>) -> Matrix6<f64> {
-        let R = &self.rotation;
-        let Rt = R.transpose();
-        let a = R * I_B.fixed_view::<3, 3>(0, 0) * Rt;
-        let b = R * I_B.fixed_view::<3, 3>(0, 3) * Rt;
-        let d = R * I_B.fixed_view::<3, 3>(3, 3) * Rt;
-        // Shift the rotated inertia by p: with P = [p]× and I_rot = [[a, b], [bᵀ, d]],
-        // I_A = [[1, P], [0, 1]] · I_rot · [[1, 0], [−P, 1]], written out per block.
-        let P = skew(&self.translation);
-        let bt = b.transpose();
-        let b2 = b + P * d;
-        let a2 = a + P * bt - b2 * P;
         let mut out = Matrix6::zeros();
-        out.fixed_view_mut::<3, 3>(0, 0).copy_from(&a2);
-        out.fixed_view_mut::<3, 3>(0, 3).copy_from(&b2);
-        out.fixed_view_mut::<3, 3>(3, 0).copy_from(&b2.transpose());
-        out.fixed_view_mut::<3, 3>(3, 3).copy_from(&d);
+        self.add_act_inertia_matrix(RotationKind::General, I_B, &mut out);
         out
     }
+
+    /// `out += X* I_B X⁻¹`: adds the 6×6 (articulated) inertia `I_B`, given in B, to
+    /// `out`, given in A. `rotation` says what `self.rotation` is (see [`RotationKind`]),
+    /// so that a rotation about a coordinate axis mixes two rows and columns instead of
+    /// three dense 3×3 products per block.
+    #[inline]
+    pub fn add_act_inertia_matrix(
+        &self,
+        rotation: RotationKind,
+        I_B: &Matrix6<f64>,
+        out: &mut Matrix6<f64>,
+    ) {
+        let a: Matrix3<f64> = I_B.fixed_view::<3, 3>(0, 0).into_owned();
+        let b: Matrix3<f64> = I_B.fixed_view::<3, 3>(0, 3).into_owned();
+        let d: Matrix3<f64> = I_B.fixed_view::<3, 3>(3, 3).into_owned();
+        let (a, b, d) = match rotation {
+            RotationKind::Identity => (a, b, d),
+            RotationKind::Axis { k: 0, c, s } => (
+                rotate_about::<0>(&a, c, s),
+                rotate_about::<0>(&b, c, s),
+                rotate_about::<0>(&d, c, s),
+            ),
+            RotationKind::Axis { k: 1, c, s } => (
+                rotate_about::<1>(&a, c, s),
+                rotate_about::<1>(&b, c, s),
+                rotate_about::<1>(&d, c, s),
+            ),
+            RotationKind::Axis { c, s, .. } => (
+                rotate_about::<2>(&a, c, s),
+                rotate_about::<2>(&b, c, s),
+                rotate_about::<2>(&d, c, s),
+            ),
+            RotationKind::General => {
+                let R = &self.rotation;
+                let Rt = R.transpose();
+                (R * a * Rt, R * b * Rt, R * d * Rt)
+            }
+        };
+        // Shift the rotated inertia by p: with P = [p]× and I_rot = [[a, b], [bᵀ, d]],
+        // I_A = [[1, P], [0, 1]] · I_rot · [[1, 0], [−P, 1]], written out per block:
+        // b₂ = b + P d, a₂ = a + P bᵀ − b₂ P (each P product is three cross products).
+        let p = &self.translation;
+        let b2 = b + skew_mul(p, &d);
+        let a2 = a + skew_mul(p, &b.transpose()) - mul_skew(&b2, p);
+        for c in 0..3 {
+            for r in 0..3 {
+                out[(r, c)] += a2[(r, c)];
+                out[(r, c + 3)] += b2[(r, c)];
+                out[(c + 3, r)] += b2[(r, c)];
+                out[(r + 3, c + 3)] += d[(r, c)];
+            }
+        }
+    }
+}
+
+/// What the rotation of a [`Transform`] is, for the cheapest congruence `R M Rᵀ`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum RotationKind {
+    /// `R = 1`.
+    Identity,
+    /// A rotation about coordinate axis `k` (0, 1, 2) by the angle with cosine `c` and
+    /// sine `s`.
+    Axis { k: usize, c: f64, s: f64 },
+    /// Any rotation.
+    General,
+}
+
+/// `R M Rᵀ` for the rotation about coordinate axis `K` by the angle with cosine `c`
+/// and sine `s`: only rows and columns `K + 1`, `K + 2` (mod 3) change.
+#[inline]
+fn rotate_about<const K: usize>(M: &Matrix3<f64>, c: f64, s: f64) -> Matrix3<f64> {
+    let (i1, i2) = ((K + 1) % 3, (K + 2) % 3);
+    let mut A = *M;
+    for col in 0..3 {
+        let (x, y) = (A[(i1, col)], A[(i2, col)]);
+        A[(i1, col)] = c * x - s * y;
+        A[(i2, col)] = s * x + c * y;
+    }
+    for row in 0..3 {
+        let (x, y) = (A[(row, i1)], A[(row, i2)]);
+        A[(row, i1)] = c * x - s * y;
+        A[(row, i2)] = s * x + c * y;
+    }
+    A
+}
+
+/// `R x` for the rotation about coordinate axis `K` with cosine `c` and sine `s`.
+#[inline]
+fn rotate_vector<const K: usize>(x: &Vector3<f64>, c: f64, s: f64) -> Vector3<f64> {
+    let (i1, i2) = ((K + 1) % 3, (K + 2) % 3);
+    let mut y = *x;
+    y[i1] = c * x[i1] - s * x[i2];
+    y[i2] = s * x[i1] + c * x[i2];
+    y
+}
+
+/// `[p]× M`: the cross product of `p` with each column of `M`.
+#[inline]
+fn skew_mul(p: &Vector3<f64>, M: &Matrix3<f64>) -> Matrix3<f64> {
+    let mut out = Matrix3::zeros();
+    for c in 0..3 {
+        let (x, y, z) = (M[(0, c)], M[(1, c)], M[(2, c)]);
+        out[(0, c)] = p.y * z - p.z * y;
+        out[(1, c)] = p.z * x - p.x * z;
+        out[(2, c)] = p.x * y - p.y * x;
+    }
+    out
+}
+
+/// `M [p]×`: row r is `m_r × p` for each row `m_r` of `M`.
+#[inline]
+fn mul_skew(M: &Matrix3<f64>, p: &Vector3<f64>) -> Matrix3<f64> {
+    let mut out = Matrix3::zeros();
+    for r in 0..3 {
+        let (x, y, z) = (M[(r, 0)], M[(r, 1)], M[(r, 2)]);
+        out[(r, 0)] = y * p.z - z * p.y;
+        out[(r, 1)] = z * p.x - x * p.z;
+        out[(r, 2)] = x * p.y - y * p.x;
+    }
+    out
+}
+
+/// `−m [d]×²` = `m (|d|² 1 − d dᵀ)`: the parallel-axis term of mass `m` at offset `d`.
+#[inline]
+pub fn parallel_axis(m: f64, d: &Vector3<f64>) -> Matrix3<f64> {
+    let (x, y, z) = (d.x, d.y, d.z);
+    let (xy, xz, yz) = (-m * x * y, -m * x * z, -m * y * z);
+    Matrix3::new(
+        m * (y * y + z * z),
+        xy,
+        xz,
+        xy,
+        m * (x * x + z * z),
+        yz,
+        xz,
+        yz,
+        m * (x * x + y * y),
+    )
 }
 
 /// Rotation matrix of `angle` about the unit vector `axis` (Rodrigues).
 #[inline]
 pub fn axis_angle_matrix(axis: &Vector3<f64>, angle: f64) -> Matrix3<f64> {
     let (s, c) = angle.sin_cos();
-    let K = skew(axis);
-    Matrix3::identity() + K * s + K * K * (1.0 - c)
+    rotation_about(axis, s, c)
+}
+
+/// Rotation by the angle with sine `s` and cosine `c` about the unit vector `axis`:
+/// `c 1 + s [a]× + (1 − c) a aᵀ`, written out (no 3×3 product).
+#[inline]
+pub fn rotation_about(axis: &Vector3<f64>, s: f64, c: f64) -> Matrix3<f64> {
+    let (x, y, z) = (axis.x, axis.y, axis.z);
+    let t = 1.0 - c;
+    let (txy, txz, tyz) = (t * x * y, t * x * z, t * y * z);
+    let (sx, sy, sz) = (s * x, s * y, s * z);
+    Matrix3::new(
+        c + t * x * x,
+        txy - sz,
+        txz + sy,
+        txy + sz,
+        c + t * y * y,
+        tyz - sx,
+        txz - sy,
+        tyz + sx,
+        c + t * z * z,
+    )
 }
 
 /// Rotation matrix `exp([θ]×)` of a rotation vector θ (rad), accurate near zero.
@@ -332,16 +516,23 @@ impl Default for Inertia {
 impl Inertia {
     /// A massless body.
     pub fn zero() -> Self {
-        Self { mass: 0.0, com: Vector3::zeros(), inertia_com: Matrix3::zeros() }
+        Self {
+            mass: 0.0,
+            com: Vector3::zeros(),
+            inertia_com: Matrix3::zeros(),
+        }
     }
     /// From mass, centre of mass and inertia about the centre of mass.
     pub fn new(mass: f64, com: Vector3<f64>, inertia_com: Matrix3<f64>) -> Self {
-        Self { mass, com, inertia_com }
+        Self {
+            mass,
+            com,
+            inertia_com,
+        }
     }
     /// Rotational inertia about the frame origin (parallel-axis theorem).
     pub fn inertia_origin(&self) -> Matrix3<f64> {
-        let c = skew(&self.com);
-        self.inertia_com - self.mass * c * c
+        self.inertia_com + parallel_axis(self.mass, &self.com)
     }
     /// Momentum `I v` of a body moving with spatial velocity `v`.
     #[inline]
@@ -351,16 +542,63 @@ impl Inertia {
         let torque = self.inertia_com * v.angular + self.com.cross(&force);
         Force { torque, force }
     }
+    /// The motion `a` with `I a = f` (the inverse of [`Inertia::mul_motion`]), by
+    /// Newton–Euler about the centre of mass: `α = Ī⁻¹ (n − c × F)`, `a = F/m − α × c`.
+    /// `None` unless the mass and the rotational inertia are positive definite.
+    #[inline]
+    pub fn solve_motion(&self, f: &Force) -> Option<Motion> {
+        let m = self.mass;
+        let I = &self.inertia_com;
+        let (a, b, c, d, e, g) = (
+            I[(0, 0)],
+            I[(0, 1)],
+            I[(0, 2)],
+            I[(1, 1)],
+            I[(1, 2)],
+            I[(2, 2)],
+        );
+        // Cofactors of the symmetric Ī; Sylvester's criterion on its leading minors.
+        let (c00, c01, c02) = (d * g - e * e, c * e - b * g, b * e - c * d);
+        let (c11, c12, c22) = (a * g - c * c, b * c - a * e, a * d - b * b);
+        let det = a * c00 + b * c01 + c * c02;
+        if !(m > 0.0 && a > 0.0 && c22 > 0.0 && det > 0.0 && det.is_finite() && m.is_finite()) {
+            return None;
+        }
+        let r = f.torque - self.com.cross(&f.force);
+        let inv = 1.0 / det;
+        let alpha = Vector3::new(
+            c00 * r.x + c01 * r.y + c02 * r.z,
+            c01 * r.x + c11 * r.y + c12 * r.z,
+            c02 * r.x + c12 * r.y + c22 * r.z,
+        ) * inv;
+        let linear = f.force / m - alpha.cross(&self.com);
+        Some(Motion {
+            angular: alpha,
+            linear,
+        })
+    }
     /// The 6×6 matrix of this inertia (angular first).
     pub fn to_matrix(&self) -> Matrix6<f64> {
-        let c = skew(&self.com);
-        let m = self.mass;
         let mut I = Matrix6::zeros();
-        I.fixed_view_mut::<3, 3>(0, 0).copy_from(&(self.inertia_com - m * c * c));
-        I.fixed_view_mut::<3, 3>(0, 3).copy_from(&(m * c));
-        I.fixed_view_mut::<3, 3>(3, 0).copy_from(&(-m * c));
-        I.fixed_view_mut::<3, 3>(3, 3).copy_from(&(m * Matrix3::identity()));
+        self.write_matrix(&mut I);
         I
+    }
+    /// Writes the 6×6 matrix of this inertia (angular first) into `out`, in place.
+    #[inline]
+    pub fn write_matrix(&self, out: &mut Matrix6<f64>) {
+        let m = self.mass;
+        let Io = self.inertia_origin();
+        let mc = self.com * m;
+        // m [c]× in the upper right, its transpose −m [c]× in the lower left.
+        let mC = Matrix3::new(0.0, -mc.z, mc.y, mc.z, 0.0, -mc.x, -mc.y, mc.x, 0.0);
+        for c in 0..3 {
+            for r in 0..3 {
+                out[(r, c)] = Io[(r, c)];
+                out[(r, c + 3)] = mC[(r, c)];
+                out[(r + 3, c)] = -mC[(r, c)];
+                out[(r + 3, c + 3)] = if r == c { m } else { 0.0 };
+            }
+        }
     }
     /// Re-expresses an inertia given in B in frame A, where `X_AB` is B's pose in A.
     pub fn transformed(&self, X_AB: &Transform) -> Inertia {
@@ -371,6 +609,33 @@ impl Inertia {
             inertia_com: R * self.inertia_com * R.transpose(),
         }
     }
+    /// [`Inertia::transformed`] for a transform whose rotation is of kind `rotation`: a
+    /// rotation about a coordinate axis mixes two rows and columns of the inertia.
+    #[inline]
+    pub fn transformed_kind(&self, X_AB: &Transform, rotation: RotationKind) -> Inertia {
+        let I = &self.inertia_com;
+        let (inertia_com, com) = match rotation {
+            RotationKind::Identity => (*I, self.com + X_AB.translation),
+            RotationKind::Axis { k: 0, c, s } => (
+                rotate_about::<0>(I, c, s),
+                rotate_vector::<0>(&self.com, c, s) + X_AB.translation,
+            ),
+            RotationKind::Axis { k: 1, c, s } => (
+                rotate_about::<1>(I, c, s),
+                rotate_vector::<1>(&self.com, c, s) + X_AB.translation,
+            ),
+            RotationKind::Axis { c, s, .. } => (
+                rotate_about::<2>(I, c, s),
+                rotate_vector::<2>(&self.com, c, s) + X_AB.translation,
+            ),
+            RotationKind::General => return self.transformed(X_AB),
+        };
+        Inertia {
+            mass: self.mass,
+            com,
+            inertia_com,
+        }
+    }
     /// Sum of two inertias expressed in the same frame (a rigid union of the two bodies).
     pub fn plus(&self, other: &Inertia) -> Inertia {
         let mass = self.mass + other.mass;
@@ -378,11 +643,12 @@ impl Inertia {
             return Inertia::zero();
         }
         let com = (self.com * self.mass + other.com * other.mass) / mass;
-        let shift = |b: &Inertia| {
-            let d = skew(&(b.com - com));
-            b.inertia_com - b.mass * d * d
-        };
-        Inertia { mass, com, inertia_com: shift(self) + shift(other) }
+        let shift = |b: &Inertia| b.inertia_com + parallel_axis(b.mass, &(b.com - com));
+        Inertia {
+            mass,
+            com,
+            inertia_com: shift(self) + shift(other),
+        }
     }
     /// Kinetic energy `½ vᵀ I v` of the body moving with `v`.
     #[inline]
@@ -432,6 +698,28 @@ mod tests {
     }
 
     #[test]
+    fn solve_motion_inverts_mul_motion() {
+        let I = Inertia::new(
+            2.5,
+            Vector3::new(0.1, -0.2, 0.3),
+            Matrix3::new(0.4, 0.01, 0.02, 0.01, 0.5, -0.03, 0.02, -0.03, 0.6),
+        );
+        let v = Motion::new(Vector3::new(0.3, 0.1, -0.2), Vector3::new(0.5, -1.0, 0.2));
+        let back = I.solve_motion(&I.mul_motion(&v)).unwrap();
+        assert!((back.to_vector() - v.to_vector()).amax() < 1e-14);
+        assert!(Inertia::new(0.0, Vector3::zeros(), Matrix3::identity())
+            .solve_motion(&Force::zero())
+            .is_none());
+        assert!(Inertia::new(
+            1.0,
+            Vector3::zeros(),
+            Matrix3::from_diagonal(&Vector3::new(1.0, -1.0, 1.0))
+        )
+        .solve_motion(&Force::zero())
+        .is_none());
+    }
+
+    #[test]
     fn cross_products_are_dual() {
         let v = Motion::new(Vector3::new(0.3, 0.1, -0.2), Vector3::new(0.5, -1.0, 0.2));
         let m = Motion::new(Vector3::new(-0.1, 0.4, 0.2), Vector3::new(0.2, 0.3, -0.6));
@@ -451,8 +739,16 @@ mod tests {
 
     #[test]
     fn sum_of_inertias_is_additive_as_matrices() {
-        let a = Inertia::new(1.0, Vector3::new(0.1, 0.0, -0.2), Matrix3::identity() * 0.01);
-        let b = Inertia::new(3.0, Vector3::new(-0.3, 0.2, 0.1), Matrix3::identity() * 0.05);
+        let a = Inertia::new(
+            1.0,
+            Vector3::new(0.1, 0.0, -0.2),
+            Matrix3::identity() * 0.01,
+        );
+        let b = Inertia::new(
+            3.0,
+            Vector3::new(-0.3, 0.2, 0.1),
+            Matrix3::identity() * 0.05,
+        );
         let sum = a.plus(&b);
         assert!((sum.to_matrix() - (a.to_matrix() + b.to_matrix())).norm() < 1e-14);
     }

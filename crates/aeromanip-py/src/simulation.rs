@@ -384,7 +384,15 @@ impl PyRunResult {
     /// Writes the run to an MCAP file (Foxglove schemas): byte for byte the file the CLI's
     /// `--out FILE.mcap` writes for the same run. Returns the number of bytes written.
     fn write_mcap(&self, py: Python<'_>, path: PathBuf) -> PyResult<u64> {
-        let stats = py.detach(|| write_run_mcap(&path, &self.scenario, self.kind, &self.result.log, &self.result.summary));
+        let stats = py.detach(|| {
+            write_run_mcap(
+                &path,
+                &self.scenario,
+                self.kind,
+                &self.result.log,
+                &self.result.summary,
+            )
+        });
         match stats {
             Ok(stats) => Ok(stats.bytes),
             Err(e) => Err(to_py_err(e)),

@@ -1,6 +1,7 @@
 //! Composite rigid-body algorithm: the joint-space mass matrix `M(q)`.
 #![allow(non_snake_case)]
 
+use super::aba::rotation_kind;
 use super::forward_kinematics;
 use crate::data::Data;
 use crate::model::{JointKind, Model};
@@ -15,7 +16,9 @@ pub fn crba<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> &'d DMatrix<f64
     }
     for i in (0..model.body_count()).rev() {
         if let Some(p) = model.bodies[i].parent {
-            let in_parent = data.composite[i].transformed(&data.X_parent[i]);
+            let X = &data.X_parent[i];
+            let in_parent =
+                data.composite[i].transformed_kind(X, rotation_kind(&model.joints[i], X));
             data.composite[p] = data.composite[p].plus(&in_parent);
         }
     }
@@ -26,7 +29,9 @@ pub fn crba<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> &'d DMatrix<f64
             JointKind::Free => {
                 // S = identity: the block is the composite inertia itself.
                 let Ic = data.composite[i].to_matrix();
-                data.M.view_mut((joint.v_index, joint.v_index), (6, 6)).copy_from(&Ic);
+                data.M
+                    .view_mut((joint.v_index, joint.v_index), (6, 6))
+                    .copy_from(&Ic);
             }
             _ => {
                 let S = joint.subspace().expect("one-DOF joint");

@@ -7,7 +7,12 @@ use crate::spatial::Force;
 
 /// Kinetic energy (J); valid after `forward_kinematics_velocity` (or rnea/aba).
 pub fn kinetic_energy(model: &Model, data: &Data) -> f64 {
-    model.bodies.iter().zip(&data.v).map(|(b, v)| b.inertia.kinetic_energy(v)).sum()
+    model
+        .bodies
+        .iter()
+        .zip(&data.v)
+        .map(|(b, v)| b.inertia.kinetic_energy(v))
+        .sum()
 }
 
 /// Gravitational potential energy (J) relative to the world origin; valid after

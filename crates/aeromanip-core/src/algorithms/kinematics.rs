@@ -7,11 +7,13 @@ use crate::spatial::{Motion, Transform};
 
 /// Sets `data.X_parent` and `data.X_world` for configuration `q`.
 pub fn forward_kinematics(model: &Model, data: &mut Data, q: &[f64]) {
+    let nb = model.body_count();
+    let (X_parent, X_world) = (&mut data.X_parent[..nb], &mut data.X_world[..nb]);
     for (i, (joint, body)) in model.joints.iter().zip(&model.bodies).enumerate() {
-        let X_PC = joint.placement.compose(&joint.motion_transform(q));
-        data.X_parent[i] = X_PC;
-        data.X_world[i] = match body.parent {
-            Some(p) => data.X_world[p].compose(&X_PC),
+        let X_PC = joint.parent_transform(q);
+        X_parent[i] = X_PC;
+        X_world[i] = match body.parent {
+            Some(p) => X_world[p].compose(&X_PC),
             None => X_PC,
         };
     }

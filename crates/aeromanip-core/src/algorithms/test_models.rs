@@ -24,7 +24,11 @@ impl Rng {
         lo + (hi - lo) * (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
     }
     pub fn vector3(&mut self, r: f64) -> Vector3<f64> {
-        Vector3::new(self.uniform(-r, r), self.uniform(-r, r), self.uniform(-r, r))
+        Vector3::new(
+            self.uniform(-r, r),
+            self.uniform(-r, r),
+            self.uniform(-r, r),
+        )
     }
     pub fn unit3(&mut self) -> Vector3<f64> {
         loop {
@@ -58,18 +62,45 @@ pub fn random_tree(seed: u64, n: usize, floating: bool) -> Model {
     let mut first = 0;
     if floating {
         let inertia = random_inertia(&mut rng);
-        b.add_body("base", None, "base_free", JointKind::Free, Transform::identity(), inertia, JointLimits::unlimited())
-            .unwrap();
+        b.add_body(
+            "base",
+            None,
+            "base_free",
+            JointKind::Free,
+            Transform::identity(),
+            inertia,
+            JointLimits::unlimited(),
+        )
+        .unwrap();
         first = 1;
     }
     for i in first..n {
-        let parent = if i == 0 { None } else { Some((rng.next_u64() % i as u64) as usize) };
+        let parent = if i == 0 {
+            None
+        } else {
+            Some((rng.next_u64() % i as u64) as usize)
+        };
         let axis = rng.unit3();
-        let kind = if rng.uniform(0.0, 1.0) < 0.75 { JointKind::Revolute { axis } } else { JointKind::Prismatic { axis } };
-        let placement = Transform::new(axis_angle_matrix(&rng.unit3(), rng.uniform(0.0, 3.0)), rng.vector3(0.5));
+        let kind = if rng.uniform(0.0, 1.0) < 0.75 {
+            JointKind::Revolute { axis }
+        } else {
+            JointKind::Prismatic { axis }
+        };
+        let placement = Transform::new(
+            axis_angle_matrix(&rng.unit3(), rng.uniform(0.0, 3.0)),
+            rng.vector3(0.5),
+        );
         let inertia = random_inertia(&mut rng);
-        b.add_body(&format!("b{i}"), parent, &format!("j{i}"), kind, placement, inertia, JointLimits::unlimited())
-            .unwrap();
+        b.add_body(
+            &format!("b{i}"),
+            parent,
+            &format!("j{i}"),
+            kind,
+            placement,
+            inertia,
+            JointLimits::unlimited(),
+        )
+        .unwrap();
     }
     b.build().unwrap()
 }
@@ -79,7 +110,12 @@ pub fn s1000_with_arm(arm: &str) -> Model {
     let body = UrdfSource::from_file(asset("urdf/s1000_body.urdf")).unwrap();
     let mut b = ModelBuilder::from_urdf(&body, BaseKind::Floating).unwrap();
     let arm = UrdfSource::from_file(asset(arm)).unwrap();
-    b.attach_urdf(&arm, 0, Transform::from_translation(Vector3::new(0.0, 0.0, -0.12))).unwrap();
+    b.attach_urdf(
+        &arm,
+        0,
+        Transform::from_translation(Vector3::new(0.0, 0.0, -0.12)),
+    )
+    .unwrap();
     b.build().unwrap()
 }
 
@@ -92,7 +128,13 @@ pub fn random_state(model: &Model, rng: &mut Rng) -> (Vec<f64>, Vec<f64>, Vec<f6
     let mut q: Vec<f64> = (0..model.nq).map(|_| rng.uniform(-1.5, 1.5)).collect();
     for j in &model.joints {
         if let JointKind::Free = j.kind {
-            let quat = nalgebra::Vector4::new(rng.uniform(-1.0, 1.0), rng.uniform(-1.0, 1.0), rng.uniform(-1.0, 1.0), rng.uniform(-1.0, 1.0)).normalize();
+            let quat = nalgebra::Vector4::new(
+                rng.uniform(-1.0, 1.0),
+                rng.uniform(-1.0, 1.0),
+                rng.uniform(-1.0, 1.0),
+                rng.uniform(-1.0, 1.0),
+            )
+            .normalize();
             q[j.q_index + 3..j.q_index + 7].copy_from_slice(quat.as_slice());
         }
     }

@@ -55,12 +55,24 @@ fn aba_equals_mass_matrix_solve_and_rnea_inverts_it() {
         let zero = vec![0.0; model.nv];
         let h = rnea(&model, &mut data, &q, &v, &zero).clone();
         let M = crba(&model, &mut data, &q).clone();
-        let expected = M.clone().cholesky().unwrap().solve(&(DVector::from_vec(tau.clone()) - h));
+        let expected = M
+            .clone()
+            .cholesky()
+            .unwrap()
+            .solve(&(DVector::from_vec(tau.clone()) - h));
         let ddq = aba(&model, &mut data, &q, &v, &tau).unwrap().clone();
         let scale = 1.0 + expected.amax();
-        assert!((&ddq - &expected).amax() < 1e-10 * scale, "{}: aba vs M⁻¹(τ−h)", model.name);
+        assert!(
+            (&ddq - &expected).amax() < 1e-10 * scale,
+            "{}: aba vs M⁻¹(τ−h)",
+            model.name
+        );
         let back = rnea(&model, &mut data, &q, &v, ddq.as_slice()).clone();
-        assert!((back - DVector::from_vec(tau)).amax() < 1e-10 * scale, "{}: rnea(aba) ≠ τ", model.name);
+        assert!(
+            (back - DVector::from_vec(tau)).amax() < 1e-10 * scale,
+            "{}: rnea(aba) ≠ τ",
+            model.name
+        );
     }
 }
 
@@ -71,7 +83,9 @@ fn hybrid_dynamics_reproduces_rnea_torque_and_aba_base_acceleration() {
         let mut data = Data::new(&model);
         let (q, v, accel) = random_state(&model, &mut rng);
         let prescribed: Vec<bool> = (0..model.nv).map(|k| k >= 6).collect();
-        let base_wrench: Vec<f64> = (0..model.nv).map(|k| if k < 6 { rng.uniform(-5.0, 5.0) } else { 0.0 }).collect();
+        let base_wrench: Vec<f64> = (0..model.nv)
+            .map(|k| if k < 6 { rng.uniform(-5.0, 5.0) } else { 0.0 })
+            .collect();
         hybrid_dynamics(&model, &mut data, &q, &v, &base_wrench, &accel, &prescribed).unwrap();
         let (ddq, tau) = (data.ddq.clone(), data.tau.clone());
         for k in 6..model.nv {
@@ -79,12 +93,18 @@ fn hybrid_dynamics_reproduces_rnea_torque_and_aba_base_acceleration() {
         }
         // RNEA of the full motion needs exactly the given base wrench and hybrid's torques.
         let need = rnea(&model, &mut data, &q, &v, ddq.as_slice()).clone();
-        assert!((&need - &tau).amax() < 1e-9, "{}: hybrid torque vs rnea", model.name);
+        assert!(
+            (&need - &tau).amax() < 1e-9,
+            "{}: hybrid torque vs rnea",
+            model.name
+        );
         for k in 0..6 {
             assert!((need[k] - base_wrench[k]).abs() < 1e-9);
         }
         // ABA driven by those torques gives the same base acceleration.
-        let fd = aba(&model, &mut data, &q, &v, tau.as_slice()).unwrap().clone();
+        let fd = aba(&model, &mut data, &q, &v, tau.as_slice())
+            .unwrap()
+            .clone();
         assert!((fd - ddq).amax() < 1e-9, "{}: hybrid vs aba", model.name);
     }
 }
@@ -147,7 +167,8 @@ fn reaction_wrench_balances_the_subtree() {
         if model.is_in_subtree(arm_root, i) {
             let b = &model.bodies[i];
             // data.a already includes the gravity offset.
-            let fi = b.inertia.mul_motion(&data.a[i]) + data.v[i].cross_force(&b.inertia.mul_motion(&data.v[i]));
+            let fi = b.inertia.mul_motion(&data.a[i])
+                + data.v[i].cross_force(&b.inertia.mul_motion(&data.v[i]));
             let X_0i = data.X_world[0].inverse().compose(&data.X_world[i]);
             need += X_0i.act_force(&fi);
         }
@@ -163,6 +184,7 @@ fn crba_matches_dense_inertia_sum_for_single_body() {
     let mut rng = Rng::new(5);
     let (q, _, _) = random_state(&model, &mut rng);
     let M = crba(&model, &mut data, &q).clone();
-    let expected: DMatrix<f64> = DMatrix::from_iterator(6, 6, model.bodies[0].inertia.to_matrix().iter().copied());
+    let expected: DMatrix<f64> =
+        DMatrix::from_iterator(6, 6, model.bodies[0].inertia.to_matrix().iter().copied());
     assert!((M - expected).amax() < 1e-14);
 }

@@ -52,17 +52,28 @@ impl ModelBuilder {
     ) -> Result<usize, ModelError> {
         if let Some(p) = parent {
             if p >= self.bodies.len() {
-                return Err(ModelError::UnknownParent { joint: joint_name.into(), parent: p.to_string() });
+                return Err(ModelError::UnknownParent {
+                    joint: joint_name.into(),
+                    parent: p.to_string(),
+                });
             }
         }
         if matches!(kind, JointKind::Free) && parent.is_some() {
-            return Err(ModelError::FreeJointNotAtRoot { joint: joint_name.into() });
+            return Err(ModelError::FreeJointNotAtRoot {
+                joint: joint_name.into(),
+            });
         }
         if self.bodies.iter().any(|b| b.name == body_name) {
-            return Err(ModelError::DuplicateName { kind: "body", name: body_name.into() });
+            return Err(ModelError::DuplicateName {
+                kind: "body",
+                name: body_name.into(),
+            });
         }
         if self.joints.iter().any(|j| j.name == joint_name) {
-            return Err(ModelError::DuplicateName { kind: "joint", name: joint_name.into() });
+            return Err(ModelError::DuplicateName {
+                kind: "joint",
+                name: joint_name.into(),
+            });
         }
         check_limits(joint_name, &limits)?;
         let kind = normalized_kind(joint_name, kind)?;
@@ -70,8 +81,19 @@ impl ModelBuilder {
             .joints
             .last()
             .map_or((0, 0), |j| (j.q_index + j.nq(), j.v_index + j.nv()));
-        self.joints.push(Joint { name: joint_name.into(), kind, placement, q_index, v_index, limits });
-        self.bodies.push(Body { name: body_name.into(), inertia, parent });
+        self.joints.push(Joint {
+            name: joint_name.into(),
+            kind,
+            placement,
+            q_index,
+            v_index,
+            limits,
+        });
+        self.bodies.push(Body {
+            name: body_name.into(),
+            inertia,
+            parent,
+        });
         Ok(self.bodies.len() - 1)
     }
 
@@ -88,11 +110,23 @@ impl ModelBuilder {
     }
 
     /// Adds an operational frame fixed to `body` at pose `X_BF`.
-    pub fn add_frame(&mut self, name: &str, body: usize, X_BF: Transform) -> Result<usize, ModelError> {
+    pub fn add_frame(
+        &mut self,
+        name: &str,
+        body: usize,
+        X_BF: Transform,
+    ) -> Result<usize, ModelError> {
         if self.frames.iter().any(|f| f.name == name) {
-            return Err(ModelError::DuplicateName { kind: "frame", name: name.into() });
+            return Err(ModelError::DuplicateName {
+                kind: "frame",
+                name: name.into(),
+            });
         }
-        self.frames.push(Frame { name: name.into(), body, placement: X_BF });
+        self.frames.push(Frame {
+            name: name.into(),
+            body,
+            placement: X_BF,
+        });
         Ok(self.frames.len() - 1)
     }
 
@@ -107,12 +141,16 @@ impl ModelBuilder {
         }
         for (b, kids) in self.bodies.iter().zip(&children) {
             // A massless connector (a slider carriage) is fine if something hangs from it.
-            let massless = b.inertia.mass == 0.0 && b.inertia.inertia_com == nalgebra::Matrix3::zeros();
+            let massless =
+                b.inertia.mass == 0.0 && b.inertia.inertia_com == nalgebra::Matrix3::zeros();
             if !(massless && !kids.is_empty()) {
                 validate_inertia(&b.name, &b.inertia)?;
             }
         }
-        let (nq, nv) = self.joints.last().map_or((0, 0), |j| (j.q_index + j.nq(), j.v_index + j.nv()));
+        let (nq, nv) = self
+            .joints
+            .last()
+            .map_or((0, 0), |j| (j.q_index + j.nq(), j.v_index + j.nv()));
         Ok(Model {
             name: self.name,
             bodies: self.bodies,
@@ -137,7 +175,10 @@ fn normalized_kind(joint: &str, kind: JointKind) -> Result<JointKind, ModelError
             });
         }
         if n < 1e-12 {
-            return Err(ModelError::ZeroAxis { joint: joint.into(), axis: axis.into() });
+            return Err(ModelError::ZeroAxis {
+                joint: joint.into(),
+                axis: axis.into(),
+            });
         }
         Ok(axis / n)
     };
@@ -149,13 +190,26 @@ fn normalized_kind(joint: &str, kind: JointKind) -> Result<JointKind, ModelError
 }
 
 fn check_limits(joint: &str, l: &JointLimits) -> Result<(), ModelError> {
-    for (field, value) in [("lower", l.lower), ("upper", l.upper), ("effort", l.effort), ("velocity", l.velocity)] {
+    for (field, value) in [
+        ("lower", l.lower),
+        ("upper", l.upper),
+        ("effort", l.effort),
+        ("velocity", l.velocity),
+    ] {
         if value.is_nan() {
-            return Err(ModelError::NonFinite { element: format!("joint '{joint}' limit"), field: field.into(), value });
+            return Err(ModelError::NonFinite {
+                element: format!("joint '{joint}' limit"),
+                field: field.into(),
+                value,
+            });
         }
     }
     if l.lower > l.upper {
-        return Err(ModelError::InvalidLimits { joint: joint.into(), lower: l.lower, upper: l.upper });
+        return Err(ModelError::InvalidLimits {
+            joint: joint.into(),
+            lower: l.lower,
+            upper: l.upper,
+        });
     }
     Ok(())
 }
@@ -166,16 +220,29 @@ fn check_limits(joint: &str, l: &JointLimits) -> Result<(), ModelError> {
 pub(crate) fn validate_inertia(link: &str, inertia: &Inertia) -> Result<(), ModelError> {
     let m = inertia.mass;
     if !(m.is_finite() && m > 0.0) {
-        return Err(ModelError::NonPositiveMass { link: link.into(), mass: m });
+        return Err(ModelError::NonPositiveMass {
+            link: link.into(),
+            mass: m,
+        });
     }
-    let finite = inertia.com.iter().chain(inertia.inertia_com.iter()).all(|x| x.is_finite());
+    let finite = inertia
+        .com
+        .iter()
+        .chain(inertia.inertia_com.iter())
+        .all(|x| x.is_finite());
     if !finite {
-        return Err(ModelError::InvalidInertia { link: link.into(), reason: "non-finite entry".into() });
+        return Err(ModelError::InvalidInertia {
+            link: link.into(),
+            reason: "non-finite entry".into(),
+        });
     }
     let I = &inertia.inertia_com;
     let asym = (I - I.transpose()).abs().max();
     if asym > 1e-12 * (1.0 + I.abs().max()) {
-        return Err(ModelError::InvalidInertia { link: link.into(), reason: format!("not symmetric ({I:?})") });
+        return Err(ModelError::InvalidInertia {
+            link: link.into(),
+            reason: format!("not symmetric ({I:?})"),
+        });
     }
     let eig = SymmetricEigen::new(*I).eigenvalues;
     let (mut e0, mut e1, mut e2) = (eig[0], eig[1], eig[2]);
@@ -191,7 +258,9 @@ pub(crate) fn validate_inertia(link: &str, inertia: &Inertia) -> Result<(), Mode
     if e0 <= 0.0 {
         return Err(ModelError::InvalidInertia {
             link: link.into(),
-            reason: format!("not positive definite: principal moments {e0:.6e}, {e1:.6e}, {e2:.6e} kg·m²"),
+            reason: format!(
+                "not positive definite: principal moments {e0:.6e}, {e1:.6e}, {e2:.6e} kg·m²"
+            ),
         });
     }
     let tol = 1e-9 * e2;

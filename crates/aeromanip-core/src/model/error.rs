@@ -11,12 +11,20 @@ pub enum ModelError {
     Io { path: String, message: String },
     /// The URDF is not well-formed or misses a required attribute.
     #[error("invalid URDF '{source_name}': {message}")]
-    Parse { source_name: String, message: String },
+    Parse {
+        source_name: String,
+        message: String,
+    },
     /// An error found in a named file: wraps the error with the file name.
     #[error("{path}: {error}")]
-    InFile { path: String, error: Box<ModelError> },
+    InFile {
+        path: String,
+        error: Box<ModelError>,
+    },
     /// A link moved by a joint has no `<inertial>` element.
-    #[error("link '{link}' is moved by a joint but has no <inertial> (urdf would treat it as massless)")]
+    #[error(
+        "link '{link}' is moved by a joint but has no <inertial> (urdf would treat it as massless)"
+    )]
     MissingInertial { link: String },
     /// A link's mass is zero, negative or not finite.
     #[error("link '{link}' has mass {mass} kg: the mass of a moving link must be positive")]
@@ -32,7 +40,11 @@ pub enum ModelError {
     UnknownChild { joint: String, child: String },
     /// A link is the child of two joints.
     #[error("link '{link}' is the child of two joints, '{first}' and '{second}'")]
-    MultipleParents { link: String, first: String, second: String },
+    MultipleParents {
+        link: String,
+        first: String,
+        second: String,
+    },
     /// The joints form a cycle.
     #[error("the joints form a cycle through link '{link}'")]
     Cycle { link: String },
@@ -47,13 +59,21 @@ pub enum ModelError {
     ZeroAxis { joint: String, axis: [f64; 3] },
     /// A number is NaN or infinite.
     #[error("{element}: field '{field}' is not finite ({value})")]
-    NonFinite { element: String, field: String, value: f64 },
+    NonFinite {
+        element: String,
+        field: String,
+        value: f64,
+    },
     /// A joint type the simulator does not support.
     #[error("joint '{joint}' has type '{kind}', which is not supported (use revolute, continuous, prismatic or fixed)")]
     UnsupportedJoint { joint: String, kind: String },
     /// A joint's lower limit exceeds its upper limit.
     #[error("joint '{joint}' has lower limit {lower} above its upper limit {upper}")]
-    InvalidLimits { joint: String, lower: f64, upper: f64 },
+    InvalidLimits {
+        joint: String,
+        lower: f64,
+        upper: f64,
+    },
     /// Two links, joints or frames share a name.
     #[error("duplicate {kind} name '{name}'")]
     DuplicateName { kind: &'static str, name: String },
@@ -74,7 +94,10 @@ impl ModelError {
         match self {
             // I/O and parse errors already name the file.
             e @ (ModelError::Io { .. } | ModelError::Parse { .. } | ModelError::InFile { .. }) => e,
-            e => ModelError::InFile { path: path.into(), error: Box::new(e) },
+            e => ModelError::InFile {
+                path: path.into(),
+                error: Box::new(e),
+            },
         }
     }
 }

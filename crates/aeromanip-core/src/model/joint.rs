@@ -1,7 +1,7 @@
 //! Joints: their kinds, their motion subspaces, and where their coordinates live in q, v.
 #![allow(non_snake_case)]
 
-use crate::spatial::{Force, Motion, Transform};
+use crate::spatial::{rotation_about, Force, Motion, Transform};
 use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector3};
 
 /// Kind of a joint, with its axis in the joint frame.
@@ -32,7 +32,12 @@ pub struct JointLimits {
 impl JointLimits {
     /// No limits at all.
     pub fn unlimited() -> Self {
-        Self { lower: f64::NEG_INFINITY, upper: f64::INFINITY, effort: f64::INFINITY, velocity: f64::INFINITY }
+        Self {
+            lower: f64::NEG_INFINITY,
+            upper: f64::INFINITY,
+            effort: f64::INFINITY,
+            velocity: f64::INFINITY,
+        }
     }
 }
 
@@ -85,6 +90,67 @@ impl Joint {
         }
     }
 
+    /// Pose of the child body in the parent, `X_PC(q) = X_PJ X_JC(q)`, without the
+    /// general 3×3 product where the joint's structure allows: a revolute joint about a
+    /// coordinate axis mixes two columns of the placement's rotation (12 products), a
+    /// prismatic joint only offsets the translation. Equal to
+    /// `placement.compose(&motion_transform(q))` to round-off.
+    #[inline]
+    pub fn parent_transform(&self, q: &[f64]) -> Transform {
+        let qi = &q[self.q_index..];
+        let X = &self.placement;
+        match &self.kind {
+            JointKind::Free => {
+                let X_J = self.motion_transform(q);
+                // A floating base's placement is the identity but for hand-built models.
+                if X.rotation == Matrix3::identity() && X.translation == Vector3::zeros() {
+                    X_J
+                } else {
+                    X.compose(&X_J)
+                }
+            }
+            JointKind::Revolute { axis } => {
+                let (s, c) = sin_cos(qi[0]);
+                match coordinate_axis(axis) {
+                    Some(k) => {
+                        let (i1, i2) = ((k + 1) % 3, (k + 2) % 3);
+                        let mut R = X.rotation;
+                        let (c1, c2) = (
+                            X.rotation.column(i1).into_owned(),
+                            X.rotation.column(i2).into_owned(),
+                        );
+                        R.set_column(i1, &(c1 * c + c2 * s));
+                        R.set_column(i2, &(c2 * c - c1 * s));
+                        Transform {
+                            rotation: R,
+                            translation: X.translation,
+                        }
+                    }
+                    None => Transform {
+                        rotation: X.rotation * rotation_about(axis, s, c),
+                        translation: X.translation,
+                    },
+                }
+            }
+            JointKind::Prismatic { axis } => Transform {
+                rotation: X.rotation,
+                translation: X.translation + X.rotation * (axis * qi[0]),
+            },
+        }
+    }
+
+    /// Index in a spatial 6-vector (angular first) of the joint's motion subspace when it
+    /// is a coordinate unit vector — a revolute joint about the x, y or z axis of its frame
+    /// (0, 1, 2) or a prismatic joint along one (3, 4, 5) — so that `IA S` is a column.
+    #[inline]
+    pub fn subspace_index(&self) -> Option<usize> {
+        match &self.kind {
+            JointKind::Free => None,
+            JointKind::Revolute { axis } => coordinate_axis(axis),
+            JointKind::Prismatic { axis } => coordinate_axis(axis).map(|k| k + 3),
+        }
+    }
+
     /// Joint velocity `S q̇` as a spatial motion in the child frame.
     #[inline]
     pub fn motion(&self, v: &[f64]) -> Motion {
@@ -118,6 +184,89 @@ impl Joint {
     }
 }
 
+/// `(sin x, cos x)` to within an ulp or so of the correctly rounded values, about three
+/// times cheaper than the C library's `sincos` for the angles of joints: Cody–Waite
+/// reduction by π/2 (exact for |x| < 2¹⁹ π/2), then the fdlibm kernels on [−π/4, π/4].
+/// Falls back to `f64::sin_cos` for larger or non-finite arguments.
+#[inline]
+#[allow(clippy::excessive_precision)] // fdlibm's constants, digit for digit
+pub fn sin_cos(x: f64) -> (f64, f64) {
+    if x.abs() < 7.45e-9 {
+        // Below 2⁻²⁷, sin x rounds to x (sign of zero kept) and cos x to 1.
+        return (x, 1.0);
+    }
+    if x.abs() <= std::f64::consts::FRAC_PI_4 {
+        return (kernel_sin(x), kernel_cos(x));
+    }
+    if x.abs() >= 8.0e5 || x.is_nan() {
+        return x.sin_cos();
+    }
+    // π/2 = PIO2_1 + PIO2_1T, PIO2_1 with 33 significant bits so that n·PIO2_1 is exact.
+    const PIO2_1: f64 = 1.570_796_326_734_125_614_17e+00;
+    const PIO2_1T: f64 = 6.077_100_506_506_192_249_32e-11;
+    // Nearest integer by the 1.5·2⁵² trick: `f64::round` is a library call on x86-64
+    // without SSE4.1, and Rust never reassociates floating-point sums.
+    const SHIFTER: f64 = 6_755_399_441_055_744.0;
+    let n = (x * std::f64::consts::FRAC_2_PI + SHIFTER) - SHIFTER;
+    let r = (x - n * PIO2_1) - n * PIO2_1T;
+    let (sr, cr) = (kernel_sin(r), kernel_cos(r));
+    match (n as i64) & 3 {
+        0 => (sr, cr),
+        1 => (cr, -sr),
+        2 => (-sr, -cr),
+        _ => (-cr, sr),
+    }
+}
+
+/// fdlibm `__kernel_sin` on [−π/4, π/4] (tail of the reduced argument dropped).
+#[inline(always)]
+#[allow(clippy::excessive_precision)]
+fn kernel_sin(x: f64) -> f64 {
+    const S1: f64 = -1.666_666_666_666_663_243_48e-01;
+    const S2: f64 = 8.333_333_333_322_489_461_24e-03;
+    const S3: f64 = -1.984_126_982_985_794_931_34e-04;
+    const S4: f64 = 2.755_731_370_707_006_767_89e-06;
+    const S5: f64 = -2.505_076_025_340_686_341_95e-08;
+    const S6: f64 = 1.589_690_995_211_550_102_21e-10;
+    let z = x * x;
+    let w = z * z;
+    let r = S2 + z * (S3 + z * S4) + z * w * (S5 + z * S6);
+    x + z * x * (S1 + z * r)
+}
+
+/// fdlibm `__kernel_cos` on [−π/4, π/4] (tail of the reduced argument dropped).
+#[inline(always)]
+#[allow(clippy::excessive_precision)]
+fn kernel_cos(x: f64) -> f64 {
+    const C1: f64 = 4.166_666_666_666_660_190_37e-02;
+    const C2: f64 = -1.388_888_888_887_410_957_49e-03;
+    const C3: f64 = 2.480_158_728_947_672_941_78e-05;
+    const C4: f64 = -2.755_731_435_139_066_330_35e-07;
+    const C5: f64 = 2.087_572_321_298_174_827_90e-09;
+    const C6: f64 = -1.135_964_755_778_819_482_65e-11;
+    let z = x * x;
+    let w = z * z;
+    let r = z * (C1 + z * (C2 + z * C3)) + w * w * (C4 + z * (C5 + z * C6));
+    let hz = 0.5 * z;
+    let one_minus = 1.0 - hz;
+    one_minus + (((1.0 - one_minus) - hz) + z * r)
+}
+
+/// `Some(k)` when `axis` is exactly the unit vector `e_k` (URDF axes such as `1 0 0`).
+#[inline]
+pub fn coordinate_axis(axis: &Vector3<f64>) -> Option<usize> {
+    let (x, y, z) = (axis.x, axis.y, axis.z);
+    if x == 1.0 && y == 0.0 && z == 0.0 {
+        Some(0)
+    } else if x == 0.0 && y == 1.0 && z == 0.0 {
+        Some(1)
+    } else if x == 0.0 && y == 0.0 && z == 1.0 {
+        Some(2)
+    } else {
+        None
+    }
+}
+
 /// Rotation matrix of a unit quaternion stored `(x, y, z, w)`.
 #[inline]
 pub fn quaternion_to_matrix(xyzw: &[f64]) -> Matrix3<f64> {
@@ -147,12 +296,84 @@ pub fn matrix_to_quaternion(R: &Matrix3<f64>) -> [f64; 4] {
 /// rotation vector θ (rad), returning a unit quaternion.
 #[inline]
 pub fn quaternion_rotate_body(q0: &[f64], theta: &Vector3<f64>) -> [f64; 4] {
-    let t = theta.norm();
-    let half = 0.5 * t;
-    // sin(t/2)/t by its series near zero, where the quotient loses precision.
-    let s = if t < 1e-6 { 0.5 - t * t / 48.0 } else { half.sin() / t };
-    let dq = Quaternion::new(half.cos(), theta.x * s, theta.y * s, theta.z * s);
+    let t2 = theta.norm_squared();
+    // cos(t/2) and sin(t/2)/t. An RK4 stage turns by |ω| dt, well under 0.1 rad: there
+    // the series to t⁸ is exact to double precision (the next terms are below 3e-20) and
+    // costs no square root, sine or cosine.
+    let (c, s) = if t2 < 1e-2 {
+        let c = 1.0
+            - t2 * (1.0 / 8.0
+                - t2 * (1.0 / 384.0 - t2 * (1.0 / 46080.0 - t2 * (1.0 / 10321920.0))));
+        let s = 0.5
+            - t2 * (1.0 / 48.0
+                - t2 * (1.0 / 3840.0 - t2 * (1.0 / 645120.0 - t2 * (1.0 / 185794560.0))));
+        (c, s)
+    } else {
+        let t = t2.sqrt();
+        let (sh, ch) = (0.5 * t).sin_cos();
+        (ch, sh / t)
+    };
+    let dq = Quaternion::new(c, theta.x * s, theta.y * s, theta.z * s);
     let q = Quaternion::new(q0[3], q0[0], q0[1], q0[2]) * dq;
-    let n = q.norm();
-    [q.i / n, q.j / n, q.k / n, q.w / n]
+    let inv = 1.0 / q.norm();
+    [q.i * inv, q.j * inv, q.k * inv, q.w * inv]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn quaternion_rotate_body_matches_the_exponential_on_both_sides_of_the_series() {
+        let q0 = UnitQuaternion::from_euler_angles(0.3, -0.2, 1.1);
+        let xyzw = [q0.i, q0.j, q0.k, q0.w];
+        let axis = Vector3::new(0.3, -0.5, 0.8).normalize();
+        for angle in [0.0, 1e-9, 1e-4, 0.02, 0.0999, 0.1001, 0.7, 2.5] {
+            let theta = axis * angle;
+            let expected = q0 * UnitQuaternion::from_scaled_axis(theta);
+            let got = quaternion_rotate_body(&xyzw, &theta);
+            let err = (got[0] - expected.i)
+                .abs()
+                .max((got[1] - expected.j).abs())
+                .max((got[2] - expected.k).abs())
+                .max((got[3] - expected.w).abs());
+            assert!(err < 4e-16, "angle {angle}: error {err:e}");
+        }
+    }
+
+    #[test]
+    fn sin_cos_is_within_two_ulps_of_the_library() {
+        let mut worst: f64 = 0.0;
+        let mut x = -40.0;
+        while x < 40.0 {
+            let (s, c) = sin_cos(x);
+            let (se, ce) = x.sin_cos();
+            // Absolute error in units of the 2⁻⁵³ ulp of 1: what a rotation matrix needs.
+            worst = worst.max((s - se).abs().max((c - ce).abs()) / f64::EPSILON);
+            x += 0.000_731;
+        }
+        assert!(worst <= 1.0, "worst error {worst} ulp");
+        for x in [0.0, -0.0, 1e-300, 1e6, -3e7, f64::NAN, f64::INFINITY] {
+            let (s, c) = sin_cos(x);
+            let (se, ce) = x.sin_cos();
+            assert!(
+                (s == se || (s.is_nan() && se.is_nan()))
+                    && (c == ce || (c.is_nan() && ce.is_nan())),
+                "{x}"
+            );
+        }
+        let (s, _) = sin_cos(-0.0);
+        assert!(s.is_sign_negative());
+    }
+
+    #[test]
+    fn rotation_about_matches_nalgebra() {
+        let axis = Vector3::new(-0.2, 0.9, 0.4).normalize();
+        for angle in [0.0, 0.4, -2.0, 3.1] {
+            let (s, c) = f64::sin_cos(angle);
+            let expected =
+                nalgebra::Rotation3::from_axis_angle(&nalgebra::Unit::new_normalize(axis), angle);
+            assert!((rotation_about(&axis, s, c) - expected.matrix()).amax() < 1e-15);
+        }
+    }
 }

@@ -24,7 +24,9 @@ fn load(text: &str) -> Result<Model, ModelError> {
 }
 
 fn error_of(text: &str) -> String {
-    load(text).expect_err("model should be rejected").to_string()
+    load(text)
+        .expect_err("model should be rejected")
+        .to_string()
 }
 
 #[test]
@@ -43,7 +45,11 @@ fn valid_two_link_robot_loads_with_limits_and_frames() {
 
 #[test]
 fn missing_inertial_on_moving_link_is_named() {
-    let text = robot(&format!(r#"{}<link name="arm"/>{}"#, link("base"), revolute("j1", "base", "arm", "1 0 0")));
+    let text = robot(&format!(
+        r#"{}<link name="arm"/>{}"#,
+        link("base"),
+        revolute("j1", "base", "arm", "1 0 0")
+    ));
     let e = error_of(&text);
     assert!(e.contains("'arm'") && e.contains("no <inertial>"), "{e}");
 }
@@ -51,7 +57,11 @@ fn missing_inertial_on_moving_link_is_named() {
 #[test]
 fn non_positive_mass_is_named() {
     let bad = LINK_OK.replace(r#"<mass value="1"/>"#, r#"<mass value="-2"/>"#);
-    let text = robot(&format!(r#"{}<link name="arm">{bad}</link>{}"#, link("base"), revolute("j1", "base", "arm", "1 0 0")));
+    let text = robot(&format!(
+        r#"{}<link name="arm">{bad}</link>{}"#,
+        link("base"),
+        revolute("j1", "base", "arm", "1 0 0")
+    ));
     let e = error_of(&text);
     assert!(e.contains("'arm'") && e.contains("-2"), "{e}");
 }
@@ -59,22 +69,41 @@ fn non_positive_mass_is_named() {
 #[test]
 fn inertia_not_positive_definite_is_named() {
     let bad = LINK_OK.replace(r#"ixx="0.01""#, r#"ixx="-0.01""#);
-    let text = robot(&format!(r#"{}<link name="arm">{bad}</link>{}"#, link("base"), revolute("j1", "base", "arm", "1 0 0")));
+    let text = robot(&format!(
+        r#"{}<link name="arm">{bad}</link>{}"#,
+        link("base"),
+        revolute("j1", "base", "arm", "1 0 0")
+    ));
     let e = error_of(&text);
-    assert!(e.contains("'arm'") && e.contains("positive definite"), "{e}");
+    assert!(
+        e.contains("'arm'") && e.contains("positive definite"),
+        "{e}"
+    );
 }
 
 #[test]
 fn inertia_breaking_triangle_inequality_is_named() {
     let bad = LINK_OK.replace(r#"izz="0.001""#, r#"izz="0.05""#);
-    let text = robot(&format!(r#"{}<link name="arm">{bad}</link>{}"#, link("base"), revolute("j1", "base", "arm", "1 0 0")));
+    let text = robot(&format!(
+        r#"{}<link name="arm">{bad}</link>{}"#,
+        link("base"),
+        revolute("j1", "base", "arm", "1 0 0")
+    ));
     let e = error_of(&text);
-    assert!(e.contains("'arm'") && e.contains("triangle inequality"), "{e}");
+    assert!(
+        e.contains("'arm'") && e.contains("triangle inequality"),
+        "{e}"
+    );
 }
 
 #[test]
 fn unknown_parent_is_named() {
-    let text = robot(&format!("{}{}{}", link("base"), link("arm"), revolute("j1", "ghost", "arm", "1 0 0")));
+    let text = robot(&format!(
+        "{}{}{}",
+        link("base"),
+        link("arm"),
+        revolute("j1", "ghost", "arm", "1 0 0")
+    ));
     let e = error_of(&text);
     assert!(e.contains("'j1'") && e.contains("'ghost'"), "{e}");
 }
@@ -90,7 +119,10 @@ fn cycle_is_reported() {
         revolute("j2", "b", "a", "1 0 0")
     ));
     let e = error_of(&text);
-    assert!(e.contains("cycle") && (e.contains("'a'") || e.contains("'b'")), "{e}");
+    assert!(
+        e.contains("cycle") && (e.contains("'a'") || e.contains("'b'")),
+        "{e}"
+    );
 }
 
 #[test]
@@ -102,7 +134,12 @@ fn several_roots_are_listed() {
 
 #[test]
 fn zero_axis_is_named() {
-    let text = robot(&format!("{}{}{}", link("base"), link("arm"), revolute("j1", "base", "arm", "0 0 0")));
+    let text = robot(&format!(
+        "{}{}{}",
+        link("base"),
+        link("arm"),
+        revolute("j1", "base", "arm", "0 0 0")
+    ));
     let e = error_of(&text);
     assert!(e.contains("'j1'") && e.contains("zero axis"), "{e}");
 }
@@ -121,7 +158,8 @@ fn non_finite_number_is_named() {
 
 #[test]
 fn limits_with_lower_above_upper_are_named() {
-    let j = revolute("j1", "base", "arm", "1 0 0").replace(r#"lower="-1" upper="1""#, r#"lower="2" upper="1""#);
+    let j = revolute("j1", "base", "arm", "1 0 0")
+        .replace(r#"lower="-1" upper="1""#, r#"lower="2" upper="1""#);
     let text = robot(&format!("{}{}{}", link("base"), link("arm"), j));
     let e = error_of(&text);
     assert!(e.contains("'j1'") && e.contains("lower limit 2"), "{e}");
@@ -137,9 +175,13 @@ fn unsupported_joint_type_is_named() {
 
 #[test]
 fn malformed_xml_and_missing_file_name_the_file() {
-    let e = UrdfSource::from_str("<robot name='x'><link name=", "broken.urdf").unwrap_err().to_string();
+    let e = UrdfSource::from_str("<robot name='x'><link name=", "broken.urdf")
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("broken.urdf"), "{e}");
-    let e = Model::from_urdf_file("/nonexistent/arm.urdf", BaseKind::Fixed).unwrap_err().to_string();
+    let e = Model::from_urdf_file("/nonexistent/arm.urdf", BaseKind::Fixed)
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("/nonexistent/arm.urdf"), "{e}");
 }
 
@@ -148,15 +190,29 @@ fn errors_in_a_file_name_the_file_and_the_link() {
     let dir = std::env::temp_dir().join(format!("aeromanip-urdf-test-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("massless.urdf");
-    std::fs::write(&path, robot(&format!(r#"{}<link name="arm"/>{}"#, link("base"), revolute("j1", "base", "arm", "1 0 0")))).unwrap();
-    let e = Model::from_urdf_file(&path, BaseKind::Floating).unwrap_err().to_string();
+    std::fs::write(
+        &path,
+        robot(&format!(
+            r#"{}<link name="arm"/>{}"#,
+            link("base"),
+            revolute("j1", "base", "arm", "1 0 0")
+        )),
+    )
+    .unwrap();
+    let e = Model::from_urdf_file(&path, BaseKind::Floating)
+        .unwrap_err()
+        .to_string();
     std::fs::remove_dir_all(&dir).ok();
     assert!(e.contains("massless.urdf") && e.contains("'arm'"), "{e}");
 }
 
 #[test]
 fn shipped_assets_load() {
-    for (file, nv, mass) in [("s1000_body.urdf", 6, 9.0), ("arm_1dof.urdf", 7, 1.0), ("arm_3dof.urdf", 9, 1.315)] {
+    for (file, nv, mass) in [
+        ("s1000_body.urdf", 6, 9.0),
+        ("arm_1dof.urdf", 7, 1.0),
+        ("arm_3dof.urdf", 9, 1.315),
+    ] {
         let path = format!("{}/../../assets/urdf/{file}", env!("CARGO_MANIFEST_DIR"));
         let m = Model::from_urdf_file(&path, BaseKind::Floating);
         if file == "s1000_body.urdf" {

@@ -36,7 +36,10 @@ impl UrdfSource {
     pub fn from_file(path: impl AsRef<Path>) -> Result<Self, ModelError> {
         let path = path.as_ref();
         let name = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| ModelError::Io { path: name.clone(), message: e.to_string() })?;
+        let text = std::fs::read_to_string(path).map_err(|e| ModelError::Io {
+            path: name.clone(),
+            message: e.to_string(),
+        })?;
         Self::from_str(&text, &name).map_err(|e| e.in_file(name))
     }
 
@@ -47,7 +50,11 @@ impl UrdfSource {
             message: e.to_string(),
         })?;
         let has_inertial = scan_inertial_elements(text);
-        let src = UrdfSource { robot, source_name: source_name.into(), has_inertial };
+        let src = UrdfSource {
+            robot,
+            source_name: source_name.into(),
+            has_inertial,
+        };
         src.check_numbers()?;
         Ok(src)
     }
@@ -65,7 +72,11 @@ impl UrdfSource {
             check_finite(&el, "inertial.origin.xyz", &i.origin.xyz.0)?;
             check_finite(&el, "inertial.origin.rpy", &i.origin.rpy.0)?;
             let m = &i.inertia;
-            check_finite(&el, "inertial.inertia", &[m.ixx, m.ixy, m.ixz, m.iyy, m.iyz, m.izz])?;
+            check_finite(
+                &el,
+                "inertial.inertia",
+                &[m.ixx, m.ixy, m.ixz, m.iyy, m.iyz, m.izz],
+            )?;
         }
         for joint in &self.robot.joints {
             let el = format!("joint '{}'", joint.name);
@@ -79,18 +90,32 @@ impl UrdfSource {
     /// The root link, after checking the tree: every joint's links exist, each link has
     /// at most one parent, exactly one root, no cycle.
     pub fn root_link(&self) -> Result<String, ModelError> {
-        let links: HashMap<&str, ()> = self.robot.links.iter().map(|l| (l.name.as_str(), ())).collect();
+        let links: HashMap<&str, ()> = self
+            .robot
+            .links
+            .iter()
+            .map(|l| (l.name.as_str(), ()))
+            .collect();
         if links.len() != self.robot.links.len() {
             let dup = duplicate(self.robot.links.iter().map(|l| l.name.as_str()));
-            return Err(ModelError::DuplicateName { kind: "link", name: dup });
+            return Err(ModelError::DuplicateName {
+                kind: "link",
+                name: dup,
+            });
         }
         let mut parent_joint: HashMap<&str, &str> = HashMap::new();
         for j in &self.robot.joints {
             if !links.contains_key(j.parent.link.as_str()) {
-                return Err(ModelError::UnknownParent { joint: j.name.clone(), parent: j.parent.link.clone() });
+                return Err(ModelError::UnknownParent {
+                    joint: j.name.clone(),
+                    parent: j.parent.link.clone(),
+                });
             }
             if !links.contains_key(j.child.link.as_str()) {
-                return Err(ModelError::UnknownChild { joint: j.name.clone(), child: j.child.link.clone() });
+                return Err(ModelError::UnknownChild {
+                    joint: j.name.clone(),
+                    child: j.child.link.clone(),
+                });
             }
             if let Some(first) = parent_joint.insert(&j.child.link, &j.name) {
                 return Err(ModelError::MultipleParents {
@@ -109,7 +134,9 @@ impl UrdfSource {
             .collect();
         match roots.len() {
             0 => Err(match self.robot.links.first() {
-                Some(l) => ModelError::Cycle { link: l.name.clone() },
+                Some(l) => ModelError::Cycle {
+                    link: l.name.clone(),
+                },
                 None => ModelError::NoRoot,
             }),
             1 => {
@@ -127,11 +154,19 @@ impl UrdfSource {
         let mut k = 0;
         while k < reached.len() {
             let here = reached[k].clone();
-            reached.extend(self.robot.joints.iter().filter(|j| j.parent.link == here).map(|j| j.child.link.clone()));
+            reached.extend(
+                self.robot
+                    .joints
+                    .iter()
+                    .filter(|j| j.parent.link == here)
+                    .map(|j| j.child.link.clone()),
+            );
             k += 1;
         }
         match self.robot.links.iter().find(|l| !reached.contains(&l.name)) {
-            Some(l) => Err(ModelError::Cycle { link: l.name.clone() }),
+            Some(l) => Err(ModelError::Cycle {
+                link: l.name.clone(),
+            }),
             None => Ok(()),
         }
     }
@@ -146,10 +181,16 @@ impl UrdfSource {
         }
         let i = &link.inertial;
         let m = &i.inertia;
-        let I = Matrix3::new(m.ixx, m.ixy, m.ixz, m.ixy, m.iyy, m.iyz, m.ixz, m.iyz, m.izz);
+        let I = Matrix3::new(
+            m.ixx, m.ixy, m.ixz, m.ixy, m.iyy, m.iyz, m.ixz, m.iyz, m.izz,
+        );
         // urdf gives the inertia about the CoM in the inertial-origin frame: rotate it.
         let X = Transform::from_rpy_xyz(i.origin.rpy.0, i.origin.xyz.0);
-        Inertia::new(i.mass.value, X.translation, X.rotation * I * X.rotation.transpose())
+        Inertia::new(
+            i.mass.value,
+            X.translation,
+            X.rotation * I * X.rotation.transpose(),
+        )
     }
 }
 
@@ -165,7 +206,11 @@ fn duplicate<'a>(names: impl Iterator<Item = &'a str>) -> String {
 
 fn check_finite(element: &str, field: &str, values: &[f64]) -> Result<(), ModelError> {
     match values.iter().find(|v| !v.is_finite()) {
-        Some(&value) => Err(ModelError::NonFinite { element: element.into(), field: field.into(), value }),
+        Some(&value) => Err(ModelError::NonFinite {
+            element: element.into(),
+            field: field.into(),
+            value,
+        }),
         None => Ok(()),
     }
 }
@@ -247,7 +292,15 @@ impl ModelBuilder {
                 let inertia = src.link_inertia(&root);
                 let joint_name = format!("{root}_free");
                 let free = JointKind::Free;
-                Some(b.add_body(&root, None, &joint_name, free, Transform::identity(), inertia, JointLimits::unlimited())?)
+                Some(b.add_body(
+                    &root,
+                    None,
+                    &joint_name,
+                    free,
+                    Transform::identity(),
+                    inertia,
+                    JointLimits::unlimited(),
+                )?)
             }
             BaseKind::Fixed => None,
         };
@@ -257,7 +310,12 @@ impl ModelBuilder {
 
     /// Attaches the links of a URDF below `parent`: the URDF's root link is fixed to
     /// `parent` at pose `X_PM` (the mount) and merged into it.
-    pub fn attach_urdf(&mut self, src: &UrdfSource, parent: usize, X_PM: Transform) -> Result<(), ModelError> {
+    pub fn attach_urdf(
+        &mut self,
+        src: &UrdfSource,
+        parent: usize,
+        X_PM: Transform,
+    ) -> Result<(), ModelError> {
         let root = src.root_link()?;
         let inertia = src.link_inertia(&root);
         self.merge_inertia(parent, &X_PM, &inertia);
@@ -288,10 +346,15 @@ fn add_subtree(
         let axis = Vector3::from(joint.axis.xyz.0);
         let kind = match joint.joint_type {
             urdf_rs::JointType::Fixed => None,
-            urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous => Some(JointKind::Revolute { axis }),
+            urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous => {
+                Some(JointKind::Revolute { axis })
+            }
             urdf_rs::JointType::Prismatic => Some(JointKind::Prismatic { axis }),
             ref other => {
-                return Err(ModelError::UnsupportedJoint { joint: joint.name.clone(), kind: format!("{other:?}").to_lowercase() })
+                return Err(ModelError::UnsupportedJoint {
+                    joint: joint.name.clone(),
+                    kind: format!("{other:?}").to_lowercase(),
+                })
             }
         };
         match kind {
@@ -306,7 +369,15 @@ fn add_subtree(
             Some(kind) => {
                 check_moving_link(src, child)?;
                 let limits = joint_limits(joint);
-                let new = b.add_body(child, body, &joint.name, kind, X_BJ, src.link_inertia(child), limits)?;
+                let new = b.add_body(
+                    child,
+                    body,
+                    &joint.name,
+                    kind,
+                    X_BJ,
+                    src.link_inertia(child),
+                    limits,
+                )?;
                 add_subtree(b, src, child, Some(new), Transform::identity())?;
             }
         }
@@ -320,8 +391,16 @@ fn joint_limits(joint: &urdf_rs::Joint) -> JointLimits {
         || (l.lower == 0.0 && l.upper == 0.0);
     let positive_or_inf = |x: f64| if x > 0.0 { x } else { f64::INFINITY };
     JointLimits {
-        lower: if unlimited_position { f64::NEG_INFINITY } else { l.lower },
-        upper: if unlimited_position { f64::INFINITY } else { l.upper },
+        lower: if unlimited_position {
+            f64::NEG_INFINITY
+        } else {
+            l.lower
+        },
+        upper: if unlimited_position {
+            f64::INFINITY
+        } else {
+            l.upper
+        },
         effort: positive_or_inf(l.effort),
         velocity: positive_or_inf(l.velocity),
     }

@@ -20,7 +20,10 @@ pub struct RunResult {
 pub fn run_scenario(scenario: &Scenario) -> Result<RunResult, SimError> {
     let mut sim = Simulation::new(scenario)?;
     let summary = sim.run_to_end()?;
-    Ok(RunResult { summary, log: sim.log().clone() })
+    Ok(RunResult {
+        summary,
+        log: sim.log().clone(),
+    })
 }
 
 /// The scenario with its model kind replaced.
@@ -58,7 +61,12 @@ pub struct Comparison {
 impl Comparison {
     /// The run of `kind`.
     pub fn run(&self, kind: ModelKind) -> &RunResult {
-        &self.runs.iter().find(|(k, _)| *k == kind).expect("every kind is run").1
+        &self
+            .runs
+            .iter()
+            .find(|(k, _)| *k == kind)
+            .expect("every kind is run")
+            .1
     }
 
     /// Error of `kind` against the coupled model.
@@ -67,12 +75,20 @@ impl Comparison {
         let other = self.run(kind);
         let (a, b) = (&reference.log, &other.log);
         let n = a.len().min(b.len());
-        let max_diff = |f: &dyn Fn(&SimLog, usize) -> f64| (0..n).map(|k| (f(a, k) - f(b, k)).abs()).fold(0.0, f64::max);
+        let max_diff = |f: &dyn Fn(&SimLog, usize) -> f64| {
+            (0..n)
+                .map(|k| (f(a, k) - f(b, k)).abs())
+                .fold(0.0, f64::max)
+        };
         let final_ref = reference.summary.final_lateral_m;
         let final_error = other.summary.final_lateral_m - final_ref;
         ModelDiscrepancy {
             final_lateral_error_m: final_error,
-            final_lateral_relative_error: if final_ref != 0.0 { other.summary.final_lateral_m / final_ref - 1.0 } else { 0.0 },
+            final_lateral_relative_error: if final_ref != 0.0 {
+                other.summary.final_lateral_m / final_ref - 1.0
+            } else {
+                0.0
+            },
             max_lateral_error_m: max_diff(&|l, k| l.position_m[k][1]),
             max_roll_error_deg: max_diff(&|l, k| l.attitude_rad[k][0]).to_degrees(),
             max_altitude_error_m: max_diff(&|l, k| l.position_m[k][2]),
@@ -84,7 +100,11 @@ impl Comparison {
 /// The corrected model always uses the nonlinear UAV equations (its composite body needs
 /// them); its summary's `uav_model` says so.
 pub fn compare(scenario: &Scenario) -> Result<Comparison, SimError> {
-    let kinds = [ModelKind::Coupled, ModelKind::Decoupled, ModelKind::Corrected];
+    let kinds = [
+        ModelKind::Coupled,
+        ModelKind::Decoupled,
+        ModelKind::Corrected,
+    ];
     let mut scenarios: Vec<Scenario> = kinds.iter().map(|&k| with_model(scenario, k)).collect();
     scenarios[2].file.simulation.uav_model = super::UavModelKind::Nonlinear;
     let results = run_batch(&scenarios, 3);
@@ -92,26 +112,39 @@ pub fn compare(scenario: &Scenario) -> Result<Comparison, SimError> {
     for (kind, result) in kinds.into_iter().zip(results) {
         runs.push((kind, result?));
     }
-    Ok(Comparison { scenario: scenario.file.name.clone(), runs })
+    Ok(Comparison {
+        scenario: scenario.file.name.clone(),
+        runs,
+    })
 }
 
 /// Runs every scenario on up to `threads` threads; results in input order, each
 /// identical to a serial run (runs share nothing).
 pub fn run_batch(scenarios: &[Scenario], threads: usize) -> Vec<Result<RunResult, SimError>> {
     let next = AtomicUsize::new(0);
-    let slots: Vec<Mutex<Option<Result<RunResult, SimError>>>> = scenarios.iter().map(|_| Mutex::new(None)).collect();
+    let slots: Vec<Mutex<Option<Result<RunResult, SimError>>>> =
+        scenarios.iter().map(|_| Mutex::new(None)).collect();
     let workers = threads.clamp(1, scenarios.len().max(1));
     std::thread::scope(|scope| {
         for _ in 0..workers {
             scope.spawn(|| loop {
                 let i = next.fetch_add(1, Ordering::Relaxed);
-                let Some(scenario) = scenarios.get(i) else { break };
+                let Some(scenario) = scenarios.get(i) else {
+                    break;
+                };
                 let result = run_scenario(scenario);
                 *slots[i].lock().unwrap_or_else(|e| e.into_inner()) = Some(result);
             });
         }
     });
-    slots.into_iter().map(|s| s.into_inner().unwrap_or_else(|e| e.into_inner()).expect("every slot filled")).collect()
+    slots
+        .into_iter()
+        .map(|s| {
+            s.into_inner()
+                .unwrap_or_else(|e| e.into_inner())
+                .expect("every slot filled")
+        })
+        .collect()
 }
 
 /// Number of threads to use by default: the machine's parallelism.

@@ -22,7 +22,10 @@ pub enum ArmDrive {
     /// Joints follow the trajectory exactly; the needed torques are an output.
     Prescribed(JointTrajectory),
     /// Joints are driven by torques held between control samples (`held_torque_n_m`).
-    Servo { trajectory: JointTrajectory, held_torque_n_m: Vec<f64> },
+    Servo {
+        trajectory: JointTrajectory,
+        held_torque_n_m: Vec<f64>,
+    },
 }
 
 impl ArmDrive {
@@ -79,7 +82,15 @@ impl CoupledPlant {
         // On the guide, rotation (v[0..3]) and vertical motion (v[5]) are held at zero:
         // prescribed with zero acceleration. The base starts at rest and level.
         let slide = base == BaseMotion::HorizontalSlide;
-        let prescribed = (0..nv).map(|k| if k < 6 { slide && !(k == 3 || k == 4) } else { arm_prescribed }).collect();
+        let prescribed = (0..nv)
+            .map(|k| {
+                if k < 6 {
+                    slide && !(k == 3 || k == 4)
+                } else {
+                    arm_prescribed
+                }
+            })
+            .collect();
         let na = nv - 6;
         Self {
             data: Data::new(model),
@@ -121,7 +132,14 @@ impl CoupledPlant {
     /// Evaluates the dynamics at `(t, q, v, x)`, then the joint torques and the wrench
     /// the arm exerts on the UAV body (body axes, about its CoM). Returns the wrench;
     /// the torques are in `joint_torques_out`.
-    pub fn arm_reaction(&mut self, t: f64, q: &[f64], v: &[f64], x: &[f64], joint_torques_out: &mut [f64]) -> Result<Force, StepError> {
+    pub fn arm_reaction(
+        &mut self,
+        t: f64,
+        q: &[f64],
+        v: &[f64],
+        x: &[f64],
+        joint_torques_out: &mut [f64],
+    ) -> Result<Force, StepError> {
         let mut dv = std::mem::take(&mut self.scratch_dv);
         let mut dx = std::mem::take(&mut self.scratch_dx);
         let evaluated = self.evaluate(t, q, v, x, &mut dv, &mut dx);
@@ -139,7 +157,15 @@ impl CoupledPlant {
 }
 
 impl Dynamics for CoupledPlant {
-    fn evaluate(&mut self, t: f64, q: &[f64], v: &[f64], x: &[f64], dv: &mut [f64], dx: &mut [f64]) -> Result<(), StepError> {
+    fn evaluate(
+        &mut self,
+        t: f64,
+        q: &[f64],
+        v: &[f64],
+        x: &[f64],
+        dv: &mut [f64],
+        dx: &mut [f64],
+    ) -> Result<(), StepError> {
         let w_B = Vector3::new(v[0], v[1], v[2]);
         let wrench = self.rotors.evaluate(x, dx, &w_B);
         if self.base == BaseMotion::Free {
@@ -151,20 +177,45 @@ impl Dynamics for CoupledPlant {
             ArmDrive::None => aba(model, &mut self.data, q, v, &self.tau).is_some(),
             ArmDrive::Prescribed(traj) => {
                 traj.sample(t, &mut self.arm_q, &mut self.arm_v, &mut self.accel[6..]);
-                hybrid_dynamics(model, &mut self.data, q, v, &self.tau, &self.accel, &self.prescribed).is_some()
+                hybrid_dynamics(
+                    model,
+                    &mut self.data,
+                    q,
+                    v,
+                    &self.tau,
+                    &self.accel,
+                    &self.prescribed,
+                )
+                .is_some()
             }
-            ArmDrive::Servo { held_torque_n_m, .. } if self.base == BaseMotion::Free => {
+            ArmDrive::Servo {
+                held_torque_n_m, ..
+            } if self.base == BaseMotion::Free => {
                 self.tau[6..].copy_from_slice(held_torque_n_m);
                 aba(model, &mut self.data, q, v, &self.tau).is_some()
             }
-            ArmDrive::Servo { held_torque_n_m, .. } => {
+            ArmDrive::Servo {
+                held_torque_n_m, ..
+            } => {
                 // On the guide the base dofs are prescribed: hybrid with free arm joints.
                 self.tau[6..].copy_from_slice(held_torque_n_m);
-                hybrid_dynamics(model, &mut self.data, q, v, &self.tau, &self.accel, &self.prescribed).is_some()
+                hybrid_dynamics(
+                    model,
+                    &mut self.data,
+                    q,
+                    v,
+                    &self.tau,
+                    &self.accel,
+                    &self.prescribed,
+                )
+                .is_some()
             }
         };
         if !solved {
-            return Err(StepError::Dynamics { time_s: t, reason: "singular mass matrix".into() });
+            return Err(StepError::Dynamics {
+                time_s: t,
+                reason: "singular mass matrix".into(),
+            });
         }
         dv.copy_from_slice(self.data.ddq.as_slice());
         Ok(())

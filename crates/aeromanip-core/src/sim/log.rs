@@ -65,7 +65,12 @@ pub struct SimLog {
 
 impl SimLog {
     /// An empty log with room for `capacity` samples.
-    pub fn with_capacity(joint_names: Vec<String>, rotor_count: usize, step_ns: u64, capacity: usize) -> Self {
+    pub fn with_capacity(
+        joint_names: Vec<String>,
+        rotor_count: usize,
+        step_ns: u64,
+        capacity: usize,
+    ) -> Self {
         let nj = joint_names.len();
         Self {
             joint_names,

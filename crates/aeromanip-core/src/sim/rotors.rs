@@ -23,7 +23,13 @@ impl RotorBank {
     /// All rotors commanded to `initial_speed_rad_s`.
     pub fn new(vehicle: Vehicle, initial_speed_rad_s: &[f64]) -> Self {
         let n = vehicle.rotor_count();
-        Self { vehicle, command_rad_s: initial_speed_rad_s.to_vec(), failed: vec![false; n], speed: vec![0.0; n], rate: vec![0.0; n] }
+        Self {
+            vehicle,
+            command_rad_s: initial_speed_rad_s.to_vec(),
+            failed: vec![false; n],
+            speed: vec![0.0; n],
+            rate: vec![0.0; n],
+        }
     }
 
     /// Number of rotors, also the number of extra states.
@@ -36,10 +42,18 @@ impl RotorBank {
     pub fn evaluate(&mut self, x: &[f64], dx: &mut [f64], w_B: &Vector3<f64>) -> BodyWrench {
         for (i, rotor) in self.vehicle.rotors().iter().enumerate() {
             // A failed motor is modelled as commanded to zero (it spins down with its lag).
-            let target = if self.failed[i] { 0.0 } else { rotor.clamp_speed_rad_s(self.command_rad_s[i]) };
+            let target = if self.failed[i] {
+                0.0
+            } else {
+                rotor.clamp_speed_rad_s(self.command_rad_s[i])
+            };
             let lag = rotor.has_motor_lag();
             self.speed[i] = if lag { x[i] } else { target };
-            self.rate[i] = if lag { (target - x[i]) / rotor.time_constant_s } else { 0.0 };
+            self.rate[i] = if lag {
+                (target - x[i]) / rotor.time_constant_s
+            } else {
+                0.0
+            };
             dx[i] = self.rate[i];
         }
         self.vehicle.body_wrench(&self.speed, &self.rate, w_B)
@@ -53,7 +67,11 @@ impl RotorBank {
     /// Speeds implied by the states `x` and the held commands, without evaluating rates.
     pub fn speeds_now(&self, x: &[f64], out: &mut [f64]) {
         for (i, rotor) in self.vehicle.rotors().iter().enumerate() {
-            let target = if self.failed[i] { 0.0 } else { rotor.clamp_speed_rad_s(self.command_rad_s[i]) };
+            let target = if self.failed[i] {
+                0.0
+            } else {
+                rotor.clamp_speed_rad_s(self.command_rad_s[i])
+            };
             out[i] = if rotor.has_motor_lag() { x[i] } else { target };
         }
     }

@@ -22,22 +22,36 @@ pub enum ScenarioError {
     Io { path: String, message: String },
     /// TOML syntax, unknown key or wrong type; toml's message gives line, column and key.
     #[error("scenario '{source_name}': {message}")]
-    Parse { source_name: String, message: String },
+    Parse {
+        source_name: String,
+        message: String,
+    },
     /// No shipped scenario of that name.
     #[error("no shipped scenario named '{name}' (shipped: {known})")]
     UnknownScenario { name: String, known: String },
     /// A field has a value that cannot work.
     #[error("scenario '{source_name}': {field} = {value}: {reason}")]
-    InvalidField { source_name: String, field: String, value: String, reason: String },
+    InvalidField {
+        source_name: String,
+        field: String,
+        value: String,
+        reason: String,
+    },
     /// An override names no field of the scenario, or has the wrong type.
     #[error("override '{key}': {reason}")]
     InvalidOverride { key: String, reason: String },
     /// The vehicle file is invalid.
     #[error("scenario '{source_name}': {error}")]
-    Vehicle { source_name: String, error: VehicleError },
+    Vehicle {
+        source_name: String,
+        error: VehicleError,
+    },
     /// A URDF is invalid.
     #[error("scenario '{source_name}': {error}")]
-    Model { source_name: String, error: ModelError },
+    Model {
+        source_name: String,
+        error: ModelError,
+    },
 }
 
 /// Which model of the arm–UAV interaction to simulate.
@@ -105,11 +119,17 @@ pub enum Compensation {
 impl Compensation {
     /// Whether the x/y loop is closed.
     pub fn position_hold(self) -> bool {
-        matches!(self, Compensation::PositionHold | Compensation::FeedForwardAndPositionHold)
+        matches!(
+            self,
+            Compensation::PositionHold | Compensation::FeedForwardAndPositionHold
+        )
     }
     /// Whether the reaction wrench is fed forward.
     pub fn feed_forward(self) -> bool {
-        matches!(self, Compensation::FeedForward | Compensation::FeedForwardAndPositionHold)
+        matches!(
+            self,
+            Compensation::FeedForward | Compensation::FeedForwardAndPositionHold
+        )
     }
 }
 
@@ -209,7 +229,10 @@ pub struct ServoSettings {
 
 impl Default for ServoSettings {
     fn default() -> Self {
-        Self { bandwidth_rad_s: default_servo_bandwidth(), damping_ratio: default_servo_damping() }
+        Self {
+            bandwidth_rad_s: default_servo_bandwidth(),
+            damping_ratio: default_servo_damping(),
+        }
     }
 }
 fn default_servo_bandwidth() -> f64 {
@@ -250,7 +273,10 @@ pub struct DivergenceLimits {
 
 impl Default for DivergenceLimits {
     fn default() -> Self {
-        Self { max_tilt_deg: default_max_tilt_deg(), max_excursion_m: default_max_excursion_m() }
+        Self {
+            max_tilt_deg: default_max_tilt_deg(),
+            max_excursion_m: default_max_excursion_m(),
+        }
     }
 }
 fn default_max_tilt_deg() -> f64 {
@@ -342,25 +368,37 @@ pub struct Scenario {
 impl ScenarioFile {
     /// Parses scenario TOML; `source_name` names it in errors.
     pub fn parse(text: &str, source_name: &str) -> Result<Self, ScenarioError> {
-        toml::from_str(text).map_err(|e| ScenarioError::Parse { source_name: source_name.into(), message: e.to_string() })
+        toml::from_str(text).map_err(|e| ScenarioError::Parse {
+            source_name: source_name.into(),
+            message: e.to_string(),
+        })
     }
 
     /// Sets the field at dotted `key` (e.g. `simulation.step_s`) to `value`, checking
     /// that the key exists and the type fits.
     pub fn set(&mut self, key: &str, value: toml::Value) -> Result<(), ScenarioError> {
-        let bad = |reason: String| ScenarioError::InvalidOverride { key: key.into(), reason };
+        let bad = |reason: String| ScenarioError::InvalidOverride {
+            key: key.into(),
+            reason,
+        };
         let mut root = toml::Value::try_from(&*self).map_err(|e| bad(e.to_string()))?;
         let parts: Vec<&str> = key.split('.').collect();
         let mut node = &mut root;
         for (i, part) in parts.iter().enumerate() {
-            let table = node.as_table_mut().ok_or_else(|| bad(format!("'{}' is not a table", parts[..i].join("."))))?;
+            let table = node
+                .as_table_mut()
+                .ok_or_else(|| bad(format!("'{}' is not a table", parts[..i].join("."))))?;
             if i + 1 == parts.len() {
                 table.insert((*part).to_string(), value.clone());
                 break;
             }
-            node = table.entry((*part).to_string()).or_insert_with(|| toml::Value::Table(Default::default()));
+            node = table
+                .entry((*part).to_string())
+                .or_insert_with(|| toml::Value::Table(Default::default()));
         }
-        let updated: ScenarioFile = root.try_into().map_err(|e: toml::de::Error| bad(e.message().to_string()))?;
+        let updated: ScenarioFile = root
+            .try_into()
+            .map_err(|e: toml::de::Error| bad(e.message().to_string()))?;
         *self = updated;
         Ok(())
     }
@@ -375,14 +413,21 @@ impl Scenario {
             known: assets::scenario_names().join(", "),
         })?;
         let file = ScenarioFile::parse(text, &format!("{name} (shipped)"))?;
-        Self::resolve(file, format!("{name} (shipped)"), ScenarioOrigin::Embedded(path))
+        Self::resolve(
+            file,
+            format!("{name} (shipped)"),
+            ScenarioOrigin::Embedded(path),
+        )
     }
 
     /// Loads a scenario file from disk.
     pub fn from_file(path: impl AsRef<Path>) -> Result<Self, ScenarioError> {
         let path = path.as_ref();
         let name = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| ScenarioError::Io { path: name.clone(), message: e.to_string() })?;
+        let text = std::fs::read_to_string(path).map_err(|e| ScenarioError::Io {
+            path: name.clone(),
+            message: e.to_string(),
+        })?;
         let file = ScenarioFile::parse(&text, &name)?;
         Self::resolve(file, name, ScenarioOrigin::File(path.to_path_buf()))
     }
@@ -404,7 +449,10 @@ impl Scenario {
     }
 
     /// Applies dotted-key overrides and reloads.
-    pub fn with_overrides(&self, overrides: &[(String, toml::Value)]) -> Result<Self, ScenarioError> {
+    pub fn with_overrides(
+        &self,
+        overrides: &[(String, toml::Value)],
+    ) -> Result<Self, ScenarioError> {
         let mut file = self.file.clone();
         for (k, v) in overrides {
             file.set(k, v.clone())?;
@@ -412,26 +460,48 @@ impl Scenario {
         self.with_file(file)
     }
 
-    fn resolve(file: ScenarioFile, source_name: String, origin: ScenarioOrigin) -> Result<Self, ScenarioError> {
+    fn resolve(
+        file: ScenarioFile,
+        source_name: String,
+        origin: ScenarioOrigin,
+    ) -> Result<Self, ScenarioError> {
         let vehicle_text = read_relative(&origin, &file.vehicle, &source_name, "vehicle")?;
         let vehicle_name = describe(&origin, &file.vehicle);
-        let vehicle = Vehicle::from_toml_str(&vehicle_text.0, &vehicle_name)
-            .map_err(|error| ScenarioError::Vehicle { source_name: source_name.clone(), error })?;
+        let vehicle = Vehicle::from_toml_str(&vehicle_text.0, &vehicle_name).map_err(|error| {
+            ScenarioError::Vehicle {
+                source_name: source_name.clone(),
+                error,
+            }
+        })?;
         let vehicle_origin = relative_origin(&origin, &file.vehicle);
         let body_path = vehicle.body_urdf_path().to_string_lossy().to_string();
-        let body_urdf = load_urdf(&vehicle_origin, &body_path, &source_name, "vehicle.body_urdf")?;
+        let body_urdf = load_urdf(
+            &vehicle_origin,
+            &body_path,
+            &source_name,
+            "vehicle.body_urdf",
+        )?;
         let arm_urdf = match &file.arm {
             Some(arm) => Some(load_urdf(&origin, arm, &source_name, "arm")?),
             None => None,
         };
-        Ok(Scenario { file, source_name, origin, vehicle, body_urdf, arm_urdf })
+        Ok(Scenario {
+            file,
+            source_name,
+            origin,
+            vehicle,
+            body_urdf,
+            arm_urdf,
+        })
     }
 }
 
 fn relative_origin(origin: &ScenarioOrigin, relative: &str) -> ScenarioOrigin {
     match origin {
         ScenarioOrigin::Embedded(base) => ScenarioOrigin::Embedded(assets::join(base, relative)),
-        ScenarioOrigin::File(base) => ScenarioOrigin::File(base.parent().unwrap_or(Path::new(".")).join(relative)),
+        ScenarioOrigin::File(base) => {
+            ScenarioOrigin::File(base.parent().unwrap_or(Path::new(".")).join(relative))
+        }
     }
 }
 
@@ -443,7 +513,12 @@ fn describe(origin: &ScenarioOrigin, relative: &str) -> String {
 }
 
 /// Reads a file named relative to `origin`: embedded assets first for embedded origins.
-fn read_relative(origin: &ScenarioOrigin, relative: &str, source_name: &str, field: &str) -> Result<(String, String), ScenarioError> {
+fn read_relative(
+    origin: &ScenarioOrigin,
+    relative: &str,
+    source_name: &str,
+    field: &str,
+) -> Result<(String, String), ScenarioError> {
     let target = relative_origin(origin, relative);
     let missing = |reason: String| ScenarioError::InvalidField {
         source_name: source_name.into(),
@@ -463,7 +538,15 @@ fn read_relative(origin: &ScenarioOrigin, relative: &str, source_name: &str, fie
     }
 }
 
-fn load_urdf(origin: &ScenarioOrigin, relative: &str, source_name: &str, field: &str) -> Result<UrdfSource, ScenarioError> {
+fn load_urdf(
+    origin: &ScenarioOrigin,
+    relative: &str,
+    source_name: &str,
+    field: &str,
+) -> Result<UrdfSource, ScenarioError> {
     let (text, name) = read_relative(origin, relative, source_name, field)?;
-    UrdfSource::from_str(&text, &name).map_err(|error| ScenarioError::Model { source_name: source_name.into(), error: error.in_file(name) })
+    UrdfSource::from_str(&text, &name).map_err(|error| ScenarioError::Model {
+        source_name: source_name.into(),
+        error: error.in_file(name),
+    })
 }

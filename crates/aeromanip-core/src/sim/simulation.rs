@@ -16,7 +16,10 @@ use crate::model::joint::matrix_to_quaternion;
 use crate::model::{JointKind, JointLimits, Model, ModelBuilder};
 use crate::spatial::{Force, Motion, Transform};
 use crate::trajectory::{JointTrajectory, TrajectoryError};
-use crate::vehicle::{AllocationMatrix, AllocationReport, AllocationStatus, Allocator, AllocatorChoice, PseudoInverseAllocator, QpAllocator, Vehicle, VehicleError};
+use crate::vehicle::{
+    AllocationMatrix, AllocationReport, AllocationStatus, Allocator, AllocatorChoice,
+    PseudoInverseAllocator, QpAllocator, Vehicle, VehicleError,
+};
 use nalgebra::{Vector3, Vector4};
 use serde::Serialize;
 use std::ops::ControlFlow;
@@ -30,7 +33,10 @@ pub enum SimError {
     Scenario(#[from] ScenarioError),
     /// A setting the scenario gives is invalid.
     #[error("scenario '{source_name}': {message}")]
-    Invalid { source_name: String, message: String },
+    Invalid {
+        source_name: String,
+        message: String,
+    },
     /// The run diverged.
     #[error("simulation diverged at t = {time_s:.3} s: {reason}")]
     Diverged { time_s: f64, reason: String },
@@ -42,9 +48,15 @@ pub enum SimError {
 impl From<StepError> for SimError {
     fn from(e: StepError) -> Self {
         match e {
-            StepError::Diverged { time_s, quantity, index, value } => {
-                SimError::Diverged { time_s, reason: format!("{quantity}[{index}] = {value}") }
-            }
+            StepError::Diverged {
+                time_s,
+                quantity,
+                index,
+                value,
+            } => SimError::Diverged {
+                time_s,
+                reason: format!("{quantity}[{index}] = {value}"),
+            },
             StepError::Dynamics { time_s, reason } => SimError::Diverged { time_s, reason },
         }
     }
@@ -58,7 +70,15 @@ enum Plant {
 }
 
 impl Dynamics for Plant {
-    fn evaluate(&mut self, t: f64, q: &[f64], v: &[f64], x: &[f64], dv: &mut [f64], dx: &mut [f64]) -> Result<(), StepError> {
+    fn evaluate(
+        &mut self,
+        t: f64,
+        q: &[f64],
+        v: &[f64],
+        x: &[f64],
+        dv: &mut [f64],
+        dx: &mut [f64],
+    ) -> Result<(), StepError> {
         match self {
             Plant::Coupled(p) => p.evaluate(t, q, v, x, dv, dx),
             Plant::UavOnly(p) => p.evaluate(t, q, v, x, dv, dx),
@@ -125,8 +145,12 @@ enum AnyAllocator {
 impl AnyAllocator {
     fn new(matrix: AllocationMatrix, choice: &AllocatorChoice) -> Result<Self, VehicleError> {
         Ok(match choice {
-            AllocatorChoice::PseudoInverse => AnyAllocator::PseudoInverse(PseudoInverseAllocator::new(matrix)),
-            AllocatorChoice::Qp(settings) => AnyAllocator::Qp(Box::new(QpAllocator::new(matrix, settings.clone())?)),
+            AllocatorChoice::PseudoInverse => {
+                AnyAllocator::PseudoInverse(PseudoInverseAllocator::new(matrix))
+            }
+            AllocatorChoice::Qp(settings) => {
+                AnyAllocator::Qp(Box::new(QpAllocator::new(matrix, settings.clone())?))
+            }
         })
     }
     fn allocate(&mut self, u: &Vector4<f64>, out: &mut [f64]) -> AllocationReport {
@@ -211,19 +235,34 @@ pub struct Simulation {
 
 impl std::fmt::Debug for Simulation {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("Simulation").field("scenario", &self.scenario.file.name).field("model", &self.kind).field("step", &self.step).finish()
+        f.debug_struct("Simulation")
+            .field("scenario", &self.scenario.file.name)
+            .field("model", &self.kind)
+            .field("step", &self.step)
+            .finish()
     }
 }
 
 fn invalid(scenario: &Scenario, message: impl Into<String>) -> SimError {
-    SimError::Invalid { source_name: scenario.source_name.clone(), message: message.into() }
+    SimError::Invalid {
+        source_name: scenario.source_name.clone(),
+        message: message.into(),
+    }
 }
 
 /// Number of steps in `period_s`, which must be a whole multiple of `step_s`.
-fn steps_per(scenario: &Scenario, field: &str, period_s: f64, step_s: f64) -> Result<u64, SimError> {
+fn steps_per(
+    scenario: &Scenario,
+    field: &str,
+    period_s: f64,
+    step_s: f64,
+) -> Result<u64, SimError> {
     let n = (period_s / step_s).round();
     if !(n >= 1.0 && ((n * step_s - period_s).abs() <= 1e-9 * period_s)) {
-        return Err(invalid(scenario, format!("{field}: period {period_s} s is not a whole number of steps of {step_s} s")));
+        return Err(invalid(
+            scenario,
+            format!("{field}: period {period_s} s is not a whole number of steps of {step_s} s"),
+        ));
     }
     Ok(n as u64)
 }
@@ -242,7 +281,10 @@ impl Simulation {
             if v.is_finite() && v > 0.0 {
                 Ok(())
             } else {
-                Err(invalid(&sc, format!("{field} = {v}: must be positive and finite")))
+                Err(invalid(
+                    &sc,
+                    format!("{field} = {v}: must be positive and finite"),
+                ))
             }
         };
         positive("simulation.step_s", s.step_s)?;
@@ -250,29 +292,52 @@ impl Simulation {
         positive("simulation.control_rate_hz", s.control_rate_hz)?;
         positive("simulation.log_rate_hz", s.log_rate_hz)?;
         let step_s = s.step_s;
-        let control_every = steps_per(&sc, "simulation.control_rate_hz", 1.0 / s.control_rate_hz, step_s)?;
+        let control_every = steps_per(
+            &sc,
+            "simulation.control_rate_hz",
+            1.0 / s.control_rate_hz,
+            step_s,
+        )?;
         let log_every = steps_per(&sc, "simulation.log_rate_hz", 1.0 / s.log_rate_hz, step_s)?;
         let total_steps = step_of(s.duration_s, step_s);
         let payload_kg = file.payload.as_ref().map_or(0.0, |p| p.mass_kg);
         if !(payload_kg.is_finite() && payload_kg >= 0.0) {
-            return Err(invalid(&sc, format!("payload.mass_kg = {payload_kg}: must be ≥ 0")));
+            return Err(invalid(
+                &sc,
+                format!("payload.mass_kg = {payload_kg}: must be ≥ 0"),
+            ));
         }
         let models = [coupled_model(&sc, 0.0)?, coupled_model(&sc, payload_kg)?];
         let trajectory = Self::trajectory(&sc, &models[0])?;
         let weight = (models[1].total_mass()) * -models[0].gravity.z;
-        sc.vehicle.check_can_lift(weight).map_err(|e| invalid(&sc, e.to_string()))?;
+        sc.vehicle
+            .check_can_lift(weight)
+            .map_err(|e| invalid(&sc, e.to_string()))?;
         let mut controller_config = file.controller.clone();
         let period = control_every as f64 * step_s;
-        for pid in [&mut controller_config.altitude, &mut controller_config.roll, &mut controller_config.pitch, &mut controller_config.yaw, &mut controller_config.position_x, &mut controller_config.position_y] {
+        for pid in [
+            &mut controller_config.altitude,
+            &mut controller_config.roll,
+            &mut controller_config.pitch,
+            &mut controller_config.yaw,
+            &mut controller_config.position_x,
+            &mut controller_config.position_y,
+        ] {
             pid.sample_period_s = period;
         }
         controller_config.position_loop |= s.compensation.position_hold();
         let feed_forward = s.compensation.feed_forward();
         let uav_mass = models[0].bodies[0].inertia.mass;
-        let controller_mass = if feed_forward && s.model != ModelKind::Corrected { uav_mass } else { models[0].total_mass() };
+        let controller_mass = if feed_forward && s.model != ModelKind::Corrected {
+            uav_mass
+        } else {
+            models[0].total_mass()
+        };
         let control_error = |e: ControlError| invalid(&sc, format!("controller.{e}"));
-        let controller = FlightController::new(controller_config, controller_mass).map_err(control_error)?;
-        let allocator = AnyAllocator::new(sc.vehicle.allocation().clone(), &file.allocator).map_err(|e| invalid(&sc, e.to_string()))?;
+        let controller =
+            FlightController::new(controller_config, controller_mass).map_err(control_error)?;
+        let allocator = AnyAllocator::new(sc.vehicle.allocation().clone(), &file.allocator)
+            .map_err(|e| invalid(&sc, e.to_string()))?;
         let n_rotors = sc.vehicle.rotor_count();
         let rotors = RotorBank::new(sc.vehicle.clone(), &vec![0.0; n_rotors]);
         let start_position = Vector3::from(file.initial.position_m);
@@ -282,17 +347,41 @@ impl Simulation {
             t.sample(0.0, &mut q, &mut v, &mut a);
             q
         });
-        let (plant, space, state) = Self::plant(&sc, &models, trajectory.clone(), rotors, &arm_start, start_position, step_s, total_steps)?;
+        let (plant, space, state) = Self::plant(
+            &sc,
+            &models,
+            trajectory.clone(),
+            rotors,
+            &arm_start,
+            start_position,
+            step_s,
+            total_steps,
+        )?;
         let nj = arm_start.len();
         if let Some(f) = &file.rotor_failure {
             if f.rotor >= n_rotors {
-                return Err(invalid(&sc, format!("rotor_failure.rotor = {}: the vehicle has {n_rotors} rotors (0..{})", f.rotor, n_rotors - 1)));
+                return Err(invalid(
+                    &sc,
+                    format!(
+                        "rotor_failure.rotor = {}: the vehicle has {n_rotors} rotors (0..{})",
+                        f.rotor,
+                        n_rotors - 1
+                    ),
+                ));
             }
         }
         let payload_steps = file.payload.as_ref().filter(|p| p.mass_kg > 0.0).map(|p| {
-            (step_of(p.attach_at_s, step_s), p.release_at_s.map_or(u64::MAX, |r| step_of(r, step_s)))
+            (
+                step_of(p.attach_at_s, step_s),
+                p.release_at_s.map_or(u64::MAX, |r| step_of(r, step_s)),
+            )
         });
-        let joint_names = models[0].joints.iter().skip(1).map(|j| j.name.clone()).collect();
+        let joint_names = models[0]
+            .joints
+            .iter()
+            .skip(1)
+            .map(|j| j.name.clone())
+            .collect();
         let capacity = (total_steps / log_every + 2) as usize;
         let step_ns = (step_s * 1e9).round() as u64;
         let nx = state.x.len();
@@ -305,7 +394,12 @@ impl Simulation {
             state,
             controller,
             allocator,
-            setpoint: FlightSetpoint { position_m: start_position, roll_rad: 0.0, pitch_rad: 0.0, yaw_rad: 0.0 },
+            setpoint: FlightSetpoint {
+                position_m: start_position,
+                roll_rad: 0.0,
+                pitch_rad: 0.0,
+                yaw_rad: 0.0,
+            },
             trajectory,
             step_s,
             step: 0,
@@ -316,7 +410,12 @@ impl Simulation {
             failure_step: file.rotor_failure.as_ref().map(|f| step_of(f.at_s, step_s)),
             feed_forward,
             u: Vector4::zeros(),
-            report: AllocationReport { status: AllocationStatus::Solved, produced: Vector4::zeros(), deficit: Vector4::zeros(), saturated_rotors: 0 },
+            report: AllocationReport {
+                status: AllocationStatus::Solved,
+                produced: Vector4::zeros(),
+                deficit: Vector4::zeros(),
+                saturated_rotors: 0,
+            },
             speed_sq: vec![0.0; n_rotors],
             speeds: vec![0.0; n_rotors],
             joint_q: vec![0.0; nj],
@@ -330,7 +429,11 @@ impl Simulation {
             wall_s: 0.0,
             scenario: sc,
         };
-        sim.trim(Self::static_wrench_needed(&models[0], &arm_start, &start_position))?;
+        sim.trim(Self::static_wrench_needed(
+            &models[0],
+            &arm_start,
+            &start_position,
+        ))?;
         sim.record()?;
         Ok(sim)
     }
@@ -340,22 +443,37 @@ impl Simulation {
         if sc.arm_urdf.is_none() {
             return Ok(None);
         }
-        let names: Vec<String> = model.joints.iter().skip(1).map(|j| j.name.clone()).collect();
+        let names: Vec<String> = model
+            .joints
+            .iter()
+            .skip(1)
+            .map(|j| j.name.clone())
+            .collect();
         let start: Vec<f64> = match &sc.file.initial.joint_positions_deg {
             Some(deg) => deg.iter().map(|d| d.to_radians()).collect(),
             None => vec![0.0; nj],
         };
         if start.len() != nj {
-            return Err(invalid(sc, format!("initial.joint_positions_deg has {} values but the arm has {nj} joints ({})", start.len(), names.join(", "))));
+            return Err(invalid(
+                sc,
+                format!(
+                    "initial.joint_positions_deg has {} values but the arm has {nj} joints ({})",
+                    start.len(),
+                    names.join(", ")
+                ),
+            ));
         }
         let traj_error = |e: TrajectoryError| invalid(sc, format!("trajectory: {e}"));
-        let traj = JointTrajectory::from_specs(start, &sc.file.trajectory.segments).map_err(traj_error)?;
+        let traj =
+            JointTrajectory::from_specs(start, &sc.file.trajectory.segments).map_err(traj_error)?;
         let limits: Vec<&JointLimits> = model.joints.iter().skip(1).map(|j| &j.limits).collect();
         let lower: Vec<f64> = limits.iter().map(|l| l.lower).collect();
         let upper: Vec<f64> = limits.iter().map(|l| l.upper).collect();
         let speed: Vec<f64> = limits.iter().map(|l| l.velocity).collect();
-        traj.check_limits(&lower, &upper, &names).map_err(traj_error)?;
-        traj.check_velocity_limits(&speed, &names).map_err(traj_error)?;
+        traj.check_limits(&lower, &upper, &names)
+            .map_err(traj_error)?;
+        traj.check_velocity_limits(&speed, &names)
+            .map_err(traj_error)?;
         Ok(Some(traj))
     }
 
@@ -379,20 +497,33 @@ impl Simulation {
                 let arm = match (trajectory, s.arm_drive) {
                     (None, _) => ArmDrive::None,
                     (Some(t), ArmDriveKind::Prescribed) => ArmDrive::Prescribed(t),
-                    (Some(t), ArmDriveKind::Servo) => ArmDrive::Servo { held_torque_n_m: vec![0.0; t.joint_count()], trajectory: t },
+                    (Some(t), ArmDriveKind::Servo) => ArmDrive::Servo {
+                        held_torque_n_m: vec![0.0; t.joint_count()],
+                        trajectory: t,
+                    },
                 };
                 let mut q = models[0].neutral_configuration();
                 q[..3].copy_from_slice(p0.as_slice());
                 q[7..].copy_from_slice(arm_start);
-                let state = State { v: vec![0.0; models[0].nv], q, x: vec![0.0; nx] };
+                let state = State {
+                    v: vec![0.0; models[0].nv],
+                    q,
+                    x: vec![0.0; nx],
+                };
                 let plant = CoupledPlant::new(models.clone(), rotors, arm, BaseMotion::Free);
-                Ok((Plant::Coupled(Box::new(plant)), Space::Multibody(models[0].clone()), state))
+                Ok((
+                    Plant::Coupled(Box::new(plant)),
+                    Space::Multibody(models[0].clone()),
+                    state,
+                ))
             }
             ModelKind::Decoupled | ModelKind::Corrected => {
                 let load = match (s.model, trajectory) {
                     (_, None) => ArmLoad::None,
                     (ModelKind::Decoupled, Some(t)) => stage_a(sc, models, t, step_s, total_steps)?,
-                    (_, Some(t)) => ArmLoad::Composite(Box::new(CompositeArm::new(models.clone(), t))),
+                    (_, Some(t)) => {
+                        ArmLoad::Composite(Box::new(CompositeArm::new(models.clone(), t)))
+                    }
                 };
                 let equations = match s.uav_model {
                     UavModelKind::Nonlinear => UavEquations::Nonlinear,
@@ -409,9 +540,17 @@ impl Simulation {
                         q[..3].copy_from_slice(p0.as_slice());
                         (Space::Multibody(body), q, 6)
                     }
-                    UavEquations::Paper => (Space::Euclidean(EuclideanSpace(6)), vec![p0.x, p0.y, p0.z, 0.0, 0.0, 0.0], 6),
+                    UavEquations::Paper => (
+                        Space::Euclidean(EuclideanSpace(6)),
+                        vec![p0.x, p0.y, p0.z, 0.0, 0.0, 0.0],
+                        6,
+                    ),
                 };
-                let state = State { q, v: vec![0.0; nv], x: vec![0.0; nx] };
+                let state = State {
+                    q,
+                    v: vec![0.0; nv],
+                    x: vec![0.0; nx],
+                };
                 Ok((Plant::UavOnly(Box::new(plant)), space, state))
             }
         }
@@ -420,16 +559,31 @@ impl Simulation {
     /// Starts in equilibrium: the rotor speeds and controller integrators that hold the
     /// UAV level and still with the arm at its start (the arm's static load included).
     fn trim(&mut self, needed: Force) -> Result<(), SimError> {
-        let u_trim = Vector4::new(needed.force.z, needed.torque.x, needed.torque.y, needed.torque.z);
+        let u_trim = Vector4::new(
+            needed.force.z,
+            needed.torque.x,
+            needed.torque.y,
+            needed.torque.z,
+        );
         let report = self.allocator.allocate(&u_trim, &mut self.speed_sq);
         if report.status != AllocationStatus::Solved {
-            return Err(invalid(&self.scenario, format!("the rotors cannot hold the initial state in hover (missing U = {:?})", report.deficit.as_slice())));
+            return Err(invalid(
+                &self.scenario,
+                format!(
+                    "the rotors cannot hold the initial state in hover (missing U = {:?})",
+                    report.deficit.as_slice()
+                ),
+            ));
         }
         crate::vehicle::speeds_from_squared(&self.speed_sq, &mut self.speeds);
         let rotors = self.plant.rotors_mut();
         rotors.command_rad_s.copy_from_slice(&self.speeds);
         self.state.x.copy_from_slice(&self.speeds);
-        let ff = if self.feed_forward { self.feed_forward_u() } else { Vector4::zeros() };
+        let ff = if self.feed_forward {
+            self.feed_forward_u()
+        } else {
+            Vector4::zeros()
+        };
         self.controller.preset_trim(&(u_trim - ff));
         self.u = u_trim;
         self.report = report;
@@ -570,7 +724,10 @@ impl Simulation {
         }
         self.report = self.allocator.allocate(&u, &mut self.speed_sq);
         crate::vehicle::speeds_from_squared(&self.speed_sq, &mut self.speeds);
-        self.plant.rotors_mut().command_rad_s.copy_from_slice(&self.speeds);
+        self.plant
+            .rotors_mut()
+            .command_rad_s
+            .copy_from_slice(&self.speeds);
         self.u = u;
         if self.report.status != AllocationStatus::Solved {
             self.saturated_steps += self.control_every;
@@ -582,8 +739,16 @@ impl Simulation {
     /// clamped to each joint's effort limit; held until the next sample.
     fn servo(&mut self) -> Result<(), SimError> {
         let t = self.time_s();
-        let Plant::Coupled(p) = &mut self.plant else { return Ok(()) };
-        let ArmDrive::Servo { trajectory, held_torque_n_m } = &mut p.arm else { return Ok(()) };
+        let Plant::Coupled(p) = &mut self.plant else {
+            return Ok(());
+        };
+        let ArmDrive::Servo {
+            trajectory,
+            held_torque_n_m,
+        } = &mut p.arm
+        else {
+            return Ok(());
+        };
         trajectory.sample(t, &mut self.joint_q, &mut self.joint_v, &mut self.joint_a);
         let model = &p.models[p.active];
         let mut q_ref = self.state.q.clone();
@@ -605,7 +770,12 @@ impl Simulation {
     fn check_divergence(&self, k: &UavKinematics) -> Result<(), SimError> {
         let limits = &self.scenario.file.limits;
         let t = self.time_s();
-        let tilt = k.attitude_rad.x.abs().max(k.attitude_rad.y.abs()).to_degrees();
+        let tilt = k
+            .attitude_rad
+            .x
+            .abs()
+            .max(k.attitude_rad.y.abs())
+            .to_degrees();
         if tilt > limits.max_tilt_deg {
             return Err(SimError::Diverged {
                 time_s: t,
@@ -644,16 +814,24 @@ impl Simulation {
     }
 
     fn fail_rotor(&mut self) -> Result<(), SimError> {
-        let Some(f) = self.scenario.file.rotor_failure.clone() else { return Ok(()) };
+        let Some(f) = self.scenario.file.rotor_failure.clone() else {
+            return Ok(());
+        };
         self.plant.rotors_mut().failed[f.rotor] = true;
         if f.allocator_informed {
             // The allocator learns the rotor is gone: its speed bound drops to (almost) zero.
             let mut rotors = self.scenario.vehicle.rotors().to_vec();
             rotors[f.rotor].speed_min_rad_s = 0.0;
             rotors[f.rotor].speed_max_rad_s = 1e-6;
-            let degraded = Vehicle::new(self.scenario.vehicle.name(), self.scenario.vehicle.body_urdf_path(), rotors)
-                .map_err(|e| invalid(&self.scenario, e.to_string()))?;
-            self.allocator = AnyAllocator::new(degraded.allocation().clone(), &self.scenario.file.allocator).map_err(|e| invalid(&self.scenario, e.to_string()))?;
+            let degraded = Vehicle::new(
+                self.scenario.vehicle.name(),
+                self.scenario.vehicle.body_urdf_path(),
+                rotors,
+            )
+            .map_err(|e| invalid(&self.scenario, e.to_string()))?;
+            self.allocator =
+                AnyAllocator::new(degraded.allocation().clone(), &self.scenario.file.allocator)
+                    .map_err(|e| invalid(&self.scenario, e.to_string()))?;
         }
         Ok(())
     }
@@ -665,7 +843,13 @@ impl Simulation {
             self.control()?;
         }
         let t = self.time_s();
-        self.rk4.step(&self.space, &mut self.plant, t, self.step_s, &mut self.state)?;
+        self.rk4.step(
+            &self.space,
+            &mut self.plant,
+            t,
+            self.step_s,
+            &mut self.state,
+        )?;
         self.step += 1;
         if let Plant::Coupled(p) = &mut self.plant {
             let t1 = self.step as f64 * self.step_s;
@@ -690,14 +874,20 @@ impl Simulation {
 
     /// Runs to the end. `progress` is called every `progress_every` steps with the steps
     /// done and in all; returning `ControlFlow::Break` stops the run as interrupted.
-    pub fn run(&mut self, progress_every: u64, mut progress: impl FnMut(u64, u64) -> ControlFlow<()>) -> Result<RunSummary, SimError> {
+    pub fn run(
+        &mut self,
+        progress_every: u64,
+        mut progress: impl FnMut(u64, u64) -> ControlFlow<()>,
+    ) -> Result<RunSummary, SimError> {
         let start = std::time::Instant::now();
         let every = progress_every.max(1);
         while self.step < self.total_steps {
             self.step()?;
             if self.step % every == 0 && progress(self.step, self.total_steps).is_break() {
                 self.wall_s += start.elapsed().as_secs_f64();
-                return Err(SimError::Interrupted { time_s: self.time_s() });
+                return Err(SimError::Interrupted {
+                    time_s: self.time_s(),
+                });
             }
         }
         self.wall_s += start.elapsed().as_secs_f64();
@@ -720,12 +910,14 @@ impl Simulation {
         log.position_m.push(k.position_m.into());
         log.velocity_m_s.push(k.velocity_m_s.into());
         log.attitude_rad.push(k.attitude_rad.into());
-        log.angular_velocity_rad_s.push(k.angular_velocity_rad_s.into());
+        log.angular_velocity_rad_s
+            .push(k.angular_velocity_rad_s.into());
         log.quaternion_xyzw.push(k.quaternion_xyzw);
         match (&self.plant, &self.trajectory) {
             (Plant::Coupled(p), _) if p.arm_joint_count() > 0 => {
                 log.joint_position_rad.extend_from_slice(&self.state.q[7..]);
-                log.joint_velocity_rad_s.extend_from_slice(&self.state.v[6..]);
+                log.joint_velocity_rad_s
+                    .extend_from_slice(&self.state.v[6..]);
             }
             (Plant::UavOnly(_), Some(traj)) => {
                 traj.sample(t, &mut self.joint_q, &mut self.joint_v, &mut self.joint_a);
@@ -749,7 +941,8 @@ impl Simulation {
             AllocationStatus::Saturated => AllocationCode::Saturated,
             AllocationStatus::FellBack => AllocationCode::FellBack,
         });
-        log.saturated_rotors.push(self.report.saturated_rotor_count());
+        log.saturated_rotors
+            .push(self.report.saturated_rotor_count());
         Ok(())
     }
 
@@ -758,11 +951,21 @@ impl Simulation {
         let log = &self.log;
         let p0 = self.start_position;
         let last = log.position_m.last().copied().unwrap_or(p0.into());
-        let max_abs = |f: &dyn Fn(usize) -> f64| (0..log.len()).map(f).fold(0.0f64, |a, b| a.max(b.abs()));
+        let max_abs =
+            |f: &dyn Fn(usize) -> f64| (0..log.len()).map(f).fold(0.0f64, |a, b| a.max(b.abs()));
         let peak_rotor_use = {
-            let limits: Vec<f64> = self.scenario.vehicle.rotors().iter().map(|r| r.speed_max_rad_s).collect();
+            let limits: Vec<f64> = self
+                .scenario
+                .vehicle
+                .rotors()
+                .iter()
+                .map(|r| r.speed_max_rad_s)
+                .collect();
             let nr = limits.len();
-            log.rotor_speed_rad_s.iter().enumerate().fold(0.0f64, |a, (i, w)| a.max(w / limits[i % nr]))
+            log.rotor_speed_rad_s
+                .iter()
+                .enumerate()
+                .fold(0.0f64, |a, (i, w)| a.max(w / limits[i % nr]))
         };
         let duration_s = self.time_s();
         let s = &self.scenario.file.simulation;
@@ -786,7 +989,11 @@ impl Simulation {
             peak_rotor_use,
             saturation_s: self.saturated_steps.min(self.step) as f64 * self.step_s,
             wall_s: self.wall_s,
-            realtime_factor: if self.wall_s > 0.0 { duration_s / self.wall_s } else { f64::INFINITY },
+            realtime_factor: if self.wall_s > 0.0 {
+                duration_s / self.wall_s
+            } else {
+                f64::INFINITY
+            },
         }
     }
 
@@ -797,18 +1004,30 @@ impl Simulation {
 }
 
 /// Servo gains `(kp, kd)` per arm joint from the joint-space inertia at the start.
-fn servo_gains(sc: &Scenario, model: &Model, arm_start: &[f64]) -> Result<Vec<(f64, f64)>, SimError> {
+fn servo_gains(
+    sc: &Scenario,
+    model: &Model,
+    arm_start: &[f64],
+) -> Result<Vec<(f64, f64)>, SimError> {
     let servo = &sc.file.servo;
     let positive = |v: f64| v.is_finite() && v > 0.0;
     if !(positive(servo.bandwidth_rad_s) && positive(servo.damping_ratio)) {
-        return Err(invalid(sc, format!("servo: bandwidth_rad_s = {} and damping_ratio = {} must be positive", servo.bandwidth_rad_s, servo.damping_ratio)));
+        return Err(invalid(
+            sc,
+            format!(
+                "servo: bandwidth_rad_s = {} and damping_ratio = {} must be positive",
+                servo.bandwidth_rad_s, servo.damping_ratio
+            ),
+        ));
     }
     let mut data = crate::data::Data::new(model);
     let mut q = model.neutral_configuration();
     q[7..].copy_from_slice(arm_start);
     let M = crate::algorithms::crba(model, &mut data, &q);
     let w = servo.bandwidth_rad_s;
-    Ok((6..model.nv).map(|k| (w * w * M[(k, k)], 2.0 * servo.damping_ratio * w * M[(k, k)])).collect())
+    Ok((6..model.nv)
+        .map(|k| (w * w * M[(k, k)], 2.0 * servo.damping_ratio * w * M[(k, k)]))
+        .collect())
 }
 
 fn format_point(p: &Vector3<f64>) -> String {
@@ -819,19 +1038,41 @@ fn format_point(p: &Vector3<f64>) -> String {
 fn single_body_model(models: &[Model; 2]) -> Result<Model, SimError> {
     let mut b = ModelBuilder::new("uav");
     let body = &models[0].bodies[0];
-    b.add_body(&body.name, None, &models[0].joints[0].name, JointKind::Free, Transform::identity(), body.inertia, JointLimits::unlimited())
-        .and_then(|_| b.build())
-        .map_err(|e| SimError::Invalid { source_name: models[0].name.clone(), message: e.to_string() })
+    b.add_body(
+        &body.name,
+        None,
+        &models[0].joints[0].name,
+        JointKind::Free,
+        Transform::identity(),
+        body.inertia,
+        JointLimits::unlimited(),
+    )
+    .and_then(|_| b.build())
+    .map_err(|e| SimError::Invalid {
+        source_name: models[0].name.clone(),
+        message: e.to_string(),
+    })
 }
 
 /// Stage A of the paper's decoupled model: the arm on a base of the UAV's mass sliding
 /// freely on a horizontal guide, neither rotating nor moving vertically. Records the
 /// wrench the arm exerts on the base (world axes = base axes, about the UAV CoM) every
 /// half step, so that stage B's RK4 finds a sample at each of its stage times.
-fn stage_a(sc: &Scenario, models: &[Model; 2], trajectory: JointTrajectory, step_s: f64, total_steps: u64) -> Result<ArmLoad, SimError> {
+fn stage_a(
+    sc: &Scenario,
+    models: &[Model; 2],
+    trajectory: JointTrajectory,
+    step_s: f64,
+    total_steps: u64,
+) -> Result<ArmLoad, SimError> {
     let h = 0.5 * step_s;
     let rotors = RotorBank::new(sc.vehicle.clone(), &vec![0.0; sc.vehicle.rotor_count()]);
-    let mut plant = CoupledPlant::new(models.clone(), rotors, ArmDrive::Prescribed(trajectory.clone()), BaseMotion::HorizontalSlide);
+    let mut plant = CoupledPlant::new(
+        models.clone(),
+        rotors,
+        ArmDrive::Prescribed(trajectory.clone()),
+        BaseMotion::HorizontalSlide,
+    );
     let model = models[0].clone();
     let mut q = model.neutral_configuration();
     let nj = trajectory.joint_count();
@@ -839,7 +1080,11 @@ fn stage_a(sc: &Scenario, models: &[Model; 2], trajectory: JointTrajectory, step
     trajectory.sample(0.0, &mut qa, &mut va, &mut aa);
     q[7..].copy_from_slice(&qa);
     let nx = plant.rotors.count();
-    let mut state = State { q, v: vec![0.0; model.nv], x: vec![0.0; nx] };
+    let mut state = State {
+        q,
+        v: vec![0.0; model.nv],
+        x: vec![0.0; nx],
+    };
     let mut rk4 = Rk4::new(&model, nx);
     let n = 2 * total_steps + 2;
     let payload = sc.file.payload.as_ref().filter(|p| p.mass_kg > 0.0);
@@ -848,12 +1093,18 @@ fn stage_a(sc: &Scenario, models: &[Model; 2], trajectory: JointTrajectory, step
     let mut tau = vec![0.0; nj];
     for k in 0..n {
         let t = k as f64 * h;
-        plant.active = payload.is_some_and(|p| t >= p.attach_at_s && p.release_at_s.is_none_or(|r| t < r)) as usize;
+        plant.active = payload
+            .is_some_and(|p| t >= p.attach_at_s && p.release_at_s.is_none_or(|r| t < r))
+            as usize;
         let w = plant.arm_reaction(t, &state.q, &state.v, &state.x, &mut tau)?;
         samples.push(w);
         torques.extend_from_slice(&tau);
         rk4.step(&model, &mut plant, t, h, &mut state)?;
         plant.snap_arm_to_trajectory(t + h, &mut state.q, &mut state.v);
     }
-    Ok(ArmLoad::Recorded { samples, sample_dt_s: h, joint_torques: torques })
+    Ok(ArmLoad::Recorded {
+        samples,
+        sample_dt_s: h,
+        joint_torques: torques,
+    })
 }

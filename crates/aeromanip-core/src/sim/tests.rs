@@ -8,7 +8,10 @@ use nalgebra::Vector3;
 use toml::Value;
 
 fn scenario(name: &str, overrides: &[(&str, Value)]) -> Scenario {
-    let o: Vec<(String, Value)> = overrides.iter().map(|(k, v)| (k.to_string(), v.clone())).collect();
+    let o: Vec<(String, Value)> = overrides
+        .iter()
+        .map(|(k, v)| (k.to_string(), v.clone()))
+        .collect();
     Scenario::builtin(name).unwrap().with_overrides(&o).unwrap()
 }
 
@@ -25,30 +28,54 @@ fn run(sc: &Scenario) -> (RunSummary, SimLog) {
 #[test]
 fn hover_trim_is_the_analytic_rotor_speed_and_holds_position_for_60_s() {
     let sc = scenario("hover", &[]);
-    let vehicle = Vehicle::from_toml_str(crate::assets::embedded("vehicles/s1000.toml").unwrap(), "s1000").unwrap();
+    let vehicle = Vehicle::from_toml_str(
+        crate::assets::embedded("vehicles/s1000.toml").unwrap(),
+        "s1000",
+    )
+    .unwrap();
     let k_f = vehicle.rotors()[0].thrust_coefficient;
     let expected = (9.0 * 9.81 / (8.0 * k_f)).sqrt();
     let mut sim = Simulation::new(&sc).unwrap();
     for &w in &sim.state().x {
-        assert!((w - expected).abs() < 1e-9, "rotor speed {w} vs √(m g / 8 k_f) = {expected}");
+        assert!(
+            (w - expected).abs() < 1e-9,
+            "rotor speed {w} vs √(m g / 8 k_f) = {expected}"
+        );
     }
     sim.run_to_end().unwrap();
     let p0 = Vector3::new(0.0, 0.0, 10.0);
-    let drift = sim.log().position_m.iter().map(|p| (Vector3::from(*p) - p0).norm()).fold(0.0, f64::max);
+    let drift = sim
+        .log()
+        .position_m
+        .iter()
+        .map(|p| (Vector3::from(*p) - p0).norm())
+        .fold(0.0, f64::max);
     assert!(drift < 1e-9, "hover drifted {drift:e} m over 60 s");
     assert_eq!(sim.log().len(), 6001);
 }
 
 /// Step response of the linear closed loop: `J ẍ = u`, PID with D on the measurement,
 /// first-order motor lag `τ` on u, sampled-and-held control. Integrated finely.
-fn linear_step(kp: f64, ki: f64, kd: f64, inertia: f64, lag_s: f64, step: f64, duration_s: f64) -> Vec<(f64, f64)> {
+fn linear_step(
+    kp: f64,
+    ki: f64,
+    kd: f64,
+    inertia: f64,
+    lag_s: f64,
+    step: f64,
+    duration_s: f64,
+) -> Vec<(f64, f64)> {
     let h = 1e-4;
     let (mut x, mut xd, mut integral, mut u) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
     let mut out = Vec::new();
     for k in 0..(duration_s / h) as usize {
         integral += ki * (step - x) * h;
         let cmd = kp * (step - x) + integral - kd * xd;
-        u += if lag_s > 0.0 { (cmd - u) / lag_s * h } else { cmd - u };
+        u += if lag_s > 0.0 {
+            (cmd - u) / lag_s * h
+        } else {
+            cmd - u
+        };
         let xdd = u / inertia;
         xd += xdd * h;
         x += xd * h;
@@ -60,42 +87,75 @@ fn linear_step(kp: f64, ki: f64, kd: f64, inertia: f64, lag_s: f64, step: f64, d
 /// Overshoot (fraction of the step) and 2 % settling time of a response.
 fn overshoot_and_settling(response: &[(f64, f64)], step: f64) -> (f64, f64) {
     let peak = response.iter().map(|r| r.1).fold(f64::MIN, f64::max);
-    let settle = response.iter().rev().find(|r| (r.1 - step).abs() > 0.02 * step.abs()).map_or(0.0, |r| r.0);
+    let settle = response
+        .iter()
+        .rev()
+        .find(|r| (r.1 - step).abs() > 0.02 * step.abs())
+        .map_or(0.0, |r| r.0);
     ((peak - step) / step, settle)
 }
 
-fn simulated_step(sc: &Scenario, duration_s: f64, set: impl Fn(&mut Simulation), read: impl Fn(&SimLog, usize) -> f64) -> Vec<(f64, f64)> {
+fn simulated_step(
+    sc: &Scenario,
+    duration_s: f64,
+    set: impl Fn(&mut Simulation),
+    read: impl Fn(&SimLog, usize) -> f64,
+) -> Vec<(f64, f64)> {
     let mut sim = Simulation::new(sc).unwrap();
     let x0 = read(sim.log(), 0);
     set(&mut sim);
     sim.step_n((duration_s / 1e-3) as u64).unwrap();
     let log = sim.log();
-    (0..log.len()).map(|k| (log.time_s[k], read(log, k) - x0)).collect()
+    (0..log.len())
+        .map(|k| (log.time_s[k], read(log, k) - x0))
+        .collect()
 }
 
 #[test]
 fn altitude_step_matches_the_linear_design() {
     let sc = scenario("hover", &[("simulation.duration_s", Value::Float(20.0))]);
     let step = 0.1;
-    let sim = simulated_step(&sc, 15.0, |s| s.set_position_setpoint(Vector3::new(0.0, 0.0, 10.0 + step)), |l, k| l.position_m[k][2]);
+    let sim = simulated_step(
+        &sc,
+        15.0,
+        |s| s.set_position_setpoint(Vector3::new(0.0, 0.0, 10.0 + step)),
+        |l, k| l.position_m[k][2],
+    );
     // Per unit mass: gains (14.4, 9.0, 6.4), poles −1, −2.7 ± 1.3j; rotors lag 0.03 s.
     let linear = linear_step(14.4, 9.0, 6.4, 1.0, 0.03, step, 15.0);
     let (os_sim, ts_sim) = overshoot_and_settling(&sim, step);
     let (os_lin, ts_lin) = overshoot_and_settling(&linear, step);
-    assert!((os_sim - os_lin).abs() <= 0.1 * os_lin.abs().max(0.01), "overshoot {os_sim} vs linear {os_lin}");
-    assert!((ts_sim - ts_lin).abs() <= 0.1 * ts_lin, "settling {ts_sim} s vs linear {ts_lin} s");
+    assert!(
+        (os_sim - os_lin).abs() <= 0.1 * os_lin.abs().max(0.01),
+        "overshoot {os_sim} vs linear {os_lin}"
+    );
+    assert!(
+        (ts_sim - ts_lin).abs() <= 0.1 * ts_lin,
+        "settling {ts_sim} s vs linear {ts_lin} s"
+    );
 }
 
 #[test]
 fn roll_step_matches_the_linear_design() {
     let sc = scenario("hover", &[("simulation.duration_s", Value::Float(5.0))]);
     let step = 2f64.to_radians();
-    let sim = simulated_step(&sc, 3.0, |s| s.set_attitude_setpoint(step, 0.0, 0.0), |l, k| l.attitude_rad[k][0]);
+    let sim = simulated_step(
+        &sc,
+        3.0,
+        |s| s.set_attitude_setpoint(step, 0.0, 0.0),
+        |l, k| l.attitude_rad[k][0],
+    );
     let linear = linear_step(120.0, 513.0, 12.0, 0.40, 0.03, step, 3.0);
     let (os_sim, ts_sim) = overshoot_and_settling(&sim, step);
     let (os_lin, ts_lin) = overshoot_and_settling(&linear, step);
-    assert!((os_sim - os_lin).abs() <= 0.1 * os_lin.abs().max(0.01), "overshoot {os_sim} vs linear {os_lin}");
-    assert!((ts_sim - ts_lin).abs() <= 0.1 * ts_lin, "settling {ts_sim} s vs linear {ts_lin} s");
+    assert!(
+        (os_sim - os_lin).abs() <= 0.1 * os_lin.abs().max(0.01),
+        "overshoot {os_sim} vs linear {os_lin}"
+    );
+    assert!(
+        (ts_sim - ts_lin).abs() <= 0.1 * ts_lin,
+        "settling {ts_sim} s vs linear {ts_lin} s"
+    );
 }
 
 /// Moving arm mass over the mass of the UAV body (with the arm's fixed parts).
@@ -107,7 +167,9 @@ fn arm_to_uav_mass_ratio(sc: &Scenario) -> f64 {
 
 /// How much larger the decoupled model's final lateral drift is than the coupled one's.
 fn overestimate(c: &Comparison) -> f64 {
-    c.run(ModelKind::Decoupled).summary.final_lateral_m / c.run(ModelKind::Coupled).summary.final_lateral_m - 1.0
+    c.run(ModelKind::Decoupled).summary.final_lateral_m
+        / c.run(ModelKind::Coupled).summary.final_lateral_m
+        - 1.0
 }
 
 #[test]
@@ -117,17 +179,26 @@ fn paper_numbers_are_reproduced_and_the_decoupled_error_explained() {
         let sc = scenario(name, &[]);
         let c = compare(&sc).unwrap();
         let coupled = c.run(ModelKind::Coupled).summary.final_lateral_m.abs();
-        assert!((coupled - paper_m).abs() < 0.15 * paper_m, "{name}: coupled {coupled} m vs paper {paper_m} m");
+        assert!(
+            (coupled - paper_m).abs() < 0.15 * paper_m,
+            "{name}: coupled {coupled} m vs paper {paper_m} m"
+        );
         // The drift comes from the tilted thrust. In stage B it accelerates the UAV's mass
         // alone, while in reality (and in stage A's sliding base, which never tilts) it
         // accelerates UAV and arm: the decoupled drift is too large by the mass ratio.
         let decoupled = overestimate(&c);
         let ratio = arm_to_uav_mass_ratio(&sc);
-        assert!((decoupled - ratio).abs() < 0.002, "{name}: decoupled error {decoupled} vs mass ratio {ratio}");
+        assert!(
+            (decoupled - ratio).abs() < 0.002,
+            "{name}: decoupled error {decoupled} vs mass ratio {ratio}"
+        );
         // The corrected model is the coupled base equation rewritten: only round-off and
         // RK4 stage differences remain.
         let corrected = c.error(ModelKind::Corrected);
-        assert!(corrected.max_lateral_error_m < 1e-6, "{name}: corrected {corrected:?}");
+        assert!(
+            corrected.max_lateral_error_m < 1e-6,
+            "{name}: corrected {corrected:?}"
+        );
     }
 }
 
@@ -136,87 +207,171 @@ fn decoupled_error_grows_with_the_arm_to_uav_mass_ratio() {
     // Scale the airframe's mass and inertia: the arm's share of the system grows as the
     // UAV gets lighter, and the decoupled model's error follows the mass ratio.
     for scale in [2.0, 0.5] {
-        let mut sc = scenario("pick-place", &[("simulation.duration_s", Value::Float(15.0))]);
+        let mut sc = scenario(
+            "pick-place",
+            &[("simulation.duration_s", Value::Float(15.0))],
+        );
         let inertial = &mut sc.body_urdf.robot.links[0].inertial;
         inertial.mass.value *= scale;
-        for i in [&mut inertial.inertia.ixx, &mut inertial.inertia.iyy, &mut inertial.inertia.izz] {
+        for i in [
+            &mut inertial.inertia.ixx,
+            &mut inertial.inertia.iyy,
+            &mut inertial.inertia.izz,
+        ] {
             *i *= scale;
         }
         let c = compare(&sc).unwrap();
         let error = overestimate(&c);
         let ratio = arm_to_uav_mass_ratio(&sc);
-        assert!((error - ratio).abs() < 0.02 * ratio, "UAV mass ×{scale}: error {error} vs mass ratio {ratio}");
+        assert!(
+            (error - ratio).abs() < 0.02 * ratio,
+            "UAV mass ×{scale}: error {error} vs mass ratio {ratio}"
+        );
     }
 }
 
 #[test]
 fn paper_uav_model_agrees_for_small_motions_and_differs_for_large_ones() {
     let roll_response = |uav_model: &str, roll_deg: f64| {
-        let sc = scenario("hover", &[("simulation.model", s("decoupled")), ("simulation.uav_model", s(uav_model)), ("simulation.duration_s", Value::Float(3.0))]);
+        let sc = scenario(
+            "hover",
+            &[
+                ("simulation.model", s("decoupled")),
+                ("simulation.uav_model", s(uav_model)),
+                ("simulation.duration_s", Value::Float(3.0)),
+            ],
+        );
         let mut sim = Simulation::new(&sc).unwrap();
         sim.set_attitude_setpoint(roll_deg.to_radians(), 0.0, 0.0);
         sim.run_to_end().unwrap();
         let log = sim.log().clone();
-        (log.position_m.last().unwrap()[1], log.position_m.last().unwrap()[2] - 10.0)
+        (
+            log.position_m.last().unwrap()[1],
+            log.position_m.last().unwrap()[2] - 10.0,
+        )
     };
     let (y_small_paper, _) = roll_response("paper", 0.5);
     let (y_small_full, _) = roll_response("nonlinear", 0.5);
-    assert!((y_small_paper - y_small_full).abs() < 0.01 * y_small_full.abs(), "small roll: {y_small_paper} vs {y_small_full}");
+    assert!(
+        (y_small_paper - y_small_full).abs() < 0.01 * y_small_full.abs(),
+        "small roll: {y_small_paper} vs {y_small_full}"
+    );
     let (y_big_paper, z_big_paper) = roll_response("paper", 30.0);
     let (y_big_full, z_big_full) = roll_response("nonlinear", 30.0);
     // Large angles: sin φ ≠ φ and the vertical thrust drops by cos φ in the full model.
-    assert!((y_big_paper - y_big_full).abs() > 0.03 * y_big_full.abs(), "large roll: {y_big_paper} vs {y_big_full}");
-    assert!(z_big_full < z_big_paper - 0.005, "altitude loss {z_big_full} vs {z_big_paper}");
+    assert!(
+        (y_big_paper - y_big_full).abs() > 0.03 * y_big_full.abs(),
+        "large roll: {y_big_paper} vs {y_big_full}"
+    );
+    assert!(
+        z_big_full < z_big_paper - 0.005,
+        "altitude loss {z_big_full} vs {z_big_paper}"
+    );
 }
 
 #[test]
 fn feed_forward_and_position_hold_remove_95_percent_of_the_drift() {
     let (none, _) = run(&scenario("pick-place", &[]));
-    let (both, _) = run(&scenario("pick-place", &[("simulation.compensation", s("feed_forward_and_position_hold"))]));
+    let (both, _) = run(&scenario(
+        "pick-place",
+        &[(
+            "simulation.compensation",
+            s("feed_forward_and_position_hold"),
+        )],
+    ));
     let reduction = 1.0 - both.final_lateral_m.abs() / none.final_lateral_m.abs();
-    assert!(reduction >= 0.95, "lateral error {} → {} m ({:.1} % less)", none.final_lateral_m, both.final_lateral_m, 100.0 * reduction);
+    assert!(
+        reduction >= 0.95,
+        "lateral error {} → {} m ({:.1} % less)",
+        none.final_lateral_m,
+        both.final_lateral_m,
+        100.0 * reduction
+    );
 }
 
 #[test]
 fn qp_allocator_rides_out_a_rotor_failure() {
     let (summary, log) = run(&scenario("rotor-failure", &[]));
-    assert!(summary.peak_roll_deg < 5.0 && summary.peak_pitch_deg < 5.0, "{summary:?}");
+    assert!(
+        summary.peak_roll_deg < 5.0 && summary.peak_pitch_deg < 5.0,
+        "{summary:?}"
+    );
     assert!(summary.peak_altitude_error_m < 0.2, "{summary:?}");
     let k = log.time_s.iter().position(|&t| t > 3.0).unwrap();
-    assert!(log.rotor_speed_rad_s[k * 8] < 1e-6, "rotor 0 should have stopped");
+    assert!(
+        log.rotor_speed_rad_s[k * 8] < 1e-6,
+        "rotor 0 should have stopped"
+    );
 }
 
 #[test]
 fn repeated_runs_are_bit_identical() {
     for model in ["coupled", "decoupled", "corrected"] {
-        let sc = scenario("pick-place", &[("simulation.model", s(model)), ("simulation.duration_s", Value::Float(6.0)), ("allocator", Value::Table([("qp".to_string(), Value::Table(Default::default()))].into_iter().collect()))]);
+        let sc = scenario(
+            "pick-place",
+            &[
+                ("simulation.model", s(model)),
+                ("simulation.duration_s", Value::Float(6.0)),
+                (
+                    "allocator",
+                    Value::Table(
+                        [("qp".to_string(), Value::Table(Default::default()))]
+                            .into_iter()
+                            .collect(),
+                    ),
+                ),
+            ],
+        );
         let (a, la) = run(&sc);
         let (b, lb) = run(&sc);
-        assert_eq!(serde_json::to_string(&la).unwrap(), serde_json::to_string(&lb).unwrap(), "{model}: logs differ");
-        assert_eq!((a.final_lateral_m.to_bits(), a.peak_roll_deg.to_bits()), (b.final_lateral_m.to_bits(), b.peak_roll_deg.to_bits()));
+        assert_eq!(
+            serde_json::to_string(&la).unwrap(),
+            serde_json::to_string(&lb).unwrap(),
+            "{model}: logs differ"
+        );
+        assert_eq!(
+            (a.final_lateral_m.to_bits(), a.peak_roll_deg.to_bits()),
+            (b.final_lateral_m.to_bits(), b.peak_roll_deg.to_bits())
+        );
     }
     // And in parallel threads, whatever their number.
-    let sc = scenario("pick-place", &[("simulation.duration_s", Value::Float(3.0))]);
+    let sc = scenario(
+        "pick-place",
+        &[("simulation.duration_s", Value::Float(3.0))],
+    );
     let batch = run_batch(&[sc.clone(), sc.clone(), sc.clone()], 3);
     let serial = run_scenario(&sc).unwrap();
     for r in batch {
-        assert_eq!(serde_json::to_string(&r.unwrap().log).unwrap(), serde_json::to_string(&serial.log).unwrap());
+        assert_eq!(
+            serde_json::to_string(&r.unwrap().log).unwrap(),
+            serde_json::to_string(&serial.log).unwrap()
+        );
     }
 }
 
 fn error_of(sc: Result<Scenario, ScenarioError>) -> String {
     match sc {
         Err(e) => e.to_string(),
-        Ok(sc) => Simulation::new(&sc).expect_err("should be rejected").to_string(),
+        Ok(sc) => Simulation::new(&sc)
+            .expect_err("should be rejected")
+            .to_string(),
     }
 }
 
 #[test]
 fn bad_scenarios_give_errors_that_name_the_file_and_key() {
     let base = crate::assets::embedded("scenarios/pick-place.toml").unwrap();
-    let parse = |text: &str| ScenarioFile::parse(text, "bad.toml").map(|_| ()).unwrap_err().to_string();
+    let parse = |text: &str| {
+        ScenarioFile::parse(text, "bad.toml")
+            .map(|_| ())
+            .unwrap_err()
+            .to_string()
+    };
     let e = parse(&base.replace("[simulation]", "[simulation]\nstep_size = 0.001"));
-    assert!(e.contains("bad.toml") && e.contains("step_size") && e.contains("line"), "{e}");
+    assert!(
+        e.contains("bad.toml") && e.contains("step_size") && e.contains("line"),
+        "{e}"
+    );
     let e = parse(&base.replace("duration_s = 30.0", "duration_s = \"long\""));
     assert!(e.contains("bad.toml") && e.contains("duration_s"), "{e}");
 
@@ -226,14 +381,30 @@ fn bad_scenarios_give_errors_that_name_the_file_and_key() {
     let e = error_of(builtin.with_overrides(&[("simulation.step_s".into(), Value::Float(-0.001))]));
     assert!(e.contains("simulation.step_s"), "{e}");
     let unreachable = Value::Array(vec![Value::Table(
-        [("to_deg".to_string(), Value::Array(vec![Value::Float(150.0), Value::Float(0.0), Value::Float(0.0)])), ("duration_s".to_string(), Value::Float(5.0))].into_iter().collect(),
+        [
+            (
+                "to_deg".to_string(),
+                Value::Array(vec![
+                    Value::Float(150.0),
+                    Value::Float(0.0),
+                    Value::Float(0.0),
+                ]),
+            ),
+            ("duration_s".to_string(), Value::Float(5.0)),
+        ]
+        .into_iter()
+        .collect(),
     )]);
     let e = error_of(builtin.with_overrides(&[("trajectory.segments".into(), unreachable)]));
     assert!(e.contains("joint1") && e.contains("150"), "{e}");
-    let e = error_of(builtin.with_overrides(&[("simulation.no_such_key".into(), Value::Float(1.0))]));
+    let e =
+        error_of(builtin.with_overrides(&[("simulation.no_such_key".into(), Value::Float(1.0))]));
     assert!(e.contains("no_such_key"), "{e}");
     let e = error_of(Scenario::builtin("no-such-scenario"));
-    assert!(e.contains("no-such-scenario") && e.contains("pick-place"), "{e}");
+    assert!(
+        e.contains("no-such-scenario") && e.contains("pick-place"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -246,7 +417,13 @@ fn a_diverging_run_stops_with_time_and_place() {
             // Negative gains are rejected up front, which is fine too: then diverge by
             // an absurd integral gain with a slow controller.
             assert!(e.to_string().contains("roll.kp"), "{e}");
-            let sc = scenario("hover", &[("simulation.control_rate_hz", Value::Float(10.0)), ("controller.roll.kp", Value::Float(5000.0))]);
+            let sc = scenario(
+                "hover",
+                &[
+                    ("simulation.control_rate_hz", Value::Float(10.0)),
+                    ("controller.roll.kp", Value::Float(5000.0)),
+                ],
+            );
             Simulation::new(&sc).unwrap()
         }
     };
@@ -254,17 +431,35 @@ fn a_diverging_run_stops_with_time_and_place() {
     let e = sim.run_to_end().expect_err("should diverge");
     let text = e.to_string();
     assert!(matches!(e, SimError::Diverged { .. }), "{text}");
-    assert!(text.contains("t = ") && text.contains("roll") && text.contains("position"), "{text}");
+    assert!(
+        text.contains("t = ") && text.contains("roll") && text.contains("position"),
+        "{text}"
+    );
 }
 
 #[test]
 fn servo_drive_tracks_the_trajectory_and_matches_prescribed_motion() {
     let (prescribed, lp) = run(&scenario("pick-place", &[]));
-    let (servo, ls) = run(&scenario("pick-place", &[("simulation.arm_drive", s("servo"))]));
-    let worst = lp.joint_position_rad.iter().zip(&ls.joint_position_rad).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
-    assert!(worst.to_degrees() < 0.1, "servo tracking error {:.3}°", worst.to_degrees());
+    let (servo, ls) = run(&scenario(
+        "pick-place",
+        &[("simulation.arm_drive", s("servo"))],
+    ));
+    let worst = lp
+        .joint_position_rad
+        .iter()
+        .zip(&ls.joint_position_rad)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    assert!(
+        worst.to_degrees() < 0.1,
+        "servo tracking error {:.3}°",
+        worst.to_degrees()
+    );
     let d = (servo.final_lateral_m - prescribed.final_lateral_m).abs();
-    assert!(d < 0.05 * prescribed.final_lateral_m.abs(), "servo {servo:?} vs prescribed {prescribed:?}");
+    assert!(
+        d < 0.05 * prescribed.final_lateral_m.abs(),
+        "servo {servo:?} vs prescribed {prescribed:?}"
+    );
     // Torques respect the URDF effort limits (6, 4, 2 N·m).
     for (k, tau) in ls.joint_torque_n_m.iter().enumerate() {
         assert!(tau.abs() <= [6.0, 4.0, 2.0][k % 3] + 1e-12);
@@ -276,7 +471,12 @@ fn payload_adds_its_weight_at_grasp_and_removes_it_at_release() {
     let kg = 0.5;
     let sc = scenario(
         "pick-place",
-        &[("payload.mass_kg", Value::Float(kg)), ("payload.attach_at_s", Value::Float(5.5)), ("payload.release_at_s", Value::Float(20.0)), ("simulation.duration_s", Value::Float(30.0))],
+        &[
+            ("payload.mass_kg", Value::Float(kg)),
+            ("payload.attach_at_s", Value::Float(5.5)),
+            ("payload.release_at_s", Value::Float(20.0)),
+            ("simulation.duration_s", Value::Float(30.0)),
+        ],
     );
     let (_, log) = run(&sc);
     let thrust_at = |t: f64| {
@@ -285,6 +485,12 @@ fn payload_adds_its_weight_at_grasp_and_removes_it_at_release() {
     };
     let (before, held, after) = (thrust_at(5.0), thrust_at(19.5), thrust_at(29.5));
     // The altitude loop's integrator picks the weight up: ±5 % of m g.
-    assert!(((held - before) - kg * 9.81).abs() < 0.05 * kg * 9.81, "thrust {before} → {held} N");
-    assert!((after - before).abs() < 0.05 * kg * 9.81, "thrust after release {after} N vs {before} N");
+    assert!(
+        ((held - before) - kg * 9.81).abs() < 0.05 * kg * 9.81,
+        "thrust {before} → {held} N"
+    );
+    assert!(
+        (after - before).abs() < 0.05 * kg * 9.81,
+        "thrust after release {after} N vs {before} N"
+    );
 }

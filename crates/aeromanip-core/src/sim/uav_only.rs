@@ -25,7 +25,11 @@ pub enum ArmLoad {
     /// The paper's decoupled model: the reaction wrench recorded on the sliding base of
     /// stage A, in world axes about the UAV CoM, sampled every `sample_dt_s` from t = 0.
     /// `joint_torques` (row-major samples × joints) are the motor torques stage A needed.
-    Recorded { samples: Vec<Force>, sample_dt_s: f64, joint_torques: Vec<f64> },
+    Recorded {
+        samples: Vec<Force>,
+        sample_dt_s: f64,
+        joint_torques: Vec<f64>,
+    },
     /// The corrected decoupled model: the arm rides rigidly with the UAV (composite
     /// inertia of UAV + arm at the arm's configuration at t), and adds the wrench of its
     /// motion relative to the UAV, computed on a fixed base without gravity.
@@ -58,7 +62,16 @@ impl CompositeArm {
         let data = Data::new(&models[0]);
         let q = models[0].neutral_configuration();
         let nv = models[0].nv;
-        Self { data, trajectory, q, v: vec![0.0; nv], a: vec![0.0; nv], models, with_gravity, active: 0 }
+        Self {
+            data,
+            trajectory,
+            q,
+            v: vec![0.0; nv],
+            a: vec![0.0; nv],
+            models,
+            with_gravity,
+            active: 0,
+        }
     }
 
     /// Composite inertia of UAV + arm about the UAV CoM in body axes, and the wrench the
@@ -72,7 +85,8 @@ impl CompositeArm {
     /// each link's relative velocity (`İ = v ×* I − I v ×`).
     pub fn at(&mut self, t: f64, v_B: &Motion) -> (Inertia, Force) {
         let (q, v, a) = (&mut self.q, &mut self.v, &mut self.a);
-        self.trajectory.sample(t, &mut q[7..], &mut v[6..], &mut a[6..]);
+        self.trajectory
+            .sample(t, &mut q[7..], &mut v[6..], &mut a[6..]);
         let model = &self.models[self.active];
         rnea(model, &mut self.data, q, v, a);
         let mut w = Force::zero();
@@ -97,7 +111,8 @@ impl CompositeArm {
     /// Joint torques the arm needs at t on a level, unaccelerated UAV, with gravity.
     pub fn joint_torques(&mut self, t: f64, out: &mut [f64]) {
         let (q, v, a) = (&mut self.q, &mut self.v, &mut self.a);
-        self.trajectory.sample(t, &mut q[7..], &mut v[6..], &mut a[6..]);
+        self.trajectory
+            .sample(t, &mut q[7..], &mut v[6..], &mut a[6..]);
         let tau = rnea(&self.with_gravity[self.active], &mut self.data, q, v, a);
         out.copy_from_slice(&tau.as_slice()[6..]);
     }
@@ -107,7 +122,11 @@ impl ArmLoad {
     /// Recorded wrench at t (world axes), from the nearest sample; zero past the table.
     fn recorded_at(samples: &[Force], sample_dt_s: f64, t: f64) -> Force {
         let k = (t / sample_dt_s).round() as usize;
-        samples.get(k).or(samples.last()).copied().unwrap_or_else(Force::zero)
+        samples
+            .get(k)
+            .or(samples.last())
+            .copied()
+            .unwrap_or_else(Force::zero)
     }
 }
 
@@ -140,9 +159,23 @@ pub struct UavOnlyPlant {
 
 impl UavOnlyPlant {
     /// A UAV of `inertia` with `rotors`, loaded by `load`.
-    pub fn new(inertia: Inertia, gravity: Vector3<f64>, rotors: RotorBank, load: ArmLoad, equations: UavEquations) -> Self {
+    pub fn new(
+        inertia: Inertia,
+        gravity: Vector3<f64>,
+        rotors: RotorBank,
+        load: ArmLoad,
+        equations: UavEquations,
+    ) -> Self {
         let n = rotors.count();
-        Self { inertia, gravity, rotors, load, equations, last_arm_wrench: Force::zero(), speed_sq: vec![0.0; n] }
+        Self {
+            inertia,
+            gravity,
+            rotors,
+            load,
+            equations,
+            last_arm_wrench: Force::zero(),
+            speed_sq: vec![0.0; n],
+        }
     }
 
     /// Inertia and arm wrench (body axes) at time t with orientation `R_WB` and body
@@ -150,7 +183,11 @@ impl UavOnlyPlant {
     fn load_at(&mut self, t: f64, R_WB: &Matrix3<f64>, v_B: &Motion) -> (Inertia, Force) {
         match &mut self.load {
             ArmLoad::None => (self.inertia, Force::zero()),
-            ArmLoad::Recorded { samples, sample_dt_s, .. } => {
+            ArmLoad::Recorded {
+                samples,
+                sample_dt_s,
+                ..
+            } => {
                 let w_W = ArmLoad::recorded_at(samples, *sample_dt_s, t);
                 let Rt = R_WB.transpose();
                 (self.inertia, Force::new(Rt * w_W.torque, Rt * w_W.force))
@@ -169,8 +206,19 @@ impl UavOnlyPlant {
 
     /// The arm's wrench on the UAV at t (body axes, orientation `R_WB`) and the joint
     /// torques into `joint_torques_out`.
-    pub fn arm_wrench_at(&mut self, t: f64, R_WB: &Matrix3<f64>, v_B: &Motion, joint_torques_out: &mut [f64]) -> Force {
-        if let ArmLoad::Recorded { sample_dt_s, joint_torques, .. } = &self.load {
+    pub fn arm_wrench_at(
+        &mut self,
+        t: f64,
+        R_WB: &Matrix3<f64>,
+        v_B: &Motion,
+        joint_torques_out: &mut [f64],
+    ) -> Force {
+        if let ArmLoad::Recorded {
+            sample_dt_s,
+            joint_torques,
+            ..
+        } = &self.load
+        {
             let nj = joint_torques_out.len();
             let k = ((t / *sample_dt_s).round() as usize).min(joint_torques.len() / nj.max(1) - 1);
             joint_torques_out.copy_from_slice(&joint_torques[k * nj..(k + 1) * nj]);
@@ -181,7 +229,15 @@ impl UavOnlyPlant {
         self.load_at(t, R_WB, v_B).1
     }
 
-    fn evaluate_nonlinear(&mut self, t: f64, q: &[f64], v: &[f64], x: &[f64], dv: &mut [f64], dx: &mut [f64]) -> Result<(), StepError> {
+    fn evaluate_nonlinear(
+        &mut self,
+        t: f64,
+        q: &[f64],
+        v: &[f64],
+        x: &[f64],
+        dv: &mut [f64],
+        dx: &mut [f64],
+    ) -> Result<(), StepError> {
         let R = quaternion_to_matrix(&q[3..7]);
         let vel = Motion::from_slice(&v[..6]);
         let rotor = self.rotors.evaluate(x, dx, &vel.angular);
@@ -196,7 +252,10 @@ impl UavOnlyPlant {
         let accel = inertia
             .to_matrix()
             .cholesky()
-            .ok_or_else(|| StepError::Dynamics { time_s: t, reason: "UAV inertia not positive definite".into() })?
+            .ok_or_else(|| StepError::Dynamics {
+                time_s: t,
+                reason: "UAV inertia not positive definite".into(),
+            })?
             .solve(&rhs);
         dv.copy_from_slice(accel.as_slice());
         Ok(())
@@ -204,26 +263,58 @@ impl UavOnlyPlant {
 
     /// The paper's eq. (1), with the arm wrench added to the translational equations in
     /// world axes and to the rotational ones about the body axes.
-    fn evaluate_paper(&mut self, t: f64, q: &[f64], v: &[f64], x: &[f64], dv: &mut [f64], dx: &mut [f64]) -> Result<(), StepError> {
+    fn evaluate_paper(
+        &mut self,
+        t: f64,
+        q: &[f64],
+        v: &[f64],
+        x: &[f64],
+        dv: &mut [f64],
+        dx: &mut [f64],
+    ) -> Result<(), StepError> {
         let (phi, theta) = (q[3], q[4]);
         let (dphi, dtheta, dpsi) = (v[3], v[4], v[5]);
         // Rotor speeds and lag; the small-angle model takes ω_B ≈ Euler rates.
-        self.rotors.evaluate(x, dx, &Vector3::new(dphi, dtheta, dpsi));
+        self.rotors
+            .evaluate(x, dx, &Vector3::new(dphi, dtheta, dpsi));
         let speeds = self.rotors.speeds();
         for (s, w) in self.speed_sq.iter_mut().zip(speeds) {
             *s = w * w;
         }
-        let u = self.rotors.vehicle.allocation().control_input(&self.speed_sq);
-        let spin: f64 = self.rotors.vehicle.rotors().iter().zip(speeds).map(|(r, w)| r.spin_sign() * w).sum();
-        let i_zr = self.rotors.vehicle.rotors().first().map_or(0.0, |r| r.inertia_kg_m2);
+        let u = self
+            .rotors
+            .vehicle
+            .allocation()
+            .control_input(&self.speed_sq);
+        let spin: f64 = self
+            .rotors
+            .vehicle
+            .rotors()
+            .iter()
+            .zip(speeds)
+            .map(|(r, w)| r.spin_sign() * w)
+            .sum();
+        let i_zr = self
+            .rotors
+            .vehicle
+            .rotors()
+            .first()
+            .map_or(0.0, |r| r.inertia_kg_m2);
         let (arm_W, arm_B) = match &mut self.load {
             ArmLoad::None => (Vector3::zeros(), Vector3::zeros()),
-            ArmLoad::Recorded { samples, sample_dt_s, .. } => {
+            ArmLoad::Recorded {
+                samples,
+                sample_dt_s,
+                ..
+            } => {
                 let w = ArmLoad::recorded_at(samples, *sample_dt_s, t);
                 (w.force, w.torque)
             }
             ArmLoad::Composite(_) => {
-                return Err(StepError::Dynamics { time_s: t, reason: "the corrected model needs the nonlinear UAV equations".into() })
+                return Err(StepError::Dynamics {
+                    time_s: t,
+                    reason: "the corrected model needs the nonlinear UAV equations".into(),
+                })
             }
         };
         self.last_arm_wrench = Force::new(arm_B, arm_W);
@@ -242,7 +333,15 @@ impl UavOnlyPlant {
 }
 
 impl Dynamics for UavOnlyPlant {
-    fn evaluate(&mut self, t: f64, q: &[f64], v: &[f64], x: &[f64], dv: &mut [f64], dx: &mut [f64]) -> Result<(), StepError> {
+    fn evaluate(
+        &mut self,
+        t: f64,
+        q: &[f64],
+        v: &[f64],
+        x: &[f64],
+        dv: &mut [f64],
+        dx: &mut [f64],
+    ) -> Result<(), StepError> {
         match self.equations {
             UavEquations::Nonlinear => self.evaluate_nonlinear(t, q, v, x, dv, dx),
             UavEquations::Paper => self.evaluate_paper(t, q, v, x, dv, dx),
@@ -270,7 +369,13 @@ mod tests {
         for k in 0..10 {
             let t = 0.9 * k as f64 + 0.3;
             let mut q = model.neutral_configuration();
-            let quat = nalgebra::Vector4::new(rng.uniform(-0.2, 0.2), rng.uniform(-0.2, 0.2), rng.uniform(-0.2, 0.2), 1.0).normalize();
+            let quat = nalgebra::Vector4::new(
+                rng.uniform(-0.2, 0.2),
+                rng.uniform(-0.2, 0.2),
+                rng.uniform(-0.2, 0.2),
+                1.0,
+            )
+            .normalize();
             q[3..7].copy_from_slice(quat.as_slice());
             let mut v = vec![0.0; model.nv];
             for x in v.iter_mut().take(6) {
@@ -278,7 +383,10 @@ mod tests {
             }
             let mut a = vec![0.0; model.nv];
             traj.sample(t, &mut q[7..], &mut v[6..], &mut a[6..]);
-            let w_rotor: Vec<f64> = (0..6).map(|_| rng.uniform(-5.0, 5.0)).chain([0.0; 3]).collect();
+            let w_rotor: Vec<f64> = (0..6)
+                .map(|_| rng.uniform(-5.0, 5.0))
+                .chain([0.0; 3])
+                .collect();
             let prescribed: Vec<bool> = (0..model.nv).map(|i| i >= 6).collect();
             hybrid_dynamics(&model, &mut data, &q, &v, &w_rotor, &a, &prescribed).unwrap();
             let expected = data.ddq.rows(0, 6).clone_owned();
@@ -288,9 +396,17 @@ mod tests {
             let R = quaternion_to_matrix(&q[3..7]);
             let weight = inertia.mass * (R.transpose() * model.gravity);
             let gravity = Force::new(inertia.com.cross(&weight), weight);
-            let f = Force::from_slice(&w_rotor[..6]) + gravity + w_arm - vel.cross_force(&inertia.mul_motion(&vel));
-            let got = inertia.to_matrix().cholesky().unwrap().solve(&f.to_vector());
-            assert!((&got - &expected).amax() < 1e-10, "t = {t}: {got:?} vs {expected:?}");
+            let f = Force::from_slice(&w_rotor[..6]) + gravity + w_arm
+                - vel.cross_force(&inertia.mul_motion(&vel));
+            let got = inertia
+                .to_matrix()
+                .cholesky()
+                .unwrap()
+                .solve(&f.to_vector());
+            assert!(
+                (&got - &expected).amax() < 1e-10,
+                "t = {t}: {got:?} vs {expected:?}"
+            );
         }
     }
 }

@@ -1,0 +1,100 @@
+//! Step-rate benchmarks of the closed loop (issue 6): one step of the pick-and-place
+//! scenario (controller every `control_every` steps, allocation, rotors, RK4 of the
+//! coupled model with the arm prescribed, logging every 10 steps) per allocator; one step
+//! of the decoupled model's UAV stage (stage B); and 64 whole pick-and-place runs,
+//! serially and on every core.
+//!
+//! The per-step benches walk through whole runs (a fresh simulation, built outside the
+//! timing, replaces one that reached its end), so each figure is amortised over a run:
+//! control samples, QP solves and log records in their real proportions.
+
+use aeromanip_core::sim::{run_batch, Scenario, Simulation};
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
+use std::hint::black_box;
+use std::time::{Duration, Instant};
+
+fn scenario(overrides: &[(&str, toml::Value)]) -> Scenario {
+    let o: Vec<(String, toml::Value)> = overrides
+        .iter()
+        .map(|(k, v)| (k.to_string(), v.clone()))
+        .collect();
+    Scenario::builtin("pick-place")
+        .unwrap()
+        .with_overrides(&o)
+        .unwrap()
+}
+
+fn pinv() -> (&'static str, toml::Value) {
+    ("allocator", toml::Value::String("pseudo_inverse".into()))
+}
+
+fn qp() -> (&'static str, toml::Value) {
+    (
+        "allocator",
+        toml::Value::Table(
+            [("qp".to_string(), toml::Value::Table(Default::default()))]
+                .into_iter()
+                .collect(),
+        ),
+    )
+}
+
+/// Times `iters` consecutive `Simulation::step` calls, starting a new run when one ends.
+fn steps(sim: &mut Simulation, sc: &Scenario, iters: u64) -> Duration {
+    let mut total = Duration::ZERO;
+    let mut left = iters;
+    while left > 0 {
+        if sim.step_count() >= sim.total_steps() {
+            *sim = Simulation::new(sc).unwrap();
+        }
+        let n = left.min(sim.total_steps() - sim.step_count());
+        let start = Instant::now();
+        for _ in 0..n {
+            sim.step().unwrap();
+        }
+        total += start.elapsed();
+        left -= n;
+    }
+    black_box(sim.state().q[0]);
+    total
+}
+
+fn closed_loop_steps(c: &mut Criterion) {
+    let decoupled = ("simulation.model", toml::Value::String("decoupled".into()));
+    let cases = [
+        ("pick_place_pinv", scenario(&[pinv()])),
+        ("pick_place_qp", scenario(&[qp()])),
+        ("decoupled_stage_b", scenario(&[pinv(), decoupled])),
+    ];
+    let mut g = c.benchmark_group("step");
+    for (name, sc) in &cases {
+        // Built on first use, so that a filtered-out case costs nothing (the decoupled
+        // model runs its whole stage A when built).
+        let mut sim: Option<Simulation> = None;
+        g.bench_function(*name, |b| {
+            let sim = sim.get_or_insert_with(|| Simulation::new(sc).unwrap());
+            b.iter_custom(|iters| steps(sim, sc, iters))
+        });
+    }
+    g.finish();
+}
+
+fn batch(c: &mut Criterion) {
+    let scenarios: Vec<Scenario> = vec![scenario(&[pinv()]); 64];
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let mut g = c.benchmark_group("batch");
+    g.sample_size(10);
+    for (label, n) in [("serial", 1), ("parallel", threads)] {
+        g.bench_function(BenchmarkId::new("pick_place_x64", label), |b| {
+            b.iter(|| {
+                let results = run_batch(black_box(&scenarios), n);
+                assert!(results.iter().all(|r| r.is_ok()));
+                results
+            })
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, closed_loop_steps, batch);
+criterion_main!(benches);
