@@ -1262,19 +1262,10 @@ struct TempFile {
 
 impl TempFile {
     fn create(target: &Path) -> Result<Self, LogError> {
-        let name = target.file_name().ok_or_else(|| LogError::Input {
+        let temp = crate::atomic::temp_path_beside(target).ok_or_else(|| LogError::Input {
             path: target.to_owned(),
             reason: "the path names no file".into(),
         })?;
-        let dir = match target.parent() {
-            Some(p) if !p.as_os_str().is_empty() => p.to_owned(),
-            _ => PathBuf::from("."),
-        };
-        let temp = dir.join(format!(
-            ".{}.tmp-{}",
-            name.to_string_lossy(),
-            std::process::id()
-        ));
         let file = File::create(&temp).map_err(|source| LogError::Io {
             path: target.to_owned(),
             source,

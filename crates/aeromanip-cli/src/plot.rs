@@ -497,19 +497,10 @@ fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), PlotError> {
         path: path.to_owned(),
         source,
     };
-    let name = path.file_name().ok_or_else(|| PlotError::Input {
+    let temp = crate::atomic::temp_path_beside(path).ok_or_else(|| PlotError::Input {
         path: path.to_owned(),
         reason: "the path names no file".into(),
     })?;
-    let dir = match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p.to_owned(),
-        _ => PathBuf::from("."),
-    };
-    let temp = dir.join(format!(
-        ".{}.tmp-{}",
-        name.to_string_lossy(),
-        std::process::id()
-    ));
     let result = (|| {
         let mut f = File::create(&temp)?;
         f.write_all(bytes)?;
