@@ -105,17 +105,29 @@ fn dynamics_and_rk4_steps_allocate_nothing() {
 
     // Whole closed-loop steps (controller, allocation, rotors, RK4, logging) of every
     // model kind, past the first control and log samples.
-    for model_kind in ["coupled", "decoupled", "corrected"] {
+    let cases = [
+        ("coupled", "prescribed"),
+        ("coupled", "servo"),
+        ("decoupled", "prescribed"),
+        ("corrected", "prescribed"),
+    ];
+    for (model_kind, arm_drive) in cases {
         let sc = Scenario::builtin("pick-place")
             .unwrap()
-            .with_overrides(&[(
-                "simulation.model".into(),
-                toml::Value::String(model_kind.into()),
-            )])
+            .with_overrides(&[
+                (
+                    "simulation.model".into(),
+                    toml::Value::String(model_kind.into()),
+                ),
+                (
+                    "simulation.arm_drive".into(),
+                    toml::Value::String(arm_drive.into()),
+                ),
+            ])
             .unwrap();
         let mut sim = Simulation::new(&sc).unwrap();
         sim.step_n(100).unwrap();
         let n = allocations_during(|| sim.step_n(2000).unwrap());
-        assert_eq!(n, 0, "{model_kind}: closed-loop steps");
+        assert_eq!(n, 0, "{model_kind} ({arm_drive}): closed-loop steps");
     }
 }

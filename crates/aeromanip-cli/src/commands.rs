@@ -139,14 +139,9 @@ fn overrides(args: &RunArgs) -> Result<Vec<(String, toml::Value)>, CliError> {
         put(key.trim(), parse_value(value.trim()));
     }
     if let Some(kg) = args.payload {
-        payload_override(&mut o, kg);
+        o.push(("payload.mass_kg".into(), Float(kg)));
     }
     Ok(o)
-}
-
-/// `--payload KG` sets the mass, keeping the scenario's grasp time when it has one.
-fn payload_override(o: &mut Vec<(String, toml::Value)>, kg: f64) {
-    o.push(("payload.mass_kg".into(), toml::Value::Float(kg)));
 }
 
 /// A `--set` value as TOML (number, bool, array, table), or else as a string.

@@ -6,7 +6,7 @@ use super::test_models::{random_state, random_tree, s1000_arm3, Rng};
 use super::*;
 use crate::data::Data;
 use crate::model::Model;
-use crate::spatial::{Force, Motion};
+use crate::spatial::Force;
 use nalgebra::{DMatrix, DVector, Vector3};
 
 fn models() -> Vec<Model> {
@@ -162,7 +162,6 @@ fn reaction_wrench_balances_the_subtree() {
     let on_parent = reaction_wrench_on_parent(&model, &data, arm_root);
     // Sum over the subtree of (I a + v × I v − m g) in the parent (base) frame.
     let mut need = Force::zero();
-    let g_world = Motion::new(Vector3::zeros(), -model.gravity);
     for i in 0..model.body_count() {
         if model.is_in_subtree(arm_root, i) {
             let b = &model.bodies[i];
@@ -173,7 +172,6 @@ fn reaction_wrench_balances_the_subtree() {
             need += X_0i.act_force(&fi);
         }
     }
-    let _ = g_world;
     assert!((on_parent + need).to_vector().amax() < 1e-10);
 }
 

@@ -41,12 +41,7 @@ impl RotorBank {
     /// Returns the rotors' wrench on the body for body rate `w_B`.
     pub fn evaluate(&mut self, x: &[f64], dx: &mut [f64], w_B: &Vector3<f64>) -> BodyWrench {
         for (i, rotor) in self.vehicle.rotors().iter().enumerate() {
-            // A failed motor is modelled as commanded to zero (it spins down with its lag).
-            let target = if self.failed[i] {
-                0.0
-            } else {
-                rotor.clamp_speed_rad_s(self.command_rad_s[i])
-            };
+            let target = self.target_rad_s(i, rotor);
             let lag = rotor.has_motor_lag();
             self.speed[i] = if lag { x[i] } else { target };
             self.rate[i] = if lag {
@@ -67,12 +62,21 @@ impl RotorBank {
     /// Speeds implied by the states `x` and the held commands, without evaluating rates.
     pub fn speeds_now(&self, x: &[f64], out: &mut [f64]) {
         for (i, rotor) in self.vehicle.rotors().iter().enumerate() {
-            let target = if self.failed[i] {
-                0.0
+            out[i] = if rotor.has_motor_lag() {
+                x[i]
             } else {
-                rotor.clamp_speed_rad_s(self.command_rad_s[i])
+                self.target_rad_s(i, rotor)
             };
-            out[i] = if rotor.has_motor_lag() { x[i] } else { target };
+        }
+    }
+
+    /// The speed rotor `i` is driven towards: its clamped command, or zero once it has
+    /// failed (a failed motor spins down with its lag).
+    fn target_rad_s(&self, i: usize, rotor: &crate::vehicle::Rotor) -> f64 {
+        if self.failed[i] {
+            0.0
+        } else {
+            rotor.clamp_speed_rad_s(self.command_rad_s[i])
         }
     }
 }

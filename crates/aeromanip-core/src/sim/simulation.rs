@@ -227,6 +227,8 @@ pub struct Simulation {
     joint_a: Vec<f64>,
     joint_torque: Vec<f64>,
     servo_gains: Vec<(f64, f64)>,
+    /// Preallocated `(q, v, v̇)` of the servo's feed-forward; the base part of `v̇` stays 0.
+    servo_reference: (Vec<f64>, Vec<f64>, Vec<f64>),
     saturated_steps: u64,
     start_position: Vector3<f64>,
     log: SimLog,
@@ -422,6 +424,11 @@ impl Simulation {
             joint_v: vec![0.0; nj],
             joint_a: vec![0.0; nj],
             joint_torque: vec![0.0; nj],
+            servo_reference: (
+                vec![0.0; models[0].nq],
+                vec![0.0; models[0].nv],
+                vec![0.0; models[0].nv],
+            ),
             servo_gains: servo_gains(&sc, &models[0], &arm_start)?,
             saturated_steps: 0,
             start_position,
@@ -751,13 +758,14 @@ impl Simulation {
         };
         trajectory.sample(t, &mut self.joint_q, &mut self.joint_v, &mut self.joint_a);
         let model = &p.models[p.active];
-        let mut q_ref = self.state.q.clone();
+        // The reference motion: base as measured (unaccelerated), arm on its trajectory.
+        let (q_ref, v_ref, a_ref) = &mut self.servo_reference;
+        q_ref.copy_from_slice(&self.state.q);
         q_ref[7..].copy_from_slice(&self.joint_q);
-        let mut v_ref = self.state.v.clone();
+        v_ref.copy_from_slice(&self.state.v);
         v_ref[6..].copy_from_slice(&self.joint_v);
-        let mut a_ref = vec![0.0; model.nv];
         a_ref[6..].copy_from_slice(&self.joint_a);
-        let tau_ff = rnea(model, &mut p.data, &q_ref, &v_ref, &a_ref);
+        let tau_ff = rnea(model, &mut p.data, q_ref, v_ref, a_ref);
         for (j, &(kp, kd)) in self.servo_gains.iter().enumerate() {
             let e = self.joint_q[j] - self.state.q[7 + j];
             let de = self.joint_v[j] - self.state.v[6 + j];
