@@ -16,4 +16,5 @@ pub mod model;
 pub mod sim;
 pub mod spatial;
 pub mod trajectory;
+mod validation;
 pub mod vehicle;

@@ -55,15 +55,11 @@ pub(crate) fn check_non_negative(
     field: impl FnOnce() -> String,
     value: f64,
 ) -> Result<(), ControlError> {
-    if value.is_finite() && value >= 0.0 {
-        Ok(())
-    } else {
-        Err(ControlError::InvalidValue {
-            field: field(),
-            value,
-            requirement: "must be finite and ≥ 0",
-        })
-    }
+    crate::validation::non_negative(value).map_err(|requirement| ControlError::InvalidValue {
+        field: field(),
+        value,
+        requirement,
+    })
 }
 
 /// Checks that `value` is finite and > 0.
@@ -71,13 +67,9 @@ pub(crate) fn check_positive(
     field: impl FnOnce() -> String,
     value: f64,
 ) -> Result<(), ControlError> {
-    if value.is_finite() && value > 0.0 {
-        Ok(())
-    } else {
-        Err(ControlError::InvalidValue {
-            field: field(),
-            value,
-            requirement: "must be finite and > 0",
-        })
-    }
+    crate::validation::positive(value).map_err(|requirement| ControlError::InvalidValue {
+        field: field(),
+        value,
+        requirement,
+    })
 }

@@ -140,15 +140,11 @@ pub(crate) fn check_non_negative(
     field: impl FnOnce() -> String,
     value: f64,
 ) -> Result<(), VehicleError> {
-    if value.is_finite() && value >= 0.0 {
-        Ok(())
-    } else {
-        Err(VehicleError::InvalidValue {
-            field: field(),
-            value,
-            requirement: "must be finite and ≥ 0",
-        })
-    }
+    crate::validation::non_negative(value).map_err(|requirement| VehicleError::InvalidValue {
+        field: field(),
+        value,
+        requirement,
+    })
 }
 
 /// Checks that `value` is finite and > 0.
@@ -156,13 +152,9 @@ pub(crate) fn check_positive(
     field: impl FnOnce() -> String,
     value: f64,
 ) -> Result<(), VehicleError> {
-    if value.is_finite() && value > 0.0 {
-        Ok(())
-    } else {
-        Err(VehicleError::InvalidValue {
-            field: field(),
-            value,
-            requirement: "must be finite and > 0",
-        })
-    }
+    crate::validation::positive(value).map_err(|requirement| VehicleError::InvalidValue {
+        field: field(),
+        value,
+        requirement,
+    })
 }
