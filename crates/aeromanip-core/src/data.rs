@@ -6,7 +6,7 @@
 #![allow(non_snake_case)]
 
 use crate::model::Model;
-use crate::spatial::{Force, Inertia, Motion, Transform};
+use crate::spatial::{Force, Inertia, Motion, RotationKind, Transform};
 use nalgebra::{DMatrix, DVector, Matrix6, Vector6};
 
 /// Workspace of the dynamics algorithms for one [`Model`].
@@ -21,6 +21,10 @@ pub struct Data {
     /// Pose of body i in its parent (the world for roots), `X_λi`; set by
     /// `forward_kinematics` (one per body).
     pub X_parent: Vec<Transform>,
+    /// How the rotation of `X_parent[i]` is structured (a rotation about a coordinate
+    /// axis, with its cosine and sine), so later passes skip the test; set with
+    /// `X_parent` by `aba` and `hybrid_dynamics` (one per body, `General` for roots).
+    pub rotation: Vec<RotationKind>,
     /// Pose of body i in the world, `X_Wi`; set by `forward_kinematics` (one per body).
     pub X_world: Vec<Transform>,
     /// Composite inertia of the subtree of body i in body i's frame; set by `crba`.
@@ -68,6 +72,7 @@ impl Data {
         Self {
             f_ext: vec![Force::zero(); nb],
             X_parent: vec![Transform::identity(); nb],
+            rotation: vec![RotationKind::General; nb],
             X_world: vec![Transform::identity(); nb],
             composite: vec![Inertia::zero(); nb],
             M: DMatrix::zeros(nv, nv),

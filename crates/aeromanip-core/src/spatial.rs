@@ -283,6 +283,31 @@ impl Transform {
         let torque = self.rotation * f_B.torque + self.translation.cross(&force);
         Force { torque, force }
     }
+    /// [`Transform::act_force`] for a rotation of kind `rotation`: about a coordinate
+    /// axis two components of each vector mix instead of a 3×3 product.
+    #[inline]
+    pub fn act_force_kind(&self, rotation: RotationKind, f_B: &Force) -> Force {
+        let (torque, force) = match rotation {
+            RotationKind::Identity => (f_B.torque, f_B.force),
+            RotationKind::Axis { k: 0, c, s } => (
+                rotate_vector::<0>(&f_B.torque, c, s),
+                rotate_vector::<0>(&f_B.force, c, s),
+            ),
+            RotationKind::Axis { k: 1, c, s } => (
+                rotate_vector::<1>(&f_B.torque, c, s),
+                rotate_vector::<1>(&f_B.force, c, s),
+            ),
+            RotationKind::Axis { c, s, .. } => (
+                rotate_vector::<2>(&f_B.torque, c, s),
+                rotate_vector::<2>(&f_B.force, c, s),
+            ),
+            RotationKind::General => return self.act_force(f_B),
+        };
+        Force {
+            torque: torque + self.translation.cross(&force),
+            force,
+        }
+    }
     /// Re-expresses a force given in A in B.
     #[inline]
     pub fn inv_act_force(&self, f_A: &Force) -> Force {
@@ -643,11 +668,15 @@ impl Inertia {
             return Inertia::zero();
         }
         let com = (self.com * self.mass + other.com * other.mass) / mass;
-        let shift = |b: &Inertia| b.inertia_com + parallel_axis(b.mass, &(b.com - com));
+        // Both parallel-axis shifts to the joint centre of mass in one: they sum to the
+        // reduced mass m₁m₂/m at the distance between the two centres.
+        let reduced_mass = self.mass * other.mass / mass;
         Inertia {
             mass,
             com,
-            inertia_com: shift(self) + shift(other),
+            inertia_com: self.inertia_com
+                + other.inertia_com
+                + parallel_axis(reduced_mass, &(self.com - other.com)),
         }
     }
     /// Kinetic energy `½ vᵀ I v` of the body moving with `v`.

@@ -43,8 +43,9 @@ pub fn aba<'d>(
 /// dynamics, which keeps rigid subtrees as composite inertias).
 pub(super) fn first_pass<const MATRIX: bool>(model: &Model, data: &mut Data, q: &[f64], v: &[f64]) {
     let nb = model.body_count();
-    let (X_parent, vel, c, IA, composite, pA, f_ext) = (
+    let (X_parent, rotation, vel, c, IA, composite, pA, f_ext) = (
         &mut data.X_parent[..nb],
+        &mut data.rotation[..nb],
         &mut data.v[..nb],
         &mut data.c[..nb],
         &mut data.IA[..nb],
@@ -55,8 +56,12 @@ pub(super) fn first_pass<const MATRIX: bool>(model: &Model, data: &mut Data, q: 
     for (i, (joint, body)) in model.joints.iter().zip(&model.bodies).enumerate() {
         let X = joint.parent_transform(q);
         // A root's velocity is its joint's, and v ×m v = 0.
+        let kind = match body.parent {
+            Some(_) => rotation_kind(joint, &X),
+            None => RotationKind::General,
+        };
         let (vi, ci) = match body.parent {
-            Some(p) => match rotation_kind(joint, &X) {
+            Some(p) => match kind {
                 RotationKind::Axis { k, c, s } => {
                     let qd = v[joint.v_index];
                     match k {
@@ -74,6 +79,7 @@ pub(super) fn first_pass<const MATRIX: bool>(model: &Model, data: &mut Data, q: 
             None => (joint.motion(v), Motion::zero()),
         };
         X_parent[i] = X;
+        rotation[i] = kind;
         vel[i] = vi;
         c[i] = ci;
         let I = &body.inertia;
@@ -172,17 +178,15 @@ fn is_identity(R: &Matrix3<f64>) -> bool {
 /// Adds body i's articulated inertia `Ia` and bias `pa` (body-i axes) to its parent's.
 #[inline]
 pub(super) fn add_to_parent(
-    model: &Model,
     data: &mut Data,
     i: usize,
     p: usize,
     Ia: &Matrix6<f64>,
     pa: &Vector6<f64>,
 ) {
-    let joint = &model.joints[i];
-    let X = &data.X_parent[i];
-    X.add_act_inertia_matrix(rotation_kind(joint, X), Ia, &mut data.IA[p]);
-    let f = X.act_force(&crate::spatial::Force::from_vector(pa));
+    let (X, kind) = (&data.X_parent[i], data.rotation[i]);
+    X.add_act_inertia_matrix(kind, Ia, &mut data.IA[p]);
+    let f = X.act_force_kind(kind, &crate::spatial::Force::from_vector(pa));
     let pp = &mut data.pA[p];
     pp[0] += f.torque.x;
     pp[1] += f.torque.y;
@@ -207,7 +211,7 @@ fn backward_pass(model: &Model, data: &mut Data, tau: &[f64]) -> Option<()> {
         }
         let t = tau[joint.v_index];
         if let Some(p) = model.bodies[i].parent {
-            if let RotationKind::Axis { k, c, s } = rotation_kind(joint, &data.X_parent[i]) {
+            if let RotationKind::Axis { k, c, s } = data.rotation[i] {
                 // The common case, written out: a revolute joint about a coordinate axis.
                 let (lo, hi) = data.IA.split_at_mut(i);
                 let (plo, phi) = data.pA.split_at_mut(i);
@@ -275,7 +279,7 @@ fn backward_pass(model: &Model, data: &mut Data, tau: &[f64]) -> Option<()> {
             let mut Ia = *IAi;
             Ia.ger(-Dinv, &U, &U, 1.0);
             let pa = data.pA[i] + Ia * data.c[i].to_vector() + U * (u * Dinv);
-            add_to_parent(model, data, i, p, &Ia, &pa);
+            add_to_parent(data, i, p, &Ia, &pa);
         }
     }
     Some(())
@@ -470,9 +474,7 @@ fn acceleration_pass(model: &Model, data: &mut Data, tau: &[f64]) -> Option<()> 
     let a_world = world_gravity_offset(&model.gravity);
     for (i, (joint, body)) in model.joints.iter().zip(&model.bodies).enumerate() {
         let iv = joint.v_index;
-        if let (Some(p), RotationKind::Axis { k, c, s }) =
-            (body.parent, rotation_kind(joint, &data.X_parent[i]))
-        {
+        if let (Some(p), RotationKind::Axis { k, c, s }) = (body.parent, data.rotation[i]) {
             let pos = &data.X_parent[i].translation;
             let mut ai = match k {
                 0 => axis_inv_act::<0>(c, s, pos, &data.a[p]),

@@ -21,8 +21,7 @@
 #![allow(non_snake_case)]
 
 use super::aba::{
-    add_subspace, add_to_parent, first_pass, ldlt_solve, revolute_axis_to_parent, rotation_kind,
-    subspace_vector,
+    add_subspace, add_to_parent, first_pass, ldlt_solve, revolute_axis_to_parent, subspace_vector,
 };
 use super::world_gravity_offset;
 use crate::data::Data;
@@ -72,13 +71,41 @@ pub fn hybrid_dynamics(
     accel: &[f64],
     prescribed: &[bool],
 ) -> Option<()> {
+    hybrid::<true>(model, data, q, v, tau, accel, prescribed)
+}
+
+/// [`hybrid_dynamics`] without the forces of the prescribed coordinates: writes
+/// `data.ddq` only (`data.tau` and the accelerations `data.a` of bodies in rigid
+/// subtrees are left stale). What an integrator needs, and cheaper: a rigid arm on a
+/// floating base needs no pass from the base to its tip.
+pub fn hybrid_accelerations(
+    model: &Model,
+    data: &mut Data,
+    q: &[f64],
+    v: &[f64],
+    tau: &[f64],
+    accel: &[f64],
+    prescribed: &[bool],
+) -> Option<()> {
+    hybrid::<false>(model, data, q, v, tau, accel, prescribed)
+}
+
+fn hybrid<const FORCES: bool>(
+    model: &Model,
+    data: &mut Data,
+    q: &[f64],
+    v: &[f64],
+    tau: &[f64],
+    accel: &[f64],
+    prescribed: &[bool],
+) -> Option<()> {
     first_pass::<false>(model, data, q, v);
     let mut articulated = Articulated::new(model.body_count());
     if articulated.all {
         data.IA.iter_mut().for_each(|m| m.fill(0.0));
     }
     backward_pass(model, data, tau, accel, prescribed, &mut articulated)?;
-    forward_pass(model, data, tau, accel, prescribed, &articulated)
+    forward_pass::<FORCES>(model, data, tau, accel, prescribed, &articulated)
 }
 
 /// Leaves to root: composite inertias of rigid subtrees, articulated inertias above free
@@ -102,8 +129,9 @@ fn backward_pass(
                 let ac = add_subspace(joint, data.c[i], accel[iv]);
                 let X = &data.X_parent[i];
                 let pa = Force::from_vector(&data.pA[i]) + data.composite[i].mul_motion(&ac);
-                let f = X.act_force(&pa);
-                let in_parent = data.composite[i].transformed_kind(X, rotation_kind(joint, X));
+                let kind = data.rotation[i];
+                let f = X.act_force_kind(kind, &pa);
+                let in_parent = data.composite[i].transformed_kind(X, kind);
                 data.composite[p] = data.composite[p].plus(&in_parent);
                 add_force(&mut data.pA[p], &f);
             }
@@ -129,13 +157,13 @@ fn backward_pass(
             if let Some(p) = parent {
                 let ac = add_subspace(joint, data.c[i], accel[iv]);
                 let pa = data.pA[i] + IAi * ac.to_vector();
-                add_to_parent(model, data, i, p, &IAi, &pa);
+                add_to_parent(data, i, p, &IAi, &pa);
             }
             continue;
         }
         let t = tau[iv];
         if let Some(p) = parent {
-            if let RotationKind::Axis { k, c, s } = rotation_kind(joint, &data.X_parent[i]) {
+            if let RotationKind::Axis { k, c, s } = data.rotation[i] {
                 let (lo, hi) = data.IA.split_at_mut(i);
                 let (plo, phi) = data.pA.split_at_mut(i);
                 let pos = &data.X_parent[i].translation;
@@ -171,7 +199,7 @@ fn backward_pass(
             let mut Ia = IAi;
             Ia.ger(-Dinv, &U, &U, 1.0);
             let pa = data.pA[i] + Ia * data.c[i].to_vector() + U * (u * Dinv);
-            add_to_parent(model, data, i, p, &Ia, &pa);
+            add_to_parent(data, i, p, &Ia, &pa);
         }
     }
     Some(())
@@ -187,8 +215,8 @@ fn add_force(pA: &mut Vector6<f64>, f: &Force) {
     pA[5] += f.force.z;
 }
 
-/// Root to leaves: free accelerations, prescribed forces.
-fn forward_pass(
+/// Root to leaves: free accelerations, and prescribed forces when `FORCES`.
+fn forward_pass<const FORCES: bool>(
     model: &Model,
     data: &mut Data,
     tau: &[f64],
@@ -198,9 +226,15 @@ fn forward_pass(
 ) -> Option<()> {
     let a_world = world_gravity_offset(&model.gravity);
     for (i, (joint, body)) in model.joints.iter().zip(&model.bodies).enumerate() {
+        let iv = joint.v_index;
+        // In a rigid subtree nothing below depends on this body's acceleration but the
+        // prescribed forces.
+        if !FORCES && !art.get(i) && !matches!(joint.kind, JointKind::Free) && prescribed[iv] {
+            data.ddq[iv] = accel[iv];
+            continue;
+        }
         let a_parent = body.parent.map_or(a_world, |p| data.a[p]);
         let ai = data.X_parent[i].inv_act_motion(&a_parent) + data.c[i];
-        let iv = joint.v_index;
         match &joint.kind {
             JointKind::Free if !art.get(i) && !prescribed[iv..iv + 6].contains(&true) => {
                 // A rigid subtree on a free base: Ic (a' + q̈) + pA = τ in closed form.
@@ -354,6 +388,33 @@ mod tests {
                         assert_eq!(out[k], tau[k]);
                     }
                 }
+            }
+        }
+    }
+
+    /// Skipping the prescribed forces changes no acceleration, bit for bit.
+    #[test]
+    fn accelerations_only_equal_the_full_solve() {
+        let mut rng = Rng::new(31);
+        let mut models = vec![s1000_arm3()];
+        for seed in 0..4 {
+            models.push(random_tree(60 + seed, 4 + seed as usize, seed % 2 == 1));
+        }
+        for model in &models {
+            for trial in 0..8 {
+                let (q, v, accel) = random_state(model, &mut rng);
+                let tau: Vec<f64> = (0..model.nv).map(|_| rng.uniform(-3.0, 3.0)).collect();
+                // Trial 0: the coupled model's pattern (base free, every joint prescribed).
+                let prescribed: Vec<bool> = (0..model.nv)
+                    .map(|k| match trial {
+                        0 => k >= 6 || !model.has_floating_base(),
+                        _ => rng.uniform(0.0, 1.0) < 0.5,
+                    })
+                    .collect();
+                let (mut full, mut fast) = (Data::new(model), Data::new(model));
+                hybrid_dynamics(model, &mut full, &q, &v, &tau, &accel, &prescribed).unwrap();
+                hybrid_accelerations(model, &mut fast, &q, &v, &tau, &accel, &prescribed).unwrap();
+                assert_eq!(full.ddq, fast.ddq, "{} trial {trial}", model.name);
             }
         }
     }

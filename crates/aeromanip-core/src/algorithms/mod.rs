@@ -14,7 +14,7 @@ pub use aba::aba;
 pub use center_of_mass::center_of_mass;
 pub use crba::crba;
 pub use energy::{kinetic_energy, momentum, potential_energy};
-pub use hybrid::hybrid_dynamics;
+pub use hybrid::{hybrid_accelerations, hybrid_dynamics};
 pub use kinematics::{forward_kinematics, forward_kinematics_velocity, frame_pose};
 pub use reaction::reaction_wrench_on_parent;
 pub use rnea::rnea;

@@ -6,7 +6,7 @@
 #![allow(non_snake_case)]
 
 use super::rotors::RotorBank;
-use crate::algorithms::{aba, hybrid_dynamics, reaction_wrench_on_parent, rnea};
+use crate::algorithms::{aba, hybrid_accelerations, reaction_wrench_on_parent, rnea};
 use crate::data::Data;
 use crate::integrator::{Dynamics, StepError};
 use crate::model::Model;
@@ -177,7 +177,7 @@ impl Dynamics for CoupledPlant {
             ArmDrive::None => aba(model, &mut self.data, q, v, &self.tau).is_some(),
             ArmDrive::Prescribed(traj) => {
                 traj.sample(t, &mut self.arm_q, &mut self.arm_v, &mut self.accel[6..]);
-                hybrid_dynamics(
+                hybrid_accelerations(
                     model,
                     &mut self.data,
                     q,
@@ -199,7 +199,7 @@ impl Dynamics for CoupledPlant {
             } => {
                 // On the guide the base dofs are prescribed: hybrid with free arm joints.
                 self.tau[6..].copy_from_slice(held_torque_n_m);
-                hybrid_dynamics(
+                hybrid_accelerations(
                     model,
                     &mut self.data,
                     q,

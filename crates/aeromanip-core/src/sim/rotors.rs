@@ -40,18 +40,26 @@ impl RotorBank {
     /// Current speeds given the lag states `x`; writes the motor-lag rates into `dx`.
     /// Returns the rotors' wrench on the body for body rate `w_B`.
     pub fn evaluate(&mut self, x: &[f64], dx: &mut [f64], w_B: &Vector3<f64>) -> BodyWrench {
-        for (i, rotor) in self.vehicle.rotors().iter().enumerate() {
-            let target = self.target_rad_s(i, rotor);
-            let lag = rotor.has_motor_lag();
-            self.speed[i] = if lag { x[i] } else { target };
-            self.rate[i] = if lag {
-                (target - x[i]) / rotor.time_constant_s
-            } else {
+        let rotors = self.vehicle.rotors();
+        let n = rotors.len();
+        // Equal lengths up front, so the loop below runs without bounds checks.
+        let (speed, rate, dx) = (&mut self.speed[..n], &mut self.rate[..n], &mut dx[..n]);
+        let (command, failed, x) = (&self.command_rad_s[..n], &self.failed[..n], &x[..n]);
+        for i in 0..n {
+            let rotor = &rotors[i];
+            let target = if failed[i] {
                 0.0
+            } else {
+                rotor.clamp_speed_rad_s(command[i])
             };
-            dx[i] = self.rate[i];
+            (speed[i], rate[i]) = if rotor.has_motor_lag() {
+                (x[i], (target - x[i]) / rotor.time_constant_s)
+            } else {
+                (target, 0.0)
+            };
+            dx[i] = rate[i];
         }
-        self.vehicle.body_wrench(&self.speed, &self.rate, w_B)
+        self.vehicle.body_wrench(speed, rate, w_B)
     }
 
     /// Speeds of the last `evaluate` (rad/s).

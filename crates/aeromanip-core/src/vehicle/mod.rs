@@ -22,7 +22,9 @@ pub use allocation::{
 };
 pub use error::VehicleError;
 pub use qp::{QpAllocator, QpAllocatorSettings};
-pub use rotor::{rotors_angular_momentum_B, rotors_body_wrench, BodyWrench, Rotor, Spin};
+pub use rotor::{
+    rotors_angular_momentum_B, rotors_body_wrench, BodyWrench, Rotor, RotorWrenchTerms, Spin,
+};
 
 use allocation::check_rotor_count;
 use config::VehicleFile;
@@ -33,6 +35,7 @@ pub struct Vehicle {
     name: String,
     body_urdf_path: PathBuf,
     rotors: Vec<Rotor>,
+    wrench_terms: RotorWrenchTerms,
     allocation: AllocationMatrix,
 }
 
@@ -52,6 +55,7 @@ impl Vehicle {
         Ok(Vehicle {
             name: name.into(),
             body_urdf_path: body_urdf_path.into(),
+            wrench_terms: RotorWrenchTerms::new(&rotors),
             rotors,
             allocation,
         })
@@ -148,19 +152,16 @@ impl Vehicle {
         }
     }
 
-    /// Total rotor wrench on the body (see [`rotors_body_wrench`]).
+    /// Total rotor wrench on the body (see [`rotors_body_wrench`]), from coefficients
+    /// cached when the vehicle was built.
     pub fn body_wrench(
         &self,
         speed_rad_s: &[f64],
         speed_rate_rad_s2: &[f64],
         angular_velocity_B: &Vector3<f64>,
     ) -> BodyWrench {
-        rotors_body_wrench(
-            &self.rotors,
-            speed_rad_s,
-            speed_rate_rad_s2,
-            angular_velocity_B,
-        )
+        self.wrench_terms
+            .wrench(speed_rad_s, speed_rate_rad_s2, angular_velocity_B)
     }
 
     /// Motor lag derivatives `Ω̇_i = (clamp(Ω_cmd,i) − Ω_i)/τ_i` into `out_rate_rad_s2`

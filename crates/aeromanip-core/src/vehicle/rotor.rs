@@ -227,6 +227,65 @@ pub fn rotors_body_wrench(
     wrench
 }
 
+/// The rotors' per-speed coefficients, computed once for a vehicle: the closed-loop step
+/// evaluates the rotor wrench at every Runge–Kutta stage, and [`Rotor::wrench_per_speed_sq`]
+/// (a cross product and the spin sign) and `I_zr s_i a_i` do not change between calls.
+/// Same model as [`rotors_body_wrench`], equal to it to round-off (tested).
+#[derive(Debug, Clone, PartialEq)]
+pub struct RotorWrenchTerms {
+    /// Force and torque per Ω² of each rotor.
+    per_speed_sq: Vec<BodyWrench>,
+    /// Angular momentum per unit speed, `I_zr s_i a_i`, of each rotor.
+    momentum_per_speed: Vec<Vector3<f64>>,
+}
+
+impl RotorWrenchTerms {
+    /// The coefficients of `rotors`.
+    pub fn new(rotors: &[Rotor]) -> Self {
+        Self {
+            per_speed_sq: rotors.iter().map(Rotor::wrench_per_speed_sq).collect(),
+            momentum_per_speed: rotors
+                .iter()
+                .map(|r| (r.inertia_kg_m2 * r.spin_sign()) * r.axis_B)
+                .collect(),
+        }
+    }
+
+    /// [`rotors_body_wrench`] from the cached coefficients.
+    ///
+    /// # Panics
+    /// If a slice has a length other than the rotor count (a caller bug).
+    pub fn wrench(
+        &self,
+        speed_rad_s: &[f64],
+        speed_rate_rad_s2: &[f64],
+        angular_velocity_B: &Vector3<f64>,
+    ) -> BodyWrench {
+        let n = self.per_speed_sq.len();
+        assert!(
+            speed_rad_s.len() == n && speed_rate_rad_s2.len() == n,
+            "one speed and one speed rate per rotor"
+        );
+        let (mut force, mut torque, mut h) = ([0.0; 3], [0.0; 3], [0.0; 3]);
+        for i in 0..n {
+            let (w, g) = (&self.per_speed_sq[i], &self.momentum_per_speed[i]);
+            let (speed, rate) = (speed_rad_s[i], speed_rate_rad_s2[i]);
+            let speed_sq = speed * speed;
+            for k in 0..3 {
+                force[k] += w.force_B[k] * speed_sq;
+                // Spinning a rotor up takes torque from the body: the reaction is -dh/dt.
+                torque[k] += w.torque_B[k] * speed_sq - g[k] * rate;
+                h[k] += g[k] * speed;
+            }
+        }
+        let h = Vector3::from(h);
+        BodyWrench {
+            torque_B: Vector3::from(torque) - angular_velocity_B.cross(&h),
+            force_B: Vector3::from(force),
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -341,5 +400,23 @@ mod tests {
         };
         let message = bad.validate("rotors[1]").unwrap_err().to_string();
         assert!(message.contains("rotors[1].axis"), "{message}");
+    }
+
+    #[test]
+    fn cached_terms_equal_the_direct_sum() {
+        let rotors = [
+            rotor_at(Vector3::new(0.5, 0.1, 0.08), Spin::Ccw),
+            rotor_at(Vector3::new(-0.3, 0.4, 0.02), Spin::Cw),
+            Rotor {
+                axis_B: Vector3::new(0.1, -0.2, 1.0).normalize(),
+                ..rotor_at(Vector3::new(0.0, -0.45, 0.1), Spin::Cw)
+            },
+        ];
+        let (speeds, rates) = ([410.0, 380.5, 12.0], [35.0, -120.0, 900.0]);
+        let w_B = Vector3::new(0.3, -0.7, 1.1);
+        let direct = rotors_body_wrench(&rotors, &speeds, &rates, &w_B);
+        let cached = RotorWrenchTerms::new(&rotors).wrench(&speeds, &rates, &w_B);
+        assert!((direct.force_B - cached.force_B).amax() < 1e-12);
+        assert!((direct.torque_B - cached.torque_B).amax() < 1e-12);
     }
 }
