@@ -15,7 +15,7 @@ use super::world_gravity_offset;
 use crate::data::Data;
 use crate::model::{Joint, JointKind, Model};
 use crate::spatial::{Motion, RotationKind, Transform};
-use nalgebra::{DVector, Matrix3, Matrix6, Vector3, Vector6};
+use nalgebra::{DVector, Matrix6, Vector3, Vector6};
 
 /// Accelerations produced by generalised forces `tau` at `(q, v)`, with gravity and
 /// `data.f_ext`. Writes `data.ddq` and returns it; `data.a` holds the body accelerations,
@@ -139,7 +139,7 @@ fn axis_velocity<const K: usize>(
 /// How joint `joint`'s transform `X` rotates, for the articulated-inertia congruence.
 #[inline]
 pub(super) fn rotation_kind(joint: &Joint, X: &Transform) -> RotationKind {
-    if !is_identity(&joint.placement.rotation) {
+    if !joint.placement_is_unrotated() {
         return RotationKind::General;
     }
     match &joint.kind {
@@ -158,21 +158,6 @@ pub(super) fn rotation_kind(joint: &Joint, X: &Transform) -> RotationKind {
         },
         JointKind::Free => RotationKind::General,
     }
-}
-
-/// Exactly the identity (all nine entries compared, without early exits).
-#[inline(always)]
-fn is_identity(R: &Matrix3<f64>) -> bool {
-    let m = R.as_slice();
-    (m[0] == 1.0)
-        & (m[4] == 1.0)
-        & (m[8] == 1.0)
-        & (m[1] == 0.0)
-        & (m[2] == 0.0)
-        & (m[3] == 0.0)
-        & (m[5] == 0.0)
-        & (m[6] == 0.0)
-        & (m[7] == 0.0)
 }
 
 /// Adds body i's articulated inertia `Ia` and bias `pa` (body-i axes) to its parent's.

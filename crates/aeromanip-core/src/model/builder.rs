@@ -81,14 +81,9 @@ impl ModelBuilder {
             .joints
             .last()
             .map_or((0, 0), |j| (j.q_index + j.nq(), j.v_index + j.nv()));
-        self.joints.push(Joint {
-            name: joint_name.into(),
-            kind,
-            placement,
-            q_index,
-            v_index,
-            limits,
-        });
+        self.joints.push(Joint::new(
+            joint_name, kind, placement, q_index, v_index, limits,
+        ));
         self.bodies.push(Body {
             name: body_name.into(),
             inertia,

@@ -42,6 +42,11 @@ impl JointLimits {
 }
 
 /// A joint: what moves body `i` relative to its parent.
+///
+/// Built by [`crate::model::ModelBuilder`]; its fields are public for reading. The
+/// structure the algorithms branch on (a coordinate axis, an unrotated placement) is
+/// classified once by [`Joint::new`], so a built model's joints are not to be changed
+/// in place (a model is immutable, see [`crate::model::Model`]).
 #[derive(Clone, Debug)]
 pub struct Joint {
     /// Name (the URDF joint name).
@@ -57,9 +62,52 @@ pub struct Joint {
     pub v_index: usize,
     /// Limits (unlimited for free joints).
     pub limits: JointLimits,
+    /// [`Joint::subspace_index`], classified by [`Joint::new`].
+    subspace_index: Option<usize>,
+    /// The placement's rotation is exactly the identity.
+    placement_unrotated: bool,
+    /// The placement is exactly the identity transform.
+    placement_identity: bool,
 }
 
 impl Joint {
+    /// A joint of `kind` placed at `placement` in its parent, its coordinates starting at
+    /// `q_index` in `q` and `v_index` in `v`.
+    pub fn new(
+        name: impl Into<String>,
+        kind: JointKind,
+        placement: Transform,
+        q_index: usize,
+        v_index: usize,
+        limits: JointLimits,
+    ) -> Self {
+        let subspace_index = match &kind {
+            JointKind::Free => None,
+            JointKind::Revolute { axis } => coordinate_axis(axis),
+            JointKind::Prismatic { axis } => coordinate_axis(axis).map(|k| k + 3),
+        };
+        let placement_unrotated = placement.rotation == Matrix3::identity();
+        let placement_identity = placement_unrotated && placement.translation == Vector3::zeros();
+        Self {
+            name: name.into(),
+            kind,
+            placement,
+            q_index,
+            v_index,
+            limits,
+            subspace_index,
+            placement_unrotated,
+            placement_identity,
+        }
+    }
+
+    /// True when the placement `X_PJ` does not rotate (its rotation is exactly the
+    /// identity), so that `X_PC(q)` rotates by the joint's own motion only.
+    #[inline]
+    pub fn placement_is_unrotated(&self) -> bool {
+        self.placement_unrotated
+    }
+
     /// Number of configuration coordinates.
     pub fn nq(&self) -> usize {
         match self.kind {
@@ -103,7 +151,7 @@ impl Joint {
             JointKind::Free => {
                 let X_J = self.motion_transform(q);
                 // A floating base's placement is the identity but for hand-built models.
-                if X.rotation == Matrix3::identity() && X.translation == Vector3::zeros() {
+                if self.placement_identity {
                     X_J
                 } else {
                     X.compose(&X_J)
@@ -111,7 +159,7 @@ impl Joint {
             }
             JointKind::Revolute { axis } => {
                 let (s, c) = sin_cos(qi[0]);
-                match coordinate_axis(axis) {
+                match self.subspace_index {
                     Some(k) => {
                         let (i1, i2) = ((k + 1) % 3, (k + 2) % 3);
                         let mut R = X.rotation;
@@ -144,11 +192,7 @@ impl Joint {
     /// (0, 1, 2) or a prismatic joint along one (3, 4, 5) — so that `IA S` is a column.
     #[inline]
     pub fn subspace_index(&self) -> Option<usize> {
-        match &self.kind {
-            JointKind::Free => None,
-            JointKind::Revolute { axis } => coordinate_axis(axis),
-            JointKind::Prismatic { axis } => coordinate_axis(axis).map(|k| k + 3),
-        }
+        self.subspace_index
     }
 
     /// Joint velocity `S q̇` as a spatial motion in the child frame.
