@@ -1,7 +1,7 @@
 //! Step-rate benchmarks of the closed loop (issue 6): one step of the pick-and-place
 //! scenario (controller every `control_every` steps, allocation, rotors, RK4 of the
 //! coupled model with the arm prescribed, logging every 10 steps) per allocator; one step
-//! of the decoupled model's UAV stage (stage B); and 64 whole pick-and-place runs,
+//! of the decoupled model's UAV stage (stage B); one whole 30 s run; and 64 whole runs,
 //! serially and on every core.
 //!
 //! The per-step benches walk through whole runs (a fresh simulation, built outside the
@@ -79,6 +79,20 @@ fn closed_loop_steps(c: &mut Criterion) {
     g.finish();
 }
 
+/// One whole 30 s pick-and-place run, set-up included: the "≤ 0.1 s wall" target.
+fn whole_run(c: &mut Criterion) {
+    let sc = scenario(&[pinv()]);
+    let mut g = c.benchmark_group("run");
+    g.sample_size(10);
+    g.bench_function("pick_place_30s", |b| {
+        b.iter(|| {
+            let mut sim = Simulation::new(black_box(&sc)).unwrap();
+            sim.run_to_end().unwrap()
+        })
+    });
+    g.finish();
+}
+
 fn batch(c: &mut Criterion) {
     let scenarios: Vec<Scenario> = vec![scenario(&[pinv()]); 64];
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
@@ -96,5 +110,5 @@ fn batch(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, closed_loop_steps, batch);
+criterion_group!(benches, closed_loop_steps, whole_run, batch);
 criterion_main!(benches);

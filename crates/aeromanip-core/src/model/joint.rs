@@ -160,6 +160,19 @@ impl Joint {
             JointKind::Revolute { axis } => {
                 let (s, c) = sin_cos(qi[0]);
                 match self.subspace_index {
+                    Some(k) if self.placement_unrotated => {
+                        // R = R_k(q) itself: no columns to mix.
+                        let (i1, i2) = ((k + 1) % 3, (k + 2) % 3);
+                        let mut R = Matrix3::identity();
+                        R[(i1, i1)] = c;
+                        R[(i2, i1)] = s;
+                        R[(i1, i2)] = -s;
+                        R[(i2, i2)] = c;
+                        Transform {
+                            rotation: R,
+                            translation: X.translation,
+                        }
+                    }
                     Some(k) => {
                         let (i1, i2) = ((k + 1) % 3, (k + 2) % 3);
                         let mut R = X.rotation;
