@@ -17,6 +17,15 @@ def scenarios(count: int) -> list[aeromanip.Scenario]:
     return [base.with_overrides(payload_kg=0.005 * i) for i in range(count)]
 
 
+def test_compare_with_the_paper_uav_model_runs_corrected_on_nonlinear_equations() -> None:
+    # As the CLI's `compare`: the corrected model's composite body needs the nonlinear
+    # equations, so it uses them whatever the scenario asks for.
+    c = aeromanip.compare("swing-1dof", duration_s=3.0, uav_model="paper")
+    models = {k: r.summary["uav_model"] for k, r in c.runs.items()}
+    assert models == {"coupled": "multibody", "decoupled": "paper", "corrected": "nonlinear"}
+    assert_same_run(c["corrected"], aeromanip.run("swing-1dof", duration_s=3.0, model="corrected"))
+
+
 def test_batch_of_64_equals_64_serial_runs() -> None:
     batch_scenarios = scenarios(64)
     batch = aeromanip.run_batch(batch_scenarios, threads=2)

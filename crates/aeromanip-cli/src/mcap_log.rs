@@ -1299,6 +1299,45 @@ impl Drop for TempFile {
     }
 }
 
+/// The summary a log stores: everything but the wall-clock fields, so that a repeated
+/// run writes a bit-identical file.
+pub fn deterministic_summary(summary: &aeromanip_core::sim::RunSummary) -> serde_json::Value {
+    let mut value = serde_json::to_value(summary).unwrap_or_default();
+    if let Some(map) = value.as_object_mut() {
+        map.remove("wall_s");
+        map.remove("realtime_factor");
+    }
+    value
+}
+
+/// Writes a finished run of `scenario` with model `kind`: the coupled model gives the 3D
+/// view whatever model ran, and the summary is stored without its wall-clock fields. The
+/// CLI and the Python package both write logs through this, so their files are identical.
+pub fn write_run_mcap(
+    path: &Path,
+    scenario: &aeromanip_core::sim::Scenario,
+    kind: aeromanip_core::sim::ModelKind,
+    log: &SimLog,
+    summary: &aeromanip_core::sim::RunSummary,
+) -> Result<McapStats, LogError> {
+    let model = aeromanip_core::sim::assembly::coupled_model(scenario, 0.0).map_err(|e| {
+        LogError::Input {
+            path: path.to_owned(),
+            reason: e.to_string(),
+        }
+    })?;
+    let summary_json = deterministic_summary(summary);
+    let run = McapRun {
+        scenario: &scenario.file.name,
+        model_kind: kind.name(),
+        model: &model,
+        vehicle: &scenario.vehicle,
+        log,
+        summary_json: Some(&summary_json),
+    };
+    write_mcap(path, &run)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -1365,43 +1404,4 @@ mod tests {
         assert_eq!(v["arrows"], serde_json::json!([]));
         assert_eq!(v["lifetime"], serde_json::json!({"sec": 0, "nsec": 0}));
     }
-}
-
-/// The summary a log stores: everything but the wall-clock fields, so that a repeated
-/// run writes a bit-identical file.
-pub fn deterministic_summary(summary: &aeromanip_core::sim::RunSummary) -> serde_json::Value {
-    let mut value = serde_json::to_value(summary).unwrap_or_default();
-    if let Some(map) = value.as_object_mut() {
-        map.remove("wall_s");
-        map.remove("realtime_factor");
-    }
-    value
-}
-
-/// Writes a finished run of `scenario` with model `kind`: the coupled model gives the 3D
-/// view whatever model ran, and the summary is stored without its wall-clock fields. The
-/// CLI and the Python package both write logs through this, so their files are identical.
-pub fn write_run_mcap(
-    path: &Path,
-    scenario: &aeromanip_core::sim::Scenario,
-    kind: aeromanip_core::sim::ModelKind,
-    log: &SimLog,
-    summary: &aeromanip_core::sim::RunSummary,
-) -> Result<McapStats, LogError> {
-    let model = aeromanip_core::sim::assembly::coupled_model(scenario, 0.0).map_err(|e| {
-        LogError::Input {
-            path: path.to_owned(),
-            reason: e.to_string(),
-        }
-    })?;
-    let summary_json = deterministic_summary(summary);
-    let run = McapRun {
-        scenario: &scenario.file.name,
-        model_kind: kind.name(),
-        model: &model,
-        vehicle: &scenario.vehicle,
-        log,
-        summary_json: Some(&summary_json),
-    };
-    write_mcap(path, &run)
 }

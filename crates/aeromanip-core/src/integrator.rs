@@ -142,20 +142,20 @@ impl Rk4 {
         state: &mut State,
     ) -> Result<(), StepError> {
         const C: [f64; 4] = [0.0, 0.5, 0.5, 1.0];
-        for s in 0..4 {
+        for (s, &c) in C.iter().enumerate() {
             if s == 0 {
                 self.q_stage.copy_from_slice(&state.q);
                 self.v_stage.copy_from_slice(&state.v);
                 self.x_stage.copy_from_slice(&state.x);
                 self.theta.fill(0.0);
             } else {
-                let h = C[s] * dt;
+                let h = c * dt;
                 axpy_into(&mut self.theta, h, &self.kq[s - 1], None);
                 space.retract(&state.q, &self.theta, &mut self.q_stage);
                 axpy_into(&mut self.v_stage, h, &self.kv[s - 1], Some(&state.v));
                 axpy_into(&mut self.x_stage, h, &self.kx[s - 1], Some(&state.x));
             }
-            let ts = t + C[s] * dt;
+            let ts = t + c * dt;
             sys.evaluate(
                 ts,
                 &self.q_stage,

@@ -10,7 +10,7 @@ use crate::convert::{matrix, real_vector, rows, serde_to_py, vector};
 use crate::errors::to_py_err;
 use crate::scenario::{scenario_arg, PyScenario};
 use aeromanip_cli::mcap_log::write_run_mcap;
-use aeromanip_core::sim::compare::{default_threads, with_model};
+use aeromanip_core::sim::compare::{comparison_scenarios, default_threads, run_batch_cancellable};
 use aeromanip_core::sim::{
     AllocationCode, Comparison, ModelKind, RunResult, RunSummary, Scenario, SimError, SimLog,
     Simulation,
@@ -89,81 +89,42 @@ fn run_checked(
 type Outcome = Result<RunResult, SimError>;
 
 /// Runs every scenario on up to `threads` threads, results in input order; each run is
-/// the same computation as a serial `Simulation::run_to_end`. The GIL is released; the
-/// calling thread checks for signals every [`CHECK_EVERY`] and on one cancels the rest.
-///
-/// (Core's `run_batch` cannot be cancelled; this is it with a cancellation flag.)
+/// the same computation as a serial `Simulation::run_to_end` (core's
+/// `run_batch_cancellable`). The GIL is released; the calling thread checks for signals
+/// after each finished run and at least every [`CHECK_EVERY`], and on one cancels the rest.
 fn batch(py: Python<'_>, scenarios: &[Scenario], threads: usize) -> PyResult<Vec<Outcome>> {
-    let n = scenarios.len();
     let cancel = AtomicBool::new(false);
-    let next = std::sync::atomic::AtomicUsize::new(0);
-    let slots: Vec<Mutex<Option<Outcome>>> = (0..n).map(|_| Mutex::new(None)).collect();
-    let workers = threads.clamp(1, n.max(1));
     let mut pending: Option<PyErr> = None;
-    py.detach(|| {
+    let outcomes = py.detach(|| {
+        // Each finished run sends a message; the channel closes when the runner returns.
+        let (done_tx, done_rx) = mpsc::channel::<()>();
+        let finished = move |_: usize| {
+            let _ = done_tx.send(());
+        };
+        let cancel = &cancel;
         std::thread::scope(|scope| {
-            let (done_tx, done_rx) = mpsc::channel::<()>();
-            for _ in 0..workers {
-                let done_tx = done_tx.clone();
-                let (cancel, next, slots) = (&cancel, &next, &slots);
-                scope.spawn(move || loop {
-                    let i = next.fetch_add(1, Ordering::Relaxed);
-                    let Some(scenario) = scenarios.get(i) else {
-                        break;
-                    };
-                    if cancel.load(Ordering::Relaxed) {
-                        break;
-                    }
-                    let outcome = Simulation::new(scenario).and_then(|mut sim| {
-                        let stop = |_, _| {
-                            if cancel.load(Ordering::Relaxed) {
-                                ControlFlow::Break(())
-                            } else {
-                                ControlFlow::Continue(())
-                            }
-                        };
-                        let summary = sim.run(CHECK_EVERY_STEPS, stop)?;
-                        Ok(RunResult {
-                            summary,
-                            log: sim.log().clone(),
-                        })
-                    });
-                    *slots[i].lock().unwrap_or_else(|e| e.into_inner()) = Some(outcome);
-                    let _ = done_tx.send(());
-                });
-            }
-            drop(done_tx);
-            let mut finished = 0;
-            while finished < n {
-                match done_rx.recv_timeout(CHECK_EVERY) {
-                    Ok(()) => finished += 1,
-                    Err(mpsc::RecvTimeoutError::Timeout) => {}
-                    Err(mpsc::RecvTimeoutError::Disconnected) => break,
-                }
-                // After each finished run and at least every CHECK_EVERY.
+            let runner =
+                scope.spawn(move || run_batch_cancellable(scenarios, threads, cancel, &finished));
+            // After each finished run and at least every CHECK_EVERY, until the runner ends.
+            while done_rx.recv_timeout(CHECK_EVERY) != Err(mpsc::RecvTimeoutError::Disconnected) {
                 if let Err(e) = Python::attach(|py| py.check_signals()) {
                     pending = Some(e);
                     cancel.store(true, Ordering::Relaxed);
                     break;
                 }
             }
+            runner.join()
         })
     });
     if let Some(e) = pending {
         return Err(e);
     }
-    let mut out = Vec::with_capacity(n);
-    for (i, slot) in slots.into_iter().enumerate() {
-        match slot.into_inner().unwrap_or_else(|e| e.into_inner()) {
-            Some(outcome) => out.push(outcome),
-            None => {
-                return Err(PyRuntimeError::new_err(format!(
-                    "batch run {i} did not finish (a worker thread panicked)"
-                )))
-            }
-        }
-    }
-    Ok(out)
+    let outcomes =
+        outcomes.map_err(|_| PyRuntimeError::new_err("a batch worker thread panicked"))?;
+    Ok(outcomes
+        .into_iter()
+        .map(|o| o.expect("an uncancelled batch runs every scenario"))
+        .collect())
 }
 
 fn thread_count(threads: Option<usize>) -> PyResult<usize> {
@@ -775,21 +736,9 @@ pub fn compare(
 ) -> PyResult<PyComparison> {
     let sc = scenario_arg(scenario, overrides, keywords)?;
     let threads = thread_count(threads)?.min(3);
-    let kinds = [
-        ModelKind::Coupled,
-        ModelKind::Decoupled,
-        ModelKind::Corrected,
-    ];
-    let scenarios: Vec<Scenario> = kinds.iter().map(|&k| with_model(&sc, k)).collect();
+    let scenarios = comparison_scenarios(&sc);
     let outcomes = batch(py, &scenarios, threads)?;
-    let mut runs = Vec::with_capacity(3);
-    for (kind, outcome) in kinds.into_iter().zip(outcomes) {
-        runs.push((kind, outcome.map_err(to_py_err)?));
-    }
-    let comparison = Comparison {
-        scenario: sc.file.name.clone(),
-        runs,
-    };
+    let comparison = Comparison::from_runs(&sc, outcomes).map_err(to_py_err)?;
     let errors = PyDict::new(py);
     for kind in [ModelKind::Decoupled, ModelKind::Corrected] {
         errors.set_item(kind.name(), serde_to_py(py, &comparison.error(kind))?)?;

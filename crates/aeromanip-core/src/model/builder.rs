@@ -40,6 +40,8 @@ impl ModelBuilder {
 
     /// Adds a body moved by `joint` relative to `parent` (`None`: the world) and returns
     /// its index. The joint's axis is normalised; a zero axis is an error.
+    // One call names the body, its joint and the joint's placement and limits together.
+    #[allow(clippy::too_many_arguments)]
     pub fn add_body(
         &mut self,
         body_name: &str,
@@ -138,7 +140,7 @@ impl ModelBuilder {
             // A massless connector (a slider carriage) is fine if something hangs from it.
             let massless =
                 b.inertia.mass == 0.0 && b.inertia.inertia_com == nalgebra::Matrix3::zeros();
-            if !(massless && !kids.is_empty()) {
+            if !massless || kids.is_empty() {
                 validate_inertia(&b.name, &b.inertia)?;
             }
         }

@@ -4,7 +4,8 @@ use super::scenario::{ModelKind, Scenario};
 use super::simulation::{RunSummary, SimError, Simulation};
 use super::SimLog;
 use serde::Serialize;
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::ops::ControlFlow;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::Mutex;
 
 /// One finished run: its summary and log.
@@ -96,35 +97,77 @@ impl Comparison {
     }
 }
 
-/// Runs the coupled, decoupled and corrected models of `scenario` (in parallel threads).
-/// The corrected model always uses the nonlinear UAV equations (its composite body needs
-/// them); its summary's `uav_model` says so.
-pub fn compare(scenario: &Scenario) -> Result<Comparison, SimError> {
-    let kinds = [
-        ModelKind::Coupled,
-        ModelKind::Decoupled,
-        ModelKind::Corrected,
-    ];
-    let mut scenarios: Vec<Scenario> = kinds.iter().map(|&k| with_model(scenario, k)).collect();
+/// The three models compared, in the order of [`Comparison::runs`].
+pub const COMPARED_MODELS: [ModelKind; 3] = [
+    ModelKind::Coupled,
+    ModelKind::Decoupled,
+    ModelKind::Corrected,
+];
+
+/// `scenario` once per model of [`COMPARED_MODELS`]. The corrected model always uses the
+/// nonlinear UAV equations (its composite body needs them); its summary's `uav_model`
+/// says so.
+pub fn comparison_scenarios(scenario: &Scenario) -> [Scenario; 3] {
+    let mut scenarios = COMPARED_MODELS.map(|k| with_model(scenario, k));
     scenarios[2].file.simulation.uav_model = super::UavModelKind::Nonlinear;
-    let results = run_batch(&scenarios, 3);
-    let mut runs = Vec::with_capacity(3);
-    for (kind, result) in kinds.into_iter().zip(results) {
-        runs.push((kind, result?));
-    }
-    Ok(Comparison {
-        scenario: scenario.file.name.clone(),
-        runs,
-    })
+    scenarios
 }
+
+/// Runs the coupled, decoupled and corrected models of `scenario` (in parallel threads).
+pub fn compare(scenario: &Scenario) -> Result<Comparison, SimError> {
+    let results = run_batch(&comparison_scenarios(scenario), 3);
+    Comparison::from_runs(scenario, results)
+}
+
+impl Comparison {
+    /// The comparison of `scenario` from the results of its [`comparison_scenarios`], in
+    /// that order; the first failed run's error if one failed.
+    pub fn from_runs(
+        scenario: &Scenario,
+        results: impl IntoIterator<Item = Result<RunResult, SimError>>,
+    ) -> Result<Comparison, SimError> {
+        let mut runs = Vec::with_capacity(3);
+        for (kind, result) in COMPARED_MODELS.into_iter().zip(results) {
+            runs.push((kind, result?));
+        }
+        Ok(Comparison {
+            scenario: scenario.file.name.clone(),
+            runs,
+        })
+    }
+}
+
+/// Steps between two looks at the cancellation flag of [`run_batch_cancellable`].
+pub const CANCEL_CHECK_STEPS: u64 = 2000;
 
 /// Runs every scenario on up to `threads` threads; results in input order, each
 /// identical to a serial run (runs share nothing).
 pub fn run_batch(scenarios: &[Scenario], threads: usize) -> Vec<Result<RunResult, SimError>> {
+    let never = AtomicBool::new(false);
+    run_batch_cancellable(scenarios, threads, &never, &|_| {})
+        .into_iter()
+        .map(|r| r.expect("a batch that is never cancelled runs every scenario"))
+        .collect()
+}
+
+/// [`run_batch`] that can be stopped: once `cancel` is set, runs not yet started are
+/// skipped (`None`) and running ones stop within [`CANCEL_CHECK_STEPS`] steps with
+/// [`SimError::Interrupted`]. `finished(i)` is called on the worker thread as soon as
+/// run `i` ends (a caller can wait on it, e.g. to check for Ctrl-C in between).
+pub fn run_batch_cancellable(
+    scenarios: &[Scenario],
+    threads: usize,
+    cancel: &AtomicBool,
+    finished: &(dyn Fn(usize) + Sync),
+) -> Vec<Option<Result<RunResult, SimError>>> {
     let next = AtomicUsize::new(0);
     let slots: Vec<Mutex<Option<Result<RunResult, SimError>>>> =
         scenarios.iter().map(|_| Mutex::new(None)).collect();
     let workers = threads.clamp(1, scenarios.len().max(1));
+    let stop = |_, _| match cancel.load(Ordering::Relaxed) {
+        true => ControlFlow::Break(()),
+        false => ControlFlow::Continue(()),
+    };
     std::thread::scope(|scope| {
         for _ in 0..workers {
             scope.spawn(|| loop {
@@ -132,18 +175,24 @@ pub fn run_batch(scenarios: &[Scenario], threads: usize) -> Vec<Result<RunResult
                 let Some(scenario) = scenarios.get(i) else {
                     break;
                 };
-                let result = run_scenario(scenario);
+                if cancel.load(Ordering::Relaxed) {
+                    break;
+                }
+                let result = Simulation::new(scenario).and_then(|mut sim| {
+                    let summary = sim.run(CANCEL_CHECK_STEPS, stop)?;
+                    Ok(RunResult {
+                        summary,
+                        log: sim.log().clone(),
+                    })
+                });
                 *slots[i].lock().unwrap_or_else(|e| e.into_inner()) = Some(result);
+                finished(i);
             });
         }
     });
     slots
         .into_iter()
-        .map(|s| {
-            s.into_inner()
-                .unwrap_or_else(|e| e.into_inner())
-                .expect("every slot filled")
-        })
+        .map(|s| s.into_inner().unwrap_or_else(|e| e.into_inner()))
         .collect()
 }
 

@@ -847,7 +847,7 @@ impl Simulation {
     /// Advances one RK4 step (with a controller sample first when one is due).
     pub fn step(&mut self) -> Result<(), SimError> {
         self.events()?;
-        if self.step % self.control_every == 0 {
+        if self.step.is_multiple_of(self.control_every) {
             self.control()?;
         }
         let t = self.time_s();
@@ -863,7 +863,7 @@ impl Simulation {
             let t1 = self.step as f64 * self.step_s;
             p.snap_arm_to_trajectory(t1, &mut self.state.q, &mut self.state.v);
         }
-        if self.step % self.log_every == 0 {
+        if self.step.is_multiple_of(self.log_every) {
             self.record()?;
         }
         Ok(())
@@ -891,7 +891,7 @@ impl Simulation {
         let every = progress_every.max(1);
         while self.step < self.total_steps {
             self.step()?;
-            if self.step % every == 0 && progress(self.step, self.total_steps).is_break() {
+            if self.step.is_multiple_of(every) && progress(self.step, self.total_steps).is_break() {
                 self.wall_s += start.elapsed().as_secs_f64();
                 return Err(SimError::Interrupted {
                     time_s: self.time_s(),

@@ -349,6 +349,64 @@ fn repeated_runs_are_bit_identical() {
     }
 }
 
+#[test]
+fn cancelled_batch_skips_and_interrupts_runs() {
+    use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+    let short = scenario("hover", &[("simulation.duration_s", Value::Float(0.2))]);
+    // Set before the start: nothing runs.
+    let cancel = AtomicBool::new(true);
+    let out = compare::run_batch_cancellable(&[short.clone(), short.clone()], 2, &cancel, &|_| {});
+    assert!(out.iter().all(Option::is_none));
+    // Set when the first run ends, on one thread: the second is skipped.
+    let cancel = AtomicBool::new(false);
+    let done = AtomicUsize::new(0);
+    let stop = |_| {
+        done.fetch_add(1, Ordering::Relaxed);
+        cancel.store(true, Ordering::Relaxed);
+    };
+    let out = compare::run_batch_cancellable(&[short.clone(), short.clone()], 1, &cancel, &stop);
+    assert!(out[0].as_ref().is_some_and(|r| r.is_ok()) && out[1].is_none());
+    assert_eq!(done.load(Ordering::Relaxed), 1);
+    // Set while a long run is going: it stops early with `Interrupted`.
+    let long = scenario("pick-place", &[]);
+    let cancel = AtomicBool::new(false);
+    let out = std::thread::scope(|scope| {
+        let runner = scope.spawn(|| compare::run_batch_cancellable(&[long], 1, &cancel, &|_| {}));
+        std::thread::sleep(std::time::Duration::from_millis(20));
+        cancel.store(true, Ordering::Relaxed);
+        runner.join().unwrap()
+    });
+    match &out[0] {
+        Some(Err(SimError::Interrupted { time_s })) => assert!(*time_s < 30.0),
+        other => panic!("expected an interrupted run, got {other:?}"),
+    }
+}
+
+#[test]
+fn compare_runs_corrected_on_the_nonlinear_equations() {
+    let sc = scenario(
+        "swing-1dof",
+        &[
+            ("simulation.duration_s", Value::Float(2.0)),
+            ("simulation.uav_model", s("paper")),
+        ],
+    );
+    let c = compare(&sc).unwrap();
+    let models: Vec<_> = c
+        .runs
+        .iter()
+        .map(|(k, r)| (*k, r.summary.uav_model.clone()))
+        .collect();
+    assert_eq!(
+        models,
+        [
+            (ModelKind::Coupled, "multibody".to_string()),
+            (ModelKind::Decoupled, "paper".to_string()),
+            (ModelKind::Corrected, "nonlinear".to_string())
+        ]
+    );
+}
+
 fn error_of(sc: Result<Scenario, ScenarioError>) -> String {
     match sc {
         Err(e) => e.to_string(),

@@ -404,7 +404,7 @@ mod tests {
                 .unwrap()
                 .solve(&f.to_vector());
             assert!(
-                (&got - &expected).amax() < 1e-10,
+                (got - &expected).amax() < 1e-10,
                 "t = {t}: {got:?} vs {expected:?}"
             );
         }
