@@ -353,7 +353,9 @@ fn free_joint(
 mod tests {
     use super::*;
     use crate::algorithms::rnea;
-    use crate::algorithms::test_models::{random_state, random_tree, s1000_arm3, Rng};
+    use crate::algorithms::test_models::{
+        random_axis_tree, random_state, random_tree, s1000_arm3, Rng,
+    };
 
     /// Every pattern of prescribed coordinates, on floating and fixed-base trees: RNEA of
     /// the returned accelerations needs exactly the returned forces, which equal the
@@ -364,6 +366,11 @@ mod tests {
         let mut models = vec![s1000_arm3()];
         for seed in 0..6 {
             models.push(random_tree(40 + seed, 3 + seed as usize, seed % 2 == 0));
+            models.push(random_axis_tree(
+                80 + seed,
+                4 + seed as usize,
+                seed % 2 == 0,
+            ));
         }
         for model in &models {
             for trial in 0..12 {
@@ -399,6 +406,11 @@ mod tests {
         let mut models = vec![s1000_arm3()];
         for seed in 0..4 {
             models.push(random_tree(60 + seed, 4 + seed as usize, seed % 2 == 1));
+            models.push(random_axis_tree(
+                90 + seed,
+                5 + seed as usize,
+                seed % 2 == 1,
+            ));
         }
         for model in &models {
             for trial in 0..8 {

@@ -105,6 +105,65 @@ pub fn random_tree(seed: u64, n: usize, floating: bool) -> Model {
     b.build().unwrap()
 }
 
+/// A random tree like [`random_tree`] whose joints mostly take the specialised paths:
+/// revolute about a coordinate axis with an unrotated placement (the axis kernels of
+/// `aba` and `hybrid_dynamics`), mixed with prismatic joints along coordinate axes and
+/// general revolute joints, so that every path hands inertias to every other.
+pub fn random_axis_tree(seed: u64, n: usize, floating: bool) -> Model {
+    let mut rng = Rng::new(seed);
+    let mut b = ModelBuilder::new(format!("random_axis{seed}"));
+    let mut first = 0;
+    if floating {
+        let inertia = random_inertia(&mut rng);
+        b.add_body(
+            "base",
+            None,
+            "base_free",
+            JointKind::Free,
+            Transform::identity(),
+            inertia,
+            JointLimits::unlimited(),
+        )
+        .unwrap();
+        first = 1;
+    }
+    for i in first..n {
+        let parent = if i == 0 {
+            None
+        } else {
+            Some((rng.next_u64() % i as u64) as usize)
+        };
+        let mut axis = Vector3::zeros();
+        axis[(rng.next_u64() % 3) as usize] = 1.0;
+        let pick = rng.uniform(0.0, 1.0);
+        let kind = if pick < 0.7 {
+            JointKind::Revolute { axis }
+        } else if pick < 0.85 {
+            JointKind::Prismatic { axis }
+        } else {
+            JointKind::Revolute { axis: rng.unit3() }
+        };
+        let rotation = if rng.uniform(0.0, 1.0) < 0.8 {
+            Matrix3::identity()
+        } else {
+            axis_angle_matrix(&rng.unit3(), rng.uniform(0.0, 3.0))
+        };
+        let placement = Transform::new(rotation, rng.vector3(0.5));
+        let inertia = random_inertia(&mut rng);
+        b.add_body(
+            &format!("b{i}"),
+            parent,
+            &format!("j{i}"),
+            kind,
+            placement,
+            inertia,
+            JointLimits::unlimited(),
+        )
+        .unwrap();
+    }
+    b.build().unwrap()
+}
+
 /// The S1000 airframe with an arm URDF mounted 0.12 m below its CoM.
 pub fn s1000_with_arm(arm: &str) -> Model {
     let body = UrdfSource::from_file(asset("urdf/s1000_body.urdf")).unwrap();

@@ -2,7 +2,7 @@
 //! against `M⁻¹(τ − h)`, RNEA of ABA's result against τ, hybrid dynamics against both.
 #![allow(non_snake_case)]
 
-use super::test_models::{random_state, random_tree, s1000_arm3, Rng};
+use super::test_models::{random_axis_tree, random_state, random_tree, s1000_arm3, Rng};
 use super::*;
 use crate::data::Data;
 use crate::model::Model;
@@ -14,6 +14,9 @@ fn models() -> Vec<Model> {
     for seed in 1..6 {
         m.push(random_tree(seed, 2 + seed as usize, true));
         m.push(random_tree(100 + seed, 1 + seed as usize, false));
+        // Coordinate axes and unrotated placements: the specialised kernels.
+        m.push(random_axis_tree(200 + seed, 3 + 2 * seed as usize, true));
+        m.push(random_axis_tree(300 + seed, 2 + 2 * seed as usize, false));
     }
     m
 }
