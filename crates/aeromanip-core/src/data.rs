@@ -44,7 +44,11 @@ pub struct Data {
     pub f: Vec<Force>,
 
     // ---- articulated-body workspace (aba) -------------------------------------------
-    /// Articulated-body inertia of body i (6 × 6, body axes); set by `aba`.
+    /// Articulated-body inertia of body i (6 × 6, body axes); set by `aba`. Symmetric,
+    /// and only its **upper triangle** (row ≤ column) is kept up to date: the
+    /// backward-pass kernels accumulate it alone, and the lower triangle is filled in
+    /// only where a pass reads it (`fill_lower_triangle_with_upper_triangle` gives the
+    /// full matrix).
     pub IA: Vec<Matrix6<f64>>,
     /// Articulated bias force of body i; set by `aba`.
     pub pA: Vec<Vector6<f64>>,

@@ -7,7 +7,10 @@
 //!   of `IA`, `D` a diagonal entry and `Sᵀ pA` one component: no 6×6 product;
 //! - the articulated inertia handed to the parent is rotated about that axis only (two
 //!   rows and columns mix) when the joint frame is not rotated in its parent, and shifted
-//!   by three cross products per block instead of dense 6×6 congruences;
+//!   by three cross products per block instead of dense 6×6 congruences; that kernel
+//!   keeps its 15 entries in scalars and accumulates the upper triangle of the parent's
+//!   (symmetric) inertia only (see `Data::IA`);
+//! - a floating base solves `IA a = τ − pA` for its acceleration (no `IA a'` product);
 //! - the floating base's 6×6 system is solved by an unrolled LDLᵀ (no square roots).
 #![allow(non_snake_case)]
 
@@ -244,6 +247,8 @@ fn backward_pass(model: &Model, data: &mut Data, tau: &[f64]) -> Option<()> {
                 continue;
             }
         }
+        // The kernel above accumulates upper triangles; what follows reads both.
+        data.IA[i].fill_lower_triangle_with_upper_triangle();
         let IAi = &data.IA[i];
         let (U, D, u) = match joint.subspace_index() {
             Some(k) => (IAi.column(k).into_owned(), IAi[(k, k)], t - data.pA[i][k]),
@@ -274,12 +279,17 @@ fn backward_pass(model: &Model, data: &mut Data, tau: &[f64]) -> Option<()> {
 /// not rotated in its parent, so `X_PC = (R_K(q), p)` with `c = cos q`, `s = sin q`.
 /// Returns `(U, D, u)` and adds the body's articulated inertia and bias to its parent's.
 ///
-/// With `S = e_K`, `U` is column K of `IA`, and `Ia = IA − U Uᵀ / D` has a zero row and
-/// column K: its angular block is a 2×2 on the other two axes (i1, i2), its coupling
-/// block has a zero row K. Only those 15 entries are formed, rotated about K (two rows
-/// and columns mix) and shifted by `p` with cross products.
+/// Reads and accumulates the **upper triangle** of the symmetric articulated inertias
+/// only (see `Data::IA`), and expects `ci` to have no component along `K` (as
+/// `axis_velocity` makes it).
+///
+/// Written in the joint's axes `(K, K+1, K+2)`, a cyclic relabelling of `(x, y, z)` that
+/// keeps cross products, so the joint axis is local axis 0 and `R` mixes axes 1 and 2.
+/// With `S = e_0`, `U` is column 0 of `IA` and `Ia = IA − U Uᵀ / D` has a zero row and
+/// column 0: 15 entries (`a` 2×2, `b` 2×3, `d` 3×3 symmetric), kept in scalars, which
+/// are rotated (two rows and columns mix) and shifted by `p` with cross products.
 #[inline(always)]
-#[allow(clippy::too_many_arguments, clippy::needless_range_loop)]
+#[allow(clippy::too_many_arguments)]
 pub(super) fn revolute_axis_to_parent<const K: usize>(
     IAi: &Matrix6<f64>,
     pAi: &Vector6<f64>,
@@ -291,167 +301,148 @@ pub(super) fn revolute_axis_to_parent<const K: usize>(
     IAp: &mut Matrix6<f64>,
     pAp: &mut Vector6<f64>,
 ) -> Option<(Vector6<f64>, f64, f64)> {
-    let (i1, i2) = ((K + 1) % 3, (K + 2) % 3);
-    let U: Vector6<f64> = IAi.column(K).into_owned();
-    let D = U[K];
-    if D <= 0.0 || !D.is_finite() {
+    // Global index of local axis 0, 1, 2.
+    let (g0, g1, g2) = (K, (K + 1) % 3, (K + 2) % 3);
+    let up = |r: usize, col: usize| IAi[(r.min(col), r.max(col))];
+    // U = IA e_0 = (D, u1, u2 | v0, v1, v2).
+    let D = IAi[(g0, g0)];
+    let Dinv = 1.0 / D;
+    if !positive_finite(D, Dinv) {
         return None;
     }
-    let u = tau - pAi[K];
-    let Dinv = 1.0 / D;
-    let W = U * Dinv;
-    // Ia = IA − U Wᵀ: angular 2×2 on (i1, i2), coupling rows i1, i2, linear block.
+    let (u1, u2) = (up(g0, g1), up(g0, g2));
+    let (v0, v1, v2) = (IAi[(g0, 3 + g0)], IAi[(g0, 3 + g1)], IAi[(g0, 3 + g2)]);
+    let u = tau - pAi[g0];
+    let (w1, w2) = (u1 * Dinv, u2 * Dinv);
+    let (x0, x1, x2) = (v0 * Dinv, v1 * Dinv, v2 * Dinv);
+    // Ia = IA − U Uᵀ / D: angular a (rows 1, 2), coupling b (rows 1, 2), linear d.
     let (a11, a12, a22) = (
-        IAi[(i1, i1)] - U[i1] * W[i1],
-        IAi[(i1, i2)] - U[i1] * W[i2],
-        IAi[(i2, i2)] - U[i2] * W[i2],
+        up(g1, g1) - u1 * w1,
+        up(g1, g2) - u1 * w2,
+        up(g2, g2) - u2 * w2,
     );
-    let mut b1 = [0.0; 3];
-    let mut b2 = [0.0; 3];
-    let mut d = [[0.0; 3]; 3];
-    for j in 0..3 {
-        b1[j] = IAi[(i1, 3 + j)] - U[i1] * W[3 + j];
-        b2[j] = IAi[(i2, 3 + j)] - U[i2] * W[3 + j];
-        for l in 0..3 {
-            d[j][l] = IAi[(3 + j, 3 + l)] - U[3 + j] * W[3 + l];
-        }
-    }
-    // pa = pA + Ia c + U u / D (row K of Ia c is zero).
-    let (cw, cv) = (&ci.angular, &ci.linear);
-    let uD = u * Dinv;
-    let mut pa = [0.0; 6];
-    pa[K] = pAi[K] + U[K] * uD;
-    pa[i1] = pAi[i1]
-        + a11 * cw[i1]
-        + a12 * cw[i2]
-        + b1[0] * cv[0]
-        + b1[1] * cv[1]
-        + b1[2] * cv[2]
-        + U[i1] * uD;
-    pa[i2] = pAi[i2]
-        + a12 * cw[i1]
-        + a22 * cw[i2]
-        + b2[0] * cv[0]
-        + b2[1] * cv[1]
-        + b2[2] * cv[2]
-        + U[i2] * uD;
-    for j in 0..3 {
-        pa[3 + j] = pAi[3 + j]
-            + b1[j] * cw[i1]
-            + b2[j] * cw[i2]
-            + d[j][0] * cv[0]
-            + d[j][1] * cv[1]
-            + d[j][2] * cv[2]
-            + U[3 + j] * uD;
-    }
+    let (b10, b11, b12) = (
+        IAi[(g1, 3 + g0)] - u1 * x0,
+        IAi[(g1, 3 + g1)] - u1 * x1,
+        IAi[(g1, 3 + g2)] - u1 * x2,
+    );
+    let (b20, b21, b22) = (
+        IAi[(g2, 3 + g0)] - u2 * x0,
+        IAi[(g2, 3 + g1)] - u2 * x1,
+        IAi[(g2, 3 + g2)] - u2 * x2,
+    );
+    let (d00, d01, d02) = (
+        up(3 + g0, 3 + g0) - v0 * x0,
+        up(3 + g0, 3 + g1) - v0 * x1,
+        up(3 + g0, 3 + g2) - v0 * x2,
+    );
+    let (d11, d12, d22) = (
+        up(3 + g1, 3 + g1) - v1 * x1,
+        up(3 + g1, 3 + g2) - v1 * x2,
+        up(3 + g2, 3 + g2) - v2 * x2,
+    );
 
-    // Rotate by R = R_K: R e_i1 = c e_i1 + s e_i2, R e_i2 = −s e_i1 + c e_i2.
-    // Angular block: R₂ A R₂ᵀ on (i1, i2).
-    let (m11, m12) = (c * a11 - s * a12, c * a12 - s * a22);
-    let (m21, m22) = (s * a11 + c * a12, s * a12 + c * a22);
-    let mut ar = [[0.0; 3]; 3];
-    ar[i1][i1] = c * m11 - s * m12;
-    ar[i1][i2] = s * m11 + c * m12;
-    ar[i2][i1] = ar[i1][i2];
-    ar[i2][i2] = s * m21 + c * m22;
-    // Coupling block R b Rᵀ: rows i1, i2 mix, then columns i1, i2.
-    let mut br = [[0.0; 3]; 3];
-    for j in 0..3 {
-        br[i1][j] = c * b1[j] - s * b2[j];
-        br[i2][j] = s * b1[j] + c * b2[j];
-    }
-    for r in [i1, i2] {
-        let (x, y) = (br[r][i1], br[r][i2]);
-        br[r][i1] = c * x - s * y;
-        br[r][i2] = s * x + c * y;
-    }
-    // Linear block R d Rᵀ.
-    for col in 0..3 {
-        let (x, y) = (d[i1][col], d[i2][col]);
-        d[i1][col] = c * x - s * y;
-        d[i2][col] = s * x + c * y;
-    }
-    for row in 0..3 {
-        let (x, y) = (d[row][i1], d[row][i2]);
-        d[row][i1] = c * x - s * y;
-        d[row][i2] = s * x + c * y;
-    }
-    // Shift by p (P = [p]×): b₂ = b + P d, a₂ = a + F + Fᵀ − P d P with F = P bᵀ.
-    let cross = |m: [f64; 3]| {
-        [
-            p.y * m[2] - p.z * m[1],
-            p.z * m[0] - p.x * m[2],
-            p.x * m[1] - p.y * m[0],
-        ]
+    // pa = pA + Ia c + U u / D, with c = (0, cw1, cw2 | 0, cv1, cv2). Row 0 is
+    // pA_0 + D u / D = τ.
+    let (cw1, cw2) = (ci.angular[g1], ci.angular[g2]);
+    let (cv1, cv2) = (ci.linear[g1], ci.linear[g2]);
+    let uD = u * Dinv;
+    let n0 = tau;
+    let n1 = pAi[g1] + a11 * cw1 + a12 * cw2 + b11 * cv1 + b12 * cv2 + u1 * uD;
+    let n2 = pAi[g2] + a12 * cw1 + a22 * cw2 + b21 * cv1 + b22 * cv2 + u2 * uD;
+    let f0 = pAi[3 + g0] + b10 * cw1 + b20 * cw2 + d01 * cv1 + d02 * cv2 + v0 * uD;
+    let f1 = pAi[3 + g1] + b11 * cw1 + b21 * cw2 + d11 * cv1 + d12 * cv2 + v1 * uD;
+    let f2 = pAi[3 + g2] + b12 * cw1 + b22 * cw2 + d12 * cv1 + d22 * cv2 + v2 * uD;
+
+    // Rotate by R (R e_1 = c e_1 + s e_2, R e_2 = −s e_1 + c e_2): rows and columns
+    // 1, 2 mix; row and column 0 stay.
+    let rot = |x: f64, y: f64| (c * x - s * y, s * x + c * y);
+    let (a11, a12, a22) = rotate_sym2(c, s, a11, a12, a22);
+    // b: rows 1, 2 mix in every column, then columns 1, 2 in both rows.
+    let (b10, b20) = rot(b10, b20);
+    let (r11, r21) = rot(b11, b21);
+    let (r12, r22) = rot(b12, b22);
+    let (b11, b12) = rot(r11, r12);
+    let (b21, b22) = rot(r21, r22);
+    let (d01, d02) = rot(d01, d02);
+    let (d11, d12, d22) = rotate_sym2(c, s, d11, d12, d22);
+    let (n1, n2) = rot(n1, n2);
+    let (f1, f2) = rot(f1, f2);
+
+    // Shift by p (P = [p]×): b₂ = b + P d, a₂ = a + P bᵀ − b₂ P (symmetric, upper part).
+    let (p0, p1, p2) = (p[g0], p[g1], p[g2]);
+    let cross =
+        |y0: f64, y1: f64, y2: f64| (p1 * y2 - p2 * y1, p2 * y0 - p0 * y2, p0 * y1 - p1 * y0);
+    // Column l of P d is p × (column l of d); row 0 of b is zero.
+    let (e00, e10, e20) = cross(d00, d01, d02);
+    let (e01, e11, e21) = cross(d01, d11, d12);
+    let (e02, e12, e22) = cross(d02, d12, d22);
+    let (s00, s01, s02) = (e00, e01, e02);
+    let (s10, s11, s12) = (b10 + e10, b11 + e11, b12 + e12);
+    let (s20, s21, s22) = (b20 + e20, b21 + e21, b22 + e22);
+    // Column r of P bᵀ is p × (row r of b); entry (r, l) of b₂ P is (row r of b₂ × p)_l,
+    // that is −(p × row r of b₂)_l, so a₂ = a + f + g below.
+    let (f01, f11, _) = cross(b10, b11, b12);
+    let (f02, f12, f22) = cross(b20, b21, b22);
+    let (g00, g01, g02) = cross(s00, s01, s02);
+    let (_, g11, g12) = cross(s10, s11, s12);
+    let (_, _, g22) = cross(s20, s21, s22);
+    let add = |M: &mut Matrix6<f64>, r: usize, col: usize, x: f64| {
+        M[(r.min(col), r.max(col))] += x;
     };
-    // E = P d (column l is p × d[:, l]); E P row r is E[r, :] × p.
-    let mut E = [[0.0; 3]; 3];
-    for l in 0..3 {
-        let e = cross([d[0][l], d[1][l], d[2][l]]);
-        for r in 0..3 {
-            E[r][l] = e[r];
-        }
+    add(IAp, g0, g0, g00);
+    add(IAp, g0, g1, g01 + f01);
+    add(IAp, g0, g2, g02 + f02);
+    add(IAp, g1, g1, a11 + f11 + g11);
+    add(IAp, g1, g2, a12 + f12 + g12);
+    add(IAp, g2, g2, a22 + f22 + g22);
+    for (r, (x0, x1, x2)) in [
+        (g0, (s00, s01, s02)),
+        (g1, (s10, s11, s12)),
+        (g2, (s20, s21, s22)),
+    ] {
+        IAp[(r, 3 + g0)] += x0;
+        IAp[(r, 3 + g1)] += x1;
+        IAp[(r, 3 + g2)] += x2;
     }
-    let mut bs = br;
-    for r in 0..3 {
-        for l in 0..3 {
-            bs[r][l] += E[r][l];
-        }
-    }
-    // F = P bᵀ: column r is p × (row r of b); row K of b is zero.
-    let mut F = [[0.0; 3]; 3];
-    for r in [i1, i2] {
-        let f = cross(br[r]);
-        for q in 0..3 {
-            F[q][r] = f[q];
-        }
-    }
-    let EP = |r: usize, col: usize| -> f64 {
-        let m = E[r];
-        match col {
-            0 => m[1] * p.z - m[2] * p.y,
-            1 => m[2] * p.x - m[0] * p.z,
-            _ => m[0] * p.y - m[1] * p.x,
-        }
-    };
-    for r in 0..3 {
-        for col in r..3 {
-            let a2 = ar[r][col] + F[r][col] + F[col][r] - EP(r, col);
-            IAp[(r, col)] += a2;
-            if col != r {
-                IAp[(col, r)] += a2;
-            }
-        }
-    }
-    for r in 0..3 {
-        for l in 0..3 {
-            IAp[(r, 3 + l)] += bs[r][l];
-            IAp[(3 + l, r)] += bs[r][l];
-        }
-    }
-    for r in 0..3 {
-        for l in r..3 {
-            IAp[(3 + r, 3 + l)] += d[r][l];
-            if l != r {
-                IAp[(3 + l, 3 + r)] += d[r][l];
-            }
-        }
-    }
+    add(IAp, 3 + g0, 3 + g0, d00);
+    add(IAp, 3 + g0, 3 + g1, d01);
+    add(IAp, 3 + g0, 3 + g2, d02);
+    add(IAp, 3 + g1, 3 + g1, d11);
+    add(IAp, 3 + g1, 3 + g2, d12);
+    add(IAp, 3 + g2, 3 + g2, d22);
+
     // pA_p += X* pa: f' = R f, n' = R n + p × f'.
-    let rot = |x: [f64; 3]| {
-        let mut y = x;
-        y[i1] = c * x[i1] - s * x[i2];
-        y[i2] = s * x[i1] + c * x[i2];
-        y
-    };
-    let n = rot([pa[0], pa[1], pa[2]]);
-    let f = rot([pa[3], pa[4], pa[5]]);
-    let pf = cross(f);
-    for j in 0..3 {
-        pAp[j] += n[j] + pf[j];
-        pAp[3 + j] += f[j];
-    }
+    let (t0, t1, t2) = cross(f0, f1, f2);
+    pAp[g0] += n0 + t0;
+    pAp[g1] += n1 + t1;
+    pAp[g2] += n2 + t2;
+    pAp[3 + g0] += f0;
+    pAp[3 + g1] += f1;
+    pAp[3 + g2] += f2;
+
+    let mut U = Vector6::zeros();
+    (U[g0], U[g1], U[g2]) = (D, u1, u2);
+    (U[3 + g0], U[3 + g1], U[3 + g2]) = (v0, v1, v2);
     Some((U, D, u))
+}
+
+/// `d > 0 && d.is_finite()` given `dinv = 1 / d` (`1 / ∞ = 0`), in two float
+/// comparisons: the library test compiles to some thirty integer instructions here.
+#[inline(always)]
+fn positive_finite(d: f64, dinv: f64) -> bool {
+    d > 0.0 && dinv > 0.0
+}
+
+/// `R M Rᵀ` of the symmetric 2×2 `M = [[m11, m12], [m12, m22]]` and the rotation by
+/// the angle with cosine `c` and sine `s`, as `(m11, m12, m22)`. By the double angle:
+/// the trace is invariant, and the traceless part turns by 2θ.
+#[inline(always)]
+fn rotate_sym2(c: f64, s: f64, m11: f64, m12: f64, m22: f64) -> (f64, f64, f64) {
+    let (c2, s2) = (c * c - s * s, 2.0 * c * s);
+    let (sum, half_dif) = (m11 + m22, 0.5 * (m11 - m22));
+    let r11 = 0.5 * sum + half_dif * c2 - m12 * s2;
+    (r11, half_dif * s2 + m12 * c2, sum - r11)
 }
 
 /// Root to leaves: accelerations.
@@ -483,13 +474,12 @@ fn acceleration_pass(model: &Model, data: &mut Data, tau: &[f64]) -> Option<()> 
         let ai = data.X_parent[i].inv_act_motion(&a_parent) + data.c[i];
         match &joint.kind {
             JointKind::Free => {
-                // IA (a' + q̈) + pA = τ: solve the 6×6 articulated system at the root.
-                let a_vec = ai.to_vector();
-                let rhs =
-                    Vector6::from_column_slice(&tau[iv..iv + 6]) - data.pA[i] - data.IA[i] * a_vec;
-                let qdd = solve_spd6(&data.IA[i], &rhs)?;
-                data.ddq.rows_mut(iv, 6).copy_from(&qdd);
-                data.a[i] = Motion::from_vector(&(a_vec + qdd));
+                // IA a + pA = τ with a = a' + q̈: solve the 6×6 articulated system at the
+                // root for a, then q̈ = a − a' (no IA a' product).
+                let rhs = Vector6::from_column_slice(&tau[iv..iv + 6]) - data.pA[i];
+                let a = solve_spd6(&data.IA[i], &rhs)?;
+                data.ddq.rows_mut(iv, 6).copy_from(&(a - ai.to_vector()));
+                data.a[i] = Motion::from_vector(&a);
             }
             _ => {
                 let Ua = data.U[i].fixed_rows::<3>(0).dot(&ai.angular)
@@ -514,7 +504,7 @@ pub(super) fn add_subspace(joint: &Joint, mut a: Motion, qdd: f64) -> Motion {
     a
 }
 
-/// Solves `A x = b` for a symmetric positive-definite 6×6 `A` (its lower triangle is
+/// Solves `A x = b` for a symmetric positive-definite 6×6 `A` (its upper triangle is
 /// read) by an LDLᵀ factorisation with constant loop bounds, so that it unrolls into
 /// straight-line code; `None` when a pivot is not positive and finite.
 #[inline]
@@ -531,13 +521,13 @@ pub(super) fn solve_spd6(A: &Matrix6<f64>, b: &Vector6<f64>) -> Option<Vector6<f
                 d -= Ld[j][k] * L[j][k];
             }
         }
-        if !(d > 0.0 && d.is_finite()) {
+        dinv[j] = 1.0 / d;
+        if !positive_finite(d, dinv[j]) {
             return None;
         }
-        dinv[j] = 1.0 / d;
         for i in 0..6 {
             if i > j {
-                let mut s = A[(i, j)];
+                let mut s = A[(j, i)];
                 for k in 0..6 {
                     if k < j {
                         s -= L[i][k] * Ld[j][k];

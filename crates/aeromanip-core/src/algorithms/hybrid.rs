@@ -144,6 +144,8 @@ fn backward_pass(
         // Articulated: the full 6×6 of the body and its subtree.
         let mut IAi = data.composite[i].to_matrix();
         if art.get(i) {
+            // The axis kernel accumulates upper triangles only.
+            data.IA[i].fill_lower_triangle_with_upper_triangle();
             IAi += data.IA[i];
         }
         data.IA[i] = IAi;
@@ -248,6 +250,7 @@ fn forward_pass<const FORCES: bool>(
             JointKind::Free => {
                 let mut IA = data.composite[i].to_matrix();
                 if art.get(i) {
+                    data.IA[i].fill_lower_triangle_with_upper_triangle();
                     IA += data.IA[i];
                 }
                 data.IA[i] = IA;
