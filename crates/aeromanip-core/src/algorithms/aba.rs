@@ -16,9 +16,10 @@
 
 use super::world_gravity_offset;
 use crate::data::Data;
+use crate::model::joint::sin_cos;
 use crate::model::{Joint, JointKind, Model};
-use crate::spatial::{Motion, RotationKind, Transform};
-use nalgebra::{DVector, Matrix6, Vector3, Vector6};
+use crate::spatial::{Inertia, Motion, RotationKind, Transform};
+use nalgebra::{DVector, Matrix3, Matrix6, Vector3, Vector6};
 
 /// Accelerations produced by generalised forces `tau` at `(q, v)`, with gravity and
 /// `data.f_ext`. Writes `data.ddq` and returns it; `data.a` holds the body accelerations,
@@ -57,12 +58,8 @@ pub(super) fn first_pass<const MATRIX: bool>(model: &Model, data: &mut Data, q: 
         &data.f_ext[..nb],
     );
     for (i, (joint, body)) in model.joints.iter().zip(&model.bodies).enumerate() {
-        let X = joint.parent_transform(q);
+        let (X, kind) = joint_transform(joint, body.parent.is_some(), q);
         // A root's velocity is its joint's, and v ×m v = 0.
-        let kind = match body.parent {
-            Some(_) => rotation_kind(joint, &X),
-            None => RotationKind::General,
-        };
         let (vi, ci) = match body.parent {
             Some(p) => match kind {
                 RotationKind::Axis { k, c, s } => {
@@ -87,7 +84,7 @@ pub(super) fn first_pass<const MATRIX: bool>(model: &Model, data: &mut Data, q: 
         c[i] = ci;
         let I = &body.inertia;
         if MATRIX {
-            I.write_matrix(&mut IA[i]);
+            write_inertia_upper(I, &mut IA[i]);
         } else {
             composite[i] = *I;
         }
@@ -95,6 +92,57 @@ pub(super) fn first_pass<const MATRIX: bool>(model: &Model, data: &mut Data, q: 
         pA[i] = Vector6::new(
             b.torque.x, b.torque.y, b.torque.z, b.force.x, b.force.y, b.force.z,
         );
+    }
+}
+
+/// `X_PC(q)` of `joint` and how it rotates (`General` for a root, which the passes treat
+/// apart). A revolute joint about coordinate axis k whose placement does not rotate is
+/// `(R_k(q), p)`: built here from the sine and cosine, which its kind keeps, rather than
+/// by `Joint::parent_transform` and then `rotation_kind` (same bits).
+#[inline(always)]
+fn joint_transform(joint: &Joint, has_parent: bool, q: &[f64]) -> (Transform, RotationKind) {
+    if let (true, JointKind::Revolute { .. }, Some(k)) = (
+        has_parent && joint.placement_is_unrotated(),
+        &joint.kind,
+        joint.subspace_index(),
+    ) {
+        let (s, c) = sin_cos(q[joint.q_index]);
+        let (i1, i2) = ((k + 1) % 3, (k + 2) % 3);
+        let mut R = Matrix3::identity();
+        R[(i1, i1)] = c;
+        R[(i2, i1)] = s;
+        R[(i1, i2)] = -s;
+        R[(i2, i2)] = c;
+        let X = Transform::new(R, joint.placement.translation);
+        return (X, RotationKind::Axis { k, c, s });
+    }
+    let X = joint.parent_transform(q);
+    let kind = match has_parent {
+        true => rotation_kind(joint, &X),
+        false => RotationKind::General,
+    };
+    (X, kind)
+}
+
+/// Writes the upper triangle of the 6×6 matrix of `I` into `out`: all that the backward
+/// pass reads (see `Data::IA`).
+#[inline(always)]
+fn write_inertia_upper(I: &Inertia, out: &mut Matrix6<f64>) {
+    let m = I.mass;
+    let Io = I.inertia_origin();
+    let mc = I.com * m;
+    for c in 0..3 {
+        for r in 0..=c {
+            out[(r, c)] = Io[(r, c)];
+            out[(r + 3, c + 3)] = if r == c { m } else { 0.0 };
+        }
+    }
+    // m [c]× in the upper-right block.
+    let mC = [[0.0, -mc.z, mc.y], [mc.z, 0.0, -mc.x], [-mc.y, mc.x, 0.0]];
+    for (r, row) in mC.iter().enumerate() {
+        for (c, x) in row.iter().enumerate() {
+            out[(r, c + 3)] = *x;
+        }
     }
 }
 
