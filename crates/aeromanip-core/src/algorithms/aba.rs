@@ -58,7 +58,8 @@ pub(super) fn first_pass<const MATRIX: bool>(model: &Model, data: &mut Data, q: 
         &data.f_ext[..nb],
     );
     for (i, (joint, body)) in model.joints.iter().zip(&model.bodies).enumerate() {
-        let (X, kind) = joint_transform(joint, body.parent.is_some(), q);
+        X_parent[i] = joint_transform(joint, body.parent.is_some(), q, &mut rotation[i]);
+        let (X, kind) = (&X_parent[i], rotation[i]);
         // A root's velocity is its joint's, and v ×m v = 0.
         let (vi, ci) = match body.parent {
             Some(p) => match kind {
@@ -78,8 +79,6 @@ pub(super) fn first_pass<const MATRIX: bool>(model: &Model, data: &mut Data, q: 
             },
             None => (joint.motion(v), Motion::zero()),
         };
-        X_parent[i] = X;
-        rotation[i] = kind;
         vel[i] = vi;
         c[i] = ci;
         let I = &body.inertia;
@@ -95,12 +94,18 @@ pub(super) fn first_pass<const MATRIX: bool>(model: &Model, data: &mut Data, q: 
     }
 }
 
-/// `X_PC(q)` of `joint` and how it rotates (`General` for a root, which the passes treat
-/// apart). A revolute joint about coordinate axis k whose placement does not rotate is
+/// `X_PC(q)` of `joint`, with how it rotates written to `kind` (`General` for a root,
+/// which the passes treat apart; an out-parameter, so that both are built in place in
+/// `Data`). A revolute joint about coordinate axis k whose placement does not rotate is
 /// `(R_k(q), p)`: built here from the sine and cosine, which its kind keeps, rather than
 /// by `Joint::parent_transform` and then `rotation_kind` (same bits).
 #[inline(always)]
-fn joint_transform(joint: &Joint, has_parent: bool, q: &[f64]) -> (Transform, RotationKind) {
+fn joint_transform(
+    joint: &Joint,
+    has_parent: bool,
+    q: &[f64],
+    kind: &mut RotationKind,
+) -> Transform {
     if let (true, JointKind::Revolute { .. }, Some(k)) = (
         has_parent && joint.placement_is_unrotated(),
         &joint.kind,
@@ -113,15 +118,15 @@ fn joint_transform(joint: &Joint, has_parent: bool, q: &[f64]) -> (Transform, Ro
         R[(i2, i1)] = s;
         R[(i1, i2)] = -s;
         R[(i2, i2)] = c;
-        let X = Transform::new(R, joint.placement.translation);
-        return (X, RotationKind::Axis { k, c, s });
+        *kind = RotationKind::Axis { k, c, s };
+        return Transform::new(R, joint.placement.translation);
     }
     let X = joint.parent_transform(q);
-    let kind = match has_parent {
+    *kind = match has_parent {
         true => rotation_kind(joint, &X),
         false => RotationKind::General,
     };
-    (X, kind)
+    X
 }
 
 /// Writes the upper triangle of the 6×6 matrix of `I` into `out`: all that the backward
