@@ -60,8 +60,9 @@ pub struct CoupledPlant {
     pub data: Data,
     /// The rotors.
     pub rotors: RotorBank,
-    /// The arm's motion.
-    pub arm: ArmDrive,
+    /// The arm's motion (crate-visible only: a prescribed trajectory's last sample is
+    /// cached, see [`CoupledPlant::arm`]).
+    pub(crate) arm: ArmDrive,
     /// How the base moves.
     pub base: BaseMotion,
     prescribed: Vec<bool>,
@@ -71,6 +72,10 @@ pub struct CoupledPlant {
     arm_v: Vec<f64>,
     scratch_dv: Vec<f64>,
     scratch_dx: Vec<f64>,
+    /// Time (as bits) of the prescribed sample in `arm_q`, `arm_v`, `accel[6..]`: RK4's
+    /// second and third stages share a time, and the snap after a step is the next
+    /// step's first stage, so two of five samples per step are reused.
+    arm_sampled_at: u64,
 }
 
 impl CoupledPlant {
@@ -101,11 +106,28 @@ impl CoupledPlant {
             arm_v: vec![0.0; na],
             scratch_dv: vec![0.0; nv],
             scratch_dx: vec![0.0; rotors.count()],
+            arm_sampled_at: f64::NAN.to_bits(),
             models,
             active: 0,
             rotors,
             arm,
             base,
+        }
+    }
+
+    /// How the arm moves.
+    pub fn arm(&self) -> &ArmDrive {
+        &self.arm
+    }
+
+    /// Samples the prescribed trajectory at `t` into `arm_q`, `arm_v` and `accel[6..]`,
+    /// unless that sample is already there.
+    fn sample_prescribed(&mut self, t: f64) {
+        if let ArmDrive::Prescribed(traj) = &self.arm {
+            if t.to_bits() != self.arm_sampled_at {
+                traj.sample(t, &mut self.arm_q, &mut self.arm_v, &mut self.accel[6..]);
+                self.arm_sampled_at = t.to_bits();
+            }
         }
     }
 
@@ -122,8 +144,8 @@ impl CoupledPlant {
     /// Puts the arm joints exactly on their trajectory at time `t` (prescribed drive only),
     /// removing the integrator's round-off drift from the prescribed motion.
     pub fn snap_arm_to_trajectory(&mut self, t: f64, q: &mut [f64], v: &mut [f64]) {
-        if let ArmDrive::Prescribed(traj) = &self.arm {
-            traj.sample(t, &mut self.arm_q, &mut self.arm_v, &mut self.accel[6..]);
+        if let ArmDrive::Prescribed(_) = &self.arm {
+            self.sample_prescribed(t);
             q[7..].copy_from_slice(&self.arm_q);
             v[6..].copy_from_slice(&self.arm_v);
         }
@@ -172,22 +194,20 @@ impl Dynamics for CoupledPlant {
             self.tau[..3].copy_from_slice(wrench.torque_B.as_slice());
             self.tau[3..6].copy_from_slice(wrench.force_B.as_slice());
         }
+        self.sample_prescribed(t);
         let model = &self.models[self.active];
         let solved = match &self.arm {
             ArmDrive::None => aba(model, &mut self.data, q, v, &self.tau).is_some(),
-            ArmDrive::Prescribed(traj) => {
-                traj.sample(t, &mut self.arm_q, &mut self.arm_v, &mut self.accel[6..]);
-                hybrid_accelerations(
-                    model,
-                    &mut self.data,
-                    q,
-                    v,
-                    &self.tau,
-                    &self.accel,
-                    &self.prescribed,
-                )
-                .is_some()
-            }
+            ArmDrive::Prescribed(_) => hybrid_accelerations(
+                model,
+                &mut self.data,
+                q,
+                v,
+                &self.tau,
+                &self.accel,
+                &self.prescribed,
+            )
+            .is_some(),
             ArmDrive::Servo {
                 held_torque_n_m, ..
             } if self.base == BaseMotion::Free => {

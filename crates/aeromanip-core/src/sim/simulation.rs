@@ -584,7 +584,7 @@ impl Simulation {
         }
         crate::vehicle::speeds_from_squared(&self.speed_sq, &mut self.speeds);
         let rotors = self.plant.rotors_mut();
-        rotors.command_rad_s.copy_from_slice(&self.speeds);
+        rotors.set_commands(&self.speeds);
         self.state.x.copy_from_slice(&self.speeds);
         let ff = if self.feed_forward {
             self.feed_forward_u()
@@ -731,10 +731,7 @@ impl Simulation {
         }
         self.report = self.allocator.allocate(&u, &mut self.speed_sq);
         crate::vehicle::speeds_from_squared(&self.speed_sq, &mut self.speeds);
-        self.plant
-            .rotors_mut()
-            .command_rad_s
-            .copy_from_slice(&self.speeds);
+        self.plant.rotors_mut().set_commands(&self.speeds);
         self.u = u;
         if self.report.status != AllocationStatus::Solved {
             self.saturated_steps += self.control_every;
@@ -825,7 +822,7 @@ impl Simulation {
         let Some(f) = self.scenario.file.rotor_failure.clone() else {
             return Ok(());
         };
-        self.plant.rotors_mut().failed[f.rotor] = true;
+        self.plant.rotors_mut().fail(f.rotor);
         if f.allocator_informed {
             // The allocator learns the rotor is gone: its speed bound drops to (almost) zero.
             let mut rotors = self.scenario.vehicle.rotors().to_vec();
