@@ -360,22 +360,25 @@ mod tests {
         random_axis_tree, random_state, random_tree, s1000_arm3, Rng,
     };
 
+    /// The S1000 with its 3-DOF arm and `count` pairs of random trees (general joints;
+    /// mostly coordinate-axis joints), alternately floating and fixed.
+    fn test_models(seed: u64, count: u64) -> Vec<Model> {
+        let mut models = vec![s1000_arm3()];
+        for k in 0..count {
+            let (n, floating) = (3 + k as usize, k % 2 == 0);
+            models.push(random_tree(seed + k, n, floating));
+            models.push(random_axis_tree(seed + 20 + k, n + 1, floating));
+        }
+        models
+    }
+
     /// Every pattern of prescribed coordinates, on floating and fixed-base trees: RNEA of
     /// the returned accelerations needs exactly the returned forces, which equal the
     /// given ones on free coordinates; prescribed accelerations are returned unchanged.
     #[test]
     fn mixed_prescribed_patterns_agree_with_inverse_dynamics() {
         let mut rng = Rng::new(23);
-        let mut models = vec![s1000_arm3()];
-        for seed in 0..6 {
-            models.push(random_tree(40 + seed, 3 + seed as usize, seed % 2 == 0));
-            models.push(random_axis_tree(
-                80 + seed,
-                4 + seed as usize,
-                seed % 2 == 0,
-            ));
-        }
-        for model in &models {
+        for model in &test_models(40, 6) {
             for trial in 0..12 {
                 let mut data = Data::new(model);
                 let (q, v, accel) = random_state(model, &mut rng);
@@ -406,16 +409,7 @@ mod tests {
     #[test]
     fn accelerations_only_equal_the_full_solve() {
         let mut rng = Rng::new(31);
-        let mut models = vec![s1000_arm3()];
-        for seed in 0..4 {
-            models.push(random_tree(60 + seed, 4 + seed as usize, seed % 2 == 1));
-            models.push(random_axis_tree(
-                90 + seed,
-                5 + seed as usize,
-                seed % 2 == 1,
-            ));
-        }
-        for model in &models {
+        for model in &test_models(60, 4) {
             for trial in 0..8 {
                 let (q, v, accel) = random_state(model, &mut rng);
                 let tau: Vec<f64> = (0..model.nv).map(|_| rng.uniform(-3.0, 3.0)).collect();

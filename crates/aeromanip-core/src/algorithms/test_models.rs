@@ -57,29 +57,7 @@ pub fn random_inertia(rng: &mut Rng) -> Inertia {
 
 /// A random tree of `n` bodies on a floating base (or hanging from the world).
 pub fn random_tree(seed: u64, n: usize, floating: bool) -> Model {
-    let mut rng = Rng::new(seed);
-    let mut b = ModelBuilder::new(format!("random{seed}"));
-    let mut first = 0;
-    if floating {
-        let inertia = random_inertia(&mut rng);
-        b.add_body(
-            "base",
-            None,
-            "base_free",
-            JointKind::Free,
-            Transform::identity(),
-            inertia,
-            JointLimits::unlimited(),
-        )
-        .unwrap();
-        first = 1;
-    }
-    for i in first..n {
-        let parent = if i == 0 {
-            None
-        } else {
-            Some((rng.next_u64() % i as u64) as usize)
-        };
+    random_tree_with(format!("random{seed}"), seed, n, floating, |rng| {
         let axis = rng.unit3();
         let kind = if rng.uniform(0.0, 1.0) < 0.75 {
             JointKind::Revolute { axis }
@@ -90,19 +68,8 @@ pub fn random_tree(seed: u64, n: usize, floating: bool) -> Model {
             axis_angle_matrix(&rng.unit3(), rng.uniform(0.0, 3.0)),
             rng.vector3(0.5),
         );
-        let inertia = random_inertia(&mut rng);
-        b.add_body(
-            &format!("b{i}"),
-            parent,
-            &format!("j{i}"),
-            kind,
-            placement,
-            inertia,
-            JointLimits::unlimited(),
-        )
-        .unwrap();
-    }
-    b.build().unwrap()
+        (kind, placement)
+    })
 }
 
 /// A random tree like [`random_tree`] whose joints mostly take the specialised paths:
@@ -110,29 +77,7 @@ pub fn random_tree(seed: u64, n: usize, floating: bool) -> Model {
 /// `aba` and `hybrid_dynamics`), mixed with prismatic joints along coordinate axes and
 /// general revolute joints, so that every path hands inertias to every other.
 pub fn random_axis_tree(seed: u64, n: usize, floating: bool) -> Model {
-    let mut rng = Rng::new(seed);
-    let mut b = ModelBuilder::new(format!("random_axis{seed}"));
-    let mut first = 0;
-    if floating {
-        let inertia = random_inertia(&mut rng);
-        b.add_body(
-            "base",
-            None,
-            "base_free",
-            JointKind::Free,
-            Transform::identity(),
-            inertia,
-            JointLimits::unlimited(),
-        )
-        .unwrap();
-        first = 1;
-    }
-    for i in first..n {
-        let parent = if i == 0 {
-            None
-        } else {
-            Some((rng.next_u64() % i as u64) as usize)
-        };
+    random_tree_with(format!("random_axis{seed}"), seed, n, floating, |rng| {
         let mut axis = Vector3::zeros();
         axis[(rng.next_u64() % 3) as usize] = 1.0;
         let pick = rng.uniform(0.0, 1.0);
@@ -148,7 +93,43 @@ pub fn random_axis_tree(seed: u64, n: usize, floating: bool) -> Model {
         } else {
             axis_angle_matrix(&rng.unit3(), rng.uniform(0.0, 3.0))
         };
-        let placement = Transform::new(rotation, rng.vector3(0.5));
+        (kind, Transform::new(rotation, rng.vector3(0.5)))
+    })
+}
+
+/// A tree of `n` random bodies, each on a random earlier parent, whose joints (kind and
+/// placement) `joint` draws.
+fn random_tree_with(
+    name: String,
+    seed: u64,
+    n: usize,
+    floating: bool,
+    mut joint: impl FnMut(&mut Rng) -> (JointKind, Transform),
+) -> Model {
+    let mut rng = Rng::new(seed);
+    let mut b = ModelBuilder::new(name);
+    let mut first = 0;
+    if floating {
+        let inertia = random_inertia(&mut rng);
+        b.add_body(
+            "base",
+            None,
+            "base_free",
+            JointKind::Free,
+            Transform::identity(),
+            inertia,
+            JointLimits::unlimited(),
+        )
+        .unwrap();
+        first = 1;
+    }
+    for i in first..n {
+        let parent = if i == 0 {
+            None
+        } else {
+            Some((rng.next_u64() % i as u64) as usize)
+        };
+        let (kind, placement) = joint(&mut rng);
         let inertia = random_inertia(&mut rng);
         b.add_body(
             &format!("b{i}"),
