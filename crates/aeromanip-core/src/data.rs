@@ -21,9 +21,9 @@ pub struct Data {
     /// Pose of body i in its parent (the world for roots), `X_λi`; set by
     /// `forward_kinematics` (one per body).
     pub X_parent: Vec<Transform>,
-    /// How the rotation of `X_parent[i]` is structured (a rotation about a coordinate
-    /// axis, with its cosine and sine), so later passes skip the test; set with
-    /// `X_parent` by `aba` and `hybrid_dynamics` (one per body, `General` for roots).
+    /// How the rotation of `X_parent[i]` is structured ([`crate::model::Joint::rotation_kind`]:
+    /// a rotation about a coordinate axis, with its cosine and sine), so later passes skip
+    /// the test; set with `X_parent` by `aba` and `hybrid_dynamics` (one per body).
     pub rotation: Vec<RotationKind>,
     /// Pose of body i in the world, `X_Wi`; set by `forward_kinematics` (one per body).
     pub X_world: Vec<Transform>,

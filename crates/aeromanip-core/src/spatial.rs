@@ -484,6 +484,19 @@ pub fn axis_angle_matrix(axis: &Vector3<f64>, angle: f64) -> Matrix3<f64> {
     rotation_about(axis, s, c)
 }
 
+/// The rotation `R_k` by the angle with cosine `c` and sine `s` about coordinate axis `k`
+/// (0, 1, 2): the identity but for the 2×2 block on the other two axes.
+#[inline]
+pub fn coordinate_rotation(k: usize, c: f64, s: f64) -> Matrix3<f64> {
+    let (i1, i2) = ((k + 1) % 3, (k + 2) % 3);
+    let mut R = Matrix3::identity();
+    R[(i1, i1)] = c;
+    R[(i2, i1)] = s;
+    R[(i1, i2)] = -s;
+    R[(i2, i2)] = c;
+    R
+}
+
 /// Rotation by the angle with sine `s` and cosine `c` about the unit vector `axis`:
 /// `c 1 + s [a]× + (1 − c) a aᵀ`, written out (no 3×3 product).
 #[inline]

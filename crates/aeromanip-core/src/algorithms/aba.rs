@@ -16,10 +16,9 @@
 
 use super::world_gravity_offset;
 use crate::data::Data;
-use crate::model::joint::sin_cos;
 use crate::model::{Joint, JointKind, Model};
-use crate::spatial::{Inertia, Motion, RotationKind, Transform};
-use nalgebra::{DVector, Matrix3, Matrix6, Vector3, Vector6};
+use crate::spatial::{Inertia, Motion, RotationKind};
+use nalgebra::{DVector, Matrix6, Vector3, Vector6};
 
 /// Accelerations produced by generalised forces `tau` at `(q, v)`, with gravity and
 /// `data.f_ext`. Writes `data.ddq` and returns it; `data.a` holds the body accelerations,
@@ -58,8 +57,10 @@ pub(super) fn first_pass<const MATRIX: bool>(model: &Model, data: &mut Data, q: 
         &data.f_ext[..nb],
     );
     for (i, (joint, body)) in model.joints.iter().zip(&model.bodies).enumerate() {
-        X_parent[i] = joint_transform(joint, body.parent.is_some(), q, &mut rotation[i]);
-        let (X, kind) = (&X_parent[i], rotation[i]);
+        let (X, kind) = joint.parent_transform_and_rotation(q);
+        X_parent[i] = X;
+        rotation[i] = kind;
+        let X = &X_parent[i];
         // A root's velocity is its joint's, and v ×m v = 0.
         let (vi, ci) = match body.parent {
             Some(p) => match kind {
@@ -92,41 +93,6 @@ pub(super) fn first_pass<const MATRIX: bool>(model: &Model, data: &mut Data, q: 
             b.torque.x, b.torque.y, b.torque.z, b.force.x, b.force.y, b.force.z,
         );
     }
-}
-
-/// `X_PC(q)` of `joint`, with how it rotates written to `kind` (`General` for a root,
-/// which the passes treat apart; an out-parameter, so that both are built in place in
-/// `Data`). A revolute joint about coordinate axis k whose placement does not rotate is
-/// `(R_k(q), p)`: built here from the sine and cosine, which its kind keeps, rather than
-/// by `Joint::parent_transform` and then `rotation_kind` (same bits).
-#[inline(always)]
-fn joint_transform(
-    joint: &Joint,
-    has_parent: bool,
-    q: &[f64],
-    kind: &mut RotationKind,
-) -> Transform {
-    if let (true, JointKind::Revolute { .. }, Some(k)) = (
-        has_parent && joint.placement_is_unrotated(),
-        &joint.kind,
-        joint.subspace_index(),
-    ) {
-        let (s, c) = sin_cos(q[joint.q_index]);
-        let (i1, i2) = ((k + 1) % 3, (k + 2) % 3);
-        let mut R = Matrix3::identity();
-        R[(i1, i1)] = c;
-        R[(i2, i1)] = s;
-        R[(i1, i2)] = -s;
-        R[(i2, i2)] = c;
-        *kind = RotationKind::Axis { k, c, s };
-        return Transform::new(R, joint.placement.translation);
-    }
-    let X = joint.parent_transform(q);
-    *kind = match has_parent {
-        true => rotation_kind(joint, &X),
-        false => RotationKind::General,
-    };
-    X
 }
 
 /// Writes the upper triangle of the 6×6 matrix of `I` into `out`: all that the backward
@@ -190,30 +156,6 @@ fn axis_velocity<const K: usize>(
     ci.linear[i1] = vi.linear[i2] * qd;
     ci.linear[i2] = -vi.linear[i1] * qd;
     (vi, ci)
-}
-
-/// How joint `joint`'s transform `X` rotates, for the articulated-inertia congruence.
-#[inline]
-pub(super) fn rotation_kind(joint: &Joint, X: &Transform) -> RotationKind {
-    if !joint.placement_is_unrotated() {
-        return RotationKind::General;
-    }
-    match &joint.kind {
-        JointKind::Prismatic { .. } => RotationKind::Identity,
-        JointKind::Revolute { .. } => match joint.subspace_index() {
-            // R = R_k(q): its (i1, i1) entry is cos q and its (i2, i1) entry sin q.
-            Some(k) => {
-                let (i1, i2) = ((k + 1) % 3, (k + 2) % 3);
-                RotationKind::Axis {
-                    k,
-                    c: X.rotation[(i1, i1)],
-                    s: X.rotation[(i2, i1)],
-                }
-            }
-            None => RotationKind::General,
-        },
-        JointKind::Free => RotationKind::General,
-    }
 }
 
 /// Adds body i's articulated inertia `Ia` and bias `pa` (body-i axes) to its parent's.
@@ -662,8 +604,8 @@ pub(super) fn ldlt_solve<const N: usize>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::algorithms::test_models::{random_state, random_tree, Rng};
-    use crate::algorithms::{crba, forward_kinematics};
+    use crate::algorithms::test_models::{random_axis_tree, random_state, random_tree, Rng};
+    use crate::algorithms::crba;
 
     #[test]
     fn ldlt_matches_cholesky_and_rejects_indefinite() {
@@ -684,17 +626,28 @@ mod tests {
     #[test]
     fn parent_transform_matches_placement_times_joint_transform() {
         for seed in 0..4 {
-            let model = random_tree(20 + seed, 5, seed % 2 == 0);
-            let (q, _, _) = random_state(&model, &mut Rng::new(seed));
-            let mut data = Data::new(&model);
-            forward_kinematics(&model, &mut data, &q);
-            for j in &model.joints {
-                let a = j.parent_transform(&q);
-                let b = j.placement.compose(&j.motion_transform(&q));
-                assert!(
-                    (a.rotation - b.rotation).amax() < 1e-15
-                        && (a.translation - b.translation).amax() < 1e-15
-                );
+            let floating = seed % 2 == 0;
+            for model in [
+                random_tree(20 + seed, 5, floating),
+                random_axis_tree(30 + seed, 6, floating),
+            ] {
+                let (q, _, _) = random_state(&model, &mut Rng::new(seed));
+                for j in &model.joints {
+                    let a = j.parent_transform(&q);
+                    let b = j.placement.compose(&j.motion_transform(&q));
+                    assert!(
+                        (a.rotation - b.rotation).amax() < 1e-15
+                            && (a.translation - b.translation).amax() < 1e-15
+                    );
+                    // The fused form is the two calls, bit for bit, and an axis kind's
+                    // cosine and sine rebuild the rotation.
+                    let (X, kind) = j.parent_transform_and_rotation(&q);
+                    assert_eq!((X.rotation, X.translation), (a.rotation, a.translation));
+                    assert_eq!(kind, j.rotation_kind(&a));
+                    if let RotationKind::Axis { k, c, s } = kind {
+                        assert_eq!(crate::spatial::coordinate_rotation(k, c, s), a.rotation);
+                    }
+                }
             }
         }
     }

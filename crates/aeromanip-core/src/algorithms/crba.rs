@@ -1,7 +1,6 @@
 //! Composite rigid-body algorithm: the joint-space mass matrix `M(q)`.
 #![allow(non_snake_case)]
 
-use super::aba::rotation_kind;
 use super::forward_kinematics;
 use crate::data::Data;
 use crate::model::{JointKind, Model};
@@ -17,8 +16,7 @@ pub fn crba<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> &'d DMatrix<f64
     for i in (0..model.body_count()).rev() {
         if let Some(p) = model.bodies[i].parent {
             let X = &data.X_parent[i];
-            let in_parent =
-                data.composite[i].transformed_kind(X, rotation_kind(&model.joints[i], X));
+            let in_parent = data.composite[i].transformed_kind(X, model.joints[i].rotation_kind(X));
             data.composite[p] = data.composite[p].plus(&in_parent);
         }
     }

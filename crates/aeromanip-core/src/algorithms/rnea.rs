@@ -1,7 +1,7 @@
 //! Recursive Newton–Euler algorithm: inverse dynamics `τ = M(q) q̈ + h(q, v)`.
 #![allow(non_snake_case)]
 
-use super::aba::{axis_inv_act, rotation_kind};
+use super::aba::axis_inv_act;
 use super::world_gravity_offset;
 use crate::data::Data;
 use crate::model::Model;
@@ -30,11 +30,11 @@ pub fn rnea<'d>(
     );
     // Forward kinematics fused with the velocity and acceleration recursion.
     for (i, (joint, body)) in model.joints.iter().zip(&model.bodies).enumerate() {
-        let X = joint.parent_transform(q);
+        let (X, kind) = joint.parent_transform_and_rotation(q);
         // A root's velocity is its joint's, and v ×m v = 0.
         let (Xw, vi, ai) = match body.parent {
             Some(p) => {
-                let (vi, ai) = match rotation_kind(joint, &X) {
+                let (vi, ai) = match kind {
                     RotationKind::Axis { k, c, s } => {
                         let (qd, qdd) = (v[joint.v_index], a[joint.v_index]);
                         match k {

@@ -1,7 +1,7 @@
 //! Joints: their kinds, their motion subspaces, and where their coordinates live in q, v.
 #![allow(non_snake_case)]
 
-use crate::spatial::{rotation_about, Force, Motion, Transform};
+use crate::spatial::{coordinate_rotation, rotation_about, Force, Motion, RotationKind, Transform};
 use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector3};
 
 /// Kind of a joint, with its axis in the joint frame.
@@ -160,19 +160,11 @@ impl Joint {
             JointKind::Revolute { axis } => {
                 let (s, c) = sin_cos(qi[0]);
                 match self.subspace_index {
-                    Some(k) if self.placement_unrotated => {
-                        // R = R_k(q) itself: no columns to mix.
-                        let (i1, i2) = ((k + 1) % 3, (k + 2) % 3);
-                        let mut R = Matrix3::identity();
-                        R[(i1, i1)] = c;
-                        R[(i2, i1)] = s;
-                        R[(i1, i2)] = -s;
-                        R[(i2, i2)] = c;
-                        Transform {
-                            rotation: R,
-                            translation: X.translation,
-                        }
-                    }
+                    // R = R_k(q) itself: no columns to mix.
+                    Some(k) if self.placement_unrotated => Transform {
+                        rotation: coordinate_rotation(k, c, s),
+                        translation: X.translation,
+                    },
                     Some(k) => {
                         let (i1, i2) = ((k + 1) % 3, (k + 2) % 3);
                         let mut R = X.rotation;
@@ -198,6 +190,50 @@ impl Joint {
                 translation: X.translation + X.rotation * (axis * qi[0]),
             },
         }
+    }
+
+    /// How `X_PC = self.parent_transform(q)` rotates, read back from `X_PC`: a rotation
+    /// about the coordinate axis of a revolute joint whose placement does not rotate (its
+    /// cosine and sine are entries of `X_PC`), none for a prismatic joint so placed, else
+    /// general. The algorithms pick the cheapest congruence by it.
+    #[inline]
+    pub fn rotation_kind(&self, X_PC: &Transform) -> RotationKind {
+        if !self.placement_unrotated {
+            return RotationKind::General;
+        }
+        match (&self.kind, self.subspace_index) {
+            (JointKind::Prismatic { .. }, _) => RotationKind::Identity,
+            // R = R_k(q): its (i1, i1) entry is cos q and its (i2, i1) entry sin q.
+            (JointKind::Revolute { .. }, Some(k)) => {
+                let (i1, i2) = ((k + 1) % 3, (k + 2) % 3);
+                RotationKind::Axis {
+                    k,
+                    c: X_PC.rotation[(i1, i1)],
+                    s: X_PC.rotation[(i2, i1)],
+                }
+            }
+            _ => RotationKind::General,
+        }
+    }
+
+    /// [`Joint::parent_transform`] with its [`Joint::rotation_kind`]; a revolute joint about
+    /// a coordinate axis whose placement does not rotate builds both from one sine and
+    /// cosine (same bits as the two calls).
+    #[inline(always)]
+    pub fn parent_transform_and_rotation(&self, q: &[f64]) -> (Transform, RotationKind) {
+        if let (JointKind::Revolute { .. }, Some(k), true) =
+            (&self.kind, self.subspace_index, self.placement_unrotated)
+        {
+            let (s, c) = sin_cos(q[self.q_index]);
+            let X = Transform {
+                rotation: coordinate_rotation(k, c, s),
+                translation: self.placement.translation,
+            };
+            return (X, RotationKind::Axis { k, c, s });
+        }
+        let X = self.parent_transform(q);
+        let kind = self.rotation_kind(&X);
+        (X, kind)
     }
 
     /// Index in a spatial 6-vector (angular first) of the joint's motion subspace when it
