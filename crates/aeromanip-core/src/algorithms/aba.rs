@@ -604,8 +604,8 @@ pub(super) fn ldlt_solve<const N: usize>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::algorithms::test_models::{random_axis_tree, random_state, random_tree, Rng};
     use crate::algorithms::crba;
+    use crate::algorithms::test_models::{random_axis_tree, random_state, random_tree, Rng};
 
     #[test]
     fn ldlt_matches_cholesky_and_rejects_indefinite() {

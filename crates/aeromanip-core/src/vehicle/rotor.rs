@@ -98,6 +98,11 @@ impl Rotor {
         self.thrust_coefficient * speed_rad_s * speed_rad_s
     }
 
+    /// Angular momentum of the spinning parts per unit speed, `I_zr s a`, in B, kg·m².
+    pub fn momentum_per_speed(&self) -> Vector3<f64> {
+        (self.inertia_kg_m2 * self.spin_sign()) * self.axis_B
+    }
+
     /// Angular momentum of the spinning parts at `speed_rad_s`, in B, kg·m²/s.
     pub fn angular_momentum_B(&self, speed_rad_s: f64) -> Vector3<f64> {
         (self.inertia_kg_m2 * self.spin_sign() * speed_rad_s) * self.axis_B
@@ -206,31 +211,55 @@ pub fn rotors_body_wrench(
     speed_rate_rad_s2: &[f64],
     angular_velocity_B: &Vector3<f64>,
 ) -> BodyWrench {
-    assert_eq!(speed_rad_s.len(), rotors.len(), "one speed per rotor");
-    assert_eq!(
-        speed_rate_rad_s2.len(),
+    let terms = rotors
+        .iter()
+        .map(|r| (r.wrench_per_speed_sq(), r.momentum_per_speed()));
+    sum_wrench(
+        terms,
         rotors.len(),
-        "one speed rate per rotor"
+        speed_rad_s,
+        speed_rate_rad_s2,
+        angular_velocity_B,
+    )
+}
+
+/// The sum of [`rotors_body_wrench`] over `n` rotors given by their `(wrench per Ω²,
+/// momentum per Ω)`.
+///
+/// # Panics
+/// If a slice has a length other than `n` (a caller bug).
+fn sum_wrench(
+    terms: impl Iterator<Item = (BodyWrench, Vector3<f64>)>,
+    n: usize,
+    speed_rad_s: &[f64],
+    speed_rate_rad_s2: &[f64],
+    angular_velocity_B: &Vector3<f64>,
+) -> BodyWrench {
+    assert!(
+        speed_rad_s.len() == n && speed_rate_rad_s2.len() == n,
+        "one speed and one speed rate per rotor"
     );
-    let mut wrench = BodyWrench::default();
-    let mut h_B = Vector3::zeros();
-    for ((rotor, &speed), &rate) in rotors.iter().zip(speed_rad_s).zip(speed_rate_rad_s2) {
-        let per_speed_sq = rotor.wrench_per_speed_sq();
+    let (mut force, mut torque, mut h) = ([0.0; 3], [0.0; 3], [0.0; 3]);
+    for ((w, g), (&speed, &rate)) in terms.zip(speed_rad_s.iter().zip(speed_rate_rad_s2)) {
         let speed_sq = speed * speed;
-        wrench.force_B += per_speed_sq.force_B * speed_sq;
-        wrench.torque_B += per_speed_sq.torque_B * speed_sq;
-        h_B += rotor.angular_momentum_B(speed);
-        // Spinning a rotor up takes torque from the body: the reaction is -dh/dt.
-        wrench.torque_B -= rotor.angular_momentum_B(rate);
+        for k in 0..3 {
+            force[k] += w.force_B[k] * speed_sq;
+            // Spinning a rotor up takes torque from the body: the reaction is -dh/dt.
+            torque[k] += w.torque_B[k] * speed_sq - g[k] * rate;
+            h[k] += g[k] * speed;
+        }
     }
-    wrench.torque_B -= angular_velocity_B.cross(&h_B);
-    wrench
+    let h = Vector3::from(h);
+    BodyWrench {
+        torque_B: Vector3::from(torque) - angular_velocity_B.cross(&h),
+        force_B: Vector3::from(force),
+    }
 }
 
 /// The rotors' per-speed coefficients, computed once for a vehicle: the closed-loop step
 /// evaluates the rotor wrench at every Runge–Kutta stage, and [`Rotor::wrench_per_speed_sq`]
 /// (a cross product and the spin sign) and `I_zr s_i a_i` do not change between calls.
-/// Same model as [`rotors_body_wrench`], equal to it to round-off (tested).
+/// The same sum as [`rotors_body_wrench`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct RotorWrenchTerms {
     /// Force and torque per Ω² of each rotor.
@@ -244,10 +273,7 @@ impl RotorWrenchTerms {
     pub fn new(rotors: &[Rotor]) -> Self {
         Self {
             per_speed_sq: rotors.iter().map(Rotor::wrench_per_speed_sq).collect(),
-            momentum_per_speed: rotors
-                .iter()
-                .map(|r| (r.inertia_kg_m2 * r.spin_sign()) * r.axis_B)
-                .collect(),
+            momentum_per_speed: rotors.iter().map(Rotor::momentum_per_speed).collect(),
         }
     }
 
@@ -261,28 +287,13 @@ impl RotorWrenchTerms {
         speed_rate_rad_s2: &[f64],
         angular_velocity_B: &Vector3<f64>,
     ) -> BodyWrench {
+        let terms = self
+            .per_speed_sq
+            .iter()
+            .copied()
+            .zip(self.momentum_per_speed.iter().copied());
         let n = self.per_speed_sq.len();
-        assert!(
-            speed_rad_s.len() == n && speed_rate_rad_s2.len() == n,
-            "one speed and one speed rate per rotor"
-        );
-        let (mut force, mut torque, mut h) = ([0.0; 3], [0.0; 3], [0.0; 3]);
-        for i in 0..n {
-            let (w, g) = (&self.per_speed_sq[i], &self.momentum_per_speed[i]);
-            let (speed, rate) = (speed_rad_s[i], speed_rate_rad_s2[i]);
-            let speed_sq = speed * speed;
-            for k in 0..3 {
-                force[k] += w.force_B[k] * speed_sq;
-                // Spinning a rotor up takes torque from the body: the reaction is -dh/dt.
-                torque[k] += w.torque_B[k] * speed_sq - g[k] * rate;
-                h[k] += g[k] * speed;
-            }
-        }
-        let h = Vector3::from(h);
-        BodyWrench {
-            torque_B: Vector3::from(torque) - angular_velocity_B.cross(&h),
-            force_B: Vector3::from(force),
-        }
+        sum_wrench(terms, n, speed_rad_s, speed_rate_rad_s2, angular_velocity_B)
     }
 }
 
