@@ -19,8 +19,18 @@ pub struct RunResult {
 
 /// Runs `scenario` to the end with the model kind it names.
 pub fn run_scenario(scenario: &Scenario) -> Result<RunResult, SimError> {
+    run_unless_cancelled(scenario, &AtomicBool::new(false))
+}
+
+/// [`run_scenario`], stopped with [`SimError::Interrupted`] within [`CANCEL_CHECK_STEPS`]
+/// steps once `cancel` is set.
+fn run_unless_cancelled(scenario: &Scenario, cancel: &AtomicBool) -> Result<RunResult, SimError> {
     let mut sim = Simulation::new(scenario)?;
-    let summary = sim.run_to_end()?;
+    let stop = |_, _| match cancel.load(Ordering::Relaxed) {
+        true => ControlFlow::Break(()),
+        false => ControlFlow::Continue(()),
+    };
+    let summary = sim.run(CANCEL_CHECK_STEPS, stop)?;
     Ok(RunResult {
         summary,
         log: sim.log().clone(),
@@ -164,10 +174,6 @@ pub fn run_batch_cancellable(
     let slots: Vec<Mutex<Option<Result<RunResult, SimError>>>> =
         scenarios.iter().map(|_| Mutex::new(None)).collect();
     let workers = threads.clamp(1, scenarios.len().max(1));
-    let stop = |_, _| match cancel.load(Ordering::Relaxed) {
-        true => ControlFlow::Break(()),
-        false => ControlFlow::Continue(()),
-    };
     std::thread::scope(|scope| {
         for _ in 0..workers {
             scope.spawn(|| loop {
@@ -178,13 +184,7 @@ pub fn run_batch_cancellable(
                 if cancel.load(Ordering::Relaxed) {
                     break;
                 }
-                let result = Simulation::new(scenario).and_then(|mut sim| {
-                    let summary = sim.run(CANCEL_CHECK_STEPS, stop)?;
-                    Ok(RunResult {
-                        summary,
-                        log: sim.log().clone(),
-                    })
-                });
+                let result = run_unless_cancelled(scenario, cancel);
                 *slots[i].lock().unwrap_or_else(|e| e.into_inner()) = Some(result);
                 finished(i);
             });
