@@ -488,7 +488,12 @@ pub fn axis_angle_matrix(axis: &Vector3<f64>, angle: f64) -> Matrix3<f64> {
 /// (0, 1, 2): the identity but for the 2×2 block on the other two axes.
 #[inline]
 pub fn coordinate_rotation(k: usize, c: f64, s: f64) -> Matrix3<f64> {
-    let (i1, i2) = ((k + 1) % 3, (k + 2) % 3);
+    // The two other axes in cyclic order (a match: `k % 3` is a multiply and shifts).
+    let (i1, i2) = match k {
+        0 => (1, 2),
+        1 => (2, 0),
+        _ => (0, 1),
+    };
     let mut R = Matrix3::identity();
     R[(i1, i1)] = c;
     R[(i2, i1)] = s;

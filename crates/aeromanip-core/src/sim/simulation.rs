@@ -620,7 +620,6 @@ impl Simulation {
     /// `self.joint_torque`.
     fn arm_wrench_now(&mut self) -> Result<Force, SimError> {
         let t = self.time_s();
-        let R = self.current_rotation();
         match &mut self.plant {
             Plant::Coupled(p) => {
                 if p.arm_joint_count() == 0 {
@@ -630,36 +629,18 @@ impl Simulation {
                 Ok(p.arm_reaction(t, q, v, x, &mut self.joint_torque)?)
             }
             Plant::UavOnly(p) => {
+                // Only an arm on a UAV-only plant needs the attitude as a matrix.
+                let R =
+                    rotation_from_euler_zyx(&uav_kinematics(&self.space, &self.state).attitude_rad);
                 let v_B = Motion::from_slice(&self.state.v[..6]);
                 Ok(p.arm_wrench_at(t, &R, &v_B, &mut self.joint_torque))
             }
         }
     }
 
-    fn current_rotation(&self) -> nalgebra::Matrix3<f64> {
-        let k = self.kinematics();
-        rotation_from_euler_zyx(&k.attitude_rad)
-    }
-
     /// Current UAV kinematics.
     pub fn kinematics(&self) -> UavKinematics {
-        let (q, v) = (&self.state.q, &self.state.v);
-        match &self.space {
-            Space::Multibody(_) => UavKinematics::from_free_joint(q, v),
-            Space::Euclidean(_) => {
-                let rpy = Vector3::new(q[3], q[4], q[5]);
-                let R = rotation_from_euler_zyx(&rpy);
-                let quat = matrix_to_quaternion(&R);
-                UavKinematics {
-                    position_m: Vector3::new(q[0], q[1], q[2]),
-                    velocity_m_s: Vector3::new(v[0], v[1], v[2]),
-                    attitude_rad: rpy,
-                    attitude_rate_rad_s: Vector3::new(v[3], v[4], v[5]),
-                    angular_velocity_rad_s: Vector3::new(v[3], v[4], v[5]),
-                    quaternion_xyzw: quat,
-                }
-            }
-        }
+        uav_kinematics(&self.space, &self.state)
     }
 
     /// Simulated time (s), from the step counter.
@@ -1005,6 +986,27 @@ impl Simulation {
     /// The coupled model of this scenario (for visualisation of any model kind).
     pub fn visual_model(&self) -> Result<Model, SimError> {
         Ok(coupled_model(&self.scenario, 0.0)?)
+    }
+}
+
+/// The UAV's kinematics in `state` on configuration space `space`.
+fn uav_kinematics(space: &Space, state: &State) -> UavKinematics {
+    let (q, v) = (&state.q, &state.v);
+    match space {
+        Space::Multibody(_) => UavKinematics::from_free_joint(q, v),
+        Space::Euclidean(_) => {
+            let rpy = Vector3::new(q[3], q[4], q[5]);
+            let R = rotation_from_euler_zyx(&rpy);
+            let quat = matrix_to_quaternion(&R);
+            UavKinematics {
+                position_m: Vector3::new(q[0], q[1], q[2]),
+                velocity_m_s: Vector3::new(v[0], v[1], v[2]),
+                attitude_rad: rpy,
+                attitude_rate_rad_s: Vector3::new(v[3], v[4], v[5]),
+                angular_velocity_rad_s: Vector3::new(v[3], v[4], v[5]),
+                quaternion_xyzw: quat,
+            }
+        }
     }
 }
 
