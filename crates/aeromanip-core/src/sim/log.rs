@@ -5,6 +5,7 @@
 //! `k * joint_count + j`.
 
 use serde::Serialize;
+use std::collections::TryReserveError;
 
 /// Allocation outcome of a control sample, as stored in the log.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
@@ -64,36 +65,51 @@ pub struct SimLog {
 }
 
 impl SimLog {
-    /// An empty log with room for `capacity` samples.
+    /// An empty log with room for `capacity` samples, or the allocator's refusal (a run
+    /// too long for this machine's memory) instead of an abort.
     pub fn with_capacity(
         joint_names: Vec<String>,
         rotor_count: usize,
         step_ns: u64,
         capacity: usize,
-    ) -> Self {
+    ) -> Result<Self, TryReserveError> {
+        fn room<T>(n: usize) -> Result<Vec<T>, TryReserveError> {
+            let mut v = Vec::new();
+            v.try_reserve_exact(n)?;
+            Ok(v)
+        }
         let nj = joint_names.len();
-        Self {
+        let per_sample = |k: usize| capacity.checked_mul(k).unwrap_or(usize::MAX);
+        Ok(Self {
+            step: room(capacity)?,
+            time_s: room(capacity)?,
+            position_m: room(capacity)?,
+            velocity_m_s: room(capacity)?,
+            attitude_rad: room(capacity)?,
+            angular_velocity_rad_s: room(capacity)?,
+            quaternion_xyzw: room(capacity)?,
+            joint_position_rad: room(per_sample(nj))?,
+            joint_velocity_rad_s: room(per_sample(nj))?,
+            joint_torque_n_m: room(per_sample(nj))?,
+            rotor_speed_rad_s: room(per_sample(rotor_count))?,
+            rotor_thrust_n: room(per_sample(rotor_count))?,
+            reaction_force_n: room(capacity)?,
+            reaction_torque_n_m: room(capacity)?,
+            control_u: room(capacity)?,
+            allocation_status: room(capacity)?,
+            saturated_rotors: room(capacity)?,
             joint_names,
             rotor_count,
             step_ns,
-            step: Vec::with_capacity(capacity),
-            time_s: Vec::with_capacity(capacity),
-            position_m: Vec::with_capacity(capacity),
-            velocity_m_s: Vec::with_capacity(capacity),
-            attitude_rad: Vec::with_capacity(capacity),
-            angular_velocity_rad_s: Vec::with_capacity(capacity),
-            quaternion_xyzw: Vec::with_capacity(capacity),
-            joint_position_rad: Vec::with_capacity(capacity * nj),
-            joint_velocity_rad_s: Vec::with_capacity(capacity * nj),
-            joint_torque_n_m: Vec::with_capacity(capacity * nj),
-            rotor_speed_rad_s: Vec::with_capacity(capacity * rotor_count),
-            rotor_thrust_n: Vec::with_capacity(capacity * rotor_count),
-            reaction_force_n: Vec::with_capacity(capacity),
-            reaction_torque_n_m: Vec::with_capacity(capacity),
-            control_u: Vec::with_capacity(capacity),
-            allocation_status: Vec::with_capacity(capacity),
-            saturated_rotors: Vec::with_capacity(capacity),
-        }
+        })
+    }
+
+    /// Bytes one sample takes with `joint_count` joints and `rotor_count` rotors.
+    pub fn bytes_per_sample(joint_count: usize, rotor_count: usize) -> usize {
+        let f = std::mem::size_of::<f64>();
+        // step; time, six three-vectors, quaternion, U; status; saturation count; and
+        // three values per joint and two per rotor.
+        8 + f * (1 + 6 * 3 + 4 + 4) + 1 + 4 + f * (3 * joint_count + 2 * rotor_count)
     }
 
     /// Number of samples.

@@ -9,6 +9,7 @@ pub mod measurement;
 pub mod rotors;
 pub mod scenario;
 pub mod simulation;
+pub mod stage_a;
 pub mod uav_only;
 
 pub use compare::{compare, run_batch, run_scenario, Comparison, RunResult};

@@ -8,6 +8,7 @@ use super::log::{AllocationCode, SimLog};
 use super::measurement::{rotation_from_euler_zyx, UavKinematics};
 use super::rotors::RotorBank;
 use super::scenario::{ArmDriveKind, ModelKind, Scenario, ScenarioError, UavModelKind};
+use super::stage_a::StageA;
 use super::uav_only::{ArmLoad, CompositeArm, UavEquations, UavOnlyPlant};
 use crate::algorithms::rnea;
 use crate::control::{ControlError, FlightController, FlightSetpoint, FlightState};
@@ -309,6 +310,15 @@ impl Simulation {
                 format!("payload.mass_kg = {payload_kg}: must be ≥ 0"),
             ));
         }
+        if let Some(k) = file.initial.position_m.iter().position(|x| !x.is_finite()) {
+            return Err(invalid(
+                &sc,
+                format!(
+                    "initial.position_m[{k}] = {}: must be finite",
+                    file.initial.position_m[k]
+                ),
+            ));
+        }
         let models = [coupled_model(&sc, 0.0)?, coupled_model(&sc, payload_kg)?];
         let trajectory = Self::trajectory(&sc, &models[0])?;
         let weight = (models[1].total_mass()) * -models[0].gravity.z;
@@ -386,6 +396,12 @@ impl Simulation {
             .collect();
         let capacity = (total_steps / log_every + 2) as usize;
         let step_ns = (step_s * 1e9).round() as u64;
+        let log_bytes = SimLog::bytes_per_sample(nj, n_rotors);
+        let log =
+            SimLog::with_capacity(joint_names, n_rotors, step_ns, capacity).map_err(|_| {
+                let remedy = "lower simulation.log_rate_hz";
+                too_long(&sc, "its log", capacity, log_bytes, remedy)
+            })?;
         let nx = state.x.len();
         let rk4 = Rk4::new(&space, nx);
         let mut sim = Simulation {
@@ -432,7 +448,7 @@ impl Simulation {
             servo_gains: servo_gains(&sc, &models[0], &arm_start)?,
             saturated_steps: 0,
             start_position,
-            log: SimLog::with_capacity(joint_names, n_rotors, step_ns, capacity),
+            log,
             wall_s: 0.0,
             scenario: sc,
         };
@@ -633,7 +649,7 @@ impl Simulation {
                 let R =
                     rotation_from_euler_zyx(&uav_kinematics(&self.space, &self.state).attitude_rad);
                 let v_B = Motion::from_slice(&self.state.v[..6]);
-                Ok(p.arm_wrench_at(t, &R, &v_B, &mut self.joint_torque))
+                Ok(p.arm_wrench_at(t, &R, &v_B, &mut self.joint_torque)?)
             }
         }
     }
@@ -1061,10 +1077,28 @@ fn single_body_model(models: &[Model; 2]) -> Result<Model, SimError> {
     })
 }
 
-/// Stage A of the paper's decoupled model: the arm on a base of the UAV's mass sliding
-/// freely on a horizontal guide, neither rotating nor moving vertically. Records the
-/// wrench the arm exerts on the base (world axes = base axes, about the UAV CoM) every
-/// half step, so that stage B's RK4 finds a sample at each of its stage times.
+/// The error for a run whose preallocated record (`what`: `samples` samples of
+/// `bytes_per_sample` bytes) does not fit in memory; `remedy` names the settings that
+/// shrink it.
+fn too_long(
+    sc: &Scenario,
+    what: &str,
+    samples: usize,
+    bytes_per_sample: usize,
+    remedy: &str,
+) -> SimError {
+    let gib = samples as f64 * bytes_per_sample as f64 / f64::from(1u32 << 30);
+    invalid(
+        sc,
+        format!(
+            "simulation.duration_s = {}: {what} needs {samples} samples ({gib:.3e} GiB), \
+             more memory than this machine gives; shorten the run or {remedy}",
+            sc.file.simulation.duration_s
+        ),
+    )
+}
+
+/// Stage A of the paper's decoupled model (see [`StageA`]), with its memory reserved.
 fn stage_a(
     sc: &Scenario,
     models: &[Model; 2],
@@ -1072,46 +1106,21 @@ fn stage_a(
     step_s: f64,
     total_steps: u64,
 ) -> Result<ArmLoad, SimError> {
-    let h = 0.5 * step_s;
-    let rotors = RotorBank::new(sc.vehicle.clone(), &vec![0.0; sc.vehicle.rotor_count()]);
-    let mut plant = CoupledPlant::new(
-        models.clone(),
-        rotors,
-        ArmDrive::Prescribed(trajectory.clone()),
-        BaseMotion::HorizontalSlide,
-    );
-    let model = models[0].clone();
-    let mut q = model.neutral_configuration();
     let nj = trajectory.joint_count();
-    let (mut qa, mut va, mut aa) = (vec![0.0; nj], vec![0.0; nj], vec![0.0; nj]);
-    trajectory.sample(0.0, &mut qa, &mut va, &mut aa);
-    q[7..].copy_from_slice(&qa);
-    let nx = plant.rotors.count();
-    let mut state = State {
-        q,
-        v: vec![0.0; model.nv],
-        x: vec![0.0; nx],
-    };
-    let mut rk4 = Rk4::new(&model, nx);
-    let n = 2 * total_steps + 2;
-    let payload = sc.file.payload.as_ref().filter(|p| p.mass_kg > 0.0);
-    let mut samples = Vec::with_capacity(n as usize);
-    let mut torques = Vec::with_capacity(n as usize * nj);
-    let mut tau = vec![0.0; nj];
-    for k in 0..n {
-        let t = k as f64 * h;
-        plant.active = payload
-            .is_some_and(|p| t >= p.attach_at_s && p.release_at_s.is_none_or(|r| t < r))
-            as usize;
-        let w = plant.arm_reaction(t, &state.q, &state.v, &state.x, &mut tau)?;
-        samples.push(w);
-        torques.extend_from_slice(&tau);
-        rk4.step(&model, &mut plant, t, h, &mut state)?;
-        plant.snap_arm_to_trajectory(t + h, &mut state.q, &mut state.v);
-    }
-    Ok(ArmLoad::Recorded {
-        samples,
-        sample_dt_s: h,
-        joint_torques: torques,
+    let payload = sc.file.payload.clone();
+    StageA::new(
+        &sc.vehicle,
+        models,
+        trajectory,
+        payload,
+        step_s,
+        total_steps,
+    )
+    .map(|stage| ArmLoad::Recorded(Box::new(stage)))
+    .map_err(|_| {
+        let record = "the decoupled model's record of the arm (stage A)";
+        let samples = (2 * total_steps + 2) as usize;
+        let remedy = "lengthen simulation.step_s";
+        too_long(sc, record, samples, StageA::bytes_per_sample(nj), remedy)
     })
 }

@@ -466,6 +466,42 @@ fn bad_scenarios_give_errors_that_name_the_file_and_key() {
 }
 
 #[test]
+fn impossible_settings_are_refused_before_the_run_with_the_field() {
+    // A start position that is not finite: named, not a failed hover trim.
+    let sc = scenario(
+        "hover",
+        &[(
+            "initial.position_m",
+            Value::Array(vec![
+                Value::Float(0.0),
+                Value::Float(f64::INFINITY),
+                Value::Float(10.0),
+            ]),
+        )],
+    );
+    let e = Simulation::new(&sc).err().expect("refused").to_string();
+    assert!(
+        e.contains("initial.position_m[1]") && e.contains("inf"),
+        "{e}"
+    );
+    // A run whose record cannot be allocated: an error that says why, not an abort.
+    for model in ["coupled", "decoupled"] {
+        let sc = scenario(
+            "pick-place",
+            &[
+                ("simulation.duration_s", Value::Float(1e12)),
+                ("simulation.model", s(model)),
+            ],
+        );
+        let e = Simulation::new(&sc).err().expect("refused").to_string();
+        assert!(
+            e.contains("simulation.duration_s") && e.contains("GiB") && e.contains("memory"),
+            "{model}: {e}"
+        );
+    }
+}
+
+#[test]
 fn a_diverging_run_stops_with_time_and_place() {
     // Roll gains of the wrong sign: the attitude loop pushes the UAV over.
     let sc = scenario("hover", &[("controller.roll.kp", Value::Float(-200.0))]);

@@ -8,6 +8,7 @@
 #![allow(non_snake_case)]
 
 use super::rotors::RotorBank;
+use super::stage_a::StageA;
 use crate::algorithms::{crba, reaction_wrench_on_parent, rnea};
 use crate::data::Data;
 use crate::integrator::{Dynamics, StepError};
@@ -23,13 +24,9 @@ pub enum ArmLoad {
     /// No arm.
     None,
     /// The paper's decoupled model: the reaction wrench recorded on the sliding base of
-    /// stage A, in world axes about the UAV CoM, sampled every `sample_dt_s` from t = 0.
-    /// `joint_torques` (row-major samples × joints) are the motor torques stage A needed.
-    Recorded {
-        samples: Vec<Force>,
-        sample_dt_s: f64,
-        joint_torques: Vec<f64>,
-    },
+    /// stage A, in world axes about the UAV CoM, with the motor torques stage A needed;
+    /// stage A runs alongside (see [`StageA`]).
+    Recorded(Box<StageA>),
     /// The corrected decoupled model: the arm rides rigidly with the UAV (composite
     /// inertia of UAV + arm at the arm's configuration at t), and adds the wrench of its
     /// motion relative to the UAV, computed on a fixed base without gravity.
@@ -118,18 +115,6 @@ impl CompositeArm {
     }
 }
 
-impl ArmLoad {
-    /// Recorded wrench at t (world axes), from the nearest sample; zero past the table.
-    fn recorded_at(samples: &[Force], sample_dt_s: f64, t: f64) -> Force {
-        let k = (t / sample_dt_s).round() as usize;
-        samples
-            .get(k)
-            .or(samples.last())
-            .copied()
-            .unwrap_or_else(Force::zero)
-    }
-}
-
 /// Which equations the UAV obeys in stage B.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum UavEquations {
@@ -180,20 +165,21 @@ impl UavOnlyPlant {
 
     /// Inertia and arm wrench (body axes) at time t with orientation `R_WB` and body
     /// velocity `v_B`.
-    fn load_at(&mut self, t: f64, R_WB: &Matrix3<f64>, v_B: &Motion) -> (Inertia, Force) {
-        match &mut self.load {
+    fn load_at(
+        &mut self,
+        t: f64,
+        R_WB: &Matrix3<f64>,
+        v_B: &Motion,
+    ) -> Result<(Inertia, Force), StepError> {
+        Ok(match &mut self.load {
             ArmLoad::None => (self.inertia, Force::zero()),
-            ArmLoad::Recorded {
-                samples,
-                sample_dt_s,
-                ..
-            } => {
-                let w_W = ArmLoad::recorded_at(samples, *sample_dt_s, t);
+            ArmLoad::Recorded(stage) => {
+                let w_W = stage.wrench_at(t).map_err(in_stage_a)?;
                 let Rt = R_WB.transpose();
                 (self.inertia, Force::new(Rt * w_W.torque, Rt * w_W.force))
             }
             ArmLoad::Composite(arm) => arm.at(t, v_B),
-        }
+        })
     }
 
     /// Holds or releases the payload (the corrected model's composite body changes; the
@@ -212,21 +198,15 @@ impl UavOnlyPlant {
         R_WB: &Matrix3<f64>,
         v_B: &Motion,
         joint_torques_out: &mut [f64],
-    ) -> Force {
-        if let ArmLoad::Recorded {
-            sample_dt_s,
-            joint_torques,
-            ..
-        } = &self.load
-        {
-            let nj = joint_torques_out.len();
-            let k = ((t / *sample_dt_s).round() as usize).min(joint_torques.len() / nj.max(1) - 1);
-            joint_torques_out.copy_from_slice(&joint_torques[k * nj..(k + 1) * nj]);
+    ) -> Result<Force, StepError> {
+        match &mut self.load {
+            ArmLoad::Recorded(stage) => stage
+                .joint_torques_at(t, joint_torques_out)
+                .map_err(in_stage_a)?,
+            ArmLoad::Composite(arm) => arm.joint_torques(t, joint_torques_out),
+            ArmLoad::None => {}
         }
-        if let ArmLoad::Composite(arm) = &mut self.load {
-            arm.joint_torques(t, joint_torques_out);
-        }
-        self.load_at(t, R_WB, v_B).1
+        Ok(self.load_at(t, R_WB, v_B)?.1)
     }
 
     fn evaluate_nonlinear(
@@ -241,7 +221,7 @@ impl UavOnlyPlant {
         let R = quaternion_to_matrix(&q[3..7]);
         let vel = Motion::from_slice(&v[..6]);
         let rotor = self.rotors.evaluate(x, dx, &vel.angular);
-        let (inertia, arm) = self.load_at(t, &R, &vel);
+        let (inertia, arm) = self.load_at(t, &R, &vel)?;
         self.last_arm_wrench = arm;
         let weight = inertia.mass * (R.transpose() * self.gravity);
         let gravity = Force::new(inertia.com.cross(&weight), weight);
@@ -302,12 +282,8 @@ impl UavOnlyPlant {
             .map_or(0.0, |r| r.inertia_kg_m2);
         let (arm_W, arm_B) = match &mut self.load {
             ArmLoad::None => (Vector3::zeros(), Vector3::zeros()),
-            ArmLoad::Recorded {
-                samples,
-                sample_dt_s,
-                ..
-            } => {
-                let w = ArmLoad::recorded_at(samples, *sample_dt_s, t);
+            ArmLoad::Recorded(stage) => {
+                let w = stage.wrench_at(t).map_err(in_stage_a)?;
                 (w.force, w.torque)
             }
             ArmLoad::Composite(_) => {
@@ -408,5 +384,16 @@ mod tests {
                 "t = {t}: {got:?} vs {expected:?}"
             );
         }
+    }
+}
+
+/// A failure of stage A, met while stage B asked for its samples.
+fn in_stage_a(e: StepError) -> StepError {
+    let time_s = match &e {
+        StepError::Diverged { time_s, .. } | StepError::Dynamics { time_s, .. } => *time_s,
+    };
+    StepError::Dynamics {
+        time_s,
+        reason: format!("stage A (the arm on the sliding base): {e}"),
     }
 }

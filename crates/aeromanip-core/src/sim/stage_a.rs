@@ -1,0 +1,151 @@
+//! Stage A of the paper's decoupled model: the arm on a base of the UAV's mass sliding
+//! freely on a horizontal guide, neither rotating nor moving vertically. It records the
+//! wrench the arm exerts on the base (world axes = base axes, about the UAV CoM) every
+//! half step, so that stage B's RK4 finds a sample at each of its stage times.
+//!
+//! Stage A runs alongside stage B, a sample ahead of it, rather than over the whole run
+//! before it: its time then counts in the run's wall time, progress reports and
+//! cancellation cover it, and a run stopped early simulates no more of it than needed.
+//! The samples are the same bits either way (the same steps in the same order).
+
+use super::coupled::{ArmDrive, BaseMotion, CoupledPlant};
+use super::rotors::RotorBank;
+use super::scenario::PayloadSettings;
+use crate::integrator::{Rk4, State, StepError};
+use crate::model::Model;
+use crate::spatial::Force;
+use crate::trajectory::JointTrajectory;
+use crate::vehicle::Vehicle;
+use std::collections::TryReserveError;
+
+/// Stage A's simulation and the samples it has recorded so far.
+#[derive(Clone, Debug)]
+pub struct StageA {
+    plant: CoupledPlant,
+    model: Model,
+    state: State,
+    rk4: Rk4,
+    payload: Option<PayloadSettings>,
+    /// Sample spacing: half of stage B's step.
+    sample_dt_s: f64,
+    /// Samples of the whole run (the last one past its end).
+    sample_count: usize,
+    samples: Vec<Force>,
+    /// Motor torques stage A needed, row-major samples × joints.
+    joint_torques: Vec<f64>,
+    tau: Vec<f64>,
+}
+
+impl StageA {
+    /// Stage A for a run of `total_steps` steps of `step_s` with the arm on `trajectory`,
+    /// its models (without, with payload) and the payload, if any. Reserves room for
+    /// every sample up front (so that recording allocates nothing), or returns the
+    /// allocator's refusal.
+    pub fn new(
+        vehicle: &Vehicle,
+        models: &[Model; 2],
+        trajectory: JointTrajectory,
+        payload: Option<PayloadSettings>,
+        step_s: f64,
+        total_steps: u64,
+    ) -> Result<Self, TryReserveError> {
+        let rotors = RotorBank::new(vehicle.clone(), &vec![0.0; vehicle.rotor_count()]);
+        let plant = CoupledPlant::new(
+            models.clone(),
+            rotors,
+            ArmDrive::Prescribed(trajectory.clone()),
+            BaseMotion::HorizontalSlide,
+        );
+        let model = models[0].clone();
+        let mut q = model.neutral_configuration();
+        let nj = trajectory.joint_count();
+        let (mut qa, mut va, mut aa) = (vec![0.0; nj], vec![0.0; nj], vec![0.0; nj]);
+        trajectory.sample(0.0, &mut qa, &mut va, &mut aa);
+        q[7..].copy_from_slice(&qa);
+        let nx = plant.rotors.count();
+        let state = State {
+            q,
+            v: vec![0.0; model.nv],
+            x: vec![0.0; nx],
+        };
+        let sample_count = usize::try_from(total_steps)
+            .ok()
+            .and_then(|n| n.checked_mul(2)?.checked_add(2))
+            .unwrap_or(usize::MAX);
+        let mut samples = Vec::new();
+        samples.try_reserve_exact(sample_count)?;
+        let mut joint_torques = Vec::new();
+        joint_torques.try_reserve_exact(sample_count.saturating_mul(nj))?;
+        Ok(Self {
+            rk4: Rk4::new(&model, nx),
+            plant,
+            model,
+            state,
+            payload: payload.filter(|p| p.mass_kg > 0.0),
+            sample_dt_s: 0.5 * step_s,
+            sample_count,
+            samples,
+            joint_torques,
+            tau: vec![0.0; nj],
+        })
+    }
+
+    /// Bytes one sample takes with `joint_count` joints.
+    pub fn bytes_per_sample(joint_count: usize) -> usize {
+        std::mem::size_of::<Force>() + joint_count * std::mem::size_of::<f64>()
+    }
+
+    /// Sample spacing (s).
+    pub fn sample_dt_s(&self) -> f64 {
+        self.sample_dt_s
+    }
+
+    /// Index of the sample nearest to `t`, within the run.
+    fn index_at(&self, t: f64) -> usize {
+        ((t / self.sample_dt_s).round() as usize).min(self.sample_count - 1)
+    }
+
+    /// The wrench recorded nearest to `t` (world axes), simulating stage A up to there.
+    pub fn wrench_at(&mut self, t: f64) -> Result<Force, StepError> {
+        let k = self.index_at(t);
+        self.record_through(k)?;
+        Ok(self.samples[k])
+    }
+
+    /// The joint torques recorded nearest to `t` into `out`, simulating stage A up to there.
+    pub fn joint_torques_at(&mut self, t: f64, out: &mut [f64]) -> Result<(), StepError> {
+        let k = self.index_at(t);
+        self.record_through(k)?;
+        let nj = self.tau.len();
+        out.copy_from_slice(&self.joint_torques[k * nj..(k + 1) * nj]);
+        Ok(())
+    }
+
+    /// Records samples up to and including `k`.
+    fn record_through(&mut self, k: usize) -> Result<(), StepError> {
+        while self.samples.len() <= k {
+            self.record_next()?;
+        }
+        Ok(())
+    }
+
+    /// Records the wrench at the next sample time, then steps to the one after.
+    fn record_next(&mut self) -> Result<(), StepError> {
+        let h = self.sample_dt_s;
+        let t = self.samples.len() as f64 * h;
+        self.plant.active = self
+            .payload
+            .as_ref()
+            .is_some_and(|p| t >= p.attach_at_s && p.release_at_s.is_none_or(|r| t < r))
+            as usize;
+        let (q, v, x) = (&self.state.q, &self.state.v, &self.state.x);
+        let w = self.plant.arm_reaction(t, q, v, x, &mut self.tau)?;
+        self.samples.push(w);
+        self.joint_torques.extend_from_slice(&self.tau);
+        self.rk4
+            .step(&self.model, &mut self.plant, t, h, &mut self.state)?;
+        let (q, v) = (&mut self.state.q, &mut self.state.v);
+        self.plant.snap_arm_to_trajectory(t + h, q, v);
+        Ok(())
+    }
+}
