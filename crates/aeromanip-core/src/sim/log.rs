@@ -79,7 +79,7 @@ impl SimLog {
             Ok(v)
         }
         let nj = joint_names.len();
-        let per_sample = |k: usize| capacity.checked_mul(k).unwrap_or(usize::MAX);
+        let per_sample = |k: usize| capacity.saturating_mul(k);
         Ok(Self {
             step: room(capacity)?,
             time_s: room(capacity)?,

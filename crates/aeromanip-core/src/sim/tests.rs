@@ -465,6 +465,13 @@ fn bad_scenarios_give_errors_that_name_the_file_and_key() {
     );
 }
 
+fn refusal(sc: &Scenario) -> String {
+    match Simulation::new(sc) {
+        Ok(_) => panic!("{} should be refused", sc.source_name),
+        Err(e) => e.to_string(),
+    }
+}
+
 #[test]
 fn impossible_settings_are_refused_before_the_run_with_the_field() {
     // A start position that is not finite: named, not a failed hover trim.
@@ -479,7 +486,7 @@ fn impossible_settings_are_refused_before_the_run_with_the_field() {
             ]),
         )],
     );
-    let e = Simulation::new(&sc).err().expect("refused").to_string();
+    let e = refusal(&sc);
     assert!(
         e.contains("initial.position_m[1]") && e.contains("inf"),
         "{e}"
@@ -493,7 +500,7 @@ fn impossible_settings_are_refused_before_the_run_with_the_field() {
                 ("simulation.model", s(model)),
             ],
         );
-        let e = Simulation::new(&sc).err().expect("refused").to_string();
+        let e = refusal(&sc);
         assert!(
             e.contains("simulation.duration_s") && e.contains("GiB") && e.contains("memory"),
             "{model}: {e}"

@@ -325,6 +325,17 @@ impl Dynamics for UavOnlyPlant {
     }
 }
 
+/// A failure of stage A, met while stage B asked for its samples.
+fn in_stage_a(e: StepError) -> StepError {
+    let time_s = match &e {
+        StepError::Diverged { time_s, .. } | StepError::Dynamics { time_s, .. } => *time_s,
+    };
+    StepError::Dynamics {
+        time_s,
+        reason: format!("stage A (the arm on the sliding base): {e}"),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -384,16 +395,5 @@ mod tests {
                 "t = {t}: {got:?} vs {expected:?}"
             );
         }
-    }
-}
-
-/// A failure of stage A, met while stage B asked for its samples.
-fn in_stage_a(e: StepError) -> StepError {
-    let time_s = match &e {
-        StepError::Diverged { time_s, .. } | StepError::Dynamics { time_s, .. } => *time_s,
-    };
-    StepError::Dynamics {
-        time_s,
-        reason: format!("stage A (the arm on the sliding base): {e}"),
     }
 }
