@@ -60,6 +60,13 @@ def test_batch_errors() -> None:
         aeromanip.run_batch([good], threads=0)
 
 
+def test_compare_refuses_a_model() -> None:
+    with pytest.raises(TypeError, match="'model' cannot be set"):
+        aeromanip.compare("swing-1dof", model="coupled")
+    with pytest.raises(TypeError, match="'model' cannot be set"):
+        aeromanip.compare("swing-1dof", overrides={"simulation.model": "decoupled"})
+
+
 def test_threads_run_in_parallel() -> None:
     cores = aeromanip.default_thread_count()
     if cores < 2:

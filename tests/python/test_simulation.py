@@ -221,6 +221,12 @@ def test_runs_release_the_gil() -> None:
     assert ticks > 10_000  # the main thread ran while the simulation did
 
 
+def test_progress_reports_the_end_of_short_runs() -> None:
+    calls = []
+    aeromanip.run("hover", duration_s=1.0, progress=lambda done, total: calls.append((done, total)))
+    assert calls == [(1000, 1000)]
+
+
 def test_progress_callback_and_resume_after_interruption() -> None:
     calls = []
 

@@ -8,7 +8,7 @@
 
 use crate::convert::{matrix, real_vector, rows, serde_to_py, vector};
 use crate::errors::to_py_err;
-use crate::scenario::{scenario_arg, PyScenario};
+use crate::scenario::{collect_overrides, scenario_arg, PyScenario};
 use aeromanip_cli::mcap_log::write_run_mcap;
 use aeromanip_core::sim::compare::{comparison_scenarios, default_threads, run_batch_cancellable};
 use aeromanip_core::sim::{
@@ -17,7 +17,7 @@ use aeromanip_core::sim::{
 };
 use nalgebra::Vector3;
 use numpy::{PyArray1, PyArray2};
-use pyo3::exceptions::{PyRuntimeError, PyValueError};
+use pyo3::exceptions::{PyRuntimeError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use std::ops::ControlFlow;
@@ -734,6 +734,14 @@ pub fn compare(
     overrides: Option<&Bound<'_, PyDict>>,
     keywords: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<PyComparison> {
+    if collect_overrides(overrides, keywords)?
+        .iter()
+        .any(|(key, _)| key == "simulation.model")
+    {
+        return Err(PyTypeError::new_err(
+            "compare runs the coupled, decoupled and corrected models: 'model' cannot be set",
+        ));
+    }
     let sc = scenario_arg(scenario, overrides, keywords)?;
     let threads = thread_count(threads)?.min(3);
     let scenarios = comparison_scenarios(&sc);
@@ -759,7 +767,9 @@ pub fn compare(
 
 /// Runs many scenarios on `threads` threads (None: one per core) with the GIL released;
 /// results in input order, each identical to a serial run. A failed run raises its error,
-/// or with `return_exceptions=True` takes its place in the list as the exception.
+/// or with `return_exceptions=True` takes its place in the list as the exception. An item
+/// that is not a scenario (an unknown name, a bad file) raises before any run starts,
+/// naming its index, whatever `return_exceptions` says: it is bad input, not a run.
 #[pyfunction]
 #[pyo3(signature = (scenarios, /, *, threads = None, return_exceptions = false))]
 pub fn run_batch<'py>(

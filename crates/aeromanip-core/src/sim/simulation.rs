@@ -875,7 +875,8 @@ impl Simulation {
     }
 
     /// Runs to the end. `progress` is called every `progress_every` steps with the steps
-    /// done and in all; returning `ControlFlow::Break` stops the run as interrupted.
+    /// done and in all, and once more at the end (`done == total`) if that was not a
+    /// multiple; returning `ControlFlow::Break` stops the run as interrupted.
     pub fn run(
         &mut self,
         progress_every: u64,
@@ -885,7 +886,8 @@ impl Simulation {
         let every = progress_every.max(1);
         while self.step < self.total_steps {
             self.step()?;
-            if self.step.is_multiple_of(every) && progress(self.step, self.total_steps).is_break() {
+            let due = self.step.is_multiple_of(every) || self.step == self.total_steps;
+            if due && progress(self.step, self.total_steps).is_break() {
                 self.wall_s += start.elapsed().as_secs_f64();
                 return Err(SimError::Interrupted {
                     time_s: self.time_s(),

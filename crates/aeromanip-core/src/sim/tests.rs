@@ -473,6 +473,20 @@ fn refusal(sc: &Scenario) -> String {
 }
 
 #[test]
+fn progress_is_reported_every_n_steps_and_at_the_end() {
+    let sc = scenario("hover", &[("simulation.duration_s", Value::Float(2.5))]);
+    let mut calls = Vec::new();
+    Simulation::new(&sc)
+        .unwrap()
+        .run(1000, |done, total| {
+            calls.push((done, total));
+            std::ops::ControlFlow::Continue(())
+        })
+        .unwrap();
+    assert_eq!(calls, [(1000, 2500), (2000, 2500), (2500, 2500)]);
+}
+
+#[test]
 fn impossible_settings_are_refused_before_the_run_with_the_field() {
     // A start position that is not finite: named, not a failed hover trim.
     let sc = scenario(
