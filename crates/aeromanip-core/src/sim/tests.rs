@@ -302,6 +302,13 @@ fn qp_allocator_rides_out_a_rotor_failure() {
         log.rotor_speed_rad_s[k * 8] < 1e-6,
         "rotor 0 should have stopped"
     );
+    // Told of the failure, the pseudo-inverse redistributes too: the same flight, and no
+    // saturation reported for the stopped rotor sitting on its closed bounds.
+    let pinv = scenario("rotor-failure", &[("allocator", s("pseudo_inverse"))]);
+    let (pinv_summary, _) = run(&pinv);
+    assert_eq!(pinv_summary.saturation_s, 0.0, "{pinv_summary:?}");
+    assert_eq!(summary.saturation_s, 0.0, "{summary:?}");
+    assert!((pinv_summary.final_lateral_m - summary.final_lateral_m).abs() < 1e-9);
 }
 
 #[test]

@@ -151,16 +151,19 @@ impl AllocationMatrix {
     }
 
     /// Clips `speed_sq` into the rotor bounds in place; returns the bitmask of the rotors
-    /// that were clipped (bit i for rotor i).
+    /// that were clipped (bit i for rotor i) by more than round-off: a billionth of the
+    /// largest speed² bound. (A failed rotor's bounds close to zero, and the solution puts
+    /// it there to within round-off: that is no saturation.)
     pub fn clip_to_bounds(&self, speed_sq: &mut [f64]) -> u64 {
+        let tolerance = 1e-9 * self.speed_sq_max.iter().fold(0.0f64, |a, &b| a.max(b));
         let mut clipped = 0u64;
         let bounds = self.speed_sq_min.iter().zip(&self.speed_sq_max);
         for (i, (x, (&lo, &hi))) in speed_sq.iter_mut().zip(bounds).enumerate() {
-            let inside = x.clamp(lo, hi);
-            if inside != *x || x.is_nan() {
+            let inside = if x.is_nan() { lo } else { x.clamp(lo, hi) };
+            if !((inside - *x).abs() <= tolerance) {
                 clipped |= 1 << i;
-                *x = if x.is_nan() { lo } else { inside };
             }
+            *x = inside;
         }
         clipped
     }
