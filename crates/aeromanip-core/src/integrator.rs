@@ -141,8 +141,25 @@ impl Rk4 {
         dt: f64,
         state: &mut State,
     ) -> Result<(), StepError> {
+        self.step_ending_at(space, sys, t, dt, t + dt, state)
+    }
+
+    /// [`Rk4::step`] whose last stage is evaluated at `t_end` (`t + dt` up to rounding):
+    /// a caller that counts time in steps, `t = n dt`, passes `(n + 1) dt`, so that a
+    /// step's last stage and the next step's first have the same time, bit for bit
+    /// (dynamics that cache by time then compute once for both).
+    pub fn step_ending_at(
+        &mut self,
+        space: &impl ConfigurationSpace,
+        sys: &mut impl Dynamics,
+        t: f64,
+        dt: f64,
+        t_end: f64,
+        state: &mut State,
+    ) -> Result<(), StepError> {
         const C: [f64; 4] = [0.0, 0.5, 0.5, 1.0];
-        for (s, &c) in C.iter().enumerate() {
+        let times = [t, t + 0.5 * dt, t + 0.5 * dt, t_end];
+        for (s, (&c, &ts)) in C.iter().zip(&times).enumerate() {
             if s == 0 {
                 self.q_stage.copy_from_slice(&state.q);
                 self.v_stage.copy_from_slice(&state.v);
@@ -155,7 +172,6 @@ impl Rk4 {
                 axpy_into(&mut self.v_stage, h, &self.kv[s - 1], Some(&state.v));
                 axpy_into(&mut self.x_stage, h, &self.kx[s - 1], Some(&state.x));
             }
-            let ts = t + c * dt;
             sys.evaluate(
                 ts,
                 &self.q_stage,
@@ -177,10 +193,9 @@ impl Rk4 {
         state.q.copy_from_slice(&self.q_stage);
         combine(&mut state.v, w, &self.kv);
         combine(&mut state.x, w, &self.kx);
-        let t1 = t + dt;
-        check_finite(t1, "q", &state.q)?;
-        check_finite(t1, "v", &state.v)?;
-        check_finite(t1, "x", &state.x)
+        check_finite(t_end, "q", &state.q)?;
+        check_finite(t_end, "v", &state.v)?;
+        check_finite(t_end, "x", &state.x)
     }
 }
 

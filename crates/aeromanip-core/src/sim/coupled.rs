@@ -6,7 +6,9 @@
 #![allow(non_snake_case)]
 
 use super::rotors::RotorBank;
-use crate::algorithms::{aba, hybrid_accelerations, reaction_wrench_on_parent, rnea};
+use crate::algorithms::{
+    aba, hybrid_accelerations, reaction_wrench_on_parent, rnea, PrescribedTree,
+};
 use crate::data::Data;
 use crate::integrator::{Dynamics, StepError};
 use crate::model::Model;
@@ -19,7 +21,10 @@ use nalgebra::Vector3;
 pub enum ArmDrive {
     /// The UAV carries no arm.
     None,
-    /// Joints follow the trajectory exactly; the needed torques are an output.
+    /// Joints follow the trajectory exactly; the needed torques are an output. The
+    /// dynamics read the joint motion from the trajectory at each evaluation's time (the
+    /// state's joint entries are integrated alongside and put back on the trajectory
+    /// after each step).
     Prescribed(JointTrajectory),
     /// Joints are driven by torques held between control samples (`held_torque_n_m`).
     Servo {
@@ -73,9 +78,16 @@ pub struct CoupledPlant {
     scratch_dv: Vec<f64>,
     scratch_dx: Vec<f64>,
     /// Time (as bits) of the prescribed sample in `arm_q`, `arm_v`, `accel[6..]`: RK4's
-    /// second and third stages share a time, and the snap after a step is the next
-    /// step's first stage, so two of five samples per step are reused.
+    /// second and third stages share a time, and a step's end is the next step's start,
+    /// so a step samples twice.
     arm_sampled_at: u64,
+    /// For a prescribed arm on the free base: the system's terms at the joint motion of
+    /// `tree_at` (time bits, active model), see [`PrescribedTree`].
+    tree: Option<Box<PrescribedTree>>,
+    tree_at: (u64, usize),
+    /// Joint motion in the model's `q`, `v` layouts, for [`PrescribedTree::update`].
+    tree_q: Vec<f64>,
+    tree_v: Vec<f64>,
 }
 
 impl CoupledPlant {
@@ -97,7 +109,13 @@ impl CoupledPlant {
             })
             .collect();
         let na = nv - 6;
+        let tree = (arm_prescribed && !slide && PrescribedTree::applies(model))
+            .then(|| Box::new(PrescribedTree::new(model)));
         Self {
+            tree,
+            tree_at: (f64::NAN.to_bits(), 0),
+            tree_q: model.neutral_configuration(),
+            tree_v: vec![0.0; nv],
             data: Data::new(model),
             prescribed,
             tau: vec![0.0; nv],
@@ -151,6 +169,34 @@ impl CoupledPlant {
         }
     }
 
+    /// The base acceleration of a prescribed arm on the free base by the arm's terms at
+    /// `t` (updated once per time; the rotor wrench is already in `self.tau`).
+    fn evaluate_prescribed_tree(
+        &mut self,
+        t: f64,
+        q: &[f64],
+        v: &[f64],
+        dv: &mut [f64],
+    ) -> Result<(), StepError> {
+        let tree = self.tree.as_mut().expect("checked by the caller");
+        let model = &self.models[self.active];
+        if self.tree_at != (t.to_bits(), self.active) {
+            self.tree_q[7..].copy_from_slice(&self.arm_q);
+            self.tree_v[6..].copy_from_slice(&self.arm_v);
+            tree.update(model, &self.tree_q, &self.tree_v, &self.accel);
+            self.tree_at = (t.to_bits(), self.active);
+        }
+        let a = tree
+            .base_acceleration(model, q, v, &self.tau, &self.data.f_ext)
+            .ok_or_else(|| StepError::Dynamics {
+                time_s: t,
+                reason: "singular mass matrix".into(),
+            })?;
+        a.write_to(&mut dv[..6]);
+        dv[6..].copy_from_slice(&self.accel[6..]);
+        Ok(())
+    }
+
     /// Evaluates the dynamics at `(t, q, v, x)`, then the joint torques and the wrench
     /// the arm exerts on the UAV body (body axes, about its CoM). Returns the wrench;
     /// the torques are in `joint_torques_out`.
@@ -195,6 +241,9 @@ impl Dynamics for CoupledPlant {
             self.tau[3..6].copy_from_slice(wrench.force_B.as_slice());
         }
         self.sample_prescribed(t);
+        if self.tree.is_some() {
+            return self.evaluate_prescribed_tree(t, q, v, dv);
+        }
         let model = &self.models[self.active];
         let solved = match &self.arm {
             ArmDrive::None => aba(model, &mut self.data, q, v, &self.tau).is_some(),

@@ -845,11 +845,14 @@ impl Simulation {
             self.control()?;
         }
         let t = self.time_s();
-        self.rk4.step(
+        // The step ends where the next begins, bit for bit (the plant caches by time).
+        let t_end = (self.step + 1) as f64 * self.step_s;
+        self.rk4.step_ending_at(
             &self.space,
             &mut self.plant,
             t,
             self.step_s,
+            t_end,
             &mut self.state,
         )?;
         self.step += 1;

@@ -1,0 +1,324 @@
+//! A floating base carrying a tree whose joints all follow a prescribed motion (an arm on
+//! its trajectory: the coupled model). The system moves as one body whose internal motion
+//! is a known function of time, so its Newton–Euler equations about the base origin, in
+//! base axes, split into terms of the joint motion alone and the base velocity `V₀`:
+//!
+//! ```text
+//!   I a₀ + V₀ ×f (I V₀ + H) + C V₀ + h₀ = τ₀ + Σᵢ X₀ᵢ* fᵢ
+//! ```
+//!
+//! With `Wᵢ` the velocity of body i relative to the base (`Vᵢ = V₀ + Wᵢ`), `Sᵢ` its joint's
+//! motion subspace and `Iᵢ` its inertia, all in base coordinates:
+//! - `I = Σᵢ Iᵢ`, the inertia of the whole system (base included);
+//! - `H = Σᵢ Iᵢ Wᵢ`, the momentum of the motion relative to the base;
+//! - `C = Σᵢ (Bᵢ + Bᵢᵀ)` with `Bᵢ = crf(Wᵢ) Iᵢ`: the terms linear in `V₀` of
+//!   `Σᵢ Iᵢ (V₀ ×m Wᵢ) + Vᵢ ×f Iᵢ Vᵢ` (as `−Iᵢ crm(Wᵢ) = Bᵢᵀ`);
+//! - `h₀ = Σᵢ Iᵢ αᵢ + Wᵢ ×f Iᵢ Wᵢ`, with `αᵢ = α_λ(i) + Sᵢ q̈ᵢ + Wᵢ ×m Sᵢ q̇ᵢ` the
+//!   acceleration relative to the base at `V₀ = 0` (the base's own part `V₀ ×m Wᵢ`
+//!   is in `C`).
+//!
+//! The joint wrenches are internal and cancel. [`PrescribedTree::update`] computes the
+//! terms from the joint motion; [`PrescribedTree::base_acceleration`] then costs a few
+//! 6-vector products per evaluation. An integrator whose stages share times (RK4's two
+//! midpoints, and each step's end with the next one's start) updates twice per step
+//! instead of running a dynamics algorithm four times. The hybrid articulated-body
+//! algorithm ([`super::hybrid_dynamics`]) solves the same equations and is the reference
+//! of the tests.
+#![allow(non_snake_case)]
+
+use super::world_gravity_offset;
+use crate::model::{JointKind, Model};
+use crate::spatial::{parallel_axis, skew, Force, Inertia, Motion, RotationKind, Transform};
+use nalgebra::{Matrix3, Vector3};
+
+/// Spatial inertia about a frame's origin: mass, first moment `h = m c`, rotational
+/// inertia about the origin. Inertias about one origin add entry by entry.
+#[derive(Clone, Copy, Debug)]
+struct OriginInertia {
+    mass: f64,
+    h: Vector3<f64>,
+    I: Matrix3<f64>,
+}
+
+impl OriginInertia {
+    const ZERO: Self = Self {
+        mass: 0.0,
+        h: Vector3::new(0.0, 0.0, 0.0),
+        I: Matrix3::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
+    };
+
+    /// Body inertia `I` (about its centre of mass, body axes) at pose `(R, t)`.
+    fn placed(I: &Inertia, R: &Matrix3<f64>, t: &Vector3<f64>) -> Self {
+        let com = R * I.com + t;
+        let inertia_com = rotate_symmetric(R, &I.inertia_com);
+        Self {
+            mass: I.mass,
+            h: com * I.mass,
+            I: inertia_com + parallel_axis(I.mass, &com),
+        }
+    }
+
+    fn add(&mut self, other: &Self) {
+        self.mass += other.mass;
+        self.h += other.h;
+        self.I += other.I;
+    }
+
+    /// Momentum `I v`: angular `I ω + h × v`, linear `m v − h × ω`.
+    #[inline]
+    fn mul_motion(&self, v: &Motion) -> Force {
+        Force {
+            torque: self.I * v.angular + self.h.cross(&v.linear),
+            force: v.linear * self.mass - self.h.cross(&v.angular),
+        }
+    }
+
+    /// The same inertia about its centre of mass (`None` for no mass).
+    fn about_com(&self) -> Option<Inertia> {
+        (self.mass > 0.0).then(|| {
+            let com = self.h / self.mass;
+            Inertia::new(self.mass, com, self.I - parallel_axis(self.mass, &com))
+        })
+    }
+}
+
+/// `R J Rᵀ` for a symmetric `J`, written out: `M = R J`, then the upper triangle of
+/// `M Rᵀ` mirrored (the generic products cost half as much again here).
+#[inline]
+fn rotate_symmetric(R: &Matrix3<f64>, J: &Matrix3<f64>) -> Matrix3<f64> {
+    let M =
+        |r: usize, c: usize| R[(r, 0)] * J[(0, c)] + R[(r, 1)] * J[(1, c)] + R[(r, 2)] * J[(2, c)];
+    let rows = [
+        [M(0, 0), M(0, 1), M(0, 2)],
+        [M(1, 0), M(1, 1), M(1, 2)],
+        [M(2, 0), M(2, 1), M(2, 2)],
+    ];
+    let e = |r: usize, c: usize| {
+        rows[r][0] * R[(c, 0)] + rows[r][1] * R[(c, 1)] + rows[r][2] * R[(c, 2)]
+    };
+    let (xx, xy, xz, yy, yz, zz) = (e(0, 0), e(0, 1), e(0, 2), e(1, 1), e(1, 2), e(2, 2));
+    Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz)
+}
+
+/// `R_p R_pi` for a joint rotation of kind `kind`: about a coordinate axis, two columns
+/// of `R_p` mix.
+fn compose_rotation(R_p: &Matrix3<f64>, R_pi: &Matrix3<f64>, kind: RotationKind) -> Matrix3<f64> {
+    match kind {
+        RotationKind::Identity => *R_p,
+        RotationKind::Axis { k, c, s } => {
+            let (i1, i2) = match k {
+                0 => (1, 2),
+                1 => (2, 0),
+                _ => (0, 1),
+            };
+            let (c1, c2) = (R_p.column(i1).into_owned(), R_p.column(i2).into_owned());
+            let mut R = *R_p;
+            R.set_column(i1, &(c1 * c + c2 * s));
+            R.set_column(i2, &(c2 * c - c1 * s));
+            R
+        }
+        RotationKind::General => R_p * R_pi,
+    }
+}
+
+/// The terms of a prescribed tree on a floating base at one instant of the joint motion
+/// (see the module documentation); a workspace for one model.
+#[derive(Clone, Debug)]
+pub struct PrescribedTree {
+    /// `I` about the base origin, and about the system's centre of mass for the solve.
+    inertia: OriginInertia,
+    inertia_com: Option<Inertia>,
+    /// `H`.
+    momentum: Force,
+    /// `C = [[C_aa, C_al], [C_alᵀ, 0]]` (angular, linear blocks; the linear-linear block
+    /// of a sum `B + Bᵀ` with `B_ll = m [w]×` vanishes).
+    coriolis_aa: Matrix3<f64>,
+    coriolis_al: Matrix3<f64>,
+    /// `h₀`.
+    bias: Force,
+    /// Per body: pose in the base, relative velocity `W` and acceleration `α`.
+    poses: Vec<Transform>,
+    relative_velocity: Vec<Motion>,
+    relative_acceleration: Vec<Motion>,
+}
+
+impl PrescribedTree {
+    /// True when `model` is one tree on a free root joint with one-coordinate joints
+    /// elsewhere: the systems this solves (with every joint prescribed).
+    pub fn applies(model: &Model) -> bool {
+        matches!(model.joints.first().map(|j| &j.kind), Some(JointKind::Free))
+            && model.joints[1..]
+                .iter()
+                .zip(&model.bodies[1..])
+                .all(|(j, b)| b.parent.is_some() && !matches!(j.kind, JointKind::Free))
+    }
+
+    /// A workspace for `model` (which [`PrescribedTree::applies`] to).
+    pub fn new(model: &Model) -> Self {
+        let nb = model.body_count();
+        Self {
+            inertia: OriginInertia::ZERO,
+            inertia_com: None,
+            momentum: Force::zero(),
+            coriolis_aa: Matrix3::zeros(),
+            coriolis_al: Matrix3::zeros(),
+            bias: Force::zero(),
+            poses: vec![Transform::identity(); nb],
+            relative_velocity: vec![Motion::zero(); nb],
+            relative_acceleration: vec![Motion::zero(); nb],
+        }
+    }
+
+    /// Computes the terms for the joint positions, rates and accelerations in `q`, `v`
+    /// and `accel` (the model's layouts; the base's entries are not read).
+    pub fn update(&mut self, model: &Model, q: &[f64], v: &[f64], accel: &[f64]) {
+        let I0 = &model.bodies[0].inertia;
+        self.inertia = OriginInertia::placed(I0, &Matrix3::identity(), &Vector3::zeros());
+        self.momentum = Force::zero();
+        self.bias = Force::zero();
+        // Sums of the blocks of Bᵢ = crf(Wᵢ) Iᵢ, Wᵢ = (w, u), Iᵢ = [[J, [h]×], [[h]×ᵀ, m]]:
+        // B_aa = [w]× J − [u]×[h]×, B_al = [w]×[h]× + m [u]×, B_la = −[w]×[h]×,
+        // B_ll = m [w]×, with [a]×[b]× = b aᵀ − (a·b) 1.
+        let (mut wJ, mut uh, mut wh) = (Matrix3::zeros(), Matrix3::zeros(), Matrix3::zeros());
+        let mut mu = Vector3::zeros();
+        for i in 1..model.body_count() {
+            let (joint, body) = (&model.joints[i], &model.bodies[i]);
+            let p = body.parent.expect("checked by `applies`");
+            let (X, kind) = joint.parent_transform_and_rotation(q);
+            let Xp = self.poses[p];
+            let pose = Transform {
+                rotation: compose_rotation(&Xp.rotation, &X.rotation, kind),
+                translation: Xp.rotation * X.translation + Xp.translation,
+            };
+            let axis = match (joint.subspace_index(), &joint.kind) {
+                (Some(k), _) => pose.rotation.column(k % 3).into_owned(),
+                (None, JointKind::Revolute { axis } | JointKind::Prismatic { axis }) => {
+                    pose.rotation * axis
+                }
+                (None, JointKind::Free) => unreachable!("checked by `applies`"),
+            };
+            let S = match joint.kind {
+                JointKind::Prismatic { .. } => Motion::new(Vector3::zeros(), axis),
+                _ => Motion::new(axis, pose.translation.cross(&axis)),
+            };
+            let iv = joint.v_index;
+            let Sqd = S * v[iv];
+            let W = self.relative_velocity[p] + Sqd;
+            let alpha = self.relative_acceleration[p] + S * accel[iv] + W.cross_motion(&Sqd);
+            let Ii = OriginInertia::placed(&body.inertia, &pose.rotation, &pose.translation);
+            let hW = Ii.mul_motion(&W);
+            self.momentum += hW;
+            self.bias += Ii.mul_motion(&alpha) + W.cross_force(&hW);
+            let (w, u) = (&W.angular, &W.linear);
+            wJ += skew(w) * Ii.I;
+            uh += Ii.h * u.transpose() - Matrix3::from_diagonal_element(u.dot(&Ii.h));
+            wh += Ii.h * w.transpose() - Matrix3::from_diagonal_element(w.dot(&Ii.h));
+            mu += u * Ii.mass;
+            self.inertia.add(&Ii);
+            self.poses[i] = pose;
+            self.relative_velocity[i] = W;
+            self.relative_acceleration[i] = alpha;
+        }
+        // C_aa = B_aa + B_aaᵀ, C_al = B_al + B_laᵀ.
+        let B_aa = wJ - uh;
+        self.coriolis_aa = B_aa + B_aa.transpose();
+        self.coriolis_al = wh - wh.transpose() + skew(&mu);
+        self.inertia_com = self.inertia.about_com();
+    }
+
+    /// The free base's acceleration (its rows of `q̈`: the body-axes derivative of its
+    /// velocity) at base pose `q[0..7]` and velocity `v[0..6]` under the generalised force
+    /// `tau[0..6]` and the bodies' external wrenches `f_ext` (body axes), with the joint
+    /// motion of the last [`PrescribedTree::update`]. `None` if the system has no
+    /// positive-definite inertia.
+    pub fn base_acceleration(
+        &self,
+        model: &Model,
+        q: &[f64],
+        v: &[f64],
+        tau: &[f64],
+        f_ext: &[Force],
+    ) -> Option<Motion> {
+        let V0 = Motion::from_slice(&v[..6]);
+        let mut rhs = Force::from_slice(&tau[..6])
+            - V0.cross_force(&(self.inertia.mul_motion(&V0) + self.momentum))
+            - self.coriolis_mul(&V0)
+            - self.bias;
+        for (pose, f) in self.poses.iter().zip(f_ext) {
+            if *f != Force::zero() {
+                rhs += pose.act_force(f);
+            }
+        }
+        // Gravity as an upward acceleration of the world: `a` is offset by it, as in ABA.
+        let a = self.inertia_com?.solve_motion(&rhs)?;
+        let X_root = model.joints[0].parent_transform(q);
+        Some(a - X_root.inv_act_motion(&world_gravity_offset(&model.gravity)))
+    }
+
+    /// `C V₀`.
+    #[inline]
+    fn coriolis_mul(&self, V0: &Motion) -> Force {
+        Force {
+            torque: self.coriolis_aa * V0.angular + self.coriolis_al * V0.linear,
+            force: self.coriolis_al.tr_mul(&V0.angular),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::algorithms::hybrid_dynamics;
+    use crate::algorithms::test_models::{
+        random_axis_tree, random_state, random_tree, s1000_arm3, Rng,
+    };
+    use crate::data::Data;
+
+    /// On floating trees of every kind of joint, with external wrenches: the base
+    /// acceleration of the hybrid articulated-body algorithm with every joint prescribed.
+    #[test]
+    fn base_acceleration_matches_hybrid_dynamics() {
+        let mut rng = Rng::new(77);
+        let mut models = vec![s1000_arm3()];
+        for k in 0..6 {
+            models.push(random_tree(500 + k, 2 + k as usize, true));
+            models.push(random_axis_tree(520 + k, 3 + k as usize, true));
+        }
+        for model in &models {
+            assert!(PrescribedTree::applies(model), "{}", model.name);
+            let mut tree = PrescribedTree::new(model);
+            let mut data = Data::new(model);
+            let prescribed: Vec<bool> = (0..model.nv).map(|k| k >= 6).collect();
+            for trial in 0..6 {
+                let (q, v, accel) = random_state(model, &mut rng);
+                let tau: Vec<f64> = (0..model.nv).map(|_| rng.uniform(-3.0, 3.0)).collect();
+                for (i, f) in data.f_ext.iter_mut().enumerate() {
+                    *f = if (i + trial) % 2 == 0 {
+                        Force::new(rng.vector3(1.0), rng.vector3(5.0))
+                    } else {
+                        Force::zero()
+                    };
+                }
+                hybrid_dynamics(model, &mut data, &q, &v, &tau, &accel, &prescribed).unwrap();
+                tree.update(model, &q, &v, &accel);
+                let a = tree
+                    .base_acceleration(model, &q, &v, &tau, &data.f_ext)
+                    .unwrap()
+                    .to_vector();
+                let expected = data.ddq.rows(0, 6);
+                let scale = 1.0 + expected.amax();
+                assert!(
+                    (a - expected).amax() < 1e-11 * scale,
+                    "{} trial {trial}: {a} vs {expected}",
+                    model.name
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn applies_to_floating_trees_only() {
+        assert!(!PrescribedTree::applies(&random_tree(3, 4, false)));
+        assert!(PrescribedTree::applies(&random_tree(3, 4, true)));
+    }
+}
