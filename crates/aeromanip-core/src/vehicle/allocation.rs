@@ -160,7 +160,7 @@ impl AllocationMatrix {
         let bounds = self.speed_sq_min.iter().zip(&self.speed_sq_max);
         for (i, (x, (&lo, &hi))) in speed_sq.iter_mut().zip(bounds).enumerate() {
             let inside = if x.is_nan() { lo } else { x.clamp(lo, hi) };
-            if !((inside - *x).abs() <= tolerance) {
+            if x.is_nan() || (inside - *x).abs() > tolerance {
                 clipped |= 1 << i;
             }
             *x = inside;
