@@ -21,13 +21,14 @@
 //!
 //! Log time of sample k is `step[k] * step_ns` (integer ns), never a float. The output is
 //! a pure function of the inputs (no wall clock, fixed record order), so identical runs
-//! give identical bytes. The file is written under a temporary name in the target folder
-//! and renamed at the end: a failed write never leaves a file under the requested name.
+//! give identical bytes. A regular file is written under a temporary name in the target
+//! folder and renamed at the end: a failed write never leaves a file under the requested
+//! name. A symbolic link is followed; a device or FIFO is written in place
+//! ([`crate::atomic`]).
 #![allow(non_snake_case)]
 
 use std::collections::BTreeMap;
-use std::fs::File;
-use std::io::{BufWriter, Write};
+use std::io::{BufWriter, Seek, Write};
 use std::path::{Path, PathBuf};
 
 use aeromanip_core::algorithms::forward_kinematics;
@@ -38,9 +39,12 @@ use aeromanip_core::sim::{AllocationCode, SimLog};
 use aeromanip_core::spatial::Transform;
 use aeromanip_core::vehicle::{Spin, Vehicle};
 use mcap::records::{MessageHeader, Metadata};
+use mcap::write::NoSeek;
 use mcap::{Compression, WriteOptions};
 use nalgebra::{Matrix3, Vector3};
 use serde::Serialize;
+
+use crate::atomic::Output;
 
 /// Name of the root frame of `/tf`.
 pub const WORLD_FRAME: &str = "world";
@@ -166,8 +170,9 @@ pub enum LogError {
 
 /// Writes `run` to the MCAP file `path` (lz4 chunks, JSON messages).
 ///
-/// The file appears under `path` only when complete; on error no file is left there (nor a
-/// temporary one), and an existing file at `path` is left untouched.
+/// A file appears under `path` only when complete; on error no file is left there (nor a
+/// temporary one), and an existing file at `path` is left untouched. A link at `path` is
+/// followed and kept; a device or FIFO there is written in place (see [`crate::atomic`]).
 pub fn write_mcap(path: &Path, run: &McapRun) -> Result<McapStats, LogError> {
     let input = |reason: String| LogError::Input {
         path: path.to_owned(),
@@ -176,18 +181,25 @@ pub fn write_mcap(path: &Path, run: &McapRun) -> Result<McapStats, LogError> {
     check_run(run).map_err(input)?;
     let plan = Plan::new(run).map_err(input)?;
 
-    let temp = TempFile::create(path)?;
-    let file = temp.file.try_clone().map_err(|source| LogError::Io {
+    let io = |source| LogError::Io {
         path: path.to_owned(),
         source,
-    })?;
-    let mut counts = write_records(path, run, &plan, BufWriter::new(file))?;
-    temp.file.sync_all().map_err(|source| LogError::Io {
-        path: path.to_owned(),
-        source,
-    })?;
-    let bytes = temp.commit()?;
-    counts.bytes = bytes;
+    };
+    let mut out = Output::create(path).map_err(io)?;
+    // A device or FIFO cannot seek: the writer then buffers each chunk instead of going
+    // back to fill in its header. The bytes are the same.
+    let counts = if out.is_stream() {
+        write_records(
+            path,
+            run,
+            &plan,
+            NoSeek::new(BufWriter::new(&mut out)),
+            false,
+        )?
+    } else {
+        write_records(path, run, &plan, BufWriter::new(&mut out), true)?
+    };
+    out.commit().map_err(io)?;
     Ok(counts)
 }
 
@@ -678,16 +690,26 @@ fn allocation_status_name(code: AllocationCode) -> &'static str {
 
 // ---- writing -------------------------------------------------------------------------------
 
-/// Writes every record through an MCAP writer over `sink` and finishes it.
-fn write_records<W: Write + std::io::Seek>(
+/// Writes every record through an MCAP writer over `sink` and finishes it; `seekable`
+/// says whether the writer may seek back in `sink` (a device or FIFO cannot).
+fn write_records<W: Write + Seek>(
     path: &Path,
     run: &McapRun,
     plan: &Plan,
     sink: W,
+    seekable: bool,
 ) -> Result<McapStats, LogError> {
-    let mcap_err = |source| LogError::Mcap {
-        path: path.to_owned(),
-        source,
+    // The writer's I/O errors are reported as such: its own message ("I/O error from
+    // writing…") would hide the cause, e.g. "No space left on device".
+    let mcap_err = |source: mcap::McapError| match source {
+        mcap::McapError::Io(source) => LogError::Io {
+            path: path.to_owned(),
+            source,
+        },
+        source => LogError::Mcap {
+            path: path.to_owned(),
+            source,
+        },
     };
     let json_err = |source| LogError::Json {
         path: path.to_owned(),
@@ -696,6 +718,7 @@ fn write_records<W: Write + std::io::Seek>(
     let mut w = WriteOptions::new()
         .compression(Some(Compression::Lz4))
         .profile("")
+        .disable_seeking(!seekable)
         .create(sink)
         .map_err(mcap_err)?;
 
@@ -902,15 +925,18 @@ fn write_records<W: Write + std::io::Seek>(
 
     w.finish().map_err(mcap_err)?;
     let mut sink = w.into_inner();
-    sink.flush().map_err(|source| LogError::Io {
+    let io = |source| LogError::Io {
         path: path.to_owned(),
         source,
-    })?;
+    };
+    sink.flush().map_err(io)?;
+    // The writer ends at the end of the file, seekable or not (`NoSeek` counts).
+    let bytes = sink.stream_position().map_err(io)?;
     Ok(McapStats {
         sample_count: n,
         message_count,
         channel_count: CHANNELS.len(),
-        bytes: 0,
+        bytes,
     })
 }
 
@@ -1247,55 +1273,6 @@ fn scene_update(run: &McapRun, plan: &Plan, stamp: Time) -> SceneUpdate {
     SceneUpdate {
         deletions: Vec::new(),
         entities,
-    }
-}
-
-// ---- atomic file ---------------------------------------------------------------------------
-
-/// A temporary file `.NAME.tmp-PID` next to the target; removed on drop unless committed.
-struct TempFile {
-    target: PathBuf,
-    temp: PathBuf,
-    file: File,
-    committed: bool,
-}
-
-impl TempFile {
-    fn create(target: &Path) -> Result<Self, LogError> {
-        let temp = crate::atomic::temp_path_beside(target).ok_or_else(|| LogError::Input {
-            path: target.to_owned(),
-            reason: "the path names no file".into(),
-        })?;
-        let file = File::create(&temp).map_err(|source| LogError::Io {
-            path: target.to_owned(),
-            source,
-        })?;
-        Ok(TempFile {
-            target: target.to_owned(),
-            temp,
-            file,
-            committed: false,
-        })
-    }
-
-    /// Renames the temporary file onto the target; returns its size.
-    fn commit(mut self) -> Result<u64, LogError> {
-        let io = |source| LogError::Io {
-            path: self.target.clone(),
-            source,
-        };
-        let bytes = self.file.metadata().map_err(io)?.len();
-        std::fs::rename(&self.temp, &self.target).map_err(io)?;
-        self.committed = true;
-        Ok(bytes)
-    }
-}
-
-impl Drop for TempFile {
-    fn drop(&mut self) {
-        if !self.committed {
-            let _ = std::fs::remove_file(&self.temp);
-        }
     }
 }
 

@@ -6,14 +6,16 @@
 //! blue, decoupled: dashed red, corrected: dotted green); any other run gets the next free
 //! style of a fixed palette. Lines are min/max-decimated to at most [`MAX_POINTS`] points,
 //! so a long log keeps its peaks and a small file. The output is a pure function of the
-//! inputs, and is written under a temporary name and renamed: a failed plot leaves no file.
+//! inputs, and is written as [`crate::atomic`] says: a regular file under a temporary name,
+//! then renamed (a failed plot leaves no file); a link followed; a device or FIFO in place.
 
 use std::fmt::Write as _;
-use std::fs::File;
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
 use aeromanip_core::sim::SimLog;
+
+use crate::atomic::Output;
 
 /// Most points of one polyline.
 pub const MAX_POINTS: usize = 2000;
@@ -488,31 +490,17 @@ fn escape(s: &str) -> String {
     out
 }
 
-// ---- atomic file ---------------------------------------------------------------------------
+// ---- output file ---------------------------------------------------------------------------
 
-/// Writes `bytes` to `.NAME.tmp-PID` next to `path`, then renames it onto `path`; the
-/// temporary file is removed on any error.
+/// Writes `bytes` to `path` through [`Output`]: a regular file appears whole or not at all.
 fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), PlotError> {
     let io = |source| PlotError::Io {
         path: path.to_owned(),
         source,
     };
-    let temp = crate::atomic::temp_path_beside(path).ok_or_else(|| PlotError::Input {
-        path: path.to_owned(),
-        reason: "the path names no file".into(),
-    })?;
-    let result = (|| {
-        let mut f = File::create(&temp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-        drop(f);
-        std::fs::rename(&temp, path)
-    })();
-    if let Err(e) = result {
-        let _ = std::fs::remove_file(&temp);
-        return Err(io(e));
-    }
-    Ok(())
+    let mut out = Output::create(path).map_err(io)?;
+    out.write_all(bytes).map_err(io)?;
+    out.commit().map_err(io)
 }
 
 #[cfg(test)]

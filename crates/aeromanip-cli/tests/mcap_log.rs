@@ -13,6 +13,8 @@ use aeromanip_core::model::joint::quaternion_to_matrix;
 use aeromanip_core::model::Model;
 use aeromanip_core::sim::SimLog;
 use aeromanip_core::vehicle::Vehicle;
+#[cfg(unix)]
+use common::{fifo_reader, is_fifo, received};
 use common::{files_in, model, scratch_dir, synthetic_log, vehicle};
 use nalgebra::{Matrix3, Vector3};
 use serde_json::{json, Value};
@@ -548,4 +550,113 @@ fn real_runs_of_each_model_read_back_valid() {
             }
         }
     }
+}
+
+// ---- what is at the path: links, FIFOs, devices, folders ----------------------------------
+
+/// Used to replace the link by a regular file: the log never reached where it pointed.
+#[cfg(unix)]
+#[test]
+fn issue_symlinked_log_is_written_through_the_link_and_the_link_kept() {
+    let (model, vehicle, log) = (model(), vehicle(), synthetic_log(SAMPLES, 0.0));
+    let dir = scratch_dir("symlink");
+    std::fs::create_dir(dir.join("logs")).unwrap();
+    let link = dir.join("link.mcap");
+    // Relative to the link's folder, and dangling: the first write creates the target.
+    std::os::unix::fs::symlink("logs/run.mcap", &link).unwrap();
+    let direct = dir.join("direct.mcap");
+    write_mcap(&direct, &run(&model, &vehicle, &log, None)).unwrap();
+    write_mcap(&link, &run(&model, &vehicle, &log, None)).unwrap();
+    let is_link = |p: &Path| {
+        std::fs::symlink_metadata(p)
+            .unwrap()
+            .file_type()
+            .is_symlink()
+    };
+    assert!(is_link(&link), "the link was replaced");
+    let target = dir.join("logs/run.mcap");
+    assert!(std::fs::read(&target).unwrap() == std::fs::read(&direct).unwrap());
+
+    // Again, onto the target that now exists.
+    let other = synthetic_log(SAMPLES, 0.9);
+    write_mcap(&link, &run(&model, &vehicle, &other, None)).unwrap();
+    assert!(is_link(&link));
+    assert!(std::fs::read(&target).unwrap() != std::fs::read(&direct).unwrap());
+    assert_eq!(read_back(&target).messages["/tf"].len(), SAMPLES);
+    assert_eq!(
+        files_in(&dir.join("logs")),
+        ["run.mcap"],
+        "no temporary file left"
+    );
+}
+
+/// Used to rename a regular file onto the FIFO (as onto `/dev/null`, as root).
+#[cfg(unix)]
+#[test]
+fn issue_fifo_log_is_streamed_in_place_with_the_same_bytes() {
+    let (model, vehicle, log) = (model(), vehicle(), synthetic_log(SAMPLES, 0.0));
+    let dir = scratch_dir("fifo");
+    let direct = dir.join("direct.mcap");
+    write_mcap(&direct, &run(&model, &vehicle, &log, None)).unwrap();
+    let fifo = dir.join("run.mcap");
+    let rx = fifo_reader(&fifo);
+    let stats = write_mcap(&fifo, &run(&model, &vehicle, &log, None)).unwrap();
+    assert!(is_fifo(&fifo), "the FIFO was replaced by a regular file");
+    let got = received(&rx);
+    assert!(
+        got == std::fs::read(&direct).unwrap(),
+        "streamed bytes differ"
+    );
+    assert_eq!(stats.bytes, got.len() as u64);
+    assert_eq!(files_in(&dir), ["direct.mcap", "run.mcap"]);
+}
+
+/// `/dev/full` used to be replaced (as root) and the write to succeed. A private device
+/// node stands in for it; the case is skipped where one cannot be made.
+#[cfg(target_os = "linux")]
+#[test]
+fn issue_full_device_reports_no_space_and_stays_a_device() {
+    let (model, vehicle, log) = (model(), vehicle(), synthetic_log(SAMPLES, 0.0));
+    let dir = scratch_dir("full-device");
+    let full = dir.join("full");
+    if !common::full_device(&full) {
+        return;
+    }
+    let err = write_mcap(&full, &run(&model, &vehicle, &log, None)).unwrap_err();
+    let text = err.to_string();
+    assert!(matches!(err, LogError::Io { .. }), "{err:?}");
+    assert!(
+        text.contains("No space left") && text.contains("full'"),
+        "{text}"
+    );
+    assert!(common::is_char_device(&full), "the device was replaced");
+    assert_eq!(files_in(&dir), ["full"]);
+}
+
+#[test]
+fn folder_as_target_fails_naming_it() {
+    let (model, vehicle, log) = (model(), vehicle(), synthetic_log(SAMPLES, 0.0));
+    let dir = scratch_dir("folder-target");
+    let err = write_mcap(&dir, &run(&model, &vehicle, &log, None)).unwrap_err();
+    let text = err.to_string();
+    assert!(
+        text.contains(&dir.display().to_string()) && text.contains("is a folder"),
+        "{text}"
+    );
+    assert!(dir.is_dir() && files_in(&dir).is_empty());
+}
+
+/// Overwriting used to reset a private (0600) log to the umask's default mode.
+#[cfg(unix)]
+#[test]
+fn overwriting_a_log_keeps_its_permissions() {
+    use std::os::unix::fs::PermissionsExt;
+    let (model, vehicle, log) = (model(), vehicle(), synthetic_log(SAMPLES, 0.0));
+    let dir = scratch_dir("permissions");
+    let path = dir.join("run.mcap");
+    write_mcap(&path, &run(&model, &vehicle, &log, None)).unwrap();
+    std::fs::set_permissions(&path, std::fs::Permissions::from_mode(0o600)).unwrap();
+    write_mcap(&path, &run(&model, &vehicle, &log, None)).unwrap();
+    let mode = std::fs::metadata(&path).unwrap().permissions().mode();
+    assert_eq!(mode & 0o777, 0o600);
 }

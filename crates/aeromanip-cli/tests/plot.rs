@@ -3,6 +3,8 @@
 mod common;
 
 use aeromanip_cli::plot::{render_svg, write_svg, PlotError, MAX_POINTS};
+#[cfg(unix)]
+use common::{fifo_reader, is_fifo, received};
 use common::{files_in, scratch_dir, synthetic_log};
 
 /// A minimal well-formedness check: every tag closes in order, attributes are quoted.
@@ -137,4 +139,44 @@ fn failed_plots_leave_no_file() {
     broken.attitude_rad.pop();
     assert!(write_svg(&empty, "t", &[("coupled", &broken)]).is_err());
     assert_eq!(files_in(&dir), Vec::<String>::new());
+}
+
+/// Plots used to replace a link, or a FIFO, by a regular file.
+#[cfg(unix)]
+#[test]
+fn issue_plot_through_a_link_or_into_a_fifo_keeps_it() {
+    let a = synthetic_log(50, 0.0);
+    let runs = [("coupled", &a)];
+    let dir = scratch_dir("plot-special");
+    let expected = render_svg("t", &runs).unwrap().into_bytes();
+
+    let link = dir.join("link.svg");
+    std::os::unix::fs::symlink("fig.svg", &link).unwrap();
+    write_svg(&link, "t", &runs).unwrap();
+    assert!(std::fs::symlink_metadata(&link)
+        .unwrap()
+        .file_type()
+        .is_symlink());
+    assert!(std::fs::read(dir.join("fig.svg")).unwrap() == expected);
+
+    let fifo = dir.join("fifo.svg");
+    let rx = fifo_reader(&fifo);
+    write_svg(&fifo, "t", &runs).unwrap();
+    assert!(is_fifo(&fifo), "the FIFO was replaced by a regular file");
+    assert!(received(&rx) == expected);
+    assert_eq!(files_in(&dir), ["fifo.svg", "fig.svg", "link.svg"]);
+}
+
+#[cfg(target_os = "linux")]
+#[test]
+fn issue_plot_to_a_full_device_reports_no_space() {
+    let a = synthetic_log(50, 0.0);
+    let dir = scratch_dir("plot-full");
+    let full = dir.join("full");
+    if !common::full_device(&full) {
+        return;
+    }
+    let err = write_svg(&full, "t", &[("coupled", &a)]).unwrap_err();
+    assert!(err.to_string().contains("No space left"), "{err}");
+    assert!(common::is_char_device(&full), "the device was replaced");
 }

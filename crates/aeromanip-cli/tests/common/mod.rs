@@ -105,3 +105,66 @@ pub fn files_in(dir: &std::path::Path) -> Vec<String> {
     names.sort();
     names
 }
+
+/// Makes a FIFO at `path` with `mkfifo` and starts a thread that reads it to the end; the
+/// bytes arrive on the receiver. A FIFO stands in for a device in these tests: they must
+/// never write to the real `/dev/null` or `/dev/full` (a broken writer replaces them).
+#[cfg(unix)]
+pub fn fifo_reader(path: &std::path::Path) -> std::sync::mpsc::Receiver<Vec<u8>> {
+    let made = std::process::Command::new("mkfifo").arg(path).status();
+    assert!(made.is_ok_and(|s| s.success()), "mkfifo {}", path.display());
+    let (tx, rx) = std::sync::mpsc::channel();
+    let path = path.to_owned();
+    // Blocks in open until a writer comes; if none ever does, the thread is left behind
+    // and the test fails on its own checks or on the receiver's timeout.
+    std::thread::spawn(move || {
+        let _ = tx.send(std::fs::read(&path).unwrap_or_default());
+    });
+    rx
+}
+
+/// What a FIFO reader got, or a failure after a minute.
+pub fn received(rx: &std::sync::mpsc::Receiver<Vec<u8>>) -> Vec<u8> {
+    rx.recv_timeout(std::time::Duration::from_secs(60))
+        .expect("the FIFO's reader got the whole output")
+}
+
+/// Whether `path` is (still) a FIFO.
+#[cfg(unix)]
+pub fn is_fifo(path: &std::path::Path) -> bool {
+    use std::os::unix::fs::FileTypeExt;
+    std::fs::symlink_metadata(path).is_ok_and(|m| m.file_type().is_fifo())
+}
+
+/// Whether `path` is (still) a character device.
+#[cfg(unix)]
+pub fn is_char_device(path: &std::path::Path) -> bool {
+    use std::os::unix::fs::FileTypeExt;
+    std::fs::symlink_metadata(path).is_ok_and(|m| m.file_type().is_char_device())
+}
+
+/// A private "full" device (Linux: character 1:7, as `/dev/full`) at `path`, made with
+/// `mknod`, so that no test writes to the real one. `false` where that is not allowed (not
+/// root, a container without the capability, a `nodev` mount): the test then skips.
+#[cfg(target_os = "linux")]
+pub fn full_device(path: &std::path::Path) -> bool {
+    use std::io::Write;
+    let made = std::process::Command::new("mknod")
+        .arg(path)
+        .args(["c", "1", "7"])
+        .stderr(std::process::Stdio::null())
+        .status();
+    let writes_full = || {
+        let mut f = std::fs::OpenOptions::new().write(true).open(path)?;
+        f.write_all(b"x")
+    };
+    // 28 is Linux's ENOSPC, what the full device answers every write with.
+    let ok = made.is_ok_and(|s| s.success())
+        && is_char_device(path)
+        && writes_full().is_err_and(|e| e.raw_os_error() == Some(28));
+    if !ok {
+        let _ = std::fs::remove_file(path);
+        eprintln!("skipped: no usable full device at {}", path.display());
+    }
+    ok
+}
