@@ -1,12 +1,12 @@
 //! The subcommands: run, compare, inspect. Physics stays in core; this is I/O.
 
-use crate::report;
+use crate::{interrupt, report};
 use crate::{AllocatorArg, ArmDriveArg, CompensationArg, ModelArg, RunArgs, UavModelArg};
+use aeromanip_cli::atomic::destination;
 use aeromanip_cli::mcap_log::write_run_mcap;
 use aeromanip_cli::plot::write_svg;
-use aeromanip_core::sim::{
-    compare as compare_models, ModelKind, RunSummary, Scenario, SimError, Simulation,
-};
+use aeromanip_core::sim::compare::{comparison_scenarios, run_batch_cancellable, COMPARED_MODELS};
+use aeromanip_core::sim::{Comparison, ModelKind, RunSummary, Scenario, SimError, Simulation};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::io::IsTerminal;
 use std::ops::ControlFlow;
@@ -15,11 +15,12 @@ use std::path::{Path, PathBuf};
 /// A failed command, with its exit code.
 #[derive(Debug)]
 pub enum CliError {
-    /// Bad input: a scenario, file or option that cannot work (exit 2).
+    /// Bad input: a scenario, file or option that cannot work, or an output (log, plot,
+    /// standard output) that cannot be written (exit 2).
     BadInput(String),
     /// The simulation diverged (exit 3).
     Diverged(String),
-    /// Interrupted (exit 130).
+    /// Stopped by Ctrl-C; nothing was written (exit 130, as a shell reports SIGINT).
     Interrupted(String),
 }
 
@@ -48,17 +49,57 @@ impl From<SimError> for CliError {
     fn from(e: SimError) -> Self {
         match e {
             SimError::Diverged { .. } => CliError::Diverged(e.to_string()),
-            SimError::Interrupted { .. } => CliError::Interrupted(e.to_string()),
+            SimError::Interrupted { time_s } => interrupted(Some(time_s)),
             e => CliError::BadInput(e.to_string()),
         }
     }
 }
 
-/// Writes to stdout; a closed pipe (`aeromanip … | head`) is not an error.
-fn emit(text: &str) {
+/// The error of a run stopped by Ctrl-C, at simulated time `time_s` where known.
+fn interrupted(time_s: Option<f64>) -> CliError {
+    let when = time_s.map_or(String::new(), |t| format!(" at simulated t = {t:.3} s"));
+    CliError::Interrupted(format!("interrupted (Ctrl-C){when}; no output was written"))
+}
+
+/// Writes to stdout. A closed pipe (`aeromanip … | head`) is not an error: the reader took
+/// what it wanted. Any other failure (a full disk, `> /dev/full`) is, or a script would
+/// take a lost summary for success.
+fn emit(text: &str) -> Result<(), CliError> {
     use std::io::Write;
     let mut out = std::io::stdout().lock();
-    let _ = out.write_all(text.as_bytes()).and_then(|_| out.flush());
+    match out.write_all(text.as_bytes()).and_then(|_| out.flush()) {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
+            Err(bad(format!("cannot write to standard output: {e}")))
+        }
+        _ => Ok(()),
+    }
+}
+
+/// What [`check_outputs`] calls an MCAP log and a plot, as their writers' errors do.
+const LOG: &str = "MCAP log";
+const PLOT: &str = "plot";
+
+/// Checks every output (`(what, path)`) before anything runs, so that a typo fails in
+/// milliseconds, not after a long simulation or after the first output was written: its
+/// folder exists, it is not a folder, and no two outputs are one file (after following
+/// links and `./`), which would silently keep only the one written last.
+fn check_outputs<'a>(
+    outputs: impl IntoIterator<Item = (&'static str, &'a Path)>,
+) -> Result<(), CliError> {
+    let mut seen: Vec<(PathBuf, &str, &Path)> = Vec::new();
+    for (what, path) in outputs {
+        let dest = destination(path)
+            .map_err(|e| bad(format!("cannot write {what} '{}': {e}", path.display())))?;
+        if let Some((_, other, other_path)) = seen.iter().find(|(d, ..)| *d == dest.path) {
+            return Err(bad(format!(
+                "the {what} '{}' and the {other} '{}' are the same file: give each its own path",
+                path.display(),
+                other_path.display()
+            )));
+        }
+        seen.push((dest.path, what, path));
+    }
+    Ok(())
 }
 
 fn bad(e: impl std::fmt::Display) -> CliError {
@@ -170,6 +211,13 @@ fn progress_bar(args: &RunArgs, total: u64) -> ProgressBar {
 pub fn run(name: &str, args: &RunArgs) -> Result<(), CliError> {
     let scenario = load_scenario(name, args)?;
     let mut sim = Simulation::new(&scenario)?;
+    let log_path = log_path(args, &scenario, sim.model_kind());
+    let log_output = log_path.as_deref().map(|p| (LOG, p));
+    check_outputs(
+        log_output
+            .into_iter()
+            .chain(args.plot.as_deref().map(|p| (PLOT, p))),
+    )?;
     let bar = progress_bar(args, sim.total_steps());
     bar.set_message(format!(
         "{} ({})",
@@ -178,11 +226,18 @@ pub fn run(name: &str, args: &RunArgs) -> Result<(), CliError> {
     ));
     let result = sim.run(1000, |done, _| {
         bar.set_position(done);
-        ControlFlow::Continue(())
+        if interrupt::requested() {
+            ControlFlow::Break(())
+        } else {
+            ControlFlow::Continue(())
+        }
     });
     bar.finish_and_clear();
     let summary = result?;
-    let log_path = log_path(args, &scenario, sim.model_kind());
+    // Ctrl-C during the last steps, after the loop's last look.
+    if interrupt::requested() {
+        return Err(interrupted(Some(sim.time_s())));
+    }
     if let Some(path) = &log_path {
         write_log(path, &sim, &summary)?;
     }
@@ -195,14 +250,14 @@ pub fn run(name: &str, args: &RunArgs) -> Result<(), CliError> {
         .map_err(bad)?;
     }
     if args.json {
-        emit(&(serde_json::to_string_pretty(&summary).map_err(bad)? + "\n"));
+        emit(&(serde_json::to_string_pretty(&summary).map_err(bad)? + "\n"))?;
     } else if !args.quiet {
         emit(&report::summary_text(
             &scenario,
             &summary,
             log_path.as_deref(),
             sim.log().len(),
-        ));
+        ))?;
     }
     Ok(())
 }
@@ -226,12 +281,19 @@ fn write_log(path: &Path, sim: &Simulation, summary: &RunSummary) -> Result<(), 
 /// `aeromanip compare`.
 pub fn compare(name: &str, args: &RunArgs) -> Result<(), CliError> {
     let scenario = load_scenario(name, args)?;
-    let comparison = compare_models(&scenario)?;
-    if let Some(out) = &args.out {
-        for (kind, run) in &comparison.runs {
-            let path = with_model_suffix(out, kind.name());
-            write_run_mcap(&path, &scenario, *kind, &run.log, &run.summary).map_err(bad)?;
-        }
+    let logs: Vec<PathBuf> = match &args.out {
+        Some(out) => COMPARED_MODELS
+            .iter()
+            .map(|k| with_model_suffix(out, k.name()))
+            .collect(),
+        None => Vec::new(),
+    };
+    let log_outputs = logs.iter().map(|p| (LOG, p.as_path()));
+    check_outputs(log_outputs.chain(args.plot.as_deref().map(|p| (PLOT, p))))?;
+    let comparison = compare_unless_interrupted(&scenario)?;
+    // `logs` is empty without `--out`, else one per run in `COMPARED_MODELS` order.
+    for ((kind, run), path) in comparison.runs.iter().zip(&logs) {
+        write_run_mcap(path, &scenario, *kind, &run.log, &run.summary).map_err(bad)?;
     }
     if let Some(path) = &args.plot {
         let runs: Vec<(&str, &aeromanip_core::sim::SimLog)> = comparison
@@ -245,11 +307,31 @@ pub fn compare(name: &str, args: &RunArgs) -> Result<(), CliError> {
         emit(
             &(serde_json::to_string_pretty(&report::comparison_json(&comparison)).map_err(bad)?
                 + "\n"),
-        );
+        )?;
     } else if !args.quiet {
-        emit(&report::comparison_text(&scenario, &comparison));
+        emit(&report::comparison_text(&scenario, &comparison))?;
     }
     Ok(())
+}
+
+/// The three models of `scenario` in parallel, as `sim::compare` runs them, stopped by
+/// Ctrl-C. The time reported is that of the first model that was stopped.
+fn compare_unless_interrupted(scenario: &Scenario) -> Result<Comparison, CliError> {
+    let scenarios = comparison_scenarios(scenario);
+    let results = run_batch_cancellable(&scenarios, 3, &interrupt::REQUESTED, &|_| {});
+    if interrupt::requested() {
+        let time_s = results.iter().find_map(|r| match r {
+            Some(Err(SimError::Interrupted { time_s })) => Some(*time_s),
+            _ => None,
+        });
+        return Err(interrupted(time_s));
+    }
+    // Without Ctrl-C every run ran: a skipped one (`None`) cannot happen.
+    let results: Vec<_> = results
+        .into_iter()
+        .map(|r| r.ok_or_else(|| interrupted(None)))
+        .collect::<Result<_, _>>()?;
+    Ok(Comparison::from_runs(scenario, results)?)
 }
 
 /// `out.mcap` → `out-coupled.mcap`.
@@ -265,6 +347,5 @@ fn with_model_suffix(path: &Path, model: &str) -> PathBuf {
 
 /// `aeromanip inspect`.
 pub fn inspect(file: &str) -> Result<(), CliError> {
-    emit(&report::inspect_text(file).map_err(bad)?);
-    Ok(())
+    emit(&report::inspect_text(file).map_err(bad)?)
 }

@@ -1,9 +1,11 @@
 //! `aeromanip`: runs the paper's scenarios (or any scenario file), compares the coupled,
 //! decoupled and corrected models, writes MCAP logs for Foxglove and SVG plots.
 //!
-//! Exit codes: 0 ok, 2 bad input, 3 simulation diverged, 130 interrupted.
+//! Exit codes: 0 ok, 2 bad input (or an output that cannot be written), 3 simulation
+//! diverged, 130 interrupted by Ctrl-C.
 
 mod commands;
+mod interrupt;
 mod report;
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
@@ -114,16 +116,16 @@ struct RunArgs {
     #[arg(long, value_enum)]
     compensation: Option<CompensationArg>,
     /// RK4 step (s).
-    #[arg(long, value_name = "SECONDS")]
+    #[arg(long, value_name = "SECONDS", allow_hyphen_values = true)]
     step: Option<f64>,
     /// Simulated time (s).
-    #[arg(long, value_name = "SECONDS")]
+    #[arg(long, value_name = "SECONDS", allow_hyphen_values = true)]
     duration: Option<f64>,
     /// Payload mass grasped by the gripper (kg).
-    #[arg(long, value_name = "KG")]
+    #[arg(long, value_name = "KG", allow_hyphen_values = true)]
     payload: Option<f64>,
     /// Log rate (Hz).
-    #[arg(long, value_name = "HZ")]
+    #[arg(long, value_name = "HZ", allow_hyphen_values = true)]
     log_rate: Option<f64>,
     /// Any scenario field by dotted key, e.g. `--set controller.roll.kp=150` (repeatable).
     #[arg(long = "set", value_name = "KEY=VALUE")]
@@ -147,6 +149,7 @@ struct RunArgs {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    interrupt::install();
     let outcome = match cli.command {
         Command::PickPlace(args) => commands::run("pick-place", &args),
         Command::Swing(args) => commands::run("swing-1dof", &args),
@@ -159,8 +162,19 @@ fn main() -> ExitCode {
     match outcome {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e}");
+            report_error(&e);
             ExitCode::from(e.exit_code())
         }
     }
+}
+
+/// Prints `e` on stderr. Ctrl-C is the user's doing, not an error; and a stderr that cannot
+/// be written must not turn the exit code into a panic's.
+fn report_error(e: &commands::CliError) {
+    use std::io::Write;
+    let line = match e {
+        commands::CliError::Interrupted(m) => format!("aeromanip: {m}\n"),
+        e => format!("error: {e}\n"),
+    };
+    let _ = std::io::stderr().write_all(line.as_bytes());
 }

@@ -1,8 +1,11 @@
 //! The `aeromanip` binary end to end: summaries, logs, exit codes, and that a failed run
 //! leaves no file behind.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 fn aeromanip(args: &[&str], dir: &Path) -> Output {
     Command::new(env!("CARGO_BIN_EXE_aeromanip"))
@@ -124,7 +127,9 @@ fn repeated_runs_write_bit_identical_logs() {
 /// Runs a failing command and checks the exit code, that stderr names `needle`, and
 /// that the log asked for was not written.
 fn fails(args: &[&str], code: i32, needles: &[&str]) {
-    let dir = scratch(&format!("fail{}", args.len()));
+    // One folder per call: tests run in parallel, and calls of one length used to share.
+    static CALLS: AtomicUsize = AtomicUsize::new(0);
+    let dir = scratch(&format!("fail{}", CALLS.fetch_add(1, Ordering::Relaxed)));
     let mut all = args.to_vec();
     all.extend(["--out", "run.mcap"]);
     let o = aeromanip(&all, &dir);
@@ -219,4 +224,289 @@ fn inspect_prints_mass_joints_and_dofs() {
     );
     let o = aeromanip(&["inspect", "pick-place"], &dir);
     assert!(o.status.success() && String::from_utf8_lossy(&o.stdout).contains("8 rotors"));
+}
+
+/// `--payload -1` used to stop at clap ("unexpected argument '-1' found") instead of the
+/// range check that `--payload=-1` reached.
+#[test]
+fn issue_negative_numbers_reach_the_range_check() {
+    fails(
+        &["pick-place", "--payload", "-1"],
+        2,
+        &["payload.mass_kg = -1", "≥ 0"],
+    );
+    fails(
+        &["pick-place", "--duration", "-5"],
+        2,
+        &["simulation.duration_s = -5", "positive"],
+    );
+    fails(&["swing", "--step", "-1e-3"], 2, &["simulation.step_s"]);
+    fails(
+        &["hover", "--log-rate", "-10"],
+        2,
+        &["simulation.log_rate_hz"],
+    );
+}
+
+/// Files in `dir`, sorted.
+fn left_in(dir: &Path) -> Vec<String> {
+    common::files_in(dir)
+}
+
+/// Two outputs on one file used to be written one over the other.
+#[test]
+fn issue_two_outputs_on_one_file_are_refused_before_running() {
+    let dir = scratch("same-output");
+    let name = dir.file_name().unwrap().to_string_lossy();
+    for plot in ["same.mcap", "./same.mcap", &format!("../{name}/same.mcap")] {
+        let o = aeromanip(&["pick-place", "--out", "same.mcap", "--plot", plot], &dir);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{plot}: {err}");
+        assert!(err.contains("same file") && err.contains(plot), "{err}");
+    }
+    #[cfg(unix)]
+    {
+        std::os::unix::fs::symlink("same.mcap", dir.join("link.svg")).unwrap();
+        let o = aeromanip(&["hover", "--out", "same.mcap", "--plot", "link.svg"], &dir);
+        assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+        assert!(stderr(&o).contains("same file"), "{}", stderr(&o));
+        std::fs::remove_file(dir.join("link.svg")).unwrap();
+    }
+    // `compare` writes one log per model: OUT-coupled.mcap is one of them.
+    let o = aeromanip(
+        &[
+            "compare",
+            "hover",
+            "--out",
+            "c.mcap",
+            "--plot",
+            "c-coupled.mcap",
+        ],
+        &dir,
+    );
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("same file"), "{}", stderr(&o));
+    assert!(left_in(&dir).is_empty(), "{:?}", left_in(&dir));
+}
+
+/// Output paths used to be checked only after the whole run: a typo in `--plot` failed
+/// after the log was written, and a bad `--out` after a long simulation. A run that
+/// diverges (exit 3) shows which comes first.
+#[test]
+fn issue_output_folders_are_checked_before_running() {
+    let dir = scratch("out-folders");
+    let o = aeromanip(
+        &[
+            "pick-place",
+            "--duration",
+            "3",
+            "--out",
+            "ok.mcap",
+            "--plot",
+            "no/x.svg",
+        ],
+        &dir,
+    );
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("no/x.svg") && err.contains("'no' does not exist"),
+        "{err}"
+    );
+    assert!(left_in(&dir).is_empty(), "{:?}", left_in(&dir));
+
+    let diverging = [
+        "pick-place",
+        "--set",
+        "controller.roll.kp=5000",
+        "--set",
+        "simulation.control_rate_hz=10",
+        "--out",
+        "no/x.mcap",
+    ];
+    let o = aeromanip(&diverging, &dir);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "ran before checking: {err}");
+    assert!(err.contains("MCAP log 'no/x.mcap'"), "{err}");
+
+    let o = aeromanip(
+        &["compare", "hover", "--duration", "1", "--out", "no/c.mcap"],
+        &dir,
+    );
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("no/c-coupled.mcap"), "{}", stderr(&o));
+
+    std::fs::create_dir(dir.join("folder")).unwrap();
+    let o = aeromanip(&["hover", "--duration", "1", "--out", "folder"], &dir);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("'folder'"), "{}", stderr(&o));
+    assert_eq!(left_in(&dir), ["folder"]);
+}
+
+/// `--out fifo` used to replace the FIFO (and `/dev/null`, as root) by a regular file.
+#[cfg(unix)]
+#[test]
+fn issue_fifo_and_symlink_outputs_are_kept() {
+    let dir = scratch("special-outputs");
+    let run = |out: &str, plot: &str| {
+        let args = [
+            "hover",
+            "--duration",
+            "2",
+            "--quiet",
+            "--out",
+            out,
+            "--plot",
+            plot,
+        ];
+        let o = aeromanip(&args, &dir);
+        assert!(o.status.success(), "{out}: {}", stderr(&o));
+    };
+    run("direct.mcap", "direct.svg");
+    let log_rx = common::fifo_reader(&dir.join("log.fifo"));
+    let plot_rx = common::fifo_reader(&dir.join("plot.fifo"));
+    // The log's reader is opened first by the CLI (it writes the log first).
+    run("log.fifo", "plot.fifo");
+    assert!(common::is_fifo(&dir.join("log.fifo")) && common::is_fifo(&dir.join("plot.fifo")));
+    let read = |name: &str| std::fs::read(dir.join(name)).unwrap();
+    assert!(common::received(&log_rx) == read("direct.mcap"));
+    assert!(common::received(&plot_rx) == read("direct.svg"));
+
+    std::os::unix::fs::symlink("direct.mcap", dir.join("link.mcap")).unwrap();
+    std::fs::remove_file(dir.join("direct.mcap")).unwrap();
+    run("link.mcap", "other.svg");
+    assert!(std::fs::symlink_metadata(dir.join("link.mcap"))
+        .unwrap()
+        .file_type()
+        .is_symlink());
+    assert!(read("direct.mcap").starts_with(b"\x89MCAP"));
+}
+
+/// A full device (a private one: never the real `/dev/full`) used to be replaced and the
+/// run to exit 0; a summary lost to a full stdout also exited 0.
+#[cfg(target_os = "linux")]
+#[test]
+fn issue_full_device_outputs_and_stdout_fail_with_no_space() {
+    let dir = scratch("full-device");
+    let full = dir.join("full");
+    if !common::full_device(&full) {
+        return;
+    }
+    for args in [
+        &["hover", "--duration", "1", "--out", "full"][..],
+        &["hover", "--duration", "1", "--no-log", "--plot", "full"],
+    ] {
+        let o = aeromanip(args, &dir);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(
+            err.contains("'full'") && err.contains("No space left"),
+            "{err}"
+        );
+        assert!(
+            common::is_char_device(&full),
+            "{args:?} replaced the device"
+        );
+    }
+    for args in [
+        &["hover", "--duration", "1", "--no-log", "--json"][..],
+        &["inspect", "hover"],
+    ] {
+        let sink = std::fs::OpenOptions::new().write(true).open(&full).unwrap();
+        let o = Command::new(env!("CARGO_BIN_EXE_aeromanip"))
+            .args(args)
+            .current_dir(&dir)
+            .stdout(sink)
+            .output()
+            .unwrap();
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(
+            err.contains("standard output") && err.contains("No space left"),
+            "{err}"
+        );
+    }
+}
+
+/// A reader that stops early (`| head`) is not an error, and nothing panics.
+#[test]
+fn closed_stdout_pipe_is_quiet() {
+    let dir = scratch("closed-pipe");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_aeromanip"))
+        .args(["compare", "hover", "--duration", "2"])
+        .current_dir(&dir)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let o = child.wait_with_output().unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).is_empty(), "{}", stderr(&o));
+}
+
+/// Whether process `pid` has a SIGINT handler (bit 2 of `SigCgt` in `/proc/PID/status`):
+/// a signal sent before the CLI installs it would kill it the default way.
+#[cfg(target_os = "linux")]
+fn catches_sigint(pid: u32) -> bool {
+    let status = std::fs::read_to_string(format!("/proc/{pid}/status")).unwrap_or_default();
+    let mask = status.lines().find_map(|l| l.strip_prefix("SigCgt:"));
+    mask.and_then(|m| u64::from_str_radix(m.trim(), 16).ok())
+        .is_some_and(|m| m & (1 << (2 - 1)) != 0)
+}
+
+/// Ctrl-C used to kill the run silently (the shell showed 130, and nothing said whether a
+/// log was written).
+#[cfg(target_os = "linux")]
+#[test]
+fn issue_ctrl_c_says_it_interrupted_and_writes_nothing() {
+    let dir = scratch("ctrl-c");
+    for args in [
+        &[
+            "pick-place",
+            "--duration",
+            "3600",
+            "--out",
+            "x.mcap",
+            "--plot",
+            "x.svg",
+        ][..],
+        &[
+            // Short: the decoupled model's set-up does not look at Ctrl-C and lasts
+            // with the run.
+            "compare",
+            "pick-place",
+            "--duration",
+            "200",
+            "--out",
+            "c.mcap",
+        ],
+    ] {
+        let child = Command::new(env!("CARGO_BIN_EXE_aeromanip"))
+            .args(args)
+            .current_dir(&dir)
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        let start = std::time::Instant::now();
+        while !catches_sigint(child.id()) && start.elapsed().as_secs() < 10 {
+            std::thread::sleep(std::time::Duration::from_millis(5));
+        }
+        let kill = Command::new("kill")
+            .args(["-INT", &child.id().to_string()])
+            .status();
+        assert!(kill.unwrap().success());
+        let o = child.wait_with_output().unwrap();
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(130), "{args:?}: {:?} {err}", o.status);
+        assert!(
+            err.contains("interrupted")
+                && err.contains("simulated t = ")
+                && err.contains("no output was written"),
+            "{err}"
+        );
+        assert_eq!(err.lines().count(), 1, "{err}");
+        assert!(left_in(&dir).is_empty(), "{:?}", left_in(&dir));
+    }
 }
