@@ -2,7 +2,7 @@
 
 use aeromanip_core::algorithms::{center_of_mass, forward_kinematics};
 use aeromanip_core::data::Data;
-use aeromanip_core::model::{BaseKind, JointKind, Model, UrdfSource};
+use aeromanip_core::model::{BaseKind, Joint, JointKind, Model, UrdfSource};
 use aeromanip_core::sim::assembly::coupled_model;
 use aeromanip_core::sim::{Comparison, ModelKind, RunSummary, Scenario};
 use aeromanip_core::vehicle::Vehicle;
@@ -247,25 +247,33 @@ fn model_text(model: &Model, title: &str) -> String {
                 axis.x, axis.y, axis.z
             ),
         };
-        let limits = if matches!(j.kind, JointKind::Free) {
-            String::new()
-        } else {
-            let l = &j.limits;
-            format!(
-                ", limits [{:.1}°, {:.1}°], effort {} N·m, speed {} rad/s",
-                l.lower.to_degrees(),
-                l.upper.to_degrees(),
-                l.effort,
-                l.velocity
-            )
-        };
-        let _ = writeln!(out, "    {:<14} {kind}{limits}", j.name);
+        let _ = writeln!(out, "    {:<14} {kind}{}", j.name, limits_text(j));
     }
     if !model.frames.is_empty() {
         let names: Vec<&str> = model.frames.iter().map(|f| f.name.as_str()).collect();
         let _ = writeln!(out, "  frames: {}", names.join(", "));
     }
     out
+}
+
+/// A joint's limits in its own units: a revolute joint's in degrees, N·m and rad/s, a
+/// prismatic joint's (linear) in metres, N and m/s; a free joint has none.
+fn limits_text(j: &Joint) -> String {
+    let l = &j.limits;
+    match j.kind {
+        JointKind::Free => String::new(),
+        JointKind::Revolute { .. } => format!(
+            ", limits [{:.1}°, {:.1}°], effort {} N·m, speed {} rad/s",
+            l.lower.to_degrees(),
+            l.upper.to_degrees(),
+            l.effort,
+            l.velocity
+        ),
+        JointKind::Prismatic { .. } => format!(
+            ", limits [{:.3}, {:.3}] m, effort {} N, speed {} m/s",
+            l.lower, l.upper, l.effort, l.velocity
+        ),
+    }
 }
 
 fn vehicle_text(v: &Vehicle) -> String {

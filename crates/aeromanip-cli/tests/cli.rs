@@ -510,3 +510,41 @@ fn issue_ctrl_c_says_it_interrupted_and_writes_nothing() {
         assert!(left_in(&dir).is_empty(), "{:?}", left_in(&dir));
     }
 }
+
+/// Prismatic joints used to show their limits in degrees.
+#[test]
+fn issue_inspect_shows_prismatic_limits_in_metres() {
+    let dir = scratch("prismatic");
+    let inertial = |m: f64| {
+        format!(
+            r#"<inertial><mass value="{m}"/><inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial>"#
+        )
+    };
+    let urdf = format!(
+        r#"<?xml version="1.0"?>
+<robot name="slider">
+  <link name="base">{}</link>
+  <link name="carriage">{}</link>
+  <joint name="slide" type="prismatic">
+    <parent link="base"/><child link="carriage"/><axis xyz="0 0 1"/>
+    <limit lower="-0.25" upper="0.4" effort="30" velocity="0.5"/>
+  </joint>
+</robot>
+"#,
+        inertial(1.0),
+        inertial(0.5)
+    );
+    std::fs::write(dir.join("slider.urdf"), urdf).unwrap();
+    let o = aeromanip(&["inspect", "slider.urdf"], &dir);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = String::from_utf8_lossy(&o.stdout);
+    let line = text
+        .lines()
+        .find(|l| l.contains("slide "))
+        .unwrap_or_default();
+    assert!(
+        line.contains("limits [-0.250, 0.400] m, effort 30 N, speed 0.5 m/s")
+            && !line.contains('°'),
+        "{text}"
+    );
+}
