@@ -39,7 +39,7 @@ pub fn synthetic_log(n: usize, phase: f64) -> SimLog {
         "joint2".to_string(),
         "joint3".to_string(),
     ];
-    let mut log = SimLog::with_capacity(names, 8, 1_000_000, n);
+    let mut log = SimLog::with_capacity(names, 8, 1_000_000, n).expect("a small log");
     for k in 0..n {
         let step = 10 * k as u64;
         let t = step as f64 * 1e-3;
