@@ -1,8 +1,9 @@
 //! Step-rate benchmarks of the closed loop (issue 6): one step of the pick-and-place
 //! scenario (controller every `control_every` steps, allocation, rotors, RK4 of the
 //! coupled model with the arm prescribed, logging every 10 steps) per allocator; one step
-//! of the decoupled model's UAV stage (stage B); one whole 30 s run; and 64 whole runs,
-//! serially and on every core.
+//! of the decoupled model's UAV stage (stage B, stage A recorded before the timing) and
+//! one whole decoupled step (stage A running alongside, as in a run); one whole 30 s run;
+//! and 64 whole runs, serially and on every core.
 //!
 //! The per-step benches walk through whole runs (a fresh simulation, built outside the
 //! timing, replaces one that reached its end), so each figure is amortised over a run:
@@ -39,13 +40,22 @@ fn qp() -> (&'static str, toml::Value) {
     )
 }
 
+/// A fresh run of `sc`, with the decoupled model's stage A recorded ahead when `ahead`.
+fn fresh(sc: &Scenario, ahead: bool) -> Simulation {
+    let mut sim = Simulation::new(sc).unwrap();
+    if ahead {
+        sim.record_ahead().unwrap();
+    }
+    sim
+}
+
 /// Times `iters` consecutive `Simulation::step` calls, starting a new run when one ends.
-fn steps(sim: &mut Simulation, sc: &Scenario, iters: u64) -> Duration {
+fn steps(sim: &mut Simulation, sc: &Scenario, ahead: bool, iters: u64) -> Duration {
     let mut total = Duration::ZERO;
     let mut left = iters;
     while left > 0 {
         if sim.step_count() >= sim.total_steps() {
-            *sim = Simulation::new(sc).unwrap();
+            *sim = fresh(sc, ahead);
         }
         let n = left.min(sim.total_steps() - sim.step_count());
         let start = Instant::now();
@@ -62,18 +72,22 @@ fn steps(sim: &mut Simulation, sc: &Scenario, iters: u64) -> Duration {
 fn closed_loop_steps(c: &mut Criterion) {
     let decoupled = ("simulation.model", toml::Value::String("decoupled".into()));
     let cases = [
-        ("pick_place_pinv", scenario(&[pinv()])),
-        ("pick_place_qp", scenario(&[qp()])),
-        ("decoupled_stage_b", scenario(&[pinv(), decoupled])),
+        ("pick_place_pinv", scenario(&[pinv()]), false),
+        ("pick_place_qp", scenario(&[qp()]), false),
+        (
+            "decoupled_stage_b",
+            scenario(&[pinv(), decoupled.clone()]),
+            true,
+        ),
+        ("decoupled", scenario(&[pinv(), decoupled]), false),
     ];
     let mut g = c.benchmark_group("step");
-    for (name, sc) in &cases {
-        // Built on first use, so that a filtered-out case costs nothing (the decoupled
-        // model runs its whole stage A when built).
+    for (name, sc, ahead) in &cases {
+        // Built on first use, so that a filtered-out case costs nothing.
         let mut sim: Option<Simulation> = None;
         g.bench_function(*name, |b| {
-            let sim = sim.get_or_insert_with(|| Simulation::new(sc).unwrap());
-            b.iter_custom(|iters| steps(sim, sc, iters))
+            let sim = sim.get_or_insert_with(|| fresh(sc, *ahead));
+            b.iter_custom(|iters| steps(sim, sc, *ahead, iters))
         });
     }
     g.finish();

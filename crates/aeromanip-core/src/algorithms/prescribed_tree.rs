@@ -26,9 +26,8 @@
 //! of the tests.
 #![allow(non_snake_case)]
 
-use super::world_gravity_offset;
 use crate::model::{JointKind, Model};
-use crate::spatial::{parallel_axis, skew, Force, Inertia, Motion, RotationKind, Transform};
+use crate::spatial::{parallel_axis, Force, Inertia, Motion, RotationKind, Transform};
 use nalgebra::{Matrix3, Vector3};
 
 /// Spatial inertia about a frame's origin: mass, first moment `h = m c`, rotational
@@ -50,11 +49,15 @@ impl OriginInertia {
     /// Body inertia `I` (about its centre of mass, body axes) at pose `(R, t)`.
     fn placed(I: &Inertia, R: &Matrix3<f64>, t: &Vector3<f64>) -> Self {
         let com = R * I.com + t;
-        let inertia_com = rotate_symmetric(R, &I.inertia_com);
+        Self::about_origin(I.mass, com, rotate_symmetric(R, &I.inertia_com))
+    }
+
+    /// Mass `mass` at `com` with rotational inertia `inertia_com` about it.
+    fn about_origin(mass: f64, com: Vector3<f64>, inertia_com: Matrix3<f64>) -> Self {
         Self {
-            mass: I.mass,
-            h: com * I.mass,
-            I: inertia_com + parallel_axis(I.mass, &com),
+            mass,
+            h: com * mass,
+            I: inertia_com + parallel_axis(mass, &com),
         }
     }
 
@@ -73,12 +76,43 @@ impl OriginInertia {
         }
     }
 
-    /// The same inertia about its centre of mass (`None` for no mass).
-    fn about_com(&self) -> Option<Inertia> {
-        (self.mass > 0.0).then(|| {
-            let com = self.h / self.mass;
-            Inertia::new(self.mass, com, self.I - parallel_axis(self.mass, &com))
-        })
+    /// The factors of `a = I⁻¹ f` (`None` unless `I` is positive definite).
+    fn inverse(&self) -> Option<InverseInertia> {
+        if !(self.mass > 0.0 && self.mass.is_finite()) {
+            return None;
+        }
+        let com = self.h / self.mass;
+        let inertia_com = self.I - parallel_axis(self.mass, &com);
+        // Positive definite: a Cholesky factor exists (then the inverse is finite).
+        let inertia_inv = inertia_com.cholesky()?.inverse();
+        inertia_inv
+            .iter()
+            .all(|x| x.is_finite())
+            .then_some(InverseInertia {
+                mass_inv: 1.0 / self.mass,
+                com,
+                inertia_inv,
+            })
+    }
+}
+
+/// A rigid-body inertia, inverted: `a = I⁻¹ f` by Newton–Euler about the centre of mass,
+/// `α = Ī⁻¹ (n − c × F)`, `a = F / m − α × c`, with `Ī⁻¹` formed once per update.
+#[derive(Clone, Copy, Debug)]
+struct InverseInertia {
+    mass_inv: f64,
+    com: Vector3<f64>,
+    inertia_inv: Matrix3<f64>,
+}
+
+impl InverseInertia {
+    #[inline]
+    fn solve(&self, f: &Force) -> Motion {
+        let alpha = self.inertia_inv * (f.torque - self.com.cross(&f.force));
+        Motion {
+            linear: f.force * self.mass_inv - alpha.cross(&self.com),
+            angular: alpha,
+        }
     }
 }
 
@@ -98,6 +132,13 @@ fn rotate_symmetric(R: &Matrix3<f64>, J: &Matrix3<f64>) -> Matrix3<f64> {
     };
     let (xx, xy, xz, yy, yz, zz) = (e(0, 0), e(0, 1), e(0, 2), e(1, 1), e(1, 2), e(2, 2));
     Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz)
+}
+
+/// `[w]× J`: column by column, `w × J_c`.
+#[inline]
+fn cross_columns(w: &Vector3<f64>, J: &Matrix3<f64>) -> Matrix3<f64> {
+    let col = |c: usize| w.cross(&J.column(c).into_owned());
+    Matrix3::from_columns(&[col(0), col(1), col(2)])
 }
 
 /// `R_p R_pi` for a joint rotation of kind `kind`: about a coordinate axis, two columns
@@ -125,15 +166,17 @@ fn compose_rotation(R_p: &Matrix3<f64>, R_pi: &Matrix3<f64>, kind: RotationKind)
 /// (see the module documentation); a workspace for one model.
 #[derive(Clone, Debug)]
 pub struct PrescribedTree {
-    /// `I` about the base origin, and about the system's centre of mass for the solve.
+    /// `I` about the base origin, and inverted for the solve (`None`: not positive
+    /// definite).
     inertia: OriginInertia,
-    inertia_com: Option<Inertia>,
+    inverse: Option<InverseInertia>,
     /// `H`.
     momentum: Force,
-    /// `C = [[C_aa, C_al], [C_alᵀ, 0]]` (angular, linear blocks; the linear-linear block
-    /// of a sum `B + Bᵀ` with `B_ll = m [w]×` vanishes).
+    /// `C = [[C_aa, [c]×], [[c]×ᵀ, 0]]` (angular, linear blocks; the linear-linear block
+    /// of a sum `B + Bᵀ` with `B_ll = m [w]×` vanishes, and the off-diagonal one is
+    /// skew): `C_aa` and `c`.
     coriolis_aa: Matrix3<f64>,
-    coriolis_al: Matrix3<f64>,
+    coriolis_al: Vector3<f64>,
     /// `h₀`.
     bias: Force,
     /// Per body: pose in the base, relative velocity `W` and acceleration `α`.
@@ -158,10 +201,10 @@ impl PrescribedTree {
         let nb = model.body_count();
         Self {
             inertia: OriginInertia::ZERO,
-            inertia_com: None,
+            inverse: None,
             momentum: Force::zero(),
             coriolis_aa: Matrix3::zeros(),
-            coriolis_al: Matrix3::zeros(),
+            coriolis_al: Vector3::zeros(),
             bias: Force::zero(),
             poses: vec![Transform::identity(); nb],
             relative_velocity: vec![Motion::zero(); nb],
@@ -173,14 +216,15 @@ impl PrescribedTree {
     /// and `accel` (the model's layouts; the base's entries are not read).
     pub fn update(&mut self, model: &Model, q: &[f64], v: &[f64], accel: &[f64]) {
         let I0 = &model.bodies[0].inertia;
-        self.inertia = OriginInertia::placed(I0, &Matrix3::identity(), &Vector3::zeros());
+        self.inertia = OriginInertia::about_origin(I0.mass, I0.com, I0.inertia_com);
         self.momentum = Force::zero();
         self.bias = Force::zero();
         // Sums of the blocks of Bᵢ = crf(Wᵢ) Iᵢ, Wᵢ = (w, u), Iᵢ = [[J, [h]×], [[h]×ᵀ, m]]:
         // B_aa = [w]× J − [u]×[h]×, B_al = [w]×[h]× + m [u]×, B_la = −[w]×[h]×,
-        // B_ll = m [w]×, with [a]×[b]× = b aᵀ − (a·b) 1.
-        let (mut wJ, mut uh, mut wh) = (Matrix3::zeros(), Matrix3::zeros(), Matrix3::zeros());
-        let mut mu = Vector3::zeros();
+        // B_ll = m [w]×. With [a]×[b]× = b aᵀ − (a·b) 1 and b aᵀ − a bᵀ = [a × b]×:
+        // C_aa = Σ [w]× J − J [w]× − h uᵀ − u hᵀ + 2 (u·h) 1 and C_al = [Σ w × h + m u]×.
+        let (mut wJ, mut hu) = (Matrix3::zeros(), Matrix3::zeros());
+        let (mut uh, mut c_al) = (0.0, Vector3::zeros());
         for i in 1..model.body_count() {
             let (joint, body) = (&model.joints[i], &model.bodies[i]);
             let p = body.parent.expect("checked by `applies`");
@@ -210,20 +254,19 @@ impl PrescribedTree {
             self.momentum += hW;
             self.bias += Ii.mul_motion(&alpha) + W.cross_force(&hW);
             let (w, u) = (&W.angular, &W.linear);
-            wJ += skew(w) * Ii.I;
-            uh += Ii.h * u.transpose() - Matrix3::from_diagonal_element(u.dot(&Ii.h));
-            wh += Ii.h * w.transpose() - Matrix3::from_diagonal_element(w.dot(&Ii.h));
-            mu += u * Ii.mass;
+            wJ += cross_columns(w, &Ii.I);
+            hu += Ii.h * u.transpose();
+            uh += u.dot(&Ii.h);
+            c_al += w.cross(&Ii.h) + u * Ii.mass;
             self.inertia.add(&Ii);
             self.poses[i] = pose;
             self.relative_velocity[i] = W;
             self.relative_acceleration[i] = alpha;
         }
-        // C_aa = B_aa + B_aaᵀ, C_al = B_al + B_laᵀ.
-        let B_aa = wJ - uh;
-        self.coriolis_aa = B_aa + B_aa.transpose();
-        self.coriolis_al = wh - wh.transpose() + skew(&mu);
-        self.inertia_com = self.inertia.about_com();
+        self.coriolis_aa =
+            wJ + wJ.transpose() - hu - hu.transpose() + Matrix3::from_diagonal_element(2.0 * uh);
+        self.coriolis_al = c_al;
+        self.inverse = self.inertia.inverse();
     }
 
     /// The free base's acceleration (its rows of `q̈`: the body-axes derivative of its
@@ -249,18 +292,21 @@ impl PrescribedTree {
                 rhs += pose.act_force(f);
             }
         }
-        // Gravity as an upward acceleration of the world: `a` is offset by it, as in ABA.
-        let a = self.inertia_com?.solve_motion(&rhs)?;
-        let X_root = model.joints[0].parent_transform(q);
-        Some(a - X_root.inv_act_motion(&world_gravity_offset(&model.gravity)))
+        // Gravity as an upward acceleration of the world: `a` is offset by it, as in ABA
+        // (the world's (0, −g) in base axes is (0, −Rᵀ g)).
+        let mut a = self.inverse?.solve(&rhs);
+        let R = model.joints[0].parent_transform(q).rotation;
+        a.linear += R.tr_mul(&model.gravity);
+        Some(a)
     }
 
     /// `C V₀`.
     #[inline]
     fn coriolis_mul(&self, V0: &Motion) -> Force {
+        let c = &self.coriolis_al;
         Force {
-            torque: self.coriolis_aa * V0.angular + self.coriolis_al * V0.linear,
-            force: self.coriolis_al.tr_mul(&V0.angular),
+            torque: self.coriolis_aa * V0.angular + c.cross(&V0.linear),
+            force: V0.angular.cross(c),
         }
     }
 }

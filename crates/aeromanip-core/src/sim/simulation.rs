@@ -866,6 +866,18 @@ impl Simulation {
         Ok(())
     }
 
+    /// Does now the work that does not depend on the flight: the decoupled model's stage
+    /// A through the end of the run, which otherwise runs alongside the steps (a sample
+    /// ahead of stage B). For timing stage B alone; nothing to do for the other models.
+    pub fn record_ahead(&mut self) -> Result<(), SimError> {
+        if let Plant::UavOnly(p) = &mut self.plant {
+            if let ArmLoad::Recorded(stage) = &mut p.load {
+                stage.record_all()?;
+            }
+        }
+        Ok(())
+    }
+
     /// Advances `n` steps, or to the end of the run if that comes first.
     pub fn step_n(&mut self, n: u64) -> Result<(), SimError> {
         for _ in 0..n {

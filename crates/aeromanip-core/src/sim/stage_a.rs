@@ -121,6 +121,11 @@ impl StageA {
         Ok(())
     }
 
+    /// Records every sample of the run now.
+    pub fn record_all(&mut self) -> Result<(), StepError> {
+        self.record_through(self.sample_count - 1)
+    }
+
     /// Records samples up to and including `k`.
     fn record_through(&mut self, k: usize) -> Result<(), StepError> {
         while self.samples.len() <= k {

@@ -480,6 +480,28 @@ fn refusal(sc: &Scenario) -> String {
 }
 
 #[test]
+fn stage_a_alongside_or_ahead_gives_the_same_run() {
+    let sc = scenario(
+        "pick-place",
+        &[
+            ("simulation.model", s("decoupled")),
+            ("simulation.duration_s", Value::Float(4.0)),
+        ],
+    );
+    let (alongside_summary, alongside) = run(&sc);
+    let mut sim = Simulation::new(&sc).unwrap();
+    sim.record_ahead().unwrap();
+    sim.run_to_end().unwrap();
+    assert_eq!(sim.log().position_m, alongside.position_m);
+    assert_eq!(sim.log().joint_torque_n_m, alongside.joint_torque_n_m);
+    assert_eq!(sim.log().reaction_force_n, alongside.reaction_force_n);
+    assert!(
+        alongside_summary.final_lateral_m.abs() > 1e-4,
+        "{alongside_summary:?}"
+    );
+}
+
+#[test]
 fn progress_is_reported_every_n_steps_and_at_the_end() {
     let sc = scenario("hover", &[("simulation.duration_s", Value::Float(2.5))]);
     let mut calls = Vec::new();
