@@ -502,6 +502,23 @@ pub fn coordinate_rotation(k: usize, c: f64, s: f64) -> Matrix3<f64> {
     R
 }
 
+/// `R R_k` for the rotation `R_k` about coordinate axis `k` by the angle with cosine `c`
+/// and sine `s` ([`coordinate_rotation`]): columns `k + 1` and `k + 2` of `R` mix, the
+/// third stays (12 products, no 3×3 product).
+#[inline]
+pub fn mul_coordinate_rotation(R: &Matrix3<f64>, k: usize, c: f64, s: f64) -> Matrix3<f64> {
+    let (i1, i2) = match k {
+        0 => (1, 2),
+        1 => (2, 0),
+        _ => (0, 1),
+    };
+    let (c1, c2) = (R.column(i1).into_owned(), R.column(i2).into_owned());
+    let mut out = *R;
+    out.set_column(i1, &(c1 * c + c2 * s));
+    out.set_column(i2, &(c2 * c - c1 * s));
+    out
+}
+
 /// Rotation by the angle with sine `s` and cosine `c` about the unit vector `axis`:
 /// `c 1 + s [a]× + (1 − c) a aᵀ`, written out (no 3×3 product).
 #[inline]

@@ -27,7 +27,9 @@
 #![allow(non_snake_case)]
 
 use crate::model::{JointKind, Model};
-use crate::spatial::{parallel_axis, Force, Inertia, Motion, RotationKind, Transform};
+use crate::spatial::{
+    mul_coordinate_rotation, parallel_axis, Force, Inertia, Motion, RotationKind, Transform,
+};
 use nalgebra::{Matrix3, Vector3};
 
 /// Spatial inertia about a frame's origin: mass, first moment `h = m c`, rotational
@@ -146,18 +148,7 @@ fn cross_columns(w: &Vector3<f64>, J: &Matrix3<f64>) -> Matrix3<f64> {
 fn compose_rotation(R_p: &Matrix3<f64>, R_pi: &Matrix3<f64>, kind: RotationKind) -> Matrix3<f64> {
     match kind {
         RotationKind::Identity => *R_p,
-        RotationKind::Axis { k, c, s } => {
-            let (i1, i2) = match k {
-                0 => (1, 2),
-                1 => (2, 0),
-                _ => (0, 1),
-            };
-            let (c1, c2) = (R_p.column(i1).into_owned(), R_p.column(i2).into_owned());
-            let mut R = *R_p;
-            R.set_column(i1, &(c1 * c + c2 * s));
-            R.set_column(i2, &(c2 * c - c1 * s));
-            R
-        }
+        RotationKind::Axis { k, c, s } => mul_coordinate_rotation(R_p, k, c, s),
         RotationKind::General => R_p * R_pi,
     }
 }

@@ -1,7 +1,10 @@
 //! Joints: their kinds, their motion subspaces, and where their coordinates live in q, v.
 #![allow(non_snake_case)]
 
-use crate::spatial::{coordinate_rotation, rotation_about, Force, Motion, RotationKind, Transform};
+use crate::spatial::{
+    coordinate_rotation, mul_coordinate_rotation, rotation_about, Force, Motion, RotationKind,
+    Transform,
+};
 use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector3};
 
 /// Kind of a joint, with its axis in the joint frame.
@@ -165,20 +168,10 @@ impl Joint {
                         rotation: coordinate_rotation(k, c, s),
                         translation: X.translation,
                     },
-                    Some(k) => {
-                        let (i1, i2) = ((k + 1) % 3, (k + 2) % 3);
-                        let mut R = X.rotation;
-                        let (c1, c2) = (
-                            X.rotation.column(i1).into_owned(),
-                            X.rotation.column(i2).into_owned(),
-                        );
-                        R.set_column(i1, &(c1 * c + c2 * s));
-                        R.set_column(i2, &(c2 * c - c1 * s));
-                        Transform {
-                            rotation: R,
-                            translation: X.translation,
-                        }
-                    }
+                    Some(k) => Transform {
+                        rotation: mul_coordinate_rotation(&X.rotation, k, c, s),
+                        translation: X.translation,
+                    },
                     None => Transform {
                         rotation: X.rotation * rotation_about(axis, s, c),
                         translation: X.translation,
