@@ -384,6 +384,8 @@ impl ScenarioFile {
         let mut root = toml::Value::try_from(&*self).map_err(|e| bad(e.to_string()))?;
         let parts: Vec<&str> = key.split('.').collect();
         let mut node = &mut root;
+        // The first table the override had to create, if any (for the error below).
+        let mut created: Option<String> = None;
         for (i, part) in parts.iter().enumerate() {
             let table = node
                 .as_table_mut()
@@ -392,13 +394,23 @@ impl ScenarioFile {
                 table.insert((*part).to_string(), value.clone());
                 break;
             }
+            if created.is_none() && !table.contains_key(*part) {
+                created = Some(parts[..=i].join("."));
+            }
             node = table
                 .entry((*part).to_string())
                 .or_insert_with(|| toml::Value::Table(Default::default()));
         }
-        let updated: ScenarioFile = root
-            .try_into()
-            .map_err(|e: toml::de::Error| bad(e.message().to_string()))?;
+        let updated: ScenarioFile = root.try_into().map_err(|e: toml::de::Error| {
+            let mut reason = e.message().to_string();
+            if let Some(table) = &created {
+                reason.push_str(&format!(
+                    " (the scenario has no [{table}] table, so this override starts one; \
+                     set its other fields too)"
+                ));
+            }
+            bad(reason)
+        })?;
         *self = updated;
         Ok(())
     }

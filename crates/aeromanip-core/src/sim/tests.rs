@@ -465,6 +465,13 @@ fn bad_scenarios_give_errors_that_name_the_file_and_key() {
     let e =
         error_of(builtin.with_overrides(&[("simulation.no_such_key".into(), Value::Float(1.0))]));
     assert!(e.contains("no_such_key"), "{e}");
+    // A payload on a scenario without one: the missing field and where it goes.
+    let swing = Scenario::builtin("swing-1dof").unwrap();
+    let e = error_of(swing.with_overrides(&[("payload.mass_kg".into(), Value::Float(0.2))]));
+    assert!(
+        e.contains("attach_at_s") && e.contains("no [payload] table"),
+        "{e}"
+    );
     let e = error_of(Scenario::builtin("no-such-scenario"));
     assert!(
         e.contains("no-such-scenario") && e.contains("pick-place"),
