@@ -2,7 +2,7 @@
 //! and without the payload in the gripper.
 
 use super::scenario::{Scenario, ScenarioError};
-use crate::model::{BaseKind, Model, ModelBuilder, ModelError};
+use crate::model::{BaseKind, Model, ModelBuilder, ModelError, UrdfSource};
 use crate::spatial::{Inertia, Transform};
 use nalgebra::{Matrix3, Vector3};
 
@@ -13,11 +13,16 @@ pub fn coupled_model(scenario: &Scenario, payload_kg: f64) -> Result<Model, Scen
         source_name: scenario.source_name.clone(),
         error,
     };
-    let mut b =
-        ModelBuilder::from_urdf(&scenario.body_urdf, BaseKind::Floating).map_err(model_error)?;
+    // A URDF's errors name its file (the scenario only says which scenario loaded it).
+    let in_urdf = |urdf: &UrdfSource| {
+        let name = urdf.source_name.clone();
+        move |error: ModelError| model_error(error.in_file(name))
+    };
+    let body = &scenario.body_urdf;
+    let mut b = ModelBuilder::from_urdf(body, BaseKind::Floating).map_err(in_urdf(body))?;
     if let Some(arm) = &scenario.arm_urdf {
         let mount = Transform::from_translation(Vector3::from(scenario.file.mount_xyz_m));
-        b.attach_urdf(arm, 0, mount).map_err(model_error)?;
+        b.attach_urdf(arm, 0, mount).map_err(in_urdf(arm))?;
     }
     if payload_kg > 0.0 {
         let name = scenario
@@ -37,5 +42,21 @@ pub fn coupled_model(scenario: &Scenario, payload_kg: f64) -> Result<Model, Scen
         let point = Inertia::new(payload_kg, Vector3::zeros(), Matrix3::zeros());
         b.merge_inertia(frame.body, &frame.placement, &point);
     }
-    b.build().map_err(model_error)
+    b.build().map_err(|error| {
+        // A link's inertia is checked on the assembled model: name the URDF it is in.
+        let link = match &error {
+            ModelError::NonPositiveMass { link, .. } | ModelError::InvalidInertia { link, .. } => {
+                Some(link.as_str())
+            }
+            _ => None,
+        };
+        let urdf = [Some(&scenario.body_urdf), scenario.arm_urdf.as_ref()]
+            .into_iter()
+            .flatten()
+            .find(|u| link.is_some_and(|l| u.robot.links.iter().any(|k| k.name == l)));
+        match urdf {
+            Some(u) => model_error(error.in_file(u.source_name.clone())),
+            None => model_error(error),
+        }
+    })
 }

@@ -559,6 +559,40 @@ fn impossible_settings_are_refused_before_the_run_with_the_field() {
 }
 
 #[test]
+fn an_arm_urdf_with_a_bad_link_is_named_with_the_link() {
+    let assets = format!("{}/../../assets", env!("CARGO_MANIFEST_DIR"));
+    let dir = std::env::temp_dir().join(format!("aeromanip-bad-arm-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let arm = std::fs::read_to_string(format!("{assets}/urdf/arm_3dof.urdf")).unwrap();
+    let good = "<mass value=\"0.34\"/>";
+    let at = arm.find("<link name=\"link1\"").unwrap();
+    let mass = at + arm[at..].find(good).unwrap();
+    let bad = format!(
+        "{}<mass value=\"-0.34\"/>{}",
+        &arm[..mass],
+        &arm[mass + good.len()..]
+    );
+    std::fs::write(dir.join("bad_arm.urdf"), bad).unwrap();
+    let scenario = crate::assets::embedded("scenarios/pick-place.toml")
+        .unwrap()
+        .replace(
+            "../vehicles/s1000.toml",
+            &format!("{assets}/vehicles/s1000.toml"),
+        )
+        .replace("../urdf/arm_3dof.urdf", "bad_arm.urdf");
+    std::fs::write(dir.join("bad.toml"), scenario).unwrap();
+    let e = error_of(Scenario::from_file(dir.join("bad.toml")));
+    std::fs::remove_dir_all(&dir).ok();
+    assert!(
+        e.contains("bad.toml")
+            && e.contains("bad_arm.urdf")
+            && e.contains("'link1'")
+            && e.contains("-0.34"),
+        "{e}"
+    );
+}
+
+#[test]
 fn a_diverging_run_stops_with_time_and_place() {
     // Roll gains of the wrong sign: the attitude loop pushes the UAV over.
     let sc = scenario("hover", &[("controller.roll.kp", Value::Float(-200.0))]);
