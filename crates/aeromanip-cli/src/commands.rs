@@ -280,6 +280,11 @@ fn write_log(path: &Path, sim: &Simulation, summary: &RunSummary) -> Result<(), 
 
 /// `aeromanip compare`.
 pub fn compare(name: &str, args: &RunArgs) -> Result<(), CliError> {
+    if args.model.is_some() {
+        return Err(bad(
+            "compare runs the coupled, decoupled and corrected models: --model does not apply",
+        ));
+    }
     let scenario = load_scenario(name, args)?;
     let logs: Vec<PathBuf> = match &args.out {
         Some(out) => COMPARED_MODELS

@@ -172,6 +172,11 @@ fn bad_input_exits_2_and_names_the_key() {
         &["unreachable", "joint1", "150"],
     );
     fails(&["run", "no-such-scenario"], 2, &["no-such-scenario"]);
+    fails(
+        &["compare", "swing-1dof", "--model", "coupled"],
+        2,
+        &["--model does not apply"],
+    );
 }
 
 #[test]
@@ -229,7 +234,7 @@ fn inspect_prints_mass_joints_and_dofs() {
 /// `--payload -1` used to stop at clap ("unexpected argument '-1' found") instead of the
 /// range check that `--payload=-1` reached.
 #[test]
-fn issue_negative_numbers_reach_the_range_check() {
+fn negative_numbers_reach_the_range_check() {
     fails(
         &["pick-place", "--payload", "-1"],
         2,
@@ -255,7 +260,7 @@ fn left_in(dir: &Path) -> Vec<String> {
 
 /// Two outputs on one file used to be written one over the other.
 #[test]
-fn issue_two_outputs_on_one_file_are_refused_before_running() {
+fn two_outputs_on_one_file_are_refused_before_running() {
     let dir = scratch("same-output");
     let name = dir.file_name().unwrap().to_string_lossy();
     for plot in ["same.mcap", "./same.mcap", &format!("../{name}/same.mcap")] {
@@ -293,7 +298,7 @@ fn issue_two_outputs_on_one_file_are_refused_before_running() {
 /// after the log was written, and a bad `--out` after a long simulation. A run that
 /// diverges (exit 3) shows which comes first.
 #[test]
-fn issue_output_folders_are_checked_before_running() {
+fn output_folders_are_checked_before_running() {
     let dir = scratch("out-folders");
     let o = aeromanip(
         &[
@@ -346,7 +351,7 @@ fn issue_output_folders_are_checked_before_running() {
 /// `--out fifo` used to replace the FIFO (and `/dev/null`, as root) by a regular file.
 #[cfg(unix)]
 #[test]
-fn issue_fifo_and_symlink_outputs_are_kept() {
+fn fifo_and_symlink_outputs_are_kept() {
     let dir = scratch("special-outputs");
     let run = |out: &str, plot: &str| {
         let args = [
@@ -386,7 +391,7 @@ fn issue_fifo_and_symlink_outputs_are_kept() {
 /// run to exit 0; a summary lost to a full stdout also exited 0.
 #[cfg(target_os = "linux")]
 #[test]
-fn issue_full_device_outputs_and_stdout_fail_with_no_space() {
+fn full_device_outputs_and_stdout_fail_with_no_space() {
     let dir = scratch("full-device");
     let full = dir.join("full");
     if !common::full_device(&full) {
@@ -459,7 +464,7 @@ fn catches_sigint(pid: u32) -> bool {
 /// log was written).
 #[cfg(target_os = "linux")]
 #[test]
-fn issue_ctrl_c_says_it_interrupted_and_writes_nothing() {
+fn ctrl_c_says_it_interrupted_and_writes_nothing() {
     let dir = scratch("ctrl-c");
     for args in [
         &[
@@ -513,7 +518,7 @@ fn issue_ctrl_c_says_it_interrupted_and_writes_nothing() {
 
 /// Prismatic joints used to show their limits in degrees.
 #[test]
-fn issue_inspect_shows_prismatic_limits_in_metres() {
+fn inspect_shows_prismatic_limits_in_metres() {
     let dir = scratch("prismatic");
     let inertial = |m: f64| {
         format!(

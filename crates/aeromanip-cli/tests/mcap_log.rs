@@ -557,7 +557,7 @@ fn real_runs_of_each_model_read_back_valid() {
 /// Used to replace the link by a regular file: the log never reached where it pointed.
 #[cfg(unix)]
 #[test]
-fn issue_symlinked_log_is_written_through_the_link_and_the_link_kept() {
+fn symlinked_log_is_written_through_the_link_and_the_link_kept() {
     let (model, vehicle, log) = (model(), vehicle(), synthetic_log(SAMPLES, 0.0));
     let dir = scratch_dir("symlink");
     std::fs::create_dir(dir.join("logs")).unwrap();
@@ -593,7 +593,7 @@ fn issue_symlinked_log_is_written_through_the_link_and_the_link_kept() {
 /// Used to rename a regular file onto the FIFO (as onto `/dev/null`, as root).
 #[cfg(unix)]
 #[test]
-fn issue_fifo_log_is_streamed_in_place_with_the_same_bytes() {
+fn fifo_log_is_streamed_in_place_with_the_same_bytes() {
     let (model, vehicle, log) = (model(), vehicle(), synthetic_log(SAMPLES, 0.0));
     let dir = scratch_dir("fifo");
     let direct = dir.join("direct.mcap");
@@ -615,7 +615,7 @@ fn issue_fifo_log_is_streamed_in_place_with_the_same_bytes() {
 /// node stands in for it; the case is skipped where one cannot be made.
 #[cfg(target_os = "linux")]
 #[test]
-fn issue_full_device_reports_no_space_and_stays_a_device() {
+fn full_device_reports_no_space_and_stays_a_device() {
     let (model, vehicle, log) = (model(), vehicle(), synthetic_log(SAMPLES, 0.0));
     let dir = scratch_dir("full-device");
     let full = dir.join("full");

@@ -144,7 +144,7 @@ fn failed_plots_leave_no_file() {
 /// Plots used to replace a link, or a FIFO, by a regular file.
 #[cfg(unix)]
 #[test]
-fn issue_plot_through_a_link_or_into_a_fifo_keeps_it() {
+fn plot_through_a_link_or_into_a_fifo_keeps_it() {
     let a = synthetic_log(50, 0.0);
     let runs = [("coupled", &a)];
     let dir = scratch_dir("plot-special");
@@ -169,7 +169,7 @@ fn issue_plot_through_a_link_or_into_a_fifo_keeps_it() {
 
 #[cfg(target_os = "linux")]
 #[test]
-fn issue_plot_to_a_full_device_reports_no_space() {
+fn plot_to_a_full_device_reports_no_space() {
     let a = synthetic_log(50, 0.0);
     let dir = scratch_dir("plot-full");
     let full = dir.join("full");
