@@ -261,6 +261,17 @@ fn steps_per(
     step_s: f64,
 ) -> Result<u64, SimError> {
     let n = (period_s / step_s).round();
+    if period_s < step_s * (1.0 - 1e-9) {
+        return Err(invalid(
+            scenario,
+            format!(
+                "{field}: a rate of {} Hz samples more often than the simulation steps; \
+                 at most {} Hz with simulation.step_s = {step_s} s",
+                1.0 / period_s,
+                1.0 / step_s
+            ),
+        ));
+    }
     if !(n >= 1.0 && ((n * step_s - period_s).abs() <= 1e-9 * period_s)) {
         return Err(invalid(
             scenario,

@@ -445,6 +445,12 @@ fn bad_scenarios_give_errors_that_name_the_file_and_key() {
     assert!(e.contains("simulation.step_s") && e.contains('0'), "{e}");
     let e = error_of(builtin.with_overrides(&[("simulation.step_s".into(), Value::Float(-0.001))]));
     assert!(e.contains("simulation.step_s"), "{e}");
+    let e =
+        error_of(builtin.with_overrides(&[("simulation.log_rate_hz".into(), Value::Float(1e9))]));
+    assert!(
+        e.contains("simulation.log_rate_hz") && e.contains("at most 1000 Hz"),
+        "{e}"
+    );
     let unreachable = Value::Array(vec![Value::Table(
         [
             (
