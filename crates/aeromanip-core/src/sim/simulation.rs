@@ -254,20 +254,16 @@ fn invalid(scenario: &Scenario, message: impl Into<String>) -> SimError {
 }
 
 /// Number of steps in `period_s`, which must be a whole multiple of `step_s`.
-fn steps_per(
-    scenario: &Scenario,
-    field: &str,
-    period_s: f64,
-    step_s: f64,
-) -> Result<u64, SimError> {
+/// Steps per sample of the rate `rate_hz` given by `field`.
+fn steps_per(scenario: &Scenario, field: &str, rate_hz: f64, step_s: f64) -> Result<u64, SimError> {
+    let period_s = 1.0 / rate_hz;
     let n = (period_s / step_s).round();
     if period_s < step_s * (1.0 - 1e-9) {
         return Err(invalid(
             scenario,
             format!(
-                "{field}: a rate of {} Hz samples more often than the simulation steps; \
-                 at most {} Hz with simulation.step_s = {step_s} s",
-                1.0 / period_s,
+                "{field} = {rate_hz}: samples more often than the simulation steps; at most \
+                 {} Hz with simulation.step_s = {step_s} s",
                 1.0 / step_s
             ),
         ));
@@ -306,13 +302,9 @@ impl Simulation {
         positive("simulation.control_rate_hz", s.control_rate_hz)?;
         positive("simulation.log_rate_hz", s.log_rate_hz)?;
         let step_s = s.step_s;
-        let control_every = steps_per(
-            &sc,
-            "simulation.control_rate_hz",
-            1.0 / s.control_rate_hz,
-            step_s,
-        )?;
-        let log_every = steps_per(&sc, "simulation.log_rate_hz", 1.0 / s.log_rate_hz, step_s)?;
+        let control_every =
+            steps_per(&sc, "simulation.control_rate_hz", s.control_rate_hz, step_s)?;
+        let log_every = steps_per(&sc, "simulation.log_rate_hz", s.log_rate_hz, step_s)?;
         let total_steps = step_of(s.duration_s, step_s);
         let payload_kg = file.payload.as_ref().map_or(0.0, |p| p.mass_kg);
         if !(payload_kg.is_finite() && payload_kg >= 0.0) {
