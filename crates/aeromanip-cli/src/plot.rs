@@ -77,9 +77,12 @@ pub fn render_svg(title: &str, runs: &[(&str, &SimLog)]) -> Result<String, Strin
         svg,
         r#"<rect x="0" y="0" width="{W}" height="{height}" fill="white"/>"#
     );
+    // A long title (a scenario's description) shrinks to fit the width: bold sans-serif
+    // glyphs average about 0.62 of the font size.
+    let title_size = (19.0f64).min((W - 40.0) / (0.62 * title.chars().count().max(1) as f64));
     let _ = writeln!(
         svg,
-        r#"<text x="{}" y="30" font-size="19" font-weight="bold" text-anchor="middle">{}</text>"#,
+        r#"<text x="{}" y="30" font-size="{title_size:.1}" font-weight="bold" text-anchor="middle">{}</text>"#,
         W / 2.0,
         escape(title)
     );
