@@ -354,3 +354,23 @@ fn with_model_suffix(path: &Path, model: &str) -> PathBuf {
 pub fn inspect(file: &str) -> Result<(), CliError> {
     emit(&report::inspect_text(file).map_err(bad)?)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_interruption_says_when_it_is_known() {
+        let message = |e: CliError| match e {
+            CliError::Interrupted(m) => m,
+            _ => panic!("not an interruption"),
+        };
+        let during = message(interrupted(Some(12.5)));
+        assert!(during.contains("at simulated t = 12.500 s"), "{during}");
+        let before = message(interrupted(None));
+        assert!(
+            !before.contains("simulated t") && before.contains("no output"),
+            "{before}"
+        );
+    }
+}

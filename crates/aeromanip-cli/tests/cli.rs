@@ -505,10 +505,10 @@ fn ctrl_c_says_it_interrupted_and_writes_nothing() {
         let o = child.wait_with_output().unwrap();
         let err = stderr(&o);
         assert_eq!(o.status.code(), Some(130), "{args:?}: {:?} {err}", o.status);
+        // The simulated time is in the message once a run has started; the signal can
+        // land before (the handler is installed first thing).
         assert!(
-            err.contains("interrupted")
-                && err.contains("simulated t = ")
-                && err.contains("no output was written"),
+            err.contains("interrupted") && err.contains("no output was written"),
             "{err}"
         );
         assert_eq!(err.lines().count(), 1, "{err}");
