@@ -116,6 +116,13 @@ fn overrides(args: &RunArgs) -> Result<Vec<(String, toml::Value)>, CliError> {
     use toml::Value::{Float, String as Str};
     let mut o: Vec<(String, toml::Value)> = Vec::new();
     let mut put = |k: &str, v: toml::Value| o.push((k.to_string(), v));
+    // `--set` first: a named option says the same more specifically, so it wins.
+    for item in &args.set {
+        let (key, value) = item
+            .split_once('=')
+            .ok_or_else(|| bad(format!("--set '{item}': expected KEY=VALUE")))?;
+        put(key.trim(), parse_value(value.trim()));
+    }
     if let Some(m) = args.model {
         let name = match m {
             ModelArg::Coupled => "coupled",
@@ -172,12 +179,6 @@ fn overrides(args: &RunArgs) -> Result<Vec<(String, toml::Value)>, CliError> {
         if let Some(v) = value {
             put(key, Float(v));
         }
-    }
-    for item in &args.set {
-        let (key, value) = item
-            .split_once('=')
-            .ok_or_else(|| bad(format!("--set '{item}': expected KEY=VALUE")))?;
-        put(key.trim(), parse_value(value.trim()));
     }
     if let Some(kg) = args.payload {
         o.push(("payload.mass_kg".into(), Float(kg)));

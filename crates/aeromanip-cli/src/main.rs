@@ -127,7 +127,8 @@ struct RunArgs {
     /// Log rate (Hz).
     #[arg(long, value_name = "HZ", allow_hyphen_values = true)]
     log_rate: Option<f64>,
-    /// Any scenario field by dotted key, e.g. `--set controller.roll.kp=150` (repeatable).
+    /// Any scenario field by dotted key, e.g. `--set controller.roll.kp=150` (repeatable;
+    /// a named option such as `--duration` wins over a `--set` of the same field).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     set: Vec<String>,
     /// MCAP log to write (default: SCENARIO-MODEL.mcap in the current directory).

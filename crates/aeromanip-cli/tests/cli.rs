@@ -516,6 +516,36 @@ fn ctrl_c_says_it_interrupted_and_writes_nothing() {
     }
 }
 
+#[test]
+fn named_options_win_over_set_of_the_same_field() {
+    let dir = scratch("precedence");
+    for args in [
+        &[
+            "hover",
+            "--duration",
+            "0.5",
+            "--set",
+            "simulation.duration_s=0.2",
+            "--json",
+            "--no-log",
+        ][..],
+        &[
+            "hover",
+            "--set",
+            "simulation.duration_s=0.2",
+            "--duration",
+            "0.5",
+            "--json",
+            "--no-log",
+        ],
+    ] {
+        let o = aeromanip(args, &dir);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let out = String::from_utf8_lossy(&o.stdout);
+        assert!(out.contains("\"duration_s\": 0.5"), "{out}");
+    }
+}
+
 /// Prismatic joints used to show their limits in degrees.
 #[test]
 fn inspect_shows_prismatic_limits_in_metres() {
