@@ -188,12 +188,14 @@ pub fn inspect_text(file: &str) -> Result<String, String> {
             .map_err(|e| e.in_file(file).to_string())?;
         return Ok(model_text(&model, &format!("URDF {file}")));
     }
-    let text = std::fs::read_to_string(path).ok();
-    if let Some(text) = &text {
-        if text.contains("[[rotors]]") {
-            let vehicle = Vehicle::from_file(path).map_err(|e| e.to_string())?;
-            return Ok(vehicle_text(&vehicle));
-        }
+    // A vehicle file has rotors or a body URDF at its top level (a scenario has neither);
+    // one that is only half written is still reported as a vehicle.
+    let top_level = std::fs::read_to_string(path)
+        .ok()
+        .and_then(|text| text.parse::<toml::Table>().ok());
+    if top_level.is_some_and(|t| t.contains_key("rotors") || t.contains_key("body_urdf")) {
+        let vehicle = Vehicle::from_file(path).map_err(|e| e.to_string())?;
+        return Ok(vehicle_text(&vehicle));
     }
     let scenario = Scenario::load(file).map_err(|e| e.to_string())?;
     let model = coupled_model(&scenario, 0.0).map_err(|e| e.to_string())?;

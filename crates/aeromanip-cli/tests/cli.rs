@@ -229,6 +229,17 @@ fn inspect_prints_mass_joints_and_dofs() {
     );
     let o = aeromanip(&["inspect", "pick-place"], &dir);
     assert!(o.status.success() && String::from_utf8_lossy(&o.stdout).contains("8 rotors"));
+    // A vehicle file without its rotors is still read as a vehicle, and says what is missing.
+    let vehicle = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../assets/vehicles/s1000.toml"
+    ))
+    .unwrap();
+    let cut = vehicle.find("[[rotors]]").unwrap();
+    std::fs::write(dir.join("no_rotors.toml"), &vehicle[..cut]).unwrap();
+    let o = aeromanip(&["inspect", "no_rotors.toml"], &dir);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("no rotors"), "{}", stderr(&o));
 }
 
 /// `--payload -1` used to stop at clap ("unexpected argument '-1' found") instead of the
