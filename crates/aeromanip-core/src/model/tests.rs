@@ -228,3 +228,22 @@ fn shipped_assets_load() {
         }
     }
 }
+
+#[test]
+fn a_bad_link_merged_by_a_fixed_joint_is_refused_by_name() {
+    // Merged into the base, a negative mass used to zero the sum and pass as massless.
+    let mount = |mass: &str| {
+        format!(
+            r#"<link name="mount"><inertial><mass value="{mass}"/><inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial></link>"#
+        )
+    };
+    let fixed =
+        r#"<joint name="m" type="fixed"><parent link="base"/><child link="mount"/></joint>"#;
+    for mass in ["-20", "-1"] {
+        let text = robot(&format!("{}{}{fixed}", link("base"), mount(mass)));
+        let e = load(&text).unwrap_err().to_string();
+        assert!(e.contains("'mount'") && e.contains(mass), "{mass}: {e}");
+    }
+    let text = robot(&format!("{}{}{fixed}", link("base"), mount("0.5")));
+    assert!(load(&text).is_ok());
+}

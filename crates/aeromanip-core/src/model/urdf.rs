@@ -56,7 +56,25 @@ impl UrdfSource {
             has_inertial,
         };
         src.check_numbers()?;
+        src.check_inertias()?;
         Ok(src)
+    }
+
+    /// Every link's own `<inertial>` is physical: a link with mass has a positive-definite
+    /// rotational inertia within the triangle inequality, and no mass is negative. (Links
+    /// are also checked after fixed joints merge them into bodies, but a sum can hide a
+    /// bad term: a negative mass merged into the airframe once zeroed it silently.)
+    fn check_inertias(&self) -> Result<(), ModelError> {
+        for link in &self.robot.links {
+            if !self.link_has_inertial(&link.name) {
+                continue;
+            }
+            let inertia = self.link_inertia(&link.name);
+            if inertia.mass != 0.0 {
+                super::builder::validate_inertia(&link.name, &inertia)?;
+            }
+        }
+        Ok(())
     }
 
     /// Whether link `name` has an `<inertial>` element.
