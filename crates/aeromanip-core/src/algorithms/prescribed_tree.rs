@@ -12,7 +12,8 @@
 //! - `I = Σᵢ Iᵢ`, the inertia of the whole system (base included);
 //! - `H = Σᵢ Iᵢ Wᵢ`, the momentum of the motion relative to the base;
 //! - `C = Σᵢ (Bᵢ + Bᵢᵀ)` with `Bᵢ = crf(Wᵢ) Iᵢ`: the terms linear in `V₀` of
-//!   `Σᵢ Iᵢ (V₀ ×m Wᵢ) + Vᵢ ×f Iᵢ Vᵢ` (as `−Iᵢ crm(Wᵢ) = Bᵢᵀ`);
+//!   `Σᵢ Iᵢ (V₀ ×m Wᵢ) + Vᵢ ×f Iᵢ Vᵢ` other than `V₀ ×f H`, that is
+//!   `Σᵢ Wᵢ ×f Iᵢ V₀ − Iᵢ (Wᵢ ×m V₀)` (as `−Iᵢ crm(Wᵢ) = Bᵢᵀ`);
 //! - `h₀ = Σᵢ Iᵢ αᵢ + Wᵢ ×f Iᵢ Wᵢ`, with `αᵢ = α_λ(i) + Sᵢ q̈ᵢ + Wᵢ ×m Sᵢ q̇ᵢ` the
 //!   acceleration relative to the base at `V₀ = 0` (the base's own part `V₀ ×m Wᵢ`
 //!   is in `C`).

@@ -21,10 +21,11 @@ use nalgebra::Vector3;
 pub enum ArmDrive {
     /// The UAV carries no arm.
     None,
-    /// Joints follow the trajectory exactly; the needed torques are an output. The
-    /// dynamics read the joint motion from the trajectory at each evaluation's time (the
-    /// state's joint entries are integrated alongside and put back on the trajectory
-    /// after each step).
+    /// Joints follow the trajectory exactly; the needed torques are an output. On the
+    /// free base the dynamics read the joint motion from the trajectory at each
+    /// evaluation's time ([`PrescribedTree`]); on the guide (stage A) from the state. The
+    /// state's joint entries are integrated alongside and put back on the trajectory after
+    /// each step, so the two agree on every state a simulation reaches.
     Prescribed(JointTrajectory),
     /// Joints are driven by torques held between control samples (`held_torque_n_m`).
     Servo {
@@ -57,8 +58,9 @@ pub enum BaseMotion {
 /// (base first, then arm joints), `x` the rotor speeds.
 #[derive(Clone, Debug)]
 pub struct CoupledPlant {
-    /// Model without payload, and with the payload merged into the gripper link.
-    pub models: [Model; 2],
+    /// Model without payload, and with the payload merged into the gripper link
+    /// (crate-visible: the plant's caches are built for them, see [`CoupledPlant::model`]).
+    pub(crate) models: [Model; 2],
     /// Index into `models` of the active one (1 while the payload is held).
     pub active: usize,
     /// Workspace (same layout for both models).
@@ -68,8 +70,9 @@ pub struct CoupledPlant {
     /// The arm's motion (crate-visible only: a prescribed trajectory's last sample is
     /// cached, see [`CoupledPlant::arm`]).
     pub(crate) arm: ArmDrive,
-    /// How the base moves.
-    pub base: BaseMotion,
+    /// How the base moves (crate-visible: fixed at construction, see
+    /// [`CoupledPlant::base`]).
+    pub(crate) base: BaseMotion,
     prescribed: Vec<bool>,
     tau: Vec<f64>,
     accel: Vec<f64>,
@@ -136,6 +139,16 @@ impl CoupledPlant {
     /// How the arm moves.
     pub fn arm(&self) -> &ArmDrive {
         &self.arm
+    }
+
+    /// How the base moves.
+    pub fn base(&self) -> BaseMotion {
+        self.base
+    }
+
+    /// The models without and with the payload.
+    pub fn models(&self) -> &[Model; 2] {
+        &self.models
     }
 
     /// Samples the prescribed trajectory at `t` into `arm_q`, `arm_v` and `accel[6..]`,

@@ -403,7 +403,11 @@ impl ScenarioFile {
         }
         let updated: ScenarioFile = root.try_into().map_err(|e: toml::de::Error| {
             let mut reason = e.message().to_string();
-            if let Some(table) = &created {
+            // Only a started table that lacks fields needs the hint (not a misspelt key).
+            if let Some(table) = created
+                .as_ref()
+                .filter(|_| reason.contains("missing field"))
+            {
                 reason.push_str(&format!(
                     " (the scenario has no [{table}] table, so this override starts one; \
                      set its other fields too)"

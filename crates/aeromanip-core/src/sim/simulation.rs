@@ -253,8 +253,8 @@ fn invalid(scenario: &Scenario, message: impl Into<String>) -> SimError {
     }
 }
 
-/// Number of steps in `period_s`, which must be a whole multiple of `step_s`.
-/// Steps per sample of the rate `rate_hz` given by `field`.
+/// Steps per sample of the rate `rate_hz` given by `field`: its period must be a whole
+/// number of steps of `step_s`.
 fn steps_per(scenario: &Scenario, field: &str, rate_hz: f64, step_s: f64) -> Result<u64, SimError> {
     let period_s = 1.0 / rate_hz;
     let n = (period_s / step_s).round();
@@ -305,6 +305,19 @@ impl Simulation {
         let control_every =
             steps_per(&sc, "simulation.control_rate_hz", s.control_rate_hz, step_s)?;
         let log_every = steps_per(&sc, "simulation.log_rate_hz", s.log_rate_hz, step_s)?;
+        // Step counts stay exact in f64 and far from u64 overflow in every count below.
+        const MAX_STEPS: f64 = (1u64 << 52) as f64;
+        if s.duration_s / step_s > MAX_STEPS {
+            return Err(invalid(
+                &sc,
+                format!(
+                    "simulation.duration_s = {}: {:e} steps of {step_s} s, more than the \
+                     {MAX_STEPS:e} a run can count",
+                    s.duration_s,
+                    s.duration_s / step_s
+                ),
+            ));
+        }
         let total_steps = step_of(s.duration_s, step_s);
         let payload_kg = file.payload.as_ref().map_or(0.0, |p| p.mass_kg);
         if !(payload_kg.is_finite() && payload_kg >= 0.0) {

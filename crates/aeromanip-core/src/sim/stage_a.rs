@@ -34,6 +34,9 @@ pub struct StageA {
     /// Motor torques stage A needed, row-major samples × joints.
     joint_torques: Vec<f64>,
     tau: Vec<f64>,
+    /// The error that stopped stage A, returned again by every later request (its state
+    /// is not usable after a failed step).
+    failed: Option<StepError>,
 }
 
 impl StageA {
@@ -87,6 +90,7 @@ impl StageA {
             samples,
             joint_torques,
             tau: vec![0.0; nj],
+            failed: None,
         })
     }
 
@@ -126,10 +130,18 @@ impl StageA {
         self.record_through(self.sample_count - 1)
     }
 
-    /// Records samples up to and including `k`.
+    /// Records samples up to and including `k`. A failure is said as stage A's, and
+    /// again on every later call.
     fn record_through(&mut self, k: usize) -> Result<(), StepError> {
+        if let Some(e) = &self.failed {
+            return Err(e.clone());
+        }
         while self.samples.len() <= k {
-            self.record_next()?;
+            if let Err(e) = self.record_next() {
+                let e = in_stage_a(e);
+                self.failed = Some(e.clone());
+                return Err(e);
+            }
         }
         Ok(())
     }
@@ -152,5 +164,16 @@ impl StageA {
         let (q, v) = (&mut self.state.q, &mut self.state.v);
         self.plant.snap_arm_to_trajectory(t + h, q, v);
         Ok(())
+    }
+}
+
+/// A failure of stage A, said as one.
+fn in_stage_a(e: StepError) -> StepError {
+    let time_s = match &e {
+        StepError::Diverged { time_s, .. } | StepError::Dynamics { time_s, .. } => *time_s,
+    };
+    StepError::Dynamics {
+        time_s,
+        reason: format!("stage A (the arm on the sliding base): {e}"),
     }
 }

@@ -547,6 +547,19 @@ fn impossible_settings_are_refused_before_the_run_with_the_field() {
         e.contains("initial.position_m[1]") && e.contains("inf"),
         "{e}"
     );
+    // Too many steps to count, at the highest log rate: refused, not an overflow.
+    let sc = scenario(
+        "pick-place",
+        &[
+            ("simulation.duration_s", Value::Float(1e17)),
+            ("simulation.log_rate_hz", Value::Float(1000.0)),
+        ],
+    );
+    let e = refusal(&sc);
+    assert!(
+        e.contains("simulation.duration_s") && e.contains("steps"),
+        "{e}"
+    );
     // A run whose record cannot be allocated: an error that says why, not an abort.
     for model in ["coupled", "decoupled"] {
         let sc = scenario(

@@ -174,7 +174,7 @@ impl UavOnlyPlant {
         Ok(match &mut self.load {
             ArmLoad::None => (self.inertia, Force::zero()),
             ArmLoad::Recorded(stage) => {
-                let w_W = stage.wrench_at(t).map_err(in_stage_a)?;
+                let w_W = stage.wrench_at(t)?;
                 let Rt = R_WB.transpose();
                 (self.inertia, Force::new(Rt * w_W.torque, Rt * w_W.force))
             }
@@ -200,9 +200,7 @@ impl UavOnlyPlant {
         joint_torques_out: &mut [f64],
     ) -> Result<Force, StepError> {
         match &mut self.load {
-            ArmLoad::Recorded(stage) => stage
-                .joint_torques_at(t, joint_torques_out)
-                .map_err(in_stage_a)?,
+            ArmLoad::Recorded(stage) => stage.joint_torques_at(t, joint_torques_out)?,
             ArmLoad::Composite(arm) => arm.joint_torques(t, joint_torques_out),
             ArmLoad::None => {}
         }
@@ -283,7 +281,7 @@ impl UavOnlyPlant {
         let (arm_W, arm_B) = match &mut self.load {
             ArmLoad::None => (Vector3::zeros(), Vector3::zeros()),
             ArmLoad::Recorded(stage) => {
-                let w = stage.wrench_at(t).map_err(in_stage_a)?;
+                let w = stage.wrench_at(t)?;
                 (w.force, w.torque)
             }
             ArmLoad::Composite(_) => {
@@ -322,17 +320,6 @@ impl Dynamics for UavOnlyPlant {
             UavEquations::Nonlinear => self.evaluate_nonlinear(t, q, v, x, dv, dx),
             UavEquations::Paper => self.evaluate_paper(t, q, v, x, dv, dx),
         }
-    }
-}
-
-/// A failure of stage A, met while stage B asked for its samples.
-fn in_stage_a(e: StepError) -> StepError {
-    let time_s = match &e {
-        StepError::Diverged { time_s, .. } | StepError::Dynamics { time_s, .. } => *time_s,
-    };
-    StepError::Dynamics {
-        time_s,
-        reason: format!("stage A (the arm on the sliding base): {e}"),
     }
 }
 
