@@ -502,6 +502,24 @@ pub fn coordinate_rotation(k: usize, c: f64, s: f64) -> Matrix3<f64> {
     R
 }
 
+/// `R J Rᵀ` for a symmetric `J`, written out: `M = R J`, then the upper triangle of
+/// `M Rᵀ` mirrored (the generic 3×3 products cost half as much again).
+#[inline]
+pub fn rotate_symmetric(R: &Matrix3<f64>, J: &Matrix3<f64>) -> Matrix3<f64> {
+    let M =
+        |r: usize, c: usize| R[(r, 0)] * J[(0, c)] + R[(r, 1)] * J[(1, c)] + R[(r, 2)] * J[(2, c)];
+    let rows = [
+        [M(0, 0), M(0, 1), M(0, 2)],
+        [M(1, 0), M(1, 1), M(1, 2)],
+        [M(2, 0), M(2, 1), M(2, 2)],
+    ];
+    let e = |r: usize, c: usize| {
+        rows[r][0] * R[(c, 0)] + rows[r][1] * R[(c, 1)] + rows[r][2] * R[(c, 2)]
+    };
+    let (xx, xy, xz, yy, yz, zz) = (e(0, 0), e(0, 1), e(0, 2), e(1, 1), e(1, 2), e(2, 2));
+    Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz)
+}
+
 /// `R R_k` for the rotation `R_k` about coordinate axis `k` by the angle with cosine `c`
 /// and sine `s` ([`coordinate_rotation`]): columns `k + 1` and `k + 2` of `R` mix, the
 /// third stays (12 products, no 3×3 product).
@@ -666,7 +684,7 @@ impl Inertia {
         Inertia {
             mass: self.mass,
             com: X_AB.transform_point(&self.com),
-            inertia_com: R * self.inertia_com * R.transpose(),
+            inertia_com: rotate_symmetric(R, &self.inertia_com),
         }
     }
     /// [`Inertia::transformed`] for a transform whose rotation is of kind `rotation`: a

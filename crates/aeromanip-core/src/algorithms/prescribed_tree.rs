@@ -29,7 +29,8 @@
 
 use crate::model::{JointKind, Model};
 use crate::spatial::{
-    mul_coordinate_rotation, parallel_axis, Force, Inertia, Motion, RotationKind, Transform,
+    mul_coordinate_rotation, parallel_axis, rotate_symmetric, Force, Inertia, Motion, RotationKind,
+    Transform,
 };
 use nalgebra::{Matrix3, Vector3};
 
@@ -49,10 +50,15 @@ impl OriginInertia {
         I: Matrix3::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
     };
 
-    /// Body inertia `I` (about its centre of mass, body axes) at pose `(R, t)`.
-    fn placed(I: &Inertia, R: &Matrix3<f64>, t: &Vector3<f64>) -> Self {
-        let com = R * I.com + t;
-        Self::about_origin(I.mass, com, rotate_symmetric(R, &I.inertia_com))
+    /// Body inertia `I` (about its centre of mass, body axes) at `pose` (as
+    /// [`Inertia::transformed`], without building the intermediate inertia).
+    fn placed(I: &Inertia, pose: &Transform) -> Self {
+        let com = pose.transform_point(&I.com);
+        Self::about_origin(
+            I.mass,
+            com,
+            rotate_symmetric(&pose.rotation, &I.inertia_com),
+        )
     }
 
     /// Mass `mass` at `com` with rotational inertia `inertia_com` about it.
@@ -117,24 +123,6 @@ impl InverseInertia {
             angular: alpha,
         }
     }
-}
-
-/// `R J Rᵀ` for a symmetric `J`, written out: `M = R J`, then the upper triangle of
-/// `M Rᵀ` mirrored (the generic products cost half as much again here).
-#[inline]
-fn rotate_symmetric(R: &Matrix3<f64>, J: &Matrix3<f64>) -> Matrix3<f64> {
-    let M =
-        |r: usize, c: usize| R[(r, 0)] * J[(0, c)] + R[(r, 1)] * J[(1, c)] + R[(r, 2)] * J[(2, c)];
-    let rows = [
-        [M(0, 0), M(0, 1), M(0, 2)],
-        [M(1, 0), M(1, 1), M(1, 2)],
-        [M(2, 0), M(2, 1), M(2, 2)],
-    ];
-    let e = |r: usize, c: usize| {
-        rows[r][0] * R[(c, 0)] + rows[r][1] * R[(c, 1)] + rows[r][2] * R[(c, 2)]
-    };
-    let (xx, xy, xz, yy, yz, zz) = (e(0, 0), e(0, 1), e(0, 2), e(1, 1), e(1, 2), e(2, 2));
-    Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz)
 }
 
 /// `[w]× J`: column by column, `w × J_c`.
@@ -241,7 +229,7 @@ impl PrescribedTree {
             let Sqd = S * v[iv];
             let W = self.relative_velocity[p] + Sqd;
             let alpha = self.relative_acceleration[p] + S * accel[iv] + W.cross_motion(&Sqd);
-            let Ii = OriginInertia::placed(&body.inertia, &pose.rotation, &pose.translation);
+            let Ii = OriginInertia::placed(&body.inertia, &pose);
             let hW = Ii.mul_motion(&W);
             self.momentum += hW;
             self.bias += Ii.mul_motion(&alpha) + W.cross_force(&hW);
