@@ -176,10 +176,14 @@ impl PrescribedTree {
                 .all(|(j, b)| b.parent.is_some() && !matches!(j.kind, JointKind::Free))
     }
 
-    /// A workspace for `model` (which [`PrescribedTree::applies`] to).
-    pub fn new(model: &Model) -> Self {
+    /// A workspace for `model`, or `None` unless [`PrescribedTree::applies`] to it; use
+    /// it with that model (or one of the same tree, such as the model with a payload).
+    pub fn new(model: &Model) -> Option<Self> {
+        if !Self::applies(model) {
+            return None;
+        }
         let nb = model.body_count();
-        Self {
+        Some(Self {
             inertia: OriginInertia::ZERO,
             inverse: None,
             momentum: Force::zero(),
@@ -189,7 +193,7 @@ impl PrescribedTree {
             poses: vec![Transform::identity(); nb],
             relative_velocity: vec![Motion::zero(); nb],
             relative_acceleration: vec![Motion::zero(); nb],
-        }
+        })
     }
 
     /// Computes the terms for the joint positions, rates and accelerations in `q`, `v`
@@ -311,8 +315,7 @@ mod tests {
             models.push(random_axis_tree(520 + k, 3 + k as usize, true));
         }
         for model in &models {
-            assert!(PrescribedTree::applies(model), "{}", model.name);
-            let mut tree = PrescribedTree::new(model);
+            let mut tree = PrescribedTree::new(model).expect("a floating tree");
             let mut data = Data::new(model);
             let prescribed: Vec<bool> = (0..model.nv).map(|k| k >= 6).collect();
             for trial in 0..6 {
@@ -344,7 +347,7 @@ mod tests {
 
     #[test]
     fn applies_to_floating_trees_only() {
-        assert!(!PrescribedTree::applies(&random_tree(3, 4, false)));
-        assert!(PrescribedTree::applies(&random_tree(3, 4, true)));
+        assert!(PrescribedTree::new(&random_tree(3, 4, false)).is_none());
+        assert!(PrescribedTree::new(&random_tree(3, 4, true)).is_some());
     }
 }

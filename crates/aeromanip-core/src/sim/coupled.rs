@@ -112,8 +112,9 @@ impl CoupledPlant {
             })
             .collect();
         let na = nv - 6;
-        let tree = (arm_prescribed && !slide && PrescribedTree::applies(model))
-            .then(|| Box::new(PrescribedTree::new(model)));
+        let tree = (arm_prescribed && !slide)
+            .then(|| PrescribedTree::new(model).map(Box::new))
+            .flatten();
         Self {
             tree,
             tree_at: (f64::NAN.to_bits(), 0),
