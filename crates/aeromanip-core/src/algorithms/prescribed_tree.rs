@@ -85,43 +85,13 @@ impl OriginInertia {
         }
     }
 
-    /// The factors of `a = I⁻¹ f` (`None` unless `I` is positive definite).
-    fn inverse(&self) -> Option<InverseInertia> {
-        if !(self.mass > 0.0 && self.mass.is_finite()) {
-            return None;
-        }
-        let com = self.h / self.mass;
-        let inertia_com = self.I - parallel_axis(self.mass, &com);
-        // Positive definite: a Cholesky factor exists (then the inverse is finite).
-        let inertia_inv = inertia_com.cholesky()?.inverse();
-        inertia_inv
-            .iter()
-            .all(|x| x.is_finite())
-            .then_some(InverseInertia {
-                mass_inv: 1.0 / self.mass,
-                com,
-                inertia_inv,
-            })
-    }
-}
-
-/// A rigid-body inertia, inverted: `a = I⁻¹ f` by Newton–Euler about the centre of mass,
-/// `α = Ī⁻¹ (n − c × F)`, `a = F / m − α × c`, with `Ī⁻¹` formed once per update.
-#[derive(Clone, Copy, Debug)]
-struct InverseInertia {
-    mass_inv: f64,
-    com: Vector3<f64>,
-    inertia_inv: Matrix3<f64>,
-}
-
-impl InverseInertia {
-    #[inline]
-    fn solve(&self, f: &Force) -> Motion {
-        let alpha = self.inertia_inv * (f.torque - self.com.cross(&f.force));
-        Motion {
-            linear: f.force * self.mass_inv - alpha.cross(&self.com),
-            angular: alpha,
-        }
+    /// The same inertia about its centre of mass (`None` for no mass), for
+    /// [`Inertia::solve_motion`].
+    fn about_com(&self) -> Option<Inertia> {
+        (self.mass > 0.0).then(|| {
+            let com = self.h / self.mass;
+            Inertia::new(self.mass, com, self.I - parallel_axis(self.mass, &com))
+        })
     }
 }
 
@@ -146,10 +116,10 @@ fn compose_rotation(R_p: &Matrix3<f64>, R_pi: &Matrix3<f64>, kind: RotationKind)
 /// (see the module documentation); a workspace for one model.
 #[derive(Clone, Debug)]
 pub struct PrescribedTree {
-    /// `I` about the base origin, and inverted for the solve (`None`: not positive
-    /// definite).
+    /// `I` about the base origin, and about the system's centre of mass for the solve
+    /// (`None`: no mass).
     inertia: OriginInertia,
-    inverse: Option<InverseInertia>,
+    inertia_com: Option<Inertia>,
     /// `H`.
     momentum: Force,
     /// `C = [[C_aa, [c]×], [[c]×ᵀ, 0]]` (angular, linear blocks; the linear-linear block
@@ -185,7 +155,7 @@ impl PrescribedTree {
         let nb = model.body_count();
         Some(Self {
             inertia: OriginInertia::ZERO,
-            inverse: None,
+            inertia_com: None,
             momentum: Force::zero(),
             coriolis_aa: Matrix3::zeros(),
             coriolis_al: Vector3::zeros(),
@@ -250,7 +220,7 @@ impl PrescribedTree {
         self.coriolis_aa =
             wJ + wJ.transpose() - hu - hu.transpose() + Matrix3::from_diagonal_element(2.0 * uh);
         self.coriolis_al = c_al;
-        self.inverse = self.inertia.inverse();
+        self.inertia_com = self.inertia.about_com();
     }
 
     /// The free base's acceleration (its rows of `q̈`: the body-axes derivative of its
@@ -278,7 +248,7 @@ impl PrescribedTree {
         }
         // Gravity as an upward acceleration of the world: `a` is offset by it, as in ABA
         // (the world's (0, −g) in base axes is (0, −Rᵀ g)).
-        let mut a = self.inverse?.solve(&rhs);
+        let mut a = self.inertia_com?.solve_motion(&rhs)?;
         let R = model.joints[0].parent_transform(q).rotation;
         a.linear += R.tr_mul(&model.gravity);
         Some(a)
