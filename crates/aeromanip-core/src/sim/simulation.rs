@@ -1152,7 +1152,7 @@ fn stage_a(
     .map(|stage| ArmLoad::Recorded(Box::new(stage)))
     .map_err(|_| {
         let record = "the decoupled model's record of the arm (stage A)";
-        let samples = (2 * total_steps + 2) as usize;
+        let samples = StageA::sample_count(total_steps);
         let remedy = "lengthen simulation.step_s";
         too_long(sc, record, samples, StageA::bytes_per_sample(nj), remedy)
     })

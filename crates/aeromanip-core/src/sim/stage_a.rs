@@ -71,10 +71,7 @@ impl StageA {
             v: vec![0.0; model.nv],
             x: vec![0.0; nx],
         };
-        let sample_count = usize::try_from(total_steps)
-            .ok()
-            .and_then(|n| n.checked_mul(2)?.checked_add(2))
-            .unwrap_or(usize::MAX);
+        let sample_count = Self::sample_count(total_steps);
         let mut samples = Vec::new();
         samples.try_reserve_exact(sample_count)?;
         let mut joint_torques = Vec::new();
@@ -92,6 +89,15 @@ impl StageA {
             tau: vec![0.0; nj],
             failed: None,
         })
+    }
+
+    /// Samples a run of `total_steps` steps needs: one every half step, and one past the
+    /// end for the last step's last RK4 stage.
+    pub fn sample_count(total_steps: u64) -> usize {
+        usize::try_from(total_steps)
+            .ok()
+            .and_then(|n| n.checked_mul(2)?.checked_add(2))
+            .unwrap_or(usize::MAX)
     }
 
     /// Bytes one sample takes with `joint_count` joints.
