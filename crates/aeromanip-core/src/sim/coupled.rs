@@ -84,13 +84,17 @@ pub struct CoupledPlant {
     /// second and third stages share a time, and a step's end is the next step's start,
     /// so a step samples twice.
     arm_sampled_at: u64,
-    /// For a prescribed arm on the free base: the system's terms at the joint motion of
-    /// `tree_at` (time bits, active model), see [`PrescribedTree`].
+    /// For a prescribed arm on the free base: the system's terms (see [`PrescribedTree`])
+    /// for the model `tree_model` (`None`: not computed yet) at the joint motion in
+    /// `tree_q[7..]`, `tree_v[6..]`, `tree_accel`. They depend on that motion alone, so
+    /// they are kept while it stays the same bit for bit: across RK4's two midpoints, a
+    /// step's end and the next one's start, and every step of an arm at rest.
     tree: Option<Box<PrescribedTree>>,
-    tree_at: (u64, usize),
+    tree_model: Option<usize>,
     /// Joint motion in the model's `q`, `v` layouts, for [`PrescribedTree::update`].
     tree_q: Vec<f64>,
     tree_v: Vec<f64>,
+    tree_accel: Vec<f64>,
 }
 
 impl CoupledPlant {
@@ -117,9 +121,10 @@ impl CoupledPlant {
             .flatten();
         Self {
             tree,
-            tree_at: (f64::NAN.to_bits(), 0),
+            tree_model: None,
             tree_q: model.neutral_configuration(),
             tree_v: vec![0.0; nv],
+            tree_accel: vec![0.0; na],
             data: Data::new(model),
             prescribed,
             tau: vec![0.0; nv],
@@ -184,7 +189,8 @@ impl CoupledPlant {
     }
 
     /// The base acceleration of a prescribed arm on the free base by the arm's terms at
-    /// `t` (updated once per time; the rotor wrench is already in `self.tau`).
+    /// the joint motion sampled for `t` (updated only when that motion or the model
+    /// changes; the rotor wrench is already in `self.tau`).
     fn evaluate_prescribed_tree(
         &mut self,
         t: f64,
@@ -194,11 +200,16 @@ impl CoupledPlant {
     ) -> Result<(), StepError> {
         let tree = self.tree.as_mut().expect("checked by the caller");
         let model = &self.models[self.active];
-        if self.tree_at != (t.to_bits(), self.active) {
+        let unchanged = self.tree_model == Some(self.active)
+            && same_bits(&self.tree_q[7..], &self.arm_q)
+            && same_bits(&self.tree_v[6..], &self.arm_v)
+            && same_bits(&self.tree_accel, &self.accel[6..]);
+        if !unchanged {
             self.tree_q[7..].copy_from_slice(&self.arm_q);
             self.tree_v[6..].copy_from_slice(&self.arm_v);
+            self.tree_accel.copy_from_slice(&self.accel[6..]);
             tree.update(model, &self.tree_q, &self.tree_v, &self.accel);
-            self.tree_at = (t.to_bits(), self.active);
+            self.tree_model = Some(self.active);
         }
         let a = tree
             .base_acceleration(model, q, v, &self.tau, &self.data.f_ext)
@@ -236,6 +247,12 @@ impl CoupledPlant {
         self.scratch_dx = dx;
         evaluated.map(|_| w)
     }
+}
+
+/// Equal bit for bit (so `-0.0` differs from `0.0`, and the terms computed from one are
+/// the terms of the other exactly).
+fn same_bits(a: &[f64], b: &[f64]) -> bool {
+    a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
 }
 
 impl Dynamics for CoupledPlant {
@@ -302,5 +319,107 @@ impl Dynamics for CoupledPlant {
         }
         dv.copy_from_slice(self.data.ddq.as_slice());
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::algorithms::test_models::{random_state, s1000_arm3, Rng};
+    use crate::trajectory::{Profile, Segment};
+    use crate::vehicle::test_vehicle;
+
+    /// A plant with the arm on `trajectory`; the second model holds a 0.4 kg payload in
+    /// the last link.
+    fn plant(trajectory: JointTrajectory) -> CoupledPlant {
+        let model = s1000_arm3();
+        let mut with_payload = model.clone();
+        let tip = with_payload.bodies.last_mut().expect("an arm");
+        tip.inertia = tip.inertia.plus(&crate::spatial::Inertia::new(
+            0.4,
+            Vector3::new(0.1, 0.0, 0.0),
+            nalgebra::Matrix3::zeros(),
+        ));
+        let vehicle = test_vehicle::s1000();
+        let rotors = RotorBank::new(vehicle.clone(), &vec![420.0; vehicle.rotor_count()]);
+        let arm = ArmDrive::Prescribed(trajectory);
+        CoupledPlant::new([model, with_payload], rotors, arm, BaseMotion::Free)
+    }
+
+    /// Evaluates the plant's fast path and the hybrid articulated-body algorithm at each
+    /// `(time, active model)`, the arm on its trajectory and the base moving, and checks
+    /// that they agree.
+    fn check_against_hybrid(trajectory: JointTrajectory, samples: &[(f64, usize)]) {
+        let mut fast = plant(trajectory.clone());
+        let mut reference = plant(trajectory);
+        reference.tree = None;
+        assert!(fast.tree.is_some());
+        let mut rng = Rng::new(11);
+        let model = fast.models[0].clone();
+        let (mut q, mut v, _) = random_state(&model, &mut rng);
+        let x = vec![410.0; fast.rotors.count()];
+        let mut dx = x.clone();
+        let (mut dv_fast, mut dv_ref) = (vec![0.0; model.nv], vec![0.0; model.nv]);
+        for &(t, active) in samples {
+            fast.active = active;
+            reference.active = active;
+            fast.snap_arm_to_trajectory(t, &mut q, &mut v);
+            for x in &mut v[..6] {
+                *x = rng.uniform(-1.0, 1.0);
+            }
+            fast.evaluate(t, &q, &v, &x, &mut dv_fast, &mut dx).unwrap();
+            reference
+                .evaluate(t, &q, &v, &x, &mut dv_ref, &mut dx)
+                .unwrap();
+            for k in 0..model.nv {
+                let scale = 1.0 + dv_ref[k].abs();
+                assert!(
+                    (dv_fast[k] - dv_ref[k]).abs() < 1e-11 * scale,
+                    "t = {t}, model {active}, dv[{k}]: {} vs {}",
+                    dv_fast[k],
+                    dv_ref[k]
+                );
+            }
+        }
+    }
+
+    /// The terms of the prescribed arm are kept while the joint motion stays the same and
+    /// recomputed when it or the model changes: along moves, a dwell, rest after the end,
+    /// repeated times and payload switches, the base acceleration is the hybrid
+    /// articulated-body algorithm's.
+    #[test]
+    fn cached_arm_terms_give_the_hybrid_dynamics_base_acceleration() {
+        // Moving, the same time again, the dwell (5–6 s) with the payload switched on and
+        // off, rest after the end (11 s), a switch at rest, and moving again.
+        let samples = [
+            (0.3, 0),
+            (0.3, 0),
+            (2.0, 0),
+            (5.2, 0),
+            (5.4, 1),
+            (5.6, 1),
+            (5.6, 0),
+            (5.8, 1),
+            (12.0, 1),
+            (14.0, 1),
+            (14.0, 0),
+            (20.0, 0),
+            (7.5, 1),
+        ];
+        check_against_hybrid(JointTrajectory::pick_place_reference(), &samples);
+        // A move from a dwell with every joint going up: at its start the position and
+        // rate are the dwell's bit for bit, the acceleration is not.
+        let start = vec![0.5, -0.8, 0.6];
+        let to = start.iter().map(|x| x + 0.5).collect();
+        let segments = vec![
+            Segment::Dwell { duration_s: 1.0 },
+            Segment::Move {
+                to,
+                duration_s: 2.0,
+                profile: Profile::Triangular,
+            },
+        ];
+        let trajectory = JointTrajectory::new(start, segments).unwrap();
+        check_against_hybrid(trajectory, &[(0.5, 0), (1.0, 0), (1.0, 0), (2.5, 0)]);
     }
 }
