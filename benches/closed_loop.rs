@@ -3,7 +3,9 @@
 //! coupled model with the arm prescribed, logging every 10 steps) per allocator; one step
 //! of the decoupled model's UAV stage (stage B, stage A recorded before the timing) and
 //! one whole decoupled step (stage A running alongside, as in a run); one whole 30 s run;
-//! and 64 whole runs, serially and on every core.
+//! and 64 whole runs, serially and on every core. `pick_place_pinv_moving` walks the
+//! first 5 s only, where the arm moves at every step (the coupled plant recomputes the
+//! arm's terms only when its motion changes, so the whole run's figure is lower).
 //!
 //! The per-step benches walk through whole runs (a fresh simulation, built outside the
 //! timing, replaces one that reached its end), so each figure is amortised over a run:
@@ -74,6 +76,11 @@ fn closed_loop_steps(c: &mut Criterion) {
     let cases = [
         ("pick_place_pinv", scenario(&[pinv()]), false),
         ("pick_place_qp", scenario(&[qp()]), false),
+        (
+            "pick_place_pinv_moving",
+            scenario(&[pinv(), ("simulation.duration_s", toml::Value::Float(5.0))]),
+            false,
+        ),
         (
             "decoupled_stage_b",
             scenario(&[pinv(), decoupled.clone()]),

@@ -11,8 +11,10 @@
 //! done
 //! ```
 //!
-//! Cases: `aba_arm3` (one ABA call), `fd_rk4_arm3` (one RK4 step of free dynamics) and
-//! `pick_place` (one closed-loop step of the built-in scenario), as in `benches/`.
+//! Cases: `aba_arm3` (one ABA call), `fd_rk4_arm3` (one RK4 step of free dynamics),
+//! `pick_place` (one closed-loop step of the built-in scenario) and `decoupled` (the same
+//! with the decoupled model, stage A alongside), as in `benches/`. The closed-loop cases
+//! run the first N steps of the scenario (N ≤ 5000: the arm moving throughout).
 
 #[path = "../benches/common/mod.rs"]
 mod common;
@@ -28,7 +30,7 @@ use std::process::ExitCode;
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().collect();
     let (Some(case), Some(Ok(n))) = (args.get(1), args.get(2).map(|n| n.parse::<u64>())) else {
-        eprintln!("usage: instruction_count <aba_arm3 | fd_rk4_arm3 | pick_place> <iterations>");
+        eprintln!("usage: instruction_count <aba_arm3 | fd_rk4_arm3 | pick_place | decoupled> <iterations>");
         return ExitCode::from(2);
     };
     match case.as_str() {
@@ -56,8 +58,12 @@ fn main() -> ExitCode {
             }
             black_box(&state);
         }
-        "pick_place" => {
-            let scenario = Scenario::builtin("pick-place").expect("built-in scenario");
+        "pick_place" | "decoupled" => {
+            let mut scenario = Scenario::builtin("pick-place").expect("built-in scenario");
+            if case == "decoupled" {
+                let model = ("simulation.model".to_string(), "decoupled".into());
+                scenario = scenario.with_overrides(&[model]).expect("a valid override");
+            }
             let mut sim = Simulation::new(&scenario).expect("valid scenario");
             for _ in 0..n.min(sim.total_steps()) {
                 sim.step().expect("finite step");

@@ -29,10 +29,10 @@
 
 use crate::model::{JointKind, Model};
 use crate::spatial::{
-    mul_coordinate_rotation, parallel_axis, rotate_symmetric, Force, Inertia, Motion, RotationKind,
-    Transform,
+    mul_coordinate_rotation, parallel_axis, rotate_symmetric, skew, Force, Inertia, Motion,
+    RotationKind, Transform,
 };
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::{Matrix3, Matrix6, Vector3, Vector6};
 
 /// Spatial inertia about a frame's origin: mass, first moment `h = m c`, rotational
 /// inertia about the origin. Inertias about one origin add entry by entry.
@@ -68,6 +68,17 @@ impl OriginInertia {
             h: com * mass,
             I: inertia_com + parallel_axis(mass, &com),
         }
+    }
+
+    /// The 6×6 matrix `[[I, [h]×], [[h]×ᵀ, m 1]]` (angular first, as [`Motion`]).
+    fn matrix(&self) -> Matrix6<f64> {
+        let hx = skew(&self.h);
+        let mut M = Matrix6::zeros();
+        M.fixed_view_mut::<3, 3>(0, 0).copy_from(&self.I);
+        M.fixed_view_mut::<3, 3>(0, 3).copy_from(&hx);
+        M.fixed_view_mut::<3, 3>(3, 0).copy_from(&hx.transpose());
+        M.fixed_view_mut::<3, 3>(3, 3).fill_diagonal(self.mass);
+        M
     }
 
     fn add(&mut self, other: &Self) {
@@ -110,6 +121,53 @@ fn compose_rotation(R_p: &Matrix3<f64>, R_pi: &Matrix3<f64>, kind: RotationKind)
         RotationKind::Axis { k, c, s } => mul_coordinate_rotation(R_p, k, c, s),
         RotationKind::General => R_p * R_pi,
     }
+}
+
+/// Gravity in the axes of the base at pose `q[0..7]`. The equations are written for
+/// accelerations offset by it, as in ABA: the world accelerates upward, `(0, −Rᵀ g)`, so
+/// a true acceleration is a solved one plus `(0, Rᵀ g)`.
+fn base_gravity(model: &Model, q: &[f64]) -> Vector3<f64> {
+    let R = model.joints[0].parent_transform(q).rotation;
+    R.tr_mul(&model.gravity)
+}
+
+/// Solves `M_FF x_F = b_F` over the rows and columns `F` that are not `prescribed`, by
+/// Cholesky on that block alone (two rows for the decoupled model's guide); `x` is zero
+/// in the prescribed rows. `None` unless the block is positive definite.
+fn solve_rows(M: &Matrix6<f64>, b: &Vector6<f64>, prescribed: &[bool]) -> Option<Vector6<f64>> {
+    let mut free = [0usize; 6];
+    let mut n = 0;
+    for k in (0..6).filter(|&k| !prescribed[k]) {
+        free[n] = k;
+        n += 1;
+    }
+    let free = &free[..n];
+    // M_FF = L Lᵀ, row by row.
+    let mut L = [[0.0f64; 6]; 6];
+    for i in 0..n {
+        for j in 0..=i {
+            let s = M[(free[i], free[j])] - (0..j).map(|k| L[i][k] * L[j][k]).sum::<f64>();
+            if i == j {
+                // Not positive (or NaN): no solution.
+                if s.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
+                    return None;
+                }
+                L[i][i] = s.sqrt();
+            } else {
+                L[i][j] = s / L[j][j];
+            }
+        }
+    }
+    let mut y = [0.0f64; 6];
+    for i in 0..n {
+        y[i] = (b[free[i]] - (0..i).map(|k| L[i][k] * y[k]).sum::<f64>()) / L[i][i];
+    }
+    let mut x = Vector6::zeros();
+    for i in (0..n).rev() {
+        let s = (i + 1..n).map(|k| L[k][i] * x[free[k]]).sum::<f64>();
+        x[free[i]] = (y[i] - s) / L[i][i];
+    }
+    Some(x)
 }
 
 /// The terms of a prescribed tree on a floating base at one instant of the joint motion
@@ -236,6 +294,55 @@ impl PrescribedTree {
         tau: &[f64],
         f_ext: &[Force],
     ) -> Option<Motion> {
+        let rhs = self.right_hand_side(v, tau, f_ext);
+        let mut a = self.inertia_com?.solve_motion(&rhs)?;
+        a.linear += base_gravity(model, q);
+        Some(a)
+    }
+
+    /// [`PrescribedTree::base_acceleration`] with the base's coordinates `k` where
+    /// `prescribed[k]` (of six) held to the accelerations `accel[k]` (of six): the free
+    /// ones solve their rows, `I_FF a_F = b_F − I_FP a_P` (the stage A guide of the
+    /// decoupled model: the base slides in x and y, nothing else). The prescribed entries
+    /// of the result are `accel`'s.
+    #[allow(clippy::too_many_arguments)]
+    pub fn constrained_base_acceleration(
+        &self,
+        model: &Model,
+        q: &[f64],
+        v: &[f64],
+        tau: &[f64],
+        f_ext: &[Force],
+        prescribed: &[bool],
+        accel: &[f64],
+    ) -> Option<Motion> {
+        // In the equations the acceleration is offset by gravity (see `base_gravity`).
+        let g = base_gravity(model, q);
+        let offset = Vector6::new(0.0, 0.0, 0.0, g.x, g.y, g.z);
+        let a_p = Vector6::from_fn(|k, _| {
+            if prescribed[k] {
+                accel[k] - offset[k]
+            } else {
+                0.0
+            }
+        });
+        let rhs = self.right_hand_side(v, tau, f_ext)
+            - self.inertia.mul_motion(&Motion::from_vector(&a_p));
+        let a_f = solve_rows(&self.inertia.matrix(), &rhs.to_vector(), prescribed)?;
+        let a = Vector6::from_fn(|k, _| {
+            if prescribed[k] {
+                accel[k]
+            } else {
+                a_f[k] + offset[k]
+            }
+        });
+        a.iter()
+            .all(|x| x.is_finite())
+            .then(|| Motion::from_vector(&a))
+    }
+
+    /// `τ₀ + Σᵢ X₀ᵢ* fᵢ − V₀ ×f (I V₀ + H) − C V₀ − h₀`: what `I a₀` equals.
+    fn right_hand_side(&self, v: &[f64], tau: &[f64], f_ext: &[Force]) -> Force {
         let V0 = Motion::from_slice(&v[..6]);
         let mut rhs = Force::from_slice(&tau[..6])
             - V0.cross_force(&(self.inertia.mul_motion(&V0) + self.momentum))
@@ -246,12 +353,7 @@ impl PrescribedTree {
                 rhs += pose.act_force(f);
             }
         }
-        // Gravity as an upward acceleration of the world: `a` is offset by it, as in ABA
-        // (the world's (0, −g) in base axes is (0, −Rᵀ g)).
-        let mut a = self.inertia_com?.solve_motion(&rhs)?;
-        let R = model.joints[0].parent_transform(q).rotation;
-        a.linear += R.tr_mul(&model.gravity);
-        Some(a)
+        rhs
     }
 
     /// `C V₀`.
@@ -309,6 +411,69 @@ mod tests {
                 assert!(
                     (a - expected).amax() < 1e-11 * scale,
                     "{} trial {trial}: {a} vs {expected}",
+                    model.name
+                );
+            }
+        }
+    }
+
+    /// With some base coordinates prescribed as well (the decoupled model's guide among
+    /// them: x and y free), the base acceleration of the hybrid articulated-body
+    /// algorithm, on tilted and level bases.
+    #[test]
+    fn constrained_base_acceleration_matches_hybrid_dynamics() {
+        let mut rng = Rng::new(78);
+        let mut models = vec![s1000_arm3()];
+        for k in 0..4 {
+            models.push(random_tree(540 + k, 2 + k as usize, true));
+            models.push(random_axis_tree(560 + k, 3 + k as usize, true));
+        }
+        let slide = [true, true, true, false, false, true];
+        for model in &models {
+            let mut tree = PrescribedTree::new(model).expect("a floating tree");
+            let mut data = Data::new(model);
+            for trial in 0..8 {
+                let (mut q, mut v, mut accel) = random_state(model, &mut rng);
+                let base: [bool; 6] = match trial {
+                    0 | 1 => slide,
+                    _ => std::array::from_fn(|_| rng.uniform(0.0, 1.0) < 0.5),
+                };
+                if trial == 0 {
+                    // The guide as stage A uses it: level, not turning, no vertical motion.
+                    q[3..7].copy_from_slice(&[0.0, 0.0, 0.0, 1.0]);
+                    for k in [0, 1, 2, 5] {
+                        v[k] = 0.0;
+                        accel[k] = 0.0;
+                    }
+                }
+                let prescribed: Vec<bool> = (0..model.nv).map(|k| k >= 6 || base[k]).collect();
+                let tau: Vec<f64> = (0..model.nv).map(|_| rng.uniform(-3.0, 3.0)).collect();
+                for (i, f) in data.f_ext.iter_mut().enumerate() {
+                    *f = if (i + trial) % 3 == 0 {
+                        Force::new(rng.vector3(1.0), rng.vector3(5.0))
+                    } else {
+                        Force::zero()
+                    };
+                }
+                hybrid_dynamics(model, &mut data, &q, &v, &tau, &accel, &prescribed).unwrap();
+                tree.update(model, &q, &v, &accel);
+                let a = tree
+                    .constrained_base_acceleration(
+                        model,
+                        &q,
+                        &v,
+                        &tau,
+                        &data.f_ext,
+                        &base,
+                        &accel[..6],
+                    )
+                    .unwrap()
+                    .to_vector();
+                let expected = data.ddq.rows(0, 6);
+                let scale = 1.0 + expected.amax();
+                assert!(
+                    (a - expected).amax() < 1e-11 * scale,
+                    "{} trial {trial} ({base:?}): {a} vs {expected}",
                     model.name
                 );
             }

@@ -21,11 +21,11 @@ use nalgebra::Vector3;
 pub enum ArmDrive {
     /// The UAV carries no arm.
     None,
-    /// Joints follow the trajectory exactly; the needed torques are an output. On the
-    /// free base the dynamics read the joint motion from the trajectory at each
-    /// evaluation's time ([`PrescribedTree`]); on the guide (stage A) from the state. The
-    /// state's joint entries are integrated alongside and put back on the trajectory after
-    /// each step, so the two agree on every state a simulation reaches.
+    /// Joints follow the trajectory exactly; the needed torques are an output. The
+    /// dynamics read the joint motion from the trajectory at each evaluation's time
+    /// ([`PrescribedTree`]; the joint torques, by RNEA, from the state). The state's joint
+    /// entries are integrated alongside and put back on the trajectory after each step, so
+    /// the two agree on every state a simulation reaches.
     Prescribed(JointTrajectory),
     /// Joints are driven by torques held between control samples (`held_torque_n_m`).
     Servo {
@@ -50,7 +50,8 @@ pub enum BaseMotion {
     /// Free flight under the rotor wrench: the coupled model.
     Free,
     /// Stage A of the paper's decoupled model: the base slides freely on a horizontal
-    /// guide (world x and y), cannot rotate or move vertically, and feels no rotor wrench.
+    /// guide (world x and y), cannot rotate or move vertically, and feels no rotor wrench
+    /// (the rotors are not evaluated; their states in `x` do not change).
     HorizontalSlide,
 }
 
@@ -116,7 +117,7 @@ impl CoupledPlant {
             })
             .collect();
         let na = nv - 6;
-        let tree = (arm_prescribed && !slide)
+        let tree = arm_prescribed
             .then(|| PrescribedTree::new(model).map(Box::new))
             .flatten();
         Self {
@@ -140,6 +141,14 @@ impl CoupledPlant {
             arm,
             base,
         }
+    }
+
+    /// The plant with the prescribed arm solved by the hybrid articulated-body algorithm
+    /// at every evaluation (no [`PrescribedTree`]): the reference of the tests.
+    #[cfg(test)]
+    pub(crate) fn without_prescribed_tree(mut self) -> Self {
+        self.tree = None;
+        self
     }
 
     /// How the arm moves.
@@ -188,9 +197,10 @@ impl CoupledPlant {
         }
     }
 
-    /// The base acceleration of a prescribed arm on the free base by the arm's terms at
-    /// the joint motion sampled for `t` (updated only when that motion or the model
-    /// changes; the rotor wrench is already in `self.tau`).
+    /// The base acceleration of a prescribed arm by the arm's terms at the joint motion
+    /// sampled for `t` (updated only when that motion or the model changes): on the free
+    /// base under the rotor wrench (already in `self.tau`), or on the guide with the
+    /// base's held coordinates prescribed.
     fn evaluate_prescribed_tree(
         &mut self,
         t: f64,
@@ -211,12 +221,23 @@ impl CoupledPlant {
             tree.update(model, &self.tree_q, &self.tree_v, &self.accel);
             self.tree_model = Some(self.active);
         }
-        let a = tree
-            .base_acceleration(model, q, v, &self.tau, &self.data.f_ext)
-            .ok_or_else(|| StepError::Dynamics {
-                time_s: t,
-                reason: "singular mass matrix".into(),
-            })?;
+        let (tau, f_ext) = (&self.tau, &self.data.f_ext);
+        let a = match self.base {
+            BaseMotion::Free => tree.base_acceleration(model, q, v, tau, f_ext),
+            BaseMotion::HorizontalSlide => tree.constrained_base_acceleration(
+                model,
+                q,
+                v,
+                tau,
+                f_ext,
+                &self.prescribed[..6],
+                &self.accel[..6],
+            ),
+        }
+        .ok_or_else(|| StepError::Dynamics {
+            time_s: t,
+            reason: "singular mass matrix".into(),
+        })?;
         a.write_to(&mut dv[..6]);
         dv[6..].copy_from_slice(&self.accel[6..]);
         Ok(())
@@ -265,11 +286,14 @@ impl Dynamics for CoupledPlant {
         dv: &mut [f64],
         dx: &mut [f64],
     ) -> Result<(), StepError> {
-        let w_B = Vector3::new(v[0], v[1], v[2]);
-        let wrench = self.rotors.evaluate(x, dx, &w_B);
         if self.base == BaseMotion::Free {
+            let w_B = Vector3::new(v[0], v[1], v[2]);
+            let wrench = self.rotors.evaluate(x, dx, &w_B);
             self.tau[..3].copy_from_slice(wrench.torque_B.as_slice());
             self.tau[3..6].copy_from_slice(wrench.force_B.as_slice());
+        } else {
+            // The guide carries no rotors: no wrench, and their states stay as they are.
+            dx.fill(0.0);
         }
         self.sample_prescribed(t);
         if self.tree.is_some() {
@@ -351,8 +375,7 @@ mod tests {
     /// that they agree.
     fn check_against_hybrid(trajectory: JointTrajectory, samples: &[(f64, usize)]) {
         let mut fast = plant(trajectory.clone());
-        let mut reference = plant(trajectory);
-        reference.tree = None;
+        let mut reference = plant(trajectory).without_prescribed_tree();
         assert!(fast.tree.is_some());
         let mut rng = Rng::new(11);
         let model = fast.models[0].clone();

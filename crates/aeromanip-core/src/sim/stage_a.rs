@@ -183,3 +183,63 @@ fn in_stage_a(e: StepError) -> StepError {
         reason: format!("stage A (the arm on the sliding base): {e}"),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::algorithms::test_models::s1000_arm3;
+    use crate::vehicle::test_vehicle;
+
+    /// Stage A through the prescribed arm's terms records the wrenches and torques of the
+    /// hybrid articulated-body algorithm, over the moves, the grasp, rest after them and a
+    /// payload held from 5.5 s to 9 s.
+    #[test]
+    fn prescribed_tree_records_what_hybrid_dynamics_records() {
+        let model = s1000_arm3();
+        let mut with_payload = model.clone();
+        let tip = with_payload.bodies.last_mut().expect("an arm");
+        tip.inertia = tip.inertia.plus(&crate::spatial::Inertia::new(
+            0.3,
+            nalgebra::Vector3::new(0.0, 0.0, -0.1),
+            nalgebra::Matrix3::zeros(),
+        ));
+        let payload = PayloadSettings {
+            mass_kg: 0.3,
+            frame: "gripper_tip".into(),
+            attach_at_s: 5.5,
+            release_at_s: Some(9.0),
+        };
+        let new = || {
+            StageA::new(
+                &test_vehicle::s1000(),
+                &[model.clone(), with_payload.clone()],
+                JointTrajectory::pick_place_reference(),
+                Some(payload.clone()),
+                2e-3,
+                6500,
+            )
+            .unwrap()
+        };
+        let mut fast = new();
+        let mut reference = new();
+        reference.plant = reference.plant.clone().without_prescribed_tree();
+        fast.record_all().unwrap();
+        reference.record_all().unwrap();
+        let worst = |a: &[f64], b: &[f64]| {
+            let scale = b.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+            let diff = a
+                .iter()
+                .zip(b)
+                .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
+            (diff, scale)
+        };
+        let flat =
+            |s: &[Force]| -> Vec<f64> { s.iter().flat_map(|f| f.to_vector().data.0[0]).collect() };
+        let (diff, scale) = worst(&flat(&fast.samples), &flat(&reference.samples));
+        assert!(diff < 1e-11 * scale, "wrench: {diff:e} of {scale:e}");
+        let (diff, scale) = worst(&fast.joint_torques, &reference.joint_torques);
+        assert!(diff < 1e-11 * scale, "joint torques: {diff:e} of {scale:e}");
+        // The base has moved: the comparison is not of two bases at rest.
+        assert!(fast.state.q[1].abs() > 1e-3, "y = {}", fast.state.q[1]);
+    }
+}
