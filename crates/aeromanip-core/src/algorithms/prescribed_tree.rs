@@ -20,7 +20,11 @@
 //!
 //! The joint wrenches are internal and cancel. [`PrescribedTree::update`] computes the
 //! terms from the joint motion; [`PrescribedTree::base_acceleration`] then costs a few
-//! 6-vector products per evaluation. An integrator whose stages share times (RK4's two
+//! 6-vector products per evaluation. When some of the base's coordinates are prescribed
+//! too (the decoupled model's stage A: the base slides in x and y only), their rows hold
+//! the unknown constraint wrench and are dropped: the other rows, with the prescribed
+//! accelerations moved to the right, give the rest
+//! ([`PrescribedTree::constrained_base_acceleration`]). An integrator whose stages share times (RK4's two
 //! midpoints, and each step's end with the next one's start) updates twice per step
 //! instead of running a dynamics algorithm four times. The hybrid articulated-body
 //! algorithm ([`super::hybrid_dynamics`]) solves the same equations and is the reference
