@@ -3,9 +3,10 @@
 //! Both the MCAP log and the SVG plot are written through [`Output`], which decides what to
 //! do from what is at the path now (see [`destination`]):
 //!
-//! - nothing, or a regular file: write `.NAME.tmp-PID` beside it and rename it onto the
-//!   path at the end, so a half-written file never appears and a failed write leaves an
-//!   existing file untouched;
+//! - nothing, or a regular file: write a new `.NAME.tmp-PID` beside it and rename it onto
+//!   the path at the end, so a half-written file never appears and a failed write leaves
+//!   an existing file untouched. The temporary file is always a new one: a file or link
+//!   already at that name is left alone and the next name (`.NAME.tmp-PID-1`, …) tried;
 //! - a symbolic link: the same at the file the link points to, so the link stays;
 //! - a device, FIFO or socket (`/dev/null`, `mkfifo`): open it and write in place. Renaming
 //!   onto it would replace the node itself with a regular file (as root, even `/dev/null`).
@@ -145,9 +146,9 @@ impl Output {
                 committed: false,
             },
             WriteMode::Replace => {
-                let temp = temp_path_beside(&dest.path);
+                let (temp, file) = create_temp_beside(&dest.path)?;
                 Output {
-                    file: File::create(&temp)?,
+                    file,
                     rename: Some((temp, dest.path)),
                     committed: false,
                 }
@@ -211,13 +212,45 @@ impl Drop for Output {
     }
 }
 
-/// The temporary `.NAME.tmp-PID` beside `target`, which names a file ([`destination`]
-/// checked that).
-fn temp_path_beside(target: &Path) -> PathBuf {
-    let name = target.file_name().unwrap_or_default();
-    parent_dir(target).join(format!(
-        ".{}.tmp-{}",
-        name.to_string_lossy(),
-        std::process::id()
+/// Names tried for the temporary file: `.NAME.tmp-PID`, then `.NAME.tmp-PID-1` and on.
+/// A name is taken when a run with the same process id (a container's, say) was killed
+/// before it could remove its file; a few of those are plenty.
+const TEMP_NAME_TRIES: u32 = 16;
+
+/// Creates a new temporary file beside `target`, which names a file ([`destination`]
+/// checked that). Never opens an existing name: a stale file there is not truncated, and
+/// a link planted there is not followed (`O_EXCL` fails on any link, even a dangling one).
+fn create_temp_beside(target: &Path) -> io::Result<(PathBuf, File)> {
+    for attempt in 0..TEMP_NAME_TRIES {
+        let temp = temp_path_beside(target, attempt);
+        match OpenOptions::new().write(true).create_new(true).open(&temp) {
+            Ok(file) => return Ok((temp, file)),
+            Err(e) if e.kind() == ErrorKind::AlreadyExists => continue,
+            Err(e) => {
+                let note = format!("cannot create temporary file '{}': {e}", temp.display());
+                return Err(io::Error::new(e.kind(), note));
+            }
+        }
+    }
+    Err(io::Error::new(
+        ErrorKind::AlreadyExists,
+        format!(
+            "temporary files '{}' to '{}' all exist already (left by killed runs?); \
+             remove them",
+            temp_path_beside(target, 0).display(),
+            temp_path_beside(target, TEMP_NAME_TRIES - 1).display()
+        ),
     ))
+}
+
+/// The `attempt`-th temporary name beside `target`: `.NAME.tmp-PID`, then
+/// `.NAME.tmp-PID-ATTEMPT`.
+fn temp_path_beside(target: &Path, attempt: u32) -> PathBuf {
+    let name = target.file_name().unwrap_or_default().to_string_lossy();
+    let pid = std::process::id();
+    let temp = match attempt {
+        0 => format!(".{name}.tmp-{pid}"),
+        n => format!(".{name}.tmp-{pid}-{n}"),
+    };
+    parent_dir(target).join(temp)
 }

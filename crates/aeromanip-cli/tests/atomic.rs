@@ -1,10 +1,13 @@
 //! Where an output goes (`atomic::destination`): links followed, folders checked, and the
-//! same file recognised under different spellings.
+//! same file recognised under different spellings; and the temporary file it is written
+//! through, which is always a new one.
 
 mod common;
 
 use aeromanip_cli::atomic::{destination, WriteMode};
+use aeromanip_cli::plot::write_svg;
 use common::scratch_dir;
+use std::path::Path;
 
 #[test]
 fn spellings_of_one_file_have_one_destination() {
@@ -85,4 +88,70 @@ fn fifos_are_streamed() {
     let made = std::process::Command::new("mkfifo").arg(&fifo).status();
     assert!(made.unwrap().success());
     assert_eq!(destination(&fifo).unwrap().mode, WriteMode::Stream);
+}
+
+/// The temporary name the writers try `attempt`-th beside `dir/name` (this process writes).
+fn temp_name(name: &str, attempt: u32) -> String {
+    match attempt {
+        0 => format!(".{name}.tmp-{}", std::process::id()),
+        n => format!(".{name}.tmp-{}-{n}", std::process::id()),
+    }
+}
+
+fn plot(path: &Path) -> Result<(), aeromanip_cli::plot::PlotError> {
+    write_svg(path, "t", &[("coupled", &common::synthetic_log(50, 0.0))])
+}
+
+/// The temporary file used to be opened with `File::create`: a link planted at its name
+/// was followed and the file it named truncated and overwritten, and a stale file of a
+/// killed run was reused.
+#[cfg(unix)]
+#[test]
+fn a_file_or_link_at_the_temporary_name_is_left_alone() {
+    let dir = scratch_dir("atomic-taken-name");
+    std::fs::write(dir.join("victim"), "precious").unwrap();
+    std::os::unix::fs::symlink("victim", dir.join(temp_name("x.svg", 0))).unwrap();
+    std::fs::write(dir.join(temp_name("x.svg", 1)), "stale").unwrap();
+    plot(&dir.join("x.svg")).unwrap();
+    let victim = std::fs::read_to_string(dir.join("victim")).unwrap();
+    assert!(
+        victim == "precious",
+        "the planted link was followed: its file was overwritten"
+    );
+    let link = std::fs::read_link(dir.join(temp_name("x.svg", 0))).unwrap();
+    assert_eq!(link, Path::new("victim"));
+    let stale = std::fs::read_to_string(dir.join(temp_name("x.svg", 1))).unwrap();
+    assert_eq!(stale, "stale");
+    assert!(std::fs::read_to_string(dir.join("x.svg"))
+        .unwrap()
+        .contains("<svg"));
+    assert_eq!(
+        common::files_in(&dir).len(),
+        4,
+        "{:?}",
+        common::files_in(&dir)
+    );
+}
+
+#[test]
+fn every_temporary_name_taken_is_an_error_naming_them() {
+    let dir = scratch_dir("atomic-all-taken");
+    std::fs::write(dir.join("x.svg"), "old").unwrap();
+    let taken: Vec<String> = (0..16).map(|n| temp_name("x.svg", n)).collect();
+    for name in &taken {
+        std::fs::write(dir.join(name), "stale").unwrap();
+    }
+    let err = plot(&dir.join("x.svg")).unwrap_err().to_string();
+    assert!(err.starts_with("cannot write plot '"), "{err}");
+    assert!(err.contains(&format!("{}'", taken[0])), "{err}");
+    assert!(err.contains(&format!("{}'", taken[15])), "{err}");
+    assert_eq!(std::fs::read_to_string(dir.join("x.svg")).unwrap(), "old");
+    assert_eq!(
+        common::files_in(&dir).len(),
+        17,
+        "nothing created or removed"
+    );
+    for name in &taken {
+        assert_eq!(std::fs::read_to_string(dir.join(name)).unwrap(), "stale");
+    }
 }
