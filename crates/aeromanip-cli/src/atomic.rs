@@ -11,10 +11,14 @@
 //! - a device, FIFO or socket (`/dev/null`, `mkfifo`): open it and write in place. Renaming
 //!   onto it would replace the node itself with a regular file (as root, even `/dev/null`).
 //! - a folder: an error.
+//!
+//! An [`Interrupt`] (the CLI's Ctrl-C) stops an output between two writes: its temporary
+//! file is removed and an existing file at the path is left as it was.
 
 use std::fs::{File, OpenOptions};
 use std::io::{self, ErrorKind, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 /// Links followed before giving up, as Linux's `ELOOP` limit.
 const MAX_LINK_HOPS: usize = 40;
@@ -123,20 +127,73 @@ fn parent_dir(path: &Path) -> &Path {
     }
 }
 
+/// Lets a signal handler stop outputs being written without leaving a temporary file
+/// behind. The CLI's Ctrl-C handler owns both atomics (a handler can reach only statics);
+/// the writers of this crate take an `Interrupt` where the caller has one.
+#[derive(Clone, Copy, Debug)]
+pub struct Interrupt<'a> {
+    /// Once set, every write, and the commit, of an output fails: its temporary file is
+    /// removed and the file at its path is left as it was. A FIFO or device stops where
+    /// it was.
+    pub requested: &'a AtomicBool,
+    /// The temporary files that exist now: raised before one is created, lowered after it
+    /// is renamed or removed. While it is not zero, a signal that killed the process
+    /// would leave one behind; the handler must let [`Interrupt::requested`] stop the
+    /// writer instead.
+    pub temp_files: &'a AtomicUsize,
+}
+
+impl Interrupt<'_> {
+    fn check(&self) -> io::Result<()> {
+        if self.requested.load(Ordering::SeqCst) {
+            // Not `ErrorKind::Interrupted`: `write_all` retries that forever.
+            Err(io::Error::other("interrupted before it was complete"))
+        } else {
+            Ok(())
+        }
+    }
+}
+
+/// One count in [`Interrupt::temp_files`], held for as long as a temporary file may exist.
+#[derive(Debug)]
+struct TempFileCount<'a>(Option<&'a AtomicUsize>);
+
+impl<'a> TempFileCount<'a> {
+    fn raise(interrupt: Option<Interrupt<'a>>) -> Self {
+        let count = interrupt.map(|i| i.temp_files);
+        if let Some(c) = count {
+            c.fetch_add(1, Ordering::SeqCst);
+        }
+        TempFileCount(count)
+    }
+}
+
+impl Drop for TempFileCount<'_> {
+    fn drop(&mut self) {
+        if let Some(c) = self.0 {
+            c.fetch_sub(1, Ordering::SeqCst);
+        }
+    }
+}
+
 /// An output being written: the temporary file beside the destination, or the device or
 /// FIFO itself. A temporary file is removed on drop unless [`Output::commit`] renamed it.
 #[derive(Debug)]
-pub(crate) struct Output {
+pub(crate) struct Output<'a> {
     file: File,
     /// `(temporary, destination)` of a [`WriteMode::Replace`] output.
     rename: Option<(PathBuf, PathBuf)>,
     committed: bool,
+    interrupt: Option<Interrupt<'a>>,
+    /// Dropped after [`Drop::drop`] removed the temporary file, so the count never says
+    /// none while one exists.
+    _count: TempFileCount<'a>,
 }
 
-impl Output {
-    /// Starts writing `requested` as [`destination`] says. Opening a FIFO waits for its
-    /// reader, as any writer does.
-    pub(crate) fn create(requested: &Path) -> io::Result<Self> {
+impl<'a> Output<'a> {
+    /// Starts writing `requested` as [`destination`] says, stopped by `interrupt` where
+    /// given. Opening a FIFO waits for its reader, as any writer does.
+    pub(crate) fn create(requested: &Path, interrupt: Option<Interrupt<'a>>) -> io::Result<Self> {
         let dest = destination(requested)?;
         let output = match dest.mode {
             // No truncation: a device has nothing to truncate, and a FIFO must not be.
@@ -144,23 +201,39 @@ impl Output {
                 file: OpenOptions::new().write(true).open(&dest.path)?,
                 rename: None,
                 committed: false,
+                interrupt,
+                _count: TempFileCount(None),
             },
-            WriteMode::Replace => {
-                let (temp, file) = create_temp_beside(&dest.path)?;
-                Output {
-                    file,
-                    rename: Some((temp, dest.path)),
-                    committed: false,
-                }
-            }
+            WriteMode::Replace => Self::beside(dest.path, interrupt)?,
         };
         output.keep_permissions()?;
         Ok(output)
     }
 
+    /// A new temporary file beside `dest`, to be renamed onto it.
+    fn beside(dest: PathBuf, interrupt: Option<Interrupt<'a>>) -> io::Result<Self> {
+        // Counted before the file exists and checked after: a handler that saw no
+        // temporary file had set `requested` first, and then none is made.
+        let count = TempFileCount::raise(interrupt);
+        interrupt.map_or(Ok(()), |i| i.check())?;
+        let (temp, file) = create_temp_beside(&dest)?;
+        Ok(Output {
+            file,
+            rename: Some((temp, dest)),
+            committed: false,
+            interrupt,
+            _count: count,
+        })
+    }
+
     /// Whether this output can seek (a regular file) or must be written front to back.
     pub(crate) fn is_stream(&self) -> bool {
         self.rename.is_none()
+    }
+
+    /// Fails once the interrupt was requested.
+    fn check(&self) -> io::Result<()> {
+        self.interrupt.map_or(Ok(()), |i| i.check())
     }
 
     /// Gives the new file the permissions of the one it replaces: overwriting a private
@@ -175,12 +248,15 @@ impl Output {
         }
     }
 
-    /// Finishes the output: a regular file is synced and renamed onto its destination. A
-    /// stream was written in place and is not synced: `fsync` fails on a FIFO or
-    /// `/dev/null`, and what reaches a device is not ours to make durable.
+    /// Finishes the output: a regular file is synced and renamed onto its destination,
+    /// unless interrupted before the rename (a sync can take long). A stream was written
+    /// in place and is not synced: `fsync` fails on a FIFO or `/dev/null`, and what
+    /// reaches a device is not ours to make durable.
     pub(crate) fn commit(mut self) -> io::Result<()> {
         if let Some((temp, dest)) = &self.rename {
+            self.check()?;
             self.file.sync_all()?;
+            self.check()?;
             std::fs::rename(temp, dest)?;
         }
         self.committed = true;
@@ -188,8 +264,9 @@ impl Output {
     }
 }
 
-impl Write for Output {
+impl Write for Output<'_> {
     fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
+        self.check()?;
         self.file.write(buf)
     }
 
@@ -198,13 +275,13 @@ impl Write for Output {
     }
 }
 
-impl Seek for Output {
+impl Seek for Output<'_> {
     fn seek(&mut self, pos: SeekFrom) -> io::Result<u64> {
         self.file.seek(pos)
     }
 }
 
-impl Drop for Output {
+impl Drop for Output<'_> {
     fn drop(&mut self) {
         if let (false, Some((temp, _))) = (self.committed, &self.rename) {
             let _ = std::fs::remove_file(temp);
@@ -253,4 +330,117 @@ fn temp_path_beside(target: &Path, attempt: u32) -> PathBuf {
         n => format!(".{name}.tmp-{pid}-{n}"),
     };
     parent_dir(target).join(temp)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A fresh, empty folder for one test (no `CARGO_TARGET_TMPDIR` in unit tests).
+    fn scratch(test: &str) -> PathBuf {
+        let name = format!("aeromanip-atomic-{test}-{}", std::process::id());
+        let dir = std::env::temp_dir().join(name);
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        dir
+    }
+
+    fn files_in(dir: &Path) -> Vec<String> {
+        let mut names: Vec<String> = std::fs::read_dir(dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        names.sort();
+        names
+    }
+
+    /// The two atomics a Ctrl-C handler owns, here local to one test.
+    #[derive(Default)]
+    struct Handler {
+        requested: AtomicBool,
+        temp_files: AtomicUsize,
+    }
+
+    impl Handler {
+        fn interrupt(&self) -> Option<Interrupt<'_>> {
+            Some(Interrupt {
+                requested: &self.requested,
+                temp_files: &self.temp_files,
+            })
+        }
+
+        fn press(&self) {
+            self.requested.store(true, Ordering::SeqCst);
+        }
+
+        fn temp_files(&self) -> usize {
+            self.temp_files.load(Ordering::SeqCst)
+        }
+    }
+
+    #[test]
+    fn a_temporary_file_is_counted_while_it_exists() {
+        let dir = scratch("counted");
+        let handler = Handler::default();
+        let mut out = Output::create(&dir.join("x"), handler.interrupt()).unwrap();
+        out.write_all(b"new").unwrap();
+        assert_eq!(handler.temp_files(), 1);
+        assert_eq!(files_in(&dir), [format!(".x.tmp-{}", std::process::id())]);
+        out.commit().unwrap();
+        assert_eq!(handler.temp_files(), 0);
+        assert_eq!(std::fs::read(dir.join("x")).unwrap(), b"new");
+        assert_eq!(files_in(&dir), ["x"]);
+    }
+
+    #[test]
+    fn an_interrupt_between_writes_removes_the_temporary_file() {
+        let dir = scratch("between-writes");
+        std::fs::write(dir.join("x"), "old").unwrap();
+        let handler = Handler::default();
+        let mut out = Output::create(&dir.join("x"), handler.interrupt()).unwrap();
+        out.write_all(b"half").unwrap();
+        handler.press();
+        let err = out.write_all(b" and the rest").unwrap_err();
+        assert!(err.to_string().contains("interrupted"), "{err}");
+        assert!(out.commit().is_err());
+        assert_eq!(std::fs::read(dir.join("x")).unwrap(), b"old");
+        assert_eq!(files_in(&dir), ["x"]);
+        assert_eq!(handler.temp_files(), 0);
+    }
+
+    #[test]
+    fn an_interrupt_after_the_last_write_stops_the_rename() {
+        let dir = scratch("before-rename");
+        let handler = Handler::default();
+        let mut out = Output::create(&dir.join("x"), handler.interrupt()).unwrap();
+        out.write_all(b"whole").unwrap();
+        handler.press();
+        assert!(out.commit().is_err());
+        assert!(files_in(&dir).is_empty(), "{:?}", files_in(&dir));
+        assert_eq!(handler.temp_files(), 0);
+    }
+
+    #[test]
+    fn an_interrupt_before_creating_creates_nothing() {
+        let dir = scratch("before-create");
+        let handler = Handler::default();
+        handler.press();
+        assert!(Output::create(&dir.join("x"), handler.interrupt()).is_err());
+        assert!(files_in(&dir).is_empty(), "{:?}", files_in(&dir));
+        assert_eq!(handler.temp_files(), 0);
+    }
+
+    #[test]
+    fn temporary_names_count_up_after_the_first() {
+        let x = Path::new("dir/x.mcap");
+        let pid = std::process::id();
+        assert_eq!(
+            temp_path_beside(x, 0),
+            Path::new(&format!("dir/.x.mcap.tmp-{pid}"))
+        );
+        assert_eq!(
+            temp_path_beside(x, 3),
+            Path::new(&format!("dir/.x.mcap.tmp-{pid}-3"))
+        );
+    }
 }

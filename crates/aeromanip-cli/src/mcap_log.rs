@@ -44,7 +44,7 @@ use mcap::{Compression, WriteOptions};
 use nalgebra::{Matrix3, Vector3};
 use serde::Serialize;
 
-use crate::atomic::Output;
+use crate::atomic::{Interrupt, Output};
 
 /// Name of the root frame of `/tf`.
 pub const WORLD_FRAME: &str = "world";
@@ -174,6 +174,16 @@ pub enum LogError {
 /// temporary one), and an existing file at `path` is left untouched. A link at `path` is
 /// followed and kept; a device or FIFO there is written in place (see [`crate::atomic`]).
 pub fn write_mcap(path: &Path, run: &McapRun) -> Result<McapStats, LogError> {
+    write_mcap_interruptible(path, run, None)
+}
+
+/// [`write_mcap`], stopped by `interrupt` where given: once it is requested the write
+/// fails, no temporary file is left and an existing file at `path` is left as it was.
+pub fn write_mcap_interruptible(
+    path: &Path,
+    run: &McapRun,
+    interrupt: Option<Interrupt>,
+) -> Result<McapStats, LogError> {
     let input = |reason: String| LogError::Input {
         path: path.to_owned(),
         reason,
@@ -185,7 +195,7 @@ pub fn write_mcap(path: &Path, run: &McapRun) -> Result<McapStats, LogError> {
         path: path.to_owned(),
         source,
     };
-    let mut out = Output::create(path).map_err(io)?;
+    let mut out = Output::create(path, interrupt).map_err(io)?;
     // A device or FIFO cannot seek: the writer then buffers each chunk instead of going
     // back to fill in its header. The bytes are the same.
     let counts = if out.is_stream() {
@@ -1297,6 +1307,18 @@ pub fn write_run_mcap(
     log: &SimLog,
     summary: &aeromanip_core::sim::RunSummary,
 ) -> Result<McapStats, LogError> {
+    write_run_mcap_interruptible(path, scenario, kind, log, summary, None)
+}
+
+/// [`write_run_mcap`], stopped by `interrupt` where given, as [`write_mcap_interruptible`].
+pub fn write_run_mcap_interruptible(
+    path: &Path,
+    scenario: &aeromanip_core::sim::Scenario,
+    kind: aeromanip_core::sim::ModelKind,
+    log: &SimLog,
+    summary: &aeromanip_core::sim::RunSummary,
+    interrupt: Option<Interrupt>,
+) -> Result<McapStats, LogError> {
     let model = aeromanip_core::sim::assembly::coupled_model(scenario, 0.0).map_err(|e| {
         LogError::Input {
             path: path.to_owned(),
@@ -1312,7 +1334,7 @@ pub fn write_run_mcap(
         log,
         summary_json: Some(&summary_json),
     };
-    write_mcap(path, &run)
+    write_mcap_interruptible(path, &run, interrupt)
 }
 
 #[cfg(test)]

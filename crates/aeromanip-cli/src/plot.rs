@@ -15,7 +15,7 @@ use std::path::{Path, PathBuf};
 
 use aeromanip_core::sim::SimLog;
 
-use crate::atomic::Output;
+use crate::atomic::{Interrupt, Output};
 
 /// Most points of one polyline.
 pub const MAX_POINTS: usize = 2000;
@@ -37,11 +37,22 @@ pub enum PlotError {
 
 /// Writes the three-panel comparison of `runs` (`(label, log)`) to the SVG file `path`.
 pub fn write_svg(path: &Path, title: &str, runs: &[(&str, &SimLog)]) -> Result<(), PlotError> {
+    write_svg_interruptible(path, title, runs, None)
+}
+
+/// [`write_svg`], stopped by `interrupt` where given: once it is requested the write
+/// fails, no temporary file is left and an existing file at `path` is left as it was.
+pub fn write_svg_interruptible(
+    path: &Path,
+    title: &str,
+    runs: &[(&str, &SimLog)],
+    interrupt: Option<Interrupt>,
+) -> Result<(), PlotError> {
     let svg = render_svg(title, runs).map_err(|reason| PlotError::Input {
         path: path.to_owned(),
         reason,
     })?;
-    write_atomically(path, svg.as_bytes())
+    write_atomically(path, svg.as_bytes(), interrupt)
 }
 
 /// The SVG text of [`write_svg`].
@@ -496,12 +507,16 @@ fn escape(s: &str) -> String {
 // ---- output file ---------------------------------------------------------------------------
 
 /// Writes `bytes` to `path` through [`Output`]: a regular file appears whole or not at all.
-fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), PlotError> {
+fn write_atomically(
+    path: &Path,
+    bytes: &[u8],
+    interrupt: Option<Interrupt>,
+) -> Result<(), PlotError> {
     let io = |source| PlotError::Io {
         path: path.to_owned(),
         source,
     };
-    let mut out = Output::create(path).map_err(io)?;
+    let mut out = Output::create(path, interrupt).map_err(io)?;
     out.write_all(bytes).map_err(io)?;
     out.commit().map_err(io)
 }
