@@ -2,9 +2,9 @@
 
 use crate::{interrupt, report};
 use crate::{AllocatorArg, ArmDriveArg, CompensationArg, ModelArg, RunArgs, UavModelArg};
-use aeromanip_cli::atomic::destination;
-use aeromanip_cli::mcap_log::write_run_mcap;
-use aeromanip_cli::plot::write_svg;
+use aeromanip_cli::atomic::{destination, Interrupt};
+use aeromanip_cli::mcap_log::write_run_mcap_interruptible;
+use aeromanip_cli::plot::write_svg_interruptible;
 use aeromanip_core::sim::compare::{comparison_scenarios, run_batch_cancellable, COMPARED_MODELS};
 use aeromanip_core::sim::{Comparison, ModelKind, RunSummary, Scenario, SimError, Simulation};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -20,7 +20,8 @@ pub enum CliError {
     BadInput(String),
     /// The simulation diverged (exit 3).
     Diverged(String),
-    /// Stopped by Ctrl-C; nothing was written (exit 130, as a shell reports SIGINT).
+    /// Stopped by Ctrl-C (exit 130, as a shell reports SIGINT). The message says which
+    /// outputs were written, if any.
     Interrupted(String),
 }
 
@@ -59,6 +60,78 @@ impl From<SimError> for CliError {
 fn interrupted(time_s: Option<f64>) -> CliError {
     let when = time_s.map_or(String::new(), |t| format!(" at simulated t = {t:.3} s"));
     CliError::Interrupted(format!("interrupted (Ctrl-C){when}; no output was written"))
+}
+
+/// One output a command writes once it has simulated.
+struct Job<'a> {
+    /// [`LOG`] or [`PLOT`].
+    what: &'static str,
+    path: &'a Path,
+    write: Box<dyn FnOnce(Interrupt<'static>) -> Result<(), String> + 'a>,
+}
+
+impl<'a> Job<'a> {
+    fn new<T, E: std::fmt::Display>(
+        what: &'static str,
+        path: &'a Path,
+        write: impl FnOnce(Interrupt<'static>) -> Result<T, E> + 'a,
+    ) -> Self {
+        let write = move |i| write(i).map(drop).map_err(|e| e.to_string());
+        Job {
+            what,
+            path,
+            write: Box::new(write),
+        }
+    }
+
+    fn name(&self) -> String {
+        format!("the {} '{}'", self.what, self.path.display())
+    }
+}
+
+/// Writes `jobs` in order. Ctrl-C stops the output being written at its next write (no
+/// temporary file is left, an existing file at its path is left as it was) and the
+/// outputs after it are not started: a user who presses Ctrl-C wants the process to stop,
+/// not to wait for a long log, and it stops during a simulation the same way. The error
+/// then says which outputs were written.
+fn write_outputs(jobs: Vec<Job>) -> Result<(), CliError> {
+    let names: Vec<String> = jobs.iter().map(Job::name).collect();
+    for (k, job) in jobs.into_iter().enumerate() {
+        if interrupt::requested() {
+            return Err(interrupted_writing(&names, k));
+        }
+        if let Err(e) = (job.write)(interrupt::for_writers()) {
+            // The write failed because of Ctrl-C, or failed anyway: either way it is not
+            // there, and the user asked to stop.
+            if interrupt::requested() {
+                return Err(interrupted_writing(&names, k));
+            }
+            return Err(bad(e));
+        }
+    }
+    // After the last write's last look: the files are whole, but the user asked to stop.
+    if interrupt::requested() {
+        return Err(interrupted_writing(&names, names.len()));
+    }
+    Ok(())
+}
+
+/// The error of a Ctrl-C while writing the outputs `names`, the first `written` of which
+/// are complete.
+fn interrupted_writing(names: &[String], written: usize) -> CliError {
+    let (done, left) = names.split_at(written);
+    let outcome = match (done.is_empty(), left.is_empty()) {
+        (true, _) => "no output was written (an existing file is left as it was)".to_string(),
+        (false, true) => format!("every output was written: {}", done.join(", ")),
+        (false, false) => format!(
+            "written: {}; not written (an existing file is left as it was): {}",
+            done.join(", "),
+            left.join(", ")
+        ),
+    };
+    CliError::Interrupted(format!(
+        "interrupted (Ctrl-C) while writing the outputs; {outcome}"
+    ))
 }
 
 /// Writes to stdout. A closed pipe (`aeromanip … | head`) is not an error: the reader took
@@ -239,17 +312,14 @@ pub fn run(name: &str, args: &RunArgs) -> Result<(), CliError> {
     if interrupt::requested() {
         return Err(interrupted(Some(sim.time_s())));
     }
-    if let Some(path) = &log_path {
-        write_log(path, &sim, &summary)?;
-    }
-    if let Some(path) = &args.plot {
-        write_svg(
-            path,
-            &report::plot_title(&scenario),
-            &[(sim.model_kind().name(), sim.log())],
-        )
-        .map_err(bad)?;
-    }
+    let title = report::plot_title(&scenario);
+    write_outputs(run_jobs(
+        &sim,
+        &summary,
+        log_path.as_deref(),
+        args.plot.as_deref(),
+        &title,
+    ))?;
     if args.json {
         emit(&(serde_json::to_string_pretty(&summary).map_err(bad)? + "\n"))?;
     } else if !args.quiet {
@@ -274,9 +344,26 @@ fn log_path(args: &RunArgs, scenario: &Scenario, kind: ModelKind) -> Option<Path
     )
 }
 
-fn write_log(path: &Path, sim: &Simulation, summary: &RunSummary) -> Result<(), CliError> {
-    write_run_mcap(path, sim.scenario(), sim.model_kind(), sim.log(), summary).map_err(bad)?;
-    Ok(())
+/// The outputs of `run`: the log, then the plot.
+fn run_jobs<'a>(
+    sim: &'a Simulation,
+    summary: &'a RunSummary,
+    log: Option<&'a Path>,
+    plot: Option<&'a Path>,
+    title: &'a str,
+) -> Vec<Job<'a>> {
+    let (scenario, kind, samples) = (sim.scenario(), sim.model_kind(), sim.log());
+    let log = log.map(|path| {
+        Job::new(LOG, path, move |i| {
+            write_run_mcap_interruptible(path, scenario, kind, samples, summary, Some(i))
+        })
+    });
+    let plot = plot.map(|path| {
+        Job::new(PLOT, path, move |i| {
+            write_svg_interruptible(path, title, &[(kind.name(), samples)], Some(i))
+        })
+    });
+    log.into_iter().chain(plot).collect()
 }
 
 /// `aeromanip compare`.
@@ -297,18 +384,14 @@ pub fn compare(name: &str, args: &RunArgs) -> Result<(), CliError> {
     let log_outputs = logs.iter().map(|p| (LOG, p.as_path()));
     check_outputs(log_outputs.chain(args.plot.as_deref().map(|p| (PLOT, p))))?;
     let comparison = compare_unless_interrupted(&scenario)?;
-    // `logs` is empty without `--out`, else one per run in `COMPARED_MODELS` order.
-    for ((kind, run), path) in comparison.runs.iter().zip(&logs) {
-        write_run_mcap(path, &scenario, *kind, &run.log, &run.summary).map_err(bad)?;
-    }
-    if let Some(path) = &args.plot {
-        let runs: Vec<(&str, &aeromanip_core::sim::SimLog)> = comparison
-            .runs
-            .iter()
-            .map(|(k, r)| (k.name(), &r.log))
-            .collect();
-        write_svg(path, &report::plot_title(&scenario), &runs).map_err(bad)?;
-    }
+    let title = report::plot_title(&scenario);
+    write_outputs(compare_jobs(
+        &scenario,
+        &comparison,
+        &logs,
+        args.plot.as_deref(),
+        &title,
+    ))?;
     if args.json {
         emit(
             &(serde_json::to_string_pretty(&report::comparison_json(&comparison)).map_err(bad)?
@@ -340,6 +423,35 @@ fn compare_unless_interrupted(scenario: &Scenario) -> Result<Comparison, CliErro
     Ok(Comparison::from_runs(scenario, results)?)
 }
 
+/// The outputs of `compare`: one log per run (`logs` is empty without `--out`, else one
+/// per run in `COMPARED_MODELS` order), then the plot.
+fn compare_jobs<'a>(
+    scenario: &'a Scenario,
+    comparison: &'a Comparison,
+    logs: &'a [PathBuf],
+    plot: Option<&'a Path>,
+    title: &'a str,
+) -> Vec<Job<'a>> {
+    let mut jobs: Vec<Job> = (comparison.runs.iter().zip(logs))
+        .map(|((kind, run), path)| {
+            Job::new(LOG, path, move |i| {
+                write_run_mcap_interruptible(path, scenario, *kind, &run.log, &run.summary, Some(i))
+            })
+        })
+        .collect();
+    if let Some(path) = plot {
+        let runs: Vec<(&str, &aeromanip_core::sim::SimLog)> = comparison
+            .runs
+            .iter()
+            .map(|(k, r)| (k.name(), &r.log))
+            .collect();
+        jobs.push(Job::new(PLOT, path, move |i| {
+            write_svg_interruptible(path, title, &runs, Some(i))
+        }));
+    }
+    jobs
+}
+
 /// `out.mcap` → `out-coupled.mcap`.
 fn with_model_suffix(path: &Path, model: &str) -> PathBuf {
     let stem = path
@@ -359,6 +471,8 @@ pub fn inspect(file: &str) -> Result<(), CliError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::cell::Cell;
+    use std::sync::atomic::Ordering;
 
     #[test]
     fn an_interruption_says_when_it_is_known() {
@@ -373,5 +487,87 @@ mod tests {
             !before.contains("simulated t") && before.contains("no output"),
             "{before}"
         );
+    }
+
+    /// A job for `path` that gives `result`, pressing Ctrl-C first if `press`, and counts
+    /// its calls in `calls`.
+    fn job<'a>(
+        path: &'a str,
+        press: bool,
+        result: Result<(), &'a str>,
+        calls: &'a Cell<u32>,
+    ) -> Job<'a> {
+        Job::new(LOG, Path::new(path), move |_| {
+            calls.set(calls.get() + 1);
+            if press {
+                interrupt::REQUESTED.store(true, Ordering::SeqCst);
+            }
+            result
+        })
+    }
+
+    /// `write_outputs(jobs)`, from Ctrl-C not pressed; the message of an interruption.
+    fn write_jobs(jobs: Vec<Job>) -> Result<(), CliError> {
+        let _lock = interrupt::TEST_LOCK
+            .lock()
+            .unwrap_or_else(|e| e.into_inner());
+        interrupt::REQUESTED.store(false, Ordering::SeqCst);
+        let result = write_outputs(jobs);
+        interrupt::REQUESTED.store(false, Ordering::SeqCst);
+        result
+    }
+
+    fn interruption(e: Result<(), CliError>) -> String {
+        match e {
+            Err(CliError::Interrupted(m)) => m,
+            e => panic!("not an interruption: {e:?}"),
+        }
+    }
+
+    #[test]
+    fn after_ctrl_c_no_further_output_is_started() {
+        let calls = &Cell::new(0);
+        let e = write_jobs(vec![
+            job("a", true, Ok(()), calls),
+            job("b", false, Ok(()), calls),
+        ]);
+        let m = interruption(e);
+        assert!(m.contains("written: the MCAP log 'a'; not written"), "{m}");
+        assert_eq!(calls.get(), 1, "the second output was started");
+    }
+
+    #[test]
+    fn ctrl_c_during_the_last_output_is_reported_even_if_it_was_written() {
+        let m = interruption(write_jobs(vec![job("a", true, Ok(()), &Cell::new(0))]));
+        assert!(
+            m.ends_with("every output was written: the MCAP log 'a'"),
+            "{m}"
+        );
+    }
+
+    #[test]
+    fn a_failed_output_is_an_interruption_only_after_ctrl_c() {
+        let calls = &Cell::new(0);
+        let e = write_jobs(vec![job("a", false, Err("disk full"), calls)]);
+        assert!(
+            matches!(&e, Err(CliError::BadInput(m)) if m == "disk full"),
+            "{e:?}"
+        );
+        let m = interruption(write_jobs(vec![job("a", true, Err("stopped"), calls)]));
+        assert!(m.contains("no output was written"), "{m}");
+    }
+
+    #[test]
+    fn an_interruption_while_writing_names_what_was_written() {
+        let message = |written| match interrupted_writing(&["A".into(), "B".into()], written) {
+            CliError::Interrupted(m) => m,
+            _ => panic!("not an interruption"),
+        };
+        assert!(
+            message(0).ends_with("; no output was written (an existing file is left as it was)")
+        );
+        assert!(message(1)
+            .ends_with("; written: A; not written (an existing file is left as it was): B"));
+        assert!(message(2).ends_with("; every output was written: A, B"));
     }
 }

@@ -1,8 +1,7 @@
 //! `aeromanip`: runs the paper's scenarios (or any scenario file), compares the coupled,
 //! decoupled and corrected models, writes MCAP logs for Foxglove and SVG plots.
 //!
-//! Exit codes: 0 ok, 2 bad input (or an output that cannot be written), 3 simulation
-//! diverged, 130 interrupted by Ctrl-C.
+//! Exit codes and Ctrl-C: see [`AFTER_HELP`], which `--help` prints.
 
 mod commands;
 mod interrupt;
@@ -12,11 +11,23 @@ use clap::{Args, Parser, Subcommand, ValueEnum};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
+/// The end of `aeromanip --help`: what a script needs to know of the exit status.
+const AFTER_HELP: &str = "\
+Exit codes: 0 ok; 2 bad input, or an output (log, plot, standard output) that cannot be
+written; 3 the simulation diverged; 130 interrupted by Ctrl-C.
+
+Ctrl-C during a simulation stops it and writes nothing. Ctrl-C while the outputs are
+being written stops the one being written: its temporary file is removed and a file
+already at its path is left as it was (a FIFO or device stops where it was); the outputs
+after it are not written, and the message names those completed before. A further Ctrl-C
+cannot cut that cleanup short; at other times a second Ctrl-C kills the process at once.";
+
 #[derive(Parser, Debug)]
 #[command(
     name = "aeromanip",
     version,
-    about = "Fast simulator of aerial manipulators: a multirotor UAV carrying a robot arm"
+    about = "Fast simulator of aerial manipulators: a multirotor UAV carrying a robot arm",
+    after_help = AFTER_HELP
 )]
 struct Cli {
     #[command(subcommand)]

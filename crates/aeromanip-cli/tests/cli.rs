@@ -527,6 +527,133 @@ fn ctrl_c_says_it_interrupted_and_writes_nothing() {
     }
 }
 
+/// What Ctrl-C does to the outputs is a promise to scripts: `--help` states it.
+#[test]
+fn help_states_the_exit_codes_and_what_ctrl_c_writes() {
+    let o = aeromanip(&["--help"], &std::env::temp_dir());
+    let help = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{}", stderr(&o));
+    for needle in [
+        "130 interrupted by Ctrl-C",
+        "temporary file is removed",
+        "names those",
+    ] {
+        assert!(help.contains(needle), "{needle}: {help}");
+    }
+}
+
+/// Starts the CLI in `dir` with stdout and stderr piped.
+#[cfg(unix)]
+fn spawn(args: &[&str], dir: &Path) -> std::process::Child {
+    Command::new(env!("CARGO_BIN_EXE_aeromanip"))
+        .args(args)
+        .current_dir(dir)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap()
+}
+
+/// Waits, up to a minute, until `ready`; false if it never was.
+#[cfg(unix)]
+fn wait_until(ready: impl Fn() -> bool) -> bool {
+    let start = std::time::Instant::now();
+    while !ready() {
+        if start.elapsed().as_secs() > 60 {
+            return false;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(1));
+    }
+    true
+}
+
+#[cfg(unix)]
+fn sigint(child: &std::process::Child) {
+    let kill = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status();
+    assert!(kill.unwrap().success());
+}
+
+/// A Ctrl-C once the run was over used to be ignored while the log was written (exit 0),
+/// and a second one killed the process and left `.x.mcap.tmp-PID` behind. Writing a
+/// 100 s log at 1 kHz takes about a second; the run before it much less.
+#[cfg(target_os = "linux")]
+#[test]
+fn ctrl_c_while_writing_leaves_no_temporary_file_and_the_old_log() {
+    let dir = scratch("ctrl-c-writing");
+    std::fs::write(dir.join("x.mcap"), "old").unwrap();
+    let args = [
+        "hover",
+        "--duration",
+        "100",
+        "--log-rate",
+        "1000",
+        "--out",
+        "x.mcap",
+        "--plot",
+        "x.svg",
+    ];
+    let child = spawn(&args, &dir);
+    let writing = || left_in(&dir).iter().any(|f| f.starts_with(".x.mcap.tmp-"));
+    assert!(
+        wait_until(writing),
+        "no temporary file: {:?}",
+        left_in(&dir)
+    );
+    sigint(&child);
+    std::thread::sleep(std::time::Duration::from_millis(20));
+    sigint(&child);
+    let o = child.wait_with_output().unwrap();
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(130), "{:?} {err}", o.status);
+    assert!(
+        err.contains("while writing") && err.contains("no output was written"),
+        "{err}"
+    );
+    assert_eq!(left_in(&dir), ["x.mcap"]);
+    assert_eq!(std::fs::read_to_string(dir.join("x.mcap")).unwrap(), "old");
+}
+
+/// After Ctrl-C the outputs not yet started are not written, and the message names those
+/// that were. The plot goes to a FIFO whose reader comes only after the Ctrl-C, so the
+/// CLI is either blocked opening it or has not started it.
+#[cfg(target_os = "linux")]
+#[test]
+fn ctrl_c_between_outputs_says_which_were_written() {
+    let dir = scratch("ctrl-c-between");
+    let fifo = dir.join("p.fifo");
+    let made = Command::new("mkfifo").arg(&fifo).status();
+    assert!(made.is_ok_and(|s| s.success()));
+    let args = [
+        "hover",
+        "--duration",
+        "2",
+        "--out",
+        "x.mcap",
+        "--plot",
+        "p.fifo",
+    ];
+    let child = spawn(&args, &dir);
+    assert!(wait_until(|| dir.join("x.mcap").exists()), "no log");
+    sigint(&child);
+    // Never joined: it stays blocked if the CLI did not open the FIFO.
+    std::thread::spawn(move || std::fs::read(fifo));
+    let o = child.wait_with_output().unwrap();
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(130), "{:?} {err}", o.status);
+    assert!(
+        err.contains("written: the MCAP log 'x.mcap'")
+            && err.contains("not written (an existing file is left as it was): the plot 'p.fifo'"),
+        "{err}"
+    );
+    assert!(o.stdout.is_empty(), "no summary after Ctrl-C");
+    assert!(std::fs::read(dir.join("x.mcap"))
+        .unwrap()
+        .starts_with(b"\x89MCAP"));
+    assert_eq!(left_in(&dir), ["p.fifo", "x.mcap"]);
+}
+
 #[test]
 fn named_options_win_over_set_of_the_same_field() {
     let dir = scratch("precedence");
