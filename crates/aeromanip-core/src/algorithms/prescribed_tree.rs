@@ -130,6 +130,7 @@ fn compose_rotation(R_p: &Matrix3<f64>, R_pi: &Matrix3<f64>, kind: RotationKind)
 /// Gravity in the axes of the base at pose `q[0..7]`. The equations are written for
 /// accelerations offset by it, as in ABA: the world accelerates upward, `(0, −Rᵀ g)`, so
 /// a true acceleration is a solved one plus `(0, Rᵀ g)`.
+#[inline]
 fn base_gravity(model: &Model, q: &[f64]) -> Vector3<f64> {
     let R = model.joints[0].parent_transform(q).rotation;
     R.tr_mul(&model.gravity)
@@ -346,6 +347,7 @@ impl PrescribedTree {
     }
 
     /// `τ₀ + Σᵢ X₀ᵢ* fᵢ − V₀ ×f (I V₀ + H) − C V₀ − h₀`: what `I a₀` equals.
+    #[inline]
     fn right_hand_side(&self, v: &[f64], tau: &[f64], f_ext: &[Force]) -> Force {
         let V0 = Motion::from_slice(&v[..6]);
         let mut rhs = Force::from_slice(&tau[..6])

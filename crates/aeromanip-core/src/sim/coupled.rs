@@ -92,6 +92,8 @@ pub struct CoupledPlant {
     /// step's end and the next one's start, and every step of an arm at rest.
     tree: Option<Box<PrescribedTree>>,
     tree_model: Option<usize>,
+    /// `arm_sampled_at` when the terms were last checked against the sample.
+    tree_checked_sample: u64,
     /// Joint motion in the model's `q`, `v` layouts, for [`PrescribedTree::update`].
     tree_q: Vec<f64>,
     tree_v: Vec<f64>,
@@ -123,6 +125,7 @@ impl CoupledPlant {
         Self {
             tree,
             tree_model: None,
+            tree_checked_sample: f64::NAN.to_bits(),
             tree_q: model.neutral_configuration(),
             tree_v: vec![0.0; nv],
             tree_accel: vec![0.0; na],
@@ -210,10 +213,15 @@ impl CoupledPlant {
     ) -> Result<(), StepError> {
         let tree = self.tree.as_mut().expect("checked by the caller");
         let model = &self.models[self.active];
+        // The sample checked last is still there (RK4's second midpoint, a step's first
+        // stage): nothing to compare.
+        let same_sample = self.tree_checked_sample == self.arm_sampled_at;
         let unchanged = self.tree_model == Some(self.active)
-            && same_bits(&self.tree_q[7..], &self.arm_q)
-            && same_bits(&self.tree_v[6..], &self.arm_v)
-            && same_bits(&self.tree_accel, &self.accel[6..]);
+            && (same_sample
+                || same_bits(&self.tree_q[7..], &self.arm_q)
+                    && same_bits(&self.tree_v[6..], &self.arm_v)
+                    && same_bits(&self.tree_accel, &self.accel[6..]));
+        self.tree_checked_sample = self.arm_sampled_at;
         if !unchanged {
             self.tree_q[7..].copy_from_slice(&self.arm_q);
             self.tree_v[6..].copy_from_slice(&self.arm_v);
