@@ -17,7 +17,7 @@ pub use crba::crba;
 pub use energy::{kinetic_energy, momentum, potential_energy};
 pub use hybrid::{hybrid_accelerations, hybrid_dynamics};
 pub use kinematics::{forward_kinematics, forward_kinematics_velocity, frame_pose};
-pub use prescribed_tree::PrescribedTree;
+pub use prescribed_tree::{BaseConstraint, PrescribedTree};
 pub use reaction::reaction_wrench_on_parent;
 pub use rnea::rnea;
 

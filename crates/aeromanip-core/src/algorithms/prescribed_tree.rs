@@ -24,19 +24,19 @@
 //! too (the decoupled model's stage A: the base slides in x and y only), their rows hold
 //! the unknown constraint wrench and are dropped: the other rows, with the prescribed
 //! accelerations moved to the right, give the rest
-//! ([`PrescribedTree::constrained_base_acceleration`]). An integrator whose stages share times (RK4's two
-//! midpoints, and each step's end with the next one's start) updates twice per step
-//! instead of running a dynamics algorithm four times. The hybrid articulated-body
+//! ([`PrescribedTree::constrained_base_acceleration`]). An integrator whose stages share
+//! times (RK4's two midpoints, and each step's end with the next one's start) updates
+//! twice per step instead of running a dynamics algorithm four times. The hybrid articulated-body
 //! algorithm ([`super::hybrid_dynamics`]) solves the same equations and is the reference
 //! of the tests.
 #![allow(non_snake_case)]
 
 use crate::model::{JointKind, Model};
 use crate::spatial::{
-    mul_coordinate_rotation, parallel_axis, rotate_symmetric, skew, Force, Inertia, Motion,
-    RotationKind, Transform,
+    mul_coordinate_rotation, parallel_axis, rotate_symmetric, Force, Inertia, Motion, RotationKind,
+    Transform,
 };
-use nalgebra::{Matrix3, Matrix6, Vector3, Vector6};
+use nalgebra::{Matrix3, Vector3, Vector6};
 
 /// Spatial inertia about a frame's origin: mass, first moment `h = m c`, rotational
 /// inertia about the origin. Inertias about one origin add entry by entry.
@@ -74,15 +74,27 @@ impl OriginInertia {
         }
     }
 
-    /// The 6×6 matrix `[[I, [h]×], [[h]×ᵀ, m 1]]` (angular first, as [`Motion`]).
-    fn matrix(&self) -> Matrix6<f64> {
-        let hx = skew(&self.h);
-        let mut M = Matrix6::zeros();
-        M.fixed_view_mut::<3, 3>(0, 0).copy_from(&self.I);
-        M.fixed_view_mut::<3, 3>(0, 3).copy_from(&hx);
-        M.fixed_view_mut::<3, 3>(3, 0).copy_from(&hx.transpose());
-        M.fixed_view_mut::<3, 3>(3, 3).fill_diagonal(self.mass);
-        M
+    /// Entry `(r, c)` of the 6×6 matrix `[[I, [h]×], [[h]×ᵀ, m 1]]` (angular first, as
+    /// [`Motion`]; the matrix of [`OriginInertia::mul_motion`]).
+    fn entry(&self, r: usize, c: usize) -> f64 {
+        // [h]× at (i, j): ε_ikj h_k, that is −ε_ijk h_k.
+        let skew = |i: usize, j: usize| match (i + 3 - j) % 3 {
+            0 => 0.0,
+            1 => self.h[(i + 1) % 3],
+            _ => -self.h[(j + 1) % 3],
+        };
+        match (r < 3, c < 3) {
+            (true, true) => self.I[(r, c)],
+            (true, false) => skew(r, c - 3),
+            (false, true) => skew(c, r - 3),
+            (false, false) => {
+                if r == c {
+                    self.mass
+                } else {
+                    0.0
+                }
+            }
+        }
     }
 
     fn add(&mut self, other: &Self) {
@@ -137,9 +149,14 @@ fn base_gravity(model: &Model, q: &[f64]) -> Vector3<f64> {
 }
 
 /// Solves `M_FF x_F = b_F` over the rows and columns `F` that are not `prescribed`, by
-/// Cholesky on that block alone (two rows for the decoupled model's guide); `x` is zero
-/// in the prescribed rows. `None` unless the block is positive definite.
-fn solve_rows(M: &Matrix6<f64>, b: &Vector6<f64>, prescribed: &[bool]) -> Option<Vector6<f64>> {
+/// Cholesky on that block alone (two rows for the decoupled model's guide), `M` given by
+/// its entries; `x` is zero in the prescribed rows. `None` unless the block is positive
+/// definite.
+fn solve_rows(
+    M: impl Fn(usize, usize) -> f64,
+    b: &Vector6<f64>,
+    prescribed: &[bool; 6],
+) -> Option<Vector6<f64>> {
     let mut free = [0usize; 6];
     let mut n = 0;
     for k in (0..6).filter(|&k| !prescribed[k]) {
@@ -151,7 +168,7 @@ fn solve_rows(M: &Matrix6<f64>, b: &Vector6<f64>, prescribed: &[bool]) -> Option
     let mut L = [[0.0f64; 6]; 6];
     for i in 0..n {
         for j in 0..=i {
-            let s = M[(free[i], free[j])] - (0..j).map(|k| L[i][k] * L[j][k]).sum::<f64>();
+            let s = M(free[i], free[j]) - (0..j).map(|k| L[i][k] * L[j][k]).sum::<f64>();
             if i == j {
                 // Not positive (or NaN): no solution.
                 if s.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
@@ -173,6 +190,25 @@ fn solve_rows(M: &Matrix6<f64>, b: &Vector6<f64>, prescribed: &[bool]) -> Option
         x[free[i]] = (y[i] - s) / L[i][i];
     }
     Some(x)
+}
+
+/// Base coordinates held to given accelerations, for
+/// [`PrescribedTree::constrained_base_acceleration`]: `prescribed[k]` says whether
+/// coordinate `k` of the base's velocity (angular first) is held, `accel[k]` its true
+/// acceleration (not offset by gravity) when it is.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BaseConstraint {
+    pub prescribed: [bool; 6],
+    pub accel: [f64; 6],
+}
+
+impl BaseConstraint {
+    /// Stage A's guide of the decoupled model: the base slides in its x and y, neither
+    /// rotating nor moving along z.
+    pub const HORIZONTAL_SLIDE: Self = Self {
+        prescribed: [true, true, true, false, false, true],
+        accel: [0.0; 6],
+    };
 }
 
 /// The terms of a prescribed tree on a floating base at one instant of the joint motion
@@ -305,12 +341,11 @@ impl PrescribedTree {
         Some(a)
     }
 
-    /// [`PrescribedTree::base_acceleration`] with the base's coordinates `k` where
-    /// `prescribed[k]` (of six) held to the accelerations `accel[k]` (of six): the free
-    /// ones solve their rows, `I_FF a_F = b_F − I_FP a_P` (the stage A guide of the
-    /// decoupled model: the base slides in x and y, nothing else). The prescribed entries
-    /// of the result are `accel`'s.
-    #[allow(clippy::too_many_arguments)]
+    /// [`PrescribedTree::base_acceleration`] with some of the base's coordinates held as
+    /// `held` says: the free ones solve their rows, `I_FF a_F = b_F − I_FP a_P` (the
+    /// held rows carry the unknown constraint wrench). The held entries of the result are
+    /// `held.accel`'s. `None` if the free block of the system's inertia is not positive
+    /// definite.
     pub fn constrained_base_acceleration(
         &self,
         model: &Model,
@@ -318,32 +353,28 @@ impl PrescribedTree {
         v: &[f64],
         tau: &[f64],
         f_ext: &[Force],
-        prescribed: &[bool],
-        accel: &[f64],
+        held: &BaseConstraint,
     ) -> Option<Motion> {
+        let BaseConstraint { prescribed, accel } = held;
         // In the equations the acceleration is offset by gravity (see `base_gravity`).
         let g = base_gravity(model, q);
-        let offset = Vector6::new(0.0, 0.0, 0.0, g.x, g.y, g.z);
-        let a_p = Vector6::from_fn(|k, _| {
-            if prescribed[k] {
-                accel[k] - offset[k]
-            } else {
-                0.0
-            }
+        let offset = [0.0, 0.0, 0.0, g.x, g.y, g.z];
+        let a_p = Vector6::from_fn(|k, _| match prescribed[k] {
+            true => accel[k] - offset[k],
+            false => 0.0,
         });
         let rhs = self.right_hand_side(v, tau, f_ext)
             - self.inertia.mul_motion(&Motion::from_vector(&a_p));
-        let a_f = solve_rows(&self.inertia.matrix(), &rhs.to_vector(), prescribed)?;
-        let a = Vector6::from_fn(|k, _| {
-            if prescribed[k] {
-                accel[k]
-            } else {
-                a_f[k] + offset[k]
-            }
+        let a_f = solve_rows(
+            |r, c| self.inertia.entry(r, c),
+            &rhs.to_vector(),
+            prescribed,
+        )?;
+        let a = Vector6::from_fn(|k, _| match prescribed[k] {
+            true => accel[k],
+            false => a_f[k] + offset[k],
         });
-        a.iter()
-            .all(|x| x.is_finite())
-            .then(|| Motion::from_vector(&a))
+        Some(Motion::from_vector(&a))
     }
 
     /// `τ₀ + Σᵢ X₀ᵢ* fᵢ − V₀ ×f (I V₀ + H) − C V₀ − h₀`: what `I a₀` equals.
@@ -423,8 +454,8 @@ mod tests {
         }
     }
 
-    /// With some base coordinates prescribed as well (the decoupled model's guide among
-    /// them: x and y free), the base acceleration of the hybrid articulated-body
+    /// With some base coordinates prescribed as well (the decoupled model's guide, none
+    /// and all among them), the base acceleration of the hybrid articulated-body
     /// algorithm, on tilted and level bases.
     #[test]
     fn constrained_base_acceleration_matches_hybrid_dynamics() {
@@ -434,7 +465,7 @@ mod tests {
             models.push(random_tree(540 + k, 2 + k as usize, true));
             models.push(random_axis_tree(560 + k, 3 + k as usize, true));
         }
-        let slide = [true, true, true, false, false, true];
+        let slide = BaseConstraint::HORIZONTAL_SLIDE.prescribed;
         for model in &models {
             let mut tree = PrescribedTree::new(model).expect("a floating tree");
             let mut data = Data::new(model);
@@ -442,6 +473,8 @@ mod tests {
                 let (mut q, mut v, mut accel) = random_state(model, &mut rng);
                 let base: [bool; 6] = match trial {
                     0 | 1 => slide,
+                    2 => [false; 6],
+                    3 => [true; 6],
                     _ => std::array::from_fn(|_| rng.uniform(0.0, 1.0) < 0.5),
                 };
                 if trial == 0 {
@@ -463,16 +496,12 @@ mod tests {
                 }
                 hybrid_dynamics(model, &mut data, &q, &v, &tau, &accel, &prescribed).unwrap();
                 tree.update(model, &q, &v, &accel);
+                let held = BaseConstraint {
+                    prescribed: base,
+                    accel: std::array::from_fn(|k| accel[k]),
+                };
                 let a = tree
-                    .constrained_base_acceleration(
-                        model,
-                        &q,
-                        &v,
-                        &tau,
-                        &data.f_ext,
-                        &base,
-                        &accel[..6],
-                    )
+                    .constrained_base_acceleration(model, &q, &v, &tau, &data.f_ext, &held)
                     .unwrap()
                     .to_vector();
                 let expected = data.ddq.rows(0, 6);
@@ -484,6 +513,49 @@ mod tests {
                 );
             }
         }
+    }
+
+    /// `OriginInertia::entry` is the matrix of `mul_motion`, column by column.
+    #[test]
+    fn inertia_entries_are_the_matrix_of_the_product() {
+        let mut rng = Rng::new(79);
+        let J = Matrix3::from_fn(|_, _| rng.uniform(-1.0, 1.0));
+        let inertia = OriginInertia {
+            mass: 2.5,
+            h: rng.vector3(1.0),
+            I: J * J.transpose(),
+        };
+        for c in 0..6 {
+            let e = Motion::from_vector(&Vector6::from_fn(|k, _| (k == c) as u8 as f64));
+            let column = inertia.mul_motion(&e).to_vector();
+            for r in 0..6 {
+                assert_eq!(inertia.entry(r, c), column[r], "entry ({r}, {c})");
+            }
+        }
+    }
+
+    /// The free block's Cholesky solve: a random positive-definite block, every row
+    /// held (nothing to solve), and blocks that are singular or not a number.
+    #[test]
+    fn solve_rows_solves_the_free_block_or_refuses() {
+        let mut rng = Rng::new(80);
+        let A = nalgebra::Matrix6::from_fn(|_, _| rng.uniform(-1.0, 1.0));
+        let M = A * A.transpose() + nalgebra::Matrix6::identity();
+        let b = Vector6::from_fn(|_, _| rng.uniform(-1.0, 1.0));
+        let held = [false, true, false, false, true, false];
+        let x = solve_rows(|r, c| M[(r, c)], &b, &held).unwrap();
+        let free: Vec<usize> = (0..6).filter(|&k| !held[k]).collect();
+        for &r in &free {
+            let row: f64 = free.iter().map(|&c| M[(r, c)] * x[c]).sum();
+            assert!((row - b[r]).abs() < 1e-12, "row {r}: {row} vs {}", b[r]);
+        }
+        assert!(held.iter().zip(x.iter()).all(|(&h, &x)| !h || x == 0.0));
+        assert_eq!(
+            solve_rows(|_, _| f64::NAN, &b, &[true; 6]),
+            Some(Vector6::zeros())
+        );
+        assert_eq!(solve_rows(|_, _| 0.0, &b, &held), None);
+        assert_eq!(solve_rows(|_, _| f64::NAN, &b, &held), None);
     }
 
     #[test]

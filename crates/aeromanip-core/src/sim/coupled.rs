@@ -7,7 +7,7 @@
 
 use super::rotors::RotorBank;
 use crate::algorithms::{
-    aba, hybrid_accelerations, reaction_wrench_on_parent, rnea, PrescribedTree,
+    aba, hybrid_accelerations, reaction_wrench_on_parent, rnea, BaseConstraint, PrescribedTree,
 };
 use crate::data::Data;
 use crate::integrator::{Dynamics, StepError};
@@ -84,8 +84,8 @@ pub struct CoupledPlant {
     /// Time (as bits) of the prescribed sample in `arm_q`, `arm_v`, `accel[6..]`: RK4's
     /// second and third stages share a time, and a step's end is the next step's start,
     /// so a step samples twice.
-    arm_sampled_at: u64,
-    /// For a prescribed arm on the free base: the system's terms (see [`PrescribedTree`])
+    arm_sampled_at: Option<u64>,
+    /// For a prescribed arm: the system's terms (see [`PrescribedTree`])
     /// for the model `tree_model` (`None`: not computed yet) at the joint motion in
     /// `tree_q[7..]`, `tree_v[6..]`, `tree_accel`. They depend on that motion alone, so
     /// they are kept while it stays the same bit for bit: across RK4's two midpoints, a
@@ -93,7 +93,7 @@ pub struct CoupledPlant {
     tree: Option<Box<PrescribedTree>>,
     tree_model: Option<usize>,
     /// `arm_sampled_at` when the terms were last checked against the sample.
-    tree_checked_sample: u64,
+    tree_checked_sample: Option<u64>,
     /// Joint motion in the model's `q`, `v` layouts, for [`PrescribedTree::update`].
     tree_q: Vec<f64>,
     tree_v: Vec<f64>,
@@ -107,15 +107,14 @@ impl CoupledPlant {
         let nv = model.nv;
         let arm_prescribed = matches!(arm, ArmDrive::Prescribed(_));
         // On the guide, rotation (v[0..3]) and vertical motion (v[5]) are held at zero:
-        // prescribed with zero acceleration. The base starts at rest and level.
+        // prescribed with zero acceleration (`accel[..6]` stays zero). The base starts at
+        // rest and level.
         let slide = base == BaseMotion::HorizontalSlide;
+        let guide = BaseConstraint::HORIZONTAL_SLIDE;
         let prescribed = (0..nv)
-            .map(|k| {
-                if k < 6 {
-                    slide && !(k == 3 || k == 4)
-                } else {
-                    arm_prescribed
-                }
+            .map(|k| match k {
+                0..6 => slide && guide.prescribed[k],
+                _ => arm_prescribed,
             })
             .collect();
         let na = nv - 6;
@@ -125,7 +124,7 @@ impl CoupledPlant {
         Self {
             tree,
             tree_model: None,
-            tree_checked_sample: f64::NAN.to_bits(),
+            tree_checked_sample: None,
             tree_q: model.neutral_configuration(),
             tree_v: vec![0.0; nv],
             tree_accel: vec![0.0; na],
@@ -137,7 +136,7 @@ impl CoupledPlant {
             arm_v: vec![0.0; na],
             scratch_dv: vec![0.0; nv],
             scratch_dx: vec![0.0; rotors.count()],
-            arm_sampled_at: f64::NAN.to_bits(),
+            arm_sampled_at: None,
             models,
             active: 0,
             rotors,
@@ -173,9 +172,9 @@ impl CoupledPlant {
     /// unless that sample is already there.
     fn sample_prescribed(&mut self, t: f64) {
         if let ArmDrive::Prescribed(traj) = &self.arm {
-            if t.to_bits() != self.arm_sampled_at {
+            if Some(t.to_bits()) != self.arm_sampled_at {
                 traj.sample(t, &mut self.arm_q, &mut self.arm_v, &mut self.accel[6..]);
-                self.arm_sampled_at = t.to_bits();
+                self.arm_sampled_at = Some(t.to_bits());
             }
         }
     }
@@ -232,15 +231,10 @@ impl CoupledPlant {
         let (tau, f_ext) = (&self.tau, &self.data.f_ext);
         let a = match self.base {
             BaseMotion::Free => tree.base_acceleration(model, q, v, tau, f_ext),
-            BaseMotion::HorizontalSlide => tree.constrained_base_acceleration(
-                model,
-                q,
-                v,
-                tau,
-                f_ext,
-                &self.prescribed[..6],
-                &self.accel[..6],
-            ),
+            BaseMotion::HorizontalSlide => {
+                let guide = &BaseConstraint::HORIZONTAL_SLIDE;
+                tree.constrained_base_acceleration(model, q, v, tau, f_ext, guide)
+            }
         }
         .ok_or_else(|| StepError::Dynamics {
             time_s: t,
@@ -300,7 +294,8 @@ impl Dynamics for CoupledPlant {
             self.tau[..3].copy_from_slice(wrench.torque_B.as_slice());
             self.tau[3..6].copy_from_slice(wrench.force_B.as_slice());
         } else {
-            // The guide carries no rotors: no wrench, and their states stay as they are.
+            // Stage A's base feels no rotor wrench: the rotors are not evaluated, and their
+            // states stay as they are.
             dx.fill(0.0);
         }
         self.sample_prescribed(t);
@@ -357,33 +352,30 @@ impl Dynamics for CoupledPlant {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::algorithms::test_models::{random_state, s1000_arm3, Rng};
+    use crate::algorithms::test_models::{
+        random_state, s1000_arm3, with_point_mass_on_last_body, Rng,
+    };
     use crate::trajectory::{Profile, Segment};
     use crate::vehicle::test_vehicle;
 
     /// A plant with the arm on `trajectory`; the second model holds a 0.4 kg payload in
     /// the last link.
-    fn plant(trajectory: JointTrajectory) -> CoupledPlant {
+    fn plant(trajectory: &JointTrajectory) -> CoupledPlant {
         let model = s1000_arm3();
-        let mut with_payload = model.clone();
-        let tip = with_payload.bodies.last_mut().expect("an arm");
-        tip.inertia = tip.inertia.plus(&crate::spatial::Inertia::new(
-            0.4,
-            Vector3::new(0.1, 0.0, 0.0),
-            nalgebra::Matrix3::zeros(),
-        ));
+        let with_payload = with_point_mass_on_last_body(&model, 0.4, Vector3::new(0.1, 0.0, 0.0));
         let vehicle = test_vehicle::s1000();
         let rotors = RotorBank::new(vehicle.clone(), &vec![420.0; vehicle.rotor_count()]);
-        let arm = ArmDrive::Prescribed(trajectory);
+        let arm = ArmDrive::Prescribed(trajectory.clone());
         CoupledPlant::new([model, with_payload], rotors, arm, BaseMotion::Free)
     }
 
     /// Evaluates the plant's fast path and the hybrid articulated-body algorithm at each
-    /// `(time, active model)`, the arm on its trajectory and the base moving, and checks
-    /// that they agree.
-    fn check_against_hybrid(trajectory: JointTrajectory, samples: &[(f64, usize)]) {
-        let mut fast = plant(trajectory.clone());
-        let mut reference = plant(trajectory).without_prescribed_tree();
+    /// `(trajectory, time, active model)`, the arm on its trajectory and the base moving,
+    /// and checks that they agree. A new trajectory replaces the arm's (at a new time, so
+    /// that it is sampled).
+    fn check_against_hybrid(samples: &[(&JointTrajectory, f64, usize)]) {
+        let mut fast = plant(samples[0].0);
+        let mut reference = plant(samples[0].0).without_prescribed_tree();
         assert!(fast.tree.is_some());
         let mut rng = Rng::new(11);
         let model = fast.models[0].clone();
@@ -391,7 +383,14 @@ mod tests {
         let x = vec![410.0; fast.rotors.count()];
         let mut dx = x.clone();
         let (mut dv_fast, mut dv_ref) = (vec![0.0; model.nv], vec![0.0; model.nv]);
-        for &(t, active) in samples {
+        let mut arm = samples[0].0;
+        for &(trajectory, t, active) in samples {
+            if !std::ptr::eq(trajectory, arm) {
+                assert_ne!(fast.arm_sampled_at, Some(t.to_bits()), "a new time");
+                fast.arm = ArmDrive::Prescribed(trajectory.clone());
+                reference.arm = ArmDrive::Prescribed(trajectory.clone());
+                arm = trajectory;
+            }
             fast.active = active;
             reference.active = active;
             fast.snap_arm_to_trajectory(t, &mut q, &mut v);
@@ -422,7 +421,8 @@ mod tests {
     fn cached_arm_terms_give_the_hybrid_dynamics_base_acceleration() {
         // Moving, the same time again, the dwell (5–6 s) with the payload switched on and
         // off, rest after the end (11 s), a switch at rest, and moving again.
-        let samples = [
+        let pick_place = JointTrajectory::pick_place_reference();
+        let samples: Vec<_> = [
             (0.3, 0),
             (0.3, 0),
             (2.0, 0),
@@ -436,21 +436,47 @@ mod tests {
             (14.0, 0),
             (20.0, 0),
             (7.5, 1),
-        ];
-        check_against_hybrid(JointTrajectory::pick_place_reference(), &samples);
-        // A move from a dwell with every joint going up: at its start the position and
-        // rate are the dwell's bit for bit, the acceleration is not.
+        ]
+        .into_iter()
+        .map(|(t, active)| (&pick_place, t, active))
+        .collect();
+        check_against_hybrid(&samples);
+    }
+
+    /// Each part of the joint motion alone renews the terms: a move starting from a dwell
+    /// (the dwell's position and rate, bit for bit, a new acceleration), and a hold at a
+    /// position a move passed through while cruising (the same position and acceleration,
+    /// +0, a new rate).
+    #[test]
+    fn a_new_acceleration_or_rate_alone_renews_the_arm_terms() {
+        // Every joint goes up, so zero rates and accelerations are +0 throughout.
         let start = vec![0.5, -0.8, 0.6];
-        let to = start.iter().map(|x| x + 0.5).collect();
+        let up: Vec<f64> = start.iter().map(|x| x + 0.5).collect();
         let segments = vec![
             Segment::Dwell { duration_s: 1.0 },
             Segment::Move {
-                to,
+                to: up.clone(),
                 duration_s: 2.0,
-                profile: Profile::Triangular,
+                profile: Profile::Trapezoidal {
+                    accel_fraction: 0.25,
+                },
             },
         ];
-        let trajectory = JointTrajectory::new(start, segments).unwrap();
-        check_against_hybrid(trajectory, &[(0.5, 0), (1.0, 0), (1.0, 0), (2.5, 0)]);
+        let dwell_then_move = JointTrajectory::new(start, segments).unwrap();
+        // Mid-cruise of the move: a rate, no acceleration.
+        let t_cruise = 2.0;
+        let n = up.len();
+        let (mut q, mut qd, mut qdd) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        dwell_then_move.sample(t_cruise, &mut q, &mut qd, &mut qdd);
+        assert!(qdd.iter().all(|a| a.to_bits() == 0) && qd.iter().all(|w| *w > 0.0));
+        let hold = JointTrajectory::new(q, vec![]).unwrap();
+        check_against_hybrid(&[
+            (&dwell_then_move, 0.5, 0),
+            (&dwell_then_move, 1.0, 0),
+            (&dwell_then_move, 1.0, 0),
+            (&dwell_then_move, t_cruise, 0),
+            (&hold, 3.0, 0),
+            (&hold, 4.0, 0),
+        ]);
     }
 }

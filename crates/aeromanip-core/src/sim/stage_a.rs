@@ -165,10 +165,13 @@ impl StageA {
         let w = self.plant.arm_reaction(t, q, v, x, &mut self.tau)?;
         self.samples.push(w);
         self.joint_torques.extend_from_slice(&self.tau);
-        self.rk4
-            .step(&self.model, &mut self.plant, t, h, &mut self.state)?;
+        // The step ends at the next sample's time, bit for bit (`t + h` is not always
+        // `(k + 1) h`): the state is snapped there and the sample taken there.
+        let t_end = self.samples.len() as f64 * h;
+        let (model, plant, state) = (&self.model, &mut self.plant, &mut self.state);
+        self.rk4.step_ending_at(model, plant, t, h, t_end, state)?;
         let (q, v) = (&mut self.state.q, &mut self.state.v);
-        self.plant.snap_arm_to_trajectory(t + h, q, v);
+        self.plant.snap_arm_to_trajectory(t_end, q, v);
         Ok(())
     }
 }
@@ -187,7 +190,7 @@ fn in_stage_a(e: StepError) -> StepError {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::algorithms::test_models::s1000_arm3;
+    use crate::algorithms::test_models::{s1000_arm3, with_point_mass_on_last_body};
     use crate::vehicle::test_vehicle;
 
     /// Stage A through the prescribed arm's terms records the wrenches and torques of the
@@ -196,13 +199,8 @@ mod tests {
     #[test]
     fn prescribed_tree_records_what_hybrid_dynamics_records() {
         let model = s1000_arm3();
-        let mut with_payload = model.clone();
-        let tip = with_payload.bodies.last_mut().expect("an arm");
-        tip.inertia = tip.inertia.plus(&crate::spatial::Inertia::new(
-            0.3,
-            nalgebra::Vector3::new(0.0, 0.0, -0.1),
-            nalgebra::Matrix3::zeros(),
-        ));
+        let com = nalgebra::Vector3::new(0.0, 0.0, -0.1);
+        let with_payload = with_point_mass_on_last_body(&model, 0.3, com);
         let payload = PayloadSettings {
             mass_kg: 0.3,
             frame: "gripper_tip".into(),
