@@ -413,78 +413,30 @@ mod tests {
     };
     use crate::data::Data;
 
-    /// On floating trees of every kind of joint, with external wrenches: the base
-    /// acceleration of the hybrid articulated-body algorithm with every joint prescribed.
-    #[test]
-    fn base_acceleration_matches_hybrid_dynamics() {
-        let mut rng = Rng::new(77);
+    /// Checks `solve` against the base acceleration of `hybrid_dynamics` with every joint
+    /// prescribed, on the S1000 and `kinds` random floating trees of each kind (general
+    /// and coordinate axes; trees from `seed`), `trials` random states each, with external
+    /// wrenches on some bodies. `held` picks the base coordinates also prescribed for a
+    /// trial, and may set the state to suit them.
+    fn assert_matches_hybrid(
+        seed: u64,
+        kinds: u64,
+        trials: usize,
+        held: impl Fn(usize, &mut Rng, &mut [f64], &mut [f64], &mut [f64]) -> [bool; 6],
+        solve: impl Fn(&PrescribedTree, &Model, &[&[f64]; 3], &[Force], &BaseConstraint) -> Motion,
+    ) {
+        let mut rng = Rng::new(seed);
         let mut models = vec![s1000_arm3()];
-        for k in 0..6 {
-            models.push(random_tree(500 + k, 2 + k as usize, true));
-            models.push(random_axis_tree(520 + k, 3 + k as usize, true));
+        for k in 0..kinds {
+            models.push(random_tree(seed * 10 + k, 2 + k as usize, true));
+            models.push(random_axis_tree(seed * 10 + 5 + k, 3 + k as usize, true));
         }
         for model in &models {
             let mut tree = PrescribedTree::new(model).expect("a floating tree");
             let mut data = Data::new(model);
-            let prescribed: Vec<bool> = (0..model.nv).map(|k| k >= 6).collect();
-            for trial in 0..6 {
-                let (q, v, accel) = random_state(model, &mut rng);
-                let tau: Vec<f64> = (0..model.nv).map(|_| rng.uniform(-3.0, 3.0)).collect();
-                for (i, f) in data.f_ext.iter_mut().enumerate() {
-                    *f = if (i + trial) % 2 == 0 {
-                        Force::new(rng.vector3(1.0), rng.vector3(5.0))
-                    } else {
-                        Force::zero()
-                    };
-                }
-                hybrid_dynamics(model, &mut data, &q, &v, &tau, &accel, &prescribed).unwrap();
-                tree.update(model, &q, &v, &accel);
-                let a = tree
-                    .base_acceleration(model, &q, &v, &tau, &data.f_ext)
-                    .unwrap()
-                    .to_vector();
-                let expected = data.ddq.rows(0, 6);
-                let scale = 1.0 + expected.amax();
-                assert!(
-                    (a - expected).amax() < 1e-11 * scale,
-                    "{} trial {trial}: {a} vs {expected}",
-                    model.name
-                );
-            }
-        }
-    }
-
-    /// With some base coordinates prescribed as well (the decoupled model's guide, none
-    /// and all among them), the base acceleration of the hybrid articulated-body
-    /// algorithm, on tilted and level bases.
-    #[test]
-    fn constrained_base_acceleration_matches_hybrid_dynamics() {
-        let mut rng = Rng::new(78);
-        let mut models = vec![s1000_arm3()];
-        for k in 0..4 {
-            models.push(random_tree(540 + k, 2 + k as usize, true));
-            models.push(random_axis_tree(560 + k, 3 + k as usize, true));
-        }
-        let slide = BaseConstraint::HORIZONTAL_SLIDE.prescribed;
-        for model in &models {
-            let mut tree = PrescribedTree::new(model).expect("a floating tree");
-            let mut data = Data::new(model);
-            for trial in 0..8 {
+            for trial in 0..trials {
                 let (mut q, mut v, mut accel) = random_state(model, &mut rng);
-                let base: [bool; 6] = match trial {
-                    0 | 1 => slide,
-                    2 => [false; 6],
-                    3 => [true; 6],
-                    _ => std::array::from_fn(|_| rng.uniform(0.0, 1.0) < 0.5),
-                };
-                if trial == 0 {
-                    // The guide as stage A uses it: level, not turning, no vertical motion.
-                    q[3..7].copy_from_slice(&[0.0, 0.0, 0.0, 1.0]);
-                    for k in [0, 1, 2, 5] {
-                        v[k] = 0.0;
-                        accel[k] = 0.0;
-                    }
-                }
+                let base = held(trial, &mut rng, &mut q, &mut v, &mut accel);
                 let prescribed: Vec<bool> = (0..model.nv).map(|k| k >= 6 || base[k]).collect();
                 let tau: Vec<f64> = (0..model.nv).map(|_| rng.uniform(-3.0, 3.0)).collect();
                 for (i, f) in data.f_ext.iter_mut().enumerate() {
@@ -496,14 +448,11 @@ mod tests {
                 }
                 hybrid_dynamics(model, &mut data, &q, &v, &tau, &accel, &prescribed).unwrap();
                 tree.update(model, &q, &v, &accel);
-                let held = BaseConstraint {
+                let constraint = BaseConstraint {
                     prescribed: base,
                     accel: std::array::from_fn(|k| accel[k]),
                 };
-                let a = tree
-                    .constrained_base_acceleration(model, &q, &v, &tau, &data.f_ext, &held)
-                    .unwrap()
-                    .to_vector();
+                let a = solve(&tree, model, &[&q, &v, &tau], &data.f_ext, &constraint).to_vector();
                 let expected = data.ddq.rows(0, 6);
                 let scale = 1.0 + expected.amax();
                 assert!(
@@ -513,6 +462,49 @@ mod tests {
                 );
             }
         }
+    }
+
+    /// On floating trees of every kind of joint, with external wrenches: the base
+    /// acceleration of the hybrid articulated-body algorithm with every joint prescribed.
+    #[test]
+    fn base_acceleration_matches_hybrid_dynamics() {
+        assert_matches_hybrid(
+            50,
+            5,
+            6,
+            |_, _, _, _, _| [false; 6],
+            |tree, model, [q, v, tau], f_ext, _| {
+                tree.base_acceleration(model, q, v, tau, f_ext).unwrap()
+            },
+        );
+    }
+
+    /// With some base coordinates prescribed as well (the decoupled model's guide, none
+    /// and all among them), the base acceleration of the hybrid articulated-body
+    /// algorithm, on tilted and level bases.
+    #[test]
+    fn constrained_base_acceleration_matches_hybrid_dynamics() {
+        let guide = BaseConstraint::HORIZONTAL_SLIDE.prescribed;
+        let held = |trial: usize, rng: &mut Rng, q: &mut [f64], v: &mut [f64], a: &mut [f64]| {
+            if trial == 0 {
+                // The guide as stage A uses it: level, not turning, no vertical motion.
+                q[3..7].copy_from_slice(&[0.0, 0.0, 0.0, 1.0]);
+                for k in [0, 1, 2, 5] {
+                    v[k] = 0.0;
+                    a[k] = 0.0;
+                }
+            }
+            match trial {
+                0 | 1 => guide,
+                2 => [false; 6],
+                3 => [true; 6],
+                _ => std::array::from_fn(|_| rng.uniform(0.0, 1.0) < 0.5),
+            }
+        };
+        assert_matches_hybrid(54, 4, 8, held, |tree, model, [q, v, tau], f_ext, c| {
+            tree.constrained_base_acceleration(model, q, v, tau, f_ext, c)
+                .unwrap()
+        });
     }
 
     /// `OriginInertia::entry` is the matrix of `mul_motion`, column by column.
