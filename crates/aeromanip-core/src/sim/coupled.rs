@@ -85,11 +85,11 @@ pub struct CoupledPlant {
     /// second and third stages share a time, and a step's end is the next step's start,
     /// so a step samples twice.
     arm_sampled_at: Option<u64>,
-    /// For a prescribed arm: the system's terms (see [`PrescribedTree`])
-    /// for the model `tree_model` (`None`: not computed yet) at the joint motion in
-    /// `tree_q[7..]`, `tree_v[6..]`, `tree_accel`. They depend on that motion alone, so
-    /// they are kept while it stays the same bit for bit: across RK4's two midpoints, a
-    /// step's end and the next one's start, and every step of an arm at rest.
+    /// For a prescribed arm: the system's terms (see [`PrescribedTree`]) for the model
+    /// `tree_model` (`None`: not computed yet) at the joint motion in `tree_q[7..]`,
+    /// `tree_v[6..]`, `tree_accel`. They depend on that motion alone, so they are kept
+    /// while it stays the same bit for bit: across RK4's two midpoints, a step's end and
+    /// the next one's start, and every step of an arm at rest.
     tree: Option<Box<PrescribedTree>>,
     tree_model: Option<usize>,
     /// `arm_sampled_at` when the terms were last checked against the sample.
