@@ -163,17 +163,6 @@ pub fn s1000_arm3() -> Model {
     s1000_with_arm("urdf/arm_3dof.urdf")
 }
 
-/// `model` with a point mass `mass` at `com` (last body's axes) merged into its last body:
-/// a held payload, for tests of the payload switch.
-pub fn with_point_mass_on_last_body(model: &Model, mass: f64, com: Vector3<f64>) -> Model {
-    let mut held = model.clone();
-    let tip = held.bodies.last_mut().expect("a body");
-    tip.inertia = tip
-        .inertia
-        .plus(&Inertia::new(mass, com, nalgebra::Matrix3::zeros()));
-    held
-}
-
 /// A random state `(q, v, a)` for `model`, quaternions unit.
 pub fn random_state(model: &Model, rng: &mut Rng) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
     let mut q: Vec<f64> = (0..model.nq).map(|_| rng.uniform(-1.5, 1.5)).collect();

@@ -352,18 +352,18 @@ impl Dynamics for CoupledPlant {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::algorithms::test_models::{
-        random_state, s1000_arm3, with_point_mass_on_last_body, Rng,
-    };
+    use crate::algorithms::test_models::{random_state, Rng};
+    use crate::sim::assembly::coupled_model;
+    use crate::sim::Scenario;
     use crate::trajectory::{Profile, Segment};
-    use crate::vehicle::test_vehicle;
 
-    /// A plant with the arm on `trajectory`; the second model holds a 0.4 kg payload in
-    /// the last link.
+    /// A plant of the pick-and-place scenario's models with the arm on `trajectory`; the
+    /// second model holds a 0.4 kg payload at the gripper.
     fn plant(trajectory: &JointTrajectory) -> CoupledPlant {
-        let model = s1000_arm3();
-        let with_payload = with_point_mass_on_last_body(&model, 0.4, Vector3::new(0.1, 0.0, 0.0));
-        let vehicle = test_vehicle::s1000();
+        let scenario = Scenario::builtin("pick-place").unwrap();
+        let model = coupled_model(&scenario, 0.0).unwrap();
+        let with_payload = coupled_model(&scenario, 0.4).unwrap();
+        let vehicle = scenario.vehicle;
         let rotors = RotorBank::new(vehicle.clone(), &vec![420.0; vehicle.rotor_count()]);
         let arm = ArmDrive::Prescribed(trajectory.clone());
         CoupledPlant::new([model, with_payload], rotors, arm, BaseMotion::Free)

@@ -190,17 +190,18 @@ fn in_stage_a(e: StepError) -> StepError {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::algorithms::test_models::{s1000_arm3, with_point_mass_on_last_body};
-    use crate::vehicle::test_vehicle;
+    use crate::sim::assembly::coupled_model;
+    use crate::sim::Scenario;
 
     /// Stage A through the prescribed arm's terms records the wrenches and torques of the
     /// hybrid articulated-body algorithm, over the moves, the grasp, rest after them and a
     /// payload held from 5.5 s to 9 s.
     #[test]
     fn prescribed_tree_records_what_hybrid_dynamics_records() {
-        let model = s1000_arm3();
-        let com = nalgebra::Vector3::new(0.0, 0.0, -0.1);
-        let with_payload = with_point_mass_on_last_body(&model, 0.3, com);
+        // The pick-and-place scenario's models, the payload at its gripper frame.
+        let scenario = Scenario::builtin("pick-place").unwrap();
+        let model = coupled_model(&scenario, 0.0).unwrap();
+        let with_payload = coupled_model(&scenario, 0.3).unwrap();
         let payload = PayloadSettings {
             mass_kg: 0.3,
             frame: "gripper_tip".into(),
@@ -209,7 +210,7 @@ mod tests {
         };
         let new = || {
             StageA::new(
-                &test_vehicle::s1000(),
+                &scenario.vehicle,
                 &[model.clone(), with_payload.clone()],
                 JointTrajectory::pick_place_reference(),
                 Some(payload.clone()),
