@@ -20,9 +20,9 @@ pub enum CliError {
     BadInput(String),
     /// The simulation diverged (exit 3).
     Diverged(String),
-    /// Stopped by Ctrl-C (exit 130, as a shell reports SIGINT). The message says which
-    /// outputs were written, if any.
-    Interrupted(String),
+    /// Stopped by Ctrl-C, SIGTERM or SIGHUP (exit 130, 143 or 129, as a shell reports
+    /// the signal). The message says which outputs were written, if any.
+    Interrupted { message: String, exit_code: u8 },
 }
 
 impl CliError {
@@ -31,7 +31,7 @@ impl CliError {
         match self {
             CliError::BadInput(_) => 2,
             CliError::Diverged(_) => 3,
-            CliError::Interrupted(_) => 130,
+            CliError::Interrupted { exit_code, .. } => *exit_code,
         }
     }
 }
@@ -39,9 +39,9 @@ impl CliError {
 impl std::fmt::Display for CliError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
-            CliError::BadInput(m) | CliError::Diverged(m) | CliError::Interrupted(m) => {
-                f.write_str(m)
-            }
+            CliError::BadInput(m)
+            | CliError::Diverged(m)
+            | CliError::Interrupted { message: m, .. } => f.write_str(m),
         }
     }
 }
@@ -56,10 +56,19 @@ impl From<SimError> for CliError {
     }
 }
 
-/// The error of a run stopped by Ctrl-C, at simulated time `time_s` where known.
+/// The error of a run stopped by a signal, at simulated time `time_s` where known.
 fn interrupted(time_s: Option<f64>) -> CliError {
     let when = time_s.map_or(String::new(), |t| format!(" at simulated t = {t:.3} s"));
-    CliError::Interrupted(format!("interrupted (Ctrl-C){when}; no output was written"))
+    stopped(format!("{when}; no output was written"))
+}
+
+/// [`CliError::Interrupted`] by the signal that arrived, its message `what` + `rest`.
+fn stopped(rest: String) -> CliError {
+    let cause = interrupt::cause();
+    CliError::Interrupted {
+        message: format!("{}{rest}", cause.what),
+        exit_code: cause.exit_code,
+    }
 }
 
 /// One output a command writes once it has simulated.
@@ -89,11 +98,12 @@ impl<'a> Job<'a> {
     }
 }
 
-/// Writes `jobs` in order. Ctrl-C stops the output being written at its next write (no
-/// temporary file is left, an existing file at its path is left as it was) and the
-/// outputs after it are not started: a user who presses Ctrl-C wants the process to stop,
-/// not to wait for a long log, and it stops during a simulation the same way. The error
-/// then says which outputs were written.
+/// Writes `jobs` in order. Ctrl-C (or SIGTERM, SIGHUP) stops the output being written at
+/// its next write (no temporary file is left, an existing file at its path is left as it
+/// was) and the outputs after it are not started: a user who presses Ctrl-C wants the
+/// process to stop, not to wait for a long log, and it stops during a simulation the same
+/// way. The error then says which outputs were written; so does the error of an output
+/// that cannot be written after others were.
 fn write_outputs(jobs: Vec<Job>) -> Result<(), CliError> {
     let names: Vec<String> = jobs.iter().map(Job::name).collect();
     for (k, job) in jobs.into_iter().enumerate() {
@@ -106,7 +116,7 @@ fn write_outputs(jobs: Vec<Job>) -> Result<(), CliError> {
             if interrupt::requested() {
                 return Err(interrupted_writing(&names, k));
             }
-            return Err(bad(e));
+            return Err(bad(failed_writing(e, &names[..k])));
         }
     }
     // After the last write's last look: the files are whole, but the user asked to stop.
@@ -116,8 +126,18 @@ fn write_outputs(jobs: Vec<Job>) -> Result<(), CliError> {
     Ok(())
 }
 
-/// The error of a Ctrl-C while writing the outputs `names`, the first `written` of which
-/// are complete.
+/// The message of an output that cannot be written (`e`), naming the outputs `done`
+/// before it: they are complete, and a script must not take them for stale files.
+fn failed_writing(e: String, done: &[String]) -> String {
+    if done.is_empty() {
+        e
+    } else {
+        format!("{e} (written before it: {})", done.join(", "))
+    }
+}
+
+/// The error of a Ctrl-C (SIGTERM, SIGHUP) while writing the outputs `names`, the first
+/// `written` of which are complete.
 fn interrupted_writing(names: &[String], written: usize) -> CliError {
     let (done, left) = names.split_at(written);
     let outcome = match (done.is_empty(), left.is_empty()) {
@@ -129,9 +149,7 @@ fn interrupted_writing(names: &[String], written: usize) -> CliError {
             left.join(", ")
         ),
     };
-    CliError::Interrupted(format!(
-        "interrupted (Ctrl-C) while writing the outputs; {outcome}"
-    ))
+    stopped(format!(" while writing the outputs; {outcome}"))
 }
 
 /// Writes to stdout. A closed pipe (`aeromanip … | head`) is not an error: the reader took
@@ -477,7 +495,7 @@ mod tests {
     #[test]
     fn an_interruption_says_when_it_is_known() {
         let message = |e: CliError| match e {
-            CliError::Interrupted(m) => m,
+            CliError::Interrupted { message: m, .. } => m,
             _ => panic!("not an interruption"),
         };
         let during = message(interrupted(Some(12.5)));
@@ -519,7 +537,7 @@ mod tests {
 
     fn interruption(e: Result<(), CliError>) -> String {
         match e {
-            Err(CliError::Interrupted(m)) => m,
+            Err(CliError::Interrupted { message: m, .. }) => m,
             e => panic!("not an interruption: {e:?}"),
         }
     }
@@ -557,10 +575,26 @@ mod tests {
         assert!(m.contains("no output was written"), "{m}");
     }
 
+    /// An output that could not be written after another was used to say nothing of the
+    /// first: a script saw exit 2 and could not tell a fresh log from a stale one.
+    #[test]
+    fn a_failed_output_names_those_written_before_it() {
+        let calls = &Cell::new(0);
+        let e = write_jobs(vec![
+            job("a", false, Ok(()), calls),
+            job("b", false, Err("disk full"), calls),
+        ]);
+        assert!(
+            matches!(&e, Err(CliError::BadInput(m))
+                if m == "disk full (written before it: the MCAP log 'a')"),
+            "{e:?}"
+        );
+    }
+
     #[test]
     fn an_interruption_while_writing_names_what_was_written() {
         let message = |written| match interrupted_writing(&["A".into(), "B".into()], written) {
-            CliError::Interrupted(m) => m,
+            CliError::Interrupted { message: m, .. } => m,
             _ => panic!("not an interruption"),
         };
         assert!(

@@ -1,21 +1,31 @@
-//! Ctrl-C. Without a handler SIGINT kills the process at once, silently, and a user cannot
-//! tell whether a log was written. A SIGINT only raises [`REQUESTED`]; the running
-//! simulation looks at it between steps, stops, and the CLI says so and writes nothing.
-//! An output being written looks at it between writes: its temporary file is removed, an
-//! existing file at its path is left as it was, and the CLI says which outputs it wrote
-//! before (see `commands::write_outputs`).
+//! Ctrl-C, SIGTERM and SIGHUP. Without a handler each kills the process at once,
+//! silently: a user cannot tell whether a log was written, and a log being written leaves
+//! its temporary file behind (a batch scheduler's SIGTERM at a job's time limit, a closed
+//! terminal's SIGHUP). One of them only raises [`REQUESTED`]; the running simulation looks
+//! at it between steps, stops, and the CLI says so and writes nothing. An output being
+//! written looks at it between writes: its temporary file is removed, an existing file at
+//! its path is left as it was, and the CLI says which outputs it wrote before (see
+//! `commands::write_outputs`). The exit status is the shell's for that signal (128 + its
+//! number), so a script sees what stopped the run.
 //!
-//! After a SIGINT the handler restores the default action, so that a second Ctrl-C still
-//! kills a process that does not look (a scenario being set up, a FIFO whose reader never
-//! comes). Not while a temporary file exists ([`TEMP_FILES`]): killing the process then
-//! would leave it behind, and its writer looks again at its next write (a regular file
-//! does not block the way a FIFO does).
+//! After a signal the handler restores that signal's default action, so that a second one
+//! still kills a process that does not look (a scenario being set up, a FIFO whose reader
+//! never comes). Not while a temporary file exists ([`TEMP_FILES`]): killing the process
+//! then would leave it behind, and its writer looks again at its next write (a regular
+//! file does not block the way a FIFO does).
+//!
+//! A signal the process was started with ignored stays ignored: `nohup aeromanip …`
+//! survives a hang-up, and a shell's background job `aeromanip … &` in a script is not
+//! stopped by a Ctrl-C meant for the foreground.
 
 use aeromanip_cli::atomic::Interrupt;
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicI32, AtomicUsize, Ordering};
 
-/// Set by the SIGINT handler; read by the simulation loops and the output writers.
+/// Set by the signal handler; read by the simulation loops and the output writers.
 pub static REQUESTED: AtomicBool = AtomicBool::new(false);
+
+/// The first handled signal that arrived (0: none yet), for the message and exit status.
+static SIGNAL: AtomicI32 = AtomicI32::new(0);
 
 /// Temporary output files that exist now, counted by the writers ([`Interrupt`]).
 static TEMP_FILES: AtomicUsize = AtomicUsize::new(0);
@@ -24,12 +34,45 @@ static TEMP_FILES: AtomicUsize = AtomicUsize::new(0);
 #[cfg(test)]
 pub static TEST_LOCK: std::sync::Mutex<()> = std::sync::Mutex::new(());
 
-/// Whether Ctrl-C was pressed.
+/// Whether a stop was requested (Ctrl-C, SIGTERM or SIGHUP).
 pub fn requested() -> bool {
     REQUESTED.load(Ordering::SeqCst)
 }
 
-/// What the output writers need to stop on Ctrl-C without leaving a temporary file.
+/// What stopped the process, as the CLI reports it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Cause {
+    /// How the message says it: "interrupted (Ctrl-C)", "terminated (SIGTERM)", ….
+    pub what: &'static str,
+    /// The exit status a shell gives a process killed by the signal: 128 + its number.
+    pub exit_code: u8,
+}
+
+/// The cause of the stop requested: the first signal that arrived. A request without a
+/// signal (the tests set [`REQUESTED`]) reads as Ctrl-C.
+pub fn cause() -> Cause {
+    cause_of(SIGNAL.load(Ordering::SeqCst))
+}
+
+/// [`Cause`] of signal number `signal` (POSIX numbers, the same on every Unix).
+fn cause_of(signal: i32) -> Cause {
+    match signal {
+        15 => Cause {
+            what: "terminated (SIGTERM)",
+            exit_code: 143,
+        },
+        1 => Cause {
+            what: "hung up (SIGHUP)",
+            exit_code: 129,
+        },
+        _ => Cause {
+            what: "interrupted (Ctrl-C)",
+            exit_code: 130,
+        },
+    }
+}
+
+/// What the output writers need to stop on a signal without leaving a temporary file.
 pub fn for_writers() -> Interrupt<'static> {
     Interrupt {
         requested: &REQUESTED,
@@ -48,15 +91,22 @@ mod unix {
     use std::ffi::c_int;
     use std::sync::atomic::Ordering;
 
-    /// `SIGINT` and `SIG_DFL` are 2 and 0 on every Unix. Declared here rather than taken
-    /// from the `libc` crate: these lines are all the CLI needs of it, and std links the C
-    /// library anyway.
+    /// Signal numbers and actions, the same on every Unix (POSIX fixes these three
+    /// numbers). Declared here rather than taken from the `libc` crate: these lines are all
+    /// the CLI needs of it, and std links the C library anyway.
+    pub(super) const SIGHUP: c_int = 1;
     pub(super) const SIGINT: c_int = 2;
+    pub(super) const SIGTERM: c_int = 15;
     pub(super) const SIG_DFL: usize = 0;
+    pub(super) const SIG_IGN: usize = 1;
+
+    /// The signals that stop a run: installed in this order, SIGINT last (a test that sees
+    /// SIGINT caught knows the others are).
+    pub(super) const HANDLED: [c_int; 3] = [SIGHUP, SIGTERM, SIGINT];
 
     extern "C" {
-        /// POSIX `signal`; `handler` is a `void (*)(int)` or `SIG_DFL`. Returns the
-        /// previous handler.
+        /// POSIX `signal`; `handler` is a `void (*)(int)`, `SIG_DFL` or `SIG_IGN`.
+        /// Returns the previous handler.
         pub(super) fn signal(signum: c_int, handler: usize) -> usize;
     }
 
@@ -64,7 +114,9 @@ mod unix {
     /// as safe). `REQUESTED` is stored before `TEMP_FILES` is read, and a writer counts
     /// its file before it reads `REQUESTED`: if this sees no file, the writer sees the
     /// request and makes none.
-    pub(super) extern "C" fn on_sigint(_: c_int) {
+    pub(super) extern "C" fn on_signal(signum: c_int) {
+        // The first signal names the cause; a later one of another kind does not rename it.
+        let _ = super::SIGNAL.compare_exchange(0, signum, Ordering::SeqCst, Ordering::SeqCst);
         super::REQUESTED.store(true, Ordering::SeqCst);
         let next = if super::TEMP_FILES.load(Ordering::SeqCst) == 0 {
             SIG_DFL
@@ -76,28 +128,35 @@ mod unix {
         // SAFETY: sets the action of a valid signal number to the default or to this
         // handler.
         unsafe {
-            signal(SIGINT, next);
+            signal(signum, next);
         }
     }
 
-    /// [`on_sigint`] as `signal` takes it.
+    /// [`on_signal`] as `signal` takes it.
     pub(super) fn handler() -> usize {
-        let handler: extern "C" fn(c_int) = on_sigint;
+        let handler: extern "C" fn(c_int) = on_signal;
         handler as usize
     }
 
     pub(super) fn install() {
-        // SAFETY: `on_sigint` has the C signature `signal` expects and does only
-        // async-signal-safe work.
-        unsafe {
-            signal(SIGINT, handler());
+        for signum in HANDLED {
+            // `signal` cannot read an action without setting one: ignoring the signal
+            // for that instant never breaks a `nohup` (its signal stays ignored
+            // throughout); a signal in that instant of start-up is lost.
+            // SAFETY: `on_signal` has the C signature `signal` expects and does only
+            // async-signal-safe work; `SIG_IGN` is a valid action.
+            unsafe {
+                if signal(signum, SIG_IGN) != SIG_IGN {
+                    signal(signum, handler());
+                }
+            }
         }
     }
 }
 
 #[cfg(all(test, unix))]
 mod tests {
-    use super::unix::{handler, signal, SIGINT, SIG_DFL};
+    use super::unix::{handler, signal, HANDLED, SIGHUP, SIGINT, SIGTERM, SIG_DFL, SIG_IGN};
     use super::*;
     use std::ffi::c_int;
 
@@ -106,37 +165,71 @@ mod tests {
         fn raise(sig: c_int) -> c_int;
     }
 
-    /// The action SIGINT has now.
-    fn action() -> usize {
+    /// The action `signum` has now.
+    fn action(signum: c_int) -> usize {
         // SAFETY: reads the action by setting it, and sets it back at once.
         unsafe {
-            let now = signal(SIGINT, SIG_DFL);
-            signal(SIGINT, now);
+            let now = signal(signum, SIG_DFL);
+            signal(signum, now);
             now
         }
     }
 
-    /// The only test of the process-wide signal action. A second SIGINT that killed the
+    /// The only test of the process-wide signal actions. A second signal that killed the
     /// process fails it outright.
     #[test]
-    fn sigint_kills_only_once_no_temporary_file_exists() {
+    fn each_signal_kills_only_once_no_temporary_file_exists() {
         let _lock = TEST_LOCK.lock().unwrap_or_else(|e| e.into_inner());
+        for signum in HANDLED {
+            SIGNAL.store(0, Ordering::SeqCst);
+            install();
+            TEMP_FILES.fetch_add(1, Ordering::SeqCst);
+            for _ in 0..2 {
+                // SAFETY: the signal is handled: the handler sets atomics and the action.
+                assert_eq!(unsafe { raise(signum) }, 0);
+                assert!(requested());
+                assert_eq!(cause(), cause_of(signum), "signal {signum}");
+                assert_eq!(action(signum), handler(), "a temporary file exists: caught");
+            }
+            TEMP_FILES.fetch_sub(1, Ordering::SeqCst);
+            // SAFETY: as above; the handler is still installed.
+            assert_eq!(unsafe { raise(signum) }, 0);
+            assert_eq!(
+                action(signum),
+                SIG_DFL,
+                "no temporary file: the next one kills"
+            );
+            REQUESTED.store(false, Ordering::SeqCst);
+        }
+        // The first signal names the cause.
+        SIGNAL.store(0, Ordering::SeqCst);
         install();
         TEMP_FILES.fetch_add(1, Ordering::SeqCst);
-        for _ in 0..2 {
-            // SAFETY: SIGINT is handled: the handler sets an atomic and the action.
-            assert_eq!(unsafe { raise(SIGINT) }, 0);
-            assert!(requested());
-            assert_eq!(action(), handler(), "a temporary file exists: still caught");
-        }
-        TEMP_FILES.fetch_sub(1, Ordering::SeqCst);
-        // SAFETY: as above; the handler is still installed.
+        // SAFETY: as above.
+        assert_eq!(unsafe { raise(SIGTERM) }, 0);
+        // SAFETY: as above.
         assert_eq!(unsafe { raise(SIGINT) }, 0);
-        assert_eq!(
-            action(),
-            SIG_DFL,
-            "no temporary file: the next SIGINT kills"
-        );
+        assert_eq!(cause().exit_code, 143);
+        TEMP_FILES.fetch_sub(1, Ordering::SeqCst);
+        // An ignored signal stays ignored (`nohup`), the others are caught.
+        // SAFETY: `SIG_IGN` is a valid action; restored below.
+        unsafe { signal(SIGHUP, SIG_IGN) };
+        install();
+        assert_eq!(action(SIGHUP), SIG_IGN);
+        assert_eq!((action(SIGINT), action(SIGTERM)), (handler(), handler()));
+        for signum in HANDLED {
+            // SAFETY: the default actions, as the test harness had them.
+            unsafe { signal(signum, SIG_DFL) };
+        }
+        SIGNAL.store(0, Ordering::SeqCst);
         REQUESTED.store(false, Ordering::SeqCst);
+    }
+
+    #[test]
+    fn each_cause_has_the_shells_exit_status() {
+        assert_eq!(cause_of(SIGINT).exit_code, 128 + 2);
+        assert_eq!(cause_of(SIGHUP).exit_code, 128 + 1);
+        assert_eq!(cause_of(SIGTERM).exit_code, 128 + 15);
+        assert!(cause_of(SIGTERM).what.contains("SIGTERM"));
     }
 }

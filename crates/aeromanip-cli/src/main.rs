@@ -1,7 +1,7 @@
 //! `aeromanip`: runs the paper's scenarios (or any scenario file), compares the coupled,
 //! decoupled and corrected models, writes MCAP logs for Foxglove and SVG plots.
 //!
-//! Exit codes and Ctrl-C: see [`AFTER_HELP`], which `--help` prints.
+//! Exit codes, Ctrl-C, SIGTERM and SIGHUP: see [`AFTER_HELP`], which `--help` prints.
 
 mod commands;
 mod interrupt;
@@ -14,13 +14,15 @@ use std::process::ExitCode;
 /// The end of `aeromanip --help`: what a script needs to know of the exit status.
 const AFTER_HELP: &str = "\
 Exit codes: 0 ok; 2 bad input, or an output (log, plot, standard output) that cannot be
-written; 3 the simulation diverged; 130 interrupted by Ctrl-C.
+written (the message names the outputs written before it); 3 the simulation diverged;
+130 interrupted by Ctrl-C; 143 SIGTERM; 129 SIGHUP.
 
 Ctrl-C during a simulation stops it and writes nothing. Ctrl-C while the outputs are
 being written stops the one being written: its temporary file is removed and a file
 already at its path is left as it was (a FIFO or device stops where it was); the outputs
 after it are not written, and the message names those completed before. A further Ctrl-C
-cannot cut that cleanup short; at other times a second Ctrl-C kills the process at once.";
+cannot cut that cleanup short; at other times a second Ctrl-C kills the process at once.
+SIGTERM and SIGHUP do the same as Ctrl-C; a signal ignored at start (nohup) stays ignored.";
 
 #[derive(Parser, Debug)]
 #[command(
@@ -185,7 +187,7 @@ fn main() -> ExitCode {
 fn report_error(e: &commands::CliError) {
     use std::io::Write;
     let line = match e {
-        commands::CliError::Interrupted(m) => format!("aeromanip: {m}\n"),
+        commands::CliError::Interrupted { message: m, .. } => format!("aeromanip: {m}\n"),
         e => format!("error: {e}\n"),
     };
     let _ = std::io::stderr().write_all(line.as_bytes());

@@ -498,13 +498,7 @@ fn ctrl_c_says_it_interrupted_and_writes_nothing() {
             "c.mcap",
         ],
     ] {
-        let child = Command::new(env!("CARGO_BIN_EXE_aeromanip"))
-            .args(args)
-            .current_dir(&dir)
-            .stdout(std::process::Stdio::piped())
-            .stderr(std::process::Stdio::piped())
-            .spawn()
-            .unwrap();
+        let child = spawn(args, &dir);
         let start = std::time::Instant::now();
         while !catches_sigint(child.id()) && start.elapsed().as_secs() < 10 {
             std::thread::sleep(std::time::Duration::from_millis(5));
@@ -535,6 +529,8 @@ fn help_states_the_exit_codes_and_what_ctrl_c_writes() {
     assert!(o.status.success(), "{}", stderr(&o));
     for needle in [
         "130 interrupted by Ctrl-C",
+        "143 SIGTERM",
+        "stays ignored",
         "temporary file is removed",
         "names those",
     ] {
@@ -542,16 +538,32 @@ fn help_states_the_exit_codes_and_what_ctrl_c_writes() {
     }
 }
 
-/// Starts the CLI in `dir` with stdout and stderr piped.
+/// Starts the CLI in `dir` with stdout and stderr piped, and SIGINT, SIGTERM and SIGHUP
+/// at their default actions: a test run in the background or under `nohup` has them
+/// ignored, and the CLI keeps an ignored signal ignored.
 #[cfg(unix)]
 fn spawn(args: &[&str], dir: &Path) -> std::process::Child {
-    Command::new(env!("CARGO_BIN_EXE_aeromanip"))
+    use std::os::unix::process::CommandExt;
+    extern "C" {
+        fn signal(signum: std::ffi::c_int, handler: usize) -> usize;
+    }
+    let mut command = Command::new(env!("CARGO_BIN_EXE_aeromanip"));
+    command
         .args(args)
         .current_dir(dir)
         .stdout(std::process::Stdio::piped())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap()
+        .stderr(std::process::Stdio::piped());
+    // SAFETY: `signal` is async-signal-safe, as the code between fork and exec must be;
+    // 1, 2 and 15 are SIGHUP, SIGINT and SIGTERM, 0 the default action.
+    unsafe {
+        command.pre_exec(|| {
+            for signum in [1, 2, 15] {
+                signal(signum, 0);
+            }
+            Ok(())
+        });
+    }
+    command.spawn().unwrap()
 }
 
 /// Waits, up to a minute, until `ready`; false if it never was.
@@ -613,6 +625,108 @@ fn ctrl_c_while_writing_leaves_no_temporary_file_and_the_old_log() {
     );
     assert_eq!(left_in(&dir), ["x.mcap"]);
     assert_eq!(std::fs::read_to_string(dir.join("x.mcap")).unwrap(), "old");
+}
+
+/// The signal masks `(caught, ignored)` of process `pid` (`SigCgt`, `SigIgn` in
+/// `/proc/PID/status`; bit n − 1 is signal n).
+#[cfg(target_os = "linux")]
+fn signal_masks(pid: u32) -> (u64, u64) {
+    let status = std::fs::read_to_string(format!("/proc/{pid}/status")).unwrap_or_default();
+    let mask = |key: &str| {
+        let line = status.lines().find_map(|l| l.strip_prefix(key));
+        line.and_then(|m| u64::from_str_radix(m.trim(), 16).ok())
+            .unwrap_or(0)
+    };
+    (mask("SigCgt:"), mask("SigIgn:"))
+}
+
+/// A batch scheduler's SIGTERM at a job's time limit (or a closed terminal's SIGHUP) used
+/// to kill the CLI the default way: a log being written left `.x.mcap.tmp-PID` behind, and
+/// nothing said what was written. Now it stops as Ctrl-C does, with the shell's status
+/// for the signal.
+#[cfg(target_os = "linux")]
+#[test]
+fn sigterm_and_sighup_while_writing_leave_no_temporary_file_and_the_old_log() {
+    for (signal, code, what) in [
+        ("-TERM", 143, "terminated (SIGTERM)"),
+        ("-HUP", 129, "hung up (SIGHUP)"),
+    ] {
+        let dir = scratch(&format!("signal{signal}"));
+        std::fs::write(dir.join("x.mcap"), "old").unwrap();
+        let args = [
+            "hover",
+            "--duration",
+            "100",
+            "--log-rate",
+            "1000",
+            "--out",
+            "x.mcap",
+        ];
+        let child = spawn(&args, &dir);
+        let writing = || left_in(&dir).iter().any(|f| f.starts_with(".x.mcap.tmp-"));
+        assert!(
+            wait_until(writing),
+            "no temporary file: {:?}",
+            left_in(&dir)
+        );
+        let kill = Command::new("kill")
+            .args([signal, &child.id().to_string()])
+            .status();
+        assert!(kill.unwrap().success());
+        let o = child.wait_with_output().unwrap();
+        let err = stderr(&o);
+        assert_eq!(
+            o.status.code(),
+            Some(code),
+            "{signal}: {:?} {err}",
+            o.status
+        );
+        assert!(
+            err.contains(&format!("{what} while writing")) && err.contains("no output was written"),
+            "{err}"
+        );
+        assert_eq!(left_in(&dir), ["x.mcap"]);
+        assert_eq!(std::fs::read_to_string(dir.join("x.mcap")).unwrap(), "old");
+    }
+}
+
+/// A signal ignored by whoever started the CLI stays ignored: `nohup aeromanip …` must
+/// survive the hang-up it was started to survive.
+#[cfg(target_os = "linux")]
+#[test]
+fn a_signal_ignored_at_start_stays_ignored() {
+    let dir = scratch("nohup");
+    let child = Command::new("nohup")
+        .arg(env!("CARGO_BIN_EXE_aeromanip"))
+        .args(["pick-place", "--duration", "3600", "--no-log", "--quiet"])
+        .current_dir(&dir)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let pid = child.id();
+    let (hup, term, int) = (1u64 << 0, 1u64 << 14, 1u64 << 1);
+    assert!(wait_until(|| signal_masks(pid).0 & int != 0), "no handler");
+    let (caught, ignored) = signal_masks(pid);
+    let kill = |signal: &str| {
+        let k = Command::new("kill")
+            .args([signal, &pid.to_string()])
+            .status();
+        assert!(k.unwrap().success());
+    };
+    kill("-HUP");
+    std::thread::sleep(std::time::Duration::from_millis(100));
+    kill("-TERM");
+    let o = child.wait_with_output().unwrap();
+    assert!(
+        ignored & hup != 0 && caught & hup == 0,
+        "SIGHUP no longer ignored"
+    );
+    assert!(caught & term != 0, "SIGTERM not caught");
+    // The hang-up did nothing; the SIGTERM stopped the run.
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(143), "{:?} {err}", o.status);
+    assert!(err.contains("terminated (SIGTERM) at simulated t"), "{err}");
 }
 
 /// After Ctrl-C the outputs not yet started are not written, and the message names those
