@@ -277,6 +277,22 @@ def test_ctrl_c_stops_a_long_run(sigint_raises) -> None:
     assert time.perf_counter() - start < 5.0
 
 
+def test_ctrl_c_stops_writing_a_log_and_leaves_the_old_file(tmp_path, sigint_raises) -> None:
+    """write_mcap used to ignore Ctrl-C until the whole log was written (about 1.3 s here)."""
+    result = aeromanip.run("hover", duration_s=100.0, log_rate_hz=1000.0)
+    path = tmp_path / "x.mcap"
+    path.write_text("old")
+    start = time.perf_counter()
+    timer = _interrupt_soon()
+    with pytest.raises(_Interrupted):
+        result.write_mcap(path)
+    timer.join()
+    assert time.perf_counter() - start < 1.0
+    assert path.read_text() == "old"
+    assert [p.name for p in tmp_path.iterdir()] == ["x.mcap"]  # no temporary file
+    assert result.write_mcap(path) == path.stat().st_size  # and it still writes
+
+
 def test_ctrl_c_stops_a_batch(sigint_raises) -> None:
     start = time.perf_counter()
     timer = _interrupt_soon()

@@ -2,14 +2,15 @@
 //! three models, or a batch on threads).
 //!
 //! Every long call releases the GIL and takes it back every [`CHECK_EVERY_STEPS`] steps (a
-//! batch: every [`CHECK_EVERY`]) to run Python's signal handlers, so Ctrl-C raises
-//! `KeyboardInterrupt` in the caller; the run stops at a step boundary and the simulator
-//! stays usable.
+//! batch or a log being written: every [`CHECK_EVERY`]) to run Python's signal handlers,
+//! so Ctrl-C raises `KeyboardInterrupt` in the caller; the run stops at a step boundary and
+//! the simulator stays usable; a log being written leaves no file.
 
 use crate::convert::{matrix, real_vector, rows, serde_to_py, vector};
 use crate::errors::to_py_err;
 use crate::scenario::{collect_overrides, scenario_arg, PyScenario};
-use aeromanip_cli::mcap_log::write_run_mcap;
+use aeromanip_cli::atomic::Interrupt;
+use aeromanip_cli::mcap_log::write_run_mcap_interruptible;
 use aeromanip_core::sim::compare::{comparison_scenarios, default_threads, run_batch_cancellable};
 use aeromanip_core::sim::{
     AllocationCode, Comparison, ModelKind, RunResult, RunSummary, Scenario, SimError, SimLog,
@@ -22,7 +23,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use std::ops::ControlFlow;
 use std::path::PathBuf;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::{mpsc, Mutex, MutexGuard};
 use std::time::Duration;
 
@@ -90,41 +91,50 @@ type Outcome = Result<RunResult, SimError>;
 
 /// Runs every scenario on up to `threads` threads, results in input order; each run is
 /// the same computation as a serial `Simulation::run_to_end` (core's
-/// `run_batch_cancellable`). The GIL is released; the calling thread checks for signals
-/// after each finished run and at least every [`CHECK_EVERY`], and on one cancels the rest.
+/// `run_batch_cancellable`), under [`with_signal_checks`]: a signal cancels the rest.
 fn batch(py: Python<'_>, scenarios: &[Scenario], threads: usize) -> PyResult<Vec<Outcome>> {
+    let outcomes = with_signal_checks(py, |cancel| {
+        run_batch_cancellable(scenarios, threads, cancel, &|_| {})
+    })?;
+    Ok(outcomes
+        .into_iter()
+        .map(|o| o.expect("an uncancelled batch runs every scenario"))
+        .collect())
+}
+
+/// Runs `work` on a thread of its own with the GIL released, while the calling thread runs
+/// Python's signal handlers at least every [`CHECK_EVERY`] until `work` returns. An
+/// exception from a handler (Ctrl-C's `KeyboardInterrupt`) sets the flag `work` is given,
+/// waits for `work` to see it and return, and is raised.
+fn with_signal_checks<T: Send>(
+    py: Python<'_>,
+    work: impl FnOnce(&AtomicBool) -> T + Send,
+) -> PyResult<T> {
     let cancel = AtomicBool::new(false);
     let mut pending: Option<PyErr> = None;
-    let outcomes = py.detach(|| {
-        // Each finished run sends a message; the channel closes when the runner returns.
+    let outcome = py.detach(|| {
+        // Nothing is sent: the channel closes when `work` returns, which wakes this thread.
         let (done_tx, done_rx) = mpsc::channel::<()>();
-        let finished = move |_: usize| {
-            let _ = done_tx.send(());
-        };
         let cancel = &cancel;
         std::thread::scope(|scope| {
-            let runner =
-                scope.spawn(move || run_batch_cancellable(scenarios, threads, cancel, &finished));
-            // After each finished run and at least every CHECK_EVERY, until the runner ends.
+            let worker = scope.spawn(move || {
+                let _closes_when_done = done_tx;
+                work(cancel)
+            });
             while done_rx.recv_timeout(CHECK_EVERY) != Err(mpsc::RecvTimeoutError::Disconnected) {
                 if let Err(e) = Python::attach(|py| py.check_signals()) {
                     pending = Some(e);
-                    cancel.store(true, Ordering::Relaxed);
+                    cancel.store(true, Ordering::SeqCst);
                     break;
                 }
             }
-            runner.join()
+            worker.join()
         })
     });
     if let Some(e) = pending {
         return Err(e);
     }
-    let outcomes =
-        outcomes.map_err(|_| PyRuntimeError::new_err("a batch worker thread panicked"))?;
-    Ok(outcomes
-        .into_iter()
-        .map(|o| o.expect("an uncancelled batch runs every scenario"))
-        .collect())
+    outcome.map_err(|_| PyRuntimeError::new_err("a worker thread panicked"))
 }
 
 fn thread_count(threads: Option<usize>) -> PyResult<usize> {
@@ -344,16 +354,24 @@ impl PyRunResult {
 
     /// Writes the run to an MCAP file (Foxglove schemas): byte for byte the file the CLI's
     /// `--out FILE.mcap` writes for the same run. Returns the number of bytes written.
+    /// Ctrl-C stops the write: its temporary file is removed, a file already at `path` is
+    /// left as it was, and `KeyboardInterrupt` is raised.
     fn write_mcap(&self, py: Python<'_>, path: PathBuf) -> PyResult<u64> {
-        let stats = py.detach(|| {
-            write_run_mcap(
+        let temp_files = AtomicUsize::new(0);
+        let stats = with_signal_checks(py, |cancel| {
+            let interrupt = Interrupt {
+                requested: cancel,
+                temp_files: &temp_files,
+            };
+            write_run_mcap_interruptible(
                 &path,
                 &self.scenario,
                 self.kind,
                 &self.result.log,
                 &self.result.summary,
+                Some(interrupt),
             )
-        });
+        })?;
         match stats {
             Ok(stats) => Ok(stats.bytes),
             Err(e) => Err(to_py_err(e)),
