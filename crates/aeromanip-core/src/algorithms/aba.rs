@@ -201,6 +201,47 @@ fn backward_pass(model: &Model, data: &mut Data, tau: &[f64]) -> Option<()> {
                 let X = &data.X_parent[i];
                 let (IAi, pAi, ci) = (&hi[0], &phi[0], &data.c[i]);
                 let (IAp, pAp) = (&mut lo[p], &mut plo[p]);
+                if model.planar_axis(i) == Some(k) {
+                    let (U, D, u) = match k {
+                        0 => planar_revolute_to_parent::<0>(
+                            IAi,
+                            pAi,
+                            ci,
+                            t,
+                            c,
+                            s,
+                            &X.translation,
+                            IAp,
+                            pAp,
+                        ),
+                        1 => planar_revolute_to_parent::<1>(
+                            IAi,
+                            pAi,
+                            ci,
+                            t,
+                            c,
+                            s,
+                            &X.translation,
+                            IAp,
+                            pAp,
+                        ),
+                        _ => planar_revolute_to_parent::<2>(
+                            IAi,
+                            pAi,
+                            ci,
+                            t,
+                            c,
+                            s,
+                            &X.translation,
+                            IAp,
+                            pAp,
+                        ),
+                    }?;
+                    data.U[i] = U;
+                    data.D[i] = D;
+                    data.u[i] = u;
+                    continue;
+                }
                 let (U, D, u) = match k {
                     0 => revolute_axis_to_parent::<0>(
                         IAi,
@@ -422,6 +463,103 @@ pub(super) fn revolute_axis_to_parent<const K: usize>(
     Some((U, D, u))
 }
 
+/// [`revolute_axis_to_parent`] for a joint whose subtree is planar about its axis
+/// ([`Model::planar_axis`]): the in-plane coordinates `P = (ω_0, v_1, v_2)` and the
+/// out-of-plane `O = (ω_1, ω_2, v_0)` (local axes) never couple in `IA`, and the joint
+/// offset `p` has no component along the axis (`p_0 = 0`). So `U = (D, 0, 0 | 0, v1, v2)`,
+/// `Ia`'s `O` block is `IA`'s untouched and its `P` block is the 2×2 `(v_1, v_2)` block:
+/// 9 entries instead of 15, and the terms of the general kernel that multiply the zero
+/// couplings (or `p_0`) are dropped. Same arithmetic on the rest, in the same order, so
+/// it gives the general kernel's results.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn planar_revolute_to_parent<const K: usize>(
+    IAi: &Matrix6<f64>,
+    pAi: &Vector6<f64>,
+    ci: &Motion,
+    tau: f64,
+    c: f64,
+    s: f64,
+    p: &Vector3<f64>,
+    IAp: &mut Matrix6<f64>,
+    pAp: &mut Vector6<f64>,
+) -> Option<(Vector6<f64>, f64, f64)> {
+    let (g0, g1, g2) = (K, (K + 1) % 3, (K + 2) % 3);
+    let up = |r: usize, col: usize| IAi[(r.min(col), r.max(col))];
+    let D = IAi[(g0, g0)];
+    let Dinv = 1.0 / D;
+    if !positive_finite(D, Dinv) {
+        return None;
+    }
+    let (v1, v2) = (IAi[(g0, 3 + g1)], IAi[(g0, 3 + g2)]);
+    let u = tau - pAi[g0];
+    let (x1, x2) = (v1 * Dinv, v2 * Dinv);
+    // O block (a, the (ω_1, ω_2) × v_0 couplings b10 and b20, d00) and the P block's
+    // linear part d11, d12, d22 less U Uᵀ / D.
+    let (a11, a12, a22) = (up(g1, g1), up(g1, g2), up(g2, g2));
+    let (b10, b20) = (IAi[(g1, 3 + g0)], IAi[(g2, 3 + g0)]);
+    let d00 = up(3 + g0, 3 + g0);
+    let (d11, d12, d22) = (
+        up(3 + g1, 3 + g1) - v1 * x1,
+        up(3 + g1, 3 + g2) - v1 * x2,
+        up(3 + g2, 3 + g2) - v2 * x2,
+    );
+
+    // pa = pA + Ia c + U u / D, c = (0, cw1, cw2 | 0, cv1, cv2): cw is out of plane,
+    // cv in it.
+    let (cw1, cw2) = (ci.angular[g1], ci.angular[g2]);
+    let (cv1, cv2) = (ci.linear[g1], ci.linear[g2]);
+    let uD = u * Dinv;
+    let n0 = tau;
+    let n1 = pAi[g1] + a11 * cw1 + a12 * cw2;
+    let n2 = pAi[g2] + a12 * cw1 + a22 * cw2;
+    let f0 = pAi[3 + g0] + b10 * cw1 + b20 * cw2;
+    let f1 = pAi[3 + g1] + d11 * cv1 + d12 * cv2 + v1 * uD;
+    let f2 = pAi[3 + g2] + d12 * cv1 + d22 * cv2 + v2 * uD;
+
+    // Rotate by R: axes 1 and 2 mix.
+    let rot = |x: f64, y: f64| (c * x - s * y, s * x + c * y);
+    let (a11, a12, a22) = rotate_sym2(c, s, a11, a12, a22);
+    let (b10, b20) = rot(b10, b20);
+    let (d11, d12, d22) = rotate_sym2(c, s, d11, d12, d22);
+    let (n1, n2) = rot(n1, n2);
+    let (f1, f2) = rot(f1, f2);
+
+    // Shift by p = (0, p1, p2), as in the general kernel with its zero terms dropped:
+    // the coupling block gains s01, s02 (P) and s10, s20 (O).
+    let (p1, p2) = (p[g1], p[g2]);
+    let (s01, s02) = (p1 * d12 - p2 * d11, p1 * d22 - p2 * d12);
+    let (s10, s20) = (b10 + p2 * d00, b20 - p1 * d00);
+    let add = |M: &mut Matrix6<f64>, r: usize, col: usize, x: f64| {
+        M[(r.min(col), r.max(col))] += x;
+    };
+    add(IAp, g0, g0, p1 * s02 - p2 * s01);
+    add(IAp, g1, g1, a11 + p2 * b10 + p2 * s10);
+    add(IAp, g1, g2, a12 + p2 * b20 - p1 * s10);
+    add(IAp, g2, g2, a22 - p1 * b20 - p1 * s20);
+    IAp[(g0, 3 + g1)] += s01;
+    IAp[(g0, 3 + g2)] += s02;
+    IAp[(g1, 3 + g0)] += s10;
+    IAp[(g2, 3 + g0)] += s20;
+    add(IAp, 3 + g0, 3 + g0, d00);
+    add(IAp, 3 + g1, 3 + g1, d11);
+    add(IAp, 3 + g1, 3 + g2, d12);
+    add(IAp, 3 + g2, 3 + g2, d22);
+
+    // pA_p += X* pa: f' = R f, n' = R n + p × f'.
+    pAp[g0] += n0 + (p1 * f2 - p2 * f1);
+    pAp[g1] += n1 + p2 * f0;
+    pAp[g2] += n2 - p1 * f0;
+    pAp[3 + g0] += f0;
+    pAp[3 + g1] += f1;
+    pAp[3 + g2] += f2;
+
+    let mut U = Vector6::zeros();
+    U[g0] = D;
+    (U[3 + g1], U[3 + g2]) = (v1, v2);
+    Some((U, D, u))
+}
+
 /// `d > 0 && d.is_finite()` given `dinv = 1 / d` (`1 / ∞ = 0`), in two float
 /// comparisons: the library test compiles to some thirty integer instructions here.
 #[inline(always)]
@@ -605,7 +743,111 @@ pub(super) fn ldlt_solve<const N: usize>(
 mod tests {
     use super::*;
     use crate::algorithms::crba;
-    use crate::algorithms::test_models::{random_axis_tree, random_state, random_tree, Rng};
+    use crate::algorithms::test_models::{
+        random_axis_tree, random_planar_inertia, random_planar_tree, random_state, random_tree,
+        s1000_arm3, s1000_with_arm, Rng,
+    };
+    use crate::model::{JointLimits, ModelBuilder};
+    use crate::spatial::{Force, Transform};
+
+    /// The planar kernel drops only terms that are exactly zero, and computes the others in
+    /// the general kernel's order: the accelerations are the general kernel's, bit for bit
+    /// (`==`: a zero's sign may differ). The reference against `M⁻¹(τ − h)` is in
+    /// `algorithms/tests.rs`, whose models include these.
+    #[test]
+    fn planar_kernel_gives_the_general_kernels_accelerations() {
+        let mut models = vec![s1000_arm3(), s1000_with_arm("urdf/arm_1dof.urdf")];
+        for seed in 0..6 {
+            models.push(random_planar_tree(
+                500 + seed,
+                3 + seed as usize,
+                seed % 2 == 0,
+                (seed % 3) as usize,
+            ));
+        }
+        let mut rng = Rng::new(17);
+        for model in models {
+            let planar = (0..model.body_count()).filter(|&i| model.planar_axis(i).is_some());
+            assert!(planar.count() >= 1, "{}: nothing planar", model.name);
+            let general = model.clone().without_planar_kernels();
+            let (mut data, mut reference) = (Data::new(&model), Data::new(&general));
+            for _ in 0..3 {
+                let (q, v, _) = random_state(&model, &mut rng);
+                let tau: Vec<f64> = (0..model.nv).map(|_| rng.uniform(-3.0, 3.0)).collect();
+                for (a, b) in data.f_ext.iter_mut().zip(reference.f_ext.iter_mut()) {
+                    *a = Force::new(rng.vector3(1.0), rng.vector3(5.0));
+                    *b = *a;
+                }
+                let ddq = aba(&model, &mut data, &q, &v, &tau).unwrap().clone();
+                let expected = aba(&general, &mut reference, &q, &v, &tau).unwrap();
+                assert!(ddq == *expected, "{}: {ddq} vs {expected}", model.name);
+            }
+        }
+    }
+
+    /// A chain on a floating base, each joint revolute about `axes[i]`, offset along it by
+    /// `along[i]`, its body's centre of mass off the plane by `off[i]`.
+    fn chain(axes: &[usize], along: &[f64], off: &[f64]) -> crate::model::Model {
+        let mut rng = Rng::new(3);
+        let mut b = ModelBuilder::new("chain");
+        let base = crate::algorithms::test_models::random_inertia(&mut rng);
+        let free = JointKind::Free;
+        let id = Transform::identity();
+        b.add_body(
+            "base",
+            None,
+            "free",
+            free,
+            id,
+            base,
+            JointLimits::unlimited(),
+        )
+        .unwrap();
+        for (i, &k) in axes.iter().enumerate() {
+            let (mut axis, mut offset) = (Vector3::zeros(), Vector3::new(0.1, -0.2, 0.15));
+            axis[k] = 1.0;
+            offset[k] = along[i];
+            let mut inertia = random_planar_inertia(&mut rng, k);
+            inertia.com[k] = off[i];
+            b.add_body(
+                &format!("b{i}"),
+                Some(i),
+                &format!("j{i}"),
+                JointKind::Revolute { axis },
+                Transform::from_translation(offset),
+                inertia,
+                JointLimits::unlimited(),
+            )
+            .unwrap();
+        }
+        b.build().unwrap()
+    }
+
+    /// The classification is exact and follows the subtree: a body is planar only with
+    /// everything below it.
+    #[test]
+    fn planar_axis_marks_exactly_the_planar_subtrees() {
+        let axes = |m: &crate::model::Model| -> Vec<Option<usize>> {
+            (0..m.body_count()).map(|i| m.planar_axis(i)).collect()
+        };
+        let arm3 = s1000_arm3();
+        assert_eq!(axes(&arm3), [None, Some(0), Some(0), Some(0)]);
+        let (x, y) = (Some(0), Some(1));
+        assert_eq!(
+            axes(&chain(&[0, 0, 0], &[0.0; 3], &[0.0; 3])),
+            [None, x, x, x]
+        );
+        // The leaf's centre of mass off the plane by 1e-12: the whole chain is not planar.
+        let off = chain(&[0, 0, 0], &[0.0; 3], &[0.0, 0.0, 1e-12]);
+        assert_eq!(axes(&off), [None; 4]);
+        // The middle joint offset along its axis: it and the joint above are not planar,
+        // the leaf is.
+        let along = chain(&[0, 0, 0], &[0.0, 1e-9, 0.0], &[0.0; 3]);
+        assert_eq!(axes(&along), [None, None, None, x]);
+        // A leaf about another axis: planar itself, its parents not.
+        let turned = chain(&[0, 0, 1], &[0.0; 3], &[0.0; 3]);
+        assert_eq!(axes(&turned), [None, None, None, y]);
+    }
 
     #[test]
     fn ldlt_matches_cholesky_and_rejects_indefinite() {

@@ -55,6 +55,67 @@ pub fn random_inertia(rng: &mut Rng) -> Inertia {
     Inertia::new(mass, rng.vector3(0.3), I)
 }
 
+/// [`random_inertia`] of a body moving in the plane normal to axis `k`: centre of mass in
+/// the plane, principal axes turned about `k` only (no product of inertia with `k`).
+pub fn random_planar_inertia(rng: &mut Rng, k: usize) -> Inertia {
+    let mass = rng.uniform(0.2, 3.0);
+    let (a, b) = (rng.uniform(0.01, 0.2), rng.uniform(0.01, 0.2));
+    let c = rng.uniform((a - b).abs() + 1e-3, a + b);
+    let R = crate::spatial::coordinate_rotation(k, 0.3f64.cos(), 0.3f64.sin());
+    let I = R * Matrix3::from_diagonal(&Vector3::new(a, b, c)) * R.transpose();
+    let mut com = rng.vector3(0.3);
+    com[k] = 0.0;
+    Inertia::new(mass, com, I)
+}
+
+/// A random tree of `n` bodies whose joints are all revolute about coordinate axis `k`
+/// with unrotated placements in the plane normal to it, and bodies from
+/// [`random_planar_inertia`]: planar about `k` ([`Model::planar_axis`]) except for about
+/// half of the joints at the roots of the arms, offset along `k`; on a floating base with a
+/// general inertia when `floating`.
+pub fn random_planar_tree(seed: u64, n: usize, floating: bool, k: usize) -> Model {
+    let mut rng = Rng::new(seed);
+    let mut b = ModelBuilder::new(format!("random_planar{seed}_{k}"));
+    let mut first = 0;
+    if floating {
+        let inertia = random_inertia(&mut rng);
+        b.add_body(
+            "base",
+            None,
+            "base_free",
+            JointKind::Free,
+            Transform::identity(),
+            inertia,
+            JointLimits::unlimited(),
+        )
+        .unwrap();
+        first = 1;
+    }
+    let mut axis = Vector3::zeros();
+    axis[k] = 1.0;
+    for i in first..n {
+        let parent = (i > 0).then(|| (rng.next_u64() % i as u64) as usize);
+        let mut offset = rng.vector3(0.5);
+        // Half of the arms' roots (on the world or the base) are offset along `k`: their
+        // joints are not planar, the subtrees below them are.
+        if parent.is_some_and(|p| p >= first) || rng.uniform(0.0, 1.0) < 0.5 {
+            offset[k] = 0.0;
+        }
+        let inertia = random_planar_inertia(&mut rng, k);
+        b.add_body(
+            &format!("b{i}"),
+            parent,
+            &format!("j{i}"),
+            JointKind::Revolute { axis },
+            Transform::from_translation(offset),
+            inertia,
+            JointLimits::unlimited(),
+        )
+        .unwrap();
+    }
+    b.build().unwrap()
+}
+
 /// A random tree of `n` bodies on a floating base (or hanging from the world).
 pub fn random_tree(seed: u64, n: usize, floating: bool) -> Model {
     random_tree_with(format!("random{seed}"), seed, n, floating, |rng| {

@@ -2,7 +2,9 @@
 //! against `M⁻¹(τ − h)`, RNEA of ABA's result against τ, hybrid dynamics against both.
 #![allow(non_snake_case)]
 
-use super::test_models::{random_axis_tree, random_state, random_tree, s1000_arm3, Rng};
+use super::test_models::{
+    random_axis_tree, random_planar_tree, random_state, random_tree, s1000_arm3, Rng,
+};
 use super::*;
 use crate::data::Data;
 use crate::model::Model;
@@ -17,6 +19,19 @@ fn models() -> Vec<Model> {
         // Coordinate axes and unrotated placements: the specialised kernels.
         m.push(random_axis_tree(200 + seed, 3 + 2 * seed as usize, true));
         m.push(random_axis_tree(300 + seed, 2 + 2 * seed as usize, false));
+        // Planar arms (the planar kernel of `aba`), about each axis.
+        m.push(random_planar_tree(
+            400 + seed,
+            3 + seed as usize,
+            true,
+            seed as usize % 3,
+        ));
+        m.push(random_planar_tree(
+            450 + seed,
+            2 + seed as usize,
+            false,
+            seed as usize % 3,
+        ));
     }
     m
 }

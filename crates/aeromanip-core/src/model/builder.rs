@@ -148,6 +148,7 @@ impl ModelBuilder {
             .joints
             .last()
             .map_or((0, 0), |j| (j.q_index + j.nq(), j.v_index + j.nv()));
+        let planar_axis = planar_axes(&self.bodies, &self.joints, &children);
         Ok(Model {
             name: self.name,
             bodies: self.bodies,
@@ -157,8 +158,32 @@ impl ModelBuilder {
             nv,
             gravity: self.gravity,
             children,
+            planar_axis,
         })
     }
+}
+
+/// [`Model::planar_axis`] of every body, leaves first (a parent precedes its children).
+fn planar_axes(bodies: &[Body], joints: &[Joint], children: &[Vec<usize>]) -> Vec<Option<usize>> {
+    let mut axes = vec![None; bodies.len()];
+    for i in (0..bodies.len()).rev() {
+        let (joint, inertia) = (&joints[i], &bodies[i].inertia);
+        let k = match (&joint.kind, joint.subspace_index()) {
+            (JointKind::Revolute { .. }, Some(k)) if joint.placement_unrotated() => k,
+            _ => continue,
+        };
+        let (k1, k2) = ((k + 1) % 3, (k + 2) % 3);
+        // Exact zeros: the kernel drops these terms, so "nearly planar" is not planar.
+        let in_plane = joint.placement.translation[k] == 0.0
+            && inertia.com[k] == 0.0
+            && [(k, k1), (k1, k), (k, k2), (k2, k)]
+                .iter()
+                .all(|&rc| inertia.inertia_com[rc] == 0.0);
+        if in_plane && children[i].iter().all(|&c| axes[c] == Some(k)) {
+            axes[i] = Some(k);
+        }
+    }
+    axes
 }
 
 fn normalized_kind(joint: &str, kind: JointKind) -> Result<JointKind, ModelError> {

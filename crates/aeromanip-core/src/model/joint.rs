@@ -229,6 +229,12 @@ impl Joint {
         (X, kind)
     }
 
+    /// Whether the placement's rotation is exactly the identity.
+    #[inline]
+    pub(crate) fn placement_unrotated(&self) -> bool {
+        self.placement_unrotated
+    }
+
     /// Index in a spatial 6-vector (angular first) of the joint's motion subspace when it
     /// is a coordinate unit vector — a revolute joint about the x, y or z axis of its frame
     /// (0, 1, 2) or a prismatic joint along one (3, 4, 5) — so that `IA S` is a column.

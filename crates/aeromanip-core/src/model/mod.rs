@@ -65,6 +65,8 @@ pub struct Model {
     pub gravity: Vector3<f64>,
     /// Children of each body, for subtree walks.
     children: Vec<Vec<usize>>,
+    /// [`Model::planar_axis`] of each body, classified by the builder.
+    planar_axis: Vec<Option<usize>>,
 }
 
 impl Model {
@@ -91,6 +93,26 @@ impl Model {
     /// Children of body `i`.
     pub fn children(&self, i: usize) -> &[usize] {
         &self.children[i]
+    }
+
+    /// The coordinate axis `k` when body `i` and its subtree move in the plane normal to
+    /// axis `k` of body `i`'s frame, whatever the joint angles: joint `i` and every joint
+    /// below it are revolute about axis `k` of their frames, with unrotated placements
+    /// offset in that plane (no component along `k`), and every body's centre of mass lies
+    /// in the plane with no product of inertia between axis `k` and the plane. A planar
+    /// arm, such as both of the paper's. Then the subtree's articulated inertia never
+    /// couples the in-plane motion (rotation about `k`, translation in the plane) with the
+    /// out-of-plane motion, and `aba` skips the coupling terms, which are exactly zero.
+    pub fn planar_axis(&self, i: usize) -> Option<usize> {
+        self.planar_axis[i]
+    }
+
+    /// This model with no body classified planar: `aba` then takes its general kernels
+    /// everywhere (the reference of the planar kernel's tests).
+    #[cfg(test)]
+    pub(crate) fn without_planar_kernels(mut self) -> Model {
+        self.planar_axis.fill(None);
+        self
     }
 
     /// True when body `j` is `i` or one of its descendants.
