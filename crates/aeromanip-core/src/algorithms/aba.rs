@@ -10,6 +10,9 @@
 //!   by three cross products per block instead of dense 6×6 congruences; that kernel
 //!   keeps its 15 entries in scalars and accumulates the upper triangle of the parent's
 //!   (symmetric) inertia only (see `Data::IA`);
+//! - a joint whose subtree is planar about its axis ([`Model::planar_axis`]: both of the
+//!   paper's arms) skips the couplings between in-plane and out-of-plane motion, which
+//!   are exactly zero there: nine entries instead of fifteen, same results bit for bit;
 //! - a floating base solves `IA a = τ − pA` for its acceleration (no `IA a'` product);
 //! - the floating base's 6×6 system is solved by an unrolled LDLᵀ (no square roots).
 #![allow(non_snake_case)]
