@@ -5,8 +5,9 @@
 //! at it between steps, stops, and the CLI says so and writes nothing. An output being
 //! written looks at it between writes: its temporary file is removed, an existing file at
 //! its path is left as it was, and the CLI says which outputs it wrote before (see
-//! `commands::write_outputs`). The exit status is the shell's for that signal (128 + its
-//! number), so a script sees what stopped the run.
+//! `commands::write_outputs`). Then the process ends by the signal itself
+//! ([`end_by_signal`]): a shell sees it killed by the signal (128 + its number) and a
+//! script's loop stops, as for any program the signal stops.
 //!
 //! After a signal the handler restores that signal's default action, so that a second one
 //! still kills a process that does not look (a scenario being set up, a FIFO whose reader
@@ -86,6 +87,17 @@ pub fn install() {
     unix::install();
 }
 
+/// Ends the process by the signal that stopped it, with that signal's default action, once
+/// the CLI has cleaned up and said what it did. A shell then sees the process killed by
+/// the signal (status 128 + its number, as [`Cause::exit_code`]), and a script's loop
+/// stops at Ctrl-C as it does for any program killed by it; an exit with status 130 would
+/// let the loop go on. Returns only where no signal arrived (a test set [`REQUESTED`]) or
+/// off Unix; the caller then exits with [`Cause::exit_code`].
+pub fn end_by_signal() {
+    #[cfg(unix)]
+    unix::end_by(SIGNAL.load(Ordering::SeqCst));
+}
+
 #[cfg(unix)]
 mod unix {
     use std::ffi::c_int;
@@ -138,6 +150,23 @@ mod unix {
         handler as usize
     }
 
+    extern "C" {
+        /// POSIX `raise`: delivers `signum` to the calling thread.
+        fn raise(signum: c_int) -> c_int;
+    }
+
+    /// Restores `signum`'s default action and raises it (nothing for 0).
+    pub(super) fn end_by(signum: c_int) {
+        if signum != 0 {
+            // SAFETY: a valid signal number and its default action; its default ends the
+            // process.
+            unsafe {
+                signal(signum, SIG_DFL);
+                raise(signum);
+            }
+        }
+    }
+
     pub(super) fn install() {
         for signum in HANDLED {
             // `signal` cannot read an action without setting one: ignoring the signal
@@ -180,6 +209,13 @@ mod tests {
     #[test]
     fn each_signal_kills_only_once_no_temporary_file_exists() {
         let _lock = TEST_LOCK.lock().unwrap_or_else(|e| e.into_inner());
+        // The defaults, whatever this test process was started with (`nohup cargo test`
+        // ignores SIGHUP; a script's background job, SIGINT): `install` keeps an ignored
+        // signal ignored.
+        for signum in HANDLED {
+            // SAFETY: the default action of a valid signal number.
+            unsafe { signal(signum, SIG_DFL) };
+        }
         for signum in HANDLED {
             SIGNAL.store(0, Ordering::SeqCst);
             install();

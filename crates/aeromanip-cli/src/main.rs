@@ -15,7 +15,8 @@ use std::process::ExitCode;
 const AFTER_HELP: &str = "\
 Exit codes: 0 ok; 2 bad input, or an output (log, plot, standard output) that cannot be
 written (the message names the outputs written before it); 3 the simulation diverged;
-130 interrupted by Ctrl-C; 143 SIGTERM; 129 SIGHUP.
+130 interrupted by Ctrl-C; 143 SIGTERM; 129 SIGHUP (after its clean-up the process ends
+by the signal itself, as a shell expects of a program the signal stopped).
 
 Ctrl-C during a simulation stops it and writes nothing. Ctrl-C while the outputs are
 being written stops the one being written: its temporary file is removed and a file
@@ -177,6 +178,9 @@ fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             report_error(&e);
+            if let commands::CliError::Interrupted { .. } = e {
+                interrupt::end_by_signal();
+            }
             ExitCode::from(e.exit_code())
         }
     }

@@ -503,13 +503,10 @@ fn ctrl_c_says_it_interrupted_and_writes_nothing() {
         while !catches_sigint(child.id()) && start.elapsed().as_secs() < 10 {
             std::thread::sleep(std::time::Duration::from_millis(5));
         }
-        let kill = Command::new("kill")
-            .args(["-INT", &child.id().to_string()])
-            .status();
-        assert!(kill.unwrap().success());
+        sigint(&child);
         let o = child.wait_with_output().unwrap();
         let err = stderr(&o);
-        assert_eq!(o.status.code(), Some(130), "{args:?}: {:?} {err}", o.status);
+        assert!(ended_by(o.status, 2), "{args:?}: {:?} {err}", o.status);
         // The simulated time is in the message once a run has started; the signal can
         // land before (the handler is installed first thing).
         assert!(
@@ -543,6 +540,13 @@ fn help_states_the_exit_codes_and_what_ctrl_c_writes() {
 /// ignored, and the CLI keeps an ignored signal ignored.
 #[cfg(unix)]
 fn spawn(args: &[&str], dir: &Path) -> std::process::Child {
+    spawn_with(args, dir, &[])
+}
+
+/// [`spawn`] with the signals `ignored` ignored, as `nohup` or a shell's background job
+/// start a program.
+#[cfg(unix)]
+fn spawn_with(args: &[&str], dir: &Path, ignored: &'static [i32]) -> std::process::Child {
     use std::os::unix::process::CommandExt;
     extern "C" {
         fn signal(signum: std::ffi::c_int, handler: usize) -> usize;
@@ -556,9 +560,10 @@ fn spawn(args: &[&str], dir: &Path) -> std::process::Child {
     // SAFETY: `signal` is async-signal-safe, as the code between fork and exec must be;
     // 1, 2 and 15 are SIGHUP, SIGINT and SIGTERM, 0 the default action.
     unsafe {
-        command.pre_exec(|| {
+        command.pre_exec(move || {
             for signum in [1, 2, 15] {
-                signal(signum, 0);
+                // 1 is SIG_IGN.
+                signal(signum, usize::from(ignored.contains(&signum)));
             }
             Ok(())
         });
@@ -579,12 +584,28 @@ fn wait_until(ready: impl Fn() -> bool) -> bool {
     true
 }
 
+/// Sends signal `signum` to process `pid` (by `kill(2)`: no `kill` program needed).
+#[cfg(unix)]
+fn send(pid: u32, signum: i32) {
+    extern "C" {
+        fn kill(pid: i32, sig: std::ffi::c_int) -> std::ffi::c_int;
+    }
+    let pid = i32::try_from(pid).expect("a process id");
+    // SAFETY: sends a signal to a child this test started.
+    assert_eq!(unsafe { kill(pid, signum) }, 0, "kill({pid}, {signum})");
+}
+
 #[cfg(unix)]
 fn sigint(child: &std::process::Child) {
-    let kill = Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
-        .status();
-    assert!(kill.unwrap().success());
+    send(child.id(), 2);
+}
+
+/// Whether the CLI ended by signal `signum` (its default action, after its clean-up), as
+/// a shell reports with status 128 + `signum`.
+#[cfg(unix)]
+fn ended_by(status: std::process::ExitStatus, signum: i32) -> bool {
+    use std::os::unix::process::ExitStatusExt;
+    status.signal() == Some(signum)
 }
 
 /// A Ctrl-C once the run was over used to be ignored while the log was written (exit 0),
@@ -618,7 +639,7 @@ fn ctrl_c_while_writing_leaves_no_temporary_file_and_the_old_log() {
     sigint(&child);
     let o = child.wait_with_output().unwrap();
     let err = stderr(&o);
-    assert_eq!(o.status.code(), Some(130), "{:?} {err}", o.status);
+    assert!(ended_by(o.status, 2), "{:?} {err}", o.status);
     assert!(
         err.contains("while writing") && err.contains("no output was written"),
         "{err}"
@@ -647,11 +668,8 @@ fn signal_masks(pid: u32) -> (u64, u64) {
 #[cfg(target_os = "linux")]
 #[test]
 fn sigterm_and_sighup_while_writing_leave_no_temporary_file_and_the_old_log() {
-    for (signal, code, what) in [
-        ("-TERM", 143, "terminated (SIGTERM)"),
-        ("-HUP", 129, "hung up (SIGHUP)"),
-    ] {
-        let dir = scratch(&format!("signal{signal}"));
+    for (signum, what) in [(15, "terminated (SIGTERM)"), (1, "hung up (SIGHUP)")] {
+        let dir = scratch(&format!("signal{signum}"));
         std::fs::write(dir.join("x.mcap"), "old").unwrap();
         let args = [
             "hover",
@@ -669,18 +687,10 @@ fn sigterm_and_sighup_while_writing_leave_no_temporary_file_and_the_old_log() {
             "no temporary file: {:?}",
             left_in(&dir)
         );
-        let kill = Command::new("kill")
-            .args([signal, &child.id().to_string()])
-            .status();
-        assert!(kill.unwrap().success());
+        send(child.id(), signum);
         let o = child.wait_with_output().unwrap();
         let err = stderr(&o);
-        assert_eq!(
-            o.status.code(),
-            Some(code),
-            "{signal}: {:?} {err}",
-            o.status
-        );
+        assert!(ended_by(o.status, signum), "{signum}: {:?} {err}", o.status);
         assert!(
             err.contains(&format!("{what} while writing")) && err.contains("no output was written"),
             "{err}"
@@ -696,27 +706,16 @@ fn sigterm_and_sighup_while_writing_leave_no_temporary_file_and_the_old_log() {
 #[test]
 fn a_signal_ignored_at_start_stays_ignored() {
     let dir = scratch("nohup");
-    let child = Command::new("nohup")
-        .arg(env!("CARGO_BIN_EXE_aeromanip"))
-        .args(["pick-place", "--duration", "3600", "--no-log", "--quiet"])
-        .current_dir(&dir)
-        .stdout(std::process::Stdio::piped())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
+    let args = ["pick-place", "--duration", "3600", "--no-log", "--quiet"];
+    // SIGHUP ignored, as `nohup` starts it.
+    let child = spawn_with(&args, &dir, &[1]);
     let pid = child.id();
     let (hup, term, int) = (1u64 << 0, 1u64 << 14, 1u64 << 1);
     assert!(wait_until(|| signal_masks(pid).0 & int != 0), "no handler");
     let (caught, ignored) = signal_masks(pid);
-    let kill = |signal: &str| {
-        let k = Command::new("kill")
-            .args([signal, &pid.to_string()])
-            .status();
-        assert!(k.unwrap().success());
-    };
-    kill("-HUP");
+    send(pid, 1);
     std::thread::sleep(std::time::Duration::from_millis(100));
-    kill("-TERM");
+    send(pid, 15);
     let o = child.wait_with_output().unwrap();
     assert!(
         ignored & hup != 0 && caught & hup == 0,
@@ -725,7 +724,7 @@ fn a_signal_ignored_at_start_stays_ignored() {
     assert!(caught & term != 0, "SIGTERM not caught");
     // The hang-up did nothing; the SIGTERM stopped the run.
     let err = stderr(&o);
-    assert_eq!(o.status.code(), Some(143), "{:?} {err}", o.status);
+    assert!(ended_by(o.status, 15), "{:?} {err}", o.status);
     assert!(err.contains("terminated (SIGTERM) at simulated t"), "{err}");
 }
 
@@ -755,7 +754,7 @@ fn ctrl_c_between_outputs_says_which_were_written() {
     std::thread::spawn(move || std::fs::read(fifo));
     let o = child.wait_with_output().unwrap();
     let err = stderr(&o);
-    assert_eq!(o.status.code(), Some(130), "{:?} {err}", o.status);
+    assert!(ended_by(o.status, 2), "{:?} {err}", o.status);
     assert!(
         err.contains("written: the MCAP log 'x.mcap'")
             && err.contains("not written (an existing file is left as it was): the plot 'p.fifo'"),
