@@ -134,7 +134,8 @@ fn with_signal_checks<T: Send>(
     if let Some(e) = pending {
         return Err(e);
     }
-    outcome.map_err(|_| PyRuntimeError::new_err("a worker thread panicked"))
+    outcome
+        .map_err(|_| PyRuntimeError::new_err("a worker thread panicked (a bug: please report it)"))
 }
 
 fn thread_count(threads: Option<usize>) -> PyResult<usize> {
@@ -354,8 +355,10 @@ impl PyRunResult {
 
     /// Writes the run to an MCAP file (Foxglove schemas): byte for byte the file the CLI's
     /// `--out FILE.mcap` writes for the same run. Returns the number of bytes written.
-    /// Ctrl-C stops the write: its temporary file is removed, a file already at `path` is
-    /// left as it was, and `KeyboardInterrupt` is raised.
+    /// Ctrl-C stops the write at its next chunk: its temporary file is removed, a file
+    /// already at `path` is left as it was, and `KeyboardInterrupt` is raised (also when
+    /// the write had just completed: the file is then whole). A FIFO or device stops where
+    /// it was; a FIFO that never gets a reader blocks, as any writer does.
     fn write_mcap(&self, py: Python<'_>, path: PathBuf) -> PyResult<u64> {
         let temp_files = AtomicUsize::new(0);
         let stats = with_signal_checks(py, |cancel| {

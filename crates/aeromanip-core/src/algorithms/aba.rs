@@ -12,7 +12,7 @@
 //!   (symmetric) inertia only (see `Data::IA`);
 //! - a joint whose subtree is planar about its axis ([`Model::planar_axis`]: both of the
 //!   paper's arms) skips the couplings between in-plane and out-of-plane motion, which
-//!   are exactly zero there: nine entries instead of fifteen, same results bit for bit;
+//!   are exactly zero there: nine entries instead of fifteen, equal results (`==`);
 //! - a floating base solves `IA a = τ − pA` for its acceleration (no `IA a'` product);
 //! - the floating base's 6×6 system is solved by an unrolled LDLᵀ (no square roots).
 #![allow(non_snake_case)]
@@ -473,7 +473,7 @@ pub(super) fn revolute_axis_to_parent<const K: usize>(
 /// `Ia`'s `O` block is `IA`'s untouched and its `P` block is the 2×2 `(v_1, v_2)` block:
 /// 9 entries instead of 15, and the terms of the general kernel that multiply the zero
 /// couplings (or `p_0`) are dropped. Same arithmetic on the rest, in the same order, so
-/// it gives the general kernel's results.
+/// it gives the general kernel's results (`==`; a zero's sign may differ).
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn planar_revolute_to_parent<const K: usize>(
@@ -747,8 +747,8 @@ mod tests {
     use super::*;
     use crate::algorithms::crba;
     use crate::algorithms::test_models::{
-        random_axis_tree, random_planar_inertia, random_planar_tree, random_state, random_tree,
-        s1000_arm3, s1000_with_arm, Rng,
+        random_axis_tree, random_mixed_planar_tree, random_planar_inertia, random_planar_tree,
+        random_state, random_tree, s1000_arm3, s1000_with_arm, Rng,
     };
     use crate::model::{JointLimits, ModelBuilder};
     use crate::spatial::{Force, Transform};
@@ -761,12 +761,9 @@ mod tests {
     fn planar_kernel_gives_the_general_kernels_accelerations() {
         let mut models = vec![s1000_arm3(), s1000_with_arm("urdf/arm_1dof.urdf")];
         for seed in 0..6 {
-            models.push(random_planar_tree(
-                500 + seed,
-                3 + seed as usize,
-                seed % 2 == 0,
-                (seed % 3) as usize,
-            ));
+            let (n, floating, k) = (3 + seed as usize, seed % 2 == 0, (seed % 3) as usize);
+            models.push(random_planar_tree(500 + seed, n, floating, k));
+            models.push(random_mixed_planar_tree(550 + seed, 2 * n, floating));
         }
         let mut rng = Rng::new(17);
         for model in models {

@@ -74,8 +74,33 @@ pub fn random_planar_inertia(rng: &mut Rng, k: usize) -> Inertia {
 /// half of the joints at the roots of the arms, offset along `k`; on a floating base with a
 /// general inertia when `floating`.
 pub fn random_planar_tree(seed: u64, n: usize, floating: bool, k: usize) -> Model {
+    random_planar_tree_with(seed, n, floating, |_| (k, false))
+}
+
+/// A random tree like [`random_planar_tree`] in which a joint turns about another axis
+/// (one in five) and a body's centre of mass leaves the plane (one in eight): planar
+/// subtrees under bodies that are not, planar bodies with a child that is not.
+pub fn random_mixed_planar_tree(seed: u64, n: usize, floating: bool) -> Model {
+    random_planar_tree_with(seed, n, floating, |rng| {
+        let k = if rng.uniform(0.0, 1.0) < 0.8 {
+            0
+        } else {
+            1 + (rng.next_u64() % 2) as usize
+        };
+        (k, rng.uniform(0.0, 1.0) < 0.125)
+    })
+}
+
+/// The trees of [`random_planar_tree`], each joint's axis and whether its body's centre of
+/// mass is off its plane drawn by `draw`.
+fn random_planar_tree_with(
+    seed: u64,
+    n: usize,
+    floating: bool,
+    mut draw: impl FnMut(&mut Rng) -> (usize, bool),
+) -> Model {
     let mut rng = Rng::new(seed);
-    let mut b = ModelBuilder::new(format!("random_planar{seed}_{k}"));
+    let mut b = ModelBuilder::new(format!("random_planar{seed}"));
     let mut first = 0;
     if floating {
         let inertia = random_inertia(&mut rng);
@@ -91,17 +116,21 @@ pub fn random_planar_tree(seed: u64, n: usize, floating: bool, k: usize) -> Mode
         .unwrap();
         first = 1;
     }
-    let mut axis = Vector3::zeros();
-    axis[k] = 1.0;
     for i in first..n {
         let parent = (i > 0).then(|| (rng.next_u64() % i as u64) as usize);
+        let (k, off_plane) = draw(&mut rng);
+        let mut axis = Vector3::zeros();
+        axis[k] = 1.0;
         let mut offset = rng.vector3(0.5);
         // Half of the arms' roots (on the world or the base) are offset along `k`: their
         // joints are not planar, the subtrees below them are.
         if parent.is_some_and(|p| p >= first) || rng.uniform(0.0, 1.0) < 0.5 {
             offset[k] = 0.0;
         }
-        let inertia = random_planar_inertia(&mut rng, k);
+        let mut inertia = random_planar_inertia(&mut rng, k);
+        if off_plane {
+            inertia.com[k] = 0.05;
+        }
         b.add_body(
             &format!("b{i}"),
             parent,

@@ -3,7 +3,8 @@
 #![allow(non_snake_case)]
 
 use super::test_models::{
-    random_axis_tree, random_planar_tree, random_state, random_tree, s1000_arm3, Rng,
+    random_axis_tree, random_mixed_planar_tree, random_planar_tree, random_state, random_tree,
+    s1000_arm3, Rng,
 };
 use super::*;
 use crate::data::Data;
@@ -31,6 +32,11 @@ fn models() -> Vec<Model> {
             2 + seed as usize,
             false,
             seed as usize % 3,
+        ));
+        m.push(random_mixed_planar_tree(
+            470 + seed,
+            4 + 2 * seed as usize,
+            true,
         ));
     }
     m

@@ -24,6 +24,11 @@ use nalgebra::Vector3;
 pub const STANDARD_GRAVITY_M_S2: f64 = 9.81;
 
 /// A rigid body of the model: one moving link with every link fixed to it merged in.
+///
+/// Built by [`ModelBuilder`]; its fields are public for reading. The builder classifies
+/// the structure the algorithms branch on from the bodies' inertias ([`Model::planar_axis`]),
+/// so a built model's bodies are not to be changed in place, as its joints are not: build a
+/// new model (a payload is merged by the builder, see `sim::assembly::coupled_model`).
 #[derive(Clone, Debug)]
 pub struct Body {
     /// Name of the body's link (the moving link of the merged group).
@@ -46,7 +51,8 @@ pub struct Frame {
 }
 
 /// Immutable description of a multibody system. Build it with [`ModelBuilder`] or
-/// [`Model::from_urdf_file`]; pair it with a [`crate::data::Data`] workspace.
+/// [`Model::from_urdf_file`]; pair it with a [`crate::data::Data`] workspace. Its bodies
+/// and joints are public for reading only (see [`Body`], [`Joint`]); `gravity` may be set.
 #[derive(Clone, Debug)]
 pub struct Model {
     /// Name of the model (the URDF robot name, or the builder's).
