@@ -609,31 +609,12 @@ fn ended_by(status: std::process::ExitStatus, signum: i32) -> bool {
 }
 
 /// A Ctrl-C once the run was over used to be ignored while the log was written (exit 0),
-/// and a second one killed the process and left `.x.mcap.tmp-PID` behind. Writing a
-/// 100 s log at 1 kHz takes about a second; the run before it much less.
+/// and a second one killed the process and left `.x.mcap.tmp-PID` behind.
 #[cfg(target_os = "linux")]
 #[test]
 fn ctrl_c_while_writing_leaves_no_temporary_file_and_the_old_log() {
     let dir = scratch("ctrl-c-writing");
-    std::fs::write(dir.join("x.mcap"), "old").unwrap();
-    let args = [
-        "hover",
-        "--duration",
-        "100",
-        "--log-rate",
-        "1000",
-        "--out",
-        "x.mcap",
-        "--plot",
-        "x.svg",
-    ];
-    let child = spawn(&args, &dir);
-    let writing = || left_in(&dir).iter().any(|f| f.starts_with(".x.mcap.tmp-"));
-    assert!(
-        wait_until(writing),
-        "no temporary file: {:?}",
-        left_in(&dir)
-    );
+    let child = writing_a_long_log(&dir, &["--plot", "x.svg"]);
     sigint(&child);
     std::thread::sleep(std::time::Duration::from_millis(20));
     sigint(&child);
@@ -644,7 +625,35 @@ fn ctrl_c_while_writing_leaves_no_temporary_file_and_the_old_log() {
         err.contains("while writing") && err.contains("no output was written"),
         "{err}"
     );
-    assert_eq!(left_in(&dir), ["x.mcap"]);
+    assert_the_old_log_alone(&dir);
+}
+
+/// The CLI in `dir`, over a file `x.mcap` holding "old", once it writes a 100 s log at
+/// 1 kHz to it (about a second of writing; the run before it takes much less), with the
+/// `extra` options.
+#[cfg(target_os = "linux")]
+fn writing_a_long_log(dir: &Path, extra: &[&str]) -> std::process::Child {
+    std::fs::write(dir.join("x.mcap"), "old").unwrap();
+    let mut args = vec![
+        "hover",
+        "--duration",
+        "100",
+        "--log-rate",
+        "1000",
+        "--out",
+        "x.mcap",
+    ];
+    args.extend_from_slice(extra);
+    let child = spawn(&args, dir);
+    let writing = || left_in(dir).iter().any(|f| f.starts_with(".x.mcap.tmp-"));
+    assert!(wait_until(writing), "no temporary file: {:?}", left_in(dir));
+    child
+}
+
+/// `dir` holds `x.mcap` as [`writing_a_long_log`] found it, and nothing else.
+#[cfg(target_os = "linux")]
+fn assert_the_old_log_alone(dir: &Path) {
+    assert_eq!(left_in(dir), ["x.mcap"]);
     assert_eq!(std::fs::read_to_string(dir.join("x.mcap")).unwrap(), "old");
 }
 
@@ -670,23 +679,7 @@ fn signal_masks(pid: u32) -> (u64, u64) {
 fn sigterm_and_sighup_while_writing_leave_no_temporary_file_and_the_old_log() {
     for (signum, what) in [(15, "terminated (SIGTERM)"), (1, "hung up (SIGHUP)")] {
         let dir = scratch(&format!("signal{signum}"));
-        std::fs::write(dir.join("x.mcap"), "old").unwrap();
-        let args = [
-            "hover",
-            "--duration",
-            "100",
-            "--log-rate",
-            "1000",
-            "--out",
-            "x.mcap",
-        ];
-        let child = spawn(&args, &dir);
-        let writing = || left_in(&dir).iter().any(|f| f.starts_with(".x.mcap.tmp-"));
-        assert!(
-            wait_until(writing),
-            "no temporary file: {:?}",
-            left_in(&dir)
-        );
+        let child = writing_a_long_log(&dir, &[]);
         send(child.id(), signum);
         let o = child.wait_with_output().unwrap();
         let err = stderr(&o);
@@ -695,8 +688,7 @@ fn sigterm_and_sighup_while_writing_leave_no_temporary_file_and_the_old_log() {
             err.contains(&format!("{what} while writing")) && err.contains("no output was written"),
             "{err}"
         );
-        assert_eq!(left_in(&dir), ["x.mcap"]);
-        assert_eq!(std::fs::read_to_string(dir.join("x.mcap")).unwrap(), "old");
+        assert_the_old_log_alone(&dir);
     }
 }
 

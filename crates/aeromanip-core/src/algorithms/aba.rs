@@ -204,81 +204,19 @@ fn backward_pass(model: &Model, data: &mut Data, tau: &[f64]) -> Option<()> {
                 let X = &data.X_parent[i];
                 let (IAi, pAi, ci) = (&hi[0], &phi[0], &data.c[i]);
                 let (IAp, pAp) = (&mut lo[p], &mut plo[p]);
-                if model.planar_axis(i) == Some(k) {
-                    let (U, D, u) = match k {
-                        0 => planar_revolute_to_parent::<0>(
-                            IAi,
-                            pAi,
-                            ci,
-                            t,
-                            c,
-                            s,
-                            &X.translation,
-                            IAp,
-                            pAp,
-                        ),
-                        1 => planar_revolute_to_parent::<1>(
-                            IAi,
-                            pAi,
-                            ci,
-                            t,
-                            c,
-                            s,
-                            &X.translation,
-                            IAp,
-                            pAp,
-                        ),
-                        _ => planar_revolute_to_parent::<2>(
-                            IAi,
-                            pAi,
-                            ci,
-                            t,
-                            c,
-                            s,
-                            &X.translation,
-                            IAp,
-                            pAp,
-                        ),
-                    }?;
-                    data.U[i] = U;
-                    data.D[i] = D;
-                    data.u[i] = u;
-                    continue;
+                // Each kernel for each axis, monomorphised: the axis is a constant in it.
+                macro_rules! kernel {
+                    ($f:ident, $k:literal) => {
+                        $f::<$k>(IAi, pAi, ci, t, c, s, &X.translation, IAp, pAp)
+                    };
                 }
-                let (U, D, u) = match k {
-                    0 => revolute_axis_to_parent::<0>(
-                        IAi,
-                        pAi,
-                        ci,
-                        t,
-                        c,
-                        s,
-                        &X.translation,
-                        IAp,
-                        pAp,
-                    ),
-                    1 => revolute_axis_to_parent::<1>(
-                        IAi,
-                        pAi,
-                        ci,
-                        t,
-                        c,
-                        s,
-                        &X.translation,
-                        IAp,
-                        pAp,
-                    ),
-                    _ => revolute_axis_to_parent::<2>(
-                        IAi,
-                        pAi,
-                        ci,
-                        t,
-                        c,
-                        s,
-                        &X.translation,
-                        IAp,
-                        pAp,
-                    ),
+                let (U, D, u) = match (k, model.planar_axis(i) == Some(k)) {
+                    (0, true) => kernel!(planar_revolute_to_parent, 0),
+                    (1, true) => kernel!(planar_revolute_to_parent, 1),
+                    (_, true) => kernel!(planar_revolute_to_parent, 2),
+                    (0, false) => kernel!(revolute_axis_to_parent, 0),
+                    (1, false) => kernel!(revolute_axis_to_parent, 1),
+                    (_, false) => kernel!(revolute_axis_to_parent, 2),
                 }?;
                 data.U[i] = U;
                 data.D[i] = D;
@@ -747,10 +685,10 @@ mod tests {
     use super::*;
     use crate::algorithms::crba;
     use crate::algorithms::test_models::{
-        random_axis_tree, random_mixed_planar_tree, random_planar_inertia, random_planar_tree,
-        random_state, random_tree, s1000_arm3, s1000_with_arm, Rng,
+        builder_with_base, random_axis_tree, random_mixed_planar_tree, random_planar_inertia,
+        random_planar_tree, random_state, random_tree, s1000_arm3, s1000_with_arm, Rng,
     };
-    use crate::model::{JointLimits, ModelBuilder};
+    use crate::model::JointLimits;
     use crate::spatial::{Force, Transform};
 
     /// The planar kernel drops only terms that are exactly zero, and computes the others in
@@ -789,20 +727,7 @@ mod tests {
     /// `along[i]`, its body's centre of mass off the plane by `off[i]`.
     fn chain(axes: &[usize], along: &[f64], off: &[f64]) -> crate::model::Model {
         let mut rng = Rng::new(3);
-        let mut b = ModelBuilder::new("chain");
-        let base = crate::algorithms::test_models::random_inertia(&mut rng);
-        let free = JointKind::Free;
-        let id = Transform::identity();
-        b.add_body(
-            "base",
-            None,
-            "free",
-            free,
-            id,
-            base,
-            JointLimits::unlimited(),
-        )
-        .unwrap();
+        let (mut b, _) = builder_with_base("chain".into(), true, &mut rng);
         for (i, &k) in axes.iter().enumerate() {
             let (mut axis, mut offset) = (Vector3::zeros(), Vector3::new(0.1, -0.2, 0.15));
             axis[k] = 1.0;

@@ -100,22 +100,7 @@ fn random_planar_tree_with(
     mut draw: impl FnMut(&mut Rng) -> (usize, bool),
 ) -> Model {
     let mut rng = Rng::new(seed);
-    let mut b = ModelBuilder::new(format!("random_planar{seed}"));
-    let mut first = 0;
-    if floating {
-        let inertia = random_inertia(&mut rng);
-        b.add_body(
-            "base",
-            None,
-            "base_free",
-            JointKind::Free,
-            Transform::identity(),
-            inertia,
-            JointLimits::unlimited(),
-        )
-        .unwrap();
-        first = 1;
-    }
+    let (mut b, first) = builder_with_base(format!("random_planar{seed}"), floating, &mut rng);
     for i in first..n {
         let parent = (i > 0).then(|| (rng.next_u64() % i as u64) as usize);
         let (k, off_plane) = draw(&mut rng);
@@ -197,22 +182,7 @@ fn random_tree_with(
     mut joint: impl FnMut(&mut Rng) -> (JointKind, Transform),
 ) -> Model {
     let mut rng = Rng::new(seed);
-    let mut b = ModelBuilder::new(name);
-    let mut first = 0;
-    if floating {
-        let inertia = random_inertia(&mut rng);
-        b.add_body(
-            "base",
-            None,
-            "base_free",
-            JointKind::Free,
-            Transform::identity(),
-            inertia,
-            JointLimits::unlimited(),
-        )
-        .unwrap();
-        first = 1;
-    }
+    let (mut b, first) = builder_with_base(name, floating, &mut rng);
     for i in first..n {
         let parent = if i == 0 {
             None
@@ -233,6 +203,26 @@ fn random_tree_with(
         .unwrap();
     }
     b.build().unwrap()
+}
+
+/// A builder for model `name` holding a floating base of random inertia when `floating`,
+/// and the index of the first body to add after it.
+pub fn builder_with_base(name: String, floating: bool, rng: &mut Rng) -> (ModelBuilder, usize) {
+    let mut b = ModelBuilder::new(name);
+    if !floating {
+        return (b, 0);
+    }
+    b.add_body(
+        "base",
+        None,
+        "base_free",
+        JointKind::Free,
+        Transform::identity(),
+        random_inertia(rng),
+        JointLimits::unlimited(),
+    )
+    .unwrap();
+    (b, 1)
 }
 
 /// The S1000 airframe with an arm URDF mounted 0.12 m below its CoM.
