@@ -282,14 +282,9 @@ pub(super) fn revolute_axis_to_parent<const K: usize>(
     let (g0, g1, g2) = (K, (K + 1) % 3, (K + 2) % 3);
     let up = |r: usize, col: usize| IAi[(r.min(col), r.max(col))];
     // U = IA e_0 = (D, u1, u2 | v0, v1, v2).
-    let D = IAi[(g0, g0)];
-    let Dinv = 1.0 / D;
-    if !positive_finite(D, Dinv) {
-        return None;
-    }
+    let (D, Dinv, u) = axis_pivot(IAi, pAi, g0, tau)?;
     let (u1, u2) = (up(g0, g1), up(g0, g2));
     let (v0, v1, v2) = (IAi[(g0, 3 + g0)], IAi[(g0, 3 + g1)], IAi[(g0, 3 + g2)]);
-    let u = tau - pAi[g0];
     let (w1, w2) = (u1 * Dinv, u2 * Dinv);
     let (x0, x1, x2) = (v0 * Dinv, v1 * Dinv, v2 * Dinv);
     // Ia = IA − U Uᵀ / D: angular a (rows 1, 2), coupling b (rows 1, 2), linear d.
@@ -427,13 +422,8 @@ fn planar_revolute_to_parent<const K: usize>(
 ) -> Option<(Vector6<f64>, f64, f64)> {
     let (g0, g1, g2) = (K, (K + 1) % 3, (K + 2) % 3);
     let up = |r: usize, col: usize| IAi[(r.min(col), r.max(col))];
-    let D = IAi[(g0, g0)];
-    let Dinv = 1.0 / D;
-    if !positive_finite(D, Dinv) {
-        return None;
-    }
+    let (D, Dinv, u) = axis_pivot(IAi, pAi, g0, tau)?;
     let (v1, v2) = (IAi[(g0, 3 + g1)], IAi[(g0, 3 + g2)]);
-    let u = tau - pAi[g0];
     let (x1, x2) = (v1 * Dinv, v2 * Dinv);
     // O block (a, the (ω_1, ω_2) × v_0 couplings b10 and b20, d00) and the P block's
     // linear part d11, d12, d22 less U Uᵀ / D.
@@ -499,6 +489,20 @@ fn planar_revolute_to_parent<const K: usize>(
     U[g0] = D;
     (U[3 + g1], U[3 + g2]) = (v1, v2);
     Some((U, D, u))
+}
+
+/// The pivot of a joint about coordinate axis `g0`: `D = IA[g0, g0]`, `1 / D` and
+/// `u = τ − pA[g0]`; `None` unless `D` is positive and finite.
+#[inline(always)]
+fn axis_pivot(
+    IAi: &Matrix6<f64>,
+    pAi: &Vector6<f64>,
+    g0: usize,
+    tau: f64,
+) -> Option<(f64, f64, f64)> {
+    let D = IAi[(g0, g0)];
+    let Dinv = 1.0 / D;
+    positive_finite(D, Dinv).then(|| (D, Dinv, tau - pAi[g0]))
 }
 
 /// `d > 0 && d.is_finite()` given `dinv = 1 / d` (`1 / ∞ = 0`), in two float
@@ -685,11 +689,11 @@ mod tests {
     use super::*;
     use crate::algorithms::crba;
     use crate::algorithms::test_models::{
-        builder_with_base, random_axis_tree, random_mixed_planar_tree, random_planar_inertia,
-        random_planar_tree, random_state, random_tree, s1000_arm3, s1000_with_arm, Rng,
+        add_revolute, builder_with_base, random_axis_tree, random_mixed_planar_tree,
+        random_planar_inertia, random_planar_tree, random_state, random_tree, s1000_arm3,
+        s1000_with_arm, Rng,
     };
-    use crate::model::JointLimits;
-    use crate::spatial::{Force, Transform};
+    use crate::spatial::Force;
 
     /// The planar kernel drops only terms that are exactly zero, and computes the others in
     /// the general kernel's order: the accelerations are the general kernel's, bit for bit
@@ -734,16 +738,7 @@ mod tests {
             offset[k] = along[i];
             let mut inertia = random_planar_inertia(&mut rng, k);
             inertia.com[k] = off[i];
-            b.add_body(
-                &format!("b{i}"),
-                Some(i),
-                &format!("j{i}"),
-                JointKind::Revolute { axis },
-                Transform::from_translation(offset),
-                inertia,
-                JointLimits::unlimited(),
-            )
-            .unwrap();
+            add_revolute(&mut b, i, Some(i), axis, offset, inertia);
         }
         b.build().unwrap()
     }

@@ -116,16 +116,7 @@ fn random_planar_tree_with(
         if off_plane {
             inertia.com[k] = 0.05;
         }
-        b.add_body(
-            &format!("b{i}"),
-            parent,
-            &format!("j{i}"),
-            JointKind::Revolute { axis },
-            Transform::from_translation(offset),
-            inertia,
-            JointLimits::unlimited(),
-        )
-        .unwrap();
+        add_revolute(&mut b, i, parent, axis, offset, inertia);
     }
     b.build().unwrap()
 }
@@ -223,6 +214,28 @@ pub fn builder_with_base(name: String, floating: bool, rng: &mut Rng) -> (ModelB
     )
     .unwrap();
     (b, 1)
+}
+
+/// Adds body `b{i}` on revolute joint `j{i}` about `axis`, its frame unrotated at
+/// `offset` in `parent` (or the world).
+pub fn add_revolute(
+    b: &mut ModelBuilder,
+    i: usize,
+    parent: Option<usize>,
+    axis: Vector3<f64>,
+    offset: Vector3<f64>,
+    inertia: Inertia,
+) {
+    b.add_body(
+        &format!("b{i}"),
+        parent,
+        &format!("j{i}"),
+        JointKind::Revolute { axis },
+        Transform::from_translation(offset),
+        inertia,
+        JointLimits::unlimited(),
+    )
+    .unwrap();
 }
 
 /// The S1000 airframe with an arm URDF mounted 0.12 m below its CoM.
