@@ -52,7 +52,8 @@ fn main() -> ExitCode {
             let start = State { q, v, x: vec![] };
             let mut state = start.clone();
             for _ in 0..n {
-                state.clone_from(&start);
+                state.q.copy_from_slice(&start.q);
+                state.v.copy_from_slice(&start.v);
                 rk4.step(&model, &mut sys, 0.0, 1e-3, black_box(&mut state))
                     .expect("finite step");
             }

@@ -20,7 +20,9 @@
 use super::world_gravity_offset;
 use crate::data::Data;
 use crate::model::{Joint, JointKind, Model};
-use crate::spatial::{Inertia, Motion, RotationKind};
+use crate::spatial::{Force, Inertia, Motion, RotationKind};
+
+mod floating_chain;
 use nalgebra::{DVector, Matrix6, Vector3, Vector6};
 
 /// Accelerations produced by generalised forces `tau` at `(q, v)`, with gravity and
@@ -37,10 +39,26 @@ pub fn aba<'d>(
     v: &[f64],
     tau: &[f64],
 ) -> Option<&'d DVector<f64>> {
-    first_pass::<true>(model, data, q, v);
-    backward_pass(model, data, tau)?;
-    acceleration_pass(model, data, tau)?;
+    match model.floating_planar_chain() {
+        Some(0) => floating_chain::aba::<0>(model, data, q, v, tau)?,
+        Some(1) => floating_chain::aba::<1>(model, data, q, v, tau)?,
+        Some(_) => floating_chain::aba::<2>(model, data, q, v, tau)?,
+        None => {
+            first_pass::<true>(model, data, q, v);
+            backward_pass(model, data, tau)?;
+            acceleration_pass(model, data, tau)?;
+        }
+    }
     Some(&data.ddq)
+}
+
+/// Bias force `v ×f I v − f_ext` of a body moving with `v`, as a 6-vector.
+#[inline(always)]
+fn bias_force(v: &Motion, I: &Inertia, f_ext: &Force) -> Vector6<f64> {
+    let b = v.cross_force(&I.mul_motion(v)) - *f_ext;
+    Vector6::new(
+        b.torque.x, b.torque.y, b.torque.z, b.force.x, b.force.y, b.force.z,
+    )
 }
 
 /// Root to leaves: joint transforms, body velocities, velocity-product accelerations
@@ -91,10 +109,7 @@ pub(super) fn first_pass<const MATRIX: bool>(model: &Model, data: &mut Data, q: 
         } else {
             composite[i] = *I;
         }
-        let b = vi.cross_force(&I.mul_motion(&vi)) - f_ext[i];
-        pA[i] = Vector6::new(
-            b.torque.x, b.torque.y, b.torque.z, b.force.x, b.force.y, b.force.z,
-        );
+        pA[i] = bias_force(&vi, I, &f_ext[i]);
     }
 }
 
@@ -172,7 +187,7 @@ pub(super) fn add_to_parent(
 ) {
     let (X, kind) = (&data.X_parent[i], data.rotation[i]);
     X.add_act_inertia_matrix(kind, Ia, &mut data.IA[p]);
-    let f = X.act_force_kind(kind, &crate::spatial::Force::from_vector(pa));
+    let f = X.act_force_kind(kind, &Force::from_vector(pa));
     let pp = &mut data.pA[p];
     pp[0] += f.torque.x;
     pp[1] += f.torque.y;
@@ -709,6 +724,8 @@ mod tests {
         }
         let mut rng = Rng::new(17);
         for model in models {
+            // The tree passes with the planar kernel (the chain passes have their tests).
+            let model = model.without_floating_planar_chain();
             let planar = (0..model.body_count()).filter(|&i| model.planar_axis(i).is_some());
             assert!(planar.count() >= 1, "{}: nothing planar", model.name);
             let general = model.clone().without_planar_kernels();

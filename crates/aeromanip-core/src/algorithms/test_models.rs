@@ -121,6 +121,23 @@ fn random_planar_tree_with(
     b.build().unwrap()
 }
 
+/// A floating base carrying a chain of `links` bodies, each on a revolute joint about
+/// coordinate axis `k` with an unrotated placement in the plane normal to it, bodies from
+/// [`random_planar_inertia`]: a [`Model::floating_planar_chain`].
+pub fn random_planar_chain(seed: u64, links: usize, k: usize) -> Model {
+    let mut rng = Rng::new(seed);
+    let (mut b, first) = builder_with_base(format!("random_chain{seed}"), true, &mut rng);
+    for i in first..first + links {
+        let mut axis = Vector3::zeros();
+        axis[k] = 1.0;
+        let mut offset = rng.vector3(0.5);
+        offset[k] = 0.0;
+        let inertia = random_planar_inertia(&mut rng, k);
+        add_revolute(&mut b, i, Some(i - 1), axis, offset, inertia);
+    }
+    b.build().unwrap()
+}
+
 /// A random tree of `n` bodies on a floating base (or hanging from the world).
 pub fn random_tree(seed: u64, n: usize, floating: bool) -> Model {
     random_tree_with(format!("random{seed}"), seed, n, floating, |rng| {

@@ -3,8 +3,8 @@
 #![allow(non_snake_case)]
 
 use super::test_models::{
-    random_axis_tree, random_mixed_planar_tree, random_planar_tree, random_state, random_tree,
-    s1000_arm3, Rng,
+    random_axis_tree, random_mixed_planar_tree, random_planar_chain, random_planar_tree,
+    random_state, random_tree, s1000_arm3, Rng,
 };
 use super::*;
 use crate::data::Data;
@@ -37,6 +37,12 @@ fn models() -> Vec<Model> {
             470 + seed,
             4 + 2 * seed as usize,
             true,
+        ));
+        // A floating base carrying a planar chain (the chain passes of `aba`).
+        m.push(random_planar_chain(
+            490 + seed,
+            seed as usize,
+            seed as usize % 3,
         ));
     }
     m

@@ -149,6 +149,7 @@ impl ModelBuilder {
             .last()
             .map_or((0, 0), |j| (j.q_index + j.nq(), j.v_index + j.nv()));
         let planar_axis = planar_axes(&self.bodies, &self.joints, &children);
+        let floating_planar_chain = floating_planar_chain(&self.bodies, &self.joints, &planar_axis);
         Ok(Model {
             name: self.name,
             bodies: self.bodies,
@@ -159,6 +160,7 @@ impl ModelBuilder {
             gravity: self.gravity,
             children,
             planar_axis,
+            floating_planar_chain,
         })
     }
 }
@@ -184,6 +186,22 @@ fn planar_axes(bodies: &[Body], joints: &[Joint], children: &[Vec<usize>]) -> Ve
         }
     }
     axes
+}
+
+/// [`Model::floating_planar_chain`]: a free root, then a chain whose first body (so all of
+/// it) is planar.
+fn floating_planar_chain(
+    bodies: &[Body],
+    joints: &[Joint],
+    planar_axis: &[Option<usize>],
+) -> Option<usize> {
+    let free_root = matches!(joints.first()?.kind, JointKind::Free) && bodies[0].parent.is_none();
+    let chain = bodies
+        .iter()
+        .enumerate()
+        .skip(1)
+        .all(|(i, b)| b.parent == Some(i - 1));
+    (free_root && chain).then_some(*planar_axis.get(1)?)?
 }
 
 fn normalized_kind(joint: &str, kind: JointKind) -> Result<JointKind, ModelError> {

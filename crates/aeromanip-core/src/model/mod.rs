@@ -73,6 +73,8 @@ pub struct Model {
     children: Vec<Vec<usize>>,
     /// [`Model::planar_axis`] of each body, classified by the builder.
     planar_axis: Vec<Option<usize>>,
+    /// [`Model::floating_planar_chain`], classified by the builder.
+    floating_planar_chain: Option<usize>,
 }
 
 impl Model {
@@ -113,11 +115,29 @@ impl Model {
         self.planar_axis[i]
     }
 
-    /// This model with no body classified planar: `aba` then takes its general kernels
-    /// everywhere (the reference of the planar kernel's tests).
+    /// The axis `k` when the model is a floating base carrying one planar chain: body 0 is
+    /// the only root, on a free joint, each other body `i` hangs from body `i − 1`, and
+    /// body 1 (so the whole chain) is planar about axis `k` ([`Model::planar_axis`]). The
+    /// paper's UAV with either arm. `aba` then runs a dedicated form of its passes that
+    /// keeps the chain's articulated inertias as their two 3×3 blocks.
+    pub fn floating_planar_chain(&self) -> Option<usize> {
+        self.floating_planar_chain
+    }
+
+    /// This model with no body classified planar and no floating planar chain: `aba` then
+    /// takes its general kernels everywhere (the reference of the planar kernels' tests).
     #[cfg(test)]
-    pub(crate) fn without_planar_kernels(mut self) -> Model {
-        self.planar_axis.fill(None);
+    pub(crate) fn without_planar_kernels(self) -> Model {
+        let mut model = self.without_floating_planar_chain();
+        model.planar_axis.fill(None);
+        model
+    }
+
+    /// This model with its planar subtrees but no floating planar chain: `aba` takes its
+    /// tree passes with the planar kernel (a reference of the chain's tests).
+    #[cfg(test)]
+    pub(crate) fn without_floating_planar_chain(mut self) -> Model {
+        self.floating_planar_chain = None;
         self
     }
 

@@ -1,0 +1,343 @@
+//! [`aba`](super::aba) for a floating base carrying one planar chain
+//! ([`Model::floating_planar_chain`]): the paper's UAV with either arm.
+//!
+//! The same three passes, with what the structure fixes taken out of them (issue 6):
+//! - every joint is revolute about the same coordinate axis `K` of frames that are not
+//!   rotated in their parents, so every link, and the base, share the local axes
+//!   `(K, K+1, K+2)` (a cyclic relabelling, which keeps cross products);
+//! - a link's articulated inertia is two 3×3 symmetric blocks, over the in-plane
+//!   coordinates `(ω_0, v_1, v_2)` and the out-of-plane `(ω_1, ω_2, v_0)` (see
+//!   [`Model::planar_axis`]): 12 entries instead of 21, and the rigid part is read from
+//!   the body's inertia where it is added, not written to a 6×6 matrix first;
+//! - what a link hands to its parent is carried in registers down the chain, not
+//!   accumulated into the parent's 6×6 matrix; only the base's is one.
+//!
+//! The arithmetic is the planar kernel's ([`super::planar_revolute_to_parent`]) with the
+//! rigid inertias added in another order, so the results agree with the tree passes to
+//! rounding (tested at 1e-13), not bit for bit. `data.IA` of the links is not set.
+#![allow(non_snake_case)]
+
+use super::{
+    axis_inv_act, axis_velocity, bias_force, positive_finite, rotate_sym2, solve_spd6,
+    world_gravity_offset, write_inertia_upper,
+};
+use crate::data::Data;
+use crate::model::{joint::sin_cos, Model};
+use crate::spatial::{coordinate_rotation, Inertia, Motion, RotationKind, Transform};
+use nalgebra::{Matrix6, Vector6};
+
+/// The in-plane block of a link's articulated inertia, over `(ω_0, v_1, v_2)` in the
+/// joint's local axes (0 = the joint axis).
+#[derive(Clone, Copy, Default)]
+struct InPlane {
+    ww: f64,
+    wv1: f64,
+    wv2: f64,
+    v11: f64,
+    v12: f64,
+    v22: f64,
+}
+
+/// The out-of-plane block, over `(ω_1, ω_2, v_0)`.
+#[derive(Clone, Copy, Default)]
+struct OutOfPlane {
+    w11: f64,
+    w12: f64,
+    w22: f64,
+    w1v: f64,
+    w2v: f64,
+    vv: f64,
+}
+
+/// What a link hands its parent: its articulated inertia less the joint's share, and its
+/// bias force, both in the parent's axes.
+#[derive(Clone, Copy, Default)]
+struct Handed {
+    p: InPlane,
+    o: OutOfPlane,
+    /// Bias force, in global index order (angular, linear), as `data.pA`.
+    f: [f64; 6],
+}
+
+/// Forward dynamics of a floating planar chain about axis `K`; writes what `aba` does.
+pub(super) fn aba<const K: usize>(
+    model: &Model,
+    data: &mut Data,
+    q: &[f64],
+    v: &[f64],
+    tau: &[f64],
+) -> Option<()> {
+    base_first_pass(model, data, q, v);
+    links_first_pass::<K>(model, data, q, v);
+    let handed = links_backward_pass::<K>(model, data, tau)?;
+    add_to_base::<K>(&handed, &mut data.IA[0], &mut data.pA[0]);
+    acceleration_pass::<K>(model, data, tau)
+}
+
+/// The base: its pose, velocity, rigid inertia (as the 6×6 matrix the base solves with)
+/// and bias force.
+fn base_first_pass(model: &Model, data: &mut Data, q: &[f64], v: &[f64]) {
+    let (joint, body) = (&model.joints[0], &model.bodies[0]);
+    let (X, kind) = joint.parent_transform_and_rotation(q);
+    data.X_parent[0] = X;
+    data.rotation[0] = kind;
+    let v0 = joint.motion(v);
+    data.v[0] = v0;
+    data.c[0] = Motion::zero();
+    write_inertia_upper(&body.inertia, &mut data.IA[0]);
+    data.pA[0] = bias_force(&v0, &body.inertia, &data.f_ext[0]);
+}
+
+/// Root to tip: joint transforms, velocities, velocity-product accelerations and rigid
+/// bias forces of the links.
+fn links_first_pass<const K: usize>(model: &Model, data: &mut Data, q: &[f64], v: &[f64]) {
+    for i in 1..model.body_count() {
+        let (joint, body) = (&model.joints[i], &model.bodies[i]);
+        let (s, c) = sin_cos(q[joint.q_index]);
+        let p = joint.placement.translation;
+        data.X_parent[i] = Transform {
+            rotation: coordinate_rotation(K, c, s),
+            translation: p,
+        };
+        data.rotation[i] = RotationKind::Axis { k: K, c, s };
+        let (vi, ci) = axis_velocity::<K>(c, s, &p, &data.v[i - 1], v[joint.v_index]);
+        data.v[i] = vi;
+        data.c[i] = ci;
+        data.pA[i] = bias_force(&vi, &body.inertia, &data.f_ext[i]);
+    }
+}
+
+/// The two blocks of a link's rigid inertia at its origin, in local axes. Its centre of
+/// mass has no component along the joint axis, nor its rotational inertia a product
+/// between the axis and the plane (`Model::planar_axis`).
+#[inline(always)]
+fn rigid_blocks<const K: usize>(I: &Inertia) -> (InPlane, OutOfPlane) {
+    let (g0, g1, g2) = (K, (K + 1) % 3, (K + 2) % 3);
+    let (m, Ic) = (I.mass, &I.inertia_com);
+    let (c1, c2) = (I.com[g1], I.com[g2]);
+    let (mc1, mc2) = (m * c1, m * c2);
+    // I_o = I_c + m (|c|² 1 − c cᵀ), and the coupling m [c]×.
+    let p = InPlane {
+        ww: Ic[(g0, g0)] + (mc1 * c1 + mc2 * c2),
+        wv1: -mc2,
+        wv2: mc1,
+        v11: m,
+        v12: 0.0,
+        v22: m,
+    };
+    let o = OutOfPlane {
+        w11: Ic[(g1, g1)] + mc2 * c2,
+        w12: Ic[(g1, g2)] - mc1 * c2,
+        w22: Ic[(g2, g2)] + mc1 * c1,
+        w1v: mc2,
+        w2v: -mc1,
+        vv: m,
+    };
+    (p, o)
+}
+
+/// Tip to root: each link's articulated inertia (its rigid blocks plus what its child
+/// handed it), the joint's `U`, `D`, `u`, and what it hands its parent. Returns what the
+/// first link hands the base.
+fn links_backward_pass<const K: usize>(
+    model: &Model,
+    data: &mut Data,
+    tau: &[f64],
+) -> Option<Handed> {
+    let (g0, g1, g2) = (K, (K + 1) % 3, (K + 2) % 3);
+    let mut from_child = Handed::default();
+    for i in (1..model.body_count()).rev() {
+        let (rp, ro) = rigid_blocks::<K>(&model.bodies[i].inertia);
+        let (hp, ho) = (&from_child.p, &from_child.o);
+        let P = InPlane {
+            ww: rp.ww + hp.ww,
+            wv1: rp.wv1 + hp.wv1,
+            wv2: rp.wv2 + hp.wv2,
+            v11: rp.v11 + hp.v11,
+            v12: rp.v12 + hp.v12,
+            v22: rp.v22 + hp.v22,
+        };
+        let O = OutOfPlane {
+            w11: ro.w11 + ho.w11,
+            w12: ro.w12 + ho.w12,
+            w22: ro.w22 + ho.w22,
+            w1v: ro.w1v + ho.w1v,
+            w2v: ro.w2v + ho.w2v,
+            vv: ro.vv + ho.vv,
+        };
+        let pA = &mut data.pA[i];
+        for (x, h) in pA.iter_mut().zip(&from_child.f) {
+            *x += h;
+        }
+        let t = tau[model.joints[i].v_index];
+
+        // S = e_0: U = (D, 0, 0 | 0, wv1, wv2), D = ww, u = τ − pA_0.
+        let D = P.ww;
+        let Dinv = 1.0 / D;
+        if !positive_finite(D, Dinv) {
+            return None;
+        }
+        let u = t - pA[g0];
+        let mut U = Vector6::zeros();
+        U[g0] = D;
+        (U[3 + g1], U[3 + g2]) = (P.wv1, P.wv2);
+        (data.U[i], data.D[i], data.u[i]) = (U, D, u);
+
+        // Ia = IA − U Uᵀ / D: the in-plane block keeps its (v_1, v_2) part only.
+        let (x1, x2) = (P.wv1 * Dinv, P.wv2 * Dinv);
+        let (d11, d12, d22) = (P.v11 - P.wv1 * x1, P.v12 - P.wv1 * x2, P.v22 - P.wv2 * x2);
+        // pa = pA + Ia c + U u / D, with c = (0, cw1, cw2 | 0, cv1, cv2).
+        let ci = &data.c[i];
+        let (cw1, cw2) = (ci.angular[g1], ci.angular[g2]);
+        let (cv1, cv2) = (ci.linear[g1], ci.linear[g2]);
+        let uD = u * Dinv;
+        let n0 = t;
+        let n1 = pA[g1] + O.w11 * cw1 + O.w12 * cw2;
+        let n2 = pA[g2] + O.w12 * cw1 + O.w22 * cw2;
+        let f0 = pA[3 + g0] + O.w1v * cw1 + O.w2v * cw2;
+        let f1 = pA[3 + g1] + d11 * cv1 + d12 * cv2 + P.wv1 * uD;
+        let f2 = pA[3 + g2] + d12 * cv1 + d22 * cv2 + P.wv2 * uD;
+
+        // Into the parent's axes: rotate (axes 1 and 2 mix), then shift by p = (0, p1, p2).
+        let R = &data.X_parent[i].rotation;
+        let (c, s) = (R[(g1, g1)], R[(g2, g1)]);
+        let rot = |x: f64, y: f64| (c * x - s * y, s * x + c * y);
+        let (w11, w12, w22) = rotate_sym2(c, s, O.w11, O.w12, O.w22);
+        let (w1v, w2v) = rot(O.w1v, O.w2v);
+        let (d11, d12, d22) = rotate_sym2(c, s, d11, d12, d22);
+        let (n1, n2) = rot(n1, n2);
+        let (f1, f2) = rot(f1, f2);
+        let p = &model.joints[i].placement.translation;
+        let (p1, p2) = (p[g1], p[g2]);
+        let (s01, s02) = (p1 * d12 - p2 * d11, p1 * d22 - p2 * d12);
+        let (s10, s20) = (w1v + p2 * O.vv, w2v - p1 * O.vv);
+        let mut f = [0.0; 6];
+        (f[g0], f[g1], f[g2]) = (n0 + (p1 * f2 - p2 * f1), n1 + p2 * f0, n2 - p1 * f0);
+        (f[3 + g0], f[3 + g1], f[3 + g2]) = (f0, f1, f2);
+        from_child = Handed {
+            p: InPlane {
+                ww: p1 * s02 - p2 * s01,
+                wv1: s01,
+                wv2: s02,
+                v11: d11,
+                v12: d12,
+                v22: d22,
+            },
+            o: OutOfPlane {
+                w11: w11 + p2 * w1v + p2 * s10,
+                w12: w12 + p2 * w2v - p1 * s10,
+                w22: w22 - p1 * w2v - p1 * s20,
+                w1v: s10,
+                w2v: s20,
+                vv: O.vv,
+            },
+            f,
+        };
+    }
+    Some(from_child)
+}
+
+/// Adds what the first link hands the base to the base's articulated inertia (upper
+/// triangle) and bias force: the base's axes are the first joint's.
+fn add_to_base<const K: usize>(h: &Handed, IA: &mut Matrix6<f64>, pA: &mut Vector6<f64>) {
+    let (g0, g1, g2) = (K, (K + 1) % 3, (K + 2) % 3);
+    let mut add = |r: usize, col: usize, x: f64| IA[(r.min(col), r.max(col))] += x;
+    add(g0, g0, h.p.ww);
+    add(g0, 3 + g1, h.p.wv1);
+    add(g0, 3 + g2, h.p.wv2);
+    add(3 + g1, 3 + g1, h.p.v11);
+    add(3 + g1, 3 + g2, h.p.v12);
+    add(3 + g2, 3 + g2, h.p.v22);
+    add(g1, g1, h.o.w11);
+    add(g1, g2, h.o.w12);
+    add(g2, g2, h.o.w22);
+    add(g1, 3 + g0, h.o.w1v);
+    add(g2, 3 + g0, h.o.w2v);
+    add(3 + g0, 3 + g0, h.o.vv);
+    for (x, f) in pA.iter_mut().zip(&h.f) {
+        *x += f;
+    }
+}
+
+/// Root to tip: the base's acceleration from its 6×6 articulated system, then each
+/// joint's `q̈ = (u − Uᵀ a') / D` and link acceleration.
+fn acceleration_pass<const K: usize>(model: &Model, data: &mut Data, tau: &[f64]) -> Option<()> {
+    let (g0, g1, g2) = (K, (K + 1) % 3, (K + 2) % 3);
+    // IA a + pA = τ with a = a' + q̈ (see the tree passes).
+    let iv = model.joints[0].v_index;
+    let a_world = world_gravity_offset(&model.gravity);
+    let a_free = data.X_parent[0].inv_act_motion(&a_world);
+    let rhs = Vector6::from_column_slice(&tau[iv..iv + 6]) - data.pA[0];
+    let a = solve_spd6(&data.IA[0], &rhs)?;
+    data.ddq
+        .rows_mut(iv, 6)
+        .copy_from(&(a - a_free.to_vector()));
+    data.a[0] = Motion::from_vector(&a);
+    for i in 1..model.body_count() {
+        let X = &data.X_parent[i];
+        let (c, s) = (X.rotation[(g1, g1)], X.rotation[(g2, g1)]);
+        let mut ai = axis_inv_act::<K>(c, s, &X.translation, &data.a[i - 1]) + data.c[i];
+        let U = &data.U[i];
+        let Ua = U[g0] * ai.angular[g0] + U[3 + g1] * ai.linear[g1] + U[3 + g2] * ai.linear[g2];
+        let qdd = (data.u[i] - Ua) / data.D[i];
+        data.ddq[model.joints[i].v_index] = qdd;
+        ai.angular[g0] += qdd;
+        data.a[i] = ai;
+    }
+    Some(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::aba;
+    use crate::algorithms::test_models::{
+        random_planar_chain, random_state, s1000_arm3, s1000_with_arm, Rng,
+    };
+    use crate::data::Data;
+    use crate::spatial::Force;
+
+    /// Against the tree passes with the planar kernel and with the general kernels, with
+    /// external wrenches on every body: accelerations, body accelerations and velocities.
+    #[test]
+    fn chain_passes_agree_with_the_tree_passes() {
+        let mut models = vec![s1000_arm3(), s1000_with_arm("urdf/arm_1dof.urdf")];
+        for seed in 0..6 {
+            models.push(random_planar_chain(
+                700 + seed,
+                1 + seed as usize,
+                (seed % 3) as usize,
+            ));
+        }
+        let mut rng = Rng::new(23);
+        for model in models {
+            assert!(model.floating_planar_chain().is_some(), "{}", model.name);
+            for reference in [
+                model.clone().without_floating_planar_chain(),
+                model.clone().without_planar_kernels(),
+            ] {
+                let (mut data, mut expected) = (Data::new(&model), Data::new(&reference));
+                for _ in 0..4 {
+                    let (q, v, _) = random_state(&model, &mut rng);
+                    let tau: Vec<f64> = (0..model.nv).map(|_| rng.uniform(-3.0, 3.0)).collect();
+                    for (a, b) in data.f_ext.iter_mut().zip(expected.f_ext.iter_mut()) {
+                        *a = Force::new(rng.vector3(1.0), rng.vector3(5.0));
+                        *b = *a;
+                    }
+                    let ddq = aba(&model, &mut data, &q, &v, &tau).unwrap().clone();
+                    let want = aba(&reference, &mut expected, &q, &v, &tau).unwrap();
+                    let scale = 1.0 + want.amax();
+                    assert!(
+                        (&ddq - want).amax() < 1e-13 * scale,
+                        "{}: {ddq} vs {want}",
+                        model.name
+                    );
+                    for (i, (a, b)) in data.a.iter().zip(&expected.a).enumerate() {
+                        let d = (a.to_vector() - b.to_vector()).amax();
+                        assert!(d < 1e-13 * scale, "{}: a[{i}] off by {d}", model.name);
+                    }
+                    assert_eq!(data.v, expected.v);
+                }
+            }
+        }
+    }
+}
