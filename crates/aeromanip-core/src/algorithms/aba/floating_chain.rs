@@ -291,10 +291,51 @@ fn acceleration_pass<const K: usize>(model: &Model, data: &mut Data, tau: &[f64]
 mod tests {
     use super::super::aba;
     use crate::algorithms::test_models::{
-        random_planar_chain, random_state, s1000_arm3, s1000_with_arm, Rng,
+        add_revolute, builder_with_base, random_planar_chain, random_planar_inertia, random_state,
+        s1000_arm3, s1000_with_arm, Rng,
     };
     use crate::data::Data;
+    use crate::model::Model;
     use crate::spatial::Force;
+    use nalgebra::Vector3;
+
+    /// A floating base (or none) with links about x hanging from `parents`, the last
+    /// one's centre of mass `off` off the plane.
+    fn model(floating: bool, parents: &[Option<usize>], off: f64) -> Model {
+        let mut rng = Rng::new(5);
+        let (mut b, first) = builder_with_base("m".into(), floating, &mut rng);
+        for (j, &parent) in parents.iter().enumerate() {
+            let mut inertia = random_planar_inertia(&mut rng, 0);
+            if j + 1 == parents.len() {
+                inertia.com.x = off;
+            }
+            let offset = Vector3::new(0.0, 0.2, -0.1);
+            add_revolute(&mut b, first + j, parent, Vector3::x(), offset, inertia);
+        }
+        b.build().unwrap()
+    }
+
+    #[test]
+    fn floating_planar_chain_is_exactly_a_free_root_and_a_planar_chain() {
+        assert_eq!(s1000_arm3().floating_planar_chain(), Some(0));
+        let arm1 = s1000_with_arm("urdf/arm_1dof.urdf");
+        assert_eq!(arm1.floating_planar_chain(), Some(0));
+        for k in 0..3 {
+            assert_eq!(
+                random_planar_chain(9, 3, k).floating_planar_chain(),
+                Some(k)
+            );
+        }
+        let chain = [Some(0), Some(1), Some(2)];
+        assert_eq!(model(true, &chain, 0.0).floating_planar_chain(), Some(0));
+        // The base alone; a fixed base; two branches; a centre of mass 1e-12 off the plane.
+        assert_eq!(model(true, &[], 0.0).floating_planar_chain(), None);
+        let fixed = [None, Some(0), Some(1)];
+        assert_eq!(model(false, &fixed, 0.0).floating_planar_chain(), None);
+        let branches = [Some(0), Some(1), Some(1)];
+        assert_eq!(model(true, &branches, 0.0).floating_planar_chain(), None);
+        assert_eq!(model(true, &chain, 1e-12).floating_planar_chain(), None);
+    }
 
     /// Against the tree passes with the planar kernel and with the general kernels, with
     /// external wrenches on every body: accelerations, body accelerations and velocities.
