@@ -48,7 +48,8 @@ pub struct Data {
     /// and only its **upper triangle** (row ≤ column) is kept up to date: the
     /// backward-pass kernels accumulate it alone, and the lower triangle is filled in
     /// only where a pass reads it (`fill_lower_triangle_with_upper_triangle` gives the
-    /// full matrix).
+    /// full matrix). On a floating planar chain (`Model::floating_planar_chain`) `aba`
+    /// sets the base's alone.
     pub IA: Vec<Matrix6<f64>>,
     /// Articulated bias force of body i; set by `aba`.
     pub pA: Vec<Vector6<f64>>,

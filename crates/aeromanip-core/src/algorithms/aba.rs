@@ -13,6 +13,9 @@
 //! - a joint whose subtree is planar about its axis ([`Model::planar_axis`]: both of the
 //!   paper's arms) skips the couplings between in-plane and out-of-plane motion, which
 //!   are exactly zero there: nine entries instead of fifteen, equal results (`==`);
+//! - a floating base carrying one planar chain ([`Model::floating_planar_chain`]: the
+//!   paper's UAV with either arm) takes dedicated passes (`aba/floating_chain.rs`) that
+//!   carry each link's articulated inertia as its two 3×3 blocks, in registers;
 //! - a floating base solves `IA a = τ − pA` for its acceleration (no `IA a'` product);
 //! - the floating base's 6×6 system is solved by an unrolled LDLᵀ (no square roots).
 #![allow(non_snake_case)]
@@ -21,14 +24,15 @@ use super::world_gravity_offset;
 use crate::data::Data;
 use crate::model::{Joint, JointKind, Model};
 use crate::spatial::{Force, Inertia, Motion, RotationKind};
+use nalgebra::{DVector, Matrix6, Vector3, Vector6};
 
 mod floating_chain;
-use nalgebra::{DVector, Matrix6, Vector3, Vector6};
 
 /// Accelerations produced by generalised forces `tau` at `(q, v)`, with gravity and
 /// `data.f_ext`. Writes `data.ddq` and returns it; `data.a` holds the body accelerations,
 /// `data.v` the velocities and `data.X_parent` the joint transforms (`data.X_world` is
-/// not updated: call `forward_kinematics` for world poses).
+/// not updated: call `forward_kinematics` for world poses). On a floating planar chain
+/// `data.IA` is set for the base alone (the links' blocks never leave registers).
 ///
 /// Returns `None` when an articulated inertia is singular (a massless end body), which a
 /// validated model never has.
