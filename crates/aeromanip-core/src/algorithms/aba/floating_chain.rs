@@ -127,7 +127,9 @@ fn rigid_blocks<const K: usize>(I: &Inertia) -> (InPlane, OutOfPlane) {
     };
     let o = OutOfPlane {
         w11: Ic[(g1, g1)] + mc2 * c2,
-        w12: Ic[(g1, g2)] - mc1 * c2,
+        // The upper triangle's entry, as the tree passes read it (`Inertia` is symmetric
+        // to the builder's tolerance, not bit for bit).
+        w12: Ic[(g1.min(g2), g1.max(g2))] - mc1 * c2,
         w22: Ic[(g2, g2)] + mc1 * c1,
         w1v: mc2,
         w2v: -mc1,
@@ -291,26 +293,49 @@ fn acceleration_pass<const K: usize>(model: &Model, data: &mut Data, tau: &[f64]
 mod tests {
     use super::super::aba;
     use crate::algorithms::test_models::{
-        add_revolute, builder_with_base, random_planar_chain, random_planar_inertia, random_state,
-        s1000_arm3, s1000_with_arm, Rng,
+        builder_with_base, random_planar_chain, random_planar_inertia, random_state, s1000_arm3,
+        s1000_with_arm, Rng,
     };
     use crate::data::Data;
-    use crate::model::Model;
-    use crate::spatial::Force;
+    use crate::model::{JointKind, JointLimits, Model};
+    use crate::spatial::{Force, Transform};
     use nalgebra::Vector3;
 
-    /// A floating base (or none) with links about x hanging from `parents`, the last
-    /// one's centre of mass `off` off the plane.
-    fn model(floating: bool, parents: &[Option<usize>], off: f64) -> Model {
+    /// A link: its parent, joint and placement.
+    type Link = (Option<usize>, JointKind, Transform);
+
+    /// A link about x hanging from `parent`, offset in the plane.
+    fn link(parent: Option<usize>) -> Link {
+        let offset = Vector3::new(0.0, 0.2, -0.1);
+        (
+            parent,
+            JointKind::Revolute { axis: Vector3::x() },
+            Transform::from_translation(offset),
+        )
+    }
+
+    /// A floating base (or none) carrying `links`, the last one's centre of mass `off` off
+    /// the plane.
+    fn model(floating: bool, links: &[Link], off: f64) -> Model {
         let mut rng = Rng::new(5);
-        let (mut b, first) = builder_with_base("m".into(), floating, &mut rng);
-        for (j, &parent) in parents.iter().enumerate() {
+        let (mut b, _) = builder_with_base("m".into(), floating, &mut rng);
+        for (j, (parent, kind, placement)) in links.iter().enumerate() {
             let mut inertia = random_planar_inertia(&mut rng, 0);
-            if j + 1 == parents.len() {
+            if j + 1 == links.len() {
                 inertia.com.x = off;
             }
-            let offset = Vector3::new(0.0, 0.2, -0.1);
-            add_revolute(&mut b, first + j, parent, Vector3::x(), offset, inertia);
+            let (body, joint) = (format!("b{j}"), format!("j{j}"));
+            let limits = JointLimits::unlimited();
+            b.add_body(
+                &body,
+                *parent,
+                &joint,
+                kind.clone(),
+                *placement,
+                inertia,
+                limits,
+            )
+            .unwrap();
         }
         b.build().unwrap()
     }
@@ -326,19 +351,45 @@ mod tests {
                 Some(k)
             );
         }
-        let chain = [Some(0), Some(1), Some(2)];
-        assert_eq!(model(true, &chain, 0.0).floating_planar_chain(), Some(0));
+        let chain = || vec![link(Some(0)), link(Some(1)), link(Some(2))];
+        assert_eq!(model(true, &chain(), 0.0).floating_planar_chain(), Some(0));
+        let classified = |links: Vec<_>, off: f64| model(true, &links, off).floating_planar_chain();
         // The base alone; a fixed base; two branches; a centre of mass 1e-12 off the plane.
-        assert_eq!(model(true, &[], 0.0).floating_planar_chain(), None);
-        let fixed = [None, Some(0), Some(1)];
+        assert_eq!(classified(vec![], 0.0), None);
+        let fixed = [link(None), link(Some(0)), link(Some(1))];
         assert_eq!(model(false, &fixed, 0.0).floating_planar_chain(), None);
-        let branches = [Some(0), Some(1), Some(1)];
-        assert_eq!(model(true, &branches, 0.0).floating_planar_chain(), None);
-        assert_eq!(model(true, &chain, 1e-12).floating_planar_chain(), None);
+        assert_eq!(
+            classified(vec![link(Some(0)), link(Some(1)), link(Some(1))], 0.0),
+            None
+        );
+        assert_eq!(classified(chain(), 1e-12), None);
+        // The first joint about y, about −x, along x (prismatic), rotated in the base, or
+        // offset 1e-9 along its axis.
+        let first_link_changed = |change: &dyn Fn(&mut Link)| {
+            let mut links = chain();
+            change(&mut links[0]);
+            classified(links, 0.0)
+        };
+        let axis = |a: Vector3<f64>| {
+            move |l: &mut (_, JointKind, _)| l.1 = JointKind::Revolute { axis: a }
+        };
+        assert_eq!(first_link_changed(&axis(Vector3::y())), None);
+        assert_eq!(first_link_changed(&axis(-Vector3::x())), None);
+        assert_eq!(
+            first_link_changed(&|l| l.1 = JointKind::Prismatic { axis: Vector3::x() }),
+            None
+        );
+        let turned = Transform {
+            rotation: crate::spatial::coordinate_rotation(0, 0.6f64.cos(), 0.6f64.sin()),
+            translation: Vector3::new(0.0, 0.2, -0.1),
+        };
+        assert_eq!(first_link_changed(&|l| l.2 = turned), None);
+        assert_eq!(first_link_changed(&|l| l.2.translation.x = 1e-9), None);
     }
 
     /// Against the tree passes with the planar kernel and with the general kernels, with
-    /// external wrenches on every body: accelerations, body accelerations and velocities.
+    /// external wrenches on every body: accelerations (joints and bodies), velocities,
+    /// transforms, the joints' pivots and the articulated bias forces.
     #[test]
     fn chain_passes_agree_with_the_tree_passes() {
         let mut models = vec![s1000_arm3(), s1000_with_arm("urdf/arm_1dof.urdf")];
@@ -377,6 +428,19 @@ mod tests {
                         assert!(d < 1e-13 * scale, "{}: a[{i}] off by {d}", model.name);
                     }
                     assert_eq!(data.v, expected.v);
+                    assert_eq!(data.X_parent, expected.X_parent);
+                    assert_eq!(data.rotation, expected.rotation);
+                    // The joints' pivots and the articulated bias forces.
+                    for i in 1..model.body_count() {
+                        let close = |a: f64, b: f64| (a - b).abs() <= 1e-13 * (1.0 + b.abs());
+                        let (U, W) = (&data.U[i], &expected.U[i]);
+                        assert!((U - W).amax() <= 1e-13 * (1.0 + W.amax()), "U[{i}]");
+                        assert!(close(data.D[i], expected.D[i]), "D[{i}]");
+                        assert!(close(data.u[i], expected.u[i]), "u[{i}]");
+                    }
+                    for (i, (a, b)) in data.pA.iter().zip(&expected.pA).enumerate() {
+                        assert!((a - b).amax() <= 1e-13 * (1.0 + b.amax()), "pA[{i}]");
+                    }
                 }
             }
         }
