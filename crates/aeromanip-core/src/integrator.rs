@@ -250,16 +250,31 @@ pub fn retract(model: &Model, q0: &[f64], theta: &[f64], q: &mut [f64]) {
         let (iq, iv) = (j.q_index, j.v_index);
         match j.kind {
             JointKind::Free => {
+                // Fixed-size views: one bounds check each, and no `memcpy` call.
+                let (q0, th) = (free_q(q0, iq), free_v(theta, iv));
+                let q: &mut [f64; 7] = (&mut q[iq..iq + 7]).try_into().expect("7 coordinates");
                 for k in 0..3 {
-                    q[iq + k] = q0[iq + k] + theta[iv + 3 + k];
+                    q[k] = q0[k] + th[3 + k];
                 }
-                let rot = Vector3::new(theta[iv], theta[iv + 1], theta[iv + 2]);
-                let quat = quaternion_rotate_body(&q0[iq + 3..iq + 7], &rot);
-                q[iq + 3..iq + 7].copy_from_slice(&quat);
+                let rot = Vector3::new(th[0], th[1], th[2]);
+                let quat = quaternion_rotate_body(&q0[3..7], &rot);
+                q[3..7].copy_from_slice(&quat);
             }
             _ => q[iq] = q0[iq] + theta[iv],
         }
     }
+}
+
+/// The 7 configuration coordinates of a free joint at `iq`.
+#[inline(always)]
+fn free_q(q: &[f64], iq: usize) -> &[f64; 7] {
+    q[iq..iq + 7].try_into().expect("7 coordinates")
+}
+
+/// The 6 velocity (or tangent) coordinates of a free joint at `iv`.
+#[inline(always)]
+fn free_v(v: &[f64], iv: usize) -> &[f64; 6] {
+    v[iv..iv + 6].try_into().expect("6 coordinates")
 }
 
 /// Rate of the local coordinate Θ at stage configuration `q` with velocity `v`.
@@ -268,19 +283,20 @@ fn tangent_rate(model: &Model, q: &[f64], v: &[f64], theta: &[f64], out: &mut [f
         let (iq, iv) = (j.q_index, j.v_index);
         match j.kind {
             JointKind::Free => {
-                let w = Vector3::new(v[iv], v[iv + 1], v[iv + 2]);
-                let th = Vector3::new(theta[iv], theta[iv + 1], theta[iv + 2]);
+                let (qf, vf, th) = (free_q(q, iq), free_v(v, iv), free_v(theta, iv));
+                let w = Vector3::new(vf[0], vf[1], vf[2]);
+                let th = Vector3::new(th[0], th[1], th[2]);
                 let tw = th.cross(&w);
                 let rate = w + 0.5 * tw + th.cross(&tw) / 12.0;
                 // ṗ = R(quat) v_B, rotating by the quaternion directly:
                 // v + 2w (u × v) + 2 u × (u × v) with quat = (u, w).
-                let qq = &q[iq + 3..iq + 7];
-                let (u, qw) = (Vector3::new(qq[0], qq[1], qq[2]), qq[3]);
-                let vb = Vector3::new(v[iv + 3], v[iv + 4], v[iv + 5]);
+                let (u, qw) = (Vector3::new(qf[3], qf[4], qf[5]), qf[6]);
+                let vb = Vector3::new(vf[3], vf[4], vf[5]);
                 let t = u.cross(&vb) * 2.0;
                 let p_dot = vb + t * qw + u.cross(&t);
-                out[iv..iv + 3].copy_from_slice(rate.as_slice());
-                out[iv + 3..iv + 6].copy_from_slice(p_dot.as_slice());
+                let out: &mut [f64; 6] = (&mut out[iv..iv + 6]).try_into().expect("6 rates");
+                (out[0], out[1], out[2]) = (rate.x, rate.y, rate.z);
+                (out[3], out[4], out[5]) = (p_dot.x, p_dot.y, p_dot.z);
             }
             _ => out[iv] = v[iv],
         }

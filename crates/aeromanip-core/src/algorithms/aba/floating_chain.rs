@@ -91,19 +91,24 @@ fn base_first_pass(model: &Model, data: &mut Data, q: &[f64], v: &[f64]) {
 /// Root to tip: joint transforms, velocities, velocity-product accelerations and rigid
 /// bias forces of the links.
 fn links_first_pass<const K: usize>(model: &Model, data: &mut Data, q: &[f64], v: &[f64]) {
-    for i in 1..model.body_count() {
-        let (joint, body) = (&model.joints[i], &model.bodies[i]);
+    // Every slice of the body count, so that indexing by a body needs no bounds check.
+    let nb = model.body_count();
+    let (joints, bodies, f_ext) = (&model.joints[..nb], &model.bodies[..nb], &data.f_ext[..nb]);
+    let (X_parent, rotation) = (&mut data.X_parent[..nb], &mut data.rotation[..nb]);
+    let (vel, acc_c, pA) = (&mut data.v[..nb], &mut data.c[..nb], &mut data.pA[..nb]);
+    for i in 1..nb {
+        let (joint, body) = (&joints[i], &bodies[i]);
         let (s, c) = sin_cos(q[joint.q_index]);
         let p = joint.placement.translation;
-        data.X_parent[i] = Transform {
+        X_parent[i] = Transform {
             rotation: coordinate_rotation(K, c, s),
             translation: p,
         };
-        data.rotation[i] = RotationKind::Axis { k: K, c, s };
-        let (vi, ci) = axis_velocity::<K>(c, s, &p, &data.v[i - 1], v[joint.v_index]);
-        data.v[i] = vi;
-        data.c[i] = ci;
-        data.pA[i] = bias_force(&vi, &body.inertia, &data.f_ext[i]);
+        rotation[i] = RotationKind::Axis { k: K, c, s };
+        let (vi, ci) = axis_velocity::<K>(c, s, &p, &vel[i - 1], v[joint.v_index]);
+        vel[i] = vi;
+        acc_c[i] = ci;
+        pA[i] = bias_force(&vi, &body.inertia, &f_ext[i]);
     }
 }
 
@@ -147,9 +152,14 @@ fn links_backward_pass<const K: usize>(
     tau: &[f64],
 ) -> Option<Handed> {
     let (g0, g1, g2) = (K, (K + 1) % 3, (K + 2) % 3);
+    let nb = model.body_count();
+    let (joints, bodies) = (&model.joints[..nb], &model.bodies[..nb]);
+    let (X_parent, acc_c) = (&data.X_parent[..nb], &data.c[..nb]);
+    let (pAs, Us) = (&mut data.pA[..nb], &mut data.U[..nb]);
+    let (Ds, us) = (&mut data.D[..nb], &mut data.u[..nb]);
     let mut from_child = Handed::default();
-    for i in (1..model.body_count()).rev() {
-        let (rp, ro) = rigid_blocks::<K>(&model.bodies[i].inertia);
+    for i in (1..nb).rev() {
+        let (rp, ro) = rigid_blocks::<K>(&bodies[i].inertia);
         let (hp, ho) = (&from_child.p, &from_child.o);
         let P = InPlane {
             ww: rp.ww + hp.ww,
@@ -167,11 +177,11 @@ fn links_backward_pass<const K: usize>(
             w2v: ro.w2v + ho.w2v,
             vv: ro.vv + ho.vv,
         };
-        let pA = &mut data.pA[i];
+        let pA = &mut pAs[i];
         for (x, h) in pA.iter_mut().zip(&from_child.f) {
             *x += h;
         }
-        let t = tau[model.joints[i].v_index];
+        let t = tau[joints[i].v_index];
 
         // S = e_0: U = (D, 0, 0 | 0, wv1, wv2), D = ww, u = τ − pA_0.
         let D = P.ww;
@@ -183,13 +193,13 @@ fn links_backward_pass<const K: usize>(
         let mut U = Vector6::zeros();
         U[g0] = D;
         (U[3 + g1], U[3 + g2]) = (P.wv1, P.wv2);
-        (data.U[i], data.D[i], data.u[i]) = (U, D, u);
+        (Us[i], Ds[i], us[i]) = (U, D, u);
 
         // Ia = IA − U Uᵀ / D: the in-plane block keeps its (v_1, v_2) part only.
         let (x1, x2) = (P.wv1 * Dinv, P.wv2 * Dinv);
         let (d11, d12, d22) = (P.v11 - P.wv1 * x1, P.v12 - P.wv1 * x2, P.v22 - P.wv2 * x2);
         // pa = pA + Ia c + U u / D, with c = (0, cw1, cw2 | 0, cv1, cv2).
-        let ci = &data.c[i];
+        let ci = &acc_c[i];
         let (cw1, cw2) = (ci.angular[g1], ci.angular[g2]);
         let (cv1, cv2) = (ci.linear[g1], ci.linear[g2]);
         let uD = u * Dinv;
@@ -201,7 +211,7 @@ fn links_backward_pass<const K: usize>(
         let f2 = pA[3 + g2] + d12 * cv1 + d22 * cv2 + P.wv2 * uD;
 
         // Into the parent's axes: rotate (axes 1 and 2 mix), then shift by p = (0, p1, p2).
-        let R = &data.X_parent[i].rotation;
+        let R = &X_parent[i].rotation;
         let (c, s) = (R[(g1, g1)], R[(g2, g1)]);
         let rot = |x: f64, y: f64| (c * x - s * y, s * x + c * y);
         let (w11, w12, w22) = rotate_sym2(c, s, O.w11, O.w12, O.w22);
@@ -209,7 +219,7 @@ fn links_backward_pass<const K: usize>(
         let (d11, d12, d22) = rotate_sym2(c, s, d11, d12, d22);
         let (n1, n2) = rot(n1, n2);
         let (f1, f2) = rot(f1, f2);
-        let p = &model.joints[i].placement.translation;
+        let p = &joints[i].placement.translation;
         let (p1, p2) = (p[g1], p[g2]);
         let (s01, s02) = (p1 * d12 - p2 * d11, p1 * d22 - p2 * d12);
         let (s10, s20) = (w1v + p2 * O.vv, w2v - p1 * O.vv);
@@ -275,16 +285,24 @@ fn acceleration_pass<const K: usize>(model: &Model, data: &mut Data, tau: &[f64]
         .rows_mut(iv, 6)
         .copy_from(&(a - a_free.to_vector()));
     data.a[0] = Motion::from_vector(&a);
-    for i in 1..model.body_count() {
-        let X = &data.X_parent[i];
+    let nb = model.body_count();
+    let (joints, X_parent, acc_c) = (&model.joints[..nb], &data.X_parent[..nb], &data.c[..nb]);
+    let (Us, Ds, us, acc) = (
+        &data.U[..nb],
+        &data.D[..nb],
+        &data.u[..nb],
+        &mut data.a[..nb],
+    );
+    for i in 1..nb {
+        let X = &X_parent[i];
         let (c, s) = (X.rotation[(g1, g1)], X.rotation[(g2, g1)]);
-        let mut ai = axis_inv_act::<K>(c, s, &X.translation, &data.a[i - 1]) + data.c[i];
-        let U = &data.U[i];
+        let mut ai = axis_inv_act::<K>(c, s, &X.translation, &acc[i - 1]) + acc_c[i];
+        let U = &Us[i];
         let Ua = U[g0] * ai.angular[g0] + U[3 + g1] * ai.linear[g1] + U[3 + g2] * ai.linear[g2];
-        let qdd = (data.u[i] - Ua) / data.D[i];
-        data.ddq[model.joints[i].v_index] = qdd;
+        let qdd = (us[i] - Ua) / Ds[i];
+        data.ddq[joints[i].v_index] = qdd;
         ai.angular[g0] += qdd;
-        data.a[i] = ai;
+        acc[i] = ai;
     }
     Some(())
 }
