@@ -250,7 +250,7 @@ pub fn retract(model: &Model, q0: &[f64], theta: &[f64], q: &mut [f64]) {
         let (iq, iv) = (j.q_index, j.v_index);
         match j.kind {
             JointKind::Free => {
-                // Fixed-size views: one bounds check each, and no `memcpy` call.
+                // Fixed-size views: one bounds check for the joint, none per coordinate.
                 let (q0, th) = (free_q(q0, iq), free_v(theta, iv));
                 let q: &mut [f64; 7] = (&mut q[iq..iq + 7]).try_into().expect("7 coordinates");
                 for k in 0..3 {
