@@ -27,6 +27,7 @@ use crate::spatial::{Force, Inertia, Motion, RotationKind};
 use nalgebra::{DVector, Matrix6, Vector3, Vector6};
 
 mod floating_chain;
+mod planar;
 
 /// Accelerations produced by generalised forces `tau` at `(q, v)`, with gravity and
 /// `data.f_ext`. Writes `data.ddq` and returns it; `data.a` holds the body accelerations,
@@ -419,13 +420,9 @@ pub(super) fn revolute_axis_to_parent<const K: usize>(
 }
 
 /// [`revolute_axis_to_parent`] for a joint whose subtree is planar about its axis
-/// ([`Model::planar_axis`]): the in-plane coordinates `P = (ω_0, v_1, v_2)` and the
-/// out-of-plane `O = (ω_1, ω_2, v_0)` (local axes) never couple in `IA`, and the joint
-/// offset `p` has no component along the axis (`p_0 = 0`). So `U = (D, 0, 0 | 0, v1, v2)`,
-/// `Ia`'s `O` block is `IA`'s untouched and its `P` block is the 2×2 `(v_1, v_2)` block:
-/// 9 entries instead of 15, and the terms of the general kernel that multiply the zero
-/// couplings (or `p_0`) are dropped. Same arithmetic on the rest, in the same order, so
-/// it gives the general kernel's results (`==`; a zero's sign may differ).
+/// ([`Model::planar_axis`]): the step on the two blocks of `IA` that such a subtree
+/// couples (`aba/planar.rs`), 9 entries of `Ia` instead of 15, with the general kernel's
+/// results (`==`; a zero's sign may differ).
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn planar_revolute_to_parent<const K: usize>(
@@ -439,75 +436,11 @@ fn planar_revolute_to_parent<const K: usize>(
     IAp: &mut Matrix6<f64>,
     pAp: &mut Vector6<f64>,
 ) -> Option<(Vector6<f64>, f64, f64)> {
-    let (g0, g1, g2) = (K, (K + 1) % 3, (K + 2) % 3);
-    let up = |r: usize, col: usize| IAi[(r.min(col), r.max(col))];
-    let (D, Dinv, u) = axis_pivot(IAi, pAi, g0, tau)?;
-    let (v1, v2) = (IAi[(g0, 3 + g1)], IAi[(g0, 3 + g2)]);
-    let (x1, x2) = (v1 * Dinv, v2 * Dinv);
-    // O block (a, the (ω_1, ω_2) × v_0 couplings b10 and b20, d00) and the P block's
-    // linear part d11, d12, d22 less U Uᵀ / D.
-    let (a11, a12, a22) = (up(g1, g1), up(g1, g2), up(g2, g2));
-    let (b10, b20) = (IAi[(g1, 3 + g0)], IAi[(g2, 3 + g0)]);
-    let d00 = up(3 + g0, 3 + g0);
-    let (d11, d12, d22) = (
-        up(3 + g1, 3 + g1) - v1 * x1,
-        up(3 + g1, 3 + g2) - v1 * x2,
-        up(3 + g2, 3 + g2) - v2 * x2,
-    );
-
-    // pa = pA + Ia c + U u / D, c = (0, cw1, cw2 | 0, cv1, cv2): cw is out of plane,
-    // cv in it.
-    let (cw1, cw2) = (ci.angular[g1], ci.angular[g2]);
-    let (cv1, cv2) = (ci.linear[g1], ci.linear[g2]);
-    let uD = u * Dinv;
-    let n0 = tau;
-    let n1 = pAi[g1] + a11 * cw1 + a12 * cw2;
-    let n2 = pAi[g2] + a12 * cw1 + a22 * cw2;
-    let f0 = pAi[3 + g0] + b10 * cw1 + b20 * cw2;
-    let f1 = pAi[3 + g1] + d11 * cv1 + d12 * cv2 + v1 * uD;
-    let f2 = pAi[3 + g2] + d12 * cv1 + d22 * cv2 + v2 * uD;
-
-    // Rotate by R: axes 1 and 2 mix.
-    let rot = |x: f64, y: f64| (c * x - s * y, s * x + c * y);
-    let (a11, a12, a22) = rotate_sym2(c, s, a11, a12, a22);
-    let (b10, b20) = rot(b10, b20);
-    let (d11, d12, d22) = rotate_sym2(c, s, d11, d12, d22);
-    let (n1, n2) = rot(n1, n2);
-    let (f1, f2) = rot(f1, f2);
-
-    // Shift by p = (0, p1, p2), as in the general kernel with its zero terms dropped:
-    // the coupling block gains s01, s02 (P) and s10, s20 (O).
-    let (p1, p2) = (p[g1], p[g2]);
-    let (s01, s02) = (p1 * d12 - p2 * d11, p1 * d22 - p2 * d12);
-    let (s10, s20) = (b10 + p2 * d00, b20 - p1 * d00);
-    let add = |M: &mut Matrix6<f64>, r: usize, col: usize, x: f64| {
-        M[(r.min(col), r.max(col))] += x;
-    };
-    add(IAp, g0, g0, p1 * s02 - p2 * s01);
-    add(IAp, g1, g1, a11 + p2 * b10 + p2 * s10);
-    add(IAp, g1, g2, a12 + p2 * b20 - p1 * s10);
-    add(IAp, g2, g2, a22 - p1 * b20 - p1 * s20);
-    IAp[(g0, 3 + g1)] += s01;
-    IAp[(g0, 3 + g2)] += s02;
-    IAp[(g1, 3 + g0)] += s10;
-    IAp[(g2, 3 + g0)] += s20;
-    add(IAp, 3 + g0, 3 + g0, d00);
-    add(IAp, 3 + g1, 3 + g1, d11);
-    add(IAp, 3 + g1, 3 + g2, d12);
-    add(IAp, 3 + g2, 3 + g2, d22);
-
-    // pA_p += X* pa: f' = R f, n' = R n + p × f'.
-    pAp[g0] += n0 + (p1 * f2 - p2 * f1);
-    pAp[g1] += n1 + p2 * f0;
-    pAp[g2] += n2 - p1 * f0;
-    pAp[3 + g0] += f0;
-    pAp[3 + g1] += f1;
-    pAp[3 + g2] += f2;
-
-    let mut U = Vector6::zeros();
-    U[g0] = D;
-    (U[3 + g1], U[3 + g2]) = (v1, v2);
-    Some((U, D, u))
+    let (P, O) = planar::blocks_of::<K>(IAi);
+    let (D, Dinv, u) = planar::pivot::<K>(&P, pAi, tau)?;
+    let handed = planar::hand_to_parent::<K>(&P, &O, pAi, ci, tau, (Dinv, u), (c, s), p);
+    planar::add_handed::<K>(&handed, IAp, pAp);
+    Some((planar::pivot_column::<K>(&P), D, u))
 }
 
 /// The pivot of a joint about coordinate axis `g0`: `D = IA[g0, g0]`, `1 / D` and

@@ -12,52 +12,20 @@
 //! - what a link hands to its parent is carried in registers down the chain, not
 //!   accumulated into the parent's 6×6 matrix; only the base's is one.
 //!
-//! The arithmetic is the planar kernel's ([`super::planar_revolute_to_parent`]) with the
-//! rigid inertias added in another order, so the results agree with the tree passes to
-//! rounding (tested at 1e-13), not bit for bit. `data.IA` of the links is not set.
+//! Each joint's step is the planar kernel's (`aba/planar.rs`, shared with the tree
+//! passes); the rigid inertias are added in another order, so the results agree with the
+//! tree passes to rounding (tested at 1e-13), not bit for bit. `data.IA` of the links is
+//! not set.
 #![allow(non_snake_case)]
 
+use super::planar::{add_handed, hand_to_parent, pivot, pivot_column, Handed, InPlane, OutOfPlane};
 use super::{
-    axis_inv_act, axis_velocity, bias_force, positive_finite, rotate_sym2, solve_spd6,
-    world_gravity_offset, write_inertia_upper,
+    axis_inv_act, axis_velocity, bias_force, solve_spd6, world_gravity_offset, write_inertia_upper,
 };
 use crate::data::Data;
 use crate::model::{joint::sin_cos, Model};
 use crate::spatial::{coordinate_rotation, Inertia, Motion, RotationKind, Transform};
-use nalgebra::{Matrix6, Vector6};
-
-/// The in-plane block of a link's articulated inertia, over `(ω_0, v_1, v_2)` in the
-/// joint's local axes (0 = the joint axis).
-#[derive(Clone, Copy, Default)]
-struct InPlane {
-    ww: f64,
-    wv1: f64,
-    wv2: f64,
-    v11: f64,
-    v12: f64,
-    v22: f64,
-}
-
-/// The out-of-plane block, over `(ω_1, ω_2, v_0)`.
-#[derive(Clone, Copy, Default)]
-struct OutOfPlane {
-    w11: f64,
-    w12: f64,
-    w22: f64,
-    w1v: f64,
-    w2v: f64,
-    vv: f64,
-}
-
-/// What a link hands its parent: its articulated inertia less the joint's share, and its
-/// bias force, both in the parent's axes.
-#[derive(Clone, Copy, Default)]
-struct Handed {
-    p: InPlane,
-    o: OutOfPlane,
-    /// Bias force, in global index order (angular, linear), as `data.pA`.
-    f: [f64; 6],
-}
+use nalgebra::Vector6;
 
 /// Forward dynamics of a floating planar chain about axis `K`; writes what `aba` does.
 pub(super) fn aba<const K: usize>(
@@ -69,8 +37,9 @@ pub(super) fn aba<const K: usize>(
 ) -> Option<()> {
     base_first_pass(model, data, q, v);
     links_first_pass::<K>(model, data, q, v);
+    // The base's axes are the first joint's.
     let handed = links_backward_pass::<K>(model, data, tau)?;
-    add_to_base::<K>(&handed, &mut data.IA[0], &mut data.pA[0]);
+    add_handed::<K>(&handed, &mut data.IA[0], &mut data.pA[0]);
     acceleration_pass::<K>(model, data, tau)
 }
 
@@ -151,7 +120,7 @@ fn links_backward_pass<const K: usize>(
     data: &mut Data,
     tau: &[f64],
 ) -> Option<Handed> {
-    let (g0, g1, g2) = (K, (K + 1) % 3, (K + 2) % 3);
+    let (g1, g2) = ((K + 1) % 3, (K + 2) % 3);
     let nb = model.body_count();
     let (joints, bodies) = (&model.joints[..nb], &model.bodies[..nb]);
     let (X_parent, acc_c) = (&data.X_parent[..nb], &data.c[..nb]);
@@ -160,115 +129,23 @@ fn links_backward_pass<const K: usize>(
     let mut from_child = Handed::default();
     for i in (1..nb).rev() {
         let (rp, ro) = rigid_blocks::<K>(&bodies[i].inertia);
-        let (hp, ho) = (&from_child.p, &from_child.o);
-        let P = InPlane {
-            ww: rp.ww + hp.ww,
-            wv1: rp.wv1 + hp.wv1,
-            wv2: rp.wv2 + hp.wv2,
-            v11: rp.v11 + hp.v11,
-            v12: rp.v12 + hp.v12,
-            v22: rp.v22 + hp.v22,
-        };
-        let O = OutOfPlane {
-            w11: ro.w11 + ho.w11,
-            w12: ro.w12 + ho.w12,
-            w22: ro.w22 + ho.w22,
-            w1v: ro.w1v + ho.w1v,
-            w2v: ro.w2v + ho.w2v,
-            vv: ro.vv + ho.vv,
-        };
+        let (P, O) = (rp + from_child.p, ro + from_child.o);
         let pA = &mut pAs[i];
         for (x, h) in pA.iter_mut().zip(&from_child.f) {
             *x += h;
         }
-        let t = tau[joints[i].v_index];
-
-        // S = e_0: U = (D, 0, 0 | 0, wv1, wv2), D = ww, u = τ − pA_0.
-        let D = P.ww;
-        let Dinv = 1.0 / D;
-        if !positive_finite(D, Dinv) {
-            return None;
-        }
-        let u = t - pA[g0];
-        let mut U = Vector6::zeros();
-        U[g0] = D;
-        (U[3 + g1], U[3 + g2]) = (P.wv1, P.wv2);
-        (Us[i], Ds[i], us[i]) = (U, D, u);
-
-        // Ia = IA − U Uᵀ / D: the in-plane block keeps its (v_1, v_2) part only.
-        let (x1, x2) = (P.wv1 * Dinv, P.wv2 * Dinv);
-        let (d11, d12, d22) = (P.v11 - P.wv1 * x1, P.v12 - P.wv1 * x2, P.v22 - P.wv2 * x2);
-        // pa = pA + Ia c + U u / D, with c = (0, cw1, cw2 | 0, cv1, cv2).
-        let ci = &acc_c[i];
-        let (cw1, cw2) = (ci.angular[g1], ci.angular[g2]);
-        let (cv1, cv2) = (ci.linear[g1], ci.linear[g2]);
-        let uD = u * Dinv;
-        let n0 = t;
-        let n1 = pA[g1] + O.w11 * cw1 + O.w12 * cw2;
-        let n2 = pA[g2] + O.w12 * cw1 + O.w22 * cw2;
-        let f0 = pA[3 + g0] + O.w1v * cw1 + O.w2v * cw2;
-        let f1 = pA[3 + g1] + d11 * cv1 + d12 * cv2 + P.wv1 * uD;
-        let f2 = pA[3 + g2] + d12 * cv1 + d22 * cv2 + P.wv2 * uD;
-
-        // Into the parent's axes: rotate (axes 1 and 2 mix), then shift by p = (0, p1, p2).
+        let (t, ci, p) = (
+            tau[joints[i].v_index],
+            &acc_c[i],
+            &joints[i].placement.translation,
+        );
+        let (D, Dinv, u) = pivot::<K>(&P, pA, t)?;
+        (Us[i], Ds[i], us[i]) = (pivot_column::<K>(&P), D, u);
         let R = &X_parent[i].rotation;
         let (c, s) = (R[(g1, g1)], R[(g2, g1)]);
-        let rot = |x: f64, y: f64| (c * x - s * y, s * x + c * y);
-        let (w11, w12, w22) = rotate_sym2(c, s, O.w11, O.w12, O.w22);
-        let (w1v, w2v) = rot(O.w1v, O.w2v);
-        let (d11, d12, d22) = rotate_sym2(c, s, d11, d12, d22);
-        let (n1, n2) = rot(n1, n2);
-        let (f1, f2) = rot(f1, f2);
-        let p = &joints[i].placement.translation;
-        let (p1, p2) = (p[g1], p[g2]);
-        let (s01, s02) = (p1 * d12 - p2 * d11, p1 * d22 - p2 * d12);
-        let (s10, s20) = (w1v + p2 * O.vv, w2v - p1 * O.vv);
-        let mut f = [0.0; 6];
-        (f[g0], f[g1], f[g2]) = (n0 + (p1 * f2 - p2 * f1), n1 + p2 * f0, n2 - p1 * f0);
-        (f[3 + g0], f[3 + g1], f[3 + g2]) = (f0, f1, f2);
-        from_child = Handed {
-            p: InPlane {
-                ww: p1 * s02 - p2 * s01,
-                wv1: s01,
-                wv2: s02,
-                v11: d11,
-                v12: d12,
-                v22: d22,
-            },
-            o: OutOfPlane {
-                w11: w11 + p2 * w1v + p2 * s10,
-                w12: w12 + p2 * w2v - p1 * s10,
-                w22: w22 - p1 * w2v - p1 * s20,
-                w1v: s10,
-                w2v: s20,
-                vv: O.vv,
-            },
-            f,
-        };
+        from_child = hand_to_parent::<K>(&P, &O, pA, ci, t, (Dinv, u), (c, s), p);
     }
     Some(from_child)
-}
-
-/// Adds what the first link hands the base to the base's articulated inertia (upper
-/// triangle) and bias force: the base's axes are the first joint's.
-fn add_to_base<const K: usize>(h: &Handed, IA: &mut Matrix6<f64>, pA: &mut Vector6<f64>) {
-    let (g0, g1, g2) = (K, (K + 1) % 3, (K + 2) % 3);
-    let mut add = |r: usize, col: usize, x: f64| IA[(r.min(col), r.max(col))] += x;
-    add(g0, g0, h.p.ww);
-    add(g0, 3 + g1, h.p.wv1);
-    add(g0, 3 + g2, h.p.wv2);
-    add(3 + g1, 3 + g1, h.p.v11);
-    add(3 + g1, 3 + g2, h.p.v12);
-    add(3 + g2, 3 + g2, h.p.v22);
-    add(g1, g1, h.o.w11);
-    add(g1, g2, h.o.w12);
-    add(g2, g2, h.o.w22);
-    add(g1, 3 + g0, h.o.w1v);
-    add(g2, 3 + g0, h.o.w2v);
-    add(3 + g0, 3 + g0, h.o.vv);
-    for (x, f) in pA.iter_mut().zip(&h.f) {
-        *x += f;
-    }
 }
 
 /// Root to tip: the base's acceleration from its 6×6 articulated system, then each
