@@ -641,11 +641,10 @@ mod tests {
     use super::*;
     use crate::algorithms::crba;
     use crate::algorithms::test_models::{
-        add_revolute, builder_with_base, random_axis_tree, random_mixed_planar_tree,
+        add_revolute, builder_with_base, random_axis_tree, random_inputs, random_mixed_planar_tree,
         random_planar_inertia, random_planar_tree, random_state, random_tree, s1000_arm3,
         s1000_with_arm, Rng,
     };
-    use crate::spatial::Force;
 
     /// The planar kernel drops only terms that are exactly zero, and computes the others in
     /// the general kernel's order: the accelerations are the general kernel's, bit for bit
@@ -668,12 +667,7 @@ mod tests {
             let general = model.clone().without_planar_kernels();
             let (mut data, mut reference) = (Data::new(&model), Data::new(&general));
             for _ in 0..3 {
-                let (q, v, _) = random_state(&model, &mut rng);
-                let tau: Vec<f64> = (0..model.nv).map(|_| rng.uniform(-3.0, 3.0)).collect();
-                for (a, b) in data.f_ext.iter_mut().zip(reference.f_ext.iter_mut()) {
-                    *a = Force::new(rng.vector3(1.0), rng.vector3(5.0));
-                    *b = *a;
-                }
+                let (q, v, tau) = random_inputs(&model, &mut rng, &mut data, &mut reference);
                 let ddq = aba(&model, &mut data, &q, &v, &tau).unwrap().clone();
                 let expected = aba(&general, &mut reference, &q, &v, &tau).unwrap();
                 assert!(ddq == *expected, "{}: {ddq} vs {expected}", model.name);

@@ -1,8 +1,9 @@
 //! Models and random states shared by the algorithm tests.
 #![allow(non_snake_case)]
 
+use crate::data::Data;
 use crate::model::{BaseKind, JointKind, JointLimits, Model, ModelBuilder, UrdfSource};
-use crate::spatial::{axis_angle_matrix, Inertia, Transform};
+use crate::spatial::{axis_angle_matrix, Force, Inertia, Transform};
 use nalgebra::{Matrix3, Vector3};
 
 /// Deterministic splitmix64 generator: seeded tests without a dependency.
@@ -136,6 +137,24 @@ pub fn random_planar_chain(seed: u64, links: usize, k: usize) -> Model {
         add_revolute(&mut b, i, Some(i - 1), axis, offset, inertia);
     }
     b.build().unwrap()
+}
+
+/// A random state of `model`, joint forces in [−3, 3] and external wrenches on every
+/// body, the same wrenches set in both `a` and `b` (two workspaces whose passes are
+/// compared).
+pub fn random_inputs(
+    model: &Model,
+    rng: &mut Rng,
+    a: &mut Data,
+    b: &mut Data,
+) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+    let (q, v, _) = random_state(model, rng);
+    let tau = (0..model.nv).map(|_| rng.uniform(-3.0, 3.0)).collect();
+    for (x, y) in a.f_ext.iter_mut().zip(b.f_ext.iter_mut()) {
+        *x = Force::new(rng.vector3(1.0), rng.vector3(5.0));
+        *y = *x;
+    }
+    (q, v, tau)
 }
 
 /// A random tree of `n` bodies on a floating base (or hanging from the world).

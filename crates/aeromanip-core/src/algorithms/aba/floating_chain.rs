@@ -188,12 +188,12 @@ fn acceleration_pass<const K: usize>(model: &Model, data: &mut Data, tau: &[f64]
 mod tests {
     use super::super::aba;
     use crate::algorithms::test_models::{
-        builder_with_base, random_planar_chain, random_planar_inertia, random_state, s1000_arm3,
+        builder_with_base, random_inputs, random_planar_chain, random_planar_inertia, s1000_arm3,
         s1000_with_arm, Rng,
     };
     use crate::data::Data;
     use crate::model::{JointKind, JointLimits, Model};
-    use crate::spatial::{Force, Transform};
+    use crate::spatial::Transform;
     use nalgebra::Vector3;
 
     /// A link: its parent, joint and placement.
@@ -304,12 +304,7 @@ mod tests {
             ] {
                 let (mut data, mut expected) = (Data::new(&model), Data::new(&reference));
                 for _ in 0..4 {
-                    let (q, v, _) = random_state(&model, &mut rng);
-                    let tau: Vec<f64> = (0..model.nv).map(|_| rng.uniform(-3.0, 3.0)).collect();
-                    for (a, b) in data.f_ext.iter_mut().zip(expected.f_ext.iter_mut()) {
-                        *a = Force::new(rng.vector3(1.0), rng.vector3(5.0));
-                        *b = *a;
-                    }
+                    let (q, v, tau) = random_inputs(&model, &mut rng, &mut data, &mut expected);
                     let ddq = aba(&model, &mut data, &q, &v, &tau).unwrap().clone();
                     let want = aba(&reference, &mut expected, &q, &v, &tau).unwrap();
                     let scale = 1.0 + want.amax();
