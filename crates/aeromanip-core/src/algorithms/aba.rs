@@ -71,7 +71,18 @@ fn bias_force(v: &Motion, I: &Inertia, f_ext: &Force) -> Vector6<f64> {
 /// inertias go to `IA` as 6×6 matrices when `MATRIX`, else to `composite` (hybrid
 /// dynamics, which keeps rigid subtrees as composite inertias).
 pub(super) fn first_pass<const MATRIX: bool>(model: &Model, data: &mut Data, q: &[f64], v: &[f64]) {
-    let nb = model.body_count();
+    first_pass_of::<MATRIX>(model.body_count(), model, data, q, v);
+}
+
+/// [`first_pass`] of the first `nb` bodies (the floating-chain passes run it for the base).
+#[inline(always)]
+pub(super) fn first_pass_of<const MATRIX: bool>(
+    nb: usize,
+    model: &Model,
+    data: &mut Data,
+    q: &[f64],
+    v: &[f64],
+) {
     let (X_parent, rotation, vel, c, IA, composite, pA, f_ext) = (
         &mut data.X_parent[..nb],
         &mut data.rotation[..nb],
@@ -82,7 +93,7 @@ pub(super) fn first_pass<const MATRIX: bool>(model: &Model, data: &mut Data, q: 
         &mut data.pA[..nb],
         &data.f_ext[..nb],
     );
-    for (i, (joint, body)) in model.joints.iter().zip(&model.bodies).enumerate() {
+    for (i, (joint, body)) in model.joints[..nb].iter().zip(&model.bodies).enumerate() {
         let (X, kind) = joint.parent_transform_and_rotation(q);
         X_parent[i] = X;
         rotation[i] = kind;
@@ -302,7 +313,7 @@ pub(super) fn revolute_axis_to_parent<const K: usize>(
     let (g0, g1, g2) = (K, (K + 1) % 3, (K + 2) % 3);
     let up = |r: usize, col: usize| IAi[(r.min(col), r.max(col))];
     // U = IA e_0 = (D, u1, u2 | v0, v1, v2).
-    let (D, Dinv, u) = axis_pivot(IAi, pAi, g0, tau)?;
+    let (D, Dinv, u) = pivot(IAi[(g0, g0)], pAi[g0], tau)?;
     let (u1, u2) = (up(g0, g1), up(g0, g2));
     let (v0, v1, v2) = (IAi[(g0, 3 + g0)], IAi[(g0, 3 + g1)], IAi[(g0, 3 + g2)]);
     let (w1, w2) = (u1 * Dinv, u2 * Dinv);
@@ -437,24 +448,19 @@ fn planar_revolute_to_parent<const K: usize>(
     pAp: &mut Vector6<f64>,
 ) -> Option<(Vector6<f64>, f64, f64)> {
     let (P, O) = planar::blocks_of::<K>(IAi);
-    let (D, Dinv, u) = planar::pivot::<K>(&P, pAi, tau)?;
+    let (D, Dinv, u) = pivot(P.ww, pAi[K], tau)?;
     let handed = planar::hand_to_parent::<K>(&P, &O, pAi, ci, tau, (Dinv, u), (c, s), p);
     planar::add_handed::<K>(&handed, IAp, pAp);
     Some((planar::pivot_column::<K>(&P), D, u))
 }
 
-/// The pivot of a joint about coordinate axis `g0`: `D = IA[g0, g0]`, `1 / D` and
-/// `u = τ − pA[g0]`; `None` unless `D` is positive and finite.
+/// The pivot of a joint about a coordinate axis, `S = e_k`: `D = IA[k, k]`, `1 / D` and
+/// `u = τ − pA[k]`, given `IA[k, k]` and `pA[k]`; `None` unless `D` is positive and
+/// finite.
 #[inline(always)]
-fn axis_pivot(
-    IAi: &Matrix6<f64>,
-    pAi: &Vector6<f64>,
-    g0: usize,
-    tau: f64,
-) -> Option<(f64, f64, f64)> {
-    let D = IAi[(g0, g0)];
+fn pivot(D: f64, pA_k: f64, tau: f64) -> Option<(f64, f64, f64)> {
     let Dinv = 1.0 / D;
-    positive_finite(D, Dinv).then(|| (D, Dinv, tau - pAi[g0]))
+    positive_finite(D, Dinv).then_some((D, Dinv, tau - pA_k))
 }
 
 /// `d > 0 && d.is_finite()` given `dinv = 1 / d` (`1 / ∞ = 0`), in two float
@@ -503,14 +509,7 @@ fn acceleration_pass(model: &Model, data: &mut Data, tau: &[f64]) -> Option<()> 
         let a_parent = body.parent.map_or(a_world, |p| data.a[p]);
         let ai = data.X_parent[i].inv_act_motion(&a_parent) + data.c[i];
         match &joint.kind {
-            JointKind::Free => {
-                // IA a + pA = τ with a = a' + q̈: solve the 6×6 articulated system at the
-                // root for a, then q̈ = a − a' (no IA a' product).
-                let rhs = Vector6::from_column_slice(&tau[iv..iv + 6]) - data.pA[i];
-                let a = solve_spd6(&data.IA[i], &rhs)?;
-                data.ddq.rows_mut(iv, 6).copy_from(&(a - ai.to_vector()));
-                data.a[i] = Motion::from_vector(&a);
-            }
+            JointKind::Free => free_joint_acceleration(data, i, iv, &ai, tau)?,
             _ => {
                 let Ua = data.U[i].fixed_rows::<3>(0).dot(&ai.angular)
                     + data.U[i].fixed_rows::<3>(3).dot(&ai.linear);
@@ -520,6 +519,27 @@ fn acceleration_pass(model: &Model, data: &mut Data, tau: &[f64]) -> Option<()> 
             }
         }
     }
+    Some(())
+}
+
+/// The acceleration of body `i` on a free joint (velocity index `iv`) whose parent-side
+/// acceleration is `a'`: `IA a + pA = τ` with `a = a' + q̈`, so the 6×6 articulated
+/// system is solved for `a` (no `IA a'` product) and `q̈ = a − a'`. Sets `data.a[i]` and
+/// the joint's `data.ddq`; `None` when `IA` is not positive definite.
+#[inline(always)]
+pub(super) fn free_joint_acceleration(
+    data: &mut Data,
+    i: usize,
+    iv: usize,
+    a_parent_side: &Motion,
+    tau: &[f64],
+) -> Option<()> {
+    let rhs = Vector6::from_column_slice(&tau[iv..iv + 6]) - data.pA[i];
+    let a = solve_spd6(&data.IA[i], &rhs)?;
+    data.ddq
+        .rows_mut(iv, 6)
+        .copy_from(&(a - a_parent_side.to_vector()));
+    data.a[i] = Motion::from_vector(&a);
     Some(())
 }
 

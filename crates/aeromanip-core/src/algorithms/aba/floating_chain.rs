@@ -18,14 +18,14 @@
 //! not set.
 #![allow(non_snake_case)]
 
-use super::planar::{add_handed, hand_to_parent, pivot, pivot_column, Handed, InPlane, OutOfPlane};
+use super::planar::{add_handed, hand_to_parent, pivot_column, Handed, InPlane, OutOfPlane};
 use super::{
-    axis_inv_act, axis_velocity, bias_force, solve_spd6, world_gravity_offset, write_inertia_upper,
+    axis_inv_act, axis_velocity, bias_force, first_pass_of, free_joint_acceleration, pivot,
+    world_gravity_offset,
 };
 use crate::data::Data;
 use crate::model::{joint::sin_cos, Model};
-use crate::spatial::{coordinate_rotation, Inertia, Motion, RotationKind, Transform};
-use nalgebra::Vector6;
+use crate::spatial::{coordinate_rotation, Inertia, RotationKind, Transform};
 
 /// Forward dynamics of a floating planar chain about axis `K`; writes what `aba` does.
 pub(super) fn aba<const K: usize>(
@@ -35,26 +35,12 @@ pub(super) fn aba<const K: usize>(
     v: &[f64],
     tau: &[f64],
 ) -> Option<()> {
-    base_first_pass(model, data, q, v);
+    first_pass_of::<true>(1, model, data, q, v);
     links_first_pass::<K>(model, data, q, v);
     // The base's axes are the first joint's.
     let handed = links_backward_pass::<K>(model, data, tau)?;
     add_handed::<K>(&handed, &mut data.IA[0], &mut data.pA[0]);
     acceleration_pass::<K>(model, data, tau)
-}
-
-/// The base: its pose, velocity, rigid inertia (as the 6×6 matrix the base solves with)
-/// and bias force.
-fn base_first_pass(model: &Model, data: &mut Data, q: &[f64], v: &[f64]) {
-    let (joint, body) = (&model.joints[0], &model.bodies[0]);
-    let (X, kind) = joint.parent_transform_and_rotation(q);
-    data.X_parent[0] = X;
-    data.rotation[0] = kind;
-    let v0 = joint.motion(v);
-    data.v[0] = v0;
-    data.c[0] = Motion::zero();
-    write_inertia_upper(&body.inertia, &mut data.IA[0]);
-    data.pA[0] = bias_force(&v0, &body.inertia, &data.f_ext[0]);
 }
 
 /// Root to tip: joint transforms, velocities, velocity-product accelerations and rigid
@@ -139,7 +125,7 @@ fn links_backward_pass<const K: usize>(
             &acc_c[i],
             &joints[i].placement.translation,
         );
-        let (D, Dinv, u) = pivot::<K>(&P, pA, t)?;
+        let (D, Dinv, u) = pivot(P.ww, pA[K], t)?;
         (Us[i], Ds[i], us[i]) = (pivot_column::<K>(&P), D, u);
         let R = &X_parent[i].rotation;
         let (c, s) = (R[(g1, g1)], R[(g2, g1)]);
@@ -152,16 +138,9 @@ fn links_backward_pass<const K: usize>(
 /// joint's `q̈ = (u − Uᵀ a') / D` and link acceleration.
 fn acceleration_pass<const K: usize>(model: &Model, data: &mut Data, tau: &[f64]) -> Option<()> {
     let (g0, g1, g2) = (K, (K + 1) % 3, (K + 2) % 3);
-    // IA a + pA = τ with a = a' + q̈ (see the tree passes).
-    let iv = model.joints[0].v_index;
     let a_world = world_gravity_offset(&model.gravity);
     let a_free = data.X_parent[0].inv_act_motion(&a_world);
-    let rhs = Vector6::from_column_slice(&tau[iv..iv + 6]) - data.pA[0];
-    let a = solve_spd6(&data.IA[0], &rhs)?;
-    data.ddq
-        .rows_mut(iv, 6)
-        .copy_from(&(a - a_free.to_vector()));
-    data.a[0] = Motion::from_vector(&a);
+    free_joint_acceleration(data, 0, model.joints[0].v_index, &a_free, tau)?;
     let nb = model.body_count();
     let (joints, X_parent, acc_c) = (&model.joints[..nb], &data.X_parent[..nb], &data.c[..nb]);
     let (Us, Ds, us, acc) = (

@@ -14,7 +14,7 @@
 //! order, so its results (`==`; a zero's sign may differ).
 #![allow(non_snake_case)]
 
-use super::{positive_finite, rotate_sym2};
+use super::rotate_sym2;
 use crate::spatial::Motion;
 use nalgebra::{Matrix6, Vector3, Vector6};
 use std::ops::Add;
@@ -129,22 +129,8 @@ pub(super) fn add_handed<const K: usize>(h: &Handed, IA: &mut Matrix6<f64>, pA: 
     }
 }
 
-/// The pivot of the joint about local axis 0 with articulated inertia block `P` and bias
-/// `pA` (global indices, axis `K`): `S = e_0`, so `D = ww`, `1 / D` and `u = τ − pA_0`
-/// (`U` is [`pivot_column`]); `None` unless `D` is positive and finite.
-#[inline(always)]
-pub(super) fn pivot<const K: usize>(
-    P: &InPlane,
-    pA: &Vector6<f64>,
-    tau: f64,
-) -> Option<(f64, f64, f64)> {
-    let D = P.ww;
-    let Dinv = 1.0 / D;
-    positive_finite(D, Dinv).then(|| (D, Dinv, tau - pA[K]))
-}
-
 /// What the joint about axis `K` with articulated inertia `(P, O)`, bias `pA`, pivot
-/// `1 / D` and `u` ([`pivot`]) hands its parent: `ci` is the body's
+/// `1 / D` and `u` (`aba::pivot`) hands its parent: `ci` is the body's
 /// velocity-product acceleration (no component along `K`), `tau` the joint torque, and
 /// `X_parent = (R_K(q), p)` with `c = cos q`, `s = sin q`.
 #[inline(always)]
