@@ -71,18 +71,7 @@ fn bias_force(v: &Motion, I: &Inertia, f_ext: &Force) -> Vector6<f64> {
 /// inertias go to `IA` as 6×6 matrices when `MATRIX`, else to `composite` (hybrid
 /// dynamics, which keeps rigid subtrees as composite inertias).
 pub(super) fn first_pass<const MATRIX: bool>(model: &Model, data: &mut Data, q: &[f64], v: &[f64]) {
-    first_pass_of::<MATRIX>(model.body_count(), model, data, q, v);
-}
-
-/// [`first_pass`] of the first `nb` bodies (the floating-chain passes run it for the base).
-#[inline(always)]
-pub(super) fn first_pass_of<const MATRIX: bool>(
-    nb: usize,
-    model: &Model,
-    data: &mut Data,
-    q: &[f64],
-    v: &[f64],
-) {
+    let nb = model.body_count();
     let (X_parent, rotation, vel, c, IA, composite, pA, f_ext) = (
         &mut data.X_parent[..nb],
         &mut data.rotation[..nb],
@@ -93,7 +82,7 @@ pub(super) fn first_pass_of<const MATRIX: bool>(
         &mut data.pA[..nb],
         &data.f_ext[..nb],
     );
-    for (i, (joint, body)) in model.joints[..nb].iter().zip(&model.bodies).enumerate() {
+    for (i, (joint, body)) in model.joints.iter().zip(&model.bodies).enumerate() {
         let (X, kind) = joint.parent_transform_and_rotation(q);
         X_parent[i] = X;
         rotation[i] = kind;

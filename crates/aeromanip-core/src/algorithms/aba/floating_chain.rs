@@ -20,12 +20,12 @@
 
 use super::planar::{add_handed, hand_to_parent, pivot_column, Handed, InPlane, OutOfPlane};
 use super::{
-    axis_inv_act, axis_velocity, bias_force, first_pass_of, free_joint_acceleration, pivot,
-    world_gravity_offset,
+    axis_inv_act, axis_velocity, bias_force, free_joint_acceleration, pivot, world_gravity_offset,
+    write_inertia_upper,
 };
 use crate::data::Data;
 use crate::model::{joint::sin_cos, Model};
-use crate::spatial::{coordinate_rotation, Inertia, RotationKind, Transform};
+use crate::spatial::{coordinate_rotation, Inertia, Motion, RotationKind, Transform};
 
 /// Forward dynamics of a floating planar chain about axis `K`; writes what `aba` does.
 pub(super) fn aba<const K: usize>(
@@ -35,12 +35,27 @@ pub(super) fn aba<const K: usize>(
     v: &[f64],
     tau: &[f64],
 ) -> Option<()> {
-    first_pass_of::<true>(1, model, data, q, v);
+    base_first_pass(model, data, q, v);
     links_first_pass::<K>(model, data, q, v);
     // The base's axes are the first joint's.
     let handed = links_backward_pass::<K>(model, data, tau)?;
     add_handed::<K>(&handed, &mut data.IA[0], &mut data.pA[0]);
     acceleration_pass::<K>(model, data, tau)
+}
+
+/// The base: its pose, velocity, rigid inertia (as the 6×6 matrix the base solves with)
+/// and bias force — the general first pass's root case, written out: that pass run for
+/// body 0 alone (`first_pass_of(1, …)`) measured 3–5 % slower on `step/fd_rk4_arm3`.
+fn base_first_pass(model: &Model, data: &mut Data, q: &[f64], v: &[f64]) {
+    let (joint, body) = (&model.joints[0], &model.bodies[0]);
+    let (X, kind) = joint.parent_transform_and_rotation(q);
+    data.X_parent[0] = X;
+    data.rotation[0] = kind;
+    let v0 = joint.motion(v);
+    data.v[0] = v0;
+    data.c[0] = Motion::zero();
+    write_inertia_upper(&body.inertia, &mut data.IA[0]);
+    data.pA[0] = bias_force(&v0, &body.inertia, &data.f_ext[0]);
 }
 
 /// Root to tip: joint transforms, velocities, velocity-product accelerations and rigid
