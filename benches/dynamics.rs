@@ -22,8 +22,8 @@ fn dynamics(c: &mut Criterion) {
     let model = s1000(Arm::ThreeDof);
     let (q, v) = moving_state(&model);
     let tau = hover_forces(&model);
-    let a: Vec<f64> = (0..model.nv).map(|k| 0.1 * (k as f64 + 1.0)).collect();
-    let prescribed: Vec<bool> = (0..model.nv).map(|k| k >= 6).collect();
+    let a: Vec<f64> = (0..model.nv()).map(|k| 0.1 * (k as f64 + 1.0)).collect();
+    let prescribed: Vec<bool> = (0..model.nv()).map(|k| k >= 6).collect();
     let mut data = Data::new(&model);
     let mut scratch = baseline::HybridScratch::new(&model);
 

@@ -58,10 +58,10 @@ fn dynamics_and_rk4_steps_allocate_nothing() {
     let mut data = Data::new(&model);
     let mut q = model.neutral_configuration();
     q[7] = 0.3;
-    let v = vec![0.1; model.nv];
-    let a = vec![0.2; model.nv];
-    let tau = vec![0.5; model.nv];
-    let prescribed: Vec<bool> = (0..model.nv).map(|k| k >= 6).collect();
+    let v = vec![0.1; model.nv()];
+    let a = vec![0.2; model.nv()];
+    let tau = vec![0.5; model.nv()];
+    let prescribed: Vec<bool> = (0..model.nv()).map(|k| k >= 6).collect();
     assert_eq!(
         allocations_during(|| {
             rnea(&model, &mut data, &q, &v, &a);

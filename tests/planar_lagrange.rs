@@ -35,10 +35,10 @@ fn s1000_arm1() -> Model {
 }
 
 fn params(model: &Model) -> planar::Params {
-    let link = &model.bodies[1].inertia;
+    let link = &model.bodies()[1].inertia;
     planar::Params {
-        m_u: model.bodies[0].inertia.mass,
-        i_x: model.bodies[0].inertia.inertia_com[(0, 0)],
+        m_u: model.bodies()[0].inertia.mass,
+        i_x: model.bodies()[0].inertia.inertia_com[(0, 0)],
         m_a: link.mass,
         i_a: link.inertia_com[(0, 0)],
         d: 0.12,

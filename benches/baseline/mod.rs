@@ -109,7 +109,7 @@ fn world_gravity_offset(gravity: &Vector3<f64>) -> Motion {
 }
 
 pub fn forward_kinematics(model: &Model, data: &mut Data, q: &[f64]) {
-    for (i, (joint, body)) in model.joints.iter().zip(&model.bodies).enumerate() {
+    for (i, (joint, body)) in model.joints().iter().zip(model.bodies()).enumerate() {
         let X_PC = joint.placement.compose(&motion_transform(joint, q));
         data.X_parent[i] = X_PC;
         data.X_world[i] = match body.parent {
@@ -136,7 +136,7 @@ pub fn aba<'d>(
 }
 
 fn aba_velocity_pass(model: &Model, data: &mut Data, v: &[f64]) {
-    for (i, (joint, body)) in model.joints.iter().zip(&model.bodies).enumerate() {
+    for (i, (joint, body)) in model.joints().iter().zip(model.bodies()).enumerate() {
         let v_parent = body.parent.map_or(Motion::zero(), |p| data.v[p]);
         let vJ = joint.motion(v);
         let vi = data.X_parent[i].inv_act_motion(&v_parent) + vJ;
@@ -150,7 +150,7 @@ fn aba_velocity_pass(model: &Model, data: &mut Data, v: &[f64]) {
 
 fn aba_backward_pass(model: &Model, data: &mut Data, tau: &[f64]) -> Option<()> {
     for i in (0..model.body_count()).rev() {
-        let joint = &model.joints[i];
+        let joint = &model.joints()[i];
         let Some(S) = joint.subspace() else { continue };
         let S = S.to_vector();
         let U = data.IA[i] * S;
@@ -162,7 +162,7 @@ fn aba_backward_pass(model: &Model, data: &mut Data, tau: &[f64]) -> Option<()> 
         data.U[i] = U;
         data.D[i] = D;
         data.u[i] = u;
-        if let Some(p) = model.bodies[i].parent {
+        if let Some(p) = model.bodies()[i].parent {
             let Ia = data.IA[i] - U * (U.transpose() / D);
             let pa = data.pA[i] + Ia * data.c[i].to_vector() + U * (u / D);
             let X = &data.X_parent[i];
@@ -175,7 +175,7 @@ fn aba_backward_pass(model: &Model, data: &mut Data, tau: &[f64]) -> Option<()> 
 
 fn aba_acceleration_pass(model: &Model, data: &mut Data, tau: &[f64]) -> Option<()> {
     let a_world = world_gravity_offset(&model.gravity);
-    for (i, (joint, body)) in model.joints.iter().zip(&model.bodies).enumerate() {
+    for (i, (joint, body)) in model.joints().iter().zip(model.bodies()).enumerate() {
         let a_parent = body.parent.map_or(a_world, |p| data.a[p]);
         let ai = data.X_parent[i].inv_act_motion(&a_parent) + data.c[i];
         let a_vec = ai.to_vector();
@@ -210,7 +210,7 @@ pub fn rnea<'d>(
 ) -> &'d DVector<f64> {
     forward_kinematics(model, data, q);
     let a_world = world_gravity_offset(&model.gravity);
-    for (i, (joint, body)) in model.joints.iter().zip(&model.bodies).enumerate() {
+    for (i, (joint, body)) in model.joints().iter().zip(model.bodies()).enumerate() {
         let X = &data.X_parent[i];
         let (v_parent, a_parent) = match body.parent {
             Some(p) => (data.v[p], data.a[p]),
@@ -226,8 +226,8 @@ pub fn rnea<'d>(
     }
     for i in (0..model.body_count()).rev() {
         let fi = data.f[i];
-        model.joints[i].project_force(&fi, data.tau.as_mut_slice());
-        if let Some(p) = model.bodies[i].parent {
+        model.joints()[i].project_force(&fi, data.tau.as_mut_slice());
+        if let Some(p) = model.bodies()[i].parent {
             let f_in_parent = data.X_parent[i].act_force(&fi);
             data.f[p] += f_in_parent;
         }
@@ -239,18 +239,18 @@ pub fn rnea<'d>(
 
 pub fn crba<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> &'d DMatrix<f64> {
     forward_kinematics(model, data, q);
-    for (i, b) in model.bodies.iter().enumerate() {
+    for (i, b) in model.bodies().iter().enumerate() {
         data.composite[i] = b.inertia;
     }
     for i in (0..model.body_count()).rev() {
-        if let Some(p) = model.bodies[i].parent {
+        if let Some(p) = model.bodies()[i].parent {
             let in_parent = data.composite[i].transformed(&data.X_parent[i]);
             data.composite[p] = plus(&data.composite[p], &in_parent);
         }
     }
     data.M.fill(0.0);
     for i in 0..model.body_count() {
-        let joint = &model.joints[i];
+        let joint = &model.joints()[i];
         match &joint.kind {
             JointKind::Free => {
                 let Ic = to_matrix(&data.composite[i]);
@@ -278,10 +278,10 @@ fn crba_fill_column(
 ) {
     data.M[(col, col)] = S.dot(&F);
     let mut j = i;
-    while let Some(p) = model.bodies[j].parent {
+    while let Some(p) = model.bodies()[j].parent {
         F = data.X_parent[j].act_force(&F);
         j = p;
-        let pj = &model.joints[j];
+        let pj = &model.joints()[j];
         match &pj.kind {
             JointKind::Free => {
                 for k in 0..6 {
@@ -311,7 +311,7 @@ pub struct HybridScratch {
 
 impl HybridScratch {
     pub fn new(model: &Model) -> Self {
-        let nv = model.nv;
+        let nv = model.nv();
         Self {
             matrix: DMatrix::zeros(nv, nv),
             vector: DVector::zeros(nv),
@@ -332,7 +332,7 @@ pub fn hybrid_dynamics(
     accel: &[f64],
     prescribed: &[bool],
 ) -> Option<()> {
-    let nv = model.nv;
+    let nv = model.nv();
     s.free_index.clear();
     for k in 0..nv {
         s.accel[k] = if prescribed[k] { accel[k] } else { 0.0 };
@@ -423,13 +423,13 @@ pub struct OldSpace<'m>(pub &'m Model);
 
 impl ConfigurationSpace for OldSpace<'_> {
     fn nq(&self) -> usize {
-        self.0.nq
+        self.0.nq()
     }
     fn nv(&self) -> usize {
-        self.0.nv
+        self.0.nv()
     }
     fn retract(&self, q0: &[f64], theta: &[f64], q: &mut [f64]) {
-        for j in &self.0.joints {
+        for j in self.0.joints() {
             let (iq, iv) = (j.q_index, j.v_index);
             match j.kind {
                 JointKind::Free => {
@@ -445,7 +445,7 @@ impl ConfigurationSpace for OldSpace<'_> {
         }
     }
     fn tangent_rate(&self, q: &[f64], v: &[f64], theta: &[f64], out: &mut [f64]) {
-        for j in &self.0.joints {
+        for j in self.0.joints() {
             let (iq, iv) = (j.q_index, j.v_index);
             match j.kind {
                 JointKind::Free => {

@@ -47,7 +47,7 @@ pub fn moving_state(model: &Model) -> (Vec<f64>, Vec<f64>) {
     for (k, qk) in q.iter_mut().enumerate().skip(7) {
         *qk = [1.2, -1.9, 1.6][(k - 7) % 3];
     }
-    let mut v = vec![0.0; model.nv];
+    let mut v = vec![0.0; model.nv()];
     v[..6].copy_from_slice(&[0.05, -0.08, 0.2, 0.3, -0.1, 0.05]);
     for (k, vk) in v.iter_mut().enumerate().skip(6) {
         *vk = [0.6, -0.9, 1.1][(k - 6) % 3];
@@ -59,7 +59,7 @@ pub fn moving_state(model: &Model) -> (Vec<f64>, Vec<f64>) {
 /// the total weight plus a small torque in `tau[0..6]` (`[torque; force]`, body axes),
 /// arm motor torques in `tau[6..]`.
 pub fn hover_forces(model: &Model) -> Vec<f64> {
-    let mut tau = vec![0.0; model.nv];
+    let mut tau = vec![0.0; model.nv()];
     let weight = model.total_mass() * -model.gravity.z;
     tau[..6].copy_from_slice(&[0.02, -0.01, 0.005, 0.0, 0.0, weight]);
     for (k, t) in tau.iter_mut().enumerate().skip(6) {

@@ -387,7 +387,7 @@ struct Plan {
 impl Plan {
     fn new(run: &McapRun) -> Result<Self, String> {
         let model = run.model;
-        let (root_joint, root_body) = match (model.joints.first(), model.bodies.first()) {
+        let (root_joint, root_body) = match (model.joints().first(), model.bodies().first()) {
             (Some(j), Some(b)) if matches!(j.kind, JointKind::Free) => (j, b),
             _ => {
                 return Err(format!(
@@ -397,7 +397,7 @@ impl Plan {
             }
         };
         if let Some(j) = model
-            .joints
+            .joints()
             .iter()
             .skip(1)
             .find(|j| matches!(j.kind, JointKind::Free))
@@ -415,10 +415,10 @@ impl Plan {
                     model.name
                 )
             })?;
-            joint_q.push((col, model.joints[j].q_index));
+            joint_q.push((col, model.joints()[j].q_index));
         }
         let frames = model
-            .frames
+            .frames()
             .iter()
             .enumerate()
             .filter(|(_, f)| f.name != WORLD_FRAME && model.body_index(&f.name).is_none())
@@ -786,7 +786,7 @@ fn write_records<W: Write + Seek>(
     let frame_names: Vec<&str> = plan
         .frames
         .iter()
-        .map(|&f| model.frames[f].name.as_str())
+        .map(|&f| model.frames()[f].name.as_str())
         .collect();
     let mut transforms = Vec::with_capacity(model.body_count() + plan.frames.len());
     let mut position_deg = vec![0.0; nj];
@@ -815,18 +815,18 @@ fn write_records<W: Write + Seek>(
             translation: p.into(),
             rotation: quat.into(),
         });
-        for (i, body) in model.bodies.iter().enumerate().skip(1) {
+        for (i, body) in model.bodies().iter().enumerate().skip(1) {
             let X = &data.X_parent[i];
             let parent = body
                 .parent
-                .map_or(WORLD_FRAME, |p| model.bodies[p].name.as_str());
+                .map_or(WORLD_FRAME, |p| model.bodies()[p].name.as_str());
             transforms.push(frame_transform(stamp, parent, &body.name, X));
         }
         for (&f, name) in plan.frames.iter().zip(&frame_names) {
-            let frame = &model.frames[f];
+            let frame = &model.frames()[f];
             transforms.push(frame_transform(
                 stamp,
-                &model.bodies[frame.body].name,
+                &model.bodies()[frame.body].name,
                 name,
                 &frame.placement,
             ));
@@ -1212,16 +1212,16 @@ fn scene_update(run: &McapRun, plan: &Plan, stamp: Time) -> SceneUpdate {
 
     // Arm links: a servo at the joint, a tube from the joint to the next joint (or tool
     // frame, or twice the centre of mass for a leaf link).
-    for (i, b) in model.bodies.iter().enumerate().skip(1) {
+    for (i, b) in model.bodies().iter().enumerate().skip(1) {
         let mut e = SceneEntity::new(stamp, &b.name, format!("link_{}", b.name), "arm_link");
         let origin = Vector3::zeros();
         let end = model
             .children(i)
             .first()
-            .map(|&c| model.joints[c].placement.translation)
+            .map(|&c| model.joints()[c].placement.translation)
             .or_else(|| {
                 model
-                    .frames
+                    .frames()
                     .iter()
                     .find(|f| f.body == i)
                     .map(|f| f.placement.translation)
@@ -1230,7 +1230,7 @@ fn scene_update(run: &McapRun, plan: &Plan, stamp: Time) -> SceneUpdate {
         if end.norm() > 1e-9 {
             e.cylinders.push(segment(origin, end, 0.025, ALUMINIUM));
         }
-        if let Some(axis) = model.joints[i].subspace().map(|s| s.angular) {
+        if let Some(axis) = model.joints()[i].subspace().map(|s| s.angular) {
             if axis.norm() > 0.5 {
                 e.cylinders.push(Cylinder {
                     pose: Pose {
@@ -1253,7 +1253,7 @@ fn scene_update(run: &McapRun, plan: &Plan, stamp: Time) -> SceneUpdate {
 
     // Operational frames: the arm mount on the airframe, a gripper block at a tool frame.
     for &f in &plan.frames {
-        let frame = &model.frames[f];
+        let frame = &model.frames()[f];
         if frame.body == 0 {
             let mut e =
                 SceneEntity::new(stamp, &frame.name, format!("mount_{}", frame.name), "mount");

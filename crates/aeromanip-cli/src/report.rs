@@ -217,8 +217,8 @@ fn model_text(model: &Model, title: &str) -> String {
     let _ = writeln!(
         out,
         "  degrees of freedom nv = {}, configuration size nq = {}, bodies = {}",
-        model.nv,
-        model.nq,
+        model.nv(),
+        model.nq(),
         model.body_count()
     );
     let _ = writeln!(
@@ -227,7 +227,7 @@ fn model_text(model: &Model, title: &str) -> String {
         com.x, com.y, com.z
     );
     let _ = writeln!(out, "  bodies (fixed links merged):");
-    for b in &model.bodies {
+    for b in model.bodies() {
         let i = &b.inertia;
         let d = i.inertia_com;
         let _ = writeln!(
@@ -237,7 +237,7 @@ fn model_text(model: &Model, title: &str) -> String {
         );
     }
     let _ = writeln!(out, "  joints:");
-    for j in &model.joints {
+    for j in model.joints() {
         let kind = match &j.kind {
             JointKind::Free => "free (6 DOF)".to_string(),
             JointKind::Revolute { axis } => format!(
@@ -251,8 +251,8 @@ fn model_text(model: &Model, title: &str) -> String {
         };
         let _ = writeln!(out, "    {:<14} {kind}{}", j.name, limits_text(j));
     }
-    if !model.frames.is_empty() {
-        let names: Vec<&str> = model.frames.iter().map(|f| f.name.as_str()).collect();
+    if !model.frames().is_empty() {
+        let names: Vec<&str> = model.frames().iter().map(|f| f.name.as_str()).collect();
         let _ = writeln!(out, "  frames: {}", names.join(", "));
     }
     out

@@ -33,11 +33,11 @@ impl PyModel {
     }
 
     fn q(&self, q: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
-        real_vector(q, "q", self.model.nq, "nq")
+        real_vector(q, "q", self.model.nq(), "nq")
     }
 
     fn v(&self, v: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<f64>> {
-        real_vector(v, name, self.model.nv, "nv")
+        real_vector(v, name, self.model.nv(), "nv")
     }
 
     /// Rejects a non-unit base quaternion (sizes and finiteness are already checked).
@@ -46,7 +46,7 @@ impl PyModel {
         let v = match v {
             Some(v) => v,
             None => {
-                zeros = vec![0.0; self.model.nv];
+                zeros = vec![0.0; self.model.nv()];
                 &zeros
             }
         };
@@ -135,13 +135,13 @@ impl PyModel {
     /// Number of configuration coordinates.
     #[getter]
     fn nq(&self) -> usize {
-        self.model.nq
+        self.model.nq()
     }
 
     /// Number of velocity coordinates (degrees of freedom).
     #[getter]
     fn nv(&self) -> usize {
-        self.model.nv
+        self.model.nv()
     }
 
     /// Number of bodies.
@@ -159,19 +159,19 @@ impl PyModel {
     /// Body names, in topological order (the rows of `forward_kinematics`).
     #[getter]
     fn body_names(&self) -> Vec<String> {
-        self.model.bodies.iter().map(|b| b.name.clone()).collect()
+        self.model.bodies().iter().map(|b| b.name.clone()).collect()
     }
 
     /// Joint names; `joint_names[i]` moves body `i`.
     #[getter]
     fn joint_names(&self) -> Vec<String> {
-        self.model.joints.iter().map(|j| j.name.clone()).collect()
+        self.model.joints().iter().map(|j| j.name.clone()).collect()
     }
 
     /// Names of the operational frames (merged fixed links, tool tips).
     #[getter]
     fn frame_names(&self) -> Vec<String> {
-        self.model.frames.iter().map(|f| f.name.clone()).collect()
+        self.model.frames().iter().map(|f| f.name.clone()).collect()
     }
 
     /// Name of each entry of `v` (e.g. `base_link_free.wx`, `joint1`).
@@ -297,8 +297,8 @@ impl PyModel {
         format!(
             "Model(name='{}', nq={}, nv={}, bodies={})",
             self.model.name,
-            self.model.nq,
-            self.model.nv,
+            self.model.nq(),
+            self.model.nv(),
             self.model.body_count()
         )
     }

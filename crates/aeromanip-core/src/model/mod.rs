@@ -25,10 +25,10 @@ pub const STANDARD_GRAVITY_M_S2: f64 = 9.81;
 
 /// A rigid body of the model: one moving link with every link fixed to it merged in.
 ///
-/// Built by [`ModelBuilder`]; its fields are public for reading. The builder classifies
-/// the structure the algorithms branch on from the bodies' inertias ([`Model::planar_axis`]),
-/// so a built model's bodies are not to be changed in place, as its joints are not: build a
-/// new model (a payload is merged by the builder, see `sim::assembly::coupled_model`).
+/// Built by [`ModelBuilder`]; read through [`Model::bodies`]. The builder classifies the
+/// structure the algorithms branch on from the bodies' inertias ([`Model::planar_axis`]),
+/// so a built model hands out its bodies and joints for reading only: to change one, build
+/// a new model (a payload is merged by the builder, see `sim::assembly::coupled_model`).
 #[derive(Clone, Debug)]
 pub struct Body {
     /// Name of the body's link (the moving link of the merged group).
@@ -51,22 +51,38 @@ pub struct Frame {
 }
 
 /// Immutable description of a multibody system. Build it with [`ModelBuilder`] or
-/// [`Model::from_urdf_file`]; pair it with a [`crate::data::Data`] workspace. Its bodies
-/// and joints are public for reading only (see [`Body`], [`Joint`]); `gravity` may be set.
+/// [`Model::from_urdf_file`]; pair it with a [`crate::data::Data`] workspace. Its bodies,
+/// joints, frames and sizes are read through methods ([`Model::bodies`], …): the builder
+/// derives what the algorithms branch on from them, which a change in place would leave
+/// stale. `name` and `gravity` may be set.
+///
+/// ```
+/// fn total(model: &aeromanip_core::model::Model) -> f64 {
+///     model.bodies().iter().map(|b| b.inertia.mass).sum()
+/// }
+/// ```
+///
+/// A body changed in place would not be reclassified, so it does not compile:
+///
+/// ```compile_fail,E0616
+/// fn heavier(model: &mut aeromanip_core::model::Model) {
+///     model.bodies[0].inertia.mass *= 2.0;
+/// }
+/// ```
 #[derive(Clone, Debug)]
 pub struct Model {
     /// Name of the model (the URDF robot name, or the builder's).
     pub name: String,
     /// Bodies in topological order: a parent always precedes its children.
-    pub bodies: Vec<Body>,
+    pub(crate) bodies: Vec<Body>,
     /// `joints[i]` moves `bodies[i]` relative to its parent (or the world).
-    pub joints: Vec<Joint>,
+    pub(crate) joints: Vec<Joint>,
     /// Operational frames.
-    pub frames: Vec<Frame>,
+    pub(crate) frames: Vec<Frame>,
     /// Number of configuration coordinates.
-    pub nq: usize,
+    pub(crate) nq: usize,
     /// Number of velocity coordinates (degrees of freedom).
-    pub nv: usize,
+    pub(crate) nv: usize,
     /// Gravity acceleration in the world frame (m/s²), `(0, 0, −9.81)` by default.
     pub gravity: Vector3<f64>,
     /// Children of each body, for subtree walks.
@@ -78,6 +94,31 @@ pub struct Model {
 }
 
 impl Model {
+    /// Bodies in topological order: a parent always precedes its children.
+    pub fn bodies(&self) -> &[Body] {
+        &self.bodies
+    }
+
+    /// `joints()[i]` moves `bodies()[i]` relative to its parent (or the world).
+    pub fn joints(&self) -> &[Joint] {
+        &self.joints
+    }
+
+    /// Operational frames.
+    pub fn frames(&self) -> &[Frame] {
+        &self.frames
+    }
+
+    /// Number of configuration coordinates.
+    pub fn nq(&self) -> usize {
+        self.nq
+    }
+
+    /// Number of velocity coordinates (degrees of freedom).
+    pub fn nv(&self) -> usize {
+        self.nv
+    }
+
     /// Number of bodies.
     pub fn body_count(&self) -> usize {
         self.bodies.len()
