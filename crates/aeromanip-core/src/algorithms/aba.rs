@@ -543,57 +543,78 @@ pub(super) fn add_subspace(joint: &Joint, mut a: Motion, qdd: f64) -> Motion {
     a
 }
 
+/// The inverse of a symmetric 3×3 matrix `[[a, b, c], [b, d, e], [c, e, f]]` (given as
+/// `[a, b, c, d, e, f]`) by its cofactors, in the same order; `None` unless it is
+/// positive definite (its leading minors `a`, `ad − b²` and `det` positive and finite).
+#[inline(always)]
+fn inverse_spd3([a, b, c, d, e, f]: [f64; 6]) -> Option<[f64; 6]> {
+    let (c00, c01, c02) = (d * f - e * e, c * e - b * f, b * e - c * d);
+    let (c11, c12, c22) = (a * f - c * c, b * c - a * e, a * d - b * b);
+    let det = a * c00 + b * c01 + c * c02;
+    let inv = 1.0 / det;
+    let minors = a > 0.0 && c22 > 0.0 && positive_finite(det, inv);
+    minors.then_some([
+        c00 * inv,
+        c01 * inv,
+        c02 * inv,
+        c11 * inv,
+        c12 * inv,
+        c22 * inv,
+    ])
+}
+
+/// `S x` for the symmetric `S` of [`inverse_spd3`]'s layout.
+#[inline(always)]
+fn sym3_mul([a, b, c, d, e, f]: &[f64; 6], x: [f64; 3]) -> [f64; 3] {
+    [
+        a * x[0] + b * x[1] + c * x[2],
+        b * x[0] + d * x[1] + e * x[2],
+        c * x[0] + e * x[1] + f * x[2],
+    ]
+}
+
 /// Solves `A x = b` for a symmetric positive-definite 6×6 `A` (its upper triangle is
-/// read) by an LDLᵀ factorisation with constant loop bounds, so that it unrolls into
-/// straight-line code; `None` when a pivot is not positive and finite.
+/// read) by its 3×3 blocks `[[P, Q], [Qᵀ, R]]`: `R⁻¹` and the inverse of the Schur
+/// complement `S = P − Q R⁻¹ Qᵀ` by cofactors, then `x_a = S⁻¹ (b_a − Q R⁻¹ b_l)` and
+/// `x_l = R⁻¹ (b_l − Qᵀ x_a)`. Two divisions where an LDLᵀ has six in a chain, and
+/// straight-line code: 6 % faster `dynamics/aba_arm3` than the LDLᵀ it replaced, for
+/// about the same work (issue 6). `None` when `A` is not positive definite (`R` and `S`
+/// both are exactly when `A` is).
 #[inline]
-#[allow(clippy::needless_range_loop)]
 pub(super) fn solve_spd6(A: &Matrix6<f64>, b: &Vector6<f64>) -> Option<Vector6<f64>> {
-    // L[i][j] (i > j) and the pivots d; Ld[i][j] = L[i][j] d[j].
-    let mut L = [[0.0f64; 6]; 6];
-    let mut Ld = [[0.0f64; 6]; 6];
-    let mut dinv = [0.0f64; 6];
-    for j in 0..6 {
-        let mut d = A[(j, j)];
-        for k in 0..6 {
-            if k < j {
-                d -= Ld[j][k] * L[j][k];
-            }
-        }
-        dinv[j] = 1.0 / d;
-        if !positive_finite(d, dinv[j]) {
-            return None;
-        }
-        for i in 0..6 {
-            if i > j {
-                let mut s = A[(j, i)];
-                for k in 0..6 {
-                    if k < j {
-                        s -= L[i][k] * Ld[j][k];
-                    }
-                }
-                Ld[i][j] = s;
-                L[i][j] = s * dinv[j];
-            }
-        }
-    }
-    let mut x = [b[0], b[1], b[2], b[3], b[4], b[5]];
-    for i in 0..6 {
-        for k in 0..6 {
-            if k < i {
-                x[i] -= L[i][k] * x[k];
-            }
-        }
-    }
-    for i in (0..6).rev() {
-        x[i] *= dinv[i];
-        for k in 0..6 {
-            if k > i {
-                x[i] -= L[k][i] * x[k];
-            }
-        }
-    }
-    Some(Vector6::new(x[0], x[1], x[2], x[3], x[4], x[5]))
+    let R = [
+        A[(3, 3)],
+        A[(3, 4)],
+        A[(3, 5)],
+        A[(4, 4)],
+        A[(4, 5)],
+        A[(5, 5)],
+    ];
+    let Ri = inverse_spd3(R)?;
+    let Q = |r: usize| [A[(r, 3)], A[(r, 4)], A[(r, 5)]];
+    // Rows of Q R⁻¹ (R⁻¹ symmetric: row r of Q R⁻¹ is R⁻¹ times row r of Q).
+    let (Q0, Q1, Q2) = (Q(0), Q(1), Q(2));
+    let (K0, K1, K2) = (sym3_mul(&Ri, Q0), sym3_mul(&Ri, Q1), sym3_mul(&Ri, Q2));
+    let dot = |x: [f64; 3], y: [f64; 3]| x[0] * y[0] + x[1] * y[1] + x[2] * y[2];
+    let S = [
+        A[(0, 0)] - dot(K0, Q0),
+        A[(0, 1)] - dot(K0, Q1),
+        A[(0, 2)] - dot(K0, Q2),
+        A[(1, 1)] - dot(K1, Q1),
+        A[(1, 2)] - dot(K1, Q2),
+        A[(2, 2)] - dot(K2, Q2),
+    ];
+    let Si = inverse_spd3(S)?;
+    let bl = [b[3], b[4], b[5]];
+    let y = [b[0] - dot(K0, bl), b[1] - dot(K1, bl), b[2] - dot(K2, bl)];
+    let xa = sym3_mul(&Si, y);
+    let r = [
+        bl[0] - (Q0[0] * xa[0] + Q1[0] * xa[1] + Q2[0] * xa[2]),
+        bl[1] - (Q0[1] * xa[0] + Q1[1] * xa[1] + Q2[1] * xa[2]),
+        bl[2] - (Q0[2] * xa[0] + Q1[2] * xa[1] + Q2[2] * xa[2]),
+    ];
+    let xl = sym3_mul(&Ri, r);
+    Some(Vector6::new(xa[0], xa[1], xa[2], xl[0], xl[1], xl[2]))
 }
 
 /// In-place LDLᵀ of the leading `n × n` block of the column-major `a` (`a[col][row]`,
@@ -727,19 +748,43 @@ mod tests {
     }
 
     #[test]
-    fn ldlt_matches_cholesky_and_rejects_indefinite() {
-        let model = random_tree(9, 4, true);
-        let mut data = Data::new(&model);
-        let (q, _, _) = random_state(&model, &mut Rng::new(3));
-        let M = crba(&model, &mut data, &q).clone();
-        let A: Matrix6<f64> = M.fixed_view::<6, 6>(0, 0).into_owned();
+    fn spd6_solve_matches_cholesky_and_rejects_what_is_not_positive_definite() {
         let b = Vector6::new(1.0, -2.0, 0.5, 3.0, -1.0, 0.25);
-        let x = solve_spd6(&A, &b).unwrap();
-        let expected = A.cholesky().unwrap().solve(&b);
-        assert!((x - expected).amax() < 1e-12 * (1.0 + expected.amax()));
-        let mut bad = A;
-        bad[(4, 4)] = -1.0;
-        assert!(solve_spd6(&bad, &b).is_none());
+        for seed in 0..6 {
+            let model = random_tree(9 + seed, 4, true);
+            let mut data = Data::new(&model);
+            let (q, _, _) = random_state(&model, &mut Rng::new(3 + seed));
+            let M = crba(&model, &mut data, &q).clone();
+            let A: Matrix6<f64> = M.fixed_view::<6, 6>(0, 0).into_owned();
+            let x = solve_spd6(&A, &b).unwrap();
+            let expected = A.cholesky().unwrap().solve(&b);
+            assert!((x - expected).amax() < 1e-12 * (1.0 + expected.amax()));
+            // Only the upper triangle is read.
+            let mut upper = A;
+            upper.fill_lower_triangle(f64::NAN, 1);
+            assert_eq!(solve_spd6(&upper, &b), Some(x));
+        }
+        let spd = Matrix6::from_diagonal(&Vector6::new(1.0, 2.0, 3.0, 4.0, 5.0, 6.0));
+        let changed = |r: usize, c: usize, x: f64| {
+            let mut A = spd;
+            (A[(r, c)], A[(c, r)]) = (x, x);
+            solve_spd6(&A, &b)
+        };
+        assert!(changed(4, 4, -1.0).is_none(), "R indefinite, det(R) < 0");
+        assert!(changed(1, 1, -1.0).is_none(), "S indefinite");
+        assert!(
+            changed(0, 3, 3.0).is_none(),
+            "blocks definite, A not (S < 0)"
+        );
+        assert!(changed(5, 5, f64::INFINITY).is_none());
+        assert!(changed(2, 4, f64::NAN).is_none());
+        // Two negative eigenvalues of R: det(R) > 0 all the same.
+        let mut two = spd;
+        (two[(3, 3)], two[(4, 4)]) = (-1.0, -1.0);
+        assert!(solve_spd6(&two, &b).is_none());
+        let mut first_two = spd;
+        (first_two[(4, 4)], first_two[(5, 5)]) = (-1.0, -1.0);
+        assert!(solve_spd6(&first_two, &b).is_none());
     }
 
     #[test]
