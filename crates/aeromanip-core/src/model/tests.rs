@@ -54,6 +54,43 @@ fn missing_inertial_on_moving_link_is_named() {
     assert!(e.contains("'arm'") && e.contains("no <inertial>"), "{e}");
 }
 
+/// Which links have an `<inertial>` is read as the XML parser reads the file: a comment
+/// that mentions a link, or an entity in a link's name, changes nothing.
+#[test]
+fn comments_and_entities_do_not_hide_or_invent_an_inertial() {
+    let fixed_tip = |name: &str| {
+        format!(
+            r#"<link name="{name}">{LINK_OK}</link><joint name="tool" type="fixed"><parent link="l1"/><child link="{name}"/></joint>"#
+        )
+    };
+    let arm = |extra: &str, tip: &str| {
+        robot(&format!(
+            "{}{}{}{}{extra}",
+            link("base"),
+            link("l1"),
+            revolute("j1", "base", "l1", "1 0 0"),
+            fixed_tip(tip)
+        ))
+    };
+    let mass = |text: &str| load(text).unwrap().total_mass();
+    assert_eq!(mass(&arm("", "tip")), 3.0);
+    // A commented-out, inertia-less copy of a link after the real one.
+    assert_eq!(
+        mass(&arm(r#"<!-- old: <link name="tip"/> -->"#, "tip")),
+        3.0
+    );
+    assert_eq!(mass(&arm(r#"<!-- <link name="l1"/> -->"#, "tip")), 3.0);
+    // An entity in the name: the link is `tip&x`, with its inertial.
+    assert_eq!(mass(&arm("", "tip&amp;x")), 3.0);
+    // An <inertial> inside a comment is none.
+    let commented = robot(&format!(
+        r#"{}<link name="arm"><!-- {LINK_OK} --></link>{}"#,
+        link("base"),
+        revolute("j1", "base", "arm", "1 0 0")
+    ));
+    assert!(error_of(&commented).contains("no <inertial>"));
+}
+
 #[test]
 fn non_positive_mass_is_named() {
     let bad = LINK_OK.replace(r#"<mass value="1"/>"#, r#"<mass value="-2"/>"#);

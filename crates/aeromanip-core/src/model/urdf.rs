@@ -49,7 +49,7 @@ impl UrdfSource {
             source_name: source_name.into(),
             message: e.to_string(),
         })?;
-        let has_inertial = scan_inertial_elements(text);
+        let has_inertial = scan_inertial_elements(text, source_name)?;
         let src = UrdfSource {
             robot,
             source_name: source_name.into(),
@@ -233,55 +233,55 @@ fn check_finite(element: &str, field: &str, values: &[f64]) -> Result<(), ModelE
     }
 }
 
-/// Which links have an `<inertial>` child, by a light scan of the XML text.
-fn scan_inertial_elements(text: &str) -> HashMap<String, bool> {
+/// Which links have an `<inertial>` child (`urdf-rs` gives a link without one a zero
+/// inertia, which cannot be told from a massless link): the robot's `<link>` children
+/// and theirs, read by an XML parser, so that comments, CDATA and entities in names are
+/// read as `urdf-rs` reads them.
+fn scan_inertial_elements(
+    text: &str,
+    source_name: &str,
+) -> Result<HashMap<String, bool>, ModelError> {
+    use xml::reader::{EventReader, XmlEvent};
     let mut out = HashMap::new();
-    let mut rest = text;
-    while let Some(start) = find_tag(rest, "<link") {
-        rest = &rest[start + 5..];
-        let Some(tag_end) = rest.find('>') else { break };
-        let tag = &rest[..tag_end];
-        let name = attribute(tag, "name").unwrap_or_default();
-        let self_closing = tag.trim_end().ends_with('/');
-        let body = if self_closing {
-            ""
-        } else {
-            let close = rest.find("</link>").unwrap_or(rest.len());
-            &rest[tag_end..close]
-        };
-        out.insert(name, body.contains("<inertial"));
-    }
-    out
-}
-
-/// Position of `<tag` followed by whitespace (so `<link` does not match `<linkage`).
-fn find_tag(text: &str, tag: &str) -> Option<usize> {
-    let mut from = 0;
-    while let Some(i) = text[from..].find(tag) {
-        let at = from + i;
-        match text[at + tag.len()..].chars().next() {
-            Some(c) if c.is_whitespace() || c == '>' || c == '/' => return Some(at),
-            _ => from = at + tag.len(),
+    let (mut depth, mut link) = (0usize, None::<String>);
+    for event in EventReader::from_str(text) {
+        let event = event.map_err(|e| ModelError::Parse {
+            source_name: source_name.into(),
+            message: e.to_string(),
+        })?;
+        match event {
+            XmlEvent::StartElement {
+                name, attributes, ..
+            } => {
+                depth += 1;
+                match (depth, name.local_name.as_str()) {
+                    (2, "link") => {
+                        let link_name = attributes
+                            .into_iter()
+                            .find(|a| a.name.local_name == "name")
+                            .map(|a| a.value)
+                            .unwrap_or_default();
+                        out.entry(link_name.clone()).or_insert(false);
+                        link = Some(link_name);
+                    }
+                    (3, "inertial") => {
+                        if let Some(l) = &link {
+                            out.insert(l.clone(), true);
+                        }
+                    }
+                    _ => {}
+                }
+            }
+            XmlEvent::EndElement { .. } => {
+                if depth == 2 {
+                    link = None;
+                }
+                depth -= 1;
+            }
+            _ => {}
         }
     }
-    None
-}
-
-fn attribute(tag: &str, key: &str) -> Option<String> {
-    let mut from = 0;
-    while let Some(i) = tag[from..].find(key) {
-        let at = from + i;
-        let after = tag[at + key.len()..].trim_start();
-        let preceded_by_space = at == 0 || tag[..at].ends_with(char::is_whitespace);
-        if preceded_by_space && after.starts_with('=') {
-            let value = after[1..].trim_start();
-            let quote = value.chars().next()?;
-            let inner = &value[1..];
-            return inner.find(quote).map(|end| inner[..end].to_string());
-        }
-        from = at + key.len();
-    }
-    None
+    Ok(out)
 }
 
 impl Model {
