@@ -392,6 +392,9 @@ pub fn compare(name: &str, args: &RunArgs) -> Result<(), CliError> {
         ));
     }
     let scenario = load_scenario(name, args)?;
+    if let Some(out) = &args.out {
+        refuse_folder(out)?;
+    }
     let logs: Vec<PathBuf> = match &args.out {
         Some(out) => COMPARED_MODELS
             .iter()
@@ -468,6 +471,24 @@ fn compare_jobs<'a>(
         }));
     }
     jobs
+}
+
+/// `compare --out` names the stem of its three logs: a folder (`runs/`, `..`) would put
+/// them beside it, as `runs-coupled.mcap`.
+fn refuse_folder(out: &Path) -> Result<(), CliError> {
+    let text = out.to_string_lossy();
+    let folder = out.is_dir()
+        || out.file_name().is_none()
+        || text.ends_with(std::path::MAIN_SEPARATOR)
+        || text.ends_with('/');
+    match folder {
+        false => Ok(()),
+        true => Err(bad(format!(
+            "--out '{text}' is a folder; give a file name, e.g. '{}': compare writes one \
+             log per model beside it (compare-coupled.mcap, …)",
+            out.join("compare.mcap").display()
+        ))),
+    }
 }
 
 /// `out.mcap` → `out-coupled.mcap`.

@@ -357,6 +357,13 @@ fn output_folders_are_checked_before_running() {
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("'folder'"), "{}", stderr(&o));
     assert_eq!(left_in(&dir), ["folder"]);
+    // compare's --out is the stem of three logs: a folder used to put them beside it.
+    for out in ["folder", "folder/", "new/", ".."] {
+        let o = aeromanip(&["compare", "hover", "--duration", "1", "--out", out], &dir);
+        assert_eq!(o.status.code(), Some(2), "{out}: {}", stderr(&o));
+        assert!(stderr(&o).contains("is a folder"), "{out}: {}", stderr(&o));
+        assert_eq!(left_in(&dir), ["folder"], "{out}");
+    }
 }
 
 /// `--out fifo` used to replace the FIFO (and `/dev/null`, as root) by a regular file.

@@ -138,7 +138,15 @@ impl Comparison {
     ) -> Result<Comparison, SimError> {
         let mut runs = Vec::with_capacity(3);
         for (kind, result) in COMPARED_MODELS.into_iter().zip(results) {
-            runs.push((kind, result?));
+            // Which of the three diverged: the message names the model.
+            let named = |e| match e {
+                SimError::Diverged { time_s, reason } => SimError::Diverged {
+                    time_s,
+                    reason: format!("{} model: {reason}", kind.name()),
+                },
+                e => e,
+            };
+            runs.push((kind, result.map_err(named)?));
         }
         Ok(Comparison {
             scenario: scenario.file.name.clone(),

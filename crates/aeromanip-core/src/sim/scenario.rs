@@ -408,9 +408,10 @@ impl ScenarioFile {
                 .as_ref()
                 .filter(|_| reason.contains("missing field"))
             {
+                // Each override is checked on its own, so the table's fields go together.
                 reason.push_str(&format!(
                     " (the scenario has no [{table}] table, so this override starts one; \
-                     set its other fields too)"
+                     give all its fields in one inline table, e.g. {table}={{field = value, …}})"
                 ));
             }
             bad(reason)
@@ -514,6 +515,8 @@ impl Scenario {
 
 fn relative_origin(origin: &ScenarioOrigin, relative: &str) -> ScenarioOrigin {
     match origin {
+        // An absolute path names a file on disk, whatever the scenario's origin.
+        _ if Path::new(relative).is_absolute() => ScenarioOrigin::File(relative.into()),
         ScenarioOrigin::Embedded(base) => ScenarioOrigin::Embedded(assets::join(base, relative)),
         ScenarioOrigin::File(base) => {
             ScenarioOrigin::File(base.parent().unwrap_or(Path::new(".")).join(relative))
@@ -542,10 +545,21 @@ fn read_relative(
         value: format!("'{relative}'"),
         reason,
     };
+    if relative.trim().is_empty() {
+        return Err(missing("an empty path".into()));
+    }
     match target {
+        // A shipped scenario's path that names no shipped asset may name a file of the
+        // user's, relative to the working directory (`--set arm=my_arm.urdf`).
         ScenarioOrigin::Embedded(p) => match assets::embedded(&p) {
             Some(text) => Ok((text.to_string(), format!("{p} (shipped)"))),
-            None => Err(missing(format!("no shipped asset '{p}'"))),
+            None => std::fs::read_to_string(relative)
+                .map(|text| (text, relative.to_string()))
+                .map_err(|e| {
+                    missing(format!(
+                        "no shipped asset '{p}', and the file '{relative}' cannot be read: {e}"
+                    ))
+                }),
         },
         ScenarioOrigin::File(p) => match std::fs::read_to_string(&p) {
             Ok(text) => Ok((text, p.display().to_string())),

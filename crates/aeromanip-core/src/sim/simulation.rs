@@ -277,6 +277,59 @@ fn steps_per(scenario: &Scenario, field: &str, rate_hz: f64, step_s: f64) -> Res
     Ok(n as u64)
 }
 
+/// What the positivity checks leave: the duration is a whole number of steps (at least
+/// one, as the control and log periods are), the events happen at finite times and in
+/// order, and the divergence limits are positive (infinite turns a check off; NaN would
+/// have turned it off unsaid).
+fn check_times_and_limits(sc: &Scenario, step_s: f64) -> Result<(), SimError> {
+    let file = &sc.file;
+    let duration_s = file.simulation.duration_s;
+    let n = (duration_s / step_s).round();
+    if !(n >= 1.0 && (n * step_s - duration_s).abs() <= 1e-9 * duration_s) {
+        return Err(invalid(
+            sc,
+            format!(
+                "simulation.duration_s = {duration_s}: not a whole number of steps of                  {step_s} s (simulation.step_s); the nearest is {} s",
+                n.max(1.0) * step_s
+            ),
+        ));
+    }
+    let time = |field: &str, t: f64| match t.is_finite() && t >= 0.0 {
+        true => Ok(()),
+        false => Err(invalid(
+            sc,
+            format!("{field} = {t}: must be a finite time ≥ 0 s"),
+        )),
+    };
+    if let Some(f) = &file.rotor_failure {
+        time("rotor_failure.at_s", f.at_s)?;
+    }
+    if let Some(p) = &file.payload {
+        time("payload.attach_at_s", p.attach_at_s)?;
+        if let Some(release) = p.release_at_s {
+            time("payload.release_at_s", release)?;
+            if release <= p.attach_at_s {
+                let attach = p.attach_at_s;
+                return Err(invalid(
+                    sc,
+                    format!(
+                        "payload.release_at_s = {release}: not after the grasp                          (payload.attach_at_s = {attach} s)"
+                    ),
+                ));
+            }
+        }
+    }
+    let limit = |field: &str, x: f64| match x > 0.0 {
+        true => Ok(()),
+        false => Err(invalid(
+            sc,
+            format!("{field} = {x}: must be > 0 (inf turns the check off)"),
+        )),
+    };
+    limit("limits.max_tilt_deg", file.limits.max_tilt_deg)?;
+    limit("limits.max_excursion_m", file.limits.max_excursion_m)
+}
+
 fn step_of(time_s: f64, step_s: f64) -> u64 {
     (time_s / step_s).round().max(0.0) as u64
 }
@@ -318,6 +371,7 @@ impl Simulation {
                 ),
             ));
         }
+        check_times_and_limits(&sc, step_s)?;
         let total_steps = step_of(s.duration_s, step_s);
         let payload_kg = file.payload.as_ref().map_or(0.0, |p| p.mass_kg);
         if !(payload_kg.is_finite() && payload_kg >= 0.0) {

@@ -577,6 +577,110 @@ fn impossible_settings_are_refused_before_the_run_with_the_field() {
     }
 }
 
+/// Times and limits that would have run silently wrong: a duration of no whole step,
+/// events at NaN or in the wrong order, NaN divergence limits (which turned the checks
+/// off). Each is refused, naming the field and the value.
+#[test]
+fn times_and_limits_that_cannot_be_meant_are_refused_with_the_field() {
+    let refused = |name: &str, overrides: &[(&str, Value)], field: &str, value: &str| {
+        let e = refusal(&scenario(name, overrides));
+        assert!(e.contains(field) && e.contains(value), "{field}: {e}");
+    };
+    let f = Value::Float;
+    let duration = "simulation.duration_s";
+    refused(
+        "hover",
+        &[(duration, f(1e-9))],
+        duration,
+        "whole number of steps",
+    );
+    refused("hover", &[(duration, f(0.0015))], duration, "0.0015");
+    let failure = |at: f64| {
+        let table = [
+            ("rotor".to_string(), Value::Integer(0)),
+            ("at_s".into(), f(at)),
+        ];
+        Value::Table(table.into_iter().collect())
+    };
+    refused(
+        "hover",
+        &[("rotor_failure", failure(f64::NAN))],
+        "rotor_failure.at_s",
+        "NaN",
+    );
+    refused(
+        "hover",
+        &[("rotor_failure", failure(-5.0))],
+        "rotor_failure.at_s",
+        "-5",
+    );
+    let payload = "payload.attach_at_s";
+    refused("pick-place", &[(payload, f(f64::NAN))], payload, "NaN");
+    let release = "payload.release_at_s";
+    refused(
+        "pick-place",
+        &[(release, f(4.0))],
+        release,
+        "not after the grasp",
+    );
+    refused("pick-place", &[(release, f(f64::INFINITY))], release, "inf");
+    for limit in ["limits.max_tilt_deg", "limits.max_excursion_m"] {
+        refused("swing-1dof", &[(limit, f(f64::NAN))], limit, "NaN");
+        refused("swing-1dof", &[(limit, f(-1.0))], limit, "-1");
+    }
+    // Still accepted: an infinite limit (no check), a duration of whole steps.
+    let sc = scenario(
+        "hover",
+        &[
+            ("limits.max_tilt_deg", f(f64::INFINITY)),
+            (duration, f(0.003)),
+        ],
+    );
+    assert_eq!(Simulation::new(&sc).unwrap().total_steps(), 3);
+}
+
+/// A shipped scenario can take the user's URDF: by an absolute path, or by a path
+/// relative to the working directory that names no shipped asset.
+#[test]
+fn a_shipped_scenario_takes_an_arm_urdf_from_disk() {
+    let assets = format!("{}/../../assets", env!("CARGO_MANIFEST_DIR"));
+    let path = std::fs::canonicalize(format!("{assets}/urdf/arm_1dof.urdf")).unwrap();
+    let swing = Scenario::builtin("swing-1dof").unwrap();
+    let on_disk = |arm: &str| swing.with_overrides(&[("arm".into(), s(arm))]);
+    let absolute = on_disk(path.to_str().unwrap()).unwrap();
+    assert_eq!(
+        absolute.arm_urdf.as_ref().unwrap().source_name,
+        path.display().to_string()
+    );
+    // Cargo runs tests in the crate's folder.
+    let relative = on_disk("../../assets/urdf/arm_1dof.urdf").unwrap();
+    assert!(relative.arm_urdf.is_some());
+    let e = on_disk("no/such/arm.urdf").unwrap_err().to_string();
+    assert!(
+        e.contains("no shipped asset") && e.contains("no/such/arm.urdf"),
+        "{e}"
+    );
+    let e = on_disk("").unwrap_err().to_string();
+    assert!(e.contains("an empty path"), "{e}");
+}
+
+/// When one of the compared runs diverges, the error says which model.
+#[test]
+fn a_diverged_comparison_names_the_model() {
+    let sc = scenario(
+        "swing-1dof",
+        &[
+            ("simulation.duration_s", Value::Float(5.0)),
+            ("controller.roll.kp", Value::Float(1e308)),
+        ],
+    );
+    let e = crate::sim::compare::compare(&sc).unwrap_err().to_string();
+    assert!(
+        e.contains("diverged") && e.contains("coupled model:"),
+        "{e}"
+    );
+}
+
 #[test]
 fn an_arm_urdf_with_a_bad_link_is_named_with_the_link() {
     let assets = format!("{}/../../assets", env!("CARGO_MANIFEST_DIR"));
