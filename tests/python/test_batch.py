@@ -56,8 +56,12 @@ def test_batch_errors() -> None:
     assert isinstance(results[1], aeromanip.DivergenceError)
     with pytest.raises(aeromanip.ScenarioError, match=r"^scenarios\[1\]: no shipped scenario named 'nope'"):
         aeromanip.run_batch(["hover", "nope"])
-    with pytest.raises(ValueError, match="threads must be >= 1"):
-        aeromanip.run_batch([good], threads=0)
+    for threads in (0, -1):
+        with pytest.raises(ValueError, match=f"threads = {threads}: must be >= 1"):
+            aeromanip.run_batch([good], threads=threads)
+    # One name is not a list of names (it used to be read letter by letter).
+    with pytest.raises(TypeError, match="not one str"):
+        aeromanip.run_batch("hover")
 
 
 def test_compare_refuses_a_model() -> None:

@@ -167,6 +167,13 @@ def test_bare_uav_has_empty_joint_arrays() -> None:
     assert r.joint_names == [] and r.joint_position_rad.shape == (len(r), 0)
 
 
+def test_a_negative_step_count_names_the_argument() -> None:
+    sim = aeromanip.Simulator("hover", duration_s=0.01)
+    with pytest.raises(ValueError, match="n = -1: must be >= 0"):
+        sim.step(-1)
+    assert sim.step(0) == 0
+
+
 def test_stepping_equals_running() -> None:
     whole = aeromanip.run("pick-place", duration_s=3.0)
     sim = aeromanip.Simulator("pick-place", duration_s=3.0)

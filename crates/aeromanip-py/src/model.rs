@@ -56,6 +56,18 @@ impl PyModel {
     }
 }
 
+/// `values`, the result `name` of `function`, when every entry is finite: finite inputs
+/// so large that the dynamics overflow give an error, not a silent NaN.
+fn finite_result<'a>(function: &str, name: &str, values: &'a [f64]) -> PyResult<&'a [f64]> {
+    match values.iter().position(|x| !x.is_finite()) {
+        None => Ok(values),
+        Some(k) => Err(PyValueError::new_err(format!(
+            "{function}: {name}[{k}] = {}: the inputs overflow double precision",
+            values[k]
+        ))),
+    }
+}
+
 /// `(4, 4)` homogeneous matrix of a transform.
 fn homogeneous(X: &Transform) -> [f64; 16] {
     let (R, p) = (&X.rotation, &X.translation);
@@ -208,7 +220,7 @@ impl PyModel {
         let (q, v, a) = (self.q(q)?, self.v(v, "v")?, self.v(a, "a")?);
         self.check(&q, Some(&v))?;
         let tau = rnea(&self.model, &mut self.data, &q, &v, &a);
-        Ok(vector(py, tau.as_slice()))
+        Ok(vector(py, finite_result("rnea", "tau", tau.as_slice())?))
     }
 
     /// Joint-space mass matrix `M(q)`, shape (nv, nv).
@@ -220,6 +232,12 @@ impl PyModel {
         let q = self.q(q)?;
         self.check(&q, None)?;
         let M = crba(&self.model, &mut self.data, &q);
+        if let Some((k, x)) = M.iter().enumerate().find(|(_, x)| !x.is_finite()) {
+            let (r, c) = (k % M.nrows(), k / M.nrows());
+            return Err(PyValueError::new_err(format!(
+                "crba: M[{r}, {c}] = {x}: the inputs overflow double precision"
+            )));
+        }
         dmatrix(py, M)
     }
 
@@ -234,7 +252,7 @@ impl PyModel {
         let (q, v, tau) = (self.q(q)?, self.v(v, "v")?, self.v(tau, "tau")?);
         self.check(&q, Some(&v))?;
         match aba(&self.model, &mut self.data, &q, &v, &tau) {
-            Some(ddq) => Ok(vector(py, ddq.as_slice())),
+            Some(ddq) => Ok(vector(py, finite_result("aba", "ddq", ddq.as_slice())?)),
             None => Err(ModelError::new_err(format!(
                 "model '{}': an articulated-body inertia is singular (a massless end body)",
                 self.model.name

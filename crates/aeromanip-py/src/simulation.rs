@@ -20,7 +20,7 @@ use nalgebra::Vector3;
 use numpy::{PyArray1, PyArray2};
 use pyo3::exceptions::{PyRuntimeError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyList};
+use pyo3::types::{PyDict, PyList, PyString};
 use std::ops::ControlFlow;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
@@ -138,14 +138,18 @@ fn with_signal_checks<T: Send>(
         .map_err(|_| PyRuntimeError::new_err("a worker thread panicked (a bug: please report it)"))
 }
 
-fn thread_count(threads: Option<usize>) -> PyResult<usize> {
+fn thread_count(threads: Option<i64>) -> PyResult<usize> {
     match threads {
         None => Ok(default_threads()),
-        Some(0) => Err(PyValueError::new_err(
-            "threads must be >= 1 (or None for one per core)",
-        )),
-        Some(n) => Ok(n),
+        Some(n) if n >= 1 => usize::try_from(n).map_err(|_| too_many_threads(n)),
+        Some(n) => Err(PyValueError::new_err(format!(
+            "threads = {n}: must be >= 1 (or None for one per core)"
+        ))),
     }
+}
+
+fn too_many_threads(n: i64) -> PyErr {
+    PyValueError::new_err(format!("threads = {n}: more than this platform can count"))
 }
 
 // ---- RunResult --------------------------------------------------------------------------
@@ -440,9 +444,12 @@ pub struct PySimulator {
 
 impl PySimulator {
     fn lock(&self) -> PyResult<MutexGuard<'_, SimulatorState>> {
-        self.inner
-            .try_lock()
-            .map_err(|_| PyRuntimeError::new_err("this Simulator is running in another thread"))
+        self.inner.try_lock().map_err(|_| {
+            PyRuntimeError::new_err(
+                "this Simulator is busy: it is running (in another thread, or in the call \
+                     whose progress callback is asking)",
+            )
+        })
     }
 }
 
@@ -466,7 +473,9 @@ impl PySimulator {
 
     /// Advances `n` RK4 steps (fewer at the end of the run); returns the steps taken.
     #[pyo3(signature = (n = 1))]
-    fn step(&self, py: Python<'_>, n: u64) -> PyResult<u64> {
+    fn step(&self, py: Python<'_>, n: i64) -> PyResult<u64> {
+        let n = u64::try_from(n)
+            .map_err(|_| PyValueError::new_err(format!("n = {n}: must be >= 0 steps")))?;
         let mut st = self.lock()?;
         let start = st.sim.step_count();
         let mut left = n;
@@ -751,7 +760,7 @@ pub fn run(
 pub fn compare(
     py: Python<'_>,
     scenario: &Bound<'_, PyAny>,
-    threads: Option<usize>,
+    threads: Option<i64>,
     overrides: Option<&Bound<'_, PyDict>>,
     keywords: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<PyComparison> {
@@ -796,10 +805,16 @@ pub fn compare(
 pub fn run_batch<'py>(
     py: Python<'py>,
     scenarios: &Bound<'py, PyAny>,
-    threads: Option<usize>,
+    threads: Option<i64>,
     return_exceptions: bool,
 ) -> PyResult<Bound<'py, PyList>> {
     let threads = thread_count(threads)?;
+    if scenarios.is_instance_of::<PyString>() {
+        return Err(PyTypeError::new_err(
+            "scenarios: a list of scenarios (names, paths or Scenario objects), not one str; \
+             run() takes a single scenario",
+        ));
+    }
     let mut list = Vec::new();
     for (i, item) in scenarios.try_iter()?.enumerate() {
         let item = item?;
