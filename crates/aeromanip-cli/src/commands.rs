@@ -302,6 +302,7 @@ fn progress_bar(args: &RunArgs, total: u64) -> ProgressBar {
 /// `aeromanip run` and the named scenario commands.
 pub fn run(name: &str, args: &RunArgs) -> Result<(), CliError> {
     let scenario = load_scenario(name, args)?;
+    refuse_options_without_effect(args, scenario.file.simulation.model)?;
     let mut sim = Simulation::new(&scenario)?;
     let log_path = log_path(args, &scenario, sim.model_kind());
     let log_output = log_path.as_deref().map(|p| (LOG, p));
@@ -420,6 +421,26 @@ pub fn compare(name: &str, args: &RunArgs) -> Result<(), CliError> {
         )?;
     } else if !args.quiet {
         emit(&report::comparison_text(&scenario, &comparison))?;
+    }
+    Ok(())
+}
+
+/// A named option that the run's model ignores (the scenario file's field says so in
+/// its comment; a user who typed the option expects it to matter).
+fn refuse_options_without_effect(args: &RunArgs, model: ModelKind) -> Result<(), CliError> {
+    let coupled = model == ModelKind::Coupled;
+    if args.uav_model.is_some() && coupled {
+        return Err(bad(
+            "--uav-model sets the UAV equations of the decoupled models; this run is \
+             coupled (add --model decoupled, or run compare)",
+        ));
+    }
+    if matches!(args.arm_drive, Some(ArmDriveArg::Servo)) && !coupled {
+        return Err(bad(format!(
+            "--arm-drive servo drives the coupled model's joints; the {} model replays the \
+             arm's prescribed motion (add --model coupled)",
+            model.name()
+        )));
     }
     Ok(())
 }

@@ -177,6 +177,16 @@ pub fn comparison_json(c: &Comparison) -> serde_json::Value {
 /// `inspect`: a URDF, a vehicle file, or a scenario.
 pub fn inspect_text(file: &str) -> Result<String, String> {
     let path = Path::new(file);
+    let extension = path.extension().map(|e| e.to_string_lossy().to_lowercase());
+    if extension.as_deref() == Some("mcap") {
+        return Err(format!(
+            "'{file}' is an MCAP log: inspect reads scenarios (name or .toml), vehicle files \
+             and URDF files; open logs in Foxglove (or `mcap info {file}`)"
+        ));
+    }
+    if std::fs::metadata(path).is_ok_and(|m| m.is_file() && m.len() == 0) {
+        return Err(format!("'{file}' is empty"));
+    }
     let is_urdf = path
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("urdf"));

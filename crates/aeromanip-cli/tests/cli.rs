@@ -177,6 +177,54 @@ fn bad_input_exits_2_and_names_the_key() {
         2,
         &["--model does not apply"],
     );
+    // Options the run's model would ignore.
+    fails(
+        &["swing", "--uav-model", "paper"],
+        2,
+        &["--uav-model", "coupled"],
+    );
+    fails(
+        &["swing", "--model", "decoupled", "--arm-drive", "servo"],
+        2,
+        &["--arm-drive servo", "decoupled"],
+    );
+    // No whole step; a NaN limit (it turned the check off); a NaN event time.
+    fails(
+        &["hover", "--duration", "1e-9"],
+        2,
+        &["simulation.duration_s = 1e-9", "whole number of steps"],
+    );
+    fails(
+        &["swing", "--set", "limits.max_tilt_deg=nan"],
+        2,
+        &["limits.max_tilt_deg = NaN"],
+    );
+    fails(
+        &["hover", "--set", "rotor_failure={rotor=0, at_s=nan}"],
+        2,
+        &["rotor_failure.at_s = NaN"],
+    );
+    // Huge values in exponent form, not 309 digits; the field that is at fault.
+    for (args, needle) in [
+        (["hover", "--step", "1e308"], "simulation.step_s = 1e308"),
+        (
+            ["hover", "--log-rate", "1e308"],
+            "simulation.log_rate_hz = 1e308",
+        ),
+        (
+            ["pick-place", "--payload", "1e308"],
+            "payload.mass_kg = 1e308",
+        ),
+        (
+            ["pick-place", "--set", "mount_xyz_m=[nan,0,0]"],
+            "mount_xyz_m[0] = NaN",
+        ),
+    ] {
+        let o = aeromanip(&args, &scratch("huge"));
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(needle) && err.len() < 400, "{args:?}: {err}");
+    }
 }
 
 #[test]
@@ -240,6 +288,19 @@ fn inspect_prints_mass_joints_and_dofs() {
     let o = aeromanip(&["inspect", "no_rotors.toml"], &dir);
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("no rotors"), "{}", stderr(&o));
+    // What inspect does not read says so: a log, an empty file, a path that is not there.
+    std::fs::write(dir.join("run.mcap"), b"\x89MCAP0\r\n").unwrap();
+    std::fs::write(dir.join("empty.toml"), "").unwrap();
+    for (file, needle) in [
+        ("run.mcap", "is an MCAP log"),
+        ("empty.toml", "is empty"),
+        ("no/such.toml", "cannot read"),
+        ("./no-such", "cannot read"),
+    ] {
+        let o = aeromanip(&["inspect", file], &dir);
+        assert_eq!(o.status.code(), Some(2), "{file}");
+        assert!(stderr(&o).contains(needle), "{file}: {}", stderr(&o));
+    }
 }
 
 /// `--payload -1` used to stop at clap ("unexpected argument '-1' found") instead of the

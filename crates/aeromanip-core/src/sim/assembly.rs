@@ -21,10 +21,28 @@ pub fn coupled_model(scenario: &Scenario, payload_kg: f64) -> Result<Model, Scen
     let body = &scenario.body_urdf;
     let mut b = ModelBuilder::from_urdf(body, BaseKind::Floating).map_err(in_urdf(body))?;
     if let Some(arm) = &scenario.arm_urdf {
-        let mount = Transform::from_translation(Vector3::from(scenario.file.mount_xyz_m));
+        let xyz = scenario.file.mount_xyz_m;
+        // Else the build blames the airframe's inertia, into which the mount merges.
+        if let Some(k) = xyz.iter().position(|x| !(x.is_finite() && x.abs() < 1e6)) {
+            return Err(ScenarioError::InvalidField {
+                source_name: scenario.source_name.clone(),
+                field: format!("mount_xyz_m[{k}]"),
+                value: super::simulation::number(xyz[k]),
+                reason: "must be finite (m), and less than 1e6 m from the body's origin".into(),
+            });
+        }
+        let mount = Transform::from_translation(Vector3::from(xyz));
         b.attach_urdf(arm, 0, mount).map_err(in_urdf(arm))?;
     }
     if payload_kg > 0.0 {
+        if payload_kg.is_nan() || payload_kg >= 1e6 {
+            return Err(ScenarioError::InvalidField {
+                source_name: scenario.source_name.clone(),
+                field: "payload.mass_kg".into(),
+                value: super::simulation::number(payload_kg),
+                reason: "must be finite and under 1e6 kg".into(),
+            });
+        }
         let name = scenario
             .file
             .payload

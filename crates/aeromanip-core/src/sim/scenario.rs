@@ -368,6 +368,12 @@ pub struct Scenario {
 impl ScenarioFile {
     /// Parses scenario TOML; `source_name` names it in errors.
     pub fn parse(text: &str, source_name: &str) -> Result<Self, ScenarioError> {
+        if text.trim().is_empty() {
+            return Err(ScenarioError::Parse {
+                source_name: source_name.into(),
+                message: "the file is empty".into(),
+            });
+        }
         toml::from_str(text).map_err(|e| ScenarioError::Parse {
             source_name: source_name.into(),
             message: e.to_string(),
@@ -453,7 +459,12 @@ impl Scenario {
     pub fn load(name_or_path: &str) -> Result<Self, ScenarioError> {
         if assets::embedded(&format!("scenarios/{name_or_path}.toml")).is_some() {
             Self::builtin(name_or_path)
-        } else if Path::new(name_or_path).exists() || name_or_path.ends_with(".toml") {
+        } else if Path::new(name_or_path).exists()
+            || name_or_path.ends_with(".toml")
+            || name_or_path.contains(std::path::MAIN_SEPARATOR)
+            || name_or_path.contains('/')
+        {
+            // A path (shipped names have no separator): a missing file is named as one.
             Self::from_file(name_or_path)
         } else {
             Self::builtin(name_or_path)

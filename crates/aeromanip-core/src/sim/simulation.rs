@@ -246,6 +246,17 @@ impl std::fmt::Debug for Simulation {
     }
 }
 
+/// `x` for a message: in exponent form when plain digits would run long (`1e308`
+/// prints 309 of them).
+pub(crate) fn number(x: f64) -> String {
+    let a = x.abs();
+    if a != 0.0 && a.is_finite() && !(1e-4..1e9).contains(&a) {
+        format!("{x:e}")
+    } else {
+        format!("{x}")
+    }
+}
+
 fn invalid(scenario: &Scenario, message: impl Into<String>) -> SimError {
     SimError::Invalid {
         source_name: scenario.source_name.clone(),
@@ -262,16 +273,22 @@ fn steps_per(scenario: &Scenario, field: &str, rate_hz: f64, step_s: f64) -> Res
         return Err(invalid(
             scenario,
             format!(
-                "{field} = {rate_hz}: samples more often than the simulation steps; at most \
-                 {} Hz with simulation.step_s = {step_s} s",
-                1.0 / step_s
+                "{field} = {}: samples more often than the simulation steps; at most \
+                 {} Hz with simulation.step_s = {} s",
+                number(rate_hz),
+                number(1.0 / step_s),
+                number(step_s)
             ),
         ));
     }
     if !(n >= 1.0 && ((n * step_s - period_s).abs() <= 1e-9 * period_s)) {
         return Err(invalid(
             scenario,
-            format!("{field}: period {period_s} s is not a whole number of steps of {step_s} s"),
+            format!(
+                "{field}: period {} s is not a whole number of steps of {} s",
+                number(period_s),
+                number(step_s)
+            ),
         ));
     }
     Ok(n as u64)
@@ -289,8 +306,11 @@ fn check_times_and_limits(sc: &Scenario, step_s: f64) -> Result<(), SimError> {
         return Err(invalid(
             sc,
             format!(
-                "simulation.duration_s = {duration_s}: not a whole number of steps of                  {step_s} s (simulation.step_s); the nearest is {} s",
-                n.max(1.0) * step_s
+                "simulation.duration_s = {}: not a whole number of steps of {} s \
+                 (simulation.step_s); the nearest is {} s",
+                number(duration_s),
+                number(step_s),
+                number(n.max(1.0) * step_s)
             ),
         ));
     }
@@ -298,7 +318,7 @@ fn check_times_and_limits(sc: &Scenario, step_s: f64) -> Result<(), SimError> {
         true => Ok(()),
         false => Err(invalid(
             sc,
-            format!("{field} = {t}: must be a finite time ≥ 0 s"),
+            format!("{field} = {}: must be a finite time ≥ 0 s", number(t)),
         )),
     };
     if let Some(f) = &file.rotor_failure {
@@ -313,7 +333,8 @@ fn check_times_and_limits(sc: &Scenario, step_s: f64) -> Result<(), SimError> {
                 return Err(invalid(
                     sc,
                     format!(
-                        "payload.release_at_s = {release}: not after the grasp                          (payload.attach_at_s = {attach} s)"
+                        "payload.release_at_s = {release}: not after the grasp \
+                         (payload.attach_at_s = {attach} s)"
                     ),
                 ));
             }
@@ -323,7 +344,10 @@ fn check_times_and_limits(sc: &Scenario, step_s: f64) -> Result<(), SimError> {
         true => Ok(()),
         false => Err(invalid(
             sc,
-            format!("{field} = {x}: must be > 0 (inf turns the check off)"),
+            format!(
+                "{field} = {}: must be > 0 (inf turns the check off)",
+                number(x)
+            ),
         )),
     };
     limit("limits.max_tilt_deg", file.limits.max_tilt_deg)?;
@@ -346,7 +370,7 @@ impl Simulation {
             } else {
                 Err(invalid(
                     &sc,
-                    format!("{field} = {v}: must be positive and finite"),
+                    format!("{field} = {}: must be positive and finite", number(v)),
                 ))
             }
         };
@@ -364,10 +388,11 @@ impl Simulation {
             return Err(invalid(
                 &sc,
                 format!(
-                    "simulation.duration_s = {}: {:e} steps of {step_s} s, more than the \
+                    "simulation.duration_s = {}: {:e} steps of {} s, more than the \
                      {MAX_STEPS:e} a run can count",
-                    s.duration_s,
-                    s.duration_s / step_s
+                    number(s.duration_s),
+                    s.duration_s / step_s,
+                    number(step_s)
                 ),
             ));
         }
@@ -553,6 +578,22 @@ impl Simulation {
                     "initial.joint_positions_deg has {} values but the arm has {nj} joints ({})",
                     start.len(),
                     names.join(", ")
+                ),
+            ));
+        }
+        if let Some(k) = start.iter().position(|x| !x.is_finite()) {
+            let deg = sc
+                .file
+                .initial
+                .joint_positions_deg
+                .as_ref()
+                .map_or(0.0, |d| d[k]);
+            return Err(invalid(
+                sc,
+                format!(
+                    "initial.joint_positions_deg[{k}] = {} (joint '{}'): must be finite",
+                    number(deg),
+                    names[k]
                 ),
             ));
         }

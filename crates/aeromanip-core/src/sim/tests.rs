@@ -547,6 +547,37 @@ fn impossible_settings_are_refused_before_the_run_with_the_field() {
         e.contains("initial.position_m[1]") && e.contains("inf"),
         "{e}"
     );
+    // A NaN start angle, a mount or payload out of all range: the field, not an
+    // inertia of the airframe or a weight.
+    let nan_deg = Value::Array(vec![
+        Value::Float(f64::NAN),
+        Value::Float(0.0),
+        Value::Float(0.0),
+    ]);
+    let e = refusal(&scenario(
+        "pick-place",
+        &[("initial.joint_positions_deg", nan_deg)],
+    ));
+    assert!(
+        e.contains("joint_positions_deg[0] = NaN (joint 'joint1')"),
+        "{e}"
+    );
+    let mount = Value::Array(vec![
+        Value::Float(0.0),
+        Value::Float(1e308),
+        Value::Float(0.0),
+    ]);
+    let e = error_of(
+        Scenario::builtin("pick-place")
+            .unwrap()
+            .with_overrides(&[("mount_xyz_m".into(), mount)]),
+    );
+    assert!(e.contains("mount_xyz_m[1] = 1e308"), "{e}");
+    let e = refusal(&scenario(
+        "pick-place",
+        &[("payload.mass_kg", Value::Float(1e308))],
+    ));
+    assert!(e.contains("payload.mass_kg = 1e308"), "{e}");
     // Too many steps to count, at the highest log rate: refused, not an overflow.
     let sc = scenario(
         "pick-place",

@@ -81,26 +81,26 @@ impl Default for QpAllocatorSettings {
 }
 
 impl QpAllocatorSettings {
-    /// Checks every field; errors name it as `allocator.<field>`.
+    /// Checks every field; errors name it as `allocator.qp.<field>`, its scenario key.
     pub fn validate(&self) -> Result<(), VehicleError> {
         for (k, &w) in self.priority_weights.iter().enumerate() {
-            check_positive(|| format!("allocator.priority_weights[{k}]"), w)?;
+            check_positive(|| format!("allocator.qp.priority_weights[{k}]"), w)?;
         }
         check_positive(
-            || "allocator.null_space_weight".into(),
+            || "allocator.qp.null_space_weight".into(),
             self.null_space_weight,
         )?;
         check_positive(
-            || "allocator.solver_tolerance".into(),
+            || "allocator.qp.solver_tolerance".into(),
             self.solver_tolerance,
         )?;
         check_non_negative(
-            || "allocator.saturation_tolerance".into(),
+            || "allocator.qp.saturation_tolerance".into(),
             self.saturation_tolerance,
         )?;
         if self.max_iterations == 0 {
             return Err(VehicleError::InvalidValue {
-                field: "allocator.max_iterations".into(),
+                field: "allocator.qp.max_iterations".into(),
                 value: 0.0,
                 requirement: "must be ≥ 1",
             });
@@ -842,7 +842,7 @@ mod tests {
         };
         let message = s1000().qp_allocator(settings).unwrap_err().to_string();
         assert!(
-            message.contains("allocator.priority_weights[2] = -2.0"),
+            message.contains("allocator.qp.priority_weights[2] = -2.0"),
             "{message}"
         );
         let settings = QpAllocatorSettings {
@@ -851,7 +851,7 @@ mod tests {
         };
         let message = settings.validate().unwrap_err().to_string();
         assert!(
-            message.contains("allocator.null_space_weight = 0.0"),
+            message.contains("allocator.qp.null_space_weight = 0.0"),
             "{message}"
         );
     }
