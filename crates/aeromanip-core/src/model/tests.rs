@@ -91,6 +91,33 @@ fn comments_and_entities_do_not_hide_or_invent_an_inertial() {
     assert!(error_of(&commented).contains("no <inertial>"));
 }
 
+/// A number that does not read names its link or joint, element, attribute and word
+/// (urdf-rs alone says "invalid float literal").
+#[test]
+fn a_number_that_does_not_read_is_located() {
+    let bad_inertia = robot(&format!(
+        r#"{}<link name="arm"><inertial><mass value="1"/><inertia ixx="abc" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial></link>{}"#,
+        link("base"),
+        revolute("j1", "base", "arm", "1 0 0")
+    ));
+    let e = error_of(&bad_inertia);
+    assert!(
+        e.contains("link 'arm' <inertia ixx=\"abc\">: 'abc' is not a number"),
+        "{e}"
+    );
+    let bad_axis = robot(&format!(
+        "{}{}{}",
+        link("base"),
+        link("arm"),
+        revolute("j1", "base", "arm", "1 0 x")
+    ));
+    let e = error_of(&bad_axis);
+    assert!(
+        e.contains("joint 'j1' <axis xyz=\"1 0 x\">: 'x' is not a number"),
+        "{e}"
+    );
+}
+
 #[test]
 fn non_positive_mass_is_named() {
     let bad = LINK_OK.replace(r#"<mass value="1"/>"#, r#"<mass value="-2"/>"#);

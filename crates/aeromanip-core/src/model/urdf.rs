@@ -47,7 +47,8 @@ impl UrdfSource {
     pub fn from_str(text: &str, source_name: &str) -> Result<Self, ModelError> {
         let robot = urdf_rs::read_from_string(text).map_err(|e| ModelError::Parse {
             source_name: source_name.into(),
-            message: e.to_string(),
+            // urdf-rs says "invalid float literal" without where: find it.
+            message: misread_number(text).unwrap_or_else(|| e.to_string()),
         })?;
         let has_inertial = scan_inertial_elements(text, source_name)?;
         let src = UrdfSource {
@@ -282,6 +283,60 @@ fn scan_inertial_elements(
         }
     }
     Ok(out)
+}
+
+/// The first numeric attribute of the URDF that does not read as numbers, as "link 'l'
+/// <inertia ixx=\"abc\">: 'abc' is not a number"; `None` if every one reads (or the XML
+/// itself is malformed, which the parser's own message says better).
+fn misread_number(text: &str) -> Option<String> {
+    use xml::reader::{EventReader, XmlEvent};
+    const NUMERIC: &[(&str, &[&str])] = &[
+        ("mass", &["value"]),
+        ("inertia", &["ixx", "ixy", "ixz", "iyy", "iyz", "izz"]),
+        ("origin", &["xyz", "rpy"]),
+        ("axis", &["xyz"]),
+        ("limit", &["lower", "upper", "effort", "velocity"]),
+        ("dynamics", &["damping", "friction"]),
+        ("mimic", &["multiplier", "offset"]),
+        ("box", &["size"]),
+        ("cylinder", &["radius", "length"]),
+        ("sphere", &["radius"]),
+        ("mesh", &["scale"]),
+        ("color", &["rgba"]),
+    ];
+    let (mut depth, mut owner) = (0usize, String::new());
+    for event in EventReader::from_str(text) {
+        match event.ok()? {
+            XmlEvent::StartElement {
+                name, attributes, ..
+            } => {
+                depth += 1;
+                let element = name.local_name.as_str();
+                let attribute = |key: &str| {
+                    let a = attributes.iter().find(|a| a.name.local_name == key);
+                    a.map(|a| a.value.as_str())
+                };
+                if depth == 2 {
+                    owner = format!("{element} '{}'", attribute("name").unwrap_or(""));
+                }
+                let keys = NUMERIC.iter().find(|(e, _)| *e == element).map(|(_, k)| *k);
+                for &key in keys.unwrap_or_default() {
+                    let Some(value) = attribute(key) else {
+                        continue;
+                    };
+                    let bad = value.split_whitespace().find(|x| x.parse::<f64>().is_err());
+                    if let Some(word) = bad {
+                        return Some(format!(
+                            "{owner} <{element} {key}=\"{value}\">: '{word}' is not a number"
+                        ));
+                    }
+                }
+            }
+            XmlEvent::EndElement { .. } => depth -= 1,
+            _ => {}
+        }
+    }
+    None
 }
 
 impl Model {

@@ -958,14 +958,15 @@ impl Simulation {
         let t = self.time_s();
         // The step ends where the next begins, bit for bit (the plant caches by time).
         let t_end = (self.step + 1) as f64 * self.step_s;
-        self.rk4.step_ending_at(
+        let stepped = self.rk4.step_ending_at(
             &self.space,
             &mut self.plant,
             t,
             self.step_s,
             t_end,
             &mut self.state,
-        )?;
+        );
+        stepped.map_err(|e| self.named(e))?;
         self.step += 1;
         if let Plant::Coupled(p) = &mut self.plant {
             let t1 = self.step as f64 * self.step_s;
@@ -975,6 +976,32 @@ impl Simulation {
             self.record()?;
         }
         Ok(())
+    }
+
+    /// A divergence with the coordinate named: `dv[6]` says `dv[6] (joint1)`, a rotor
+    /// speed its rotor.
+    fn named(&self, e: StepError) -> SimError {
+        let StepError::Diverged {
+            quantity, index, ..
+        } = &e
+        else {
+            return e.into();
+        };
+        let name = match (*quantity, &self.space) {
+            ("v" | "dv", Space::Multibody(m)) => m.velocity_names().get(*index).cloned(),
+            ("x" | "dx", _) if *index < self.speeds.len() => Some(format!("rotor {index} speed")),
+            _ => None,
+        };
+        match (SimError::from(e), name) {
+            (SimError::Diverged { time_s, reason }, Some(name)) => {
+                let (head, value) = reason.split_once(" = ").unwrap_or((&reason, "?"));
+                SimError::Diverged {
+                    time_s,
+                    reason: format!("{head} ({name}) = {value}"),
+                }
+            }
+            (e, _) => e,
+        }
     }
 
     /// Does now the work that does not depend on the flight: the decoupled model's stage

@@ -695,6 +695,24 @@ fn a_shipped_scenario_takes_an_arm_urdf_from_disk() {
     assert!(e.contains("an empty path"), "{e}");
 }
 
+/// A state that overflows names the coordinate, not only its index.
+#[test]
+fn an_overflowing_state_names_its_coordinate() {
+    let sc = scenario(
+        "pick-place",
+        &[
+            ("simulation.arm_drive", s("servo")),
+            ("servo.bandwidth_rad_s", Value::Float(1e200)),
+        ],
+    );
+    let mut sim = Simulation::new(&sc).unwrap();
+    let e = sim.run_to_end().unwrap_err().to_string();
+    assert!(
+        e.contains("diverged") && e.contains("(base_link_free.wx) = NaN"),
+        "{e}"
+    );
+}
+
 /// When one of the compared runs diverges, the error says which model.
 #[test]
 fn a_diverged_comparison_names_the_model() {
