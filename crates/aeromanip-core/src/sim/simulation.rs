@@ -422,14 +422,29 @@ impl Simulation {
             .map_err(|e| invalid(&sc, e.to_string()))?;
         let mut controller_config = file.controller.clone();
         let period = control_every as f64 * step_s;
-        for pid in [
-            &mut controller_config.altitude,
-            &mut controller_config.roll,
-            &mut controller_config.pitch,
-            &mut controller_config.yaw,
-            &mut controller_config.position_x,
-            &mut controller_config.position_y,
+        let unset = crate::control::PidConfig::default().sample_period_s;
+        for (name, pid) in [
+            ("altitude", &mut controller_config.altitude),
+            ("roll", &mut controller_config.roll),
+            ("pitch", &mut controller_config.pitch),
+            ("yaw", &mut controller_config.yaw),
+            ("position_x", &mut controller_config.position_x),
+            ("position_y", &mut controller_config.position_y),
         ] {
+            // The loops run at the control rate; a period set here would be overwritten.
+            let T = pid.sample_period_s;
+            if T != unset && T != period {
+                return Err(invalid(
+                    &sc,
+                    format!(
+                        "controller.{name}.sample_period_s = {}: the loops run at \
+                         simulation.control_rate_hz ({} Hz, {} s): set that instead",
+                        number(T),
+                        number(s.control_rate_hz),
+                        number(period)
+                    ),
+                ));
+            }
             pid.sample_period_s = period;
         }
         controller_config.position_loop |= s.compensation.position_hold();

@@ -655,6 +655,14 @@ fn times_and_limits_that_cannot_be_meant_are_refused_with_the_field() {
         "not after the grasp",
     );
     refused("pick-place", &[(release, f(f64::INFINITY))], release, "inf");
+    // A loop's own period: the control rate sets it (it was overwritten unsaid).
+    let period = "controller.roll.sample_period_s";
+    refused(
+        "hover",
+        &[(period, f(5.0))],
+        period,
+        "simulation.control_rate_hz",
+    );
     for limit in ["limits.max_tilt_deg", "limits.max_excursion_m"] {
         refused("swing-1dof", &[(limit, f(f64::NAN))], limit, "NaN");
         refused("swing-1dof", &[(limit, f(-1.0))], limit, "-1");
