@@ -417,6 +417,20 @@ impl Simulation {
         let models = [coupled_model(&sc, 0.0)?, coupled_model(&sc, payload_kg)?];
         let trajectory = Self::trajectory(&sc, &models[0])?;
         let weight = (models[1].total_mass()) * -models[0].gravity.z;
+        if !weight.is_finite() {
+            let heaviest = models[1]
+                .bodies()
+                .iter()
+                .max_by(|a, b| a.inertia.mass.total_cmp(&b.inertia.mass));
+            return Err(invalid(
+                &sc,
+                format!(
+                    "the model's total mass {} kg has no finite weight (heaviest body '{}')",
+                    number(models[1].total_mass()),
+                    heaviest.map_or("", |b| b.name.as_str())
+                ),
+            ));
+        }
         sc.vehicle
             .check_can_lift(weight)
             .map_err(|e| invalid(&sc, e.to_string()))?;

@@ -721,6 +721,27 @@ fn an_overflowing_state_names_its_coordinate() {
     );
 }
 
+/// A URDF mass too large for its weight to be a number: named, with the body.
+#[test]
+fn a_weight_that_overflows_names_the_heaviest_body() {
+    let assets = format!("{}/../../assets", env!("CARGO_MANIFEST_DIR"));
+    let arm = std::fs::read_to_string(format!("{assets}/urdf/arm_3dof.urdf")).unwrap();
+    let heavy = arm.replacen("<mass value=\"0.34\"/>", "<mass value=\"1e308\"/>", 1);
+    assert_ne!(heavy, arm);
+    let path = std::env::temp_dir().join(format!("aeromanip-heavy-{}.urdf", std::process::id()));
+    std::fs::write(&path, heavy).unwrap();
+    let arm_path = s(path.to_str().unwrap());
+    let sc = Scenario::builtin("pick-place")
+        .unwrap()
+        .with_overrides(&[("arm".into(), arm_path)]);
+    let e = refusal(&sc.unwrap());
+    std::fs::remove_file(&path).unwrap();
+    assert!(
+        e.contains("1e308 kg has no finite weight") && e.contains("'link1'"),
+        "{e}"
+    );
+}
+
 /// When one of the compared runs diverges, the error says which model.
 #[test]
 fn a_diverged_comparison_names_the_model() {
