@@ -65,6 +65,15 @@ def test_wrong_velocity_shape_names_the_argument(arm_model: aeromanip.Model, sta
         arm_model.aba(q, v, np.zeros(10))
 
 
+def test_results_that_overflow_are_a_value_error(arm_model: aeromanip.Model, state) -> None:
+    # Finite inputs too large for double precision: an error, not an array of NaN.
+    q, v = state
+    with pytest.raises(ValueError, match=r"rnea: tau\[\d\] = (NaN|inf|-inf): the inputs overflow"):
+        arm_model.rnea(q, np.full(arm_model.nv, 1e200), v)
+    with pytest.raises(ValueError, match=r"aba: ddq\[\d\] = (NaN|inf|-inf): the inputs overflow"):
+        arm_model.aba(q, v, np.full(arm_model.nv, 1e308))
+
+
 @pytest.mark.parametrize("value", [np.nan, np.inf, -np.inf])
 def test_non_finite_is_a_value_error(arm_model: aeromanip.Model, state, value) -> None:
     q, v = state
@@ -85,15 +94,6 @@ def test_non_finite_is_a_value_error(arm_model: aeromanip.Model, state, value) -
         None,
     ],
 )
-def test_results_that_overflow_are_a_value_error(arm_model: aeromanip.Model, state) -> None:
-    # Finite inputs too large for double precision: an error, not an array of NaN.
-    q, v = state
-    with pytest.raises(ValueError, match=r"rnea: tau\[\d\] = (nan|inf|-inf): the inputs overflow"):
-        arm_model.rnea(q, np.full(arm_model.nv, 1e200), v)
-    with pytest.raises(ValueError, match=r"aba: ddq\[\d\] = (nan|inf|-inf): the inputs overflow"):
-        arm_model.aba(q, v, np.full(arm_model.nv, 1e308))
-
-
 def test_non_numeric_is_a_type_error(arm_model: aeromanip.Model, bad) -> None:
     with pytest.raises(TypeError, match=r"^q must have a real numeric dtype"):
         arm_model.crba(bad)
