@@ -167,6 +167,14 @@ def test_bare_uav_has_empty_joint_arrays() -> None:
     assert r.joint_names == [] and r.joint_position_rad.shape == (len(r), 0)
 
 
+def test_a_keyword_the_model_ignores_is_refused_as_on_the_command_line() -> None:
+    with pytest.raises(ValueError, match="uav_model: sets the UAV equations of the decoupled models"):
+        aeromanip.run("swing-1dof", duration_s=0.01, uav_model="paper")
+    with pytest.raises(ValueError, match="arm_drive: servo drives the coupled model's joints"):
+        aeromanip.Simulator("swing-1dof", model="decoupled", arm_drive="servo")
+    assert len(aeromanip.run("swing-1dof", duration_s=0.01, model="decoupled", uav_model="paper")) > 0
+
+
 def test_a_negative_step_count_names_the_argument() -> None:
     sim = aeromanip.Simulator("hover", duration_s=0.01)
     with pytest.raises(ValueError, match="n = -1: must be >= 0"):

@@ -6,7 +6,9 @@ use aeromanip_cli::atomic::{destination, Interrupt};
 use aeromanip_cli::mcap_log::write_run_mcap_interruptible;
 use aeromanip_cli::plot::write_svg_interruptible;
 use aeromanip_core::sim::compare::{comparison_scenarios, run_batch_cancellable, COMPARED_MODELS};
-use aeromanip_core::sim::{Comparison, ModelKind, RunSummary, Scenario, SimError, Simulation};
+use aeromanip_core::sim::{
+    ignored_setting, Comparison, ModelKind, RunSummary, Scenario, SimError, Simulation,
+};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::io::IsTerminal;
 use std::ops::ControlFlow;
@@ -425,24 +427,19 @@ pub fn compare(name: &str, args: &RunArgs) -> Result<(), CliError> {
     Ok(())
 }
 
-/// A named option that the run's model ignores (the scenario file's field says so in
-/// its comment; a user who typed the option expects it to matter).
+/// A named option that the run's model ignores (`sim::ignored_setting`).
 fn refuse_options_without_effect(args: &RunArgs, model: ModelKind) -> Result<(), CliError> {
-    let coupled = model == ModelKind::Coupled;
-    if args.uav_model.is_some() && coupled {
-        return Err(bad(
-            "--uav-model sets the UAV equations of the decoupled models; this run is \
-             coupled (add --model decoupled, or run compare)",
-        ));
+    let servo = matches!(args.arm_drive, Some(ArmDriveArg::Servo));
+    match ignored_setting(model, args.uav_model.is_some(), servo) {
+        None => Ok(()),
+        Some((field, why)) => {
+            let (option, remedy) = match field {
+                "simulation.uav_model" => ("--uav-model", "add --model decoupled, or run compare"),
+                _ => ("--arm-drive servo", "add --model coupled"),
+            };
+            Err(bad(format!("{option} {why} ({remedy})")))
+        }
     }
-    if matches!(args.arm_drive, Some(ArmDriveArg::Servo)) && !coupled {
-        return Err(bad(format!(
-            "--arm-drive servo drives the coupled model's joints; the {} model replays the \
-             arm's prescribed motion (add --model coupled)",
-            model.name()
-        )));
-    }
-    Ok(())
 }
 
 /// The three models of `scenario` in parallel, as `sim::compare` runs them, stopped by

@@ -178,7 +178,7 @@ pub fn comparison_json(c: &Comparison) -> serde_json::Value {
 pub fn inspect_text(file: &str) -> Result<String, String> {
     let path = Path::new(file);
     let extension = path.extension().map(|e| e.to_string_lossy().to_lowercase());
-    if extension.as_deref() == Some("mcap") {
+    if extension.as_deref() == Some("mcap") && path.exists() {
         return Err(format!(
             "'{file}' is an MCAP log: inspect reads scenarios (name or .toml), vehicle files \
              and URDF files; open logs in Foxglove (or `mcap info {file}`)"

@@ -13,8 +13,8 @@ use aeromanip_cli::atomic::Interrupt;
 use aeromanip_cli::mcap_log::write_run_mcap_interruptible;
 use aeromanip_core::sim::compare::{comparison_scenarios, default_threads, run_batch_cancellable};
 use aeromanip_core::sim::{
-    AllocationCode, Comparison, ModelKind, RunResult, RunSummary, Scenario, SimError, SimLog,
-    Simulation,
+    ignored_setting, AllocationCode, Comparison, ModelKind, RunResult, RunSummary, Scenario,
+    SimError, SimLog, Simulation,
 };
 use nalgebra::Vector3;
 use numpy::{PyArray1, PyArray2};
@@ -136,6 +136,29 @@ fn with_signal_checks<T: Send>(
     }
     outcome
         .map_err(|_| PyRuntimeError::new_err("a worker thread panicked (a bug: please report it)"))
+}
+
+/// A keyword that a single run of the scenario's model ignores (`uav_model=` on the
+/// coupled model, `arm_drive="servo"` on the others), as the command line refuses it.
+fn refuse_keywords_without_effect(
+    keywords: Option<&Bound<'_, PyDict>>,
+    sc: &Scenario,
+) -> PyResult<()> {
+    let Some(kw) = keywords else { return Ok(()) };
+    let uav_model = kw.contains("uav_model")?;
+    let servo = match kw.get_item("arm_drive")? {
+        Some(v) => v.extract::<String>().is_ok_and(|s| s == "servo"),
+        None => false,
+    };
+    match ignored_setting(sc.file.simulation.model, uav_model, servo) {
+        None => Ok(()),
+        Some((field, why)) => {
+            let word = field.trim_start_matches("simulation.");
+            Err(PyValueError::new_err(format!(
+                "{word}: {why} (pass model=..., or use compare)"
+            )))
+        }
+    }
 }
 
 fn thread_count(threads: Option<i64>) -> PyResult<usize> {
@@ -464,6 +487,7 @@ impl PySimulator {
         keywords: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
         let sc = scenario_arg(scenario, overrides, keywords)?;
+        refuse_keywords_without_effect(keywords, &sc)?;
         let setpoint_m = sc.file.initial.position_m;
         let sim = py.detach(|| Simulation::new(&sc)).map_err(to_py_err)?;
         Ok(Self {
@@ -743,6 +767,7 @@ pub fn run(
     keywords: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<PyRunResult> {
     let sc = scenario_arg(scenario, overrides, keywords)?;
+    refuse_keywords_without_effect(keywords, &sc)?;
     let mut sim = py.detach(|| Simulation::new(&sc)).map_err(to_py_err)?;
     let summary = run_checked(py, &mut sim, progress)?;
     Ok(PyRunResult::new(

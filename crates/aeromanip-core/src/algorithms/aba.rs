@@ -546,21 +546,32 @@ pub(super) fn add_subspace(joint: &Joint, mut a: Motion, qdd: f64) -> Motion {
 /// The inverse of a symmetric 3×3 matrix `[[a, b, c], [b, d, e], [c, e, f]]` (given as
 /// `[a, b, c, d, e, f]`) by its cofactors, in the same order; `None` unless it is
 /// positive definite (its leading minors `a`, `ad − b²` and `det` positive and finite).
+/// Computed on the matrix scaled by a power of two near its largest diagonal entry: the
+/// determinant, a cube of the scale, cannot overflow or underflow for any physical
+/// inertia, and scaling by a power of two is exact, so the bits are the unscaled ones.
 #[inline(always)]
-fn inverse_spd3([a, b, c, d, e, f]: [f64; 6]) -> Option<[f64; 6]> {
+fn inverse_spd3(m: [f64; 6]) -> Option<[f64; 6]> {
+    let scale = reciprocal_power_of_two(m[0].max(m[3]).max(m[5]));
+    let [a, b, c, d, e, f] = m.map(|x| x * scale);
     let (c00, c01, c02) = (d * f - e * e, c * e - b * f, b * e - c * d);
     let (c11, c12, c22) = (a * f - c * c, b * c - a * e, a * d - b * b);
     let det = a * c00 + b * c01 + c * c02;
     let inv = 1.0 / det;
-    let minors = a > 0.0 && c22 > 0.0 && positive_finite(det, inv);
-    minors.then_some([
-        c00 * inv,
-        c01 * inv,
-        c02 * inv,
-        c11 * inv,
-        c12 * inv,
-        c22 * inv,
-    ])
+    let minors = a > 0.0 && c22 > 0.0 && positive_finite(det, inv) && inv.is_finite();
+    let s = inv * scale;
+    minors.then_some([c00 * s, c01 * s, c02 * s, c11 * s, c12 * s, c22 * s])
+}
+
+/// `2⁻ᵉ` for `x = 1.f × 2ᵉ`, positive and normal; 1 for anything else (left to the
+/// caller's checks).
+#[inline(always)]
+fn reciprocal_power_of_two(x: f64) -> f64 {
+    let exponent = ((x.to_bits() >> 52) & 0x7ff) as i64 - 1023;
+    if x > 0.0 && (-1022..=1022).contains(&exponent) {
+        f64::from_bits(((1023 - exponent) as u64) << 52)
+    } else {
+        1.0
+    }
 }
 
 /// `S x` for the symmetric `S` of [`inverse_spd3`]'s layout.
@@ -577,8 +588,8 @@ fn sym3_mul([a, b, c, d, e, f]: &[f64; 6], x: [f64; 3]) -> [f64; 3] {
 /// read) by its 3×3 blocks `[[P, Q], [Qᵀ, R]]`: `R⁻¹` and the inverse of the Schur
 /// complement `S = P − Q R⁻¹ Qᵀ` by cofactors, then `x_a = S⁻¹ (b_a − Q R⁻¹ b_l)` and
 /// `x_l = R⁻¹ (b_l − Qᵀ x_a)`. Two divisions where an LDLᵀ has six in a chain, and
-/// straight-line code: 6 % faster `dynamics/aba_arm3` than the LDLᵀ it replaced, for
-/// about the same work (issue 6). `None` when `A` is not positive definite (`R` and `S`
+/// straight-line code: `step/fd_rk4_uav` 15 % and `step/fd_rk4_arm3` 2 % faster than
+/// with the LDLᵀ it replaced, for a little more work (issue 6). `None` when `A` is not positive definite (`R` and `S`
 /// both are exactly when `A` is).
 #[inline]
 pub(super) fn solve_spd6(A: &Matrix6<f64>, b: &Vector6<f64>) -> Option<Vector6<f64>> {
@@ -776,12 +787,25 @@ mod tests {
             changed(0, 3, 3.0).is_none(),
             "blocks definite, A not (S < 0)"
         );
+        // Leading minors a and ad − b² positive, det negative: the determinant's check.
+        assert!(changed(5, 5, -1.0).is_none(), "R: det < 0 alone");
+        assert!(changed(2, 2, -1.0).is_none(), "S: det < 0 alone");
         assert!(changed(5, 5, f64::INFINITY).is_none());
         assert!(changed(2, 4, f64::NAN).is_none());
         // Two negative eigenvalues of R: det(R) > 0 all the same.
         let mut two = spd;
         (two[(3, 3)], two[(4, 4)]) = (-1.0, -1.0);
         assert!(solve_spd6(&two, &b).is_none());
+        // Any scale (a 1e-120 or 1e120 kg body): the determinant neither underflows nor
+        // overflows; x = b / diag as for the unscaled matrix.
+        for scale in [1e-120, 1e120] {
+            let A = spd * scale;
+            let x = solve_spd6(&A, &b).expect("positive definite at any scale");
+            for k in 0..6 {
+                let exact = b[k] / A[(k, k)];
+                assert!((x[k] - exact).abs() <= 1e-15 * exact.abs(), "{scale}: {x}");
+            }
+        }
         let mut first_two = spd;
         (first_two[(4, 4)], first_two[(5, 5)]) = (-1.0, -1.0);
         assert!(solve_spd6(&first_two, &b).is_none());

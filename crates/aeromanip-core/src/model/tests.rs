@@ -82,6 +82,16 @@ fn comments_and_entities_do_not_hide_or_invent_an_inertial() {
     assert_eq!(mass(&arm(r#"<!-- <link name="l1"/> -->"#, "tip")), 3.0);
     // An entity in the name: the link is `tip&x`, with its inertial.
     assert_eq!(mass(&arm("", "tip&amp;x")), 3.0);
+    // Read as UTF-8 whatever the declaration says (as urdf-rs reads it), and to the end
+    // of the robot only.
+    let declared = |encoding: &str, tip: &str| {
+        let declaration = format!(r#"<?xml version="1.0" encoding="{encoding}"?>"#);
+        arm("", tip).replacen(r#"<?xml version="1.0"?>"#, &declaration, 1)
+    };
+    assert_eq!(mass(&declared("ISO-8859-1", "tipé")), 3.0);
+    assert_eq!(mass(&declared("windows-1252", "tip")), 3.0);
+    let second_root = r#"<robot name="second"><link name="tip"/></robot>"#;
+    assert_eq!(mass(&format!("{}{second_root}", arm("", "tip"))), 3.0);
     // An <inertial> inside a comment is none.
     let commented = robot(&format!(
         r#"{}<link name="arm"><!-- {LINK_OK} --></link>{}"#,
@@ -116,6 +126,14 @@ fn a_number_that_does_not_read_is_located() {
         e.contains("joint 'j1' <axis xyz=\"1 0 x\">: 'x' is not a number"),
         "{e}"
     );
+    // Another error keeps urdf-rs's message: no number is blamed for it (a bad number in
+    // a <gazebo> element, which urdf-rs does not read, is not one).
+    let no_child = robot(&format!(
+        r#"{}<joint name="j1" type="fixed"><parent link="base"/></joint><gazebo><origin xyz="0 0 x"/></gazebo>"#,
+        link("base")
+    ));
+    let e = error_of(&no_child);
+    assert!(!e.contains("is not a number"), "{e}");
 }
 
 #[test]

@@ -48,7 +48,12 @@ impl UrdfSource {
         let robot = urdf_rs::read_from_string(text).map_err(|e| ModelError::Parse {
             source_name: source_name.into(),
             // urdf-rs says "invalid float literal" without where: find it.
-            message: misread_number(text).unwrap_or_else(|| e.to_string()),
+            message: match e.to_string() {
+                m if m.contains("float") || m.contains("vector element") => {
+                    misread_number(text).unwrap_or(m)
+                }
+                m => m,
+            },
         })?;
         let has_inertial = scan_inertial_elements(text, source_name)?;
         let src = UrdfSource {
@@ -242,10 +247,10 @@ fn scan_inertial_elements(
     text: &str,
     source_name: &str,
 ) -> Result<HashMap<String, bool>, ModelError> {
-    use xml::reader::{EventReader, XmlEvent};
+    use xml::reader::XmlEvent;
     let mut out = HashMap::new();
     let (mut depth, mut link) = (0usize, None::<String>);
-    for event in EventReader::from_str(text) {
+    for event in xml_events(text) {
         let event = event.map_err(|e| ModelError::Parse {
             source_name: source_name.into(),
             message: e.to_string(),
@@ -278,6 +283,9 @@ fn scan_inertial_elements(
                     link = None;
                 }
                 depth -= 1;
+                if depth == 0 {
+                    break; // urdf-rs reads the first root element alone
+                }
             }
             _ => {}
         }
@@ -285,11 +293,20 @@ fn scan_inertial_elements(
     Ok(out)
 }
 
+/// The XML events of a URDF read as urdf-rs reads it: UTF-8 whatever the declaration
+/// says (its parser ignores `encoding="…"`).
+fn xml_events(text: &str) -> xml::reader::EventReader<&[u8]> {
+    let config = xml::reader::ParserConfig2::new()
+        .override_encoding(Some(xml::Encoding::Utf8))
+        .ignore_invalid_encoding_declarations(true);
+    xml::reader::EventReader::new_with_config(text.as_bytes(), config)
+}
+
 /// The first numeric attribute of the URDF that does not read as numbers, as "link 'l'
 /// <inertia ixx=\"abc\">: 'abc' is not a number"; `None` if every one reads (or the XML
 /// itself is malformed, which the parser's own message says better).
 fn misread_number(text: &str) -> Option<String> {
-    use xml::reader::{EventReader, XmlEvent};
+    use xml::reader::XmlEvent;
     const NUMERIC: &[(&str, &[&str])] = &[
         ("mass", &["value"]),
         ("inertia", &["ixx", "ixy", "ixz", "iyy", "iyz", "izz"]),
@@ -304,8 +321,9 @@ fn misread_number(text: &str) -> Option<String> {
         ("mesh", &["scale"]),
         ("color", &["rgba"]),
     ];
-    let (mut depth, mut owner) = (0usize, String::new());
-    for event in EventReader::from_str(text) {
+    // Only the subtrees urdf-rs reads (not <gazebo>, <transmission>, …).
+    let (mut depth, mut owner) = (0usize, None::<String>);
+    for event in xml_events(text) {
         match event.ok()? {
             XmlEvent::StartElement {
                 name, attributes, ..
@@ -317,8 +335,13 @@ fn misread_number(text: &str) -> Option<String> {
                     a.map(|a| a.value.as_str())
                 };
                 if depth == 2 {
-                    owner = format!("{element} '{}'", attribute("name").unwrap_or(""));
+                    let read = matches!(element, "link" | "joint" | "material");
+                    let name = attribute("name").unwrap_or("");
+                    owner = read.then(|| format!("{element} '{name}'"));
                 }
+                let Some(owner) = owner.as_ref().filter(|_| depth > 1) else {
+                    continue;
+                };
                 let keys = NUMERIC.iter().find(|(e, _)| *e == element).map(|(_, k)| *k);
                 for &key in keys.unwrap_or_default() {
                     let Some(value) = attribute(key) else {
@@ -332,7 +355,12 @@ fn misread_number(text: &str) -> Option<String> {
                     }
                 }
             }
-            XmlEvent::EndElement { .. } => depth -= 1,
+            XmlEvent::EndElement { .. } => {
+                depth -= 1;
+                if depth == 0 {
+                    break;
+                }
+            }
             _ => {}
         }
     }

@@ -34,15 +34,15 @@ pub fn coupled_model(scenario: &Scenario, payload_kg: f64) -> Result<Model, Scen
         let mount = Transform::from_translation(Vector3::from(xyz));
         b.attach_urdf(arm, 0, mount).map_err(in_urdf(arm))?;
     }
+    if !(0.0..1e6).contains(&payload_kg) {
+        return Err(ScenarioError::InvalidField {
+            source_name: scenario.source_name.clone(),
+            field: "payload.mass_kg".into(),
+            value: super::simulation::number(payload_kg),
+            reason: "must be ≥ 0 and under 1e6 kg".into(),
+        });
+    }
     if payload_kg > 0.0 {
-        if payload_kg.is_nan() || payload_kg >= 1e6 {
-            return Err(ScenarioError::InvalidField {
-                source_name: scenario.source_name.clone(),
-                field: "payload.mass_kg".into(),
-                value: super::simulation::number(payload_kg),
-                reason: "must be finite and under 1e6 kg".into(),
-            });
-        }
         let name = scenario
             .file
             .payload

@@ -14,7 +14,9 @@ pub mod uav_only;
 
 pub use compare::{compare, run_batch, run_scenario, Comparison, RunResult};
 pub use log::{AllocationCode, SimLog};
-pub use scenario::{Compensation, ModelKind, Scenario, ScenarioError, ScenarioFile, UavModelKind};
+pub use scenario::{
+    ignored_setting, Compensation, ModelKind, Scenario, ScenarioError, ScenarioFile, UavModelKind,
+};
 pub use simulation::{RunSummary, SimError, Simulation};
 
 #[cfg(test)]

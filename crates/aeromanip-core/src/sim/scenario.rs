@@ -427,6 +427,32 @@ impl ScenarioFile {
     }
 }
 
+/// The setting a single run of `model` would ignore, when one was asked for by name
+/// (`--uav-model`, `uav_model=`): the decoupled models' UAV equations on the coupled
+/// model, or the servo drive on a model that replays the arm's prescribed motion. The
+/// shipped files set both fields with comments saying where they apply; a user who names
+/// one expects it to matter. Returns the field and why.
+pub fn ignored_setting(
+    model: ModelKind,
+    uav_model_named: bool,
+    servo_named: bool,
+) -> Option<(&'static str, String)> {
+    let coupled = model == ModelKind::Coupled;
+    if uav_model_named && coupled {
+        let why = "sets the UAV equations of the decoupled models; this run is coupled";
+        return Some(("simulation.uav_model", why.into()));
+    }
+    if servo_named && !coupled {
+        let why = format!(
+            "servo drives the coupled model's joints; the {} model replays the arm's \
+             prescribed motion",
+            model.name()
+        );
+        return Some(("simulation.arm_drive", why));
+    }
+    None
+}
+
 impl Scenario {
     /// Loads a shipped scenario by name.
     pub fn builtin(name: &str) -> Result<Self, ScenarioError> {
@@ -493,15 +519,14 @@ impl Scenario {
         source_name: String,
         origin: ScenarioOrigin,
     ) -> Result<Self, ScenarioError> {
-        let vehicle_text = read_relative(&origin, &file.vehicle, &source_name, "vehicle")?;
-        let vehicle_name = describe(&origin, &file.vehicle);
-        let vehicle = Vehicle::from_toml_str(&vehicle_text.0, &vehicle_name).map_err(|error| {
+        let (vehicle_text, vehicle_name, vehicle_origin) =
+            read_relative(&origin, &file.vehicle, &source_name, "vehicle")?;
+        let vehicle = Vehicle::from_toml_str(&vehicle_text, &vehicle_name).map_err(|error| {
             ScenarioError::Vehicle {
                 source_name: source_name.clone(),
                 error,
             }
         })?;
-        let vehicle_origin = relative_origin(&origin, &file.vehicle);
         let body_path = vehicle.body_urdf_path().to_string_lossy().to_string();
         let body_urdf = load_urdf(
             &vehicle_origin,
@@ -535,20 +560,15 @@ fn relative_origin(origin: &ScenarioOrigin, relative: &str) -> ScenarioOrigin {
     }
 }
 
-fn describe(origin: &ScenarioOrigin, relative: &str) -> String {
-    match relative_origin(origin, relative) {
-        ScenarioOrigin::Embedded(p) => format!("{p} (shipped)"),
-        ScenarioOrigin::File(p) => p.display().to_string(),
-    }
-}
-
 /// Reads a file named relative to `origin`: embedded assets first for embedded origins.
+/// Returns its text, its name for messages, and where it was found (what paths in it
+/// are relative to).
 fn read_relative(
     origin: &ScenarioOrigin,
     relative: &str,
     source_name: &str,
     field: &str,
-) -> Result<(String, String), ScenarioError> {
+) -> Result<(String, String, ScenarioOrigin), ScenarioError> {
     let target = relative_origin(origin, relative);
     let missing = |reason: String| ScenarioError::InvalidField {
         source_name: source_name.into(),
@@ -563,9 +583,16 @@ fn read_relative(
         // A shipped scenario's path that names no shipped asset may name a file of the
         // user's, relative to the working directory (`--set arm=my_arm.urdf`).
         ScenarioOrigin::Embedded(p) => match assets::embedded(&p) {
-            Some(text) => Ok((text.to_string(), format!("{p} (shipped)"))),
+            Some(text) => Ok((
+                text.to_string(),
+                format!("{p} (shipped)"),
+                ScenarioOrigin::Embedded(p),
+            )),
             None => std::fs::read_to_string(relative)
-                .map(|text| (text, relative.to_string()))
+                .map(|text| {
+                    let found = ScenarioOrigin::File(relative.into());
+                    (text, relative.to_string(), found)
+                })
                 .map_err(|e| {
                     missing(format!(
                         "no shipped asset '{p}', and the file '{relative}' cannot be read: {e}"
@@ -573,7 +600,7 @@ fn read_relative(
                 }),
         },
         ScenarioOrigin::File(p) => match std::fs::read_to_string(&p) {
-            Ok(text) => Ok((text, p.display().to_string())),
+            Ok(text) => Ok((text, p.display().to_string(), ScenarioOrigin::File(p))),
             Err(e) => Err(missing(format!("cannot read '{}': {e}", p.display()))),
         },
     }
@@ -585,7 +612,7 @@ fn load_urdf(
     source_name: &str,
     field: &str,
 ) -> Result<UrdfSource, ScenarioError> {
-    let (text, name) = read_relative(origin, relative, source_name, field)?;
+    let (text, name, _) = read_relative(origin, relative, source_name, field)?;
     UrdfSource::from_str(&text, &name).map_err(|error| ScenarioError::Model {
         source_name: source_name.into(),
         error: error.in_file(name),

@@ -329,12 +329,13 @@ fn check_times_and_limits(sc: &Scenario, step_s: f64) -> Result<(), SimError> {
         if let Some(release) = p.release_at_s {
             time("payload.release_at_s", release)?;
             if release <= p.attach_at_s {
-                let attach = p.attach_at_s;
                 return Err(invalid(
                     sc,
                     format!(
-                        "payload.release_at_s = {release}: not after the grasp \
-                         (payload.attach_at_s = {attach} s)"
+                        "payload.release_at_s = {}: not after the grasp \
+                         (payload.attach_at_s = {} s)",
+                        number(release),
+                        number(p.attach_at_s)
                     ),
                 ));
             }
@@ -402,7 +403,7 @@ impl Simulation {
         if !(payload_kg.is_finite() && payload_kg >= 0.0) {
             return Err(invalid(
                 &sc,
-                format!("payload.mass_kg = {payload_kg}: must be ≥ 0"),
+                format!("payload.mass_kg = {}: must be ≥ 0", number(payload_kg)),
             ));
         }
         if let Some(k) = file.initial.position_m.iter().position(|x| !x.is_finite()) {
@@ -1018,7 +1019,8 @@ impl Simulation {
         };
         let name = match (*quantity, &self.space) {
             ("v" | "dv", Space::Multibody(m)) => m.velocity_names().get(*index).cloned(),
-            ("x" | "dx", _) if *index < self.speeds.len() => Some(format!("rotor {index} speed")),
+            ("x", _) if *index < self.speeds.len() => Some(format!("rotor {index} speed")),
+            ("dx", _) if *index < self.speeds.len() => Some(format!("rotor {index} speed's rate")),
             _ => None,
         };
         match (SimError::from(e), name) {

@@ -654,6 +654,12 @@ fn times_and_limits_that_cannot_be_meant_are_refused_with_the_field() {
         release,
         "not after the grasp",
     );
+    refused(
+        "pick-place",
+        &[(release, f(5.5))],
+        release,
+        "not after the grasp",
+    );
     refused("pick-place", &[(release, f(f64::INFINITY))], release, "inf");
     // A loop's own period: the control rate sets it (it was overwritten unsaid).
     let period = "controller.roll.sample_period_s";
@@ -694,6 +700,10 @@ fn a_shipped_scenario_takes_an_arm_urdf_from_disk() {
     // Cargo runs tests in the crate's folder.
     let relative = on_disk("../../assets/urdf/arm_1dof.urdf").unwrap();
     assert!(relative.arm_urdf.is_some());
+    assert_eq!(
+        relative.arm_urdf.as_ref().unwrap().source_name,
+        "../../assets/urdf/arm_1dof.urdf"
+    );
     let e = on_disk("no/such/arm.urdf").unwrap_err().to_string();
     assert!(
         e.contains("no shipped asset") && e.contains("no/such/arm.urdf"),
@@ -734,12 +744,61 @@ fn a_weight_that_overflows_names_the_heaviest_body() {
     let sc = Scenario::builtin("pick-place")
         .unwrap()
         .with_overrides(&[("arm".into(), arm_path)]);
-    let e = refusal(&sc.unwrap());
     std::fs::remove_file(&path).unwrap();
+    let e = refusal(&sc.unwrap());
     assert!(
         e.contains("1e308 kg has no finite weight") && e.contains("'link1'"),
         "{e}"
     );
+}
+
+/// A vehicle file of the user's, found by a path relative to the working directory, has
+/// its own relative paths read from its folder (not as shipped assets).
+#[test]
+fn a_users_vehicle_reads_its_body_urdf_beside_it() {
+    let assets = format!("{}/../../assets", env!("CARGO_MANIFEST_DIR"));
+    let dir = std::env::temp_dir().join(format!("aeromanip-vehicle-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let vehicle = std::fs::read_to_string(format!("{assets}/vehicles/s1000.toml")).unwrap();
+    let body = body_urdf_line(&vehicle);
+    std::fs::write(
+        dir.join("v.toml"),
+        vehicle.replace(&body, r#"body_urdf = "body.urdf""#),
+    )
+    .unwrap();
+    std::fs::copy(
+        format!("{assets}/urdf/s1000_body.urdf"),
+        dir.join("body.urdf"),
+    )
+    .unwrap();
+    // The same folder as a path relative to the working directory.
+    let cwd = std::env::current_dir().unwrap().canonicalize().unwrap();
+    let up = "../".repeat(cwd.components().count() - 1);
+    let dir_abs = dir.canonicalize().unwrap();
+    let relative = format!(
+        "{up}{}/v.toml",
+        dir_abs.strip_prefix("/").unwrap().display()
+    );
+    let sc = Scenario::builtin("swing-1dof")
+        .unwrap()
+        .with_overrides(&[("vehicle".into(), s(&relative))]);
+    std::fs::remove_dir_all(&dir).unwrap();
+    let sc = sc.unwrap();
+    assert!(
+        sc.body_urdf.source_name.ends_with("/body.urdf"),
+        "{}",
+        sc.body_urdf.source_name
+    );
+    assert!(!sc.body_urdf.source_name.contains("(shipped)"));
+}
+
+/// The `body_urdf = "…"` line of a vehicle file.
+fn body_urdf_line(vehicle: &str) -> String {
+    vehicle
+        .lines()
+        .find(|l| l.trim_start().starts_with("body_urdf"))
+        .expect("a body_urdf line")
+        .to_string()
 }
 
 /// When one of the compared runs diverges, the error says which model.
