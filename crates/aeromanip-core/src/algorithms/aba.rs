@@ -546,12 +546,20 @@ pub(super) fn add_subspace(joint: &Joint, mut a: Motion, qdd: f64) -> Motion {
 /// The inverse of a symmetric 3×3 matrix `[[a, b, c], [b, d, e], [c, e, f]]` (given as
 /// `[a, b, c, d, e, f]`) by its cofactors, in the same order; `None` unless it is
 /// positive definite (its leading minors `a`, `ad − b²` and `det` positive and finite).
-/// Computed on the matrix scaled by a power of two near its largest diagonal entry: the
-/// determinant, a cube of the scale, cannot overflow or underflow for any physical
-/// inertia, and scaling by a power of two is exact, so the bits are the unscaled ones.
+/// A determinant out of range (an inertia near 1e±100: the determinant is its cube) is
+/// taken again on the matrix scaled by a power of two near its largest diagonal entry;
+/// scaling by a power of two is exact, so both give the same bits where both work.
 #[inline(always)]
 fn inverse_spd3(m: [f64; 6]) -> Option<[f64; 6]> {
-    let scale = reciprocal_power_of_two(m[0].max(m[3]).max(m[5]));
+    inverse_spd3_scaled(m, 1.0).or_else(|| {
+        let scale = reciprocal_power_of_two(m[0].max(m[3]).max(m[5]));
+        inverse_spd3_scaled(m, scale)
+    })
+}
+
+/// [`inverse_spd3`] of `m` scaled by `scale`, scaled back.
+#[inline(always)]
+fn inverse_spd3_scaled(m: [f64; 6], scale: f64) -> Option<[f64; 6]> {
     let [a, b, c, d, e, f] = m.map(|x| x * scale);
     let (c00, c01, c02) = (d * f - e * e, c * e - b * f, b * e - c * d);
     let (c11, c12, c22) = (a * f - c * c, b * c - a * e, a * d - b * b);
