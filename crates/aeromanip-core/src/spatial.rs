@@ -573,6 +573,18 @@ pub fn exp_so3(theta: &Vector3<f64>) -> Matrix3<f64> {
     Matrix3::identity() + K * a + K * K * b
 }
 
+/// Cofactors `[c00, c01, c02, c11, c12, c22]` and determinant of the symmetric 3×3
+/// `[[a, b, c], [b, d, e], [c, e, f]]` given by its upper triangle `[a, b, c, d, e, f]`:
+/// with `a` and `c22 = ad − b²` its leading minors (Sylvester's criterion), and the
+/// inverse `cofactors / det`.
+#[inline(always)]
+pub(crate) fn sym3_cofactors([a, b, c, d, e, f]: [f64; 6]) -> ([f64; 6], f64) {
+    let (c00, c01, c02) = (d * f - e * e, c * e - b * f, b * e - c * d);
+    let (c11, c12, c22) = (a * f - c * c, b * c - a * e, a * d - b * b);
+    let det = a * c00 + b * c01 + c * c02;
+    ([c00, c01, c02, c11, c12, c22], det)
+}
+
 /// Spatial inertia of a rigid body about its frame origin, stored as mass, centre of mass
 /// and rotational inertia about the centre of mass, all expressed in the body frame.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -627,18 +639,17 @@ impl Inertia {
     pub fn solve_motion(&self, f: &Force) -> Option<Motion> {
         let m = self.mass;
         let I = &self.inertia_com;
-        let (a, b, c, d, e, g) = (
+        let upper = [
             I[(0, 0)],
             I[(0, 1)],
             I[(0, 2)],
             I[(1, 1)],
             I[(1, 2)],
             I[(2, 2)],
-        );
+        ];
         // Cofactors of the symmetric Ī; Sylvester's criterion on its leading minors.
-        let (c00, c01, c02) = (d * g - e * e, c * e - b * g, b * e - c * d);
-        let (c11, c12, c22) = (a * g - c * c, b * c - a * e, a * d - b * b);
-        let det = a * c00 + b * c01 + c * c02;
+        let ([c00, c01, c02, c11, c12, c22], det) = sym3_cofactors(upper);
+        let a = upper[0];
         if !(m > 0.0 && a > 0.0 && c22 > 0.0 && det > 0.0 && det.is_finite() && m.is_finite()) {
             return None;
         }

@@ -23,7 +23,7 @@
 use super::world_gravity_offset;
 use crate::data::Data;
 use crate::model::{Joint, JointKind, Model};
-use crate::spatial::{Force, Inertia, Motion, RotationKind};
+use crate::spatial::{sym3_cofactors, Force, Inertia, Motion, RotationKind};
 use nalgebra::{DVector, Matrix6, Vector3, Vector6};
 
 mod floating_chain;
@@ -560,14 +560,12 @@ fn inverse_spd3(m: [f64; 6]) -> Option<[f64; 6]> {
 /// [`inverse_spd3`] of `m` scaled by `scale`, scaled back.
 #[inline(always)]
 fn inverse_spd3_scaled(m: [f64; 6], scale: f64) -> Option<[f64; 6]> {
-    let [a, b, c, d, e, f] = m.map(|x| x * scale);
-    let (c00, c01, c02) = (d * f - e * e, c * e - b * f, b * e - c * d);
-    let (c11, c12, c22) = (a * f - c * c, b * c - a * e, a * d - b * b);
-    let det = a * c00 + b * c01 + c * c02;
+    let scaled = m.map(|x| x * scale);
+    let (cofactors, det) = sym3_cofactors(scaled);
     let inv = 1.0 / det;
-    let minors = a > 0.0 && c22 > 0.0 && positive_finite(det, inv) && inv.is_finite();
+    let minors = scaled[0] > 0.0 && cofactors[5] > 0.0;
     let s = inv * scale;
-    minors.then_some([c00 * s, c01 * s, c02 * s, c11 * s, c12 * s, c22 * s])
+    (minors && positive_finite(det, inv) && inv.is_finite()).then(|| cofactors.map(|c| c * s))
 }
 
 /// `2⁻ᵉ` for `x = 1.f × 2ᵉ`, positive and normal; 1 for anything else (left to the
