@@ -563,9 +563,10 @@ fn inverse_spd3_scaled(m: [f64; 6], scale: f64) -> Option<[f64; 6]> {
     let scaled = m.map(|x| x * scale);
     let (cofactors, det) = sym3_cofactors(scaled);
     let inv = 1.0 / det;
-    let minors = scaled[0] > 0.0 && cofactors[5] > 0.0;
+    let definite =
+        scaled[0] > 0.0 && cofactors[5] > 0.0 && positive_finite(det, inv) && inv.is_finite();
     let s = inv * scale;
-    (minors && positive_finite(det, inv) && inv.is_finite()).then(|| cofactors.map(|c| c * s))
+    definite.then_some(cofactors.map(|c| c * s))
 }
 
 /// `2⁻ᵉ` for `x = 1.f × 2ᵉ`, positive and normal; 1 for anything else (left to the
