@@ -427,19 +427,50 @@ pub fn compare(name: &str, args: &RunArgs) -> Result<(), CliError> {
     Ok(())
 }
 
-/// A named option that the run's model ignores (`sim::ignored_setting`).
+/// A named option, or a `--set` of its field, that the run's model ignores
+/// (`sim::ignored_setting`).
 fn refuse_options_without_effect(args: &RunArgs, model: ModelKind) -> Result<(), CliError> {
-    let servo = matches!(args.arm_drive, Some(ArmDriveArg::Servo));
-    match ignored_setting(model, args.uav_model.is_some(), servo) {
+    let uav_set = set_value(args, "simulation.uav_model");
+    let drive_set = set_value(args, "simulation.arm_drive");
+    let servo_set = drive_set.is_some_and(|v| parse_value(v).as_str() == Some("servo"));
+    let servo = match args.arm_drive {
+        Some(drive) => matches!(drive, ArmDriveArg::Servo),
+        None => servo_set,
+    };
+    match ignored_setting(model, args.uav_model.is_some() || uav_set.is_some(), servo) {
         None => Ok(()),
         Some((field, why)) => {
-            let (option, remedy) = match field {
-                "simulation.uav_model" => ("--uav-model", "add --model decoupled, or run compare"),
-                _ => ("--arm-drive servo", "add --model coupled"),
+            let (option, remedy) = match (field, args.uav_model.is_some(), args.arm_drive) {
+                ("simulation.uav_model", true, _) => (
+                    "--uav-model".into(),
+                    "add --model decoupled, or run compare",
+                ),
+                ("simulation.uav_model", false, _) => (
+                    format!("--set simulation.uav_model={}", uav_set.unwrap_or_default()),
+                    "add --model decoupled, or run compare",
+                ),
+                (_, _, Some(_)) => ("--arm-drive servo".into(), "add --model coupled"),
+                _ => (
+                    format!(
+                        "--set simulation.arm_drive={}",
+                        drive_set.unwrap_or_default()
+                    ),
+                    "add --model coupled",
+                ),
             };
-            Err(bad(format!("{option} {why} ({remedy})")))
+            Err(bad(format!("{option}: {why} ({remedy})")))
         }
     }
+}
+
+/// The value of the last `--set KEY=VALUE` of `key`, as written.
+fn set_value<'a>(args: &'a RunArgs, key: &str) -> Option<&'a str> {
+    args.set
+        .iter()
+        .rev()
+        .filter_map(|item| item.split_once('='))
+        .find(|(k, _)| k.trim() == key)
+        .map(|(_, v)| v.trim())
 }
 
 /// The three models of `scenario` in parallel, as `sim::compare` runs them, stopped by

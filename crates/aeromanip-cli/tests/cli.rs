@@ -188,6 +188,31 @@ fn bad_input_exits_2_and_names_the_key() {
         2,
         &["--arm-drive servo", "decoupled"],
     );
+    // The same fields by `--set`; a named option wins over its `--set` (prescribed here).
+    fails(
+        &["swing", "--set", "simulation.uav_model=paper"],
+        2,
+        &[
+            "--set simulation.uav_model=paper",
+            "coupled",
+            "--model decoupled",
+        ],
+    );
+    fails(
+        &[
+            "swing",
+            "--model",
+            "decoupled",
+            "--set",
+            "simulation.arm_drive=\"servo\"",
+        ],
+        2,
+        &[
+            "--set simulation.arm_drive=\"servo\"",
+            "decoupled",
+            "--model coupled",
+        ],
+    );
     // No whole step; a NaN limit (it turned the check off); a NaN event time.
     fails(
         &["hover", "--duration", "1e-9"],
