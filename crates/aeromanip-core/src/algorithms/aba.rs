@@ -591,6 +591,13 @@ fn sym3_mul([a, b, c, d, e, f]: &[f64; 6], x: [f64; 3]) -> [f64; 3] {
     ]
 }
 
+/// Solves `A x = b` for a symmetric positive-definite 3×3 `A` in [`inverse_spd3`]'s
+/// layout; `None` unless `A` is positive definite.
+#[inline(always)]
+pub(super) fn solve_spd3(A: [f64; 6], b: [f64; 3]) -> Option<[f64; 3]> {
+    Some(sym3_mul(&inverse_spd3(A)?, b))
+}
+
 /// Solves `A x = b` for a symmetric positive-definite 6×6 `A` (its upper triangle is
 /// read) by its 3×3 blocks `[[P, Q], [Qᵀ, R]]`: `R⁻¹` and the inverse of the Schur
 /// complement `S = P − Q R⁻¹ Qᵀ` by cofactors, then `x_a = S⁻¹ (b_a − Q R⁻¹ b_l)` and

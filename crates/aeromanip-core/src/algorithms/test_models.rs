@@ -126,9 +126,36 @@ fn random_planar_tree_with(
 /// coordinate axis `k` with an unrotated placement in the plane normal to it, bodies from
 /// [`random_planar_inertia`]: a [`Model::floating_planar_chain`].
 pub fn random_planar_chain(seed: u64, links: usize, k: usize) -> Model {
+    random_planar_chain_with(seed, links, k, random_inertia)
+}
+
+/// [`random_planar_chain`] whose base's inertia is planar about `k` too
+/// ([`random_planar_inertia`]): a [`Model::floating_planar_base`].
+pub fn random_planar_chain_on_planar_base(seed: u64, links: usize, k: usize) -> Model {
+    random_planar_chain_with(seed, links, k, |rng| random_planar_inertia(rng, k))
+}
+
+fn random_planar_chain_with(
+    seed: u64,
+    links: usize,
+    k: usize,
+    base_inertia: impl Fn(&mut Rng) -> Inertia,
+) -> Model {
     let mut rng = Rng::new(seed);
-    let (mut b, first) = builder_with_base(format!("random_chain{seed}"), true, &mut rng);
-    for i in first..first + links {
+    let mut b = ModelBuilder::new(format!("random_chain{seed}"));
+    let base = base_inertia(&mut rng);
+    let (free, limits) = (JointKind::Free, JointLimits::unlimited());
+    b.add_body(
+        "base",
+        None,
+        "base_free",
+        free,
+        Transform::identity(),
+        base,
+        limits,
+    )
+    .unwrap();
+    for i in 1..=links {
         let mut axis = Vector3::zeros();
         axis[k] = 1.0;
         let mut offset = rng.vector3(0.5);

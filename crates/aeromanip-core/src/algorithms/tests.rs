@@ -3,8 +3,9 @@
 #![allow(non_snake_case)]
 
 use super::test_models::{
-    random_axis_tree, random_mixed_planar_tree, random_planar_chain, random_planar_tree,
-    random_state, random_tree, s1000_arm3, Rng,
+    random_axis_tree, random_mixed_planar_tree, random_planar_chain,
+    random_planar_chain_on_planar_base, random_planar_tree, random_state, random_tree, s1000_arm3,
+    Rng,
 };
 use super::*;
 use crate::data::Data;
@@ -43,6 +44,11 @@ fn models() -> Vec<Model> {
             490 + seed,
             seed as usize,
             seed as usize % 3,
+        ));
+        m.push(random_planar_chain_on_planar_base(
+            510 + seed,
+            1 + seed as usize,
+            (seed as usize + 1) % 3,
         ));
     }
     m

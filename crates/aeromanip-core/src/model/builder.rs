@@ -150,6 +150,8 @@ impl ModelBuilder {
             .map_or((0, 0), |j| (j.q_index + j.nq(), j.v_index + j.nv()));
         let planar_axis = planar_axes(&self.bodies, &self.joints, &children);
         let floating_planar_chain = floating_planar_chain(&self.bodies, &self.joints, &planar_axis);
+        let floating_planar_base =
+            floating_planar_chain.is_some_and(|k| inertia_in_plane(&self.bodies[0].inertia, k));
         Ok(Model {
             name: self.name,
             bodies: self.bodies,
@@ -161,6 +163,7 @@ impl ModelBuilder {
             children,
             planar_axis,
             floating_planar_chain,
+            floating_planar_base,
         })
     }
 }
@@ -174,18 +177,23 @@ fn planar_axes(bodies: &[Body], joints: &[Joint], children: &[Vec<usize>]) -> Ve
             (JointKind::Revolute { .. }, Some(k)) if joint.placement_unrotated() => k,
             _ => continue,
         };
-        let (k1, k2) = ((k + 1) % 3, (k + 2) % 3);
-        // Exact zeros: the kernel drops these terms, so "nearly planar" is not planar.
-        let in_plane = joint.placement.translation[k] == 0.0
-            && inertia.com[k] == 0.0
-            && [(k, k1), (k1, k), (k, k2), (k2, k)]
-                .iter()
-                .all(|&rc| inertia.inertia_com[rc] == 0.0);
+        let in_plane = joint.placement.translation[k] == 0.0 && inertia_in_plane(inertia, k);
         if in_plane && children[i].iter().all(|&c| axes[c] == Some(k)) {
             axes[i] = Some(k);
         }
     }
     axes
+}
+
+/// True when `inertia` has its centre of mass in the plane normal to axis `k` and no
+/// product of inertia between `k` and the plane. Exact zeros: the planar kernels drop
+/// these terms, so "nearly planar" is not planar.
+fn inertia_in_plane(inertia: &Inertia, k: usize) -> bool {
+    let (k1, k2) = ((k + 1) % 3, (k + 2) % 3);
+    inertia.com[k] == 0.0
+        && [(k, k1), (k1, k), (k, k2), (k2, k)]
+            .iter()
+            .all(|&rc| inertia.inertia_com[rc] == 0.0)
 }
 
 /// [`Model::floating_planar_chain`]: a free root, then a chain whose first body (so all of

@@ -91,6 +91,8 @@ pub struct Model {
     planar_axis: Vec<Option<usize>>,
     /// [`Model::floating_planar_chain`], classified by the builder.
     floating_planar_chain: Option<usize>,
+    /// [`Model::floating_planar_base`], classified by the builder.
+    floating_planar_base: bool,
 }
 
 impl Model {
@@ -165,6 +167,15 @@ impl Model {
         self.floating_planar_chain
     }
 
+    /// True when the base of a floating planar chain ([`Model::floating_planar_chain`],
+    /// axis `k`) has its centre of mass in the chain's plane and no product of inertia
+    /// between axis `k` and the plane, as the paper's UAV: the base's articulated inertia
+    /// then never couples in-plane and out-of-plane motion either, and `aba` solves two
+    /// 3×3 systems for the base's acceleration instead of one 6×6.
+    pub fn floating_planar_base(&self) -> bool {
+        self.floating_planar_base
+    }
+
     /// This model with no body classified planar and no floating planar chain: `aba` then
     /// takes its general kernels everywhere (the reference of the planar kernels' tests).
     #[cfg(test)]
@@ -179,6 +190,15 @@ impl Model {
     #[cfg(test)]
     pub(crate) fn without_floating_planar_chain(mut self) -> Model {
         self.floating_planar_chain = None;
+        self.floating_planar_base = false;
+        self
+    }
+
+    /// This model with its floating planar chain but the base solved as a general 6×6
+    /// system (a reference of the planar base's tests).
+    #[cfg(test)]
+    pub(crate) fn without_floating_planar_base(mut self) -> Model {
+        self.floating_planar_base = false;
         self
     }
 

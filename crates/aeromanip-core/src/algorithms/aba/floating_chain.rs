@@ -20,8 +20,8 @@
 
 use super::planar::{add_handed, hand_to_parent, pivot_column, Handed, InPlane, OutOfPlane};
 use super::{
-    axis_inv_act, axis_velocity, bias_force, free_joint_acceleration, pivot, world_gravity_offset,
-    write_inertia_upper,
+    axis_inv_act, axis_velocity, bias_force, free_joint_acceleration, pivot, solve_spd3,
+    world_gravity_offset, write_inertia_upper,
 };
 use crate::data::Data;
 use crate::model::{joint::sin_cos, Model};
@@ -35,18 +35,29 @@ pub(super) fn aba<const K: usize>(
     v: &[f64],
     tau: &[f64],
 ) -> Option<()> {
-    base_first_pass(model, data, q, v);
+    let planar_base = model.floating_planar_base();
+    base_first_pass(model, data, q, v, !planar_base);
     links_first_pass::<K>(model, data, q, v);
     // The base's axes are the first joint's.
     let handed = links_backward_pass::<K>(model, data, tau)?;
-    add_handed::<K>(&handed, &mut data.IA[0], &mut data.pA[0]);
-    acceleration_pass::<K>(model, data, tau)
+    let a_world = world_gravity_offset(&model.gravity);
+    let a_free = data.X_parent[0].inv_act_motion(&a_world);
+    let iv = model.joints[0].v_index;
+    if planar_base {
+        planar_base_acceleration::<K>(model, data, &handed, &a_free, tau)?;
+    } else {
+        add_handed::<K>(&handed, &mut data.IA[0], &mut data.pA[0]);
+        free_joint_acceleration(data, 0, iv, &a_free, tau)?;
+    }
+    links_acceleration_pass::<K>(model, data);
+    Some(())
 }
 
-/// The base: its pose, velocity, rigid inertia (as the 6×6 matrix the base solves with)
-/// and bias force — the general first pass's root case, written out: that pass run for
-/// body 0 alone (`first_pass_of(1, …)`) measured 3–5 % slower on `step/fd_rk4_arm3`.
-fn base_first_pass(model: &Model, data: &mut Data, q: &[f64], v: &[f64]) {
+/// The base: its pose, velocity, rigid inertia (as the 6×6 matrix the base solves with,
+/// when `matrix`) and bias force — the general first pass's root case, written out: that
+/// pass run for body 0 alone (`first_pass_of(1, …)`) measured 3–5 % slower on
+/// `step/fd_rk4_arm3`.
+fn base_first_pass(model: &Model, data: &mut Data, q: &[f64], v: &[f64], matrix: bool) {
     let (joint, body) = (&model.joints[0], &model.bodies[0]);
     let (X, kind) = joint.parent_transform_and_rotation(q);
     data.X_parent[0] = X;
@@ -54,7 +65,9 @@ fn base_first_pass(model: &Model, data: &mut Data, q: &[f64], v: &[f64]) {
     let v0 = joint.motion(v);
     data.v[0] = v0;
     data.c[0] = Motion::zero();
-    write_inertia_upper(&body.inertia, &mut data.IA[0]);
+    if matrix {
+        write_inertia_upper(&body.inertia, &mut data.IA[0]);
+    }
     data.pA[0] = bias_force(&v0, &body.inertia, &data.f_ext[0]);
 }
 
@@ -149,13 +162,45 @@ fn links_backward_pass<const K: usize>(
     Some(from_child)
 }
 
-/// Root to tip: the base's acceleration from its 6×6 articulated system, then each
-/// joint's `q̈ = (u − Uᵀ a') / D` and link acceleration.
-fn acceleration_pass<const K: usize>(model: &Model, data: &mut Data, tau: &[f64]) -> Option<()> {
+/// The acceleration of a planar base ([`Model::floating_planar_base`]) whose first link
+/// hands it `handed`, as [`free_joint_acceleration`] gives it, from the two 3×3 blocks
+/// of its articulated inertia: the in-plane system over `(ω_0, v_1, v_2)` and the
+/// out-of-plane over `(ω_1, ω_2, v_0)` (local axes) are solved apart. `a_free` is the
+/// base's parent-side acceleration (gravity's offset). Adds `handed`'s bias to
+/// `data.pA[0]`; `data.IA[0]` is not set.
+fn planar_base_acceleration<const K: usize>(
+    model: &Model,
+    data: &mut Data,
+    handed: &Handed,
+    a_free: &Motion,
+    tau: &[f64],
+) -> Option<()> {
     let (g0, g1, g2) = (K, (K + 1) % 3, (K + 2) % 3);
-    let a_world = world_gravity_offset(&model.gravity);
-    let a_free = data.X_parent[0].inv_act_motion(&a_world);
-    free_joint_acceleration(data, 0, model.joints[0].v_index, &a_free, tau)?;
+    let (rp, ro) = rigid_blocks::<K>(&model.bodies[0].inertia);
+    let (P, O) = (rp + handed.p, ro + handed.o);
+    let pA = &mut data.pA[0];
+    for (x, h) in pA.iter_mut().zip(&handed.f) {
+        *x += h;
+    }
+    let iv = model.joints[0].v_index;
+    let rhs = |k: usize| tau[iv + k] - pA[k];
+    let in_plane = [P.ww, P.wv1, P.wv2, P.v11, P.v12, P.v22];
+    let [w0, v1, v2] = solve_spd3(in_plane, [rhs(g0), rhs(3 + g1), rhs(3 + g2)])?;
+    let out_of_plane = [O.w11, O.w12, O.w1v, O.w22, O.w2v, O.vv];
+    let [w1, w2, v0] = solve_spd3(out_of_plane, [rhs(g1), rhs(g2), rhs(3 + g0)])?;
+    let mut a = Motion::zero();
+    (a.angular[g0], a.angular[g1], a.angular[g2]) = (w0, w1, w2);
+    (a.linear[g0], a.linear[g1], a.linear[g2]) = (v0, v1, v2);
+    let ddq = (a - *a_free).to_vector();
+    data.ddq.rows_mut(iv, 6).copy_from(&ddq);
+    data.a[0] = a;
+    Some(())
+}
+
+/// Root to tip, given the base's acceleration: each joint's `q̈ = (u − Uᵀ a') / D` and
+/// link acceleration.
+fn links_acceleration_pass<const K: usize>(model: &Model, data: &mut Data) {
+    let (g0, g1, g2) = (K, (K + 1) % 3, (K + 2) % 3);
     let nb = model.body_count();
     let (joints, X_parent, acc_c) = (&model.joints[..nb], &data.X_parent[..nb], &data.c[..nb]);
     let (Us, Ds, us, acc) = (
@@ -175,15 +220,14 @@ fn acceleration_pass<const K: usize>(model: &Model, data: &mut Data, tau: &[f64]
         ai.angular[g0] += qdd;
         acc[i] = ai;
     }
-    Some(())
 }
 
 #[cfg(test)]
 mod tests {
     use super::super::aba;
     use crate::algorithms::test_models::{
-        builder_with_base, random_inputs, random_planar_chain, random_planar_inertia, s1000_arm3,
-        s1000_with_arm, Rng,
+        builder_with_base, random_inputs, random_planar_chain, random_planar_chain_on_planar_base,
+        random_planar_inertia, s1000_arm3, s1000_with_arm, Rng,
     };
     use crate::data::Data;
     use crate::model::{JointKind, JointLimits, Model};
@@ -276,6 +320,63 @@ mod tests {
         assert_eq!(first_link_changed(&|l| l.2.translation.x = 1e-9), None);
     }
 
+    #[test]
+    fn floating_planar_base_is_a_chain_base_with_an_inertia_in_the_plane() {
+        assert!(s1000_arm3().floating_planar_base());
+        assert!(s1000_with_arm("urdf/arm_1dof.urdf").floating_planar_base());
+        for k in 0..3 {
+            assert!(random_planar_chain_on_planar_base(9, 3, k).floating_planar_base());
+            // A general base inertia (centre of mass and products off the plane).
+            assert!(!random_planar_chain(9, 3, k).floating_planar_base());
+        }
+        // Planar bases, each changed by one entry: the centre of mass 1e-12 off the
+        // plane, a product of inertia between the axis and the plane; no chain at all.
+        let rebuilt = |change: &dyn Fn(&mut crate::spatial::Inertia)| {
+            let mut b = crate::model::ModelBuilder::new("m");
+            let mut rng = Rng::new(3);
+            let mut base = random_planar_inertia(&mut rng, 0);
+            change(&mut base);
+            let free = JointKind::Free;
+            b.add_body(
+                "base",
+                None,
+                "free",
+                free,
+                Transform::identity(),
+                base,
+                JointLimits::unlimited(),
+            )
+            .unwrap();
+            let (parent, kind, placement) = link(Some(0));
+            let inertia = random_planar_inertia(&mut rng, 0);
+            b.add_body(
+                "b0",
+                parent,
+                "j0",
+                kind,
+                placement,
+                inertia,
+                JointLimits::unlimited(),
+            )
+            .unwrap();
+            b.build().unwrap().floating_planar_base()
+        };
+        assert!(rebuilt(&|_| {}));
+        assert!(!rebuilt(&|I| I.com.x = 1e-12));
+        for (r, c) in [(0, 1), (0, 2)] {
+            assert!(!rebuilt(&|I| {
+                I.inertia_com[(r, c)] = 1e-9;
+                I.inertia_com[(c, r)] = 1e-9;
+            }));
+        }
+        let products_in_the_plane = |I: &mut crate::spatial::Inertia| {
+            I.inertia_com[(1, 2)] += 1e-5;
+            I.inertia_com[(2, 1)] += 1e-5;
+        };
+        assert!(rebuilt(&products_in_the_plane));
+        assert!(!model(true, &[], 0.0).floating_planar_base());
+    }
+
     /// Against the tree passes with the planar kernel and with the general kernels, with
     /// external wrenches on every body: accelerations (joints and bodies), velocities,
     /// transforms, the joints' pivots and the articulated bias forces.
@@ -283,19 +384,21 @@ mod tests {
     fn chain_passes_agree_with_the_tree_passes() {
         let mut models = vec![s1000_arm3(), s1000_with_arm("urdf/arm_1dof.urdf")];
         for seed in 0..6 {
-            models.push(random_planar_chain(
-                700 + seed,
-                1 + seed as usize,
-                (seed % 3) as usize,
-            ));
+            let (links, k) = (1 + seed as usize, (seed % 3) as usize);
+            models.push(random_planar_chain(700 + seed, links, k));
+            models.push(random_planar_chain_on_planar_base(720 + seed, links, k));
         }
         let mut rng = Rng::new(23);
         for model in models {
             assert!(model.floating_planar_chain().is_some(), "{}", model.name);
-            for reference in [
+            // The planar base's two 3×3 solves against the 6×6 solve as well.
+            let planar_base = model.floating_planar_base();
+            let references = [
                 model.clone().without_floating_planar_chain(),
                 model.clone().without_planar_kernels(),
-            ] {
+                model.clone().without_floating_planar_base(),
+            ];
+            for reference in references.into_iter().take(if planar_base { 3 } else { 2 }) {
                 let (mut data, mut expected) = (Data::new(&model), Data::new(&reference));
                 for _ in 0..4 {
                     let (q, v, tau) = random_inputs(&model, &mut rng, &mut data, &mut expected);
