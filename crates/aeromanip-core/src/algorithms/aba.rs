@@ -17,7 +17,9 @@
 //!   paper's UAV with either arm) takes dedicated passes (`aba/floating_chain.rs`) that
 //!   carry each link's articulated inertia as its two 3×3 blocks, in registers;
 //! - a floating base solves `IA a = τ − pA` for its acceleration (no `IA a'` product);
-//! - the floating base's 6×6 system is solved by an unrolled LDLᵀ (no square roots).
+//! - the floating base's 6×6 system is solved by its 3×3 blocks (`solve_spd6`), or, when
+//!   the base of a floating planar chain is planar too ([`Model::floating_planar_base`]:
+//!   the paper's UAV), as two 3×3 systems, in-plane and out-of-plane.
 #![allow(non_snake_case)]
 
 use super::world_gravity_offset;
@@ -33,7 +35,8 @@ mod planar;
 /// `data.f_ext`. Writes `data.ddq` and returns it; `data.a` holds the body accelerations,
 /// `data.v` the velocities and `data.X_parent` the joint transforms (`data.X_world` is
 /// not updated: call `forward_kinematics` for world poses). On a floating planar chain
-/// `data.IA` is set for the base alone (the links' blocks never leave registers).
+/// `data.IA` is set for the base alone (the links' blocks never leave registers), and
+/// not even for it when the base is planar too ([`Model::floating_planar_base`]).
 ///
 /// Returns `None` when an articulated inertia is singular (a massless end body), which a
 /// validated model never has.
