@@ -315,6 +315,15 @@ pub fn s1000_with_arm(arm: &str) -> Model {
     b.build().unwrap()
 }
 
+/// The S1000 without an arm.
+pub fn s1000_alone() -> Model {
+    let body = UrdfSource::from_file(asset("urdf/s1000_body.urdf")).unwrap();
+    ModelBuilder::from_urdf(&body, BaseKind::Floating)
+        .unwrap()
+        .build()
+        .unwrap()
+}
+
 pub fn s1000_arm3() -> Model {
     s1000_with_arm("urdf/arm_3dof.urdf")
 }

@@ -47,7 +47,7 @@ fn models() -> Vec<Model> {
         ));
         m.push(random_planar_chain_on_planar_base(
             510 + seed,
-            1 + seed as usize,
+            seed as usize,
             (seed as usize + 1) % 3,
         ));
     }

@@ -197,13 +197,17 @@ fn inertia_in_plane(inertia: &Inertia, k: usize) -> bool {
 }
 
 /// [`Model::floating_planar_chain`]: a free root, then a chain whose first body (so all of
-/// it) is planar.
+/// it) is planar; or a free body alone whose inertia is planar.
 fn floating_planar_chain(
     bodies: &[Body],
     joints: &[Joint],
     planar_axis: &[Option<usize>],
 ) -> Option<usize> {
     let free_root = matches!(joints.first()?.kind, JointKind::Free) && bodies[0].parent.is_none();
+    if free_root && bodies.len() == 1 {
+        // A chain of no links: about the first axis the base's inertia is planar about.
+        return (0..3).find(|&k| inertia_in_plane(&bodies[0].inertia, k));
+    }
     let chain = bodies
         .iter()
         .enumerate()

@@ -162,7 +162,9 @@ impl Model {
     /// the only root, on a free joint, each other body `i` hangs from body `i − 1`, and
     /// body 1 (so the whole chain) is planar about axis `k` ([`Model::planar_axis`]). The
     /// paper's UAV with either arm. `aba` then runs a dedicated form of its passes that
-    /// keeps the chain's articulated inertias as their two 3×3 blocks.
+    /// keeps the chain's articulated inertias as their two 3×3 blocks. A free body alone
+    /// is a chain of no links when its inertia is planar about some axis `k` (the first,
+    /// of x, y, z), as [`Model::floating_planar_base`] says: the UAV without an arm.
     pub fn floating_planar_chain(&self) -> Option<usize> {
         self.floating_planar_chain
     }

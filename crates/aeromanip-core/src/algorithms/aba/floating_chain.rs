@@ -375,6 +375,16 @@ mod tests {
         };
         assert!(rebuilt(&products_in_the_plane));
         assert!(!model(true, &[], 0.0).floating_planar_base());
+        // A free body alone is a chain of no links when its inertia is planar: about the
+        // first such axis (the S1000's diagonal inertia is planar about each).
+        let uav = crate::algorithms::test_models::s1000_alone();
+        assert_eq!(uav.floating_planar_chain(), Some(0));
+        assert!(uav.floating_planar_base());
+        for k in 0..3 {
+            let lone = random_planar_chain_on_planar_base(4, 0, k);
+            assert_eq!(lone.floating_planar_chain(), Some(k));
+            assert!(lone.floating_planar_base());
+        }
     }
 
     /// Against the tree passes with the planar kernel and with the general kernels, with
@@ -383,6 +393,10 @@ mod tests {
     #[test]
     fn chain_passes_agree_with_the_tree_passes() {
         let mut models = vec![s1000_arm3(), s1000_with_arm("urdf/arm_1dof.urdf")];
+        models.push(crate::algorithms::test_models::s1000_alone());
+        for k in 0..3 {
+            models.push(random_planar_chain_on_planar_base(740 + k as u64, 0, k));
+        }
         for seed in 0..6 {
             let (links, k) = (1 + seed as usize, (seed % 3) as usize);
             models.push(random_planar_chain(700 + seed, links, k));
