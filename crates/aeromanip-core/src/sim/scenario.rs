@@ -383,48 +383,92 @@ impl ScenarioFile {
     /// Sets the field at dotted `key` (e.g. `simulation.step_s`) to `value`, checking
     /// that the key exists and the type fits.
     pub fn set(&mut self, key: &str, value: toml::Value) -> Result<(), ScenarioError> {
-        let bad = |reason: String| ScenarioError::InvalidOverride {
-            key: key.into(),
-            reason,
-        };
-        let mut root = toml::Value::try_from(&*self).map_err(|e| bad(e.to_string()))?;
-        let parts: Vec<&str> = key.split('.').collect();
-        let mut node = &mut root;
-        // The first table the override had to create, if any (for the error below).
-        let mut created: Option<String> = None;
-        for (i, part) in parts.iter().enumerate() {
-            let table = node
-                .as_table_mut()
-                .ok_or_else(|| bad(format!("'{}' is not a table", parts[..i].join("."))))?;
-            if i + 1 == parts.len() {
-                table.insert((*part).to_string(), value.clone());
-                break;
+        self.set_all(&[(key.to_string(), value)])
+    }
+
+    /// [`ScenarioFile::set`] of each override in turn, except that a table the overrides
+    /// start may be completed by the ones after it: `payload.mass_kg`, then
+    /// `payload.attach_at_s`, … on a scenario without a payload. An error names the first
+    /// override that does not fit (or that started a table left incomplete).
+    pub fn set_all(&mut self, overrides: &[(String, toml::Value)]) -> Result<(), ScenarioError> {
+        let mut root =
+            toml::Value::try_from(&*self).map_err(|e| ScenarioError::InvalidOverride {
+                key: overrides
+                    .first()
+                    .map_or_else(String::new, |(k, _)| k.clone()),
+                reason: e.to_string(),
+            })?;
+        // The override that started a table still lacking fields, that table, and why.
+        let mut unfinished: Option<(&str, String, String)> = None;
+        let mut updated = None;
+        for (key, value) in overrides {
+            let bad = |reason: String| ScenarioError::InvalidOverride {
+                key: key.clone(),
+                reason,
+            };
+            let created = insert_dotted(&mut root, key, value).map_err(bad)?;
+            match ScenarioFile::deserialize(root.clone()) {
+                Ok(file) => (updated, unfinished) = (Some(file), None),
+                Err(e) => {
+                    let reason = e.message().to_string();
+                    // Only a started table lacks fields (a misspelt key is another error).
+                    let started = reason.contains("missing field")
+                        && (created.is_some() || unfinished.is_some());
+                    if !started {
+                        return Err(bad(reason));
+                    }
+                    let (first, table) = match unfinished.take() {
+                        Some((first, table, _)) => (first, table),
+                        None => (key.as_str(), created.unwrap_or_default()),
+                    };
+                    unfinished = Some((first, table, reason));
+                }
             }
-            if created.is_none() && !table.contains_key(*part) {
-                created = Some(parts[..=i].join("."));
-            }
-            node = table
-                .entry((*part).to_string())
-                .or_insert_with(|| toml::Value::Table(Default::default()));
         }
-        let updated: ScenarioFile = root.try_into().map_err(|e: toml::de::Error| {
-            let mut reason = e.message().to_string();
-            // Only a started table that lacks fields needs the hint (not a misspelt key).
-            if let Some(table) = created
-                .as_ref()
-                .filter(|_| reason.contains("missing field"))
-            {
-                // Each override is checked on its own, so the table's fields go together.
-                reason.push_str(&format!(
-                    " (the scenario has no [{table}] table, so this override starts one; \
-                     give all its fields in one inline table, e.g. {table}={{field = value, …}})"
-                ));
-            }
-            bad(reason)
-        })?;
-        *self = updated;
+        if let Some((key, table, reason)) = unfinished {
+            return Err(ScenarioError::InvalidOverride {
+                key: key.into(),
+                reason: format!(
+                    "{reason} (the scenario has no [{table}] table, so this override starts \
+                     one; set its other fields too, or give them all in one inline table, \
+                     e.g. {table}={{field = value, …}})"
+                ),
+            });
+        }
+        if let Some(file) = updated {
+            *self = file;
+        }
         Ok(())
     }
+}
+
+/// Inserts `value` at dotted `key` in the table `root`, creating the tables on the way;
+/// returns the first table it created, as a dotted key. Fails when a part of the key is
+/// not a table.
+fn insert_dotted(
+    root: &mut toml::Value,
+    key: &str,
+    value: &toml::Value,
+) -> Result<Option<String>, String> {
+    let parts: Vec<&str> = key.split('.').collect();
+    let mut node = root;
+    let mut created: Option<String> = None;
+    for (i, part) in parts.iter().enumerate() {
+        let table = node
+            .as_table_mut()
+            .ok_or_else(|| format!("'{}' is not a table", parts[..i].join(".")))?;
+        if i + 1 == parts.len() {
+            table.insert((*part).to_string(), value.clone());
+            break;
+        }
+        if created.is_none() && !table.contains_key(*part) {
+            created = Some(parts[..=i].join("."));
+        }
+        node = table
+            .entry((*part).to_string())
+            .or_insert_with(|| toml::Value::Table(Default::default()));
+    }
+    Ok(created)
 }
 
 /// The setting a single run of `model` would ignore, when one was asked for by name
@@ -508,9 +552,7 @@ impl Scenario {
         overrides: &[(String, toml::Value)],
     ) -> Result<Self, ScenarioError> {
         let mut file = self.file.clone();
-        for (k, v) in overrides {
-            file.set(k, v.clone())?;
-        }
+        file.set_all(overrides)?;
         self.with_file(file)
     }
 

@@ -478,6 +478,47 @@ fn bad_scenarios_give_errors_that_name_the_file_and_key() {
         e.contains("attach_at_s") && e.contains("no [payload] table"),
         "{e}"
     );
+    // A table started by one override and completed by the next.
+    let hover = Scenario::builtin("hover").unwrap();
+    let set = |pairs: &[(&str, Value)]| {
+        let pairs: Vec<(String, Value)> = pairs
+            .iter()
+            .map(|(k, v)| (k.to_string(), v.clone()))
+            .collect();
+        hover.with_overrides(&pairs)
+    };
+    let (rotor, at) = (
+        ("rotor_failure.rotor", Value::Integer(2)),
+        Value::Float(1.5),
+    );
+    let failing = set(&[rotor.clone(), ("rotor_failure.at_s", at)]).unwrap();
+    let failure = failing.file.rotor_failure.as_ref().unwrap();
+    assert_eq!((failure.rotor, failure.at_s), (2, 1.5));
+    assert!(
+        failure.allocator_informed,
+        "the default of the field not set"
+    );
+    // Left incomplete: the override that started it, the field missing and the remedy.
+    let e = error_of(set(&[
+        rotor.clone(),
+        ("simulation.step_s", Value::Float(0.002)),
+    ]));
+    let needles = [
+        "'rotor_failure.rotor'",
+        "at_s",
+        "no [rotor_failure] table",
+        "other fields",
+    ];
+    assert!(needles.iter().all(|n| e.contains(n)), "{e}");
+    // A wrong type in the table being completed: that override.
+    let e = error_of(set(&[
+        rotor,
+        ("rotor_failure.at_s", Value::String("soon".into())),
+    ]));
+    assert!(
+        e.contains("'rotor_failure.at_s'") && e.contains("string"),
+        "{e}"
+    );
     let e = error_of(Scenario::builtin("no-such-scenario"));
     assert!(
         e.contains("no-such-scenario") && e.contains("pick-place"),
