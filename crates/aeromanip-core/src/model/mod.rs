@@ -238,6 +238,23 @@ impl Model {
         q
     }
 
+    /// A name for each configuration coordinate: a free joint's `name.x`, `.y`, `.z` (its
+    /// position) and `.qx`, `.qy`, `.qz`, `.qw` (its quaternion), another joint's name.
+    pub fn configuration_names(&self) -> Vec<String> {
+        let mut names = Vec::with_capacity(self.nq);
+        for j in &self.joints {
+            match j.kind {
+                JointKind::Free => {
+                    for c in ["x", "y", "z", "qx", "qy", "qz", "qw"] {
+                        names.push(format!("{}.{c}", j.name));
+                    }
+                }
+                _ => names.push(j.name.clone()),
+            }
+        }
+        names
+    }
+
     /// Names of the velocity coordinates, one per entry of `v` (e.g. `base.wx`, `joint1`).
     pub fn velocity_names(&self) -> Vec<String> {
         let mut names = Vec::with_capacity(self.nv);

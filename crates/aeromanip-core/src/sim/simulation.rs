@@ -1010,7 +1010,7 @@ impl Simulation {
 
     /// A divergence with the coordinate named: `dv[6]` says `dv[6] (joint1)`, a rotor
     /// speed its rotor.
-    fn named(&self, e: StepError) -> SimError {
+    pub(super) fn named(&self, e: StepError) -> SimError {
         let StepError::Diverged {
             quantity, index, ..
         } = &e
@@ -1018,7 +1018,14 @@ impl Simulation {
             return e.into();
         };
         let name = match (*quantity, &self.space) {
+            ("q", Space::Multibody(m)) => m.configuration_names().get(*index).cloned(),
             ("v" | "dv", Space::Multibody(m)) => m.velocity_names().get(*index).cloned(),
+            // The paper's UAV equations: position and roll, pitch, yaw, and their rates.
+            ("q" | "v" | "dv", Space::Euclidean(_)) => {
+                let names = ["x", "y", "z", "roll", "pitch", "yaw"];
+                let rate = if *quantity == "q" { "" } else { " rate" };
+                names.get(*index).map(|n| format!("uav {n}{rate}"))
+            }
             ("x", _) if *index < self.speeds.len() => Some(format!("rotor {index} speed")),
             ("dx", _) if *index < self.speeds.len() => Some(format!("rotor {index} speed's rate")),
             _ => None,

@@ -772,6 +772,49 @@ fn an_overflowing_state_names_its_coordinate() {
     );
 }
 
+/// Each state's coordinates are named in a divergence: a free joint's position and
+/// quaternion, the paper's UAV equations' attitude and rates.
+#[test]
+fn a_divergence_names_the_coordinate_of_each_state() {
+    let diverged = |quantity, index| crate::integrator::StepError::Diverged {
+        time_s: 1.0,
+        quantity,
+        index,
+        value: f64::NAN,
+    };
+    let named = |sc: &Scenario, quantity, index| {
+        let sim = Simulation::new(sc).unwrap();
+        sim.named(diverged(quantity, index)).to_string()
+    };
+    let coupled = scenario("pick-place", &[]);
+    let decoupled = |uav: &str| {
+        scenario(
+            "pick-place",
+            &[
+                ("simulation.model", s("decoupled")),
+                ("simulation.uav_model", s(uav)),
+            ],
+        )
+    };
+    for (sc, quantity, index, name) in [
+        (&coupled, "q", 2, "q[2] (base_link_free.z) = NaN"),
+        (&coupled, "q", 6, "q[6] (base_link_free.qw) = NaN"),
+        (&coupled, "q", 7, "q[7] (joint1) = NaN"),
+        (&coupled, "dv", 6, "dv[6] (joint1) = NaN"),
+        (
+            &decoupled("nonlinear"),
+            "q",
+            3,
+            "q[3] (base_link_free.qx) = NaN",
+        ),
+        (&decoupled("paper"), "q", 3, "q[3] (uav roll) = NaN"),
+        (&decoupled("paper"), "dv", 5, "dv[5] (uav yaw rate) = NaN"),
+    ] {
+        let e = named(sc, quantity, index);
+        assert!(e.contains(name), "{e}");
+    }
+}
+
 /// A URDF mass too large for its weight to be a number: named, with the body.
 #[test]
 fn a_weight_that_overflows_names_the_heaviest_body() {
