@@ -2,5 +2,6 @@
 //! the Python package so both write the same files.
 
 pub mod atomic;
+pub mod mcap_info;
 pub mod mcap_log;
 pub mod plot;

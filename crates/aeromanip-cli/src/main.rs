@@ -64,9 +64,10 @@ enum Command {
         args: RunArgs,
     },
     /// Prints mass, centre of mass, inertia, joints and degrees of freedom of a URDF,
-    /// a vehicle file or a scenario.
+    /// a vehicle file or a scenario; or the run, time span and channels of an MCAP log.
     Inspect {
-        /// A `.urdf`, a vehicle `.toml`, a scenario `.toml`, or a shipped scenario name.
+        /// A `.urdf`, a vehicle `.toml`, a scenario `.toml`, a shipped scenario name, or
+        /// an `.mcap` log.
         file: String,
     },
 }

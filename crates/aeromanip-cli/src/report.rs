@@ -174,15 +174,13 @@ pub fn comparison_json(c: &Comparison) -> serde_json::Value {
     serde_json::json!({ "scenario": c.scenario, "models": models, "errors_vs_coupled": errors })
 }
 
-/// `inspect`: a URDF, a vehicle file, or a scenario.
+/// `inspect`: a URDF, a vehicle file, a scenario, or an MCAP log.
 pub fn inspect_text(file: &str) -> Result<String, String> {
     let path = Path::new(file);
     let extension = path.extension().map(|e| e.to_string_lossy().to_lowercase());
     if extension.as_deref() == Some("mcap") && path.exists() {
-        return Err(format!(
-            "'{file}' is an MCAP log: inspect reads scenarios (name or .toml), vehicle files \
-             and URDF files; open logs in Foxglove (or `mcap info {file}`)"
-        ));
+        let bytes = std::fs::read(path).map_err(|e| format!("cannot read '{file}': {e}"))?;
+        return aeromanip_cli::mcap_info::inspect_text(file, &bytes);
     }
     if std::fs::metadata(path).is_ok_and(|m| m.is_file() && m.len() == 0) {
         return Err(format!("'{file}' is empty"));

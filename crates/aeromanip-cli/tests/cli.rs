@@ -313,11 +313,12 @@ fn inspect_prints_mass_joints_and_dofs() {
     let o = aeromanip(&["inspect", "no_rotors.toml"], &dir);
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("no rotors"), "{}", stderr(&o));
-    // What inspect does not read says so: a log, an empty file, a path that is not there.
-    std::fs::write(dir.join("run.mcap"), b"\x89MCAP0\r\n").unwrap();
+    // What inspect cannot read says so: a file that is not MCAP, an empty file, a path
+    // that is not there.
+    std::fs::write(dir.join("run.mcap"), b"not a log").unwrap();
     std::fs::write(dir.join("empty.toml"), "").unwrap();
     for (file, needle) in [
-        ("run.mcap", "is an MCAP log"),
+        ("run.mcap", "is not a readable MCAP log"),
         ("empty.toml", "is empty"),
         ("no/such.toml", "cannot read"),
         ("./no-such", "cannot read"),
@@ -326,6 +327,42 @@ fn inspect_prints_mass_joints_and_dofs() {
         assert_eq!(o.status.code(), Some(2), "{file}");
         assert!(stderr(&o).contains(needle), "{file}: {}", stderr(&o));
     }
+}
+
+/// `inspect run.mcap`: the run's metadata and each channel's messages; a log cut short is
+/// read as far as it goes, and says so.
+#[test]
+fn inspect_summarises_a_log_and_a_log_cut_short() {
+    let dir = scratch("inspect-mcap");
+    let o = aeromanip(
+        &["hover", "--duration", "0.5", "--out", "run.mcap", "--quiet"],
+        &dir,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = aeromanip(&["inspect", "run.mcap"], &dir);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = String::from_utf8_lossy(&o.stdout);
+    // 0.5 s at the shipped 100 Hz log rate: samples 0 to 50, on 7 per-sample channels.
+    for needle in [
+        "scenario = hover",
+        "model_kind = coupled",
+        "from t = 0.000 s to 0.500 s",
+        "/uav/state",
+        "51 messages  aeromanip.UavState (json)",
+        "/scene",
+    ] {
+        assert!(text.contains(needle), "{needle}: {text}");
+    }
+    assert!(!text.contains("cut short"), "{text}");
+    let log = std::fs::read(dir.join("run.mcap")).unwrap();
+    std::fs::write(dir.join("cut.mcap"), &log[..log.len() / 2]).unwrap();
+    let o = aeromanip(&["inspect", "cut.mcap"], &dir);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        text.contains("cut short") && text.contains("/uav/state"),
+        "{text}"
+    );
 }
 
 /// `--payload -1` used to stop at clap ("unexpected argument '-1' found") instead of the

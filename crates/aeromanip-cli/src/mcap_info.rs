@@ -1,0 +1,210 @@
+//! `inspect run.mcap`: what a log holds — the run it records (its `aeromanip.run` and
+//! `aeromanip.summary` metadata, see [`crate::mcap_log`]), its time span, and each
+//! channel's topic, schema and message count. Read from the summary section; a log
+//! without one (a file cut short) is read message by message, up to where it breaks.
+
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+
+use mcap::records::Metadata;
+use mcap::Summary;
+
+/// One channel of a log: topic, schema name, message encoding and message count.
+struct ChannelInfo {
+    topic: String,
+    schema: String,
+    encoding: String,
+    messages: u64,
+}
+
+/// What the text reports of a log.
+struct LogInfo {
+    channels: BTreeMap<u16, ChannelInfo>,
+    messages: u64,
+    /// First and last log time (ns), when there are messages.
+    span_ns: Option<(u64, u64)>,
+    metadata: Vec<Metadata>,
+    /// Why the messages stop early (no summary section, and the data is cut or damaged).
+    broken: Option<String>,
+}
+
+/// The text of `inspect` for the MCAP log `bytes` read from `file`.
+pub fn inspect_text(file: &str, bytes: &[u8]) -> Result<String, String> {
+    let not_mcap = |e: mcap::McapError| format!("'{file}' is not a readable MCAP log: {e}");
+    let info = match Summary::read(bytes) {
+        Ok(Some(summary)) => from_summary(bytes, &summary),
+        // No summary section (or a damaged one): read the messages themselves.
+        Ok(None) | Err(_) => from_messages(bytes).map_err(not_mcap)?,
+    };
+    Ok(render(file, bytes.len(), &info))
+}
+
+fn from_summary(bytes: &[u8], summary: &Summary) -> LogInfo {
+    let counts = summary
+        .stats
+        .as_ref()
+        .map(|s| s.channel_message_counts.clone())
+        .unwrap_or_default();
+    let channels = summary
+        .channels
+        .iter()
+        .map(|(id, c)| {
+            let info = ChannelInfo {
+                topic: c.topic.clone(),
+                schema: c
+                    .schema
+                    .as_ref()
+                    .map_or_else(String::new, |s| s.name.clone()),
+                encoding: c.message_encoding.clone(),
+                messages: counts.get(id).copied().unwrap_or(0),
+            };
+            (*id, info)
+        })
+        .collect();
+    let (messages, span_ns) = match &summary.stats {
+        Some(s) if s.message_count > 0 => (
+            s.message_count,
+            Some((s.message_start_time, s.message_end_time)),
+        ),
+        Some(s) => (s.message_count, None),
+        None => (counts.values().sum(), None),
+    };
+    let metadata = summary
+        .metadata_indexes
+        .iter()
+        .filter_map(|index| mcap::read::metadata(bytes, index).ok())
+        .collect();
+    LogInfo {
+        channels,
+        messages,
+        span_ns,
+        metadata,
+        broken: None,
+    }
+}
+
+/// Reads every message (and metadata record) in order; stops at the first error, which
+/// it reports in `broken`. Fails only when not even the file's header can be read.
+fn from_messages(bytes: &[u8]) -> Result<LogInfo, mcap::McapError> {
+    use mcap::read::{ChunkFlattener, Options};
+    use mcap::records::Record;
+    let mut info = LogInfo {
+        channels: BTreeMap::new(),
+        messages: 0,
+        span_ns: None,
+        metadata: Vec::new(),
+        broken: None,
+    };
+    let mut schemas: BTreeMap<u16, String> = BTreeMap::new();
+    let records = ChunkFlattener::new_with_options(bytes, Options::IgnoreEndMagic.into())?;
+    for (n, record) in records.enumerate() {
+        let record = match record {
+            Ok(r) => r,
+            // Not even the header: not an MCAP file.
+            Err(e) if n == 0 => return Err(e),
+            Err(e) => {
+                info.broken = Some(e.to_string());
+                break;
+            }
+        };
+        match record {
+            Record::Schema { header, .. } => {
+                schemas.insert(header.id, header.name);
+            }
+            Record::Channel(c) => {
+                let channel = ChannelInfo {
+                    topic: c.topic,
+                    schema: schemas.get(&c.schema_id).cloned().unwrap_or_default(),
+                    encoding: c.message_encoding,
+                    messages: 0,
+                };
+                info.channels.insert(c.id, channel);
+            }
+            Record::Message { header, .. } => {
+                if let Some(c) = info.channels.get_mut(&header.channel_id) {
+                    c.messages += 1;
+                }
+                info.messages += 1;
+                let t = header.log_time;
+                info.span_ns = Some(info.span_ns.map_or((t, t), |(a, b)| (a.min(t), b.max(t))));
+            }
+            Record::Metadata(m) => info.metadata.push(m),
+            _ => {}
+        }
+    }
+    if info.broken.is_none() {
+        info.broken = Some("no summary section".into());
+    }
+    Ok(info)
+}
+
+fn render(file: &str, size: usize, info: &LogInfo) -> String {
+    let mut out = String::new();
+    let _ = writeln!(out, "MCAP log {file}: {}", human_size(size));
+    if let Some(why) = &info.broken {
+        let _ = writeln!(
+            out,
+            "  read message by message ({why}): the log may be cut short"
+        );
+    }
+    for m in &info.metadata {
+        let _ = writeln!(out, "  {}:", m.name);
+        for (key, value) in &m.metadata {
+            let _ = writeln!(out, "    {key} = {value}");
+        }
+    }
+    let span = match info.span_ns {
+        Some((a, b)) => format!("from t = {} s to {} s", seconds(a), seconds(b)),
+        None => "no message".into(),
+    };
+    let _ = writeln!(
+        out,
+        "  {} messages on {} channels, {span}",
+        info.messages,
+        info.channels.len()
+    );
+    let width = info
+        .channels
+        .values()
+        .map(|c| c.topic.len())
+        .max()
+        .unwrap_or(0);
+    for c in info.channels.values() {
+        let _ = writeln!(
+            out,
+            "    {:width$}  {:>8} messages  {} ({})",
+            c.topic, c.messages, c.schema, c.encoding
+        );
+    }
+    out
+}
+
+/// A log time in ns as seconds, to the nanosecond without trailing zeros (3 digits at least).
+fn seconds(ns: u64) -> String {
+    let text = format!("{}.{:09}", ns / 1_000_000_000, ns % 1_000_000_000);
+    let trimmed = text.trim_end_matches('0');
+    let decimals = trimmed.len() - trimmed.find('.').unwrap_or(0) - 1;
+    format!("{}{}", trimmed, "0".repeat(3usize.saturating_sub(decimals)))
+}
+
+fn human_size(bytes: usize) -> String {
+    match bytes {
+        b if b < 1024 => format!("{b} bytes"),
+        b if b < 1024 * 1024 => format!("{:.1} KiB", b as f64 / 1024.0),
+        b => format!("{:.1} MiB", b as f64 / (1024.0 * 1024.0)),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn seconds_keep_the_nanoseconds_and_three_decimals() {
+        assert_eq!(seconds(0), "0.000");
+        assert_eq!(seconds(30_000_000_000), "30.000");
+        assert_eq!(seconds(1_500_000_000), "1.500");
+        assert_eq!(seconds(1_000_000_001), "1.000000001");
+        assert_eq!(seconds(12_345_600_000), "12.3456");
+    }
+}
