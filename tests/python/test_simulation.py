@@ -173,6 +173,13 @@ def test_a_keyword_the_model_ignores_is_refused_as_on_the_command_line() -> None
     with pytest.raises(ValueError, match="arm_drive: servo drives the coupled model's joints"):
         aeromanip.Simulator("swing-1dof", model="decoupled", arm_drive="servo")
     assert len(aeromanip.run("swing-1dof", duration_s=0.01, model="decoupled", uav_model="paper")) > 0
+    # The same fields in `overrides`, as `--set` on the command line.
+    with pytest.raises(ValueError, match="uav_model: sets the UAV equations"):
+        aeromanip.run("swing-1dof", duration_s=0.01, overrides={"simulation.uav_model": "paper"})
+    with pytest.raises(ValueError, match="arm_drive: servo drives"):
+        aeromanip.Simulator("swing-1dof", model="decoupled", overrides={"simulation.arm_drive": "servo"})
+    prescribed = {"simulation.arm_drive": "prescribed"}
+    assert len(aeromanip.run("swing-1dof", duration_s=0.01, model="decoupled", overrides=prescribed)) > 0
 
 
 def test_a_negative_step_count_names_the_argument() -> None:

@@ -7,7 +7,7 @@ use aeromanip_cli::mcap_log::write_run_mcap_interruptible;
 use aeromanip_cli::plot::write_svg_interruptible;
 use aeromanip_core::sim::compare::{comparison_scenarios, run_batch_cancellable, COMPARED_MODELS};
 use aeromanip_core::sim::{
-    ignored_setting, Comparison, ModelKind, RunSummary, Scenario, SimError, Simulation,
+    ignored_override, Comparison, ModelKind, RunSummary, Scenario, SimError, Simulation,
 };
 use indicatif::{ProgressBar, ProgressStyle};
 use std::io::IsTerminal;
@@ -428,49 +428,31 @@ pub fn compare(name: &str, args: &RunArgs) -> Result<(), CliError> {
 }
 
 /// A named option, or a `--set` of its field, that the run's model ignores
-/// (`sim::ignored_setting`).
+/// (`sim::ignored_override`, over the overrides in the order they are applied).
 fn refuse_options_without_effect(args: &RunArgs, model: ModelKind) -> Result<(), CliError> {
-    let uav_set = set_value(args, "simulation.uav_model");
-    let drive_set = set_value(args, "simulation.arm_drive");
-    let servo_set = drive_set.is_some_and(|v| parse_value(v).as_str() == Some("servo"));
-    let servo = match args.arm_drive {
-        Some(drive) => matches!(drive, ArmDriveArg::Servo),
-        None => servo_set,
+    let Some((field, why)) = ignored_override(model, &overrides(args)?) else {
+        return Ok(());
     };
-    match ignored_setting(model, args.uav_model.is_some() || uav_set.is_some(), servo) {
-        None => Ok(()),
-        Some((field, why)) => {
-            let (option, remedy) = match (field, args.uav_model.is_some(), args.arm_drive) {
-                ("simulation.uav_model", true, _) => (
-                    "--uav-model".into(),
-                    "add --model decoupled, or run compare",
-                ),
-                ("simulation.uav_model", false, _) => (
-                    format!("--set simulation.uav_model={}", uav_set.unwrap_or_default()),
-                    "add --model decoupled, or run compare",
-                ),
-                (_, _, Some(_)) => ("--arm-drive servo".into(), "add --model coupled"),
-                _ => (
-                    format!(
-                        "--set simulation.arm_drive={}",
-                        drive_set.unwrap_or_default()
-                    ),
-                    "add --model coupled",
-                ),
-            };
-            Err(bad(format!("{option}: {why} ({remedy})")))
-        }
-    }
-}
-
-/// The value of the last `--set KEY=VALUE` of `key`, as written.
-fn set_value<'a>(args: &'a RunArgs, key: &str) -> Option<&'a str> {
-    args.set
-        .iter()
-        .rev()
-        .filter_map(|item| item.split_once('='))
-        .find(|(k, _)| k.trim() == key)
-        .map(|(_, v)| v.trim())
+    let (named, remedy) = match field {
+        "simulation.uav_model" => (
+            args.uav_model.map(|_| "--uav-model".to_string()),
+            "add --model decoupled, or run compare",
+        ),
+        _ => (
+            args.arm_drive.map(|_| "--arm-drive servo".to_string()),
+            "add --model coupled",
+        ),
+    };
+    // Not by name: by the last `--set` of the field or of its whole table.
+    let option = named.or_else(|| {
+        let set = args.set.iter().rev().find(|item| {
+            let key = item.split_once('=').map_or("", |(k, _)| k.trim());
+            key == field || key == "simulation"
+        });
+        set.map(|item| format!("--set {item}"))
+    });
+    let option = option.unwrap_or_else(|| field.to_string());
+    Err(bad(format!("{option}: {why} ({remedy})")))
 }
 
 /// The three models of `scenario` in parallel, as `sim::compare` runs them, stopped by

@@ -188,7 +188,7 @@ fn bad_input_exits_2_and_names_the_key() {
         2,
         &["--arm-drive servo", "decoupled"],
     );
-    // The same fields by `--set`; a named option wins over its `--set` (prescribed here).
+    // The same fields by `--set`, or in a whole `simulation` table.
     fails(
         &["swing", "--set", "simulation.uav_model=paper"],
         2,
@@ -213,6 +213,12 @@ fn bad_input_exits_2_and_names_the_key() {
             "--model coupled",
         ],
     );
+    // A named option wins over a `--set` of its field: prescribed, so nothing is ignored.
+    let dir = scratch("named-wins");
+    let args = ["swing", "--model", "decoupled", "--arm-drive", "prescribed"];
+    let servo_set = ["--set", "simulation.arm_drive=servo", "--no-log", "--quiet"];
+    let o = aeromanip(&[&args[..], &servo_set[..]].concat(), &dir);
+    assert!(o.status.success(), "{}", stderr(&o));
     // No whole step; a NaN limit (it turned the check off); a NaN event time.
     fails(
         &["hover", "--duration", "1e-9"],

@@ -13,7 +13,7 @@ use aeromanip_cli::atomic::Interrupt;
 use aeromanip_cli::mcap_log::write_run_mcap_interruptible;
 use aeromanip_core::sim::compare::{comparison_scenarios, default_threads, run_batch_cancellable};
 use aeromanip_core::sim::{
-    ignored_setting, AllocationCode, Comparison, ModelKind, RunResult, RunSummary, Scenario,
+    ignored_override, AllocationCode, Comparison, ModelKind, RunResult, RunSummary, Scenario,
     SimError, SimLog, Simulation,
 };
 use nalgebra::Vector3;
@@ -138,19 +138,16 @@ fn with_signal_checks<T: Send>(
         .map_err(|_| PyRuntimeError::new_err("a worker thread panicked (a bug: please report it)"))
 }
 
-/// A keyword that a single run of the scenario's model ignores (`uav_model=` on the
-/// coupled model, `arm_drive="servo"` on the others), as the command line refuses it.
-fn refuse_keywords_without_effect(
+/// A keyword or override that a single run of the scenario's model ignores
+/// (`uav_model=` on the coupled model, `arm_drive="servo"` on the others, or the same
+/// fields in `overrides`), as the command line refuses it.
+fn refuse_settings_without_effect(
+    overrides: Option<&Bound<'_, PyDict>>,
     keywords: Option<&Bound<'_, PyDict>>,
     sc: &Scenario,
 ) -> PyResult<()> {
-    let Some(kw) = keywords else { return Ok(()) };
-    let uav_model = kw.contains("uav_model")?;
-    let servo = match kw.get_item("arm_drive")? {
-        Some(v) => v.extract::<String>().is_ok_and(|s| s == "servo"),
-        None => false,
-    };
-    match ignored_setting(sc.file.simulation.model, uav_model, servo) {
+    let list = collect_overrides(overrides, keywords)?;
+    match ignored_override(sc.file.simulation.model, &list) {
         None => Ok(()),
         Some((field, why)) => {
             let word = field.trim_start_matches("simulation.");
@@ -487,7 +484,7 @@ impl PySimulator {
         keywords: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
         let sc = scenario_arg(scenario, overrides, keywords)?;
-        refuse_keywords_without_effect(keywords, &sc)?;
+        refuse_settings_without_effect(overrides, keywords, &sc)?;
         let setpoint_m = sc.file.initial.position_m;
         let sim = py.detach(|| Simulation::new(&sc)).map_err(to_py_err)?;
         Ok(Self {
@@ -767,7 +764,7 @@ pub fn run(
     keywords: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<PyRunResult> {
     let sc = scenario_arg(scenario, overrides, keywords)?;
-    refuse_keywords_without_effect(keywords, &sc)?;
+    refuse_settings_without_effect(overrides, keywords, &sc)?;
     let mut sim = py.detach(|| Simulation::new(&sc)).map_err(to_py_err)?;
     let summary = run_checked(py, &mut sim, progress)?;
     Ok(PyRunResult::new(

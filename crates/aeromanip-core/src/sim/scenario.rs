@@ -388,58 +388,87 @@ impl ScenarioFile {
 
     /// [`ScenarioFile::set`] of each override in turn, except that a table the overrides
     /// start may be completed by the ones after it: `payload.mass_kg`, then
-    /// `payload.attach_at_s`, … on a scenario without a payload. An error names the first
-    /// override that does not fit (or that started a table left incomplete).
+    /// `payload.attach_at_s`, … on a scenario without a payload. An error names the
+    /// override that does not fit, or the one that started a table left incomplete.
     pub fn set_all(&mut self, overrides: &[(String, toml::Value)]) -> Result<(), ScenarioError> {
+        let invalid = |key: &str, reason: String| ScenarioError::InvalidOverride {
+            key: key.into(),
+            reason,
+        };
+        let first_key = overrides.first().map_or("", |(k, _)| k.as_str());
         let mut root =
-            toml::Value::try_from(&*self).map_err(|e| ScenarioError::InvalidOverride {
-                key: overrides
-                    .first()
-                    .map_or_else(String::new, |(k, _)| k.clone()),
-                reason: e.to_string(),
-            })?;
-        // The override that started a table still lacking fields, that table, and why.
-        let mut unfinished: Option<(&str, String, String)> = None;
+            toml::Value::try_from(&*self).map_err(|e| invalid(first_key, e.to_string()))?;
+        // The tables the overrides started that still lack fields, each with the override
+        // that started it. The scenario without them always parses (each was absent).
+        let mut started: Vec<(String, &str)> = Vec::new();
         let mut updated = None;
         for (key, value) in overrides {
-            let bad = |reason: String| ScenarioError::InvalidOverride {
-                key: key.clone(),
-                reason,
-            };
-            let created = insert_dotted(&mut root, key, value).map_err(bad)?;
-            match ScenarioFile::deserialize(root.clone()) {
-                Ok(file) => (updated, unfinished) = (Some(file), None),
-                Err(e) => {
-                    let reason = e.message().to_string();
-                    // Only a started table lacks fields (a misspelt key is another error).
-                    let started = reason.contains("missing field")
-                        && (created.is_some() || unfinished.is_some());
-                    if !started {
-                        return Err(bad(reason));
-                    }
-                    let (first, table) = match unfinished.take() {
-                        Some((first, table, _)) => (first, table),
-                        None => (key.as_str(), created.unwrap_or_default()),
-                    };
-                    unfinished = Some((first, table, reason));
+            if let Some(table) =
+                insert_dotted(&mut root, key, value).map_err(|r| invalid(key, r))?
+            {
+                started.push((table, key));
+            }
+            let e = match ScenarioFile::deserialize(root.clone()) {
+                Ok(file) => {
+                    (updated, started) = (Some(file), Vec::new());
+                    continue;
                 }
+                Err(e) => e,
+            };
+            // Outside the tables being filled, this override is at fault; inside them,
+            // only a missing field waits for the overrides after it.
+            let outside = without_tables(&root, started.iter().map(|(t, _)| t.as_str()));
+            if let Err(outer) = ScenarioFile::deserialize(outside) {
+                return Err(invalid(key, outer.message().to_string()));
+            }
+            if !e.message().contains("missing field") {
+                return Err(invalid(key, e.message().to_string()));
             }
         }
-        if let Some((key, table, reason)) = unfinished {
-            return Err(ScenarioError::InvalidOverride {
-                key: key.into(),
-                reason: format!(
-                    "{reason} (the scenario has no [{table}] table, so this override starts \
-                     one; set its other fields too, or give them all in one inline table, \
-                     e.g. {table}={{field = value, …}})"
-                ),
-            });
+        if started.is_empty() {
+            if let Some(file) = updated {
+                *self = file;
+            }
+            return Ok(());
         }
-        if let Some(file) = updated {
-            *self = file;
+        // A table left incomplete: the first whose fields alone do not parse.
+        for (i, (table, key)) in started.iter().enumerate() {
+            let others = started.iter().enumerate().filter(|(j, _)| *j != i);
+            let alone = without_tables(&root, others.map(|(_, (t, _))| t.as_str()));
+            if let Err(e) = ScenarioFile::deserialize(alone) {
+                return Err(invalid(
+                    key,
+                    format!(
+                        "{} (the scenario has no [{table}] table, so this override starts \
+                         one; set its other fields too, or give them all in one inline \
+                         table, e.g. {table}={{field = value, …}})",
+                        e.message()
+                    ),
+                ));
+            }
         }
-        Ok(())
+        // Incomplete only together (each alone parses): named by the first table's override.
+        let reason = ScenarioFile::deserialize(root)
+            .err()
+            .map(|e| e.message().to_string());
+        Err(invalid(started[0].1, reason.unwrap_or_default()))
     }
+}
+
+/// `root` without the tables at the dotted keys `tables`.
+fn without_tables<'a>(root: &toml::Value, tables: impl Iterator<Item = &'a str>) -> toml::Value {
+    let mut out = root.clone();
+    for key in tables {
+        let (parent, last) = key.rsplit_once('.').map_or(("", key), |(p, l)| (p, l));
+        let mut node = Some(&mut out);
+        for part in parent.split('.').filter(|p| !p.is_empty()) {
+            node = node.and_then(|n| n.get_mut(part));
+        }
+        if let Some(t) = node.and_then(|n| n.as_table_mut()) {
+            t.remove(last);
+        }
+    }
+    out
 }
 
 /// Inserts `value` at dotted `key` in the table `root`, creating the tables on the way;
@@ -495,6 +524,28 @@ pub fn ignored_setting(
         return Some(("simulation.arm_drive", why));
     }
     None
+}
+
+/// [`ignored_setting`] of the settings `overrides` name, in order (a later one replaces
+/// an earlier, and a whole `simulation` table replaces both fields, naming only those it
+/// holds): `simulation.uav_model` named at all, `simulation.arm_drive` named `"servo"`.
+pub fn ignored_override(
+    model: ModelKind,
+    overrides: &[(String, toml::Value)],
+) -> Option<(&'static str, String)> {
+    let (mut uav_model, mut arm_drive) = (false, None);
+    for (key, value) in overrides {
+        match (key.as_str(), value) {
+            ("simulation.uav_model", _) => uav_model = true,
+            ("simulation.arm_drive", v) => arm_drive = v.as_str(),
+            ("simulation", toml::Value::Table(t)) => {
+                uav_model = t.contains_key("uav_model");
+                arm_drive = t.get("arm_drive").and_then(|v| v.as_str());
+            }
+            _ => {}
+        }
+    }
+    ignored_setting(model, uav_model, arm_drive == Some("servo"))
 }
 
 impl Scenario {

@@ -511,14 +511,36 @@ fn bad_scenarios_give_errors_that_name_the_file_and_key() {
     ];
     assert!(needles.iter().all(|n| e.contains(n)), "{e}");
     // A wrong type in the table being completed: that override.
-    let e = error_of(set(&[
-        rotor,
-        ("rotor_failure.at_s", Value::String("soon".into())),
-    ]));
+    let soon = ("rotor_failure.at_s", Value::String("soon".into()));
+    let e = error_of(set(&[rotor.clone(), soon]));
     assert!(
         e.contains("'rotor_failure.at_s'") && e.contains("string"),
         "{e}"
     );
+    // Two tables started, the first completed: the second, by the override that started it.
+    let payload = |k: &'static str, v: f64| (k, Value::Float(v));
+    let e = error_of(set(&[
+        payload("payload.mass_kg", 0.3),
+        rotor.clone(),
+        payload("payload.attach_at_s", 1.0),
+    ]));
+    assert!(
+        e.contains("'rotor_failure.rotor'") && e.contains("[rotor_failure]"),
+        "{e}"
+    );
+    // A whole table that lacks a field while another is being filled: that override.
+    let mut partial = toml::Table::new();
+    partial.insert("step_s".into(), Value::Float(0.002));
+    let e = error_of(set(&[
+        rotor.clone(),
+        ("simulation", Value::Table(partial)),
+        ("rotor_failure.at_s", Value::Float(1.5)),
+    ]));
+    assert!(
+        e.contains("'simulation'") && e.contains("duration_s"),
+        "{e}"
+    );
+    assert!(!e.contains("rotor_failure"), "{e}");
     let e = error_of(Scenario::builtin("no-such-scenario"));
     assert!(
         e.contains("no-such-scenario") && e.contains("pick-place"),
@@ -770,6 +792,38 @@ fn an_overflowing_state_names_its_coordinate() {
         e.contains("diverged") && e.contains("(base_link_free.wx) = NaN"),
         "{e}"
     );
+}
+
+/// The settings a run's model ignores, from the overrides in order: named at all
+/// (`uav_model`), named `"servo"` (`arm_drive`), a whole `simulation` table replacing both.
+#[test]
+fn ignored_overrides_follow_the_order_of_the_overrides() {
+    use crate::sim::ignored_override;
+    let table = |pairs: &[(&str, &str)]| {
+        let t: toml::Table = pairs.iter().map(|(k, v)| (k.to_string(), s(v))).collect();
+        ("simulation".to_string(), Value::Table(t))
+    };
+    let key = |k: &str, v: &str| (format!("simulation.{k}"), s(v));
+    let field = |model, o: &[(String, Value)]| ignored_override(model, o).map(|(f, _)| f);
+    let (coupled, decoupled) = (ModelKind::Coupled, ModelKind::Decoupled);
+    let uav = "simulation.uav_model";
+    assert_eq!(field(coupled, &[key("uav_model", "paper")]), Some(uav));
+    assert_eq!(field(decoupled, &[key("uav_model", "paper")]), None);
+    assert_eq!(
+        field(coupled, &[table(&[("uav_model", "paper")])]),
+        Some(uav)
+    );
+    let (servo, drive) = (key("arm_drive", "servo"), "simulation.arm_drive");
+    assert_eq!(field(decoupled, std::slice::from_ref(&servo)), Some(drive));
+    assert_eq!(field(coupled, std::slice::from_ref(&servo)), None);
+    // A later override of the field, or a table without it, takes it back.
+    let prescribed = key("arm_drive", "prescribed");
+    assert_eq!(field(decoupled, &[servo.clone(), prescribed]), None);
+    let without = table(&[("duration_s", "5")]);
+    assert_eq!(field(decoupled, &[servo.clone(), without]), None);
+    let servo_in_table = table(&[("arm_drive", "servo")]);
+    assert_eq!(field(decoupled, &[servo_in_table]), Some(drive));
+    assert_eq!(field(coupled, &[]), None);
 }
 
 /// Each state's coordinates are named in a divergence: a free joint's position and
