@@ -49,7 +49,8 @@ pub struct Data {
     /// backward-pass kernels accumulate it alone, and the lower triangle is filled in
     /// only where a pass reads it (`fill_lower_triangle_with_upper_triangle` gives the
     /// full matrix). On a floating planar chain (`Model::floating_planar_chain`) `aba`
-    /// sets the base's alone.
+    /// sets the base's alone, and not even it when the base is planar too
+    /// (`Model::floating_planar_base`).
     pub IA: Vec<Matrix6<f64>>,
     /// Articulated bias force of body i; set by `aba`.
     pub pA: Vec<Vector6<f64>>,

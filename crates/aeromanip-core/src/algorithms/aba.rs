@@ -14,7 +14,7 @@
 //!   paper's arms) skips the couplings between in-plane and out-of-plane motion, which
 //!   are exactly zero there: nine entries instead of fifteen, equal results (`==`);
 //! - a floating base carrying one planar chain ([`Model::floating_planar_chain`]: the
-//!   paper's UAV with either arm) takes dedicated passes (`aba/floating_chain.rs`) that
+//!   paper's UAV with either arm, or alone) takes dedicated passes (`aba/floating_chain.rs`) that
 //!   carry each link's articulated inertia as its two 3×3 blocks, in registers;
 //! - a floating base solves `IA a = τ − pA` for its acceleration (no `IA a'` product);
 //! - the floating base's 6×6 system is solved by its 3×3 blocks (`solve_spd6`), or, when
@@ -606,8 +606,9 @@ pub(super) fn solve_spd3(A: [f64; 6], b: [f64; 3]) -> Option<[f64; 3]> {
 /// complement `S = P − Q R⁻¹ Qᵀ` by cofactors, then `x_a = S⁻¹ (b_a − Q R⁻¹ b_l)` and
 /// `x_l = R⁻¹ (b_l − Qᵀ x_a)`. Two divisions where an LDLᵀ has six in a chain, and
 /// straight-line code: `step/fd_rk4_uav` 15 % and `step/fd_rk4_arm3` 2 % faster than
-/// with the LDLᵀ it replaced, for a little more work (issue 6). `None` when `A` is not positive definite (`R` and `S`
-/// both are exactly when `A` is).
+/// with the LDLᵀ it replaced, for a little more work (issue 6, seventh session; those
+/// models' bases now take `solve_spd3` twice, as planar bases). `None` when `A` is not
+/// positive definite (`R` and `S` both are exactly when `A` is).
 #[inline]
 pub(super) fn solve_spd6(A: &Matrix6<f64>, b: &Vector6<f64>) -> Option<Vector6<f64>> {
     let R = [

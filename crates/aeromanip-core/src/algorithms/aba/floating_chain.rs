@@ -1,5 +1,6 @@
 //! [`aba`](super::aba) for a floating base carrying one planar chain
-//! ([`Model::floating_planar_chain`]): the paper's UAV with either arm.
+//! ([`Model::floating_planar_chain`]): the paper's UAV with either arm, or alone (a chain
+//! of no links).
 //!
 //! The same three passes, with what the structure fixes taken out of them (issue 6):
 //! - every joint is revolute about the same coordinate axis `K` of frames that are not
@@ -10,12 +11,14 @@
 //!   [`Model::planar_axis`]): 12 entries instead of 21, and the rigid part is read from
 //!   the body's inertia where it is added, not written to a 6×6 matrix first;
 //! - what a link hands to its parent is carried in registers down the chain, not
-//!   accumulated into the parent's 6×6 matrix; only the base's is one.
+//!   accumulated into the parent's 6×6 matrix; only the base's is one, and not even it
+//!   when the base is planar too ([`Model::floating_planar_base`]): its acceleration is
+//!   then two 3×3 solves.
 //!
 //! Each joint's step is the planar kernel's (`aba/planar.rs`, shared with the tree
 //! passes); the rigid inertias are added in another order, so the results agree with the
 //! tree passes to rounding (tested at 1e-13), not bit for bit. `data.IA` of the links is
-//! not set.
+//! not set (nor the base's, on a planar base).
 #![allow(non_snake_case)]
 
 use super::planar::{add_handed, hand_to_parent, pivot_column, Handed, InPlane, OutOfPlane};
@@ -287,7 +290,8 @@ mod tests {
         let chain = || vec![link(Some(0)), link(Some(1)), link(Some(2))];
         assert_eq!(model(true, &chain(), 0.0).floating_planar_chain(), Some(0));
         let classified = |links: Vec<_>, off: f64| model(true, &links, off).floating_planar_chain();
-        // The base alone; a fixed base; two branches; a centre of mass 1e-12 off the plane.
+        // The base alone (its inertia not planar: a lone planar one is a chain of no links,
+        // below); a fixed base; two branches; a centre of mass 1e-12 off the plane.
         assert_eq!(classified(vec![], 0.0), None);
         let fixed = [link(None), link(Some(0)), link(Some(1))];
         assert_eq!(model(false, &fixed, 0.0).floating_planar_chain(), None);
