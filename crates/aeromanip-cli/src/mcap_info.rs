@@ -9,6 +9,9 @@ use std::fmt::Write as _;
 use mcap::records::Metadata;
 use mcap::Summary;
 
+/// The bytes that open and end an MCAP file.
+const MAGIC: &[u8] = b"\x89MCAP0\r\n";
+
 /// One channel of a log: topic, schema name, message encoding and message count.
 struct ChannelInfo {
     topic: String,
@@ -24,19 +27,58 @@ struct LogInfo {
     /// First and last log time (ns), when there are messages.
     span_ns: Option<(u64, u64)>,
     metadata: Vec<Metadata>,
+    /// Metadata records the summary indexes but that cannot be read.
+    unreadable_metadata: usize,
     /// Why the messages stop early (no summary section, and the data is cut or damaged).
     broken: Option<String>,
 }
 
 /// The text of `inspect` for the MCAP log `bytes` read from `file`.
 pub fn inspect_text(file: &str, bytes: &[u8]) -> Result<String, String> {
+    if bytes.is_empty() {
+        return Err(format!("'{file}' is empty"));
+    }
     let not_mcap = |e: mcap::McapError| format!("'{file}' is not a readable MCAP log: {e}");
-    let info = match Summary::read(bytes) {
-        Ok(Some(summary)) => from_summary(bytes, &summary),
-        // No summary section (or a damaged one): read the messages themselves.
-        Ok(None) | Err(_) => from_messages(bytes).map_err(not_mcap)?,
+    // A damaged file must not panic the reader (a chunk claiming a size past what can be
+    // allocated): that is one more way of not being readable.
+    let guarded = |f: &dyn Fn() -> Result<LogInfo, mcap::McapError>| {
+        quietly(f).unwrap_or_else(|_| Err(mcap::McapError::BadIndex))
     };
+    let info = match quietly(|| Summary::read(bytes)) {
+        Ok(Ok(Some(summary))) => guarded(&|| Ok(from_summary(bytes, &summary))),
+        // The magic bytes that end every MCAP file are missing: written only in part.
+        _ if !bytes.ends_with(MAGIC) => guarded(&|| from_messages(bytes, "no end of file")),
+        // No summary section, or a damaged one: read the messages themselves.
+        Ok(Ok(None)) => guarded(&|| from_messages(bytes, "no summary section")),
+        Ok(Err(e)) => {
+            guarded(&|| from_messages(bytes, &format!("summary section unreadable: {e}")))
+        }
+        Err(_) => guarded(&|| from_messages(bytes, "summary section unreadable")),
+    }
+    .map_err(not_mcap)?;
     Ok(render(file, bytes.len(), &info))
+}
+
+/// `f()`, with a panic caught and not reported by the panic hook (on this thread; other
+/// threads' panics are reported as before).
+fn quietly<T>(f: impl FnOnce() -> T) -> std::thread::Result<T> {
+    use std::cell::Cell;
+    thread_local! {
+        static QUIET: Cell<bool> = const { Cell::new(false) };
+    }
+    static HOOK: std::sync::Once = std::sync::Once::new();
+    HOOK.call_once(|| {
+        let previous = std::panic::take_hook();
+        std::panic::set_hook(Box::new(move |info| {
+            if !QUIET.with(Cell::get) {
+                previous(info);
+            }
+        }));
+    });
+    let was = QUIET.with(|q| q.replace(true));
+    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(f));
+    QUIET.with(|q| q.set(was));
+    result
 }
 
 fn from_summary(bytes: &[u8], summary: &Summary) -> LogInfo {
@@ -69,23 +111,31 @@ fn from_summary(bytes: &[u8], summary: &Summary) -> LogInfo {
         Some(s) => (s.message_count, None),
         None => (counts.values().sum(), None),
     };
-    let metadata = summary
-        .metadata_indexes
-        .iter()
-        .filter_map(|index| mcap::read::metadata(bytes, index).ok())
-        .collect();
+    let (mut metadata, mut unreadable) = (Vec::new(), 0);
+    for index in &summary.metadata_indexes {
+        // `mcap::read::metadata` slices `offset..offset + length` unchecked.
+        let end = index.offset.checked_add(index.length);
+        let read = end
+            .filter(|&end| end <= bytes.len() as u64)
+            .and_then(|_| mcap::read::metadata(bytes, index).ok());
+        match read {
+            Some(m) => metadata.push(m),
+            None => unreadable += 1,
+        }
+    }
     LogInfo {
         channels,
         messages,
         span_ns,
         metadata,
+        unreadable_metadata: unreadable,
         broken: None,
     }
 }
 
 /// Reads every message (and metadata record) in order; stops at the first error, which
 /// it reports in `broken`. Fails only when not even the file's header can be read.
-fn from_messages(bytes: &[u8]) -> Result<LogInfo, mcap::McapError> {
+fn from_messages(bytes: &[u8], why: &str) -> Result<LogInfo, mcap::McapError> {
     use mcap::read::{ChunkFlattener, Options};
     use mcap::records::Record;
     let mut info = LogInfo {
@@ -93,6 +143,7 @@ fn from_messages(bytes: &[u8]) -> Result<LogInfo, mcap::McapError> {
         messages: 0,
         span_ns: None,
         metadata: Vec::new(),
+        unreadable_metadata: 0,
         broken: None,
     };
     let mut schemas: BTreeMap<u16, String> = BTreeMap::new();
@@ -103,7 +154,7 @@ fn from_messages(bytes: &[u8]) -> Result<LogInfo, mcap::McapError> {
             // Not even the header: not an MCAP file.
             Err(e) if n == 0 => return Err(e),
             Err(e) => {
-                info.broken = Some(e.to_string());
+                info.broken = Some(format!("{why}; the records stop: {e}"));
                 break;
             }
         };
@@ -133,7 +184,7 @@ fn from_messages(bytes: &[u8]) -> Result<LogInfo, mcap::McapError> {
         }
     }
     if info.broken.is_none() {
-        info.broken = Some("no summary section".into());
+        info.broken = Some(why.into());
     }
     Ok(info)
 }
@@ -147,6 +198,13 @@ fn render(file: &str, size: usize, info: &LogInfo) -> String {
             "  read message by message ({why}): the log may be cut short"
         );
     }
+    if info.unreadable_metadata > 0 {
+        let n = info.unreadable_metadata;
+        let _ = writeln!(
+            out,
+            "  {n} metadata record(s) indexed but unreadable (a damaged log)"
+        );
+    }
     for m in &info.metadata {
         let _ = writeln!(out, "  {}:", m.name);
         for (key, value) in &m.metadata {
@@ -155,7 +213,8 @@ fn render(file: &str, size: usize, info: &LogInfo) -> String {
     }
     let span = match info.span_ns {
         Some((a, b)) => format!("from t = {} s to {} s", seconds(a), seconds(b)),
-        None => "no message".into(),
+        None if info.messages == 0 => "no message".into(),
+        None => "time span unknown (no statistics record)".into(),
     };
     let _ = writeln!(
         out,

@@ -366,9 +366,31 @@ fn inspect_summarises_a_log_and_a_log_cut_short() {
     assert!(o.status.success(), "{}", stderr(&o));
     let text = String::from_utf8_lossy(&o.stdout);
     assert!(
-        text.contains("cut short") && text.contains("/uav/state"),
+        text.contains("no end of file") && text.contains("/uav/state"),
         "{text}"
     );
+    // A chunk that claims 2⁶³ bytes: read up to it, no panic, no allocation of that size.
+    let mut damaged = log[..log.len() / 2].to_vec();
+    let mut at = 8;
+    while damaged[at] != 0x06 {
+        let length = u64::from_le_bytes(damaged[at + 1..at + 9].try_into().unwrap());
+        at += 9 + length as usize;
+    }
+    // Chunk: opcode, record length, start time, end time, then the uncompressed size.
+    damaged[at + 25..at + 33].copy_from_slice(&(1u64 << 63).to_le_bytes());
+    std::fs::write(dir.join("damaged.mcap"), &damaged).unwrap();
+    std::fs::write(dir.join("empty.mcap"), b"").unwrap();
+    let o = aeromanip(&["inspect", "damaged.mcap"], &dir);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        o.status.success() && text.contains("the records stop"),
+        "{text}{}",
+        stderr(&o)
+    );
+    assert!(!stderr(&o).contains("panicked"), "{}", stderr(&o));
+    let o = aeromanip(&["inspect", "empty.mcap"], &dir);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("is empty"), "{}", stderr(&o));
 }
 
 /// `--payload -1` used to stop at clap ("unexpected argument '-1' found") instead of the
