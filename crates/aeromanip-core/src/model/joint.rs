@@ -407,7 +407,15 @@ pub fn quaternion_rotate_body(q0: &[f64], theta: &Vector3<f64>) -> [f64; 4] {
     };
     let dq = Quaternion::new(c, theta.x * s, theta.y * s, theta.z * s);
     let q = Quaternion::new(q0[3], q0[0], q0[1], q0[2]) * dq;
-    let inv = 1.0 / q.norm();
+    // 1/√n by its series about 1, 1 − (n − 1)/2 (the next term, 3(n − 1)²/8, is below
+    // 4e-17 for |n − 1| < 1e-8): a rotated unit quaternion is unit to rounding, and this
+    // spares a square root and a division on the path to the next dynamics evaluation.
+    let n = q.norm_squared();
+    let inv = if (n - 1.0).abs() < 1e-8 {
+        1.5 - 0.5 * n
+    } else {
+        1.0 / n.sqrt()
+    };
     [q.i * inv, q.j * inv, q.k * inv, q.w * inv]
 }
 
@@ -430,6 +438,28 @@ mod tests {
                 .max((got[2] - expected.k).abs())
                 .max((got[3] - expected.w).abs());
             assert!(err < 4e-16, "angle {angle}: error {err:e}");
+        }
+    }
+
+    #[test]
+    fn quaternion_rotate_body_stays_unit_and_normalises_a_quaternion_off_unit() {
+        let norm = |q: &[f64; 4]| q.iter().map(|x| x * x).sum::<f64>().sqrt();
+        // A million RK4-sized turns: the norm stays within rounding of 1 (no drift).
+        let mut q = [0.1, -0.2, 0.3, (1.0f64 - 0.14).sqrt()];
+        let theta = Vector3::new(3e-4, -1e-4, 2e-4);
+        let mut worst: f64 = 0.0;
+        for _ in 0..1_000_000 {
+            q = quaternion_rotate_body(&q, &theta);
+            worst = worst.max((norm(&q) - 1.0).abs());
+        }
+        assert!(worst < 5e-16, "norm off 1 by {worst:e}");
+        // Off unit by more than the series covers (1e-6, as `Model::check_state` allows),
+        // or by less (1e-9): both come back unit to rounding.
+        for off in [1e-6f64, 1e-9] {
+            let s = (1.0 + off).sqrt();
+            let q0 = [0.1 * s, -0.2 * s, 0.3 * s, (1.0f64 - 0.14).sqrt() * s];
+            let q = quaternion_rotate_body(&q0, &theta);
+            assert!((norm(&q) - 1.0).abs() < 5e-16, "off {off:e}: {}", norm(&q));
         }
     }
 
