@@ -1018,8 +1018,7 @@ impl Simulation {
             return e.into();
         };
         let name = match (*quantity, &self.space) {
-            ("q", Space::Multibody(m)) => m.configuration_names().get(*index).cloned(),
-            ("v" | "dv", Space::Multibody(m)) => m.velocity_names().get(*index).cloned(),
+            ("q" | "v" | "dv", Space::Multibody(m)) => multibody_coordinate(m, quantity, *index),
             // The paper's UAV equations: position and roll, pitch, yaw, and their rates.
             ("q" | "v" | "dv", Space::Euclidean(_)) => {
                 let names = ["x", "y", "z", "roll", "pitch", "yaw"];
@@ -1195,6 +1194,16 @@ impl Simulation {
     /// The coupled model of this scenario (for visualisation of any model kind).
     pub fn visual_model(&self) -> Result<Model, SimError> {
         Ok(coupled_model(&self.scenario, 0.0)?)
+    }
+}
+
+/// The name of coordinate `index` of the configuration (`"q"`) or of the velocity or its
+/// rate (`"v"`, `"dv"`) of `model`: `base_link_free.qw`, `joint1`, …
+pub(super) fn multibody_coordinate(model: &Model, quantity: &str, index: usize) -> Option<String> {
+    match quantity {
+        "q" => model.configuration_names().get(index).cloned(),
+        "v" | "dv" => model.velocity_names().get(index).cloned(),
+        _ => None,
     }
 }
 

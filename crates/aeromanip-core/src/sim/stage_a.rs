@@ -11,6 +11,7 @@
 use super::coupled::{ArmDrive, BaseMotion, CoupledPlant};
 use super::rotors::RotorBank;
 use super::scenario::PayloadSettings;
+use super::simulation::multibody_coordinate;
 use crate::integrator::{Rk4, State, StepError};
 use crate::model::Model;
 use crate::spatial::Force;
@@ -144,7 +145,7 @@ impl StageA {
         }
         while self.samples.len() <= k {
             if let Err(e) = self.record_next() {
-                let e = in_stage_a(e);
+                let e = in_stage_a(e, &self.model);
                 self.failed = Some(e.clone());
                 return Err(e);
             }
@@ -176,14 +177,27 @@ impl StageA {
     }
 }
 
-/// A failure of stage A, said as one.
-fn in_stage_a(e: StepError) -> StepError {
-    let time_s = match &e {
-        StepError::Diverged { time_s, .. } | StepError::Dynamics { time_s, .. } => *time_s,
+/// A failure of stage A, said as one, with the coordinate of `model` that diverged named.
+fn in_stage_a(e: StepError, model: &Model) -> StepError {
+    let (time_s, what) = match &e {
+        StepError::Diverged {
+            time_s,
+            quantity,
+            index,
+            value,
+        } => {
+            let name = multibody_coordinate(model, quantity, *index)
+                .map_or_else(String::new, |n| format!(" ({n})"));
+            let what = format!(
+                "simulation diverged at t = {time_s:.6} s: {quantity}[{index}]{name} = {value}"
+            );
+            (*time_s, what)
+        }
+        StepError::Dynamics { time_s, .. } => (*time_s, e.to_string()),
     };
     StepError::Dynamics {
         time_s,
-        reason: format!("stage A (the arm on the sliding base): {e}"),
+        reason: format!("stage A (the arm on the sliding base): {what}"),
     }
 }
 
@@ -192,6 +206,23 @@ mod tests {
     use super::*;
     use crate::sim::assembly::coupled_model;
     use crate::sim::Scenario;
+
+    #[test]
+    fn a_divergence_in_stage_a_names_its_coordinate() {
+        let model = coupled_model(&Scenario::builtin("pick-place").unwrap(), 0.0).unwrap();
+        let diverged = |quantity, index| StepError::Diverged {
+            time_s: 2.5,
+            quantity,
+            index,
+            value: f64::INFINITY,
+        };
+        let said = in_stage_a(diverged("dv", 6), &model).to_string();
+        let expected = "stage A (the arm on the sliding base): simulation diverged at \
+                        t = 2.500000 s: dv[6] (joint1) = inf";
+        assert!(said.contains(expected), "{said}");
+        let said = in_stage_a(diverged("x", 3), &model).to_string();
+        assert!(said.contains("x[3] = inf"), "{said}");
+    }
 
     /// Stage A through the prescribed arm's terms records the wrenches and torques of the
     /// hybrid articulated-body algorithm, over the moves, the grasp, rest after them and a
