@@ -1,6 +1,6 @@
 //! Where an output goes, and writing it so that a regular file appears whole or not at all.
 //!
-//! Both the MCAP log and the SVG plot are written through [`Output`], which decides what to
+//! Both the MCAP log and the SVG plot are written through `Output`, which decides what to
 //! do from what is at the path now (see [`destination`]):
 //!
 //! - nothing, or a regular file: write a new `.NAME.tmp-PID` beside it and rename it onto
