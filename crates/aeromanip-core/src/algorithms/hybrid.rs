@@ -11,9 +11,10 @@
 //!
 //! A subtree whose joints are all prescribed moves as one rigid body with a known
 //! acceleration, so its articulated inertia *is* its composite rigid-body inertia: it is
-//! kept as an [`Inertia`](crate::spatial::Inertia) in `data.composite` (10 numbers, cheap to transform) and only
-//! bodies with a free joint below them carry a 6×6 `data.IA`. For an arm that follows
-//! its trajectory on a floating base (the coupled model) no 6×6 transform remains.
+//! kept as an [`Inertia`](crate::spatial::Inertia) in `data.composite` (10 numbers, cheap
+//! to transform) and only bodies with a free joint below them carry a 6×6 `data.IA`. For
+//! an arm that follows its trajectory on a floating base (the coupled model) no 6×6
+//! transform remains.
 //!
 //! (Before issue 6 this was one RNEA with `q̈_F = 0`, one CRBA and a Cholesky
 //! factorisation of `M_FF`: the same equations, about 3× the work. That version is
