@@ -424,6 +424,19 @@ impl ScenarioFile {
             if !e.message().contains("missing field") {
                 return Err(invalid(key, e.message().to_string()));
             }
+            // Another table's missing field may hide this override's error in its own.
+            let own = started
+                .iter()
+                .position(|(t, _)| key == t || key.starts_with(&format!("{t}.")));
+            if let Some(own) = own {
+                let others = started.iter().enumerate().filter(|(j, _)| *j != own);
+                let alone = without_tables(&root, others.map(|(_, (t, _))| t.as_str()));
+                if let Err(e) = ScenarioFile::deserialize(alone) {
+                    if !e.message().contains("missing field") {
+                        return Err(invalid(key, e.message().to_string()));
+                    }
+                }
+            }
         }
         if started.is_empty() {
             if let Some(file) = updated {

@@ -541,6 +541,16 @@ fn bad_scenarios_give_errors_that_name_the_file_and_key() {
         "{e}"
     );
     assert!(!e.contains("rotor_failure"), "{e}");
+    // A wrong type in the second table started while the first lacks a field: that override.
+    let e = error_of(set(&[
+        payload("payload.mass_kg", 0.3),
+        rotor.clone(),
+        ("rotor_failure.at_s", Value::String("soon".into())),
+    ]));
+    assert!(
+        e.contains("'rotor_failure.at_s'") && e.contains("string"),
+        "{e}"
+    );
     let e = error_of(Scenario::builtin("no-such-scenario"));
     assert!(
         e.contains("no-such-scenario") && e.contains("pick-place"),
