@@ -200,9 +200,9 @@ fn bad(e: impl std::fmt::Display) -> CliError {
 }
 
 /// The scenario named (or at the path) `name`, with the command line's overrides.
-fn load_scenario(name: &str, args: &RunArgs) -> Result<Scenario, CliError> {
+fn load_scenario(name: &str, overrides: &[(String, toml::Value)]) -> Result<Scenario, CliError> {
     let scenario = Scenario::load(name).map_err(bad)?;
-    scenario.with_overrides(&overrides(args)?).map_err(bad)
+    scenario.with_overrides(overrides).map_err(bad)
 }
 
 fn overrides(args: &RunArgs) -> Result<Vec<(String, toml::Value)>, CliError> {
@@ -303,8 +303,9 @@ fn progress_bar(args: &RunArgs, total: u64) -> ProgressBar {
 
 /// `aeromanip run` and the named scenario commands.
 pub fn run(name: &str, args: &RunArgs) -> Result<(), CliError> {
-    let scenario = load_scenario(name, args)?;
-    refuse_options_without_effect(args, scenario.file.simulation.model)?;
+    let overrides = overrides(args)?;
+    let scenario = load_scenario(name, &overrides)?;
+    refuse_options_without_effect(args, &overrides, scenario.file.simulation.model)?;
     let mut sim = Simulation::new(&scenario)?;
     let log_path = log_path(args, &scenario, sim.model_kind());
     let log_output = log_path.as_deref().map(|p| (LOG, p));
@@ -394,7 +395,7 @@ pub fn compare(name: &str, args: &RunArgs) -> Result<(), CliError> {
             "compare runs the coupled, decoupled and corrected models: --model does not apply",
         ));
     }
-    let scenario = load_scenario(name, args)?;
+    let scenario = load_scenario(name, &overrides(args)?)?;
     if let Some(out) = &args.out {
         refuse_folder(out)?;
     }
@@ -428,9 +429,13 @@ pub fn compare(name: &str, args: &RunArgs) -> Result<(), CliError> {
 }
 
 /// A named option, or a `--set` of its field, that the run's model ignores
-/// (`sim::ignored_override`, over the overrides in the order they are applied).
-fn refuse_options_without_effect(args: &RunArgs, model: ModelKind) -> Result<(), CliError> {
-    let Some((field, why)) = ignored_override(model, &overrides(args)?) else {
+/// (`sim::ignored_override`, over `overrides`, the list `overrides(args)` applied).
+fn refuse_options_without_effect(
+    args: &RunArgs,
+    overrides: &[(String, toml::Value)],
+    model: ModelKind,
+) -> Result<(), CliError> {
+    let Some((field, why)) = ignored_override(model, overrides) else {
         return Ok(());
     };
     let (named, remedy) = match field {

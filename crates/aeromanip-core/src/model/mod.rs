@@ -241,29 +241,22 @@ impl Model {
     /// A name for each configuration coordinate: a free joint's `name.x`, `.y`, `.z` (its
     /// position) and `.qx`, `.qy`, `.qz`, `.qw` (its quaternion), another joint's name.
     pub fn configuration_names(&self) -> Vec<String> {
-        let mut names = Vec::with_capacity(self.nq);
-        for j in &self.joints {
-            match j.kind {
-                JointKind::Free => {
-                    for c in ["x", "y", "z", "qx", "qy", "qz", "qw"] {
-                        names.push(format!("{}.{c}", j.name));
-                    }
-                }
-                _ => names.push(j.name.clone()),
-            }
-        }
-        names
+        self.coordinate_names(&["x", "y", "z", "qx", "qy", "qz", "qw"])
     }
 
     /// Names of the velocity coordinates, one per entry of `v` (e.g. `base.wx`, `joint1`).
     pub fn velocity_names(&self) -> Vec<String> {
-        let mut names = Vec::with_capacity(self.nv);
+        self.coordinate_names(&["wx", "wy", "wz", "vx", "vy", "vz"])
+    }
+
+    /// A free joint's name with each of `free_parts`, another joint's name alone (it has
+    /// one coordinate).
+    fn coordinate_names(&self, free_parts: &[&str]) -> Vec<String> {
+        let mut names = Vec::new();
         for j in &self.joints {
             match j.kind {
                 JointKind::Free => {
-                    for c in ["wx", "wy", "wz", "vx", "vy", "vz"] {
-                        names.push(format!("{}.{c}", j.name));
-                    }
+                    names.extend(free_parts.iter().map(|c| format!("{}.{c}", j.name)));
                 }
                 _ => names.push(j.name.clone()),
             }

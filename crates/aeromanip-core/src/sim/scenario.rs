@@ -513,12 +513,12 @@ fn insert_dotted(
     Ok(created)
 }
 
-/// The setting a single run of `model` would ignore, when one was asked for by name
-/// (`--uav-model`, `uav_model=`): the decoupled models' UAV equations on the coupled
-/// model, or the servo drive on a model that replays the arm's prescribed motion. The
-/// shipped files set both fields with comments saying where they apply; a user who names
-/// one expects it to matter. Returns the field and why.
-pub fn ignored_setting(
+/// The setting a single run of `model` would ignore, when one was asked for
+/// ([`ignored_override`]): the decoupled models' UAV equations on the coupled model, or
+/// the servo drive on a model that replays the arm's prescribed motion. The shipped files
+/// set both fields with comments saying where they apply; a user who names one expects
+/// it to matter. Returns the field and why.
+fn ignored_setting(
     model: ModelKind,
     uav_model_named: bool,
     servo_named: bool,
@@ -539,9 +539,12 @@ pub fn ignored_setting(
     None
 }
 
-/// [`ignored_setting`] of the settings `overrides` name, in order (a later one replaces
-/// an earlier, and a whole `simulation` table replaces both fields, naming only those it
-/// holds): `simulation.uav_model` named at all, `simulation.arm_drive` named `"servo"`.
+/// The setting a single run of `model` would ignore (the decoupled models' UAV equations
+/// on the coupled model, the servo drive on the others) among those `overrides` name
+/// (the CLI's named options and `--set`, Python's keywords and `overrides`), in order: a
+/// later one replaces an earlier, and a whole `simulation` table replaces both fields,
+/// naming only those it holds. `simulation.uav_model` counts when named at all,
+/// `simulation.arm_drive` when named `"servo"`. Returns the field and why.
 pub fn ignored_override(
     model: ModelKind,
     overrides: &[(String, toml::Value)],
