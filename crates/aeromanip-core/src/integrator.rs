@@ -160,42 +160,31 @@ impl Rk4 {
         const C: [f64; 4] = [0.0, 0.5, 0.5, 1.0];
         let times = [t, t + 0.5 * dt, t + 0.5 * dt, t_end];
         for (s, (&c, &ts)) in C.iter().zip(&times).enumerate() {
-            if s == 0 {
-                self.q_stage.copy_from_slice(&state.q);
-                self.v_stage.copy_from_slice(&state.v);
-                self.x_stage.copy_from_slice(&state.x);
+            // The first stage is evaluated at the state itself, not at a copy of it.
+            let (q, v, x): (&[f64], &[f64], &[f64]) = if s == 0 {
                 self.theta.fill(0.0);
+                (&state.q, &state.v, &state.x)
             } else {
                 let h = c * dt;
                 axpy_into(&mut self.theta, h, &self.kq[s - 1], None);
                 space.retract(&state.q, &self.theta, &mut self.q_stage);
                 axpy_into(&mut self.v_stage, h, &self.kv[s - 1], Some(&state.v));
                 axpy_into(&mut self.x_stage, h, &self.kx[s - 1], Some(&state.x));
-            }
-            sys.evaluate(
-                ts,
-                &self.q_stage,
-                &self.v_stage,
-                &self.x_stage,
-                &mut self.kv[s],
-                &mut self.kx[s],
-            )?;
-            check_finite(ts, "dv", &self.kv[s])?;
-            check_finite(ts, "dx", &self.kx[s])?;
-            space.tangent_rate(&self.q_stage, &self.v_stage, &self.theta, &mut self.kq[s]);
+                (&self.q_stage, &self.v_stage, &self.x_stage)
+            };
+            sys.evaluate(ts, q, v, x, &mut self.kv[s], &mut self.kx[s])?;
+            check_finite(ts, [("dv", &self.kv[s]), ("dx", &self.kx[s])])?;
+            space.tangent_rate(q, v, &self.theta, &mut self.kq[s]);
         }
         let w = dt / 6.0;
-        for k in 0..self.theta.len() {
-            self.theta[k] =
-                w * (self.kq[0][k] + 2.0 * (self.kq[1][k] + self.kq[2][k]) + self.kq[3][k]);
+        for (theta, rk4_sum) in self.theta.iter_mut().zip(rk4_sums(&self.kq)) {
+            *theta = w * rk4_sum;
         }
         space.retract(&state.q, &self.theta, &mut self.q_stage);
         state.q.copy_from_slice(&self.q_stage);
         combine(&mut state.v, w, &self.kv);
         combine(&mut state.x, w, &self.kx);
-        check_finite(t_end, "q", &state.q)?;
-        check_finite(t_end, "v", &state.v)?;
-        check_finite(t_end, "x", &state.x)
+        check_finite(t_end, [("q", &state.q), ("v", &state.v), ("x", &state.x)])
     }
 }
 
@@ -212,57 +201,100 @@ fn axpy_into(out: &mut [f64], h: f64, k: &[f64], base: Option<&[f64]>) {
     }
 }
 
+/// `y += w (k₀ + 2 (k₁ + k₂) + k₃)`, element by element.
 fn combine(y: &mut [f64], w: f64, k: &[Vec<f64>; 4]) {
-    for (i, y) in y.iter_mut().enumerate() {
-        *y += w * (k[0][i] + 2.0 * (k[1][i] + k[2][i]) + k[3][i]);
+    for (y, rk4_sum) in y.iter_mut().zip(rk4_sums(k)) {
+        *y += w * rk4_sum;
     }
 }
 
-fn check_finite(time_s: f64, quantity: &'static str, x: &[f64]) -> Result<(), StepError> {
-    // Σ 0·xᵢ is NaN exactly when some xᵢ is NaN or infinite: one branch-free pass (four
-    // partial sums), and the search for the index only on failure.
+/// `k₀ + 2 (k₁ + k₂) + k₃`, element by element.
+fn rk4_sums(k: &[Vec<f64>; 4]) -> impl Iterator<Item = f64> + '_ {
+    let stages = k[0].iter().zip(&k[1]).zip(k[2].iter().zip(&k[3]));
+    stages.map(|((k0, k1), (k2, k3))| k0 + 2.0 * (k1 + k2) + k3)
+}
+
+/// Fails with the first non-finite entry of the named `parts`, in order.
+fn check_finite<const N: usize>(
+    time_s: f64,
+    parts: [(&'static str, &[f64]); N],
+) -> Result<(), StepError> {
+    // Σ 0·xᵢ is NaN exactly when some xᵢ is NaN or infinite: one branch-free pass over
+    // all the parts (four partial sums), and the search for the index only on failure.
     let mut acc = [0.0f64; 4];
-    let mut chunks = x.chunks_exact(4);
-    for c in &mut chunks {
-        for k in 0..4 {
-            acc[k] += c[k] * 0.0;
+    for (_, x) in &parts {
+        let mut chunks = x.chunks_exact(4);
+        for c in &mut chunks {
+            for k in 0..4 {
+                acc[k] += c[k] * 0.0;
+            }
+        }
+        for (k, v) in chunks.remainder().iter().enumerate() {
+            acc[k] += v * 0.0;
         }
     }
-    let tail: f64 = chunks.remainder().iter().map(|v| v * 0.0).sum();
-    if !(acc[0] + acc[1] + acc[2] + acc[3] + tail).is_nan() {
+    if !(acc[0] + acc[1] + acc[2] + acc[3]).is_nan() {
         return Ok(());
     }
-    match x.iter().position(|v| !v.is_finite()) {
-        Some(index) => Err(StepError::Diverged {
-            time_s,
-            quantity,
-            index,
-            value: x[index],
-        }),
-        None => Ok(()),
+    for (quantity, x) in parts {
+        if let Some(index) = x.iter().position(|v| !v.is_finite()) {
+            return Err(StepError::Diverged {
+                time_s,
+                quantity,
+                index,
+                value: x[index],
+            });
+        }
     }
+    Ok(())
 }
 
 /// `q = q0 ⊕ Θ`: free joints rotate by the body-frame rotation vector `Θ[0..3]` and
 /// translate by the world-frame `Θ[3..6]`; other joints add.
 pub fn retract(model: &Model, q0: &[f64], theta: &[f64], q: &mut [f64]) {
+    if model.only_free_joint_first() {
+        // The layout is fixed: the base's 7 coordinates, then one per joint (the same
+        // arithmetic as the walk below, without it: issue 6's RK4 bookkeeping).
+        let (nq, nv) = (model.nq, model.nv);
+        let (q_base, q_joints) = q[..nq].split_at_mut(7);
+        retract_free(
+            free_q(q0, 0),
+            free_v(theta, 0),
+            q_base.try_into().expect("7"),
+        );
+        add_into(q_joints, &q0[7..nq], &theta[6..nv]);
+        return;
+    }
     for j in &model.joints {
         let (iq, iv) = (j.q_index, j.v_index);
         match j.kind {
             JointKind::Free => {
                 // Fixed-size views: one bounds check for the joint, none per coordinate.
-                let (q0, th) = (free_q(q0, iq), free_v(theta, iv));
                 let q: &mut [f64; 7] = (&mut q[iq..iq + 7]).try_into().expect("7 coordinates");
-                for k in 0..3 {
-                    q[k] = q0[k] + th[3 + k];
-                }
-                let rot = Vector3::new(th[0], th[1], th[2]);
-                let quat = quaternion_rotate_body(&q0[3..7], &rot);
-                q[3..7].copy_from_slice(&quat);
+                retract_free(free_q(q0, iq), free_v(theta, iv), q);
             }
             _ => q[iq] = q0[iq] + theta[iv],
         }
     }
+}
+
+/// A free joint's `q = q0 ⊕ Θ`.
+#[inline(always)]
+fn retract_free(q0: &[f64; 7], th: &[f64; 6], q: &mut [f64; 7]) {
+    for k in 0..3 {
+        q[k] = q0[k] + th[3 + k];
+    }
+    let rot = Vector3::new(th[0], th[1], th[2]);
+    let quat = quaternion_rotate_body(&q0[3..7], &rot);
+    q[3..7].copy_from_slice(&quat);
+}
+
+/// `out = a + b`, element by element (equal lengths).
+#[inline(always)]
+fn add_into(out: &mut [f64], a: &[f64], b: &[f64]) {
+    out.iter_mut()
+        .zip(a.iter().zip(b))
+        .for_each(|(o, (a, b))| *o = a + b);
 }
 
 /// The 7 configuration coordinates of a free joint at `iq`.
@@ -279,28 +311,41 @@ fn free_v(v: &[f64], iv: usize) -> &[f64; 6] {
 
 /// Rate of the local coordinate Θ at stage configuration `q` with velocity `v`.
 fn tangent_rate(model: &Model, q: &[f64], v: &[f64], theta: &[f64], out: &mut [f64]) {
+    if model.only_free_joint_first() {
+        let nv = model.nv;
+        let (out_base, out_joints) = out[..nv].split_at_mut(6);
+        let out_base = out_base.try_into().expect("6 rates");
+        free_tangent_rate(free_q(q, 0), free_v(v, 0), free_v(theta, 0), out_base);
+        out_joints.copy_from_slice(&v[6..nv]);
+        return;
+    }
     for j in &model.joints {
         let (iq, iv) = (j.q_index, j.v_index);
         match j.kind {
             JointKind::Free => {
-                let (qf, vf, th) = (free_q(q, iq), free_v(v, iv), free_v(theta, iv));
-                let w = Vector3::new(vf[0], vf[1], vf[2]);
-                let th = Vector3::new(th[0], th[1], th[2]);
-                let tw = th.cross(&w);
-                let rate = w + 0.5 * tw + th.cross(&tw) / 12.0;
-                // ṗ = R(quat) v_B, rotating by the quaternion directly:
-                // v + 2w (u × v) + 2 u × (u × v) with quat = (u, w).
-                let (u, qw) = (Vector3::new(qf[3], qf[4], qf[5]), qf[6]);
-                let vb = Vector3::new(vf[3], vf[4], vf[5]);
-                let t = u.cross(&vb) * 2.0;
-                let p_dot = vb + t * qw + u.cross(&t);
                 let out: &mut [f64; 6] = (&mut out[iv..iv + 6]).try_into().expect("6 rates");
-                (out[0], out[1], out[2]) = (rate.x, rate.y, rate.z);
-                (out[3], out[4], out[5]) = (p_dot.x, p_dot.y, p_dot.z);
+                free_tangent_rate(free_q(q, iq), free_v(v, iv), free_v(theta, iv), out);
             }
             _ => out[iv] = v[iv],
         }
     }
+}
+
+/// A free joint's `(Θ̇, ṗ)` at configuration `qf`, velocity `vf` and rotation vector `th`.
+#[inline(always)]
+fn free_tangent_rate(qf: &[f64; 7], vf: &[f64; 6], th: &[f64; 6], out: &mut [f64; 6]) {
+    let w = Vector3::new(vf[0], vf[1], vf[2]);
+    let th = Vector3::new(th[0], th[1], th[2]);
+    let tw = th.cross(&w);
+    let rate = w + 0.5 * tw + th.cross(&tw) / 12.0;
+    // ṗ = R(quat) v_B, rotating by the quaternion directly:
+    // v + 2w (u × v) + 2 u × (u × v) with quat = (u, w).
+    let (u, qw) = (Vector3::new(qf[3], qf[4], qf[5]), qf[6]);
+    let vb = Vector3::new(vf[3], vf[4], vf[5]);
+    let t = u.cross(&vb) * 2.0;
+    let p_dot = vb + t * qw + u.cross(&t);
+    (out[0], out[1], out[2]) = (rate.x, rate.y, rate.z);
+    (out[3], out[4], out[5]) = (p_dot.x, p_dot.y, p_dot.z);
 }
 
 /// Forward dynamics of a bare multibody model under constant generalised forces, as an
@@ -351,7 +396,7 @@ impl Dynamics for FreeDynamics<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::algorithms::test_models::{random_state, random_tree, s1000_arm3, Rng};
+    use crate::algorithms::test_models::{random_state, random_tree, s1000_alone, s1000_arm3, Rng};
     use crate::algorithms::{forward_kinematics_velocity, kinetic_energy, momentum};
     use crate::data::Data;
     use crate::spatial::Inertia;
@@ -470,5 +515,68 @@ mod tests {
             (e1 - e0) / e0
         );
         assert!((h1 - h0).amax() < 1e-9);
+    }
+
+    #[test]
+    fn the_fixed_layout_retracts_and_integrates_as_the_joint_walk_bit_for_bit() {
+        let trees = (0..6).map(|seed| random_tree(40 + seed, 1 + seed as usize, true));
+        for model in [s1000_arm3(), s1000_alone()].into_iter().chain(trees) {
+            assert!(model.only_free_joint_first(), "{}", model.name);
+            let walked = model.clone().without_fixed_layout();
+            let mut rng = Rng::new(9);
+            let (q0, v, _) = random_state(&model, &mut rng);
+            let theta: Vec<f64> = (0..model.nv).map(|_| rng.uniform(-0.1, 0.1)).collect();
+            let (mut fixed, mut walk) = (vec![0.0; model.nq], vec![0.0; model.nq]);
+            retract(&model, &q0, &theta, &mut fixed);
+            retract(&walked, &q0, &theta, &mut walk);
+            assert_eq!(bits(&fixed), bits(&walk), "{}: retract", model.name);
+            let (mut fixed, mut walk) = (vec![0.0; model.nv], vec![0.0; model.nv]);
+            tangent_rate(&model, &q0, &v, &theta, &mut fixed);
+            tangent_rate(&walked, &q0, &v, &theta, &mut walk);
+            assert_eq!(bits(&fixed), bits(&walk), "{}: tangent rate", model.name);
+
+            let (mut a, mut b) = (moving_state(&model, 4), moving_state(&model, 4));
+            run(&model, &mut a, 1e-3, 200);
+            run(&walked, &mut b, 1e-3, 200);
+            assert_eq!(bits(&a.q), bits(&b.q), "{}: q after 200 steps", model.name);
+            assert_eq!(bits(&a.v), bits(&b.v), "{}: v after 200 steps", model.name);
+        }
+        // Two free roots: no fixed layout, the walk.
+        let mut two = crate::model::ModelBuilder::new("two");
+        for name in ["a", "b"] {
+            let inertia = Inertia::new(1.0, Vector3::zeros(), Matrix3::identity());
+            let (free, limits) = (JointKind::Free, crate::model::JointLimits::unlimited());
+            let origin = crate::spatial::Transform::identity();
+            two.add_body(name, None, name, free, origin, inertia, limits)
+                .unwrap();
+        }
+        assert!(!two.build().unwrap().only_free_joint_first());
+    }
+
+    fn bits(x: &[f64]) -> Vec<u64> {
+        x.iter().map(|v| v.to_bits()).collect()
+    }
+
+    #[test]
+    fn a_divergence_names_the_first_non_finite_part_and_index() {
+        let parts = |dv: &[f64], dx: &[f64]| check_finite(2.5, [("dv", dv), ("dx", dx)]);
+        assert_eq!(parts(&[1.0; 9], &[]), Ok(()));
+        assert_eq!(parts(&[1.0; 9], &[0.0, 1e308, -2.0]), Ok(()));
+        for n in 0..10 {
+            let mut dv = vec![1.0; n + 1];
+            dv[n] = f64::INFINITY;
+            let err = parts(&dv, &[f64::NAN]).unwrap_err();
+            let expected = StepError::Diverged {
+                time_s: 2.5,
+                quantity: "dv",
+                index: n,
+                value: f64::INFINITY,
+            };
+            assert_eq!(err, expected, "length {}", n + 1);
+        }
+        let err = parts(&[1.0; 5], &[3.0, 4.0, f64::NEG_INFINITY]).unwrap_err();
+        let message = err.to_string();
+        assert!(message.contains("dx[2] = -inf"), "{message}");
+        assert!(message.contains("t = 2.500000 s"), "{message}");
     }
 }

@@ -152,6 +152,7 @@ impl ModelBuilder {
         let floating_planar_chain = floating_planar_chain(&self.bodies, &self.joints, &planar_axis);
         let floating_planar_base =
             floating_planar_chain.is_some_and(|k| inertia_in_plane(&self.bodies[0].inertia, k));
+        let only_free_joint_first = only_free_joint_first(&self.joints);
         Ok(Model {
             name: self.name,
             bodies: self.bodies,
@@ -164,8 +165,15 @@ impl ModelBuilder {
             planar_axis,
             floating_planar_chain,
             floating_planar_base,
+            only_free_joint_first,
         })
     }
+}
+
+/// [`Model::only_free_joint_first`]: joint 0 is free and no other joint is.
+fn only_free_joint_first(joints: &[Joint]) -> bool {
+    let free = |j: &Joint| matches!(j.kind, JointKind::Free);
+    joints.first().is_some_and(free) && !joints[1..].iter().any(free)
 }
 
 /// [`Model::planar_axis`] of every body, leaves first (a parent precedes its children).

@@ -93,6 +93,8 @@ pub struct Model {
     floating_planar_chain: Option<usize>,
     /// [`Model::floating_planar_base`], classified by the builder.
     floating_planar_base: bool,
+    /// [`Model::only_free_joint_first`], classified by the builder.
+    only_free_joint_first: bool,
 }
 
 impl Model {
@@ -178,6 +180,15 @@ impl Model {
         self.floating_planar_base
     }
 
+    /// True when joint 0 is free and no other joint is: every model with a floating base
+    /// and one root, the paper's UAV with or without an arm. The layout is then fixed,
+    /// `q = [base (7), one per other joint]` and `v = [base (6), one per other joint]`,
+    /// and the integrator's retraction and tangent rate take it without a walk over the
+    /// joints.
+    pub(crate) fn only_free_joint_first(&self) -> bool {
+        self.only_free_joint_first
+    }
+
     /// This model with no body classified planar and no floating planar chain: `aba` then
     /// takes its general kernels everywhere (the reference of the planar kernels' tests).
     #[cfg(test)]
@@ -193,6 +204,14 @@ impl Model {
     pub(crate) fn without_floating_planar_chain(mut self) -> Model {
         self.floating_planar_chain = None;
         self.floating_planar_base = false;
+        self
+    }
+
+    /// This model with its layout walked joint by joint in the integrator (the reference
+    /// of [`Model::only_free_joint_first`]'s tests).
+    #[cfg(test)]
+    pub(crate) fn without_fixed_layout(mut self) -> Model {
+        self.only_free_joint_first = false;
         self
     }
 
