@@ -94,12 +94,12 @@ impl FlightControllerConfig {
         for (name, config) in loops {
             config.validate(name)?;
         }
-        let reference = self.altitude.sample_period_s;
+        let reference = self.altitude.period_s();
         for (name, config) in &loops[1..] {
-            if config.sample_period_s != reference {
+            if config.period_s() != reference {
                 return Err(ControlError::SamplePeriodMismatch {
                     field: format!("{name}.sample_period_s"),
-                    value: config.sample_period_s,
+                    value: config.period_s(),
                     reference_field: "altitude.sample_period_s".into(),
                     reference,
                 });
@@ -110,7 +110,7 @@ impl FlightControllerConfig {
 
     /// Sample period of the controller (all loops), s.
     pub fn sample_period_s(&self) -> f64 {
-        self.altitude.sample_period_s
+        self.altitude.period_s()
     }
 
     fn loops(&self) -> [(&'static str, &PidConfig); 6] {
@@ -651,7 +651,7 @@ mod tests {
             .to_string();
         assert!(message.contains("roll.kp = -120.0"), "{message}");
         let mut config = FlightControllerConfig::default();
-        config.yaw.sample_period_s = 0.01;
+        config.yaw.sample_period_s = Some(0.01);
         let message = FlightController::new(config, MASS_KG)
             .unwrap_err()
             .to_string();

@@ -55,15 +55,16 @@ pub struct PidConfig {
     /// bound it. Default `None`.
     #[serde(default)]
     pub integral_limit: Option<f64>,
-    /// Sample period T, s. Default 0.005 (200 Hz; the fastest loop of the paper's
-    /// controller has a pole at 14 rad/s ≈ 2.2 Hz).
-    #[serde(default = "default_sample_period_s")]
-    pub sample_period_s: f64,
+    /// Sample period T, s. `None` (the default): [`DEFAULT_SAMPLE_PERIOD_S`], or in a
+    /// simulation the period of its control rate, which sets every loop's; a period given
+    /// there must equal it (an unset one is told apart from one set to the default).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sample_period_s: Option<f64>,
 }
 
-fn default_sample_period_s() -> f64 {
-    0.005
-}
+/// The sample period of a [`PidConfig`] that sets none, s: 200 Hz (the fastest loop of
+/// the paper's controller has a pole at 14 rad/s ≈ 2.2 Hz).
+pub const DEFAULT_SAMPLE_PERIOD_S: f64 = 0.005;
 
 impl Default for PidConfig {
     fn default() -> Self {
@@ -75,7 +76,7 @@ impl Default for PidConfig {
             output_min: None,
             output_max: None,
             integral_limit: None,
-            sample_period_s: default_sample_period_s(),
+            sample_period_s: None,
         }
     }
 }
@@ -94,6 +95,11 @@ impl PidConfig {
         }
     }
 
+    /// The sample period T, s: `sample_period_s`, or [`DEFAULT_SAMPLE_PERIOD_S`] if unset.
+    pub fn period_s(&self) -> f64 {
+        self.sample_period_s.unwrap_or(DEFAULT_SAMPLE_PERIOD_S)
+    }
+
     /// Checks every field; `name` prefixes the field in errors (e.g. `roll` gives
     /// `roll.kp`).
     pub fn validate(&self, name: &str) -> Result<(), ControlError> {
@@ -105,7 +111,7 @@ impl PidConfig {
             || field("derivative_filter_time_constant_s"),
             self.derivative_filter_time_constant_s,
         )?;
-        check_positive(|| field("sample_period_s"), self.sample_period_s)?;
+        check_positive(|| field("sample_period_s"), self.period_s())?;
         if let Some(limit) = self.integral_limit {
             check_non_negative(|| field("integral_limit"), limit)?;
         }
@@ -174,7 +180,7 @@ impl Pid {
     /// A controller at rest (zero integral, no previous sample).
     pub fn new(config: PidConfig) -> Result<Self, ControlError> {
         config.validate("pid")?;
-        let period = config.sample_period_s;
+        let period = config.period_s();
         let (integral_min, integral_max) = config.integral_range();
         Ok(Pid {
             filter_alpha: period / (config.derivative_filter_time_constant_s + period),
@@ -195,7 +201,7 @@ impl Pid {
 
     /// Sample period T, s.
     pub fn sample_period_s(&self) -> f64 {
-        self.config.sample_period_s
+        self.config.period_s()
     }
 
     /// Integral term I, out.
@@ -231,7 +237,7 @@ impl Pid {
     /// One sample with the derivative from the backward difference of `measurement`.
     pub fn update(&mut self, setpoint: f64, measurement: f64) -> f64 {
         let rate = match self.previous_measurement {
-            Some(previous) => (measurement - previous) / self.config.sample_period_s,
+            Some(previous) => (measurement - previous) / self.sample_period_s(),
             None => 0.0,
         };
         self.update_with_rate(setpoint, measurement, rate)
@@ -260,7 +266,7 @@ impl Pid {
 
     /// Forward-Euler integration with conditional integration and clamping.
     fn advance_integral(&mut self, error: f64, unclamped: f64, min: f64, max: f64) {
-        let increment = self.config.ki * self.config.sample_period_s * error;
+        let increment = self.config.ki * self.sample_period_s() * error;
         let winds_up = (unclamped > max && increment > 0.0) || (unclamped < min && increment < 0.0);
         if !winds_up && increment.is_finite() {
             self.integral = (self.integral + increment).clamp(self.integral_min, self.integral_max);
@@ -318,7 +324,7 @@ mod tests {
         let mut c = pid(PidConfig {
             kp: 2.0,
             ki: 10.0,
-            sample_period_s: 0.01,
+            sample_period_s: Some(0.01),
             ..Default::default()
         });
         // First sample: P only (the integral is advanced after the output).
@@ -334,7 +340,7 @@ mod tests {
         let mut c = pid(PidConfig {
             kp: 0.0,
             kd: 1.0,
-            sample_period_s: 0.1,
+            sample_period_s: Some(0.1),
             ..Default::default()
         });
         assert_eq!(c.update(0.0, 0.0), 0.0);
@@ -353,7 +359,7 @@ mod tests {
             kp: 0.0,
             kd: 1.0,
             derivative_filter_time_constant_s: tau,
-            sample_period_s: period,
+            sample_period_s: Some(period),
             ..Default::default()
         };
         let mut c = pid(config);
@@ -448,7 +454,7 @@ mod tests {
             ),
             (
                 PidConfig {
-                    sample_period_s: 0.0,
+                    sample_period_s: Some(0.0),
                     ..Default::default()
                 },
                 "pid.sample_period_s = 0.0",
@@ -503,7 +509,8 @@ mod tests {
             toml::from_str("kp = 3.0\nki = 0.0\nkd = 1.0\noutput_max = 2.0").unwrap();
         assert_eq!((config.kp, config.kd), (3.0, 1.0));
         assert_eq!(config.output_max, Some(2.0));
-        assert_eq!(config.sample_period_s, 0.005);
+        assert_eq!(config.sample_period_s, None);
+        assert_eq!(config.period_s(), DEFAULT_SAMPLE_PERIOD_S);
         let message = toml::from_str::<PidConfig>("kp = 3.0\nkd = 1.0")
             .unwrap_err()
             .to_string();

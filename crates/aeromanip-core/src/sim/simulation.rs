@@ -437,7 +437,6 @@ impl Simulation {
             .map_err(|e| invalid(&sc, e.to_string()))?;
         let mut controller_config = file.controller.clone();
         let period = control_every as f64 * step_s;
-        let unset = crate::control::PidConfig::default().sample_period_s;
         for (name, pid) in [
             ("altitude", &mut controller_config.altitude),
             ("roll", &mut controller_config.roll),
@@ -447,8 +446,8 @@ impl Simulation {
             ("position_y", &mut controller_config.position_y),
         ] {
             // The loops run at the control rate; a period set here would be overwritten.
-            let T = pid.sample_period_s;
-            if T != unset && T != period {
+            let T = pid.sample_period_s.unwrap_or(period);
+            if T != period {
                 return Err(invalid(
                     &sc,
                     format!(
@@ -460,7 +459,7 @@ impl Simulation {
                     ),
                 ));
             }
-            pid.sample_period_s = period;
+            pid.sample_period_s = Some(period);
         }
         controller_config.position_loop |= s.compensation.position_hold();
         let feed_forward = s.compensation.feed_forward();
@@ -833,6 +832,11 @@ impl Simulation {
     /// The model kind.
     pub fn model_kind(&self) -> ModelKind {
         self.kind
+    }
+
+    /// The flight controller, its loops at the control rate's period.
+    pub fn controller(&self) -> &FlightController {
+        &self.controller
     }
 
     /// The latest controller output `U` (after feed-forward).

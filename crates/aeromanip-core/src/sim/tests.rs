@@ -757,6 +757,46 @@ fn times_and_limits_that_cannot_be_meant_are_refused_with_the_field() {
     assert_eq!(Simulation::new(&sc).unwrap().total_steps(), 3);
 }
 
+/// A loop's sample period is the control rate's. One given in the scenario must equal it,
+/// even when it is the period a `PidConfig` takes by default (0.005 s at 200 Hz, which
+/// the 500 Hz default rate would have replaced unsaid); one left unset stays unset
+/// through the overrides, which round-trip the file.
+#[test]
+fn a_loop_period_set_in_the_scenario_must_be_the_control_rates() {
+    let period = |loop_name: &str| format!("controller.{loop_name}.sample_period_s");
+    let default_period = Value::Float(crate::control::DEFAULT_SAMPLE_PERIOD_S);
+    for loop_name in ["altitude", "yaw", "position_y"] {
+        let key = period(loop_name);
+        let sc = scenario("hover", &[(key.as_str(), default_period.clone())]);
+        let e = refusal(&sc);
+        assert!(e.contains(&format!("{key} = 0.005")), "{e}");
+        assert!(
+            e.contains("simulation.control_rate_hz (500 Hz, 0.002 s)"),
+            "{e}"
+        );
+    }
+    // Equal to the control rate's period: accepted, as at 200 Hz the default one is.
+    let roll = period("roll");
+    let at_500_hz = scenario("hover", &[(roll.as_str(), Value::Float(0.002))]);
+    let at_200_hz = scenario(
+        "hover",
+        &[
+            ("simulation.control_rate_hz", Value::Float(200.0)),
+            (roll.as_str(), default_period),
+        ],
+    );
+    for (sc, expected) in [(at_500_hz, 0.002), (at_200_hz, 0.005)] {
+        let sim = Simulation::new(&sc).unwrap();
+        assert_eq!(sim.controller().sample_period_s(), expected);
+    }
+    // Unset, and still unset after an override elsewhere in the controller.
+    let gain = scenario("hover", &[("controller.roll.kp", Value::Float(100.0))]);
+    assert_eq!(gain.file.controller.roll.kp, 100.0);
+    assert_eq!(gain.file.controller.roll.sample_period_s, None);
+    let sim = Simulation::new(&gain).unwrap();
+    assert_eq!(sim.controller().sample_period_s(), 0.002);
+}
+
 /// A shipped scenario can take the user's URDF: by an absolute path, or by a path
 /// relative to the working directory that names no shipped asset.
 #[test]
