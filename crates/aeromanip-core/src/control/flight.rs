@@ -57,8 +57,11 @@ pub struct FlightControllerConfig {
     /// is why its UAV drifts 0.06 m in the 1-DOF swing).
     pub position_loop: bool,
     /// x position PID in W: rad of tilt per m. Default (0.065 rad/m, 0.01 rad/(m·s),
-    /// 0.15 rad·s/m): with ẍ = g θ, a fast attitude loop and no integral, ωn ≈ 0.8 rad/s,
-    /// ζ ≈ 0.9. Output ±0.2 rad.
+    /// 0.15 rad·s/m): with ẍ = g θ and a fast attitude loop, the PD part alone would give
+    /// ωn ≈ 0.8 rad/s, ζ ≈ 0.9; the integral, which holds the position against a steady
+    /// push, makes the poles −0.87 and −0.30 ± 0.15j rad/s with a zero at −0.15, so a
+    /// set-point step overshoots 24 % and settles (2 %) in 18 s, as simulated. A gentle
+    /// hold, not a fast mover. Output ±0.2 rad.
     pub position_x: PidConfig,
     /// y position PID in W, as `position_x`.
     pub position_y: PidConfig,

@@ -158,6 +158,41 @@ fn roll_step_matches_the_linear_design() {
     );
 }
 
+/// The position loop (off by default; on with `compensation = "position-hold"`) against
+/// its linear design: `ẍ = g θ` with the attitude loop taken as the rotors' lag. The PI
+/// zero at −ki/kp = −0.15 rad/s, slower than the dominant poles (−0.30 ± 0.15j), gives a
+/// set-point step 24 % overshoot and an 18 s settling: the design, not a fault.
+#[test]
+fn position_step_matches_the_linear_design() {
+    let sc = scenario(
+        "hover",
+        &[
+            ("simulation.duration_s", Value::Float(40.0)),
+            ("controller.position_loop", Value::Boolean(true)),
+        ],
+    );
+    let step = 0.5;
+    let sim = simulated_step(
+        &sc,
+        30.0,
+        |s| s.set_position_setpoint(Vector3::new(step, 0.0, 10.0)),
+        |l, k| l.position_m[k][0],
+    );
+    let g = sc.file.controller.gravity_m_s2;
+    let linear = linear_step(0.065, 0.01, 0.15, 1.0 / g, 0.03, step, 30.0);
+    let (os_sim, ts_sim) = overshoot_and_settling(&sim, step);
+    let (os_lin, ts_lin) = overshoot_and_settling(&linear, step);
+    assert!((os_lin - 0.24).abs() < 0.01, "linear overshoot {os_lin}");
+    assert!(
+        (os_sim - os_lin).abs() <= 0.1 * os_lin,
+        "overshoot {os_sim} vs linear {os_lin}"
+    );
+    assert!(
+        (ts_sim - ts_lin).abs() <= 0.1 * ts_lin,
+        "settling {ts_sim} s vs linear {ts_lin} s"
+    );
+}
+
 /// Moving arm mass over the mass of the UAV body (with the arm's fixed parts).
 fn arm_to_uav_mass_ratio(sc: &Scenario) -> f64 {
     let m = assembly::coupled_model(sc, 0.0).unwrap();
