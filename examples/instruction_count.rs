@@ -11,7 +11,8 @@
 //! done
 //! ```
 //!
-//! Cases: `aba_arm3` (one ABA call), `fd_rk4_arm3` (one RK4 step of free dynamics),
+//! Cases: `aba_arm3` (one ABA call), `fd_rk4_{uav,arm1,arm3}` (one RK4 step of free
+//! dynamics),
 //! `pick_place` (one closed-loop step of the built-in scenario) and `decoupled` (the same
 //! with the decoupled model, stage A alongside), as in `benches/`. The closed-loop cases
 //! run the first N steps of the scenario (N ≤ 5000: the arm moving throughout).
@@ -30,7 +31,7 @@ use std::process::ExitCode;
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().collect();
     let (Some(case), Some(Ok(n))) = (args.get(1), args.get(2).map(|n| n.parse::<u64>())) else {
-        eprintln!("usage: instruction_count <aba_arm3 | fd_rk4_arm3 | pick_place | decoupled> <iterations>");
+        eprintln!("usage: instruction_count <aba_arm3 | fd_rk4_uav | fd_rk4_arm1 | fd_rk4_arm3 | pick_place | decoupled> <iterations>");
         return ExitCode::from(2);
     };
     match case.as_str() {
@@ -43,8 +44,13 @@ fn main() -> ExitCode {
                 black_box(aba(&model, &mut data, black_box(&q), black_box(&v), &tau).is_some());
             }
         }
-        "fd_rk4_arm3" => {
-            let model = s1000(Arm::ThreeDof);
+        "fd_rk4_uav" | "fd_rk4_arm1" | "fd_rk4_arm3" => {
+            let arm = match case.as_str() {
+                "fd_rk4_uav" => Arm::None,
+                "fd_rk4_arm1" => Arm::OneDof,
+                _ => Arm::ThreeDof,
+            };
+            let model = s1000(arm);
             let (q, v) = moving_state(&model);
             let mut sys = FreeDynamics::new(&model);
             sys.tau.copy_from_slice(&hover_forces(&model));
