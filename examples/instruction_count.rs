@@ -12,10 +12,10 @@
 //! ```
 //!
 //! Cases: `aba_arm3` (one ABA call), `fd_rk4_{uav,arm1,arm3}` (one RK4 step of free
-//! dynamics),
-//! `pick_place` (one closed-loop step of the built-in scenario) and `decoupled` (the same
-//! with the decoupled model, stage A alongside), as in `benches/`. The closed-loop cases
-//! run the first N steps of the scenario (N ≤ 5000: the arm moving throughout).
+//! dynamics), `pick_place` (one closed-loop step of the built-in scenario) and `decoupled`
+//! (the same with the decoupled model, stage A alongside), as in `benches/`. The
+//! closed-loop cases run the first N steps of the scenario (N ≤ 5000: the arm moving
+//! throughout).
 
 #[path = "../benches/common/mod.rs"]
 mod common;

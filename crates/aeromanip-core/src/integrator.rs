@@ -157,6 +157,14 @@ impl Rk4 {
         t_end: f64,
         state: &mut State,
     ) -> Result<(), StepError> {
+        // The first stage reads the state itself and the sums zip over it: a state of
+        // another size than the workspace would be integrated in part.
+        let sizes = [state.q.len(), state.v.len(), state.x.len()];
+        let workspace = [self.q_stage.len(), self.v_stage.len(), self.x_stage.len()];
+        assert_eq!(
+            sizes, workspace,
+            "state sizes (nq, nv, nx) against the Rk4 workspace"
+        );
         const C: [f64; 4] = [0.0, 0.5, 0.5, 1.0];
         let times = [t, t + 0.5 * dt, t + 0.5 * dt, t_end];
         for (s, (&c, &ts)) in C.iter().zip(&times).enumerate() {
@@ -519,7 +527,16 @@ mod tests {
 
     #[test]
     fn the_fixed_layout_retracts_and_integrates_as_the_joint_walk_bit_for_bit() {
-        let trees = (0..6).map(|seed| random_tree(40 + seed, 1 + seed as usize, true));
+        let trees: Vec<Model> = (0..6)
+            .map(|seed| random_tree(40 + seed, 1 + seed as usize, true))
+            .collect();
+        let prismatic = |m: &Model| {
+            let kinds = m.joints().iter().map(|j| &j.kind);
+            kinds
+                .filter(|k| matches!(k, JointKind::Prismatic { .. }))
+                .count()
+        };
+        assert!(trees.iter().map(prismatic).sum::<usize>() > 0);
         for model in [s1000_arm3(), s1000_alone()].into_iter().chain(trees) {
             assert!(model.only_free_joint_first(), "{}", model.name);
             let walked = model.clone().without_fixed_layout();
@@ -551,6 +568,15 @@ mod tests {
                 .unwrap();
         }
         assert!(!two.build().unwrap().only_free_joint_first());
+    }
+
+    #[test]
+    #[should_panic(expected = "state sizes (nq, nv, nx)")]
+    fn a_state_of_another_size_than_the_workspace_is_refused() {
+        let model = s1000_arm3();
+        let mut state = moving_state(&model, 1);
+        state.v.push(0.0);
+        run(&model, &mut state, 1e-3, 1);
     }
 
     fn bits(x: &[f64]) -> Vec<u64> {

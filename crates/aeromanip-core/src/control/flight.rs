@@ -28,7 +28,8 @@ const MIN_TILT_COSINE: f64 = 0.5;
 
 /// Gains and options of the flight controller. Defaults are DESIGN.md §5.
 ///
-/// All loops run at one rate: their `sample_period_s` must be equal.
+/// All loops run at one rate: their sample periods must be equal (an unset one is
+/// [`DEFAULT_SAMPLE_PERIOD_S`](super::DEFAULT_SAMPLE_PERIOD_S)).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct FlightControllerConfig {

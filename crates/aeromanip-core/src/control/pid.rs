@@ -58,7 +58,7 @@ pub struct PidConfig {
     /// Sample period T, s. `None` (the default): [`DEFAULT_SAMPLE_PERIOD_S`], or in a
     /// simulation the period of its control rate, which sets every loop's; a period given
     /// there must equal it (an unset one is told apart from one set to the default).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(default)]
     pub sample_period_s: Option<f64>,
 }
 

@@ -446,8 +446,10 @@ impl Simulation {
             ("position_y", &mut controller_config.position_y),
         ] {
             // The loops run at the control rate; a period set here would be overwritten.
+            // Equal to rounding, as the rates are: 1/111 Hz and 9 steps of 1 ms differ
+            // in the last bit.
             let T = pid.sample_period_s.unwrap_or(period);
-            if T != period {
+            if !((T - period).abs() <= 1e-9 * period) {
                 return Err(invalid(
                     &sc,
                     format!(

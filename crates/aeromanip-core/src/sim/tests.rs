@@ -158,7 +158,7 @@ fn roll_step_matches_the_linear_design() {
     );
 }
 
-/// The position loop (off by default; on with `compensation = "position-hold"`) against
+/// The position loop (off by default; on with `compensation = "position_hold"`) against
 /// its linear design: `ẍ = g θ` with the attitude loop taken as the rotors' lag. The PI
 /// zero at −ki/kp = −0.15 rad/s, slower than the dominant poles (−0.30 ± 0.15j), gives a
 /// set-point step 24 % overshoot and an 18 s settling: the design, not a fault.
@@ -824,6 +824,19 @@ fn a_loop_period_set_in_the_scenario_must_be_the_control_rates() {
         let sim = Simulation::new(&sc).unwrap();
         assert_eq!(sim.controller().sample_period_s(), expected);
     }
+    // Equal to rounding: nine steps of 1 ms are 0.009000000000000001 s.
+    let ninth = scenario(
+        "hover",
+        &[
+            ("simulation.control_rate_hz", Value::Float(1000.0 / 9.0)),
+            (roll.as_str(), Value::Float(0.009)),
+        ],
+    );
+    assert!(Simulation::new(&ninth).is_ok());
+    // In a whole table, as in a file.
+    let table = toml::from_str::<Value>("kp = 100.0\nki = 0.0\nkd = 10.0\nsample_period_s = 0.005");
+    let sc = scenario("hover", &[("controller.roll", table.unwrap())]);
+    assert!(refusal(&sc).contains("controller.roll.sample_period_s = 0.005"));
     // Unset, and still unset after an override elsewhere in the controller.
     let gain = scenario("hover", &[("controller.roll.kp", Value::Float(100.0))]);
     assert_eq!(gain.file.controller.roll.kp, 100.0);
