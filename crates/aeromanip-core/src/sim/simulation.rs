@@ -449,7 +449,8 @@ impl Simulation {
             // Equal to rounding, as the rates are: 1/111 Hz and 9 steps of 1 ms differ
             // in the last bit.
             let T = pid.sample_period_s.unwrap_or(period);
-            if !((T - period).abs() <= 1e-9 * period) {
+            let the_control_period = (T - period).abs() <= 1e-9 * period; // false for NaN
+            if !the_control_period {
                 return Err(invalid(
                     &sc,
                     format!(
