@@ -77,6 +77,16 @@ def test_generic_overrides_and_with_overrides() -> None:
     assert aeromanip.Scenario(shorter).duration_s == 1.5
 
 
+def test_a_loop_period_is_unset_unless_given_and_then_must_be_the_control_rates() -> None:
+    sc = aeromanip.load_scenario("hover")
+    assert sc.to_dict()["controller"]["roll"]["sample_period_s"] is None
+    given = aeromanip.load_scenario("hover", overrides={"controller.roll.sample_period_s": 0.005})
+    assert given.to_dict()["controller"]["roll"]["sample_period_s"] == 0.005
+    with pytest.raises(aeromanip.ScenarioError, match=r"controller\.roll\.sample_period_s = 0\.005: .*control_rate_hz"):
+        aeromanip.Simulator(given)
+    assert len(aeromanip.run(given, control_rate_hz=200.0, duration_s=0.01)) > 0
+
+
 def test_scenario_from_a_path(repo, tmp_path) -> None:
     sc = aeromanip.load_scenario(repo / "assets" / "scenarios" / "swing-1dof.toml", duration_s=1.0)
     assert sc.name == "swing-1dof"
