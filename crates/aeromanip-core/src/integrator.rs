@@ -268,7 +268,7 @@ pub fn retract(model: &Model, q0: &[f64], theta: &[f64], q: &mut [f64]) {
         retract_free(
             free_q(q0, 0),
             free_v(theta, 0),
-            q_base.try_into().expect("7"),
+            q_base.try_into().expect("7 coordinates"),
         );
         add_into(q_joints, &q0[7..nq], &theta[6..nv]);
         return;
