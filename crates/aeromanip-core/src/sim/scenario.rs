@@ -643,6 +643,25 @@ impl Scenario {
             &source_name,
             "vehicle.body_urdf",
         )?;
+        if let Some(joint) = body_urdf
+            .robot
+            .joints
+            .iter()
+            .find(|j| !matches!(j.joint_type, urdf_rs::JointType::Fixed))
+        {
+            // The airframe is the floating base: one rigid body. An arm in it would be
+            // simulated as a bare UAV's extra coordinates that nothing drives.
+            return Err(ScenarioError::InvalidField {
+                source_name,
+                field: "vehicle.body_urdf".into(),
+                value: format!("'{}'", body_urdf.source_name),
+                reason: format!(
+                    "the airframe must be one rigid body, but its joint '{}' is not fixed; \
+                     give an arm as the scenario's `arm` URDF instead",
+                    joint.name
+                ),
+            });
+        }
         let arm_urdf = match &file.arm {
             Some(arm) => Some(load_urdf(&origin, arm, &source_name, "arm")?),
             None => None,

@@ -1028,6 +1028,29 @@ fn a_users_vehicle_reads_its_body_urdf_beside_it() {
     assert!(!sc.body_urdf.source_name.contains("(shipped)"));
 }
 
+/// The airframe is one rigid body: a vehicle whose body URDF has a moving joint is
+/// refused when the scenario loads (it panicked when the simulation set up its state).
+#[test]
+fn a_vehicle_body_with_a_moving_joint_is_refused() {
+    let assets = format!("{}/../../assets", env!("CARGO_MANIFEST_DIR"));
+    let dir = std::env::temp_dir().join(format!("aeromanip-jointed-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let vehicle = std::fs::read_to_string(format!("{assets}/vehicles/s1000.toml")).unwrap();
+    let arm = std::fs::canonicalize(format!("{assets}/urdf/arm_3dof.urdf")).unwrap();
+    let line = format!("body_urdf = {:?}", arm.to_str().unwrap());
+    let path = dir.join("jointed.toml");
+    std::fs::write(&path, vehicle.replace(&body_urdf_line(&vehicle), &line)).unwrap();
+    let result = Scenario::builtin("hover")
+        .unwrap()
+        .with_overrides(&[("vehicle".into(), s(path.to_str().unwrap()))]);
+    std::fs::remove_dir_all(&dir).unwrap();
+    let e = result.unwrap_err().to_string();
+    assert!(e.contains("vehicle.body_urdf"), "{e}");
+    assert!(e.contains("arm_3dof.urdf"), "{e}");
+    assert!(e.contains("must be one rigid body"), "{e}");
+    assert!(e.contains("joint 'joint1' is not fixed"), "{e}");
+}
+
 /// The `body_urdf = "…"` line of a vehicle file.
 fn body_urdf_line(vehicle: &str) -> String {
     vehicle
