@@ -47,6 +47,17 @@ pub fn euler_zyx(R: &Matrix3<f64>) -> Vector3<f64> {
     Vector3::new(roll, pitch, yaw)
 }
 
+/// Roll and pitch (ZYX) of the unit quaternion `(x, y, z, w)`: [`euler_zyx`] of
+/// `quaternion_to_matrix` bit for bit, from the matrix's last row alone (what the
+/// divergence limits and the run's peaks need at every step).
+pub fn roll_pitch_of_quaternion(xyzw: &[f64]) -> (f64, f64) {
+    let (x, y, z, w) = (xyzw[0], xyzw[1], xyzw[2], xyzw[3]);
+    let (xx, yy) = (x * x, y * y);
+    let (xz, yz, wx, wy) = (x * z, y * z, w * x, w * y);
+    let (r20, r21, r22) = (2.0 * (xz - wy), 2.0 * (yz + wx), 1.0 - 2.0 * (xx + yy));
+    (r21.atan2(r22), (-r20).clamp(-1.0, 1.0).asin())
+}
+
 /// Euler-angle rates from body rates: `[φ̇, θ̇, ψ̇] = W(φ, θ) ω_B`.
 pub fn euler_rates(rpy: &Vector3<f64>, w_B: &Vector3<f64>) -> Vector3<f64> {
     let (sr, cr) = rpy.x.sin_cos();
@@ -66,6 +77,22 @@ pub fn rotation_from_euler_zyx(rpy: &Vector3<f64>) -> Matrix3<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn roll_and_pitch_of_a_quaternion_are_those_of_its_matrix_bit_for_bit() {
+        let mut rng = crate::algorithms::test_models::Rng::new(3);
+        for _ in 0..1000 {
+            let axis = rng.unit3();
+            let turn = nalgebra::UnitQuaternion::from_scaled_axis(axis * rng.uniform(-3.1, 3.1));
+            let xyzw = [turn.i, turn.j, turn.k, turn.w];
+            let rpy = euler_zyx(&crate::model::joint::quaternion_to_matrix(&xyzw));
+            let (roll, pitch) = roll_pitch_of_quaternion(&xyzw);
+            assert_eq!(
+                (roll.to_bits(), pitch.to_bits()),
+                (rpy.x.to_bits(), rpy.y.to_bits())
+            );
+        }
+    }
 
     #[test]
     fn euler_angles_round_trip_and_rates_match_finite_differences() {

@@ -5,7 +5,7 @@
 use super::assembly::coupled_model;
 use super::coupled::{ArmDrive, BaseMotion, CoupledPlant};
 use super::log::{AllocationCode, SimLog};
-use super::measurement::{rotation_from_euler_zyx, UavKinematics};
+use super::measurement::{roll_pitch_of_quaternion, rotation_from_euler_zyx, UavKinematics};
 use super::rotors::RotorBank;
 use super::scenario::{ArmDriveKind, ModelKind, Scenario, ScenarioError, UavModelKind};
 use super::stage_a::StageA;
@@ -162,7 +162,9 @@ impl AnyAllocator {
     }
 }
 
-/// Summary of a run: the numbers the paper reports, and how fast it ran.
+/// Summary of a run: the numbers the paper reports, and how fast it ran. The final values
+/// are the state's at the end and the peaks are taken over every step, so neither depends
+/// on the log rate.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct RunSummary {
     /// Scenario name.
@@ -199,6 +201,16 @@ pub struct RunSummary {
     pub realtime_factor: f64,
 }
 
+/// Extremes over every step of a run (not only the logged ones), for [`RunSummary`].
+#[derive(Clone, Copy, Debug, Default)]
+struct Peaks {
+    lateral_m: f64,
+    roll_rad: f64,
+    pitch_rad: f64,
+    altitude_error_m: f64,
+    rotor_use: f64,
+}
+
 /// A simulation of one scenario with one model kind.
 pub struct Simulation {
     scenario: Scenario,
@@ -231,6 +243,7 @@ pub struct Simulation {
     /// Preallocated `(q, v, v̇)` of the servo's feed-forward; the base part of `v̇` stays 0.
     servo_reference: (Vec<f64>, Vec<f64>, Vec<f64>),
     saturated_steps: u64,
+    peaks: Peaks,
     start_position: Vector3<f64>,
     log: SimLog,
     wall_s: f64,
@@ -574,6 +587,7 @@ impl Simulation {
             ),
             servo_gains: servo_gains(&sc, &models[0], &arm_start)?,
             saturated_steps: 0,
+            peaks: Peaks::default(),
             start_position,
             log,
             wall_s: 0.0,
@@ -585,6 +599,8 @@ impl Simulation {
             &start_position,
         ))?;
         sim.record()?;
+        let (position, roll, pitch) = sim.position_roll_pitch();
+        sim.track_peaks(&position, roll, pitch);
         Ok(sim)
     }
 
@@ -863,7 +879,7 @@ impl Simulation {
     /// One controller sample at the current state.
     fn control(&mut self) -> Result<(), SimError> {
         let k = self.kinematics();
-        self.check_divergence(&k)?;
+        self.check_divergence(&k.position_m, k.attitude_rad.x, k.attitude_rad.y)?;
         let state = FlightState {
             position_m: k.position_m,
             velocity_m_s: Some(k.velocity_m_s),
@@ -917,32 +933,58 @@ impl Simulation {
         Ok(())
     }
 
-    fn check_divergence(&self, k: &UavKinematics) -> Result<(), SimError> {
+    /// The UAV's position, roll and pitch: what [`Simulation::kinematics`] gives for them,
+    /// bit for bit, at a fraction of its cost.
+    fn position_roll_pitch(&self) -> (Vector3<f64>, f64, f64) {
+        let q = &self.state.q;
+        let position = Vector3::new(q[0], q[1], q[2]);
+        let (roll, pitch) = match self.space {
+            Space::Multibody(_) => roll_pitch_of_quaternion(&q[3..7]),
+            Space::Euclidean(_) => (q[3], q[4]),
+        };
+        (position, roll, pitch)
+    }
+
+    fn track_peaks(&mut self, position: &Vector3<f64>, roll: f64, pitch: f64) {
+        let d = position - self.start_position;
+        let p = &mut self.peaks;
+        p.lateral_m = p.lateral_m.max(d.y.abs());
+        p.altitude_error_m = p.altitude_error_m.max(d.z.abs());
+        p.roll_rad = p.roll_rad.max(roll.abs());
+        p.pitch_rad = p.pitch_rad.max(pitch.abs());
+        let rotors = self.plant.rotors();
+        rotors.speeds_now(&self.state.x, &mut self.speeds);
+        for (r, w) in rotors.vehicle.rotors().iter().zip(&self.speeds) {
+            p.rotor_use = p.rotor_use.max(w / r.speed_max_rad_s);
+        }
+    }
+
+    fn check_divergence(
+        &self,
+        position: &Vector3<f64>,
+        roll: f64,
+        pitch: f64,
+    ) -> Result<(), SimError> {
         let limits = &self.scenario.file.limits;
         let t = self.time_s();
-        let tilt = k
-            .attitude_rad
-            .x
-            .abs()
-            .max(k.attitude_rad.y.abs())
-            .to_degrees();
+        let tilt = roll.abs().max(pitch.abs()).to_degrees();
         if tilt > limits.max_tilt_deg {
             return Err(SimError::Diverged {
                 time_s: t,
                 reason: format!(
                     "UAV tilted to roll {:.1}°, pitch {:.1}° (limit {}°, limits.max_tilt_deg) at position {} m",
-                    k.attitude_rad.x.to_degrees(),
-                    k.attitude_rad.y.to_degrees(),
+                    roll.to_degrees(),
+                    pitch.to_degrees(),
                     limits.max_tilt_deg,
-                    format_point(&k.position_m)
+                    format_point(position)
                 ),
             });
         }
-        let distance = (k.position_m - self.start_position).norm();
+        let distance = (position - self.start_position).norm();
         if distance > limits.max_excursion_m {
             return Err(SimError::Diverged {
                 time_s: t,
-                reason: format!("UAV {distance:.1} m from its start (limit {} m, limits.max_excursion_m) at position {} m", limits.max_excursion_m, format_point(&k.position_m)),
+                reason: format!("UAV {distance:.1} m from its start (limit {} m, limits.max_excursion_m) at position {} m", limits.max_excursion_m, format_point(position)),
             });
         }
         Ok(())
@@ -1009,6 +1051,11 @@ impl Simulation {
             let t1 = self.step as f64 * self.step_s;
             p.snap_arm_to_trajectory(t1, &mut self.state.q, &mut self.state.v);
         }
+        // Every step, whatever the control and log rates: the summary's extremes, then
+        // the divergence limits.
+        let (position, roll, pitch) = self.position_roll_pitch();
+        self.track_peaks(&position, roll, pitch);
+        self.check_divergence(&position, roll, pitch)?;
         if self.step.is_multiple_of(self.log_every) {
             self.record()?;
         }
@@ -1149,25 +1196,8 @@ impl Simulation {
 
     /// Summary of the run so far.
     pub fn summary(&self) -> RunSummary {
-        let log = &self.log;
-        let p0 = self.start_position;
-        let last = log.position_m.last().copied().unwrap_or(p0.into());
-        let max_abs =
-            |f: &dyn Fn(usize) -> f64| (0..log.len()).map(f).fold(0.0f64, |a, b| a.max(b.abs()));
-        let peak_rotor_use = {
-            let limits: Vec<f64> = self
-                .scenario
-                .vehicle
-                .rotors()
-                .iter()
-                .map(|r| r.speed_max_rad_s)
-                .collect();
-            let nr = limits.len();
-            log.rotor_speed_rad_s
-                .iter()
-                .enumerate()
-                .fold(0.0f64, |a, (i, w)| a.max(w / limits[i % nr]))
-        };
+        let (p0, peaks) = (self.start_position, &self.peaks);
+        let last = self.kinematics().position_m;
         let duration_s = self.time_s();
         let s = &self.scenario.file.simulation;
         RunSummary {
@@ -1182,12 +1212,12 @@ impl Simulation {
             step_s: self.step_s,
             steps: self.step,
             final_lateral_m: last[1] - p0.y,
-            peak_lateral_m: max_abs(&|k| log.position_m[k][1] - p0.y),
+            peak_lateral_m: peaks.lateral_m,
             final_horizontal_m: ((last[0] - p0.x).powi(2) + (last[1] - p0.y).powi(2)).sqrt(),
-            peak_roll_deg: max_abs(&|k| log.attitude_rad[k][0]).to_degrees(),
-            peak_pitch_deg: max_abs(&|k| log.attitude_rad[k][1]).to_degrees(),
-            peak_altitude_error_m: max_abs(&|k| log.position_m[k][2] - p0.z),
-            peak_rotor_use,
+            peak_roll_deg: peaks.roll_rad.to_degrees(),
+            peak_pitch_deg: peaks.pitch_rad.to_degrees(),
+            peak_altitude_error_m: peaks.altitude_error_m,
+            peak_rotor_use: peaks.rotor_use,
             saturation_s: self.saturated_steps.min(self.step) as f64 * self.step_s,
             wall_s: self.wall_s,
             realtime_factor: if self.wall_s > 0.0 {

@@ -1028,6 +1028,49 @@ fn a_users_vehicle_reads_its_body_urdf_beside_it() {
     assert!(!sc.body_urdf.source_name.contains("(shipped)"));
 }
 
+/// The summary and the divergence limits see every step: a sparse log does not change
+/// the summary, and a slow controller does not let the UAV tilt past the limit unseen.
+#[test]
+fn the_summary_and_the_limits_do_not_depend_on_the_log_or_control_rate() {
+    let at = |log_rate: f64| {
+        let duration = ("simulation.duration_s", Value::Float(7.0));
+        let sc = scenario(
+            "pick-place",
+            &[duration, ("simulation.log_rate_hz", Value::Float(log_rate))],
+        );
+        let mut summary = run(&sc).0;
+        summary.wall_s = 0.0;
+        summary.realtime_factor = 0.0;
+        summary
+    };
+    let dense = at(100.0);
+    assert!(dense.final_lateral_m.abs() > 0.05, "{dense:?}");
+    assert_eq!(at(0.125), dense);
+    assert_eq!(at(1000.0), dense);
+
+    // At 0.5 Hz the controller holds the hover command for 2 s while the arm swings.
+    let slow = scenario(
+        "pick-place",
+        &[
+            ("simulation.control_rate_hz", Value::Float(0.5)),
+            ("limits.max_tilt_deg", Value::Float(30.0)),
+        ],
+    );
+    let mut sim = Simulation::new(&slow).unwrap();
+    let e = sim.run_to_end().unwrap_err().to_string();
+    let roll: f64 = e
+        .split("roll ")
+        .nth(1)
+        .unwrap()
+        .split('°')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!((30.0..30.5).contains(&roll.abs()), "{e}");
+    assert!(sim.summary().peak_roll_deg < 30.5, "{:?}", sim.summary());
+}
+
 /// The airframe is one rigid body: a vehicle whose body URDF has a moving joint is
 /// refused when the scenario loads (it panicked when the simulation set up its state).
 #[test]
