@@ -109,3 +109,6 @@ def test_compare_runs_three_models() -> None:
     assert e["max_lateral_error_m"] == np.abs(y(c["coupled"]) - y(c["decoupled"])).max()
     # The paper: the decoupled model within about 10 % of the coupled one.
     assert 0.0 < abs(e["final_lateral_relative_error"]) < 0.15
+    # A hover does not drift: no ratio of round-off.
+    hover = aeromanip.compare("hover", duration_s=1.0)
+    assert hover.errors["decoupled"]["final_lateral_relative_error"] is None

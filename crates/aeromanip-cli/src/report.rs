@@ -128,7 +128,8 @@ pub fn comparison_text(scenario: &Scenario, c: &Comparison) -> String {
         } else {
             let e = c.error(*kind);
             (
-                format!("{:+.1} %", 100.0 * e.final_lateral_relative_error),
+                e.final_lateral_relative_error
+                    .map_or("no drift".into(), |r| format!("{:+.1} %", 100.0 * r)),
                 format!("{:.4}", e.max_lateral_error_m),
                 format!("{:.4}°", e.max_roll_error_deg),
             )

@@ -707,8 +707,9 @@ impl PyComparison {
     }
 
     /// Errors against the coupled model, `{"decoupled": {...}, "corrected": {...}}`, each
-    /// with `final_lateral_error_m`, `final_lateral_relative_error`, `max_lateral_error_m`,
-    /// `max_roll_error_deg`, `max_altitude_error_m`.
+    /// with `final_lateral_error_m`, `final_lateral_relative_error` (None when the coupled
+    /// model does not drift), `max_lateral_error_m`, `max_roll_error_deg`,
+    /// `max_altitude_error_m`.
     #[getter]
     fn errors<'py>(&self, py: Python<'py>) -> Bound<'py, PyDict> {
         self.errors

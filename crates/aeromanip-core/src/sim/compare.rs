@@ -44,14 +44,18 @@ pub fn with_model(scenario: &Scenario, kind: ModelKind) -> Scenario {
     s
 }
 
+/// A final lateral displacement below this is no drift to compare against (m).
+pub const NO_DRIFT_M: f64 = 1e-9;
+
 /// Errors of the decoupled and corrected models against the coupled one.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct ModelDiscrepancy {
     /// Final lateral displacement minus the coupled model's (m).
     pub final_lateral_error_m: f64,
     /// Final lateral displacement over the coupled model's, minus 1: +0.1 means a drift
-    /// 10 % larger in the same direction.
-    pub final_lateral_relative_error: f64,
+    /// 10 % larger in the same direction. `None` when the coupled model does not drift
+    /// (under [`NO_DRIFT_M`]: a hover's round-off), where a ratio would be noise.
+    pub final_lateral_relative_error: Option<f64>,
     /// Largest |y − y_coupled| over the run (m), at common log times.
     pub max_lateral_error_m: f64,
     /// Largest |roll − roll_coupled| (deg).
@@ -95,11 +99,8 @@ impl Comparison {
         let final_error = other.summary.final_lateral_m - final_ref;
         ModelDiscrepancy {
             final_lateral_error_m: final_error,
-            final_lateral_relative_error: if final_ref != 0.0 {
-                other.summary.final_lateral_m / final_ref - 1.0
-            } else {
-                0.0
-            },
+            final_lateral_relative_error: (final_ref.abs() >= NO_DRIFT_M)
+                .then(|| other.summary.final_lateral_m / final_ref - 1.0),
             max_lateral_error_m: max_diff(&|l, k| l.position_m[k][1]),
             max_roll_error_deg: max_diff(&|l, k| l.attitude_rad[k][0]).to_degrees(),
             max_altitude_error_m: max_diff(&|l, k| l.position_m[k][2]),

@@ -1071,6 +1071,24 @@ fn the_summary_and_the_limits_do_not_depend_on_the_log_or_control_rate() {
     assert!(sim.summary().peak_roll_deg < 30.5, "{:?}", sim.summary());
 }
 
+/// A ratio of drifts only where the coupled model drifts: a hover's final offset is
+/// round-off, and "+10 %" of it would be noise.
+#[test]
+fn the_relative_drift_error_is_none_without_drift() {
+    let duration = ("simulation.duration_s", Value::Float(2.0));
+    let hover = compare(&scenario("hover", &[duration.clone()])).unwrap();
+    for kind in [ModelKind::Decoupled, ModelKind::Corrected] {
+        assert_eq!(hover.error(kind).final_lateral_relative_error, None);
+    }
+    let swing = compare(&scenario("swing-1dof", &[duration])).unwrap();
+    let e = swing.error(ModelKind::Decoupled);
+    let (c, d) = (
+        swing.run(ModelKind::Coupled).summary.final_lateral_m,
+        swing.run(ModelKind::Decoupled).summary.final_lateral_m,
+    );
+    assert_eq!(e.final_lateral_relative_error, Some(d / c - 1.0));
+}
+
 /// The airframe is one rigid body: a vehicle whose body URDF has a moving joint is
 /// refused when the scenario loads (it panicked when the simulation set up its state).
 #[test]
