@@ -87,6 +87,15 @@ def test_a_loop_period_is_unset_unless_given_and_then_must_be_the_control_rates(
     assert len(aeromanip.run(given, control_rate_hz=200.0, duration_s=0.01)) > 0
 
 
+def test_a_named_allocator_takes_qp_settings_from_overrides() -> None:
+    sc = aeromanip.load_scenario("pick-place", allocator="qp", overrides={"allocator.qp.max_iterations": 20})
+    assert sc.to_dict()["allocator"]["qp"]["max_iterations"] == 20
+    kept = aeromanip.load_scenario("rotor-failure", overrides={"allocator.qp.max_iterations": 9})
+    assert aeromanip.load_scenario(kept, allocator="qp").to_dict()["allocator"]["qp"]["max_iterations"] == 9
+    with pytest.raises(aeromanip.ScenarioError, match=r"allocator\.qp\.max_iterations.*also named"):
+        aeromanip.load_scenario("rotor-failure", allocator="pseudo_inverse", overrides={"allocator.qp.max_iterations": 20})
+
+
 def test_scenario_from_a_path(repo, tmp_path) -> None:
     sc = aeromanip.load_scenario(repo / "assets" / "scenarios" / "swing-1dof.toml", duration_s=1.0)
     assert sc.name == "swing-1dof"

@@ -7,7 +7,8 @@ use aeromanip_cli::mcap_log::write_run_mcap_interruptible;
 use aeromanip_cli::plot::write_svg_interruptible;
 use aeromanip_core::sim::compare::{comparison_scenarios, run_batch_cancellable, COMPARED_MODELS};
 use aeromanip_core::sim::{
-    ignored_override, Comparison, ModelKind, RunSummary, Scenario, SimError, Simulation,
+    ignored_override, with_named_allocator, Comparison, ModelKind, NamedAllocator, RunSummary,
+    Scenario, SimError, Simulation,
 };
 use indicatif::{ProgressBar, ProgressStyle};
 use std::io::IsTerminal;
@@ -199,10 +200,22 @@ fn bad(e: impl std::fmt::Display) -> CliError {
     CliError::BadInput(e.to_string())
 }
 
-/// The scenario named (or at the path) `name`, with the command line's overrides.
-fn load_scenario(name: &str, overrides: &[(String, toml::Value)]) -> Result<Scenario, CliError> {
+/// The scenario named (or at the path) `name` with the command line's overrides, and
+/// the overrides applied: `--allocator` first, so that `--set allocator.qp.*` refines it
+/// (`sim::with_named_allocator`).
+fn load_scenario(
+    name: &str,
+    args: &RunArgs,
+) -> Result<(Scenario, Vec<(String, toml::Value)>), CliError> {
     let scenario = Scenario::load(name).map_err(bad)?;
-    scenario.with_overrides(overrides).map_err(bad)
+    let named = args.allocator.map(|a| match a {
+        AllocatorArg::Pinv => NamedAllocator::PseudoInverse,
+        AllocatorArg::Qp => NamedAllocator::Qp,
+    });
+    let overrides =
+        with_named_allocator(&scenario.file.allocator, named, overrides(args)?).map_err(bad)?;
+    let scenario = scenario.with_overrides(&overrides).map_err(bad)?;
+    Ok((scenario, overrides))
 }
 
 fn overrides(args: &RunArgs) -> Result<Vec<(String, toml::Value)>, CliError> {
@@ -253,17 +266,6 @@ fn overrides(args: &RunArgs) -> Result<Vec<(String, toml::Value)>, CliError> {
         };
         put("simulation.compensation", Str(name.into()));
     }
-    if let Some(a) = args.allocator {
-        let value = match a {
-            AllocatorArg::Pinv => Str("pseudo_inverse".into()),
-            AllocatorArg::Qp => toml::Value::Table(
-                [("qp".to_string(), toml::Value::Table(Default::default()))]
-                    .into_iter()
-                    .collect(),
-            ),
-        };
-        put("allocator", value);
-    }
     for (key, value) in [
         ("simulation.step_s", args.step),
         ("simulation.duration_s", args.duration),
@@ -303,8 +305,7 @@ fn progress_bar(args: &RunArgs, total: u64) -> ProgressBar {
 
 /// `aeromanip run` and the named scenario commands.
 pub fn run(name: &str, args: &RunArgs) -> Result<(), CliError> {
-    let overrides = overrides(args)?;
-    let scenario = load_scenario(name, &overrides)?;
+    let (scenario, overrides) = load_scenario(name, args)?;
     refuse_options_without_effect(args, &overrides, scenario.file.simulation.model)?;
     let mut sim = Simulation::new(&scenario)?;
     let log_path = log_path(args, &scenario, sim.model_kind());
@@ -395,7 +396,7 @@ pub fn compare(name: &str, args: &RunArgs) -> Result<(), CliError> {
             "compare runs the coupled, decoupled and corrected models: --model does not apply",
         ));
     }
-    let scenario = load_scenario(name, &overrides(args)?)?;
+    let (scenario, _) = load_scenario(name, args)?;
     if let Some(out) = &args.out {
         refuse_folder(out)?;
     }

@@ -7,7 +7,7 @@
 use crate::convert::{py_to_toml, serde_to_py};
 use crate::errors::to_py_err;
 use aeromanip_core::assets;
-use aeromanip_core::sim::Scenario;
+use aeromanip_core::sim::{with_named_allocator, NamedAllocator, Scenario};
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString};
@@ -32,12 +32,19 @@ pub const KEYWORDS: &[(&str, &str)] = &[
     ("max_excursion_m", "limits.max_excursion_m"),
 ];
 
-/// The dotted-key overrides of keyword arguments `kwargs` and a generic `overrides` dict.
+/// Dotted-key overrides, in order.
+pub type Overrides = Vec<(String, toml::Value)>;
+
+/// The dotted-key overrides of keyword arguments `kwargs` and a generic `overrides` dict,
+/// and the allocator named by `allocator="qp"` or `"pseudo_inverse"`, which the scenario
+/// applies first (`sim::with_named_allocator`) so that `allocator.qp.*` overrides refine
+/// it.
 pub fn collect_overrides(
     overrides: Option<&Bound<'_, PyDict>>,
     kwargs: Option<&Bound<'_, PyDict>>,
-) -> PyResult<Vec<(String, toml::Value)>> {
-    let mut out: Vec<(String, toml::Value)> = Vec::new();
+) -> PyResult<(Overrides, Option<NamedAllocator>)> {
+    let mut out: Overrides = Vec::new();
+    let mut named_allocator = None;
     if let Some(d) = overrides {
         for (k, v) in d.iter() {
             let key: String = k.extract().map_err(|_| {
@@ -63,17 +70,17 @@ pub fn collect_overrides(
                     "'{key}' is overridden twice (by keyword '{word}' and in overrides)"
                 )));
             }
-            let mut value = py_to_toml(&v, key)?;
-            // `allocator="qp"` is the table `[allocator.qp]` with default settings.
-            if *key == "allocator" && value.as_str() == Some("qp") {
-                let mut table = toml::Table::new();
-                table.insert("qp".into(), toml::Value::Table(toml::Table::new()));
-                value = toml::Value::Table(table);
+            let value = py_to_toml(&v, key)?;
+            match (*key, value.as_str()) {
+                ("allocator", Some("qp")) => named_allocator = Some(NamedAllocator::Qp),
+                ("allocator", Some("pseudo_inverse")) => {
+                    named_allocator = Some(NamedAllocator::PseudoInverse)
+                }
+                _ => out.push((key.to_string(), value)),
             }
-            out.push((key.to_string(), value));
         }
     }
-    Ok(out)
+    Ok((out, named_allocator))
 }
 
 /// A scenario from a `Scenario`, a shipped name or a path (str or os.PathLike), with
@@ -83,7 +90,7 @@ pub fn scenario_arg(
     overrides: Option<&Bound<'_, PyDict>>,
     kwargs: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<Scenario> {
-    let list = collect_overrides(overrides, kwargs)?;
+    let (list, named_allocator) = collect_overrides(overrides, kwargs)?;
     let base = if let Ok(s) = obj.cast::<PyScenario>() {
         s.borrow().scenario.clone()
     } else {
@@ -91,6 +98,8 @@ pub fn scenario_arg(
         let py = obj.py();
         py.detach(|| Scenario::load(&text)).map_err(to_py_err)?
     };
+    let list =
+        with_named_allocator(&base.file.allocator, named_allocator, list).map_err(to_py_err)?;
     if list.is_empty() {
         Ok(base)
     } else {

@@ -146,7 +146,7 @@ fn refuse_settings_without_effect(
     keywords: Option<&Bound<'_, PyDict>>,
     sc: &Scenario,
 ) -> PyResult<()> {
-    let list = collect_overrides(overrides, keywords)?;
+    let (list, _) = collect_overrides(overrides, keywords)?;
     match ignored_override(sc.file.simulation.model, &list) {
         None => Ok(()),
         Some((field, why)) => {
@@ -787,10 +787,8 @@ pub fn compare(
     overrides: Option<&Bound<'_, PyDict>>,
     keywords: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<PyComparison> {
-    if collect_overrides(overrides, keywords)?
-        .iter()
-        .any(|(key, _)| key == "simulation.model")
-    {
+    let (list, _) = collect_overrides(overrides, keywords)?;
+    if list.iter().any(|(key, _)| key == "simulation.model") {
         return Err(PyTypeError::new_err(
             "compare runs the coupled, decoupled and corrected models: 'model' cannot be set",
         ));

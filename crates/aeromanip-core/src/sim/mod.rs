@@ -15,7 +15,8 @@ pub mod uav_only;
 pub use compare::{compare, run_batch, run_scenario, Comparison, RunResult};
 pub use log::{AllocationCode, SimLog};
 pub use scenario::{
-    ignored_override, Compensation, ModelKind, Scenario, ScenarioError, ScenarioFile, UavModelKind,
+    ignored_override, with_named_allocator, Compensation, ModelKind, NamedAllocator, Scenario,
+    ScenarioError, ScenarioFile, UavModelKind,
 };
 pub use simulation::{RunSummary, SimError, Simulation};
 

@@ -496,9 +496,10 @@ fn insert_dotted(
     let mut node = root;
     let mut created: Option<String> = None;
     for (i, part) in parts.iter().enumerate() {
-        let table = node
-            .as_table_mut()
-            .ok_or_else(|| format!("'{}' is not a table", parts[..i].join(".")))?;
+        if !node.is_table() {
+            return Err(format!("'{}' is {node}, not a table", parts[..i].join(".")));
+        }
+        let table = node.as_table_mut().expect("a table");
         if i + 1 == parts.len() {
             table.insert((*part).to_string(), value.clone());
             break;
@@ -562,6 +563,61 @@ pub fn ignored_override(
         }
     }
     ignored_setting(model, uav_model, arm_drive == Some("servo"))
+}
+
+/// The allocator a front end names (the CLI's `--allocator`, Python's `allocator=`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum NamedAllocator {
+    /// `allocator = "pseudo_inverse"`.
+    PseudoInverse,
+    /// `[allocator.qp]`, with the settings the other overrides give it.
+    Qp,
+}
+
+/// `overrides` for a scenario whose allocator is `current`, with the allocator `named`
+/// put first, so that `allocator.qp.*` overrides refine the QP allocator it names instead
+/// of being replaced by its defaults; naming the QP allocator keeps the settings of a
+/// scenario that already uses it. An override that chooses the allocator otherwise (the
+/// other one, or a whole `allocator` value that is not a QP table) is refused: one of the
+/// two would win unsaid.
+pub fn with_named_allocator(
+    current: &AllocatorChoice,
+    named: Option<NamedAllocator>,
+    overrides: Vec<(String, toml::Value)>,
+) -> Result<Vec<(String, toml::Value)>, ScenarioError> {
+    let Some(named) = named else {
+        return Ok(overrides);
+    };
+    for (key, value) in &overrides {
+        let refines_qp = key.starts_with("allocator.qp.")
+            || key == "allocator.qp"
+            || (key == "allocator" && value.as_table().is_some_and(|t| t.contains_key("qp")));
+        let chooses = key == "allocator" || key.starts_with("allocator.");
+        if chooses && !(named == NamedAllocator::Qp && refines_qp) {
+            let name = match named {
+                NamedAllocator::PseudoInverse => "the pseudo-inverse",
+                NamedAllocator::Qp => "the QP",
+            };
+            return Err(ScenarioError::InvalidOverride {
+                key: key.clone(),
+                reason: format!(
+                    "the allocator is also named ({name}); give one choice (settings of \
+                     the QP allocator go under allocator.qp.*)"
+                ),
+            });
+        }
+    }
+    let value = match (named, current) {
+        (NamedAllocator::Qp, AllocatorChoice::Qp(_)) => return Ok(overrides),
+        (NamedAllocator::PseudoInverse, _) => toml::Value::String("pseudo_inverse".into()),
+        (NamedAllocator::Qp, _) => {
+            let qp = [("qp".to_string(), toml::Value::Table(Default::default()))];
+            toml::Value::Table(qp.into_iter().collect())
+        }
+    };
+    let mut all = vec![("allocator".to_string(), value)];
+    all.extend(overrides);
+    Ok(all)
 }
 
 impl Scenario {

@@ -1076,7 +1076,7 @@ fn the_summary_and_the_limits_do_not_depend_on_the_log_or_control_rate() {
 #[test]
 fn the_relative_drift_error_is_none_without_drift() {
     let duration = ("simulation.duration_s", Value::Float(2.0));
-    let hover = compare(&scenario("hover", &[duration.clone()])).unwrap();
+    let hover = compare(&scenario("hover", std::slice::from_ref(&duration))).unwrap();
     for kind in [ModelKind::Decoupled, ModelKind::Corrected] {
         assert_eq!(hover.error(kind).final_lateral_relative_error, None);
     }
@@ -1087,6 +1087,64 @@ fn the_relative_drift_error_is_none_without_drift() {
         swing.run(ModelKind::Decoupled).summary.final_lateral_m,
     );
     assert_eq!(e.final_lateral_relative_error, Some(d / c - 1.0));
+}
+
+/// A named allocator (`--allocator`, Python's `allocator=`) comes before the dotted
+/// overrides, which refine the QP allocator it names; naming the QP allocator keeps a
+/// scenario's QP settings; a dotted override that chooses otherwise is refused.
+#[test]
+fn a_named_allocator_is_refined_by_qp_settings_and_never_silently_replaced() {
+    use crate::sim::{with_named_allocator, NamedAllocator};
+    use crate::vehicle::AllocatorChoice;
+    let iterations = |sc: &Scenario| match &sc.file.allocator {
+        AllocatorChoice::Qp(settings) => Some(settings.max_iterations),
+        AllocatorChoice::PseudoInverse => None,
+    };
+    let apply = |name: &str, named, overrides: Vec<(String, Value)>| {
+        let base = Scenario::builtin(name).unwrap();
+        let list = with_named_allocator(&base.file.allocator, named, overrides)?;
+        base.with_overrides(&list)
+    };
+    let key = |k: &str, v: Value| vec![(k.to_string(), v)];
+    let qp = Some(NamedAllocator::Qp);
+    // On the pseudo-inverse pick-and-place: a setting, and a whole QP table.
+    let set = apply(
+        "pick-place",
+        qp,
+        key("allocator.qp.max_iterations", Value::Integer(20)),
+    );
+    assert_eq!(iterations(&set.unwrap()), Some(20));
+    let table: Value = toml::from_str("qp = { max_iterations = 7 }").unwrap();
+    assert_eq!(
+        iterations(&apply("pick-place", qp, key("allocator", table)).unwrap()),
+        Some(7)
+    );
+    // A scenario that already uses the QP allocator keeps its settings.
+    let base = apply(
+        "rotor-failure",
+        None,
+        key("allocator.qp.max_iterations", Value::Integer(9)),
+    );
+    let base = base.unwrap();
+    let list = with_named_allocator(&base.file.allocator, qp, vec![]).unwrap();
+    assert_eq!(iterations(&base.with_overrides(&list).unwrap()), Some(9));
+    // Two different choices: refused, naming the override.
+    let pinv = Some(NamedAllocator::PseudoInverse);
+    let e = apply(
+        "rotor-failure",
+        pinv,
+        key("allocator.qp.max_iterations", Value::Integer(20)),
+    );
+    let e = e.unwrap_err().to_string();
+    assert!(
+        e.contains("'allocator.qp.max_iterations'") && e.contains("pseudo-inverse"),
+        "{e}"
+    );
+    let e = apply("pick-place", qp, key("allocator", s("pseudo_inverse"))).unwrap_err();
+    assert!(e.to_string().contains("also named (the QP)"), "{e}");
+    // Without a named one, the overrides as they are.
+    let plain = apply("pick-place", None, key("allocator", s("pseudo_inverse")));
+    assert_eq!(iterations(&plain.unwrap()), None);
 }
 
 /// The airframe is one rigid body: a vehicle whose body URDF has a moving joint is
