@@ -277,6 +277,32 @@ fn invalid(scenario: &Scenario, message: impl Into<String>) -> SimError {
     }
 }
 
+/// RK4 on a first-order lag `ẋ = −x/τ` is stable for `step/τ` up to 2.785 (where its
+/// amplification `1 + z + z²/2 + z³/6 + z⁴/24` reaches −1… 1 in modulus): a motor faster
+/// than that would make the run diverge a few steps in, so it is refused up front.
+const RK4_LAG_STEP_LIMIT: f64 = 2.78;
+
+fn check_motor_lags(sc: &Scenario, step_s: f64) -> Result<(), SimError> {
+    for (i, rotor) in sc.vehicle.rotors().iter().enumerate() {
+        let tau = rotor.time_constant_s;
+        if rotor.has_motor_lag() && step_s > RK4_LAG_STEP_LIMIT * tau {
+            return Err(invalid(
+                sc,
+                format!(
+                    "vehicle rotors[{i}].time_constant_s = {} s is too fast for \
+                     simulation.step_s = {} s: RK4 is unstable on a lag shorter than \
+                     step / {RK4_LAG_STEP_LIMIT}; use a step of at most {:.3e} s, or \
+                     time_constant_s = 0 for a motor without lag",
+                    number(tau),
+                    number(step_s),
+                    RK4_LAG_STEP_LIMIT * tau
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// Steps per sample of the rate `rate_hz` given by `field`: its period must be a whole
 /// number of steps of `step_s`.
 fn steps_per(scenario: &Scenario, field: &str, rate_hz: f64, step_s: f64) -> Result<u64, SimError> {
@@ -396,6 +422,7 @@ impl Simulation {
         let control_every =
             steps_per(&sc, "simulation.control_rate_hz", s.control_rate_hz, step_s)?;
         let log_every = steps_per(&sc, "simulation.log_rate_hz", s.log_rate_hz, step_s)?;
+        check_motor_lags(&sc, step_s)?;
         // Step counts stay exact in f64 and far from u64 overflow in every count below.
         const MAX_STEPS: f64 = (1u64 << 52) as f64;
         if s.duration_s / step_s > MAX_STEPS {
@@ -984,7 +1011,7 @@ impl Simulation {
         if distance > limits.max_excursion_m {
             return Err(SimError::Diverged {
                 time_s: t,
-                reason: format!("UAV {distance:.1} m from its start (limit {} m, limits.max_excursion_m) at position {} m", limits.max_excursion_m, format_point(position)),
+                reason: format!("UAV {distance:.3} m from its start (limit {} m, limits.max_excursion_m) at position {} m", limits.max_excursion_m, format_point(position)),
             });
         }
         Ok(())

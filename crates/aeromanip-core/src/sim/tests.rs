@@ -1147,6 +1147,45 @@ fn a_named_allocator_is_refined_by_qp_settings_and_never_silently_replaced() {
     assert_eq!(iterations(&plain.unwrap()), None);
 }
 
+/// A motor lag RK4 cannot integrate at the step is refused with the limit; one just
+/// inside it runs.
+#[test]
+fn a_motor_lag_too_fast_for_the_step_is_refused() {
+    let assets = format!("{}/../../assets", env!("CARGO_MANIFEST_DIR"));
+    let dir = std::env::temp_dir().join(format!("aeromanip-lag-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let vehicle = std::fs::read_to_string(format!("{assets}/vehicles/s1000.toml")).unwrap();
+    let body = std::fs::canonicalize(format!("{assets}/urdf/s1000_body.urdf")).unwrap();
+    let body_line = format!("body_urdf = {:?}", body.to_str().unwrap());
+    let vehicle = vehicle.replace(&body_urdf_line(&vehicle), &body_line);
+    let with_lag = |tau: f64| {
+        let path = dir.join(format!("lag{tau}.toml"));
+        let text = vehicle.replace(
+            "time_constant_s = 0.03",
+            &format!("time_constant_s = {tau:e}"),
+        );
+        std::fs::write(&path, text).unwrap();
+        let overrides = [
+            ("vehicle".to_string(), s(path.to_str().unwrap())),
+            ("simulation.duration_s".to_string(), Value::Float(1.0)),
+        ];
+        Scenario::builtin("hover")
+            .unwrap()
+            .with_overrides(&overrides)
+            .unwrap()
+    };
+    let (fast, inside) = (with_lag(1e-6), with_lag(4e-4));
+    std::fs::remove_dir_all(&dir).unwrap();
+    let e = refusal(&fast);
+    assert!(
+        e.contains("rotors[0].time_constant_s = 1e-6 s is too fast"),
+        "{e}"
+    );
+    assert!(e.contains("at most 2.780e-6 s"), "{e}");
+    let (summary, _) = run(&inside);
+    assert!(summary.peak_altitude_error_m < 1e-3, "{summary:?}");
+}
+
 /// The airframe is one rigid body: a vehicle whose body URDF has a moving joint is
 /// refused when the scenario loads (it panicked when the simulation set up its state).
 #[test]
