@@ -23,8 +23,11 @@ use super::rotor::Rotor;
 pub const MAX_ROTORS: usize = 64;
 
 /// Relative singular-value threshold below which the control allocation matrix is
-/// considered rank deficient (after each row is scaled to unit maximum).
-const RANK_TOLERANCE: f64 = 1e-9;
+/// considered rank deficient (after each row is scaled to unit maximum). The singular
+/// values come from the eigenvalues of `M Mᵀ`, whose rounding (ε λ_max) puts an exactly
+/// singular matrix's smallest at up to √ε σ_max ≈ 1.5e-8 σ_max: the threshold stays well
+/// above that (at 1e-9, the S1000 with every rotor spinning one way passed as rank 4).
+const RANK_TOLERANCE: f64 = 1e-6;
 
 /// The rotors' allocation matrices, their limits and the limit-weighted pseudo-inverse.
 #[derive(Debug, Clone)]

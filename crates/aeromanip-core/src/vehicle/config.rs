@@ -407,6 +407,17 @@ mod tests {
         assert!((unreachable_direction[0] - unreachable_direction[3]).abs() < 1e-9);
     }
 
+    /// The S1000 with every rotor spinning one way: its singular value comes out of the
+    /// Gram matrix at ~1e-8 of the largest, not zero, and must still count as rank 3.
+    #[test]
+    fn the_s1000_with_one_spin_cannot_yaw() {
+        let text = std::fs::read_to_string(super::super::test_vehicle::S1000_PATH).unwrap();
+        let one_spin = text.replace("spin = \"cw\"", "spin = \"ccw\"");
+        assert_ne!(one_spin, text);
+        let message = error_of(&one_spin);
+        assert!(message.contains("rank 3 < 4"), "{message}");
+    }
+
     #[test]
     fn too_few_rotors_cannot_control_every_axis() {
         let text = format!(
