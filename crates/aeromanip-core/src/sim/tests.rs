@@ -1151,13 +1151,8 @@ fn a_named_allocator_is_refined_by_qp_settings_and_never_silently_replaced() {
 /// inside it runs.
 #[test]
 fn a_motor_lag_too_fast_for_the_step_is_refused() {
-    let assets = format!("{}/../../assets", env!("CARGO_MANIFEST_DIR"));
-    let dir = std::env::temp_dir().join(format!("aeromanip-lag-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let vehicle = std::fs::read_to_string(format!("{assets}/vehicles/s1000.toml")).unwrap();
-    let body = std::fs::canonicalize(format!("{assets}/urdf/s1000_body.urdf")).unwrap();
-    let body_line = format!("body_urdf = {:?}", body.to_str().unwrap());
-    let vehicle = vehicle.replace(&body_urdf_line(&vehicle), &body_line);
+    let dir = temp_dir("lag");
+    let vehicle = s1000_vehicle_with_body("urdf/s1000_body.urdf");
     let with_lag = |tau: f64| {
         let path = dir.join(format!("lag{tau}.toml"));
         let text = vehicle.replace(
@@ -1190,14 +1185,9 @@ fn a_motor_lag_too_fast_for_the_step_is_refused() {
 /// refused when the scenario loads (it panicked when the simulation set up its state).
 #[test]
 fn a_vehicle_body_with_a_moving_joint_is_refused() {
-    let assets = format!("{}/../../assets", env!("CARGO_MANIFEST_DIR"));
-    let dir = std::env::temp_dir().join(format!("aeromanip-jointed-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let vehicle = std::fs::read_to_string(format!("{assets}/vehicles/s1000.toml")).unwrap();
-    let arm = std::fs::canonicalize(format!("{assets}/urdf/arm_3dof.urdf")).unwrap();
-    let line = format!("body_urdf = {:?}", arm.to_str().unwrap());
+    let dir = temp_dir("jointed");
     let path = dir.join("jointed.toml");
-    std::fs::write(&path, vehicle.replace(&body_urdf_line(&vehicle), &line)).unwrap();
+    std::fs::write(&path, s1000_vehicle_with_body("urdf/arm_3dof.urdf")).unwrap();
     let result = Scenario::builtin("hover")
         .unwrap()
         .with_overrides(&[("vehicle".into(), s(path.to_str().unwrap()))]);
@@ -1207,6 +1197,23 @@ fn a_vehicle_body_with_a_moving_joint_is_refused() {
     assert!(e.contains("arm_3dof.urdf"), "{e}");
     assert!(e.contains("must be one rigid body"), "{e}");
     assert!(e.contains("joint 'joint1' is not fixed"), "{e}");
+}
+
+/// The shipped S1000 vehicle file with its body URDF at the absolute path of the asset
+/// `body`, so that the text works from any folder.
+fn s1000_vehicle_with_body(body: &str) -> String {
+    let assets = format!("{}/../../assets", env!("CARGO_MANIFEST_DIR"));
+    let vehicle = std::fs::read_to_string(format!("{assets}/vehicles/s1000.toml")).unwrap();
+    let body = std::fs::canonicalize(format!("{assets}/{body}")).unwrap();
+    let line = format!("body_urdf = {:?}", body.to_str().unwrap());
+    vehicle.replace(&body_urdf_line(&vehicle), &line)
+}
+
+/// A new temporary folder for the test `tag` of this process.
+fn temp_dir(tag: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("aeromanip-{tag}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
 }
 
 /// The `body_urdf = "…"` line of a vehicle file.
