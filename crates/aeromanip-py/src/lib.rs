@@ -1,9 +1,9 @@
 //! Python bindings of aeromanip: the `aeromanip._aeromanip` extension module.
 //!
 //! Thin by design (DESIGN.md §2): every piece of physics lives in `aeromanip-core`. This
-//! crate converts arguments (validated NumPy float64 copies, see [`convert`]), maps errors
-//! to one exception tree ([`errors`]), and runs long computations with the GIL released
-//! while still answering Ctrl-C ([`simulation`]).
+//! crate converts arguments (validated NumPy float64 copies, see `convert.rs`), maps errors
+//! to one exception tree (`errors.rs`), and runs long computations with the GIL released
+//! while still answering Ctrl-C (`simulation.rs`).
 
 mod convert;
 mod errors;
