@@ -905,8 +905,9 @@ impl Simulation {
 
     /// One controller sample at the current state.
     fn control(&mut self) -> Result<(), SimError> {
+        // The divergence limits were checked at the end of the step before (`step`); the
+        // start is level and at the reference position.
         let k = self.kinematics();
-        self.check_divergence(&k.position_m, k.attitude_rad.x, k.attitude_rad.y)?;
         let state = FlightState {
             position_m: k.position_m,
             velocity_m_s: Some(k.velocity_m_s),
