@@ -277,9 +277,10 @@ fn invalid(scenario: &Scenario, message: impl Into<String>) -> SimError {
     }
 }
 
-/// RK4 on a first-order lag `ẋ = −x/τ` is stable for `step/τ` up to 2.785 (where its
-/// amplification `1 + z + z²/2 + z³/6 + z⁴/24` reaches −1… 1 in modulus): a motor faster
-/// than that would make the run diverge a few steps in, so it is refused up front.
+/// RK4 on a first-order lag `ẋ = −x/τ` is stable for `step/τ` up to 2.785, where the
+/// modulus of its amplification `1 + z + z²/2 + z³/6 + z⁴/24` (`z = −step/τ`) reaches 1:
+/// a motor faster than that would make the run diverge a few steps in, so it is refused
+/// up front.
 const RK4_LAG_STEP_LIMIT: f64 = 2.78;
 
 fn check_motor_lags(sc: &Scenario, step_s: f64) -> Result<(), SimError> {
