@@ -1028,6 +1028,52 @@ fn a_users_vehicle_reads_its_body_urdf_beside_it() {
     assert!(!sc.body_urdf.source_name.contains("(shipped)"));
 }
 
+/// The summary's per-step peaks are those of the full kinematics the log records, for
+/// each state layout: with a sample at every step, the maxima over the log, bit for bit.
+#[test]
+fn the_summary_peaks_are_the_logged_kinematics_maxima_at_every_step() {
+    for (model, uav_model) in [
+        ("coupled", "nonlinear"),
+        ("decoupled", "nonlinear"),
+        ("decoupled", "paper"),
+    ] {
+        let sc = scenario(
+            "pick-place",
+            &[
+                ("simulation.duration_s", Value::Float(6.0)),
+                ("simulation.log_rate_hz", Value::Float(1000.0)),
+                ("simulation.model", s(model)),
+                ("simulation.uav_model", s(uav_model)),
+            ],
+        );
+        let (summary, log) = run(&sc);
+        let p0 = log.position_m[0];
+        let max = |f: &dyn Fn(usize) -> f64| (0..log.len()).map(f).fold(0.0f64, f64::max);
+        let what = format!("{model}/{uav_model}");
+        assert_eq!(
+            summary.peak_lateral_m,
+            max(&|k| (log.position_m[k][1] - p0[1]).abs()),
+            "{what}"
+        );
+        assert_eq!(
+            summary.peak_roll_deg,
+            max(&|k| log.attitude_rad[k][0].abs()).to_degrees(),
+            "{what}"
+        );
+        assert_eq!(
+            summary.peak_pitch_deg,
+            max(&|k| log.attitude_rad[k][1].abs()).to_degrees(),
+            "{what}"
+        );
+        assert_eq!(
+            summary.final_lateral_m,
+            log.position_m[log.len() - 1][1] - p0[1],
+            "{what}"
+        );
+        assert!(summary.peak_roll_deg > 0.01, "{what}: {summary:?}");
+    }
+}
+
 /// The summary and the divergence limits see every step: a sparse log does not change
 /// the summary, and a slow controller does not let the UAV tilt past the limit unseen.
 #[test]
