@@ -215,6 +215,8 @@ def test_stepping_equals_running() -> None:
     assert sim.step() == 1
     assert sim.step(499) == 499
     assert sim.time_s == pytest.approx(0.5)
+    # Stepping is timed as running is: a finite real-time factor.
+    assert sim.summary["wall_s"] > 0 and np.isfinite(sim.summary["realtime_factor"])
     state = sim.state
     assert state["q"].shape == (10,) and state["v"].shape == (9,) and state["x"].shape == (8,)
     assert state["step"] == 500
@@ -227,6 +229,16 @@ def test_stepping_equals_running() -> None:
     assert sim.done and sim.step(5) == 0
     assert_same_run(sim.result(), whole)
     assert_same_run(sim.run(), whole)  # nothing left to run
+
+
+def test_the_summary_lists_the_events_and_whether_the_run_reached_them() -> None:
+    sim = aeromanip.Simulator("rotor-failure", duration_s=3.0, overrides={"rotor_failure.at_s": 1.0})
+    expected = {"field": "rotor_failure.at_s", "what": "rotor 0 fails", "time_s": 1.0}
+    assert sim.summary["events"] == [{**expected, "happened": False}]
+    sim.step(1001)
+    assert sim.summary["events"] == [{**expected, "happened": True}]
+    late = aeromanip.run("rotor-failure", duration_s=0.5, overrides={"rotor_failure.at_s": 100.0})
+    assert [e["happened"] for e in late.summary["events"]] == [False]
 
 
 def test_decoupled_arm_state_comes_from_the_log() -> None:

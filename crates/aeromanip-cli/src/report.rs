@@ -85,6 +85,22 @@ pub fn summary_text(
         "  saturation                  {:>9.3} s",
         s.saturation_s
     );
+    for event in &s.events {
+        let when = if event.happened {
+            String::new()
+        } else {
+            // The run stopped or ended first: say so rather than leave it out unsaid.
+            format!(
+                " (not reached: the run ended at {:.3} s; {})",
+                s.duration_s, event.field
+            )
+        };
+        let _ = writeln!(
+            out,
+            "  event                       {:>9.3} s  {}{when}",
+            event.time_s, event.what
+        );
+    }
     let _ = writeln!(
         out,
         "  wall time                   {:>9.3} s ({:.0}× real time)",

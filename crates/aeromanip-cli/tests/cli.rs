@@ -48,6 +48,23 @@ fn pick_place_prints_the_summary_and_writes_a_log() {
 }
 
 #[test]
+fn the_summary_says_when_each_event_happened_and_which_the_run_did_not_reach() {
+    let dir = scratch("events");
+    let args = ["rotor-failure", "--duration", "3", "--no-log"];
+    let o = aeromanip(&args, &dir);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(text.contains("2.000 s  rotor 0 fails\n"), "{text}");
+    let late = [&args[..], &["--set", "rotor_failure.at_s=100"]].concat();
+    let o = aeromanip(&late, &dir);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = String::from_utf8_lossy(&o.stdout);
+    let expected =
+        "100.000 s  rotor 0 fails (not reached: the run ended at 3.000 s; rotor_failure.at_s)";
+    assert!(text.contains(expected), "{text}");
+}
+
+#[test]
 fn json_summary_has_the_documented_fields() {
     let dir = scratch("json");
     let o = aeromanip(&["swing", "--duration", "3", "--json", "--no-log"], &dir);

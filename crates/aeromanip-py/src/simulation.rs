@@ -234,7 +234,8 @@ impl PyRunResult {
     }
 
     /// Summary numbers: the fields of `aeromanip ... --json` (`final_lateral_m`,
-    /// `peak_roll_deg`, ..., `wall_s`, `realtime_factor`).
+    /// `peak_roll_deg`, ..., `wall_s`, `realtime_factor`), and `events`: the scheduled
+    /// events as dicts (`field`, `what`, `time_s`, `happened`), in time order.
     #[getter]
     fn summary<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         summary_dict(py, &self.result.summary)

@@ -18,7 +18,7 @@ pub use scenario::{
     ignored_override, with_named_allocator, Compensation, ModelKind, NamedAllocator, Scenario,
     ScenarioError, ScenarioFile, UavModelKind,
 };
-pub use simulation::{RunSummary, SimError, Simulation};
+pub use simulation::{RunEvent, RunSummary, SimError, Simulation};
 
 #[cfg(test)]
 mod tests;

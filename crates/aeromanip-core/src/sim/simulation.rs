@@ -195,10 +195,28 @@ pub struct RunSummary {
     pub peak_rotor_use: f64,
     /// Time with the allocation saturated (s).
     pub saturation_s: f64,
-    /// Wall-clock time of the run (s); not deterministic, excluded from logs.
+    /// Wall-clock time spent in [`Simulation::run`] and [`Simulation::step_n`] (s); not
+    /// deterministic, excluded from logs.
     pub wall_s: f64,
-    /// Simulated seconds per wall second.
+    /// Simulated seconds per wall second (infinite while `wall_s` is 0).
     pub realtime_factor: f64,
+    /// The scenario's scheduled events (rotor failure, payload grasp and release), in
+    /// time order, and whether the run reached each.
+    pub events: Vec<RunEvent>,
+}
+
+/// A scheduled event of a scenario, as a run saw it.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct RunEvent {
+    /// The scenario field that schedules it (`rotor_failure.at_s`, `payload.attach_at_s`,
+    /// `payload.release_at_s`).
+    pub field: String,
+    /// What happens (`rotor 2 fails`, `payload (0.5 kg) grasped`, `payload released`).
+    pub what: String,
+    /// When it happens: the start of the step nearest the scheduled time (s).
+    pub time_s: f64,
+    /// Whether the run got there (an event at or after the end of the run never does).
+    pub happened: bool,
 }
 
 /// Extremes over every step of a run (not only the logged ones), for [`RunSummary`].
@@ -1136,15 +1154,23 @@ impl Simulation {
         Ok(())
     }
 
-    /// Advances `n` steps, or to the end of the run if that comes first.
+    /// Advances `n` steps, or to the end of the run if that comes first. The wall-clock
+    /// time it takes counts in the summary's `wall_s` (a bare [`Simulation::step`] is not
+    /// timed: that would read the clock at every step).
     pub fn step_n(&mut self, n: u64) -> Result<(), SimError> {
+        let start = std::time::Instant::now();
+        let mut stepped = Ok(());
         for _ in 0..n {
             if self.step >= self.total_steps {
                 break;
             }
-            self.step()?;
+            stepped = self.step();
+            if stepped.is_err() {
+                break;
+            }
         }
-        Ok(())
+        self.wall_s += start.elapsed().as_secs_f64();
+        stepped
     }
 
     /// Runs to the end. `progress` is called every `progress_every` steps with the steps
@@ -1254,7 +1280,36 @@ impl Simulation {
             } else {
                 f64::INFINITY
             },
+            events: self.events_so_far(),
         }
+    }
+
+    /// The scheduled events with the steps they fall on (as `events` applies them), in
+    /// time order, each marked with whether the run has reached it.
+    fn events_so_far(&self) -> Vec<RunEvent> {
+        let file = &self.scenario.file;
+        let mut scheduled = Vec::new();
+        if let (Some(f), Some(step)) = (&file.rotor_failure, self.failure_step) {
+            let what = format!("rotor {} fails", f.rotor);
+            scheduled.push(("rotor_failure.at_s", what, step));
+        }
+        if let (Some(p), Some((attach, release))) = (&file.payload, self.payload_steps) {
+            let grasp = format!("payload ({} kg) grasped", number(p.mass_kg));
+            scheduled.push(("payload.attach_at_s", grasp, attach));
+            if p.release_at_s.is_some() {
+                scheduled.push(("payload.release_at_s", "payload released".into(), release));
+            }
+        }
+        // Stable: events on the same step keep the order `events` applies them in.
+        scheduled.sort_by_key(|(_, _, step)| *step);
+        let event = |(field, what, step): (&str, String, u64)| RunEvent {
+            field: field.into(),
+            what,
+            time_s: step as f64 * self.step_s,
+            // `events` applies an event at the start of its step, before integrating it.
+            happened: step < self.step,
+        };
+        scheduled.into_iter().map(event).collect()
     }
 
     /// The coupled model of this scenario (for visualisation of any model kind).

@@ -346,6 +346,87 @@ fn qp_allocator_rides_out_a_rotor_failure() {
     assert!((pinv_summary.final_lateral_m - summary.final_lateral_m).abs() < 1e-9);
 }
 
+/// The summary's events fall on the step where `events` applies them, in time order, and
+/// each says whether the run got there; the rotor's speed shows the failure in that step.
+#[test]
+fn the_summary_lists_each_event_at_its_step_and_whether_the_run_reached_it() {
+    let f = Value::Float;
+    let at_s = ("rotor_failure.at_s", f(1.0004));
+    let sc = scenario("rotor-failure", &[at_s, ("simulation.duration_s", f(3.0))]);
+    let mut sim = Simulation::new(&sc).unwrap();
+    let event = |sim: &Simulation| {
+        let events = sim.summary().events;
+        assert_eq!(events.len(), 1, "{events:?}");
+        let e = events[0].clone();
+        assert_eq!(
+            (e.field.as_str(), e.what.as_str()),
+            ("rotor_failure.at_s", "rotor 0 fails")
+        );
+        // 1.0004 s is nearest to step 1000.
+        assert_eq!(e.time_s, 1.0);
+        e.happened
+    };
+    assert!(!event(&sim));
+    sim.step_n(999).unwrap();
+    let hover_speed = sim.state().x[0];
+    sim.step().unwrap();
+    assert!(
+        !event(&sim),
+        "the failure is applied at the start of step 1000"
+    );
+    assert!((sim.state().x[0] - hover_speed).abs() < 1e-9 * hover_speed);
+    sim.step().unwrap();
+    assert!(event(&sim));
+    assert!(
+        sim.state().x[0] < 0.995 * hover_speed,
+        "rotor 0 spins down in step 1000"
+    );
+
+    // Three events, one after the end of the run; listed by time, not by table.
+    let events = run(&scenario(
+        "pick-place",
+        &[
+            ("payload.mass_kg", f(0.5)),
+            ("payload.release_at_s", f(9.0)),
+            ("rotor_failure.rotor", Value::Integer(3)),
+            ("rotor_failure.at_s", f(1.5)),
+            ("simulation.duration_s", f(7.0)),
+        ],
+    ))
+    .0
+    .events;
+    let seen: Vec<_> = events
+        .iter()
+        .map(|e| (e.field.as_str(), e.what.as_str(), e.time_s, e.happened))
+        .collect();
+    assert_eq!(
+        seen,
+        [
+            ("rotor_failure.at_s", "rotor 3 fails", 1.5, true),
+            ("payload.attach_at_s", "payload (0.5 kg) grasped", 5.5, true),
+            ("payload.release_at_s", "payload released", 9.0, false),
+        ]
+    );
+    // A payload of no mass is no payload (as in the shipped pick-place): no event.
+    assert!(run(&scenario(
+        "pick-place",
+        &[("simulation.duration_s", f(0.01))]
+    ))
+    .0
+    .events
+    .is_empty());
+}
+
+#[test]
+fn stepping_in_chunks_is_timed_as_a_run_is() {
+    let mut sim = Simulation::new(&scenario("hover", &[])).unwrap();
+    sim.step().unwrap();
+    assert_eq!(sim.summary().wall_s, 0.0, "a bare step reads no clock");
+    sim.step_n(2000).unwrap();
+    let s = sim.summary();
+    assert!(s.wall_s > 0.0 && s.realtime_factor.is_finite(), "{s:?}");
+}
+
 #[test]
 fn repeated_runs_are_bit_identical() {
     for model in ["coupled", "decoupled", "corrected"] {
@@ -1138,6 +1219,54 @@ fn the_relative_drift_error_is_none_without_drift() {
 /// A named allocator (`--allocator`, Python's `allocator=`) comes before the dotted
 /// overrides, which refine the QP allocator it names; naming the QP allocator keeps a
 /// scenario's QP settings; a dotted override that chooses otherwise is refused.
+/// `allocator = "qp"` is the QP allocator with its defaults, as `"pseudo_inverse"` is
+/// the other; a table sets the QP allocator's fields; anything else is named.
+#[test]
+fn the_allocator_is_chosen_by_name_or_by_table() {
+    use crate::vehicle::{AllocatorChoice, QpAllocatorSettings};
+    let pinv = scenario("rotor-failure", &[("allocator", s("pseudo_inverse"))]);
+    assert_eq!(pinv.file.allocator, AllocatorChoice::PseudoInverse);
+    let by_name = scenario("pick-place", &[("allocator", s("qp"))]);
+    let defaults = AllocatorChoice::Qp(QpAllocatorSettings::default());
+    assert_eq!(by_name.file.allocator, defaults);
+    let table: toml::Table = toml::from_str("qp = { max_iterations = 7 }").unwrap();
+    let by_table = scenario("pick-place", &[("allocator", Value::Table(table))]);
+    let AllocatorChoice::Qp(settings) = &by_table.file.allocator else {
+        panic!("{:?}", by_table.file.allocator);
+    };
+    assert_eq!(settings.max_iterations, 7);
+    // What a scenario file says, the same way, and it writes back as it reads.
+    let text = toml::to_string(&by_name.file).unwrap();
+    assert_eq!(
+        crate::sim::ScenarioFile::parse(&text, "t")
+            .unwrap()
+            .allocator,
+        defaults
+    );
+    let bad = |v: Value| {
+        let o = [("allocator".to_string(), v)];
+        Scenario::builtin("hover")
+            .unwrap()
+            .with_overrides(&o)
+            .unwrap_err()
+            .to_string()
+    };
+    let e = bad(s("qpp"));
+    assert!(
+        e.contains("'allocator'") && e.contains("`qpp`") && e.contains("`qp`"),
+        "{e}"
+    );
+    let e = bad(Value::Integer(3));
+    assert!(
+        e.contains("integer `3`") && e.contains("[allocator.qp] table"),
+        "{e}"
+    );
+    let e = bad(Value::Table(
+        toml::from_str("qp = { max_iterationz = 3 }").unwrap(),
+    ));
+    assert!(e.contains("max_iterationz"), "{e}");
+}
+
 #[test]
 fn a_named_allocator_is_refined_by_qp_settings_and_never_silently_replaced() {
     use crate::sim::{with_named_allocator, NamedAllocator};

@@ -385,7 +385,9 @@ mod tests {
         let text = quad(DEFAULTS, ["", "", "", ""]).replace("\"cw\"", "\"ccw\"");
         let message = error_of(&text);
         assert!(
-            message.contains("rank 3 < 4") && message.contains("rotors"),
+            message.contains("rank 3 < 4")
+                && message.contains("rotors")
+                && message.contains("all rotors spin the same way"),
             "{message}"
         );
         // The unreachable direction mixes thrust and yaw: every rotor that lifts also
@@ -424,7 +426,33 @@ mod tests {
             "name = \"x\"\nbody_urdf = \"x.urdf\"\n[rotor_defaults]\n{DEFAULTS}\n\
              [[rotors]]\nposition_m = [0.2, 0.0, 0.0]\nspin = \"ccw\"\n"
         );
-        assert!(error_of(&text).contains("rank 1 < 4"));
+        let message = error_of(&text);
+        assert!(
+            message.contains("rank 1 < 4") && message.contains("too few rotors"),
+            "{message}"
+        );
+    }
+
+    /// Each cause of a missing input gets its own hint, and a rotor without thrust is
+    /// refused by its field before any rank is taken.
+    #[test]
+    fn a_missing_input_is_explained_by_its_cause() {
+        let text = std::fs::read_to_string(S1000_PATH).unwrap();
+        let set = |key: &str, value: &str| {
+            let line = text.lines().find(|l| l.starts_with(key)).unwrap();
+            text.replace(line, &format!("{key} = {value}"))
+        };
+        let message = error_of(&set("drag_torque_coefficient", "0.0"));
+        assert!(
+            message.contains("rank 3 < 4") && message.contains("no yaw torque"),
+            "{message}"
+        );
+        assert!(!message.contains("spin the same way"), "{message}");
+        let message = error_of(&set("thrust_coefficient", "0.0"));
+        assert!(
+            message.contains("rotor_defaults.thrust_coefficient = 0.0: must be finite and > 0"),
+            "{message}"
+        );
     }
 
     #[test]

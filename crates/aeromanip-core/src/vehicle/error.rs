@@ -94,7 +94,8 @@ pub enum VehicleError {
     #[error(
         "rotors: the control allocation matrix has rank {rank} < 4, so the rotors cannot \
          produce the input direction [thrust, roll, pitch, yaw] ≈ {unreachable_direction:.3?} \
-         (e.g. all rotors spin the same way and no yaw torque is possible)"
+         ({})",
+        rank_hint(.unreachable_direction)
     )]
     RankDeficient {
         /// Numerical rank of the row-normalised 4×N control allocation matrix.
@@ -123,6 +124,20 @@ pub enum VehicleError {
         /// clarabel's message.
         message: String,
     },
+}
+
+/// The likely cause of a rank-deficient allocation, read from the unreachable direction
+/// `[thrust, roll, pitch, yaw]` (row-normalised, so each component weighs alike).
+fn rank_hint(direction: &[f64; 4]) -> &'static str {
+    let [thrust, roll, pitch, yaw] = direction.map(f64::abs);
+    if yaw > 0.99 {
+        "no yaw torque: every rotor's drag_torque_coefficient is 0, or their torques cancel"
+    } else if thrust > 0.3 && yaw > 0.3 && roll.max(pitch) < 0.3 {
+        "thrust and yaw torque tied: e.g. all rotors spin the same way, so every rotor \
+         that lifts also yaws the body"
+    } else {
+        "a roll or pitch torque is missing: too few rotors, or rotors on one line"
+    }
 }
 
 impl VehicleError {

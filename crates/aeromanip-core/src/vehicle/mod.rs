@@ -193,14 +193,56 @@ impl Vehicle {
 }
 
 /// Which allocator a scenario uses (`allocator = "pseudo_inverse"` or
-/// `[allocator.qp]` with [`QpAllocatorSettings`] fields).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case", deny_unknown_fields)]
+/// `[allocator.qp]` with [`QpAllocatorSettings`] fields; `allocator = "qp"` is the QP
+/// allocator with its default settings).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(rename_all = "snake_case")]
 pub enum AllocatorChoice {
     /// [`PseudoInverseAllocator`].
     PseudoInverse,
     /// [`QpAllocator`] with its settings.
     Qp(QpAllocatorSettings),
+}
+
+/// The table form of [`AllocatorChoice`] (`{ qp = { … } }`), as serde derives it.
+#[derive(Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+enum AllocatorTable {
+    PseudoInverse,
+    Qp(QpAllocatorSettings),
+}
+
+impl<'de> Deserialize<'de> for AllocatorChoice {
+    /// A name (either allocator, the QP one with its defaults) or a table; serde's derived
+    /// enum takes the QP allocator only as a table, and said "expected newtype variant"
+    /// to `allocator = "qp"`.
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        struct Choice;
+        impl<'de> serde::de::Visitor<'de> for Choice {
+            type Value = AllocatorChoice;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("\"pseudo_inverse\", \"qp\" or a [allocator.qp] table")
+            }
+            fn visit_str<E: serde::de::Error>(self, name: &str) -> Result<Self::Value, E> {
+                match name {
+                    "pseudo_inverse" => Ok(AllocatorChoice::PseudoInverse),
+                    "qp" => Ok(AllocatorChoice::Qp(QpAllocatorSettings::default())),
+                    other => Err(E::unknown_variant(other, &["pseudo_inverse", "qp"])),
+                }
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(
+                self,
+                map: A,
+            ) -> Result<Self::Value, A::Error> {
+                let table = serde::de::value::MapAccessDeserializer::new(map);
+                Ok(match AllocatorTable::deserialize(table)? {
+                    AllocatorTable::PseudoInverse => AllocatorChoice::PseudoInverse,
+                    AllocatorTable::Qp(settings) => AllocatorChoice::Qp(settings),
+                })
+            }
+        }
+        deserializer.deserialize_any(Choice)
+    }
 }
 
 impl Default for AllocatorChoice {

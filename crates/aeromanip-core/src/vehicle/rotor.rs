@@ -144,7 +144,8 @@ impl Rotor {
                 axis: self.axis_B.into(),
             });
         }
-        check_non_negative(|| field("thrust_coefficient"), self.thrust_coefficient)?;
+        // A rotor without thrust can neither lift nor steer.
+        check_positive(|| field("thrust_coefficient"), self.thrust_coefficient)?;
         check_non_negative(
             || field("drag_torque_coefficient"),
             self.drag_torque_coefficient,
