@@ -194,19 +194,31 @@ pub fn comparison_json(c: &Comparison) -> serde_json::Value {
 /// `inspect`: a URDF, a vehicle file, a scenario, or an MCAP log.
 pub fn inspect_text(file: &str) -> Result<String, String> {
     let path = Path::new(file);
+    // Read once, then look: a pipe (`inspect <(…)`) cannot be read a second time.
+    let bytes = match std::fs::read(path) {
+        Ok(bytes) => bytes,
+        // A shipped scenario's name, or a missing file, which loading names as such.
+        Err(_) if !path.exists() => {
+            return scenario_text(&Scenario::load(file).map_err(|e| e.to_string())?);
+        }
+        Err(e) => return Err(format!("cannot read '{file}': {e}")),
+    };
     let extension = path.extension().map(|e| e.to_string_lossy().to_lowercase());
-    if extension.as_deref() == Some("mcap") && path.exists() {
-        let bytes = std::fs::read(path).map_err(|e| format!("cannot read '{file}': {e}"))?;
+    if extension.as_deref() == Some("mcap") || bytes.starts_with(MCAP_MAGIC) {
         return aeromanip_cli::mcap_info::inspect_text(file, &bytes);
     }
-    if std::fs::metadata(path).is_ok_and(|m| m.is_file() && m.len() == 0) {
+    if bytes.is_empty() {
         return Err(format!("'{file}' is empty"));
     }
-    let is_urdf = path
-        .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("urdf"));
-    if is_urdf {
-        let src = UrdfSource::from_file(path).map_err(|e| e.to_string())?;
+    let text = String::from_utf8(bytes).map_err(|e| {
+        format!(
+            "'{file}' is not an MCAP log, and not text (a URDF, vehicle or scenario file): \
+             byte {} is not UTF-8",
+            e.utf8_error().valid_up_to()
+        )
+    })?;
+    if extension.as_deref() == Some("urdf") || text.trim_start().starts_with('<') {
+        let src = UrdfSource::from_str(&text, file).map_err(|e| e.to_string())?;
         // Robots without a free root (arms) are shown on a fixed base.
         let model = Model::from_urdf(&src, BaseKind::Floating)
             .or_else(|_| Model::from_urdf(&src, BaseKind::Fixed))
@@ -215,15 +227,17 @@ pub fn inspect_text(file: &str) -> Result<String, String> {
     }
     // A vehicle file has rotors or a body URDF at its top level (a scenario has neither);
     // one that is only half written is still reported as a vehicle.
-    let top_level = std::fs::read_to_string(path)
-        .ok()
-        .and_then(|text| text.parse::<toml::Table>().ok());
+    let top_level = text.parse::<toml::Table>().ok();
     if top_level.is_some_and(|t| t.contains_key("rotors") || t.contains_key("body_urdf")) {
-        let vehicle = Vehicle::from_file(path).map_err(|e| e.to_string())?;
+        let vehicle = Vehicle::from_file_text(&text, path).map_err(|e| e.to_string())?;
         return Ok(vehicle_text(&vehicle));
     }
-    let scenario = Scenario::load(file).map_err(|e| e.to_string())?;
-    let model = coupled_model(&scenario, 0.0).map_err(|e| e.to_string())?;
+    scenario_text(&Scenario::from_file_text(&text, path).map_err(|e| e.to_string())?)
+}
+
+/// `inspect` of a scenario: its coupled model, then its vehicle.
+fn scenario_text(scenario: &Scenario) -> Result<String, String> {
+    let model = coupled_model(scenario, 0.0).map_err(|e| e.to_string())?;
     let mut out = model_text(
         &model,
         &format!("scenario {} ({})", scenario.file.name, scenario.source_name),
@@ -231,6 +245,9 @@ pub fn inspect_text(file: &str) -> Result<String, String> {
     out.push_str(&vehicle_text(&scenario.vehicle));
     Ok(out)
 }
+
+/// The first bytes of every MCAP file.
+const MCAP_MAGIC: &[u8] = b"\x89MCAP0\r\n";
 
 fn model_text(model: &Model, title: &str) -> String {
     let mut out = String::new();

@@ -352,6 +352,44 @@ fn inspect_prints_mass_joints_and_dofs() {
     }
 }
 
+/// `inspect /dev/stdin` (or `<(cat file)`): a pipe is read once, and what it holds is
+/// told by its contents, as it has no extension.
+#[test]
+fn inspect_reads_a_pipe_once_and_tells_its_kind_by_its_contents() {
+    use std::io::Write;
+    let dir = scratch("inspect-pipe");
+    let o = aeromanip(
+        &["pick-place", "--duration", "0.1", "--out", "run.mcap"],
+        &dir,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let asset = |p: &str| {
+        let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets/");
+        std::fs::read(format!("{root}{p}")).unwrap()
+    };
+    for (bytes, needle) in [
+        (asset("urdf/arm_3dof.urdf"), "total mass 1.3150 kg"),
+        (asset("vehicles/s1000.toml"), "8 rotors"),
+        (
+            std::fs::read(dir.join("run.mcap")).unwrap(),
+            "MCAP log /dev/stdin",
+        ),
+    ] {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_aeromanip"))
+            .args(["inspect", "/dev/stdin"])
+            .stdin(std::process::Stdio::piped())
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        child.stdin.take().unwrap().write_all(&bytes).unwrap();
+        let o = child.wait_with_output().unwrap();
+        assert!(o.status.success(), "{needle}: {}", stderr(&o));
+        let text = String::from_utf8_lossy(&o.stdout);
+        assert!(text.contains(needle), "{needle}: {text}");
+    }
+}
+
 /// `inspect run.mcap`: the run's metadata and each channel's messages; a log cut short is
 /// read as far as it goes, and says so.
 #[test]

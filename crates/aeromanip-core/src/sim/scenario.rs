@@ -644,7 +644,16 @@ impl Scenario {
             path: name.clone(),
             message: e.to_string(),
         })?;
-        let file = ScenarioFile::parse(&text, &name)?;
+        Self::from_file_text(&text, path)
+    }
+
+    /// A scenario file's text, already read from `path` (a pipe can be read only once):
+    /// its relative paths are resolved against `path`'s folder, as [`Scenario::from_file`]
+    /// does.
+    pub fn from_file_text(text: &str, path: impl AsRef<Path>) -> Result<Self, ScenarioError> {
+        let path = path.as_ref();
+        let name = path.display().to_string();
+        let file = ScenarioFile::parse(text, &name)?;
         Self::resolve(file, name, ScenarioOrigin::File(path.to_path_buf()))
     }
 

@@ -77,7 +77,14 @@ impl Vehicle {
             path: path.to_owned(),
             source,
         })?;
-        let mut vehicle = Vehicle::from_toml_str(&text, &path.display().to_string())?;
+        Self::from_file_text(&text, path)
+    }
+
+    /// A vehicle file's text, already read from `path` (a pipe can be read only once):
+    /// `body_urdf` is resolved relative to `path`'s folder, as [`Vehicle::from_file`] does.
+    pub fn from_file_text(text: &str, path: impl AsRef<Path>) -> Result<Self, VehicleError> {
+        let path = path.as_ref();
+        let mut vehicle = Vehicle::from_toml_str(text, &path.display().to_string())?;
         if vehicle.body_urdf_path.is_relative() {
             let folder = path.parent().unwrap_or_else(|| Path::new(""));
             vehicle.body_urdf_path = folder.join(&vehicle.body_urdf_path);
