@@ -102,6 +102,12 @@ def test_scenario_from_a_path(repo, tmp_path) -> None:
     assert sc.source_name.endswith("swing-1dof.toml")
     shipped = aeromanip.run("swing-1dof", duration_s=1.0)
     assert_same_run(aeromanip.run(sc), shipped)
+    # A bytes path is a path (os.fspath's rule); one that is not UTF-8 is shown.
+    as_bytes = aeromanip.load_scenario(bytes(repo / "assets" / "scenarios" / "swing-1dof.toml"))
+    assert as_bytes.name == "swing-1dof"
+    assert aeromanip.load_scenario(b"hover").name == "hover"
+    with pytest.raises(ValueError, match=r"scenario path b'bad\\xff.toml' is not valid UTF-8"):
+        aeromanip.load_scenario(b"bad\xff.toml")
 
 
 def test_unknown_keyword_is_a_type_error() -> None:

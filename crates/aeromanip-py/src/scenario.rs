@@ -10,7 +10,7 @@ use aeromanip_core::assets;
 use aeromanip_core::sim::{with_named_allocator, NamedAllocator, Scenario};
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyString};
+use pyo3::types::{PyBytes, PyDict, PyString};
 
 /// Override keywords and the dotted scenario keys they set.
 pub const KEYWORDS: &[(&str, &str)] = &[
@@ -125,8 +125,17 @@ fn name_or_path(obj: &Bound<'_, PyAny>) -> PyResult<String> {
             "scenario must be a Scenario, a shipped scenario name or a path, got {type_name}"
         ))
     })?;
-    path.extract::<String>()
-        .map_err(|_| PyValueError::new_err("scenario path must be valid UTF-8 text"))
+    // os.fspath gives bytes for a bytes path: its text when that is UTF-8.
+    let text = match path.cast::<PyBytes>() {
+        Ok(bytes) => std::str::from_utf8(bytes.as_bytes())
+            .map(str::to_owned)
+            .map_err(drop),
+        Err(_) => path.extract::<String>().map_err(drop),
+    };
+    text.map_err(|()| {
+        let shown = path.repr().map(|r| r.to_string()).unwrap_or_default();
+        PyValueError::new_err(format!("scenario path {shown} is not valid UTF-8"))
+    })
 }
 
 /// A scenario: what to simulate, with which vehicle, arm, gains and options.
