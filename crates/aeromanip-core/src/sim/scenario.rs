@@ -657,16 +657,16 @@ impl Scenario {
         Self::resolve(file, name, ScenarioOrigin::File(path.to_path_buf()))
     }
 
-    /// A shipped scenario name, or else a path.
+    /// A shipped scenario's name (no separator, no `.toml`), or else a path.
     pub fn load(name_or_path: &str) -> Result<Self, ScenarioError> {
-        if assets::embedded(&format!("scenarios/{name_or_path}.toml")).is_some() {
-            Self::builtin(name_or_path)
-        } else if Path::new(name_or_path).exists()
-            || name_or_path.ends_with(".toml")
-            || name_or_path.contains(std::path::MAIN_SEPARATOR)
+        // Shipped names have no separator: `./hover` is a file, never the shipped hover.
+        let is_path = name_or_path.contains(std::path::MAIN_SEPARATOR)
             || name_or_path.contains('/')
-        {
-            // A path (shipped names have no separator): a missing file is named as one.
+            || name_or_path.ends_with(".toml");
+        if !is_path && assets::scenario_names().contains(&name_or_path) {
+            Self::builtin(name_or_path)
+        } else if is_path || Path::new(name_or_path).exists() {
+            // A missing file is named as one.
             Self::from_file(name_or_path)
         } else {
             Self::builtin(name_or_path)
@@ -693,6 +693,7 @@ impl Scenario {
         source_name: String,
         origin: ScenarioOrigin,
     ) -> Result<Self, ScenarioError> {
+        check_name(&file.name, &source_name)?;
         let (vehicle_text, vehicle_name, vehicle_origin) =
             read_relative(&origin, &file.vehicle, &source_name, "vehicle")?;
         let vehicle = Vehicle::from_toml_str(&vehicle_text, &vehicle_name).map_err(|error| {
@@ -739,6 +740,34 @@ impl Scenario {
             body_urdf,
             arm_urdf,
         })
+    }
+}
+
+/// The scenario's name makes the default log and plot file names (`NAME-MODEL.mcap` in
+/// the working directory), so it must be one plain file-name part: `../x` wrote a log
+/// outside that directory, and an empty name or one starting with `-` a file that
+/// commands take for an option.
+fn check_name(name: &str, source_name: &str) -> Result<(), ScenarioError> {
+    let reason = if name.trim().is_empty() {
+        Some("empty")
+    } else if name.contains(['/', '\\']) || name.chars().any(char::is_control) {
+        Some("a path or control character in it")
+    } else if name.starts_with(['-', '.']) {
+        Some("starts with '-' or '.'")
+    } else {
+        None
+    };
+    match reason {
+        None => Ok(()),
+        Some(reason) => Err(ScenarioError::InvalidField {
+            source_name: source_name.into(),
+            field: "name".into(),
+            value: format!("{name:?}"),
+            reason: format!(
+                "{reason}: the name makes the default output file names (NAME-MODEL.mcap), \
+                 so it must be a plain file name"
+            ),
+        }),
     }
 }
 

@@ -1221,6 +1221,42 @@ fn the_relative_drift_error_is_none_without_drift() {
 /// scenario's QP settings; a dotted override that chooses otherwise is refused.
 /// `allocator = "qp"` is the QP allocator with its defaults, as `"pseudo_inverse"` is
 /// the other; a table sets the QP allocator's fields; anything else is named.
+/// A name with a separator is a path, however it normalises: `./hover` was the shipped
+/// hover, not the user's file.
+#[test]
+fn a_path_is_never_taken_for_a_shipped_name() {
+    assert_eq!(
+        Scenario::load("hover").unwrap().source_name,
+        "hover (shipped)"
+    );
+    for path in ["./hover", "foo/../hover", ".//swing-1dof", "hover.toml"] {
+        let e = Scenario::load(path).unwrap_err().to_string();
+        assert!(e.contains("cannot read") && e.contains(path), "{path}: {e}");
+    }
+}
+
+/// The name makes the default output file names, so it must be one plain file-name part.
+#[test]
+fn a_scenario_name_that_is_not_a_plain_file_name_is_refused() {
+    for bad in ["../escaped", "a/b", "", " ", "-x", ".hidden", "tab\tname"] {
+        let o = [("name".to_string(), Value::String(bad.into()))];
+        let e = Scenario::builtin("hover")
+            .unwrap()
+            .with_overrides(&o)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("name = ") && e.contains("plain file name"),
+            "{bad:?}: {e}"
+        );
+    }
+    let o = [("name".to_string(), s("my hover.v2"))];
+    assert!(Scenario::builtin("hover")
+        .unwrap()
+        .with_overrides(&o)
+        .is_ok());
+}
+
 #[test]
 fn the_allocator_is_chosen_by_name_or_by_table() {
     use crate::vehicle::{AllocatorChoice, QpAllocatorSettings};
