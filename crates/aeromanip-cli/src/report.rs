@@ -169,6 +169,17 @@ pub fn comparison_text(scenario: &Scenario, c: &Comparison) -> String {
             "  ({r}; paper §IV: decoupled within ≈ 10 % of coupled)"
         );
     }
+    if c.runs
+        .iter()
+        .any(|(_, run)| run.summary.arm_drive == "servo")
+    {
+        let _ = writeln!(
+            out,
+            "  note: the coupled model's arm is servo-driven; the decoupled and corrected \
+             models replay the prescribed motion, so their differences include the servo's \
+             tracking error"
+        );
+    }
     out
 }
 

@@ -65,6 +65,18 @@ fn the_summary_says_when_each_event_happened_and_which_the_run_did_not_reach() {
 }
 
 #[test]
+fn compare_with_a_servo_says_that_only_the_coupled_arm_is_servo_driven() {
+    let dir = scratch("compare-servo");
+    let args = ["compare", "swing-1dof", "--duration", "2"];
+    let o = aeromanip(&[&args[..], &["--arm-drive", "servo"]].concat(), &dir);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let note = "the coupled model's arm is servo-driven";
+    assert!(String::from_utf8_lossy(&o.stdout).contains(note));
+    let o = aeromanip(&args, &dir);
+    assert!(!String::from_utf8_lossy(&o.stdout).contains(note));
+}
+
+#[test]
 fn json_summary_has_the_documented_fields() {
     let dir = scratch("json");
     let o = aeromanip(&["swing", "--duration", "3", "--json", "--no-log"], &dir);

@@ -117,6 +117,15 @@ pub enum Compensation {
 }
 
 impl Compensation {
+    /// The name used in files and summaries.
+    pub fn name(self) -> &'static str {
+        match self {
+            Compensation::None => "none",
+            Compensation::PositionHold => "position_hold",
+            Compensation::FeedForward => "feed_forward",
+            Compensation::FeedForwardAndPositionHold => "feed_forward_and_position_hold",
+        }
+    }
     /// Whether the x/y loop is closed.
     pub fn position_hold(self) -> bool {
         matches!(

@@ -173,6 +173,14 @@ pub struct RunSummary {
     pub model: String,
     /// UAV equations (`nonlinear`, `paper`).
     pub uav_model: String,
+    /// Thrust allocator (`pseudo_inverse`, `qp`).
+    pub allocator: String,
+    /// How this run drove the arm: `servo` (the coupled model's PD servo), `prescribed`
+    /// (on the trajectory: the decoupled models always replay it), or `none` (no arm).
+    pub arm_drive: String,
+    /// What the flight controller did about the arm (`none`, `position_hold`,
+    /// `feed_forward`, `feed_forward_and_position_hold`).
+    pub compensation: String,
     /// Simulated time (s).
     pub duration_s: f64,
     /// RK4 step (s).
@@ -1263,6 +1271,16 @@ impl Simulation {
                 (_, UavModelKind::Nonlinear) => "nonlinear".into(),
                 (_, UavModelKind::Paper) => "paper".into(),
             },
+            allocator: match self.scenario.file.allocator {
+                AllocatorChoice::PseudoInverse => "pseudo_inverse".into(),
+                AllocatorChoice::Qp(_) => "qp".into(),
+            },
+            arm_drive: match (&self.trajectory, self.kind, s.arm_drive) {
+                (None, _, _) => "none".into(),
+                (Some(_), ModelKind::Coupled, ArmDriveKind::Servo) => "servo".into(),
+                (Some(_), _, _) => "prescribed".into(),
+            },
+            compensation: s.compensation.name().into(),
             duration_s,
             step_s: self.step_s,
             steps: self.step,

@@ -1223,6 +1223,44 @@ fn the_relative_drift_error_is_none_without_drift() {
 /// the other; a table sets the QP allocator's fields; anything else is named.
 /// A name with a separator is a path, however it normalises: `./hover` was the shipped
 /// hover, not the user's file.
+/// The summary says how the run was set up: allocator, arm drive as this model ran it
+/// (the decoupled models replay the prescribed motion whatever the servo setting), and
+/// compensation.
+#[test]
+fn the_summary_names_the_allocator_the_arm_drive_and_the_compensation() {
+    let short = ("simulation.duration_s", Value::Float(0.01));
+    let setup = |name: &str, model: &str, drive: &str| {
+        let sc = scenario(
+            name,
+            &[
+                short.clone(),
+                ("simulation.model", s(model)),
+                ("simulation.arm_drive", s(drive)),
+                ("simulation.compensation", s("feed_forward")),
+            ],
+        );
+        let summary = run(&sc).0;
+        (summary.allocator, summary.arm_drive, summary.compensation)
+    };
+    let expect = |a: &str, d: &str| (a.to_string(), d.to_string(), "feed_forward".to_string());
+    assert_eq!(
+        setup("pick-place", "coupled", "servo"),
+        expect("pseudo_inverse", "servo")
+    );
+    assert_eq!(
+        setup("pick-place", "coupled", "prescribed"),
+        expect("pseudo_inverse", "prescribed")
+    );
+    assert_eq!(
+        setup("pick-place", "decoupled", "servo"),
+        expect("pseudo_inverse", "prescribed")
+    );
+    assert_eq!(
+        setup("rotor-failure", "coupled", "servo"),
+        expect("qp", "none")
+    );
+}
+
 #[test]
 fn a_path_is_never_taken_for_a_shipped_name() {
     assert_eq!(
