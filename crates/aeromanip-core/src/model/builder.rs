@@ -264,6 +264,15 @@ fn check_limits(joint: &str, l: &JointLimits) -> Result<(), ModelError> {
             });
         }
     }
+    for (field, value) in [("effort", l.effort), ("velocity", l.velocity)] {
+        if value <= 0.0 {
+            return Err(ModelError::NegativeLimit {
+                joint: joint.into(),
+                field,
+                value,
+            });
+        }
+    }
     if l.lower > l.upper {
         return Err(ModelError::InvalidLimits {
             joint: joint.into(),

@@ -67,6 +67,13 @@ pub enum ModelError {
     /// A joint type the simulator does not support.
     #[error("joint '{joint}' has type '{kind}', which is not supported (use revolute, continuous, prismatic or fixed)")]
     UnsupportedJoint { joint: String, kind: String },
+    /// A joint's effort or velocity limit is negative.
+    #[error("joint '{joint}' has {field} limit {value}: it must be > 0 (0 in a URDF means none)")]
+    NegativeLimit {
+        joint: String,
+        field: &'static str,
+        value: f64,
+    },
     /// A joint's lower limit exceeds its upper limit.
     #[error("joint '{joint}' has lower limit {lower} above its upper limit {upper}")]
     InvalidLimits {

@@ -247,6 +247,49 @@ fn limits_with_lower_above_upper_are_named() {
     assert!(e.contains("'j1'") && e.contains("lower limit 2"), "{e}");
 }
 
+/// A negative or NaN effort or speed limit is named (both became "no limit" unsaid); 0,
+/// which URDF files write for none, is none.
+#[test]
+fn effort_and_velocity_limits_that_are_negative_or_nan_are_named() {
+    let with = |limits: &str| {
+        let j =
+            revolute("j1", "base", "arm", "1 0 0").replace(r#"effort="5" velocity="2""#, limits);
+        robot(&format!("{}{}{}", link("base"), link("arm"), j))
+    };
+    for (limits, needle) in [
+        (
+            r#"effort="-1" velocity="2""#,
+            "joint 'j1' has effort limit -1",
+        ),
+        (
+            r#"effort="5" velocity="-2""#,
+            "joint 'j1' has velocity limit -2",
+        ),
+        (
+            r#"effort="5" velocity="nan""#,
+            "field 'velocity' is not finite",
+        ),
+        (
+            r#"effort="NaN" velocity="2""#,
+            "field 'effort' is not finite",
+        ),
+    ] {
+        let e = error_of(&with(limits));
+        assert!(e.contains(needle), "{limits}: {e}");
+    }
+    let none = load(&with(r#"effort="0" velocity="0""#)).unwrap();
+    let l = &none.joints[1].limits;
+    assert_eq!((l.effort, l.velocity), (f64::INFINITY, f64::INFINITY));
+    let given = load(&with(r#"effort="5" velocity="2""#)).unwrap();
+    assert_eq!(
+        (
+            given.joints[1].limits.effort,
+            given.joints[1].limits.velocity
+        ),
+        (5.0, 2.0)
+    );
+}
+
 #[test]
 fn unsupported_joint_type_is_named() {
     let j = revolute("j1", "base", "arm", "1 0 0").replace("revolute", "planar");

@@ -490,7 +490,9 @@ fn joint_limits(joint: &urdf_rs::Joint) -> JointLimits {
     let l = &joint.limit;
     let unlimited_position = matches!(joint.joint_type, urdf_rs::JointType::Continuous)
         || (l.lower == 0.0 && l.upper == 0.0);
-    let positive_or_inf = |x: f64| if x > 0.0 { x } else { f64::INFINITY };
+    // URDF files write 0 (or leave out, which urdf-rs reads as 0) for no limit; anything
+    // else, negative or NaN, goes to the builder's checks, which name it.
+    let positive_or_inf = |x: f64| if x == 0.0 { f64::INFINITY } else { x };
     JointLimits {
         lower: if unlimited_position {
             f64::NEG_INFINITY
