@@ -106,6 +106,11 @@ impl ModelBuilder {
         self.frames.iter().find(|f| f.name == name)
     }
 
+    /// The names of the frames added so far, in order.
+    pub fn frame_names(&self) -> impl Iterator<Item = &str> {
+        self.frames.iter().map(|f| f.name.as_str())
+    }
+
     /// Adds an operational frame fixed to `body` at pose `X_BF`.
     pub fn add_frame(
         &mut self,

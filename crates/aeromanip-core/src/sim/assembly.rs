@@ -55,7 +55,13 @@ pub fn coupled_model(scenario: &Scenario, payload_kg: f64) -> Result<Model, Scen
                 source_name: scenario.source_name.clone(),
                 field: "payload.frame".into(),
                 value: format!("'{name}'"),
-                reason: "no such frame in the arm".into(),
+                reason: match &scenario.arm_urdf {
+                    None => "the scenario has no arm to carry a payload (set `arm`)".into(),
+                    Some(_) => {
+                        let names: Vec<_> = b.frame_names().collect();
+                        format!("no such frame; the frames are {}", names.join(", "))
+                    }
+                },
             })?;
         let point = Inertia::new(payload_kg, Vector3::zeros(), Matrix3::zeros());
         b.merge_inertia(frame.body, &frame.placement, &point);

@@ -661,7 +661,22 @@ impl Simulation {
     fn trajectory(sc: &Scenario, model: &Model) -> Result<Option<JointTrajectory>, SimError> {
         let nj = model.nv - 6;
         if sc.arm_urdf.is_none() {
-            return Ok(None);
+            // Arm settings with no arm to apply them to were accepted and did nothing.
+            let joints_given = sc.file.initial.joint_positions_deg.as_ref();
+            let field = if joints_given.is_some_and(|d| !d.is_empty()) {
+                Some("initial.joint_positions_deg")
+            } else if !sc.file.trajectory.segments.is_empty() {
+                Some("trajectory.segments")
+            } else {
+                None
+            };
+            return match field {
+                None => Ok(None),
+                Some(field) => Err(invalid(
+                    sc,
+                    format!("{field} is set, but the scenario has no arm (set `arm` to a URDF)"),
+                )),
+            };
         }
         let names: Vec<String> = model
             .joints

@@ -1261,6 +1261,40 @@ fn the_summary_names_the_allocator_the_arm_drive_and_the_compensation() {
     );
 }
 
+/// Arm settings on a scenario without an arm were accepted and did nothing; a payload
+/// frame that is not there lists those that are.
+#[test]
+fn arm_settings_without_an_arm_are_refused_and_a_missing_frame_lists_the_frames() {
+    let table = |text: &str| Value::Table(toml::from_str(text).unwrap());
+    let segments: toml::Table =
+        toml::from_str("s = [{ to_deg = [10.0], duration_s = 1.0 }]").unwrap();
+    let cases = [
+        (
+            "initial.joint_positions_deg",
+            Value::Array(vec![Value::Float(10.0)]),
+        ),
+        ("trajectory.segments", segments["s"].clone()),
+        ("payload", table("mass_kg = 0.3\nattach_at_s = 1.0")),
+    ];
+    for (key, value) in cases {
+        let e = error_of(
+            Scenario::builtin("hover")
+                .unwrap()
+                .with_overrides(&[(key.into(), value)]),
+        );
+        assert!(e.contains("no arm"), "{key}: {e}");
+    }
+    let frame = [
+        ("payload.mass_kg", Value::Float(0.3)),
+        ("payload.frame", s("link1")),
+    ];
+    let e = error_of(Ok(scenario("pick-place", &frame)));
+    assert!(
+        e.contains("'link1'") && e.contains("arm_mount, gripper_tip"),
+        "{e}"
+    );
+}
+
 #[test]
 fn a_path_is_never_taken_for_a_shipped_name() {
     assert_eq!(
