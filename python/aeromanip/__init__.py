@@ -12,8 +12,11 @@ The physics is Rust (``aeromanip-core``); this package is its Python front:
 - :mod:`aeromanip.gym_env` (needs ``gymnasium``) and :mod:`aeromanip.plotting` (needs
   ``matplotlib``), imported on first use.
 
-Long calls release the GIL and still answer Ctrl-C (``KeyboardInterrupt``). Errors are
-:class:`AeromanipError` subclasses whose messages are those of the CLI.
+Long calls release the GIL and still answer Ctrl-C (``KeyboardInterrupt``). Errors in
+what is simulated (a URDF, a scenario or one of its settings, a run, a log) are
+:class:`AeromanipError` subclasses whose messages are those of the CLI; a bad argument
+(a wrong type, shape or dtype, a non-finite state, a quaternion that is not unit) is a
+``TypeError`` or ``ValueError``, as in NumPy.
 """
 
 from __future__ import annotations

@@ -192,16 +192,25 @@ def test_bare_uav_has_empty_joint_arrays() -> None:
     assert r.joint_names == [] and r.joint_position_rad.shape == (len(r), 0)
 
 
+def test_a_payload_out_of_range_is_a_scenario_error_wherever_it_is_given() -> None:
+    for call in (
+        lambda: aeromanip.Model.from_scenario("pick-place", payload_kg=-1.0),
+        lambda: aeromanip.run("pick-place", duration_s=0.01, payload_kg=-1.0),
+    ):
+        with pytest.raises(aeromanip.ScenarioError, match="payload.mass_kg"):
+            call()
+
+
 def test_a_keyword_the_model_ignores_is_refused_as_on_the_command_line() -> None:
-    with pytest.raises(ValueError, match="uav_model: sets the UAV equations of the decoupled models"):
+    with pytest.raises(aeromanip.ScenarioError, match="uav_model: sets the UAV equations of the decoupled models"):
         aeromanip.run("swing-1dof", duration_s=0.01, uav_model="paper")
-    with pytest.raises(ValueError, match="arm_drive: servo drives the coupled model's joints"):
+    with pytest.raises(aeromanip.ScenarioError, match="arm_drive: servo drives the coupled model's joints"):
         aeromanip.Simulator("swing-1dof", model="decoupled", arm_drive="servo")
     assert len(aeromanip.run("swing-1dof", duration_s=0.01, model="decoupled", uav_model="paper")) > 0
     # The same fields in `overrides`, as `--set` on the command line.
-    with pytest.raises(ValueError, match="uav_model: sets the UAV equations"):
+    with pytest.raises(aeromanip.ScenarioError, match="uav_model: sets the UAV equations"):
         aeromanip.run("swing-1dof", duration_s=0.01, overrides={"simulation.uav_model": "paper"})
-    with pytest.raises(ValueError, match="arm_drive: servo drives"):
+    with pytest.raises(aeromanip.ScenarioError, match="arm_drive: servo drives"):
         aeromanip.Simulator("swing-1dof", model="decoupled", overrides={"simulation.arm_drive": "servo"})
     prescribed = {"simulation.arm_drive": "prescribed"}
     assert len(aeromanip.run("swing-1dof", duration_s=0.01, model="decoupled", overrides=prescribed)) > 0

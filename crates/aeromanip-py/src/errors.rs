@@ -2,7 +2,7 @@
 //!
 //! ```text
 //! AeromanipError(Exception)
-//! ├── ModelError          invalid URDF, model or state
+//! ├── ModelError          invalid URDF or model
 //! ├── ScenarioError       invalid scenario file, override or setting
 //! ├── SimulationError     a run that did not finish
 //! │   └── DivergenceError the UAV tilted or drifted past the limits, or a state went NaN
@@ -30,7 +30,7 @@ create_exception!(
     aeromanip,
     ModelError,
     AeromanipError,
-    "A URDF, model or multibody state is invalid."
+    "A URDF or model is invalid (a bad state argument is a ValueError)."
 );
 create_exception!(
     aeromanip,

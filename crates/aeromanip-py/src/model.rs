@@ -128,11 +128,7 @@ impl PyModel {
     #[staticmethod]
     #[pyo3(signature = (scenario, *, payload_kg = 0.0))]
     fn from_scenario(scenario: &Bound<'_, PyAny>, payload_kg: f64) -> PyResult<Self> {
-        if !(payload_kg.is_finite() && payload_kg >= 0.0) {
-            return Err(PyValueError::new_err(format!(
-                "payload_kg = {payload_kg}: must be finite and >= 0"
-            )));
-        }
+        // The payload's range is the scenario's (`ScenarioError`, as `run(payload_kg=…)`).
         let sc = scenario_arg(scenario, None, None)?;
         let model = coupled_model(&sc, payload_kg).map_err(to_py_err)?;
         Ok(Self::new(model))

@@ -151,7 +151,7 @@ fn refuse_settings_without_effect(
         None => Ok(()),
         Some((field, why)) => {
             let word = field.trim_start_matches("simulation.");
-            Err(PyValueError::new_err(format!(
+            Err(crate::errors::ScenarioError::new_err(format!(
                 "{word}: {why} (pass model=..., or use compare)"
             )))
         }

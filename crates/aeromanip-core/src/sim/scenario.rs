@@ -428,10 +428,10 @@ impl ScenarioFile {
             // only a missing field waits for the overrides after it.
             let outside = without_tables(&root, started.iter().map(|(t, _)| t.as_str()));
             if let Err(outer) = ScenarioFile::deserialize(outside) {
-                return Err(invalid(key, outer.message().to_string()));
+                return Err(invalid(key, override_reason(outer.message(), value)));
             }
             if !e.message().contains("missing field") {
-                return Err(invalid(key, e.message().to_string()));
+                return Err(invalid(key, override_reason(e.message(), value)));
             }
             // Another table's missing field may hide this override's error in its own.
             let own = started
@@ -442,7 +442,7 @@ impl ScenarioFile {
                 let alone = without_tables(&root, others.map(|(_, (t, _))| t.as_str()));
                 if let Err(e) = ScenarioFile::deserialize(alone) {
                     if !e.message().contains("missing field") {
-                        return Err(invalid(key, e.message().to_string()));
+                        return Err(invalid(key, override_reason(e.message(), value)));
                     }
                 }
             }
@@ -521,6 +521,17 @@ fn insert_dotted(
             .or_insert_with(|| toml::Value::Table(Default::default()));
     }
     Ok(created)
+}
+
+/// serde's message for an override that does not fit, with toml's word for a name
+/// given as something else ("invalid type: unit variant, expected string only", said to
+/// `simulation.model = 3`) put plainly.
+fn override_reason(message: &str, value: &toml::Value) -> String {
+    if message.contains("unit variant, expected string only") {
+        format!("expected a name (a string in quotes), got {value}")
+    } else {
+        message.to_string()
+    }
 }
 
 /// The setting a single run of `model` would ignore, when one was asked for

@@ -1296,6 +1296,23 @@ fn arm_settings_without_an_arm_are_refused_and_a_missing_frame_lists_the_frames(
 }
 
 #[test]
+fn a_name_given_as_a_number_says_so() {
+    for (key, value) in [
+        ("simulation.model", Value::Integer(3)),
+        ("simulation.compensation", Value::Boolean(true)),
+    ] {
+        let o = [(key.to_string(), value.clone())];
+        let e = Scenario::builtin("hover")
+            .unwrap()
+            .with_overrides(&o)
+            .unwrap_err()
+            .to_string();
+        let expected = format!("'{key}': expected a name (a string in quotes), got {value}");
+        assert!(e.contains(&expected), "{e}");
+    }
+}
+
+#[test]
 fn a_path_is_never_taken_for_a_shipped_name() {
     assert_eq!(
         Scenario::load("hover").unwrap().source_name,
