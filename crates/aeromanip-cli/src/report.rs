@@ -208,8 +208,9 @@ pub fn inspect_text(file: &str) -> Result<String, String> {
     // Read once, then look: a pipe (`inspect <(…)`) cannot be read a second time.
     let bytes = match std::fs::read(path) {
         Ok(bytes) => bytes,
-        // A shipped scenario's name, or a missing file, which loading names as such.
-        Err(_) if !path.exists() => {
+        // A shipped scenario's name (no extension, no folder), which loading finds or
+        // says is not shipped.
+        Err(_) if !path.exists() && path.extension().is_none() && !file.contains('/') => {
             return scenario_text(&Scenario::load(file).map_err(|e| e.to_string())?);
         }
         Err(e) => return Err(format!("cannot read '{file}': {e}")),

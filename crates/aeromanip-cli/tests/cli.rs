@@ -357,6 +357,7 @@ fn inspect_prints_mass_joints_and_dofs() {
         ("empty.toml", "is empty"),
         ("no/such.toml", "cannot read"),
         ("./no-such", "cannot read"),
+        ("no-such.mcap", "cannot read 'no-such.mcap'"),
     ] {
         let o = aeromanip(&["inspect", file], &dir);
         assert_eq!(o.status.code(), Some(2), "{file}");

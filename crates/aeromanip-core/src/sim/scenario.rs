@@ -383,6 +383,14 @@ impl ScenarioFile {
                 message: "the file is empty".into(),
             });
         }
+        if text.trim_start().starts_with('<') {
+            return Err(ScenarioError::Parse {
+                source_name: source_name.into(),
+                message: "this is XML (a URDF?), not a scenario's TOML; a scenario names \
+                          its arm's URDF with `arm = \"….urdf\"`"
+                    .into(),
+            });
+        }
         toml::from_str(text).map_err(|e| ScenarioError::Parse {
             source_name: source_name.into(),
             message: e.to_string(),
@@ -662,7 +670,12 @@ impl Scenario {
         let name = path.display().to_string();
         let text = std::fs::read_to_string(path).map_err(|e| ScenarioError::Io {
             path: name.clone(),
-            message: e.to_string(),
+            message: match e.kind() {
+                std::io::ErrorKind::InvalidData => {
+                    "not text (an MCAP log? a scenario is a TOML file)".into()
+                }
+                _ => e.to_string(),
+            },
         })?;
         Self::from_file_text(&text, path)
     }

@@ -1312,6 +1312,24 @@ fn a_name_given_as_a_number_says_so() {
     }
 }
 
+/// Another kind of file given as a scenario says what it seems to be.
+#[test]
+fn a_urdf_or_a_binary_file_given_as_a_scenario_says_what_it_is() {
+    let urdf = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../assets/urdf/arm_1dof.urdf"
+    );
+    let e = Scenario::load(urdf).unwrap_err().to_string();
+    assert!(
+        e.contains("this is XML (a URDF?)") && e.contains("arm = "),
+        "{e}"
+    );
+    let binary = temp_dir("binary-scenario").join("run.mcap");
+    std::fs::write(&binary, b"\x89MCAP0\r\n\xff\xfe").unwrap();
+    let e = Scenario::from_file(&binary).unwrap_err().to_string();
+    assert!(e.contains("run.mcap") && e.contains("not text"), "{e}");
+}
+
 #[test]
 fn a_path_is_never_taken_for_a_shipped_name() {
     assert_eq!(
