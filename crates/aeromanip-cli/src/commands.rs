@@ -106,8 +106,9 @@ impl<'a> Job<'a> {
 /// was) and the outputs after it are not started: a user who presses Ctrl-C wants the
 /// process to stop, not to wait for a long log, and it stops during a simulation the same
 /// way. The error then says which outputs were written; so does the error of an output
-/// that cannot be written after others were.
-fn write_outputs(jobs: Vec<Job>) -> Result<(), CliError> {
+/// that cannot be written after others were. Returns the names of the outputs written,
+/// for the message of a standard output that then fails.
+fn write_outputs(jobs: Vec<Job>) -> Result<Vec<String>, CliError> {
     let names: Vec<String> = jobs.iter().map(Job::name).collect();
     for (k, job) in jobs.into_iter().enumerate() {
         if interrupt::requested() {
@@ -126,7 +127,7 @@ fn write_outputs(jobs: Vec<Job>) -> Result<(), CliError> {
     if interrupt::requested() {
         return Err(interrupted_writing(&names, names.len()));
     }
-    Ok(())
+    Ok(names)
 }
 
 /// The message of an output that cannot be written (`e`), naming the outputs `done`
@@ -159,12 +160,18 @@ fn interrupted_writing(names: &[String], written: usize) -> CliError {
 /// what it wanted. Any other failure (a full disk, `> /dev/full`) is, or a script would
 /// take a lost summary for success.
 fn emit(text: &str) -> Result<(), CliError> {
+    emit_after(text, &[])
+}
+
+/// [`emit`] after the outputs `written`, which its error names: they are complete.
+fn emit_after(text: &str, written: &[String]) -> Result<(), CliError> {
     use std::io::Write;
     let mut out = std::io::stdout().lock();
     match out.write_all(text.as_bytes()).and_then(|_| out.flush()) {
-        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
-            Err(bad(format!("cannot write to standard output: {e}")))
-        }
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(bad(failed_writing(
+            format!("cannot write to standard output: {e}"),
+            written,
+        ))),
         _ => Ok(()),
     }
 }
@@ -336,7 +343,7 @@ pub fn run(name: &str, args: &RunArgs) -> Result<(), CliError> {
         return Err(interrupted(Some(sim.time_s())));
     }
     let title = report::plot_title(&scenario);
-    write_outputs(run_jobs(
+    let written = write_outputs(run_jobs(
         &sim,
         &summary,
         log_path.as_deref(),
@@ -344,14 +351,13 @@ pub fn run(name: &str, args: &RunArgs) -> Result<(), CliError> {
         &title,
     ))?;
     if args.json {
-        emit(&(serde_json::to_string_pretty(&summary).map_err(bad)? + "\n"))?;
+        let json = serde_json::to_string_pretty(&summary).map_err(bad)? + "\n";
+        emit_after(&json, &written)?;
     } else if !args.quiet {
-        emit(&report::summary_text(
-            &scenario,
-            &summary,
-            log_path.as_deref(),
-            sim.log().len(),
-        ))?;
+        emit_after(
+            &report::summary_text(&scenario, &summary, log_path.as_deref(), sim.log().len()),
+            &written,
+        )?;
     }
     Ok(())
 }
@@ -411,7 +417,7 @@ pub fn compare(name: &str, args: &RunArgs) -> Result<(), CliError> {
     check_outputs(log_outputs.chain(args.plot.as_deref().map(|p| (PLOT, p))))?;
     let comparison = compare_unless_interrupted(&scenario)?;
     let title = report::plot_title(&scenario);
-    write_outputs(compare_jobs(
+    let written = write_outputs(compare_jobs(
         &scenario,
         &comparison,
         &logs,
@@ -419,12 +425,11 @@ pub fn compare(name: &str, args: &RunArgs) -> Result<(), CliError> {
         &title,
     ))?;
     if args.json {
-        emit(
-            &(serde_json::to_string_pretty(&report::comparison_json(&comparison)).map_err(bad)?
-                + "\n"),
-        )?;
+        let json = report::comparison_json(&comparison);
+        let text = serde_json::to_string_pretty(&json).map_err(bad)? + "\n";
+        emit_after(&text, &written)?;
     } else if !args.quiet {
-        emit(&report::comparison_text(&scenario, &comparison))?;
+        emit_after(&report::comparison_text(&scenario, &comparison), &written)?;
     }
     Ok(())
 }
@@ -583,7 +588,7 @@ mod tests {
     }
 
     /// `write_outputs(jobs)`, from Ctrl-C not pressed; the message of an interruption.
-    fn write_jobs(jobs: Vec<Job>) -> Result<(), CliError> {
+    fn write_jobs(jobs: Vec<Job>) -> Result<Vec<String>, CliError> {
         let _lock = interrupt::TEST_LOCK
             .lock()
             .unwrap_or_else(|e| e.into_inner());
@@ -593,7 +598,7 @@ mod tests {
         result
     }
 
-    fn interruption(e: Result<(), CliError>) -> String {
+    fn interruption(e: Result<Vec<String>, CliError>) -> String {
         match e {
             Err(CliError::Interrupted { message: m, .. }) => m,
             e => panic!("not an interruption: {e:?}"),

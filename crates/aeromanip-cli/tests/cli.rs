@@ -653,6 +653,7 @@ fn full_device_outputs_and_stdout_fail_with_no_space() {
     for args in [
         &["hover", "--duration", "1", "--no-log", "--json"][..],
         &["inspect", "hover"],
+        &["hover", "--duration", "1", "--out", "j.mcap", "--plot", "j.svg"],
     ] {
         let sink = std::fs::OpenOptions::new().write(true).open(&full).unwrap();
         let o = Command::new(env!("CARGO_BIN_EXE_aeromanip"))
@@ -667,6 +668,11 @@ fn full_device_outputs_and_stdout_fail_with_no_space() {
             err.contains("standard output") && err.contains("No space left"),
             "{err}"
         );
+        // The outputs written before it are complete, and named.
+        if args.contains(&"j.mcap") {
+            let written = "(written before it: the MCAP log 'j.mcap', the plot 'j.svg')";
+            assert!(err.contains(written), "{err}");
+        }
     }
 }
 
