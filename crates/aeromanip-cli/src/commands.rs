@@ -215,7 +215,7 @@ fn load_scenario(
     args: &RunArgs,
 ) -> Result<(Scenario, Vec<(String, toml::Value)>), CliError> {
     let scenario = Scenario::load(name).map_err(bad)?;
-    let named = args.allocator.map(|a| match a {
+    let named = args.scenario.allocator.map(|a| match a {
         AllocatorArg::Pinv => NamedAllocator::PseudoInverse,
         AllocatorArg::Qp => NamedAllocator::Qp,
     });
@@ -230,7 +230,7 @@ fn overrides(args: &RunArgs) -> Result<Vec<(String, toml::Value)>, CliError> {
     let mut o: Vec<(String, toml::Value)> = Vec::new();
     let mut put = |k: &str, v: toml::Value| o.push((k.to_string(), v));
     // `--set` first: a named option says the same more specifically, so it wins.
-    for item in &args.set {
+    for item in &args.scenario.set {
         let (key, value) = item
             .split_once('=')
             .ok_or_else(|| bad(format!("--set '{item}': expected KEY=VALUE")))?;
@@ -244,7 +244,7 @@ fn overrides(args: &RunArgs) -> Result<Vec<(String, toml::Value)>, CliError> {
         };
         put("simulation.model", Str(name.into()));
     }
-    if let Some(m) = args.uav_model {
+    if let Some(m) = args.scenario.uav_model {
         put(
             "simulation.uav_model",
             Str(match m {
@@ -254,7 +254,7 @@ fn overrides(args: &RunArgs) -> Result<Vec<(String, toml::Value)>, CliError> {
             .into()),
         );
     }
-    if let Some(a) = args.arm_drive {
+    if let Some(a) = args.scenario.arm_drive {
         put(
             "simulation.arm_drive",
             Str(match a {
@@ -264,7 +264,7 @@ fn overrides(args: &RunArgs) -> Result<Vec<(String, toml::Value)>, CliError> {
             .into()),
         );
     }
-    if let Some(c) = args.compensation {
+    if let Some(c) = args.scenario.compensation {
         let name = match c {
             CompensationArg::None => "none",
             CompensationArg::PositionHold => "position_hold",
@@ -274,15 +274,15 @@ fn overrides(args: &RunArgs) -> Result<Vec<(String, toml::Value)>, CliError> {
         put("simulation.compensation", Str(name.into()));
     }
     for (key, value) in [
-        ("simulation.step_s", args.step),
-        ("simulation.duration_s", args.duration),
-        ("simulation.log_rate_hz", args.log_rate),
+        ("simulation.step_s", args.scenario.step),
+        ("simulation.duration_s", args.scenario.duration),
+        ("simulation.log_rate_hz", args.scenario.log_rate),
     ] {
         if let Some(v) = value {
             put(key, Float(v));
         }
     }
-    if let Some(kg) = args.payload {
+    if let Some(kg) = args.scenario.payload {
         o.push(("payload.mass_kg".into(), Float(kg)));
     }
     Ok(o)
@@ -395,13 +395,9 @@ fn run_jobs<'a>(
     log.into_iter().chain(plot).collect()
 }
 
-/// `aeromanip compare`.
+/// `aeromanip compare`, with `args` made from its own (no model; a log only with
+/// `--out`).
 pub fn compare(name: &str, args: &RunArgs) -> Result<(), CliError> {
-    if args.model.is_some() {
-        return Err(bad(
-            "compare runs the coupled, decoupled and corrected models: --model does not apply",
-        ));
-    }
     let (scenario, _) = load_scenario(name, args)?;
     if let Some(out) = &args.out {
         refuse_folder(out)?;
@@ -446,17 +442,19 @@ fn refuse_options_without_effect(
     };
     let (named, remedy) = match field {
         "simulation.uav_model" => (
-            args.uav_model.map(|_| "--uav-model".to_string()),
+            args.scenario.uav_model.map(|_| "--uav-model".to_string()),
             "add --model decoupled, or run compare",
         ),
         _ => (
-            args.arm_drive.map(|_| "--arm-drive servo".to_string()),
+            args.scenario
+                .arm_drive
+                .map(|_| "--arm-drive servo".to_string()),
             "add --model coupled",
         ),
     };
     // Not by name: by the last `--set` of the field or of its whole table.
     let option = named.or_else(|| {
-        let set = args.set.iter().rev().find(|item| {
+        let set = args.scenario.set.iter().rev().find(|item| {
             let key = item.split_once('=').map_or("", |(k, _)| k.trim());
             key == field || key == "simulation"
         });

@@ -61,7 +61,7 @@ enum Command {
         #[arg(default_value = "pick-place")]
         scenario: String,
         #[command(flatten)]
-        args: RunArgs,
+        args: CompareArgs,
     },
     /// Prints mass, centre of mass, inertia, joints and degrees of freedom of a URDF,
     /// a vehicle file or a scenario; or the run, time span and channels of an MCAP log.
@@ -113,11 +113,9 @@ enum ArmDriveArg {
     Servo,
 }
 
+/// The scenario's settings that a run and a comparison both take.
 #[derive(Args, Debug, Clone)]
-struct RunArgs {
-    /// Interaction model.
-    #[arg(long, value_enum)]
-    model: Option<ModelArg>,
+struct ScenarioArgs {
     /// UAV equations of the decoupled models.
     #[arg(long, value_enum)]
     uav_model: Option<UavModelArg>,
@@ -146,6 +144,16 @@ struct RunArgs {
     /// a named option such as `--duration` wins over a `--set` of the same field).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     set: Vec<String>,
+}
+
+/// A run's options (the shipped scenarios' commands and `run`).
+#[derive(Args, Debug, Clone)]
+struct RunArgs {
+    /// Interaction model.
+    #[arg(long, value_enum)]
+    model: Option<ModelArg>,
+    #[command(flatten)]
+    scenario: ScenarioArgs,
     /// MCAP log to write (default: SCENARIO-MODEL.mcap in the current directory).
     #[arg(long, value_name = "FILE.mcap")]
     out: Option<PathBuf>,
@@ -163,6 +171,41 @@ struct RunArgs {
     quiet: bool,
 }
 
+/// `compare`'s options: no `--model` (it runs all three) and no log unless asked for.
+#[derive(Args, Debug, Clone)]
+struct CompareArgs {
+    #[command(flatten)]
+    scenario: ScenarioArgs,
+    /// MCAP logs to write, one per model: FILE-coupled.mcap, FILE-decoupled.mcap,
+    /// FILE-corrected.mcap (none by default).
+    #[arg(long, value_name = "FILE.mcap")]
+    out: Option<PathBuf>,
+    /// SVG plot of the three models' lateral displacement, altitude and roll.
+    #[arg(long, value_name = "FILE.svg")]
+    plot: Option<PathBuf>,
+    /// Machine-readable summaries and errors against the coupled model on stdout.
+    #[arg(long)]
+    json: bool,
+    /// No progress bar and no table.
+    #[arg(long)]
+    quiet: bool,
+}
+
+impl From<CompareArgs> for RunArgs {
+    fn from(c: CompareArgs) -> Self {
+        let no_log = c.out.is_none();
+        RunArgs {
+            model: None,
+            scenario: c.scenario,
+            out: c.out,
+            no_log,
+            plot: c.plot,
+            json: c.json,
+            quiet: c.quiet,
+        }
+    }
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     interrupt::install();
@@ -172,7 +215,7 @@ fn main() -> ExitCode {
         Command::Hover(args) => commands::run("hover", &args),
         Command::RotorFailure(args) => commands::run("rotor-failure", &args),
         Command::Run { scenario, args } => commands::run(&scenario, &args),
-        Command::Compare { scenario, args } => commands::compare(&scenario, &args),
+        Command::Compare { scenario, args } => commands::compare(&scenario, &args.into()),
         Command::Inspect { file } => commands::inspect(&file),
     };
     match outcome {

@@ -201,11 +201,12 @@ fn bad_input_exits_2_and_names_the_key() {
         &["unreachable", "joint1", "150"],
     );
     fails(&["run", "no-such-scenario"], 2, &["no-such-scenario"]);
-    fails(
-        &["compare", "swing-1dof", "--model", "coupled"],
-        2,
-        &["--model does not apply"],
-    );
+    // compare runs all three models and writes logs only with --out: neither option
+    // is offered (--help listed both, and --no-log did nothing).
+    for option in ["--model", "--no-log"] {
+        let args = ["compare", "swing-1dof", option];
+        fails(&args, 2, &["unexpected argument", option]);
+    }
     // Options the run's model would ignore.
     fails(
         &["swing", "--uav-model", "paper"],
@@ -653,7 +654,15 @@ fn full_device_outputs_and_stdout_fail_with_no_space() {
     for args in [
         &["hover", "--duration", "1", "--no-log", "--json"][..],
         &["inspect", "hover"],
-        &["hover", "--duration", "1", "--out", "j.mcap", "--plot", "j.svg"],
+        &[
+            "hover",
+            "--duration",
+            "1",
+            "--out",
+            "j.mcap",
+            "--plot",
+            "j.svg",
+        ],
     ] {
         let sink = std::fs::OpenOptions::new().write(true).open(&full).unwrap();
         let o = Command::new(env!("CARGO_BIN_EXE_aeromanip"))
