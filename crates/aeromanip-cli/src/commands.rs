@@ -198,9 +198,29 @@ fn check_outputs<'a>(
                 other_path.display()
             )));
         }
+        check_extension(what, path)?;
         seen.push((dest.path, what, path));
     }
     Ok(())
+}
+
+/// A log is MCAP and a plot SVG: a name with another extension (`--plot p.png`) got an SVG
+/// that no PNG viewer opens. A name without one, or a FIFO or device already there
+/// (`log.fifo`, `/dev/stdout`), is taken as is.
+fn check_extension(what: &str, path: &Path) -> Result<(), CliError> {
+    if std::fs::metadata(path).is_ok_and(|m| !m.is_file()) {
+        return Ok(());
+    }
+    let expected = if what == PLOT { "svg" } else { "mcap" };
+    match path.extension().map(|e| e.to_string_lossy().to_lowercase()) {
+        Some(e) if e != expected => Err(bad(format!(
+            "the {what} '{}': the file is {}, so its name must end in .{expected} (or have no \
+             extension)",
+            path.display(),
+            expected.to_uppercase()
+        ))),
+        _ => Ok(()),
+    }
 }
 
 fn bad(e: impl std::fmt::Display) -> CliError {

@@ -207,6 +207,23 @@ fn bad_input_exits_2_and_names_the_key() {
         let args = ["compare", "swing-1dof", option];
         fails(&args, 2, &["unexpected argument", option]);
     }
+    fails(
+        &["hover", "--duration", "0.1", "--plot", "p.png"],
+        2,
+        &["the plot 'p.png'", "must end in .svg"],
+    );
+    let dir = scratch("log-extension");
+    let o = aeromanip(&["hover", "--duration", "0.1", "--out", "run.log"], &dir);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("'run.log'") && stderr(&o).contains(".mcap"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(
+        std::fs::read_dir(&dir).unwrap().next().is_none(),
+        "wrote a file"
+    );
     // Options the run's model would ignore.
     fails(
         &["swing", "--uav-model", "paper"],

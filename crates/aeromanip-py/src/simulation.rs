@@ -641,11 +641,12 @@ impl PySimulator {
         Ok(self.lock()?.sim.total_steps())
     }
 
-    /// Whether the run has reached its duration.
+    /// Whether the run has reached its duration, or diverged (a further `step` raises
+    /// that divergence again).
     #[getter]
     fn done(&self) -> PyResult<bool> {
         let st = self.lock()?;
-        Ok(st.sim.step_count() >= st.sim.total_steps())
+        Ok(st.sim.step_count() >= st.sim.total_steps() || st.sim.diverged())
     }
 
     /// RK4 step (s).

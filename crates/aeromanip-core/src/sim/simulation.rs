@@ -273,6 +273,8 @@ pub struct Simulation {
     start_position: Vector3<f64>,
     log: SimLog,
     wall_s: f64,
+    /// When and why a step diverged, once one has.
+    diverged: Option<(f64, String)>,
 }
 
 impl std::fmt::Debug for Simulation {
@@ -645,6 +647,7 @@ impl Simulation {
             start_position,
             log,
             wall_s: 0.0,
+            diverged: None,
             scenario: sc,
         };
         sim.trim(Self::static_wrench_needed(
@@ -1039,12 +1042,14 @@ impl Simulation {
         let t = self.time_s();
         let tilt = roll.abs().max(pitch.abs()).to_degrees();
         if tilt > limits.max_tilt_deg {
+            // One decimal more than the limit has: a 0.01° limit read "roll -0.0°".
+            let digits = (1.0 - limits.max_tilt_deg.log10()).ceil().clamp(1.0, 9.0) as usize;
             return Err(SimError::Diverged {
                 time_s: t,
                 reason: format!(
-                    "UAV tilted to roll {:.1}°, pitch {:.1}° (limit {}°, limits.max_tilt_deg) at position {} m",
-                    roll.to_degrees(),
-                    pitch.to_degrees(),
+                    "UAV tilted to roll {:.*}°, pitch {:.*}° (limit {}°, limits.max_tilt_deg) at position {} m",
+                    digits, roll.to_degrees(),
+                    digits, pitch.to_degrees(),
                     limits.max_tilt_deg,
                     format_point(position)
                 ),
@@ -1098,8 +1103,29 @@ impl Simulation {
         Ok(())
     }
 
-    /// Advances one RK4 step (with a controller sample first when one is due).
+    /// Advances one RK4 step (with a controller sample first when one is due). After a
+    /// divergence every further step returns that divergence again, without stepping: the
+    /// state is past the limits, or not finite, and going on would only hide where.
     pub fn step(&mut self) -> Result<(), SimError> {
+        if let Some((time_s, reason)) = &self.diverged {
+            return Err(SimError::Diverged {
+                time_s: *time_s,
+                reason: format!("{reason} (the run stopped there)"),
+            });
+        }
+        let stepped = self.step_once();
+        if let Err(SimError::Diverged { time_s, reason }) = &stepped {
+            self.diverged = Some((*time_s, reason.clone()));
+        }
+        stepped
+    }
+
+    /// Whether a step diverged (the run cannot go on).
+    pub fn diverged(&self) -> bool {
+        self.diverged.is_some()
+    }
+
+    fn step_once(&mut self) -> Result<(), SimError> {
         self.events()?;
         if self.step.is_multiple_of(self.control_every) {
             self.control()?;

@@ -1622,6 +1622,18 @@ fn a_diverging_run_stops_with_time_and_place() {
         text.contains("t = ") && text.contains("roll") && text.contains("position"),
         "{text}"
     );
+    // The run stays stopped where it diverged: a further step gives the same divergence
+    // and does not move (it used to take one step more each time, raising again).
+    let (steps, q) = (sim.step_count(), sim.state().q.clone());
+    assert!(sim.diverged());
+    for _ in 0..3 {
+        let again = sim.step().expect_err("stays diverged").to_string();
+        assert!(
+            again.starts_with(&text) && again.ends_with("(the run stopped there)"),
+            "{again}"
+        );
+    }
+    assert_eq!((sim.step_count(), &sim.state().q), (steps, &q));
 }
 
 #[test]
