@@ -256,14 +256,19 @@ def test_the_summary_lists_the_events_and_whether_the_run_reached_them() -> None
     assert [e["happened"] for e in late.summary["events"]] == [False]
 
 
-def test_decoupled_arm_state_comes_from_the_log() -> None:
-    sim = aeromanip.Simulator("pick-place", duration_s=1.0, model="decoupled")
-    assert sim.model == "decoupled"
-    sim.step(100)
-    q, v = sim.arm_state
+def test_decoupled_arm_state_is_the_prescribed_motion_now() -> None:
+    # A sparse log: the arm state is the time's, not the last sample's (t = 2.0 s).
+    sims = {m: aeromanip.Simulator("pick-place", duration_s=3.0, model=m, log_rate_hz=1.0) for m in ("coupled", "decoupled")}
+    for sim in sims.values():
+        sim.step(2500)
+    q, v = sims["decoupled"].arm_state
     assert q.shape == (3,) and v.shape == (3,)
-    assert sim.state["q"].shape == (7,)
-    np.testing.assert_array_equal(q, sim.result().joint_position_rad[-1])
+    assert sims["decoupled"].state["q"].shape == (7,)
+    # The coupled model's prescribed arm is snapped onto the same motion at each step.
+    q_coupled, v_coupled = sims["coupled"].arm_state
+    np.testing.assert_allclose(q, q_coupled, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(v, v_coupled, rtol=0, atol=1e-12)
+    assert not np.allclose(q, sims["decoupled"].result().joint_position_rad[-1])
 
 
 def test_position_setpoint_moves_the_uav() -> None:

@@ -580,22 +580,13 @@ impl PySimulator {
     }
 
     /// Arm joint positions (rad) and rates (rad/s) now: from the state for the coupled
-    /// model, from the latest log sample for the decoupled and corrected models (whose
-    /// state is the UAV alone). Empty arrays for a bare UAV.
+    /// model, from the prescribed motion the decoupled and corrected models replay (their
+    /// state is the UAV alone), at the current time. Empty arrays for a bare UAV.
     #[getter]
     fn arm_state<'py>(&self, py: Python<'py>) -> PyResult<VectorPair<'py>> {
         let st = self.lock()?;
-        let log = st.sim.log();
-        let nj = log.joint_count();
-        let s = st.sim.state();
-        if s.q.len() == 7 + nj && s.v.len() == 6 + nj {
-            return Ok((vector(py, &s.q[7..]), vector(py, &s.v[6..])));
-        }
-        let k = log.len().saturating_sub(1);
-        let range = k * nj..(k + 1) * nj;
-        let q = log.joint_position_rad.get(range.clone()).unwrap_or(&[]);
-        let v = log.joint_velocity_rad_s.get(range).unwrap_or(&[]);
-        Ok((vector(py, q), vector(py, v)))
+        let (q, v) = st.sim.arm_state();
+        Ok((vector(py, &q), vector(py, &v)))
     }
 
     /// Latest controller output U1 (N), U2, U3, U4 (N·m), shape (4,).

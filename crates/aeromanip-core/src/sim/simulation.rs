@@ -910,6 +910,22 @@ impl Simulation {
         &self.state
     }
 
+    /// The arm's joint positions (rad) and rates (rad/s) now: the coupled model's state,
+    /// or, for the decoupled models (whose state is the UAV's alone), the prescribed
+    /// motion they replay, at the current time. Empty for a bare UAV.
+    pub fn arm_state(&self) -> (Vec<f64>, Vec<f64>) {
+        match (&self.plant, &self.trajectory) {
+            (Plant::Coupled(_), _) => (self.state.q[7..].to_vec(), self.state.v[6..].to_vec()),
+            (Plant::UavOnly(_), Some(traj)) => {
+                let n = traj.joint_count();
+                let (mut q, mut v, mut a) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+                traj.sample(self.time_s(), &mut q, &mut v, &mut a);
+                (q, v)
+            }
+            (Plant::UavOnly(_), None) => (Vec::new(), Vec::new()),
+        }
+    }
+
     /// The recorded log.
     pub fn log(&self) -> &SimLog {
         &self.log
