@@ -41,14 +41,14 @@ OVERRIDE_KEYWORDS: dict[str, str]
 _FloatArray = npt.NDArray[np.float64]
 _ArrayLike = npt.ArrayLike
 _ScenarioLike = Union["Scenario", str, "os.PathLike[str]"]
-_OverrideValue = Union[bool, int, float, str, Sequence[Any], Mapping[str, Any]]
+_OverrideValue = Union[bool, int, float, str, "os.PathLike[str]", Sequence[Any], Mapping[str, Any]]
 _ProgressCallback = Callable[[int, int], object]
 
 class AeromanipError(Exception):
     """Base class of every error aeromanip raises."""
 
 class ModelError(AeromanipError):
-    """A URDF, model or multibody state is invalid."""
+    """A URDF or model is invalid (a bad state argument is a ValueError)."""
 
 class ScenarioError(AeromanipError):
     """A scenario file, override or scenario setting is invalid."""

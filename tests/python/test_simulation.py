@@ -77,6 +77,17 @@ def test_generic_overrides_and_with_overrides() -> None:
     assert aeromanip.Scenario(shorter).duration_s == 1.5
 
 
+def test_a_table_of_to_dict_can_be_given_back_and_paths_are_paths(repo) -> None:
+    sc = aeromanip.load_scenario("pick-place")
+    controller = sc.to_dict()["controller"]  # unset loop periods are None
+    controller["roll"]["kp"] = 120.0
+    again = aeromanip.load_scenario("pick-place", overrides={"controller": controller})
+    assert again.to_dict()["controller"] == controller
+    arm = repo / "assets" / "urdf" / "arm_3dof.urdf"
+    by_path = aeromanip.load_scenario("pick-place", overrides={"arm": arm})
+    assert by_path.to_dict()["arm"] == str(arm)
+
+
 def test_a_loop_period_is_unset_unless_given_and_then_must_be_the_control_rates() -> None:
     sc = aeromanip.load_scenario("hover")
     assert sc.to_dict()["controller"]["roll"]["sample_period_s"] is None

@@ -182,7 +182,8 @@ pub fn serde_to_py<'py, T: serde::Serialize>(
 }
 
 /// A Python value as a TOML value for a scenario override of `key`: bool, int, float, str,
-/// lists/tuples/arrays of those, dicts with string keys. NumPy scalars are accepted.
+/// lists/tuples/arrays of those, dicts with string keys (an entry of None left out).
+/// NumPy scalars and `os.PathLike` paths are accepted.
 pub fn py_to_toml(obj: &Bound<'_, PyAny>, key: &str) -> PyResult<toml::Value> {
     let unsupported = || {
         let type_name = obj
@@ -220,10 +221,22 @@ pub fn py_to_toml(obj: &Bound<'_, PyAny>, key: &str) -> PyResult<toml::Value> {
             let k: String = k.extract().map_err(|_| {
                 PyTypeError::new_err(format!("override '{key}': table keys must be str"))
             })?;
+            // An entry of None is left out: the field's default, as `to_dict` shows an
+            // optional field that is not set (so its tables can be given back).
+            if v.is_none() {
+                continue;
+            }
             let sub_key = format!("{key}.{k}");
             table.insert(k, py_to_toml(&v, &sub_key)?);
         }
         return Ok(toml::Value::Table(table));
+    }
+    // A path (`pathlib.Path`, for `arm`, `vehicle`): its text.
+    if obj.hasattr("__fspath__")? {
+        let path = obj.py().import("os")?.call_method1("fspath", (obj,))?;
+        if path.is_instance_of::<PyString>() {
+            return Ok(toml::Value::String(path.extract()?));
+        }
     }
     // NumPy arrays and scalars: through their Python equivalents.
     if obj.hasattr("dtype")? && obj.hasattr("tolist")? {
