@@ -41,6 +41,13 @@ def test_shipped_scenarios_load() -> None:
         assert f"name = \"{name}\"" in sc.to_toml()
 
 
+def test_to_toml_saved_anywhere_runs_the_same(tmp_path) -> None:
+    sc = aeromanip.load_scenario("pick-place", duration_s=1.0, payload_kg=0.2)
+    saved = tmp_path / "mine.toml"
+    saved.write_text(sc.to_toml())
+    assert_same_run(aeromanip.run(saved), aeromanip.run(sc))
+
+
 def test_keyword_overrides_map_to_dotted_keys() -> None:
     sc = aeromanip.load_scenario(
         "pick-place",

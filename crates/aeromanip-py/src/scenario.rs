@@ -225,9 +225,11 @@ impl PyScenario {
         serde_to_py(py, &self.scenario.file)
     }
 
-    /// The scenario file (after overrides) as TOML text.
+    /// The scenario file (after overrides) as TOML text that loads again from any folder:
+    /// the vehicle and arm are named where they were found (`shipped:…` for a shipped
+    /// asset, an absolute path for a file).
     fn to_toml(&self) -> PyResult<String> {
-        toml::to_string(&self.scenario.file).map_err(|e| PyValueError::new_err(e.to_string()))
+        self.scenario.to_toml().map_err(to_py_err)
     }
 
     fn __repr__(&self) -> String {

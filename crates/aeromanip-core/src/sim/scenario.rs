@@ -372,7 +372,15 @@ pub struct Scenario {
     pub body_urdf: UrdfSource,
     /// The arm URDF, if any.
     pub arm_urdf: Option<UrdfSource>,
+    /// Where the vehicle file was found.
+    pub vehicle_origin: ScenarioOrigin,
+    /// Where the arm URDF was found, if any.
+    pub arm_origin: Option<ScenarioOrigin>,
 }
+
+/// The prefix of a path that names a shipped asset wherever the file naming it is
+/// (`vehicle = "shipped:vehicles/s1000.toml"`), as [`Scenario::to_toml`] writes them.
+pub const SHIPPED_PREFIX: &str = "shipped:";
 
 impl ScenarioFile {
     /// Parses scenario TOML; `source_name` names it in errors.
@@ -706,6 +714,22 @@ impl Scenario {
         }
     }
 
+    /// The scenario file (after overrides) as TOML text that loads from any folder: the
+    /// vehicle and the arm are named where they were found, a shipped asset as
+    /// `shipped:…` and a file by its absolute path (the text as written has paths relative
+    /// to the file it came from, or to the shipped scenarios).
+    pub fn to_toml(&self) -> Result<String, ScenarioError> {
+        let mut file = self.file.clone();
+        file.vehicle = portable_path(&self.vehicle_origin);
+        if let (Some(arm), Some(found)) = (&mut file.arm, &self.arm_origin) {
+            *arm = portable_path(found);
+        }
+        toml::to_string(&file).map_err(|e| ScenarioError::Parse {
+            source_name: self.source_name.clone(),
+            message: format!("cannot be written as TOML: {e}"),
+        })
+    }
+
     /// Re-loads the vehicle and URDFs after `file` was changed (by overrides).
     pub fn with_file(&self, file: ScenarioFile) -> Result<Self, ScenarioError> {
         Self::resolve(file, self.source_name.clone(), self.origin.clone())
@@ -736,7 +760,7 @@ impl Scenario {
             }
         })?;
         let body_path = vehicle.body_urdf_path().to_string_lossy().to_string();
-        let body_urdf = load_urdf(
+        let (body_urdf, _) = load_urdf(
             &vehicle_origin,
             &body_path,
             &source_name,
@@ -761,9 +785,12 @@ impl Scenario {
                 ),
             });
         }
-        let arm_urdf = match &file.arm {
-            Some(arm) => Some(load_urdf(&origin, arm, &source_name, "arm")?),
-            None => None,
+        let (arm_urdf, arm_origin) = match &file.arm {
+            Some(arm) => {
+                let (urdf, found) = load_urdf(&origin, arm, &source_name, "arm")?;
+                (Some(urdf), Some(found))
+            }
+            None => (None, None),
         };
         Ok(Scenario {
             file,
@@ -772,6 +799,8 @@ impl Scenario {
             vehicle,
             body_urdf,
             arm_urdf,
+            vehicle_origin,
+            arm_origin,
         })
     }
 }
@@ -804,7 +833,23 @@ fn check_name(name: &str, source_name: &str) -> Result<(), ScenarioError> {
     }
 }
 
+/// A path to what was found at `found` that means the same from any folder.
+fn portable_path(found: &ScenarioOrigin) -> String {
+    match found {
+        ScenarioOrigin::Embedded(asset) => format!("{SHIPPED_PREFIX}{asset}"),
+        ScenarioOrigin::File(path) => path
+            .canonicalize()
+            .or_else(|_| std::path::absolute(path))
+            .unwrap_or_else(|_| path.clone())
+            .display()
+            .to_string(),
+    }
+}
+
 fn relative_origin(origin: &ScenarioOrigin, relative: &str) -> ScenarioOrigin {
+    if let Some(asset) = relative.strip_prefix(SHIPPED_PREFIX) {
+        return ScenarioOrigin::Embedded(assets::normalize(asset));
+    }
     match origin {
         // An absolute path names a file on disk, whatever the scenario's origin.
         _ if Path::new(relative).is_absolute() => ScenarioOrigin::File(relative.into()),
@@ -835,6 +880,16 @@ fn read_relative(
         return Err(missing("an empty path".into()));
     }
     match target {
+        ScenarioOrigin::Embedded(p) if relative.starts_with(SHIPPED_PREFIX) => {
+            match assets::embedded(&p) {
+                Some(text) => Ok((
+                    text.to_string(),
+                    format!("{p} (shipped)"),
+                    ScenarioOrigin::Embedded(p),
+                )),
+                None => Err(missing(format!("no shipped asset '{p}'"))),
+            }
+        }
         // A shipped scenario's path that names no shipped asset may name a file of the
         // user's, relative to the working directory (`--set arm=my_arm.urdf`).
         ScenarioOrigin::Embedded(p) => match assets::embedded(&p) {
@@ -861,15 +916,17 @@ fn read_relative(
     }
 }
 
+/// The URDF at `relative` (see [`read_relative`]) and where it was found.
 fn load_urdf(
     origin: &ScenarioOrigin,
     relative: &str,
     source_name: &str,
     field: &str,
-) -> Result<UrdfSource, ScenarioError> {
-    let (text, name, _) = read_relative(origin, relative, source_name, field)?;
-    UrdfSource::from_str(&text, &name).map_err(|error| ScenarioError::Model {
+) -> Result<(UrdfSource, ScenarioOrigin), ScenarioError> {
+    let (text, name, found) = read_relative(origin, relative, source_name, field)?;
+    let urdf = UrdfSource::from_str(&text, &name).map_err(|error| ScenarioError::Model {
         source_name: source_name.into(),
         error: error.in_file(name),
-    })
+    })?;
+    Ok((urdf, found))
 }

@@ -1330,6 +1330,73 @@ fn a_urdf_or_a_binary_file_given_as_a_scenario_says_what_it_is() {
     assert!(e.contains("run.mcap") && e.contains("not text"), "{e}");
 }
 
+/// `to_toml` writes a scenario that loads the same from any folder: shipped assets as
+/// `shipped:…`, the user's files by absolute path (the text as read had paths relative to
+/// the shipped scenarios, or to the user's file).
+#[test]
+fn to_toml_gives_a_scenario_that_loads_the_same_from_any_folder() {
+    let elsewhere = temp_dir("to-toml-elsewhere");
+    let same = |a: &Scenario, b: &Scenario| {
+        let (mut fa, mut fb) = (a.file.clone(), b.file.clone());
+        (fa.vehicle, fa.arm, fb.vehicle, fb.arm) = (String::new(), None, String::new(), None);
+        assert_eq!(fa, fb);
+        assert_eq!(a.vehicle.rotors(), b.vehicle.rotors());
+        assert_eq!(a.body_urdf.robot.links.len(), b.body_urdf.robot.links.len());
+        let arm_text = |s: &Scenario| s.arm_urdf.as_ref().map(|u| format!("{:?}", u.robot));
+        assert_eq!(arm_text(a), arm_text(b));
+    };
+    let reloaded = |sc: &Scenario, name: &str| {
+        let path = elsewhere.join(name);
+        std::fs::write(&path, sc.to_toml().unwrap()).unwrap();
+        Scenario::from_file(&path).unwrap()
+    };
+    for name in ["pick-place", "swing-1dof", "hover", "rotor-failure"] {
+        let sc = scenario(name, &[("simulation.duration_s", Value::Float(2.0))]);
+        let text = sc.to_toml().unwrap();
+        assert!(
+            text.contains("vehicle = \"shipped:vehicles/s1000.toml\""),
+            "{text}"
+        );
+        same(&sc, &reloaded(&sc, &format!("{name}.toml")));
+    }
+    // A user's scenario with an arm beside it, written to another folder.
+    let mine = temp_dir("to-toml-mine");
+    let arm = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../assets/urdf/arm_1dof.urdf"
+    );
+    std::fs::copy(arm, mine.join("my_arm.urdf")).unwrap();
+    let shipped = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../assets/scenarios/swing-1dof.toml"
+    ))
+    .unwrap();
+    let text = shipped
+        .replace(
+            "\"../vehicles/s1000.toml\"",
+            "\"shipped:vehicles/s1000.toml\"",
+        )
+        .replace("\"../urdf/arm_1dof.urdf\"", "\"my_arm.urdf\"");
+    assert!(
+        text.contains("my_arm.urdf") && text.contains("shipped:"),
+        "{text}"
+    );
+    std::fs::write(mine.join("mine.toml"), &text).unwrap();
+    let sc = Scenario::from_file(mine.join("mine.toml")).unwrap();
+    let again = reloaded(&sc, "mine.toml");
+    same(&sc, &again);
+    let arm_path = again.file.arm.clone().unwrap();
+    assert!(std::path::Path::new(&arm_path).is_absolute() && arm_path.ends_with("my_arm.urdf"));
+    // A shipped name that is not shipped says so, and is not looked for on disk.
+    let o = [("arm".to_string(), s("shipped:urdf/none.urdf"))];
+    let e = Scenario::builtin("swing-1dof")
+        .unwrap()
+        .with_overrides(&o)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("no shipped asset 'urdf/none.urdf'"), "{e}");
+}
+
 #[test]
 fn a_path_is_never_taken_for_a_shipped_name() {
     assert_eq!(
