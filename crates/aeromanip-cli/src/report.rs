@@ -231,11 +231,20 @@ pub fn inspect_text(file: &str) -> Result<String, String> {
     })?;
     if extension.as_deref() == Some("urdf") || text.trim_start().starts_with('<') {
         let src = UrdfSource::from_str(&text, file).map_err(|e| e.to_string())?;
-        // Robots without a free root (arms) are shown on a fixed base.
-        let model = Model::from_urdf(&src, BaseKind::Floating)
-            .or_else(|_| Model::from_urdf(&src, BaseKind::Fixed))
-            .map_err(|e| e.in_file(file).to_string())?;
-        return Ok(model_text(&model, &format!("URDF {file}")));
+        // On a floating base, so that every link's mass counts (a scenario fixes an
+        // arm's root to the UAV, which carries it); a root that cannot float (massless)
+        // on a fixed one. The title says which, as the degrees of freedom differ.
+        let (model, kind) = match Model::from_urdf(&src, BaseKind::Floating) {
+            Ok(model) => (model, "floating"),
+            Err(_) => (
+                Model::from_urdf(&src, BaseKind::Fixed).map_err(|e| e.in_file(file).to_string())?,
+                "fixed",
+            ),
+        };
+        return Ok(model_text(
+            &model,
+            &format!("URDF {file} (on a {kind} base)"),
+        ));
     }
     // A vehicle file has rotors or a body URDF at its top level (a scenario has neither);
     // one that is only half written is still reported as a vehicle.

@@ -353,6 +353,18 @@ fn inspect_prints_mass_joints_and_dofs() {
         text.contains("total mass 1.3150 kg") && text.contains("joint3") && text.contains("nv = "),
         "{text}"
     );
+    // Which base the numbers are on: the 1-DOF arm's massless root cannot float.
+    assert!(
+        text.contains("arm_3dof.urdf (on a floating base)"),
+        "{text}"
+    );
+    let arm1 = urdf.replace("arm_3dof", "arm_1dof");
+    let o = aeromanip(&["inspect", &arm1], &dir);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        text.contains("(on a fixed base)") && text.contains("nv = 1,"),
+        "{text}"
+    );
     let o = aeromanip(&["inspect", "pick-place"], &dir);
     assert!(o.status.success() && String::from_utf8_lossy(&o.stdout).contains("8 rotors"));
     // A vehicle file without its rotors is still read as a vehicle, and says what is missing.

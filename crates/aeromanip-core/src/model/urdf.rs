@@ -43,6 +43,14 @@ impl UrdfSource {
         Self::from_str(&text, &name).map_err(|e| e.in_file(name))
     }
 
+    /// The first joint that is not fixed, if any: a robot without one is one rigid body.
+    pub fn first_moving_joint(&self) -> Option<&urdf_rs::Joint> {
+        self.robot
+            .joints
+            .iter()
+            .find(|j| !matches!(j.joint_type, urdf_rs::JointType::Fixed))
+    }
+
     /// Parses and checks URDF text; `source_name` names it in errors.
     pub fn from_str(text: &str, source_name: &str) -> Result<Self, ModelError> {
         let robot = urdf_rs::read_from_string(text).map_err(|e| ModelError::Parse {

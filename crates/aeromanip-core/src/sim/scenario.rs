@@ -766,12 +766,7 @@ impl Scenario {
             &source_name,
             "vehicle.body_urdf",
         )?;
-        if let Some(joint) = body_urdf
-            .robot
-            .joints
-            .iter()
-            .find(|j| !matches!(j.joint_type, urdf_rs::JointType::Fixed))
-        {
+        if let Some(joint) = body_urdf.first_moving_joint() {
             // The airframe is the floating base: one rigid body. An arm in it would be
             // simulated as a bare UAV's extra coordinates that nothing drives.
             return Err(ScenarioError::InvalidField {
