@@ -59,6 +59,11 @@ class SimulationError(AeromanipError):
 class DivergenceError(SimulationError):
     """The simulated UAV diverged."""
 
+    time_s: float
+    """Simulated time of the divergence (s)."""
+    reason: str
+    """What diverged, where (the message after its time)."""
+
 class LogError(AeromanipError):
     """An MCAP log could not be written."""
 

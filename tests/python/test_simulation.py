@@ -162,8 +162,11 @@ def test_errors_map_to_their_classes(tmp_path) -> None:
         aeromanip.Simulator("hover", step_s=-0.001)
     with pytest.raises(aeromanip.ScenarioError, match="is not a whole number of steps"):
         aeromanip.run("hover", step_s=0.0007)
-    with pytest.raises(aeromanip.DivergenceError, match=r"^simulation diverged at t = .*limits\.max_tilt_deg"):
+    with pytest.raises(aeromanip.DivergenceError, match=r"^simulation diverged at t = .*limits\.max_tilt_deg") as diverged:
         aeromanip.run("pick-place", max_tilt_deg=0.01)
+    # When and what, as attributes: the message's time and text after it.
+    assert f"at t = {diverged.value.time_s:.3f} s: {diverged.value.reason}" in str(diverged.value)
+    assert 0 < diverged.value.time_s < 30 and "UAV tilted" in diverged.value.reason
     with pytest.raises(aeromanip.LogError, match="cannot write MCAP log"):
         aeromanip.run("hover", duration_s=0.05).write_mcap(tmp_path / "no" / "such" / "dir" / "x.mcap")
 

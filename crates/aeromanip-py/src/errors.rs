@@ -18,7 +18,8 @@ use aeromanip_core::model::ModelError as CoreModelError;
 use aeromanip_core::sim::{ScenarioError as CoreScenarioError, SimError};
 use pyo3::create_exception;
 use pyo3::exceptions::PyException;
-use pyo3::PyErr;
+use pyo3::types::PyAnyMethods;
+use pyo3::{PyErr, Python};
 
 create_exception!(
     aeromanip,
@@ -44,7 +45,7 @@ create_exception!(
     AeromanipError,
     "A simulation run did not finish."
 );
-create_exception!(aeromanip, DivergenceError, SimulationError, "The simulated UAV diverged (tilt or excursion past the scenario's limits, or a non-finite state).");
+create_exception!(aeromanip, DivergenceError, SimulationError, "The simulated UAV diverged (tilt or excursion past the scenario's limits, or a non-finite state); `time_s` and `reason` say when and what.");
 create_exception!(
     aeromanip,
     LogError,
@@ -94,7 +95,17 @@ pub fn to_py_err(error: impl Into<CoreError>) -> PyErr {
             let message = e.to_string();
             match e {
                 SimError::Scenario(_) | SimError::Invalid { .. } => ScenarioError::new_err(message),
-                SimError::Diverged { .. } => DivergenceError::new_err(message),
+                SimError::Diverged { time_s, reason } => {
+                    let err = DivergenceError::new_err(message);
+                    // Where and why, for code that handles it (a sweep that logs failures).
+                    Python::attach(|py| {
+                        let value = err.value(py);
+                        value
+                            .setattr("time_s", time_s)
+                            .and_then(|_| value.setattr("reason", reason))
+                            .map_or_else(|e| e, |_| err.clone_ref(py))
+                    })
+                }
                 SimError::Interrupted { .. } => SimulationError::new_err(message),
             }
         }
