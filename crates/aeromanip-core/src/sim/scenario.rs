@@ -741,6 +741,18 @@ impl Scenario {
         overrides: &[(String, toml::Value)],
     ) -> Result<Self, ScenarioError> {
         let mut file = self.file.clone();
+        let payload = overrides
+            .iter()
+            .find(|(k, _)| k == "payload" || k.starts_with("payload."));
+        let arm_given = overrides.iter().any(|(k, _)| k == "arm");
+        if let (Some((key, _)), None, false) = (payload, &file.arm, arm_given) {
+            // Before the payload table's own complaints (a missing `attach_at_s`): no
+            // payload field can help a scenario that has nothing to hold it.
+            return Err(ScenarioError::InvalidOverride {
+                key: key.clone(),
+                reason: "the scenario has no arm to carry a payload (set `arm` to a URDF)".into(),
+            });
+        }
         file.set_all(overrides)?;
         self.with_file(file)
     }
