@@ -594,14 +594,15 @@ fn bad_scenarios_give_errors_that_name_the_file_and_key() {
         e.contains("attach_at_s") && e.contains("no [payload] table"),
         "{e}"
     );
-    // A table started by one override and completed by the next.
-    let hover = Scenario::builtin("hover").unwrap();
+    // A table started by one override and completed by the next (on a scenario with an
+    // arm, to which a payload can go).
+    let base = Scenario::builtin("swing-1dof").unwrap();
     let set = |pairs: &[(&str, Value)]| {
         let pairs: Vec<(String, Value)> = pairs
             .iter()
             .map(|(k, v)| (k.to_string(), v.clone()))
             .collect();
-        hover.with_overrides(&pairs)
+        base.with_overrides(&pairs)
     };
     let (rotor, at) = (
         ("rotor_failure.rotor", Value::Integer(2)),
