@@ -102,6 +102,7 @@ pub fn render_svg(title: &str, runs: &[(&str, &SimLog)]) -> Result<String, Strin
     for (p, panel) in PANELS.iter().enumerate() {
         let top = PANEL_TOP + p as f64 * (PANEL_H + PANEL_GAP);
         let (lo, hi) = range(series.iter().flat_map(|s| s.values[p].iter().copied()));
+        let (lo, hi) = at_least(lo, hi, panel.min_span);
         let y_axis = Axis::nice(lo, hi);
         let x_px = |t: f64| LEFT + (t - t_axis.lo) / (t_axis.hi - t_axis.lo) * PLOT_W;
         // A few pixels inside the frame, so a line at the axis limit stays visible.
@@ -212,20 +213,25 @@ const BOTTOM: f64 = 50.0;
 struct Panel {
     title: &'static str,
     axis_label: &'static str,
+    /// The narrowest y range drawn, in the axis's unit: below it is round-off.
+    min_span: f64,
 }
 
 const PANELS: [Panel; 3] = [
     Panel {
         title: "Lateral displacement",
         axis_label: "y (m)",
+        min_span: 1e-3,
     },
     Panel {
         title: "Altitude change",
         axis_label: "z − z₀ (m)",
+        min_span: 1e-3,
     },
     Panel {
         title: "Roll",
         axis_label: "φ (deg)",
+        min_span: 1e-3,
     },
 ];
 
@@ -390,6 +396,16 @@ fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
     (lo, hi)
 }
 
+/// `lo..hi` widened about its middle to `span` when narrower: a hover's round-off
+/// (1e-16 m) was drawn over the whole panel with ticks of 0.0000000000000004.
+fn at_least(lo: f64, hi: f64, span: f64) -> (f64, f64) {
+    if hi - lo >= span {
+        return (lo, hi);
+    }
+    let mid = 0.5 * (lo + hi);
+    (mid - 0.5 * span, mid + 0.5 * span)
+}
+
 /// An axis from `lo` to `hi`, both multiples of the tick step (1, 2 or 5 × 10ᵏ).
 #[derive(Debug)]
 struct Axis {
@@ -537,6 +553,16 @@ mod tests {
             t.ticks().map(|v| t.label(v)).collect::<Vec<_>>(),
             ["0", "5", "10", "15", "20"]
         );
+    }
+
+    #[test]
+    fn a_range_of_round_off_is_drawn_at_the_panels_smallest_span() {
+        let (lo, hi) = at_least(-2e-16, 3e-16, 1e-3);
+        assert!((hi - lo - 1e-3).abs() < 1e-15 && lo < -2e-16 && hi > 3e-16);
+        let a = Axis::nice(lo, hi);
+        let labels: Vec<String> = a.ticks().map(|v| a.label(v)).collect();
+        assert!(labels.iter().all(|l| l.chars().count() <= 7), "{labels:?}");
+        assert_eq!(at_least(0.0, 0.2, 1e-3), (0.0, 0.2));
     }
 
     #[test]
