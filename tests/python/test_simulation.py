@@ -41,6 +41,21 @@ def test_shipped_scenarios_load() -> None:
         assert f"name = \"{name}\"" in sc.to_toml()
 
 
+def test_a_scenario_pickles_and_comes_back_from_its_toml() -> None:
+    import pickle
+
+    sc = aeromanip.load_scenario("pick-place", duration_s=1.0, payload_kg=0.2)
+    # The same settings; the paths are where they were found (shipped:…).
+    settings = lambda s: {k: v for k, v in s.to_dict().items() if k not in ("vehicle", "arm")}  # noqa: E731
+    back = pickle.loads(pickle.dumps(sc))
+    assert back.source_name == sc.source_name and settings(back) == settings(sc)
+    assert back.to_dict()["arm"] == "shipped:urdf/arm_3dof.urdf"
+    assert_same_run(aeromanip.run(back), aeromanip.run(sc))
+    assert settings(aeromanip.Scenario.from_toml(sc.to_toml())) == settings(sc)
+    with pytest.raises(aeromanip.ScenarioError, match="'mine'"):
+        aeromanip.Scenario.from_toml("name = 3", "mine")
+
+
 def test_to_toml_saved_anywhere_runs_the_same(tmp_path) -> None:
     sc = aeromanip.load_scenario("pick-place", duration_s=1.0, payload_kg=0.2)
     saved = tmp_path / "mine.toml"

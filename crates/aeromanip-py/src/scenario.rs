@@ -171,6 +171,25 @@ impl PyScenario {
         assets::scenario_names()
     }
 
+    /// A scenario from TOML text (as `to_toml()` writes it); `source_name` names it in
+    /// messages, and relative paths in it are relative to the working directory.
+    #[staticmethod]
+    #[pyo3(signature = (text, /, source_name = "<text>"))]
+    fn from_toml(py: Python<'_>, text: &str, source_name: &str) -> PyResult<Self> {
+        let scenario = py.detach(|| Scenario::from_toml_text(text, source_name));
+        Ok(Self {
+            scenario: scenario.map_err(to_py_err)?,
+        })
+    }
+
+    /// Pickling (for multiprocessing): the scenario as its portable TOML text.
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, (String, String))> {
+        let this = slf.get();
+        let text = this.scenario.to_toml().map_err(to_py_err)?;
+        let from_toml = slf.get_type().getattr("from_toml")?;
+        Ok((from_toml, (text, this.scenario.source_name.clone())))
+    }
+
     /// A copy with more overrides applied (same keywords as the constructor).
     #[pyo3(signature = (*, overrides = None, **keywords))]
     fn with_overrides(

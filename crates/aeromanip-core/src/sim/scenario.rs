@@ -698,6 +698,18 @@ impl Scenario {
         Self::resolve(file, name, ScenarioOrigin::File(path.to_path_buf()))
     }
 
+    /// A scenario from TOML text (as [`Scenario::to_toml`] writes it), named
+    /// `source_name` in messages; relative paths in it are relative to the working
+    /// directory.
+    pub fn from_toml_text(text: &str, source_name: &str) -> Result<Self, ScenarioError> {
+        let file = ScenarioFile::parse(text, source_name)?;
+        Self::resolve(
+            file,
+            source_name.into(),
+            ScenarioOrigin::File(PathBuf::new()),
+        )
+    }
+
     /// A shipped scenario's name (no separator, no `.toml`), or else a path.
     pub fn load(name_or_path: &str) -> Result<Self, ScenarioError> {
         // Shipped names have no separator: `./hover` is a file, never the shipped hover.
