@@ -40,7 +40,7 @@ OVERRIDE_KEYWORDS: dict[str, str]
 
 _FloatArray = npt.NDArray[np.float64]
 _ArrayLike = npt.ArrayLike
-_ScenarioLike = Union["Scenario", str, "os.PathLike[str]"]
+_ScenarioLike = Union["Scenario", str, bytes, "os.PathLike[str]", "os.PathLike[bytes]"]
 _OverrideValue = Union[bool, int, float, str, "os.PathLike[str]", Sequence[Any], Mapping[str, Any]]
 _ProgressCallback = Callable[[int, int], object]
 

@@ -7,8 +7,8 @@ use aeromanip_cli::mcap_log::write_run_mcap_interruptible;
 use aeromanip_cli::plot::write_svg_interruptible;
 use aeromanip_core::sim::compare::{comparison_scenarios, run_batch_cancellable, COMPARED_MODELS};
 use aeromanip_core::sim::{
-    ignored_override, with_named_allocator, Comparison, ModelKind, NamedAllocator, RunSummary,
-    Scenario, SimError, Simulation,
+    ignored_override, sets_model, with_named_allocator, Comparison, ModelKind, NamedAllocator,
+    RunSummary, Scenario, SimError, Simulation,
 };
 use indicatif::{ProgressBar, ProgressStyle};
 use std::io::IsTerminal;
@@ -418,9 +418,17 @@ fn run_jobs<'a>(
 /// `aeromanip compare`, with `args` made from its own (no model; a log only with
 /// `--out`).
 pub fn compare(name: &str, args: &RunArgs) -> Result<(), CliError> {
-    let (scenario, _) = load_scenario(name, args)?;
+    let (scenario, overrides) = load_scenario(name, args)?;
+    if sets_model(&overrides) {
+        return Err(bad(
+            "compare runs the coupled, decoupled and corrected models: simulation.model \
+             cannot be set",
+        ));
+    }
     if let Some(out) = &args.out {
         refuse_folder(out)?;
+        // The name given, before each model's suffix is added to it.
+        check_extension(LOG, out)?;
     }
     let logs: Vec<PathBuf> = match &args.out {
         Some(out) => COMPARED_MODELS

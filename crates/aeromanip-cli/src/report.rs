@@ -4,7 +4,9 @@ use aeromanip_core::algorithms::{center_of_mass, forward_kinematics};
 use aeromanip_core::data::Data;
 use aeromanip_core::model::{BaseKind, Joint, JointKind, Model, UrdfSource};
 use aeromanip_core::sim::assembly::coupled_model;
-use aeromanip_core::sim::{Comparison, ModelKind, RunSummary, Scenario};
+use aeromanip_core::sim::{
+    is_shipped_name, looks_like_path, Comparison, ModelKind, RunSummary, Scenario,
+};
 use aeromanip_core::vehicle::Vehicle;
 use std::fmt::Write;
 use std::path::Path;
@@ -205,12 +207,15 @@ pub fn comparison_json(c: &Comparison) -> serde_json::Value {
 /// `inspect`: a URDF, a vehicle file, a scenario, or an MCAP log.
 pub fn inspect_text(file: &str) -> Result<String, String> {
     let path = Path::new(file);
+    // A shipped scenario's name first, as `run` takes it (a folder `hover` is not it).
+    if is_shipped_name(file) {
+        return scenario_text(&Scenario::load(file).map_err(|e| e.to_string())?);
+    }
     // Read once, then look: a pipe (`inspect <(…)`) cannot be read a second time.
     let bytes = match std::fs::read(path) {
         Ok(bytes) => bytes,
-        // A shipped scenario's name (no extension, no folder), which loading finds or
-        // says is not shipped.
-        Err(_) if !path.exists() && path.extension().is_none() && !file.contains('/') => {
+        // Not a path and not there: loading says it is not a shipped name.
+        Err(_) if !path.exists() && !looks_like_path(file) => {
             return scenario_text(&Scenario::load(file).map_err(|e| e.to_string())?);
         }
         Err(e) => return Err(format!("cannot read '{file}': {e}")),
@@ -230,7 +235,7 @@ pub fn inspect_text(file: &str) -> Result<String, String> {
         )
     })?;
     if extension.as_deref() == Some("urdf") || text.trim_start().starts_with('<') {
-        let src = UrdfSource::from_str(&text, file).map_err(|e| e.to_string())?;
+        let src = UrdfSource::from_str(&text, file).map_err(|e| e.in_file(file).to_string())?;
         // On a floating base, so that every link's mass counts (a scenario fixes an
         // arm's root to the UAV, which carries it); a root that cannot float (massless)
         // on a fixed one. The title says which, as the degrees of freedom differ.

@@ -202,15 +202,35 @@ fn bad_input_exits_2_and_names_the_key() {
     );
     fails(&["run", "no-such-scenario"], 2, &["no-such-scenario"]);
     // compare runs all three models and writes logs only with --out: neither option
-    // is offered (--help listed both, and --no-log did nothing).
+    // is offered (--help listed both, and --no-log did nothing), nor the model's field.
     for option in ["--model", "--no-log"] {
         let args = ["compare", "swing-1dof", option];
         fails(&args, 2, &["unexpected argument", option]);
     }
+    let set_model = [
+        "compare",
+        "swing-1dof",
+        "--set",
+        "simulation.model=decoupled",
+    ];
+    fails(&set_model, 2, &["simulation.model cannot be set"]);
+    // A name with an extension is a file, never a shipped scenario's name.
+    fails(&["run", "my.scn"], 2, &["cannot read scenario 'my.scn'"]);
     fails(
         &["hover", "--duration", "0.1", "--plot", "p.png"],
         2,
         &["the plot 'p.png'", "must end in .svg"],
+    );
+    // compare's --out is checked as given, before each model's suffix.
+    let dir = scratch("compare-extension");
+    let o = aeromanip(
+        &["compare", "hover", "--duration", "0.1", "--out", "x.png"],
+        &dir,
+    );
+    assert!(
+        stderr(&o).contains("the MCAP log 'x.png'"),
+        "{}",
+        stderr(&o)
     );
     let dir = scratch("log-extension");
     let o = aeromanip(&["hover", "--duration", "0.1", "--out", "run.log"], &dir);
@@ -365,8 +385,18 @@ fn inspect_prints_mass_joints_and_dofs() {
         text.contains("(on a fixed base)") && text.contains("nv = 1,"),
         "{text}"
     );
+    // A shipped name is the shipped scenario, even beside a folder of that name.
+    std::fs::create_dir_all(dir.join("pick-place")).unwrap();
     let o = aeromanip(&["inspect", "pick-place"], &dir);
     assert!(o.status.success() && String::from_utf8_lossy(&o.stdout).contains("8 rotors"));
+    // A URDF that does not validate is named.
+    let mut bad = std::fs::read_to_string(urdf).unwrap();
+    let start = bad.find("<mass value=\"").unwrap() + "<mass value=\"".len();
+    let end = start + bad[start..].find('"').unwrap();
+    bad.replace_range(start..end, "nan");
+    std::fs::write(dir.join("bad.urdf"), bad).unwrap();
+    let o = aeromanip(&["inspect", "bad.urdf"], &dir);
+    assert!(stderr(&o).contains("bad.urdf: link"), "{}", stderr(&o));
     // A vehicle file without its rotors is still read as a vehicle, and says what is missing.
     let vehicle = std::fs::read_to_string(concat!(
         env!("CARGO_MANIFEST_DIR"),

@@ -191,7 +191,7 @@ pub fn py_to_toml(obj: &Bound<'_, PyAny>, key: &str) -> PyResult<toml::Value> {
             .name()
             .map(|n| n.to_string())
             .unwrap_or_else(|_| "?".into());
-        PyTypeError::new_err(format!("override '{key}': values must be bool, int, float, str, lists or dicts of those, got {type_name}"))
+        PyTypeError::new_err(format!("override '{key}': values must be bool, int, float, str, os.PathLike, lists or dicts of those, got {type_name}"))
     };
     if obj.is_instance_of::<PyBool>() {
         return Ok(toml::Value::Boolean(obj.extract()?));

@@ -108,7 +108,7 @@ pub fn scenario_arg(
     }
 }
 
-/// A shipped scenario name or a path, from str or os.PathLike.
+/// A shipped scenario name or a path, from str, bytes (UTF-8) or os.PathLike.
 fn name_or_path(obj: &Bound<'_, PyAny>) -> PyResult<String> {
     if obj.is_instance_of::<PyString>() {
         return obj.extract();

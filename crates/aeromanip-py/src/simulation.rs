@@ -13,8 +13,8 @@ use aeromanip_cli::atomic::Interrupt;
 use aeromanip_cli::mcap_log::write_run_mcap_interruptible;
 use aeromanip_core::sim::compare::{comparison_scenarios, default_threads, run_batch_cancellable};
 use aeromanip_core::sim::{
-    ignored_override, AllocationCode, Comparison, ModelKind, RunResult, RunSummary, Scenario,
-    SimError, SimLog, Simulation,
+    ignored_override, sets_model, AllocationCode, Comparison, ModelKind, RunResult, RunSummary,
+    Scenario, SimError, SimLog, Simulation,
 };
 use nalgebra::Vector3;
 use numpy::{PyArray1, PyArray2};
@@ -781,7 +781,7 @@ pub fn compare(
     keywords: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<PyComparison> {
     let (list, _) = collect_overrides(overrides, keywords)?;
-    if list.iter().any(|(key, _)| key == "simulation.model") {
+    if sets_model(&list) {
         return Err(PyTypeError::new_err(
             "compare runs the coupled, decoupled and corrected models: 'model' cannot be set",
         ));

@@ -15,8 +15,8 @@ pub mod uav_only;
 pub use compare::{compare, run_batch, run_scenario, Comparison, RunResult};
 pub use log::{AllocationCode, SimLog};
 pub use scenario::{
-    ignored_override, with_named_allocator, Compensation, ModelKind, NamedAllocator, Scenario,
-    ScenarioError, ScenarioFile, UavModelKind,
+    ignored_override, is_shipped_name, looks_like_path, sets_model, with_named_allocator,
+    Compensation, ModelKind, NamedAllocator, Scenario, ScenarioError, ScenarioFile, UavModelKind,
 };
 pub use simulation::{RunEvent, RunSummary, SimError, Simulation};
 

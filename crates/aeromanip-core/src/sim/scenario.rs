@@ -550,6 +550,18 @@ fn override_reason(message: &str, value: &toml::Value) -> String {
     }
 }
 
+/// Whether `overrides` set the interaction model (`simulation.model`, or a whole
+/// `simulation` table that holds it): what a comparison of all three models cannot take.
+pub fn sets_model(overrides: &[(String, toml::Value)]) -> bool {
+    overrides
+        .iter()
+        .any(|(key, value)| match (key.as_str(), value) {
+            ("simulation.model", _) => true,
+            ("simulation", toml::Value::Table(t)) => t.contains_key("model"),
+            _ => false,
+        })
+}
+
 /// The setting a single run of `model` would ignore, when one was asked for
 /// ([`ignored_override`]): the decoupled models' UAV equations on the coupled model, or
 /// the servo drive on a model that replays the arm's prescribed motion. The shipped files
@@ -712,13 +724,9 @@ impl Scenario {
 
     /// A shipped scenario's name (no separator, no `.toml`), or else a path.
     pub fn load(name_or_path: &str) -> Result<Self, ScenarioError> {
-        // Shipped names have no separator: `./hover` is a file, never the shipped hover.
-        let is_path = name_or_path.contains(std::path::MAIN_SEPARATOR)
-            || name_or_path.contains('/')
-            || name_or_path.ends_with(".toml");
-        if !is_path && assets::scenario_names().contains(&name_or_path) {
+        if is_shipped_name(name_or_path) {
             Self::builtin(name_or_path)
-        } else if is_path || Path::new(name_or_path).exists() {
+        } else if looks_like_path(name_or_path) || Path::new(name_or_path).exists() {
             // A missing file is named as one.
             Self::from_file(name_or_path)
         } else {
@@ -852,13 +860,32 @@ fn check_name(name: &str, source_name: &str) -> Result<(), ScenarioError> {
     }
 }
 
+/// Whether `name` is a shipped scenario's name, which [`Scenario::load`] (and the CLI's
+/// `inspect`) take before any file: one that does not look like a path.
+pub fn is_shipped_name(name: &str) -> bool {
+    !looks_like_path(name) && assets::scenario_names().contains(&name)
+}
+
+/// A folder or an extension: shipped names have neither, so `./hover` or `run.mcap` is a
+/// file, never a shipped scenario (however it normalises).
+pub fn looks_like_path(name: &str) -> bool {
+    name.contains(std::path::MAIN_SEPARATOR)
+        || name.contains('/')
+        || Path::new(name).extension().is_some()
+}
+
+/// `path` from the working directory of now, so that where a file was found stays true
+/// after the directory changes (`to_toml` writes it later).
+fn absolute(path: &Path) -> PathBuf {
+    std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf())
+}
+
 /// A path to what was found at `found` that means the same from any folder.
 fn portable_path(found: &ScenarioOrigin) -> String {
     match found {
         ScenarioOrigin::Embedded(asset) => format!("{SHIPPED_PREFIX}{asset}"),
         ScenarioOrigin::File(path) => path
             .canonicalize()
-            .or_else(|_| std::path::absolute(path))
             .unwrap_or_else(|_| path.clone())
             .display()
             .to_string(),
@@ -919,7 +946,7 @@ fn read_relative(
             )),
             None => std::fs::read_to_string(relative)
                 .map(|text| {
-                    let found = ScenarioOrigin::File(relative.into());
+                    let found = ScenarioOrigin::File(absolute(Path::new(relative)));
                     (text, relative.to_string(), found)
                 })
                 .map_err(|e| {
@@ -929,7 +956,11 @@ fn read_relative(
                 }),
         },
         ScenarioOrigin::File(p) => match std::fs::read_to_string(&p) {
-            Ok(text) => Ok((text, p.display().to_string(), ScenarioOrigin::File(p))),
+            Ok(text) => Ok((
+                text,
+                p.display().to_string(),
+                ScenarioOrigin::File(absolute(&p)),
+            )),
             Err(e) => Err(missing(format!("cannot read '{}': {e}", p.display()))),
         },
     }

@@ -275,6 +275,9 @@ pub struct Simulation {
     wall_s: f64,
     /// When and why a step diverged, once one has.
     diverged: Option<(f64, String)>,
+    /// The steps whose events have been applied: those before this one (an event is
+    /// applied at the start of its step, so a step that fails after it has still seen it).
+    events_applied: u64,
 }
 
 impl std::fmt::Debug for Simulation {
@@ -648,6 +651,7 @@ impl Simulation {
             log,
             wall_s: 0.0,
             diverged: None,
+            events_applied: 0,
             scenario: sc,
         };
         sim.trim(Self::static_wrench_needed(
@@ -1058,8 +1062,11 @@ impl Simulation {
         let t = self.time_s();
         let tilt = roll.abs().max(pitch.abs()).to_degrees();
         if tilt > limits.max_tilt_deg {
-            // One decimal more than the limit has: a 0.01° limit read "roll -0.0°".
-            let digits = (1.0 - limits.max_tilt_deg.log10()).ceil().clamp(1.0, 9.0) as usize;
+            // One decimal more than the limit is written with: a 0.01° limit read
+            // "roll -0.0°", and 0.25° "pitch 0.25° (limit 0.25°)".
+            let written = limits.max_tilt_deg.to_string();
+            let decimals = written.split_once('.').map_or(0, |(_, d)| d.len());
+            let digits = (decimals + 1).min(9);
             return Err(SimError::Diverged {
                 time_s: t,
                 reason: format!(
@@ -1093,6 +1100,7 @@ impl Simulation {
         if Some(self.step) == self.failure_step {
             self.fail_rotor()?;
         }
+        self.events_applied = self.step + 1;
         Ok(())
     }
 
@@ -1381,8 +1389,7 @@ impl Simulation {
             field: field.into(),
             what,
             time_s: step as f64 * self.step_s,
-            // `events` applies an event at the start of its step, before integrating it.
-            happened: step < self.step,
+            happened: step < self.events_applied,
         };
         scheduled.into_iter().map(event).collect()
     }

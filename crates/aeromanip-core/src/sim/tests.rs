@@ -1217,13 +1217,6 @@ fn the_relative_drift_error_is_none_without_drift() {
     assert_eq!(e.final_lateral_relative_error, Some(d / c - 1.0));
 }
 
-/// A named allocator (`--allocator`, Python's `allocator=`) comes before the dotted
-/// overrides, which refine the QP allocator it names; naming the QP allocator keeps a
-/// scenario's QP settings; a dotted override that chooses otherwise is refused.
-/// `allocator = "qp"` is the QP allocator with its defaults, as `"pseudo_inverse"` is
-/// the other; a table sets the QP allocator's fields; anything else is named.
-/// A name with a separator is a path, however it normalises: `./hover` was the shipped
-/// hover, not the user's file.
 /// The summary says how the run was set up: allocator, arm drive as this model ran it
 /// (the decoupled models replay the prescribed motion whatever the servo setting), and
 /// compensation.
@@ -1398,6 +1391,8 @@ fn to_toml_gives_a_scenario_that_loads_the_same_from_any_folder() {
     assert!(e.contains("no shipped asset 'urdf/none.urdf'"), "{e}");
 }
 
+/// A name with a separator is a path, however it normalises: `./hover` was the shipped
+/// hover, not the user's file.
 #[test]
 fn a_path_is_never_taken_for_a_shipped_name() {
     assert_eq!(
@@ -1432,6 +1427,8 @@ fn a_scenario_name_that_is_not_a_plain_file_name_is_refused() {
         .is_ok());
 }
 
+/// `allocator = "qp"` is the QP allocator with its defaults, as `"pseudo_inverse"` is
+/// the other; a table sets the QP allocator's fields; anything else is named.
 #[test]
 fn the_allocator_is_chosen_by_name_or_by_table() {
     use crate::vehicle::{AllocatorChoice, QpAllocatorSettings};
@@ -1478,6 +1475,9 @@ fn the_allocator_is_chosen_by_name_or_by_table() {
     assert!(e.contains("max_iterationz"), "{e}");
 }
 
+/// A named allocator (`--allocator`, Python's `allocator=`) comes before the dotted
+/// overrides, which refine the QP allocator it names; naming the QP allocator keeps a
+/// scenario's QP settings; a dotted override that chooses otherwise is refused.
 #[test]
 fn a_named_allocator_is_refined_by_qp_settings_and_never_silently_replaced() {
     use crate::sim::{with_named_allocator, NamedAllocator};
@@ -1702,6 +1702,32 @@ fn a_diverging_run_stops_with_time_and_place() {
         );
     }
     assert_eq!((sim.step_count(), &sim.state().q), (steps, &q));
+}
+
+/// The tilt in a divergence message has one decimal more than the limit is written
+/// with, so that it reads past the limit ("pitch 0.25° (limit 0.25°)" did not).
+#[test]
+fn a_tilt_past_the_limit_reads_past_it() {
+    let limit = ("limits.max_tilt_deg", Value::Float(0.25));
+    let e = Simulation::new(&scenario("rotor-failure", &[limit]))
+        .unwrap()
+        .run_to_end()
+        .unwrap_err()
+        .to_string();
+    let angle = |name: &str| -> String {
+        let after = e.split(&format!("{name} ")).nth(1).unwrap();
+        after.split('°').next().unwrap().to_string()
+    };
+    let (roll, pitch) = (angle("roll"), angle("pitch"));
+    for a in [&roll, &pitch] {
+        assert_eq!(a.split_once('.').unwrap().1.len(), 3, "{e}");
+    }
+    let tilt = roll
+        .parse::<f64>()
+        .unwrap()
+        .abs()
+        .max(pitch.parse::<f64>().unwrap().abs());
+    assert!(tilt > 0.25, "{e}");
 }
 
 #[test]
