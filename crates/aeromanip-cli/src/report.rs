@@ -87,6 +87,18 @@ pub fn summary_text(
         "  saturation                  {:>9.3} s",
         s.saturation_s
     );
+    if s.arm_drive == "servo" {
+        let _ = writeln!(
+            out,
+            "  servo saturation            {:>9.3} s (a joint at its effort limit)",
+            s.servo_saturation_s
+        );
+        let _ = writeln!(
+            out,
+            "  peak servo tracking error   {:>9.4} °",
+            s.peak_servo_error_deg
+        );
+    }
     for event in &s.events {
         let when = if event.happened {
             String::new()

@@ -203,6 +203,12 @@ pub struct RunSummary {
     pub peak_rotor_use: f64,
     /// Time with the allocation saturated (s).
     pub saturation_s: f64,
+    /// Time with the arm's servo at a joint's effort limit (s; 0 unless `arm_drive` is
+    /// `servo`): its torque was clamped, so the arm lagged its trajectory.
+    pub servo_saturation_s: f64,
+    /// Largest gap between the trajectory and a joint, at the servo's samples (deg; 0
+    /// unless `arm_drive` is `servo`).
+    pub peak_servo_error_deg: f64,
     /// Wall-clock time spent in [`Simulation::run`] and [`Simulation::step_n`] (s); not
     /// deterministic, excluded from logs.
     pub wall_s: f64,
@@ -237,6 +243,15 @@ struct Peaks {
     rotor_use: f64,
 }
 
+/// How the arm's servo kept up, at its samples (the controller's ticks).
+#[derive(Clone, Copy, Debug, Default)]
+struct ServoWatch {
+    /// Samples at which some joint asked for more than its effort limit.
+    saturated_ticks: u64,
+    /// Largest |trajectory − joint position| at a sample (rad).
+    peak_error_rad: f64,
+}
+
 /// A simulation of one scenario with one model kind.
 pub struct Simulation {
     scenario: Scenario,
@@ -269,6 +284,7 @@ pub struct Simulation {
     /// Preallocated `(q, v, v̇)` of the servo's feed-forward; the base part of `v̇` stays 0.
     servo_reference: (Vec<f64>, Vec<f64>, Vec<f64>),
     saturated_steps: u64,
+    servo_watch: ServoWatch,
     peaks: Peaks,
     start_position: Vector3<f64>,
     log: SimLog,
@@ -646,6 +662,7 @@ impl Simulation {
             ),
             servo_gains: servo_gains(&sc, &models[0], &arm_start)?,
             saturated_steps: 0,
+            servo_watch: ServoWatch::default(),
             peaks: Peaks::default(),
             start_position,
             log,
@@ -1017,11 +1034,18 @@ impl Simulation {
         v_ref[6..].copy_from_slice(&self.joint_v);
         a_ref[6..].copy_from_slice(&self.joint_a);
         let tau_ff = rnea(model, &mut p.data, q_ref, v_ref, a_ref);
+        let mut saturated = false;
         for (j, &(kp, kd)) in self.servo_gains.iter().enumerate() {
             let e = self.joint_q[j] - self.state.q[7 + j];
             let de = self.joint_v[j] - self.state.v[6 + j];
             let limit = model.joints[1 + j].limits.effort;
-            held_torque_n_m[j] = (tau_ff[6 + j] + kp * e + kd * de).clamp(-limit, limit);
+            let wanted = tau_ff[6 + j] + kp * e + kd * de;
+            saturated |= wanted.abs() > limit;
+            held_torque_n_m[j] = wanted.clamp(-limit, limit);
+            self.servo_watch.peak_error_rad = self.servo_watch.peak_error_rad.max(e.abs());
+        }
+        if saturated {
+            self.servo_watch.saturated_ticks += 1;
         }
         Ok(())
     }
@@ -1357,6 +1381,10 @@ impl Simulation {
             peak_altitude_error_m: peaks.altitude_error_m,
             peak_rotor_use: peaks.rotor_use,
             saturation_s: self.saturated_steps.min(self.step) as f64 * self.step_s,
+            servo_saturation_s: (self.servo_watch.saturated_ticks * self.control_every)
+                .min(self.step) as f64
+                * self.step_s,
+            peak_servo_error_deg: self.servo_watch.peak_error_rad.to_degrees(),
             wall_s: self.wall_s,
             realtime_factor: if self.wall_s > 0.0 {
                 duration_s / self.wall_s

@@ -1757,6 +1757,37 @@ fn servo_drive_tracks_the_trajectory_and_matches_prescribed_motion() {
     for (k, tau) in ls.joint_torque_n_m.iter().enumerate() {
         assert!(tau.abs() <= [6.0, 4.0, 2.0][k % 3] + 1e-12);
     }
+    // The summary's tracking error is taken at the servo's samples, of which the log's
+    // are some (each log sample's state is a controller tick's): at least the logged
+    // worst, and of its size.
+    let peak = servo.peak_servo_error_deg;
+    assert!(
+        peak >= worst.to_degrees() && peak < 2.0 * worst.to_degrees(),
+        "{peak} vs {worst}"
+    );
+    assert_eq!(servo.servo_saturation_s, 0.0);
+    assert_eq!(
+        (
+            prescribed.peak_servo_error_deg,
+            prescribed.servo_saturation_s
+        ),
+        (0.0, 0.0)
+    );
+    // A payload past the joints' effort limits: the servo saturates and the arm lags,
+    // which the summary says (the run used to end with only a large drift to show).
+    let heavy = [
+        ("simulation.arm_drive", s("servo")),
+        ("payload.mass_kg", Value::Float(5.0)),
+    ];
+    let (summary, log) = run(&scenario("pick-place", &heavy));
+    assert!(summary.servo_saturation_s > 1.0, "{summary:?}");
+    assert!(summary.peak_servo_error_deg > 10.0, "{summary:?}");
+    let saturated = log
+        .joint_torque_n_m
+        .iter()
+        .enumerate()
+        .filter(|(k, t)| t.abs() == [6.0, 4.0, 2.0][k % 3]);
+    assert!(saturated.count() > 0);
 }
 
 #[test]
