@@ -89,6 +89,11 @@ def test_keyword_overrides_map_to_dotted_keys() -> None:
     assert sc.model == "decoupled" and sc.duration_s == 2.0 and sc.step_s == 0.0005
     assert set(aeromanip.OVERRIDE_KEYWORDS) >= {"duration_s", "payload_kg", "model"}
     assert aeromanip.OVERRIDE_KEYWORDS["payload_kg"] == "payload.mass_kg"
+    # The joints' own units (rad here): the same start as in degrees.
+    rad = aeromanip.load_scenario("swing-1dof", overrides={"initial": {"position_m": [0, 0, 10], "joint_positions": [0.5]}})
+    deg = aeromanip.load_scenario("swing-1dof", initial_joint_positions_deg=[np.degrees(0.5)])
+    assert rad.to_dict()["initial"]["joint_positions"] == [0.5]
+    assert aeromanip.Simulator(rad).arm_state[0][0] == pytest.approx(aeromanip.Simulator(deg).arm_state[0][0], abs=1e-15)
 
 
 def test_generic_overrides_and_with_overrides() -> None:

@@ -356,7 +356,8 @@ pub struct SegmentSpec {
     /// Move target, degrees (one per joint).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub to_deg: Option<Vec<f64>>,
-    /// Move target, rad (one per joint).
+    /// Move target in the joints' own units, rad or, for a prismatic joint, m (one per
+    /// joint).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub to_rad: Option<Vec<f64>>,
     /// Move duration, s.

@@ -27,6 +27,7 @@ pub const KEYWORDS: &[(&str, &str)] = &[
     ("payload_attach_s", "payload.attach_at_s"),
     ("initial_position_m", "initial.position_m"),
     ("initial_joint_positions_deg", "initial.joint_positions_deg"),
+    ("initial_joint_positions", "initial.joint_positions"),
     ("mount_xyz_m", "mount_xyz_m"),
     ("max_tilt_deg", "limits.max_tilt_deg"),
     ("max_excursion_m", "limits.max_excursion_m"),
@@ -144,7 +145,8 @@ fn name_or_path(obj: &Bound<'_, PyAny>) -> PyResult<String> {
 /// `scenario_names()`) or a TOML file, with keyword overrides (`duration_s`, `step_s`,
 /// `control_rate_hz`, `log_rate_hz`, `model`, `uav_model`, `arm_drive`, `compensation`,
 /// `allocator`, `payload_kg`, `payload_attach_s`, `initial_position_m`,
-/// `initial_joint_positions_deg`, `mount_xyz_m`, `max_tilt_deg`, `max_excursion_m`) and
+/// `initial_joint_positions_deg`, `initial_joint_positions` (rad, or m for a prismatic
+/// joint), `mount_xyz_m`, `max_tilt_deg`, `max_excursion_m`) and
 /// any other field as `overrides={"dotted.key": value}`.
 #[pyclass(module = "aeromanip._aeromanip", name = "Scenario", frozen)]
 pub struct PyScenario {

@@ -301,7 +301,7 @@ impl PyRunResult {
         rows(py, &self.log().quaternion_xyzw)
     }
 
-    /// Arm joint positions (rad), shape (n, joints).
+    /// Arm joint positions (rad; m for a prismatic joint), shape (n, joints).
     #[getter]
     fn joint_position_rad<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         self.joints(py, &self.log().joint_position_rad)

@@ -42,11 +42,11 @@ pub struct SimLog {
     pub angular_velocity_rad_s: Vec<[f64; 3]>,
     /// Orientation quaternion of B in W (x, y, z, w).
     pub quaternion_xyzw: Vec<[f64; 4]>,
-    /// Arm joint positions (rad), row-major samples × joints.
+    /// Arm joint positions (rad; m for a prismatic joint), row-major samples × joints.
     pub joint_position_rad: Vec<f64>,
-    /// Arm joint rates (rad/s), row-major samples × joints.
+    /// Arm joint rates (rad/s; m/s for a prismatic joint), row-major samples × joints.
     pub joint_velocity_rad_s: Vec<f64>,
-    /// Arm joint torques (N·m), row-major samples × joints.
+    /// Arm joint torques (N·m; N for a prismatic joint), row-major samples × joints.
     pub joint_torque_n_m: Vec<f64>,
     /// Rotor speeds (rad/s), row-major samples × rotors.
     pub rotor_speed_rad_s: Vec<f64>,

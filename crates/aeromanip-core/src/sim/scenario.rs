@@ -191,6 +191,10 @@ pub struct InitialState {
     /// Arm joint angles (deg). Default: the trajectory's start, or zeros.
     #[serde(default)]
     pub joint_positions_deg: Option<Vec<f64>>,
+    /// Arm joint positions in the joints' own units, rad or, for a prismatic joint, m
+    /// (instead of `joint_positions_deg`, which only revolute joints take).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub joint_positions: Option<Vec<f64>>,
 }
 
 /// The arm's trajectory, starting from the initial joint angles.

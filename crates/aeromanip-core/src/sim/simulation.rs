@@ -442,6 +442,39 @@ fn check_times_and_limits(sc: &Scenario, step_s: f64) -> Result<(), SimError> {
     limit("limits.max_excursion_m", file.limits.max_excursion_m)
 }
 
+/// Degrees (`initial.joint_positions_deg`, a segment's `to_deg`) are angles: an arm with
+/// a prismatic joint takes its positions in the joints' own units (`initial.joint_positions`,
+/// `to_rad`: rad, or m for the prismatic joint). Degrees were turned into metres ×π/180.
+fn check_degrees_only_for_revolute(sc: &Scenario, model: &Model) -> Result<(), SimError> {
+    let Some(slider) = model
+        .joints
+        .iter()
+        .skip(1)
+        .find(|j| matches!(j.kind, JointKind::Prismatic { .. }))
+    else {
+        return Ok(());
+    };
+    let segments = &sc.file.trajectory.segments;
+    let field = if sc.file.initial.joint_positions_deg.is_some() {
+        Some("initial.joint_positions_deg".to_string())
+    } else {
+        let k = segments.iter().position(|seg| seg.to_deg.is_some());
+        k.map(|k| format!("trajectory.segments[{k}].to_deg"))
+    };
+    match field {
+        None => Ok(()),
+        Some(field) => Err(invalid(
+            sc,
+            format!(
+                "{field}: joint '{}' is prismatic, and degrees do not apply to it; give the \
+                 arm's positions in its joints' units (rad, or m for a prismatic joint) with \
+                 initial.joint_positions and to_rad",
+                slider.name
+            ),
+        )),
+    }
+}
+
 fn step_of(time_s: f64, step_s: f64) -> u64 {
     (time_s / step_s).round().max(0.0) as u64
 }
@@ -686,9 +719,19 @@ impl Simulation {
         let nj = model.nv - 6;
         if sc.arm_urdf.is_none() {
             // Arm settings with no arm to apply them to were accepted and did nothing.
-            let joints_given = sc.file.initial.joint_positions_deg.as_ref();
-            let field = if joints_given.is_some_and(|d| !d.is_empty()) {
+            let initial = &sc.file.initial;
+            let field = if initial
+                .joint_positions_deg
+                .as_ref()
+                .is_some_and(|d| !d.is_empty())
+            {
                 Some("initial.joint_positions_deg")
+            } else if initial
+                .joint_positions
+                .as_ref()
+                .is_some_and(|d| !d.is_empty())
+            {
+                Some("initial.joint_positions")
             } else if !sc.file.trajectory.segments.is_empty() {
                 Some("trajectory.segments")
             } else {
@@ -708,32 +751,43 @@ impl Simulation {
             .skip(1)
             .map(|j| j.name.clone())
             .collect();
-        let start: Vec<f64> = match &sc.file.initial.joint_positions_deg {
-            Some(deg) => deg.iter().map(|d| d.to_radians()).collect(),
-            None => vec![0.0; nj],
-        };
+        check_degrees_only_for_revolute(sc, model)?;
+        let initial = &sc.file.initial;
+        let (field, given, start): (&str, Option<&Vec<f64>>, Vec<f64>) =
+            match (&initial.joint_positions_deg, &initial.joint_positions) {
+                (Some(_), Some(_)) => {
+                    return Err(invalid(
+                        sc,
+                        "initial.joint_positions_deg and initial.joint_positions are both \
+                         set: give one"
+                            .to_string(),
+                    ))
+                }
+                (Some(deg), None) => (
+                    "initial.joint_positions_deg",
+                    Some(deg),
+                    deg.iter().map(|d| d.to_radians()).collect(),
+                ),
+                (None, Some(si)) => ("initial.joint_positions", Some(si), si.clone()),
+                (None, None) => ("initial.joint_positions", None, vec![0.0; nj]),
+            };
         if start.len() != nj {
             return Err(invalid(
                 sc,
                 format!(
-                    "initial.joint_positions_deg has {} values but the arm has {nj} joints ({})",
+                    "{field} has {} values but the arm has {nj} joints ({})",
                     start.len(),
                     names.join(", ")
                 ),
             ));
         }
         if let Some(k) = start.iter().position(|x| !x.is_finite()) {
-            let deg = sc
-                .file
-                .initial
-                .joint_positions_deg
-                .as_ref()
-                .map_or(0.0, |d| d[k]);
+            let value = given.map_or(0.0, |d| d[k]);
             return Err(invalid(
                 sc,
                 format!(
-                    "initial.joint_positions_deg[{k}] = {} (joint '{}'): must be finite",
-                    number(deg),
+                    "{field}[{k}] = {} (joint '{}'): must be finite",
+                    number(value),
                     names[k]
                 ),
             ));

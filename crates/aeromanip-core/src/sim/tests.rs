@@ -1730,6 +1730,69 @@ fn a_tilt_past_the_limit_reads_past_it() {
     assert!(tilt > 0.25, "{e}");
 }
 
+/// A prismatic arm joint takes its positions in metres (`initial.joint_positions`,
+/// `to_rad`: the joints' own units); degrees, which became metres × π/180, are refused.
+#[test]
+fn a_prismatic_arm_moves_in_metres_and_refuses_degrees() {
+    let rod = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../assets/urdf/arm_1dof.urdf"
+    ))
+    .unwrap();
+    let slider = rod
+        .replace("type=\"revolute\"", "type=\"prismatic\"")
+        .replace("<axis xyz=\"1 0 0\"/>", "<axis xyz=\"0 0 1\"/>")
+        .replace(
+            "lower=\"-1.5707963267948966\" upper=\"1.5707963267948966\"",
+            "lower=\"-0.2\" upper=\"0.2\"",
+        );
+    assert_ne!(slider, rod);
+    let path = temp_dir("prismatic-arm").join("slider.urdf");
+    std::fs::write(&path, slider).unwrap();
+    let arm = ("arm", s(path.to_str().unwrap()));
+    let table = |text: &str| Value::Table(toml::from_str(text).unwrap());
+    let moves: toml::Table = toml::from_str(
+        "s = [{ to_rad = [0.1], duration_s = 2.0 }, { to_rad = [0.0], duration_s = 2.0 }]",
+    )
+    .unwrap();
+    let metres = [
+        arm.clone(),
+        (
+            "initial",
+            table("position_m = [0.0, 0.0, 10.0]\njoint_positions = [0.05]"),
+        ),
+        ("trajectory.segments", moves["s"].clone()),
+        ("simulation.duration_s", Value::Float(4.0)),
+    ];
+    let (_, log) = run(&scenario("swing-1dof", &metres));
+    let at = |t: f64| log.joint_position_rad[log.time_s.iter().position(|&x| x >= t).unwrap()];
+    assert_eq!(at(0.0), 0.05);
+    assert!(
+        (at(2.0) - 0.1).abs() < 1e-12 && at(4.0).abs() < 1e-12,
+        "{} {}",
+        at(2.0),
+        at(4.0)
+    );
+    // Degrees anywhere are refused, naming the field and the joint.
+    let e = error_of(Ok(scenario("swing-1dof", std::slice::from_ref(&arm))));
+    assert!(
+        e.contains("initial.joint_positions_deg: joint 'joint1' is prismatic"),
+        "{e}"
+    );
+    let initial = ("initial", table("position_m = [0.0, 0.0, 10.0]"));
+    let e = error_of(Ok(scenario("swing-1dof", &[arm.clone(), initial])));
+    assert!(
+        e.contains("trajectory.segments[0].to_deg: joint 'joint1' is prismatic"),
+        "{e}"
+    );
+    let both = (
+        "initial",
+        table("joint_positions = [0.0]\njoint_positions_deg = [0.0]"),
+    );
+    let e = error_of(Ok(scenario("swing-1dof", &[both])));
+    assert!(e.contains("both set"), "{e}");
+}
+
 #[test]
 fn servo_drive_tracks_the_trajectory_and_matches_prescribed_motion() {
     let (prescribed, lp) = run(&scenario("pick-place", &[]));
