@@ -1473,6 +1473,21 @@ fn the_allocator_is_chosen_by_name_or_by_table() {
         toml::from_str("qp = { max_iterationz = 3 }").unwrap(),
     ));
     assert!(e.contains("max_iterationz"), "{e}");
+    // None or two allocators in the table: it holds exactly one.
+    for text in ["", "qp = {}\nzzz = 1", "qp = {}\npseudo_inverse = {}"] {
+        let e = bad(Value::Table(toml::from_str(text).unwrap()));
+        assert!(
+            e.contains("holds exactly one of `qp = { … }`"),
+            "{text:?}: {e}"
+        );
+    }
+    let pinv = Value::Table(toml::from_str("pseudo_inverse = {}").unwrap());
+    let o = [("allocator".to_string(), pinv)];
+    let sc = Scenario::builtin("hover")
+        .unwrap()
+        .with_overrides(&o)
+        .unwrap();
+    assert_eq!(sc.file.allocator, AllocatorChoice::PseudoInverse);
 }
 
 /// A named allocator (`--allocator`, Python's `allocator=`) comes before the dotted

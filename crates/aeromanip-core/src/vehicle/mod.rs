@@ -211,14 +211,6 @@ pub enum AllocatorChoice {
     Qp(QpAllocatorSettings),
 }
 
-/// The table form of [`AllocatorChoice`] (`{ qp = { … } }`), as serde derives it.
-#[derive(Deserialize)]
-#[serde(rename_all = "snake_case", deny_unknown_fields)]
-enum AllocatorTable {
-    PseudoInverse,
-    Qp(QpAllocatorSettings),
-}
-
 impl<'de> Deserialize<'de> for AllocatorChoice {
     /// A name (either allocator, the QP one with its defaults) or a table; serde's derived
     /// enum takes the QP allocator only as a table, and said "expected newtype variant"
@@ -239,13 +231,28 @@ impl<'de> Deserialize<'de> for AllocatorChoice {
             }
             fn visit_map<A: serde::de::MapAccess<'de>>(
                 self,
-                map: A,
+                mut map: A,
             ) -> Result<Self::Value, A::Error> {
-                let table = serde::de::value::MapAccessDeserializer::new(map);
-                Ok(match AllocatorTable::deserialize(table)? {
-                    AllocatorTable::PseudoInverse => AllocatorChoice::PseudoInverse,
-                    AllocatorTable::Qp(settings) => AllocatorChoice::Qp(settings),
-                })
+                use serde::de::Error;
+                // serde's derived enum said "invalid type: map, expected enum" to an empty
+                // table and "invalid length 2" to one of two allocators.
+                let one = "the allocator table holds exactly one of `qp = { … }` (the QP \
+                           allocator's settings) and `pseudo_inverse = {}`";
+                let choice = match map.next_key::<String>()?.as_deref() {
+                    Some("qp") => AllocatorChoice::Qp(map.next_value()?),
+                    Some("pseudo_inverse") => {
+                        map.next_value::<serde::de::IgnoredAny>()?;
+                        AllocatorChoice::PseudoInverse
+                    }
+                    Some(other) => {
+                        return Err(A::Error::unknown_variant(other, &["pseudo_inverse", "qp"]))
+                    }
+                    None => return Err(A::Error::custom(one)),
+                };
+                match map.next_key::<String>()? {
+                    None => Ok(choice),
+                    Some(_) => Err(A::Error::custom(one)),
+                }
             }
         }
         deserializer.deserialize_any(Choice)
