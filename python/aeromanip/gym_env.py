@@ -91,6 +91,13 @@ class AerialManipulationEnv(gymnasium.Env):
         if render_mode is not None:
             raise ValueError(f"render_mode {render_mode!r} is not supported (no rendering)")
         self.render_mode = None
+        # Each reset draws the payload from payload_range_kg: a fixed payload given as a
+        # scenario keyword would be overwritten without a word.
+        if "payload_kg" in keywords or "payload.mass_kg" in (overrides or {}):
+            raise TypeError(
+                "the payload is drawn at each reset from payload_range_kg; for a fixed payload "
+                "of m kg pass payload_range_kg=(m, m)"
+            )
         keywords.setdefault("compensation", "position_hold")
         if keywords["compensation"] not in _POSITION_LOOP:
             raise ValueError(
@@ -99,8 +106,8 @@ class AerialManipulationEnv(gymnasium.Env):
             )
         self._base = native.Scenario(scenario, overrides=dict(overrides or {}), **keywords)
         low, high = (float(payload_range_kg[0]), float(payload_range_kg[1]))
-        if not (0.0 <= low <= high and np.isfinite(high)):
-            raise ValueError(f"payload_range_kg must satisfy 0 <= low <= high, got {payload_range_kg}")
+        if not (0.0 <= low <= high < 1e6):
+            raise ValueError(f"payload_range_kg must satisfy 0 <= low <= high < 1e6 kg, got {payload_range_kg}")
         self._has_payload = self._base.to_dict().get("payload") is not None
         self.payload_range_kg = (low, high)
         self.max_setpoint_offset_m = float(max_setpoint_offset_m)

@@ -49,11 +49,13 @@ def test_batch_accepts_names_and_paths_and_keeps_order(repo) -> None:
 def test_batch_errors() -> None:
     good = aeromanip.load_scenario("hover", duration_s=0.1)
     diverging = aeromanip.load_scenario("pick-place", max_tilt_deg=0.01)
-    with pytest.raises(aeromanip.DivergenceError):
+    # The failed run is named by its index and scenario.
+    with pytest.raises(aeromanip.DivergenceError, match=r"diverged at t = .*: scenarios\[1\] \(pick-place\): UAV tilted"):
         aeromanip.run_batch([good, diverging])
     results = aeromanip.run_batch([good, diverging], return_exceptions=True)
     assert isinstance(results[0], aeromanip.RunResult)
     assert isinstance(results[1], aeromanip.DivergenceError)
+    assert results[1].reason.startswith("scenarios[1] (pick-place): ")
     with pytest.raises(aeromanip.ScenarioError, match=r"^scenarios\[1\]: no shipped scenario named 'nope'"):
         aeromanip.run_batch(["hover", "nope"])
     for threads in (0, -1):

@@ -81,6 +81,12 @@ def test_bad_settings_are_rejected() -> None:
         AerialManipulationEnv(control_period_s=0.0205)
     with pytest.raises(ValueError, match="no payload section"):
         AerialManipulationEnv("hover").reset(options={"payload_kg": 0.1})
+    # A fixed payload is a range of one value: the keyword was drawn over at each reset.
+    with pytest.raises(TypeError, match=r"payload_range_kg=\(m, m\)"):
+        AerialManipulationEnv(payload_kg=0.2)
+    with pytest.raises(ValueError, match="payload_range_kg"):
+        AerialManipulationEnv(payload_range_kg=(0.0, 5e6))
+    assert AerialManipulationEnv(payload_range_kg=(0.2, 0.2)).reset(seed=0)[1]["payload_kg"] == 0.2
 
 
 def test_registered_with_gymnasium() -> None:

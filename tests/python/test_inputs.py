@@ -72,6 +72,10 @@ def test_results_that_overflow_are_a_value_error(arm_model: aeromanip.Model, sta
         arm_model.rnea(q, np.full(arm_model.nv, 1e200), v)
     with pytest.raises(ValueError, match=r"aba: ddq\[\d\] = (NaN|inf|-inf): the inputs overflow"):
         arm_model.aba(q, v, np.full(arm_model.nv, 1e308))
+    far = q.copy()
+    far[:3] = 1e308
+    with pytest.raises(ValueError, match=r"center_of_mass: com\[\d\] = (NaN|inf|-inf): the inputs overflow"):
+        arm_model.center_of_mass(far)
 
 
 @pytest.mark.parametrize("value", [np.nan, np.inf, -np.inf])

@@ -172,6 +172,10 @@ def test_errors_map_to_their_classes(tmp_path) -> None:
         aeromanip.Model.from_urdf(tmp_path / "missing.urdf")
     with pytest.raises(aeromanip.ModelError, match="invalid URDF 'bad'"):
         aeromanip.Model.from_urdf_string("<robot", source_name="bad")
+    # A URDF that parses but does not validate is named by its source too.
+    negative = '<robot name="r"><link name="a"><inertial><mass value="-1"/><inertia ixx="1" iyy="1" izz="1" ixy="0" ixz="0" iyz="0"/></inertial></link></robot>'
+    with pytest.raises(aeromanip.ModelError, match=r"^neg mass\.urdf: link 'a'"):
+        aeromanip.Model.from_urdf_string(negative, source_name="neg mass.urdf")
     with pytest.raises(aeromanip.ScenarioError, match=r"^no shipped scenario named 'nope' \(shipped: "):
         aeromanip.load_scenario("nope")
     with pytest.raises(aeromanip.ScenarioError, match=r"^cannot read scenario '.*missing\.toml'"):
@@ -231,6 +235,11 @@ def test_run_result_arrays() -> None:
 def test_bare_uav_has_empty_joint_arrays() -> None:
     r = aeromanip.run("hover", duration_s=0.1)
     assert r.joint_names == [] and r.joint_position_rad.shape == (len(r), 0)
+
+
+def test_a_float32_duration_is_the_whole_number_of_steps_it_rounds_to() -> None:
+    run = aeromanip.run("hover", duration_s=np.float32(0.1))
+    assert run.summary["steps"] == 100 and run.summary["duration_s"] == pytest.approx(0.1, abs=1e-15)
 
 
 def test_a_payload_out_of_range_is_a_scenario_error_wherever_it_is_given() -> None:

@@ -218,9 +218,9 @@ fn render(file: &str, size: usize, info: &LogInfo) -> String {
     };
     let _ = writeln!(
         out,
-        "  {} messages on {} channels, {span}",
-        info.messages,
-        info.channels.len()
+        "  {} on {}, {span}",
+        counted(info.messages, "message"),
+        counted(info.channels.len() as u64, "channel")
     );
     let width = info
         .channels
@@ -231,11 +231,27 @@ fn render(file: &str, size: usize, info: &LogInfo) -> String {
     for c in info.channels.values() {
         let _ = writeln!(
             out,
-            "    {:width$}  {:>8} messages  {} ({})",
-            c.topic, c.messages, c.schema, c.encoding
+            "    {:width$}  {:>8} {:<8}  {} ({})",
+            c.topic,
+            c.messages,
+            if c.messages == 1 {
+                "message"
+            } else {
+                "messages"
+            },
+            c.schema,
+            c.encoding
         );
     }
     out
+}
+
+/// `n` and `noun`, plural unless `n` is 1.
+fn counted(n: u64, noun: &str) -> String {
+    match n {
+        1 => format!("1 {noun}"),
+        n => format!("{n} {noun}s"),
+    }
 }
 
 /// A log time in ns as seconds, to the nanosecond without trailing zeros (3 digits at least).

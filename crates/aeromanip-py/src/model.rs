@@ -118,7 +118,8 @@ impl PyModel {
         } else {
             BaseKind::Fixed
         };
-        let src = UrdfSource::from_str(text, source_name).map_err(to_py_err)?;
+        let src = UrdfSource::from_str(text, source_name)
+            .map_err(|e| to_py_err(e.in_file(source_name)))?;
         let model = Model::from_urdf(&src, base).map_err(|e| to_py_err(e.in_file(source_name)))?;
         Ok(Self::new(model))
     }
@@ -304,7 +305,8 @@ impl PyModel {
         self.check(&q, None)?;
         forward_kinematics(&self.model, &mut self.data, &q);
         let (mass, com) = center_of_mass(&self.model, &self.data);
-        Ok((mass, vector(py, com.as_slice())))
+        let com = finite_result("center_of_mass", "com", com.as_slice())?;
+        Ok((mass, vector(py, com)))
     }
 
     fn __repr__(&self) -> String {

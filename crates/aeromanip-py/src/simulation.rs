@@ -331,13 +331,16 @@ impl PyRunResult {
         self.rotors(py, &self.log().rotor_thrust_n)
     }
 
-    /// Force the arm exerts on the UAV, body axes (N), shape (n, 3).
+    /// Force the arm exerts on the UAV, body axes (N), shape (n, 3). In the corrected model
+    /// only the part beyond the arm's composite rigid body, which that model folds into the
+    /// UAV's inertia (near 0 with the arm at rest).
     #[getter]
     fn reaction_force_n<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         rows(py, &self.log().reaction_force_n)
     }
 
-    /// Torque the arm exerts on the UAV about its CoM, body axes (N·m), shape (n, 3).
+    /// Torque the arm exerts on the UAV about its CoM, body axes (N·m), shape (n, 3); in the
+    /// corrected model only the part beyond the composite rigid body, as the force.
     #[getter]
     fn reaction_torque_n_m<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         rows(py, &self.log().reaction_torque_n_m)
@@ -546,8 +549,10 @@ impl PySimulator {
     }
 
     /// The integrated state: `q`, `v` (multibody coordinates of the plant: the full UAV +
-    /// arm for the coupled model, the UAV alone otherwise), `x` (motor speeds, rad/s),
-    /// `time_s` and `step`.
+    /// arm for the coupled model, the UAV alone otherwise: `q = [p_WB, quaternion xyzw,
+    /// joints]`, `v = [ω_B, v_B, joint rates]`), `x` (motor speeds, rad/s), `time_s` and
+    /// `step`. With the paper's UAV equations (`uav_model="paper"`) the UAV is
+    /// `q = [x, y, z, roll, pitch, yaw]` and `v` their rates, world axes, linear first.
     #[getter]
     fn state<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let st = self.lock()?;
@@ -841,8 +846,16 @@ pub fn run_batch<'py>(
     }
     let outcomes = batch(py, &list, threads)?;
     let out = PyList::empty(py);
-    for (outcome, scenario) in outcomes.into_iter().zip(list) {
-        match outcome {
+    for (i, (outcome, scenario)) in outcomes.into_iter().zip(list).enumerate() {
+        // Which run diverged, as `compare` says which model did.
+        let named = |e: SimError| match e {
+            SimError::Diverged { time_s, reason } => SimError::Diverged {
+                time_s,
+                reason: format!("scenarios[{i}] ({}): {reason}", scenario.file.name),
+            },
+            e => e,
+        };
+        match outcome.map_err(named) {
             Ok(result) => out.append(Bound::new(py, PyRunResult::new(result, scenario))?)?,
             Err(e) if return_exceptions => out.append(to_py_err(e).into_value(py))?,
             Err(e) => return Err(to_py_err(e)),

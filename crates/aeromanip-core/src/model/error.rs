@@ -65,7 +65,7 @@ pub enum ModelError {
         value: f64,
     },
     /// A joint type the simulator does not support.
-    #[error("joint '{joint}' has type '{kind}', which is not supported (use revolute, continuous, prismatic or fixed)")]
+    #[error("joint '{joint}' has type '{kind}', which is not supported (use revolute, continuous, prismatic or fixed, without <mimic>)")]
     UnsupportedJoint { joint: String, kind: String },
     /// A joint's effort or velocity limit is negative.
     #[error("joint '{joint}' has {field} limit {value}: it must be > 0 (0 in a URDF means none)")]

@@ -291,6 +291,25 @@ fn effort_and_velocity_limits_that_are_negative_or_nan_are_named() {
 }
 
 #[test]
+fn a_mimic_joint_is_refused_with_the_joint_it_mimics() {
+    let follower = revolute("k", "arm", "tip", "1 0 0")
+        .replace("</joint>", r#"<mimic joint="j1" multiplier="2"/></joint>"#);
+    let text = robot(&format!(
+        "{}{}{}{}{}",
+        link("base"),
+        link("arm"),
+        link("tip"),
+        revolute("j1", "base", "arm", "1 0 0"),
+        follower
+    ));
+    let e = error_of(&text);
+    assert!(
+        e.contains("joint 'k' has type 'mimic (of joint 'j1')'"),
+        "{e}"
+    );
+}
+
+#[test]
 fn unsupported_joint_type_is_named() {
     let j = revolute("j1", "base", "arm", "1 0 0").replace("revolute", "planar");
     let text = robot(&format!("{}{}{}", link("base"), link("arm"), j));

@@ -449,6 +449,14 @@ fn add_subtree(
     X_BL: Transform,
 ) -> Result<(), ModelError> {
     for joint in src.robot.joints.iter().filter(|j| j.parent.link == link) {
+        if let Some(mimic) = &joint.mimic {
+            // A mimic joint is a constraint between two joints; simulated as a free joint
+            // it moved on its own, unsaid.
+            return Err(ModelError::UnsupportedJoint {
+                joint: joint.name.clone(),
+                kind: format!("mimic (of joint '{}')", mimic.joint),
+            });
+        }
         let child = joint.child.link.as_str();
         let X_LJ = Transform::from_rpy_xyz(joint.origin.rpy.0, joint.origin.xyz.0);
         let X_BJ = X_BL.compose(&X_LJ);

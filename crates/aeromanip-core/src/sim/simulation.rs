@@ -389,7 +389,9 @@ fn check_times_and_limits(sc: &Scenario, step_s: f64) -> Result<(), SimError> {
     let file = &sc.file;
     let duration_s = file.simulation.duration_s;
     let n = (duration_s / step_s).round();
-    if !(n >= 1.0 && (n * step_s - duration_s).abs() <= 1e-9 * duration_s) {
+    // To 1 ppm: a float32 duration (0.1 as 0.10000000149) counts as the whole number of
+    // steps it rounds to.
+    if !(n >= 1.0 && (n * step_s - duration_s).abs() <= 1e-6 * duration_s) {
         return Err(invalid(
             sc,
             format!(
