@@ -34,8 +34,16 @@ def _runs(results: Results) -> list[tuple[str, native.RunResult]]:
         items = list(results.runs.items())
     elif isinstance(results, Mapping):
         items = list(results.items())
+    elif isinstance(results, (str, bytes, os.PathLike)):
+        raise TypeError(
+            "plot_paper_figure(results, path): the first argument is the runs (a Comparison, "
+            f"a {{model: RunResult}} dict or a list of RunResult), got the path {results!r}"
+        )
     else:
         items = [(r.model, r) for r in results]
+    if not all(isinstance(r, native.RunResult) for _, r in items):
+        bad = next(type(r).__name__ for _, r in items if not isinstance(r, native.RunResult))
+        raise TypeError(f"plot_paper_figure: the runs must be RunResult objects, got {bad}")
     if not items:
         raise ValueError("plot_paper_figure: no runs to plot")
     order = list(MODEL_STYLES)

@@ -85,6 +85,11 @@ def test_plot_accepts_a_mapping(tmp_path) -> None:
     assert (tmp_path / "fig.svg").read_text().startswith("<?xml")
     with pytest.raises(ValueError, match="no runs"):
         plot_paper_figure({})
+    # The path given where the runs go, or something else in the list: said so.
+    with pytest.raises(TypeError, match="the first argument is the runs.*got the path 'fig.png'"):
+        plot_paper_figure("fig.png")
+    with pytest.raises(TypeError, match="must be RunResult objects, got Scenario"):
+        plot_paper_figure({"coupled": aeromanip.load_scenario("hover")})
 
 
 def test_import_needs_neither_matplotlib_nor_gymnasium() -> None:

@@ -237,6 +237,18 @@ def test_bare_uav_has_empty_joint_arrays() -> None:
     assert r.joint_names == [] and r.joint_position_rad.shape == (len(r), 0)
 
 
+def test_step_and_progress_arguments_are_named() -> None:
+    sim = aeromanip.Simulator("hover", duration_s=0.01)
+    assert sim.step(2**70) == 10 and sim.done  # past u64: to the end, as any large n
+    for bad, error, message in ((-1, ValueError, "n = -1: must be >= 0"), (1.5, TypeError, "n must be an int"), (True, TypeError, "n must be an int")):
+        with pytest.raises(error, match=message):
+            aeromanip.Simulator("hover", duration_s=0.01).step(bad)
+    with pytest.raises(TypeError, match=r"^progress must be callable .*got int"):
+        aeromanip.run("hover", duration_s=3.0, progress=5)
+    with pytest.raises(ValueError, match=r"^position_m must have shape \(3,\), got \(2,\)$"):
+        sim.set_position_setpoint([1.0, 2.0])
+
+
 def test_a_float32_duration_is_the_whole_number_of_steps_it_rounds_to() -> None:
     run = aeromanip.run("hover", duration_s=np.float32(0.1))
     assert run.summary["steps"] == 100 and run.summary["duration_s"] == pytest.approx(0.1, abs=1e-15)

@@ -89,7 +89,12 @@ pub fn real_vector(
     len: usize,
     len_name: &str,
 ) -> PyResult<Vec<f64>> {
-    real_array(obj, name, &[len], &format!("({len_name},) = ({len},)"))
+    // `(nv,) = (9,)` for a size with a name; `(3,)` once for a literal one.
+    let shape = match len_name == len.to_string() {
+        true => format!("({len},)"),
+        false => format!("({len_name},) = ({len},)"),
+    };
+    real_array(obj, name, &[len], &shape)
 }
 
 /// `(3, 4)` as Python prints shapes.

@@ -61,6 +61,20 @@ fn run_checked(
     sim: &mut Simulation,
     progress: Option<Py<PyAny>>,
 ) -> PyResult<RunSummary> {
+    // Before the run, not at its first report thousands of steps in.
+    if let Some(p) = &progress {
+        if !p.bind(py).is_callable() {
+            let type_name = p
+                .bind(py)
+                .get_type()
+                .name()
+                .map(|t| t.to_string())
+                .unwrap_or_default();
+            return Err(PyTypeError::new_err(format!(
+                "progress must be callable as progress(done_steps, total_steps), got {type_name}"
+            )));
+        }
+    }
     let mut pending: Option<PyErr> = None;
     let result = py.detach(|| {
         sim.run(CHECK_EVERY_STEPS, |done, total| {
@@ -497,10 +511,9 @@ impl PySimulator {
     }
 
     /// Advances `n` RK4 steps (fewer at the end of the run); returns the steps taken.
-    #[pyo3(signature = (n = 1))]
-    fn step(&self, py: Python<'_>, n: i64) -> PyResult<u64> {
-        let n = u64::try_from(n)
-            .map_err(|_| PyValueError::new_err(format!("n = {n}: must be >= 0 steps")))?;
+    #[pyo3(signature = (n = None), text_signature = "($self, n=1)")]
+    fn step(&self, py: Python<'_>, n: Option<&Bound<'_, PyAny>>) -> PyResult<u64> {
+        let n = n.map_or(Ok(1), step_count_arg)?;
         let mut st = self.lock()?;
         let start = st.sim.step_count();
         let mut left = n;
@@ -862,6 +875,27 @@ pub fn run_batch<'py>(
         }
     }
     Ok(out)
+}
+
+/// `Simulator.step`'s `n`: an int ≥ 0; one past `u64` runs to the end all the same (the
+/// end comes first), rather than raising an `OverflowError` that does not name `n`.
+fn step_count_arg(n: &Bound<'_, PyAny>) -> PyResult<u64> {
+    if !n.is_instance_of::<pyo3::types::PyInt>() || n.is_instance_of::<pyo3::types::PyBool>() {
+        let type_name = n
+            .get_type()
+            .name()
+            .map(|t| t.to_string())
+            .unwrap_or_default();
+        return Err(PyTypeError::new_err(format!(
+            "n must be an int (steps), got {type_name}"
+        )));
+    }
+    if n.lt(0)? {
+        return Err(PyValueError::new_err(format!(
+            "n = {n}: must be >= 0 steps"
+        )));
+    }
+    Ok(n.extract::<u64>().unwrap_or(u64::MAX))
 }
 
 /// Number of threads `run_batch` uses by default (the machine's parallelism).
