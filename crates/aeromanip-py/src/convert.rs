@@ -186,16 +186,20 @@ pub fn serde_to_py<'py, T: serde::Serialize>(
     py.import("json")?.call_method1("loads", (text,))
 }
 
+/// The name of `obj`'s type, for messages ("got int").
+pub fn type_name(obj: &Bound<'_, PyAny>) -> String {
+    obj.get_type()
+        .name()
+        .map(|n| n.to_string())
+        .unwrap_or_else(|_| "?".into())
+}
+
 /// A Python value as a TOML value for a scenario override of `key`: bool, int, float, str,
 /// lists/tuples/arrays of those, dicts with string keys (an entry of None left out).
 /// NumPy scalars and `os.PathLike` paths are accepted.
 pub fn py_to_toml(obj: &Bound<'_, PyAny>, key: &str) -> PyResult<toml::Value> {
     let unsupported = || {
-        let type_name = obj
-            .get_type()
-            .name()
-            .map(|n| n.to_string())
-            .unwrap_or_else(|_| "?".into());
+        let type_name = type_name(obj);
         PyTypeError::new_err(format!("override '{key}': values must be bool, int, float, str, os.PathLike, lists or dicts of those, got {type_name}"))
     };
     if obj.is_instance_of::<PyBool>() {

@@ -4,7 +4,7 @@
 //! `payload_kg=0.2`, `model="decoupled"`), mapped to the dotted keys of the scenario file
 //! by [`KEYWORDS`], or as a generic `overrides={"dotted.key": value}` dict.
 
-use crate::convert::{py_to_toml, serde_to_py};
+use crate::convert::{py_to_toml, serde_to_py, type_name};
 use crate::errors::to_py_err;
 use aeromanip_core::assets;
 use aeromanip_core::sim::{with_named_allocator, NamedAllocator, Scenario};
@@ -117,13 +117,9 @@ fn name_or_path(obj: &Bound<'_, PyAny>) -> PyResult<String> {
     let py = obj.py();
     let fspath = py.import("os")?.getattr("fspath")?;
     let path = fspath.call1((obj,)).map_err(|_| {
-        let type_name = obj
-            .get_type()
-            .name()
-            .map(|n| n.to_string())
-            .unwrap_or_else(|_| "?".into());
         PyTypeError::new_err(format!(
-            "scenario must be a Scenario, a shipped scenario name or a path, got {type_name}"
+            "scenario must be a Scenario, a shipped scenario name or a path, got {}",
+            type_name(obj)
         ))
     })?;
     // os.fspath gives bytes for a bytes path: its text when that is UTF-8.

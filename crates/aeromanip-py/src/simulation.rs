@@ -6,7 +6,7 @@
 //! so Ctrl-C raises `KeyboardInterrupt` in the caller; the run stops at a step boundary and
 //! the simulator stays usable; a log being written leaves no file.
 
-use crate::convert::{matrix, real_vector, rows, serde_to_py, vector};
+use crate::convert::{matrix, real_vector, rows, serde_to_py, type_name, vector};
 use crate::errors::to_py_err;
 use crate::scenario::{collect_overrides, scenario_arg, PyScenario};
 use aeromanip_cli::atomic::Interrupt;
@@ -64,14 +64,9 @@ fn run_checked(
     // Before the run, not at its first report thousands of steps in.
     if let Some(p) = &progress {
         if !p.bind(py).is_callable() {
-            let type_name = p
-                .bind(py)
-                .get_type()
-                .name()
-                .map(|t| t.to_string())
-                .unwrap_or_default();
             return Err(PyTypeError::new_err(format!(
-                "progress must be callable as progress(done_steps, total_steps), got {type_name}"
+                "progress must be callable as progress(done_steps, total_steps), got {}",
+                type_name(p.bind(py))
             )));
         }
     }
@@ -881,13 +876,9 @@ pub fn run_batch<'py>(
 /// end comes first), rather than raising an `OverflowError` that does not name `n`.
 fn step_count_arg(n: &Bound<'_, PyAny>) -> PyResult<u64> {
     if !n.is_instance_of::<pyo3::types::PyInt>() || n.is_instance_of::<pyo3::types::PyBool>() {
-        let type_name = n
-            .get_type()
-            .name()
-            .map(|t| t.to_string())
-            .unwrap_or_default();
         return Err(PyTypeError::new_err(format!(
-            "n must be an int (steps), got {type_name}"
+            "n must be an int (steps), got {}",
+            type_name(n)
         )));
     }
     if n.lt(0)? {

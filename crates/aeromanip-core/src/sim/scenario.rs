@@ -726,7 +726,7 @@ impl Scenario {
         )
     }
 
-    /// A shipped scenario's name (no separator, no `.toml`), or else a path.
+    /// A shipped scenario's name (no folder, no extension), or else a path.
     pub fn load(name_or_path: &str) -> Result<Self, ScenarioError> {
         if is_shipped_name(name_or_path) {
             Self::builtin(name_or_path)
