@@ -41,9 +41,9 @@ def _runs(results: Results) -> list[tuple[str, native.RunResult]]:
         )
     else:
         items = [(r.model, r) for r in results]
-    if not all(isinstance(r, native.RunResult) for _, r in items):
-        bad = next(type(r).__name__ for _, r in items if not isinstance(r, native.RunResult))
-        raise TypeError(f"plot_paper_figure: the runs must be RunResult objects, got {bad}")
+    for _, run in items:
+        if not isinstance(run, native.RunResult):
+            raise TypeError(f"plot_paper_figure: the runs must be RunResult objects, got {type(run).__name__}")
     if not items:
         raise ValueError("plot_paper_figure: no runs to plot")
     order = list(MODEL_STYLES)

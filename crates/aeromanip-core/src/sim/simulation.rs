@@ -444,6 +444,69 @@ fn check_times_and_limits(sc: &Scenario, step_s: f64) -> Result<(), SimError> {
     limit("limits.max_excursion_m", file.limits.max_excursion_m)
 }
 
+/// Arm settings on a scenario without an arm, which were accepted and did nothing.
+fn check_no_arm_settings(sc: &Scenario) -> Result<(), SimError> {
+    let initial = &sc.file.initial;
+    let given = |v: &Option<Vec<f64>>| v.as_ref().is_some_and(|d| !d.is_empty());
+    let field = if given(&initial.joint_positions_deg) {
+        "initial.joint_positions_deg"
+    } else if given(&initial.joint_positions) {
+        "initial.joint_positions"
+    } else if !sc.file.trajectory.segments.is_empty() {
+        "trajectory.segments"
+    } else {
+        return Ok(());
+    };
+    Err(invalid(
+        sc,
+        format!("{field} is set, but the scenario has no arm (set `arm` to a URDF)"),
+    ))
+}
+
+/// The arm's start in the joints' units (rad, or m), from `initial.joint_positions_deg` or
+/// `initial.joint_positions` (zeros when neither is given): one value per joint of
+/// `names`, each finite.
+fn initial_arm_positions(sc: &Scenario, names: &[String]) -> Result<Vec<f64>, SimError> {
+    let initial = &sc.file.initial;
+    let (field, given, start) = match (&initial.joint_positions_deg, &initial.joint_positions) {
+        (Some(_), Some(_)) => {
+            let both = "initial.joint_positions_deg and initial.joint_positions are both set: \
+                        give one";
+            return Err(invalid(sc, both));
+        }
+        (Some(deg), None) => (
+            "initial.joint_positions_deg",
+            Some(deg),
+            deg.iter().map(|d| d.to_radians()).collect(),
+        ),
+        (None, Some(si)) => ("initial.joint_positions", Some(si), si.clone()),
+        (None, None) => ("initial.joint_positions", None, vec![0.0; names.len()]),
+    };
+    if start.len() != names.len() {
+        return Err(invalid(
+            sc,
+            format!(
+                "{field} has {} values but the arm has {} joints ({})",
+                start.len(),
+                names.len(),
+                names.join(", ")
+            ),
+        ));
+    }
+    if let Some(k) = start.iter().position(|x| !x.is_finite()) {
+        let value = given.map_or(0.0, |d| d[k]);
+        return Err(invalid(
+            sc,
+            format!(
+                "{field}[{k}] = {} (joint '{}'): must be finite",
+                number(value),
+                names[k]
+            ),
+        ));
+    }
+    Ok(start)
+}
+
 /// Degrees (`initial.joint_positions_deg`, a segment's `to_deg`) are angles: an arm with
 /// a prismatic joint takes its positions in the joints' own units (`initial.joint_positions`,
 /// `to_rad`: rad, or m for the prismatic joint). Degrees were turned into metres ×π/180.
@@ -718,34 +781,8 @@ impl Simulation {
     }
 
     fn trajectory(sc: &Scenario, model: &Model) -> Result<Option<JointTrajectory>, SimError> {
-        let nj = model.nv - 6;
         if sc.arm_urdf.is_none() {
-            // Arm settings with no arm to apply them to were accepted and did nothing.
-            let initial = &sc.file.initial;
-            let field = if initial
-                .joint_positions_deg
-                .as_ref()
-                .is_some_and(|d| !d.is_empty())
-            {
-                Some("initial.joint_positions_deg")
-            } else if initial
-                .joint_positions
-                .as_ref()
-                .is_some_and(|d| !d.is_empty())
-            {
-                Some("initial.joint_positions")
-            } else if !sc.file.trajectory.segments.is_empty() {
-                Some("trajectory.segments")
-            } else {
-                None
-            };
-            return match field {
-                None => Ok(None),
-                Some(field) => Err(invalid(
-                    sc,
-                    format!("{field} is set, but the scenario has no arm (set `arm` to a URDF)"),
-                )),
-            };
+            return check_no_arm_settings(sc).map(|()| None);
         }
         let names: Vec<String> = model
             .joints
@@ -754,46 +791,7 @@ impl Simulation {
             .map(|j| j.name.clone())
             .collect();
         check_degrees_only_for_revolute(sc, model)?;
-        let initial = &sc.file.initial;
-        let (field, given, start): (&str, Option<&Vec<f64>>, Vec<f64>) =
-            match (&initial.joint_positions_deg, &initial.joint_positions) {
-                (Some(_), Some(_)) => {
-                    return Err(invalid(
-                        sc,
-                        "initial.joint_positions_deg and initial.joint_positions are both \
-                         set: give one"
-                            .to_string(),
-                    ))
-                }
-                (Some(deg), None) => (
-                    "initial.joint_positions_deg",
-                    Some(deg),
-                    deg.iter().map(|d| d.to_radians()).collect(),
-                ),
-                (None, Some(si)) => ("initial.joint_positions", Some(si), si.clone()),
-                (None, None) => ("initial.joint_positions", None, vec![0.0; nj]),
-            };
-        if start.len() != nj {
-            return Err(invalid(
-                sc,
-                format!(
-                    "{field} has {} values but the arm has {nj} joints ({})",
-                    start.len(),
-                    names.join(", ")
-                ),
-            ));
-        }
-        if let Some(k) = start.iter().position(|x| !x.is_finite()) {
-            let value = given.map_or(0.0, |d| d[k]);
-            return Err(invalid(
-                sc,
-                format!(
-                    "{field}[{k}] = {} (joint '{}'): must be finite",
-                    number(value),
-                    names[k]
-                ),
-            ));
-        }
+        let start = initial_arm_positions(sc, &names)?;
         let traj_error = |e: TrajectoryError| invalid(sc, format!("trajectory: {e}"));
         let traj =
             JointTrajectory::from_specs(start, &sc.file.trajectory.segments).map_err(traj_error)?;
