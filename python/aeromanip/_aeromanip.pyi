@@ -293,6 +293,7 @@ def run_batch(
     *,
     threads: int | None = None,
     return_exceptions: Literal[False] = False,
+    progress: _ProgressCallback | None = None,
 ) -> list[RunResult]: ...
 @overload
 def run_batch(
@@ -301,5 +302,6 @@ def run_batch(
     *,
     threads: int | None = None,
     return_exceptions: bool,
+    progress: _ProgressCallback | None = None,
 ) -> list[RunResult | AeromanipError]: ...
 def default_thread_count() -> int: ...

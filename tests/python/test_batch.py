@@ -1,9 +1,8 @@
-"""Batches: identical to serial runs, in input order, and really parallel."""
+"""Batches: identical to serial runs, in input order, on threads with the GIL released."""
 
 from __future__ import annotations
 
-import os
-import time
+import threading
 
 import numpy as np
 import pytest
@@ -73,27 +72,43 @@ def test_compare_refuses_a_model() -> None:
         aeromanip.compare("swing-1dof", overrides={"simulation.model": "decoupled"})
 
 
-def test_threads_run_in_parallel() -> None:
-    cores = aeromanip.default_thread_count()
-    if cores < 2:
-        pytest.skip("one core")
-    work = [aeromanip.load_scenario("pick-place", duration_s=20.0)] * 4
+def test_batches_release_the_gil() -> None:
+    # That `threads` workers run at once is a Rust test (batch_threads_run_at_the_same_time)
+    # and the speed-up a benchmark (batch/pick_place_x64): here, that Python runs meanwhile.
+    ticks = 0
+    work = [aeromanip.load_scenario("pick-place", duration_s=20.0)] * 2
+    worker = threading.Thread(target=aeromanip.run_batch, args=(work,), kwargs={"threads": 2})
+    worker.start()
+    while worker.is_alive():
+        ticks += 1
+    worker.join()
+    assert ticks > 10_000  # the main thread ran while the batch did
 
-    def timed(threads: int) -> float:
-        start = time.perf_counter()
-        aeromanip.run_batch(work, threads=threads)
-        return time.perf_counter() - start
 
-    # Best of a few tries, so that a moment of other work on the machine does not count.
-    serial, parallel = min(timed(1) for _ in range(2)), min(timed(2) for _ in range(2))
-    for _ in range(2):
-        if serial / parallel > 1.3:
-            break
-        serial, parallel = min(serial, timed(1)), min(parallel, timed(2))
-    message = f"threads=1: {serial:.3f} s, threads=2: {parallel:.3f} s (speed-up {serial / parallel:.2f})"
-    if serial / parallel <= 1.3 and os.getloadavg()[0] > cores - 1:
-        pytest.skip(f"machine busy (load {os.getloadavg()[0]:.1f} on {cores} cores): {message}")
-    assert serial / parallel > 1.3, message
+def test_batch_progress_counts_finished_runs() -> None:
+    calls: list[tuple[int, int]] = []
+    work = [aeromanip.load_scenario("hover", duration_s=0.5)] * 5
+    results = aeromanip.run_batch(work, threads=2, progress=lambda done, total: calls.append((done, total)))
+    assert len(results) == 5 and calls[-1] == (5, 5)
+    done = [d for d, _ in calls]
+    assert done == sorted(set(done)) and all(total == 5 for _, total in calls)
+    # Not callable: refused before any run.
+    with pytest.raises(TypeError, match=r"progress\(done_runs, total_runs\), got int"):
+        aeromanip.run_batch(work, progress=3)
+
+
+def test_an_exception_from_batch_progress_stops_the_batch() -> None:
+    class Stop(Exception):
+        pass
+
+    def stop(done: int, total: int) -> None:
+        raise Stop(f"{done} of {total}")
+
+    # 40 runs of 20 s take far longer than the 50 ms between two checks: the first call
+    # sees some runs finished, not all, and the rest are cancelled.
+    work = [aeromanip.load_scenario("pick-place", duration_s=20.0)] * 40
+    with pytest.raises(Stop, match=r"^([1-9]|[1-3][0-9]) of 40$"):
+        aeromanip.run_batch(work, threads=2, progress=stop)
 
 
 def test_compare_runs_three_models() -> None:

@@ -336,13 +336,32 @@ fn temp_path_beside(target: &Path, attempt: u32) -> PathBuf {
 mod tests {
     use super::*;
 
-    /// A fresh, empty folder for one test (no `CARGO_TARGET_TMPDIR` in unit tests).
-    fn scratch(test: &str) -> PathBuf {
+    /// A fresh, empty folder for one test (no `CARGO_TARGET_TMPDIR` in unit tests),
+    /// removed when dropped so that test runs leave nothing in the system's temporary
+    /// folder; a failing test's folder is kept, for a look at what it wrote.
+    struct Scratch(PathBuf);
+
+    impl std::ops::Deref for Scratch {
+        type Target = Path;
+        fn deref(&self) -> &Path {
+            &self.0
+        }
+    }
+
+    impl Drop for Scratch {
+        fn drop(&mut self) {
+            if !std::thread::panicking() {
+                let _ = std::fs::remove_dir_all(&self.0);
+            }
+        }
+    }
+
+    fn scratch(test: &str) -> Scratch {
         let name = format!("aeromanip-atomic-{test}-{}", std::process::id());
         let dir = std::env::temp_dir().join(name);
         let _ = std::fs::remove_dir_all(&dir);
         std::fs::create_dir_all(&dir).unwrap();
-        dir
+        Scratch(dir)
     }
 
     fn files_in(dir: &Path) -> Vec<String> {

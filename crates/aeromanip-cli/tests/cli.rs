@@ -15,11 +15,10 @@ fn aeromanip(args: &[&str], dir: &Path) -> Output {
         .expect("the binary runs")
 }
 
+/// A fresh, empty folder for one test, under cargo's per-target temporary directory (not
+/// the system's, which would collect one folder per test per run).
 fn scratch(test: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("aeromanip-cli-{test}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+    common::scratch_dir(&format!("run-{test}"))
 }
 
 fn stderr(o: &Output) -> String {

@@ -61,15 +61,7 @@ fn run_checked(
     sim: &mut Simulation,
     progress: Option<Py<PyAny>>,
 ) -> PyResult<RunSummary> {
-    // Before the run, not at its first report thousands of steps in.
-    if let Some(p) = &progress {
-        if !p.bind(py).is_callable() {
-            return Err(PyTypeError::new_err(format!(
-                "progress must be callable as progress(done_steps, total_steps), got {}",
-                type_name(p.bind(py))
-            )));
-        }
-    }
+    check_progress(py, progress.as_ref(), "progress(done_steps, total_steps)")?;
     let mut pending: Option<PyErr> = None;
     let result = py.detach(|| {
         sim.run(CHECK_EVERY_STEPS, |done, total| {
@@ -95,16 +87,56 @@ fn run_checked(
     }
 }
 
+/// Refuses a `progress` that cannot be called as `signature`, before the work starts
+/// (not at its first report, thousands of steps in).
+fn check_progress(py: Python<'_>, progress: Option<&Py<PyAny>>, signature: &str) -> PyResult<()> {
+    match progress {
+        Some(p) if !p.bind(py).is_callable() => Err(PyTypeError::new_err(format!(
+            "progress must be callable as {signature}, got {}",
+            type_name(p.bind(py))
+        ))),
+        _ => Ok(()),
+    }
+}
+
 /// One finished run of the batch runner.
 type Outcome = Result<RunResult, SimError>;
 
 /// Runs every scenario on up to `threads` threads, results in input order; each run is
 /// the same computation as a serial `Simulation::run_to_end` (core's
-/// `run_batch_cancellable`), under [`with_signal_checks`]: a signal cancels the rest.
-fn batch(py: Python<'_>, scenarios: &[Scenario], threads: usize) -> PyResult<Vec<Outcome>> {
-    let outcomes = with_signal_checks(py, |cancel| {
-        run_batch_cancellable(scenarios, threads, cancel, &|_| {})
-    })?;
+/// `run_batch_cancellable`), under [`with_signal_checks`]: a signal, or an exception
+/// from `progress(done_runs, total_runs)`, cancels the rest. `progress` is called on the
+/// calling thread when runs have finished since its last call (checked every
+/// [`CHECK_EVERY`]), and at the end.
+fn batch(
+    py: Python<'_>,
+    scenarios: &[Scenario],
+    threads: usize,
+    progress: Option<&Py<PyAny>>,
+) -> PyResult<Vec<Outcome>> {
+    let finished = AtomicUsize::new(0);
+    let mut reported = 0;
+    let report = |py: Python<'_>| match progress {
+        Some(callback) => {
+            let done = finished.load(Ordering::SeqCst);
+            if done == reported {
+                return Ok(());
+            }
+            reported = done;
+            callback.call1(py, (done, scenarios.len())).map(drop)
+        }
+        None => Ok(()),
+    };
+    let outcomes = with_signal_checks(
+        py,
+        |cancel| {
+            let count = |_| {
+                finished.fetch_add(1, Ordering::SeqCst);
+            };
+            run_batch_cancellable(scenarios, threads, cancel, &count)
+        },
+        report,
+    )?;
     Ok(outcomes
         .into_iter()
         .map(|o| o.expect("an uncancelled batch runs every scenario"))
@@ -112,12 +144,14 @@ fn batch(py: Python<'_>, scenarios: &[Scenario], threads: usize) -> PyResult<Vec
 }
 
 /// Runs `work` on a thread of its own with the GIL released, while the calling thread runs
-/// Python's signal handlers at least every [`CHECK_EVERY`] until `work` returns. An
-/// exception from a handler (Ctrl-C's `KeyboardInterrupt`) sets the flag `work` is given,
-/// waits for `work` to see it and return, and is raised.
+/// Python's signal handlers, then `poll`, at least every [`CHECK_EVERY`] until `work`
+/// returns, and `poll` once more at the end. An exception from a handler (Ctrl-C's
+/// `KeyboardInterrupt`) or from `poll` sets the flag `work` is given, waits for `work`
+/// to see it and return, and is raised.
 fn with_signal_checks<T: Send>(
     py: Python<'_>,
     work: impl FnOnce(&AtomicBool) -> T + Send,
+    mut poll: impl FnMut(Python<'_>) -> PyResult<()> + Send,
 ) -> PyResult<T> {
     let cancel = AtomicBool::new(false);
     let mut pending: Option<PyErr> = None;
@@ -131,7 +165,7 @@ fn with_signal_checks<T: Send>(
                 work(cancel)
             });
             while done_rx.recv_timeout(CHECK_EVERY) != Err(mpsc::RecvTimeoutError::Disconnected) {
-                if let Err(e) = Python::attach(|py| py.check_signals()) {
+                if let Err(e) = Python::attach(|py| py.check_signals().and_then(|_| poll(py))) {
                     pending = Some(e);
                     cancel.store(true, Ordering::SeqCst);
                     break;
@@ -143,8 +177,11 @@ fn with_signal_checks<T: Send>(
     if let Some(e) = pending {
         return Err(e);
     }
-    outcome
-        .map_err(|_| PyRuntimeError::new_err("a worker thread panicked (a bug: please report it)"))
+    let outcome = outcome.map_err(|_| {
+        PyRuntimeError::new_err("a worker thread panicked (a bug: please report it)")
+    })?;
+    poll(py)?;
+    Ok(outcome)
 }
 
 /// A keyword or override that a single run of the scenario's model ignores
@@ -398,20 +435,24 @@ impl PyRunResult {
     /// it was; a FIFO that never gets a reader blocks, as any writer does.
     fn write_mcap(&self, py: Python<'_>, path: PathBuf) -> PyResult<u64> {
         let temp_files = AtomicUsize::new(0);
-        let stats = with_signal_checks(py, |cancel| {
-            let interrupt = Interrupt {
-                requested: cancel,
-                temp_files: &temp_files,
-            };
-            write_run_mcap_interruptible(
-                &path,
-                &self.scenario,
-                self.kind,
-                &self.result.log,
-                &self.result.summary,
-                Some(interrupt),
-            )
-        })?;
+        let stats = with_signal_checks(
+            py,
+            |cancel| {
+                let interrupt = Interrupt {
+                    requested: cancel,
+                    temp_files: &temp_files,
+                };
+                write_run_mcap_interruptible(
+                    &path,
+                    &self.scenario,
+                    self.kind,
+                    &self.result.log,
+                    &self.result.summary,
+                    Some(interrupt),
+                )
+            },
+            |_| Ok(()),
+        )?;
         match stats {
             Ok(stats) => Ok(stats.bytes),
             Err(e) => Err(to_py_err(e)),
@@ -802,7 +843,7 @@ pub fn compare(
     let sc = scenario_arg(scenario, overrides, keywords)?;
     let threads = thread_count(threads)?.min(3);
     let scenarios = comparison_scenarios(&sc);
-    let outcomes = batch(py, &scenarios, threads)?;
+    let outcomes = batch(py, &scenarios, threads, None)?;
     let comparison = Comparison::from_runs(&sc, outcomes).map_err(to_py_err)?;
     let errors = PyDict::new(py);
     for kind in [ModelKind::Decoupled, ModelKind::Corrected] {
@@ -827,15 +868,19 @@ pub fn compare(
 /// or with `return_exceptions=True` takes its place in the list as the exception. An item
 /// that is not a scenario (an unknown name, a bad file) raises before any run starts,
 /// naming its index, whatever `return_exceptions` says: it is bad input, not a run.
+/// `progress(done_runs, total_runs)`, if given, is called as runs finish (at most every
+/// 50 ms) and at the end; an exception from it, or Ctrl-C, stops the batch and is raised.
 #[pyfunction]
-#[pyo3(signature = (scenarios, /, *, threads = None, return_exceptions = false))]
+#[pyo3(signature = (scenarios, /, *, threads = None, return_exceptions = false, progress = None))]
 pub fn run_batch<'py>(
     py: Python<'py>,
     scenarios: &Bound<'py, PyAny>,
     threads: Option<i64>,
     return_exceptions: bool,
+    progress: Option<Py<PyAny>>,
 ) -> PyResult<Bound<'py, PyList>> {
     let threads = thread_count(threads)?;
+    check_progress(py, progress.as_ref(), "progress(done_runs, total_runs)")?;
     if scenarios.is_instance_of::<PyString>() {
         return Err(PyTypeError::new_err(
             "scenarios: a list of scenarios (names, paths or Scenario objects), not one str; \
@@ -852,7 +897,7 @@ pub fn run_batch<'py>(
             new
         })?);
     }
-    let outcomes = batch(py, &list, threads)?;
+    let outcomes = batch(py, &list, threads, progress.as_ref())?;
     let out = PyList::empty(py);
     for (i, (outcome, scenario)) in outcomes.into_iter().zip(list).enumerate() {
         // Which run diverged, as `compare` says which model did.

@@ -472,6 +472,46 @@ fn repeated_runs_are_bit_identical() {
     }
 }
 
+/// `threads` workers run at the same time, whatever the machine's load: each run's
+/// `finished` waits for the other's, which only a second worker running alongside can
+/// give (a minute at most: it never takes that long); one worker never has two runs in
+/// flight. (The speed-up itself is a benchmark, `batch/pick_place_x64`, not a test.)
+#[test]
+fn batch_threads_run_at_the_same_time() {
+    use std::sync::{atomic::AtomicBool, Condvar, Mutex};
+    use std::time::Duration;
+    let short = scenario("hover", &[("simulation.duration_s", Value::Float(0.05))]);
+    let met_with = |threads: usize, wait: Duration| {
+        let (arrived, cv) = (Mutex::new(0usize), Condvar::new());
+        let met = Mutex::new(Vec::new());
+        let rendezvous = |i: usize| {
+            let mut n = arrived.lock().unwrap();
+            *n += 1;
+            cv.notify_all();
+            let (n, waited) = cv.wait_timeout_while(n, wait, |n| *n < 2).unwrap();
+            drop(n);
+            met.lock().unwrap().push((i, !waited.timed_out()));
+        };
+        let never = AtomicBool::new(false);
+        let out = compare::run_batch_cancellable(
+            &[short.clone(), short.clone()],
+            threads,
+            &never,
+            &rendezvous,
+        );
+        assert!(out.iter().all(|r| r.as_ref().is_some_and(|r| r.is_ok())));
+        let mut met = met.into_inner().unwrap();
+        met.sort();
+        met
+    };
+    assert_eq!(met_with(2, Duration::from_secs(60)), [(0, true), (1, true)]);
+    // Alone, the first run waits in vain; the second finds the first already there.
+    assert_eq!(
+        met_with(1, Duration::from_millis(50)),
+        [(0, false), (1, true)]
+    );
+}
+
 #[test]
 fn cancelled_batch_skips_and_interrupts_runs() {
     use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
@@ -1056,13 +1096,13 @@ fn a_weight_that_overflows_names_the_heaviest_body() {
     let arm = std::fs::read_to_string(format!("{assets}/urdf/arm_3dof.urdf")).unwrap();
     let heavy = arm.replacen("<mass value=\"0.34\"/>", "<mass value=\"1e308\"/>", 1);
     assert_ne!(heavy, arm);
-    let path = std::env::temp_dir().join(format!("aeromanip-heavy-{}.urdf", std::process::id()));
+    let dir = temp_dir("heavy");
+    let path = dir.join("heavy.urdf");
     std::fs::write(&path, heavy).unwrap();
     let arm_path = s(path.to_str().unwrap());
     let sc = Scenario::builtin("pick-place")
         .unwrap()
         .with_overrides(&[("arm".into(), arm_path)]);
-    std::fs::remove_file(&path).unwrap();
     let e = refusal(&sc.unwrap());
     assert!(
         e.contains("1e308 kg has no finite weight") && e.contains("'link1'"),
@@ -1075,8 +1115,7 @@ fn a_weight_that_overflows_names_the_heaviest_body() {
 #[test]
 fn a_users_vehicle_reads_its_body_urdf_beside_it() {
     let assets = format!("{}/../../assets", env!("CARGO_MANIFEST_DIR"));
-    let dir = std::env::temp_dir().join(format!("aeromanip-vehicle-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = temp_dir("vehicle");
     let vehicle = std::fs::read_to_string(format!("{assets}/vehicles/s1000.toml")).unwrap();
     let body = body_urdf_line(&vehicle);
     std::fs::write(
@@ -1100,7 +1139,6 @@ fn a_users_vehicle_reads_its_body_urdf_beside_it() {
     let sc = Scenario::builtin("swing-1dof")
         .unwrap()
         .with_overrides(&[("vehicle".into(), s(&relative))]);
-    std::fs::remove_dir_all(&dir).unwrap();
     let sc = sc.unwrap();
     assert!(
         sc.body_urdf.source_name.ends_with("/body.urdf"),
@@ -1318,7 +1356,8 @@ fn a_urdf_or_a_binary_file_given_as_a_scenario_says_what_it_is() {
         e.contains("this is XML (a URDF?)") && e.contains("arm = "),
         "{e}"
     );
-    let binary = temp_dir("binary-scenario").join("run.mcap");
+    let dir = temp_dir("binary-scenario");
+    let binary = dir.join("run.mcap");
     std::fs::write(&binary, b"\x89MCAP0\r\n\xff\xfe").unwrap();
     let e = Scenario::from_file(&binary).unwrap_err().to_string();
     assert!(e.contains("run.mcap") && e.contains("not text"), "{e}");
@@ -1571,7 +1610,6 @@ fn a_motor_lag_too_fast_for_the_step_is_refused() {
             .unwrap()
     };
     let (fast, inside) = (with_lag(1e-6), with_lag(4e-4));
-    std::fs::remove_dir_all(&dir).unwrap();
     let e = refusal(&fast);
     assert!(
         e.contains("rotors[0].time_constant_s = 1e-6 s is too fast"),
@@ -1592,7 +1630,6 @@ fn a_vehicle_body_with_a_moving_joint_is_refused() {
     let result = Scenario::builtin("hover")
         .unwrap()
         .with_overrides(&[("vehicle".into(), s(path.to_str().unwrap()))]);
-    std::fs::remove_dir_all(&dir).unwrap();
     let e = result.unwrap_err().to_string();
     assert!(e.contains("vehicle.body_urdf"), "{e}");
     assert!(e.contains("arm_3dof.urdf"), "{e}");
@@ -1610,11 +1647,31 @@ fn s1000_vehicle_with_body(body: &str) -> String {
     vehicle.replace(&body_urdf_line(&vehicle), &line)
 }
 
-/// A new temporary folder for the test `tag` of this process.
-fn temp_dir(tag: &str) -> std::path::PathBuf {
+/// A new temporary folder for the test `tag` of this process, removed when dropped, so
+/// that test runs leave nothing in the system's temporary folder; a failing test's
+/// folder is kept, for a look at what it wrote.
+pub(super) struct TempDir(std::path::PathBuf);
+
+impl std::ops::Deref for TempDir {
+    type Target = std::path::Path;
+    fn deref(&self) -> &std::path::Path {
+        &self.0
+    }
+}
+
+impl Drop for TempDir {
+    fn drop(&mut self) {
+        if !std::thread::panicking() {
+            let _ = std::fs::remove_dir_all(&self.0);
+        }
+    }
+}
+
+pub(super) fn temp_dir(tag: &str) -> TempDir {
     let dir = std::env::temp_dir().join(format!("aeromanip-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
-    dir
+    TempDir(dir)
 }
 
 /// The `body_urdf = "…"` line of a vehicle file.
@@ -1646,8 +1703,7 @@ fn a_diverged_comparison_names_the_model() {
 #[test]
 fn an_arm_urdf_with_a_bad_link_is_named_with_the_link() {
     let assets = format!("{}/../../assets", env!("CARGO_MANIFEST_DIR"));
-    let dir = std::env::temp_dir().join(format!("aeromanip-bad-arm-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = temp_dir("bad-arm");
     let arm = std::fs::read_to_string(format!("{assets}/urdf/arm_3dof.urdf")).unwrap();
     let good = "<mass value=\"0.34\"/>";
     let at = arm.find("<link name=\"link1\"").unwrap();
@@ -1667,7 +1723,6 @@ fn an_arm_urdf_with_a_bad_link_is_named_with_the_link() {
         .replace("../urdf/arm_3dof.urdf", "bad_arm.urdf");
     std::fs::write(dir.join("bad.toml"), scenario).unwrap();
     let e = error_of(Scenario::from_file(dir.join("bad.toml")));
-    std::fs::remove_dir_all(&dir).ok();
     assert!(
         e.contains("bad.toml")
             && e.contains("bad_arm.urdf")
@@ -1762,7 +1817,8 @@ fn a_prismatic_arm_moves_in_metres_and_refuses_degrees() {
             "lower=\"-0.2\" upper=\"0.2\"",
         );
     assert_ne!(slider, rod);
-    let path = temp_dir("prismatic-arm").join("slider.urdf");
+    let dir = temp_dir("prismatic-arm");
+    let path = dir.join("slider.urdf");
     std::fs::write(&path, slider).unwrap();
     let arm = ("arm", s(path.to_str().unwrap()));
     let table = |text: &str| Value::Table(toml::from_str(text).unwrap());
