@@ -154,7 +154,9 @@ pub struct SimulationSettings {
     /// Flight controller rate (Hz); its period must be a whole number of steps. Default 500.
     #[serde(default = "default_control_rate_hz")]
     pub control_rate_hz: f64,
-    /// Log rate (Hz); its period must be a whole number of steps. Default 100.
+    /// Log rate (Hz); its period must be a whole number of steps. Default 100. The log
+    /// holds the initial state, one sample per period, and the final state (also when the
+    /// period does not divide the duration).
     #[serde(default = "default_log_rate_hz")]
     pub log_rate_hz: f64,
     /// Interaction model. Default coupled.

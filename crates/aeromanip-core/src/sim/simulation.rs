@@ -1254,7 +1254,9 @@ impl Simulation {
         let (position, roll, pitch) = self.position_roll_pitch();
         self.track_peaks(&position, roll, pitch);
         self.check_divergence(&position, roll, pitch)?;
-        if self.step.is_multiple_of(self.log_every) {
+        // The last step is logged too when the log period does not divide the run: a
+        // log ends where the run does.
+        if self.step.is_multiple_of(self.log_every) || self.step == self.total_steps {
             self.record()?;
         }
         Ok(())

@@ -472,6 +472,36 @@ fn repeated_runs_are_bit_identical() {
     }
 }
 
+/// A log ends where the run does, also when the log period does not divide the duration:
+/// the initial state, a sample per period and the final state, the summary's, for each
+/// model (the decoupled ones read stage A at any step).
+#[test]
+fn the_log_ends_with_the_final_state() {
+    for model in ["coupled", "decoupled", "corrected"] {
+        let sc = scenario(
+            "pick-place",
+            &[
+                ("simulation.duration_s", Value::Float(1.234)),
+                ("simulation.model", s(model)),
+            ],
+        );
+        let mut sim = Simulation::new(&sc).unwrap();
+        let summary = sim.run_to_end().unwrap();
+        let log = sim.log();
+        assert_eq!(log.step.len(), 1 + 123 + 1, "{model}");
+        assert_eq!(log.step[123..], [1230, 1234], "{model}");
+        assert_eq!(*log.time_s.last().unwrap(), sim.time_s());
+        let last = log.position_m.last().unwrap();
+        assert_eq!(last[1] - log.position_m[0][1], summary.final_lateral_m, "{model}");
+        assert_eq!(*last, <[f64; 3]>::from(sim.kinematics().position_m));
+    }
+    // A period that divides the run logs its last step once.
+    let sc = scenario("hover", &[("simulation.duration_s", Value::Float(1.0))]);
+    let mut sim = Simulation::new(&sc).unwrap();
+    sim.run_to_end().unwrap();
+    assert_eq!(sim.log().step[99..], [990, 1000]);
+}
+
 /// `threads` workers run at the same time, whatever the machine's load: each run's
 /// `finished` waits for the other's, which only a second worker running alongside can
 /// give (a minute at most: it never takes that long); one worker never has two runs in
