@@ -124,6 +124,12 @@ def test_compare_runs_three_models() -> None:
     assert e["final_lateral_error_m"] == decoupled["final_lateral_m"] - coupled["final_lateral_m"]
     y = lambda r: r.position_m[:, 1]  # noqa: E731
     assert e["max_lateral_error_m"] == np.abs(y(c["coupled"]) - y(c["decoupled"])).max()
+    xy = lambda r: r.position_m[:, :2]  # noqa: E731
+    horizontal = np.linalg.norm(xy(c["decoupled"]) - xy(c["coupled"]), axis=1)
+    assert e["max_horizontal_error_m"] == pytest.approx(horizontal.max(), rel=1e-12)
+    assert e["final_horizontal_error_m"] == pytest.approx(horizontal[-1], rel=1e-12)
+    # The swing rolls the UAV only: its attitude error is its roll error (to rounding).
+    assert e["max_attitude_error_deg"] == pytest.approx(e["max_roll_error_deg"], rel=1e-6)
     # The paper: the decoupled model within about 10 % of the coupled one.
     assert 0.0 < abs(e["final_lateral_relative_error"]) < 0.15
     # A hover does not drift: no ratio of round-off.

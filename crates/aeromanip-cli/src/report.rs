@@ -177,6 +177,26 @@ pub fn comparison_text(scenario: &Scenario, c: &Comparison) -> String {
             max_droll
         );
     }
+    // The paper's columns above see an arm that moves in the y–z plane; these see one
+    // that moves in any plane (an arm swinging in x–z drifts the UAV along x).
+    let _ = writeln!(
+        out,
+        "  {:<21} {:>12} {:>12} {:>14} {:>12}",
+        "in any plane", "|Δ final xy|", "Δ final xy", "max |Δxy| (m)", "max |Δatt|"
+    );
+    for kind in [ModelKind::Decoupled, ModelKind::Corrected] {
+        let e = c.error(kind);
+        let _ = writeln!(
+            out,
+            "  {:<21} {:>10.4} m {:>12} {:>14.4} {:>11.4}°",
+            kind.name(),
+            e.final_horizontal_error_m,
+            e.final_horizontal_relative_error
+                .map_or("no drift".into(), |r| format!("{:.1} %", 100.0 * r)),
+            e.max_horizontal_error_m,
+            e.max_attitude_error_deg,
+        );
+    }
     if let Some(r) = paper_reference(&c.scenario) {
         let _ = writeln!(
             out,
@@ -375,4 +395,43 @@ fn vehicle_text(v: &Vehicle) -> String {
         );
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use aeromanip_core::sim::compare::compare;
+
+    /// The table's last rows are the errors of an arm moving in any plane, as core
+    /// computes them, for each model against the coupled one.
+    #[test]
+    fn the_comparison_table_has_the_horizontal_and_attitude_errors() {
+        let duration = [("simulation.duration_s".to_string(), 3.0.into())];
+        let sc = Scenario::builtin("swing-1dof")
+            .unwrap()
+            .with_overrides(&duration)
+            .unwrap();
+        let c = compare(&sc).unwrap();
+        let text = comparison_text(&sc, &c);
+        for kind in [ModelKind::Decoupled, ModelKind::Corrected] {
+            let e = c.error(kind);
+            let row = text
+                .lines()
+                .skip_while(|l| !l.contains("in any plane"))
+                .find(|l| l.trim_start().starts_with(kind.name()))
+                .unwrap_or_else(|| panic!("no {} row in\n{text}", kind.name()));
+            let cells: Vec<&str> = row.split_whitespace().collect();
+            let relative = e.final_horizontal_relative_error.unwrap();
+            let expected = [
+                kind.name().to_string(),
+                format!("{:.4}", e.final_horizontal_error_m),
+                "m".into(),
+                format!("{:.1}", 100.0 * relative),
+                "%".into(),
+                format!("{:.4}", e.max_horizontal_error_m),
+                format!("{:.4}°", e.max_attitude_error_deg),
+            ];
+            assert_eq!(cells, expected, "{text}");
+        }
+    }
 }

@@ -3,6 +3,7 @@
 use super::scenario::{ModelKind, Scenario};
 use super::simulation::{RunSummary, SimError, Simulation};
 use super::SimLog;
+use nalgebra::Vector3;
 use serde::Serialize;
 use std::ops::ControlFlow;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
@@ -44,10 +45,13 @@ pub fn with_model(scenario: &Scenario, kind: ModelKind) -> Scenario {
     s
 }
 
-/// A final lateral displacement below this is no drift to compare against (m).
+/// A final lateral (or horizontal) displacement below this is no drift to compare
+/// against (m).
 pub const NO_DRIFT_M: f64 = 1e-9;
 
-/// Errors of the decoupled and corrected models against the coupled one.
+/// Errors of the decoupled and corrected models against the coupled one. The lateral
+/// (y) and roll errors are the paper's, for an arm that moves in the y–z plane; the
+/// horizontal and attitude errors hold for an arm moving in any plane.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct ModelDiscrepancy {
     /// Final lateral displacement minus the coupled model's (m).
@@ -62,6 +66,29 @@ pub struct ModelDiscrepancy {
     pub max_roll_error_deg: f64,
     /// Largest |z − z_coupled| (m).
     pub max_altitude_error_m: f64,
+    /// Horizontal distance between the final positions, |(x, y) − (x, y)_coupled| (m).
+    pub final_horizontal_error_m: f64,
+    /// That distance over the coupled model's final horizontal displacement; `None`
+    /// when the coupled model does not drift (under [`NO_DRIFT_M`]).
+    pub final_horizontal_relative_error: Option<f64>,
+    /// Largest |(x, y) − (x, y)_coupled| over the run (m).
+    pub max_horizontal_error_m: f64,
+    /// Largest angle of the rotation between the two attitudes over the run (deg): roll,
+    /// pitch and yaw errors together.
+    pub max_attitude_error_deg: f64,
+}
+
+/// Angle (rad) of the rotation between the attitudes `a` and `b` (unit quaternions,
+/// x y z w): `2 atan2(|vec r|, |w r|)` of `r = a⁻¹ b`, accurate for small angles too
+/// (an `acos` of the dot product loses half the digits there).
+pub fn attitude_difference_rad(a: &[f64; 4], b: &[f64; 4]) -> f64 {
+    let (av, bv) = (
+        Vector3::new(a[0], a[1], a[2]),
+        Vector3::new(b[0], b[1], b[2]),
+    );
+    let w = a[3] * b[3] + av.dot(&bv);
+    let v = a[3] * bv - b[3] * av - av.cross(&bv);
+    2.0 * v.norm().atan2(w.abs())
 }
 
 /// The three models on one scenario.
@@ -97,6 +124,13 @@ impl Comparison {
         };
         let final_ref = reference.summary.final_lateral_m;
         let final_error = other.summary.final_lateral_m - final_ref;
+        let horizontal = |k: usize| {
+            let (p, r) = (&b.position_m[k], &a.position_m[k]);
+            (p[0] - r[0]).hypot(p[1] - r[1])
+        };
+        // Both logs end with the final state.
+        let final_horizontal = n.checked_sub(1).map_or(0.0, horizontal);
+        let drift_ref = reference.summary.final_horizontal_m;
         ModelDiscrepancy {
             final_lateral_error_m: final_error,
             final_lateral_relative_error: (final_ref.abs() >= NO_DRIFT_M)
@@ -104,6 +138,14 @@ impl Comparison {
             max_lateral_error_m: max_diff(&|l, k| l.position_m[k][1]),
             max_roll_error_deg: max_diff(&|l, k| l.attitude_rad[k][0]).to_degrees(),
             max_altitude_error_m: max_diff(&|l, k| l.position_m[k][2]),
+            final_horizontal_error_m: final_horizontal,
+            final_horizontal_relative_error: (drift_ref >= NO_DRIFT_M)
+                .then(|| final_horizontal / drift_ref),
+            max_horizontal_error_m: (0..n).map(horizontal).fold(0.0, f64::max),
+            max_attitude_error_deg: (0..n)
+                .map(|k| attitude_difference_rad(&a.quaternion_xyzw[k], &b.quaternion_xyzw[k]))
+                .fold(0.0, f64::max)
+                .to_degrees(),
         }
     }
 }

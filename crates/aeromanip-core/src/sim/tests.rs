@@ -492,7 +492,11 @@ fn the_log_ends_with_the_final_state() {
         assert_eq!(log.step[123..], [1230, 1234], "{model}");
         assert_eq!(*log.time_s.last().unwrap(), sim.time_s());
         let last = log.position_m.last().unwrap();
-        assert_eq!(last[1] - log.position_m[0][1], summary.final_lateral_m, "{model}");
+        assert_eq!(
+            last[1] - log.position_m[0][1],
+            summary.final_lateral_m,
+            "{model}"
+        );
         assert_eq!(*last, <[f64; 3]>::from(sim.kinematics().position_m));
     }
     // A period that divides the run logs its last step once.
@@ -1265,6 +1269,90 @@ fn the_summary_and_the_limits_do_not_depend_on_the_log_or_control_rate() {
         .unwrap();
     assert!((30.0..30.5).contains(&roll.abs()), "{e}");
     assert!(sim.summary().peak_roll_deg < 30.5, "{:?}", sim.summary());
+}
+
+/// The attitude error is the angle of the rotation between two attitudes: `θ` between
+/// `a` and `a ⊗ exp(θ n)` for any `a` and unit `n`, whatever the quaternions' signs.
+#[test]
+fn attitude_difference_is_the_angle_between_attitudes() {
+    use nalgebra::{Unit, UnitQuaternion, Vector3};
+    let xyzw = |q: &UnitQuaternion<f64>| [q.i, q.j, q.k, q.w];
+    let a = UnitQuaternion::from_euler_angles(0.3, -1.1, 2.5);
+    let n = Unit::new_normalize(Vector3::new(0.2, -0.7, 0.4));
+    for theta in [0.0, 1e-9, 3.7e-5, 0.2, 1.5, 3.0] {
+        let b = a * UnitQuaternion::from_axis_angle(&n, theta);
+        let d = compare::attitude_difference_rad(&xyzw(&a), &xyzw(&b));
+        assert!(
+            (d - theta).abs() <= 1e-15 * (1.0 + theta) + 1e-16,
+            "{theta}: {d}"
+        );
+        let minus_b = xyzw(&b).map(|x| -x);
+        assert_eq!(compare::attitude_difference_rad(&xyzw(&a), &minus_b), d);
+    }
+    assert_eq!(compare::attitude_difference_rad(&xyzw(&a), &xyzw(&a)), 0.0);
+}
+
+/// An arm that swings in the x–z plane (the pitch plane) drifts the UAV along x: the
+/// lateral (y) and roll errors see nothing, the horizontal and attitude errors see the
+/// decoupled model's error (the logs, sample by sample).
+#[test]
+fn the_horizontal_and_attitude_errors_see_an_arm_out_of_the_paper_plane() {
+    let dir = temp_dir("pitch-arm");
+    let assets = format!("{}/../../assets", env!("CARGO_MANIFEST_DIR"));
+    let urdf = std::fs::read_to_string(format!("{assets}/urdf/arm_1dof.urdf")).unwrap();
+    let pitching = urdf.replace(r#"<axis xyz="1 0 0"/>"#, r#"<axis xyz="0 1 0"/>"#);
+    assert_ne!(pitching, urdf);
+    let path = dir.join("pitch_arm.urdf");
+    std::fs::write(&path, pitching).unwrap();
+    let sc = scenario(
+        "swing-1dof",
+        &[
+            ("arm", s(path.to_str().unwrap())),
+            ("simulation.duration_s", Value::Float(6.0)),
+        ],
+    );
+    let c = compare(&sc).unwrap();
+    let (a, b) = (
+        &c.run(ModelKind::Coupled).log,
+        &c.run(ModelKind::Decoupled).log,
+    );
+    let e = c.error(ModelKind::Decoupled);
+    assert!(
+        e.max_lateral_error_m < 1e-12 && e.max_roll_error_deg < 1e-9,
+        "{e:?}"
+    );
+    assert_eq!(e.final_lateral_relative_error, None);
+    let n = a.len();
+    let dx = |k: usize| b.position_m[k][0] - a.position_m[k][0];
+    let max_dx = (0..n).map(|k| dx(k).abs()).fold(0.0, f64::max);
+    assert!(max_dx > 1e-5, "{max_dx}");
+    // y stays at round-off: the horizontal error is the x error.
+    assert!(
+        (e.max_horizontal_error_m - max_dx).abs() < 1e-12,
+        "{e:?} vs {max_dx}"
+    );
+    assert!((e.final_horizontal_error_m - dx(n - 1).abs()).abs() < 1e-12);
+    let drift = c.run(ModelKind::Coupled).summary.final_horizontal_m;
+    assert_eq!(
+        e.final_horizontal_relative_error,
+        Some(e.final_horizontal_error_m / drift)
+    );
+    // The attitude error is the pitch error, as large as the roll error is small.
+    let max_dpitch = (0..n)
+        .map(|k| (b.attitude_rad[k][1] - a.attitude_rad[k][1]).abs())
+        .fold(0.0, f64::max)
+        .to_degrees();
+    assert!(max_dpitch > 1e-5, "{max_dpitch}");
+    assert!(
+        (e.max_attitude_error_deg - max_dpitch).abs() < 1e-3 * max_dpitch,
+        "{e:?}"
+    );
+    // The corrected model removes most of it.
+    let corrected = c.error(ModelKind::Corrected);
+    assert!(
+        corrected.max_horizontal_error_m < 0.1 * e.max_horizontal_error_m,
+        "{corrected:?}"
+    );
 }
 
 /// A ratio of drifts only where the coupled model drifts: a hover's final offset is
