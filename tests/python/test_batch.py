@@ -57,6 +57,14 @@ def test_batch_errors() -> None:
     assert results[1].reason.startswith("scenarios[1] (pick-place): ")
     with pytest.raises(aeromanip.ScenarioError, match=r"^scenarios\[1\]: no shipped scenario named 'nope'"):
         aeromanip.run_batch(["hover", "nope"])
+    # A setting refused when its run starts is named by its index too.
+    heavy = aeromanip.load_scenario("pick-place", payload_kg=20.0)
+    refused = r"^scenarios\[2\]: scenario 'pick-place \(shipped\)': .* below the weight .*payload.mass_kg = 20\)$"
+    with pytest.raises(aeromanip.ScenarioError, match=refused):
+        aeromanip.run_batch([good, good, heavy])
+    results = aeromanip.run_batch([heavy, good], return_exceptions=True)
+    assert isinstance(results[0], aeromanip.ScenarioError) and str(results[0]).startswith("scenarios[0]: ")
+    assert isinstance(results[1], aeromanip.RunResult)
     for threads in (0, -1):
         with pytest.raises(ValueError, match=f"threads = {threads}: must be >= 1"):
             aeromanip.run_batch([good], threads=threads)

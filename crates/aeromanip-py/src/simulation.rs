@@ -867,7 +867,9 @@ pub fn compare(
 
 /// Runs many scenarios on `threads` threads (None: one per core) with the GIL released;
 /// results in input order, each identical to a serial run. A failed run raises its error,
-/// or with `return_exceptions=True` takes its place in the list as the exception. An item
+/// or with `return_exceptions=True` takes its place in the list as the exception; either
+/// names the run by its index (`scenarios[2]: …`; a `DivergenceError`'s `reason` starts
+/// with it). An item
 /// that is not a scenario (an unknown name, a bad file) raises before any run starts,
 /// naming its index, whatever `return_exceptions` says: it is bad input, not a run.
 /// `progress(done_runs, total_runs)`, if given, is called as runs finish (at most every
@@ -892,12 +894,7 @@ pub fn run_batch<'py>(
     let mut list = Vec::new();
     for (i, item) in scenarios.try_iter()?.enumerate() {
         let item = item?;
-        list.push(scenario_arg(&item, None, None).map_err(|e| {
-            let message = format!("scenarios[{i}]: {}", e.value(py));
-            let new = PyErr::from_type(e.get_type(py), message);
-            new.set_cause(py, Some(e));
-            new
-        })?);
+        list.push(scenario_arg(&item, None, None).map_err(|e| indexed(py, i, e))?);
     }
     let outcomes = batch(py, &list, threads, progress.as_ref())?;
     let out = PyList::empty(py);
@@ -910,13 +907,27 @@ pub fn run_batch<'py>(
             },
             e => e,
         };
+        // A setting refused at the start of the run (a payload too heavy to lift) is
+        // named by its index, as an item that fails to load is.
+        let to_error = |e: SimError| match e {
+            e @ SimError::Diverged { .. } => to_py_err(e),
+            e => indexed(py, i, to_py_err(e)),
+        };
         match outcome.map_err(named) {
             Ok(result) => out.append(Bound::new(py, PyRunResult::new(result, scenario))?)?,
-            Err(e) if return_exceptions => out.append(to_py_err(e).into_value(py))?,
-            Err(e) => return Err(to_py_err(e)),
+            Err(e) if return_exceptions => out.append(to_error(e).into_value(py))?,
+            Err(e) => return Err(to_error(e)),
         }
     }
     Ok(out)
+}
+
+/// `e` with its message prefixed by `scenarios[i]: ` (its type kept, `e` as its cause).
+fn indexed(py: Python<'_>, i: usize, e: PyErr) -> PyErr {
+    let message = format!("scenarios[{i}]: {}", e.value(py));
+    let new = PyErr::from_type(e.get_type(py), message);
+    new.set_cause(py, Some(e));
+    new
 }
 
 /// `Simulator.step`'s `n`: an int ≥ 0; one past `u64` runs to the end all the same (the

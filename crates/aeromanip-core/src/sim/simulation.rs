@@ -618,9 +618,17 @@ impl Simulation {
                 ),
             ));
         }
-        sc.vehicle
-            .check_can_lift(weight)
-            .map_err(|e| invalid(&sc, e.to_string()))?;
+        sc.vehicle.check_can_lift(weight).map_err(|e| {
+            // What to lighten: the payload, when there is one, is the usual culprit.
+            let of = match &file.payload {
+                Some(p) if p.mass_kg > 0.0 => {
+                    format!("UAV, arm and payload.mass_kg = {}", number(p.mass_kg))
+                }
+                _ => "UAV and arm".into(),
+            };
+            let mass = models[1].total_mass();
+            invalid(&sc, format!("{e} ({mass:.3} kg: {of})"))
+        })?;
         let mut controller_config = file.controller.clone();
         let period = control_every as f64 * step_s;
         for (name, pid) in [

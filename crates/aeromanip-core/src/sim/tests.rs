@@ -1271,6 +1271,32 @@ fn the_summary_and_the_limits_do_not_depend_on_the_log_or_control_rate() {
     assert!(sim.summary().peak_roll_deg < 30.5, "{:?}", sim.summary());
 }
 
+/// A vehicle that cannot lift its load says what the load is made of, naming the payload
+/// when there is one (the usual culprit in a sweep).
+#[test]
+fn a_load_too_heavy_to_lift_names_the_payload() {
+    let heavy = scenario("pick-place", &[("payload.mass_kg", Value::Float(20.0))]);
+    let e = Simulation::new(&heavy).unwrap_err().to_string();
+    assert!(e.contains("is below the weight 297.39 N"), "{e}");
+    assert!(
+        e.ends_with("(30.315 kg: UAV, arm and payload.mass_kg = 20)"),
+        "{e}"
+    );
+    // Without a payload: the UAV and the arm.
+    let dir = temp_dir("heavy-rod");
+    let assets = format!("{}/../../assets", env!("CARGO_MANIFEST_DIR"));
+    let urdf = std::fs::read_to_string(format!("{assets}/urdf/arm_1dof.urdf")).unwrap();
+    let path = dir.join("heavy_rod.urdf");
+    std::fs::write(
+        &path,
+        urdf.replace(r#"<mass value="1.0"/>"#, r#"<mass value="40.0"/>"#),
+    )
+    .unwrap();
+    let heavy_arm = scenario("swing-1dof", &[("arm", s(path.to_str().unwrap()))]);
+    let e = Simulation::new(&heavy_arm).unwrap_err().to_string();
+    assert!(e.ends_with("kg: UAV and arm)"), "{e}");
+}
+
 /// The attitude error is the angle of the rotation between two attitudes: `θ` between
 /// `a` and `a ⊗ exp(θ n)` for any `a` and unit `n`, whatever the quaternions' signs.
 #[test]
