@@ -2,7 +2,7 @@
 
 import os
 from collections.abc import Callable, Iterable, Mapping, Sequence
-from typing import Any, Literal, Union, final, overload
+from typing import Any, Literal, SupportsIndex, Union, final, overload
 
 import numpy as np
 import numpy.typing as npt
@@ -219,7 +219,7 @@ class Simulator:
         overrides: Mapping[str, _OverrideValue] | None = None,
         **keywords: _OverrideValue,
     ) -> Simulator: ...
-    def step(self, n: int = 1) -> int: ...
+    def step(self, n: SupportsIndex = 1) -> int: ...
     def run(self, *, progress: _ProgressCallback | None = None) -> RunResult: ...
     def result(self) -> RunResult: ...
     @property

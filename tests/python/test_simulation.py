@@ -193,6 +193,12 @@ def test_errors_map_to_their_classes(tmp_path) -> None:
     assert 0 < diverged.value.time_s < 30 and "UAV tilted" in diverged.value.reason
     with pytest.raises(aeromanip.LogError, match="cannot write MCAP log"):
         aeromanip.run("hover", duration_s=0.05).write_mcap(tmp_path / "no" / "such" / "dir" / "x.mcap")
+    # The CLI's rule for names: .mcap or no extension; nothing is written otherwise.
+    short = aeromanip.run("hover", duration_s=0.05)
+    with pytest.raises(ValueError, match=r"the log '.*run\.txt': the file is MCAP, so its name must end in \.mcap"):
+        short.write_mcap(tmp_path / "run.txt")
+    assert not (tmp_path / "run.txt").exists()
+    assert short.write_mcap(tmp_path / "run") == (tmp_path / "run").stat().st_size
 
 
 # ---- runs ----------------------------------------------------------------------------------
@@ -240,7 +246,16 @@ def test_bare_uav_has_empty_joint_arrays() -> None:
 def test_step_and_progress_arguments_are_named() -> None:
     sim = aeromanip.Simulator("hover", duration_s=0.01)
     assert sim.step(2**70) == 10 and sim.done  # past u64: to the end, as any large n
-    for bad, error, message in ((-1, ValueError, "n = -1: must be >= 0"), (1.5, TypeError, "n must be an int"), (True, TypeError, "n must be an int")):
+    # NumPy's integers are integers (a count from an array), its bool is not.
+    sim = aeromanip.Simulator("hover", duration_s=0.01)
+    assert sim.step(np.int64(3)) == 3 and sim.step(np.uint8(2)) == 2 and sim.step_count == 5
+    for bad, error, message in (
+        (-1, ValueError, "n = -1: must be >= 0"),
+        (np.int64(-1), ValueError, "n = -1: must be >= 0"),
+        (1.5, TypeError, "n must be an int"),
+        (True, TypeError, "n must be an int"),
+        (np.True_, TypeError, "n must be an int"),
+    ):
         with pytest.raises(error, match=message):
             aeromanip.Simulator("hover", duration_s=0.01).step(bad)
     with pytest.raises(TypeError, match=r"^progress must be callable .*got int"):

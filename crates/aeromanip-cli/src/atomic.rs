@@ -20,6 +20,25 @@ use std::io::{self, ErrorKind, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
+/// Why `path` is the wrong name for a file of the format `extension` (`"mcap"`, `"svg"`):
+/// a name with another extension (`p.png` for an SVG) would get a file that no viewer of
+/// that extension opens. A name without one, or a FIFO or device already there
+/// (`log.fifo`, `/dev/stdout`), is taken as is. `what` names the output in the message.
+pub fn extension_mismatch(what: &str, path: &Path, extension: &str) -> Option<String> {
+    if std::fs::metadata(path).is_ok_and(|m| !m.is_file()) {
+        return None;
+    }
+    let given = path.extension()?.to_string_lossy().to_lowercase();
+    (given != extension).then(|| {
+        format!(
+            "the {what} '{}': the file is {}, so its name must end in .{extension} (or have \
+             no extension)",
+            path.display(),
+            extension.to_uppercase()
+        )
+    })
+}
+
 /// Links followed before giving up, as Linux's `ELOOP` limit.
 const MAX_LINK_HOPS: usize = 40;
 

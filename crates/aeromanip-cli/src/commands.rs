@@ -2,7 +2,7 @@
 
 use crate::{interrupt, report};
 use crate::{AllocatorArg, ArmDriveArg, CompensationArg, ModelArg, RunArgs, UavModelArg};
-use aeromanip_cli::atomic::{destination, Interrupt};
+use aeromanip_cli::atomic::{self, destination, Interrupt};
 use aeromanip_cli::mcap_log::write_run_mcap_interruptible;
 use aeromanip_cli::plot::write_svg_interruptible;
 use aeromanip_core::sim::compare::{comparison_scenarios, run_batch_cancellable, COMPARED_MODELS};
@@ -204,22 +204,12 @@ fn check_outputs<'a>(
     Ok(())
 }
 
-/// A log is MCAP and a plot SVG: a name with another extension (`--plot p.png`) got an SVG
-/// that no PNG viewer opens. A name without one, or a FIFO or device already there
-/// (`log.fifo`, `/dev/stdout`), is taken as is.
+/// A log is MCAP and a plot SVG (see [`atomic::extension_mismatch`]).
 fn check_extension(what: &str, path: &Path) -> Result<(), CliError> {
-    if std::fs::metadata(path).is_ok_and(|m| !m.is_file()) {
-        return Ok(());
-    }
     let expected = if what == PLOT { "svg" } else { "mcap" };
-    match path.extension().map(|e| e.to_string_lossy().to_lowercase()) {
-        Some(e) if e != expected => Err(bad(format!(
-            "the {what} '{}': the file is {}, so its name must end in .{expected} (or have no \
-             extension)",
-            path.display(),
-            expected.to_uppercase()
-        ))),
-        _ => Ok(()),
+    match atomic::extension_mismatch(what, path, expected) {
+        Some(message) => Err(bad(message)),
+        None => Ok(()),
     }
 }
 

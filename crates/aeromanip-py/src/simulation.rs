@@ -9,7 +9,7 @@
 use crate::convert::{matrix, real_vector, rows, serde_to_py, type_name, vector};
 use crate::errors::to_py_err;
 use crate::scenario::{collect_overrides, scenario_arg, PyScenario};
-use aeromanip_cli::atomic::Interrupt;
+use aeromanip_cli::atomic::{extension_mismatch, Interrupt};
 use aeromanip_cli::mcap_log::write_run_mcap_interruptible;
 use aeromanip_core::sim::compare::{comparison_scenarios, default_threads, run_batch_cancellable};
 use aeromanip_core::sim::{
@@ -429,11 +429,15 @@ impl PyRunResult {
 
     /// Writes the run to an MCAP file (Foxglove schemas): byte for byte the file the CLI's
     /// `--out FILE.mcap` writes for the same run. Returns the number of bytes written.
-    /// Ctrl-C stops the write at its next chunk: its temporary file is removed, a file
+    /// As the CLI, refuses (`ValueError`) a name with another extension than `.mcap`
+    /// (a name without one, a FIFO or a device is taken as is). Ctrl-C stops the write at its next chunk: its temporary file is removed, a file
     /// already at `path` is left as it was, and `KeyboardInterrupt` is raised (also when
     /// the write had just completed: the file is then whole). A FIFO or device stops where
     /// it was; a FIFO that never gets a reader blocks, as any writer does.
     fn write_mcap(&self, py: Python<'_>, path: PathBuf) -> PyResult<u64> {
+        if let Some(message) = extension_mismatch("log", &path, "mcap") {
+            return Err(PyValueError::new_err(message));
+        }
         let temp_files = AtomicUsize::new(0);
         let stats = with_signal_checks(
             py,
@@ -933,12 +937,17 @@ fn indexed(py: Python<'_>, i: usize, e: PyErr) -> PyErr {
 /// `Simulator.step`'s `n`: an int ≥ 0; one past `u64` runs to the end all the same (the
 /// end comes first), rather than raising an `OverflowError` that does not name `n`.
 fn step_count_arg(n: &Bound<'_, PyAny>) -> PyResult<u64> {
-    if !n.is_instance_of::<pyo3::types::PyInt>() || n.is_instance_of::<pyo3::types::PyBool>() {
-        return Err(PyTypeError::new_err(format!(
-            "n must be an int (steps), got {}",
-            type_name(n)
-        )));
-    }
+    // Any integer, NumPy's included (`operator.index`), but not a bool.
+    let index = n.py().import("operator")?.getattr("index")?;
+    let n = match index.call1((n,)) {
+        Ok(i) if !n.is_instance_of::<pyo3::types::PyBool>() => i,
+        _ => {
+            return Err(PyTypeError::new_err(format!(
+                "n must be an int (steps), got {}",
+                type_name(n)
+            )))
+        }
+    };
     if n.lt(0)? {
         return Err(PyValueError::new_err(format!(
             "n = {n}: must be >= 0 steps"
