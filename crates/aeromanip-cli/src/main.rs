@@ -87,22 +87,31 @@ enum UavModelArg {
     Paper,
 }
 
-/// Thrust allocator (`--allocator`).
+/// Thrust allocator (`--allocator`). Each value also takes the scenario file's name
+/// for it, so that a value copies from a file to the command line.
 #[derive(Clone, Copy, Debug, ValueEnum)]
 enum AllocatorArg {
     /// Pseudo-inverse with clipping.
+    #[value(alias = "pseudo_inverse", alias = "pseudo-inverse")]
     Pinv,
     /// Quadratic program with rotor bounds (clarabel).
     Qp,
 }
 
-/// Compensation of the arm by the flight controller (`--compensation`).
+/// Compensation of the arm by the flight controller (`--compensation`); the scenario
+/// file's names are aliases.
 #[derive(Clone, Copy, Debug, ValueEnum)]
 enum CompensationArg {
     None,
+    #[value(alias = "position_hold")]
     PositionHold,
+    #[value(alias = "feed_forward")]
     FeedForward,
     /// Feed-forward of the reaction wrench plus position hold.
+    #[value(
+        alias = "feed_forward_and_position_hold",
+        alias = "feed-forward-and-position-hold"
+    )]
     Both,
 }
 

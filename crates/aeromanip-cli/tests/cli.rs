@@ -152,6 +152,38 @@ fn repeated_runs_write_bit_identical_logs() {
     );
 }
 
+/// The scenario file's names of the allocator and compensation work on the command line
+/// too (a value copies from a file), and mean what the short names do.
+#[test]
+fn option_values_take_the_scenario_files_names() {
+    let dir = scratch("file-names");
+    let json = |allocator: &str, compensation: &str| {
+        let args = ["pick-place", "--duration", "0.2", "--no-log", "--json"];
+        let more = ["--allocator", allocator, "--compensation", compensation];
+        let o = aeromanip(&[&args[..], &more[..]].concat(), &dir);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        (
+            v["allocator"].clone(),
+            v["compensation"].clone(),
+            v["final_lateral_m"].clone(),
+        )
+    };
+    let short = json("pinv", "both");
+    assert_eq!(short.0, "pseudo_inverse");
+    assert_eq!(short.1, "feed_forward_and_position_hold");
+    assert_eq!(
+        json("pseudo_inverse", "feed_forward_and_position_hold"),
+        short
+    );
+    assert_eq!(
+        json("pseudo-inverse", "feed-forward-and-position-hold"),
+        short
+    );
+    assert_eq!(json("pinv", "position_hold").1, "position_hold");
+    assert_eq!(json("pinv", "feed_forward").1, "feed_forward");
+}
+
 /// Runs a failing command and checks the exit code, that stderr names `needle`, and
 /// that the log asked for was not written.
 fn fails(args: &[&str], code: i32, needles: &[&str]) {
