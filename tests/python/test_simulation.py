@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import os
 import signal
 import threading
@@ -321,6 +322,21 @@ def test_stepping_equals_running() -> None:
     assert sim.done and sim.step(5) == 0
     assert_same_run(sim.result(), whole)
     assert_same_run(sim.run(), whole)  # nothing left to run
+
+
+def test_a_copied_simulator_is_an_independent_branch() -> None:
+    sim = aeromanip.Simulator("pick-place", duration_s=3.0, allocator="qp")
+    sim.step(1200)
+    branch, shallow, deep = sim.copy(), copy.copy(sim), copy.deepcopy(sim)
+    assert branch.step_count == 1200 and branch.time_s == sim.time_s
+    np.testing.assert_array_equal(branch.state["q"], sim.state["q"])
+    # A what-if on the branch: a higher altitude setpoint; the original is unaffected.
+    branch.set_position_setpoint([0.0, 0.0, 10.5])
+    branch.run()
+    assert branch.state["q"][2] > sim.state["q"][2] + 0.1
+    whole = aeromanip.run("pick-place", duration_s=3.0, allocator="qp")
+    for s in (sim, shallow, deep):
+        assert_same_run(s.run(), whole)
 
 
 def test_the_summary_lists_the_events_and_whether_the_run_reached_them() -> None:

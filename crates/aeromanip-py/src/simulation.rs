@@ -506,6 +506,7 @@ pub const SIGNALS: &[&str] = &[
 /// Two new 1-D arrays.
 type VectorPair<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>);
 
+#[derive(Clone)]
 struct SimulatorState {
     sim: Simulation,
     setpoint_m: [f64; 3],
@@ -548,6 +549,25 @@ impl PySimulator {
         Ok(Self {
             inner: Mutex::new(SimulatorState { sim, setpoint_m }),
         })
+    }
+
+    /// A branch of this simulator: a new one at the same state (time, flight, controller,
+    /// setpoint, log so far) that continues bit for bit as this one would, and apart from
+    /// it: an MPC rollout or a what-if from mid-run without replaying from t = 0. Also
+    /// `copy.copy(sim)` and `copy.deepcopy(sim)`.
+    fn copy(&self) -> PyResult<PySimulator> {
+        let state = self.lock()?.clone();
+        Ok(PySimulator {
+            inner: Mutex::new(state),
+        })
+    }
+
+    fn __copy__(&self) -> PyResult<PySimulator> {
+        self.copy()
+    }
+
+    fn __deepcopy__(&self, _memo: &Bound<'_, PyAny>) -> PyResult<PySimulator> {
+        self.copy()
     }
 
     /// Advances `n` RK4 steps (fewer at the end of the run); returns the steps taken.

@@ -137,7 +137,7 @@ impl ConfigurationSpace for Space {
 }
 
 /// One of the two allocators, unboxed so a simulation is `Send`.
-#[derive(Debug)]
+#[derive(Clone, Debug)]
 enum AnyAllocator {
     PseudoInverse(PseudoInverseAllocator),
     Qp(Box<QpAllocator>),
@@ -253,6 +253,10 @@ struct ServoWatch {
 }
 
 /// A simulation of one scenario with one model kind.
+///
+/// A clone is a branch: it continues from the same state, bit for bit as the original
+/// would, and each goes on alone (an MPC rollout, a what-if from mid-run).
+#[derive(Clone)]
 pub struct Simulation {
     scenario: Scenario,
     kind: ModelKind,

@@ -1271,6 +1271,46 @@ fn the_summary_and_the_limits_do_not_depend_on_the_log_or_control_rate() {
     assert!(sim.summary().peak_roll_deg < 30.5, "{:?}", sim.summary());
 }
 
+/// A clone of a simulation mid-run continues bit for bit as the original does, for each
+/// model and allocator (the QP allocator's clone builds its own solver), and the two are
+/// independent: a new setpoint for the clone leaves the original's run unchanged.
+#[test]
+fn a_cloned_simulation_is_an_independent_branch() {
+    let bits = |sim: &Simulation| {
+        let st = sim.state();
+        let all = st.q.iter().chain(&st.v).chain(&st.x);
+        let state: Vec<u64> = all.map(|x| x.to_bits()).collect();
+        (state, serde_json::to_string(sim.log()).unwrap())
+    };
+    for model in ["coupled", "decoupled", "corrected"] {
+        for allocator in ["pseudo_inverse", "qp"] {
+            let sc = scenario(
+                "pick-place",
+                &[
+                    ("simulation.duration_s", Value::Float(4.0)),
+                    ("simulation.model", s(model)),
+                    ("allocator", s(allocator)),
+                ],
+            );
+            let mut original = Simulation::new(&sc).unwrap();
+            original.step_n(1500).unwrap();
+            let mut branch = original.clone();
+            let mut moved = original.clone();
+            moved.set_position_setpoint(Vector3::new(0.0, 0.0, 10.5));
+            for sim in [&mut original, &mut branch, &mut moved] {
+                sim.run_to_end().unwrap();
+            }
+            let what = format!("{model}, {allocator}");
+            assert_eq!(bits(&branch), bits(&original), "{what}");
+            assert_ne!(bits(&moved).0, bits(&original).0, "{what}");
+            // And as a run from the start: the branch point leaves no trace.
+            let whole = run_scenario(&sc).unwrap();
+            let log = |l: &SimLog| serde_json::to_string(l).unwrap();
+            assert_eq!(log(&whole.log), bits(&original).1, "{what}");
+        }
+    }
+}
+
 /// A vehicle that cannot lift its load says what the load is made of, naming the payload
 /// when there is one (the usual culprit in a sweep).
 #[test]

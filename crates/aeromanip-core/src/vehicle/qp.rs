@@ -155,7 +155,10 @@ pub struct QpAllocator {
     A: CscMatrix<f64>,
     b: Vec<f64>,
     cones: [SupportedConeT<f64>; 1],
-    solver: DefaultSolver<f64>,
+    /// `None` in a clone (clarabel's solver is not `Clone`): built again from the data
+    /// above at the clone's first solve, which then solves bit for bit as the reused one
+    /// would (`reused_solver_equals_fresh_solver`).
+    solver: Option<DefaultSolver<f64>>,
     /// Workspace: linear cost q, written every call.
     q: Vec<f64>,
     /// Workspace for polishing: reduced KKT matrix, then its Cholesky factor (N×N).
@@ -169,6 +172,32 @@ pub struct QpAllocator {
     /// Workspace: bit i set when bound i is active (upper), and the lower-bound mask.
     active_upper: u64,
     active_lower: u64,
+}
+
+impl Clone for QpAllocator {
+    fn clone(&self) -> Self {
+        QpAllocator {
+            matrix: self.matrix.clone(),
+            settings: self.settings.clone(),
+            input_scale: self.input_scale,
+            cost_rows: self.cost_rows.clone(),
+            hessian: self.hessian.clone(),
+            y_min: self.y_min.clone(),
+            P: self.P.clone(),
+            A: self.A.clone(),
+            b: self.b.clone(),
+            cones: self.cones.clone(),
+            solver: None,
+            q: self.q.clone(),
+            polish_matrix: self.polish_matrix.clone(),
+            polish_rhs: self.polish_rhs.clone(),
+            polish_solution: self.polish_solution.clone(),
+            polish_residual: self.polish_residual.clone(),
+            y: self.y.clone(),
+            active_upper: self.active_upper,
+            active_lower: self.active_lower,
+        }
+    }
 }
 
 impl std::fmt::Debug for QpAllocator {
@@ -218,7 +247,7 @@ impl QpAllocator {
             A,
             b,
             cones,
-            solver,
+            solver: Some(solver),
             q,
             polish_matrix: vec![0.0; n * n],
             polish_rhs: vec![0.0; n],
@@ -243,14 +272,16 @@ impl QpAllocator {
     /// Replaces the solver by a freshly built one (with the current cost), as if the
     /// allocator had just been constructed. For tests that reuse equals rebuild.
     pub fn rebuild_solver(&mut self) -> Result<(), VehicleError> {
-        self.solver = build_solver(
-            &self.P,
-            &self.q,
-            &self.A,
-            &self.b,
-            &self.cones,
-            &self.settings,
-        )?;
+        self.solver = None;
+        self.ensure_solver()
+    }
+
+    /// Builds the solver if this allocator is a clone.
+    fn ensure_solver(&mut self) -> Result<(), VehicleError> {
+        if self.solver.is_none() {
+            let (P, A, b, cones) = (&self.P, &self.A, &self.b, &self.cones);
+            self.solver = Some(build_solver(P, &self.q, A, b, cones, &self.settings)?);
+        }
         Ok(())
     }
 
@@ -264,11 +295,17 @@ impl QpAllocator {
     /// Runs clarabel on the current cost; on success leaves its solution in `self.y` and
     /// the active bounds in the masks.
     fn solve_qp(&mut self) -> bool {
-        if self.solver.update_q(&self.q).is_err() {
+        if self.ensure_solver().is_err() {
             return false;
         }
-        self.solver.solve();
-        let solution = &self.solver.solution;
+        let Some(solver) = self.solver.as_mut() else {
+            return false;
+        };
+        if solver.update_q(&self.q).is_err() {
+            return false;
+        }
+        solver.solve();
+        let solution = &solver.solution;
         if !matches!(
             solution.status,
             SolverStatus::Solved | SolverStatus::AlmostSolved
@@ -807,6 +844,32 @@ mod tests {
             let b = fresh.allocate(&u, &mut x_fresh);
             assert_eq!(a.status, b.status);
             assert_eq!(x_reused, x_fresh, "draw {i}");
+        }
+    }
+
+    /// A clone (its solver built again at its first solve) allocates bit for bit as the
+    /// allocator it was cloned from, and apart from it.
+    #[test]
+    fn a_clone_allocates_as_its_original() {
+        let (_, mut original) = allocators(no_fast_path());
+        let mut rng = SplitMix64(0x5eed_0004);
+        let mut x = [0.0; 8];
+        for _ in 0..5 {
+            original.allocate(&rng.wrench(4.0), &mut x);
+        }
+        let mut clone = original.clone();
+        assert!(clone.solver.is_none());
+        let (mut x_original, mut x_clone) = ([0.0; 8], [0.0; 8]);
+        for i in 0..40 {
+            let u = rng.wrench(if i % 2 == 0 { 1.0 } else { 4.0 });
+            let a = original.allocate(&u, &mut x_original);
+            let b = clone.allocate(&u, &mut x_clone);
+            assert_eq!(a, b, "draw {i}");
+            assert_eq!(
+                x_original.map(f64::to_bits),
+                x_clone.map(f64::to_bits),
+                "draw {i}"
+            );
         }
     }
 
