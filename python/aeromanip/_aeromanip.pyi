@@ -63,6 +63,9 @@ class DivergenceError(SimulationError):
     """Simulated time of the divergence (s)."""
     reason: str
     """What diverged, where (the message after its time)."""
+    result: RunResult | None
+    """The run up to the divergence, from `run`, `Simulator.run` and `Simulator.step`;
+    None from `run_batch` and `compare`."""
 
 class LogError(AeromanipError):
     """An MCAP log could not be written."""

@@ -192,6 +192,17 @@ def test_errors_map_to_their_classes(tmp_path) -> None:
     # When and what, as attributes: the message's time and text after it.
     assert f"at t = {diverged.value.time_s:.3f} s: {diverged.value.reason}" in str(diverged.value)
     assert 0 < diverged.value.time_s < 30 and "UAV tilted" in diverged.value.reason
+    # The flight up to the failure comes with it, as the Simulator's result would be.
+    partial = diverged.value.result
+    assert isinstance(partial, aeromanip.RunResult) and 0 < partial.time_s[-1] <= diverged.value.time_s
+    sim = aeromanip.Simulator("pick-place", max_tilt_deg=0.01)
+    with pytest.raises(aeromanip.DivergenceError) as stepped:
+        sim.step(30_000)
+    assert_same_run(stepped.value.result, partial)
+    assert_same_run(sim.result(), partial)
+    with pytest.raises(aeromanip.DivergenceError) as batched:
+        aeromanip.run_batch([aeromanip.load_scenario("pick-place", max_tilt_deg=0.01)])
+    assert batched.value.result is None
     with pytest.raises(aeromanip.LogError, match="cannot write MCAP log"):
         aeromanip.run("hover", duration_s=0.05).write_mcap(tmp_path / "no" / "such" / "dir" / "x.mcap")
     # The CLI's rule for names: .mcap or no extension; nothing is written otherwise.

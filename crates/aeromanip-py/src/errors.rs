@@ -45,7 +45,7 @@ create_exception!(
     AeromanipError,
     "A simulation run did not finish."
 );
-create_exception!(aeromanip, DivergenceError, SimulationError, "The simulated UAV diverged (tilt or excursion past the scenario's limits, or a non-finite state); `time_s` and `reason` say when and what.");
+create_exception!(aeromanip, DivergenceError, SimulationError, "The simulated UAV diverged (tilt or excursion past the scenario's limits, or a non-finite state); `time_s` and `reason` say when and what, and `result` is the run up to then (a RunResult) from `run`, `Simulator.run` and `Simulator.step`, None from `run_batch` and `compare`.");
 create_exception!(
     aeromanip,
     LogError,
@@ -100,9 +100,12 @@ pub fn to_py_err(error: impl Into<CoreError>) -> PyErr {
                     // Where and why, for code that handles it (a sweep that logs failures).
                     Python::attach(|py| {
                         let value = err.value(py);
+                        // `result`, the run up to the failure, is set where the run is
+                        // at hand (`run`, `Simulator.run` and `.step`).
                         value
                             .setattr("time_s", time_s)
                             .and_then(|_| value.setattr("reason", reason))
+                            .and_then(|_| value.setattr("result", py.None()))
                             .map_or_else(|e| e, |_| err.clone_ref(py))
                     })
                 }

@@ -7,7 +7,7 @@
 //! the simulator stays usable; a log being written leaves no file.
 
 use crate::convert::{matrix, real_vector, rows, serde_to_py, type_name, vector};
-use crate::errors::to_py_err;
+use crate::errors::{to_py_err, DivergenceError};
 use crate::scenario::{collect_overrides, scenario_arg, PyScenario};
 use aeromanip_cli::atomic::{extension_mismatch, Interrupt};
 use aeromanip_cli::mcap_log::write_run_mcap_interruptible;
@@ -97,6 +97,26 @@ fn check_progress(py: Python<'_>, progress: Option<&Py<PyAny>>, signature: &str)
         ))),
         _ => Ok(()),
     }
+}
+
+/// The run of `sim` so far: its log and summary up to now.
+fn run_so_far(sim: &Simulation) -> PyRunResult {
+    let result = RunResult {
+        summary: sim.summary(),
+        log: sim.log().clone(),
+    };
+    PyRunResult::new(result, sim.scenario().clone())
+}
+
+/// `e` with the run so far as its `result` when it is a `DivergenceError`: the flight up
+/// to the failure, to look at without a rerun.
+fn with_run_so_far(py: Python<'_>, e: PyErr, sim: &Simulation) -> PyErr {
+    if e.is_instance_of::<DivergenceError>(py) {
+        if let Ok(result) = Bound::new(py, run_so_far(sim)) {
+            let _ = e.value(py).setattr("result", result);
+        }
+    }
+    e
 }
 
 /// One finished run of the batch runner.
@@ -580,10 +600,12 @@ impl PySimulator {
         while left > 0 && st.sim.step_count() < st.sim.total_steps() {
             let chunk = left.min(CHECK_EVERY_STEPS);
             let sim = &mut st.sim;
-            if chunk < 64 {
-                sim.step_n(chunk).map_err(to_py_err)?;
-            } else {
-                py.detach(|| sim.step_n(chunk)).map_err(to_py_err)?;
+            let stepped = match chunk < 64 {
+                true => sim.step_n(chunk),
+                false => py.detach(|| sim.step_n(chunk)),
+            };
+            stepped.map_err(|e| with_run_so_far(py, to_py_err(e), sim))?;
+            if chunk >= 64 {
                 py.check_signals()?;
             }
             left -= chunk;
@@ -596,7 +618,8 @@ impl PySimulator {
     #[pyo3(signature = (*, progress = None))]
     fn run(&self, py: Python<'_>, progress: Option<Py<PyAny>>) -> PyResult<PyRunResult> {
         let mut st = self.lock()?;
-        let summary = run_checked(py, &mut st.sim, progress)?;
+        let summary =
+            run_checked(py, &mut st.sim, progress).map_err(|e| with_run_so_far(py, e, &st.sim))?;
         let result = RunResult {
             summary,
             log: st.sim.log().clone(),
@@ -606,12 +629,7 @@ impl PySimulator {
 
     /// The run so far (summary and log up to now).
     fn result(&self) -> PyResult<PyRunResult> {
-        let st = self.lock()?;
-        let result = RunResult {
-            summary: st.sim.summary(),
-            log: st.sim.log().clone(),
-        };
-        Ok(PyRunResult::new(result, st.sim.scenario().clone()))
+        Ok(run_so_far(&self.lock()?.sim))
     }
 
     /// Summary of the run so far (dict).
@@ -840,7 +858,7 @@ pub fn run(
     let sc = scenario_arg(scenario, overrides, keywords)?;
     refuse_settings_without_effect(overrides, keywords, &sc)?;
     let mut sim = py.detach(|| Simulation::new(&sc)).map_err(to_py_err)?;
-    let summary = run_checked(py, &mut sim, progress)?;
+    let summary = run_checked(py, &mut sim, progress).map_err(|e| with_run_so_far(py, e, &sim))?;
     Ok(PyRunResult::new(
         RunResult {
             summary,
