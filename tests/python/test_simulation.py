@@ -350,6 +350,20 @@ def test_a_copied_simulator_is_an_independent_branch() -> None:
         assert_same_run(s.run(), whole)
 
 
+def test_the_simulator_reads_its_rotors_now() -> None:
+    # At a log sample, what the log records; in between, the state's motor speeds.
+    sim = aeromanip.Simulator("rotor-failure", duration_s=3.0)
+    sim.step(2500)
+    log = sim.result()
+    np.testing.assert_array_equal(sim.rotor_speed_rad_s, log.rotor_speed_rad_s[-1])
+    np.testing.assert_array_equal(sim.rotor_thrust_n, log.rotor_thrust_n[-1])
+    assert sim.rotor_speed_rad_s[0] < 1.0 < sim.rotor_speed_rad_s[1]  # rotor 0 failed at 2 s
+    sim.step(3)
+    np.testing.assert_array_equal(sim.rotor_speed_rad_s, sim.state["x"])  # motor lag: x is the speed
+    assert sim.allocation == ("solved", 0)
+    assert sim.rotor_thrust_n.sum() == pytest.approx(9.0 * 9.81, rel=0.02)  # the 9 kg S1000 in hover
+
+
 def test_the_summary_lists_the_events_and_whether_the_run_reached_them() -> None:
     sim = aeromanip.Simulator("rotor-failure", duration_s=3.0, overrides={"rotor_failure.at_s": 1.0})
     expected = {"field": "rotor_failure.at_s", "what": "rotor 0 fails", "time_s": 1.0}

@@ -692,6 +692,29 @@ impl PySimulator {
         Ok(vector(py, st.sim.control_output().as_slice()))
     }
 
+    /// Rotor speeds now (rad/s), shape (rotors,), in the vehicle file's order.
+    #[getter]
+    fn rotor_speed_rad_s<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        Ok(vector(py, &self.lock()?.sim.rotors_now().0))
+    }
+
+    /// Rotor thrusts now (N), shape (rotors,).
+    #[getter]
+    fn rotor_thrust_n<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        Ok(vector(py, &self.lock()?.sim.rotors_now().1))
+    }
+
+    /// The latest control sample's allocation: `(status, saturated_rotors)`, the status
+    /// one of `RunResult.allocation_status_names` ("solved", "saturated", "fell_back").
+    #[getter]
+    fn allocation(&self) -> PyResult<(&'static str, u32)> {
+        let (code, saturated) = self.lock()?.sim.allocation_now();
+        Ok((
+            ALLOCATION_STATUS_NAMES[allocation_code(code) as usize],
+            saturated,
+        ))
+    }
+
     /// Moves the position set-point (m, world, shape (3,)). The altitude loop always
     /// tracks z; x and y are tracked only when the position loop is on (scenario
     /// `compensation` = `position_hold` or `feed_forward_and_position_hold`).

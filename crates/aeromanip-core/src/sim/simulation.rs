@@ -1038,6 +1038,29 @@ impl Simulation {
         self.u
     }
 
+    /// Rotor speeds (rad/s) and thrusts (N) now, in the vehicle's rotor order: what the
+    /// log records at its samples.
+    pub fn rotors_now(&self) -> (Vec<f64>, Vec<f64>) {
+        let rotors = self.plant.rotors();
+        let mut speeds = vec![0.0; self.speeds.len()];
+        rotors.speeds_now(&self.state.x, &mut speeds);
+        let thrusts = (rotors.vehicle.rotors().iter().zip(&speeds))
+            .map(|(r, w)| r.thrust_N(*w))
+            .collect();
+        (speeds, thrusts)
+    }
+
+    /// The latest control sample's allocation: its outcome and how many rotors were at a
+    /// bound.
+    pub fn allocation_now(&self) -> (AllocationCode, u32) {
+        let code = match self.report.status {
+            AllocationStatus::Solved => AllocationCode::Solved,
+            AllocationStatus::Saturated => AllocationCode::Saturated,
+            AllocationStatus::FellBack => AllocationCode::FellBack,
+        };
+        (code, self.report.saturated_rotor_count())
+    }
+
     /// Moves the position set-point (m) the position loop holds (altitude always).
     pub fn set_position_setpoint(&mut self, position_m: Vector3<f64>) {
         self.setpoint.position_m = position_m;
@@ -1372,6 +1395,7 @@ impl Simulation {
         let k = self.kinematics();
         let t = self.time_s();
         let wrench = self.arm_wrench_now()?;
+        let (status, saturated) = self.allocation_now();
         let log = &mut self.log;
         log.step.push(self.step);
         log.time_s.push(t);
@@ -1404,13 +1428,8 @@ impl Simulation {
         log.reaction_force_n.push(wrench.force.into());
         log.reaction_torque_n_m.push(wrench.torque.into());
         log.control_u.push(self.u.into());
-        log.allocation_status.push(match self.report.status {
-            AllocationStatus::Solved => AllocationCode::Solved,
-            AllocationStatus::Saturated => AllocationCode::Saturated,
-            AllocationStatus::FellBack => AllocationCode::FellBack,
-        });
-        log.saturated_rotors
-            .push(self.report.saturated_rotor_count());
+        log.allocation_status.push(status);
+        log.saturated_rotors.push(saturated);
         Ok(())
     }
 
