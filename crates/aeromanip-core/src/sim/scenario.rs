@@ -190,6 +190,17 @@ pub struct InitialState {
     /// UAV CoM position in the world (m). Default the origin.
     #[serde(default)]
     pub position_m: [f64; 3],
+    /// UAV CoM velocity in the world (m/s). Default at rest.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub velocity_m_s: Option<[f64; 3]>,
+    /// UAV roll, pitch, yaw (deg, Z-Y-X). Default level, heading +x. The controller holds
+    /// this yaw and levels roll and pitch: a tilted start is a disturbance it recovers
+    /// from. The rotors start at hover speeds whatever the attitude.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub attitude_deg: Option<[f64; 3]>,
+    /// UAV angular velocity in the body axes (deg/s). Default zero.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub angular_velocity_deg_s: Option<[f64; 3]>,
     /// Arm joint angles (deg). Default: the trajectory's start, or zeros.
     #[serde(default)]
     pub joint_positions_deg: Option<Vec<f64>>,

@@ -5,9 +5,13 @@
 use super::assembly::coupled_model;
 use super::coupled::{ArmDrive, BaseMotion, CoupledPlant};
 use super::log::{AllocationCode, SimLog};
-use super::measurement::{roll_pitch_of_quaternion, rotation_from_euler_zyx, UavKinematics};
+use super::measurement::{
+    euler_rates, roll_pitch_of_quaternion, rotation_from_euler_zyx, UavKinematics,
+};
 use super::rotors::RotorBank;
-use super::scenario::{ArmDriveKind, ModelKind, Scenario, ScenarioError, UavModelKind};
+use super::scenario::{
+    ArmDriveKind, InitialState, ModelKind, Scenario, ScenarioError, UavModelKind,
+};
 use super::stage_a::StageA;
 use super::uav_only::{ArmLoad, CompositeArm, UavEquations, UavOnlyPlant};
 use crate::algorithms::rnea;
@@ -596,15 +600,7 @@ impl Simulation {
                 format!("payload.mass_kg = {}: must be ≥ 0", number(payload_kg)),
             ));
         }
-        if let Some(k) = file.initial.position_m.iter().position(|x| !x.is_finite()) {
-            return Err(invalid(
-                &sc,
-                format!(
-                    "initial.position_m[{k}] = {}: must be finite",
-                    file.initial.position_m[k]
-                ),
-            ));
-        }
+        check_initial_finite(&sc)?;
         let models = [coupled_model(&sc, 0.0)?, coupled_model(&sc, payload_kg)?];
         let trajectory = Self::trajectory(&sc, &models[0])?;
         let weight = (models[1].total_mass()) * -models[0].gravity.z;
@@ -684,7 +680,7 @@ impl Simulation {
             t.sample(0.0, &mut q, &mut v, &mut a);
             q
         });
-        let (plant, space, state) = Self::plant(
+        let (plant, space, mut state) = Self::plant(
             &sc,
             &models,
             trajectory.clone(),
@@ -694,6 +690,7 @@ impl Simulation {
             step_s,
             total_steps,
         )?;
+        set_initial_motion(&file.initial, &space, &mut state);
         let nj = arm_start.len();
         if let Some(f) = &file.rotor_failure {
             if f.rotor >= n_rotors {
@@ -741,7 +738,7 @@ impl Simulation {
                 position_m: start_position,
                 roll_rad: 0.0,
                 pitch_rad: 0.0,
-                yaw_rad: 0.0,
+                yaw_rad: file.initial.attitude_deg.map_or(0.0, |a| a[2].to_radians()),
             },
             trajectory,
             step_s,
@@ -788,6 +785,14 @@ impl Simulation {
         ))?;
         sim.record()?;
         let (position, roll, pitch) = sim.position_roll_pitch();
+        sim.check_divergence(&position, roll, pitch)
+            .map_err(|e| match e {
+                SimError::Diverged { reason, .. } => invalid(
+                    &sim.scenario,
+                    format!("the initial state is past the limits already: {reason}"),
+                ),
+                e => e,
+            })?;
         sim.track_peaks(&position, roll, pitch);
         Ok(sim)
     }
@@ -1542,6 +1547,51 @@ fn uav_kinematics(space: &Space, state: &State) -> UavKinematics {
                 angular_velocity_rad_s: Vector3::new(v[3], v[4], v[5]),
                 quaternion_xyzw: quat,
             }
+        }
+    }
+}
+
+/// Every number of `initial`'s UAV fields is finite.
+fn check_initial_finite(sc: &Scenario) -> Result<(), SimError> {
+    let i = &sc.file.initial;
+    let fields = [
+        ("initial.position_m", Some(i.position_m)),
+        ("initial.velocity_m_s", i.velocity_m_s),
+        ("initial.attitude_deg", i.attitude_deg),
+        ("initial.angular_velocity_deg_s", i.angular_velocity_deg_s),
+    ];
+    for (name, values) in fields {
+        let values = values.unwrap_or_default();
+        if let Some(k) = values.iter().position(|x| !x.is_finite()) {
+            let message = format!("{name}[{k}] = {}: must be finite", values[k]);
+            return Err(invalid(sc, message));
+        }
+    }
+    Ok(())
+}
+
+/// Writes `initial`'s velocity, attitude and angular velocity into the UAV part of
+/// `state`: the free joint's quaternion and body-axes velocity `(ω_B, v_B)`, or the paper
+/// model's roll, pitch, yaw and their rates.
+fn set_initial_motion(initial: &InitialState, space: &Space, state: &mut State) {
+    let rpy = Vector3::from(initial.attitude_deg.unwrap_or_default()).map(f64::to_radians);
+    let w_B =
+        Vector3::from(initial.angular_velocity_deg_s.unwrap_or_default()).map(f64::to_radians);
+    let v_W = Vector3::from(initial.velocity_m_s.unwrap_or_default());
+    let (q, v) = (&mut state.q, &mut state.v);
+    match space {
+        Space::Multibody(_) => {
+            let R = rotation_from_euler_zyx(&rpy);
+            if initial.attitude_deg.is_some() {
+                q[3..7].copy_from_slice(&matrix_to_quaternion(&R));
+            }
+            v[..3].copy_from_slice(w_B.as_slice());
+            v[3..6].copy_from_slice((R.transpose() * v_W).as_slice());
+        }
+        Space::Euclidean(_) => {
+            q[3..6].copy_from_slice(rpy.as_slice());
+            v[..3].copy_from_slice(v_W.as_slice());
+            v[3..6].copy_from_slice(euler_rates(&rpy, &w_B).as_slice());
         }
     }
 }

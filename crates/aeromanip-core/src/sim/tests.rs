@@ -19,6 +19,10 @@ fn s(v: &str) -> Value {
     Value::String(v.into())
 }
 
+fn floats(v: &[f64]) -> Value {
+    Value::Array(v.iter().map(|&x| Value::Float(x)).collect())
+}
+
 fn run(sc: &Scenario) -> (RunSummary, SimLog) {
     let mut sim = Simulation::new(sc).unwrap();
     let summary = sim.run_to_end().unwrap();
@@ -1269,6 +1273,102 @@ fn the_summary_and_the_limits_do_not_depend_on_the_log_or_control_rate() {
         .unwrap();
     assert!((30.0..30.5).contains(&roll.abs()), "{e}");
     assert!(sim.summary().peak_roll_deg < 30.5, "{:?}", sim.summary());
+}
+
+/// `initial.velocity_m_s`, `attitude_deg` and `angular_velocity_deg_s` are the first
+/// log sample's, on each model and UAV equations (the paper's in Euler angles and rates);
+/// the controller levels the UAV and holds the initial heading.
+#[test]
+fn the_initial_motion_is_the_first_sample_and_the_controller_recovers() {
+    let motion = [
+        ("simulation.duration_s", Value::Float(8.0)),
+        ("initial.velocity_m_s", floats(&[0.5, -0.2, 0.1])),
+        ("initial.attitude_deg", floats(&[8.0, -5.0, 30.0])),
+        (
+            "initial.angular_velocity_deg_s",
+            floats(&[20.0, 0.0, -10.0]),
+        ),
+    ];
+    for (model, uav) in [
+        ("coupled", "nonlinear"),
+        ("decoupled", "nonlinear"),
+        ("decoupled", "paper"),
+        ("corrected", "nonlinear"),
+    ] {
+        let mut overrides = motion.to_vec();
+        overrides.extend([
+            ("simulation.model", s(model)),
+            ("simulation.uav_model", s(uav)),
+        ]);
+        let mut sim = Simulation::new(&scenario("pick-place", &overrides)).unwrap();
+        let what = format!("{model}, {uav}");
+        let k = sim.kinematics();
+        let close = |a: Vector3<f64>, b: [f64; 3], tol: f64| (a - Vector3::from(b)).amax() < tol;
+        assert!(
+            close(k.velocity_m_s, [0.5, -0.2, 0.1], 1e-15),
+            "{what}: {k:?}"
+        );
+        let deg = k.attitude_rad.map(f64::to_degrees);
+        assert!(close(deg, [8.0, -5.0, 30.0], 1e-12), "{what}: {deg}");
+        let w = k.angular_velocity_rad_s.map(f64::to_degrees);
+        // The paper's model keeps Euler rates, which its small-angle equations take as
+        // the body rates (its attitude rate is the exact conversion).
+        if uav == "nonlinear" {
+            assert!(close(w, [20.0, 0.0, -10.0], 1e-12), "{what}: {w}");
+        }
+        let rates = crate::sim::measurement::euler_rates(
+            &k.attitude_rad,
+            &Vector3::new(20.0, 0.0, -10.0).map(f64::to_radians),
+        );
+        assert!((k.attitude_rate_rad_s - rates).amax() < 1e-12, "{what}");
+        let logged = Vector3::from(sim.log().velocity_m_s[0]);
+        assert!(close(logged, [0.5, -0.2, 0.1], 1e-15), "{what}: {logged}");
+        sim.run_to_end().unwrap();
+        let end = sim.kinematics().attitude_rad.map(f64::to_degrees);
+        assert!(end.x.abs() < 0.5 && end.y.abs() < 0.5, "{what}: {end}");
+        assert!((end.z - 30.0).abs() < 0.5, "{what}: {end}");
+    }
+}
+
+/// With level attitude, no rotation and hover thrust, an initial velocity is uniform
+/// motion: x(t) = v t, exactly what the controller then has nothing to correct.
+#[test]
+fn an_initial_horizontal_velocity_coasts() {
+    let sc = scenario(
+        "hover",
+        &[
+            ("simulation.duration_s", Value::Float(2.0)),
+            ("initial.velocity_m_s", floats(&[1.5, 0.0, 0.0])),
+        ],
+    );
+    let mut sim = Simulation::new(&sc).unwrap();
+    sim.run_to_end().unwrap();
+    let p = sim.kinematics().position_m;
+    assert!(
+        (p.x - 3.0).abs() < 1e-9 && p.y.abs() < 1e-12 && (p.z - 10.0).abs() < 1e-9,
+        "{p}"
+    );
+}
+
+/// A start past the divergence limits, or not finite, is the scenario's error.
+#[test]
+fn an_initial_motion_past_the_limits_or_not_finite_is_refused() {
+    let tilted = |deg: [f64; 3]| {
+        let attitude = ("initial.attitude_deg", floats(&deg));
+        Simulation::new(&scenario("hover", &[attitude])).map(|_| ())
+    };
+    assert!(tilted([10.0, 0.0, 0.0]).is_ok());
+    // Past the default 80° limit.
+    let e = tilted([0.0, 85.0, 0.0]).unwrap_err().to_string();
+    assert!(
+        e.contains("the initial state is past the limits already: UAV tilted"),
+        "{e}"
+    );
+    let e = tilted([0.0, f64::NAN, 0.0]).unwrap_err().to_string();
+    assert!(
+        e.contains("initial.attitude_deg[1] = NaN: must be finite"),
+        "{e}"
+    );
 }
 
 /// A clone of a simulation mid-run continues bit for bit as the original does, for each
