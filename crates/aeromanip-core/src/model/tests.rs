@@ -136,6 +136,52 @@ fn a_number_that_does_not_read_is_located() {
     assert!(!e.contains("is not a number"), "{e}");
 }
 
+/// urdf-rs's other messages name no place ("missing field `izz`"): the link or joint that
+/// it refuses on its own is named, with its line, and malformed XML gets the XML parser's
+/// line and column. A message no single element gives stays as it is.
+#[test]
+fn a_urdf_error_without_a_place_is_located() {
+    let no_izz = LINK_OK.replace(r#" izz="0.001""#, "");
+    let lines = [
+        r#"<?xml version="1.0"?>"#.to_string(),
+        r#"<robot name="t">"#.into(),
+        link("base"),
+        format!(r#"<link name="arm">{no_izz}</link>"#),
+        revolute("j1", "base", "arm", "1 0 0"),
+        "</robot>".into(),
+    ];
+    let e = error_of(&lines.join("\n"));
+    assert!(
+        e.ends_with("line 4: link 'arm': missing field `izz`"),
+        "{e}"
+    );
+    assert!(!e.contains("custom:"), "{e}");
+    let no_mass = LINK_OK.replace(r#"<mass value="1"/>"#, "");
+    let text = robot(&format!(
+        r#"{}<link name="arm">{no_mass}</link>"#,
+        link("base")
+    ));
+    assert!(error_of(&text).ends_with("line 1: link 'arm': missing field `mass`"));
+    let short_axis = robot(&format!(
+        "{}{}{}",
+        link("base"),
+        link("arm"),
+        revolute("j1", "base", "arm", "1 0")
+    ));
+    let e = error_of(&short_axis);
+    assert!(
+        e.contains("joint 'j1': Wrong vector element count, expected 3 found 2"),
+        "{e}"
+    );
+    // Cut short: the XML parser says where.
+    let cut = &lines.join("\n")[..lines[..4].join("\n").len()];
+    let e = error_of(cut);
+    assert!(e.contains("malformed XML at 4:"), "{e}");
+    // No robot element at all: urdf-rs's own words.
+    let e = error_of(r#"<?xml version="1.0"?><notarobot/>"#);
+    assert!(!e.contains("line "), "{e}");
+}
+
 #[test]
 fn non_positive_mass_is_named() {
     let bad = LINK_OK.replace(r#"<mass value="1"/>"#, r#"<mass value="-2"/>"#);

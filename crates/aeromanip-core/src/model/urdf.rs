@@ -55,12 +55,14 @@ impl UrdfSource {
     pub fn from_str(text: &str, source_name: &str) -> Result<Self, ModelError> {
         let robot = urdf_rs::read_from_string(text).map_err(|e| ModelError::Parse {
             source_name: source_name.into(),
-            // urdf-rs says "invalid float literal" without where: find it.
-            message: match e.to_string() {
-                m if m.contains("float") || m.contains("vector element") => {
-                    misread_number(text).unwrap_or(m)
-                }
-                m => m,
+            // urdf-rs says "invalid float literal" or "missing field `izz`" without
+            // where: find it.
+            message: {
+                let m = urdf_rs_message(&e);
+                let number = m.contains("float") || m.contains("vector element");
+                (number.then(|| misread_number(text)).flatten())
+                    .or_else(|| locate_refused_element(text, &m))
+                    .unwrap_or(m)
             },
         })?;
         let has_inertial = scan_inertial_elements(text, source_name)?;
@@ -308,6 +310,72 @@ fn xml_events(text: &str) -> xml::reader::EventReader<&[u8]> {
         .override_encoding(Some(xml::Encoding::Utf8))
         .ignore_invalid_encoding_declarations(true);
     xml::reader::EventReader::new_with_config(text.as_bytes(), config)
+}
+
+/// urdf-rs's message without serde's "custom: " prefix.
+fn urdf_rs_message(e: &urdf_rs::UrdfError) -> String {
+    let m = e.to_string();
+    m.strip_prefix("custom: ").map_or(m.clone(), str::to_string)
+}
+
+/// Where urdf-rs's `message` comes from, for a message that names no place: the XML
+/// parser's own error, with its line and column, when the XML is malformed (urdf-rs says
+/// "No elements found"); else the first `<link>` or `<joint>` that urdf-rs refuses with
+/// the same message on its own, as "line 12: link 'arm': missing field `izz`". `None`
+/// when neither is found.
+fn locate_refused_element(text: &str, message: &str) -> Option<String> {
+    use xml::common::Position;
+    use xml::reader::XmlEvent;
+    use xml::writer::{EmitterConfig, EventWriter, XmlEvent as Out};
+    let mut reader = xml_events(text);
+    let mut depth = 0usize;
+    // The element being copied: a writer holding it inside a root, its name, its line.
+    let mut probe: Option<(EventWriter<Vec<u8>>, String, u64)> = None;
+    loop {
+        let event = match reader.next() {
+            Ok(event) => event,
+            Err(e) => return Some(format!("malformed XML at {e}")),
+        };
+        if let XmlEvent::StartElement {
+            name, attributes, ..
+        } = &event
+        {
+            depth += 1;
+            let kind = name.local_name.as_str();
+            if depth == 2 && matches!(kind, "link" | "joint") {
+                let named = attributes.iter().find(|a| a.name.local_name == "name");
+                let id = format!("{kind} '{}'", named.map_or("", |a| a.value.as_str()));
+                let config = EmitterConfig::new().write_document_declaration(false);
+                let mut w = config.create_writer(Vec::new());
+                w.write(Out::start_element("robot").attr("name", "probe"))
+                    .ok()?;
+                probe = Some((w, id, reader.position().row + 1));
+            }
+        }
+        if let (Some((w, ..)), Some(out)) = (&mut probe, event.as_writer_event()) {
+            w.write(out).ok()?;
+        }
+        match event {
+            XmlEvent::EndElement { .. } => {
+                depth -= 1;
+                let ended = if depth == 1 { probe.take() } else { None };
+                if let Some((mut w, id, line)) = ended {
+                    w.write(Out::end_element()).ok()?;
+                    let alone = String::from_utf8(w.into_inner()).ok()?;
+                    if let Err(e) = urdf_rs::read_from_string(&alone) {
+                        if urdf_rs_message(&e) == message {
+                            return Some(format!("line {line}: {id}: {message}"));
+                        }
+                    }
+                }
+                if depth == 0 {
+                    return None;
+                }
+            }
+            XmlEvent::EndDocument => return None,
+            _ => {}
+        }
+    }
 }
 
 /// The first numeric attribute of the URDF that does not read as numbers, as "link 'l'
