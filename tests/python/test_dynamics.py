@@ -57,6 +57,14 @@ def test_fixed_base_model_from_urdf(repo) -> None:
     q = np.array([0.3, -0.5, 0.2])
     tau = arm.rnea(q, np.zeros(3), np.zeros(3))  # static gravity torques
     np.testing.assert_allclose(arm.aba(q, np.zeros(3), tau), np.zeros(3), atol=1e-12)
+    # The URDF's <limit> elements, in SI units.
+    limits = arm.joint_limits
+    assert list(limits) == ["joint1", "joint2", "joint3"]
+    assert limits["joint1"] == {"lower": -1.7453292519943295, "upper": 1.7453292519943295, "effort": 6.0, "velocity": 3.0}
+    assert [limits[j]["effort"] for j in ("joint2", "joint3")] == [4.0, 2.0]
+    floating = aeromanip.Model.from_urdf(repo / "assets" / "urdf" / "arm_3dof.urdf", floating_base=True)
+    free = floating.joint_limits[floating.joint_names[0]]
+    assert free == {"lower": -np.inf, "upper": np.inf, "effort": np.inf, "velocity": np.inf}
 
 
 def test_forward_kinematics_and_centre_of_mass(arm_model: aeromanip.Model, rng: np.random.Generator) -> None:

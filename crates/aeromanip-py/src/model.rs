@@ -12,6 +12,7 @@ use aeromanip_core::spatial::Transform;
 use numpy::{PyArray1, PyArray2, PyArray3, PyArrayMethods};
 use pyo3::exceptions::{PyKeyError, PyValueError};
 use pyo3::prelude::*;
+use pyo3::types::PyDict;
 use std::path::PathBuf;
 
 /// A multibody model and its workspace.
@@ -175,6 +176,24 @@ impl PyModel {
     #[getter]
     fn joint_names(&self) -> Vec<String> {
         self.model.joints().iter().map(|j| j.name.clone()).collect()
+    }
+
+    /// Each joint's limits from its URDF `<limit>`, `{joint: {"lower", "upper",
+    /// "effort", "velocity"}}`, in the joint's units (rad, rad/s, N·m; m, m/s, N for a
+    /// prismatic joint); ±inf where none (the floating base's free joint has none).
+    #[getter]
+    fn joint_limits<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let out = PyDict::new(py);
+        for joint in self.model.joints() {
+            let l = &joint.limits;
+            let limits = PyDict::new(py);
+            limits.set_item("lower", l.lower)?;
+            limits.set_item("upper", l.upper)?;
+            limits.set_item("effort", l.effort)?;
+            limits.set_item("velocity", l.velocity)?;
+            out.set_item(&joint.name, limits)?;
+        }
+        Ok(out)
     }
 
     /// Names of the operational frames (merged fixed links, tool tips).
