@@ -28,6 +28,9 @@ or strays more than ``max_position_error_m`` from the hover point.
 **Randomisation**: ``reset(seed=...)`` draws the payload mass grasped by the gripper
 uniformly from ``payload_range_kg`` with ``self.np_random`` (scenarios with a payload
 section only, such as ``pick-place``); ``reset(options={"payload_kg": m})`` fixes it.
+With ``initial_tilt_deg=t`` each episode also starts tilted: roll and pitch drawn
+uniformly from ``[-t, t]`` degrees (the scenario's ``initial.attitude_deg``), a
+disturbance for the policy to recover from.
 """
 
 from __future__ import annotations
@@ -62,6 +65,7 @@ class AerialManipulationEnv(gymnasium.Env):
         control_period_s: simulated time of one env step (s); a whole number of RK4 steps.
         max_setpoint_offset_m: set-point offset (m) of a full action ``|a_i| = 1``.
         payload_range_kg: ``(low, high)`` of the payload mass drawn at each reset (kg).
+        initial_tilt_deg: largest roll and pitch drawn at each reset (deg, 0: level).
         action_cost: weight of ``|a|²`` in the reward.
         max_position_error_m: distance from the hover point that ends the episode (m).
         termination_penalty: reward given once when the episode terminates early.
@@ -80,6 +84,7 @@ class AerialManipulationEnv(gymnasium.Env):
         control_period_s: float = 0.02,
         max_setpoint_offset_m: float = 0.3,
         payload_range_kg: Tuple[float, float] = (0.0, 0.3),
+        initial_tilt_deg: float = 0.0,
         action_cost: float = 0.01,
         max_position_error_m: float = 2.0,
         termination_penalty: float = 10.0,
@@ -108,7 +113,16 @@ class AerialManipulationEnv(gymnasium.Env):
         low, high = (float(payload_range_kg[0]), float(payload_range_kg[1]))
         if not (0.0 <= low <= high < 1e6):
             raise ValueError(f"payload_range_kg must satisfy 0 <= low <= high < 1e6 kg, got {payload_range_kg}")
-        self._has_payload = self._base.to_dict().get("payload") is not None
+        settings = self._base.to_dict()
+        self._has_payload = settings.get("payload") is not None
+        max_tilt = float(settings["limits"]["max_tilt_deg"])
+        tilt = float(initial_tilt_deg)
+        if not (0.0 <= tilt < max_tilt):
+            raise ValueError(
+                f"initial_tilt_deg must satisfy 0 <= tilt < limits.max_tilt_deg = {max_tilt}, got {initial_tilt_deg}"
+            )
+        self.initial_tilt_deg = tilt
+        self._base_attitude_deg = list(settings["initial"].get("attitude_deg") or [0.0, 0.0, 0.0])
         self.payload_range_kg = (low, high)
         self.max_setpoint_offset_m = float(max_setpoint_offset_m)
         self.action_cost = float(action_cost)
@@ -131,6 +145,7 @@ class AerialManipulationEnv(gymnasium.Env):
         self.observation_space = spaces.Box(-np.inf, np.inf, shape=(size,), dtype=np.float32)
         self.action_space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
         self.payload_kg = 0.0
+        self.initial_attitude_deg = list(self._base_attitude_deg)
 
     # ---- gymnasium API ------------------------------------------------------------------
 
@@ -145,13 +160,19 @@ class AerialManipulationEnv(gymnasium.Env):
             payload = float(self.np_random.uniform(*self.payload_range_kg))
         else:
             payload = 0.0
+        changes: dict[str, Any] = {}
         if self._has_payload:
-            scenario = self._base.with_overrides(payload_kg=payload)
+            changes["payload.mass_kg"] = payload
         elif payload != 0.0:
             raise ValueError(f"scenario '{self._base.name}' has no payload section to set payload_kg in")
-        else:
-            scenario = self._base
+        attitude = list(self._base_attitude_deg)
+        if self.initial_tilt_deg > 0.0:
+            roll, pitch = self.np_random.uniform(-self.initial_tilt_deg, self.initial_tilt_deg, size=2)
+            attitude[:2] = [float(roll), float(pitch)]
+            changes["initial.attitude_deg"] = attitude
+        scenario = self._base.with_overrides(overrides=changes) if changes else self._base
         self.payload_kg = payload
+        self.initial_attitude_deg = attitude
         self._sim = native.Simulator(scenario)
         self._hover_point_m = self._sim.position_setpoint_m
         return self._observation(), self._info()
@@ -205,6 +226,7 @@ class AerialManipulationEnv(gymnasium.Env):
         return {
             "time_s": self._sim.time_s,
             "payload_kg": self.payload_kg,
+            "initial_attitude_deg": self.initial_attitude_deg,
             "setpoint_m": self._sim.position_setpoint_m,
         }
 

@@ -51,6 +51,24 @@ def test_seeded_resets_are_deterministic() -> None:
     assert np.all(a[2] <= 0.0)
 
 
+def test_resets_can_start_tilted() -> None:
+    env = AerialManipulationEnv(duration_s=1.0, initial_tilt_deg=6.0)
+    obs, info = env.reset(seed=3)
+    roll, pitch, yaw = np.degrees(obs[6:9].astype(np.float64))
+    assert info["initial_attitude_deg"][:2] == pytest.approx([roll, pitch], abs=1e-4)
+    assert 0.0 < max(abs(roll), abs(pitch)) <= 6.0 and yaw == pytest.approx(0.0, abs=1e-6)
+    again, _ = env.reset(seed=3)
+    np.testing.assert_array_equal(again, obs)
+    other, _ = env.reset(seed=4)
+    assert not np.array_equal(other[6:8], obs[6:8])
+    # The same seed draws the same payload with or without a tilt.
+    level = AerialManipulationEnv(duration_s=1.0)
+    assert level.reset(seed=3)[1]["payload_kg"] == info["payload_kg"]
+    np.testing.assert_array_equal(level.reset(seed=3)[0][6:8], 0.0)
+    with pytest.raises(ValueError, match="initial_tilt_deg must satisfy"):
+        AerialManipulationEnv(initial_tilt_deg=85.0)
+
+
 def test_episode_truncates_at_the_scenario_end() -> None:
     env = AerialManipulationEnv(duration_s=1.0, control_period_s=0.05)
     env.reset(seed=0, options={"payload_kg": 0.0})
