@@ -149,6 +149,19 @@ def test_scenario_from_a_path(repo, tmp_path) -> None:
         aeromanip.load_scenario(b"bad\xff.toml")
 
 
+def test_an_override_path_is_relative_to_the_working_directory(repo, tmp_path, monkeypatch) -> None:
+    (tmp_path / "sub").mkdir()
+    (tmp_path / "mine.urdf").write_bytes((repo / "assets" / "urdf" / "arm_1dof.urdf").read_bytes())
+    (tmp_path / "sub" / "s.toml").write_text('name = "s"\nvehicle = "shipped:vehicles/s1000.toml"\n[simulation]\nduration_s = 0.2\n')
+    monkeypatch.chdir(tmp_path)
+    sc = aeromanip.load_scenario("sub/s.toml", overrides={"arm": "mine.urdf"})
+    assert aeromanip.Simulator(sc).arm_state[0].shape == (1,)
+    # The keyword, and a disturbed start by keywords too.
+    tilted = aeromanip.Simulator("sub/s.toml", arm=tmp_path / "mine.urdf", initial_attitude_deg=[5.0, 0.0, 0.0], initial_velocity_m_s=[0.0, 1.0, 0.0])
+    assert np.degrees(tilted.kinematics["attitude_rad"][0]) == pytest.approx(5.0)
+    np.testing.assert_allclose(tilted.kinematics["velocity_m_s"], [0.0, 1.0, 0.0], atol=1e-15)
+
+
 def test_unknown_keyword_is_a_type_error() -> None:
     with pytest.raises(TypeError, match="unexpected override keyword 'duration'.*overrides="):
         aeromanip.load_scenario("hover", duration=3.0)

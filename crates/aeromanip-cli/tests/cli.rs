@@ -184,6 +184,47 @@ fn option_values_take_the_scenario_files_names() {
     assert_eq!(json("pinv", "feed_forward").1, "feed_forward");
 }
 
+/// A path given with `--set` is relative to the working directory, for a scenario file
+/// in another folder too (whose own paths are relative to that folder).
+#[test]
+fn a_set_path_is_relative_to_the_working_directory() {
+    let dir = scratch("set-path");
+    let assets = concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets");
+    std::fs::copy(
+        format!("{assets}/urdf/arm_1dof.urdf"),
+        dir.join("mine.urdf"),
+    )
+    .unwrap();
+    std::fs::create_dir_all(dir.join("sub")).unwrap();
+    let scenario = "name = \"s\"\nvehicle = \"shipped:vehicles/s1000.toml\"\n\
+                    arm = \"shipped:urdf/arm_3dof.urdf\"\n[simulation]\nduration_s = 0.2\n";
+    std::fs::write(dir.join("sub/s.toml"), scenario).unwrap();
+    let args = [
+        "run",
+        "sub/s.toml",
+        "--no-log",
+        "--json",
+        "--set",
+        "arm=mine.urdf",
+    ];
+    let o = aeromanip(&args, &dir);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["steps"], 200);
+    // Not the scenario's folder: sub/mine.urdf does not exist, and is not what is named.
+    let o = aeromanip(
+        &["run", "sub/s.toml", "--no-log", "--set", "arm=other.urdf"],
+        &dir,
+    );
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    let wanted = dir.canonicalize().unwrap().join("other.urdf");
+    assert!(
+        err.contains(&format!("cannot read '{}'", wanted.display())),
+        "{err}"
+    );
+}
+
 /// Runs a failing command and checks the exit code, that stderr names `needle`, and
 /// that the log asked for was not written.
 fn fails(args: &[&str], code: i32, needles: &[&str]) {

@@ -772,11 +772,18 @@ impl Scenario {
         Self::resolve(file, self.source_name.clone(), self.origin.clone())
     }
 
-    /// Applies dotted-key overrides and reloads.
+    /// Applies dotted-key overrides and reloads. A relative path given for `arm` or
+    /// `vehicle` is relative to the working directory, as a path typed on a command line
+    /// is (inside a scenario file, paths are relative to the file).
     pub fn with_overrides(
         &self,
         overrides: &[(String, toml::Value)],
     ) -> Result<Self, ScenarioError> {
+        let overrides: Vec<(String, toml::Value)> = overrides
+            .iter()
+            .map(|(key, value)| (key.clone(), self.from_working_directory(key, value)))
+            .collect();
+        let overrides = overrides.as_slice();
         let mut file = self.file.clone();
         let payload = overrides
             .iter()
@@ -792,6 +799,23 @@ impl Scenario {
         }
         file.set_all(overrides)?;
         self.with_file(file)
+    }
+
+    /// `value` of the override `key`, a relative `arm` or `vehicle` path made absolute
+    /// against the working directory for a scenario from a file (whose own paths are
+    /// relative to its folder). A shipped scenario already reads such a path from the
+    /// working directory when it names no shipped asset (`read_relative`).
+    fn from_working_directory(&self, key: &str, value: &toml::Value) -> toml::Value {
+        match (key, value, &self.origin) {
+            ("arm" | "vehicle", toml::Value::String(path), ScenarioOrigin::File(_))
+                if !path.starts_with(SHIPPED_PREFIX)
+                    && !path.trim().is_empty()
+                    && Path::new(path).is_relative() =>
+            {
+                toml::Value::String(absolute(Path::new(path)).display().to_string())
+            }
+            _ => value.clone(),
+        }
     }
 
     fn resolve(
