@@ -30,7 +30,10 @@ pub const KEYWORDS: &[(&str, &str)] = &[
     ("initial_joint_positions", "initial.joint_positions"),
     ("initial_velocity_m_s", "initial.velocity_m_s"),
     ("initial_attitude_deg", "initial.attitude_deg"),
-    ("initial_angular_velocity_deg_s", "initial.angular_velocity_deg_s"),
+    (
+        "initial_angular_velocity_deg_s",
+        "initial.angular_velocity_deg_s",
+    ),
     ("arm", "arm"),
     ("mount_xyz_m", "mount_xyz_m"),
     ("max_tilt_deg", "limits.max_tilt_deg"),

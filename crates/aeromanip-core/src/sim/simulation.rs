@@ -299,8 +299,9 @@ pub struct Simulation {
     wall_s: f64,
     /// When and why a step diverged, once one has.
     diverged: Option<(f64, String)>,
-    /// The steps whose events have been applied: those before this one (an event is
-    /// applied at the start of its step, so a step that fails after it has still seen it).
+    /// The steps whose events have been applied: those before this one. An event is
+    /// applied when the run reaches its step (at the end of the step before, before that
+    /// time is logged; at step 0, before the first sample).
     events_applied: u64,
 }
 
@@ -783,6 +784,7 @@ impl Simulation {
             &arm_start,
             &start_position,
         ))?;
+        sim.events()?;
         sim.record()?;
         let (position, roll, pitch) = sim.position_roll_pitch();
         sim.check_divergence(&position, roll, pitch)
@@ -1208,6 +1210,9 @@ impl Simulation {
 
     /// Applies the events due at the current step: payload grasp/release, rotor failure.
     fn events(&mut self) -> Result<(), SimError> {
+        if self.events_applied > self.step {
+            return Ok(()); // applied when the step before ended
+        }
         if let Some((attach, release)) = self.payload_steps {
             let held = self.step >= attach && self.step < release;
             match &mut self.plant {
@@ -1294,6 +1299,10 @@ impl Simulation {
         let (position, roll, pitch) = self.position_roll_pitch();
         self.track_peaks(&position, roll, pitch);
         self.check_divergence(&position, roll, pitch)?;
+        // The events of the time reached, before it is logged: a sample at an event's
+        // time is after the event, on every model (a decoupled model's arm, recorded
+        // ahead, already is).
+        self.events()?;
         // The last step is logged too when the log period does not divide the run: a
         // log ends where the run does.
         if self.step.is_multiple_of(self.log_every) || self.step == self.total_steps {

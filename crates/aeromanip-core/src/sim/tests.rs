@@ -351,7 +351,9 @@ fn qp_allocator_rides_out_a_rotor_failure() {
 }
 
 /// The summary's events fall on the step where `events` applies them, in time order, and
-/// each says whether the run got there; the rotor's speed shows the failure in that step.
+/// each says whether the run got there: an event is applied when the run reaches its
+/// time, before that time is logged; the rotor's speed shows the failure in the step
+/// after.
 #[test]
 fn the_summary_lists_each_event_at_its_step_and_whether_the_run_reached_it() {
     let f = Value::Float;
@@ -373,14 +375,14 @@ fn the_summary_lists_each_event_at_its_step_and_whether_the_run_reached_it() {
     assert!(!event(&sim));
     sim.step_n(999).unwrap();
     let hover_speed = sim.state().x[0];
+    assert!(!event(&sim), "t = 0.999 s");
     sim.step().unwrap();
     assert!(
-        !event(&sim),
-        "the failure is applied at the start of step 1000"
+        event(&sim),
+        "the failure is applied when t = 1 s is reached"
     );
     assert!((sim.state().x[0] - hover_speed).abs() < 1e-9 * hover_speed);
     sim.step().unwrap();
-    assert!(event(&sim));
     assert!(
         sim.state().x[0] < 0.995 * hover_speed,
         "rotor 0 spins down in step 1000"
@@ -1369,6 +1371,38 @@ fn an_initial_motion_past_the_limits_or_not_finite_is_refused() {
         e.contains("initial.attitude_deg[1] = NaN: must be finite"),
         "{e}"
     );
+}
+
+/// A sample at an event's time is after the event on every model: the 0.3 kg payload
+/// grasped at 5.5 s loads the arm's reaction from the 5.5 s sample on, coupled and
+/// decoupled alike (the coupled model's sample there used to be the one before).
+#[test]
+fn every_model_logs_an_event_at_its_time() {
+    let mut jumps = vec![];
+    for model in ["coupled", "decoupled", "corrected"] {
+        let sc = scenario(
+            "pick-place",
+            &[
+                ("simulation.duration_s", Value::Float(5.6)),
+                ("simulation.model", s(model)),
+                ("payload.mass_kg", Value::Float(0.3)),
+            ],
+        );
+        let log = run_scenario(&sc).unwrap().log;
+        let k = log.time_s.iter().position(|&t| t >= 5.5 - 1e-9).unwrap();
+        assert_eq!(log.step[k], 5500);
+        let fz = |k: usize| log.reaction_force_n[k][2];
+        let before = (fz(k - 1) - fz(k - 2)).abs();
+        let at = fz(k) - fz(k - 1);
+        assert!(before < 0.05, "{model}: {before}");
+        jumps.push(at);
+    }
+    // The payload's weight, 0.3 kg × g, pulls the arm down from the sample at 5.5 s (the
+    // corrected model logs only the part beyond the composite body: none of it).
+    let weight = 0.3 * 9.81;
+    assert!((jumps[1] + weight).abs() < 0.01 * weight, "{jumps:?}");
+    assert!(jumps[0] < -0.5 * weight, "{jumps:?}");
+    assert!(jumps[2].abs() < 0.05 * weight, "{jumps:?}");
 }
 
 /// A clone of a simulation mid-run continues bit for bit as the original does, for each
