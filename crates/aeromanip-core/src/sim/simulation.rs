@@ -1301,8 +1301,11 @@ impl Simulation {
         self.check_divergence(&position, roll, pitch)?;
         // The events of the time reached, before it is logged: a sample at an event's
         // time is after the event, on every model (a decoupled model's arm, recorded
-        // ahead, already is).
-        self.events()?;
+        // ahead, already is). Not at the end: no step would see them, and an event at
+        // or after the end of a run is one it did not reach.
+        if self.step < self.total_steps {
+            self.events()?;
+        }
         // The last step is logged too when the log period does not divide the run: a
         // log ends where the run does.
         if self.step.is_multiple_of(self.log_every) || self.step == self.total_steps {

@@ -1405,6 +1405,31 @@ fn every_model_logs_an_event_at_its_time() {
     assert!(jumps[2].abs() < 0.05 * weight, "{jumps:?}");
 }
 
+/// An event at the run's end is one the run did not reach: no step sees it, and the last
+/// sample is before it.
+#[test]
+fn an_event_at_the_end_of_the_run_is_not_reached() {
+    let f = Value::Float;
+    let sc = scenario(
+        "rotor-failure",
+        &[
+            ("simulation.duration_s", f(2.0)),
+            ("rotor_failure.at_s", f(2.0)),
+        ],
+    );
+    let mut sim = Simulation::new(&sc).unwrap();
+    let summary = sim.run_to_end().unwrap();
+    assert!(!summary.events[0].happened, "{:?}", summary.events);
+    let one_step_more = scenario(
+        "rotor-failure",
+        &[
+            ("simulation.duration_s", f(2.001)),
+            ("rotor_failure.at_s", f(2.0)),
+        ],
+    );
+    assert!(run_scenario(&one_step_more).unwrap().summary.events[0].happened);
+}
+
 /// A clone of a simulation mid-run continues bit for bit as the original does, for each
 /// model and allocator (the QP allocator's clone builds its own solver), and the two are
 /// independent: a new setpoint for the clone leaves the original's run unchanged.
