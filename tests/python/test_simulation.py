@@ -57,6 +57,38 @@ def test_a_scenario_pickles_and_comes_back_from_its_toml() -> None:
         aeromanip.Scenario.from_toml("name = 3", "mine")
 
 
+def test_a_run_result_pickles_bit_for_bit() -> None:
+    import pickle
+
+    runs = [
+        aeromanip.run("pick-place", duration_s=2.0, allocator="qp", payload_kg=0.2),
+        aeromanip.run("swing-1dof", duration_s=1.0, model="decoupled"),
+        aeromanip.run("hover", duration_s=0.5),  # no arm: empty joint arrays
+    ]
+    for run in runs:
+        back = pickle.loads(pickle.dumps(run))
+        assert back.summary == run.summary  # the timing too: the same run, not a rerun
+        assert_same_run(back, run)
+        assert (back.model, back.scenario, back.joint_names) == (run.model, run.scenario, run.joint_names)
+    # Bytes that are not a pickled run say so.
+    scenario = aeromanip.load_scenario("hover")
+    for junk in (b"", b"amrun\x00\x00\x01" + b"\xff" * 9, pickle.dumps(runs[2])[:-40]):
+        with pytest.raises(ValueError, match="not a pickled RunResult"):
+            aeromanip.RunResult._from_state(scenario, junk)
+
+
+def test_run_results_come_back_from_other_processes() -> None:
+    import concurrent.futures
+    import functools
+    import multiprocessing
+
+    spawn = multiprocessing.get_context("spawn")
+    short = functools.partial(aeromanip.run, duration_s=0.5)
+    with concurrent.futures.ProcessPoolExecutor(2, mp_context=spawn) as pool:
+        results = list(pool.map(short, ["hover", "swing-1dof"]))
+    assert_same_run(results[1], aeromanip.run("swing-1dof", duration_s=0.5))
+
+
 def test_to_toml_saved_anywhere_runs_the_same(tmp_path) -> None:
     sc = aeromanip.load_scenario("pick-place", duration_s=1.0, payload_kg=0.2)
     saved = tmp_path / "mine.toml"

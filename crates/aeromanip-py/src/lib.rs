@@ -8,6 +8,7 @@
 mod convert;
 mod errors;
 mod model;
+mod run_state;
 mod scenario;
 mod simulation;
 

@@ -8,6 +8,7 @@
 
 use crate::convert::{matrix, real_vector, rows, serde_to_py, type_name, vector};
 use crate::errors::{to_py_err, DivergenceError};
+use crate::run_state;
 use crate::scenario::{collect_overrides, scenario_arg, PyScenario};
 use aeromanip_cli::atomic::{extension_mismatch, Interrupt};
 use aeromanip_cli::mcap_log::write_run_mcap_interruptible;
@@ -20,7 +21,7 @@ use nalgebra::Vector3;
 use numpy::{PyArray1, PyArray2};
 use pyo3::exceptions::{PyRuntimeError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyList, PyString};
+use pyo3::types::{PyBytes, PyDict, PyList, PyString};
 use std::ops::ControlFlow;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
@@ -248,6 +249,10 @@ pub struct PyRunResult {
     scenario: Scenario,
     kind: ModelKind,
 }
+
+/// What `RunResult.__reduce__` gives pickle: the function that rebuilds it and its
+/// arguments.
+type Reduced<'py> = (Bound<'py, PyAny>, (PyScenario, Bound<'py, PyBytes>));
 
 impl PyRunResult {
     fn new(result: RunResult, scenario: Scenario) -> Self {
@@ -481,6 +486,27 @@ impl PyRunResult {
             Ok(stats) => Ok(stats.bytes),
             Err(e) => Err(to_py_err(e)),
         }
+    }
+
+    /// Pickling (multiprocessing, joblib, a cache on disk): the scenario as its portable
+    /// TOML text and the run as bytes, every value given back bit for bit.
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<Reduced<'py>> {
+        let this = slf.get();
+        let state = run_state::encode(&this.result)
+            .map_err(|e| PyValueError::new_err(format!("cannot pickle this RunResult: {e}")))?;
+        let scenario = PyScenario {
+            scenario: this.scenario.clone(),
+        };
+        let from_state = slf.get_type().getattr("_from_state")?;
+        Ok((from_state, (scenario, PyBytes::new(slf.py(), &state))))
+    }
+
+    /// The run a pickle holds (see `__reduce__`).
+    #[staticmethod]
+    fn _from_state(scenario: PyRef<'_, PyScenario>, state: &[u8]) -> PyResult<Self> {
+        let result = run_state::decode(state)
+            .map_err(|e| PyValueError::new_err(format!("not a pickled RunResult: {e}")))?;
+        Ok(PyRunResult::new(result, scenario.scenario.clone()))
     }
 
     fn __len__(&self) -> usize {

@@ -4,11 +4,11 @@
 //! per-joint or per-rotor values are stored row-major: sample `k`, joint `j` is at
 //! `k * joint_count + j`.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::collections::TryReserveError;
 
 /// Allocation outcome of a control sample, as stored in the log.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum AllocationCode {
     /// Every rotor within its limits.

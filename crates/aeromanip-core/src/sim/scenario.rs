@@ -781,7 +781,7 @@ impl Scenario {
     ) -> Result<Self, ScenarioError> {
         let overrides: Vec<(String, toml::Value)> = overrides
             .iter()
-            .map(|(key, value)| (key.clone(), self.from_working_directory(key, value)))
+            .map(|(key, value)| (key.clone(), self.path_from_working_directory(key, value)))
             .collect();
         let overrides = overrides.as_slice();
         let mut file = self.file.clone();
@@ -805,7 +805,7 @@ impl Scenario {
     /// against the working directory for a scenario from a file (whose own paths are
     /// relative to its folder). A shipped scenario already reads such a path from the
     /// working directory when it names no shipped asset (`read_relative`).
-    fn from_working_directory(&self, key: &str, value: &toml::Value) -> toml::Value {
+    fn path_from_working_directory(&self, key: &str, value: &toml::Value) -> toml::Value {
         match (key, value, &self.origin) {
             ("arm" | "vehicle", toml::Value::String(path), ScenarioOrigin::File(_))
                 if !path.starts_with(SHIPPED_PREFIX)

@@ -26,7 +26,7 @@ use crate::vehicle::{
     PseudoInverseAllocator, QpAllocator, Vehicle, VehicleError,
 };
 use nalgebra::{Vector3, Vector4};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::ops::ControlFlow;
 use thiserror::Error;
 
@@ -169,7 +169,7 @@ impl AnyAllocator {
 /// Summary of a run: the numbers the paper reports, and how fast it ran. The final values
 /// are the state's at the end and the peaks are taken over every step, so neither depends
 /// on the log rate.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RunSummary {
     /// Scenario name.
     pub scenario: String,
@@ -224,7 +224,7 @@ pub struct RunSummary {
 }
 
 /// A scheduled event of a scenario, as a run saw it.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RunEvent {
     /// The scenario field that schedules it (`rotor_failure.at_s`, `payload.attach_at_s`,
     /// `payload.release_at_s`).
