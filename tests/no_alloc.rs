@@ -127,7 +127,14 @@ fn dynamics_and_rk4_steps_allocate_nothing() {
             .unwrap();
         let mut sim = Simulation::new(&sc).unwrap();
         sim.step_n(100).unwrap();
+        // A branch too: a clone keeps the room its log reserved for the rest of the run.
+        let mut branch = sim.clone();
         let n = allocations_during(|| sim.step_n(2000).unwrap());
         assert_eq!(n, 0, "{model_kind} ({arm_drive}): closed-loop steps");
+        let n = allocations_during(|| branch.step_n(2000).unwrap());
+        assert_eq!(
+            n, 0,
+            "{model_kind} ({arm_drive}): a clone's closed-loop steps"
+        );
     }
 }

@@ -2,13 +2,11 @@
 
 from __future__ import annotations
 
-import threading
-
 import numpy as np
 import pytest
 
 import aeromanip
-from test_simulation import assert_same_run
+from test_simulation import assert_runs_alongside, assert_same_run
 
 
 def scenarios(count: int) -> list[aeromanip.Scenario]:
@@ -83,14 +81,8 @@ def test_compare_refuses_a_model() -> None:
 def test_batches_release_the_gil() -> None:
     # That `threads` workers run at once is a Rust test (batch_threads_run_at_the_same_time)
     # and the speed-up a benchmark (batch/pick_place_x64): here, that Python runs meanwhile.
-    ticks = 0
-    work = [aeromanip.load_scenario("pick-place", duration_s=20.0)] * 2
-    worker = threading.Thread(target=aeromanip.run_batch, args=(work,), kwargs={"threads": 2})
-    worker.start()
-    while worker.is_alive():
-        ticks += 1
-    worker.join()
-    assert ticks > 10_000  # the main thread ran while the batch did
+    work = [aeromanip.load_scenario("pick-place", duration_s=500.0)] * 4
+    assert_runs_alongside(lambda: aeromanip.run_batch(work, threads=2))
 
 
 def test_batch_progress_counts_finished_runs() -> None:

@@ -303,6 +303,13 @@ def test_bare_uav_has_empty_joint_arrays() -> None:
 def test_step_and_progress_arguments_are_named() -> None:
     sim = aeromanip.Simulator("hover", duration_s=0.01)
     assert sim.step(2**70) == 10 and sim.done  # past u64: to the end, as any large n
+    # What a user's __index__ raises comes through as it is.
+    class Broken:
+        def __index__(self) -> int:
+            raise ValueError("mine")
+
+    with pytest.raises(ValueError, match="^mine$"):
+        aeromanip.Simulator("hover", duration_s=0.01).step(Broken())
     # NumPy's integers are integers (a count from an array), its bool is not.
     sim = aeromanip.Simulator("hover", duration_s=0.01)
     assert sim.step(np.int64(3)) == 3 and sim.step(np.uint8(2)) == 2 and sim.step_count == 5
@@ -447,14 +454,23 @@ def test_position_setpoint_moves_the_uav() -> None:
 # ---- the GIL and interruption ---------------------------------------------------------------
 
 
-def test_runs_release_the_gil() -> None:
-    ticks = 0
-    worker = threading.Thread(target=aeromanip.run, args=("pick-place",), kwargs={"duration_s": 40.0})
+def assert_runs_alongside(work) -> None:
+    """`work()`, on a thread, leaves the GIL to this one: the longest stretch this thread
+    did not run is a small part of the whole (one call holding the GIL throughout would
+    be a single stretch as long as the call)."""
+    worker = threading.Thread(target=work)
+    ticks = [time.perf_counter()]
     worker.start()
     while worker.is_alive():
-        ticks += 1
+        ticks.append(time.perf_counter())
     worker.join()
-    assert ticks > 10_000  # the main thread ran while the simulation did
+    total, longest = ticks[-1] - ticks[0], float(np.diff(ticks).max())
+    assert total > 0.2, f"the call took {total:.3f} s: too short to tell"
+    assert longest < 0.5 * total, f"this thread stood still {longest:.3f} s of {total:.3f} s"
+
+
+def test_runs_release_the_gil() -> None:
+    assert_runs_alongside(lambda: aeromanip.run("pick-place", duration_s=1000.0))
 
 
 def test_progress_reports_the_end_of_short_runs() -> None:

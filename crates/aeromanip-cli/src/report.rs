@@ -182,7 +182,7 @@ pub fn comparison_text(scenario: &Scenario, c: &Comparison) -> String {
     let _ = writeln!(
         out,
         "  {:<21} {:>12} {:>12} {:>14} {:>12}",
-        "in any plane", "|Δ final xy|", "Δ final xy", "max |Δxy| (m)", "max |Δatt|"
+        "in any plane", "|Δ final xy|", "rel. Δ xy", "max |Δxy| (m)", "max |Δatt|"
     );
     for kind in [ModelKind::Decoupled, ModelKind::Corrected] {
         let e = c.error(kind);

@@ -600,7 +600,9 @@ impl PySimulator {
     /// A branch of this simulator: a new one at the same state (time, flight, controller,
     /// setpoint, log so far) that continues bit for bit as this one would, and apart from
     /// it: an MPC rollout or a what-if from mid-run without replaying from t = 0. Also
-    /// `copy.copy(sim)` and `copy.deepcopy(sim)`.
+    /// `copy.copy(sim)` and `copy.deepcopy(sim)`. The branch's `wall_s` starts from the
+    /// original's (the run so far is both's); a QP allocator builds its solver again at
+    /// the branch's first solve.
     fn copy(&self) -> PyResult<PySimulator> {
         let state = self.lock()?.clone();
         Ok(PySimulator {
@@ -1026,14 +1028,14 @@ fn indexed(py: Python<'_>, i: usize, e: PyErr) -> PyErr {
 fn step_count_arg(n: &Bound<'_, PyAny>) -> PyResult<u64> {
     // Any integer, NumPy's included (`operator.index`), but not a bool.
     let index = n.py().import("operator")?.getattr("index")?;
+    let not_an_int =
+        || PyTypeError::new_err(format!("n must be an int (steps), got {}", type_name(n)));
     let n = match index.call1((n,)) {
-        Ok(i) if !n.is_instance_of::<pyo3::types::PyBool>() => i,
-        _ => {
-            return Err(PyTypeError::new_err(format!(
-                "n must be an int (steps), got {}",
-                type_name(n)
-            )))
-        }
+        _ if n.is_instance_of::<pyo3::types::PyBool>() => return Err(not_an_int()),
+        Ok(i) => i,
+        // Only "not an integer" is renamed: what a user's `__index__` raised stays.
+        Err(e) if e.is_instance_of::<PyTypeError>(n.py()) => return Err(not_an_int()),
+        Err(e) => return Err(e),
     };
     if n.lt(0)? {
         return Err(PyValueError::new_err(format!(

@@ -20,7 +20,7 @@ pub enum AllocationCode {
 }
 
 /// Recorded signals of one run.
-#[derive(Clone, Debug, Default, Serialize)]
+#[derive(Debug, Default, Serialize)]
 pub struct SimLog {
     /// Names of the arm joints (columns of the joint arrays).
     pub joint_names: Vec<String>,
@@ -65,6 +65,43 @@ pub struct SimLog {
     pub allocation_status: Vec<AllocationCode>,
     /// Number of rotors at a limit after allocation.
     pub saturated_rotors: Vec<u32>,
+}
+
+/// A copy of `v` with its capacity, not only its length (as `Vec::clone` gives).
+pub(crate) fn clone_with_room<T: Clone>(v: &Vec<T>) -> Vec<T> {
+    let mut copy = Vec::with_capacity(v.capacity());
+    copy.extend_from_slice(v);
+    copy
+}
+
+/// A clone keeps each column's capacity, where a derived one keeps only its length: the
+/// room reserved for the rest of the run is what lets recording allocate nothing, in a
+/// branch of a simulation as in the original.
+impl Clone for SimLog {
+    fn clone(&self) -> Self {
+        Self {
+            joint_names: self.joint_names.clone(),
+            rotor_count: self.rotor_count,
+            step_ns: self.step_ns,
+            step: clone_with_room(&self.step),
+            time_s: clone_with_room(&self.time_s),
+            position_m: clone_with_room(&self.position_m),
+            velocity_m_s: clone_with_room(&self.velocity_m_s),
+            attitude_rad: clone_with_room(&self.attitude_rad),
+            angular_velocity_rad_s: clone_with_room(&self.angular_velocity_rad_s),
+            quaternion_xyzw: clone_with_room(&self.quaternion_xyzw),
+            joint_position_rad: clone_with_room(&self.joint_position_rad),
+            joint_velocity_rad_s: clone_with_room(&self.joint_velocity_rad_s),
+            joint_torque_n_m: clone_with_room(&self.joint_torque_n_m),
+            rotor_speed_rad_s: clone_with_room(&self.rotor_speed_rad_s),
+            rotor_thrust_n: clone_with_room(&self.rotor_thrust_n),
+            reaction_force_n: clone_with_room(&self.reaction_force_n),
+            reaction_torque_n_m: clone_with_room(&self.reaction_torque_n_m),
+            control_u: clone_with_room(&self.control_u),
+            allocation_status: clone_with_room(&self.allocation_status),
+            saturated_rotors: clone_with_room(&self.saturated_rotors),
+        }
+    }
 }
 
 impl SimLog {

@@ -789,10 +789,15 @@ impl Simulation {
         let (position, roll, pitch) = sim.position_roll_pitch();
         sim.check_divergence(&position, roll, pitch)
             .map_err(|e| match e {
-                SimError::Diverged { reason, .. } => invalid(
-                    &sim.scenario,
-                    format!("the initial state is past the limits already: {reason}"),
-                ),
+                SimError::Diverged { reason, .. } => {
+                    // Only a given attitude can start past the limits (the excursion is
+                    // measured from the start).
+                    let given = (sim.scenario.file.initial.attitude_deg)
+                        .map(|a| format!("initial.attitude_deg = {a:?}: "))
+                        .unwrap_or_default();
+                    let message = format!("{given}the UAV starts past the limits: {reason}");
+                    invalid(&sim.scenario, message)
+                }
                 e => e,
             })?;
         sim.track_peaks(&position, roll, pitch);
@@ -1565,6 +1570,7 @@ fn uav_kinematics(space: &Space, state: &State) -> UavKinematics {
 
 /// Every number of `initial`'s UAV fields is finite.
 fn check_initial_finite(sc: &Scenario) -> Result<(), SimError> {
+    check_paper_pitch(sc)?;
     let i = &sc.file.initial;
     let fields = [
         ("initial.position_m", Some(i.position_m)),
@@ -1580,6 +1586,25 @@ fn check_initial_finite(sc: &Scenario) -> Result<(), SimError> {
         }
     }
     Ok(())
+}
+
+/// The paper's UAV equations keep roll, pitch and yaw, whose rates grow without bound as
+/// the pitch nears ±90° (gimbal lock): a start there would diverge at its first step.
+fn check_paper_pitch(sc: &Scenario) -> Result<(), SimError> {
+    const MAX_PITCH_DEG: f64 = 85.0;
+    let s = &sc.file.simulation;
+    let paper = s.uav_model == UavModelKind::Paper && s.model == ModelKind::Decoupled;
+    match sc.file.initial.attitude_deg {
+        Some(a) if paper && a[1].abs() >= MAX_PITCH_DEG => Err(invalid(
+            sc,
+            format!(
+                "initial.attitude_deg[1] = {}: the paper's UAV equations (Euler angles) take a \
+                 pitch within ±{MAX_PITCH_DEG}° (their rates are singular at ±90°)",
+                a[1]
+            ),
+        )),
+        _ => Ok(()),
+    }
 }
 
 /// Writes `initial`'s velocity, attitude and angular velocity into the UAV part of

@@ -9,6 +9,7 @@
 //! The samples are the same bits either way (the same steps in the same order).
 
 use super::coupled::{ArmDrive, BaseMotion, CoupledPlant};
+use super::log::clone_with_room;
 use super::rotors::RotorBank;
 use super::scenario::PayloadSettings;
 use super::simulation::multibody_coordinate;
@@ -20,7 +21,7 @@ use crate::vehicle::Vehicle;
 use std::collections::TryReserveError;
 
 /// Stage A's simulation and the samples it has recorded so far.
-#[derive(Clone, Debug)]
+#[derive(Debug)]
 pub struct StageA {
     plant: CoupledPlant,
     model: Model,
@@ -38,6 +39,26 @@ pub struct StageA {
     /// The error that stopped stage A, returned again by every later request (its state
     /// is not usable after a failed step).
     failed: Option<StepError>,
+}
+
+/// A clone keeps the room reserved for the samples still to come (as `SimLog`'s does),
+/// so that a branch of a decoupled simulation records without allocating too.
+impl Clone for StageA {
+    fn clone(&self) -> Self {
+        Self {
+            plant: self.plant.clone(),
+            model: self.model.clone(),
+            state: self.state.clone(),
+            rk4: self.rk4.clone(),
+            payload: self.payload.clone(),
+            sample_dt_s: self.sample_dt_s,
+            sample_count: self.sample_count,
+            samples: clone_with_room(&self.samples),
+            joint_torques: clone_with_room(&self.joint_torques),
+            tau: self.tau.clone(),
+            failed: self.failed.clone(),
+        }
+    }
 }
 
 impl StageA {

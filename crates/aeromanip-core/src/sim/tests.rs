@@ -1363,7 +1363,23 @@ fn an_initial_motion_past_the_limits_or_not_finite_is_refused() {
     // Past the default 80° limit.
     let e = tilted([0.0, 85.0, 0.0]).unwrap_err().to_string();
     assert!(
-        e.contains("the initial state is past the limits already: UAV tilted"),
+        e.contains(
+            "initial.attitude_deg = [0.0, 85.0, 0.0]: the UAV starts past the limits: UAV tilted"
+        ),
+        "{e}"
+    );
+    // The paper's equations in Euler angles: a pitch near 90° even under a raised limit.
+    let paper = [
+        ("simulation.model", s("decoupled")),
+        ("simulation.uav_model", s("paper")),
+        ("limits.max_tilt_deg", Value::Float(120.0)),
+        ("initial.attitude_deg", floats(&[0.0, 89.999, 0.0])),
+    ];
+    let e = Simulation::new(&scenario("hover", &paper))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("initial.attitude_deg[1] = 89.999: the paper's UAV equations"),
         "{e}"
     );
     let e = tilted([0.0, f64::NAN, 0.0]).unwrap_err().to_string();
