@@ -402,6 +402,17 @@ def test_a_copied_simulator_is_an_independent_branch() -> None:
         assert_same_run(s.run(), whole)
 
 
+def test_the_attitude_setpoint_is_tracked() -> None:
+    sim = aeromanip.Simulator("hover", duration_s=3.0, initial_attitude_deg=[0.0, 0.0, 30.0])
+    np.testing.assert_allclose(sim.attitude_setpoint_rad, [0.0, 0.0, np.radians(30.0)])
+    sim.set_attitude_setpoint(0.1, -0.05, np.radians(30.0))
+    sim.step(2000)
+    np.testing.assert_allclose(sim.attitude_setpoint_rad, [0.1, -0.05, np.radians(30.0)])
+    np.testing.assert_allclose(sim.kinematics["attitude_rad"], [0.1, -0.05, np.radians(30.0)], atol=2e-3)
+    with pytest.raises(ValueError, match="pitch_rad = NaN: must be finite"):
+        sim.set_attitude_setpoint(0.0, float("nan"), 0.0)
+
+
 def test_the_simulator_reads_its_rotors_now() -> None:
     # At a log sample, what the log records; in between, the state's motor speeds.
     sim = aeromanip.Simulator("rotor-failure", duration_s=3.0)

@@ -555,7 +555,6 @@ type VectorPair<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>);
 #[derive(Clone)]
 struct SimulatorState {
     sim: Simulation,
-    setpoint_m: [f64; 3],
 }
 
 /// A simulation of one scenario, stepped from Python or run to the end.
@@ -590,10 +589,10 @@ impl PySimulator {
     ) -> PyResult<Self> {
         let sc = scenario_arg(scenario, overrides, keywords)?;
         refuse_settings_without_effect(overrides, keywords, &sc)?;
-        let setpoint_m = sc.file.initial.position_m;
+
         let sim = py.detach(|| Simulation::new(&sc)).map_err(to_py_err)?;
         Ok(Self {
-            inner: Mutex::new(SimulatorState { sim, setpoint_m }),
+            inner: Mutex::new(SimulatorState { sim }),
         })
     }
 
@@ -750,7 +749,6 @@ impl PySimulator {
         let p = real_vector(position_m, "position_m", 3, "3")?;
         let mut st = self.lock()?;
         st.sim.set_position_setpoint(Vector3::new(p[0], p[1], p[2]));
-        st.setpoint_m = [p[0], p[1], p[2]];
         Ok(())
     }
 
@@ -758,7 +756,35 @@ impl PySimulator {
     #[getter]
     fn position_setpoint_m<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let st = self.lock()?;
-        Ok(vector(py, &st.setpoint_m))
+        Ok(vector(py, st.sim.setpoint().position_m.as_slice()))
+    }
+
+    /// Sets the attitude set-points roll, pitch, yaw (rad, Z-Y-X, finite): the attitude
+    /// loops track them; with the position loop on, roll and pitch add to its output (a
+    /// trim). They start level, at the initial yaw.
+    fn set_attitude_setpoint(&self, roll_rad: f64, pitch_rad: f64, yaw_rad: f64) -> PyResult<()> {
+        let values = [
+            ("roll_rad", roll_rad),
+            ("pitch_rad", pitch_rad),
+            ("yaw_rad", yaw_rad),
+        ];
+        if let Some((name, x)) = values.iter().find(|(_, x)| !x.is_finite()) {
+            return Err(PyValueError::new_err(format!(
+                "{name} = {x}: must be finite"
+            )));
+        }
+        self.lock()?
+            .sim
+            .set_attitude_setpoint(roll_rad, pitch_rad, yaw_rad);
+        Ok(())
+    }
+
+    /// The attitude set-points roll, pitch, yaw (rad), shape (3,).
+    #[getter]
+    fn attitude_setpoint_rad<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let st = self.lock()?;
+        let s = st.sim.setpoint();
+        Ok(vector(py, &[s.roll_rad, s.pitch_rad, s.yaw_rad]))
     }
 
     /// Simulated time (s).

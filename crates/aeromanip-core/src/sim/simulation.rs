@@ -1073,6 +1073,11 @@ impl Simulation {
         (code, self.report.saturated_rotor_count())
     }
 
+    /// The set-points the controller tracks now.
+    pub fn setpoint(&self) -> &FlightSetpoint {
+        &self.setpoint
+    }
+
     /// Moves the position set-point (m) the position loop holds (altitude always).
     pub fn set_position_setpoint(&mut self, position_m: Vector3<f64>) {
         self.setpoint.position_m = position_m;
