@@ -245,6 +245,8 @@ def test_errors_map_to_their_classes(tmp_path) -> None:
         sim.step(30_000)
     assert_same_run(stepped.value.result, partial)
     assert_same_run(sim.result(), partial)
+    assert sim.done and sim.diverged and sim.step_count < sim.total_steps
+    assert not aeromanip.Simulator("hover", duration_s=0.01).diverged
     with pytest.raises(aeromanip.DivergenceError) as batched:
         aeromanip.run_batch([aeromanip.load_scenario("pick-place", max_tilt_deg=0.01)])
     assert batched.value.result is None

@@ -813,6 +813,12 @@ impl PySimulator {
         Ok(st.sim.step_count() >= st.sim.total_steps() || st.sim.diverged())
     }
 
+    /// Whether a step diverged (`done` is true then too, before the run's end).
+    #[getter]
+    fn diverged(&self) -> PyResult<bool> {
+        Ok(self.lock()?.sim.diverged())
+    }
+
     /// RK4 step (s).
     #[getter]
     fn step_s(&self) -> PyResult<f64> {
