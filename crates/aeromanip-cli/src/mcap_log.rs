@@ -221,41 +221,7 @@ fn check_run(run: &McapRun) -> Result<(), String> {
     let n = log.step.len();
     let nj = log.joint_count();
     let nr = log.rotor_count;
-    let lengths: [(&str, usize, usize); 18] = [
-        ("time_s", log.time_s.len(), n),
-        ("position_m", log.position_m.len(), n),
-        ("velocity_m_s", log.velocity_m_s.len(), n),
-        ("attitude_rad", log.attitude_rad.len(), n),
-        (
-            "angular_velocity_rad_s",
-            log.angular_velocity_rad_s.len(),
-            n,
-        ),
-        ("quaternion_xyzw", log.quaternion_xyzw.len(), n),
-        ("joint_position_rad", log.joint_position_rad.len(), n * nj),
-        (
-            "joint_velocity_rad_s",
-            log.joint_velocity_rad_s.len(),
-            n * nj,
-        ),
-        ("joint_torque_n_m", log.joint_torque_n_m.len(), n * nj),
-        ("rotor_speed_rad_s", log.rotor_speed_rad_s.len(), n * nr),
-        ("rotor_thrust_n", log.rotor_thrust_n.len(), n * nr),
-        ("reaction_force_n", log.reaction_force_n.len(), n),
-        ("reaction_torque_n_m", log.reaction_torque_n_m.len(), n),
-        ("control_u", log.control_u.len(), n),
-        ("allocation_status", log.allocation_status.len(), n),
-        ("saturated_rotors", log.saturated_rotors.len(), n),
-        ("step", n, n),
-        ("joint_names", nj, nj),
-    ];
-    for (name, len, expected) in lengths {
-        if len != expected {
-            return Err(format!(
-                "log column `{name}` has {len} entries, expected {expected} ({n} samples)"
-            ));
-        }
-    }
+    log.check_columns()?;
     if nr != run.vehicle.rotor_count() {
         return Err(format!(
             "log has {nr} rotors but vehicle '{}' has {}",

@@ -114,43 +114,11 @@ pub fn decode(bytes: &[u8]) -> Result<RunResult, String> {
     if !r.0.is_empty() {
         return Err(format!("{} bytes past the end", r.0.len()));
     }
-    check_shapes(&log)?;
+    log.check_columns()?;
     Ok(RunResult {
         summary: header.summary,
         log,
     })
-}
-
-/// Every column has one entry per sample (times its joints or rotors).
-fn check_shapes(log: &SimLog) -> Result<(), String> {
-    let n = log.len();
-    let (nj, nr) = (n * log.joint_count(), n * log.rotor_count);
-    let lengths = [
-        ("time_s", log.time_s.len(), n),
-        ("position_m", log.position_m.len(), n),
-        ("velocity_m_s", log.velocity_m_s.len(), n),
-        ("attitude_rad", log.attitude_rad.len(), n),
-        (
-            "angular_velocity_rad_s",
-            log.angular_velocity_rad_s.len(),
-            n,
-        ),
-        ("quaternion_xyzw", log.quaternion_xyzw.len(), n),
-        ("joint_position_rad", log.joint_position_rad.len(), nj),
-        ("joint_velocity_rad_s", log.joint_velocity_rad_s.len(), nj),
-        ("joint_torque_n_m", log.joint_torque_n_m.len(), nj),
-        ("rotor_speed_rad_s", log.rotor_speed_rad_s.len(), nr),
-        ("rotor_thrust_n", log.rotor_thrust_n.len(), nr),
-        ("reaction_force_n", log.reaction_force_n.len(), n),
-        ("reaction_torque_n_m", log.reaction_torque_n_m.len(), n),
-        ("control_u", log.control_u.len(), n),
-        ("allocation_status", log.allocation_status.len(), n),
-        ("saturated_rotors", log.saturated_rotors.len(), n),
-    ];
-    match lengths.iter().find(|(_, len, want)| len != want) {
-        Some((name, len, want)) => Err(format!("{name} has {len} values, not {want}")),
-        None => Ok(()),
-    }
 }
 
 /// Length-prefixed little-endian columns.

@@ -144,6 +144,41 @@ impl SimLog {
         })
     }
 
+    /// Every column has one entry per sample (times the joints or rotors), as a
+    /// simulation records them: for a log that came from elsewhere (a file, a pickle).
+    pub fn check_columns(&self) -> Result<(), String> {
+        let n = self.step.len();
+        let (nj, nr) = (n * self.joint_count(), n * self.rotor_count);
+        let lengths = [
+            ("time_s", self.time_s.len(), n),
+            ("position_m", self.position_m.len(), n),
+            ("velocity_m_s", self.velocity_m_s.len(), n),
+            ("attitude_rad", self.attitude_rad.len(), n),
+            (
+                "angular_velocity_rad_s",
+                self.angular_velocity_rad_s.len(),
+                n,
+            ),
+            ("quaternion_xyzw", self.quaternion_xyzw.len(), n),
+            ("joint_position_rad", self.joint_position_rad.len(), nj),
+            ("joint_velocity_rad_s", self.joint_velocity_rad_s.len(), nj),
+            ("joint_torque_n_m", self.joint_torque_n_m.len(), nj),
+            ("rotor_speed_rad_s", self.rotor_speed_rad_s.len(), nr),
+            ("rotor_thrust_n", self.rotor_thrust_n.len(), nr),
+            ("reaction_force_n", self.reaction_force_n.len(), n),
+            ("reaction_torque_n_m", self.reaction_torque_n_m.len(), n),
+            ("control_u", self.control_u.len(), n),
+            ("allocation_status", self.allocation_status.len(), n),
+            ("saturated_rotors", self.saturated_rotors.len(), n),
+        ];
+        match lengths.iter().find(|(_, len, want)| len != want) {
+            Some((name, len, want)) => Err(format!(
+                "log column `{name}` has {len} entries, expected {want} ({n} samples)"
+            )),
+            None => Ok(()),
+        }
+    }
+
     /// Bytes one sample takes with `joint_count` joints and `rotor_count` rotors.
     pub fn bytes_per_sample(joint_count: usize, rotor_count: usize) -> usize {
         let f = std::mem::size_of::<f64>();
@@ -182,5 +217,35 @@ impl SimLog {
     pub fn rotor_speeds_at(&self, k: usize) -> &[f64] {
         let nr = self.rotor_count;
         &self.rotor_speed_rad_s[k * nr..(k + 1) * nr]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::sim::{Scenario, Simulation};
+
+    /// A simulation's log has whole columns; one cut short, or with a joint too many, is
+    /// named with its length and the one expected.
+    #[test]
+    fn check_columns_names_a_column_of_the_wrong_length() {
+        let sc = Scenario::builtin("swing-1dof").unwrap();
+        let mut sim = Simulation::new(&sc).unwrap();
+        sim.step_n(30).unwrap();
+        let log = sim.log().clone();
+        assert_eq!(log.check_columns(), Ok(()));
+        let mut short = log.clone();
+        short.control_u.pop();
+        let e = short.check_columns().unwrap_err();
+        assert_eq!(
+            e,
+            "log column `control_u` has 3 entries, expected 4 (4 samples)"
+        );
+        let mut extra = log;
+        extra.joint_torque_n_m.push(0.0);
+        let e = extra.check_columns().unwrap_err();
+        assert!(
+            e.starts_with("log column `joint_torque_n_m` has 5 entries, expected 4"),
+            "{e}"
+        );
     }
 }
