@@ -601,7 +601,7 @@ impl Simulation {
                 format!("payload.mass_kg = {}: must be ≥ 0", number(payload_kg)),
             ));
         }
-        check_initial_finite(&sc)?;
+        check_initial_state(&sc)?;
         let models = [coupled_model(&sc, 0.0)?, coupled_model(&sc, payload_kg)?];
         let trajectory = Self::trajectory(&sc, &models[0])?;
         let weight = (models[1].total_mass()) * -models[0].gravity.z;
@@ -1573,8 +1573,9 @@ fn uav_kinematics(space: &Space, state: &State) -> UavKinematics {
     }
 }
 
-/// Every number of `initial`'s UAV fields is finite.
-fn check_initial_finite(sc: &Scenario) -> Result<(), SimError> {
+/// Every number of `initial`'s UAV fields is finite, and a paper-model start's pitch is
+/// away from gimbal lock.
+fn check_initial_state(sc: &Scenario) -> Result<(), SimError> {
     check_paper_pitch(sc)?;
     let i = &sc.file.initial;
     let fields = [
