@@ -455,10 +455,11 @@ impl PyRunResult {
     /// Writes the run to an MCAP file (Foxglove schemas): byte for byte the file the CLI's
     /// `--out FILE.mcap` writes for the same run. Returns the number of bytes written.
     /// As the CLI, refuses (`ValueError`) a name with another extension than `.mcap`
-    /// (a name without one, a FIFO or a device is taken as is). Ctrl-C stops the write at its next chunk: its temporary file is removed, a file
-    /// already at `path` is left as it was, and `KeyboardInterrupt` is raised (also when
-    /// the write had just completed: the file is then whole). A FIFO or device stops where
-    /// it was; a FIFO that never gets a reader blocks, as any writer does.
+    /// (a name without one, a FIFO or a device is taken as is). Ctrl-C stops the write at
+    /// its next chunk: its temporary file is removed, a file already at `path` is left as
+    /// it was, and `KeyboardInterrupt` is raised (also when the write had just completed:
+    /// the file is then whole). A FIFO or device stops where it was; a FIFO that never
+    /// gets a reader blocks, as any writer does.
     fn write_mcap(&self, py: Python<'_>, path: PathBuf) -> PyResult<u64> {
         if let Some(message) = extension_mismatch("log", &path, "mcap") {
             return Err(PyValueError::new_err(message));
@@ -997,7 +998,7 @@ pub fn compare(
 /// with it). An item
 /// that is not a scenario (an unknown name, a bad file) raises before any run starts,
 /// naming its index, whatever `return_exceptions` says: it is bad input, not a run.
-/// `progress(done_runs, total_runs)`, if given, is called as runs finish (at most every
+/// `progress(done_runs, total_runs)`, if given, is called as runs finish (looked at every
 /// 50 ms) and at the end; an exception from it, or Ctrl-C, stops the batch and is raised.
 #[pyfunction]
 #[pyo3(signature = (scenarios, /, *, threads = None, return_exceptions = false, progress = None))]
