@@ -760,24 +760,16 @@ impl PySimulator {
         Ok(vector(py, st.sim.setpoint().position_m.as_slice()))
     }
 
-    /// Sets the attitude set-points roll, pitch, yaw (rad, Z-Y-X, finite): the attitude
-    /// loops track them; with the position loop on, roll and pitch add to its output (a
-    /// trim). They start level, at the initial yaw.
+    /// Sets the attitude set-points roll, pitch, yaw (rad, Z-Y-X): the attitude loops
+    /// track them; with the position loop on, roll and pitch add to its output (a trim).
+    /// They start level, at the initial yaw. `ValueError` for a value that is not finite,
+    /// a roll or pitch at or past `limits.max_tilt_deg`, or a yaw other than 0 under the
+    /// paper's UAV equations (they hold at heading 0).
     fn set_attitude_setpoint(&self, roll_rad: f64, pitch_rad: f64, yaw_rad: f64) -> PyResult<()> {
-        let values = [
-            ("roll_rad", roll_rad),
-            ("pitch_rad", pitch_rad),
-            ("yaw_rad", yaw_rad),
-        ];
-        if let Some((name, x)) = values.iter().find(|(_, x)| !x.is_finite()) {
-            return Err(PyValueError::new_err(format!(
-                "{name} = {x}: must be finite"
-            )));
-        }
-        self.lock()?
-            .sim
-            .set_attitude_setpoint(roll_rad, pitch_rad, yaw_rad);
-        Ok(())
+        let mut st = self.lock()?;
+        st.sim
+            .set_attitude_setpoint(roll_rad, pitch_rad, yaw_rad)
+            .map_err(PyValueError::new_err)
     }
 
     /// The attitude set-points roll, pitch, yaw (rad), shape (3,).

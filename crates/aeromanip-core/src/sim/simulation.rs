@@ -1084,11 +1084,40 @@ impl Simulation {
     }
 
     /// Sets the attitude set-points (rad); roll and pitch add to the position loop's output
-    /// when it is on.
-    pub fn set_attitude_setpoint(&mut self, roll_rad: f64, pitch_rad: f64, yaw_rad: f64) {
+    /// when it is on. Refused, saying why, when one is not finite, when roll or pitch
+    /// reaches `limits.max_tilt_deg` (the run would diverge chasing it), or for a yaw
+    /// other than 0 under the paper's UAV equations (they leave yaw out of the
+    /// translation: they hold at heading 0).
+    pub fn set_attitude_setpoint(
+        &mut self,
+        roll_rad: f64,
+        pitch_rad: f64,
+        yaw_rad: f64,
+    ) -> Result<(), String> {
+        let given = [("roll", roll_rad), ("pitch", pitch_rad), ("yaw", yaw_rad)];
+        if let Some((name, x)) = given.iter().find(|(_, x)| !x.is_finite()) {
+            return Err(format!("{name}_rad = {x}: must be finite"));
+        }
+        let max_tilt = self.scenario.file.limits.max_tilt_deg;
+        if let Some((name, x)) = given[..2]
+            .iter()
+            .find(|(_, x)| x.abs().to_degrees() >= max_tilt)
+        {
+            return Err(format!(
+                "{name}_rad = {x} ({:.1}°): at or past limits.max_tilt_deg = {max_tilt}",
+                x.to_degrees()
+            ));
+        }
+        if matches!(self.space, Space::Euclidean(_)) && yaw_rad != 0.0 {
+            return Err(format!(
+                "yaw_rad = {yaw_rad}: the paper's UAV equations hold at heading 0 (they leave \
+                 yaw out of the translation); use uav_model = \"nonlinear\" to turn"
+            ));
+        }
         self.setpoint.roll_rad = roll_rad;
         self.setpoint.pitch_rad = pitch_rad;
         self.setpoint.yaw_rad = yaw_rad;
+        Ok(())
     }
 
     /// One controller sample at the current state.
@@ -1576,7 +1605,7 @@ fn uav_kinematics(space: &Space, state: &State) -> UavKinematics {
 /// Every number of `initial`'s UAV fields is finite, and a paper-model start's pitch is
 /// away from gimbal lock.
 fn check_initial_state(sc: &Scenario) -> Result<(), SimError> {
-    check_paper_pitch(sc)?;
+    check_paper_attitude(sc)?;
     let i = &sc.file.initial;
     let fields = [
         ("initial.position_m", Some(i.position_m)),
@@ -1596,19 +1625,27 @@ fn check_initial_state(sc: &Scenario) -> Result<(), SimError> {
 
 /// The paper's UAV equations keep roll, pitch and yaw, whose rates grow without bound as
 /// the pitch nears ±90° (gimbal lock): a start there would diverge at its first step.
-fn check_paper_pitch(sc: &Scenario) -> Result<(), SimError> {
+/// They also hold at heading 0 only: their translation leaves yaw out.
+fn check_paper_attitude(sc: &Scenario) -> Result<(), SimError> {
     const MAX_PITCH_DEG: f64 = 85.0;
     let s = &sc.file.simulation;
     let paper = s.uav_model == UavModelKind::Paper && s.model == ModelKind::Decoupled;
+    let refused = |k: usize, value: f64, why: &str| {
+        let message =
+            format!("initial.attitude_deg[{k}] = {value}: the paper's UAV equations {why}");
+        Err(invalid(sc, message))
+    };
     match sc.file.initial.attitude_deg {
-        Some(a) if paper && a[1].abs() >= MAX_PITCH_DEG => Err(invalid(
-            sc,
-            format!(
-                "initial.attitude_deg[1] = {}: the paper's UAV equations (Euler angles) take a \
-                 pitch within ±{MAX_PITCH_DEG}° (their rates are singular at ±90°)",
-                a[1]
-            ),
-        )),
+        Some(a) if paper && a[1].abs() >= MAX_PITCH_DEG => refused(
+            1,
+            a[1],
+            &format!("(Euler angles) take a pitch within ±{MAX_PITCH_DEG}° (their rates are singular at ±90°)"),
+        ),
+        Some(a) if paper && a[2] != 0.0 => refused(
+            2,
+            a[2],
+            "hold at heading 0 (they leave yaw out of the translation); use uav_model = \"nonlinear\" to turn",
+        ),
         _ => Ok(()),
     }
 }

@@ -146,7 +146,7 @@ fn roll_step_matches_the_linear_design() {
     let sim = simulated_step(
         &sc,
         3.0,
-        |s| s.set_attitude_setpoint(step, 0.0, 0.0),
+        |s| s.set_attitude_setpoint(step, 0.0, 0.0).unwrap(),
         |l, k| l.attitude_rad[k][0],
     );
     let linear = linear_step(120.0, 513.0, 12.0, 0.40, 0.03, step, 3.0);
@@ -281,7 +281,8 @@ fn paper_uav_model_agrees_for_small_motions_and_differs_for_large_ones() {
             ],
         );
         let mut sim = Simulation::new(&sc).unwrap();
-        sim.set_attitude_setpoint(roll_deg.to_radians(), 0.0, 0.0);
+        sim.set_attitude_setpoint(roll_deg.to_radians(), 0.0, 0.0)
+            .unwrap();
         sim.run_to_end().unwrap();
         let log = sim.log().clone();
         (
@@ -1278,14 +1279,13 @@ fn the_summary_and_the_limits_do_not_depend_on_the_log_or_control_rate() {
 }
 
 /// `initial.velocity_m_s`, `attitude_deg` and `angular_velocity_deg_s` are the first
-/// log sample's, on each model and UAV equations (the paper's in Euler angles and rates);
-/// the controller levels the UAV and holds the initial heading.
+/// log sample's, on each model and UAV equations (the paper's in Euler angles and rates,
+/// at heading 0, where they hold); the controller levels the UAV and holds the heading.
 #[test]
 fn the_initial_motion_is_the_first_sample_and_the_controller_recovers() {
     let motion = [
         ("simulation.duration_s", Value::Float(8.0)),
         ("initial.velocity_m_s", floats(&[0.5, -0.2, 0.1])),
-        ("initial.attitude_deg", floats(&[8.0, -5.0, 30.0])),
         (
             "initial.angular_velocity_deg_s",
             floats(&[20.0, 0.0, -10.0]),
@@ -1297,10 +1297,12 @@ fn the_initial_motion_is_the_first_sample_and_the_controller_recovers() {
         ("decoupled", "paper"),
         ("corrected", "nonlinear"),
     ] {
+        let yaw = if uav == "paper" { 0.0 } else { 30.0 };
         let mut overrides = motion.to_vec();
         overrides.extend([
             ("simulation.model", s(model)),
             ("simulation.uav_model", s(uav)),
+            ("initial.attitude_deg", floats(&[8.0, -5.0, yaw])),
         ]);
         let mut sim = Simulation::new(&scenario("pick-place", &overrides)).unwrap();
         let what = format!("{model}, {uav}");
@@ -1311,7 +1313,7 @@ fn the_initial_motion_is_the_first_sample_and_the_controller_recovers() {
             "{what}: {k:?}"
         );
         let deg = k.attitude_rad.map(f64::to_degrees);
-        assert!(close(deg, [8.0, -5.0, 30.0], 1e-12), "{what}: {deg}");
+        assert!(close(deg, [8.0, -5.0, yaw], 1e-12), "{what}: {deg}");
         let w = k.angular_velocity_rad_s.map(f64::to_degrees);
         // The paper's model keeps Euler rates, which its small-angle equations take as
         // the body rates (its attitude rate is the exact conversion).
@@ -1328,7 +1330,7 @@ fn the_initial_motion_is_the_first_sample_and_the_controller_recovers() {
         sim.run_to_end().unwrap();
         let end = sim.kinematics().attitude_rad.map(f64::to_degrees);
         assert!(end.x.abs() < 0.5 && end.y.abs() < 0.5, "{what}: {end}");
-        assert!((end.z - 30.0).abs() < 0.5, "{what}: {end}");
+        assert!((end.z - yaw).abs() < 0.5, "{what}: {end}");
     }
 }
 
@@ -1387,6 +1389,75 @@ fn an_initial_motion_past_the_limits_or_not_finite_is_refused() {
         e.contains("initial.attitude_deg[1] = NaN: must be finite"),
         "{e}"
     );
+}
+
+/// A flight is the same at any heading, turned (the world has no preferred yaw): the
+/// decoupled model's arm turns with the UAV too, so its drift turns and its error against
+/// the coupled model stays the paper's (its reaction used to stay along world axes).
+#[test]
+fn every_model_is_the_same_flight_at_any_heading_turned() {
+    let drift = |model: &str, yaw_deg: f64| {
+        let sc = scenario(
+            "pick-place",
+            &[
+                ("simulation.duration_s", Value::Float(12.0)),
+                ("simulation.model", s(model)),
+                ("initial.attitude_deg", floats(&[0.0, 0.0, yaw_deg])),
+            ],
+        );
+        let log = run_scenario(&sc).unwrap().log;
+        let (p0, p1) = (log.position_m[0], *log.position_m.last().unwrap());
+        Vector3::new(p1[0] - p0[0], p1[1] - p0[1], p1[2] - p0[2])
+    };
+    for model in ["coupled", "decoupled", "corrected"] {
+        let level = drift(model, 0.0);
+        assert!(level.norm() > 0.05, "{model}: {level}");
+        for yaw_deg in [90.0, -30.0] {
+            let turned =
+                nalgebra::Rotation3::from_axis_angle(&Vector3::z_axis(), f64::to_radians(yaw_deg))
+                    * level;
+            let d = drift(model, yaw_deg);
+            assert!(
+                (d - turned).amax() < 1e-6,
+                "{model} at {yaw_deg}°: {d} vs {turned}"
+            );
+        }
+    }
+}
+
+/// The paper's small-angle UAV equations hold at heading 0: a start or a set-point that
+/// turns them is refused, as an attitude set-point past the tilt limit is on any model.
+#[test]
+fn the_paper_equations_refuse_a_heading_and_set_points_are_checked() {
+    let paper = |attitude: [f64; 3]| {
+        let o = [
+            ("simulation.model", s("decoupled")),
+            ("simulation.uav_model", s("paper")),
+            ("initial.attitude_deg", floats(&attitude)),
+        ];
+        Simulation::new(&scenario("hover", &o))
+    };
+    let e = paper([0.0, 0.0, 30.0]).unwrap_err().to_string();
+    assert!(
+        e.contains("initial.attitude_deg[2] = 30: the paper's UAV equations hold at heading 0"),
+        "{e}"
+    );
+    let mut sim = paper([2.0, 0.0, 0.0]).unwrap();
+    let e = sim.set_attitude_setpoint(0.0, 0.0, 0.5).unwrap_err();
+    assert!(
+        e.starts_with("yaw_rad = 0.5: the paper's UAV equations hold at heading 0"),
+        "{e}"
+    );
+    assert_eq!(sim.set_attitude_setpoint(0.1, -0.1, 0.0), Ok(()));
+    let mut sim = Simulation::new(&scenario("hover", &[])).unwrap();
+    let e = sim.set_attitude_setpoint(0.0, 1.5, 0.0).unwrap_err();
+    assert!(
+        e.contains("pitch_rad = 1.5 (85.9°): at or past limits.max_tilt_deg = 80"),
+        "{e}"
+    );
+    let e = sim.set_attitude_setpoint(f64::NAN, 0.0, 0.0).unwrap_err();
+    assert_eq!(e, "roll_rad = NaN: must be finite");
+    assert_eq!(sim.set_attitude_setpoint(0.0, 0.0, 3.0), Ok(()));
 }
 
 /// A sample at an event's time is after the event on every model: the 0.3 kg payload
@@ -2111,7 +2182,7 @@ fn a_diverging_run_stops_with_time_and_place() {
             Simulation::new(&sc).unwrap()
         }
     };
-    sim.set_attitude_setpoint(0.01, 0.0, 0.0);
+    sim.set_attitude_setpoint(0.01, 0.0, 0.0).unwrap();
     let e = sim.run_to_end().expect_err("should diverge");
     let text = e.to_string();
     assert!(matches!(e, SimError::Diverged { .. }), "{text}");

@@ -142,6 +142,20 @@ pub struct UavOnlyPlant {
     speed_sq: Vec<f64>,
 }
 
+/// The rotation about world z by the heading (yaw) of `R_WB`: from a level frame that
+/// heads as the body does to world axes. Exactly the identity at heading 0 (its sine is
+/// `R_WB[(1, 0)] = 0` there), so a run that never turns is unchanged bit for bit; the
+/// identity too where the heading is undefined (body x vertical).
+fn heading_rotation(R_WB: &Matrix3<f64>) -> Matrix3<f64> {
+    let (c, s) = (R_WB[(0, 0)], R_WB[(1, 0)]);
+    let h = c.hypot(s);
+    if s == 0.0 && c > 0.0 || h < 1e-12 {
+        return Matrix3::identity();
+    }
+    let (c, s) = (c / h, s / h);
+    Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0)
+}
+
 impl UavOnlyPlant {
     /// A UAV of `inertia` with `rotors`, loaded by `load`.
     pub fn new(
@@ -174,9 +188,14 @@ impl UavOnlyPlant {
         Ok(match &mut self.load {
             ArmLoad::None => (self.inertia, Force::zero()),
             ArmLoad::Recorded(stage) => {
-                let w_W = stage.wrench_at(t)?;
-                let Rt = R_WB.transpose();
-                (self.inertia, Force::new(Rt * w_W.torque, Rt * w_W.force))
+                // Stage A's base is level and heads along world x; the arm is the UAV's,
+                // so its wrench turns with the UAV's heading, then into body axes.
+                let w_H = stage.wrench_at(t)?;
+                let to_body = R_WB.transpose() * heading_rotation(R_WB);
+                (
+                    self.inertia,
+                    Force::new(to_body * w_H.torque, to_body * w_H.force),
+                )
             }
             ArmLoad::Composite(arm) => arm.at(t, v_B),
         })
