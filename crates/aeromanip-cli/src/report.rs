@@ -67,10 +67,21 @@ pub fn summary_text(
         "  peak lateral displacement   {:>9.4} m",
         s.peak_lateral_m
     );
+    // Off the paper's y–z plane too (an arm swinging in x–z, a disturbed start).
+    let _ = writeln!(
+        out,
+        "  final horizontal distance   {:>9.4} m",
+        s.final_horizontal_m
+    );
     let _ = writeln!(
         out,
         "  peak roll                   {:>9.4} °",
         s.peak_roll_deg
+    );
+    let _ = writeln!(
+        out,
+        "  peak pitch                  {:>9.4} °",
+        s.peak_pitch_deg
     );
     let _ = writeln!(
         out,

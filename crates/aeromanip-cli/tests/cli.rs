@@ -34,6 +34,8 @@ fn pick_place_prints_the_summary_and_writes_a_log() {
     for line in [
         "final lateral displacement",
         "peak roll",
+        "final horizontal distance",
+        "peak pitch",
         "peak altitude error",
         "peak rotor use",
         "saturation",

@@ -112,7 +112,8 @@ pub enum Compensation {
     PositionHold,
     /// Feed the arm's reaction wrench forward into U.
     FeedForward,
-    /// Both.
+    /// Both (`both`, the CLI's short name, is taken too).
+    #[serde(alias = "both")]
     FeedForwardAndPositionHold,
 }
 

@@ -495,9 +495,10 @@ fn initial_arm_positions(sc: &Scenario, names: &[String]) -> Result<Vec<f64>, Si
         return Err(invalid(
             sc,
             format!(
-                "{field} has {} values but the arm has {} joints ({})",
+                "{field} has {} values but the arm has {} joint{} ({})",
                 start.len(),
                 names.len(),
+                if names.len() == 1 { "" } else { "s" },
                 names.join(", ")
             ),
         ));
@@ -598,7 +599,10 @@ impl Simulation {
         if !(payload_kg.is_finite() && payload_kg >= 0.0) {
             return Err(invalid(
                 &sc,
-                format!("payload.mass_kg = {}: must be ≥ 0", number(payload_kg)),
+                format!(
+                    "payload.mass_kg = {}: must be finite and ≥ 0",
+                    number(payload_kg)
+                ),
             ));
         }
         check_initial_state(&sc)?;

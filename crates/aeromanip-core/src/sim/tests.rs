@@ -1391,6 +1391,37 @@ fn an_initial_motion_past_the_limits_or_not_finite_is_refused() {
     );
 }
 
+/// The CLI's short names of the allocator and compensation are the scenario's too, so a
+/// value copies from a command line to a file or to Python (`compensation="both"`).
+#[test]
+fn the_short_names_of_the_command_line_load() {
+    use crate::vehicle::AllocatorChoice;
+    let sc = scenario(
+        "pick-place",
+        &[
+            ("allocator", s("pinv")),
+            ("simulation.compensation", s("both")),
+        ],
+    );
+    assert_eq!(sc.file.allocator, AllocatorChoice::PseudoInverse);
+    assert_eq!(
+        sc.file.simulation.compensation,
+        Compensation::FeedForwardAndPositionHold
+    );
+    let e = Scenario::builtin("pick-place")
+        .unwrap()
+        .with_overrides(&[("payload.mass_kg".into(), Value::Float(f64::NAN))]);
+    let e = e
+        .map(|sc| Simulation::new(&sc).map(|_| ()))
+        .unwrap()
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("payload.mass_kg = NaN: must be finite and ≥ 0"),
+        "{e}"
+    );
+}
+
 /// A flight is the same at any heading, turned (the world has no preferred yaw): the
 /// decoupled model's arm turns with the UAV too, so its drift turns and its error against
 /// the coupled model stays the paper's (its reaction used to stay along world axes).

@@ -224,7 +224,8 @@ impl<'de> Deserialize<'de> for AllocatorChoice {
             }
             fn visit_str<E: serde::de::Error>(self, name: &str) -> Result<Self::Value, E> {
                 match name {
-                    "pseudo_inverse" => Ok(AllocatorChoice::PseudoInverse),
+                    // The CLI's short name too, so that a value copies either way.
+                    "pseudo_inverse" | "pinv" => Ok(AllocatorChoice::PseudoInverse),
                     "qp" => Ok(AllocatorChoice::Qp(QpAllocatorSettings::default())),
                     other => Err(E::unknown_variant(other, &["pseudo_inverse", "qp"])),
                 }
