@@ -12,12 +12,18 @@ use std::fmt::Write;
 use std::path::Path;
 
 /// What the paper reports for its scenarios (final lateral displacement, m).
-fn paper_reference(scenario: &str) -> Option<&'static str> {
-    match scenario {
-        "pick-place" => Some("paper §V: ≈ 0.11 m"),
-        "swing-1dof" => Some("paper §IV: ≈ 0.06 m"),
-        _ => None,
-    }
+fn paper_reference(scenario: &Scenario) -> Option<&'static str> {
+    let reference = match scenario.file.name.as_str() {
+        "pick-place" => "paper §V: ≈ 0.11 m",
+        "swing-1dof" => "paper §IV: ≈ 0.06 m",
+        _ => return None,
+    };
+    // Only for the paper's settings: the shipped scenario, whatever the model compared.
+    let shipped = Scenario::builtin(&scenario.file.name).ok()?;
+    let mut file = scenario.file.clone();
+    file.simulation.model = shipped.file.simulation.model;
+    file.simulation.uav_model = shipped.file.simulation.uav_model;
+    (file == shipped.file).then_some(reference)
 }
 
 /// Title of a plot of `scenario`.
@@ -54,7 +60,7 @@ pub fn summary_text(
         s.duration_s,
         s.step_s * 1e3
     );
-    let reference = paper_reference(&s.scenario)
+    let reference = paper_reference(scenario)
         .map(|r| format!("   ({r})"))
         .unwrap_or_default();
     let _ = writeln!(
@@ -170,7 +176,7 @@ pub fn comparison_text(scenario: &Scenario, c: &Comparison) -> String {
             let e = c.error(*kind);
             (
                 e.final_lateral_relative_error
-                    .map_or("no drift".into(), |r| format!("{:+.1} %", 100.0 * r)),
+                    .map_or("no y drift".into(), |r| format!("{:+.1} %", 100.0 * r)),
                 format!("{:.4}", e.max_lateral_error_m),
                 format!("{:.4}°", e.max_roll_error_deg),
             )
@@ -208,7 +214,7 @@ pub fn comparison_text(scenario: &Scenario, c: &Comparison) -> String {
             e.max_attitude_error_deg,
         );
     }
-    if let Some(r) = paper_reference(&c.scenario) {
+    if let Some(r) = paper_reference(scenario) {
         let _ = writeln!(
             out,
             "  ({r}; paper §IV: decoupled within ≈ 10 % of coupled)"
@@ -412,6 +418,30 @@ fn vehicle_text(v: &Vehicle) -> String {
 mod tests {
     use super::*;
     use aeromanip_core::sim::compare::compare;
+
+    /// The paper's figure is quoted for its own settings only, whatever the model.
+    #[test]
+    fn the_paper_reference_is_for_the_papers_settings() {
+        let set = |name: &str, key: &str, value: toml::Value| {
+            let sc = Scenario::builtin(name).unwrap();
+            sc.with_overrides(&[(key.to_string(), value)]).unwrap()
+        };
+        let shipped = Scenario::builtin("pick-place").unwrap();
+        assert_eq!(paper_reference(&shipped), Some("paper §V: ≈ 0.11 m"));
+        let decoupled = set("pick-place", "simulation.model", "decoupled".into());
+        assert_eq!(paper_reference(&decoupled), Some("paper §V: ≈ 0.11 m"));
+        assert_eq!(
+            paper_reference(&set("pick-place", "payload.mass_kg", 0.3.into())),
+            None
+        );
+        let held = set(
+            "swing-1dof",
+            "simulation.compensation",
+            "position_hold".into(),
+        );
+        assert_eq!(paper_reference(&held), None);
+        assert_eq!(paper_reference(&Scenario::builtin("hover").unwrap()), None);
+    }
 
     /// The table's last rows are the errors of an arm moving in any plane, as core
     /// computes them, for each model against the coupled one.

@@ -873,7 +873,7 @@ impl PyComparison {
 
     /// Errors against the coupled model, `{"decoupled": {...}, "corrected": {...}}`, each
     /// with the paper's `final_lateral_error_m`, `final_lateral_relative_error` (None when
-    /// the coupled model does not drift), `max_lateral_error_m`, `max_roll_error_deg`,
+    /// the coupled model drifts less than 1 mm), `max_lateral_error_m`, `max_roll_error_deg`,
     /// `max_altitude_error_m`, and for an arm moving in any plane
     /// `final_horizontal_error_m`, `final_horizontal_relative_error`,
     /// `max_horizontal_error_m` and `max_attitude_error_deg` (roll, pitch and yaw).

@@ -51,8 +51,8 @@ pub enum ModelError {
     /// Several links have no parent.
     #[error("the tree has several root links: {roots:?}; it needs exactly one")]
     MultipleRoots { roots: Vec<String> },
-    /// No link lacks a parent.
-    #[error("the tree has no root link (every link is some joint's child)")]
+    /// The robot has no link at all (a link with a parent everywhere is a `Cycle`).
+    #[error("the robot has no <link>: a model needs at least one")]
     NoRoot,
     /// A joint axis has zero length.
     #[error("joint '{joint}' has a zero axis {axis:?}")]

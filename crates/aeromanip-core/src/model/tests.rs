@@ -177,6 +177,8 @@ fn a_urdf_error_without_a_place_is_located() {
     let cut = &lines.join("\n")[..lines[..4].join("\n").len()];
     let e = error_of(cut);
     assert!(e.contains("malformed XML at 4:"), "{e}");
+    // A robot without links says so (it said "no root link").
+    assert!(error_of(&robot("")).contains("the robot has no <link>"));
     // No robot element at all: urdf-rs's own words.
     let e = error_of(r#"<?xml version="1.0"?><notarobot/>"#);
     assert!(!e.contains("line "), "{e}");

@@ -46,8 +46,10 @@ pub fn with_model(scenario: &Scenario, kind: ModelKind) -> Scenario {
 }
 
 /// A final lateral (or horizontal) displacement below this is no drift to compare
-/// against (m).
-pub const NO_DRIFT_M: f64 = 1e-9;
+/// against (m): a ratio to a smaller one says more about the reference than about the
+/// error (a compensated run drifts some 10 µm, and a few µm of difference read as
+/// hundreds of %). The absolute errors say what there is.
+pub const NO_DRIFT_M: f64 = 1e-3;
 
 /// Errors of the decoupled and corrected models against the coupled one. The lateral
 /// (y) and roll errors are the paper's, for an arm that moves in the y–z plane; the
@@ -58,7 +60,7 @@ pub struct ModelDiscrepancy {
     pub final_lateral_error_m: f64,
     /// Final lateral displacement over the coupled model's, minus 1: +0.1 means a drift
     /// 10 % larger in the same direction. `None` when the coupled model does not drift
-    /// (under [`NO_DRIFT_M`]: a hover's round-off), where a ratio would be noise.
+    /// (under [`NO_DRIFT_M`]: a hover, a compensated run), where a ratio would be noise.
     pub final_lateral_relative_error: Option<f64>,
     /// Largest |y − y_coupled| over the run (m), at common log times.
     pub max_lateral_error_m: f64,

@@ -1698,16 +1698,33 @@ fn the_horizontal_and_attitude_errors_see_an_arm_out_of_the_paper_plane() {
     );
 }
 
-/// A ratio of drifts only where the coupled model drifts: a hover's final offset is
-/// round-off, and "+10 %" of it would be noise.
+/// A ratio of drifts only where the coupled model drifts (1 mm or more): a hover's final
+/// offset is round-off, a compensated run's some µm, and "+10 %" of either would be noise.
 #[test]
 fn the_relative_drift_error_is_none_without_drift() {
     let duration = ("simulation.duration_s", Value::Float(2.0));
     let hover = compare(&scenario("hover", std::slice::from_ref(&duration))).unwrap();
+    let held = [(
+        "simulation.compensation",
+        s("feed_forward_and_position_hold"),
+    )];
+    let compensated = compare(&scenario("pick-place", &held)).unwrap();
+    let drift = compensated
+        .run(ModelKind::Coupled)
+        .summary
+        .final_horizontal_m;
+    assert!(0.0 < drift && drift < 1e-3, "{drift}");
     for kind in [ModelKind::Decoupled, ModelKind::Corrected] {
         assert_eq!(hover.error(kind).final_lateral_relative_error, None);
+        let e = compensated.error(kind);
+        assert_eq!(e.final_lateral_relative_error, None);
+        assert_eq!(e.final_horizontal_relative_error, None);
     }
-    let swing = compare(&scenario("swing-1dof", &[duration])).unwrap();
+    let swing = compare(&scenario(
+        "swing-1dof",
+        &[("simulation.duration_s", Value::Float(6.0))],
+    ))
+    .unwrap();
     let e = swing.error(ModelKind::Decoupled);
     let (c, d) = (
         swing.run(ModelKind::Coupled).summary.final_lateral_m,
