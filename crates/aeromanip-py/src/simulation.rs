@@ -553,22 +553,17 @@ pub const SIGNALS: &[&str] = &[
 /// Two new 1-D arrays.
 type VectorPair<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>);
 
-#[derive(Clone)]
-struct SimulatorState {
-    sim: Simulation,
-}
-
 /// A simulation of one scenario, stepped from Python or run to the end.
 ///
 /// `Simulator(scenario, *, overrides=None, **keywords)` takes a `Scenario`, a shipped name
 /// or a path, with the same overrides as `Scenario`. It starts trimmed in hover at t = 0.
 #[pyclass(module = "aeromanip._aeromanip", name = "Simulator", frozen)]
 pub struct PySimulator {
-    inner: Mutex<SimulatorState>,
+    inner: Mutex<Simulation>,
 }
 
 impl PySimulator {
-    fn lock(&self) -> PyResult<MutexGuard<'_, SimulatorState>> {
+    fn lock(&self) -> PyResult<MutexGuard<'_, Simulation>> {
         self.inner.try_lock().map_err(|_| {
             PyRuntimeError::new_err(
                 "this Simulator is busy: it is running (in another thread, or in the call \
@@ -593,7 +588,7 @@ impl PySimulator {
 
         let sim = py.detach(|| Simulation::new(&sc)).map_err(to_py_err)?;
         Ok(Self {
-            inner: Mutex::new(SimulatorState { sim }),
+            inner: Mutex::new(sim),
         })
     }
 
@@ -604,9 +599,9 @@ impl PySimulator {
     /// original's (the run so far is both's); a QP allocator builds its solver again at
     /// the branch's first solve.
     fn copy(&self) -> PyResult<PySimulator> {
-        let state = self.lock()?.clone();
+        let branch = self.lock()?.clone();
         Ok(PySimulator {
-            inner: Mutex::new(state),
+            inner: Mutex::new(branch),
         })
     }
 
@@ -623,11 +618,11 @@ impl PySimulator {
     fn step(&self, py: Python<'_>, n: Option<&Bound<'_, PyAny>>) -> PyResult<u64> {
         let n = n.map_or(Ok(1), step_count_arg)?;
         let mut st = self.lock()?;
-        let start = st.sim.step_count();
+        let start = st.step_count();
         let mut left = n;
-        while left > 0 && st.sim.step_count() < st.sim.total_steps() {
+        while left > 0 && st.step_count() < st.total_steps() {
             let chunk = left.min(CHECK_EVERY_STEPS);
-            let sim = &mut st.sim;
+            let sim = &mut *st;
             let stepped = match chunk < 64 {
                 true => sim.step_n(chunk),
                 false => py.detach(|| sim.step_n(chunk)),
@@ -638,7 +633,7 @@ impl PySimulator {
             }
             left -= chunk;
         }
-        Ok(st.sim.step_count() - start)
+        Ok(st.step_count() - start)
     }
 
     /// Runs to the end and returns the whole run. `progress(done_steps, total_steps)` is
@@ -647,24 +642,24 @@ impl PySimulator {
     fn run(&self, py: Python<'_>, progress: Option<Py<PyAny>>) -> PyResult<PyRunResult> {
         let mut st = self.lock()?;
         let summary =
-            run_checked(py, &mut st.sim, progress).map_err(|e| with_run_so_far(py, e, &st.sim))?;
+            run_checked(py, &mut st, progress).map_err(|e| with_run_so_far(py, e, &st))?;
         let result = RunResult {
             summary,
-            log: st.sim.log().clone(),
+            log: st.log().clone(),
         };
-        Ok(PyRunResult::new(result, st.sim.scenario().clone()))
+        Ok(PyRunResult::new(result, st.scenario().clone()))
     }
 
     /// The run so far (summary and log up to now).
     fn result(&self) -> PyResult<PyRunResult> {
-        Ok(run_so_far(&self.lock()?.sim))
+        Ok(run_so_far(&*self.lock()?))
     }
 
     /// Summary of the run so far (dict).
     #[getter]
     fn summary<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         let st = self.lock()?;
-        summary_dict(py, &st.sim.summary())
+        summary_dict(py, &st.summary())
     }
 
     /// The integrated state: `q`, `v` (multibody coordinates of the plant: the full UAV +
@@ -675,13 +670,13 @@ impl PySimulator {
     #[getter]
     fn state<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let st = self.lock()?;
-        let s = st.sim.state();
+        let s = st.state();
         let dict = PyDict::new(py);
         dict.set_item("q", vector(py, &s.q))?;
         dict.set_item("v", vector(py, &s.v))?;
         dict.set_item("x", vector(py, &s.x))?;
-        dict.set_item("time_s", st.sim.time_s())?;
-        dict.set_item("step", st.sim.step_count())?;
+        dict.set_item("time_s", st.time_s())?;
+        dict.set_item("step", st.step_count())?;
         Ok(dict)
     }
 
@@ -690,7 +685,7 @@ impl PySimulator {
     #[getter]
     fn kinematics<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let st = self.lock()?;
-        let k = st.sim.kinematics();
+        let k = st.kinematics();
         let dict = PyDict::new(py);
         dict.set_item("position_m", vector(py, k.position_m.as_slice()))?;
         dict.set_item("velocity_m_s", vector(py, k.velocity_m_s.as_slice()))?;
@@ -709,7 +704,7 @@ impl PySimulator {
     #[getter]
     fn arm_state<'py>(&self, py: Python<'py>) -> PyResult<VectorPair<'py>> {
         let st = self.lock()?;
-        let (q, v) = st.sim.arm_state();
+        let (q, v) = st.arm_state();
         Ok((vector(py, &q), vector(py, &v)))
     }
 
@@ -717,26 +712,26 @@ impl PySimulator {
     #[getter]
     fn control_u<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let st = self.lock()?;
-        Ok(vector(py, st.sim.control_output().as_slice()))
+        Ok(vector(py, st.control_output().as_slice()))
     }
 
     /// Rotor speeds now (rad/s), shape (rotors,), in the vehicle file's order.
     #[getter]
     fn rotor_speed_rad_s<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        Ok(vector(py, &self.lock()?.sim.rotors_now().0))
+        Ok(vector(py, &self.lock()?.rotors_now().0))
     }
 
     /// Rotor thrusts now (N), shape (rotors,).
     #[getter]
     fn rotor_thrust_n<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        Ok(vector(py, &self.lock()?.sim.rotors_now().1))
+        Ok(vector(py, &self.lock()?.rotors_now().1))
     }
 
     /// The latest control sample's allocation: `(status, saturated_rotors)`, the status
     /// one of `RunResult.allocation_status_names` ("solved", "saturated", "fell_back").
     #[getter]
     fn allocation(&self) -> PyResult<(&'static str, u32)> {
-        let (code, saturated) = self.lock()?.sim.allocation_now();
+        let (code, saturated) = self.lock()?.allocation_now();
         Ok((
             ALLOCATION_STATUS_NAMES[allocation_code(code) as usize],
             saturated,
@@ -749,7 +744,7 @@ impl PySimulator {
     fn set_position_setpoint(&self, position_m: &Bound<'_, PyAny>) -> PyResult<()> {
         let p = real_vector(position_m, "position_m", 3, "3")?;
         let mut st = self.lock()?;
-        st.sim.set_position_setpoint(Vector3::new(p[0], p[1], p[2]));
+        st.set_position_setpoint(Vector3::new(p[0], p[1], p[2]));
         Ok(())
     }
 
@@ -757,7 +752,7 @@ impl PySimulator {
     #[getter]
     fn position_setpoint_m<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let st = self.lock()?;
-        Ok(vector(py, st.sim.setpoint().position_m.as_slice()))
+        Ok(vector(py, st.setpoint().position_m.as_slice()))
     }
 
     /// Sets the attitude set-points roll, pitch, yaw (rad, Z-Y-X): the attitude loops
@@ -767,8 +762,7 @@ impl PySimulator {
     /// paper's UAV equations (they hold at heading 0).
     fn set_attitude_setpoint(&self, roll_rad: f64, pitch_rad: f64, yaw_rad: f64) -> PyResult<()> {
         let mut st = self.lock()?;
-        st.sim
-            .set_attitude_setpoint(roll_rad, pitch_rad, yaw_rad)
+        st.set_attitude_setpoint(roll_rad, pitch_rad, yaw_rad)
             .map_err(PyValueError::new_err)
     }
 
@@ -776,26 +770,26 @@ impl PySimulator {
     #[getter]
     fn attitude_setpoint_rad<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let st = self.lock()?;
-        let s = st.sim.setpoint();
+        let s = st.setpoint();
         Ok(vector(py, &[s.roll_rad, s.pitch_rad, s.yaw_rad]))
     }
 
     /// Simulated time (s).
     #[getter]
     fn time_s(&self) -> PyResult<f64> {
-        Ok(self.lock()?.sim.time_s())
+        Ok(self.lock()?.time_s())
     }
 
     /// Steps taken.
     #[getter]
     fn step_count(&self) -> PyResult<u64> {
-        Ok(self.lock()?.sim.step_count())
+        Ok(self.lock()?.step_count())
     }
 
     /// Steps of the whole run.
     #[getter]
     fn total_steps(&self) -> PyResult<u64> {
-        Ok(self.lock()?.sim.total_steps())
+        Ok(self.lock()?.total_steps())
     }
 
     /// Whether the run has reached its duration, or diverged (a further `step` raises
@@ -803,32 +797,32 @@ impl PySimulator {
     #[getter]
     fn done(&self) -> PyResult<bool> {
         let st = self.lock()?;
-        Ok(st.sim.step_count() >= st.sim.total_steps() || st.sim.diverged())
+        Ok(st.step_count() >= st.total_steps() || st.diverged())
     }
 
     /// Whether a step diverged (`done` is true then too, before the run's end).
     #[getter]
     fn diverged(&self) -> PyResult<bool> {
-        Ok(self.lock()?.sim.diverged())
+        Ok(self.lock()?.diverged())
     }
 
     /// RK4 step (s).
     #[getter]
     fn step_s(&self) -> PyResult<f64> {
-        Ok(self.lock()?.sim.scenario().file.simulation.step_s)
+        Ok(self.lock()?.scenario().file.simulation.step_s)
     }
 
     /// Model kind (`coupled`, `decoupled`, `corrected`).
     #[getter]
     fn model(&self) -> PyResult<&'static str> {
-        Ok(self.lock()?.sim.model_kind().name())
+        Ok(self.lock()?.model_kind().name())
     }
 
     /// The scenario being simulated.
     #[getter]
     fn scenario(&self) -> PyResult<PyScenario> {
         Ok(PyScenario {
-            scenario: self.lock()?.sim.scenario().clone(),
+            scenario: self.lock()?.scenario().clone(),
         })
     }
 
@@ -836,10 +830,10 @@ impl PySimulator {
         let st = self.lock()?;
         Ok(format!(
             "Simulator(scenario='{}', model='{}', step={}/{})",
-            st.sim.scenario().file.name,
-            st.sim.model_kind().name(),
-            st.sim.step_count(),
-            st.sim.total_steps()
+            st.scenario().file.name,
+            st.model_kind().name(),
+            st.step_count(),
+            st.total_steps()
         ))
     }
 }

@@ -149,7 +149,7 @@ pub struct UavOnlyPlant {
 fn heading_rotation(R_WB: &Matrix3<f64>) -> Matrix3<f64> {
     let (c, s) = (R_WB[(0, 0)], R_WB[(1, 0)]);
     let h = c.hypot(s);
-    if s == 0.0 && c > 0.0 || h < 1e-12 {
+    if (s == 0.0 && c > 0.0) || h < 1e-12 {
         return Matrix3::identity();
     }
     let (c, s) = (c / h, s / h);
