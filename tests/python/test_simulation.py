@@ -415,6 +415,23 @@ def test_the_attitude_setpoint_is_tracked() -> None:
         sim.set_attitude_setpoint(0.0, float("nan"), 0.0)
 
 
+def test_a_given_control_input_replaces_the_controller() -> None:
+    sim = aeromanip.Simulator("hover", duration_s=3.0)
+    sim.step(500)
+    trim = sim.control_u
+    sim.set_control_input(trim + np.array([0.0, 0.2, 0.0, 0.0]))  # a roll torque
+    sim.step(500)
+    assert sim.kinematics["attitude_rad"][0] > np.radians(1.0)
+    np.testing.assert_array_equal(sim.control_u, trim + np.array([0.0, 0.2, 0.0, 0.0]))
+    sim.set_control_input(None)  # the controller levels it again
+    sim.run()
+    assert abs(sim.kinematics["attitude_rad"][0]) < np.radians(0.5)
+    with pytest.raises(ValueError, match=r"u\[0\] = inf is not finite"):
+        sim.set_control_input([np.inf, 0.0, 0.0, 0.0])
+    with pytest.raises(ValueError, match=r"\(4,\)"):
+        sim.set_control_input([1.0, 2.0])
+
+
 def test_the_simulator_reads_its_rotors_now() -> None:
     # At a log sample, what the log records; in between, the state's motor speeds.
     sim = aeromanip.Simulator("rotor-failure", duration_s=3.0)

@@ -766,6 +766,25 @@ impl PySimulator {
             .map_err(PyValueError::new_err)
     }
 
+    /// Gives the allocator `u = [U1 (N), U2, U3, U4 (N·m)]` (shape (4,)) at every control
+    /// sample from the next one on, instead of the flight controller's output: thrust and
+    /// body torques straight from an RL policy or your own controller (the flight
+    /// controller does not run meanwhile). `None` hands control back to it. `control_u`
+    /// reads what was given.
+    #[pyo3(signature = (u))]
+    fn set_control_input(&self, u: Option<&Bound<'_, PyAny>>) -> PyResult<()> {
+        let u = match u {
+            Some(u) => {
+                let u = real_vector(u, "u", 4, "4")?;
+                Some(nalgebra::Vector4::new(u[0], u[1], u[2], u[3]))
+            }
+            None => None,
+        };
+        self.lock()?
+            .set_control_input(u)
+            .map_err(PyValueError::new_err)
+    }
+
     /// The attitude set-points roll, pitch, yaw (rad), shape (3,).
     #[getter]
     fn attitude_setpoint_rad<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {

@@ -280,6 +280,8 @@ pub struct Simulation {
     payload_steps: Option<(u64, u64)>,
     failure_step: Option<u64>,
     feed_forward: bool,
+    /// The `U` given instead of the flight controller's output, while set.
+    control_input: Option<Vector4<f64>>,
     u: Vector4<f64>,
     report: AllocationReport,
     speed_sq: Vec<f64>,
@@ -754,6 +756,7 @@ impl Simulation {
             payload_steps,
             failure_step: file.rotor_failure.as_ref().map(|f| step_of(f.at_s, step_s)),
             feed_forward,
+            control_input: None,
             u: Vector4::zeros(),
             report: AllocationReport {
                 status: AllocationStatus::Solved,
@@ -1077,6 +1080,18 @@ impl Simulation {
         (code, self.report.saturated_rotor_count())
     }
 
+    /// Gives the allocator `u = [U1 (N), U2, U3, U4 (N·m)]` at every control sample from the
+    /// next one on, instead of the flight controller's output (which then does not run:
+    /// its integrators hold); `None` hands control back to it. Refused, saying why, when
+    /// an entry is not finite.
+    pub fn set_control_input(&mut self, u: Option<Vector4<f64>>) -> Result<(), String> {
+        if let Some((k, x)) = u.iter().flatten().enumerate().find(|(_, x)| !x.is_finite()) {
+            return Err(format!("U{} = {x}: must be finite", k + 1));
+        }
+        self.control_input = u;
+        Ok(())
+    }
+
     /// The set-points the controller tracks now.
     pub fn setpoint(&self) -> &FlightSetpoint {
         &self.setpoint
@@ -1135,10 +1150,16 @@ impl Simulation {
             euler_rad: k.attitude_rad,
             euler_rate_rad_s: Some(k.attitude_rate_rad_s),
         };
-        let mut u = self.controller.update(&self.setpoint, &state);
-        if self.feed_forward {
-            u += self.feed_forward_u();
-        }
+        let u = match self.control_input {
+            Some(u) => u,
+            None => {
+                let mut u = self.controller.update(&self.setpoint, &state);
+                if self.feed_forward {
+                    u += self.feed_forward_u();
+                }
+                u
+            }
+        };
         self.report = self.allocator.allocate(&u, &mut self.speed_sq);
         crate::vehicle::speeds_from_squared(&self.speed_sq, &mut self.speeds);
         self.plant.rotors_mut().set_commands(&self.speeds);

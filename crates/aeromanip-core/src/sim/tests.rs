@@ -1391,6 +1391,41 @@ fn an_initial_motion_past_the_limits_or_not_finite_is_refused() {
     );
 }
 
+/// A given `U` replaces the flight controller's output at the control samples: the trim
+/// holds the hover, a roll torque rolls the UAV that way, and `None` hands control back to
+/// the controller, which levels it again.
+#[test]
+fn a_given_control_input_replaces_the_controller() {
+    use nalgebra::Vector4;
+    let sc = scenario("hover", &[("simulation.duration_s", Value::Float(8.0))]);
+    let mut sim = Simulation::new(&sc).unwrap();
+    sim.step_n(500).unwrap();
+    let trim = sim.control_output();
+    let p0 = sim.kinematics().position_m;
+    sim.set_control_input(Some(trim)).unwrap();
+    sim.step_n(1000).unwrap();
+    let drift = (sim.kinematics().position_m - p0).amax();
+    assert!(drift < 1e-6, "{drift}");
+    let torque = trim + Vector4::new(0.0, 0.2, 0.0, 0.0);
+    sim.set_control_input(Some(torque)).unwrap();
+    sim.step_n(500).unwrap();
+    let roll = sim.kinematics().attitude_rad.x;
+    assert!(roll > 1f64.to_radians(), "{roll}");
+    assert_eq!(sim.control_output(), torque);
+    assert_eq!(
+        *sim.log().control_u.last().unwrap(),
+        <[f64; 4]>::from(torque)
+    );
+    sim.set_control_input(None).unwrap();
+    sim.run_to_end().unwrap();
+    let roll = sim.kinematics().attitude_rad.x;
+    assert!(roll.abs() < 0.1f64.to_radians(), "{roll}");
+    let e = sim
+        .set_control_input(Some(Vector4::new(1.0, f64::NAN, 0.0, 0.0)))
+        .unwrap_err();
+    assert_eq!(e, "U2 = NaN: must be finite");
+}
+
 /// The CLI's short names of the allocator and compensation are the scenario's too, so a
 /// value copies from a command line to a file or to Python (`compensation="both"`).
 #[test]
