@@ -77,6 +77,31 @@ def test_a_run_result_pickles_bit_for_bit() -> None:
             aeromanip.RunResult._from_state(scenario, junk)
 
 
+def test_models_and_comparisons_pickle(repo) -> None:
+    import pickle
+
+    rng = np.random.default_rng(3)
+    urdf = repo / "assets" / "urdf" / "arm_3dof.urdf"
+    models = [
+        aeromanip.Model.from_urdf(urdf, floating_base=False),
+        aeromanip.Model.from_urdf_string(urdf.read_text(), source_name="mine"),
+        aeromanip.Model.from_scenario("pick-place", payload_kg=0.2),
+    ]
+    for model in models:
+        for back in (pickle.loads(pickle.dumps(model)), copy.deepcopy(model)):
+            assert (back.name, back.nq, back.nv, back.floating_base) == (model.name, model.nq, model.nv, model.floating_base)
+            q = model.neutral_configuration()
+            q[-3:] = rng.uniform(-1.0, 1.0, 3)
+            v, tau = rng.normal(size=model.nv), rng.normal(size=model.nv)
+            np.testing.assert_array_equal(back.aba(q, v, tau), model.aba(q, v, tau))
+    assert models[2].total_mass_kg == pytest.approx(9.0 + 1.315 + 0.2)
+    c = aeromanip.compare("swing-1dof", duration_s=1.0)
+    back = pickle.loads(pickle.dumps(c))
+    assert back.scenario == c.scenario and back.errors == c.errors
+    for model in c.runs:
+        assert_same_run(back[model], c[model])
+
+
 def test_run_results_come_back_from_other_processes() -> None:
     import concurrent.futures
     import functools

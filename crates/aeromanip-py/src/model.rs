@@ -8,11 +8,12 @@ use aeromanip_core::algorithms::{aba, center_of_mass, crba, forward_kinematics, 
 use aeromanip_core::data::Data;
 use aeromanip_core::model::{BaseKind, Model, UrdfSource};
 use aeromanip_core::sim::assembly::coupled_model;
+use aeromanip_core::sim::Scenario;
 use aeromanip_core::spatial::Transform;
 use numpy::{PyArray1, PyArray2, PyArray3, PyArrayMethods};
 use pyo3::exceptions::{PyKeyError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::{PyDict, PyTuple};
 use std::path::PathBuf;
 
 /// A multibody model and its workspace.
@@ -25,12 +26,35 @@ use std::path::PathBuf;
 pub struct PyModel {
     pub model: Model,
     data: Data,
+    /// What the model was built from, to build it again when unpickled.
+    recipe: Recipe,
+}
+
+/// The arguments of the constructor a model came from (`Model.__reduce__`).
+#[derive(Clone)]
+enum Recipe {
+    /// `from_urdf_string(text, floating_base=…, source_name=…)`.
+    Urdf {
+        text: String,
+        floating_base: bool,
+        source_name: String,
+    },
+    /// `from_scenario(Scenario.from_toml(text, source_name), payload_kg=…)`.
+    Scenario {
+        toml: String,
+        source_name: String,
+        payload_kg: f64,
+    },
 }
 
 impl PyModel {
-    pub fn new(model: Model) -> Self {
+    fn new(model: Model, recipe: Recipe) -> Self {
         let data = Data::new(&model);
-        Self { model, data }
+        Self {
+            model,
+            data,
+            recipe,
+        }
     }
 
     fn q(&self, q: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
@@ -107,7 +131,16 @@ impl PyModel {
         let model = py
             .detach(|| Model::from_urdf_file(&path, base))
             .map_err(to_py_err)?;
-        Ok(Self::new(model))
+        // Read again for the recipe: the file just read as a URDF.
+        let text = std::fs::read_to_string(&path).map_err(|e| {
+            ModelError::new_err(format!("cannot read URDF '{}': {e}", path.display()))
+        })?;
+        let recipe = Recipe::Urdf {
+            text,
+            floating_base,
+            source_name: path.display().to_string(),
+        };
+        Ok(Self::new(model, recipe))
     }
 
     /// Builds a model from URDF text; `source_name` names it in error messages.
@@ -122,7 +155,12 @@ impl PyModel {
         let src = UrdfSource::from_str(text, source_name)
             .map_err(|e| to_py_err(e.in_file(source_name)))?;
         let model = Model::from_urdf(&src, base).map_err(|e| to_py_err(e.in_file(source_name)))?;
-        Ok(Self::new(model))
+        let recipe = Recipe::Urdf {
+            text: text.into(),
+            floating_base,
+            source_name: source_name.into(),
+        };
+        Ok(Self::new(model, recipe))
     }
 
     /// The coupled model of a scenario: the airframe on a floating base with the arm
@@ -133,7 +171,58 @@ impl PyModel {
         // The payload's range is the scenario's (`ScenarioError`, as `run(payload_kg=…)`).
         let sc = scenario_arg(scenario, None, None)?;
         let model = coupled_model(&sc, payload_kg).map_err(to_py_err)?;
-        Ok(Self::new(model))
+        let recipe = Recipe::Scenario {
+            toml: sc.to_toml().map_err(to_py_err)?,
+            source_name: sc.source_name.clone(),
+            payload_kg,
+        };
+        Ok(Self::new(model, recipe))
+    }
+
+    /// Pickling (multiprocessing) and `copy.deepcopy`: the model is built again from what
+    /// it was built from (the URDF text, or the scenario as its portable TOML).
+    fn __reduce__<'py>(
+        slf: &Bound<'py, Self>,
+    ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyTuple>)> {
+        let py = slf.py();
+        let class = slf.get_type();
+        match &slf.borrow().recipe {
+            Recipe::Urdf {
+                text,
+                floating_base,
+                source_name,
+            } => Ok((
+                class.getattr("_from_urdf_recipe")?,
+                (text.clone(), *floating_base, source_name.clone()).into_pyobject(py)?,
+            )),
+            Recipe::Scenario {
+                toml,
+                source_name,
+                payload_kg,
+            } => Ok((
+                class.getattr("_from_scenario_recipe")?,
+                (toml.clone(), source_name.clone(), *payload_kg).into_pyobject(py)?,
+            )),
+        }
+    }
+
+    /// `from_urdf_string` with positional arguments, for unpickling.
+    #[staticmethod]
+    fn _from_urdf_recipe(text: &str, floating_base: bool, source_name: &str) -> PyResult<Self> {
+        Self::from_urdf_string(text, floating_base, source_name)
+    }
+
+    /// `from_scenario` of a scenario's TOML, for unpickling.
+    #[staticmethod]
+    fn _from_scenario_recipe(toml: &str, source_name: &str, payload_kg: f64) -> PyResult<Self> {
+        let sc = Scenario::from_toml_text(toml, source_name).map_err(to_py_err)?;
+        let model = coupled_model(&sc, payload_kg).map_err(to_py_err)?;
+        let recipe = Recipe::Scenario {
+            toml: toml.into(),
+            source_name: source_name.into(),
+            payload_kg,
+        };
+        Ok(Self::new(model, recipe))
     }
 
     /// Name of the model (the URDF robot name).

@@ -21,7 +21,7 @@ use nalgebra::Vector3;
 use numpy::{PyArray1, PyArray2};
 use pyo3::exceptions::{PyRuntimeError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::{PyBytes, PyDict, PyList, PyString};
+use pyo3::types::{PyBytes, PyDict, PyList, PyString, PyTuple};
 use std::ops::ControlFlow;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
@@ -869,6 +869,32 @@ pub struct PyComparison {
 
 #[pymethods]
 impl PyComparison {
+    /// Pickling: its runs pickle as `RunResult`s do, its errors as the dict they are.
+    fn __reduce__<'py>(
+        slf: &Bound<'py, Self>,
+    ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyTuple>)> {
+        let (py, this) = (slf.py(), slf.get());
+        let parts = (
+            this.scenario.clone(),
+            this.runs.clone_ref(py),
+            this.errors.clone_ref(py),
+        );
+        Ok((
+            slf.get_type().getattr("_from_parts")?,
+            parts.into_pyobject(py)?,
+        ))
+    }
+
+    /// A comparison of its parts, for unpickling.
+    #[staticmethod]
+    fn _from_parts(scenario: String, runs: Py<PyDict>, errors: Py<PyDict>) -> Self {
+        PyComparison {
+            scenario,
+            runs,
+            errors,
+        }
+    }
+
     /// Scenario name.
     #[getter]
     fn scenario(&self) -> &str {
