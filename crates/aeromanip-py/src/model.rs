@@ -31,7 +31,6 @@ pub struct PyModel {
 }
 
 /// The arguments of the constructor a model came from (`Model.__reduce__`).
-#[derive(Clone)]
 enum Recipe {
     /// `from_urdf_string(text, floating_base=…, source_name=…)`.
     Urdf {
@@ -48,6 +47,17 @@ enum Recipe {
 }
 
 impl PyModel {
+    /// The coupled model of `sc` with `payload_kg` at the payload frame (`from_scenario`).
+    fn of_scenario(sc: &Scenario, payload_kg: f64) -> PyResult<Self> {
+        let model = coupled_model(sc, payload_kg).map_err(to_py_err)?;
+        let recipe = Recipe::Scenario {
+            toml: sc.to_toml().map_err(to_py_err)?,
+            source_name: sc.source_name.clone(),
+            payload_kg,
+        };
+        Ok(Self::new(model, recipe))
+    }
+
     fn new(model: Model, recipe: Recipe) -> Self {
         let data = Data::new(&model);
         Self {
@@ -169,14 +179,7 @@ impl PyModel {
     #[pyo3(signature = (scenario, *, payload_kg = 0.0))]
     fn from_scenario(scenario: &Bound<'_, PyAny>, payload_kg: f64) -> PyResult<Self> {
         // The payload's range is the scenario's (`ScenarioError`, as `run(payload_kg=…)`).
-        let sc = scenario_arg(scenario, None, None)?;
-        let model = coupled_model(&sc, payload_kg).map_err(to_py_err)?;
-        let recipe = Recipe::Scenario {
-            toml: sc.to_toml().map_err(to_py_err)?,
-            source_name: sc.source_name.clone(),
-            payload_kg,
-        };
-        Ok(Self::new(model, recipe))
+        Self::of_scenario(&scenario_arg(scenario, None, None)?, payload_kg)
     }
 
     /// Pickling (multiprocessing) and `copy.deepcopy`: the model is built again from what
@@ -216,13 +219,7 @@ impl PyModel {
     #[staticmethod]
     fn _from_scenario_recipe(toml: &str, source_name: &str, payload_kg: f64) -> PyResult<Self> {
         let sc = Scenario::from_toml_text(toml, source_name).map_err(to_py_err)?;
-        let model = coupled_model(&sc, payload_kg).map_err(to_py_err)?;
-        let recipe = Recipe::Scenario {
-            toml: toml.into(),
-            source_name: source_name.into(),
-            payload_kg,
-        };
-        Ok(Self::new(model, recipe))
+        Self::of_scenario(&sc, payload_kg)
     }
 
     /// Name of the model (the URDF robot name).

@@ -1141,18 +1141,18 @@ impl Simulation {
 
     /// One controller sample at the current state.
     fn control(&mut self) -> Result<(), SimError> {
-        // The divergence limits were checked at the end of the step before (`step`); the
-        // start is level and at the reference position.
-        let k = self.kinematics();
-        let state = FlightState {
-            position_m: k.position_m,
-            velocity_m_s: Some(k.velocity_m_s),
-            euler_rad: k.attitude_rad,
-            euler_rate_rad_s: Some(k.attitude_rate_rad_s),
-        };
         let u = match self.control_input {
             Some(u) => u,
             None => {
+                // The divergence limits were checked at the end of the step before
+                // (`step`); the start is level and at the reference position.
+                let k = self.kinematics();
+                let state = FlightState {
+                    position_m: k.position_m,
+                    velocity_m_s: Some(k.velocity_m_s),
+                    euler_rad: k.attitude_rad,
+                    euler_rate_rad_s: Some(k.attitude_rate_rad_s),
+                };
                 let mut u = self.controller.update(&self.setpoint, &state);
                 if self.feed_forward {
                     u += self.feed_forward_u();

@@ -1408,7 +1408,19 @@ fn a_given_control_input_replaces_the_controller() {
     assert!(drift < 1e-6, "{drift}");
     let torque = trim + Vector4::new(0.0, 0.2, 0.0, 0.0);
     sim.set_control_input(Some(torque)).unwrap();
-    sim.step_n(500).unwrap();
+    // Once the motors have settled (30 ms lag), Euler's equation about x: ω̇_x = U2 / I_xx.
+    sim.step_n(300).unwrap();
+    let w0 = sim.kinematics().angular_velocity_rad_s.x;
+    sim.step_n(200).unwrap();
+    let w1 = sim.kinematics().angular_velocity_rad_s.x;
+    let ixx = crate::algorithms::test_models::s1000_alone().bodies[0]
+        .inertia
+        .inertia_com[(0, 0)];
+    let (measured, euler) = ((w1 - w0) / 0.2, 0.2 / ixx);
+    assert!(
+        (measured - euler).abs() < 0.01 * euler,
+        "{measured} vs {euler} rad/s²"
+    );
     let roll = sim.kinematics().attitude_rad.x;
     assert!(roll > 1f64.to_radians(), "{roll}");
     assert_eq!(sim.control_output(), torque);
