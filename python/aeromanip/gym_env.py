@@ -1,17 +1,23 @@
-"""Gymnasium environment: shape the UAV's position set-point while the arm works.
+"""Gymnasium environment: fly the UAV steady while the arm works.
 
 Needs ``gymnasium`` (``pip install aeromanip[gym]``); importing this module registers the
 environment as ``aeromanip/AerialManipulation-v0``.
 
 Design
 ------
-The scenario's arm trajectory runs as scripted (pick-and-place by default). The flight
-controller closes its x/y position loop (``compensation="position_hold"``) on a set-point
-that the agent moves: the **action** is the set-point's horizontal offset from the hover
-point, ``a ∈ [-1, 1]²`` scaled by ``max_setpoint_offset_m``, held for one env step
-(``control_period_s``, 20 ms by default = 20 RK4 steps). The altitude set-point stays at
-the hover altitude. A good policy leans the set-point against the arm's reaction so the
-UAV itself stays put.
+The scenario's arm trajectory runs as scripted (pick-and-place by default). The
+**action** is held for one env step (``control_period_s``, 20 ms by default = 20 RK4
+steps); ``action=`` chooses what it drives:
+
+- ``"setpoint"`` (the default): the flight controller closes its x/y position loop
+  (``compensation="position_hold"``) on a set-point that the agent moves; the action is
+  the set-point's horizontal offset from the hover point, ``a ∈ [-1, 1]²`` scaled by
+  ``max_setpoint_offset_m``. The altitude set-point stays at the hover altitude. A good
+  policy leans the set-point against the arm's reaction so the UAV itself stays put.
+- ``"rotor_speeds"``: motor-level control, the flight controller and the allocator off;
+  ``a ∈ [-1, 1]^rotors`` sets each rotor's speed command to its hover speed (the trim at
+  the reset) times ``1 + max_speed_change · a_i``, limited to the rotor's speed range.
+  ``a = 0`` holds the trim, so a bare UAV hovers; the policy has to stabilise everything.
 
 **Observation** (float32): UAV position error from the hover point (m, 3), velocity (m/s,
 world axes, 3), roll/pitch/yaw (rad, 3), body rates (rad/s, 3), then the arm's joint
@@ -55,6 +61,7 @@ __all__ = ["AerialManipulationEnv", "ENV_ID"]
 ENV_ID = "aeromanip/AerialManipulation-v0"
 
 _POSITION_LOOP = ("position_hold", "feed_forward_and_position_hold")
+_ACTIONS = ("setpoint", "rotor_speeds")
 
 
 class AerialManipulationEnv(gymnasium.Env):
@@ -62,8 +69,12 @@ class AerialManipulationEnv(gymnasium.Env):
 
     Args:
         scenario: a shipped scenario name, a path or a :class:`aeromanip.Scenario`.
+        action: what the action drives, ``"setpoint"`` or ``"rotor_speeds"`` (above).
         control_period_s: simulated time of one env step (s); a whole number of RK4 steps.
-        max_setpoint_offset_m: set-point offset (m) of a full action ``|a_i| = 1``.
+        max_setpoint_offset_m: set-point offset (m) of a full action ``|a_i| = 1``
+            (``action="setpoint"``).
+        max_speed_change: rotor speed change of a full action, as a fraction of the
+            hover speed (``action="rotor_speeds"``).
         payload_range_kg: ``(low, high)`` of the payload mass drawn at each reset (kg).
         initial_tilt_deg: largest roll and pitch drawn at each reset (deg, 0: level).
         action_cost: weight of ``|a|²`` in the reward.
@@ -71,8 +82,8 @@ class AerialManipulationEnv(gymnasium.Env):
         termination_penalty: reward given once when the episode terminates early.
         overrides: dotted-key scenario overrides (as :class:`aeromanip.Scenario`).
         **keywords: keyword scenario overrides (``duration_s=12.0``, ``model=...``).
-            ``compensation`` defaults to ``"position_hold"`` and must close the position
-            loop, or the set-point would do nothing.
+            With ``action="setpoint"``, ``compensation`` defaults to ``"position_hold"``
+            and must close the position loop, or the set-point would do nothing.
     """
 
     metadata: dict[str, Any] = {"render_modes": []}
@@ -81,8 +92,10 @@ class AerialManipulationEnv(gymnasium.Env):
         self,
         scenario: Any = "pick-place",
         *,
+        action: str = "setpoint",
         control_period_s: float = 0.02,
         max_setpoint_offset_m: float = 0.3,
+        max_speed_change: float = 0.1,
         payload_range_kg: Tuple[float, float] = (0.0, 0.3),
         initial_tilt_deg: float = 0.0,
         action_cost: float = 0.01,
@@ -103,8 +116,16 @@ class AerialManipulationEnv(gymnasium.Env):
                 "the payload is drawn at each reset from payload_range_kg; for a fixed payload "
                 "of m kg pass payload_range_kg=(m, m)"
             )
-        keywords.setdefault("compensation", "position_hold")
-        if keywords["compensation"] not in _POSITION_LOOP:
+        if action not in _ACTIONS:
+            raise ValueError(f"action={action!r}: expected one of {_ACTIONS}")
+        self.action = action
+        speed_change = float(max_speed_change)
+        if not (0.0 < speed_change <= 1.0):
+            raise ValueError(f"max_speed_change must satisfy 0 < change <= 1, got {max_speed_change}")
+        self.max_speed_change = speed_change
+        if action == "setpoint":
+            keywords.setdefault("compensation", "position_hold")
+        if action == "setpoint" and keywords["compensation"] not in _POSITION_LOOP:
             raise ValueError(
                 f"compensation={keywords['compensation']!r} leaves the position loop open, so the "
                 f"set-point action would do nothing; use one of {_POSITION_LOOP}"
@@ -143,7 +164,9 @@ class AerialManipulationEnv(gymnasium.Env):
         self.joint_count = len(self._sim.arm_state[0])
         size = 12 + 2 * self.joint_count
         self.observation_space = spaces.Box(-np.inf, np.inf, shape=(size,), dtype=np.float32)
-        self.action_space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
+        size = 2 if action == "setpoint" else self._sim.rotor_count
+        self.action_space = spaces.Box(-1.0, 1.0, shape=(size,), dtype=np.float32)
+        self._hover_speeds_rad_s = self._sim.rotor_speed_rad_s
         self.payload_kg = 0.0
         self.initial_attitude_deg = list(self._base_attitude_deg)
 
@@ -175,13 +198,19 @@ class AerialManipulationEnv(gymnasium.Env):
         self.initial_attitude_deg = attitude
         self._sim = native.Simulator(scenario)
         self._hover_point_m = self._sim.position_setpoint_m
+        self._hover_speeds_rad_s = self._sim.rotor_speed_rad_s
         return self._observation(), self._info()
 
     def step(self, action: Any) -> Tuple[np.ndarray, SupportsFloat, bool, bool, dict[str, Any]]:
-        a = np.clip(np.asarray(action, dtype=np.float64).reshape(2), -1.0, 1.0)
-        setpoint = self._hover_point_m.copy()
-        setpoint[:2] += self.max_setpoint_offset_m * a
-        self._sim.set_position_setpoint(setpoint)
+        size = self.action_space.shape[0]
+        a = np.clip(np.asarray(action, dtype=np.float64).reshape(size), -1.0, 1.0)
+        if self.action == "setpoint":
+            setpoint = self._hover_point_m.copy()
+            setpoint[:2] += self.max_setpoint_offset_m * a
+            self._sim.set_position_setpoint(setpoint)
+        else:
+            speeds = self._hover_speeds_rad_s * (1.0 + self.max_speed_change * a)
+            self._sim.set_rotor_speed_command(speeds)
         terminated = False
         try:
             self._sim.step(self.steps_per_action)

@@ -92,6 +92,32 @@ def test_the_action_moves_the_setpoint() -> None:
     assert env.simulator.position_setpoint_m[1] == pytest.approx(0.3)
 
 
+def test_rotor_speed_actions_drive_the_motors() -> None:
+    env = AerialManipulationEnv("hover", action="rotor_speeds", duration_s=2.0)
+    assert env.action_space.shape == (8,)
+    obs, _ = env.reset(seed=0)
+    hover = env.simulator.rotor_speed_rad_s
+    for _ in range(25):  # a = 0 holds the trim: the bare UAV hovers
+        obs, reward, terminated, truncated, _ = env.step(np.zeros(8))
+    assert np.abs(obs[:3]).max() < 1e-6 and not terminated
+    np.testing.assert_allclose(env.simulator.rotor_speed_rad_s, hover, rtol=1e-9)
+    for _ in range(25):  # every rotor 5 % faster: about 10 % more thrust, a climb
+        obs, *_ = env.step(np.full(8, 0.5))
+    np.testing.assert_allclose(env.simulator.rotor_speed_rad_s, 1.05 * hover, rtol=1e-5)
+    assert obs[2] > 0.02 and obs[5] > 0.3
+    with pytest.raises(ValueError, match="action='torques'"):
+        AerialManipulationEnv(action="torques")
+    with pytest.raises(ValueError, match="max_speed_change"):
+        AerialManipulationEnv(action="rotor_speeds", max_speed_change=0.0)
+
+
+@pytest.mark.filterwarnings("ignore:.*Box observation space (minimum|maximum) value is:UserWarning")
+def test_env_checker_passes_with_rotor_speed_actions() -> None:
+    from gymnasium.utils.env_checker import check_env
+
+    check_env(AerialManipulationEnv(action="rotor_speeds", duration_s=1.0), skip_render_check=True)
+
+
 def test_bad_settings_are_rejected() -> None:
     with pytest.raises(ValueError, match="position loop open"):
         AerialManipulationEnv(compensation="none")

@@ -457,6 +457,34 @@ def test_a_given_control_input_replaces_the_controller() -> None:
         sim.set_control_input([1.0, 2.0])
 
 
+def test_rotor_speed_commands_replace_the_controller_and_the_allocator() -> None:
+    sim = aeromanip.Simulator("hover", duration_s=20.0)
+    sim.step(500)
+    hover = sim.rotor_speed_rad_s
+    assert sim.rotor_count == hover.shape[0] == 8
+    # Equal speeds with 10 % more thrust than the weight: once the 30 ms motor lag has
+    # settled, the UAV climbs at g / 10 (T = k_f Ω², k_f and the 9 kg of s1000.toml).
+    climb = np.full(8, np.sqrt(1.1 * 9.0 * 9.81 / (8 * 7.2e-5)))
+    sim.set_rotor_speed_command(climb)
+    sim.step(500)
+    v0 = sim.kinematics["velocity_m_s"][2]
+    sim.step(200)
+    a_z = (sim.kinematics["velocity_m_s"][2] - v0) / 0.2
+    assert a_z == pytest.approx(0.981, rel=1e-5)
+    np.testing.assert_allclose(sim.control_u[0], 1.1 * 9.0 * 9.81, rtol=1e-12)
+    sim.set_rotor_speed_command(np.full(8, 1e4))  # past the top speed: held at it
+    sim.step(600)
+    assert sim.allocation == ("saturated", 8)
+    np.testing.assert_allclose(sim.rotor_speed_rad_s, 650.0, atol=1e-6)
+    sim.set_rotor_speed_command(None)  # the controller brings it back
+    sim.run()
+    np.testing.assert_allclose(sim.kinematics["position_m"], sim.position_setpoint_m, atol=0.05)
+    with pytest.raises(ValueError, match=r"speeds_rad_s\[2\] = NaN is not finite"):
+        sim.set_rotor_speed_command([400.0, 400.0, np.nan] + [400.0] * 5)
+    with pytest.raises(ValueError, match=r"\(rotor_count,\) = \(8,\)"):
+        sim.set_rotor_speed_command([400.0] * 4)
+
+
 def test_the_simulator_reads_its_rotors_now() -> None:
     # At a log sample, what the log records; in between, the state's motor speeds.
     sim = aeromanip.Simulator("rotor-failure", duration_s=3.0)

@@ -770,7 +770,7 @@ impl PySimulator {
     /// sample from the next one on, instead of the flight controller's output: thrust and
     /// body torques straight from an RL policy or your own controller (the flight
     /// controller does not run meanwhile). `None` hands control back to it. `control_u`
-    /// reads what was given.
+    /// reads what was given. It replaces a `set_rotor_speed_command`.
     #[pyo3(signature = (u))]
     fn set_control_input(&self, u: Option<&Bound<'_, PyAny>>) -> PyResult<()> {
         let u = match u {
@@ -783,6 +783,36 @@ impl PySimulator {
         self.lock()?
             .set_control_input(u)
             .map_err(PyValueError::new_err)
+    }
+
+    /// Holds rotor speed commands (rad/s, shape (rotor_count,), in the vehicle file's
+    /// order) at every control sample from the next one on, in place of the flight
+    /// controller and the allocator: motor-level control for an RL policy. Each command
+    /// is limited to its rotor's speed range (`allocation` then says "saturated"), and
+    /// the motors follow it with their lag; a failed rotor stays stopped. `control_u`
+    /// reads the thrust and torques the limited commands give. `None` hands control back
+    /// to the flight controller (as `set_control_input` does). `ValueError` for a wrong
+    /// shape or an entry that is not finite.
+    #[pyo3(signature = (speeds_rad_s))]
+    fn set_rotor_speed_command(&self, speeds_rad_s: Option<&Bound<'_, PyAny>>) -> PyResult<()> {
+        let mut st = self.lock()?;
+        let speeds = match speeds_rad_s {
+            Some(w) => Some(real_vector(
+                w,
+                "speeds_rad_s",
+                st.rotor_count(),
+                "rotor_count",
+            )?),
+            None => None,
+        };
+        st.set_rotor_speed_command(speeds.as_deref())
+            .map_err(PyValueError::new_err)
+    }
+
+    /// Number of rotors (the length of the rotor arrays).
+    #[getter]
+    fn rotor_count(&self) -> PyResult<usize> {
+        Ok(self.lock()?.rotor_count())
     }
 
     /// The attitude set-points roll, pitch, yaw (rad), shape (3,).

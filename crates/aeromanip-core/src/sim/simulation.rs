@@ -164,6 +164,22 @@ impl AnyAllocator {
             AnyAllocator::Qp(a) => a.allocate(u, out),
         }
     }
+    fn matrix(&self) -> &AllocationMatrix {
+        match self {
+            AnyAllocator::PseudoInverse(a) => a.matrix(),
+            AnyAllocator::Qp(a) => a.matrix(),
+        }
+    }
+}
+
+/// What drives the rotors in place of the flight controller (RL policies, your own
+/// controller): a control input for the allocator, or the rotor speeds themselves.
+#[derive(Clone, Debug, PartialEq)]
+enum ExternalCommand {
+    /// `U = [U1 (N), U2, U3, U4 (N·m)]`, allocated as the controller's output would be.
+    ControlInput(Vector4<f64>),
+    /// Speed commands (rad/s), one per rotor, held as the allocator's would be.
+    RotorSpeeds(Vec<f64>),
 }
 
 /// Summary of a run: the numbers the paper reports, and how fast it ran. The final values
@@ -280,8 +296,8 @@ pub struct Simulation {
     payload_steps: Option<(u64, u64)>,
     failure_step: Option<u64>,
     feed_forward: bool,
-    /// The `U` given instead of the flight controller's output, while set.
-    control_input: Option<Vector4<f64>>,
+    /// What drives the rotors instead of the flight controller, while set.
+    command: Option<ExternalCommand>,
     u: Vector4<f64>,
     report: AllocationReport,
     speed_sq: Vec<f64>,
@@ -756,7 +772,7 @@ impl Simulation {
             payload_steps,
             failure_step: file.rotor_failure.as_ref().map(|f| step_of(f.at_s, step_s)),
             feed_forward,
-            control_input: None,
+            command: None,
             u: Vector4::zeros(),
             report: AllocationReport {
                 status: AllocationStatus::Solved,
@@ -1057,6 +1073,11 @@ impl Simulation {
         self.u
     }
 
+    /// Number of rotors of the vehicle.
+    pub fn rotor_count(&self) -> usize {
+        self.speeds.len()
+    }
+
     /// Rotor speeds (rad/s) and thrusts (N) now, in the vehicle's rotor order: what the
     /// log records at its samples.
     pub fn rotors_now(&self) -> (Vec<f64>, Vec<f64>) {
@@ -1082,13 +1103,40 @@ impl Simulation {
 
     /// Gives the allocator `u = [U1 (N), U2, U3, U4 (N·m)]` at every control sample from the
     /// next one on, instead of the flight controller's output (which then does not run:
-    /// its integrators hold); `None` hands control back to it. Refused, saying why, when
-    /// an entry is not finite.
+    /// its integrators hold); `None` hands control back to it. It replaces a rotor speed
+    /// command ([`Self::set_rotor_speed_command`]). Refused, saying why, when an entry is
+    /// not finite.
     pub fn set_control_input(&mut self, u: Option<Vector4<f64>>) -> Result<(), String> {
         if let Some((k, x)) = u.iter().flatten().enumerate().find(|(_, x)| !x.is_finite()) {
             return Err(format!("U{} = {x}: must be finite", k + 1));
         }
-        self.control_input = u;
+        self.command = u.map(ExternalCommand::ControlInput);
+        Ok(())
+    }
+
+    /// Holds the rotor speed commands `speeds_rad_s` (one per rotor, in the vehicle
+    /// file's order) at every control sample from the next one on, in place of the flight
+    /// controller and the allocator (neither runs meanwhile: the controller's integrators
+    /// hold). Each command is limited to its rotor's speed range, as the allocator's are,
+    /// and the motors follow it with their lag; a failed rotor stays stopped. `None` hands
+    /// control back to the controller (so does [`Self::set_control_input`]). Refused,
+    /// saying why, for a wrong count or an entry that is not finite.
+    pub fn set_rotor_speed_command(&mut self, speeds_rad_s: Option<&[f64]>) -> Result<(), String> {
+        let Some(speeds) = speeds_rad_s else {
+            self.command = None;
+            return Ok(());
+        };
+        let n = self.speeds.len();
+        if speeds.len() != n {
+            return Err(format!(
+                "{} rotor speeds given; the vehicle has {n} rotors",
+                speeds.len()
+            ));
+        }
+        if let Some((i, x)) = speeds.iter().enumerate().find(|(_, x)| !x.is_finite()) {
+            return Err(format!("rotor {i}: speed {x} rad/s: must be finite"));
+        }
+        self.command = Some(ExternalCommand::RotorSpeeds(speeds.to_vec()));
         Ok(())
     }
 
@@ -1141,8 +1189,16 @@ impl Simulation {
 
     /// One controller sample at the current state.
     fn control(&mut self) -> Result<(), SimError> {
-        let u = match self.control_input {
-            Some(u) => u,
+        let u = match &self.command {
+            Some(ExternalCommand::RotorSpeeds(speeds)) => {
+                let matrix = self.allocator.matrix();
+                self.report = matrix.hold_speeds(speeds, &mut self.speed_sq);
+                self.report.produced
+            }
+            Some(ExternalCommand::ControlInput(u)) => {
+                self.report = self.allocator.allocate(u, &mut self.speed_sq);
+                *u
+            }
             None => {
                 // The divergence limits were checked at the end of the step before
                 // (`step`); the start is level and at the reference position.
@@ -1157,10 +1213,10 @@ impl Simulation {
                 if self.feed_forward {
                     u += self.feed_forward_u();
                 }
+                self.report = self.allocator.allocate(&u, &mut self.speed_sq);
                 u
             }
         };
-        self.report = self.allocator.allocate(&u, &mut self.speed_sq);
         crate::vehicle::speeds_from_squared(&self.speed_sq, &mut self.speeds);
         self.plant.rotors_mut().set_commands(&self.speeds);
         self.u = u;

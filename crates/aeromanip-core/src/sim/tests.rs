@@ -1438,6 +1438,62 @@ fn a_given_control_input_replaces_the_controller() {
     assert_eq!(e, "U2 = NaN: must be finite");
 }
 
+/// Rotor speed commands replace the controller and the allocator: the hover speeds hold
+/// the hover, equal speeds with 10 % more thrust than the weight climb at g / 10 (Newton's
+/// law with `T = k_f Ω²`, once the motor lag has settled), a command past the top speed
+/// is held at it and reported saturated, and `None` hands control back.
+#[test]
+fn rotor_speed_commands_replace_the_controller_and_the_allocator() {
+    use crate::model::STANDARD_GRAVITY_M_S2 as G;
+    let sc = scenario("hover", &[("simulation.duration_s", Value::Float(20.0))]);
+    let mut sim = Simulation::new(&sc).unwrap();
+    sim.step_n(500).unwrap();
+    let (hover, _) = sim.rotors_now();
+    let p0 = sim.kinematics().position_m;
+    sim.set_rotor_speed_command(Some(&hover)).unwrap();
+    sim.step_n(1000).unwrap();
+    let drift = (sim.kinematics().position_m - p0).amax();
+    assert!(drift < 1e-6, "{drift}");
+    assert_eq!(sim.rotors_now().0, hover);
+    // The S1000 alone: 9.0 kg, k_f = 7.2e-5 N/(rad/s)² (assets/vehicles/s1000.toml).
+    let (mass, k_f) = (
+        crate::algorithms::test_models::s1000_alone().total_mass(),
+        7.2e-5,
+    );
+    let climb = vec![(1.1 * mass * G / (8.0 * k_f)).sqrt(); 8];
+    sim.set_rotor_speed_command(Some(&climb)).unwrap();
+    sim.step_n(500).unwrap();
+    let v0 = sim.kinematics().velocity_m_s.z;
+    sim.step_n(200).unwrap();
+    let a_z = (sim.kinematics().velocity_m_s.z - v0) / 0.2;
+    assert!((a_z - 0.1 * G).abs() < 1e-6 * G, "{a_z} m/s²");
+    assert_eq!(sim.allocation_now(), (AllocationCode::Solved, 0));
+    assert!((sim.control_output().x - 1.1 * mass * G).abs() < 1e-9 * mass * G);
+    sim.set_rotor_speed_command(Some(&[1e4; 8])).unwrap();
+    sim.step_n(600).unwrap();
+    assert_eq!(sim.allocation_now(), (AllocationCode::Saturated, 8));
+    let top = sim.rotors_now().0;
+    assert!(
+        top.iter().all(|w| (w - 650.0).abs() < 1e-6),
+        "{top:?}: the top speed"
+    );
+    sim.set_rotor_speed_command(None).unwrap();
+    sim.run_to_end().unwrap();
+    let back = (sim.kinematics().position_m - p0).amax();
+    assert!(
+        back < 0.05,
+        "the controller returns to the set-point: {back} m off"
+    );
+    let mut refused = |speeds: &[f64]| sim.set_rotor_speed_command(Some(speeds)).unwrap_err();
+    assert_eq!(
+        refused(&[400.0; 4]),
+        "4 rotor speeds given; the vehicle has 8 rotors"
+    );
+    let mut nan = hover.clone();
+    nan[5] = f64::NAN;
+    assert_eq!(refused(&nan), "rotor 5: speed NaN rad/s: must be finite");
+}
+
 /// The CLI's short names of the allocator and compensation are the scenario's too, so a
 /// value copies from a command line to a file or to Python (`compensation="both"`).
 #[test]

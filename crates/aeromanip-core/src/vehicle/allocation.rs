@@ -171,6 +171,38 @@ impl AllocationMatrix {
         clipped
     }
 
+    /// Holds the speed commands `command_rad_s` (one per rotor) instead of allocating:
+    /// writes their squares, limited to the rotor bounds, into `out_speed_sq` (a negative
+    /// command is limited to the lower bound). The report's `produced` is the input the
+    /// limited speeds give, its `deficit` zero (no input was asked for); a rotor whose
+    /// command was limited (by more than round-off, see [`Self::clip_to_bounds`]) is
+    /// saturated.
+    ///
+    /// # Panics
+    /// If either length is not the rotor count (a caller bug).
+    pub fn hold_speeds(&self, command_rad_s: &[f64], out_speed_sq: &mut [f64]) -> AllocationReport {
+        assert_eq!(
+            command_rad_s.len(),
+            self.rotor_count(),
+            "one command per rotor"
+        );
+        for (x, w) in out_speed_sq.iter_mut().zip(command_rad_s) {
+            // Signed, so that a negative command lies below every bound.
+            *x = w * w.abs();
+        }
+        let saturated_rotors = self.clip_to_bounds(out_speed_sq);
+        let status = match saturated_rotors {
+            0 => AllocationStatus::Solved,
+            _ => AllocationStatus::Saturated,
+        };
+        AllocationReport {
+            status,
+            produced: self.control_input(out_speed_sq),
+            deficit: Vector4::zeros(),
+            saturated_rotors,
+        }
+    }
+
     /// Maximum thrust along body +z with every rotor at its maximum speed, N.
     #[allow(non_snake_case)]
     pub fn max_thrust_N(&self) -> f64 {
@@ -381,6 +413,36 @@ mod tests {
     use nalgebra::{Matrix4, Vector3};
 
     const GRAVITY_M_S2: f64 = 9.81;
+
+    /// Held speeds give the input of `B Ω²` unchanged within the bounds, exactly the
+    /// speed (√(ω²) = ω in IEEE arithmetic); a negative command and one past the top are
+    /// held at the bounds and reported.
+    #[test]
+    fn held_speeds_are_limited_to_the_bounds_and_reported() {
+        let allocator = s1000().pseudo_inverse_allocator();
+        let matrix = allocator.matrix();
+        let mut command = [391.5; 8];
+        command[1] = -20.0;
+        command[6] = 900.0;
+        let mut speed_sq = [0.0; 8];
+        let report = matrix.hold_speeds(&command, &mut speed_sq);
+        assert_eq!(report.status, AllocationStatus::Saturated);
+        assert_eq!(report.saturated_rotors, 0b0100_0010);
+        let mut speeds = [0.0; 8];
+        speeds_from_squared(&speed_sq, &mut speeds);
+        let mut held = command;
+        (held[1], held[6]) = (0.0, 650.0);
+        assert_eq!(speeds, held);
+        assert_eq!(report.produced, matrix.control_input(&speed_sq));
+        assert_eq!(report.deficit, Vector4::zeros());
+        let inside = matrix.hold_speeds(&[391.5; 8], &mut speed_sq);
+        assert_eq!(
+            (inside.status, inside.saturated_rotors),
+            (AllocationStatus::Solved, 0)
+        );
+        let thrust = 8.0 * 7.2e-5 * 391.5f64.powi(2);
+        assert!((inside.produced - Vector4::new(thrust, 0.0, 0.0, 0.0)).norm() < 1e-9);
+    }
 
     #[test]
     fn hover_trim_gives_weight_and_zero_torque() {
