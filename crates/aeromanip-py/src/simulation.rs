@@ -402,16 +402,15 @@ impl PyRunResult {
         self.rotors(py, &self.log().rotor_thrust_n)
     }
 
-    /// Force the arm exerts on the UAV, body axes (N), shape (n, 3). In the corrected model
-    /// only the part beyond the arm's composite rigid body, which that model folds into the
-    /// UAV's inertia (near 0 with the arm at rest).
+    /// Force the arm exerts on the UAV, body axes (N), shape (n, 3): its mount's reaction,
+    /// the arm's weight included (in the decoupled model, stage A's sliding base's).
     #[getter]
     fn reaction_force_n<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         rows(py, &self.log().reaction_force_n)
     }
 
-    /// Torque the arm exerts on the UAV about its CoM, body axes (N·m), shape (n, 3); in the
-    /// corrected model only the part beyond the composite rigid body, as the force.
+    /// Torque the arm exerts on the UAV about its CoM, body axes (N·m), shape (n, 3), as
+    /// the force.
     #[getter]
     fn reaction_torque_n_m<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         rows(py, &self.log().reaction_torque_n_m)

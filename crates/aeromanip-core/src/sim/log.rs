@@ -52,12 +52,10 @@ pub struct SimLog {
     pub rotor_speed_rad_s: Vec<f64>,
     /// Rotor thrusts (N), row-major samples × rotors.
     pub rotor_thrust_n: Vec<f64>,
-    /// Force the arm exerts on the UAV, body axes (N). In the corrected model only the
-    /// part beyond the arm's composite rigid body, which that model folds into the UAV's
-    /// inertia (near 0 with the arm at rest).
+    /// Force the arm exerts on the UAV, body axes (N): its mount's reaction, the arm's
+    /// weight included (in the decoupled model, stage A's sliding base's).
     pub reaction_force_n: Vec<[f64; 3]>,
-    /// Torque the arm exerts on the UAV about its CoM, body axes (N·m); in the corrected
-    /// model only the part beyond the composite rigid body, as the force.
+    /// Torque the arm exerts on the UAV about its CoM, body axes (N·m), as the force.
     pub reaction_torque_n_m: Vec<[f64; 3]>,
     /// Controller outputs U1 (N), U2, U3, U4 (N·m).
     pub control_u: Vec<[f64; 4]>,

@@ -19,7 +19,7 @@ use crate::control::{ControlError, FlightController, FlightSetpoint, FlightState
 use crate::integrator::{ConfigurationSpace, Dynamics, EuclideanSpace, Rk4, State, StepError};
 use crate::model::joint::matrix_to_quaternion;
 use crate::model::{JointKind, JointLimits, Model, ModelBuilder};
-use crate::spatial::{Force, Motion, Transform};
+use crate::spatial::{Force, Transform};
 use crate::trajectory::{JointTrajectory, TrajectoryError};
 use crate::vehicle::{
     AllocationMatrix, AllocationReport, AllocationStatus, Allocator, AllocatorChoice,
@@ -684,7 +684,9 @@ impl Simulation {
         controller_config.position_loop |= s.compensation.position_hold();
         let feed_forward = s.compensation.feed_forward();
         let uav_mass = models[0].bodies[0].inertia.mass;
-        let controller_mass = if feed_forward && s.model != ModelKind::Corrected {
+        // The feed-forward carries the arm's weight (every model's arm wrench is its
+        // mount's, weight included), so the altitude loop's trim is the UAV's alone.
+        let controller_mass = if feed_forward {
             uav_mass
         } else {
             models[0].total_mass()
@@ -1001,8 +1003,8 @@ impl Simulation {
                 // Only an arm on a UAV-only plant needs the attitude as a matrix.
                 let R =
                     rotation_from_euler_zyx(&uav_kinematics(&self.space, &self.state).attitude_rad);
-                let v_B = Motion::from_slice(&self.state.v[..6]);
-                Ok(p.arm_wrench_at(t, &R, &v_B, &mut self.joint_torque)?)
+                let (q, v, x) = (&self.state.q, &self.state.v, &self.state.x);
+                Ok(p.arm_wrench_at(t, (q, v, x), &R, &mut self.joint_torque)?)
             }
         }
     }

@@ -241,6 +241,44 @@ fn paper_numbers_are_reproduced_and_the_decoupled_error_explained() {
     }
 }
 
+/// The corrected model is the coupled one under every compensation: the feed-forward
+/// reads the same wrench from both (the arm's on the airframe, weight included: its mount
+/// reaction), and so do the logs.
+#[test]
+fn corrected_matches_coupled_under_every_compensation() {
+    for compensation in ["none", "feed_forward", "feed_forward_and_position_hold"] {
+        let sc = scenario(
+            "pick-place",
+            &[
+                ("simulation.duration_s", Value::Float(12.0)),
+                ("simulation.compensation", s(compensation)),
+            ],
+        );
+        let c = compare(&sc).unwrap();
+        let corrected = c.error(ModelKind::Corrected);
+        assert!(
+            corrected.max_horizontal_error_m < 1e-9 && corrected.max_attitude_error_deg < 1e-7,
+            "{compensation}: {corrected:?}"
+        );
+        let (coupled, corrected) = (
+            &c.run(ModelKind::Coupled).log,
+            &c.run(ModelKind::Corrected).log,
+        );
+        let off = |a: &[[f64; 3]], b: &[[f64; 3]]| {
+            a.iter()
+                .zip(b)
+                .flat_map(|(x, y)| x.iter().zip(y).map(|(p, q)| (p - q).abs()))
+                .fold(0.0, f64::max)
+        };
+        let force = off(&coupled.reaction_force_n, &corrected.reaction_force_n);
+        let torque = off(&coupled.reaction_torque_n_m, &corrected.reaction_torque_n_m);
+        assert!(
+            force < 1e-8 && torque < 1e-8,
+            "{compensation}: {force} N, {torque} N·m"
+        );
+    }
+}
+
 #[test]
 fn decoupled_error_grows_with_the_arm_to_uav_mass_ratio() {
     // Scale the airframe's mass and inertia: the arm's share of the system grows as the
@@ -1618,12 +1656,13 @@ fn every_model_logs_an_event_at_its_time() {
         assert!(before < 0.05, "{model}: {before}");
         jumps.push(at);
     }
-    // The payload's weight, 0.3 kg × g, pulls the arm down from the sample at 5.5 s (the
-    // corrected model logs only the part beyond the composite body: none of it).
+    // The payload's weight, 0.3 kg × g, pulls the arm down from the sample at 5.5 s: on
+    // stage A's sliding base all of it; on the mount of the coupled and corrected models
+    // (the same wrench) less, as the whole UAV sinks under it.
     let weight = 0.3 * 9.81;
     assert!((jumps[1] + weight).abs() < 0.01 * weight, "{jumps:?}");
     assert!(jumps[0] < -0.5 * weight, "{jumps:?}");
-    assert!(jumps[2].abs() < 0.05 * weight, "{jumps:?}");
+    assert!((jumps[2] - jumps[0]).abs() < 1e-6 * weight, "{jumps:?}");
 }
 
 /// An event at the run's end is one the run did not reach: no step sees it, and the last

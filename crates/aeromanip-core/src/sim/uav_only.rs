@@ -140,6 +140,8 @@ pub struct UavOnlyPlant {
     /// Wrench the arm exerted on the UAV at the last evaluation (body axes).
     pub last_arm_wrench: Force,
     speed_sq: Vec<f64>,
+    /// Motor-lag rates of an evaluation made for [`Self::arm_wrench_at`], not for a step.
+    scratch_dx: Vec<f64>,
 }
 
 /// The rotation about world z by the heading (yaw) of `R_WB`: from a level frame that
@@ -174,6 +176,7 @@ impl UavOnlyPlant {
             equations,
             last_arm_wrench: Force::zero(),
             speed_sq: vec![0.0; n],
+            scratch_dx: vec![0.0; n],
         }
     }
 
@@ -209,13 +212,16 @@ impl UavOnlyPlant {
         }
     }
 
-    /// The arm's wrench on the UAV at t (body axes, orientation `R_WB`) and the joint
-    /// torques into `joint_torques_out`.
+    /// The arm's wrench on the UAV at t and state `(q, v, x)` (body axes; the attitude
+    /// `R_WB`), and the joint torques into `joint_torques_out`. For the corrected model,
+    /// the wrench its mount carries: what the airframe alone needs, by its own
+    /// Newton–Euler equation, to move with the composite body (the coupled model's mount
+    /// reaction, arm weight included); for the decoupled model, stage A's.
     pub fn arm_wrench_at(
         &mut self,
         t: f64,
+        (q, v, x): (&[f64], &[f64], &[f64]),
         R_WB: &Matrix3<f64>,
-        v_B: &Motion,
         joint_torques_out: &mut [f64],
     ) -> Result<Force, StepError> {
         match &mut self.load {
@@ -223,26 +229,43 @@ impl UavOnlyPlant {
             ArmLoad::Composite(arm) => arm.joint_torques(t, joint_torques_out),
             ArmLoad::None => {}
         }
-        Ok(self.load_at(t, R_WB, v_B)?.1)
+        let v_B = Motion::from_slice(&v[..6]);
+        if !matches!(self.load, ArmLoad::Composite(_)) {
+            return Ok(self.load_at(t, R_WB, &v_B)?.1);
+        }
+        let mut dx = std::mem::take(&mut self.scratch_dx);
+        let accelerated = self.nonlinear_acceleration(t, q, v, x, &mut dx);
+        self.scratch_dx = dx;
+        let (a, rotor) = accelerated?;
+        let airframe = &self.inertia;
+        let gravity = self.weight_wrench(airframe, &quaternion_to_matrix(&q[3..7]));
+        let needed = airframe.mul_motion(&a) + v_B.cross_force(&airframe.mul_motion(&v_B));
+        Ok(needed - rotor - gravity)
     }
 
-    fn evaluate_nonlinear(
+    /// The gravity wrench on a body of `inertia` with attitude `R_WB`, in body axes.
+    fn weight_wrench(&self, inertia: &Inertia, R_WB: &Matrix3<f64>) -> Force {
+        let weight = inertia.mass * (R_WB.transpose() * self.gravity);
+        Force::new(inertia.com.cross(&weight), weight)
+    }
+
+    /// The (composite) body's acceleration `[ω̇_B, v̇_B]` under the nonlinear equations
+    /// at `(t, q, v, x)`, and the rotors' wrench; writes the motor-lag rates into `dx`.
+    fn nonlinear_acceleration(
         &mut self,
         t: f64,
         q: &[f64],
         v: &[f64],
         x: &[f64],
-        dv: &mut [f64],
         dx: &mut [f64],
-    ) -> Result<(), StepError> {
+    ) -> Result<(Motion, Force), StepError> {
         let R = quaternion_to_matrix(&q[3..7]);
         let vel = Motion::from_slice(&v[..6]);
         let rotor = self.rotors.evaluate(x, dx, &vel.angular);
+        let rotor = Force::new(rotor.torque_B, rotor.force_B);
         let (inertia, arm) = self.load_at(t, &R, &vel)?;
         self.last_arm_wrench = arm;
-        let weight = inertia.mass * (R.transpose() * self.gravity);
-        let gravity = Force::new(inertia.com.cross(&weight), weight);
-        let applied = Force::new(rotor.torque_B, rotor.force_B) + gravity + arm;
+        let applied = rotor + self.weight_wrench(&inertia, &R) + arm;
         // Newton–Euler in body axes: I v̇ + v ×* (I v) = f.
         let bias = vel.cross_force(&inertia.mul_motion(&vel));
         let rhs: Vector6<f64> = (applied - bias).to_vector();
@@ -254,7 +277,20 @@ impl UavOnlyPlant {
                 reason: "UAV inertia not positive definite".into(),
             })?
             .solve(&rhs);
-        dv.copy_from_slice(accel.as_slice());
+        Ok((Motion::from_vector(&accel), rotor))
+    }
+
+    fn evaluate_nonlinear(
+        &mut self,
+        t: f64,
+        q: &[f64],
+        v: &[f64],
+        x: &[f64],
+        dv: &mut [f64],
+        dx: &mut [f64],
+    ) -> Result<(), StepError> {
+        let (a, _) = self.nonlinear_acceleration(t, q, v, x, dx)?;
+        a.write_to(&mut dv[..6]);
         Ok(())
     }
 
