@@ -174,7 +174,9 @@ impl PyModel {
     }
 
     /// The coupled model of a scenario: the airframe on a floating base with the arm
-    /// mounted, and a point mass `payload_kg` at the payload frame when positive.
+    /// mounted, and a point mass `payload_kg` at the payload frame when positive. The
+    /// scenario's own payload is not in it (the run grasps it mid-flight): for the model
+    /// while it is held, pass its mass, `payload_kg=scenario.to_dict()["payload"]["mass_kg"]`.
     #[staticmethod]
     #[pyo3(signature = (scenario, *, payload_kg = 0.0))]
     fn from_scenario(scenario: &Bound<'_, PyAny>, payload_kg: f64) -> PyResult<Self> {

@@ -26,6 +26,13 @@ pub enum ModelError {
         "link '{link}' is moved by a joint but has no <inertial> (urdf would treat it as massless)"
     )]
     MissingInertial { link: String },
+    /// The root link of a floating base has no `<inertial>` element.
+    #[error(
+        "link '{link}' is the root of a floating base but has no <inertial>: a free body needs \
+         a mass (to fix the root to the world instead, load it with a fixed base: \
+         floating_base=False in Python)"
+    )]
+    FloatingRootWithoutInertial { link: String },
     /// A link's mass is zero, negative or not finite.
     #[error("link '{link}' has mass {mass} kg: the mass of a moving link must be positive")]
     NonPositiveMass { link: String, mass: f64 },

@@ -54,6 +54,25 @@ fn missing_inertial_on_moving_link_is_named() {
     assert!(e.contains("'arm'") && e.contains("no <inertial>"), "{e}");
 }
 
+/// A floating root without mass says that it is the floating base's, and how to fix it
+/// to the world instead (the shipped arms' roots are massless mounts); fixed, it loads.
+#[test]
+fn a_massless_floating_root_says_how_to_fix_it_to_the_world() {
+    let text = robot(&format!(
+        r#"<link name="mount"/>{}{}"#,
+        link("l1"),
+        revolute("j1", "mount", "l1", "1 0 0")
+    ));
+    let e = error_of(&text);
+    assert!(
+        e.contains("link 'mount' is the root of a floating base but has no <inertial>")
+            && e.contains("fixed base"),
+        "{e}"
+    );
+    let src = UrdfSource::from_str(&text, "test.urdf").unwrap();
+    assert_eq!(Model::from_urdf(&src, BaseKind::Fixed).unwrap().nv, 1);
+}
+
 /// Which links have an `<inertial>` is read as the XML parser reads the file: a comment
 /// that mentions a link, or an entity in a link's name, changes nothing.
 #[test]

@@ -465,7 +465,10 @@ impl ModelBuilder {
         let mut b = ModelBuilder::new(src.robot.name.clone());
         let root_body = match base {
             BaseKind::Floating => {
-                check_moving_link(src, &root)?;
+                if !src.link_has_inertial(&root) {
+                    let link = root.clone();
+                    return Err(ModelError::FloatingRootWithoutInertial { link });
+                }
                 let inertia = src.link_inertia(&root);
                 let joint_name = format!("{root}_free");
                 let free = JointKind::Free;

@@ -481,6 +481,8 @@ fn check_no_arm_settings(sc: &Scenario) -> Result<(), SimError> {
         "initial.joint_positions"
     } else if !sc.file.trajectory.segments.is_empty() {
         "trajectory.segments"
+    } else if sc.file.simulation.arm_drive == ArmDriveKind::Servo {
+        "simulation.arm_drive = \"servo\""
     } else {
         return Ok(());
     };

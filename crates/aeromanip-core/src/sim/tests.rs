@@ -1908,7 +1908,7 @@ fn the_summary_names_the_allocator_the_arm_drive_and_the_compensation() {
         expect("pseudo_inverse", "prescribed")
     );
     assert_eq!(
-        setup("rotor-failure", "coupled", "servo"),
+        setup("rotor-failure", "coupled", "prescribed"),
         expect("qp", "none")
     );
 }
@@ -1927,6 +1927,7 @@ fn arm_settings_without_an_arm_are_refused_and_a_missing_frame_lists_the_frames(
         ),
         ("trajectory.segments", segments["s"].clone()),
         ("payload", table("mass_kg = 0.3\nattach_at_s = 1.0")),
+        ("simulation.arm_drive", s("servo")),
     ];
     for (key, value) in cases {
         let e = error_of(
