@@ -41,6 +41,8 @@ disturbance for the policy to recover from.
 
 from __future__ import annotations
 
+import math
+import warnings
 from typing import Any, Mapping, Optional, SupportsFloat, Tuple
 
 import numpy as np
@@ -145,10 +147,11 @@ class AerialManipulationEnv(gymnasium.Env):
         self.initial_tilt_deg = tilt
         self._base_attitude_deg = list(settings["initial"].get("attitude_deg") or [0.0, 0.0, 0.0])
         self.payload_range_kg = (low, high)
-        self.max_setpoint_offset_m = float(max_setpoint_offset_m)
-        self.action_cost = float(action_cost)
-        self.max_position_error_m = float(max_position_error_m)
-        self.termination_penalty = float(termination_penalty)
+        self.max_setpoint_offset_m = _checked("max_setpoint_offset_m", max_setpoint_offset_m, positive=True)
+        self.action_cost = _checked("action_cost", action_cost)
+        self.max_position_error_m = _checked("max_position_error_m", max_position_error_m, positive=True)
+        self.termination_penalty = _checked("termination_penalty", termination_penalty)
+        self._warn_if_the_payload_comes_too_late(settings)
 
         steps = control_period_s / self._base.step_s
         self.steps_per_action = int(round(steps))
@@ -169,6 +172,7 @@ class AerialManipulationEnv(gymnasium.Env):
         self._hover_speeds_rad_s = self._sim.rotor_speed_rad_s
         self.payload_kg = 0.0
         self.initial_attitude_deg = list(self._base_attitude_deg)
+        self._ended = False
 
     # ---- gymnasium API ------------------------------------------------------------------
 
@@ -177,6 +181,9 @@ class AerialManipulationEnv(gymnasium.Env):
     ) -> Tuple[np.ndarray, dict[str, Any]]:
         super().reset(seed=seed)
         options = options or {}
+        unknown = sorted(set(options) - {"payload_kg"})
+        if unknown:
+            raise ValueError(f"reset options {unknown} are not known; the one known is 'payload_kg'")
         if "payload_kg" in options:
             payload = float(options["payload_kg"])
         elif self._has_payload:
@@ -199,11 +206,13 @@ class AerialManipulationEnv(gymnasium.Env):
         self._sim = native.Simulator(scenario)
         self._hover_point_m = self._sim.position_setpoint_m
         self._hover_speeds_rad_s = self._sim.rotor_speed_rad_s
+        self._ended = False
         return self._observation(), self._info()
 
     def step(self, action: Any) -> Tuple[np.ndarray, SupportsFloat, bool, bool, dict[str, Any]]:
-        size = self.action_space.shape[0]
-        a = np.clip(np.asarray(action, dtype=np.float64).reshape(size), -1.0, 1.0)
+        if self._ended:
+            raise RuntimeError("the episode has ended (terminated or truncated): call reset() first")
+        a = np.clip(self._checked_action(action), -1.0, 1.0)
         if self.action == "setpoint":
             setpoint = self._hover_point_m.copy()
             setpoint[:2] += self.max_setpoint_offset_m * a
@@ -224,12 +233,35 @@ class AerialManipulationEnv(gymnasium.Env):
         if terminated:
             reward -= self.termination_penalty
         truncated = (not terminated) and self._sim.done
+        self._ended = terminated or truncated
         return obs, reward, terminated, truncated, self._info()
 
     def render(self) -> None:
         return None
 
     # ---- helpers ------------------------------------------------------------------------
+
+    def _checked_action(self, action: Any) -> np.ndarray:
+        a = np.asarray(action, dtype=np.float64)
+        shape = self.action_space.shape
+        if a.shape != shape and a.size != shape[0]:
+            raise ValueError(f"action has shape {a.shape}; this env's actions have shape {shape}")
+        a = a.reshape(shape)
+        bad = np.flatnonzero(~np.isfinite(a))
+        if bad.size:
+            raise ValueError(f"action[{bad[0]}] = {a[bad[0]]} is not finite")
+        return a
+
+    def _warn_if_the_payload_comes_too_late(self, settings: Mapping[str, Any]) -> None:
+        payload = settings.get("payload") or {}
+        attach = payload.get("attach_at_s")
+        duration = float(settings["simulation"]["duration_s"])
+        if attach is not None and float(attach) >= duration and self.payload_range_kg[1] > 0.0:
+            warnings.warn(
+                f"the gripper grasps the payload at {attach} s, at or after the episode's end "
+                f"({duration} s): the payload drawn at each reset never acts",
+                stacklevel=3,
+            )
 
     @property
     def simulator(self) -> native.Simulator:
@@ -258,6 +290,15 @@ class AerialManipulationEnv(gymnasium.Env):
             "initial_attitude_deg": self.initial_attitude_deg,
             "setpoint_m": self._sim.position_setpoint_m,
         }
+
+
+def _checked(name: str, value: Any, *, positive: bool = False) -> float:
+    """``value`` as a float, refused unless finite and positive (or at least 0)."""
+    x = float(value)
+    if not math.isfinite(x) or x < 0.0 or (positive and x == 0.0):
+        bound = "> 0" if positive else ">= 0"
+        raise ValueError(f"{name} = {value!r}: must be finite and {bound}")
+    return x
 
 
 def _register() -> None:

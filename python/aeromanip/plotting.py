@@ -40,7 +40,7 @@ def _runs(results: Results) -> list[tuple[str, native.RunResult]]:
             f"a {{model: RunResult}} dict or a list of RunResult), got the path {results!r}"
         )
     else:
-        items = [(r.model, r) for r in results]
+        items = [(getattr(r, "model", None), r) for r in results]
     for _, run in items:
         if not isinstance(run, native.RunResult):
             raise TypeError(f"plot_paper_figure: the runs must be RunResult objects, got {type(run).__name__}")
@@ -61,7 +61,9 @@ def plot_paper_figure(
 
     Args:
         results: a :class:`aeromanip.Comparison`, a ``{model: RunResult}`` mapping, or a
-            sequence of :class:`aeromanip.RunResult` (labelled by their ``model``).
+            sequence of :class:`aeromanip.RunResult` (labelled by their ``model``; a
+            model's second run is numbered). A mapping's other keys label their runs
+            (``{"payload 0.3 kg": run}``).
         path: where to save the figure (PNG, SVG, PDF by extension); not saved if None.
         title: figure title; by default the scenario name.
         dpi: resolution of a saved raster image.
@@ -77,8 +79,13 @@ def plot_paper_figure(
     runs = _runs(results)
     fig = Figure(figsize=(7.0, 7.5), layout="constrained")
     axes = fig.subplots(3, 1, sharex=True)
+    seen: dict[str, int] = {}
     for model, run in runs:
         label, colour, style = MODEL_STYLES.get(model, (model, None, "-."))
+        # A model met again (two runs of it in a list) gets its own colour and a number.
+        seen[model] = seen.get(model, 0) + 1
+        if seen[model] > 1:
+            label, colour, style = f"{label} [{seen[model]}]", None, "-."
         t = run.time_s
         p = run.position_m
         roll_deg = np.degrees(run.attitude_rad[:, 0])

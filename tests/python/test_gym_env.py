@@ -9,6 +9,9 @@ gymnasium = pytest.importorskip("gymnasium")
 
 from aeromanip.gym_env import ENV_ID, AerialManipulationEnv  # noqa: E402
 
+# Most tests run episodes shorter than the grasp (5.5 s): the warning about it is expected.
+pytestmark = pytest.mark.filterwarnings("ignore:the gripper grasps the payload:UserWarning")
+
 
 # The observation is unbounded (velocities, rates): the checker's note about it is expected.
 @pytest.mark.filterwarnings("ignore:.*Box observation space (minimum|maximum) value is:UserWarning")
@@ -131,6 +134,41 @@ def test_bad_settings_are_rejected() -> None:
     with pytest.raises(ValueError, match="payload_range_kg"):
         AerialManipulationEnv(payload_range_kg=(0.0, 5e6))
     assert AerialManipulationEnv(payload_range_kg=(0.2, 0.2)).reset(seed=0)[1]["payload_kg"] == 0.2
+
+
+@pytest.mark.filterwarnings("error:the gripper grasps the payload:UserWarning")
+def test_settings_and_actions_are_checked() -> None:
+    for name in ("max_setpoint_offset_m", "max_position_error_m"):
+        for bad in (float("nan"), -1.0, 0.0):
+            with pytest.raises(ValueError, match=f"{name} = .*must be finite and > 0"):
+                AerialManipulationEnv(**{name: bad})
+    for name in ("action_cost", "termination_penalty"):
+        with pytest.raises(ValueError, match=f"{name} = nan: must be finite and >= 0"):
+            AerialManipulationEnv(**{name: float("nan")})
+    # An episode that ends before the grasp draws payloads that never act.
+    with pytest.warns(UserWarning, match="grasps the payload at 5.5 s, at or after the episode's end"):
+        AerialManipulationEnv(duration_s=5.0)
+    AerialManipulationEnv(duration_s=5.0, payload_range_kg=(0.0, 0.0))  # nothing drawn: no warning
+    env = AerialManipulationEnv(duration_s=6.0)
+    with pytest.raises(ValueError, match=r"reset options \['bogus'\] are not known"):
+        env.reset(options={"bogus": 1})
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match=r"action has shape \(3,\); this env's actions have shape \(2,\)"):
+        env.step([0.0, 0.0, 0.0])
+    with pytest.raises(ValueError, match=r"action\[1\] = nan is not finite"):
+        env.step([0.0, float("nan")])
+    env.step(np.array([[0.1, 0.2]]))  # a batch of one is its one action
+
+
+def test_a_step_after_the_end_asks_for_a_reset() -> None:
+    env = AerialManipulationEnv("hover", duration_s=0.04)
+    env.reset(seed=0)
+    assert env.step(np.zeros(2))[3] is False
+    assert env.step(np.zeros(2))[3] is True
+    with pytest.raises(RuntimeError, match=r"call reset\(\) first"):
+        env.step(np.zeros(2))
+    env.reset(seed=0)
+    env.step(np.zeros(2))
 
 
 def test_registered_with_gymnasium() -> None:

@@ -90,6 +90,13 @@ def test_plot_accepts_a_mapping(tmp_path) -> None:
         plot_paper_figure("fig.png")
     with pytest.raises(TypeError, match="must be RunResult objects, got Scenario"):
         plot_paper_figure({"coupled": aeromanip.load_scenario("hover")})
+    with pytest.raises(TypeError, match="must be RunResult objects, got int"):
+        plot_paper_figure([1, 2])
+    # Two runs of one model are told apart: numbered, and drawn in another style.
+    twice = plot_paper_figure([runs["coupled"], runs["coupled"]])
+    lines = twice.axes[0].get_lines()
+    assert [l.get_label() for l in lines[:2]] == ["coupled (reference)", "coupled (reference) [2]"]
+    assert lines[0].get_linestyle() != lines[1].get_linestyle()
 
 
 def test_import_needs_neither_matplotlib_nor_gymnasium() -> None:

@@ -147,6 +147,9 @@ def test_keyword_overrides_map_to_dotted_keys() -> None:
     assert sc.model == "decoupled" and sc.duration_s == 2.0 and sc.step_s == 0.0005
     assert set(aeromanip.OVERRIDE_KEYWORDS) >= {"duration_s", "payload_kg", "model"}
     assert aeromanip.OVERRIDE_KEYWORDS["payload_kg"] == "payload.mass_kg"
+    # The Scenario's docstring lists every keyword.
+    missing = [k for k in aeromanip.OVERRIDE_KEYWORDS if f"`{k}`" not in aeromanip.Scenario.__doc__]
+    assert missing == []
     # The joints' own units (rad here): the same start as in degrees.
     rad = aeromanip.load_scenario("swing-1dof", overrides={"initial": {"position_m": [0, 0, 10], "joint_positions": [0.5]}})
     deg = aeromanip.load_scenario("swing-1dof", initial_joint_positions_deg=[np.degrees(0.5)])

@@ -145,12 +145,23 @@ fn name_or_path(obj: &Bound<'_, PyAny>) -> PyResult<String> {
 /// A scenario: what to simulate, with which vehicle, arm, gains and options.
 ///
 /// `Scenario(name_or_path, *, overrides=None, **keywords)`: a shipped name (see
-/// `scenario_names()`) or a TOML file, with keyword overrides (`duration_s`, `step_s`,
-/// `control_rate_hz`, `log_rate_hz`, `model`, `uav_model`, `arm_drive`, `compensation`,
-/// `allocator`, `payload_kg`, `payload_attach_s`, `initial_position_m`,
-/// `initial_joint_positions_deg`, `initial_joint_positions` (rad, or m for a prismatic
-/// joint), `mount_xyz_m`, `max_tilt_deg`, `max_excursion_m`) and
-/// any other field as `overrides={"dotted.key": value}`.
+/// `scenario_names()`) or a TOML file, with keyword overrides (`OVERRIDE_KEYWORDS` maps
+/// each to its field) and any other field as `overrides={"dotted.key": value}`:
+///
+/// - run: `duration_s`, `step_s`, `control_rate_hz`, `log_rate_hz`, `model`, `uav_model`
+///   (the decoupled models' UAV equations), `arm_drive` (the coupled model's),
+///   `compensation`, `allocator`;
+/// - payload: `payload_kg`, `payload_attach_s`;
+/// - start: `initial_position_m` and `initial_velocity_m_s` (world axes),
+///   `initial_attitude_deg` (roll, pitch, yaw, Z-Y-X), `initial_angular_velocity_deg_s`
+///   (body axes), `initial_joint_positions_deg`, `initial_joint_positions` (rad, or m for
+///   a prismatic joint);
+/// - robot and limits: `arm` (a URDF path), `mount_xyz_m`, `max_tilt_deg`,
+///   `max_excursion_m`.
+///
+/// A field that applies to other models only (`uav_model` on a coupled scenario) is kept,
+/// for `compare`; a single run ignores it, and its summary says what ran (`run` refuses
+/// such a keyword given to it directly).
 #[pyclass(module = "aeromanip._aeromanip", name = "Scenario", frozen)]
 pub struct PyScenario {
     pub scenario: Scenario,

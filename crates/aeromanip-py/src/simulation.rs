@@ -242,7 +242,9 @@ fn too_many_threads(n: i64) -> PyErr {
 // ---- RunResult --------------------------------------------------------------------------
 
 /// The recorded time series and summary of one run. Every signal is a new NumPy array,
-/// one row per log sample (`len(result)` samples at the scenario's log rate).
+/// one row per log sample (`len(result)` samples: at the scenario's log rate, and the
+/// final state last, which is off that rate when the duration is not a whole number of
+/// log periods).
 #[pyclass(module = "aeromanip._aeromanip", name = "RunResult", frozen)]
 pub struct PyRunResult {
     result: RunResult,
@@ -324,7 +326,8 @@ impl PyRunResult {
         self.log().rotor_count
     }
 
-    /// Integration step (ns); sample k was logged at `step[k] * step_ns` ns.
+    /// Integration step (ns); sample k was logged at `step[k] * step_ns` ns (the MCAP
+    /// log's timestamps; `time_s` is `step[k] * step_s`, equal to within rounding).
     #[getter]
     fn step_ns(&self) -> u64 {
         self.log().step_ns

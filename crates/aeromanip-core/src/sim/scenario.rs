@@ -108,9 +108,11 @@ pub enum Compensation {
     /// The paper's controller: altitude and attitude only.
     #[default]
     None,
-    /// Close the x/y position loop.
+    /// Close the x/y position loop (`position-hold`, the CLI's spelling, is taken too).
+    #[serde(alias = "position-hold")]
     PositionHold,
-    /// Feed the arm's reaction wrench forward into U.
+    /// Feed the arm's reaction wrench forward into U (`feed-forward` is taken too).
+    #[serde(alias = "feed-forward")]
     FeedForward,
     /// Both (`both`, the CLI's short name, is taken too).
     #[serde(alias = "both")]

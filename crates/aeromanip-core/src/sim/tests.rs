@@ -1549,6 +1549,13 @@ fn the_short_names_of_the_command_line_load() {
         sc.file.simulation.compensation,
         Compensation::FeedForwardAndPositionHold
     );
+    for (cli, kind) in [
+        ("position-hold", Compensation::PositionHold),
+        ("feed-forward", Compensation::FeedForward),
+    ] {
+        let sc = scenario("pick-place", &[("simulation.compensation", s(cli))]);
+        assert_eq!(sc.file.simulation.compensation, kind, "{cli}");
+    }
     let e = Scenario::builtin("pick-place")
         .unwrap()
         .with_overrides(&[("payload.mass_kg".into(), Value::Float(f64::NAN))]);
