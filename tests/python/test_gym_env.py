@@ -171,6 +171,21 @@ def test_a_step_after_the_end_asks_for_a_reset() -> None:
     env.step(np.zeros(2))
 
 
+def test_an_env_pickles_mid_episode() -> None:
+    import pickle
+
+    env = AerialManipulationEnv(duration_s=2.0)
+    env.reset(seed=5)
+    for _ in range(10):
+        env.step(np.array([0.3, -0.2]))
+    twin = pickle.loads(pickle.dumps(env))
+    for _ in range(10):
+        a, b = env.step(np.array([-0.1, 0.4])), twin.step(np.array([-0.1, 0.4]))
+        np.testing.assert_array_equal(a[0], b[0])
+        assert a[1] == b[1]
+    assert twin.reset(seed=9)[1]["payload_kg"] == env.reset(seed=9)[1]["payload_kg"]
+
+
 def test_registered_with_gymnasium() -> None:
     env = gymnasium.make(ENV_ID, duration_s=1.0)
     obs, _ = env.reset(seed=3)

@@ -432,6 +432,34 @@ def test_a_copied_simulator_is_an_independent_branch() -> None:
         assert_same_run(s.run(), whole)
 
 
+def test_a_simulator_pickles_mid_run_and_goes_on_bit_for_bit() -> None:
+    import pickle
+
+    sim = aeromanip.Simulator("pick-place", duration_s=3.0, compensation="position_hold")
+    sim.step(400)
+    sim.set_position_setpoint([0.1, 0.0, 10.0])
+    sim.step(300)
+    sim.set_control_input(sim.control_u + np.array([0.0, 0.0, 0.02, 0.0]))
+    sim.step(100)
+    sim.set_rotor_speed_command(sim.rotor_speed_rad_s)
+    sim.step(50)
+    sim.set_control_input(None)
+    sim.step(150)
+    again = pickle.loads(pickle.dumps(sim))
+    assert again.step_count == sim.step_count == 1000
+    np.testing.assert_array_equal(again.state["q"], sim.state["q"])
+    np.testing.assert_array_equal(again.position_setpoint_m, [0.1, 0.0, 10.0])
+    assert_same_run(again.run(), sim.run())
+    # A diverged run unpickles diverged, at the same step.
+    toppled = aeromanip.Simulator("hover", duration_s=2.0)
+    toppled.set_control_input(toppled.control_u + np.array([0.0, 40.0, 0.0, 0.0]))
+    with pytest.raises(aeromanip.DivergenceError):
+        toppled.run()
+    back = pickle.loads(pickle.dumps(toppled))
+    assert back.diverged and back.step_count == toppled.step_count
+    np.testing.assert_array_equal(back.state["v"], toppled.state["v"])
+
+
 def test_the_attitude_setpoint_is_tracked() -> None:
     sim = aeromanip.Simulator("hover", duration_s=3.0, initial_attitude_deg=[0.0, 0.0, 30.0])
     np.testing.assert_allclose(sim.attitude_setpoint_rad, [0.0, 0.0, np.radians(30.0)])

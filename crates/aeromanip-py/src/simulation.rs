@@ -14,10 +14,10 @@ use aeromanip_cli::atomic::{extension_mismatch, Interrupt};
 use aeromanip_cli::mcap_log::write_run_mcap_interruptible;
 use aeromanip_core::sim::compare::{comparison_scenarios, default_threads, run_batch_cancellable};
 use aeromanip_core::sim::{
-    ignored_override, sets_model, AllocationCode, Comparison, ModelKind, RunResult, RunSummary,
-    Scenario, SimError, SimLog, Simulation,
+    ignored_override, sets_model, AllocationCode, Comparison, Input, ModelKind, RunResult,
+    RunSummary, Scenario, SimError, SimLog, Simulation, TimedInput,
 };
-use nalgebra::Vector3;
+use nalgebra::{Vector3, Vector4};
 use numpy::{PyArray1, PyArray2};
 use pyo3::exceptions::{PyRuntimeError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
@@ -555,6 +555,40 @@ pub const SIGNALS: &[&str] = &[
 /// Two new 1-D arrays.
 type VectorPair<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>);
 
+/// A [`TimedInput`] as a pickle holds it: its step, kind and values (`None` for an input
+/// that hands control back).
+type EncodedInput = (u64, String, Option<Vec<f64>>);
+
+fn encode_input(timed: &TimedInput) -> EncodedInput {
+    let (kind, values) = match &timed.input {
+        Input::PositionSetpoint(p) => ("position_setpoint", Some(p.as_slice().to_vec())),
+        Input::AttitudeSetpoint(rpy) => ("attitude_setpoint", Some(rpy.to_vec())),
+        Input::ControlInput(u) => ("control_input", u.map(|u| u.as_slice().to_vec())),
+        Input::RotorSpeeds(w) => ("rotor_speeds", w.clone()),
+    };
+    (timed.step, kind.to_string(), values)
+}
+
+fn decode_input((step, kind, values): EncodedInput) -> PyResult<TimedInput> {
+    let wrong = || PyValueError::new_err(format!("a pickled input '{kind}' with {values:?}"));
+    let fixed = |n: usize| match &values {
+        Some(v) if v.len() == n => Ok(v.clone()),
+        _ => Err(wrong()),
+    };
+    let input = match kind.as_str() {
+        "position_setpoint" => Input::PositionSetpoint(Vector3::from_column_slice(&fixed(3)?)),
+        "attitude_setpoint" => {
+            let v = fixed(3)?;
+            Input::AttitudeSetpoint([v[0], v[1], v[2]])
+        }
+        "control_input" if values.is_none() => Input::ControlInput(None),
+        "control_input" => Input::ControlInput(Some(Vector4::from_column_slice(&fixed(4)?))),
+        "rotor_speeds" => Input::RotorSpeeds(values.clone()),
+        _ => return Err(wrong()),
+    };
+    Ok(TimedInput { step, input })
+}
+
 /// A simulation of one scenario, stepped from Python or run to the end.
 ///
 /// `Simulator(scenario, *, overrides=None, **keywords)` takes a `Scenario`, a shipped name
@@ -613,6 +647,49 @@ impl PySimulator {
 
     fn __deepcopy__(&self, _memo: &Bound<'_, PyAny>) -> PyResult<PySimulator> {
         self.copy()
+    }
+
+    /// Pickling (multiprocessing, checkpoints): the scenario, the inputs given so far
+    /// (set-points, control inputs, rotor commands, each at its step) and the step count.
+    /// Unpickling runs the simulation again to that step, with those inputs: the same
+    /// simulator bit for bit, as runs are deterministic (a 30 s run replays in about
+    /// 25 ms); its `wall_s` is the replay's.
+    fn __reduce__<'py>(
+        slf: &Bound<'py, Self>,
+    ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyTuple>)> {
+        let py = slf.py();
+        let st = slf.get().lock()?;
+        let inputs: Vec<EncodedInput> = st.inputs().iter().map(encode_input).collect();
+        let scenario = PyScenario {
+            scenario: st.scenario().clone(),
+        };
+        let state = (scenario, inputs, st.step_count(), st.diverged());
+        Ok((
+            slf.get_type().getattr("_from_replay")?,
+            state.into_pyobject(py)?,
+        ))
+    }
+
+    /// Unpickling: the simulator of `scenario` given `inputs` and run to `step`.
+    #[staticmethod]
+    fn _from_replay(
+        py: Python<'_>,
+        scenario: PyRef<'_, PyScenario>,
+        inputs: Vec<EncodedInput>,
+        step: u64,
+        diverged: bool,
+    ) -> PyResult<Self> {
+        let inputs = inputs
+            .into_iter()
+            .map(decode_input)
+            .collect::<PyResult<Vec<_>>>()?;
+        let sc = &scenario.scenario;
+        let sim = py
+            .detach(|| Simulation::replayed(sc, &inputs, step, diverged))
+            .map_err(to_py_err)?;
+        Ok(Self {
+            inner: Mutex::new(sim),
+        })
     }
 
     /// Advances `n` RK4 steps (fewer at the end of the run); returns the steps taken.

@@ -6,6 +6,7 @@ pub mod compare;
 pub mod coupled;
 pub mod log;
 pub mod measurement;
+pub mod replay;
 pub mod rotors;
 pub mod scenario;
 pub mod simulation;
@@ -14,6 +15,7 @@ pub mod uav_only;
 
 pub use compare::{compare, run_batch, run_scenario, Comparison, RunResult};
 pub use log::{AllocationCode, SimLog};
+pub use replay::{Input, TimedInput};
 pub use scenario::{
     ignored_override, is_shipped_name, looks_like_path, sets_model, with_named_allocator,
     Compensation, ModelKind, NamedAllocator, Scenario, ScenarioError, ScenarioFile, UavModelKind,

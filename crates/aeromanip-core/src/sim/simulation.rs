@@ -8,6 +8,7 @@ use super::log::{AllocationCode, SimLog};
 use super::measurement::{
     euler_rates, roll_pitch_of_quaternion, rotation_from_euler_zyx, UavKinematics,
 };
+use super::replay::{Input, TimedInput};
 use super::rotors::RotorBank;
 use super::scenario::{
     ArmDriveKind, InitialState, ModelKind, Scenario, ScenarioError, UavModelKind,
@@ -298,6 +299,8 @@ pub struct Simulation {
     feed_forward: bool,
     /// What drives the rotors instead of the flight controller, while set.
     command: Option<ExternalCommand>,
+    /// Every input given so far, in order (see [`Self::inputs`]).
+    inputs: Vec<TimedInput>,
     u: Vector4<f64>,
     report: AllocationReport,
     speed_sq: Vec<f64>,
@@ -777,6 +780,7 @@ impl Simulation {
             failure_step: file.rotor_failure.as_ref().map(|f| step_of(f.at_s, step_s)),
             feed_forward,
             command: None,
+            inputs: Vec::new(),
             u: Vector4::zeros(),
             report: AllocationReport {
                 status: AllocationStatus::Solved,
@@ -1115,6 +1119,7 @@ impl Simulation {
             return Err(format!("U{} = {x}: must be finite", k + 1));
         }
         self.command = u.map(ExternalCommand::ControlInput);
+        self.record_input(Input::ControlInput(u));
         Ok(())
     }
 
@@ -1128,6 +1133,7 @@ impl Simulation {
     pub fn set_rotor_speed_command(&mut self, speeds_rad_s: Option<&[f64]>) -> Result<(), String> {
         let Some(speeds) = speeds_rad_s else {
             self.command = None;
+            self.record_input(Input::RotorSpeeds(None));
             return Ok(());
         };
         let n = self.speeds.len();
@@ -1141,6 +1147,7 @@ impl Simulation {
             return Err(format!("rotor {i}: speed {x} rad/s: must be finite"));
         }
         self.command = Some(ExternalCommand::RotorSpeeds(speeds.to_vec()));
+        self.record_input(Input::RotorSpeeds(Some(speeds.to_vec())));
         Ok(())
     }
 
@@ -1152,6 +1159,26 @@ impl Simulation {
     /// Moves the position set-point (m) the position loop holds (altitude always).
     pub fn set_position_setpoint(&mut self, position_m: Vector3<f64>) {
         self.setpoint.position_m = position_m;
+        self.record_input(Input::PositionSetpoint(position_m));
+    }
+
+    /// The inputs given so far (set-points, control inputs, rotor commands), each with
+    /// the step count it was given at: with the scenario, all that fixes the run
+    /// ([`Simulation::replayed`]). One entry per call, except that a call replaces an
+    /// earlier one of the same kind at the same step (it never acted).
+    pub fn inputs(&self) -> &[TimedInput] {
+        &self.inputs
+    }
+
+    fn record_input(&mut self, input: Input) {
+        let step = self.step;
+        let same_kind = |t: &TimedInput| {
+            t.step == step && std::mem::discriminant(&t.input) == std::mem::discriminant(&input)
+        };
+        if self.inputs.last().is_some_and(same_kind) {
+            self.inputs.pop();
+        }
+        self.inputs.push(TimedInput { step, input });
     }
 
     /// Sets the attitude set-points (rad); roll and pitch add to the position loop's output
@@ -1188,6 +1215,7 @@ impl Simulation {
         self.setpoint.roll_rad = roll_rad;
         self.setpoint.pitch_rad = pitch_rad;
         self.setpoint.yaw_rad = yaw_rad;
+        self.record_input(Input::AttitudeSetpoint([roll_rad, pitch_rad, yaw_rad]));
         Ok(())
     }
 

@@ -1737,6 +1737,109 @@ fn a_cloned_simulation_is_an_independent_branch() {
     }
 }
 
+/// A simulation rebuilt from its scenario and inputs is the original bit for bit, and
+/// goes on as it does: inputs of every kind, two at one step, one replacing another of
+/// its kind; a diverged run replays to its divergence; inputs that do not fit are refused.
+#[test]
+fn a_simulation_replayed_from_its_inputs_is_the_original() {
+    use crate::sim::{Input, TimedInput};
+    use nalgebra::Vector4;
+    let bits = |sim: &Simulation| {
+        let st = sim.state();
+        let all = st.q.iter().chain(&st.v).chain(&st.x);
+        let state: Vec<u64> = all.map(|x| x.to_bits()).collect();
+        (
+            state,
+            serde_json::to_string(sim.log()).unwrap(),
+            sim.step_count(),
+        )
+    };
+    for model in ["coupled", "corrected"] {
+        let sc = scenario(
+            "pick-place",
+            &[
+                ("simulation.duration_s", Value::Float(4.0)),
+                ("simulation.model", s(model)),
+                ("simulation.compensation", s("position_hold")),
+            ],
+        );
+        let mut original = Simulation::new(&sc).unwrap();
+        original.step_n(300).unwrap();
+        original.set_position_setpoint(Vector3::new(0.1, 0.0, 10.0));
+        original.set_position_setpoint(Vector3::new(0.2, 0.0, 10.0));
+        original.set_attitude_setpoint(0.01, 0.0, 0.0).unwrap();
+        original.step_n(400).unwrap();
+        let trim = original.control_output();
+        original
+            .set_control_input(Some(trim + Vector4::new(0.0, 0.0, 0.05, 0.0)))
+            .unwrap();
+        original.step_n(100).unwrap();
+        let (speeds, _) = original.rotors_now();
+        original.set_rotor_speed_command(Some(&speeds)).unwrap();
+        original.step_n(50).unwrap();
+        original.set_control_input(None).unwrap();
+        original.step_n(150).unwrap();
+        let inputs = original.inputs().to_vec();
+        assert_eq!(
+            inputs.len(),
+            5,
+            "{model}: the replaced set-point is not kept"
+        );
+        assert_eq!(
+            inputs[0].input,
+            Input::PositionSetpoint(Vector3::new(0.2, 0.0, 10.0))
+        );
+        let step = original.step_count();
+        let mut replayed = Simulation::replayed(&sc, &inputs, step, false).unwrap();
+        assert_eq!(bits(&replayed), bits(&original), "{model}");
+        assert_eq!(replayed.inputs(), original.inputs());
+        for sim in [&mut original, &mut replayed] {
+            sim.run_to_end().unwrap();
+        }
+        assert_eq!(
+            bits(&replayed),
+            bits(&original),
+            "{model}: after both went on"
+        );
+    }
+    // A run pushed over by a large roll torque diverges; its replay does, at the same step.
+    let sc = scenario("hover", &[("simulation.duration_s", Value::Float(3.0))]);
+    let mut toppled = Simulation::new(&sc).unwrap();
+    toppled.step_n(10).unwrap();
+    let push = toppled.control_output() + Vector4::new(0.0, 40.0, 0.0, 0.0);
+    toppled.set_control_input(Some(push)).unwrap();
+    assert!(toppled.run_to_end().is_err() && toppled.diverged());
+    let (inputs, step) = (toppled.inputs().to_vec(), toppled.step_count());
+    let replayed = Simulation::replayed(&sc, &inputs, step, true).unwrap();
+    assert!(replayed.diverged());
+    assert_eq!(bits(&replayed), bits(&toppled));
+    // Told it did not diverge, or given inputs that do not fit: refused, saying why.
+    let refused = |inputs: &[TimedInput], step, diverged| {
+        Simulation::replayed(&sc, inputs, step, diverged)
+            .unwrap_err()
+            .to_string()
+    };
+    let e = refused(&inputs, step, false);
+    assert!(
+        e.contains("it ends at step") && e.contains("(diverged), not at step"),
+        "{e}"
+    );
+    let late = [TimedInput {
+        step: step + 1,
+        input: inputs[0].input.clone(),
+    }];
+    assert!(refused(&late, step, true).contains("out of order"));
+    let bad = [TimedInput {
+        step: 0,
+        input: Input::RotorSpeeds(Some(vec![1.0; 3])),
+    }];
+    let e = refused(&bad, 10, false);
+    assert!(
+        e.contains("input 0 (step 0): 3 rotor speeds given; the vehicle has 8"),
+        "{e}"
+    );
+}
+
 /// A vehicle that cannot lift its load says what the load is made of, naming the payload
 /// when there is one (the usual culprit in a sweep).
 #[test]
