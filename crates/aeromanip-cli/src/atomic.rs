@@ -77,6 +77,20 @@ pub fn destination(requested: &Path) -> io::Result<Destination> {
     })
 }
 
+/// [`destination`], and for a file to be replaced, a temporary file made beside it and
+/// removed at once: a folder this process may not write to (permissions, a read-only
+/// file system) fails now, before a run, instead of after it (`destination` only reads).
+pub fn writable_destination(
+    requested: &Path,
+    interrupt: Option<Interrupt<'_>>,
+) -> io::Result<Destination> {
+    let dest = destination(requested)?;
+    if dest.mode == WriteMode::Replace {
+        drop(Output::beside(dest.path.clone(), interrupt)?);
+    }
+    Ok(dest)
+}
+
 /// [`destination`] of a path that is not a link.
 fn locate(path: &Path) -> io::Result<Destination> {
     let name = path
@@ -211,13 +225,12 @@ pub(crate) struct Output<'a> {
 
 impl<'a> Output<'a> {
     /// Starts writing `requested` as [`destination`] says, stopped by `interrupt` where
-    /// given. Opening a FIFO waits for its reader, as any writer does.
+    /// given. Opening a FIFO waits for its reader, as any writer does (until interrupted).
     pub(crate) fn create(requested: &Path, interrupt: Option<Interrupt<'a>>) -> io::Result<Self> {
         let dest = destination(requested)?;
         let output = match dest.mode {
-            // No truncation: a device has nothing to truncate, and a FIFO must not be.
             WriteMode::Stream => Output {
-                file: OpenOptions::new().write(true).open(&dest.path)?,
+                file: open_stream(&dest.path, interrupt)?,
                 rename: None,
                 committed: false,
                 interrupt,
@@ -304,6 +317,57 @@ impl Drop for Output<'_> {
     fn drop(&mut self) {
         if let (false, Some((temp, _))) = (self.committed, &self.rename) {
             let _ = std::fs::remove_file(temp);
+        }
+    }
+}
+
+/// Opens a device or FIFO for writing, in place. No truncation: a device has nothing to
+/// truncate, and a FIFO must not be.
+fn open_stream(path: &Path, interrupt: Option<Interrupt<'_>>) -> io::Result<File> {
+    #[cfg(unix)]
+    if let Some(interrupt) = interrupt {
+        use std::os::unix::fs::FileTypeExt;
+        if std::fs::metadata(path)?.file_type().is_fifo() {
+            return open_fifo(path, interrupt);
+        }
+    }
+    let _ = interrupt;
+    OpenOptions::new().write(true).open(path)
+}
+
+/// How often a FIFO without a reader is tried again, and the interrupt checked.
+#[cfg(unix)]
+const FIFO_RETRY: std::time::Duration = std::time::Duration::from_millis(20);
+
+/// Opens a FIFO for writing once it has a reader, as a blocking open would, but stops when
+/// `interrupt` is requested: a blocking open is restarted after the signal handler, so
+/// Ctrl-C alone could not end a wait for a reader that never comes.
+#[cfg(unix)]
+fn open_fifo(path: &Path, interrupt: Interrupt<'_>) -> io::Result<File> {
+    use std::os::fd::AsRawFd;
+    use std::os::unix::fs::OpenOptionsExt;
+    loop {
+        interrupt.check()?;
+        let opened = OpenOptions::new()
+            .write(true)
+            .custom_flags(libc::O_NONBLOCK)
+            .open(path);
+        match opened {
+            Ok(file) => {
+                // Blocking writes from here on, as a plain open gives.
+                // SAFETY: `fcntl` on a descriptor this `File` owns and keeps open.
+                let cleared = unsafe {
+                    let flags = libc::fcntl(file.as_raw_fd(), libc::F_GETFL);
+                    libc::fcntl(file.as_raw_fd(), libc::F_SETFL, flags & !libc::O_NONBLOCK)
+                };
+                return match cleared {
+                    -1 => Err(io::Error::last_os_error()),
+                    _ => Ok(file),
+                };
+            }
+            // No reader yet (POSIX: ENXIO for a write-only, non-blocking open).
+            Err(e) if e.raw_os_error() == Some(libc::ENXIO) => std::thread::sleep(FIFO_RETRY),
+            Err(e) => return Err(e),
         }
     }
 }

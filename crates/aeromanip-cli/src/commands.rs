@@ -2,7 +2,7 @@
 
 use crate::{interrupt, report};
 use crate::{AllocatorArg, ArmDriveArg, CompensationArg, ModelArg, RunArgs, UavModelArg};
-use aeromanip_cli::atomic::{self, destination, Interrupt};
+use aeromanip_cli::atomic::{self, writable_destination, Interrupt};
 use aeromanip_cli::mcap_log::write_run_mcap_interruptible;
 use aeromanip_cli::plot::write_svg_interruptible;
 use aeromanip_core::sim::compare::{comparison_scenarios, run_batch_cancellable, COMPARED_MODELS};
@@ -189,7 +189,7 @@ fn check_outputs<'a>(
 ) -> Result<(), CliError> {
     let mut seen: Vec<(PathBuf, &str, &Path)> = Vec::new();
     for (what, path) in outputs {
-        let dest = destination(path)
+        let dest = writable_destination(path, Some(interrupt::for_writers()))
             .map_err(|e| bad(format!("cannot write {what} '{}': {e}", path.display())))?;
         if let Some((_, other, other_path)) = seen.iter().find(|(d, ..)| *d == dest.path) {
             return Err(bad(format!(

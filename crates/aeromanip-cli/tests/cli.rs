@@ -1133,6 +1133,68 @@ fn ctrl_c_between_outputs_says_which_were_written() {
     assert_eq!(left_in(&dir), ["p.fifo", "x.mcap"]);
 }
 
+/// Ctrl-C while the log waited for a FIFO's reader that never came did nothing: the
+/// blocking open was restarted after the handler, for as long as the reader stayed away.
+#[cfg(target_os = "linux")]
+#[test]
+fn ctrl_c_ends_a_wait_for_a_fifo_reader() {
+    let dir = scratch("ctrl-c-fifo");
+    let made = Command::new("mkfifo").arg(dir.join("x.mcap")).status();
+    assert!(made.is_ok_and(|s| s.success()));
+    let child = spawn(&["hover", "--duration", "1", "--out", "x.mcap"], &dir);
+    // The run takes milliseconds; then the CLI waits for a reader.
+    std::thread::sleep(std::time::Duration::from_millis(300));
+    assert!(
+        catches_sigint(child.id()),
+        "the CLI ended or never caught SIGINT"
+    );
+    let start = std::time::Instant::now();
+    sigint(&child);
+    let o = child.wait_with_output().unwrap();
+    let err = stderr(&o);
+    assert!(ended_by(o.status, 2), "{:?} {err}", o.status);
+    assert!(start.elapsed().as_secs() < 5, "{:?}", start.elapsed());
+    assert!(
+        err.contains("interrupted") && err.contains("while writing"),
+        "{err}"
+    );
+    assert!(common::is_fifo(&dir.join("x.mcap")));
+}
+
+/// A folder the CLI may not write to used to fail only after the whole run, when the log
+/// was written: hours lost. A temporary file is tried there first. (A read-only folder
+/// for an ordinary user; for root, who writes anywhere else, sysfs.)
+#[cfg(target_os = "linux")]
+#[test]
+fn an_unwritable_folder_fails_before_the_run() {
+    use std::os::unix::fs::PermissionsExt;
+    let dir = scratch("read-only");
+    let locked = dir.join("locked");
+    std::fs::create_dir(&locked).unwrap();
+    std::fs::set_permissions(&locked, std::fs::Permissions::from_mode(0o555)).unwrap();
+    let root = std::fs::write(locked.join("probe"), b"").is_ok();
+    let out = match root {
+        true => "/sys/aeromanip-test.mcap".to_string(),
+        false => "locked/x.mcap".to_string(),
+    };
+    let start = std::time::Instant::now();
+    let o = aeromanip(&["pick-place", "--duration", "3000", "--out", &out], &dir);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("cannot write MCAP log") && err.contains("cannot create temporary file"),
+        "{err}"
+    );
+    // 3000 simulated seconds take seconds; refusing takes milliseconds.
+    assert!(start.elapsed().as_secs_f64() < 1.0, "{:?}", start.elapsed());
+    std::fs::set_permissions(&locked, std::fs::Permissions::from_mode(0o755)).unwrap();
+    assert!(
+        left_in(&locked).iter().all(|f| f == "probe"),
+        "{:?}",
+        left_in(&locked)
+    );
+}
+
 #[test]
 fn named_options_win_over_set_of_the_same_field() {
     let dir = scratch("precedence");
