@@ -46,8 +46,8 @@ use serde::Serialize;
 
 use crate::atomic::{Interrupt, Output};
 
-/// Name of the root frame of `/tf`.
-pub const WORLD_FRAME: &str = "world";
+/// Name of the root frame of `/tf`: the model's world frame, which no link may take.
+pub use aeromanip_core::model::WORLD_FRAME;
 
 /// Embedded JSON schemas: `(schema name = title, schema text)`.
 pub const SCHEMAS: [(&str, &str); 8] = [

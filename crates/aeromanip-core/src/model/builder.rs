@@ -71,6 +71,7 @@ impl ModelBuilder {
                 name: body_name.into(),
             });
         }
+        check_link_name(body_name, self.frames.iter().any(|f| f.name == body_name))?;
         if self.joints.iter().any(|j| j.name == joint_name) {
             return Err(ModelError::DuplicateName {
                 kind: "joint",
@@ -124,6 +125,7 @@ impl ModelBuilder {
                 name: name.into(),
             });
         }
+        check_link_name(name, self.bodies.iter().any(|b| b.name == name))?;
         self.frames.push(Frame {
             name: name.into(),
             body,
@@ -345,6 +347,20 @@ pub(crate) fn validate_inertia(link: &str, inertia: &Inertia) -> Result<(), Mode
                 "principal moments {e0:.6e} + {e1:.6e} < {e2:.6e} kg·m² break the triangle inequality"
             ),
         });
+    }
+    Ok(())
+}
+
+/// The name of the world frame, which no body or frame may take: it roots every pose (and
+/// a log's transform tree), and ROS gives a link of that name the same meaning.
+pub const WORLD_FRAME: &str = "world";
+
+/// Refuses a body or frame name that is the world frame's, or that the other kind of link
+/// already has (`taken`): a body and a frame of one name would be two frames of one name
+/// in a transform tree.
+fn check_link_name(name: &str, taken: bool) -> Result<(), ModelError> {
+    if name == WORLD_FRAME || taken {
+        return Err(ModelError::ReservedName { name: name.into() });
     }
     Ok(())
 }

@@ -91,6 +91,13 @@ pub enum ModelError {
     /// Two links, joints or frames share a name.
     #[error("duplicate {kind} name '{name}'")]
     DuplicateName { kind: &'static str, name: String },
+    /// A link is named `world`, or as a link of the model it is attached to (an arm's
+    /// root named as the airframe's).
+    #[error(
+        "link name '{name}' is taken: 'world' names the world frame, and a link attached to a \
+         model must not repeat one of its link names (rename it)"
+    )]
+    ReservedName { name: String },
     /// A body or frame named in a call does not exist.
     #[error("no {kind} named '{name}' in the model")]
     NotFound { kind: &'static str, name: String },

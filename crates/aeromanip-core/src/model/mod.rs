@@ -12,7 +12,7 @@ mod error;
 pub mod joint;
 mod urdf;
 
-pub use builder::ModelBuilder;
+pub use builder::{ModelBuilder, WORLD_FRAME};
 pub use error::ModelError;
 pub use joint::{Joint, JointKind, JointLimits};
 pub use urdf::{BaseKind, UrdfSource};

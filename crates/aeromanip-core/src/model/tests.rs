@@ -73,6 +73,34 @@ fn a_massless_floating_root_says_how_to_fix_it_to_the_world() {
     assert_eq!(Model::from_urdf(&src, BaseKind::Fixed).unwrap().nv, 1);
 }
 
+/// A link named `world`, or an arm whose root repeats the airframe's link name, made two
+/// frames of one name in the log's transform tree (a cycle through `world`, or the
+/// mount vanishing into the airframe); both are refused, naming the link.
+#[test]
+fn link_names_that_would_clash_in_the_transform_tree_are_refused() {
+    let world = robot(&format!(
+        "{}{}{}",
+        link("base"),
+        link("world"),
+        revolute("j1", "base", "world", "1 0 0")
+    ));
+    let e = error_of(&world);
+    assert!(e.contains("link name 'world' is taken"), "{e}");
+    let airframe = UrdfSource::from_str(&robot(&link("base_link")), "body.urdf").unwrap();
+    let arm = robot(&format!(
+        r#"<link name="base_link"/>{}{}"#,
+        link("l1"),
+        revolute("j1", "base_link", "l1", "1 0 0")
+    ));
+    let arm = UrdfSource::from_str(&arm, "arm.urdf").unwrap();
+    let mut b = ModelBuilder::from_urdf(&airframe, BaseKind::Floating).unwrap();
+    let e = b
+        .attach_urdf(&arm, 0, Transform::identity())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("link name 'base_link' is taken"), "{e}");
+}
+
 /// Which links have an `<inertial>` is read as the XML parser reads the file: a comment
 /// that mentions a link, or an entity in a link's name, changes nothing.
 #[test]

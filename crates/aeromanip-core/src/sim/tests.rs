@@ -2593,6 +2593,22 @@ fn a_prismatic_arm_moves_in_metres_and_refuses_degrees() {
     );
     let e = error_of(Ok(scenario("swing-1dof", &[both])));
     assert!(e.contains("both set"), "{e}");
+    // Limits are stated in metres for it, not in radians and degrees.
+    let mut far = metres.clone();
+    let beyond: toml::Table = toml::from_str("s = [{ to_rad = [0.5], duration_s = 2.0 }]").unwrap();
+    far[2].1 = beyond["s"].clone();
+    let e = error_of(Ok(scenario("swing-1dof", &far)));
+    assert!(
+        e.contains("joint 'joint1' at 0.500000 m is outside its limits [-0.200000, 0.200000] m"),
+        "{e}"
+    );
+    let fast: toml::Table = toml::from_str("s = [{ to_rad = [0.15], duration_s = 0.01 }]").unwrap();
+    far[2].1 = fast["s"].clone();
+    let e = error_of(Ok(scenario("swing-1dof", &far)));
+    assert!(
+        e.contains("m/s, above its velocity limit") && !e.contains("rad"),
+        "{e}"
+    );
 }
 
 #[test]
