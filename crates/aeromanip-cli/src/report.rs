@@ -285,20 +285,25 @@ pub fn inspect_text(file: &str) -> Result<String, String> {
     })?;
     if extension.as_deref() == Some("urdf") || text.trim_start().starts_with('<') {
         let src = UrdfSource::from_str(&text, file).map_err(|e| e.in_file(file).to_string())?;
-        // On a floating base, so that every link's mass counts (a scenario fixes an
-        // arm's root to the UAV, which carries it); a root that cannot float (massless)
-        // on a fixed one. The title says which, as the degrees of freedom differ.
-        let (model, kind) = match Model::from_urdf(&src, BaseKind::Floating) {
-            Ok(model) => (model, "floating"),
-            Err(_) => (
-                Model::from_urdf(&src, BaseKind::Fixed).map_err(|e| e.in_file(file).to_string())?,
-                "fixed",
-            ),
-        };
-        return Ok(model_text(
-            &model,
-            &format!("URDF {file} (on a {kind} base)"),
-        ));
+        // Every URDF on a fixed root, as a scenario mounts an arm (its root fixed to the
+        // UAV, which carries it): the degrees of freedom are the joints', whatever the
+        // root's mass, and the mass the root carries is counted apart.
+        let model =
+            Model::from_urdf(&src, BaseKind::Fixed).map_err(|e| e.in_file(file).to_string())?;
+        let root = src.root_link().map_err(|e| e.in_file(file).to_string())?;
+        let every_inertial: f64 = (src.robot.links.iter())
+            .filter(|l| src.link_has_inertial(&l.name))
+            .map(|l| l.inertial.mass.value)
+            .sum();
+        let mut out = model_text(&model, &format!("URDF {file} (root link '{root}' fixed)"));
+        let moving: f64 = model.bodies().iter().map(|b| b.inertia.mass).sum();
+        let _ = writeln!(
+            out,
+            "  root link '{root}' and the links fixed to it: {:.4} kg (carried by the mount); \
+             every <inertial>: {every_inertial:.4} kg",
+            every_inertial - moving
+        );
+        return Ok(out);
     }
     // A vehicle file has rotors or a body URDF at its top level (a scenario has neither);
     // one that is only half written is still reported as a vehicle.
@@ -340,7 +345,7 @@ fn model_text(model: &Model, title: &str) -> String {
     );
     let _ = writeln!(
         out,
-        "  total mass {mass:.4} kg, centre of mass at q = 0: [{:.4}, {:.4}, {:.4}] m",
+        "  mass of the bodies {mass:.4} kg, centre of mass at q = 0: [{:.4}, {:.4}, {:.4}] m",
         com.x, com.y, com.z
     );
     let _ = writeln!(out, "  bodies (fixed links merged):");

@@ -443,20 +443,30 @@ fn inspect_prints_mass_joints_and_dofs() {
     let o = aeromanip(&["inspect", urdf], &dir);
     assert!(o.status.success(), "{}", stderr(&o));
     let text = String::from_utf8_lossy(&o.stdout);
+    // Every arm on its root fixed, as a scenario mounts it: the joints are the degrees of
+    // freedom, and what the root carries (a servo on the 3-DOF arm's mount) is counted
+    // apart. Both used to differ with the root's mass: 6 DOF more for a root with one.
     assert!(
-        text.contains("total mass 1.3150 kg") && text.contains("joint3") && text.contains("nv = "),
-        "{text}"
-    );
-    // Which base the numbers are on: the 1-DOF arm's massless root cannot float.
-    assert!(
-        text.contains("arm_3dof.urdf (on a floating base)"),
+        text.contains("arm_3dof.urdf (root link 'arm_mount' fixed)")
+            && text.contains("nv = 3,")
+            && text.contains("joint3")
+            && text.contains("every <inertial>: 1.3150 kg"),
         "{text}"
     );
     let arm1 = urdf.replace("arm_3dof", "arm_1dof");
     let o = aeromanip(&["inspect", &arm1], &dir);
     let text = String::from_utf8_lossy(&o.stdout);
     assert!(
-        text.contains("(on a fixed base)") && text.contains("nv = 1,"),
+        text.contains("(root link 'arm_mount' fixed)") && text.contains("nv = 1,"),
+        "{text}"
+    );
+    // A link fixed to a massless root used to leave a total mass of 0 kg.
+    let fixed_only = r#"<robot name="f"><link name="mount"/><link name="box"><inertial><mass value="1"/><inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial></link><joint name="bolt" type="fixed"><parent link="mount"/><child link="box"/></joint></robot>"#;
+    std::fs::write(dir.join("fixed.urdf"), fixed_only).unwrap();
+    let o = aeromanip(&["inspect", "fixed.urdf"], &dir);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        text.contains("links fixed to it: 1.0000 kg") && text.contains("nv = 0,"),
         "{text}"
     );
     // A shipped name is the shipped scenario, even beside a folder of that name.
@@ -515,7 +525,7 @@ fn inspect_reads_a_pipe_once_and_tells_its_kind_by_its_contents() {
         std::fs::read(format!("{root}{p}")).unwrap()
     };
     for (bytes, needle) in [
-        (asset("urdf/arm_3dof.urdf"), "total mass 1.3150 kg"),
+        (asset("urdf/arm_3dof.urdf"), "every <inertial>: 1.3150 kg"),
         (asset("vehicles/s1000.toml"), "8 rotors"),
         (
             std::fs::read(dir.join("run.mcap")).unwrap(),
