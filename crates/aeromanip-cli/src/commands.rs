@@ -8,7 +8,7 @@ use aeromanip_cli::plot::write_svg_interruptible;
 use aeromanip_core::sim::compare::{comparison_scenarios, run_batch_cancellable, COMPARED_MODELS};
 use aeromanip_core::sim::{
     ignored_override, sets_model, with_named_allocator, Comparison, ModelKind, NamedAllocator,
-    RunSummary, Scenario, SimError, Simulation,
+    RunSummary, Scenario, ScenarioError, SimError, Simulation,
 };
 use indicatif::{ProgressBar, ProgressStyle};
 use std::io::IsTerminal;
@@ -231,8 +231,40 @@ fn load_scenario(
     });
     let overrides =
         with_named_allocator(&scenario.file.allocator, named, overrides(args)?).map_err(bad)?;
-    let scenario = scenario.with_overrides(&overrides).map_err(bad)?;
-    Ok((scenario, overrides))
+    let applied = scenario.with_overrides(&overrides);
+    let applied = applied.map_err(|e| in_named_option(e, &scenario, args))?;
+    Ok((applied, overrides))
+}
+
+/// A refused override in the words the user typed: `--payload 0.5`, not the field it
+/// sets, unless a `--set` of that field came too.
+fn in_named_option(e: ScenarioError, scenario: &Scenario, args: &RunArgs) -> CliError {
+    let ScenarioError::InvalidOverride { key, reason } = &e else {
+        return bad(e);
+    };
+    let by_set = args.scenario.set.iter().any(|item| {
+        let field = item.split_once('=').map_or("", |(k, _)| k.trim());
+        field == key || key.starts_with(&format!("{field}."))
+    });
+    let option = match key.as_str() {
+        "payload.mass_kg" => "--payload",
+        "simulation.step_s" => "--step",
+        "simulation.duration_s" => "--duration",
+        "simulation.log_rate_hz" => "--log-rate",
+        _ => return bad(e),
+    };
+    if by_set {
+        return bad(e);
+    }
+    if option == "--payload" && scenario.file.payload.is_none() {
+        let kg = args.scenario.payload.unwrap_or_default();
+        return bad(format!(
+            "--payload {kg}: scenario '{}' has no [payload] table (when and where the \
+             gripper grasps it); give one: --set 'payload={{mass_kg = {kg}, attach_at_s = T}}'",
+            scenario.file.name
+        ));
+    }
+    bad(format!("{option}: {reason}"))
 }
 
 fn overrides(args: &RunArgs) -> Result<Vec<(String, toml::Value)>, CliError> {
@@ -243,7 +275,12 @@ fn overrides(args: &RunArgs) -> Result<Vec<(String, toml::Value)>, CliError> {
     for item in &args.scenario.set {
         let (key, value) = item
             .split_once('=')
-            .ok_or_else(|| bad(format!("--set '{item}': expected KEY=VALUE")))?;
+            .filter(|(key, _)| !key.trim().is_empty())
+            .ok_or_else(|| {
+                bad(format!(
+                    "--set '{item}': expected KEY=VALUE (a dotted field name, '=', a value)"
+                ))
+            })?;
         put(key.trim(), parse_value(value.trim()));
     }
     if let Some(m) = args.model {

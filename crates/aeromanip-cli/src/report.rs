@@ -270,8 +270,14 @@ pub fn inspect_text(file: &str) -> Result<String, String> {
         Err(e) => return Err(format!("cannot read '{file}': {e}")),
     };
     let extension = path.extension().map(|e| e.to_string_lossy().to_lowercase());
-    if extension.as_deref() == Some("mcap") || bytes.starts_with(MCAP_MAGIC) {
+    if bytes.starts_with(MCAP_MAGIC) {
         return aeromanip_cli::mcap_info::inspect_text(file, &bytes);
+    }
+    if extension.as_deref() == Some("mcap") {
+        // A log cut short still starts with the magic; one that does not is no log.
+        return Err(format!(
+            "'{file}' is not an MCAP log: it does not start with MCAP's magic bytes"
+        ));
     }
     if bytes.is_empty() {
         return Err(format!("'{file}' is empty"));

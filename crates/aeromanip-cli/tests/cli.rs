@@ -1205,6 +1205,34 @@ fn an_unwritable_folder_fails_before_the_run() {
     );
 }
 
+/// A refused named option is named as typed (`--payload 0.5`, not "override
+/// 'payload.mass_kg'"), and a `--set` without a field name says what it lacks.
+#[test]
+fn refused_options_are_named_as_typed() {
+    let dir = scratch("named-options");
+    let o = aeromanip(&["swing", "--payload", "0.5"], &dir);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o)
+            .starts_with("error: --payload 0.5: scenario 'swing-1dof' has no [payload] table"),
+        "{}",
+        stderr(&o)
+    );
+    let o = aeromanip(&["swing", "--set", "=3"], &dir);
+    assert!(
+        stderr(&o).contains("--set '=3': expected KEY=VALUE"),
+        "{}",
+        stderr(&o)
+    );
+    std::fs::write(dir.join("notes.mcap"), "not a log\n").unwrap();
+    let o = aeromanip(&["inspect", "notes.mcap"], &dir);
+    assert!(
+        stderr(&o).contains("'notes.mcap' is not an MCAP log: it does not start with MCAP's magic"),
+        "{}",
+        stderr(&o)
+    );
+}
+
 #[test]
 fn named_options_win_over_set_of_the_same_field() {
     let dir = scratch("precedence");

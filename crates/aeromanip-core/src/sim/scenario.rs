@@ -542,7 +542,17 @@ fn insert_dotted(
     let mut created: Option<String> = None;
     for (i, part) in parts.iter().enumerate() {
         if !node.is_table() {
-            return Err(format!("'{}' is {node}, not a table", parts[..i].join(".")));
+            let path = parts[..i].join(".");
+            // The pseudo-inverse allocator has no settings: `allocator.qp.*` needs the QP
+            // allocator chosen first.
+            let hint = match path.as_str() {
+                "allocator" => {
+                    " (QP settings need the QP allocator, as a table: allocator = { qp = {} }; \
+                     the CLI's --allocator qp and Python's allocator=\"qp\" choose it)"
+                }
+                _ => "",
+            };
+            return Err(format!("'{path}' is {node}, not a table{hint}"));
         }
         let table = node.as_table_mut().expect("a table");
         if i + 1 == parts.len() {
@@ -564,10 +574,35 @@ fn insert_dotted(
 /// `simulation.model = 3`) put plainly.
 fn override_reason(message: &str, value: &toml::Value) -> String {
     if message.contains("unit variant, expected string only") {
-        format!("expected a name (a string in quotes), got {value}")
-    } else {
-        message.to_string()
+        return format!("expected a name (a string in quotes), got {value}");
     }
+    // "expected struct SimulationSettings": a Rust type's name says nothing to a user.
+    if message.contains("expected struct ") {
+        return format!("expected a table (field = value, …), got {value}");
+    }
+    match value {
+        toml::Value::String(text)
+            if message.contains("invalid type: string") && unreadable_number(text) =>
+        {
+            format!(
+                "{message} ('{text}' is not TOML, so it was read as text: TOML writes \
+                 not-a-number nan, infinity inf, and numbers within ±1.8e308)"
+            )
+        }
+        _ => message.to_string(),
+    }
+}
+
+/// Whether `text` (an override TOML could not read) looks like a number or an array of
+/// numbers spelled another way: `NaN`, `Infinity`, or one too large for a double.
+fn unreadable_number(text: &str) -> bool {
+    let items = text.trim().trim_start_matches('[').trim_end_matches(']');
+    items.split(',').any(|x| {
+        let x = x.trim();
+        x.parse::<f64>().is_ok()
+            || x.to_ascii_lowercase().contains("nan")
+            || x.to_ascii_lowercase().contains("inf")
+    })
 }
 
 /// Whether `overrides` set the interaction model (`simulation.model`, or a whole
@@ -1005,7 +1040,17 @@ fn read_relative(
                 p.display().to_string(),
                 ScenarioOrigin::File(absolute(&p)),
             )),
-            Err(e) => Err(missing(format!("cannot read '{}': {e}", p.display()))),
+            Err(e) => {
+                let note = match Path::new(relative).is_relative() {
+                    true => " (the path is relative to the scenario file's folder)",
+                    false => "",
+                };
+                let at = absolute(&p);
+                Err(missing(format!(
+                    "cannot read '{}'{note}: {e}",
+                    at.display()
+                )))
+            }
         },
     }
 }

@@ -1125,6 +1125,52 @@ fn ignored_overrides_follow_the_order_of_the_overrides() {
     assert_eq!(field(coupled, &[]), None);
 }
 
+/// Overrides that fail say what to write: a table where one is due (not a Rust type's
+/// name), a number TOML cannot read (read as text), QP settings on the pseudo-inverse
+/// allocator; a vehicle path that cannot be read is given absolute.
+#[test]
+fn refused_overrides_say_what_to_write() {
+    let refused = |key: &str, value: Value| {
+        Scenario::builtin("hover")
+            .unwrap()
+            .with_overrides(&[(key.into(), value)])
+            .unwrap_err()
+            .to_string()
+    };
+    let e = refused("simulation", Value::Integer(3));
+    assert!(
+        e.ends_with("expected a table (field = value, …), got 3"),
+        "{e}"
+    );
+    for text in ["1e400", "[NaN, 0, 0]", "-Infinity"] {
+        let key = match text.starts_with('[') {
+            true => "initial.attitude_deg",
+            false => "simulation.duration_s",
+        };
+        let e = refused(key, s(text));
+        assert!(
+            e.contains("is not TOML, so it was read as text"),
+            "{text}: {e}"
+        );
+    }
+    assert!(!refused("simulation.duration_s", s("ten")).contains("not TOML"));
+    let e = refused("allocator.qp.max_iter", Value::Integer(10));
+    assert!(e.contains("QP settings need the QP allocator"), "{e}");
+    let dir = temp_dir("vehicle-path");
+    let text = Scenario::builtin("hover").unwrap().to_toml().unwrap();
+    let moved = text.replace("shipped:vehicles/s1000.toml", "../vehicles/mine.toml");
+    std::fs::write(dir.join("hover.toml"), moved).unwrap();
+    let e = Scenario::load(dir.join("hover.toml").to_str().unwrap())
+        .unwrap_err()
+        .to_string();
+    let absolute = dir.join("../vehicles/mine.toml");
+    assert!(
+        e.contains(&format!("cannot read '{}'", absolute.display()))
+            && e.contains("relative to the scenario file's folder"),
+        "{e}"
+    );
+}
+
 /// Each state's coordinates are named in a divergence: a free joint's position and
 /// quaternion, the paper's UAV equations' attitude and rates.
 #[test]
