@@ -37,19 +37,23 @@ pub struct FlightControllerConfig {
     pub gravity_m_s2: f64,
     /// Altitude PID, per unit mass: output is a vertical acceleration (m/s²). Default
     /// (14.4 s⁻², 9.0 s⁻³, 6.4 s⁻¹), poles −1, −2.7 ± 1.3j; output ±5 m/s².
+    #[serde(deserialize_with = "altitude_over_default")]
     pub altitude: PidConfig,
     /// Roll PID, N·m per rad. Default (120 N·m/rad, 513 N·m/(rad·s), 12 N·m·s/rad);
     /// output ±30 N·m (the S1000 reaches about ±40 N·m at hover thrust). Poles: −16.6,
     /// −6.7 ± 5.7j on the bare UAV (I_x = 0.40 kg·m²); DESIGN.md's −14.0, −6.9 ± 6.1j
     /// hold for I ≈ 0.432 kg·m², i.e. with the 1-DOF arm hanging below (≈ 0.436).
+    #[serde(deserialize_with = "roll_over_default")]
     pub roll: PidConfig,
     /// Pitch PID, N·m per rad. Default as roll (poles −19.4, −6.5 ± 5.4j with
     /// I_y = 0.37 kg·m²).
+    #[serde(deserialize_with = "pitch_over_default")]
     pub pitch: PidConfig,
     /// Yaw PID, N·m per rad. Default I_z × (18.25 s⁻², 18.75 s⁻³, 7.0 s⁻¹) with
     /// I_z = 0.65 kg·m², i.e. (11.86, 12.19, 4.55): poles −3, −2 ± 1.5j (ζ = 0.8), slow
     /// because yaw authority is small (the drag torques give the S1000 about ±2.2 N·m at
     /// hover thrust); output ±2 N·m.
+    #[serde(deserialize_with = "yaw_over_default")]
     pub yaw: PidConfig,
     /// Divide U1 by `cos φ cos θ` (floored at 0.5) so the vertical thrust holds when
     /// tilted. Default false (the paper does not).
@@ -63,10 +67,63 @@ pub struct FlightControllerConfig {
     /// push, makes the poles −0.87 and −0.30 ± 0.15j rad/s with a zero at −0.15, so a
     /// set-point step overshoots 24 % and settles (2 %) in 18 s, as simulated. A gentle
     /// hold, not a fast mover. Output ±0.2 rad.
+    #[serde(deserialize_with = "position_x_over_default")]
     pub position_x: PidConfig,
     /// y position PID in W, as `position_x`.
+    #[serde(deserialize_with = "position_y_over_default")]
     pub position_y: PidConfig,
 }
+
+/// The fields a loop's table gives, laid over that loop's defaults: a file that retunes
+/// `kp` keeps the loop's `ki`, `kd` and output limits, as `--set controller.roll.kp=…`
+/// does (a table used to replace the loop whole, so limits left out became unbounded).
+/// `output_min = -inf` / `output_max = inf` lift a limit.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PidFields {
+    kp: Option<f64>,
+    ki: Option<f64>,
+    kd: Option<f64>,
+    derivative_filter_time_constant_s: Option<f64>,
+    output_min: Option<f64>,
+    output_max: Option<f64>,
+    integral_limit: Option<f64>,
+    sample_period_s: Option<f64>,
+}
+
+impl PidFields {
+    fn over(self, mut base: PidConfig) -> PidConfig {
+        let replace = |x: &mut f64, given: Option<f64>| *x = given.unwrap_or(*x);
+        replace(&mut base.kp, self.kp);
+        replace(&mut base.ki, self.ki);
+        replace(&mut base.kd, self.kd);
+        replace(
+            &mut base.derivative_filter_time_constant_s,
+            self.derivative_filter_time_constant_s,
+        );
+        base.output_min = self.output_min.or(base.output_min);
+        base.output_max = self.output_max.or(base.output_max);
+        base.integral_limit = self.integral_limit.or(base.integral_limit);
+        base.sample_period_s = self.sample_period_s.or(base.sample_period_s);
+        base
+    }
+}
+
+/// `fn NAME(d) -> PidConfig`: the loop `FIELD`'s table over its default ([`PidFields`]).
+macro_rules! loop_over_default {
+    ($name:ident, $field:ident) => {
+        fn $name<'de, D: serde::Deserializer<'de>>(d: D) -> Result<PidConfig, D::Error> {
+            let default = FlightControllerConfig::default().$field;
+            PidFields::deserialize(d).map(|fields| fields.over(default))
+        }
+    };
+}
+loop_over_default!(altitude_over_default, altitude);
+loop_over_default!(roll_over_default, roll);
+loop_over_default!(pitch_over_default, pitch);
+loop_over_default!(yaw_over_default, yaw);
+loop_over_default!(position_x_over_default, position_x);
+loop_over_default!(position_y_over_default, position_y);
 
 impl Default for FlightControllerConfig {
     fn default() -> Self {
@@ -675,13 +732,24 @@ mod tests {
             (config.roll.kp, config.roll.ki, config.roll.kd),
             (100.0, 400.0, 10.0)
         );
-        assert_eq!(
-            config.roll.output_max, None,
-            "a given table replaces the loop's defaults"
-        );
-        assert_eq!(config.altitude, FlightControllerConfig::default().altitude);
-        // A loop table must give all three gains, and typos are rejected.
-        assert!(toml::from_str::<FlightControllerConfig>("[roll]\nkp = 100.0").is_err());
+        // A loop's table is laid over that loop's defaults: its output limits stay (they
+        // used to become unbounded), and a table of `kp` alone keeps `ki` and `kd`.
+        let default = FlightControllerConfig::default();
+        assert_eq!(config.roll.output_max, Some(30.0));
+        assert_eq!(config.altitude, default.altitude);
+        let kp: FlightControllerConfig = toml::from_str("[yaw]\nkp = 9.0").unwrap();
+        let yaw = PidConfig {
+            kp: 9.0,
+            ..default.yaw.clone()
+        };
+        assert_eq!(kp.yaw, yaw);
+        let unbounded: FlightControllerConfig =
+            toml::from_str("[pitch]\noutput_min = -inf\noutput_max = inf").unwrap();
+        assert_eq!(unbounded.pitch.output_max, Some(f64::INFINITY));
+        assert!(FlightController::new(unbounded, MASS_KG).is_ok());
+        // Typos are rejected, in a loop's table too.
         assert!(toml::from_str::<FlightControllerConfig>("[rol]\nkp = 1.0").is_err());
+        let e = toml::from_str::<FlightControllerConfig>("[roll]\nkq = 1.0").unwrap_err();
+        assert!(e.to_string().contains("unknown field `kq`"), "{e}");
     }
 }

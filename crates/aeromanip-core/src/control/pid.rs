@@ -28,9 +28,11 @@ use super::error::{check_non_negative, check_positive, ControlError};
 /// PID gains, limits and sample period. Units: "unit" is the measured quantity's unit,
 /// "out" the output's.
 ///
-/// In a file the three gains are required (no default fits every loop, and a table that
-/// gave only `kp` would otherwise silently zero `ki` and `kd`); the other fields have
-/// defaults. [`PidConfig::default`] is a unit proportional controller, for code.
+/// Read alone, the three gains are required (no default fits every loop, and a table
+/// that gave only `kp` would otherwise silently zero `ki` and `kd`); the other fields
+/// have defaults. A scenario's controller reads each loop's table over that loop's
+/// defaults instead (`FlightControllerConfig`). [`PidConfig::default`] is a unit
+/// proportional controller, for code.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PidConfig {

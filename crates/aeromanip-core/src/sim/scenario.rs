@@ -204,7 +204,7 @@ pub struct InitialState {
     /// UAV angular velocity in the body axes (deg/s). Default zero.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub angular_velocity_deg_s: Option<[f64; 3]>,
-    /// Arm joint angles (deg). Default: the trajectory's start, or zeros.
+    /// Arm joint angles (deg). Default zeros; the trajectory starts from them.
     #[serde(default)]
     pub joint_positions_deg: Option<Vec<f64>>,
     /// Arm joint positions in the joints' own units, rad or, for a prismatic joint, m
@@ -319,10 +319,6 @@ fn default_mount() -> [f64; 3] {
     [0.0, 0.0, -0.12]
 }
 
-fn default_allocator() -> AllocatorChoice {
-    AllocatorChoice::PseudoInverse
-}
-
 /// The contents of a scenario file.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -355,7 +351,7 @@ pub struct ScenarioFile {
     #[serde(default)]
     pub controller: FlightControllerConfig,
     /// Thrust allocator. Default pseudo-inverse.
-    #[serde(default = "default_allocator")]
+    #[serde(default)]
     pub allocator: AllocatorChoice,
     /// Arm servo gains.
     #[serde(default)]

@@ -2304,6 +2304,11 @@ fn the_allocator_is_chosen_by_name_or_by_table() {
         .with_overrides(&o)
         .unwrap();
     assert_eq!(sc.file.allocator, AllocatorChoice::PseudoInverse);
+    // It has no settings: one given there is refused, not ignored.
+    let e = bad(Value::Table(
+        toml::from_str("pseudo_inverse = { foo = 3 }").unwrap(),
+    ));
+    assert!(e.contains("unknown field `foo`"), "{e}");
 }
 
 /// A named allocator (`--allocator`, Python's `allocator=`) comes before the dotted

@@ -242,7 +242,8 @@ impl<'de> Deserialize<'de> for AllocatorChoice {
                 let choice = match map.next_key::<String>()?.as_deref() {
                     Some("qp") => AllocatorChoice::Qp(map.next_value()?),
                     Some("pseudo_inverse") => {
-                        map.next_value::<serde::de::IgnoredAny>()?;
+                        // It has no settings: a key there is a mistake, not ignored.
+                        map.next_value::<NoSettings>()?;
                         AllocatorChoice::PseudoInverse
                     }
                     Some(other) => {
@@ -260,9 +261,15 @@ impl<'de> Deserialize<'de> for AllocatorChoice {
     }
 }
 
+/// The table of an allocator without settings (`pseudo_inverse = {}`).
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct NoSettings {}
+
+/// The pseudo-inverse, as a scenario that names no allocator has.
 impl Default for AllocatorChoice {
     fn default() -> Self {
-        AllocatorChoice::Qp(QpAllocatorSettings::default())
+        AllocatorChoice::PseudoInverse
     }
 }
 
