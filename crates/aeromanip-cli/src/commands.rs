@@ -189,8 +189,13 @@ fn check_outputs<'a>(
 ) -> Result<(), CliError> {
     let mut seen: Vec<(PathBuf, &str, &Path)> = Vec::new();
     for (what, path) in outputs {
-        let dest = writable_destination(path, Some(interrupt::for_writers()))
-            .map_err(|e| bad(format!("cannot write {what} '{}': {e}", path.display())))?;
+        let dest = writable_destination(path, Some(interrupt::for_writers())).map_err(|e| {
+            // The probe's temporary file was refused by a Ctrl-C, not by the folder.
+            match interrupt::requested() {
+                true => interrupted(None),
+                false => bad(format!("cannot write {what} '{}': {e}", path.display())),
+            }
+        })?;
         if let Some((_, other, other_path)) = seen.iter().find(|(d, ..)| *d == dest.path) {
             return Err(bad(format!(
                 "the {what} '{}' and the {other} '{}' are the same file: give each its own path",

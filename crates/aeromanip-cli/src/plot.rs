@@ -1,7 +1,10 @@
 //! Comparison plot of runs as a hand-written SVG, in the manner of the paper's Fig. 4.
 //!
-//! Three stacked panels against time: lateral displacement `y` (m), altitude change
-//! `z − z₀` (m, `z₀` the run's first sample) and roll `φ` (deg); one polyline per run in
+//! Stacked panels against time: lateral displacement `y − y₀`, altitude change `z − z₀`
+//! (m, from the run's first sample) and roll `φ` (deg), the paper's three; and, when a
+//! run moves there (beyond the panel's round-off span), longitudinal displacement
+//! `x − x₀` and pitch `θ`, so that an arm swinging in the x–z plane, or a rotor failure
+//! that drifts the UAV forward, does not draw three flat lines. One polyline per run in
 //! each panel. Runs whose label names a model kind get the paper's styles (coupled: solid
 //! blue, decoupled: dashed red, corrected: dotted green); any other run gets the next free
 //! style of a fixed palette. Lines are min/max-decimated to at most [`MAX_POINTS`] points,
@@ -78,8 +81,9 @@ pub fn render_svg(title: &str, runs: &[(&str, &SimLog)]) -> Result<String, Strin
     let (t_lo, t_hi) = range(series.iter().flat_map(|s| s.t.iter().copied()));
     let t_axis = Axis::nice(t_lo, t_hi);
 
+    let shown = shown_panels(&series);
     let mut svg = String::with_capacity(64 * 1024);
-    let height = PANEL_TOP + PANELS.len() as f64 * (PANEL_H + PANEL_GAP) - PANEL_GAP + BOTTOM;
+    let height = PANEL_TOP + shown.len() as f64 * (PANEL_H + PANEL_GAP) - PANEL_GAP + BOTTOM;
     let _ = writeln!(
         svg,
         r#"<svg xmlns="http://www.w3.org/2000/svg" width="{W}" height="{height}" viewBox="0 0 {W} {height}" font-family="DejaVu Sans, Helvetica, Arial, sans-serif">"#
@@ -99,8 +103,9 @@ pub fn render_svg(title: &str, runs: &[(&str, &SimLog)]) -> Result<String, Strin
     );
     legend(&mut svg, runs, &styles);
 
-    for (p, panel) in PANELS.iter().enumerate() {
-        let top = PANEL_TOP + p as f64 * (PANEL_H + PANEL_GAP);
+    for (row, &p) in shown.iter().enumerate() {
+        let panel = &PANELS[p];
+        let top = PANEL_TOP + row as f64 * (PANEL_H + PANEL_GAP);
         let (lo, hi) = range(series.iter().flat_map(|s| s.values[p].iter().copied()));
         let (lo, hi) = at_least(lo, hi, panel.min_span);
         let y_axis = Axis::nice(lo, hi);
@@ -187,7 +192,7 @@ pub fn render_svg(title: &str, runs: &[(&str, &SimLog)]) -> Result<String, Strin
         );
         let _ = writeln!(svg, "</g>");
     }
-    let last_bottom = PANEL_TOP + PANELS.len() as f64 * (PANEL_H + PANEL_GAP) - PANEL_GAP;
+    let last_bottom = PANEL_TOP + shown.len() as f64 * (PANEL_H + PANEL_GAP) - PANEL_GAP;
     let _ = writeln!(
         svg,
         r#"<text x="{:.1}" y="{:.1}" font-size="12" text-anchor="middle">time (s)</text>"#,
@@ -215,43 +220,72 @@ struct Panel {
     axis_label: &'static str,
     /// The narrowest y range drawn, in the axis's unit: below it is round-off.
     min_span: f64,
+    /// Drawn always (the paper's panels), or only when a run spans more than `min_span`.
+    always: bool,
 }
 
-const PANELS: [Panel; 3] = [
+/// Every panel, in the order drawn; [`Series::values`] follows it.
+const PANELS: [Panel; 5] = [
     Panel {
         title: "Lateral displacement",
-        axis_label: "y (m)",
+        axis_label: "y − y₀ (m)",
         min_span: 1e-3,
+        always: true,
+    },
+    Panel {
+        title: "Longitudinal displacement",
+        axis_label: "x − x₀ (m)",
+        min_span: 1e-3,
+        always: false,
     },
     Panel {
         title: "Altitude change",
         axis_label: "z − z₀ (m)",
         min_span: 1e-3,
+        always: true,
     },
     Panel {
         title: "Roll",
         axis_label: "φ (deg)",
         min_span: 1e-3,
+        always: true,
+    },
+    Panel {
+        title: "Pitch",
+        axis_label: "θ (deg)",
+        min_span: 1e-3,
+        always: false,
     },
 ];
 
-/// Time and the three panel signals of one run, finite samples only per signal.
+/// The panels drawn: the paper's, and the others where a run spans more than their
+/// round-off span.
+fn shown_panels(series: &[Series]) -> Vec<usize> {
+    let spans = |p: usize| {
+        let (lo, hi) = range(series.iter().flat_map(|s| s.values[p].iter().copied()));
+        hi - lo > PANELS[p].min_span
+    };
+    (0..PANELS.len())
+        .filter(|&p| PANELS[p].always || spans(p))
+        .collect()
+}
+
+/// Time and the panel signals of one run, finite samples only per signal.
 struct Series {
     t: Vec<f64>,
-    values: [Vec<f64>; 3],
+    values: [Vec<f64>; 5],
 }
 
 impl Series {
     fn of(log: &SimLog) -> Self {
         let n = log.step.len();
         let t: Vec<f64> = (0..n).map(|k| log.log_time_ns(k) as f64 * 1e-9).collect();
-        let z0 = log.position_m.first().map_or(0.0, |p| p[2]);
-        let y = log.position_m.iter().map(|p| p[1]).collect();
-        let dz = log.position_m.iter().map(|p| p[2] - z0).collect();
-        let roll = log.attitude_rad.iter().map(|a| a[0].to_degrees()).collect();
+        let p0 = log.position_m.first().copied().unwrap_or([0.0; 3]);
+        let moved = |i: usize| log.position_m.iter().map(|p| p[i] - p0[i]).collect();
+        let degrees = |i: usize| log.attitude_rad.iter().map(|a| a[i].to_degrees()).collect();
         Series {
             t,
-            values: [y, dz, roll],
+            values: [moved(1), moved(0), moved(2), degrees(0), degrees(1)],
         }
     }
 }
@@ -540,6 +574,51 @@ fn write_atomically(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The hover's log with `overrides`, over 2 s.
+    fn hover_log(overrides: &[(&str, toml::Value)]) -> SimLog {
+        use aeromanip_core::sim::{Scenario, Simulation};
+        let mut o: Vec<(String, toml::Value)> = overrides
+            .iter()
+            .map(|(k, v)| (k.to_string(), v.clone()))
+            .collect();
+        o.push(("simulation.duration_s".into(), toml::Value::Float(2.0)));
+        let sc = Scenario::builtin("hover")
+            .unwrap()
+            .with_overrides(&o)
+            .unwrap();
+        let mut sim = Simulation::new(&sc).unwrap();
+        sim.run_to_end().unwrap();
+        sim.log().clone()
+    }
+
+    /// The panel titles of the plot of `log`.
+    fn panel_titles(log: &SimLog) -> Vec<String> {
+        let svg = render_svg("t", &[("coupled", log)]).unwrap();
+        let titles = PANELS.iter().map(|p| p.title);
+        titles
+            .filter(|t| svg.contains(&format!(">{t}</text>")))
+            .map(String::from)
+            .collect()
+    }
+
+    /// The paper's three panels always; x and pitch when a run moves there (a forward
+    /// drift used to be drawn as three flat lines).
+    #[test]
+    fn panels_for_x_and_pitch_appear_when_a_run_moves_there() {
+        let still = panel_titles(&hover_log(&[]));
+        assert_eq!(still, ["Lateral displacement", "Altitude change", "Roll"]);
+        let v = toml::Value::Array(vec![0.5.into(), 0.0.into(), 0.0.into()]);
+        let forward = panel_titles(&hover_log(&[("initial.velocity_m_s", v)]));
+        assert!(
+            forward.contains(&"Longitudinal displacement".to_string()),
+            "{forward:?}"
+        );
+        let tilt = toml::Value::Array(vec![0.0.into(), 5.0.into(), 0.0.into()]);
+        let pitched = panel_titles(&hover_log(&[("initial.attitude_deg", tilt)]));
+        assert!(pitched.contains(&"Pitch".to_string()), "{pitched:?}");
+        assert_eq!(pitched.len(), 5, "{pitched:?}: x moves as the pitch levels");
+    }
 
     #[test]
     fn nice_axes_cover_the_range_with_round_ticks() {

@@ -74,9 +74,10 @@ pub fn summary_text(
         s.peak_lateral_m
     );
     // Off the paper's y–z plane too (an arm swinging in x–z, a disturbed start).
+    let [dx, dy, _] = s.final_displacement_m;
     let _ = writeln!(
         out,
-        "  final horizontal distance   {:>9.4} m",
+        "  final horizontal distance   {:>9.4} m   (x {dx:+.4} m, y {dy:+.4} m)",
         s.final_horizontal_m
     );
     let _ = writeln!(
@@ -273,14 +274,14 @@ pub fn inspect_text(file: &str) -> Result<String, String> {
     if bytes.starts_with(MCAP_MAGIC) {
         return aeromanip_cli::mcap_info::inspect_text(file, &bytes);
     }
+    if bytes.is_empty() {
+        return Err(format!("'{file}' is empty"));
+    }
     if extension.as_deref() == Some("mcap") {
         // A log cut short still starts with the magic; one that does not is no log.
         return Err(format!(
             "'{file}' is not an MCAP log: it does not start with MCAP's magic bytes"
         ));
-    }
-    if bytes.is_empty() {
-        return Err(format!("'{file}' is empty"));
     }
     let text = String::from_utf8(bytes).map_err(|e| {
         format!(

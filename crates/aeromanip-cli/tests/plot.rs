@@ -47,8 +47,10 @@ fn polyline_points(svg: &str) -> Vec<usize> {
         .collect()
 }
 
+/// The paper's three panels, and x and pitch, which these runs move in; one line per run
+/// in each.
 #[test]
-fn svg_has_three_panels_with_one_line_per_run() {
+fn svg_has_a_panel_per_signal_with_one_line_per_run() {
     let (a, b, c) = (
         synthetic_log(500, 0.0),
         synthetic_log(500, 0.4),
@@ -67,22 +69,23 @@ fn svg_has_three_panels_with_one_line_per_run() {
     assert!(svg.starts_with("<svg"));
     assert!(svg.trim_end().ends_with("</svg>"));
     check_well_formed(&svg);
-    assert_eq!(svg.matches(r#"class="panel""#).count(), 3);
+    assert_eq!(svg.matches(r#"class="panel""#).count(), 5);
     for panel in svg.split(r#"class="panel""#).skip(1) {
         let panel = panel.split("</g>").next().unwrap();
         assert_eq!(panel.matches("<polyline").count(), runs.len());
     }
-    assert_eq!(
-        polyline_points(&svg),
-        [500, 500, 300, 500, 500, 300, 500, 500, 300]
-    );
+    assert_eq!(polyline_points(&svg), [500, 500, 300].repeat(5));
     for want in [
         "Lateral displacement",
+        "Longitudinal displacement",
         "Altitude change",
         "Roll",
-        "y (m)",
+        "Pitch",
+        "y − y₀ (m)",
+        "x − x₀ (m)",
         "z − z₀ (m)",
         "φ (deg)",
+        "θ (deg)",
         "time (s)",
     ] {
         assert!(svg.contains(want), "missing {want}");
@@ -106,7 +109,7 @@ fn long_logs_are_decimated() {
     let long = synthetic_log(100_000, 0.0);
     let svg = render_svg("long", &[("coupled", &long)]).unwrap();
     let counts = polyline_points(&svg);
-    assert_eq!(counts.len(), 3);
+    assert_eq!(counts.len(), 5);
     assert!(
         counts
             .iter()

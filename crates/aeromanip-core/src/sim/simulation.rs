@@ -214,6 +214,9 @@ pub struct RunSummary {
     pub peak_lateral_m: f64,
     /// Horizontal distance from the start at the end (m).
     pub final_horizontal_m: f64,
+    /// Displacement of the UAV at the end from its start, world axes (m): which way it
+    /// drifted (x forward at heading 0).
+    pub final_displacement_m: [f64; 3],
     /// Largest |roll| (deg).
     pub peak_roll_deg: f64,
     /// Largest |pitch| (deg).
@@ -1664,6 +1667,7 @@ impl Simulation {
             final_lateral_m: last[1] - p0.y,
             peak_lateral_m: peaks.lateral_m,
             final_horizontal_m: ((last[0] - p0.x).powi(2) + (last[1] - p0.y).powi(2)).sqrt(),
+            final_displacement_m: (last - p0).into(),
             peak_roll_deg: peaks.roll_rad.to_degrees(),
             peak_pitch_deg: peaks.pitch_rad.to_degrees(),
             peak_altitude_error_m: peaks.altitude_error_m,

@@ -1436,6 +1436,9 @@ fn an_initial_horizontal_velocity_coasts() {
         (p.x - 3.0).abs() < 1e-9 && p.y.abs() < 1e-12 && (p.z - 10.0).abs() < 1e-9,
         "{p}"
     );
+    // The summary says which way it went.
+    let [dx, dy, dz] = sim.summary().final_displacement_m;
+    assert!((dx - 3.0).abs() < 1e-9 && dy.abs() < 1e-12 && dz.abs() < 1e-9);
 }
 
 /// A start past the divergence limits, or not finite, is the scenario's error.
