@@ -133,6 +133,9 @@ pub fn summary_text(
             event.time_s, event.what
         );
     }
+    for warning in &s.warnings {
+        let _ = writeln!(out, "  warning: {warning}");
+    }
     let _ = writeln!(
         out,
         "  wall time                   {:>9.3} s ({:.0}× real time)",

@@ -497,7 +497,10 @@ fn inspect_prints_mass_joints_and_dofs() {
     std::fs::write(dir.join("run.mcap"), b"not a log").unwrap();
     std::fs::write(dir.join("empty.toml"), "").unwrap();
     for (file, needle) in [
-        ("run.mcap", "is not an MCAP log: it does not start with MCAP's magic bytes"),
+        (
+            "run.mcap",
+            "is not an MCAP log: it does not start with MCAP's magic bytes",
+        ),
         ("empty.toml", "is empty"),
         ("no/such.toml", "cannot read"),
         ("./no-such", "cannot read"),

@@ -185,7 +185,8 @@ enum ExternalCommand {
 
 /// Summary of a run: the numbers the paper reports, and how fast it ran. The final values
 /// are the state's at the end and the peaks are taken over every step, so neither depends
-/// on the log rate.
+/// on the log rate; `peak_effort_use` alone is taken at the log samples, where the joint
+/// torques are computed.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RunSummary {
     /// Scenario name.
@@ -233,6 +234,14 @@ pub struct RunSummary {
     /// Largest gap between the trajectory and a joint, at the servo's samples (deg; 0
     /// unless `arm_drive` is `servo`).
     pub peak_servo_error_deg: f64,
+    /// Largest joint torque (or force) the arm needed, as a fraction of that joint's
+    /// URDF effort limit, at the log samples (where the torques are computed); over 1,
+    /// the motion asks more than the joint has (a prescribed arm follows its trajectory
+    /// regardless: see `warnings`). 0 without an arm or limits.
+    pub peak_effort_use: f64,
+    /// What the run did that a user should know and no error stopped: a joint needing
+    /// more than its effort limit, a trajectory longer than the run. Empty when none.
+    pub warnings: Vec<String>,
     /// Wall-clock time spent in [`Simulation::run`] and [`Simulation::step_n`] (s); not
     /// deterministic, excluded from logs.
     pub wall_s: f64,
@@ -265,6 +274,17 @@ struct Peaks {
     pitch_rad: f64,
     altitude_error_m: f64,
     rotor_use: f64,
+}
+
+/// The joint that needed the most of its effort limit, at the log samples.
+#[derive(Clone, Copy, Debug, Default)]
+struct EffortWatch {
+    /// `|τ| / effort limit` of that joint.
+    peak_use: f64,
+    /// Which joint (index among the arm's), its torque (N·m or N) and when (s).
+    joint: usize,
+    torque: f64,
+    time_s: f64,
 }
 
 /// How the arm's servo kept up, at its samples (the controller's ticks).
@@ -317,6 +337,10 @@ pub struct Simulation {
     servo_reference: (Vec<f64>, Vec<f64>, Vec<f64>),
     saturated_steps: u64,
     servo_watch: ServoWatch,
+    effort_watch: EffortWatch,
+    /// The arm joints' effort limits (infinite for none), in log order, with their unit
+    /// (N·m, or N for a prismatic joint).
+    effort_limits: Vec<(f64, &'static str)>,
     peaks: Peaks,
     start_position: Vector3<f64>,
     log: SimLog,
@@ -574,6 +598,15 @@ fn check_degrees_only_for_revolute(sc: &Scenario, model: &Model) -> Result<(), S
             ),
         )),
     }
+}
+
+/// A joint's effort limit and its unit.
+fn effort_limit(joint: &crate::model::Joint) -> (f64, &'static str) {
+    let unit = match joint.kind {
+        JointKind::Prismatic { .. } => "N",
+        _ => "N·m",
+    };
+    (joint.limits.effort, unit)
 }
 
 /// A trajectory error in its joint's units: the trajectory knows positions only as
@@ -836,6 +869,8 @@ impl Simulation {
             servo_gains: servo_gains(&sc, &models[0], &arm_start)?,
             saturated_steps: 0,
             servo_watch: ServoWatch::default(),
+            effort_watch: EffortWatch::default(),
+            effort_limits: models[0].joints[1..].iter().map(effort_limit).collect(),
             peaks: Peaks::default(),
             start_position,
             log,
@@ -1594,6 +1629,59 @@ impl Simulation {
         self.run(u64::MAX, |_, _| ControlFlow::Continue(()))
     }
 
+    /// Keeps the joint torque (just computed for the log) that needed the most of its
+    /// effort limit.
+    fn watch_efforts(&mut self, t: f64) {
+        for (j, (tau, (limit, _))) in self
+            .joint_torque
+            .iter()
+            .zip(&self.effort_limits)
+            .enumerate()
+        {
+            let used = tau.abs() / limit;
+            if used > self.effort_watch.peak_use {
+                self.effort_watch = EffortWatch {
+                    peak_use: used,
+                    joint: j,
+                    torque: *tau,
+                    time_s: t,
+                };
+            }
+        }
+    }
+
+    /// The [`RunSummary::warnings`] of the run so far.
+    fn warnings(&self) -> Vec<String> {
+        let mut warnings = Vec::new();
+        let e = &self.effort_watch;
+        // Past round-off: a servo clamped to its limit reads 1 + 1 ulp.
+        if e.peak_use > 1.0 + 1e-9 {
+            let (limit, unit) = self.effort_limits[e.joint];
+            warnings.push(format!(
+                "joint '{}' needed {:.3} {unit} at t = {:.3} s, {:.0} % of its effort limit {} \
+                 {unit} (at the log samples); the prescribed arm follows its trajectory \
+                 regardless (arm_drive = \"servo\" holds the limits)",
+                self.log.joint_names[e.joint],
+                e.torque.abs(),
+                e.time_s,
+                100.0 * e.peak_use,
+                number(limit),
+            ));
+        }
+        if let Some(traj) = &self.trajectory {
+            let planned_s = self.total_steps as f64 * self.step_s;
+            if traj.duration_s() > planned_s * (1.0 + 1e-12) {
+                warnings.push(format!(
+                    "the arm's trajectory lasts {} s, past the run's {} s \
+                     (simulation.duration_s): the run ends before its last segment does",
+                    number(traj.duration_s()),
+                    number(planned_s)
+                ));
+            }
+        }
+        warnings
+    }
+
     /// Appends the current state to the log.
     fn record(&mut self) -> Result<(), SimError> {
         let k = self.kinematics();
@@ -1634,6 +1722,7 @@ impl Simulation {
         log.control_u.push(self.u.into());
         log.allocation_status.push(status);
         log.saturated_rotors.push(saturated);
+        self.watch_efforts(t);
         Ok(())
     }
 
@@ -1677,6 +1766,8 @@ impl Simulation {
                 .min(self.step) as f64
                 * self.step_s,
             peak_servo_error_deg: self.servo_watch.peak_error_rad.to_degrees(),
+            peak_effort_use: self.effort_watch.peak_use,
+            warnings: self.warnings(),
             wall_s: self.wall_s,
             realtime_factor: if self.wall_s > 0.0 {
                 duration_s / self.wall_s

@@ -462,6 +462,52 @@ fn the_summary_lists_each_event_at_its_step_and_whether_the_run_reached_it() {
     .is_empty());
 }
 
+/// What no error stops but a user should know is said: a prescribed arm asking a joint
+/// for more than its effort limit (a heavy payload), a trajectory longer than the run.
+#[test]
+fn the_summary_warns_of_effort_overruns_and_a_trajectory_cut_short() {
+    let f = Value::Float;
+    let plain = run(&scenario("pick-place", &[])).0;
+    assert!(plain.warnings.is_empty(), "{:?}", plain.warnings);
+    assert!(
+        0.0 < plain.peak_effort_use && plain.peak_effort_use < 1.0,
+        "{}",
+        plain.peak_effort_use
+    );
+    let heavy = run(&scenario("pick-place", &[("payload.mass_kg", f(3.0))])).0;
+    assert!(heavy.peak_effort_use > 1.0, "{}", heavy.peak_effort_use);
+    assert_eq!(heavy.warnings.len(), 1, "{:?}", heavy.warnings);
+    let w = &heavy.warnings[0];
+    assert!(
+        w.starts_with("joint 'joint") && w.contains("of its effort limit"),
+        "{w}"
+    );
+    // The servo holds the limits instead: it lags, and says so in its own fields.
+    let servo = [
+        ("payload.mass_kg", f(3.0)),
+        ("simulation.arm_drive", s("servo")),
+    ];
+    let held = run(&scenario("pick-place", &servo)).0;
+    assert!(
+        held.peak_effort_use <= 1.0 + 1e-12
+            && held.warnings.is_empty()
+            && held.servo_saturation_s > 0.0,
+        "{held:?}"
+    );
+    let short = run(&scenario(
+        "pick-place",
+        &[("simulation.duration_s", f(5.0))],
+    ))
+    .0;
+    assert_eq!(
+        short.warnings,
+        [
+            "the arm's trajectory lasts 11 s, past the run's 5 s (simulation.duration_s): the run \
+          ends before its last segment does"
+        ]
+    );
+}
+
 #[test]
 fn stepping_in_chunks_is_timed_as_a_run_is() {
     let mut sim = Simulation::new(&scenario("hover", &[])).unwrap();
@@ -1332,6 +1378,9 @@ fn the_summary_and_the_limits_do_not_depend_on_the_log_or_control_rate() {
         let mut summary = run(&sc).0;
         summary.wall_s = 0.0;
         summary.realtime_factor = 0.0;
+        // Taken where the log computes the joint torques, as its doc says.
+        assert!(summary.peak_effort_use > 0.0);
+        summary.peak_effort_use = 0.0;
         summary
     };
     let dense = at(100.0);
