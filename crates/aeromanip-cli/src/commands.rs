@@ -389,7 +389,12 @@ pub fn run(name: &str, args: &RunArgs) -> Result<(), CliError> {
         }
     });
     bar.finish_and_clear();
-    let summary = result?;
+    let summary = match result {
+        Err(SimError::Diverged { time_s, reason }) => {
+            return Err(diverged(&sim, args, log_path.as_deref(), time_s, &reason))
+        }
+        other => other?,
+    };
     // Ctrl-C during the last steps, after the loop's last look.
     if interrupt::requested() {
         return Err(interrupted(Some(sim.time_s())));
@@ -412,6 +417,61 @@ pub fn run(name: &str, args: &RunArgs) -> Result<(), CliError> {
         )?;
     }
     Ok(())
+}
+
+/// A run that diverged: the flight up to the failure goes to `NAME.diverged.mcap` beside
+/// the log asked for (never under the name asked for, which stays as it was), and with
+/// `--json` the summary so far, with the divergence, to standard output; the message
+/// says what was written.
+fn diverged(
+    sim: &Simulation,
+    args: &RunArgs,
+    log: Option<&Path>,
+    time_s: f64,
+    reason: &str,
+) -> CliError {
+    let mut message = SimError::Diverged {
+        time_s,
+        reason: reason.to_string(),
+    }
+    .to_string();
+    let summary = sim.summary();
+    match log.and_then(diverged_log_path) {
+        Some(path) => {
+            let (scenario, kind) = (sim.scenario(), sim.model_kind());
+            let written = write_outputs(vec![Job::new(LOG, &path, |i| {
+                write_run_mcap_interruptible(&path, scenario, kind, sim.log(), &summary, Some(i))
+            })]);
+            match written {
+                Ok(_) => {
+                    message += &format!("; the flight up to it is in '{}'", path.display());
+                }
+                Err(e) => {
+                    message += &format!("; its flight could not be written: {e}");
+                }
+            }
+        }
+        None if log.is_some() => message.push_str("; no log was written (the log is a stream)"),
+        None => {}
+    }
+    if args.json {
+        let mut json = serde_json::to_value(&summary).unwrap_or_default();
+        json["diverged"] = serde_json::json!({ "time_s": time_s, "reason": reason });
+        let text = serde_json::to_string_pretty(&json).unwrap_or_default() + "\n";
+        let _ = emit_after(&text, &[]);
+    }
+    CliError::Diverged(message)
+}
+
+/// Where a diverged run's flight goes: `x.mcap` → `x.diverged.mcap`, beside it; none for
+/// a device or FIFO (a stream has no "beside").
+fn diverged_log_path(log: &Path) -> Option<PathBuf> {
+    let dest = atomic::destination(log).ok()?;
+    if dest.mode != atomic::WriteMode::Replace {
+        return None;
+    }
+    let stem = log.file_stem()?.to_string_lossy();
+    Some(log.with_file_name(format!("{stem}.diverged.mcap")))
 }
 
 fn log_path(args: &RunArgs, scenario: &Scenario, kind: ModelKind) -> Option<PathBuf> {

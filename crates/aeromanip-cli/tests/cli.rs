@@ -418,18 +418,47 @@ fn bad_scenario_file_names_file_line_and_key() {
     );
 }
 
+/// A diverged run exits 3 and leaves nothing under the name asked for; its flight up to
+/// the failure goes beside it (`run.diverged.mcap`: there used to be nothing to look at),
+/// and `--json` gives the summary so far with the divergence (it used to print nothing).
 #[test]
-fn diverging_run_exits_3_and_leaves_no_log() {
-    fails(
-        &[
-            "pick-place",
-            "--set",
-            "controller.roll.kp=5000",
-            "--set",
-            "simulation.control_rate_hz=10",
-        ],
-        3,
-        &["diverged", "t = ", "roll"],
+fn diverging_run_exits_3_and_keeps_its_flight_apart() {
+    let dir = scratch("diverged");
+    let args = [
+        "pick-place",
+        "--set",
+        "controller.roll.kp=5000",
+        "--set",
+        "simulation.control_rate_hz=10",
+        "--out",
+        "run.mcap",
+        "--json",
+    ];
+    let o = aeromanip(&args, &dir);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(3), "{err}");
+    assert!(
+        err.contains("diverged at t = ")
+            && err.contains("roll")
+            && err.contains("the flight up to it is in 'run.diverged.mcap'"),
+        "{err}"
+    );
+    assert_eq!(left_in(&dir), ["run.diverged.mcap"]);
+    let flight = std::fs::read(dir.join("run.diverged.mcap")).unwrap();
+    assert!(flight.starts_with(b"\x89MCAP0\r\n"));
+    let json: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let t = json["diverged"]["time_s"].as_f64().unwrap();
+    assert!(t > 0.0 && json["duration_s"].as_f64() == Some(t), "{json}");
+    assert!(json["diverged"]["reason"]
+        .as_str()
+        .unwrap()
+        .contains("roll"));
+    // A stream has no "beside": nothing more is written, and the message says so.
+    let o = aeromanip(&[&args[..5], &["--out", "/dev/null"]].concat(), &dir);
+    assert!(
+        stderr(&o).contains("no log was written (the log is a stream)"),
+        "{}",
+        stderr(&o)
     );
 }
 
