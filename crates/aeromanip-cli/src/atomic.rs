@@ -66,6 +66,19 @@ pub struct Destination {
 /// when links loop. Nothing is created; the CLI calls this for every output before it
 /// simulates, so a bad path fails in milliseconds rather than after the run.
 pub fn destination(requested: &Path) -> io::Result<Destination> {
+    // A device, FIFO or socket reached through the kernel's own links (`/dev/stdout` to
+    // a pipe: `/proc/self/fd/1` reads as `pipe:[…]`, which is no path) is written where
+    // it is asked for.
+    if let Ok(m) = std::fs::metadata(requested) {
+        if !m.is_file() && !m.is_dir() {
+            let canonical = std::fs::canonicalize(requested).ok().filter(|p| p.exists());
+            let path = canonical.unwrap_or_else(|| requested.to_owned());
+            return Ok(Destination {
+                path,
+                mode: WriteMode::Stream,
+            });
+        }
+    }
     let resolved = follow_links(requested)?;
     locate(&resolved).map_err(|e| {
         if resolved == requested {

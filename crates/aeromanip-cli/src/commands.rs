@@ -364,6 +364,12 @@ fn progress_bar(args: &RunArgs, total: u64) -> ProgressBar {
 
 /// `aeromanip run` and the named scenario commands.
 pub fn run(name: &str, args: &RunArgs) -> Result<(), CliError> {
+    if log_to_stdout(args) && args.json {
+        return Err(bad(
+            "--out - and --json both write to standard output: give the log a file, or \
+             leave out --json (the summary then goes to standard error)",
+        ));
+    }
     let (scenario, overrides) = load_scenario(name, args)?;
     refuse_options_without_effect(args, &overrides, scenario.file.simulation.model)?;
     let mut sim = Simulation::new(&scenario)?;
@@ -411,10 +417,11 @@ pub fn run(name: &str, args: &RunArgs) -> Result<(), CliError> {
         let json = serde_json::to_string_pretty(&summary).map_err(bad)? + "\n";
         emit_after(&json, &written)?;
     } else if !args.quiet {
-        emit_after(
-            &report::summary_text(&scenario, &summary, log_path.as_deref(), sim.log().len()),
-            &written,
-        )?;
+        let text = report::summary_text(&scenario, &summary, log_path.as_deref(), sim.log().len());
+        match log_to_stdout(args) {
+            true => eprint!("{text}"),
+            false => emit_after(&text, &written)?,
+        }
     }
     Ok(())
 }
@@ -478,12 +485,24 @@ fn log_path(args: &RunArgs, scenario: &Scenario, kind: ModelKind) -> Option<Path
     if args.no_log {
         return None;
     }
+    if log_to_stdout(args) {
+        return Some(PathBuf::from(STDOUT_PATH));
+    }
     Some(
         args.out.clone().unwrap_or_else(|| {
             PathBuf::from(format!("{}-{}.mcap", scenario.file.name, kind.name()))
         }),
     )
 }
+
+/// `--out -`: the log goes to standard output (a pipe into another program), and the
+/// summary to standard error.
+fn log_to_stdout(args: &RunArgs) -> bool {
+    args.out.as_deref() == Some(Path::new("-"))
+}
+
+/// Standard output as a path the log's writer opens.
+const STDOUT_PATH: &str = "/dev/stdout";
 
 /// The outputs of `run`: the log, then the plot.
 fn run_jobs<'a>(
@@ -518,6 +537,12 @@ pub fn compare(name: &str, args: &RunArgs) -> Result<(), CliError> {
         ));
     }
     if let Some(out) = &args.out {
+        if log_to_stdout(args) {
+            return Err(bad(
+                "compare writes one log per model (FILE-coupled.mcap, …): --out - cannot \
+                 be standard output",
+            ));
+        }
         refuse_folder(out)?;
         // The name given, before each model's suffix is added to it.
         check_extension(LOG, out)?;

@@ -163,7 +163,8 @@ struct RunArgs {
     model: Option<ModelArg>,
     #[command(flatten)]
     scenario: ScenarioArgs,
-    /// MCAP log to write (default: SCENARIO-MODEL.mcap in the current directory).
+    /// MCAP log to write (default: SCENARIO-MODEL.mcap in the current directory; `-`
+    /// streams it to standard output, and the summary to standard error).
     #[arg(long, value_name = "FILE.mcap")]
     out: Option<PathBuf>,
     /// Write no MCAP log.

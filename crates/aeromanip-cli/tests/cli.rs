@@ -1265,6 +1265,41 @@ fn refused_options_are_named_as_typed() {
     );
 }
 
+/// `--out -` streams the log to standard output (into another program) and the summary
+/// to standard error; `--out /dev/stdout` on a pipe used to fail ("cannot create
+/// temporary file '/proc/PID/fd/.pipe:[…]'"), and `-` made a file of that name.
+#[cfg(target_os = "linux")]
+#[test]
+fn a_log_streams_to_standard_output() {
+    let dir = scratch("stdout-log");
+    let o = aeromanip(&["hover", "--duration", "1", "--out", "-"], &dir);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(o.stdout.starts_with(b"\x89MCAP0\r\n") && o.stdout.ends_with(b"\x89MCAP0\r\n"));
+    assert!(
+        stderr(&o).contains("final lateral displacement"),
+        "{}",
+        stderr(&o)
+    );
+    let quiet = aeromanip(
+        &[
+            "hover",
+            "--duration",
+            "1",
+            "--quiet",
+            "--out",
+            "/dev/stdout",
+        ],
+        &dir,
+    );
+    assert!(quiet.status.success(), "{}", stderr(&quiet));
+    assert_eq!(quiet.stdout, o.stdout, "the same log, bit for bit");
+    assert!(left_in(&dir).is_empty(), "{:?}", left_in(&dir));
+    let both = aeromanip(&["hover", "--out", "-", "--json"], &dir);
+    assert!(stderr(&both).contains("--out - and --json both write to standard output"));
+    let compare = aeromanip(&["compare", "hover", "--out", "-"], &dir);
+    assert!(stderr(&compare).contains("--out - cannot be standard output"));
+}
+
 #[test]
 fn named_options_win_over_set_of_the_same_field() {
     let dir = scratch("precedence");
