@@ -229,7 +229,7 @@ fn load_scenario(
     name: &str,
     args: &RunArgs,
 ) -> Result<(Scenario, Vec<(String, toml::Value)>), CliError> {
-    let scenario = Scenario::load(name).map_err(bad)?;
+    let scenario = Scenario::load(shipped_alias(name)).map_err(bad)?;
     let named = args.scenario.allocator.map(|a| match a {
         AllocatorArg::Pinv => NamedAllocator::PseudoInverse,
         AllocatorArg::Qp => NamedAllocator::Qp,
@@ -239,6 +239,15 @@ fn load_scenario(
     let applied = scenario.with_overrides(&overrides);
     let applied = applied.map_err(|e| in_named_option(e, &scenario, args))?;
     Ok((applied, overrides))
+}
+
+/// The shipped scenario a command's short name stands for (`aeromanip swing` runs
+/// `swing-1dof`, so `run swing` and `compare swing` do too), unless a file has that name.
+pub fn shipped_alias(name: &str) -> &str {
+    match name {
+        "swing" if !Path::new(name).exists() => "swing-1dof",
+        other => other,
+    }
 }
 
 /// A refused override in the words the user typed: `--payload 0.5`, not the field it

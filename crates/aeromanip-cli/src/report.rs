@@ -269,7 +269,8 @@ pub fn inspect_text(file: &str) -> Result<String, String> {
         Ok(bytes) => bytes,
         // Not a path and not there: loading says it is not a shipped name.
         Err(_) if !path.exists() && !looks_like_path(file) => {
-            return scenario_text(&Scenario::load(file).map_err(|e| e.to_string())?);
+            let name = crate::commands::shipped_alias(file);
+            return scenario_text(&Scenario::load(name).map_err(|e| e.to_string())?);
         }
         Err(e) => return Err(format!("cannot read '{file}': {e}")),
     };

@@ -1300,6 +1300,25 @@ fn a_log_streams_to_standard_output() {
     assert!(stderr(&compare).contains("--out - cannot be standard output"));
 }
 
+/// `aeromanip swing` runs `swing-1dof`; `run swing`, `compare swing` and `inspect swing`
+/// used to refuse the name.
+#[test]
+fn the_short_name_swing_works_wherever_a_scenario_goes() {
+    let dir = scratch("swing-alias");
+    for args in [
+        &["run", "swing", "--duration", "0.1", "--no-log"][..],
+        &["compare", "swing", "--duration", "0.1"],
+        &["inspect", "swing"],
+    ] {
+        let o = aeromanip(args, &dir);
+        assert!(o.status.success(), "{args:?}: {}", stderr(&o));
+        assert!(
+            String::from_utf8_lossy(&o.stdout).contains("swing-1dof"),
+            "{args:?}"
+        );
+    }
+}
+
 #[test]
 fn named_options_win_over_set_of_the_same_field() {
     let dir = scratch("precedence");
