@@ -34,7 +34,7 @@ use std::path::{Path, PathBuf};
 use aeromanip_core::algorithms::forward_kinematics;
 use aeromanip_core::data::Data;
 use aeromanip_core::model::joint::matrix_to_quaternion;
-use aeromanip_core::model::{JointKind, Model};
+use aeromanip_core::model::{JointKind, LinkVisual, Model, VisualShape};
 use aeromanip_core::sim::{AllocationCode, SimLog};
 use aeromanip_core::spatial::Transform;
 use aeromanip_core::vehicle::{Spin, Vehicle};
@@ -124,6 +124,10 @@ pub struct McapRun<'a> {
     pub log: &'a SimLog,
     /// Optional run summary, stored in the `aeromanip.summary` metadata record.
     pub summary_json: Option<&'a serde_json::Value>,
+    /// The URDFs' `<visual>` shapes (airframe and arm): a link that has one is drawn by
+    /// them instead of the generic tube, servo or airframe; none gives the generic scene.
+    /// A mesh is not drawn (its file is not read), and says so in its entity's metadata.
+    pub visuals: &'a [LinkVisual],
 }
 
 /// What [`write_mcap`] wrote.
@@ -536,6 +540,13 @@ struct Cylinder {
 }
 
 #[derive(Serialize)]
+struct Sphere {
+    pose: Pose,
+    size: Vec3,
+    color: Color,
+}
+
+#[derive(Serialize)]
 struct KeyValue {
     key: &'static str,
     value: String,
@@ -554,7 +565,7 @@ struct SceneEntity {
     metadata: Vec<KeyValue>,
     arrows: Vec<Unused>,
     cubes: Vec<Cube>,
-    spheres: Vec<Unused>,
+    spheres: Vec<Sphere>,
     cylinders: Vec<Cylinder>,
     lines: Vec<Unused>,
     triangles: Vec<Unused>,
@@ -1007,6 +1018,8 @@ const ROTOR_CCW: Color = rgba(0.20, 0.45, 0.90, 0.45);
 const ROTOR_CW: Color = rgba(0.90, 0.30, 0.20, 0.45);
 const MOTOR: Color = rgba(0.35, 0.35, 0.38, 1.0);
 const ALUMINIUM: Color = rgba(0.75, 0.75, 0.78, 1.0);
+/// A URDF visual whose material gives no colour.
+const UNPAINTED: Color = rgba(0.6, 0.6, 0.6, 1.0);
 const SERVO: Color = rgba(0.10, 0.10, 0.10, 1.0);
 const GRIPPER: Color = rgba(0.95, 0.55, 0.10, 1.0);
 
@@ -1069,11 +1082,84 @@ fn block(c: Vector3<f64>, dir: &Vector3<f64>, size: [f64; 3], color: Color) -> C
     }
 }
 
+/// The URDF's visuals, one entity per link on the link's frame (every link is one in
+/// `/tf`: a body, or an operational frame for a link on a fixed joint).
+fn urdf_visual_entities(visuals: &[LinkVisual], stamp: Time) -> Vec<SceneEntity> {
+    let mut entities: Vec<SceneEntity> = Vec::new();
+    for v in visuals {
+        let at = entities.iter().position(|e| e.frame_id == v.link);
+        let e = match at {
+            Some(k) => &mut entities[k],
+            None => {
+                let id = format!("visual_{}", v.link);
+                entities.push(SceneEntity::new(stamp, &v.link, id, "urdf_visual"));
+                entities.last_mut().expect("just pushed")
+            }
+        };
+        let color = v.rgba.map_or(UNPAINTED, |[r, g, b, a]| rgba(r, g, b, a));
+        let pose = |offset: Vector3<f64>| Pose {
+            position: (v.pose.translation + v.pose.rotation * offset).into(),
+            orientation: Quat::from(&v.pose.rotation),
+        };
+        let ball = |radius: f64, offset| Sphere {
+            pose: pose(offset),
+            size: [2.0 * radius; 3].into(),
+            color,
+        };
+        match &v.shape {
+            VisualShape::Box(size) => e.cubes.push(Cube {
+                pose: pose(Vector3::zeros()),
+                size: (*size).into(),
+                color,
+            }),
+            VisualShape::Cylinder { radius, length } => {
+                e.cylinders
+                    .push(tube(pose(Vector3::zeros()), *radius, *length, color))
+            }
+            VisualShape::Sphere { radius } => e.spheres.push(ball(*radius, Vector3::zeros())),
+            VisualShape::Capsule { radius, length } => {
+                e.cylinders
+                    .push(tube(pose(Vector3::zeros()), *radius, *length, color));
+                for end in [0.5 * length, -0.5 * length] {
+                    e.spheres.push(ball(*radius, Vector3::new(0.0, 0.0, end)));
+                }
+            }
+            VisualShape::Mesh { filename } => e.metadata.push(KeyValue {
+                key: "mesh_not_drawn",
+                value: filename.clone(),
+            }),
+        }
+    }
+    entities
+}
+
+/// A cylinder of `radius` and `length` along its pose's z.
+fn tube(pose: Pose, radius: f64, length: f64, color: Color) -> Cylinder {
+    Cylinder {
+        pose,
+        size: Vec3 {
+            x: 2.0 * radius,
+            y: 2.0 * radius,
+            z: length,
+        },
+        bottom_scale: 1.0,
+        top_scale: 1.0,
+        color,
+    }
+}
+
 /// Airframe, rotor discs, arm links and tool of the model, each locked to its frame.
 fn scene_update(run: &McapRun, plan: &Plan, stamp: Time) -> SceneUpdate {
     let model = run.model;
     let rotors = run.vehicle.rotors();
     let mut entities = Vec::new();
+
+    // The links the URDFs draw themselves; the generic parts stand in for the others.
+    let drawn: std::collections::HashSet<&str> = (run.visuals.iter())
+        .filter(|v| !matches!(v.shape, VisualShape::Mesh { .. }))
+        .map(|v| v.link.as_str())
+        .collect();
+    entities.extend(urdf_visual_entities(run.visuals, stamp));
 
     // Airframe on the root body: booms from the hub to each rotor, centre plate, batteries.
     let mut body = SceneEntity::new(stamp, &plan.root_name, "airframe".into(), "airframe");
@@ -1118,7 +1204,9 @@ fn scene_update(run: &McapRun, plan: &Plan, stamp: Time) -> SceneUpdate {
         [0.20, 0.15, 0.08],
         BATTERY,
     ));
-    entities.push(body);
+    if !drawn.contains(plan.root_name.as_str()) {
+        entities.push(body);
+    }
 
     // Rotors: a motor can and a translucent disc per rotor, coloured by spin direction.
     let mut spacing = f64::INFINITY;
@@ -1179,6 +1267,9 @@ fn scene_update(run: &McapRun, plan: &Plan, stamp: Time) -> SceneUpdate {
     // Arm links: a servo at the joint, a tube from the joint to the next joint (or tool
     // frame, or twice the centre of mass for a leaf link).
     for (i, b) in model.bodies().iter().enumerate().skip(1) {
+        if drawn.contains(b.name.as_str()) {
+            continue;
+        }
         let mut e = SceneEntity::new(stamp, &b.name, format!("link_{}", b.name), "arm_link");
         let origin = Vector3::zeros();
         let end = model
@@ -1220,6 +1311,9 @@ fn scene_update(run: &McapRun, plan: &Plan, stamp: Time) -> SceneUpdate {
     // Operational frames: the arm mount on the airframe, a gripper block at a tool frame.
     for &f in &plan.frames {
         let frame = &model.frames()[f];
+        if drawn.contains(frame.name.as_str()) {
+            continue;
+        }
         if frame.body == 0 {
             let mut e =
                 SceneEntity::new(stamp, &frame.name, format!("mount_{}", frame.name), "mount");
@@ -1292,6 +1386,8 @@ pub fn write_run_mcap_interruptible(
         }
     })?;
     let summary_json = deterministic_summary(summary);
+    let mut visuals = scenario.body_urdf.visuals();
+    visuals.extend(scenario.arm_urdf.iter().flat_map(|arm| arm.visuals()));
     let run = McapRun {
         scenario: &scenario.file.name,
         model_kind: kind.name(),
@@ -1299,6 +1395,7 @@ pub fn write_run_mcap_interruptible(
         vehicle: &scenario.vehicle,
         log,
         summary_json: Some(&summary_json),
+        visuals: &visuals,
     };
     write_mcap_interruptible(path, &run, interrupt)
 }

@@ -34,6 +34,7 @@ fn run<'a>(
         vehicle,
         log,
         summary_json: summary,
+        visuals: &[],
     }
 }
 
@@ -529,6 +530,7 @@ fn real_runs_of_each_model_read_back_valid() {
             vehicle: &sc.vehicle,
             log: sim.log(),
             summary_json: None,
+            visuals: &[],
         };
         write_mcap(&path, &mcap_run).unwrap();
         let rb = read_back(&path);
@@ -549,6 +551,66 @@ fn real_runs_of_each_model_read_back_valid() {
                 assert!(errors.is_empty(), "{model_kind}: {errors:?}");
             }
         }
+    }
+}
+
+/// A scenario's log draws the URDFs' own `<visual>` shapes (the airframe's plate, arms
+/// and batteries, the arm's servo, tubes and gripper), each on its link's published
+/// frame and valid against the SceneUpdate schema; the generic parts only stand in for
+/// links without one (the rotors, which live in the vehicle file). The shapes the URDF
+/// gives used to be ignored.
+#[test]
+fn a_scenario_log_draws_the_urdf_visuals() {
+    use aeromanip_cli::mcap_log::write_run_mcap;
+    use aeromanip_core::sim::{Scenario, Simulation};
+    let sc = Scenario::builtin("pick-place").unwrap();
+    let short = [("simulation.duration_s".into(), toml::Value::Float(0.1))];
+    let sc = sc.with_overrides(&short).unwrap();
+    let mut sim = Simulation::new(&sc).unwrap();
+    let summary = sim.run_to_end().unwrap();
+    let dir = scratch_dir("urdf-visuals");
+    let path = dir.join("run.mcap");
+    write_run_mcap(&path, &sc, sim.model_kind(), sim.log(), &summary).unwrap();
+    let rb = read_back(&path);
+    let scene = &rb.messages["/scene"][0].2;
+    let entities = scene["entities"].as_array().unwrap();
+    let ids: Vec<&str> = entities.iter().map(|e| e["id"].as_str().unwrap()).collect();
+    for link in ["base_link", "arm_mount", "link1", "link2", "link3"] {
+        assert!(
+            ids.contains(&format!("visual_{link}").as_str()),
+            "{link}: {ids:?}"
+        );
+    }
+    assert!(
+        !ids.iter()
+            .any(|id| *id == "airframe" || id.starts_with("link_")),
+        "{ids:?}"
+    );
+    assert_eq!(ids.iter().filter(|id| id.starts_with("rotor_")).count(), 8);
+    // The 3-DOF arm's first tube: 0.015 m radius, 0.22 m long, 0.11 m below link1's origin.
+    let link1 = &entities[ids.iter().position(|id| *id == "visual_link1").unwrap()];
+    let tube = &link1["cylinders"][0];
+    assert_eq!(
+        (tube["size"]["x"].as_f64(), tube["size"]["z"].as_f64()),
+        (Some(0.03), Some(0.22))
+    );
+    assert_eq!(tube["pose"]["position"]["z"].as_f64(), Some(-0.11));
+    let schema = &rb.channels["/scene"].3;
+    let mut errors = Vec::new();
+    check_against_schema(schema, scene, "/scene", &mut errors);
+    assert!(errors.is_empty(), "{errors:?}");
+    let frames: Vec<String> = rb.messages["/tf"][0].2["transforms"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|t| t["child_frame_id"].as_str().unwrap().to_string())
+        .collect();
+    for e in entities {
+        let frame = e["frame_id"].as_str().unwrap();
+        assert!(
+            frames.iter().any(|f| f == frame),
+            "{frame} is not in /tf: {frames:?}"
+        );
     }
 }
 

@@ -11,11 +11,13 @@ mod builder;
 mod error;
 pub mod joint;
 mod urdf;
+mod visual;
 
 pub use builder::{ModelBuilder, WORLD_FRAME};
 pub use error::ModelError;
 pub use joint::{Joint, JointKind, JointLimits};
 pub use urdf::{BaseKind, UrdfSource};
+pub use visual::{LinkVisual, VisualShape};
 
 use crate::spatial::{Inertia, Transform};
 use nalgebra::Vector3;
