@@ -1,7 +1,9 @@
 """Figures in the style of the paper's Fig. 4 and 5 (needs ``matplotlib``).
 
-Three panels against time: lateral displacement y, altitude change and roll; one line per
-model (coupled solid blue, decoupled dashed red, corrected dotted green).
+Panels against time: lateral displacement y, altitude change and roll, the paper's three;
+and longitudinal displacement x and pitch when a run moves there (an arm swinging in the
+x–z plane), as the command line's plots do. One line per model (coupled solid blue,
+decoupled dashed red, corrected dotted green).
 """
 
 from __future__ import annotations
@@ -25,6 +27,30 @@ MODEL_STYLES: dict[str, tuple[str, str, str]] = {
 # The coupled reference is drawn wide underneath, so that a model lying on it (the
 # corrected one usually does) still shows both lines.
 _LINE_WIDTH = {"coupled": 3.0}
+
+def _moved(i: int, scale: float = 1.0):
+    return lambda run: scale * (run.position_m[:, i] - run.position_m[0, i])
+
+
+def _degrees(i: int):
+    return lambda run: np.degrees(run.attitude_rad[:, i])
+
+
+# (signal of a run, axis label, always drawn); the others only when a run moves there.
+_PANELS = [
+    (_moved(1), "lateral displacement y (m)", True),
+    (_moved(0), "longitudinal displacement x (m)", False),
+    (_moved(2, 1000.0), "altitude change (mm)", True),
+    (_degrees(0), "roll (deg)", True),
+    (_degrees(1), "pitch (deg)", False),
+]
+
+
+def _spans(values: np.ndarray) -> bool:
+    """Whether a signal (m or deg) moves beyond round-off: 1 mm or 0.001°, as the CLI's."""
+    finite = values[np.isfinite(values)]
+    return finite.size > 0 and float(finite.max() - finite.min()) > 1e-3
+
 
 Results = Union[native.Comparison, Mapping[str, native.RunResult], Sequence[native.RunResult]]
 
@@ -77,8 +103,9 @@ def plot_paper_figure(
         raise ImportError("aeromanip.plotting needs matplotlib: pip install 'aeromanip[plot]'") from exc
 
     runs = _runs(results)
-    fig = Figure(figsize=(7.0, 7.5), layout="constrained")
-    axes = fig.subplots(3, 1, sharex=True)
+    panels = [p for p in _PANELS if p[2] or any(_spans(p[0](run)) for _, run in runs)]
+    fig = Figure(figsize=(7.0, 2.5 * len(panels)), layout="constrained")
+    axes = fig.subplots(len(panels), 1, sharex=True, squeeze=False)[:, 0]
     seen: dict[str, int] = {}
     for model, run in runs:
         label, colour, style = MODEL_STYLES.get(model, (model, None, "-."))
@@ -86,22 +113,17 @@ def plot_paper_figure(
         seen[model] = seen.get(model, 0) + 1
         if seen[model] > 1:
             label, colour, style = f"{label} [{seen[model]}]", None, "-."
-        t = run.time_s
-        p = run.position_m
-        roll_deg = np.degrees(run.attitude_rad[:, 0])
         kwargs = dict(color=colour, linestyle=style, linewidth=_LINE_WIDTH.get(model, 1.8), label=label)
-        axes[0].plot(t, p[:, 1] - p[0, 1], **kwargs)
-        axes[1].plot(t, 1000.0 * (p[:, 2] - p[0, 2]), **kwargs)
-        axes[2].plot(t, roll_deg, **kwargs)
-    axes[0].set_ylabel("lateral displacement y (m)")
-    axes[1].set_ylabel("altitude change (mm)")
-    axes[2].set_ylabel("roll (deg)")
-    axes[2].set_xlabel("time (s)")
+        for ax, (signal, _, _) in zip(axes, panels):
+            ax.plot(run.time_s, signal(run), **kwargs)
+    for ax, (_, ylabel, _) in zip(axes, panels):
+        ax.set_ylabel(ylabel)
+    axes[-1].set_xlabel("time (s)")
     for ax in axes:
         ax.grid(True, alpha=0.3)
         ax.axhline(0.0, color="0.6", linewidth=0.6)
     t_end = max(float(run.time_s[-1]) for _, run in runs)
-    axes[2].set_xlim(0.0, t_end)
+    axes[-1].set_xlim(0.0, t_end)
     axes[0].legend(loc="best", fontsize="small", frameon=False)
     scenario = runs[0][1].scenario
     fig.suptitle(title if title is not None else f"{scenario}: coupled vs decoupled models")

@@ -92,6 +92,11 @@ def test_plot_accepts_a_mapping(tmp_path) -> None:
         plot_paper_figure({"coupled": aeromanip.load_scenario("hover")})
     with pytest.raises(TypeError, match="must be RunResult objects, got int"):
         plot_paper_figure([1, 2])
+    assert len(fig.axes) == 3  # the swing moves in y and roll only
+    # A run that drifts forward and pitches gets those panels too.
+    tilted = aeromanip.run("hover", duration_s=2.0, initial_attitude_deg=[0.0, 5.0, 0.0])
+    labels = [ax.get_ylabel() for ax in plot_paper_figure([tilted]).axes]
+    assert "longitudinal displacement x (m)" in labels and "pitch (deg)" in labels
     # Two runs of one model are told apart: numbered, and drawn in another style.
     twice = plot_paper_figure([runs["coupled"], runs["coupled"]])
     lines = twice.axes[0].get_lines()
