@@ -170,7 +170,8 @@ struct RunArgs {
     /// Write no MCAP log.
     #[arg(long, conflicts_with = "out")]
     no_log: bool,
-    /// SVG plot of lateral displacement, altitude and roll against time.
+    /// SVG plot of lateral displacement, altitude and roll against time (and x and
+    /// pitch when the run moves there).
     #[arg(long, value_name = "FILE.svg")]
     plot: Option<PathBuf>,
     /// Machine-readable summary on stdout.
@@ -190,7 +191,11 @@ struct CompareArgs {
     /// FILE-corrected.mcap (none by default).
     #[arg(long, value_name = "FILE.mcap")]
     out: Option<PathBuf>,
-    /// SVG plot of the three models' lateral displacement, altitude and roll.
+    /// Write no MCAP logs (the default; taken for a script that passes it to every command).
+    #[arg(long, conflicts_with = "out")]
+    no_log: bool,
+    /// SVG plot of the three models' lateral displacement, altitude and roll (and x and
+    /// pitch when a run moves there).
     #[arg(long, value_name = "FILE.svg")]
     plot: Option<PathBuf>,
     /// Machine-readable summaries and errors against the coupled model on stdout.
@@ -203,7 +208,7 @@ struct CompareArgs {
 
 impl From<CompareArgs> for RunArgs {
     fn from(c: CompareArgs) -> Self {
-        let no_log = c.out.is_none();
+        let no_log = c.no_log || c.out.is_none();
         RunArgs {
             model: None,
             scenario: c.scenario,
