@@ -321,7 +321,7 @@ pub fn inspect_text(file: &str) -> Result<String, String> {
     let top_level = text.parse::<toml::Table>().ok();
     if top_level.is_some_and(|t| t.contains_key("rotors") || t.contains_key("body_urdf")) {
         let vehicle = Vehicle::from_file_text(&text, path).map_err(|e| e.to_string())?;
-        return Ok(vehicle_text(&vehicle));
+        return Ok(vehicle_text(&vehicle) + &airframe_text(&vehicle));
     }
     scenario_text(&Scenario::from_file_text(&text, path).map_err(|e| e.to_string())?)
 }
@@ -408,6 +408,26 @@ fn limits_text(j: &Joint) -> String {
             ", limits [{:.3}, {:.3}] m, effort {} N, speed {} m/s",
             l.lower, l.upper, l.effort, l.velocity
         ),
+    }
+}
+
+/// `inspect` of a vehicle file: its airframe URDF's mass and the thrust-to-weight ratio,
+/// or why the URDF cannot be loaded (a scenario using the vehicle would fail there).
+fn airframe_text(v: &Vehicle) -> String {
+    let path = v.body_urdf_path();
+    let loaded =
+        UrdfSource::from_file(path).and_then(|src| Model::from_urdf(&src, BaseKind::Floating));
+    match loaded {
+        Ok(model) => {
+            let mass = model.total_mass();
+            let weight = mass * aeromanip_core::model::STANDARD_GRAVITY_M_S2;
+            format!(
+                "  airframe {}: mass {mass:.4} kg; max thrust / weight {:.2} (without an arm)\n",
+                path.display(),
+                v.max_thrust_N() / weight
+            )
+        }
+        Err(e) => format!("  airframe {}: cannot be loaded: {e}\n", path.display()),
     }
 }
 

@@ -521,6 +521,22 @@ fn inspect_prints_mass_joints_and_dofs() {
     let o = aeromanip(&["inspect", "no_rotors.toml"], &dir);
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("no rotors"), "{}", stderr(&o));
+    // A whole one: its airframe's mass and thrust-to-weight, or why its URDF does not load.
+    let shipped = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../assets/vehicles/s1000.toml"
+    );
+    let o = aeromanip(&["inspect", shipped], &dir);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        text.contains("mass 9.0000 kg; max thrust / weight 2.76"),
+        "{text}"
+    );
+    let moved = vehicle.replace("../urdf/s1000_body.urdf", "gone.urdf");
+    std::fs::write(dir.join("moved.toml"), moved).unwrap();
+    let o = aeromanip(&["inspect", "moved.toml"], &dir);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(text.contains("gone.urdf: cannot be loaded"), "{text}");
     // What inspect cannot read says so: a file that is not MCAP, an empty file, a path
     // that is not there.
     std::fs::write(dir.join("run.mcap"), b"not a log").unwrap();
