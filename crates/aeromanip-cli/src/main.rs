@@ -191,9 +191,6 @@ struct CompareArgs {
     /// FILE-corrected.mcap (none by default).
     #[arg(long, value_name = "FILE.mcap")]
     out: Option<PathBuf>,
-    /// Write no MCAP logs (the default; taken for a script that passes it to every command).
-    #[arg(long, conflicts_with = "out")]
-    no_log: bool,
     /// SVG plot of the three models' lateral displacement, altitude and roll (and x and
     /// pitch when a run moves there).
     #[arg(long, value_name = "FILE.svg")]
@@ -208,7 +205,7 @@ struct CompareArgs {
 
 impl From<CompareArgs> for RunArgs {
     fn from(c: CompareArgs) -> Self {
-        let no_log = c.no_log || c.out.is_none();
+        let no_log = c.out.is_none();
         RunArgs {
             model: None,
             scenario: c.scenario,

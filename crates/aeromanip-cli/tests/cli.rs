@@ -1323,7 +1323,7 @@ fn the_short_name_swing_works_wherever_a_scenario_goes() {
     let dir = scratch("swing-alias");
     for args in [
         &["run", "swing", "--duration", "0.1", "--no-log"][..],
-        &["compare", "swing", "--duration", "0.1", "--no-log"],
+        &["compare", "swing", "--duration", "0.1"],
         &["inspect", "swing"],
     ] {
         let o = aeromanip(args, &dir);

@@ -33,6 +33,13 @@ pub enum ModelError {
          floating_base=False in Python)"
     )]
     FloatingRootWithoutInertial { link: String },
+    /// A revolute or prismatic joint has no `<limit>` element.
+    #[error(
+        "joint '{joint}' is {kind} but has no <limit> (the URDF specification requires one, \
+         with effort and velocity; a revolute joint without position limits is \
+         type=\"continuous\")"
+    )]
+    MissingLimit { joint: String, kind: &'static str },
     /// A link's mass is zero, negative or not finite.
     #[error("link '{link}' has mass {mass} kg: the mass of a moving link must be positive")]
     NonPositiveMass { link: String, mass: f64 },

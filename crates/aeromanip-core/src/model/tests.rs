@@ -101,6 +101,37 @@ fn link_names_that_would_clash_in_the_transform_tree_are_refused() {
     assert!(e.contains("link name 'base_link' is taken"), "{e}");
 }
 
+/// A revolute or prismatic joint without `<limit>` (the URDF specification requires one)
+/// used to load as unlimited; it is refused, naming the joint and the continuous type. A
+/// `<limit>` in a comment is none; a continuous joint needs none.
+#[test]
+fn a_joint_without_its_required_limit_is_refused() {
+    let joint = |kind: &str, inner: &str| {
+        robot(&format!(
+            r#"{}{}<joint name="j1" type="{kind}"><parent link="base"/><child link="l1"/><axis xyz="1 0 0"/>{inner}</joint>"#,
+            link("base"),
+            link("l1")
+        ))
+    };
+    for kind in ["revolute", "prismatic"] {
+        let e = error_of(&joint(kind, ""));
+        assert!(
+            e.contains(&format!("joint 'j1' is {kind} but has no <limit>"))
+                && e.contains("type=\"continuous\""),
+            "{e}"
+        );
+        let commented = joint(kind, r#"<!-- <limit effort="1" velocity="1"/> -->"#);
+        assert!(error_of(&commented).contains("has no <limit>"));
+        let limited = joint(
+            kind,
+            r#"<limit lower="-1" upper="1" effort="1" velocity="1"/>"#,
+        );
+        assert!(load(&limited).is_ok());
+    }
+    let m = load(&joint("continuous", "")).unwrap();
+    assert_eq!(m.joints[1].limits.upper, f64::INFINITY);
+}
+
 /// Which links have an `<inertial>` is read as the XML parser reads the file: a comment
 /// that mentions a link, or an entity in a link's name, changes nothing.
 #[test]

@@ -7,7 +7,7 @@
 use super::{JointKind, JointLimits, Model, ModelBuilder, ModelError};
 use crate::spatial::{Inertia, Transform};
 use nalgebra::{Matrix3, Vector3};
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 use std::path::Path;
 
 /// How the URDF's root link is attached to the world.
@@ -29,6 +29,8 @@ pub struct UrdfSource {
     /// Name of the file or string it came from, for error messages.
     pub source_name: String,
     has_inertial: HashMap<String, bool>,
+    /// The joints that have a `<limit>` element (urdf-rs fills in zeros without one).
+    with_limit: HashSet<String>,
 }
 
 impl UrdfSource {
@@ -65,11 +67,12 @@ impl UrdfSource {
                     .unwrap_or(m)
             },
         })?;
-        let has_inertial = scan_inertial_elements(text, source_name)?;
+        let (has_inertial, with_limit) = scan_elements(text, source_name)?;
         let src = UrdfSource {
             robot,
             source_name: source_name.into(),
             has_inertial,
+            with_limit,
         };
         src.check_numbers()?;
         src.check_inertias()?;
@@ -91,6 +94,11 @@ impl UrdfSource {
             }
         }
         Ok(())
+    }
+
+    /// Whether joint `name` has a `<limit>` element.
+    pub fn joint_has_limit(&self, name: &str) -> bool {
+        self.with_limit.contains(name)
     }
 
     /// Whether link `name` has an `<inertial>` element.
@@ -250,16 +258,24 @@ fn check_finite(element: &str, field: &str, values: &[f64]) -> Result<(), ModelE
 }
 
 /// Which links have an `<inertial>` child (`urdf-rs` gives a link without one a zero
-/// inertia, which cannot be told from a massless link): the robot's `<link>` children
-/// and theirs, read by an XML parser, so that comments, CDATA and entities in names are
-/// read as `urdf-rs` reads them.
-fn scan_inertial_elements(
+/// inertia, which cannot be told from a massless link), and which joints a `<limit>`
+/// (without one it gives zeros): the robot's `<link>` and `<joint>` children and theirs,
+/// read by an XML parser, so that comments, CDATA and entities in names are read as
+/// `urdf-rs` reads them.
+fn scan_elements(
     text: &str,
     source_name: &str,
-) -> Result<HashMap<String, bool>, ModelError> {
+) -> Result<(HashMap<String, bool>, HashSet<String>), ModelError> {
     use xml::reader::XmlEvent;
     let mut out = HashMap::new();
-    let (mut depth, mut link) = (0usize, None::<String>);
+    let mut with_limit = HashSet::new();
+    let (mut depth, mut link, mut joint) = (0usize, None::<String>, None::<String>);
+    let name_of = |attributes: Vec<xml::attribute::OwnedAttribute>| {
+        (attributes.into_iter())
+            .find(|a| a.name.local_name == "name")
+            .map(|a| a.value)
+            .unwrap_or_default()
+    };
     for event in xml_events(text) {
         let event = event.map_err(|e| ModelError::Parse {
             source_name: source_name.into(),
@@ -272,17 +288,19 @@ fn scan_inertial_elements(
                 depth += 1;
                 match (depth, name.local_name.as_str()) {
                     (2, "link") => {
-                        let link_name = attributes
-                            .into_iter()
-                            .find(|a| a.name.local_name == "name")
-                            .map(|a| a.value)
-                            .unwrap_or_default();
+                        let link_name = name_of(attributes);
                         out.entry(link_name.clone()).or_insert(false);
                         link = Some(link_name);
                     }
+                    (2, "joint") => joint = Some(name_of(attributes)),
                     (3, "inertial") => {
                         if let Some(l) = &link {
                             out.insert(l.clone(), true);
+                        }
+                    }
+                    (3, "limit") => {
+                        if let Some(j) = &joint {
+                            with_limit.insert(j.clone());
                         }
                     }
                     _ => {}
@@ -290,7 +308,7 @@ fn scan_inertial_elements(
             }
             XmlEvent::EndElement { .. } => {
                 if depth == 2 {
-                    link = None;
+                    (link, joint) = (None, None);
                 }
                 depth -= 1;
                 if depth == 0 {
@@ -300,7 +318,7 @@ fn scan_inertial_elements(
             _ => {}
         }
     }
-    Ok(out)
+    Ok((out, with_limit))
 }
 
 /// The XML events of a URDF read as urdf-rs reads it: UTF-8 whatever the declaration
@@ -556,6 +574,7 @@ fn add_subtree(
             }
             Some(kind) => {
                 check_moving_link(src, child)?;
+                check_limit_given(src, joint)?;
                 let limits = joint_limits(joint);
                 let new = b.add_body(
                     child,
@@ -571,6 +590,24 @@ fn add_subtree(
         }
     }
     Ok(())
+}
+
+/// A revolute or prismatic joint has a `<limit>`, as the URDF specification (and ROS's
+/// parser) requires: urdf-rs reads a missing one as zeros, which made the joint
+/// unlimited without a word.
+fn check_limit_given(src: &UrdfSource, joint: &urdf_rs::Joint) -> Result<(), ModelError> {
+    let kind = match joint.joint_type {
+        urdf_rs::JointType::Revolute => "revolute",
+        urdf_rs::JointType::Prismatic => "prismatic",
+        _ => return Ok(()),
+    };
+    match src.joint_has_limit(&joint.name) {
+        true => Ok(()),
+        false => Err(ModelError::MissingLimit {
+            joint: joint.name.clone(),
+            kind,
+        }),
+    }
 }
 
 fn joint_limits(joint: &urdf_rs::Joint) -> JointLimits {
