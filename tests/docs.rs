@@ -55,3 +55,51 @@ fn every_scenario_in_the_reference_loads_and_runs() {
         blocks.len()
     );
 }
+
+/// Every field a full scenario has (the reference's "every table" example written out by
+/// `to_toml`, with every default filled in) is named in the reference, as `` `field` ``
+/// or, for a table, `[table]`.
+#[test]
+fn the_reference_names_every_field() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(root.join("docs/scenario.md")).unwrap();
+    let everything = toml_blocks(&text)
+        .into_iter()
+        .find(|b| b.contains("name = \"everything\""))
+        .expect("the every-table example");
+    let at = root.join("assets/scenarios/from-the-reference.toml");
+    let written = Scenario::from_file_text(&everything, &at)
+        .unwrap()
+        .to_toml()
+        .unwrap();
+    let table: toml::Table = written.parse().unwrap();
+    let mut fields = Vec::new();
+    collect_fields(&table, &mut fields);
+    let missing: Vec<&String> = fields
+        .iter()
+        .filter(|f| {
+            let named = [format!("`{f}`"), format!("[{f}]"), format!(".{f}]")];
+            !named.iter().any(|n| text.contains(n.as_str()))
+        })
+        .collect();
+    assert!(fields.len() > 60, "{fields:?}");
+    assert!(missing.is_empty(), "not in docs/scenario.md: {missing:?}");
+}
+
+/// The names of every field of `table` and of the tables in it (segments included).
+fn collect_fields(table: &toml::Table, out: &mut Vec<String>) {
+    for (key, value) in table {
+        if !out.contains(key) {
+            out.push(key.clone());
+        }
+        match value {
+            toml::Value::Table(t) => collect_fields(t, out),
+            toml::Value::Array(items) => {
+                for t in items.iter().filter_map(|v| v.as_table()) {
+                    collect_fields(t, out);
+                }
+            }
+            _ => {}
+        }
+    }
+}

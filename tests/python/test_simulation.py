@@ -458,6 +458,10 @@ def test_a_simulator_pickles_mid_run_and_goes_on_bit_for_bit() -> None:
     back = pickle.loads(pickle.dumps(toppled))
     assert back.diverged and back.step_count == toppled.step_count
     np.testing.assert_array_equal(back.state["v"], toppled.state["v"])
+    # A diverged run takes no more inputs: they could act on nothing.
+    with pytest.raises(aeromanip.DivergenceError, match="takes no more inputs") as info:
+        toppled.set_position_setpoint([0.0, 0.0, 10.0])
+    assert info.value.result is not None and info.value.time_s == toppled.time_s
 
 
 def test_the_attitude_setpoint_is_tracked() -> None:

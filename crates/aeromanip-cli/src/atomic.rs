@@ -66,6 +66,12 @@ pub struct Destination {
 /// when links loop. Nothing is created; the CLI calls this for every output before it
 /// simulates, so a bad path fails in milliseconds rather than after the run.
 pub fn destination(requested: &Path) -> io::Result<Destination> {
+    if is_standard_output(requested) {
+        return Ok(Destination {
+            path: PathBuf::from(STANDARD_OUTPUT),
+            mode: WriteMode::Stream,
+        });
+    }
     // A device, FIFO or socket reached through the kernel's own links (`/dev/stdout` to
     // a pipe: `/proc/self/fd/1` reads as `pipe:[…]`, which is no path) is written where
     // it is asked for.
@@ -88,6 +94,23 @@ pub fn destination(requested: &Path) -> io::Result<Destination> {
             io::Error::new(e.kind(), note)
         }
     })
+}
+
+/// The name of standard output as an output path (`--out -`).
+pub const STANDARD_OUTPUT: &str = "-";
+
+/// Whether `path` names this process's standard output: `-`, or `/dev/stdout` and its
+/// kin. Written through the descriptor itself, so that a shell's `>>` appends and an
+/// earlier writer's output stays (opening the path again would start at its beginning, or
+/// replace a regular file that standard output is).
+pub fn is_standard_output(path: &Path) -> bool {
+    let names = [
+        STANDARD_OUTPUT,
+        "/dev/stdout",
+        "/dev/fd/1",
+        "/proc/self/fd/1",
+    ];
+    names.iter().any(|n| path == Path::new(n))
 }
 
 /// [`destination`], and for a file to be replaced, a temporary file made beside it and
@@ -337,6 +360,12 @@ impl Drop for Output<'_> {
 /// Opens a device or FIFO for writing, in place. No truncation: a device has nothing to
 /// truncate, and a FIFO must not be.
 fn open_stream(path: &Path, interrupt: Option<Interrupt<'_>>) -> io::Result<File> {
+    if is_standard_output(path) {
+        // A second handle on descriptor 1: its offset and append flag are standard
+        // output's own.
+        use std::os::fd::AsFd;
+        return Ok(File::from(std::io::stdout().as_fd().try_clone_to_owned()?));
+    }
     #[cfg(unix)]
     if let Some(interrupt) = interrupt {
         use std::os::unix::fs::FileTypeExt;

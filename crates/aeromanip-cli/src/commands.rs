@@ -486,8 +486,12 @@ fn diverged_log_path(log: &Path) -> Option<PathBuf> {
     if dest.mode != atomic::WriteMode::Replace {
         return None;
     }
-    let stem = log.file_stem()?.to_string_lossy();
-    Some(log.with_file_name(format!("{stem}.diverged.mcap")))
+    // Beside the file the log would have replaced: a link's target, in the folder that
+    // was probed, not beside the link; otherwise named as the user named the log.
+    let is_link = std::fs::symlink_metadata(log).is_ok_and(|m| m.file_type().is_symlink());
+    let beside = if is_link { dest.path.as_path() } else { log };
+    let stem = beside.file_stem()?.to_string_lossy();
+    Some(beside.with_file_name(format!("{stem}.diverged.mcap")))
 }
 
 fn log_path(args: &RunArgs, scenario: &Scenario, kind: ModelKind) -> Option<PathBuf> {
@@ -495,7 +499,7 @@ fn log_path(args: &RunArgs, scenario: &Scenario, kind: ModelKind) -> Option<Path
         return None;
     }
     if log_to_stdout(args) {
-        return Some(PathBuf::from(STDOUT_PATH));
+        return Some(PathBuf::from(atomic::STANDARD_OUTPUT));
     }
     Some(
         args.out.clone().unwrap_or_else(|| {
@@ -504,14 +508,11 @@ fn log_path(args: &RunArgs, scenario: &Scenario, kind: ModelKind) -> Option<Path
     )
 }
 
-/// `--out -`: the log goes to standard output (a pipe into another program), and the
-/// summary to standard error.
+/// `--out -` (or `/dev/stdout`): the log goes to standard output (a pipe into another
+/// program), and the summary to standard error.
 fn log_to_stdout(args: &RunArgs) -> bool {
-    args.out.as_deref() == Some(Path::new("-"))
+    args.out.as_deref().is_some_and(atomic::is_standard_output)
 }
-
-/// Standard output as a path the log's writer opens.
-const STDOUT_PATH: &str = "/dev/stdout";
 
 /// The outputs of `run`: the log, then the plot.
 fn run_jobs<'a>(

@@ -142,10 +142,13 @@ pub fn summary_text(
         s.wall_s, s.realtime_factor
     );
     if let Some(path) = log {
+        let name = match aeromanip_cli::atomic::is_standard_output(path) {
+            true => "standard output".to_string(),
+            false => path.display().to_string(),
+        };
         let _ = writeln!(
             out,
-            "  log                         {} ({samples} samples; open it in Foxglove)",
-            path.display()
+            "  log                         {name} ({samples} samples; open it in Foxglove)"
         );
     }
     out
@@ -296,9 +299,18 @@ pub fn inspect_text(file: &str) -> Result<String, String> {
     })?;
     if extension.as_deref() == Some("urdf") || text.trim_start().starts_with('<') {
         let src = UrdfSource::from_str(&text, file).map_err(|e| e.in_file(file).to_string())?;
-        // Every URDF on a fixed root, as a scenario mounts an arm (its root fixed to the
-        // UAV, which carries it): the degrees of freedom are the joints', whatever the
-        // root's mass, and the mass the root carries is counted apart.
+        // A rigid robot (no moving joint) is an airframe or a load: on a floating base, as
+        // a scenario flies the airframe.
+        // (A massless root cannot float: then it is shown fixed, as an arm's mount.)
+        if src.first_moving_joint().is_none() {
+            if let Ok(model) = Model::from_urdf(&src, BaseKind::Floating) {
+                let title = format!("URDF {file} (one rigid body, floating)");
+                return Ok(model_text(&model, &title));
+            }
+        }
+        // An arm on its root fixed, as a scenario mounts it (on the UAV, which carries
+        // it): the degrees of freedom are the joints', whatever the root's mass, and the
+        // mass the root carries is counted apart.
         let model =
             Model::from_urdf(&src, BaseKind::Fixed).map_err(|e| e.in_file(file).to_string())?;
         let root = src.root_link().map_err(|e| e.in_file(file).to_string())?;

@@ -489,6 +489,15 @@ fn inspect_prints_mass_joints_and_dofs() {
         text.contains("(root link 'arm_mount' fixed)") && text.contains("nv = 1,"),
         "{text}"
     );
+    // A rigid robot is an airframe (or a load): floating, as a scenario flies it.
+    let body = urdf.replace("arm_3dof", "s1000_body");
+    let o = aeromanip(&["inspect", &body], &dir);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        text.contains("(one rigid body, floating)")
+            && text.contains("mass of the bodies 9.0000 kg"),
+        "{text}"
+    );
     // A link fixed to a massless root used to leave a total mass of 0 kg.
     let fixed_only = r#"<robot name="f"><link name="mount"/><link name="box"><inertial><mass value="1"/><inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial></link><joint name="bolt" type="fixed"><parent link="mount"/><child link="box"/></joint></robot>"#;
     std::fs::write(dir.join("fixed.urdf"), fixed_only).unwrap();
@@ -1077,7 +1086,12 @@ fn writing_a_long_log(dir: &Path, extra: &[&str]) -> std::process::Child {
     ];
     args.extend_from_slice(extra);
     let child = spawn(&args, dir);
-    let writing = || left_in(dir).iter().any(|f| f.starts_with(".x.mcap.tmp-"));
+    // Not the empty file that probes the folder before the run: one being written.
+    let writing = || {
+        (left_in(dir).iter())
+            .filter(|f| f.starts_with(".x.mcap.tmp-"))
+            .any(|f| std::fs::metadata(dir.join(f)).is_ok_and(|m| m.len() > 0))
+    };
     assert!(wait_until(writing), "no temporary file: {:?}", left_in(dir));
     child
 }
@@ -1310,6 +1324,37 @@ fn a_log_streams_to_standard_output() {
     assert!(quiet.status.success(), "{}", stderr(&quiet));
     assert_eq!(quiet.stdout, o.stdout, "the same log, bit for bit");
     assert!(left_in(&dir).is_empty(), "{:?}", left_in(&dir));
+    // Through the descriptor itself: a shell's `>>` appends, and what came before stays.
+    let appended = dir.join("appended.out");
+    std::fs::write(&appended, b"before\n").unwrap();
+    let to_file = Command::new(env!("CARGO_BIN_EXE_aeromanip"))
+        .args(["hover", "--duration", "1", "--quiet", "--out", "-"])
+        .current_dir(&dir)
+        .stdout(
+            std::fs::OpenOptions::new()
+                .append(true)
+                .open(&appended)
+                .unwrap(),
+        )
+        .status()
+        .unwrap();
+    assert!(to_file.success());
+    let written = std::fs::read(&appended).unwrap();
+    assert!(written.starts_with(b"before\n\x89MCAP0") && written.len() == 7 + o.stdout.len());
+    std::fs::remove_file(&appended).unwrap();
+    // A diverged run's flight has no "beside" standard output: nothing lands in /dev.
+    let unstable = [
+        "--set",
+        "controller.roll.kp=5000",
+        "--set",
+        "simulation.control_rate_hz=10",
+    ];
+    let o = aeromanip(
+        &[&["pick-place", "--out", "-"][..], &unstable].concat(),
+        &dir,
+    );
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    assert!(stderr(&o).contains("the log is a stream"), "{}", stderr(&o));
     let both = aeromanip(&["hover", "--out", "-", "--json"], &dir);
     assert!(stderr(&both).contains("--out - and --json both write to standard output"));
     let compare = aeromanip(&["compare", "hover", "--out", "-"], &dir);

@@ -111,6 +111,18 @@ fn run_so_far(sim: &Simulation) -> PyRunResult {
 
 /// `e` with the run so far as its `result` when it is a `DivergenceError`: the flight up
 /// to the failure, to look at without a rerun.
+/// A setter's refusal: after a divergence, the `DivergenceError` a step raises (with the
+/// run so far); otherwise a `ValueError` saying why.
+fn refused_input(py: Python<'_>, sim: &Simulation, why: String) -> PyErr {
+    match sim.divergence() {
+        Some((time_s, reason)) => {
+            let reason = format!("{reason} (the run stopped there; it takes no more inputs)");
+            with_run_so_far(py, to_py_err(SimError::Diverged { time_s, reason }), sim)
+        }
+        None => PyValueError::new_err(why),
+    }
+}
+
 fn with_run_so_far(py: Python<'_>, e: PyErr, sim: &Simulation) -> PyErr {
     if e.is_instance_of::<DivergenceError>(py) {
         if let Ok(result) = Bound::new(py, run_so_far(sim)) {
@@ -652,8 +664,8 @@ impl PySimulator {
     /// Pickling (multiprocessing, checkpoints): the scenario, the inputs given so far
     /// (set-points, control inputs, rotor commands, each at its step) and the step count.
     /// Unpickling runs the simulation again to that step, with those inputs: the same
-    /// simulator bit for bit, as runs are deterministic (a 30 s run replays in about
-    /// 25 ms); its `wall_s` is the replay's.
+    /// simulator bit for bit, as runs are deterministic (the replay runs at the
+    /// simulation's speed, a few hundred times real time); its `wall_s` is the replay's.
     fn __reduce__<'py>(
         slf: &Bound<'py, Self>,
     ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyTuple>)> {
@@ -819,12 +831,13 @@ impl PySimulator {
 
     /// Moves the position set-point (m, world, shape (3,)). The altitude loop always
     /// tracks z; x and y are tracked only when the position loop is on (scenario
-    /// `compensation` = `position_hold` or `feed_forward_and_position_hold`).
-    fn set_position_setpoint(&self, position_m: &Bound<'_, PyAny>) -> PyResult<()> {
+    /// `compensation` = `position_hold` or `feed_forward_and_position_hold`). Every setter
+    /// raises `DivergenceError` once the run has diverged: it takes no more inputs.
+    fn set_position_setpoint(&self, py: Python<'_>, position_m: &Bound<'_, PyAny>) -> PyResult<()> {
         let p = real_vector(position_m, "position_m", 3, "3")?;
         let mut st = self.lock()?;
-        st.set_position_setpoint(Vector3::new(p[0], p[1], p[2]));
-        Ok(())
+        let set = st.set_position_setpoint(Vector3::new(p[0], p[1], p[2]));
+        set.map_err(|why| refused_input(py, &st, why))
     }
 
     /// The position set-point (m), shape (3,); starts at the scenario's initial position.
@@ -838,11 +851,17 @@ impl PySimulator {
     /// track them; with the position loop on, roll and pitch add to its output (a trim).
     /// They start level, at the initial yaw. `ValueError` for a value that is not finite,
     /// a roll or pitch at or past `limits.max_tilt_deg`, or a yaw other than 0 under the
-    /// paper's UAV equations (they hold at heading 0).
-    fn set_attitude_setpoint(&self, roll_rad: f64, pitch_rad: f64, yaw_rad: f64) -> PyResult<()> {
+    /// paper's UAV equations (they hold at heading 0); `DivergenceError` after a divergence.
+    fn set_attitude_setpoint(
+        &self,
+        py: Python<'_>,
+        roll_rad: f64,
+        pitch_rad: f64,
+        yaw_rad: f64,
+    ) -> PyResult<()> {
         let mut st = self.lock()?;
-        st.set_attitude_setpoint(roll_rad, pitch_rad, yaw_rad)
-            .map_err(PyValueError::new_err)
+        let set = st.set_attitude_setpoint(roll_rad, pitch_rad, yaw_rad);
+        set.map_err(|why| refused_input(py, &st, why))
     }
 
     /// Gives the allocator `u = [U1 (N), U2, U3, U4 (N·m)]` (shape (4,)) at every control
@@ -851,7 +870,7 @@ impl PySimulator {
     /// controller does not run meanwhile). `None` hands control back to it. `control_u`
     /// reads what was given. It replaces a `set_rotor_speed_command`.
     #[pyo3(signature = (u))]
-    fn set_control_input(&self, u: Option<&Bound<'_, PyAny>>) -> PyResult<()> {
+    fn set_control_input(&self, py: Python<'_>, u: Option<&Bound<'_, PyAny>>) -> PyResult<()> {
         let u = match u {
             Some(u) => {
                 let u = real_vector(u, "u", 4, "4")?;
@@ -859,9 +878,9 @@ impl PySimulator {
             }
             None => None,
         };
-        self.lock()?
-            .set_control_input(u)
-            .map_err(PyValueError::new_err)
+        let mut st = self.lock()?;
+        let set = st.set_control_input(u);
+        set.map_err(|why| refused_input(py, &st, why))
     }
 
     /// Holds rotor speed commands (rad/s, shape (rotor_count,), in the vehicle file's
@@ -873,7 +892,11 @@ impl PySimulator {
     /// to the flight controller (as `set_control_input` does). `ValueError` for a wrong
     /// shape or an entry that is not finite.
     #[pyo3(signature = (speeds_rad_s))]
-    fn set_rotor_speed_command(&self, speeds_rad_s: Option<&Bound<'_, PyAny>>) -> PyResult<()> {
+    fn set_rotor_speed_command(
+        &self,
+        py: Python<'_>,
+        speeds_rad_s: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<()> {
         let mut st = self.lock()?;
         let speeds = match speeds_rad_s {
             Some(w) => Some(real_vector(
@@ -884,8 +907,8 @@ impl PySimulator {
             )?),
             None => None,
         };
-        st.set_rotor_speed_command(speeds.as_deref())
-            .map_err(PyValueError::new_err)
+        let set = st.set_rotor_speed_command(speeds.as_deref());
+        set.map_err(|why| refused_input(py, &st, why))
     }
 
     /// Number of rotors (the length of the rotor arrays).

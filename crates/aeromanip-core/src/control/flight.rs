@@ -747,6 +747,22 @@ mod tests {
             toml::from_str("[pitch]\noutput_min = -inf\noutput_max = inf").unwrap();
         assert_eq!(unbounded.pitch.output_max, Some(f64::INFINITY));
         assert!(FlightController::new(unbounded, MASS_KG).is_ok());
+        // Every field of a loop reads back from its table: a field added to `PidConfig`
+        // and not to `PidFields` would be refused here.
+        let full = PidConfig {
+            kp: 1.5,
+            ki: 2.5,
+            kd: 3.5,
+            derivative_filter_time_constant_s: 0.01,
+            output_min: Some(-4.0),
+            output_max: Some(5.0),
+            integral_limit: Some(0.5),
+            sample_period_s: Some(0.002),
+        };
+        let mut table = toml::Table::new();
+        table.insert("roll".into(), toml::Value::try_from(&full).unwrap());
+        let read: FlightControllerConfig = toml::from_str(&table.to_string()).unwrap();
+        assert_eq!(read.roll, full);
         // Typos are rejected, in a loop's table too.
         assert!(toml::from_str::<FlightControllerConfig>("[rol]\nkp = 1.0").is_err());
         let e = toml::from_str::<FlightControllerConfig>("[roll]\nkq = 1.0").unwrap_err();

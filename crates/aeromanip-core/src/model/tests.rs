@@ -99,6 +99,18 @@ fn link_names_that_would_clash_in_the_transform_tree_are_refused() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("link name 'base_link' is taken"), "{e}");
+    // An arm rooted at `world`, as ROS arms are, mounts: that root is the mount.
+    let ros = robot(&format!(
+        r#"<link name="world"/>{}{}"#,
+        link("l1"),
+        revolute("j1", "world", "l1", "1 0 0")
+    ));
+    let ros = UrdfSource::from_str(&ros, "ros.urdf").unwrap();
+    let mut b = ModelBuilder::from_urdf(&airframe, BaseKind::Floating).unwrap();
+    b.attach_urdf(&ros, 0, Transform::identity()).unwrap();
+    let m = b.build().unwrap();
+    assert_eq!(m.nv, 7);
+    assert!(m.frame_index("world").is_none());
 }
 
 /// A revolute or prismatic joint without `<limit>` (the URDF specification requires one)

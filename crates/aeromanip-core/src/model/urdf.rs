@@ -517,7 +517,11 @@ impl ModelBuilder {
         let root = src.root_link()?;
         let inertia = src.link_inertia(&root);
         self.merge_inertia(parent, &X_PM, &inertia);
-        self.add_frame(&root, parent, X_PM)?;
+        // A root named `world` (ROS arms fix theirs to one) is the mount itself: no frame
+        // of that name, which is the world's.
+        if root != super::WORLD_FRAME {
+            self.add_frame(&root, parent, X_PM)?;
+        }
         add_subtree(self, src, &root, Some(parent), X_PM)
     }
 }

@@ -32,14 +32,30 @@ pub struct TimedInput {
     pub input: Input,
 }
 
+/// What an input sets: a control input and a rotor command set the same thing (each
+/// replaces the other).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) enum InputKind {
+    Position,
+    Attitude,
+    Command,
+}
+
+impl Input {
+    pub(super) fn kind(&self) -> InputKind {
+        match self {
+            Input::PositionSetpoint(_) => InputKind::Position,
+            Input::AttitudeSetpoint(_) => InputKind::Attitude,
+            Input::ControlInput(_) | Input::RotorSpeeds(_) => InputKind::Command,
+        }
+    }
+}
+
 impl Simulation {
     /// Gives `input` as its setter does (refused, saying why, as the setter refuses it).
     pub fn apply(&mut self, input: &Input) -> Result<(), String> {
         match input {
-            Input::PositionSetpoint(p) => {
-                self.set_position_setpoint(*p);
-                Ok(())
-            }
+            Input::PositionSetpoint(p) => self.set_position_setpoint(*p),
             Input::AttitudeSetpoint([roll, pitch, yaw]) => {
                 self.set_attitude_setpoint(*roll, *pitch, *yaw)
             }

@@ -165,12 +165,6 @@ impl AnyAllocator {
             AnyAllocator::Qp(a) => a.allocate(u, out),
         }
     }
-    fn matrix(&self) -> &AllocationMatrix {
-        match self {
-            AnyAllocator::PseudoInverse(a) => a.matrix(),
-            AnyAllocator::Qp(a) => a.matrix(),
-        }
-    }
 }
 
 /// What drives the rotors in place of the flight controller (RL policies, your own
@@ -1183,8 +1177,9 @@ impl Simulation {
     /// next one on, instead of the flight controller's output (which then does not run:
     /// its integrators hold); `None` hands control back to it. It replaces a rotor speed
     /// command ([`Self::set_rotor_speed_command`]). Refused, saying why, when an entry is
-    /// not finite.
+    /// not finite, or once the run has diverged.
     pub fn set_control_input(&mut self, u: Option<Vector4<f64>>) -> Result<(), String> {
+        self.check_running()?;
         if let Some((k, x)) = u.iter().flatten().enumerate().find(|(_, x)| !x.is_finite()) {
             return Err(format!("U{} = {x}: must be finite", k + 1));
         }
@@ -1199,8 +1194,10 @@ impl Simulation {
     /// hold). Each command is limited to its rotor's speed range, as the allocator's are,
     /// and the motors follow it with their lag; a failed rotor stays stopped. `None` hands
     /// control back to the controller (so does [`Self::set_control_input`]). Refused,
-    /// saying why, for a wrong count or an entry that is not finite.
+    /// saying why, for a wrong count or an entry that is not finite, or once the run has
+    /// diverged.
     pub fn set_rotor_speed_command(&mut self, speeds_rad_s: Option<&[f64]>) -> Result<(), String> {
+        self.check_running()?;
         let Some(speeds) = speeds_rad_s else {
             self.command = None;
             self.record_input(Input::RotorSpeeds(None));
@@ -1216,7 +1213,11 @@ impl Simulation {
         if let Some((i, x)) = speeds.iter().enumerate().find(|(_, x)| !x.is_finite()) {
             return Err(format!("rotor {i}: speed {x} rad/s: must be finite"));
         }
-        self.command = Some(ExternalCommand::RotorSpeeds(speeds.to_vec()));
+        // An RL policy sends one every env step: the held buffer is reused.
+        match &mut self.command {
+            Some(ExternalCommand::RotorSpeeds(held)) => held.copy_from_slice(speeds),
+            other => *other = Some(ExternalCommand::RotorSpeeds(speeds.to_vec())),
+        }
         self.record_input(Input::RotorSpeeds(Some(speeds.to_vec())));
         Ok(())
     }
@@ -1227,25 +1228,48 @@ impl Simulation {
     }
 
     /// Moves the position set-point (m) the position loop holds (altitude always).
-    pub fn set_position_setpoint(&mut self, position_m: Vector3<f64>) {
+    /// Refused once the run has diverged.
+    pub fn set_position_setpoint(&mut self, position_m: Vector3<f64>) -> Result<(), String> {
+        self.check_running()?;
         self.setpoint.position_m = position_m;
         self.record_input(Input::PositionSetpoint(position_m));
+        Ok(())
+    }
+
+    /// Refuses an input once the run has diverged: it could act on nothing, and a run
+    /// rebuilt from its inputs ([`Simulation::replayed`]) stops at the divergence.
+    fn check_running(&self) -> Result<(), String> {
+        match &self.diverged {
+            Some((time_s, reason)) => Err(format!(
+                "the run diverged at t = {time_s:.3} s ({reason}): it takes no more inputs"
+            )),
+            None => Ok(()),
+        }
     }
 
     /// The inputs given so far (set-points, control inputs, rotor commands), each with
     /// the step count it was given at: with the scenario, all that fixes the run
-    /// ([`Simulation::replayed`]). One entry per call, except that a call replaces an
-    /// earlier one of the same kind at the same step (it never acted).
+    /// ([`Simulation::replayed`]). One entry per change: an input equal to what is held
+    /// already is not recorded, and one replaces an earlier input of its kind at the same
+    /// step (which never acted). A control input and a rotor command are one kind (each
+    /// replaces the other).
     pub fn inputs(&self) -> &[TimedInput] {
         &self.inputs
     }
 
     fn record_input(&mut self, input: Input) {
         let step = self.step;
-        let same_kind = |t: &TimedInput| {
-            t.step == step && std::mem::discriminant(&t.input) == std::mem::discriminant(&input)
-        };
-        if self.inputs.last().is_some_and(same_kind) {
+        let kind = input.kind();
+        if let Some(last) = self.inputs.iter().rev().find(|t| t.input.kind() == kind) {
+            if last.input == input {
+                return;
+            }
+        }
+        if self
+            .inputs
+            .last()
+            .is_some_and(|t| t.step == step && t.input.kind() == kind)
+        {
             self.inputs.pop();
         }
         self.inputs.push(TimedInput { step, input });
@@ -1253,15 +1277,16 @@ impl Simulation {
 
     /// Sets the attitude set-points (rad); roll and pitch add to the position loop's output
     /// when it is on. Refused, saying why, when one is not finite, when roll or pitch
-    /// reaches `limits.max_tilt_deg` (the run would diverge chasing it), or for a yaw
-    /// other than 0 under the paper's UAV equations (they leave yaw out of the
-    /// translation: they hold at heading 0).
+    /// reaches `limits.max_tilt_deg` (the run would diverge chasing it), for a yaw other
+    /// than 0 under the paper's UAV equations (they leave yaw out of the translation: they
+    /// hold at heading 0), or once the run has diverged.
     pub fn set_attitude_setpoint(
         &mut self,
         roll_rad: f64,
         pitch_rad: f64,
         yaw_rad: f64,
     ) -> Result<(), String> {
+        self.check_running()?;
         let given = [("roll", roll_rad), ("pitch", pitch_rad), ("yaw", yaw_rad)];
         if let Some((name, x)) = given.iter().find(|(_, x)| !x.is_finite()) {
             return Err(format!("{name}_rad = {x}: must be finite"));
@@ -1293,8 +1318,11 @@ impl Simulation {
     fn control(&mut self) -> Result<(), SimError> {
         let u = match &self.command {
             Some(ExternalCommand::RotorSpeeds(speeds)) => {
-                let matrix = self.allocator.matrix();
-                self.report = matrix.hold_speeds(speeds, &mut self.speed_sq);
+                // The vehicle's own bounds and failures: no allocator runs, so whether
+                // one was told of a failure does not matter.
+                let rotors = self.plant.rotors();
+                let matrix = rotors.vehicle.allocation();
+                self.report = matrix.hold_speeds(speeds, rotors.failed(), &mut self.speed_sq);
                 self.report.produced
             }
             Some(ExternalCommand::ControlInput(u)) => {
@@ -1492,6 +1520,13 @@ impl Simulation {
     /// Whether a step diverged (the run cannot go on).
     pub fn diverged(&self) -> bool {
         self.diverged.is_some()
+    }
+
+    /// When and why a step diverged, once one has.
+    pub fn divergence(&self) -> Option<(f64, &str)> {
+        self.diverged
+            .as_ref()
+            .map(|(t, reason)| (*t, reason.as_str()))
     }
 
     fn step_once(&mut self) -> Result<(), SimError> {

@@ -122,7 +122,10 @@ fn altitude_step_matches_the_linear_design() {
     let sim = simulated_step(
         &sc,
         15.0,
-        |s| s.set_position_setpoint(Vector3::new(0.0, 0.0, 10.0 + step)),
+        |s| {
+            s.set_position_setpoint(Vector3::new(0.0, 0.0, 10.0 + step))
+                .unwrap()
+        },
         |l, k| l.position_m[k][2],
     );
     // Per unit mass: gains (14.4, 9.0, 6.4), poles −1, −2.7 ± 1.3j; rotors lag 0.03 s.
@@ -179,7 +182,10 @@ fn position_step_matches_the_linear_design() {
     let sim = simulated_step(
         &sc,
         30.0,
-        |s| s.set_position_setpoint(Vector3::new(step, 0.0, 10.0)),
+        |s| {
+            s.set_position_setpoint(Vector3::new(step, 0.0, 10.0))
+                .unwrap()
+        },
         |l, k| l.position_m[k][0],
     );
     let g = sc.file.controller.gravity_m_s2;
@@ -1630,6 +1636,34 @@ fn rotor_speed_commands_replace_the_controller_and_the_allocator() {
     assert_eq!(refused(&nan), "rotor 5: speed NaN rad/s: must be finite");
 }
 
+/// Held rotor commands after a rotor failure are reported against the vehicle, whether
+/// the allocator (which does not run) was told of the failure or not: the failed rotor at
+/// zero, no saturation, the thrust of the other seven.
+#[test]
+fn rotor_commands_after_a_failure_do_not_depend_on_the_allocator() {
+    let held = |informed: bool| {
+        let sc = scenario(
+            "rotor-failure",
+            &[
+                ("simulation.duration_s", Value::Float(3.0)),
+                ("rotor_failure.allocator_informed", Value::Boolean(informed)),
+            ],
+        );
+        let mut sim = Simulation::new(&sc).unwrap();
+        sim.step_n(100).unwrap();
+        let (w, _) = sim.rotors_now();
+        sim.set_rotor_speed_command(Some(&w)).unwrap();
+        sim.step_n(2100).unwrap();
+        (sim.allocation_now(), sim.control_output(), w[0])
+    };
+    let (informed, told) = (held(true), held(false));
+    assert_eq!(informed, told);
+    let ((code, saturated), u, w) = informed;
+    assert_eq!((code, saturated), (AllocationCode::Solved, 0));
+    let seven = 7.0 * 7.2e-5 * w * w;
+    assert!((u.x - seven).abs() < 1e-9 * seven, "{} vs {seven} N", u.x);
+}
+
 /// The CLI's short names of the allocator and compensation are the scenario's too, so a
 /// value copies from a command line to a file or to Python (`compensation="both"`).
 #[test]
@@ -1820,7 +1854,9 @@ fn a_cloned_simulation_is_an_independent_branch() {
             original.step_n(1500).unwrap();
             let mut branch = original.clone();
             let mut moved = original.clone();
-            moved.set_position_setpoint(Vector3::new(0.0, 0.0, 10.5));
+            moved
+                .set_position_setpoint(Vector3::new(0.0, 0.0, 10.5))
+                .unwrap();
             for sim in [&mut original, &mut branch, &mut moved] {
                 sim.run_to_end().unwrap();
             }
@@ -1863,8 +1899,12 @@ fn a_simulation_replayed_from_its_inputs_is_the_original() {
         );
         let mut original = Simulation::new(&sc).unwrap();
         original.step_n(300).unwrap();
-        original.set_position_setpoint(Vector3::new(0.1, 0.0, 10.0));
-        original.set_position_setpoint(Vector3::new(0.2, 0.0, 10.0));
+        original
+            .set_position_setpoint(Vector3::new(0.1, 0.0, 10.0))
+            .unwrap();
+        original
+            .set_position_setpoint(Vector3::new(0.2, 0.0, 10.0))
+            .unwrap();
         original.set_attitude_setpoint(0.01, 0.0, 0.0).unwrap();
         original.step_n(400).unwrap();
         let trim = original.control_output();
@@ -1900,6 +1940,38 @@ fn a_simulation_replayed_from_its_inputs_is_the_original() {
             "{model}: after both went on"
         );
     }
+    // Inputs between control samples (every 2 steps here), too.
+    let sc = scenario(
+        "pick-place",
+        &[("simulation.duration_s", Value::Float(2.0))],
+    );
+    let mut odd = Simulation::new(&sc).unwrap();
+    odd.step_n(37).unwrap();
+    odd.set_attitude_setpoint(0.02, 0.0, 0.0).unwrap();
+    odd.step_n(101).unwrap();
+    let (w, _) = odd.rotors_now();
+    odd.set_rotor_speed_command(Some(&w)).unwrap();
+    odd.set_rotor_speed_command(Some(&w)).unwrap();
+    assert_eq!(odd.inputs().len(), 2, "a repeated command is no new input");
+    odd.step_n(55).unwrap();
+    let step = odd.step_count();
+    let replayed = Simulation::replayed(&sc, odd.inputs(), step, false).unwrap();
+    assert_eq!(bits(&replayed), bits(&odd));
+    // A run whose state turns NaN diverges without advancing its step count: its replay
+    // steps once more to diverge there too. Inputs after a divergence are refused.
+    let nan = [
+        ("initial.angular_velocity_deg_s", floats(&[1e200, 0.0, 0.0])),
+        ("limits.max_tilt_deg", Value::Float(f64::INFINITY)),
+        ("limits.max_excursion_m", Value::Float(f64::INFINITY)),
+    ];
+    let sc_nan = scenario("hover", &nan);
+    let mut blown = Simulation::new(&sc_nan).unwrap();
+    assert!(blown.step_n(5).is_err() && blown.diverged());
+    let e = blown.set_control_input(None).unwrap_err();
+    assert!(e.contains("it takes no more inputs"), "{e}");
+    let again = Simulation::replayed(&sc_nan, blown.inputs(), blown.step_count(), true).unwrap();
+    assert!(again.diverged() && again.step_count() == blown.step_count());
+    assert_eq!(again.control_output(), blown.control_output());
     // A run pushed over by a large roll torque diverges; its replay does, at the same step.
     let sc = scenario("hover", &[("simulation.duration_s", Value::Float(3.0))]);
     let mut toppled = Simulation::new(&sc).unwrap();

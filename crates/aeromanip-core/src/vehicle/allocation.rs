@@ -173,24 +173,40 @@ impl AllocationMatrix {
 
     /// Holds the speed commands `command_rad_s` (one per rotor) instead of allocating:
     /// writes their squares, limited to the rotor bounds, into `out_speed_sq` (a negative
-    /// command is limited to the lower bound). The report's `produced` is the input the
-    /// limited speeds give, its `deficit` zero (no input was asked for); a rotor whose
-    /// command was limited (by more than round-off, see [`Self::clip_to_bounds`]) is
-    /// saturated.
+    /// command is limited to the lower bound); a rotor marked in `failed` is held at zero
+    /// whatever its command, and is not counted as saturated. The report's `produced` is
+    /// the input the held speeds give, its `deficit` zero (no input was asked for); a
+    /// rotor whose command was limited (by more than round-off, see
+    /// [`Self::clip_to_bounds`]) is saturated. Use the vehicle's own matrix (its rotors'
+    /// bounds), not an allocator's told of a failure.
     ///
     /// # Panics
-    /// If either length is not the rotor count (a caller bug).
-    pub fn hold_speeds(&self, command_rad_s: &[f64], out_speed_sq: &mut [f64]) -> AllocationReport {
-        assert_eq!(
-            command_rad_s.len(),
-            self.rotor_count(),
-            "one command per rotor"
+    /// If a length is not the rotor count (a caller bug).
+    pub fn hold_speeds(
+        &self,
+        command_rad_s: &[f64],
+        failed: &[bool],
+        out_speed_sq: &mut [f64],
+    ) -> AllocationReport {
+        let n = self.rotor_count();
+        assert!(
+            command_rad_s.len() == n && failed.len() == n && out_speed_sq.len() == n,
+            "one command, failure flag and output per rotor"
         );
         for (x, w) in out_speed_sq.iter_mut().zip(command_rad_s) {
             // Signed, so that a negative command lies below every bound.
             *x = w * w.abs();
         }
-        let saturated_rotors = self.clip_to_bounds(out_speed_sq);
+        let mut saturated_rotors = self.clip_to_bounds(out_speed_sq);
+        for (i, (x, _)) in out_speed_sq
+            .iter_mut()
+            .zip(failed)
+            .enumerate()
+            .filter(|(_, (_, f))| **f)
+        {
+            *x = 0.0;
+            saturated_rotors &= !(1 << i);
+        }
         let status = match saturated_rotors {
             0 => AllocationStatus::Solved,
             _ => AllocationStatus::Saturated,
@@ -425,7 +441,7 @@ mod tests {
         command[1] = -20.0;
         command[6] = 900.0;
         let mut speed_sq = [0.0; 8];
-        let report = matrix.hold_speeds(&command, &mut speed_sq);
+        let report = matrix.hold_speeds(&command, &[false; 8], &mut speed_sq);
         assert_eq!(report.status, AllocationStatus::Saturated);
         assert_eq!(report.saturated_rotors, 0b0100_0010);
         let mut speeds = [0.0; 8];
@@ -435,13 +451,25 @@ mod tests {
         assert_eq!(speeds, held);
         assert_eq!(report.produced, matrix.control_input(&speed_sq));
         assert_eq!(report.deficit, Vector4::zeros());
-        let inside = matrix.hold_speeds(&[391.5; 8], &mut speed_sq);
+        let inside = matrix.hold_speeds(&[391.5; 8], &[false; 8], &mut speed_sq);
         assert_eq!(
             (inside.status, inside.saturated_rotors),
             (AllocationStatus::Solved, 0)
         );
         let thrust = 8.0 * 7.2e-5 * 391.5f64.powi(2);
         assert!((inside.produced - Vector4::new(thrust, 0.0, 0.0, 0.0)).norm() < 1e-9);
+        // A failed rotor is held at zero, whatever it was told, and is no saturation: the
+        // thrust is the seven others'.
+        let mut failed = [false; 8];
+        failed[2] = true;
+        let mut held = [391.5; 8];
+        held[2] = 900.0;
+        let one_out = matrix.hold_speeds(&held, &failed, &mut speed_sq);
+        assert_eq!(
+            (one_out.status, speed_sq[2]),
+            (AllocationStatus::Solved, 0.0)
+        );
+        assert!((one_out.produced[0] - 7.0 / 8.0 * thrust).abs() < 1e-9);
     }
 
     #[test]
