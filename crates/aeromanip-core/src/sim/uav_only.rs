@@ -251,6 +251,9 @@ impl UavOnlyPlant {
 
     /// The (composite) body's acceleration `[ω̇_B, v̇_B]` under the nonlinear equations
     /// at `(t, q, v, x)`, and the rotors' wrench; writes the motor-lag rates into `dx`.
+    /// Inlined into the RK4 evaluation, its hot caller: called from two places, it was
+    /// not, and stage B's step took 3–5 % longer (`step/decoupled_stage_b`).
+    #[inline(always)]
     fn nonlinear_acceleration(
         &mut self,
         t: f64,
