@@ -418,22 +418,22 @@ fn bad_scenario_file_names_file_line_and_key() {
     );
 }
 
+/// A run that diverges at 0.6 s: a roll loop far too stiff for its 10 Hz rate.
+const DIVERGING: [&str; 5] = [
+    "pick-place",
+    "--set",
+    "controller.roll.kp=5000",
+    "--set",
+    "simulation.control_rate_hz=10",
+];
+
 /// A diverged run exits 3 and leaves nothing under the name asked for; its flight up to
 /// the failure goes beside it (`run.diverged.mcap`: there used to be nothing to look at),
 /// and `--json` gives the summary so far with the divergence (it used to print nothing).
 #[test]
 fn diverging_run_exits_3_and_keeps_its_flight_apart() {
     let dir = scratch("diverged");
-    let args = [
-        "pick-place",
-        "--set",
-        "controller.roll.kp=5000",
-        "--set",
-        "simulation.control_rate_hz=10",
-        "--out",
-        "run.mcap",
-        "--json",
-    ];
+    let args = [&DIVERGING[..], &["--out", "run.mcap", "--json"]].concat();
     let o = aeromanip(&args, &dir);
     let err = stderr(&o);
     assert_eq!(o.status.code(), Some(3), "{err}");
@@ -454,7 +454,7 @@ fn diverging_run_exits_3_and_keeps_its_flight_apart() {
         .unwrap()
         .contains("roll"));
     // A stream has no "beside": nothing more is written, and the message says so.
-    let o = aeromanip(&[&args[..5], &["--out", "/dev/null"]].concat(), &dir);
+    let o = aeromanip(&[&DIVERGING[..], &["--out", "/dev/null"]].concat(), &dir);
     assert!(
         stderr(&o).contains("no log was written (the log is a stream)"),
         "{}",
@@ -751,16 +751,7 @@ fn output_folders_are_checked_before_running() {
     );
     assert!(left_in(&dir).is_empty(), "{:?}", left_in(&dir));
 
-    let diverging = [
-        "pick-place",
-        "--set",
-        "controller.roll.kp=5000",
-        "--set",
-        "simulation.control_rate_hz=10",
-        "--out",
-        "no/x.mcap",
-    ];
-    let o = aeromanip(&diverging, &dir);
+    let o = aeromanip(&[&DIVERGING[..], &["--out", "no/x.mcap"]].concat(), &dir);
     let err = stderr(&o);
     assert_eq!(o.status.code(), Some(2), "ran before checking: {err}");
     assert!(err.contains("MCAP log 'no/x.mcap'"), "{err}");
@@ -1343,16 +1334,7 @@ fn a_log_streams_to_standard_output() {
     assert!(written.starts_with(b"before\n\x89MCAP0") && written.len() == 7 + o.stdout.len());
     std::fs::remove_file(&appended).unwrap();
     // A diverged run's flight has no "beside" standard output: nothing lands in /dev.
-    let unstable = [
-        "--set",
-        "controller.roll.kp=5000",
-        "--set",
-        "simulation.control_rate_hz=10",
-    ];
-    let o = aeromanip(
-        &[&["pick-place", "--out", "-"][..], &unstable].concat(),
-        &dir,
-    );
+    let o = aeromanip(&[&DIVERGING[..], &["--out", "-"]].concat(), &dir);
     assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
     assert!(stderr(&o).contains("the log is a stream"), "{}", stderr(&o));
     let both = aeromanip(&["hover", "--out", "-", "--json"], &dir);

@@ -155,6 +155,16 @@ struct ReadBack {
     metadata: BTreeMap<String, BTreeMap<String, String>>,
 }
 
+/// The frames the first `/tf` message publishes (its children).
+fn published_frames(rb: &ReadBack) -> Vec<String> {
+    rb.messages["/tf"][0].2["transforms"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|t| t["child_frame_id"].as_str().unwrap().to_string())
+        .collect()
+}
+
 fn read_back(path: &Path) -> ReadBack {
     let bytes = std::fs::read(path).unwrap();
     let summary = mcap::Summary::read(&bytes)
@@ -388,12 +398,7 @@ fn mcap_reads_back_with_every_channel_schema_and_message() {
     let scene = &rb.messages["/scene"][0].2;
     let entities = scene["entities"].as_array().unwrap();
     assert_eq!(entities.len(), 1 + 8 + 3 + 2);
-    let frames: Vec<String> = rb.messages["/tf"][0].2["transforms"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|t| t["child_frame_id"].as_str().unwrap().to_string())
-        .collect();
+    let frames = published_frames(&rb);
     for e in entities {
         assert!(
             frames.iter().any(|f| f == e["frame_id"].as_str().unwrap()),
@@ -599,12 +604,7 @@ fn a_scenario_log_draws_the_urdf_visuals() {
     let mut errors = Vec::new();
     check_against_schema(schema, scene, "/scene", &mut errors);
     assert!(errors.is_empty(), "{errors:?}");
-    let frames: Vec<String> = rb.messages["/tf"][0].2["transforms"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|t| t["child_frame_id"].as_str().unwrap().to_string())
-        .collect();
+    let frames = published_frames(&rb);
     for e in entities {
         let frame = e["frame_id"].as_str().unwrap();
         assert!(

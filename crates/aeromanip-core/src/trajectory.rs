@@ -107,20 +107,23 @@ pub enum TrajectoryError {
 
     /// A waypoint lies outside a joint's position limits, so the arm cannot reach it.
     #[error(
-        "unreachable waypoint: {waypoint}: joint '{joint}' at {value_rad:.6} rad ({:.3}°) is outside its limits [{lower_rad:.6}, {upper_rad:.6}] rad",
-        value_rad.to_degrees()
+        "unreachable waypoint: {waypoint}: joint '{joint}' at {} is outside its limits [{lower_rad:.6}, {upper_rad:.6}] {}",
+        position_text(*value_rad, *linear),
+        if *linear { "m" } else { "rad" }
     )]
     UnreachableWaypoint {
         /// Which waypoint.
         waypoint: Waypoint,
         /// Name of the joint.
         joint: String,
-        /// The offending joint position, rad.
+        /// The offending joint position, rad (m for a linear joint).
         value_rad: f64,
-        /// Lower limit, rad.
+        /// Lower limit, rad (m).
         lower_rad: f64,
-        /// Upper limit, rad.
+        /// Upper limit, rad (m).
         upper_rad: f64,
+        /// Whether the joint is linear ([`JointTrajectory::with_linear_joints`]).
+        linear: bool,
     },
 
     /// A joint's speed limit is zero, negative or NaN.
@@ -133,16 +136,21 @@ pub enum TrajectoryError {
     },
 
     /// A joint's peak speed in a segment exceeds its limit.
-    #[error("segment {segment}: joint '{joint}' peaks at {peak_rad_s:.6} rad/s, above its velocity limit {limit_rad_s:.6} rad/s (lengthen the segment)")]
+    #[error(
+        "segment {segment}: joint '{joint}' peaks at {peak_rad_s:.6} {unit}, above its velocity limit {limit_rad_s:.6} {unit} (lengthen the segment)",
+        unit = if *linear { "m/s" } else { "rad/s" }
+    )]
     VelocityLimitExceeded {
         /// Index of the segment (0-based).
         segment: usize,
         /// Name of the joint.
         joint: String,
-        /// Peak speed of the joint in the segment, rad/s.
+        /// Peak speed of the joint in the segment, rad/s (m/s for a linear joint).
         peak_rad_s: f64,
-        /// The joint's limit, rad/s.
+        /// The joint's limit, rad/s (m/s).
         limit_rad_s: f64,
+        /// Whether the joint is linear ([`JointTrajectory::with_linear_joints`]).
+        linear: bool,
     },
 
     /// A segment description is neither a move (`to_deg`/`to_rad` + `duration_s`) nor a
@@ -195,6 +203,15 @@ pub enum Waypoint {
     Start,
     /// The end position of the segment with this index (0-based).
     EndOfSegment(usize),
+}
+
+/// A joint position as the limit errors give it: metres for a linear joint, radians and
+/// degrees for an angular one.
+fn position_text(x: f64, linear: bool) -> String {
+    match linear {
+        true => format!("{x:.6} m"),
+        false => format!("{x:.6} rad ({:.3}°)", x.to_degrees()),
+    }
 }
 
 impl fmt::Display for Waypoint {
@@ -482,6 +499,9 @@ pub struct JointTrajectory {
     /// Peak speed of each joint in each segment, rad/s.
     peak_speeds_rad_s: Vec<Vec<f64>>,
     duration_s: f64,
+    /// Which joints are linear (their numbers are m, m/s): only the limit errors' units
+    /// depend on it. Empty: none.
+    linear: Vec<bool>,
 }
 
 impl JointTrajectory {
@@ -582,6 +602,7 @@ impl JointTrajectory {
             start_times_s,
             peak_speeds_rad_s,
             duration_s: t,
+            linear: Vec::new(),
         }
     }
 
@@ -697,11 +718,24 @@ impl JointTrajectory {
                         value_rad,
                         lower_rad: lower[j],
                         upper_rad: upper[j],
+                        linear: self.is_linear(j),
                     });
                 }
             }
         }
         Ok(())
+    }
+
+    /// Marks the linear (prismatic) joints, `linear[j]` for joint `j`: their positions are
+    /// metres and speeds m/s, which the limit errors then say instead of rad and rad/s.
+    /// Nothing else depends on it (the trajectory's numbers are the joints' own units).
+    pub fn with_linear_joints(mut self, linear: Vec<bool>) -> Self {
+        self.linear = linear;
+        self
+    }
+
+    fn is_linear(&self, joint: usize) -> bool {
+        self.linear.get(joint).copied().unwrap_or(false)
     }
 
     /// [`JointTrajectory::check_limits`] as a builder: returns the trajectory if it passes.
@@ -743,6 +777,7 @@ impl JointTrajectory {
                         joint: joint_name(names, j),
                         peak_rad_s,
                         limit_rad_s,
+                        linear: self.is_linear(j),
                     });
                 }
             }
@@ -1431,6 +1466,7 @@ mod tests {
                 joint,
                 peak_rad_s,
                 limit_rad_s,
+                ..
             } => {
                 assert_eq!((*segment, joint.as_str(), *limit_rad_s), (0, "swing", 0.45));
                 assert!((peak_rad_s - 0.45379).abs() < 1e-5);

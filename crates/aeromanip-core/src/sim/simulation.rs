@@ -603,37 +603,6 @@ fn effort_limit(joint: &crate::model::Joint) -> (f64, &'static str) {
     (joint.limits.effort, unit)
 }
 
-/// A trajectory error in its joint's units: the trajectory knows positions only as
-/// numbers, which are metres for a prismatic joint, not radians.
-fn in_joint_units(e: TrajectoryError, model: &Model) -> String {
-    let prismatic = |joint: &str| {
-        let found = model.joints.iter().find(|j| j.name == joint);
-        found.is_some_and(|j| matches!(j.kind, JointKind::Prismatic { .. }))
-    };
-    match &e {
-        TrajectoryError::UnreachableWaypoint {
-            waypoint,
-            joint,
-            value_rad: x,
-            lower_rad: lo,
-            upper_rad: hi,
-        } if prismatic(joint) => format!(
-            "unreachable waypoint: {waypoint}: joint '{joint}' at {x:.6} m is outside its \
-             limits [{lo:.6}, {hi:.6}] m"
-        ),
-        TrajectoryError::VelocityLimitExceeded {
-            segment,
-            joint,
-            peak_rad_s: peak,
-            limit_rad_s: limit,
-        } if prismatic(joint) => format!(
-            "segment {segment}: joint '{joint}' peaks at {peak:.6} m/s, above its velocity \
-             limit {limit:.6} m/s (lengthen the segment)"
-        ),
-        _ => e.to_string(),
-    }
-}
-
 fn step_of(time_s: f64, step_s: f64) -> u64 {
     (time_s / step_s).round().max(0.0) as u64
 }
@@ -910,10 +879,13 @@ impl Simulation {
             .collect();
         check_degrees_only_for_revolute(sc, model)?;
         let start = initial_arm_positions(sc, &names)?;
-        let traj_error =
-            |e: TrajectoryError| invalid(sc, format!("trajectory: {}", in_joint_units(e, model)));
-        let traj =
-            JointTrajectory::from_specs(start, &sc.file.trajectory.segments).map_err(traj_error)?;
+        let traj_error = |e: TrajectoryError| invalid(sc, format!("trajectory: {e}"));
+        let linear = (model.joints.iter().skip(1))
+            .map(|j| matches!(j.kind, JointKind::Prismatic { .. }))
+            .collect();
+        let traj = JointTrajectory::from_specs(start, &sc.file.trajectory.segments)
+            .map_err(traj_error)?
+            .with_linear_joints(linear);
         let limits: Vec<&JointLimits> = model.joints.iter().skip(1).map(|j| &j.limits).collect();
         let lower: Vec<f64> = limits.iter().map(|l| l.lower).collect();
         let upper: Vec<f64> = limits.iter().map(|l| l.upper).collect();
