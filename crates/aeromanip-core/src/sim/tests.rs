@@ -480,8 +480,15 @@ fn the_summary_warns_of_effort_overruns_and_a_trajectory_cut_short() {
         "{}",
         plain.peak_effort_use
     );
-    let heavy = run(&scenario("pick-place", &[("payload.mass_kg", f(3.0))])).0;
+    let (heavy, log) = run(&scenario("pick-place", &[("payload.mass_kg", f(3.0))]));
     assert!(heavy.peak_effort_use > 1.0, "{}", heavy.peak_effort_use);
+    // The peak is the logged torques' against the URDF's effort limits (arm_3dof.urdf:
+    // 6, 4 and 2 N·m), read from the log apart from the summary's bookkeeping.
+    let limits = [6.0, 4.0, 2.0];
+    let from_log = (log.joint_torque_n_m.chunks(3))
+        .flat_map(|tau| tau.iter().zip(&limits).map(|(t, l)| t.abs() / l))
+        .fold(0.0, f64::max);
+    assert_eq!(heavy.peak_effort_use, from_log);
     assert_eq!(heavy.warnings.len(), 1, "{:?}", heavy.warnings);
     let w = &heavy.warnings[0];
     assert!(
