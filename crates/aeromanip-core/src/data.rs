@@ -62,6 +62,12 @@ pub struct Data {
     pub u: Vec<f64>,
     /// Velocity-product acceleration `v ×m S q̇` of body i; set by `aba`.
     pub c: Vec<Motion>,
+    /// On a floating planar chain (`Model::floating_planar_chain`), joint i's
+    /// acceleration as an affine function of its parent's, `q̈ = k − e · (α_0, a_1, a_2)`
+    /// in the joint's local axes, as `[k, e_0, e_1, e_2]`: `(u − Uᵀ (X a_p + c)) / D`
+    /// with the transform and `1 / D` folded in, so the acceleration pass waits on one
+    /// dot product per link, not on a transform and a division.
+    pub(crate) acceleration_row: Vec<[f64; 4]>,
 
     // ---- outputs and scratch ----------------------------------------------------------
     /// Generalised forces (nv); set by `rnea`, and by `hybrid_dynamics` (the full τ).
@@ -91,6 +97,7 @@ impl Data {
             D: vec![0.0; nb],
             u: vec![0.0; nb],
             c: vec![Motion::zero(); nb],
+            acceleration_row: vec![[0.0; 4]; nb],
             tau: DVector::zeros(nv),
             ddq: DVector::zeros(nv),
         }

@@ -15,7 +15,9 @@
 //!   are exactly zero there: nine entries instead of fifteen, equal results (`==`);
 //! - a floating base carrying one planar chain ([`Model::floating_planar_chain`]: the
 //!   paper's UAV with either arm, or alone) takes dedicated passes (`aba/floating_chain.rs`) that
-//!   carry each link's articulated inertia as its two 3×3 blocks, in registers;
+//!   carry each link's articulated inertia as its two 3×3 blocks, in registers, and
+//!   give each joint's acceleration as one dot product with its parent's
+//!   (`Data::acceleration_row`: no transform nor division waits in the last pass);
 //! - a floating base solves `IA a = τ − pA` for its acceleration (no `IA a'` product);
 //! - the floating base's 6×6 system is solved by its 3×3 blocks (`solve_spd6`), or, when
 //!   the base of a floating planar chain is planar too ([`Model::floating_planar_base`]:
