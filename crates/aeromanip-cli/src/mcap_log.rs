@@ -8,7 +8,7 @@
 //! | topic | schema | messages |
 //! |---|---|---|
 //! | `/tf` | `foxglove.FrameTransforms` | one per sample: `world → base_link`, each arm body in its parent body, each operational frame in its body |
-//! | `/scene` | `foxglove.SceneUpdate` | one, at the first sample: airframe, rotor discs, arm links, gripper (`frame_locked`) |
+//! | `/scene` | `foxglove.SceneUpdate` | at the first sample: airframe, rotor discs, arm links, gripper (`frame_locked`), and the payload at its pick spot; at the grasp and the release samples: the payload on its frame, then where it was let go |
 //! | `/uav/state` | `aeromanip.UavState` | one per sample |
 //! | `/arm/joints` | `aeromanip.ArmJoints` | one per sample |
 //! | `/rotors` | `aeromanip.Rotors` | one per sample |
@@ -31,7 +31,7 @@ use std::collections::BTreeMap;
 use std::io::{BufWriter, Seek, Write};
 use std::path::{Path, PathBuf};
 
-use aeromanip_core::algorithms::forward_kinematics;
+use aeromanip_core::algorithms::{forward_kinematics, frame_pose};
 use aeromanip_core::data::Data;
 use aeromanip_core::model::joint::matrix_to_quaternion;
 use aeromanip_core::model::{JointKind, LinkVisual, Model, VisualShape};
@@ -128,7 +128,28 @@ pub struct McapRun<'a> {
     /// them instead of the generic tube, servo or airframe; none gives the generic scene.
     /// A mesh is not drawn (its file is not read), and says so in its entity's metadata.
     pub visuals: &'a [LinkVisual],
+    /// The payload the gripper holds over part of the run; none draws no payload.
+    pub payload: Option<LoggedPayload<'a>>,
 }
+
+/// A payload held over part of a run, for `/scene`: drawn where the gripper picks it up
+/// until the grasp, on its frame while held, and where the gripper let it go after the
+/// release. The spots are the frame's pose at the first log sample at or after the grasp
+/// and the release (the log's rate, not the step's).
+#[derive(Clone, Copy, Debug)]
+pub struct LoggedPayload<'a> {
+    /// Mass (kg), > 0: it is drawn as a sphere of water's density (0.5 kg: 9.8 cm across).
+    pub mass_kg: f64,
+    /// The model frame it is held on (`payload.frame`).
+    pub frame: &'a str,
+    /// Log time of the grasp (ns).
+    pub attach_ns: u64,
+    /// Log time of the release (ns); none if it is held to the end.
+    pub release_ns: Option<u64>,
+}
+
+/// Density of the sphere that stands for a payload (kg/m³): water's.
+const PAYLOAD_DENSITY_KG_M3: f64 = 1000.0;
 
 /// What [`write_mcap`] wrote.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -352,6 +373,71 @@ struct Plan {
     frames: Vec<usize>,
     /// Rotor speed limits (rad/s).
     speed_max_rad_s: Vec<f64>,
+    /// The payload's frame and samples, when it is grasped within the log.
+    payload: Option<PayloadPlan>,
+}
+
+/// Where and when `/scene` draws the payload ([`LoggedPayload`]).
+struct PayloadPlan {
+    /// Its model frame.
+    frame: usize,
+    /// Radius of its sphere (m).
+    radius_m: f64,
+    /// The first sample at or after the grasp.
+    attach: usize,
+    /// The first sample at or after the release, if the log has one.
+    release: Option<usize>,
+}
+
+impl PayloadPlan {
+    fn new(run: &McapRun) -> Result<Option<Self>, String> {
+        let Some(p) = run.payload else {
+            return Ok(None);
+        };
+        let frame = run.model.frame_index(p.frame).ok_or_else(|| {
+            format!(
+                "payload frame '{}' is not a frame of model '{}'",
+                p.frame, run.model.name
+            )
+        })?;
+        if !(p.mass_kg.is_finite() && p.mass_kg > 0.0) {
+            return Err(format!(
+                "payload mass {} kg: must be finite and > 0",
+                p.mass_kg
+            ));
+        }
+        let log = run.log;
+        let sample_at = |ns: u64| {
+            let k = log
+                .step
+                .partition_point(|&s| s.saturating_mul(log.step_ns) < ns);
+            (k < log.len()).then_some(k)
+        };
+        let Some(attach) = sample_at(p.attach_ns) else {
+            return Ok(None);
+        };
+        let volume_m3 = p.mass_kg / PAYLOAD_DENSITY_KG_M3;
+        Ok(Some(PayloadPlan {
+            frame,
+            radius_m: (3.0 * volume_m3 / (4.0 * std::f64::consts::PI)).cbrt(),
+            attach,
+            release: p.release_ns.and_then(sample_at),
+        }))
+    }
+
+    /// The payload as a scene entity on `frame_id`, at `pose` in it.
+    fn entity(&self, stamp: Time, frame_id: &str, pose: &Transform) -> SceneEntity {
+        let mut e = SceneEntity::new(stamp, frame_id, "payload".into(), "payload");
+        e.spheres.push(Sphere {
+            pose: Pose {
+                position: pose.translation.into(),
+                orientation: Quat::from(&pose.rotation),
+            },
+            size: [2.0 * self.radius_m; 3].into(),
+            color: PAYLOAD,
+        });
+        e
+    }
 }
 
 impl Plan {
@@ -405,7 +491,20 @@ impl Plan {
                 .iter()
                 .map(|r| r.speed_max_rad_s)
                 .collect(),
+            payload: PayloadPlan::new(run)?,
         })
+    }
+
+    /// Sets the model configuration `q` to log sample `k`: the base pose from the log,
+    /// the arm joints by name.
+    fn configuration_at(&self, log: &SimLog, k: usize, q: &mut [f64]) {
+        let i = self.free_q_index;
+        q[i..i + 3].copy_from_slice(&log.position_m[k]);
+        q[i + 3..i + 7].copy_from_slice(&log.quaternion_xyzw[k]);
+        let joints = log.joints_at(k);
+        for &(col, qi) in &self.joint_q {
+            q[qi] = joints[col];
+        }
     }
 }
 
@@ -750,16 +849,25 @@ fn write_records<W: Write + Seek>(
         w.write_to_known_channel(&header, data).map_err(mcap_err)
     };
 
-    // The scene, once, at the first sample (time 0 for an empty log).
-    let t0_ns = if n > 0 { log.log_time_ns(0) } else { 0 };
-    let scene = scene_update(run, plan, Time::from_ns(t0_ns));
-    buf.clear();
-    serde_json::to_writer(&mut buf, &scene).map_err(json_err)?;
-    emit(&mut w, scene_ch, t0_ns, &buf)?;
-
     let model = run.model;
     let mut data = Data::new(model);
     let mut q = model.neutral_configuration();
+
+    // The scene at the first sample (time 0 for an empty log), with the payload where
+    // the gripper will pick it up.
+    let t0_ns = if n > 0 { log.log_time_ns(0) } else { 0 };
+    let mut scene = scene_update(run, plan, Time::from_ns(t0_ns));
+    if let Some(pp) = &plan.payload {
+        plan.configuration_at(log, pp.attach, &mut q);
+        forward_kinematics(model, &mut data, &q);
+        let spot = frame_pose(model, &data, pp.frame);
+        scene
+            .entities
+            .push(pp.entity(Time::from_ns(t0_ns), WORLD_FRAME, &spot));
+    }
+    buf.clear();
+    serde_json::to_writer(&mut buf, &scene).map_err(json_err)?;
+    emit(&mut w, scene_ch, t0_ns, &buf)?;
     let frame_names: Vec<&str> = plan
         .frames
         .iter()
@@ -775,14 +883,8 @@ fn write_records<W: Write + Seek>(
         let step = log.step[k];
 
         // /tf: the base pose straight from the log, the arm from forward kinematics.
-        let p = log.position_m[k];
-        let quat = log.quaternion_xyzw[k];
-        q[plan.free_q_index..plan.free_q_index + 3].copy_from_slice(&p);
-        q[plan.free_q_index + 3..plan.free_q_index + 7].copy_from_slice(&quat);
-        let joints = log.joints_at(k);
-        for &(col, qi) in &plan.joint_q {
-            q[qi] = joints[col];
-        }
+        let (p, quat) = (log.position_m[k], log.quaternion_xyzw[k]);
+        plan.configuration_at(log, k, &mut q);
         forward_kinematics(model, &mut data, &q);
         transforms.clear();
         transforms.push(FrameTransform {
@@ -818,6 +920,27 @@ fn write_records<W: Write + Seek>(
         .map_err(json_err)?;
         emit(&mut w, tf_ch, t_ns, &buf)?;
 
+        // The payload: on its frame from the grasp, then left where it was let go.
+        if let Some(pp) = &plan.payload {
+            let frame = &model.frames()[pp.frame];
+            let mut moved = |entity: SceneEntity| {
+                buf.clear();
+                let update = SceneUpdate {
+                    deletions: Vec::new(),
+                    entities: vec![entity],
+                };
+                serde_json::to_writer(&mut buf, &update).map_err(json_err)?;
+                emit(&mut w, scene_ch, t_ns, &buf)
+            };
+            if k == pp.attach {
+                moved(pp.entity(stamp, &frame.name, &Transform::identity()))?;
+            }
+            if pp.release == Some(k) {
+                let spot = frame_pose(model, &data, pp.frame);
+                moved(pp.entity(stamp, WORLD_FRAME, &spot))?;
+            }
+        }
+
         let att = log.attitude_rad[k];
         let msg = UavState {
             timestamp: stamp,
@@ -837,6 +960,7 @@ fn write_records<W: Write + Seek>(
         serde_json::to_writer(&mut buf, &msg).map_err(json_err)?;
         emit(&mut w, uav_ch, t_ns, &buf)?;
 
+        let joints = log.joints_at(k);
         for (d, r) in position_deg.iter_mut().zip(joints) {
             *d = r.to_degrees();
         }
@@ -1022,6 +1146,7 @@ const ALUMINIUM: Color = rgba(0.75, 0.75, 0.78, 1.0);
 const UNPAINTED: Color = rgba(0.6, 0.6, 0.6, 1.0);
 const SERVO: Color = rgba(0.10, 0.10, 0.10, 1.0);
 const GRIPPER: Color = rgba(0.95, 0.55, 0.10, 1.0);
+const PAYLOAD: Color = rgba(0.20, 0.65, 0.30, 1.0);
 
 /// Quaternion turning +z onto the direction `d` (identity for a zero vector).
 fn quat_z_to(d: &Vector3<f64>) -> Quat {
@@ -1396,8 +1521,34 @@ pub fn write_run_mcap_interruptible(
         log,
         summary_json: Some(&summary_json),
         visuals: &visuals,
+        payload: logged_payload(scenario, summary, log.step_ns),
     };
     write_mcap_interruptible(path, &run, interrupt)
+}
+
+/// The scenario's payload as the run held it: its grasp and release at the steps the
+/// run applied them (`summary.events`); none when it has no mass or was never grasped.
+fn logged_payload<'a>(
+    scenario: &'a aeromanip_core::sim::Scenario,
+    summary: &aeromanip_core::sim::RunSummary,
+    step_ns: u64,
+) -> Option<LoggedPayload<'a>> {
+    let p = scenario.file.payload.as_ref().filter(|p| p.mass_kg > 0.0)?;
+    // An event's time is its step times the step: back to the step, then to log time.
+    let log_time_ns = |field: &str| {
+        let event = summary
+            .events
+            .iter()
+            .find(|e| e.field == field && e.happened)?;
+        let step = (event.time_s * 1e9 / step_ns.max(1) as f64).round() as u64;
+        Some(step * step_ns)
+    };
+    Some(LoggedPayload {
+        mass_kg: p.mass_kg,
+        frame: &p.frame,
+        attach_ns: log_time_ns("payload.attach_at_s")?,
+        release_ns: log_time_ns("payload.release_at_s"),
+    })
 }
 
 #[cfg(test)]

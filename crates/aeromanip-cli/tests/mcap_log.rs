@@ -35,6 +35,7 @@ fn run<'a>(
         log,
         summary_json: summary,
         visuals: &[],
+        payload: None,
     }
 }
 
@@ -536,6 +537,7 @@ fn real_runs_of_each_model_read_back_valid() {
             log: sim.log(),
             summary_json: None,
             visuals: &[],
+            payload: None,
         };
         write_mcap(&path, &mcap_run).unwrap();
         let rb = read_back(&path);
@@ -612,6 +614,95 @@ fn a_scenario_log_draws_the_urdf_visuals() {
             "{frame} is not in /tf: {frames:?}"
         );
     }
+}
+
+/// World pose of `frame` in a `/tf` message, composed along its parents up to `world`
+/// (the message's own transforms, apart from the writer's forward kinematics).
+fn world_pose_in_tf(tf: &Value, frame: &str) -> (Matrix3<f64>, Vector3<f64>) {
+    let transforms = tf["transforms"].as_array().unwrap();
+    let (mut R, mut p) = (Matrix3::identity(), Vector3::zeros());
+    let mut child = frame.to_string();
+    while child != "world" {
+        let t = (transforms.iter())
+            .find(|t| t["child_frame_id"] == child.as_str())
+            .unwrap_or_else(|| panic!("{child} is not in /tf"));
+        let (Rt, pt) = (rot(&t["rotation"]), vec3(&t["translation"]));
+        (R, p) = (Rt * R, Rt * p + pt);
+        child = t["parent_frame_id"].as_str().unwrap().to_string();
+    }
+    (R, p)
+}
+
+/// A payload is drawn where the gripper picks it up (from the first sample), on the
+/// gripper's frame from the grasp, and where it was let go from the release: a sphere
+/// of water's density, each update valid against the schema. The log used to show no
+/// payload at all.
+#[test]
+fn the_scene_draws_the_payload_picked_up_carried_and_let_go() {
+    use aeromanip_cli::mcap_log::write_run_mcap;
+    use aeromanip_core::sim::{Scenario, Simulation};
+    let set = |field: &str, x: f64| (field.to_string(), toml::Value::Float(x));
+    let sc = Scenario::builtin("pick-place").unwrap();
+    let overrides = [
+        set("simulation.duration_s", 11.5),
+        set("payload.mass_kg", 0.5),
+        set("payload.release_at_s", 11.0),
+    ];
+    let sc = sc.with_overrides(&overrides).unwrap();
+    let mut sim = Simulation::new(&sc).unwrap();
+    let summary = sim.run_to_end().unwrap();
+    let dir = scratch_dir("payload-scene");
+    let path = dir.join("run.mcap");
+    write_run_mcap(&path, &sc, sim.model_kind(), sim.log(), &summary).unwrap();
+    let rb = read_back(&path);
+    let scenes = &rb.messages["/scene"];
+    let times: Vec<u64> = scenes.iter().map(|(t, _, _)| *t).collect();
+    // Grasp at 5.5 s and release at 11 s fall on log samples (100 Hz).
+    assert_eq!(times, [0, 5_500_000_000, 11_000_000_000]);
+    let payload = |k: usize| {
+        let entities = scenes[k].2["entities"].as_array().unwrap();
+        let found = entities.iter().filter(|e| e["id"] == "payload");
+        let found: Vec<&Value> = found.collect();
+        assert_eq!(found.len(), 1, "scene {k}");
+        found[0].clone()
+    };
+    let tf_at = |t: u64| {
+        let at = rb.messages["/tf"].iter().find(|(time, _, _)| *time == t);
+        at.unwrap().2.clone()
+    };
+    let diameter = 2.0 * (3.0 * 0.5 / (4.0 * std::f64::consts::PI * 1000.0)).cbrt();
+    let mut spots = Vec::new();
+    for (k, (frame, tf_time)) in [
+        ("world", 5_500_000_000),
+        ("gripper_tip", 0),
+        ("world", 11_000_000_000),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let e = payload(k);
+        assert_eq!(e["frame_id"], frame, "scene {k}");
+        let sphere = &e["spheres"][0];
+        let size = vec3(&sphere["size"]);
+        assert!((size - Vector3::repeat(diameter)).amax() < 1e-12, "{size}");
+        let at = vec3(&sphere["pose"]["position"]);
+        let want = match frame {
+            "world" => world_pose_in_tf(&tf_at(tf_time), "gripper_tip").1,
+            _ => Vector3::zeros(),
+        };
+        assert!((at - want).amax() < 1e-9, "scene {k}: {at} vs {want}");
+        spots.push(at);
+        let mut errors = Vec::new();
+        check_against_schema(
+            &rb.channels["/scene"].3,
+            &scenes[k].2,
+            "/scene",
+            &mut errors,
+        );
+        assert!(errors.is_empty(), "{errors:?}");
+    }
+    // Carried: picked up below the UAV, let go stowed.
+    assert!((spots[0] - spots[2]).norm() > 0.1, "{spots:?}");
 }
 
 // ---- what is at the path: links, FIFOs, devices, folders ----------------------------------
