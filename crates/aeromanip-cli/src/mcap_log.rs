@@ -10,7 +10,7 @@
 //! | `/tf` | `foxglove.FrameTransforms` | one per sample: `world → base_link`, each arm body in its parent body, each operational frame in its body |
 //! | `/scene` | `foxglove.SceneUpdate` | at the first sample: airframe, rotor discs, arm links, gripper (`frame_locked`), and the payload at its pick spot; at the grasp and the release samples: the payload on its frame, then where it was let go |
 //! | `/uav/state` | `aeromanip.UavState` | one per sample |
-//! | `/arm/joints` | `aeromanip.ArmJoints` | one per sample |
+//! | `/arm/joints` | `aeromanip.ArmJoints` | one per sample: each joint's unit (`rad`, or `m` for a prismatic joint), position, degrees (null for a prismatic joint), rate and effort |
 //! | `/rotors` | `aeromanip.Rotors` | one per sample |
 //! | `/arm/reaction_wrench` | `aeromanip.ReactionWrench` | one per sample |
 //! | `/control` | `aeromanip.Control` | one per sample |
@@ -367,6 +367,9 @@ struct Plan {
     free_q_index: usize,
     /// `(log joint column, q index)` of each logged arm joint.
     joint_q: Vec<(usize, usize)>,
+    /// Each logged arm joint's position unit (`rad`, or `m` for a prismatic joint), in
+    /// log column order.
+    joint_unit: Vec<&'static str>,
     /// Name of the root body (`base_link`).
     root_name: String,
     /// Indices of the operational frames to publish (those not named like a body).
@@ -464,6 +467,7 @@ impl Plan {
             ));
         }
         let mut joint_q = Vec::with_capacity(run.log.joint_count());
+        let mut joint_unit = Vec::with_capacity(run.log.joint_count());
         for (col, name) in run.log.joint_names.iter().enumerate() {
             let j = model.joint_index(name).ok_or_else(|| {
                 format!(
@@ -471,7 +475,10 @@ impl Plan {
                     model.name
                 )
             })?;
-            joint_q.push((col, model.joints()[j].q_index));
+            let joint = &model.joints()[j];
+            joint_q.push((col, joint.q_index));
+            let linear = matches!(joint.kind, JointKind::Prismatic { .. });
+            joint_unit.push(if linear { "m" } else { "rad" });
         }
         let frames = model
             .frames()
@@ -483,6 +490,7 @@ impl Plan {
         Ok(Plan {
             free_q_index: root_joint.q_index,
             joint_q,
+            joint_unit,
             root_name: root_body.name.clone(),
             frames,
             speed_max_rad_s: run
@@ -723,8 +731,10 @@ struct ArmJoints<'a> {
     timestamp: Time,
     step: u64,
     name: &'a [String],
+    unit: &'a [&'static str],
     position_rad: &'a [f64],
-    position_deg: &'a [f64],
+    /// `None` (JSON null) for a prismatic joint, whose position is a length.
+    position_deg: &'a [Option<f64>],
     velocity_rad_s: &'a [f64],
     torque_n_m: &'a [f64],
 }
@@ -874,7 +884,7 @@ fn write_records<W: Write + Seek>(
         .map(|&f| model.frames()[f].name.as_str())
         .collect();
     let mut transforms = Vec::with_capacity(model.body_count() + plan.frames.len());
-    let mut position_deg = vec![0.0; nj];
+    let mut position_deg = vec![None; nj];
     let mut speed_fraction = vec![0.0; nr];
 
     for k in 0..n {
@@ -961,14 +971,15 @@ fn write_records<W: Write + Seek>(
         emit(&mut w, uav_ch, t_ns, &buf)?;
 
         let joints = log.joints_at(k);
-        for (d, r) in position_deg.iter_mut().zip(joints) {
-            *d = r.to_degrees();
+        for ((d, r), unit) in position_deg.iter_mut().zip(joints).zip(&plan.joint_unit) {
+            *d = (*unit == "rad").then(|| r.to_degrees());
         }
         let rows = k * nj..(k + 1) * nj;
         let msg = ArmJoints {
             timestamp: stamp,
             step,
             name: &log.joint_names,
+            unit: &plan.joint_unit,
             position_rad: joints,
             position_deg: &position_deg,
             velocity_rad_s: &log.joint_velocity_rad_s[rows.clone()],

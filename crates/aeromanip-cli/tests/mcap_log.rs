@@ -705,6 +705,85 @@ fn the_scene_draws_the_payload_picked_up_carried_and_let_go() {
     assert!((spots[0] - spots[2]).norm() > 0.1, "{spots:?}");
 }
 
+/// `/arm/joints` says each joint's unit: a prismatic joint's position is in metres, with
+/// no degrees (null), where it used to be labelled an angle and converted to degrees; a
+/// revolute joint's degrees are its radians converted.
+#[test]
+fn arm_joints_give_each_joint_its_unit() {
+    use aeromanip_cli::mcap_log::write_run_mcap;
+    use aeromanip_core::sim::{Scenario, Simulation};
+    let rod = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../assets/urdf/arm_1dof.urdf"
+    ))
+    .unwrap();
+    let slider = rod
+        .replace("type=\"revolute\"", "type=\"prismatic\"")
+        .replace("<axis xyz=\"1 0 0\"/>", "<axis xyz=\"0 0 1\"/>")
+        .replace(
+            "lower=\"-1.5707963267948966\" upper=\"1.5707963267948966\"",
+            "lower=\"-0.2\" upper=\"0.2\"",
+        );
+    assert_ne!(slider, rod);
+    let dir = scratch_dir("joint-units");
+    let urdf = dir.join("slider.urdf");
+    std::fs::write(&urdf, slider).unwrap();
+    let table = |text: &str| toml::Value::Table(toml::from_str(text).unwrap());
+    let moves = table("s = [{ to_rad = [0.1], duration_s = 1.0 }]")["s"].clone();
+    let slider_run = [
+        (
+            "arm".into(),
+            toml::Value::String(urdf.display().to_string()),
+        ),
+        (
+            "initial".into(),
+            table("position_m = [0.0, 0.0, 10.0]\njoint_positions = [0.05]"),
+        ),
+        ("trajectory.segments".into(), moves),
+        ("simulation.duration_s".into(), toml::Value::Float(1.0)),
+    ];
+    let short = [("simulation.duration_s".into(), toml::Value::Float(0.5))];
+    let cases = [
+        ("swing-1dof", &slider_run[..], "m"),
+        ("pick-place", &short[..], "rad"),
+    ];
+    for (name, overrides, unit) in cases {
+        let sc = Scenario::builtin(name)
+            .unwrap()
+            .with_overrides(overrides)
+            .unwrap();
+        let mut sim = Simulation::new(&sc).unwrap();
+        let summary = sim.run_to_end().unwrap();
+        let path = dir.join(format!("{name}.mcap"));
+        write_run_mcap(&path, &sc, sim.model_kind(), sim.log(), &summary).unwrap();
+        let rb = read_back(&path);
+        let log = sim.log();
+        let messages = &rb.messages["/arm/joints"];
+        assert_eq!(messages.len(), log.len());
+        for (k, (_, _, m)) in messages.iter().enumerate() {
+            let units = m["unit"].as_array().unwrap();
+            assert_eq!(units.len(), log.joint_count(), "{name}");
+            assert!(units.iter().all(|u| u == unit), "{name}: {units:?}");
+            for (j, &x) in log.joints_at(k).iter().enumerate() {
+                assert_eq!(m["position_rad"][j].as_f64(), Some(x), "{name}");
+                let degrees = (unit == "rad").then(|| x.to_degrees());
+                assert_eq!(m["position_deg"][j].as_f64(), degrees, "{name}");
+                assert!(unit == "rad" || m["position_deg"][j].is_null(), "{name}");
+            }
+            let mut errors = Vec::new();
+            check_against_schema(&rb.channels["/arm/joints"].3, m, "/arm/joints", &mut errors);
+            assert!(errors.is_empty(), "{errors:?}");
+        }
+        if unit == "m" {
+            let last = log.joints_at(log.len() - 1)[0];
+            assert!(
+                (last - 0.1).abs() < 1e-9,
+                "the slider ends at 0.1 m: {last}"
+            );
+        }
+    }
+}
+
 // ---- what is at the path: links, FIFOs, devices, folders ----------------------------------
 
 /// Used to replace the link by a regular file: the log never reached where it pointed.
