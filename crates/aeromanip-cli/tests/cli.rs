@@ -1429,3 +1429,61 @@ fn inspect_shows_prismatic_limits_in_metres() {
         "{text}"
     );
 }
+
+/// `--set arm=PATH` on a shipped scenario reads PATH from the working directory, as the
+/// docs say, even where PATH from the shipped scenarios' folder names a shipped asset:
+/// `../urdf/arm_1dof.urdf` used to load the shipped 1 kg arm instead of the user's 2 kg
+/// one, silently. The same for `vehicle`.
+#[test]
+fn an_override_path_is_read_from_the_working_directory() {
+    let dir = scratch("override-path");
+    let shipped_arm = format!(
+        "{}/../../assets/urdf/arm_1dof.urdf",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let text = std::fs::read_to_string(shipped_arm).unwrap();
+    let heavier = text.replace(r#"<mass value="1.0"/>"#, r#"<mass value="2.0"/>"#);
+    assert_ne!(heavier, text);
+    std::fs::create_dir_all(dir.join("urdf")).unwrap();
+    std::fs::create_dir_all(dir.join("work")).unwrap();
+    std::fs::write(dir.join("urdf/arm_1dof.urdf"), heavier).unwrap();
+    let work = dir.join("work");
+    let lateral = |args: &[&str]| {
+        let o = aeromanip(args, &work);
+        assert!(o.status.success(), "{args:?}: {}", stderr(&o));
+        let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        v["final_lateral_m"].as_f64().unwrap()
+    };
+    let run = ["swing", "--no-log", "--json", "--duration", "8", "--set"];
+    let with_arm = |arm: &str| {
+        let mut args = run.to_vec();
+        args.push(arm);
+        lateral(&args)
+    };
+    let relative = with_arm("arm=../urdf/arm_1dof.urdf");
+    let absolute = format!("arm={}", dir.join("urdf/arm_1dof.urdf").display());
+    assert_eq!(relative, with_arm(&absolute));
+    // The heavier arm moves the UAV further than the shipped one.
+    let shipped = with_arm("arm=shipped:urdf/arm_1dof.urdf");
+    assert!(
+        relative > 1.5 * shipped && shipped > 0.0,
+        "{relative} {shipped}"
+    );
+    // A vehicle path likewise: from the working directory, where there is none.
+    let o = aeromanip(
+        &[
+            "hover",
+            "--no-log",
+            "--set",
+            "vehicle=../vehicles/s1000.toml",
+        ],
+        &work,
+    );
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let missing = work.join("../vehicles/s1000.toml");
+    assert!(
+        stderr(&o).contains(&format!("cannot read '{}'", missing.display())),
+        "{}",
+        stderr(&o)
+    );
+}

@@ -836,12 +836,13 @@ impl Scenario {
     }
 
     /// `value` of the override `key`, a relative `arm` or `vehicle` path made absolute
-    /// against the working directory for a scenario from a file (whose own paths are
-    /// relative to its folder). A shipped scenario already reads such a path from the
-    /// working directory when it names no shipped asset (`read_relative`).
+    /// against the working directory, where the user who typed it is: a scenario's own
+    /// paths are relative to its folder, or to the shipped assets' for a shipped one, so
+    /// `--set arm=../urdf/arm_1dof.urdf` on `swing` used to load the shipped arm of that
+    /// name instead of the user's file. A shipped asset is named `shipped:…`.
     fn path_from_working_directory(&self, key: &str, value: &toml::Value) -> toml::Value {
-        match (key, value, &self.origin) {
-            ("arm" | "vehicle", toml::Value::String(path), ScenarioOrigin::File(_))
+        match (key, value) {
+            ("arm" | "vehicle", toml::Value::String(path))
                 if !path.starts_with(SHIPPED_PREFIX)
                     && !path.trim().is_empty()
                     && Path::new(path).is_relative() =>
@@ -1037,9 +1038,14 @@ fn read_relative(
                 ScenarioOrigin::File(absolute(&p)),
             )),
             Err(e) => {
-                let note = match Path::new(relative).is_relative() {
-                    true => " (the path is relative to the scenario file's folder)",
-                    false => "",
+                // Relative to the file that names it: the scenario, or the vehicle file
+                // for its `body_urdf`.
+                let note = match (Path::new(relative).is_relative(), origin) {
+                    (true, ScenarioOrigin::File(from)) => format!(
+                        " (the path is relative to the folder of '{}')",
+                        from.display()
+                    ),
+                    _ => String::new(),
                 };
                 let at = absolute(&p);
                 Err(missing(format!(

@@ -1106,7 +1106,8 @@ fn a_loop_period_set_in_the_scenario_must_be_the_control_rates() {
 }
 
 /// A shipped scenario can take the user's URDF: by an absolute path, or by a path
-/// relative to the working directory that names no shipped asset.
+/// relative to the working directory, even one that also names a shipped asset from the
+/// shipped scenarios' folder (it used to load the shipped file instead).
 #[test]
 fn a_shipped_scenario_takes_an_arm_urdf_from_disk() {
     let assets = format!("{}/../../assets", env!("CARGO_MANIFEST_DIR"));
@@ -1120,14 +1121,18 @@ fn a_shipped_scenario_takes_an_arm_urdf_from_disk() {
     );
     // Cargo runs tests in the crate's folder.
     let relative = on_disk("../../assets/urdf/arm_1dof.urdf").unwrap();
-    assert!(relative.arm_urdf.is_some());
     assert_eq!(
         relative.arm_urdf.as_ref().unwrap().source_name,
-        "../../assets/urdf/arm_1dof.urdf"
+        format!("{assets}/urdf/arm_1dof.urdf")
     );
+    // `../urdf/arm_1dof.urdf` from the shipped scenarios' folder is the shipped arm; from
+    // the working directory it is no file.
+    let e = on_disk("../urdf/arm_1dof.urdf").unwrap_err().to_string();
+    let missing = format!("{}/../urdf/arm_1dof.urdf", env!("CARGO_MANIFEST_DIR"));
+    assert!(e.contains(&format!("cannot read '{missing}'")), "{e}");
     let e = on_disk("no/such/arm.urdf").unwrap_err().to_string();
     assert!(
-        e.contains("no shipped asset") && e.contains("no/such/arm.urdf"),
+        e.contains("cannot read") && e.contains("no/such/arm.urdf"),
         "{e}"
     );
     let e = on_disk("").unwrap_err().to_string();
@@ -1223,9 +1228,41 @@ fn refused_overrides_say_what_to_write() {
         .unwrap_err()
         .to_string();
     let absolute = dir.join("../vehicles/mine.toml");
+    let scenario_file = dir.join("hover.toml");
     assert!(
         e.contains(&format!("cannot read '{}'", absolute.display()))
-            && e.contains("relative to the scenario file's folder"),
+            && e.contains(&format!(
+                "relative to the folder of '{}'",
+                scenario_file.display()
+            )),
+        "{e}"
+    );
+    // A vehicle's `body_urdf` is relative to the vehicle file, which the note names (it
+    // used to name the scenario's folder).
+    let vehicle = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../assets/vehicles/s1000.toml"
+    ))
+    .unwrap();
+    let body = "body_urdf = \"../urdf/s1000_body.urdf\"";
+    assert!(vehicle.contains(body), "{vehicle}");
+    std::fs::create_dir_all(dir.join("veh/sub")).unwrap();
+    let vehicle_file = dir.join("veh/sub/quad.toml");
+    let nope = vehicle.replace(body, "body_urdf = \"nope.urdf\"");
+    std::fs::write(&vehicle_file, nope).unwrap();
+    let uses = text.replace("shipped:vehicles/s1000.toml", "veh/sub/quad.toml");
+    std::fs::write(dir.join("uses.toml"), uses).unwrap();
+    let e = Scenario::load(dir.join("uses.toml").to_str().unwrap())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains(&format!(
+            "cannot read '{}'",
+            dir.join("veh/sub/nope.urdf").display()
+        )) && e.contains(&format!(
+            "relative to the folder of '{}'",
+            vehicle_file.display()
+        )),
         "{e}"
     );
 }
