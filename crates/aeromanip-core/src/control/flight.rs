@@ -276,6 +276,12 @@ impl FlightController {
         Ok(())
     }
 
+    /// Whether the altitude loop's last acceleration command was clamped to its output
+    /// limits ([`Pid::saturated`]): the thrust asked for, `m (g + a)`, could go no further.
+    pub fn altitude_saturated(&self) -> bool {
+        self.altitude.saturated()
+    }
+
     /// Roll and pitch set-points of the last sample (from the set-point, plus the
     /// position loop when on), rad.
     pub fn attitude_setpoint_rad(&self) -> Vector2<f64> {

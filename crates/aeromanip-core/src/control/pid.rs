@@ -176,6 +176,8 @@ pub struct Pid {
     previous_measurement: Option<f64>,
     /// Output of the last sample, out.
     output: f64,
+    /// Whether the last sample's output was clamped to an output limit.
+    saturated: bool,
 }
 
 impl Pid {
@@ -193,6 +195,7 @@ impl Pid {
             derivative: 0.0,
             previous_measurement: None,
             output: 0.0,
+            saturated: false,
         })
     }
 
@@ -216,12 +219,19 @@ impl Pid {
         self.output
     }
 
+    /// Whether the last sample's output was clamped to `output_min` or `output_max`: the
+    /// loop asked for more than it may give (false before the first sample).
+    pub fn saturated(&self) -> bool {
+        self.saturated
+    }
+
     /// Back to rest: zero integral and derivative, no previous sample.
     pub fn reset(&mut self) {
         self.integral = 0.0;
         self.derivative = 0.0;
         self.previous_measurement = None;
         self.output = 0.0;
+        self.saturated = false;
     }
 
     /// Sets the integral term to `value` (out), clamped to its range, so that the output
@@ -262,6 +272,7 @@ impl Pid {
         let unclamped = self.config.kp * error + self.integral - self.config.kd * self.derivative;
         let (min, max) = (self.config.lower_limit(), self.config.upper_limit());
         self.output = unclamped.clamp(min, max);
+        self.saturated = !(min..=max).contains(&unclamped);
         self.advance_integral(error, unclamped, min, max);
         self.output
     }

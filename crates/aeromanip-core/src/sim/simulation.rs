@@ -234,7 +234,8 @@ pub struct RunSummary {
     /// regardless: see `warnings`). 0 without an arm or limits.
     pub peak_effort_use: f64,
     /// What the run did that a user should know and no error stopped: a joint needing
-    /// more than its effort limit, a trajectory longer than the run. Empty when none.
+    /// more than its effort limit, a trajectory longer than the run, the altitude loop at
+    /// its output limits for half a second or more. Empty when none.
     pub warnings: Vec<String>,
     /// Wall-clock time spent in [`Simulation::run`] and [`Simulation::step_n`] (s); not
     /// deterministic, excluded from logs.
@@ -290,6 +291,20 @@ struct ServoWatch {
     peak_error_rad: f64,
 }
 
+/// How long the altitude loop's command sat at its output limits, at the control
+/// samples: the UAV could not follow its altitude set-point there.
+#[derive(Clone, Copy, Debug, Default)]
+struct AltitudeWatch {
+    /// Steps over which the command was clamped (a control period per sample).
+    saturated_steps: u64,
+    /// Time of the first such sample (s).
+    first_s: Option<f64>,
+}
+
+/// Clamped altitude commands over at least this long (s) are worth a warning: a brief
+/// clamp (a climb set-point step) is the limit doing its job.
+const ALTITUDE_SATURATION_WARNING_S: f64 = 0.5;
+
 /// A simulation of one scenario with one model kind.
 ///
 /// A clone is a branch: it continues from the same state, bit for bit as the original
@@ -330,6 +345,7 @@ pub struct Simulation {
     /// Preallocated `(q, v, v̇)` of the servo's feed-forward; the base part of `v̇` stays 0.
     servo_reference: (Vec<f64>, Vec<f64>, Vec<f64>),
     saturated_steps: u64,
+    altitude_watch: AltitudeWatch,
     servo_watch: ServoWatch,
     effort_watch: EffortWatch,
     /// The arm joints' effort limits (infinite for none), in log order, with their unit
@@ -831,6 +847,7 @@ impl Simulation {
             ),
             servo_gains: servo_gains(&sc, &models[0], &arm_start)?,
             saturated_steps: 0,
+            altitude_watch: AltitudeWatch::default(),
             servo_watch: ServoWatch::default(),
             effort_watch: EffortWatch::default(),
             effort_limits: models[0].joints[1..].iter().map(effort_limit).collect(),
@@ -1312,6 +1329,12 @@ impl Simulation {
                     euler_rate_rad_s: Some(k.attitude_rate_rad_s),
                 };
                 let mut u = self.controller.update(&self.setpoint, &state);
+                if self.controller.altitude_saturated() {
+                    let t = self.time_s();
+                    let watch = &mut self.altitude_watch;
+                    watch.saturated_steps += self.control_every;
+                    watch.first_s.get_or_insert(t);
+                }
                 if self.feed_forward {
                     u += self.feed_forward_u();
                 }
@@ -1675,6 +1698,32 @@ impl Simulation {
                 number(limit),
             ));
         }
+        if let Some(w) = self.altitude_warning() {
+            warnings.push(w);
+        }
+        // A grasp or a failure scheduled at or after the end never happens in this run.
+        let run_s = self.total_steps as f64 * self.step_s;
+        let file = &self.scenario.file;
+        let grasp = (self.payload_steps.zip(file.payload.as_ref())).map(|((attach, _), p)| {
+            (
+                attach,
+                "payload.attach_at_s",
+                p.attach_at_s,
+                "the payload is never grasped",
+            )
+        });
+        let failure = (self.failure_step.zip(file.rotor_failure.as_ref()))
+            .map(|(step, f)| (step, "rotor_failure.at_s", f.at_s, "no rotor fails"));
+        for (step, field, at_s, what) in grasp.into_iter().chain(failure) {
+            if step >= self.total_steps {
+                warnings.push(format!(
+                    "{field} = {} s is not before the run's end ({} s, \
+                     simulation.duration_s): {what}",
+                    number(at_s),
+                    number(run_s)
+                ));
+            }
+        }
         if let Some(traj) = &self.trajectory {
             let planned_s = self.total_steps as f64 * self.step_s;
             if traj.duration_s() > planned_s * (1.0 + 1e-12) {
@@ -1687,6 +1736,52 @@ impl Simulation {
             }
         }
         warnings
+    }
+
+    /// The warning of a run whose altitude loop sat at its output limits for
+    /// [`ALTITUDE_SATURATION_WARNING_S`] or more, with what bounds the thrust it can ask
+    /// for and the likely cause: a payload, whose weight the controller's mass leaves out.
+    fn altitude_warning(&self) -> Option<String> {
+        let w = &self.altitude_watch;
+        let saturated_s = w.saturated_steps.min(self.step) as f64 * self.step_s;
+        if saturated_s < ALTITUDE_SATURATION_WARNING_S {
+            return None;
+        }
+        let limits = &self.controller.config().altitude;
+        let (min, max) = (limits.output_min, limits.output_max);
+        let (m, g) = (
+            self.controller.total_mass_kg(),
+            self.controller.config().gravity_m_s2,
+        );
+        let bound =
+            |a: Option<f64>| a.map_or("unbounded".into(), |a| format!("{} m/s²", number(a)));
+        let most = max.map_or(String::new(), |a| {
+            format!(
+                ", so the thrust it asks for is at most {m:.3} kg × (g + {}) = {:.1} N",
+                number(a),
+                m * (g + a)
+            )
+        });
+        let payload_kg = (self.scenario.file.payload.as_ref()).map_or(0.0, |p| p.mass_kg);
+        let cause = match (payload_kg > 0.0, self.feed_forward) {
+            (true, false) => format!(
+                "the controller's mass ({m:.3} kg) leaves out the payload ({} kg): \
+                 compensation = \"feed_forward\" adds its weight, or raise \
+                 controller.altitude.output_max",
+                number(payload_kg)
+            ),
+            _ => "raise controller.altitude.output_max, or check that the rotors can \
+                  lift the vehicle"
+                .into(),
+        };
+        Some(format!(
+            "the altitude loop's command was at its limits ({} to {}{most}) for {saturated_s:.3} s \
+             from t = {:.3} s, and the altitude error reached {:.3} m: {cause}",
+            bound(min),
+            bound(max),
+            w.first_s.unwrap_or(0.0),
+            self.peaks.altitude_error_m,
+        ))
     }
 
     /// Appends the current state to the log.

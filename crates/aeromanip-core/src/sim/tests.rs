@@ -2918,3 +2918,96 @@ fn payload_adds_its_weight_at_grasp_and_removes_it_at_release() {
         "thrust after release {after} N vs {before} N"
     );
 }
+
+/// The altitude loop's command is `m (g + a)` with `a` within ±5 m/s² and `m` the
+/// controller's mass, which leaves out a payload: it holds a total weight up to
+/// `m (g + 5)`, whatever the rotors could give. Beyond it (pick-place with 6 kg) the UAV
+/// sinks, and the summary now says why; it used to end with no warning and no
+/// saturation. Within it (3 kg), or with feed-forward, there is no such warning.
+#[test]
+fn an_altitude_loop_at_its_limit_is_a_warning_naming_the_payload() {
+    let with = |kg: f64, compensation: &str| {
+        let sc = scenario(
+            "pick-place",
+            &[
+                ("payload.mass_kg", Value::Float(kg)),
+                ("simulation.duration_s", Value::Float(15.0)),
+                ("simulation.compensation", s(compensation)),
+            ],
+        );
+        let mut sim = Simulation::new(&sc).unwrap();
+        let summary = sim.run_to_end().unwrap();
+        let m = sim.controller().total_mass_kg();
+        let warned: Vec<String> = (summary.warnings.iter())
+            .filter(|w| w.starts_with("the altitude loop"))
+            .cloned()
+            .collect();
+        (summary, warned, m)
+    };
+    let g = 9.81;
+    let (summary, warned, m) = with(6.0, "none");
+    let total_kg = m + 6.0;
+    // Newton: the weight is above the most the loop asks for, so the UAV sinks.
+    assert!(total_kg * g > m * (g + 5.0));
+    assert!(summary.peak_altitude_error_m > 5.0, "{summary:?}");
+    assert_eq!(warned.len(), 1, "{:?}", summary.warnings);
+    let bound = format!("{m:.3} kg × (g + 5) = {:.1} N", m * (g + 5.0));
+    assert!(
+        warned[0].contains(&bound)
+            && warned[0].contains("leaves out the payload (6 kg)")
+            && warned[0].contains("compensation = \"feed_forward\""),
+        "{}",
+        warned[0]
+    );
+    // Within the bound, and with the payload's weight fed forward.
+    let (held, warned, m) = with(3.0, "none");
+    assert!((m + 3.0) * g < m * (g + 5.0));
+    assert!(
+        warned.is_empty() && held.peak_altitude_error_m < 0.5,
+        "{warned:?}"
+    );
+    let (fed, warned, _) = with(6.0, "feed_forward");
+    assert!(
+        warned.is_empty() && fed.peak_altitude_error_m < 0.1,
+        "{warned:?}"
+    );
+}
+
+/// A grasp or a rotor failure scheduled at or after the run's end never happens: the
+/// summary says so (it used to be only an unhappened event). One inside the run gives no
+/// such warning.
+#[test]
+fn an_event_past_the_end_of_the_run_is_a_warning() {
+    let never = |name: &str, overrides: &[(&str, Value)]| {
+        let (summary, _) = run(&scenario(name, overrides));
+        let w: Vec<String> = (summary.warnings.iter())
+            .filter(|w| w.contains("is not before the run's end"))
+            .cloned()
+            .collect();
+        (w, summary.events)
+    };
+    let grasp = [
+        ("payload.mass_kg", Value::Float(0.2)),
+        ("payload.attach_at_s", Value::Float(2.0)),
+        ("simulation.duration_s", Value::Float(2.0)),
+    ];
+    let (w, events) = never("pick-place", &grasp);
+    assert_eq!(
+        w,
+        [
+            "payload.attach_at_s = 2 s is not before the run's end (2 s, \
+          simulation.duration_s): the payload is never grasped"
+        ]
+    );
+    assert!(!events[0].happened);
+    let (w, _) = never(
+        "rotor-failure",
+        &[("simulation.duration_s", Value::Float(1.5))],
+    );
+    assert!(w.len() == 1 && w[0].ends_with("no rotor fails"), "{w:?}");
+    let (w, events) = never(
+        "rotor-failure",
+        &[("simulation.duration_s", Value::Float(2.5))],
+    );
+    assert!(w.is_empty() && events[0].happened, "{w:?}");
+}
