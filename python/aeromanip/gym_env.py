@@ -66,13 +66,50 @@ _POSITION_LOOP = ("position_hold", "feed_forward_and_position_hold")
 _ACTIONS = ("setpoint", "rotor_speeds")
 
 
+def _with_the_position_loop_closed(base: Any, keywords: Mapping[str, Any], overrides: Any) -> Any:
+    """``base`` with a compensation that closes the position loop: its own if it does;
+    else position hold added to it, unless the caller chose the open one."""
+    compensation = base.to_dict()["simulation"]["compensation"]
+    if compensation in _POSITION_LOOP:
+        return base
+    given = keywords.get("compensation", (overrides or {}).get("simulation.compensation"))
+    if given is not None:
+        raise ValueError(
+            f"compensation={given!r} leaves the position loop open, so the set-point "
+            f"action would do nothing; use one of {_POSITION_LOOP} (or 'position-hold', 'both')"
+        )
+    closed = {"none": "position_hold", "feed_forward": "feed_forward_and_position_hold"}
+    return native.Scenario(base, compensation=closed[compensation])
+
+
+def _steps_per_action(control_period_s: Any, step_s: float, settings: Mapping[str, Any]) -> int:
+    """RK4 steps of one env step: a whole number of the flight controller's periods,
+    where an action (a set-point, rotor speeds) takes effect: any other period would drop
+    some actions and hold the others unevenly."""
+    period = _checked("control_period_s", control_period_s, positive=True)
+    rate_hz = float(settings["simulation"]["control_rate_hz"])
+    control_steps = max(1, int(round(1.0 / (rate_hz * step_s))))
+    steps = period / step_s
+    whole = int(round(steps))
+    if whole < 1 or abs(whole - steps) > 1e-6 or whole % control_steps != 0:
+        raise ValueError(
+            f"control_period_s = {control_period_s} s is not a whole number of the flight "
+            f"controller's periods of {control_steps * step_s:g} s (simulation.control_rate_hz = "
+            f"{rate_hz:g} Hz): an action takes effect at a control sample, so other periods "
+            f"would drop some actions and hold others unevenly"
+        )
+    return whole
+
+
 class AerialManipulationEnv(gymnasium.Env):
     """Position set-point shaping for a UAV whose arm follows a scripted trajectory.
 
     Args:
         scenario: a shipped scenario name, a path or a :class:`aeromanip.Scenario`.
         action: what the action drives, ``"setpoint"`` or ``"rotor_speeds"`` (above).
-        control_period_s: simulated time of one env step (s); a whole number of RK4 steps.
+        control_period_s: simulated time of one env step (s); a whole number of the flight
+            controller's periods (``simulation.control_rate_hz``: 2 ms in the shipped
+            scenarios), where an action takes effect.
         max_setpoint_offset_m: set-point offset (m) of a full action ``|a_i| = 1``
             (``action="setpoint"``).
         max_speed_change: rotor speed change of a full action, as a fraction of the
@@ -84,8 +121,11 @@ class AerialManipulationEnv(gymnasium.Env):
         termination_penalty: reward given once when the episode terminates early.
         overrides: dotted-key scenario overrides (as :class:`aeromanip.Scenario`).
         **keywords: keyword scenario overrides (``duration_s=12.0``, ``model=...``).
-            With ``action="setpoint"``, ``compensation`` defaults to ``"position_hold"``
-            and must close the position loop, or the set-point would do nothing.
+            With ``action="setpoint"``, the position loop is closed: a scenario whose
+            ``compensation`` leaves it open gets ``"position_hold"`` (``"feed_forward"``:
+            ``"feed_forward_and_position_hold"``), and a ``compensation`` given here must
+            close it (any spelling :class:`aeromanip.Scenario` takes), or the set-point
+            would do nothing.
     """
 
     metadata: dict[str, Any] = {"render_modes": []}
@@ -125,14 +165,9 @@ class AerialManipulationEnv(gymnasium.Env):
         if not (0.0 < speed_change <= 1.0):
             raise ValueError(f"max_speed_change must satisfy 0 < change <= 1, got {max_speed_change}")
         self.max_speed_change = speed_change
-        if action == "setpoint":
-            keywords.setdefault("compensation", "position_hold")
-        if action == "setpoint" and keywords["compensation"] not in _POSITION_LOOP:
-            raise ValueError(
-                f"compensation={keywords['compensation']!r} leaves the position loop open, so the "
-                f"set-point action would do nothing; use one of {_POSITION_LOOP}"
-            )
         self._base = native.Scenario(scenario, overrides=dict(overrides or {}), **keywords)
+        if action == "setpoint":
+            self._base = _with_the_position_loop_closed(self._base, keywords, overrides)
         low, high = (float(payload_range_kg[0]), float(payload_range_kg[1]))
         if not (0.0 <= low <= high < 1e6):
             raise ValueError(f"payload_range_kg must satisfy 0 <= low <= high < 1e6 kg, got {payload_range_kg}")
@@ -153,13 +188,7 @@ class AerialManipulationEnv(gymnasium.Env):
         self.termination_penalty = _checked("termination_penalty", termination_penalty)
         self._warn_if_the_payload_comes_too_late(settings)
 
-        steps = control_period_s / self._base.step_s
-        self.steps_per_action = int(round(steps))
-        if self.steps_per_action < 1 or abs(self.steps_per_action - steps) > 1e-6:
-            raise ValueError(
-                f"control_period_s = {control_period_s} s is not a whole number of RK4 steps "
-                f"of {self._base.step_s} s"
-            )
+        self.steps_per_action = _steps_per_action(control_period_s, self._base.step_s, settings)
         self.control_period_s = self.steps_per_action * self._base.step_s
 
         self._sim = native.Simulator(self._base)

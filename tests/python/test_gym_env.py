@@ -124,7 +124,7 @@ def test_env_checker_passes_with_rotor_speed_actions() -> None:
 def test_bad_settings_are_rejected() -> None:
     with pytest.raises(ValueError, match="position loop open"):
         AerialManipulationEnv(compensation="none")
-    with pytest.raises(ValueError, match="whole number of RK4 steps"):
+    with pytest.raises(ValueError, match="whole number of the flight controller's periods of 0.002 s"):
         AerialManipulationEnv(control_period_s=0.0205)
     with pytest.raises(ValueError, match="no payload section"):
         AerialManipulationEnv("hover").reset(options={"payload_kg": 0.1})
@@ -191,3 +191,42 @@ def test_registered_with_gymnasium() -> None:
     obs, _ = env.reset(seed=3)
     assert obs.shape == (18,)
     env.close()
+
+
+def test_an_env_step_is_a_whole_number_of_control_periods() -> None:
+    """An action takes effect at a control sample (2 ms): with a 1 ms env step every other
+    action was dropped (alternating +1/-1 speed changes only ever sped the rotors up),
+    and with 3 ms they were held for 2 or 4 ms. Such periods are refused; 4 ms holds each
+    action for its whole env step."""
+    for period in (0.001, 0.003, float("nan"), -0.002):
+        with pytest.raises(ValueError, match="control_period_s"):
+            AerialManipulationEnv("hover", action="rotor_speeds", control_period_s=period)
+    env = AerialManipulationEnv("hover", action="rotor_speeds", control_period_s=0.004)
+    env.reset(seed=0)
+    hover = env.simulator.rotor_speed_rad_s.copy()
+    commanded = []
+    for k in range(6):
+        env.step(np.full(8, 1.0 if k % 2 == 0 else -1.0))
+        commanded.append(env.simulator.control_u[0])
+    # The thrust command follows the actions: up, down, up, ...
+    assert all((b - a) * (1 if k % 2 == 0 else -1) < 0 for k, (a, b) in enumerate(zip(commanded, commanded[1:])))
+    assert np.all(np.isfinite(hover))
+
+
+def test_the_scenario_keeps_its_own_compensation_and_aliases_are_taken() -> None:
+    """A scenario that closes the position loop keeps its compensation (feed-forward was
+    dropped for position hold), one that leaves it open gets position hold added, and
+    the spellings Scenario takes ('both', 'position-hold') are taken here too."""
+    import aeromanip
+
+    closed = aeromanip.load_scenario("pick-place", compensation="feed_forward_and_position_hold")
+    kept = AerialManipulationEnv(closed).simulator.scenario.to_dict()["simulation"]["compensation"]
+    assert kept == "feed_forward_and_position_hold"
+    fed = aeromanip.load_scenario("pick-place", compensation="feed_forward")
+    added = AerialManipulationEnv(fed).simulator.scenario.to_dict()["simulation"]["compensation"]
+    assert added == "feed_forward_and_position_hold"
+    for alias, canonical in (("both", "feed_forward_and_position_hold"), ("position-hold", "position_hold")):
+        env = AerialManipulationEnv(compensation=alias)
+        assert env.simulator.scenario.to_dict()["simulation"]["compensation"] == canonical
+    with pytest.raises(ValueError, match="compensation='feed-forward' leaves the position loop open"):
+        AerialManipulationEnv(compensation="feed-forward")
