@@ -67,6 +67,21 @@ def test_fixed_base_model_from_urdf(repo) -> None:
     assert free == {"lower": -np.inf, "upper": np.inf, "effort": np.inf, "velocity": np.inf}
 
 
+def test_a_shipped_urdf_loads_by_its_shipped_name(repo) -> None:
+    """The wheel carries the shipped URDFs: `shipped:urdf/arm_3dof.urdf` loads them (a pip
+    user has no assets folder; `Scenario.to_toml()` writes such names), the same model as
+    the file, and pickles; a name that is no asset lists those there are."""
+    import pickle
+
+    shipped = aeromanip.Model.from_urdf("shipped:urdf/arm_3dof.urdf", floating_base=False)
+    on_disk = aeromanip.Model.from_urdf(repo / "assets" / "urdf" / "arm_3dof.urdf", floating_base=False)
+    q = np.array([0.3, -0.5, 0.2])
+    np.testing.assert_array_equal(shipped.crba(q), on_disk.crba(q))
+    np.testing.assert_array_equal(pickle.loads(pickle.dumps(shipped)).crba(q), on_disk.crba(q))
+    with pytest.raises(aeromanip.ModelError, match=r"no shipped asset 'urdf/nope.urdf' \(shipped: shipped:urdf/"):
+        aeromanip.Model.from_urdf("shipped:urdf/nope.urdf")
+
+
 def test_forward_kinematics_and_centre_of_mass(arm_model: aeromanip.Model, rng: np.random.Generator) -> None:
     q, _ = random_state(arm_model, rng)
     X = arm_model.forward_kinematics(q)

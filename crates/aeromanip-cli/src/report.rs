@@ -267,8 +267,26 @@ pub fn inspect_text(file: &str) -> Result<String, String> {
     if is_shipped_name(file) {
         return scenario_text(&Scenario::load(file).map_err(|e| e.to_string())?);
     }
+    // A shipped scenario by its name; another shipped asset (`shipped:urdf/arm_3dof.urdf`)
+    // by its text.
+    let shipped_scenario = (file.strip_prefix(aeromanip_core::assets::SHIPPED_PREFIX))
+        .and_then(|p| {
+            aeromanip_core::assets::normalize(p)
+                .strip_prefix("scenarios/")
+                .map(String::from)
+        })
+        .and_then(|p| p.strip_suffix(".toml").map(String::from));
+    if let Some(name) = shipped_scenario.filter(|n| is_shipped_name(n)) {
+        return scenario_text(&Scenario::load(&name).map_err(|e| e.to_string())?);
+    }
     // Read once, then look: a pipe (`inspect <(…)`) cannot be read a second time.
-    let bytes = match std::fs::read(path) {
+    let read = match aeromanip_core::assets::shipped(file) {
+        Some(text) => text
+            .map(|t| t.as_bytes().to_vec())
+            .map_err(std::io::Error::other),
+        None => std::fs::read(path),
+    };
+    let bytes = match read {
         Ok(bytes) => bytes,
         // Not a path and not there: loading says it is not a shipped name.
         Err(_) if !path.exists() && !looks_like_path(file) => {

@@ -1487,3 +1487,36 @@ fn an_override_path_is_read_from_the_working_directory() {
         stderr(&o)
     );
 }
+
+/// `inspect` takes the shipped assets by their `shipped:` names (the binary carries them;
+/// a pip or cargo-install user has no assets folder), a vehicle file whose airframe is a
+/// shipped URDF shows its mass (it said "cannot be loaded"), and a name that is no asset
+/// lists those there are.
+#[test]
+fn inspect_takes_shipped_assets() {
+    let dir = scratch("inspect-shipped");
+    let assets = format!("{}/../../assets", env!("CARGO_MANIFEST_DIR"));
+    let out = |args: &[&str]| {
+        let o = aeromanip(args, &dir);
+        assert!(o.status.success(), "{args:?}: {}", stderr(&o));
+        String::from_utf8_lossy(&o.stdout).to_string()
+    };
+    let shipped = out(&["inspect", "shipped:urdf/arm_3dof.urdf"]);
+    let on_disk = out(&["inspect", &format!("{assets}/urdf/arm_3dof.urdf")]);
+    let body = |text: &str| text.lines().skip(1).collect::<Vec<_>>().join("\n");
+    assert_eq!(body(&shipped), body(&on_disk));
+    let airframe = "airframe shipped:urdf/s1000_body.urdf: mass 9.0000 kg";
+    assert!(out(&["inspect", "shipped:vehicles/s1000.toml"]).contains(airframe));
+    let vehicle = std::fs::read_to_string(format!("{assets}/vehicles/s1000.toml")).unwrap();
+    let mine = vehicle.replace("../urdf/s1000_body.urdf", "shipped:urdf/s1000_body.urdf");
+    std::fs::create_dir_all(dir.join("sub")).unwrap();
+    std::fs::write(dir.join("sub/mine.toml"), mine).unwrap();
+    assert!(out(&["inspect", "sub/mine.toml"]).contains(airframe));
+    let o = aeromanip(&["inspect", "shipped:urdf/nope.urdf"], &dir);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("no shipped asset 'urdf/nope.urdf' (shipped: shipped:urdf/"),
+        "{}",
+        stderr(&o)
+    );
+}

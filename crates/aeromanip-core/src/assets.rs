@@ -4,6 +4,33 @@
 //! A scenario names its vehicle and arm by path relative to itself; for an embedded
 //! scenario those paths resolve here first.
 
+/// The prefix of a path that names a shipped asset wherever the file naming it is
+/// (`vehicle = "shipped:vehicles/s1000.toml"`), as `Scenario::to_toml` writes them; a
+/// URDF (`UrdfSource::from_file`) and a vehicle's `body_urdf` take it too.
+pub const SHIPPED_PREFIX: &str = "shipped:";
+
+/// The embedded asset a path names with [`SHIPPED_PREFIX`]
+/// (`shipped:urdf/arm_3dof.urdf`): `None` for a path without the prefix, else its text,
+/// or the error that it names no asset, listing those of its kind (extension).
+pub fn shipped(path: &str) -> Option<Result<&'static str, String>> {
+    let asset = path.strip_prefix(SHIPPED_PREFIX)?;
+    Some(embedded(asset).ok_or_else(|| {
+        let kind = asset.rsplit_once('.').map_or("", |(_, e)| e);
+        let same_kind: Vec<String> = (EMBEDDED.iter())
+            .filter(|(p, _)| p.ends_with(&format!(".{kind}")))
+            .map(|(p, _)| format!("{SHIPPED_PREFIX}{p}"))
+            .collect();
+        let known = match same_kind.is_empty() {
+            true => EMBEDDED
+                .iter()
+                .map(|(p, _)| format!("{SHIPPED_PREFIX}{p}"))
+                .collect(),
+            false => same_kind,
+        };
+        format!("no shipped asset '{asset}' (shipped: {})", known.join(", "))
+    }))
+}
+
 /// `(path relative to assets/, contents)` of every embedded file.
 pub const EMBEDDED: &[(&str, &str)] = &[
     (

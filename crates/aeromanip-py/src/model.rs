@@ -128,8 +128,8 @@ fn homogeneous(X: &Transform) -> [f64; 16] {
 
 #[pymethods]
 impl PyModel {
-    /// Loads a URDF file; its root link becomes a floating base (`floating_base=True`) or is
-    /// fixed to the world.
+    /// Loads a URDF file, or a shipped one (`"shipped:urdf/arm_3dof.urdf"`); its root link
+    /// becomes a floating base (`floating_base=True`) or is fixed to the world.
     #[staticmethod]
     #[pyo3(signature = (path, *, floating_base = true))]
     fn from_urdf(py: Python<'_>, path: PathBuf, floating_base: bool) -> PyResult<Self> {
@@ -142,9 +142,12 @@ impl PyModel {
             .detach(|| Model::from_urdf_file(&path, base))
             .map_err(to_py_err)?;
         // Read again for the recipe: the file just read as a URDF.
-        let text = std::fs::read_to_string(&path).map_err(|e| {
-            ModelError::new_err(format!("cannot read URDF '{}': {e}", path.display()))
-        })?;
+        let cannot_read =
+            |e: String| ModelError::new_err(format!("cannot read URDF '{}': {e}", path.display()));
+        let text = match aeromanip_core::assets::shipped(&path.display().to_string()) {
+            Some(shipped) => shipped.map_err(cannot_read)?.to_string(),
+            None => std::fs::read_to_string(&path).map_err(|e| cannot_read(e.to_string()))?,
+        };
         let recipe = Recipe::Urdf {
             text,
             floating_base,

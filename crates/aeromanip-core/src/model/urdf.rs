@@ -34,14 +34,19 @@ pub struct UrdfSource {
 }
 
 impl UrdfSource {
-    /// Reads and checks a URDF file.
+    /// Reads and checks a URDF file, or the shipped URDF a `shipped:` path names
+    /// (`shipped:urdf/arm_3dof.urdf`, [`crate::assets::SHIPPED_PREFIX`]).
     pub fn from_file(path: impl AsRef<Path>) -> Result<Self, ModelError> {
         let path = path.as_ref();
         let name = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| ModelError::Io {
+        let io = |message: String| ModelError::Io {
             path: name.clone(),
-            message: e.to_string(),
-        })?;
+            message,
+        };
+        let text = match crate::assets::shipped(&name) {
+            Some(shipped) => shipped.map_err(io)?.to_string(),
+            None => std::fs::read_to_string(path).map_err(|e| io(e.to_string()))?,
+        };
         Self::from_str(&text, &name).map_err(|e| e.in_file(name))
     }
 

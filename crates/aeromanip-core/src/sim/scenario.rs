@@ -394,9 +394,7 @@ pub struct Scenario {
     pub arm_origin: Option<ScenarioOrigin>,
 }
 
-/// The prefix of a path that names a shipped asset wherever the file naming it is
-/// (`vehicle = "shipped:vehicles/s1000.toml"`), as [`Scenario::to_toml`] writes them.
-pub const SHIPPED_PREFIX: &str = "shipped:";
+pub use crate::assets::SHIPPED_PREFIX;
 
 impl ScenarioFile {
     /// Parses scenario TOML; `source_name` names it in errors.

@@ -255,6 +255,35 @@ mod tests {
         assert_eq!(vehicle.body_urdf_path(), expected);
     }
 
+    /// A `shipped:` airframe is named wherever the vehicle file is (it was joined to the
+    /// file's folder), and a shipped vehicle's own airframe resolves among the shipped
+    /// assets; both load.
+    #[test]
+    fn a_shipped_airframe_is_found_from_any_vehicle_file() {
+        let shipped = crate::assets::embedded("vehicles/s1000.toml").unwrap();
+        let vehicle = Vehicle::from_file_text(shipped, "shipped:vehicles/s1000.toml").unwrap();
+        let body = std::path::Path::new("shipped:urdf/s1000_body.urdf");
+        assert_eq!(vehicle.body_urdf_path(), body);
+        let mine = shipped.replace("../urdf/s1000_body.urdf", "shipped:urdf/s1000_body.urdf");
+        assert_ne!(mine, shipped);
+        let vehicle = Vehicle::from_file_text(&mine, "/some/folder/v.toml").unwrap();
+        assert_eq!(vehicle.body_urdf_path(), body);
+        let src = crate::model::UrdfSource::from_file(body).unwrap();
+        let text = crate::assets::embedded("urdf/s1000_body.urdf").unwrap();
+        assert_eq!(
+            src.robot.name,
+            urdf_rs::read_from_string(text).unwrap().name
+        );
+        let e = crate::model::UrdfSource::from_file("shipped:urdf/nope.urdf").unwrap_err();
+        let e = e.to_string();
+        assert!(
+            e.contains("no shipped asset 'urdf/nope.urdf'")
+                && e.contains("shipped:urdf/arm_3dof.urdf")
+                && !e.contains(".toml"),
+            "{e}"
+        );
+    }
+
     #[test]
     fn per_rotor_override_and_axis_normalisation() {
         let text = quad(

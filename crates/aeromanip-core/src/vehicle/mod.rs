@@ -85,7 +85,16 @@ impl Vehicle {
     pub fn from_file_text(text: &str, path: impl AsRef<Path>) -> Result<Self, VehicleError> {
         let path = path.as_ref();
         let mut vehicle = Vehicle::from_toml_str(text, &path.display().to_string())?;
-        if vehicle.body_urdf_path.is_relative() {
+        let prefix = crate::assets::SHIPPED_PREFIX;
+        let body = vehicle.body_urdf_path.to_string_lossy().to_string();
+        let shipped_vehicle = path.to_str().and_then(|p| p.strip_prefix(prefix));
+        if body.starts_with(prefix) || !vehicle.body_urdf_path.is_relative() {
+            // Named wherever the vehicle file is.
+        } else if let Some(asset) = shipped_vehicle {
+            // A shipped vehicle's airframe is a shipped asset beside it.
+            let joined = crate::assets::join(asset, &body);
+            vehicle.body_urdf_path = format!("{prefix}{joined}").into();
+        } else {
             let folder = path.parent().unwrap_or_else(|| Path::new(""));
             vehicle.body_urdf_path = folder.join(&vehicle.body_urdf_path);
         }
