@@ -116,6 +116,13 @@ pub fn summary_text(
             "  peak servo tracking error   {:>9.4} °",
             s.peak_servo_error_deg
         );
+        if s.peak_servo_error_m > 0.0 {
+            let _ = writeln!(
+                out,
+                "  peak servo tracking error   {:>9.4} m (prismatic joints)",
+                s.peak_servo_error_m
+            );
+        }
     }
     for event in &s.events {
         let when = if event.happened {

@@ -225,9 +225,12 @@ pub struct RunSummary {
     /// Time with the arm's servo at a joint's effort limit (s; 0 unless `arm_drive` is
     /// `servo`): its torque was clamped, so the arm lagged its trajectory.
     pub servo_saturation_s: f64,
-    /// Largest gap between the trajectory and a joint, at the servo's samples (deg; 0
-    /// unless `arm_drive` is `servo`).
+    /// Largest gap between the trajectory and a revolute joint, at the servo's samples
+    /// (deg; 0 unless `arm_drive` is `servo`).
     pub peak_servo_error_deg: f64,
+    /// The same for a prismatic joint (m; 0 without one).
+    #[serde(default)]
+    pub peak_servo_error_m: f64,
     /// Largest joint torque (or force) the arm needed, as a fraction of that joint's
     /// URDF effort limit, at the log samples (where the torques are computed); over 1,
     /// the motion asks more than the joint has (a prescribed arm follows its trajectory
@@ -287,8 +290,22 @@ struct EffortWatch {
 struct ServoWatch {
     /// Samples at which some joint asked for more than its effort limit.
     saturated_ticks: u64,
-    /// Largest |trajectory − joint position| at a sample (rad).
+    /// The first such sample's time (s) and joint.
+    first_saturated: Option<(f64, usize)>,
+    /// Largest |trajectory − joint position| at a sample, of a revolute joint (rad) and
+    /// of a prismatic one (m).
     peak_error_rad: f64,
+    peak_error_m: f64,
+}
+
+/// The farthest an arm joint went past its URDF position limits, at the log samples.
+#[derive(Clone, Copy, Debug, Default)]
+struct RangeWatch {
+    /// How far past (rad or m), which joint, its position and when (s).
+    excess: f64,
+    joint: usize,
+    position: f64,
+    time_s: f64,
 }
 
 /// How long the altitude loop's command sat at its output limits, at the control
@@ -347,10 +364,14 @@ pub struct Simulation {
     saturated_steps: u64,
     altitude_watch: AltitudeWatch,
     servo_watch: ServoWatch,
+    range_watch: RangeWatch,
     effort_watch: EffortWatch,
     /// The arm joints' effort limits (infinite for none), in log order, with their unit
     /// (N·m, or N for a prismatic joint).
     effort_limits: Vec<(f64, &'static str)>,
+    /// The arm joints' position limits `(lower, upper)` and whether each is prismatic, in
+    /// log order.
+    position_limits: Vec<(f64, f64, bool)>,
     peaks: Peaks,
     start_position: Vector3<f64>,
     log: SimLog,
@@ -849,8 +870,15 @@ impl Simulation {
             saturated_steps: 0,
             altitude_watch: AltitudeWatch::default(),
             servo_watch: ServoWatch::default(),
+            range_watch: RangeWatch::default(),
             effort_watch: EffortWatch::default(),
             effort_limits: models[0].joints[1..].iter().map(effort_limit).collect(),
+            position_limits: (models[0].joints[1..].iter())
+                .map(|j| {
+                    let linear = matches!(j.kind, JointKind::Prismatic { .. });
+                    (j.limits.lower, j.limits.upper, linear)
+                })
+                .collect(),
             peaks: Peaks::default(),
             start_position,
             log,
@@ -1381,9 +1409,17 @@ impl Simulation {
             let de = self.joint_v[j] - self.state.v[6 + j];
             let limit = model.joints[1 + j].limits.effort;
             let wanted = tau_ff[6 + j] + kp * e + kd * de;
-            saturated |= wanted.abs() > limit;
+            if wanted.abs() > limit && !saturated {
+                saturated = true;
+                self.servo_watch.first_saturated.get_or_insert((t, j));
+            }
             held_torque_n_m[j] = wanted.clamp(-limit, limit);
-            self.servo_watch.peak_error_rad = self.servo_watch.peak_error_rad.max(e.abs());
+            let watch = &mut self.servo_watch;
+            let peak = match model.joints[1 + j].kind {
+                JointKind::Prismatic { .. } => &mut watch.peak_error_m,
+                _ => &mut watch.peak_error_rad,
+            };
+            *peak = peak.max(e.abs());
         }
         if saturated {
             self.servo_watch.saturated_ticks += 1;
@@ -1701,6 +1737,8 @@ impl Simulation {
         if let Some(w) = self.altitude_warning() {
             warnings.push(w);
         }
+        warnings.extend(self.servo_warning());
+        warnings.extend(self.range_warning());
         // A grasp or a failure scheduled at or after the end never happens in this run.
         let run_s = self.total_steps as f64 * self.step_s;
         let file = &self.scenario.file;
@@ -1784,6 +1822,60 @@ impl Simulation {
         ))
     }
 
+    /// The warning of a servo at a joint's effort limit for
+    /// [`ALTITUDE_SATURATION_WARNING_S`] or more: the arm did not follow its trajectory.
+    fn servo_warning(&self) -> Option<String> {
+        let w = &self.servo_watch;
+        let saturated_s =
+            (w.saturated_ticks * self.control_every).min(self.step) as f64 * self.step_s;
+        let (t, j) = w.first_saturated?;
+        if saturated_s < ALTITUDE_SATURATION_WARNING_S {
+            return None;
+        }
+        let (limit, unit) = self.effort_limits[j];
+        let lag = match (w.peak_error_rad > 0.0, w.peak_error_m > 0.0) {
+            (true, true) => format!(
+                "{:.3}° and {:.4} m",
+                w.peak_error_rad.to_degrees(),
+                w.peak_error_m
+            ),
+            (false, true) => format!("{:.4} m", w.peak_error_m),
+            _ => format!("{:.3}°", w.peak_error_rad.to_degrees()),
+        };
+        Some(format!(
+            "the arm's servo was at a joint's effort limit for {saturated_s:.3} s, first joint \
+             '{}' ({} {unit}) at t = {t:.3} s, and lagged its trajectory by up to {lag}: the \
+             joints cannot drive this motion (raise their URDF effort limits, or slow the \
+             trajectory)",
+            self.log.joint_names[j],
+            number(limit),
+        ))
+    }
+
+    /// The warning of a joint that went past its URDF position limits
+    /// ([`RangeWatch`]), in degrees for a revolute joint and metres for a prismatic one.
+    fn range_warning(&self) -> Option<String> {
+        let w = &self.range_watch;
+        if w.excess <= 0.0 {
+            return None;
+        }
+        let (lower, upper, linear) = self.position_limits[w.joint];
+        let (unit, scale) = if linear {
+            ("m", 1.0)
+        } else {
+            ("°", 1f64.to_degrees())
+        };
+        Some(format!(
+            "joint '{}' went past its position limits [{}, {}] {unit} to {:.4} {unit} at \
+             t = {:.3} s (at the log samples): nothing stops a joint at its limits here",
+            self.log.joint_names[w.joint],
+            number(lower * scale),
+            number(upper * scale),
+            w.position * scale,
+            w.time_s,
+        ))
+    }
+
     /// Appends the current state to the log.
     fn record(&mut self) -> Result<(), SimError> {
         let k = self.kinematics();
@@ -1825,7 +1917,31 @@ impl Simulation {
         log.allocation_status.push(status);
         log.saturated_rotors.push(saturated);
         self.watch_efforts(t);
+        self.watch_ranges(t);
         Ok(())
+    }
+
+    /// Keeps the logged joint position (just recorded) farthest past its URDF limits: a
+    /// servo arm that cannot hold its trajectory may leave them (nothing stops a joint
+    /// there; a prescribed trajectory is checked against them when it is built).
+    fn watch_ranges(&mut self, t: f64) {
+        let nj = self.log.joint_count();
+        let logged = &self.log.joint_position_rad;
+        let Some(q) = logged.get(logged.len().saturating_sub(nj)..) else {
+            return;
+        };
+        for (j, (&x, &(lower, upper, _))) in q.iter().zip(&self.position_limits).enumerate() {
+            let excess = (lower - x).max(x - upper);
+            // Past round-off: a trajectory may end on its limit.
+            if excess > 1e-9 * (1.0 + x.abs()) && excess > self.range_watch.excess {
+                self.range_watch = RangeWatch {
+                    excess,
+                    joint: j,
+                    position: x,
+                    time_s: t,
+                };
+            }
+        }
     }
 
     /// Summary of the run so far.
@@ -1868,6 +1984,7 @@ impl Simulation {
                 .min(self.step) as f64
                 * self.step_s,
             peak_servo_error_deg: self.servo_watch.peak_error_rad.to_degrees(),
+            peak_servo_error_m: self.servo_watch.peak_error_m,
             peak_effort_use: self.effort_watch.peak_use,
             warnings: self.warnings(),
             wall_s: self.wall_s,

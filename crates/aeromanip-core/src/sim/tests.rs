@@ -469,7 +469,8 @@ fn the_summary_lists_each_event_at_its_step_and_whether_the_run_reached_it() {
 }
 
 /// What no error stops but a user should know is said: a prescribed arm asking a joint
-/// for more than its effort limit (a heavy payload), a trajectory longer than the run.
+/// for more than its effort limit (a heavy payload), a servo arm lagging at its limits,
+/// a trajectory longer than the run.
 #[test]
 fn the_summary_warns_of_effort_overruns_and_a_trajectory_cut_short() {
     let f = Value::Float;
@@ -495,17 +496,28 @@ fn the_summary_warns_of_effort_overruns_and_a_trajectory_cut_short() {
         w.starts_with("joint 'joint") && w.contains("of its effort limit"),
         "{w}"
     );
-    // The servo holds the limits instead: it lags, and says so in its own fields.
+    // The servo holds the limits instead: it lags, in its own fields and a warning of
+    // its own (joint 3, the wrist, first).
     let servo = [
         ("payload.mass_kg", f(3.0)),
         ("simulation.arm_drive", s("servo")),
     ];
     let held = run(&scenario("pick-place", &servo)).0;
     assert!(
-        held.peak_effort_use <= 1.0 + 1e-12
-            && held.warnings.is_empty()
-            && held.servo_saturation_s > 0.0,
+        held.peak_effort_use <= 1.0 + 1e-12 && held.servo_saturation_s > 0.0,
         "{held:?}"
+    );
+    assert_eq!(held.warnings.len(), 1, "{:?}", held.warnings);
+    let lag = format!(
+        "lagged its trajectory by up to {:.3}°",
+        held.peak_servo_error_deg
+    );
+    assert!(
+        held.warnings[0].starts_with("the arm's servo was at a joint's effort limit for ")
+            && held.warnings[0].contains("first joint 'joint3' (2 N·m)")
+            && held.warnings[0].contains(&lag),
+        "{:?}",
+        held.warnings
     );
     let short = run(&scenario(
         "pick-place",
@@ -3010,4 +3022,76 @@ fn an_event_past_the_end_of_the_run_is_a_warning() {
         &[("simulation.duration_s", Value::Float(2.5))],
     );
     assert!(w.is_empty() && events[0].happened, "{w:?}");
+}
+
+/// A servo arm that cannot hold its load: a 0.8 kg carriage on a prismatic joint
+/// (downwards) with a 3 N effort limit against its 7.85 N weight. The servo pushes back
+/// at its limit throughout, so the carriage falls at `g − 3 / 0.8` from rest under a
+/// hovering UAV: `x = ½ (g − F/m) t²` (Newton), 194 m after 8 s, far past its 0.3 m
+/// upper limit. The summary gives the lag in metres (it was 11 105 "degrees") and warns
+/// of both the saturation and the limit; it used to say nothing.
+#[test]
+fn a_servo_arm_past_its_effort_and_position_limits_is_warned_of() {
+    let dir = temp_dir("weak-slider");
+    let urdf = r#"<robot name="prism">
+  <link name="rail"/>
+  <joint name="slider" type="prismatic">
+    <parent link="rail"/><child link="carriage"/><axis xyz="0 0 -1"/>
+    <limit lower="0" upper="0.3" effort="3" velocity="0.5"/>
+  </joint>
+  <link name="carriage">
+    <inertial><mass value="0.8"/><inertia ixx="1e-3" ixy="0" ixz="0" iyy="1e-3" iyz="0" izz="1e-3"/></inertial>
+  </link>
+</robot>"#;
+    std::fs::write(dir.join("prism.urdf"), urdf).unwrap();
+    let moves: toml::Table = toml::from_str(
+        "s = [{ to_rad = [0.3], duration_s = 2.0 }, { to_rad = [0.0], duration_s = 2.0 }]",
+    )
+    .unwrap();
+    let table = |text: &str| Value::Table(toml::from_str(text).unwrap());
+    let sc = scenario(
+        "hover",
+        &[
+            ("arm", s(dir.join("prism.urdf").to_str().unwrap())),
+            (
+                "initial",
+                table("position_m = [0.0, 0.0, 10.0]\njoint_positions = [0.0]"),
+            ),
+            ("trajectory.segments", moves["s"].clone()),
+            ("simulation.duration_s", Value::Float(8.0)),
+            ("simulation.arm_drive", s("servo")),
+        ],
+    );
+    let (summary, log) = run(&sc);
+    let fall = 0.5 * (9.81 - 3.0 / 0.8) * 8.0f64.powi(2);
+    let x = *log.joint_position_rad.last().unwrap();
+    assert!((x - fall).abs() < 0.01 * fall, "{x} vs {fall}");
+    assert!(
+        (summary.peak_servo_error_m - x).abs() < 0.01 * fall,
+        "{summary:?}"
+    );
+    assert_eq!(summary.peak_servo_error_deg, 0.0);
+    assert!(summary.servo_saturation_s > 7.9, "{summary:?}");
+    let w = &summary.warnings;
+    assert!(
+        w.iter().any(|w| w.starts_with(
+            "the arm's servo was at a joint's effort limit for 8.000 s, first joint 'slider' (3 N)"
+        )),
+        "{w:?}"
+    );
+    let past = format!(
+        "joint 'slider' went past its position limits [0, 0.3] m to {x:.4} m at t = 8.000 s"
+    );
+    assert!(w.iter().any(|w| w.starts_with(&past)), "{w:?}");
+    // A servo arm that keeps up warns of neither.
+    let sc = scenario("pick-place", &[("simulation.arm_drive", s("servo"))]);
+    let (summary, _) = run(&sc);
+    assert!(
+        !summary
+            .warnings
+            .iter()
+            .any(|w| w.contains("servo") || w.contains("position limits")),
+        "{:?}",
+        summary.warnings
+    );
 }
