@@ -69,13 +69,24 @@ impl ModelBuilder {
             return Err(ModelError::DuplicateName {
                 kind: "body",
                 name: body_name.into(),
+                note: String::new(),
             });
         }
         check_link_name(body_name, self.frames.iter().any(|f| f.name == body_name))?;
-        if self.joints.iter().any(|j| j.name == joint_name) {
+        if let Some(first) = self.joints.iter().position(|j| j.name == joint_name) {
+            // The URDF loader names a floating base's joint after its root link.
+            let free = first == 0 && matches!(self.joints[0].kind, JointKind::Free);
+            let note = match free {
+                true => format!(
+                    " (the floating base's free joint, named after its root link '{}')",
+                    self.bodies[0].name
+                ),
+                false => String::new(),
+            };
             return Err(ModelError::DuplicateName {
                 kind: "joint",
                 name: joint_name.into(),
+                note,
             });
         }
         check_limits(joint_name, &limits)?;
@@ -123,6 +134,7 @@ impl ModelBuilder {
             return Err(ModelError::DuplicateName {
                 kind: "frame",
                 name: name.into(),
+                note: String::new(),
             });
         }
         check_link_name(name, self.bodies.iter().any(|b| b.name == name))?;
@@ -359,8 +371,16 @@ pub const WORLD_FRAME: &str = "world";
 /// already has (`taken`): a body and a frame of one name would be two frames of one name
 /// in a transform tree.
 fn check_link_name(name: &str, taken: bool) -> Result<(), ModelError> {
-    if name == WORLD_FRAME || taken {
-        return Err(ModelError::ReservedName { name: name.into() });
-    }
-    Ok(())
+    let why = match (name == WORLD_FRAME, taken) {
+        (true, _) => "'world' names the world frame, as in ROS (rename the link)",
+        (false, true) => {
+            "the model it is attached to already has a link of that name (an arm's links \
+             must not repeat the airframe's: rename it in the arm URDF)"
+        }
+        (false, false) => return Ok(()),
+    };
+    Err(ModelError::ReservedName {
+        name: name.into(),
+        why,
+    })
 }

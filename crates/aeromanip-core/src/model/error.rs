@@ -95,16 +95,18 @@ pub enum ModelError {
         lower: f64,
         upper: f64,
     },
-    /// Two links, joints or frames share a name.
-    #[error("duplicate {kind} name '{name}'")]
-    DuplicateName { kind: &'static str, name: String },
+    /// Two links, joints or frames share a name; `note` says whose the first is, when
+    /// not the file's own (`""` otherwise).
+    #[error("duplicate {kind} name '{name}'{note}")]
+    DuplicateName {
+        kind: &'static str,
+        name: String,
+        note: String,
+    },
     /// A link is named `world`, or as a link of the model it is attached to (an arm's
-    /// root named as the airframe's).
-    #[error(
-        "link name '{name}' is taken: 'world' names the world frame, and a link attached to a \
-         model must not repeat one of its link names (rename it)"
-    )]
-    ReservedName { name: String },
+    /// root named as the airframe's); `why` says which.
+    #[error("link name '{name}' is taken: {why}")]
+    ReservedName { name: String, why: &'static str },
     /// A body or frame named in a call does not exist.
     #[error("no {kind} named '{name}' in the model")]
     NotFound { kind: &'static str, name: String },

@@ -98,7 +98,29 @@ fn link_names_that_would_clash_in_the_transform_tree_are_refused() {
         .attach_urdf(&arm, 0, Transform::identity())
         .unwrap_err()
         .to_string();
-    assert!(e.contains("link name 'base_link' is taken"), "{e}");
+    assert!(
+        e.contains("link name 'base_link' is taken: the model it is attached to already has a link of that name"),
+        "{e}"
+    );
+    let e = error_of(&world);
+    assert!(e.contains("'world' names the world frame"), "{e}");
+    // A joint named as the airframe's free joint: said whose it is (the file has one).
+    let arm = robot(&format!(
+        r#"<link name="mount"/>{}{}"#,
+        link("l1"),
+        revolute("base_link_free", "mount", "l1", "1 0 0")
+    ));
+    let arm = UrdfSource::from_str(&arm, "arm.urdf").unwrap();
+    let mut b = ModelBuilder::from_urdf(&airframe, BaseKind::Floating).unwrap();
+    let e = b
+        .attach_urdf(&arm, 0, Transform::identity())
+        .unwrap_err()
+        .to_string();
+    assert_eq!(
+        e,
+        "duplicate joint name 'base_link_free' (the floating base's free joint, named after \
+         its root link 'base_link')"
+    );
     // An arm rooted at `world`, as ROS arms are, mounts: that root is the mount.
     let ros = robot(&format!(
         r#"<link name="world"/>{}{}"#,

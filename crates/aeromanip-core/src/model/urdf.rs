@@ -148,6 +148,7 @@ impl UrdfSource {
             return Err(ModelError::DuplicateName {
                 kind: "link",
                 name: dup,
+                note: String::new(),
             });
         }
         let mut parent_joint: HashMap<&str, &str> = HashMap::new();
