@@ -62,6 +62,12 @@ def test_batch_errors() -> None:
         aeromanip.run_batch([good, good, heavy])
     results = aeromanip.run_batch([heavy, good], return_exceptions=True)
     assert isinstance(results[0], aeromanip.ScenarioError) and str(results[0]).startswith("scenarios[0]: ")
+    # ... and before any run: a sweep with one bad point used to run the others first.
+    finished = []
+    negative = aeromanip.load_scenario("pick-place", payload_kg=-1.0)
+    with pytest.raises(aeromanip.ScenarioError, match=r"^scenarios\[3\]: .*payload.mass_kg = -1"):
+        aeromanip.run_batch([good] * 3 + [negative], threads=1, progress=lambda done, total: finished.append(done))
+    assert finished == []
     assert isinstance(results[1], aeromanip.RunResult)
     for threads in (0, -1):
         with pytest.raises(ValueError, match=f"threads = {threads}: must be >= 1"):

@@ -1160,7 +1160,10 @@ pub fn compare(
 /// names the run by its index (`scenarios[2]: …`; a `DivergenceError`'s `reason` starts
 /// with it). An item
 /// that is not a scenario (an unknown name, a bad file) raises before any run starts,
-/// naming its index, whatever `return_exceptions` says: it is bad input, not a run.
+/// naming its index, whatever `return_exceptions` says: it is bad input, not a run. So
+/// does a setting every run checks at its start (a negative payload, a trajectory past a
+/// joint's limits) unless `return_exceptions=True`, where it takes that run's place: it
+/// used to wait until the runs before it had run.
 /// `progress(done_runs, total_runs)`, if given, is called as runs finish (looked at every
 /// 50 ms) and at the end; an exception from it, or Ctrl-C, stops the batch and is raised.
 #[pyfunction]
@@ -1184,6 +1187,17 @@ pub fn run_batch<'py>(
     for (i, item) in scenarios.try_iter()?.enumerate() {
         let item = item?;
         list.push(scenario_arg(&item, None, None).map_err(|e| indexed(py, i, e))?);
+    }
+    if !return_exceptions {
+        // What a run would refuse at its start, before any run: a sweep with one bad
+        // point fails at once, not after the others have run.
+        let refused = py.detach(|| {
+            (list.iter().enumerate())
+                .find_map(|(i, scenario)| Simulation::new(scenario).err().map(|e| (i, e)))
+        });
+        if let Some((i, e)) = refused {
+            return Err(indexed(py, i, to_py_err(e)));
+        }
     }
     let outcomes = batch(py, &list, threads, progress.as_ref())?;
     let out = PyList::empty(py);
