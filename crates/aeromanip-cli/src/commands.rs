@@ -5,7 +5,9 @@ use crate::{AllocatorArg, ArmDriveArg, CompensationArg, ModelArg, RunArgs, UavMo
 use aeromanip_cli::atomic::{self, writable_destination, Interrupt};
 use aeromanip_cli::mcap_log::write_run_mcap_interruptible;
 use aeromanip_cli::plot::write_svg_interruptible;
-use aeromanip_core::sim::compare::{comparison_scenarios, run_batch_cancellable, COMPARED_MODELS};
+use aeromanip_core::sim::compare::{
+    comparison_scenarios, RunResult, CANCEL_CHECK_STEPS, COMPARED_MODELS,
+};
 use aeromanip_core::sim::{
     ignored_override, sets_model, with_named_allocator, Comparison, ModelKind, NamedAllocator,
     RunSummary, Scenario, ScenarioError, SimError, Simulation,
@@ -566,7 +568,17 @@ pub fn compare(name: &str, args: &RunArgs) -> Result<(), CliError> {
     };
     let log_outputs = logs.iter().map(|p| (LOG, p.as_path()));
     check_outputs(log_outputs.chain(args.plot.as_deref().map(|p| (PLOT, p))))?;
-    let comparison = compare_unless_interrupted(&scenario)?;
+    let runs = run_compared_models(&scenario)?;
+    if (runs.iter()).any(|(_, outcome)| matches!(outcome, Err(SimError::Diverged { .. }))) {
+        return Err(compared_diverged(&runs, args, &logs));
+    }
+    let results = runs.into_iter().map(|(sim, outcome)| {
+        outcome.map(|summary| RunResult {
+            summary,
+            log: sim.log().clone(),
+        })
+    });
+    let comparison = Comparison::from_runs(&scenario, results)?;
     let title = report::plot_title(&scenario);
     let written = write_outputs(compare_jobs(
         &scenario,
@@ -621,22 +633,95 @@ fn refuse_options_without_effect(
 
 /// The three models of `scenario` in parallel, as `sim::compare` runs them, stopped by
 /// Ctrl-C. The time reported is that of the first model that was stopped.
-fn compare_unless_interrupted(scenario: &Scenario) -> Result<Comparison, CliError> {
+fn run_compared_models(scenario: &Scenario) -> Result<Vec<ComparedRun>, CliError> {
     let scenarios = comparison_scenarios(scenario);
-    let results = run_batch_cancellable(&scenarios, 3, &interrupt::REQUESTED, &|_| {});
+    // Each simulation is built first: a setting one refuses is bad input, not a run.
+    let mut sims: Vec<Simulation> = (scenarios.iter())
+        .map(Simulation::new)
+        .collect::<Result<_, _>>()?;
+    let stop = |_, _| match interrupt::requested() {
+        true => ControlFlow::Break(()),
+        false => ControlFlow::Continue(()),
+    };
+    let outcomes: Vec<Result<RunSummary, SimError>> = std::thread::scope(|scope| {
+        let running: Vec<_> = (sims.iter_mut())
+            .map(|sim| scope.spawn(move || sim.run(CANCEL_CHECK_STEPS, stop)))
+            .collect();
+        let joined = running.into_iter().map(|run| run.join());
+        joined
+            .map(|r| r.unwrap_or_else(|e| std::panic::resume_unwind(e)))
+            .collect()
+    });
     if interrupt::requested() {
-        let time_s = results.iter().find_map(|r| match r {
-            Some(Err(SimError::Interrupted { time_s })) => Some(*time_s),
+        let time_s = outcomes.iter().find_map(|r| match r {
+            Err(SimError::Interrupted { time_s }) => Some(*time_s),
             _ => None,
         });
         return Err(interrupted(time_s));
     }
-    // Without Ctrl-C every run ran: a skipped one (`None`) cannot happen.
-    let results: Vec<_> = results
-        .into_iter()
-        .map(|r| r.ok_or_else(|| interrupted(None)))
-        .collect::<Result<_, _>>()?;
-    Ok(Comparison::from_runs(scenario, results)?)
+    Ok(sims.into_iter().zip(outcomes).collect())
+}
+
+/// A compared model's simulation, kept after its run, and how the run ended.
+type ComparedRun = (Simulation, Result<RunSummary, SimError>);
+
+/// `compare` where some model diverged: each diverged model's flight goes to
+/// `FILE-MODEL.diverged.mcap` and each finished one's to its log, as `run` would write
+/// them, and with `--json` every model's summary (so far, with `diverged`, for those that
+/// diverged) goes to standard output. The message names every diverged model and what
+/// was written. There is no comparison: the models did not cover the same flight.
+fn compared_diverged(runs: &[ComparedRun], args: &RunArgs, logs: &[PathBuf]) -> CliError {
+    // `logs` is empty without `--out`, else one per run.
+    let paths: Vec<Option<PathBuf>> = (runs.iter().enumerate())
+        .map(|(k, (_, outcome))| match outcome {
+            Ok(_) => logs.get(k).cloned(),
+            Err(_) => logs.get(k).and_then(|log| diverged_log_path(log)),
+        })
+        .collect();
+    let jobs: Vec<Job> = (runs.iter().zip(&paths))
+        .filter_map(|((sim, _), path)| {
+            let path = path.as_deref()?;
+            let (scenario, kind, summary) = (sim.scenario(), sim.model_kind(), sim.summary());
+            Some(Job::new(LOG, path, move |i| {
+                write_run_mcap_interruptible(path, scenario, kind, sim.log(), &summary, Some(i))
+            }))
+        })
+        .collect();
+    let written = write_outputs(jobs);
+    let failures: Vec<String> = (runs.iter())
+        .filter_map(|(sim, outcome)| match outcome {
+            Err(SimError::Diverged { time_s, reason }) => Some(format!(
+                "the {} model diverged at t = {time_s:.3} s: {reason}",
+                sim.model_kind().name()
+            )),
+            _ => None,
+        })
+        .collect();
+    let mut message = failures.join("; ");
+    match &written {
+        Ok(names) if !names.is_empty() => {
+            message += &format!("; written: {} (no comparison)", names.join(", "))
+        }
+        Ok(_) => message += " (no comparison)",
+        Err(e) => message += &format!("; the logs could not all be written: {e}"),
+    }
+    if args.json {
+        let mut models = serde_json::Map::new();
+        for (sim, outcome) in runs {
+            let mut json = serde_json::to_value(sim.summary()).unwrap_or_default();
+            if let Err(SimError::Diverged { time_s, reason }) = outcome {
+                json["diverged"] = serde_json::json!({ "time_s": time_s, "reason": reason });
+            }
+            models.insert(sim.model_kind().name().into(), json);
+        }
+        let scenario = runs
+            .first()
+            .map_or("", |(sim, _)| sim.scenario().file.name.as_str());
+        let json = serde_json::json!({ "scenario": scenario, "models": models });
+        let text = serde_json::to_string_pretty(&json).unwrap_or_default() + "\n";
+        let _ = emit_after(&text, &[]);
+    }
+    CliError::Diverged(message)
 }
 
 /// The outputs of `compare`: one log per run (`logs` is empty without `--out`, else one

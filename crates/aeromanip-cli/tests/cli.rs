@@ -1520,3 +1520,59 @@ fn inspect_takes_shipped_assets() {
         stderr(&o)
     );
 }
+
+/// `compare` where one model diverges (the decoupled one drifts past 0.118 m, the others
+/// stop at 0.111 m): every finished model's log and the diverged one's flight
+/// (`-decoupled.diverged.mcap`) are written, and `--json` gives each model's summary, the
+/// diverged one's so far with its `diverged` entry. It used to write nothing, print
+/// nothing and name only the first model that failed.
+#[test]
+fn compare_with_a_diverged_model_writes_what_ran() {
+    let dir = scratch("compare-diverged");
+    let o = aeromanip(
+        &[
+            "compare",
+            "pick-place",
+            "--set",
+            "limits.max_excursion_m=0.118",
+            "--out",
+            "c.mcap",
+            "--json",
+        ],
+        &dir,
+    );
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    let err = stderr(&o);
+    assert!(
+        err.contains("the decoupled model diverged at t = ")
+            && !err.contains("the coupled model diverged")
+            && err.contains("'c-decoupled.diverged.mcap'")
+            && err.contains("(no comparison)"),
+        "{err}"
+    );
+    for file in [
+        "c-coupled.mcap",
+        "c-corrected.mcap",
+        "c-decoupled.diverged.mcap",
+    ] {
+        assert!(dir.join(file).is_file(), "{file}");
+    }
+    assert!(!dir.join("c-decoupled.mcap").exists());
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let models = v["models"].as_object().unwrap();
+    assert_eq!(models.len(), 3);
+    for (name, summary) in models {
+        let diverged = &summary["diverged"];
+        match name.as_str() {
+            "decoupled" => {
+                let t = diverged["time_s"].as_f64().unwrap();
+                assert!(0.0 < t && t < 30.0, "{t}");
+                assert_eq!(summary["duration_s"].as_f64(), Some(t));
+            }
+            _ => {
+                assert!(diverged.is_null(), "{name}: {diverged}");
+                assert_eq!(summary["steps"].as_u64(), Some(30_000), "{name}");
+            }
+        }
+    }
+}
