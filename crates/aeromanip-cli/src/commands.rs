@@ -274,13 +274,36 @@ fn in_named_option(e: ScenarioError, scenario: &Scenario, args: &RunArgs) -> Cli
     }
     if option == "--payload" && scenario.file.payload.is_none() {
         let kg = args.scenario.payload.unwrap_or_default();
+        let Some(arm) = &scenario.arm_urdf else {
+            return bad(format!(
+                "--payload {kg}: scenario '{}' has no arm to carry a payload (give it one: \
+                 --set arm=shipped:urdf/arm_3dof.urdf, and a [payload] table)",
+                scenario.file.name
+            ));
+        };
+        // The default frame is `gripper_tip`; an arm without one names its own.
+        let frame = match payload_frame_of(arm) {
+            Some(f) if f != "gripper_tip" => format!(", frame = \"{f}\""),
+            _ => String::new(),
+        };
         return bad(format!(
             "--payload {kg}: scenario '{}' has no [payload] table (when and where the \
-             gripper grasps it); give one: --set 'payload={{mass_kg = {kg}, attach_at_s = T}}'",
+             gripper grasps it); give one: --set 'payload={{mass_kg = {kg}{frame}, \
+             attach_at_s = T}}'",
             scenario.file.name
         ));
     }
     bad(format!("{option}: {reason}"))
+}
+
+/// The frame a payload would most likely take on `arm`: `gripper_tip` if it has one, else
+/// the last link it attaches by a fixed joint (a tool), else its root.
+fn payload_frame_of(arm: &aeromanip_core::model::UrdfSource) -> Option<String> {
+    if arm.robot.links.iter().any(|l| l.name == "gripper_tip") {
+        return Some("gripper_tip".into());
+    }
+    let tool = arm.fixed_links().last().map(String::from);
+    tool.or_else(|| arm.root_link().ok())
 }
 
 fn overrides(args: &RunArgs) -> Result<Vec<(String, toml::Value)>, CliError> {

@@ -1271,6 +1271,29 @@ fn refused_options_are_named_as_typed() {
         "{}",
         stderr(&o)
     );
+    // The `--set` it suggests runs as given (the 1-DOF arm's frame is `tip`, not the
+    // default `gripper_tip`, which the hint used to leave to the default).
+    let err = stderr(&o);
+    let (_, suggested) = err.split_once("--set '").unwrap();
+    let suggested = suggested
+        .trim_end()
+        .trim_end_matches('\'')
+        .replace("= T", "= 3.0");
+    assert!(suggested.contains("frame = \"tip\""), "{suggested}");
+    let o = aeromanip(
+        &["swing", "--no-log", "--duration", "4", "--set", &suggested],
+        &dir,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("payload (0.5 kg) grasped"));
+    // A scenario without an arm says that is what it lacks.
+    let o = aeromanip(&["hover", "--payload", "0.5"], &dir);
+    assert!(
+        stderr(&o)
+            .starts_with("error: --payload 0.5: scenario 'hover' has no arm to carry a payload"),
+        "{}",
+        stderr(&o)
+    );
     let o = aeromanip(&["swing", "--set", "=3"], &dir);
     assert!(
         stderr(&o).contains("--set '=3': expected KEY=VALUE"),

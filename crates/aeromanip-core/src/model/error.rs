@@ -29,15 +29,18 @@ pub enum ModelError {
     /// The root link of a floating base has no `<inertial>` element.
     #[error(
         "link '{link}' is the root of a floating base but has no <inertial>: a free body needs \
-         a mass (to fix the root to the world instead, load it with a fixed base: \
-         floating_base=False in Python)"
+         a mass (give the link an <inertial>; a robot fixed to the world is loaded with a \
+         fixed base instead, as an arm is)"
     )]
     FloatingRootWithoutInertial { link: String },
     /// A revolute or prismatic joint has no `<limit>` element.
     #[error(
         "joint '{joint}' is {kind} but has no <limit> (the URDF specification requires one, \
-         with effort and velocity; a revolute joint without position limits is \
-         type=\"continuous\")"
+         with effort and velocity{})",
+        match *kind {
+            "revolute" => "; a revolute joint without position limits is type=\"continuous\"",
+            _ => "",
+        }
     )]
     MissingLimit { joint: String, kind: &'static str },
     /// A link's mass is zero, negative or not finite.

@@ -136,8 +136,9 @@ fn link_names_that_would_clash_in_the_transform_tree_are_refused() {
 }
 
 /// A revolute or prismatic joint without `<limit>` (the URDF specification requires one)
-/// used to load as unlimited; it is refused, naming the joint and the continuous type. A
-/// `<limit>` in a comment is none; a continuous joint needs none.
+/// used to load as unlimited; it is refused, naming the joint, and for a revolute one the
+/// continuous type (a prismatic joint has no such type). A `<limit>` in a comment is
+/// none; a continuous joint needs none.
 #[test]
 fn a_joint_without_its_required_limit_is_refused() {
     let joint = |kind: &str, inner: &str| {
@@ -151,7 +152,7 @@ fn a_joint_without_its_required_limit_is_refused() {
         let e = error_of(&joint(kind, ""));
         assert!(
             e.contains(&format!("joint 'j1' is {kind} but has no <limit>"))
-                && e.contains("type=\"continuous\""),
+                && e.contains("type=\"continuous\"") == (kind == "revolute"),
             "{e}"
         );
         let commented = joint(kind, r#"<!-- <limit effort="1" velocity="1"/> -->"#);

@@ -50,6 +50,14 @@ impl UrdfSource {
         Self::from_str(&text, &name).map_err(|e| e.in_file(name))
     }
 
+    /// The links attached to their parent by a fixed joint, in file order: the frames an
+    /// arm offers besides its root (a tool, a gripper tip).
+    pub fn fixed_links(&self) -> impl Iterator<Item = &str> {
+        (self.robot.joints.iter())
+            .filter(|j| matches!(j.joint_type, urdf_rs::JointType::Fixed))
+            .map(|j| j.child.link.as_str())
+    }
+
     /// The first joint that is not fixed, if any: a robot without one is one rigid body.
     pub fn first_moving_joint(&self) -> Option<&urdf_rs::Joint> {
         self.robot
