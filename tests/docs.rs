@@ -103,3 +103,96 @@ fn collect_fields(table: &toml::Table, out: &mut Vec<String>) {
         }
     }
 }
+
+/// The keys of a value serialised to a TOML table: the keys `serde` writes, so those of
+/// the CLI's `--json` and of Python's `summary` dict (the same `Serialize` impl; TOML
+/// here, as this crate does not depend on `serde_json`). TOML leaves out a `None`, so
+/// callers make sure there is none.
+fn serialized_keys(table: &toml::Table) -> Vec<String> {
+    table.keys().cloned().collect()
+}
+
+/// The part of `text` under the heading `## {title}`, up to the next `## ` heading.
+fn section<'a>(text: &'a str, title: &str) -> &'a str {
+    let heading = format!("\n## {title}\n");
+    let start = text
+        .find(&heading)
+        .unwrap_or_else(|| panic!("no section '## {title}'"))
+        + heading.len();
+    let rest = &text[start..];
+    &rest[..rest.find("\n## ").unwrap_or(rest.len())]
+}
+
+/// The keys of `keys` that `text` does not have as a table row, `` | `key` | ``.
+fn not_rows<'a>(text: &str, keys: &'a [String]) -> Vec<&'a String> {
+    keys.iter()
+        .filter(|k| !text.contains(&format!("| `{k}` |")))
+        .collect()
+}
+
+/// Every key of a real run summary (a short run of a shipped scenario), of its events
+/// and of a comparison's errors is a row of a table in its section of `docs/summary.md`
+/// ("Fields", "`events`", "`compare --json`").
+#[test]
+fn the_summary_reference_names_every_field() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(root.join("docs/summary.md")).unwrap();
+    let short = |name: &str, duration_s: f64| {
+        let mut scenario = Scenario::builtin(name).unwrap();
+        scenario.file.simulation.duration_s = duration_s;
+        scenario
+    };
+
+    // A run with an arm.
+    let summary = Simulation::new(&short("swing-1dof", 0.2))
+        .unwrap()
+        .run_to_end()
+        .unwrap();
+    let keys = serialized_keys(&toml::Table::try_from(&summary).unwrap());
+    assert!(keys.len() >= 26, "{keys:?}");
+    for key in ["scenario", "peak_rotor_use", "events", "warnings"] {
+        assert!(keys.iter().any(|k| k == key), "{key} not in {keys:?}");
+    }
+    let missing = not_rows(section(&text, "Fields"), &keys);
+    assert!(
+        missing.is_empty(),
+        "summary fields not in docs/summary.md: {missing:?}"
+    );
+
+    // A run with an event: rotor 0 fails at 2 s, listed though not reached.
+    let failing = Simulation::new(&short("rotor-failure", 0.2))
+        .unwrap()
+        .run_to_end()
+        .unwrap();
+    let event = failing.events.first().expect("the rotor failure's event");
+    let keys = serialized_keys(&toml::Table::try_from(event).unwrap());
+    assert_eq!(keys.len(), 4, "{keys:?}");
+    let missing = not_rows(section(&text, "`events`"), &keys);
+    assert!(
+        missing.is_empty(),
+        "event fields not in docs/summary.md: {missing:?}"
+    );
+
+    // `compare --json`'s errors: a run that drifts (over 1 mm), so no ratio is `None`.
+    let comparison = aeromanip_core::sim::compare(&short("swing-1dof", 20.0)).unwrap();
+    let error = comparison.error(aeromanip_core::sim::ModelKind::Decoupled);
+    assert!(error.final_lateral_relative_error.is_some(), "{error:?}");
+    assert!(error.final_horizontal_relative_error.is_some(), "{error:?}");
+    let keys = serialized_keys(&toml::Table::try_from(&error).unwrap());
+    assert!(keys.len() >= 9, "{keys:?}");
+    let missing = not_rows(section(&text, "`compare --json`"), &keys);
+    assert!(
+        missing.is_empty(),
+        "comparison errors not in docs/summary.md: {missing:?}"
+    );
+
+    // What the CLI adds around them.
+    let cli_keys: Vec<String> = ["diverged", "models", "errors_vs_coupled"]
+        .map(String::from)
+        .to_vec();
+    let missing = not_rows(&text, &cli_keys);
+    assert!(
+        missing.is_empty(),
+        "CLI keys not in docs/summary.md: {missing:?}"
+    );
+}

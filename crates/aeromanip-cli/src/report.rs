@@ -355,8 +355,11 @@ pub fn inspect_text(file: &str) -> Result<String, String> {
     }
     // A vehicle file has rotors or a body URDF at its top level (a scenario has neither);
     // one that is only half written is still reported as a vehicle.
-    let top_level = text.parse::<toml::Table>().ok();
-    if top_level.is_some_and(|t| t.contains_key("rotors") || t.contains_key("body_urdf")) {
+    // Not TOML at all: not a scenario either (it used to be reported as one).
+    let top_level = text.parse::<toml::Table>().map_err(|e| {
+        format!("'{file}' is not a URDF and not valid TOML (a vehicle or scenario file): {e}")
+    })?;
+    if top_level.contains_key("rotors") || top_level.contains_key("body_urdf") {
         let vehicle = Vehicle::from_file_text(&text, path).map_err(|e| e.to_string())?;
         return Ok(vehicle_text(&vehicle) + &airframe_text(&vehicle));
     }

@@ -1599,3 +1599,38 @@ fn compare_with_a_diverged_model_writes_what_ran() {
         }
     }
 }
+
+/// A text file that is not TOML (a duplicated key in a vehicle file) is called that, with
+/// the parser's line, not a "scenario"; a rotor speed past any rotor's is refused by its
+/// field (it gave a NaN rank message).
+#[test]
+fn inspect_names_bad_toml_and_absurd_rotor_speeds() {
+    let dir = scratch("inspect-bad-toml");
+    let assets = format!("{}/../../assets", env!("CARGO_MANIFEST_DIR"));
+    let vehicle = std::fs::read_to_string(format!("{assets}/vehicles/s1000.toml")).unwrap();
+    let vehicle = vehicle.replace("../urdf/s1000_body.urdf", "shipped:urdf/s1000_body.urdf");
+    std::fs::write(
+        dir.join("dup.toml"),
+        format!("name = \"again\"\n{vehicle}"),
+    )
+    .unwrap();
+    let o = aeromanip(&["inspect", "dup.toml"], &dir);
+    assert_eq!(o.status.code(), Some(2));
+    let err = stderr(&o);
+    assert!(
+        err.starts_with("error: 'dup.toml' is not a URDF and not valid TOML")
+            && err.contains("duplicate key")
+            && !err.contains("scenario '"),
+        "{err}"
+    );
+    let fast = vehicle.replace("speed_max_rad_s = 650.0", "speed_max_rad_s = 1e200");
+    assert_ne!(fast, vehicle);
+    std::fs::write(dir.join("fast.toml"), fast).unwrap();
+    let o = aeromanip(&["inspect", "fast.toml"], &dir);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("rotor_defaults.speed_max_rad_s = 1e200: at most 1e6 rad/s"),
+        "{}",
+        stderr(&o)
+    );
+}

@@ -154,6 +154,15 @@ impl Rotor {
         check_non_negative(|| field("inertia_kg_m2"), self.inertia_kg_m2)?;
         check_non_negative(|| field("speed_min_rad_s"), self.speed_min_rad_s)?;
         check_positive(|| field("speed_max_rad_s"), self.speed_max_rad_s)?;
+        // The allocation works in squared speeds, and the QP in their squares: far past
+        // any rotor (a fast one turns under 2 000 rad/s), they would overflow to NaN.
+        if self.speed_max_rad_s > MAX_SPEED_RAD_S {
+            return Err(VehicleError::InvalidValue {
+                field: field("speed_max_rad_s"),
+                value: self.speed_max_rad_s,
+                requirement: "at most 1e6 rad/s (a fast rotor turns under 2000)",
+            });
+        }
         if self.speed_min_rad_s > self.speed_max_rad_s {
             return Err(VehicleError::SpeedLimitsReversed {
                 field_min: field("speed_min_rad_s"),
@@ -165,6 +174,9 @@ impl Rotor {
         Ok(())
     }
 }
+
+/// The largest `speed_max_rad_s` a rotor may have (rad/s).
+pub const MAX_SPEED_RAD_S: f64 = 1e6;
 
 /// Normalises a rotor axis; `None` when it has no direction (zero, NaN or infinite).
 pub fn unit_axis(axis: &Vector3<f64>) -> Option<Vector3<f64>> {
@@ -412,6 +424,18 @@ mod tests {
         };
         let message = bad.validate("rotors[1]").unwrap_err().to_string();
         assert!(message.contains("rotors[1].axis"), "{message}");
+        // A speed past any rotor's (its square's square overflowed to NaN in the
+        // allocation's rank check) is refused by its field.
+        let fast = Rotor {
+            speed_max_rad_s: 1e200,
+            ..rotor_at(Vector3::zeros(), Spin::Ccw)
+        };
+        let message = fast.validate("rotor_defaults").unwrap_err().to_string();
+        assert!(
+            message.contains("rotor_defaults.speed_max_rad_s = 1e200")
+                && message.contains("at most 1e6 rad/s"),
+            "{message}"
+        );
     }
 
     #[test]
