@@ -320,7 +320,9 @@ impl PyRunResult {
 
     /// Summary numbers: the fields of `aeromanip ... --json` (`final_lateral_m`,
     /// `peak_roll_deg`, ..., `wall_s`, `realtime_factor`), and `events`: the scheduled
-    /// events as dicts (`field`, `what`, `time_s`, `happened`), in time order.
+    /// events as dicts (`field`, `what`, `time_s`, `happened`), in time order. A key's
+    /// suffix names its unit (`_m`, `_deg`, `_s`); a `_use` key is a fraction of a limit,
+    /// not a percent. Every key, its unit and meaning: docs/summary.md in the repository.
     #[getter]
     fn summary<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         summary_dict(py, &self.result.summary)

@@ -62,7 +62,8 @@ pub struct ModelDiscrepancy {
     /// 10 % larger in the same direction. `None` when the coupled model does not drift
     /// (under [`NO_DRIFT_M`]: a hover, a compensated run), where a ratio would be noise.
     pub final_lateral_relative_error: Option<f64>,
-    /// Largest |y − y_coupled| over the run (m), at common log times.
+    /// Largest |y − y_coupled| over the run (m), over the log samples of the two runs
+    /// paired in order (the three models log at the same times, from one scenario).
     pub max_lateral_error_m: f64,
     /// Largest |roll − roll_coupled| (deg).
     pub max_roll_error_deg: f64,

@@ -178,16 +178,18 @@ enum ExternalCommand {
 }
 
 /// Summary of a run: the numbers the paper reports, and how fast it ran. The final values
-/// are the state's at the end and the peaks are taken over every step, so neither depends
-/// on the log rate; `peak_effort_use` alone is taken at the log samples, where the joint
-/// torques are computed.
+/// are the state's at the end and the flight's peaks are taken over every step, so
+/// neither depends on the log rate; `peak_effort_use` is taken at the log samples, where
+/// the joint torques are computed, and the servo's at its samples. Every field, with its
+/// unit: `docs/summary.md`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RunSummary {
     /// Scenario name.
     pub scenario: String,
     /// Model kind (`coupled`, `decoupled`, `corrected`).
     pub model: String,
-    /// UAV equations (`nonlinear`, `paper`).
+    /// UAV equations: `multibody` for the coupled model (UAV and arm one system), else
+    /// the scenario's `simulation.uav_model` (`nonlinear`, `paper`).
     pub uav_model: String,
     /// Thrust allocator (`pseudo_inverse`, `qp`).
     pub allocator: String,
@@ -220,7 +222,8 @@ pub struct RunSummary {
     pub peak_altitude_error_m: f64,
     /// Largest rotor speed as a fraction of its limit.
     pub peak_rotor_use: f64,
-    /// Time with the allocation saturated (s).
+    /// Time with the allocation not solved within the rotor limits (s): saturated, or a
+    /// QP that fell back to the pseudo-inverse.
     pub saturation_s: f64,
     /// Time with the arm's servo at a joint's effort limit (s; 0 unless `arm_drive` is
     /// `servo`): its torque was clamped, so the arm lagged its trajectory.
@@ -237,8 +240,9 @@ pub struct RunSummary {
     /// regardless: see `warnings`). 0 without an arm or limits.
     pub peak_effort_use: f64,
     /// What the run did that a user should know and no error stopped: a joint needing
-    /// more than its effort limit, a trajectory longer than the run, the altitude loop at
-    /// its output limits for half a second or more. Empty when none.
+    /// more than its effort limit, the altitude loop or the arm's servo at their limits
+    /// for half a second or more, a joint past its position limits, a grasp or rotor
+    /// failure at or after the end, a trajectory longer than the run. Empty when none.
     pub warnings: Vec<String>,
     /// Wall-clock time spent in [`Simulation::run`] and [`Simulation::step_n`] (s); not
     /// deterministic, excluded from logs.
@@ -1677,7 +1681,11 @@ impl Simulation {
         let start = std::time::Instant::now();
         let every = progress_every.max(1);
         while self.step < self.total_steps {
-            self.step()?;
+            if let Err(e) = self.step() {
+                // A diverged run's summary says how long it ran too.
+                self.wall_s += start.elapsed().as_secs_f64();
+                return Err(e);
+            }
             let due = self.step.is_multiple_of(every) || self.step == self.total_steps;
             if due && progress(self.step, self.total_steps).is_break() {
                 self.wall_s += start.elapsed().as_secs_f64();
