@@ -46,13 +46,15 @@ def test_a_scenario_pickles_and_comes_back_from_its_toml() -> None:
     import pickle
 
     sc = aeromanip.load_scenario("pick-place", duration_s=1.0, payload_kg=0.2)
-    # The same settings; the paths are where they were found (shipped:…).
-    settings = lambda s: {k: v for k, v in s.to_dict().items() if k not in ("vehicle", "arm")}  # noqa: E731
+    # The same settings, the paths where they were found (shipped:…) as to_toml writes
+    # them: to_dict() gave the paths as written, relative to the shipped scenarios.
     back = pickle.loads(pickle.dumps(sc))
-    assert back.source_name == sc.source_name and settings(back) == settings(sc)
-    assert back.to_dict()["arm"] == "shipped:urdf/arm_3dof.urdf"
+    assert back.source_name == sc.source_name and back.to_dict() == sc.to_dict()
+    assert sc.to_dict()["arm"] == "shipped:urdf/arm_3dof.urdf"
+    assert sc.to_dict()["vehicle"] == "shipped:vehicles/s1000.toml"
+    assert 'arm = "shipped:urdf/arm_3dof.urdf"' in sc.to_toml()
     assert_same_run(aeromanip.run(back), aeromanip.run(sc))
-    assert settings(aeromanip.Scenario.from_toml(sc.to_toml())) == settings(sc)
+    assert aeromanip.Scenario.from_toml(sc.to_toml()).to_dict() == sc.to_dict()
     with pytest.raises(aeromanip.ScenarioError, match="'mine'"):
         aeromanip.Scenario.from_toml("name = 3", "mine")
 

@@ -255,9 +255,11 @@ impl PyScenario {
     }
 
     /// Every setting of the scenario file (after overrides) as nested dicts; absent
-    /// optional sections are None.
+    /// optional sections are None. The vehicle and arm are named as `to_toml` names them
+    /// (`shipped:…`, or an absolute path), so they load from any folder: the paths as
+    /// written were relative to the scenario's.
     fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        serde_to_py(py, &self.scenario.file)
+        serde_to_py(py, &self.scenario.portable_file())
     }
 
     /// The scenario file (after overrides) as TOML text that loads again from any folder:

@@ -788,15 +788,22 @@ impl Scenario {
     /// `shipped:…` and a file by its absolute path (the text as written has paths relative
     /// to the file it came from, or to the shipped scenarios).
     pub fn to_toml(&self) -> Result<String, ScenarioError> {
+        toml::to_string(&self.portable_file()).map_err(|e| ScenarioError::Parse {
+            source_name: self.source_name.clone(),
+            message: format!("cannot be written as TOML: {e}"),
+        })
+    }
+
+    /// The scenario file with its vehicle and arm named where they were found, as
+    /// [`Scenario::to_toml`] writes it: `shipped:…` for a shipped asset, an absolute path
+    /// for a file (the paths as written are relative to a folder the text may leave).
+    pub fn portable_file(&self) -> ScenarioFile {
         let mut file = self.file.clone();
         file.vehicle = portable_path(&self.vehicle_origin);
         if let (Some(arm), Some(found)) = (&mut file.arm, &self.arm_origin) {
             *arm = portable_path(found);
         }
-        toml::to_string(&file).map_err(|e| ScenarioError::Parse {
-            source_name: self.source_name.clone(),
-            message: format!("cannot be written as TOML: {e}"),
-        })
+        file
     }
 
     /// Re-loads the vehicle and URDFs after `file` was changed (by overrides).
