@@ -53,6 +53,12 @@ def test_batch_errors() -> None:
     assert isinstance(results[0], aeromanip.RunResult)
     assert isinstance(results[1], aeromanip.DivergenceError)
     assert results[1].reason.startswith("scenarios[1] (pick-place): ")
+    # The run so far says where it diverged, as the CLI's JSON and the log's summary do.
+    with pytest.raises(aeromanip.DivergenceError) as caught:
+        aeromanip.run(diverging)
+    so_far = caught.value.result.summary
+    assert so_far["diverged"]["time_s"] == so_far["duration_s"] and "UAV tilted" in so_far["diverged"]["reason"]
+    assert "diverged" not in results[0].summary
     with pytest.raises(aeromanip.ScenarioError, match=r"^scenarios\[1\]: no shipped scenario named 'nope'"):
         aeromanip.run_batch(["hover", "nope"])
     # A setting refused when its run starts is named by its index too.

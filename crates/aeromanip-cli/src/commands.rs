@@ -477,36 +477,48 @@ fn diverged(
     }
     .to_string();
     let summary = sim.summary();
-    match log.and_then(diverged_log_path) {
-        Some(path) => {
-            let (scenario, kind) = (sim.scenario(), sim.model_kind());
-            let written = write_outputs(vec![Job::new(LOG, &path, |i| {
-                write_run_mcap_interruptible(&path, scenario, kind, sim.log(), &summary, Some(i))
-            })]);
-            match written {
-                Ok(_) => {
-                    message += &format!("; the flight up to it is in '{}'", path.display());
-                }
-                Err(e) => {
-                    message += &format!("; its flight could not be written: {e}");
-                }
-            }
+    let log_path = log.and_then(|l| diverged_path(l, "mcap"));
+    let plot_path = args.plot.as_deref().and_then(|p| diverged_path(p, "svg"));
+    let title = report::plot_title(sim.scenario()) + " (diverged)";
+    let jobs = run_jobs(
+        sim,
+        &summary,
+        log_path.as_deref(),
+        plot_path.as_deref(),
+        &title,
+    );
+    let names: Vec<String> = jobs
+        .iter()
+        .map(|j| format!("'{}'", j.path.display()))
+        .collect();
+    match write_outputs(jobs) {
+        Ok(_) if !names.is_empty() => {
+            message += &format!("; the flight up to it is in {}", names.join(" and "));
         }
-        None if log.is_some() => message.push_str("; no log was written (the log is a stream)"),
-        None => {}
+        Ok(_) => {}
+        Err(e) => message += &format!("; its flight could not be written: {e}"),
+    }
+    let streams = [
+        ("log", log, &log_path),
+        ("plot", args.plot.as_deref(), &plot_path),
+    ];
+    for (what, asked, written) in streams {
+        if asked.is_some() && written.is_none() {
+            message += &format!("; no {what} was written (the {what} is a stream)");
+        }
     }
     if args.json {
-        let mut json = serde_json::to_value(&summary).unwrap_or_default();
-        json["diverged"] = serde_json::json!({ "time_s": time_s, "reason": reason });
-        let text = serde_json::to_string_pretty(&json).unwrap_or_default() + "\n";
+        // The summary has the divergence (`diverged`), as the log's summary does.
+        let text = serde_json::to_string_pretty(&summary).unwrap_or_default() + "\n";
         let _ = emit_after(&text, &[]);
     }
     CliError::Diverged(message)
 }
 
-/// Where a diverged run's flight goes: `x.mcap` → `x.diverged.mcap`, beside it; none for
-/// a device or FIFO (a stream has no "beside").
-fn diverged_log_path(log: &Path) -> Option<PathBuf> {
+/// Where a diverged run's flight goes: `x.mcap` → `x.diverged.mcap` (and a plot `x.svg`
+/// → `x.diverged.svg`, `extension`), beside it; none for a device or FIFO (a stream has
+/// no "beside").
+fn diverged_path(log: &Path, extension: &str) -> Option<PathBuf> {
     let dest = atomic::destination(log).ok()?;
     if dest.mode != atomic::WriteMode::Replace {
         return None;
@@ -516,7 +528,7 @@ fn diverged_log_path(log: &Path) -> Option<PathBuf> {
     let is_link = std::fs::symlink_metadata(log).is_ok_and(|m| m.file_type().is_symlink());
     let beside = if is_link { dest.path.as_path() } else { log };
     let stem = beside.file_stem()?.to_string_lossy();
-    Some(beside.with_file_name(format!("{stem}.diverged.mcap")))
+    Some(beside.with_file_name(format!("{stem}.diverged.{extension}")))
 }
 
 fn log_path(args: &RunArgs, scenario: &Scenario, kind: ModelKind) -> Option<PathBuf> {
@@ -698,7 +710,7 @@ fn compared_diverged(runs: &[ComparedRun], args: &RunArgs, logs: &[PathBuf]) -> 
     let paths: Vec<Option<PathBuf>> = (runs.iter().enumerate())
         .map(|(k, (_, outcome))| match outcome {
             Ok(_) => logs.get(k).cloned(),
-            Err(_) => logs.get(k).and_then(|log| diverged_log_path(log)),
+            Err(_) => logs.get(k).and_then(|log| diverged_path(log, "mcap")),
         })
         .collect();
     let jobs: Vec<Job> = (runs.iter().zip(&paths))
@@ -730,11 +742,8 @@ fn compared_diverged(runs: &[ComparedRun], args: &RunArgs, logs: &[PathBuf]) -> 
     }
     if args.json {
         let mut models = serde_json::Map::new();
-        for (sim, outcome) in runs {
-            let mut json = serde_json::to_value(sim.summary()).unwrap_or_default();
-            if let Err(SimError::Diverged { time_s, reason }) = outcome {
-                json["diverged"] = serde_json::json!({ "time_s": time_s, "reason": reason });
-            }
+        for (sim, _) in runs {
+            let json = serde_json::to_value(sim.summary()).unwrap_or_default();
             models.insert(sim.model_kind().name().into(), json);
         }
         let scenario = runs

@@ -427,25 +427,39 @@ const DIVERGING: [&str; 5] = [
     "simulation.control_rate_hz=10",
 ];
 
-/// A diverged run exits 3 and leaves nothing under the name asked for; its flight up to
-/// the failure goes beside it (`run.diverged.mcap`: there used to be nothing to look at),
-/// and `--json` gives the summary so far with the divergence (it used to print nothing).
+/// A diverged run exits 3 and leaves nothing under the names asked for; its flight up to
+/// the failure goes beside them (`run.diverged.mcap`, `run.diverged.svg`: there used to
+/// be nothing to look at, and the plot went unsaid), and `--json` gives the summary so
+/// far with the divergence (it used to print nothing), as the log's summary does.
 #[test]
 fn diverging_run_exits_3_and_keeps_its_flight_apart() {
     let dir = scratch("diverged");
-    let args = [&DIVERGING[..], &["--out", "run.mcap", "--json"]].concat();
+    let args = [
+        &DIVERGING[..],
+        &["--out", "run.mcap", "--plot", "run.svg", "--json"],
+    ]
+    .concat();
     let o = aeromanip(&args, &dir);
     let err = stderr(&o);
     assert_eq!(o.status.code(), Some(3), "{err}");
     assert!(
         err.contains("diverged at t = ")
             && err.contains("roll")
-            && err.contains("the flight up to it is in 'run.diverged.mcap'"),
+            && err.contains("the flight up to it is in 'run.diverged.mcap' and 'run.diverged.svg'"),
         "{err}"
     );
-    assert_eq!(left_in(&dir), ["run.diverged.mcap"]);
+    assert_eq!(left_in(&dir), ["run.diverged.mcap", "run.diverged.svg"]);
     let flight = std::fs::read(dir.join("run.diverged.mcap")).unwrap();
     assert!(flight.starts_with(b"\x89MCAP0\r\n"));
+    let plot = std::fs::read_to_string(dir.join("run.diverged.svg")).unwrap();
+    assert!(
+        plot.starts_with("<svg") && plot.contains("(diverged)"),
+        "{}",
+        &plot[..200.min(plot.len())]
+    );
+    let inspected = aeromanip(&["inspect", "run.diverged.mcap"], &dir);
+    let text = String::from_utf8_lossy(&inspected.stdout);
+    assert!(text.contains("diverged = {\"reason\":"), "{text}");
     let json: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     let t = json["diverged"]["time_s"].as_f64().unwrap();
     assert!(t > 0.0 && json["duration_s"].as_f64() == Some(t), "{json}");
@@ -1609,11 +1623,7 @@ fn inspect_names_bad_toml_and_absurd_rotor_speeds() {
     let assets = format!("{}/../../assets", env!("CARGO_MANIFEST_DIR"));
     let vehicle = std::fs::read_to_string(format!("{assets}/vehicles/s1000.toml")).unwrap();
     let vehicle = vehicle.replace("../urdf/s1000_body.urdf", "shipped:urdf/s1000_body.urdf");
-    std::fs::write(
-        dir.join("dup.toml"),
-        format!("name = \"again\"\n{vehicle}"),
-    )
-    .unwrap();
+    std::fs::write(dir.join("dup.toml"), format!("name = \"again\"\n{vehicle}")).unwrap();
     let o = aeromanip(&["inspect", "dup.toml"], &dir);
     assert_eq!(o.status.code(), Some(2));
     let err = stderr(&o);

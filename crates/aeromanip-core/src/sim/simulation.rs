@@ -252,6 +252,18 @@ pub struct RunSummary {
     /// The scenario's scheduled events (rotor failure, payload grasp and release), in
     /// time order, and whether the run reached each.
     pub events: Vec<RunEvent>,
+    /// When and why the run diverged; absent (`None`) for a run that did not.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub diverged: Option<Divergence>,
+}
+
+/// Where a run stopped diverging ([`SimError::Diverged`]), as its summary keeps it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Divergence {
+    /// Simulated time of the divergence (s).
+    pub time_s: f64,
+    /// What diverged, for people.
+    pub reason: String,
 }
 
 /// A scheduled event of a scenario, as a run saw it.
@@ -2002,6 +2014,10 @@ impl Simulation {
                 f64::INFINITY
             },
             events: self.events_so_far(),
+            diverged: (self.divergence()).map(|(time_s, reason)| Divergence {
+                time_s,
+                reason: reason.to_string(),
+            }),
         }
     }
 
