@@ -241,7 +241,8 @@ pub struct RunSummary {
     pub peak_effort_use: f64,
     /// What the run did that a user should know and no error stopped: a joint needing
     /// more than its effort limit, the altitude loop or the arm's servo at their limits
-    /// for half a second or more, a joint past its position limits, a grasp or rotor
+    /// for half a second or more, a QP allocator that failed, a joint past its position
+    /// limits, a grasp or rotor
     /// failure at or after the end, a trajectory longer than the run. Empty when none.
     pub warnings: Vec<String>,
     /// Wall-clock time spent in [`Simulation::run`] and [`Simulation::step_n`] (s); not
@@ -378,6 +379,9 @@ pub struct Simulation {
     /// Preallocated `(q, v, v̇)` of the servo's feed-forward; the base part of `v̇` stays 0.
     servo_reference: (Vec<f64>, Vec<f64>, Vec<f64>),
     saturated_steps: u64,
+    /// Control samples at which the QP allocator failed and the pseudo-inverse stood
+    /// in, and the first one's time (s).
+    fell_back: (u64, Option<f64>),
     altitude_watch: AltitudeWatch,
     servo_watch: ServoWatch,
     range_watch: RangeWatch,
@@ -884,6 +888,7 @@ impl Simulation {
             ),
             servo_gains: servo_gains(&sc, &models[0], &arm_start)?,
             saturated_steps: 0,
+            fell_back: (0, None),
             altitude_watch: AltitudeWatch::default(),
             servo_watch: ServoWatch::default(),
             range_watch: RangeWatch::default(),
@@ -1392,6 +1397,11 @@ impl Simulation {
         if self.report.status != AllocationStatus::Solved {
             self.saturated_steps += self.control_every;
         }
+        if self.report.status == AllocationStatus::FellBack {
+            let t = self.time_s();
+            self.fell_back.0 += 1;
+            self.fell_back.1.get_or_insert(t);
+        }
         self.servo()
     }
 
@@ -1756,6 +1766,13 @@ impl Simulation {
         }
         if let Some(w) = self.altitude_warning() {
             warnings.push(w);
+        }
+        if let (n, Some(first_s)) = self.fell_back {
+            warnings.push(format!(
+                "the QP allocator failed at {n} control samples from t = {first_s:.3} s, \
+                 where the clipped pseudo-inverse stood in (counted in saturation_s): raise \
+                 allocator.qp.max_iterations, or check that the rotors can give the input"
+            ));
         }
         warnings.extend(self.servo_warning());
         warnings.extend(self.range_warning());

@@ -3095,3 +3095,58 @@ fn a_servo_arm_past_its_effort_and_position_limits_is_warned_of() {
         summary.warnings
     );
 }
+
+/// A QP allocator that fails (three interior-point iterations, on a heavy UAV that lost
+/// a rotor, where the limits bind) hands over to the clipped pseudo-inverse: the summary
+/// says so (it showed only as saturation time); enough iterations do not fall back.
+#[test]
+fn a_qp_allocator_that_falls_back_is_a_warning() {
+    let table = |text: &str| Value::Table(toml::from_str(text).unwrap());
+    let hard = |iterations: i64| {
+        scenario(
+            "pick-place",
+            &[
+                ("simulation.duration_s", Value::Float(9.0)),
+                ("payload.mass_kg", Value::Float(5.0)),
+                (
+                    "allocator",
+                    table(&format!("qp = {{ max_iterations = {iterations} }}")),
+                ),
+                ("rotor_failure", table("rotor = 1\nat_s = 6.0")),
+            ],
+        )
+    };
+    let (summary, log) = run(&hard(3));
+    let fell_back =
+        |status: &crate::sim::AllocationCode| *status == crate::sim::AllocationCode::FellBack;
+    let first = log.allocation_status.iter().position(fell_back);
+    let first_s = log.time_s[first.expect("a fall-back in the log")];
+    let w: Vec<&String> = (summary.warnings.iter())
+        .filter(|w| w.starts_with("the QP allocator failed at "))
+        .collect();
+    assert_eq!(w.len(), 1, "{:?}", summary.warnings);
+    // The log samples every 5th control sample: the first fall-back is at most one log
+    // period before the first one logged.
+    let said = w[0]
+        .split("from t = ")
+        .nth(1)
+        .unwrap()
+        .split(' ')
+        .next()
+        .unwrap();
+    let said: f64 = said.parse().unwrap();
+    assert!(
+        said <= first_s && first_s - said <= 0.01 + 1e-9,
+        "{said} vs {first_s}"
+    );
+    assert!(summary.saturation_s > 0.0, "{summary:?}");
+    let (fine, _) = run(&hard(100));
+    assert!(
+        !fine
+            .warnings
+            .iter()
+            .any(|w| w.starts_with("the QP allocator failed")),
+        "{:?}",
+        fine.warnings
+    );
+}
