@@ -242,8 +242,8 @@ pub struct RunSummary {
     /// What the run did that a user should know and no error stopped: a joint needing
     /// more than its effort limit, the altitude loop or the arm's servo at their limits
     /// for half a second or more, a QP allocator that failed, a joint past its position
-    /// limits, a grasp or rotor
-    /// failure at or after the end, a trajectory longer than the run. Empty when none.
+    /// limits, a grasp or rotor failure at or after the end, a trajectory longer than the
+    /// run. Empty when none.
     pub warnings: Vec<String>,
     /// Wall-clock time spent in [`Simulation::run`] and [`Simulation::step_n`] (s); not
     /// deterministic, excluded from logs.
