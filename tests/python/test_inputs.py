@@ -127,3 +127,15 @@ def test_setpoint_and_frame_arguments() -> None:
     model = aeromanip.Model.from_scenario("pick-place")
     with pytest.raises(KeyError, match="no frame or body named 'nope'"):
         model.frame_pose("nope", model.neutral_configuration())
+
+
+def test_overrides_take_any_mapping_and_name_a_list_of_pairs() -> None:
+    """`overrides` is a mapping, as the stub says: a read-only MappingProxyType works like
+    a dict; a list of pairs (the usual slip) is a TypeError that names `overrides` and
+    shows the form (it said "'list' object is not an instance of 'dict'")."""
+    import types
+
+    frozen = types.MappingProxyType({"simulation.duration_s": 0.5})
+    assert aeromanip.load_scenario("hover", overrides=frozen).duration_s == 0.5
+    with pytest.raises(TypeError, match=r"^overrides: a mapping of dotted scenario keys to values.*got list"):
+        aeromanip.run("hover", overrides=[("simulation.duration_s", 0.5)])

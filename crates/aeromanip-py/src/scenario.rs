@@ -48,13 +48,23 @@ pub type Overrides = Vec<(String, toml::Value)>;
 /// applies first (`sim::with_named_allocator`) so that `allocator.qp.*` overrides refine
 /// it.
 pub fn collect_overrides(
-    overrides: Option<&Bound<'_, PyDict>>,
+    overrides: Option<&Bound<'_, PyAny>>,
     kwargs: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<(Overrides, Option<NamedAllocator>)> {
     let mut out: Overrides = Vec::new();
     let mut named_allocator = None;
-    if let Some(d) = overrides {
-        for (k, v) in d.iter() {
+    if let Some(given) = overrides {
+        // Any mapping (a dict, a `MappingProxyType`), as the stub says; a list of pairs
+        // is the usual slip, named as such.
+        let d = given.cast::<pyo3::types::PyMapping>().map_err(|_| {
+            PyTypeError::new_err(format!(
+                "overrides: a mapping of dotted scenario keys to values, e.g. \
+                 {{'simulation.step_s': 0.002}}; got {}",
+                crate::convert::type_name(given)
+            ))
+        })?;
+        for item in d.items()?.iter() {
+            let (k, v): (Bound<'_, PyAny>, Bound<'_, PyAny>) = item.extract()?;
             let key: String = k.extract().map_err(|_| {
                 PyTypeError::new_err(
                     "overrides: keys must be dotted scenario keys (str), e.g. 'simulation.step_s'",
@@ -95,7 +105,7 @@ pub fn collect_overrides(
 /// overrides applied.
 pub fn scenario_arg(
     obj: &Bound<'_, PyAny>,
-    overrides: Option<&Bound<'_, PyDict>>,
+    overrides: Option<&Bound<'_, PyAny>>,
     kwargs: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<Scenario> {
     let (list, named_allocator) = collect_overrides(overrides, kwargs)?;
@@ -173,7 +183,7 @@ impl PyScenario {
     #[pyo3(signature = (name_or_path, /, *, overrides = None, **keywords))]
     fn py_new(
         name_or_path: &Bound<'_, PyAny>,
-        overrides: Option<&Bound<'_, PyDict>>,
+        overrides: Option<&Bound<'_, PyAny>>,
         keywords: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
         Ok(Self {
@@ -210,7 +220,7 @@ impl PyScenario {
     #[pyo3(signature = (*, overrides = None, **keywords))]
     fn with_overrides(
         slf: &Bound<'_, Self>,
-        overrides: Option<&Bound<'_, PyDict>>,
+        overrides: Option<&Bound<'_, PyAny>>,
         keywords: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
         Ok(Self {

@@ -221,7 +221,7 @@ fn with_signal_checks<T: Send>(
 /// (`uav_model=` on the coupled model, `arm_drive="servo"` on the others, or the same
 /// fields in `overrides`), as the command line refuses it.
 fn refuse_settings_without_effect(
-    overrides: Option<&Bound<'_, PyDict>>,
+    overrides: Option<&Bound<'_, PyAny>>,
     keywords: Option<&Bound<'_, PyDict>>,
     sc: &Scenario,
 ) -> PyResult<()> {
@@ -630,7 +630,7 @@ impl PySimulator {
     fn py_new(
         py: Python<'_>,
         scenario: &Bound<'_, PyAny>,
-        overrides: Option<&Bound<'_, PyDict>>,
+        overrides: Option<&Bound<'_, PyAny>>,
         keywords: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
         let sc = scenario_arg(scenario, overrides, keywords)?;
@@ -1080,7 +1080,7 @@ impl PyComparison {
 #[pyo3(signature = (name_or_path, /, *, overrides = None, **keywords))]
 pub fn load_scenario(
     name_or_path: &Bound<'_, PyAny>,
-    overrides: Option<&Bound<'_, PyDict>>,
+    overrides: Option<&Bound<'_, PyAny>>,
     keywords: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<PyScenario> {
     Ok(PyScenario {
@@ -1101,7 +1101,7 @@ pub fn run(
     py: Python<'_>,
     scenario: &Bound<'_, PyAny>,
     progress: Option<Py<PyAny>>,
-    overrides: Option<&Bound<'_, PyDict>>,
+    overrides: Option<&Bound<'_, PyAny>>,
     keywords: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<PyRunResult> {
     let sc = scenario_arg(scenario, overrides, keywords)?;
@@ -1124,7 +1124,7 @@ pub fn compare(
     py: Python<'_>,
     scenario: &Bound<'_, PyAny>,
     threads: Option<i64>,
-    overrides: Option<&Bound<'_, PyDict>>,
+    overrides: Option<&Bound<'_, PyAny>>,
     keywords: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<PyComparison> {
     let (list, _) = collect_overrides(overrides, keywords)?;
