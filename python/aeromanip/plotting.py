@@ -76,6 +76,40 @@ def _runs(results: Results) -> list[tuple[str, native.RunResult]]:
     return sorted(items, key=lambda kv: order.index(kv[0]) if kv[0] in order else len(order))
 
 
+def _flat(settings: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
+    """Nested settings as dotted keys (`payload.mass_kg`), lists as their text."""
+    out: dict[str, Any] = {}
+    for key, value in settings.items():
+        dotted = f"{prefix}{key}"
+        if isinstance(value, Mapping):
+            out.update(_flat(value, dotted + "."))
+        else:
+            out[dotted] = repr(value) if isinstance(value, list) else value
+    return out
+
+
+def _styles(runs: list[tuple[str, native.RunResult]]) -> list[tuple[str, Any, str]]:
+    """(label, colour, line style) of each run: its model's, and for a model run more
+    than once (a sweep) the settings that tell its runs apart, in shades of one colour
+    map (a number where no setting does)."""
+    styles = [MODEL_STYLES.get(model, (model, None, "-.")) for model, _ in runs]
+    for model in {m for m, _ in runs}:
+        same = [k for k, (m, _) in enumerate(runs) if m == model]
+        if len(same) < 2:
+            continue
+        flat = [_flat(runs[k][1].settings) for k in same]
+        keys = sorted({key for f in flat for key in f})
+        differ = [key for key in keys if len({repr(f.get(key)) for f in flat}) > 1]
+        import matplotlib
+
+        shades = matplotlib.colormaps["viridis"]
+        for n, (k, f) in enumerate(zip(same, flat)):
+            base = styles[k][0]
+            told = ", ".join(f"{key} = {f.get(key)}" for key in differ) or f"[{n + 1}]"
+            styles[k] = (f"{base}: {told}", shades(0.85 * n / (len(same) - 1)), "-")
+    return styles
+
+
 def plot_paper_figure(
     results: Results,
     path: Union[str, "os.PathLike[str]", None] = None,
@@ -87,8 +121,10 @@ def plot_paper_figure(
 
     Args:
         results: a :class:`aeromanip.Comparison`, a ``{model: RunResult}`` mapping, or a
-            sequence of :class:`aeromanip.RunResult` (labelled by their ``model``; a
-            model's second run is numbered). A mapping's other keys label their runs
+            sequence of :class:`aeromanip.RunResult` (labelled by their ``model``; the
+            runs of a model given more than once, a sweep, by the settings that tell them
+            apart, ``payload.mass_kg = 0.3``, in shades of one colour map, or numbered
+            where none does). A mapping's other keys label their runs
             (``{"payload 0.3 kg": run}``).
         path: where to save the figure (PNG, SVG, PDF by extension); not saved if None.
         title: figure title; by default the scenario name.
@@ -106,13 +142,7 @@ def plot_paper_figure(
     panels = [p for p in _PANELS if p[2] or any(_spans(p[0](run)) for _, run in runs)]
     fig = Figure(figsize=(7.0, 2.5 * len(panels)), layout="constrained")
     axes = fig.subplots(len(panels), 1, sharex=True, squeeze=False)[:, 0]
-    seen: dict[str, int] = {}
-    for model, run in runs:
-        label, colour, style = MODEL_STYLES.get(model, (model, None, "-."))
-        # A model met again (two runs of it in a list) gets its own colour and a number.
-        seen[model] = seen.get(model, 0) + 1
-        if seen[model] > 1:
-            label, colour, style = f"{label} [{seen[model]}]", None, "-."
+    for (model, run), (label, colour, style) in zip(runs, _styles(runs)):
         kwargs = dict(color=colour, linestyle=style, linewidth=_LINE_WIDTH.get(model, 1.8), label=label)
         for ax, (signal, _, _) in zip(axes, panels):
             ax.plot(run.time_s, signal(run), **kwargs)

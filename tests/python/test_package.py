@@ -97,11 +97,19 @@ def test_plot_accepts_a_mapping(tmp_path) -> None:
     tilted = aeromanip.run("hover", duration_s=2.0, initial_attitude_deg=[0.0, 5.0, 0.0])
     labels = [ax.get_ylabel() for ax in plot_paper_figure([tilted]).axes]
     assert "longitudinal displacement x (m)" in labels and "pitch (deg)" in labels
-    # Two runs of one model are told apart: numbered, and drawn in another style.
+    # Two runs of one model are told apart: numbered, in two colours.
     twice = plot_paper_figure([runs["coupled"], runs["coupled"]])
     lines = twice.axes[0].get_lines()
-    assert [l.get_label() for l in lines[:2]] == ["coupled (reference)", "coupled (reference) [2]"]
-    assert lines[0].get_linestyle() != lines[1].get_linestyle()
+    assert [l.get_label() for l in lines[:2]] == ["coupled (reference): [1]", "coupled (reference): [2]"]
+    assert lines[0].get_color() != lines[1].get_color()
+    # A sweep is labelled by what it sweeps (it read "[2]", "[3]" in the other models'
+    # colours), and each run's settings are there to read.
+    sweep = aeromanip.run_batch([aeromanip.load_scenario("pick-place", duration_s=1.0, payload_kg=m) for m in (0.0, 0.3, 0.6)])
+    assert [r.settings["payload"]["mass_kg"] for r in sweep] == [0.0, 0.3, 0.6]
+    lines = plot_paper_figure(sweep).axes[0].get_lines()
+    labels = [l.get_label() for l in lines[:3]]
+    assert labels == [f"coupled (reference): payload.mass_kg = {m}" for m in (0.0, 0.3, 0.6)], labels
+    assert len({l.get_color() for l in lines[:3]}) == 3
 
 
 def test_import_needs_neither_matplotlib_nor_gymnasium() -> None:

@@ -318,6 +318,13 @@ impl PyRunResult {
         self.kind.name()
     }
 
+    /// Every setting of the scenario it ran (after overrides), as
+    /// `Scenario.to_dict()` gives them: what tells the runs of a sweep apart.
+    #[getter]
+    fn settings<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        serde_to_py(py, &self.scenario.portable_file())
+    }
+
     /// Summary numbers: the fields of `aeromanip ... --json` (`final_lateral_m`,
     /// `peak_roll_deg`, ..., `wall_s`, `realtime_factor`), and `events`: the scheduled
     /// events as dicts (`field`, `what`, `time_s`, `happened`), in time order. A key's
