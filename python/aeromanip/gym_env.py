@@ -72,7 +72,9 @@ def _with_the_position_loop_closed(base: Any, keywords: Mapping[str, Any], overr
     compensation = base.to_dict()["simulation"]["compensation"]
     if compensation in _POSITION_LOOP:
         return base
-    given = keywords.get("compensation", (overrides or {}).get("simulation.compensation"))
+    table = (overrides or {}).get("simulation")
+    in_table = table.get("compensation") if isinstance(table, Mapping) else None
+    given = keywords.get("compensation", (overrides or {}).get("simulation.compensation", in_table))
     if given is not None:
         raise ValueError(
             f"compensation={given!r} leaves the position loop open, so the set-point "

@@ -230,3 +230,7 @@ def test_the_scenario_keeps_its_own_compensation_and_aliases_are_taken() -> None
         assert env.simulator.scenario.to_dict()["simulation"]["compensation"] == canonical
     with pytest.raises(ValueError, match="compensation='feed-forward' leaves the position loop open"):
         AerialManipulationEnv(compensation="feed-forward")
+    # Chosen in a table of overrides, too (it was replaced by position hold).
+    simulation = dict(aeromanip.load_scenario("pick-place").to_dict()["simulation"], compensation="none")
+    with pytest.raises(ValueError, match="compensation='none' leaves the position loop open"):
+        AerialManipulationEnv(overrides={"simulation": simulation})

@@ -274,7 +274,19 @@ fn in_named_option(e: ScenarioError, scenario: &Scenario, args: &RunArgs) -> Cli
     }
     if option == "--payload" && scenario.file.payload.is_none() {
         let kg = args.scenario.payload.unwrap_or_default();
-        let Some(arm) = &scenario.arm_urdf else {
+        // The arm the run would have: a `--set arm=…` replaces the scenario's.
+        let arm_set: Vec<(String, toml::Value)> = (overrides(args).unwrap_or_default())
+            .into_iter()
+            .filter(|(key, _)| key == "arm")
+            .collect();
+        let with_arm = match arm_set.is_empty() {
+            true => None,
+            false => scenario.with_overrides(&arm_set).ok(),
+        };
+        let arm_urdf = with_arm
+            .as_ref()
+            .map_or(&scenario.arm_urdf, |s| &s.arm_urdf);
+        let Some(arm) = arm_urdf else {
             return bad(format!(
                 "--payload {kg}: scenario '{}' has no arm to carry a payload (give it one: \
                  --set arm=shipped:urdf/arm_3dof.urdf, and a [payload] table)",
@@ -496,6 +508,8 @@ fn diverged(
             message += &format!("; the flight up to it is in {}", names.join(" and "));
         }
         Ok(_) => {}
+        // Ctrl-C while writing: the user asked to stop, and says so with its exit code.
+        Err(e @ CliError::Interrupted { .. }) => return e,
         Err(e) => message += &format!("; its flight could not be written: {e}"),
     }
     let streams = [
@@ -706,14 +720,25 @@ type ComparedRun = (Simulation, Result<RunSummary, SimError>);
 /// diverged) goes to standard output. The message names every diverged model and what
 /// was written. There is no comparison: the models did not cover the same flight.
 fn compared_diverged(runs: &[ComparedRun], args: &RunArgs, logs: &[PathBuf]) -> CliError {
-    // `logs` is empty without `--out`, else one per run.
+    // `logs` is empty without `--out`, else one per run; a model that failed otherwise
+    // (no flight to show) writes none.
     let paths: Vec<Option<PathBuf>> = (runs.iter().enumerate())
         .map(|(k, (_, outcome))| match outcome {
             Ok(_) => logs.get(k).cloned(),
-            Err(_) => logs.get(k).and_then(|log| diverged_path(log, "mcap")),
+            Err(SimError::Diverged { .. }) => logs.get(k).and_then(|l| diverged_path(l, "mcap")),
+            Err(_) => None,
         })
         .collect();
-    let jobs: Vec<Job> = (runs.iter().zip(&paths))
+    // The plot of every model's flight so far, beside the one asked for.
+    let plot = args.plot.as_deref().and_then(|p| diverged_path(p, "svg"));
+    let flights: Vec<(&str, &aeromanip_core::sim::SimLog)> = runs
+        .iter()
+        .map(|(sim, _)| (sim.model_kind().name(), sim.log()))
+        .collect();
+    let title = runs.first().map_or(String::new(), |(sim, _)| {
+        report::plot_title(sim.scenario()) + " (diverged)"
+    });
+    let mut jobs: Vec<Job> = (runs.iter().zip(&paths))
         .filter_map(|((sim, _), path)| {
             let path = path.as_deref()?;
             let (scenario, kind, summary) = (sim.scenario(), sim.model_kind(), sim.summary());
@@ -722,14 +747,26 @@ fn compared_diverged(runs: &[ComparedRun], args: &RunArgs, logs: &[PathBuf]) -> 
             }))
         })
         .collect();
+    if let Some(path) = plot.as_deref() {
+        let (flights, title) = (&flights, &title);
+        jobs.push(Job::new(PLOT, path, move |i| {
+            write_svg_interruptible(path, title, flights, Some(i))
+        }));
+    }
     let written = write_outputs(jobs);
+    if let Err(e @ CliError::Interrupted { .. }) = written {
+        return e;
+    }
     let failures: Vec<String> = (runs.iter())
-        .filter_map(|(sim, outcome)| match outcome {
-            Err(SimError::Diverged { time_s, reason }) => Some(format!(
-                "the {} model diverged at t = {time_s:.3} s: {reason}",
-                sim.model_kind().name()
-            )),
-            _ => None,
+        .filter_map(|(sim, outcome)| {
+            let model = sim.model_kind().name();
+            match outcome {
+                Err(SimError::Diverged { time_s, reason }) => Some(format!(
+                    "the {model} model diverged at t = {time_s:.3} s: {reason}"
+                )),
+                Err(e) => Some(format!("the {model} model failed: {e}")),
+                Ok(_) => None,
+            }
         })
         .collect();
     let mut message = failures.join("; ");
@@ -738,7 +775,10 @@ fn compared_diverged(runs: &[ComparedRun], args: &RunArgs, logs: &[PathBuf]) -> 
             message += &format!("; written: {} (no comparison)", names.join(", "))
         }
         Ok(_) => message += " (no comparison)",
-        Err(e) => message += &format!("; the logs could not all be written: {e}"),
+        Err(e) => message += &format!("; the outputs could not all be written: {e}"),
+    }
+    if args.plot.is_some() && plot.is_none() {
+        message += "; no plot was written (the plot is a stream)";
     }
     if args.json {
         let mut models = serde_json::Map::new();

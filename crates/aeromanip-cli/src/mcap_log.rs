@@ -1545,14 +1545,16 @@ fn logged_payload<'a>(
     step_ns: u64,
 ) -> Option<LoggedPayload<'a>> {
     let p = scenario.file.payload.as_ref().filter(|p| p.mass_kg > 0.0)?;
-    // An event's time is its step times the step: back to the step, then to log time.
+    // An event's time is its step times the step (s): back to the step, exactly, then
+    // to log time as the log's samples have it (a step of 1/3 ms is no whole ns).
     let log_time_ns = |field: &str| {
         let event = summary
             .events
             .iter()
             .find(|e| e.field == field && e.happened)?;
-        let step = (event.time_s * 1e9 / step_ns.max(1) as f64).round() as u64;
-        Some(step * step_ns)
+        let step = (event.time_s / summary.step_s).round();
+        (step.is_finite() && step >= 0.0).then_some(())?;
+        (step as u64).checked_mul(step_ns)
     };
     Some(LoggedPayload {
         mass_kg: p.mass_kg,

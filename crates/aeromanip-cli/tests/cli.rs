@@ -1308,6 +1308,15 @@ fn refused_options_are_named_as_typed() {
         "{}",
         stderr(&o)
     );
+    // ... unless one is given: then the [payload] table is what it lacks.
+    let arm = ["--set", "arm=shipped:urdf/arm_3dof.urdf"];
+    let o = aeromanip(&[&["hover", "--payload", "0.5"][..], &arm].concat(), &dir);
+    assert!(
+        stderr(&o).contains("has no [payload] table")
+            && stderr(&o).contains("{mass_kg = 0.5, attach_at_s = T}"),
+        "{}",
+        stderr(&o)
+    );
     let o = aeromanip(&["swing", "--set", "=3"], &dir);
     assert!(
         stderr(&o).contains("--set '=3': expected KEY=VALUE"),
@@ -1574,6 +1583,8 @@ fn compare_with_a_diverged_model_writes_what_ran() {
             "limits.max_excursion_m=0.118",
             "--out",
             "c.mcap",
+            "--plot",
+            "c.svg",
             "--json",
         ],
         &dir,
@@ -1594,7 +1605,18 @@ fn compare_with_a_diverged_model_writes_what_ran() {
     ] {
         assert!(dir.join(file).is_file(), "{file}");
     }
-    assert!(!dir.join("c-decoupled.mcap").exists());
+    assert!(!dir.join("c-decoupled.mcap").exists() && !dir.join("c.svg").exists());
+    // The plot of the three flights so far, beside the one asked for (it was dropped).
+    let plot = std::fs::read_to_string(dir.join("c.diverged.svg")).unwrap();
+    assert!(
+        plot.contains("(diverged)")
+            && ["coupled", "decoupled", "corrected"]
+                .iter()
+                .all(|m| plot.contains(m)),
+        "{}",
+        &plot[..300.min(plot.len())]
+    );
+    assert!(err.contains("'c.diverged.svg'"), "{err}");
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     let models = v["models"].as_object().unwrap();
     assert_eq!(models.len(), 3);

@@ -717,14 +717,18 @@ fn arm_joints_give_each_joint_its_unit() {
         "/../../assets/urdf/arm_1dof.urdf"
     ))
     .unwrap();
-    let slider = rod
-        .replace("type=\"revolute\"", "type=\"prismatic\"")
-        .replace("<axis xyz=\"1 0 0\"/>", "<axis xyz=\"0 0 1\"/>")
-        .replace(
+    let mut slider = rod.clone();
+    for (from, to) in [
+        ("type=\"revolute\"", "type=\"prismatic\""),
+        ("<axis xyz=\"1 0 0\"/>", "<axis xyz=\"0 0 1\"/>"),
+        (
             "lower=\"-1.5707963267948966\" upper=\"1.5707963267948966\"",
             "lower=\"-0.2\" upper=\"0.2\"",
-        );
-    assert_ne!(slider, rod);
+        ),
+    ] {
+        assert!(slider.contains(from), "{from} is not in arm_1dof.urdf");
+        slider = slider.replace(from, to);
+    }
     let dir = scratch_dir("joint-units");
     let urdf = dir.join("slider.urdf");
     std::fs::write(&urdf, slider).unwrap();

@@ -64,9 +64,10 @@ pub struct Data {
     pub c: Vec<Motion>,
     /// On a floating planar chain (`Model::floating_planar_chain`), joint i's
     /// acceleration as an affine function of its parent's, `q̈ = k − e · (α_0, a_1, a_2)`
-    /// in the joint's local axes, as `[k, e_0, e_1, e_2]`: `(u − Uᵀ (X a_p + c)) / D`
-    /// with the transform and `1 / D` folded in, so the acceleration pass waits on one
-    /// dot product per link, not on a transform and a division.
+    /// with the parent's acceleration in the parent's axes (local indices), as
+    /// `[k, e_0, e_1, e_2]`: `(u − Uᵀ (X⁻¹ a_p + c)) / D` with the transform and `1 / D`
+    /// folded in, so the acceleration pass waits on one dot product per link, not on a
+    /// transform and a division; set by `aba`.
     pub(crate) acceleration_row: Vec<[f64; 4]>,
 
     // ---- outputs and scratch ----------------------------------------------------------

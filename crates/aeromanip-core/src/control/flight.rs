@@ -276,9 +276,9 @@ impl FlightController {
         Ok(())
     }
 
-    /// Whether the altitude loop's last acceleration command was clamped to its output
-    /// limits ([`Pid::saturated`]): the thrust asked for, `m (g + a)`, could go no further.
-    pub fn altitude_saturated(&self) -> bool {
+    /// The output limit the altitude loop's last acceleration command was clamped to
+    /// ([`Pid::saturated`]): the thrust asked for, `m (g + a)`, could go no further.
+    pub fn altitude_saturated(&self) -> Option<super::pid::Saturation> {
         self.altitude.saturated()
     }
 

@@ -10,4 +10,4 @@ pub mod pid;
 
 pub use error::ControlError;
 pub use flight::{FlightController, FlightControllerConfig, FlightSetpoint, FlightState};
-pub use pid::{Pid, PidConfig, SampleClock, DEFAULT_SAMPLE_PERIOD_S};
+pub use pid::{Pid, PidConfig, SampleClock, Saturation, DEFAULT_SAMPLE_PERIOD_S};

@@ -176,8 +176,17 @@ pub struct Pid {
     previous_measurement: Option<f64>,
     /// Output of the last sample, out.
     output: f64,
-    /// Whether the last sample's output was clamped to an output limit.
-    saturated: bool,
+    /// The output limit the last sample's output was clamped to, if any.
+    saturated: Option<Saturation>,
+}
+
+/// Which output limit a PID's output was clamped to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Saturation {
+    /// `output_min`.
+    Lower,
+    /// `output_max`.
+    Upper,
 }
 
 impl Pid {
@@ -195,7 +204,7 @@ impl Pid {
             derivative: 0.0,
             previous_measurement: None,
             output: 0.0,
-            saturated: false,
+            saturated: None,
         })
     }
 
@@ -219,9 +228,9 @@ impl Pid {
         self.output
     }
 
-    /// Whether the last sample's output was clamped to `output_min` or `output_max`: the
-    /// loop asked for more than it may give (false before the first sample).
-    pub fn saturated(&self) -> bool {
+    /// The limit (`output_min` or `output_max`) the last sample's output was clamped to:
+    /// the loop asked for more than it may give (`None` before the first sample).
+    pub fn saturated(&self) -> Option<Saturation> {
         self.saturated
     }
 
@@ -231,7 +240,7 @@ impl Pid {
         self.derivative = 0.0;
         self.previous_measurement = None;
         self.output = 0.0;
-        self.saturated = false;
+        self.saturated = None;
     }
 
     /// Sets the integral term to `value` (out), clamped to its range, so that the output
@@ -272,7 +281,11 @@ impl Pid {
         let unclamped = self.config.kp * error + self.integral - self.config.kd * self.derivative;
         let (min, max) = (self.config.lower_limit(), self.config.upper_limit());
         self.output = unclamped.clamp(min, max);
-        self.saturated = !(min..=max).contains(&unclamped);
+        self.saturated = match unclamped {
+            u if u < min => Some(Saturation::Lower),
+            u if u > max => Some(Saturation::Upper),
+            _ => None,
+        };
         self.advance_integral(error, unclamped, min, max);
         self.output
     }

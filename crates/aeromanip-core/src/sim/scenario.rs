@@ -1046,6 +1046,10 @@ fn read_relative(
                 // Relative to the file that names it: the scenario, or the vehicle file
                 // for its `body_urdf`.
                 let note = match (Path::new(relative).is_relative(), origin) {
+                    // Text without a file (`Scenario.from_toml`): the working directory.
+                    (true, ScenarioOrigin::File(from)) if from.as_os_str().is_empty() => {
+                        " (the path is relative to the working directory)".to_string()
+                    }
                     (true, ScenarioOrigin::File(from)) => format!(
                         " (the path is relative to the folder of '{}')",
                         from.display()

@@ -16,7 +16,7 @@ use super::scenario::{
 use super::stage_a::StageA;
 use super::uav_only::{ArmLoad, CompositeArm, UavEquations, UavOnlyPlant};
 use crate::algorithms::rnea;
-use crate::control::{ControlError, FlightController, FlightSetpoint, FlightState};
+use crate::control::{ControlError, FlightController, FlightSetpoint, FlightState, Saturation};
 use crate::integrator::{ConfigurationSpace, Dynamics, EuclideanSpace, Rk4, State, StepError};
 use crate::model::joint::matrix_to_quaternion;
 use crate::model::{JointKind, JointLimits, Model, ModelBuilder};
@@ -325,19 +325,43 @@ struct RangeWatch {
     time_s: f64,
 }
 
-/// How long the altitude loop's command sat at its output limits, at the control
-/// samples: the UAV could not follow its altitude set-point there.
+/// The longest stretch of control samples over which the altitude loop's command sat at
+/// one output limit: the UAV could not follow its altitude set-point there.
 #[derive(Clone, Copy, Debug, Default)]
 struct AltitudeWatch {
-    /// Steps over which the command was clamped (a control period per sample).
-    saturated_steps: u64,
-    /// Time of the first such sample (s).
-    first_s: Option<f64>,
+    /// The stretch going on: its steps (a control period per sample), start (s) and limit.
+    current: Option<(u64, f64, Saturation)>,
+    /// The longest that ended.
+    longest: Option<(u64, f64, Saturation)>,
 }
 
-/// Clamped altitude commands over at least this long (s) are worth a warning: a brief
-/// clamp (a climb set-point step) is the limit doing its job.
-const ALTITUDE_SATURATION_WARNING_S: f64 = 0.5;
+impl AltitudeWatch {
+    /// One control sample at time `t`, `control_every` steps long, clamped to `limit`.
+    fn sample(&mut self, t: f64, control_every: u64, limit: Option<Saturation>) {
+        match (self.current, limit) {
+            (Some((steps, start, was)), Some(now)) if was == now => {
+                self.current = Some((steps + control_every, start, was));
+            }
+            (_, now) => {
+                self.longest = self.longest();
+                self.current = now.map(|now| (control_every, t, now));
+            }
+        }
+    }
+
+    /// The longest stretch so far, the one going on included.
+    fn longest(&self) -> Option<(u64, f64, Saturation)> {
+        match (self.longest, self.current) {
+            (Some(a), Some(b)) => Some(if b.0 > a.0 { b } else { a }),
+            (a, b) => a.or(b),
+        }
+    }
+}
+
+/// Clamped commands (the altitude loop's for a stretch, the servo's in all) over at least
+/// this long (s) are worth a warning: a brief clamp (a climb set-point step) is the limit
+/// doing its job.
+const SATURATION_WARNING_S: f64 = 0.5;
 
 /// A simulation of one scenario with one model kind.
 ///
@@ -1378,12 +1402,8 @@ impl Simulation {
                     euler_rate_rad_s: Some(k.attitude_rate_rad_s),
                 };
                 let mut u = self.controller.update(&self.setpoint, &state);
-                if self.controller.altitude_saturated() {
-                    let t = self.time_s();
-                    let watch = &mut self.altitude_watch;
-                    watch.saturated_steps += self.control_every;
-                    watch.first_s.get_or_insert(t);
-                }
+                let (t, limit) = (self.time_s(), self.controller.altitude_saturated());
+                self.altitude_watch.sample(t, self.control_every, limit);
                 if self.feed_forward {
                     u += self.feed_forward_u();
                 }
@@ -1814,59 +1834,76 @@ impl Simulation {
     }
 
     /// The warning of a run whose altitude loop sat at its output limits for
-    /// [`ALTITUDE_SATURATION_WARNING_S`] or more, with what bounds the thrust it can ask
+    /// [`SATURATION_WARNING_S`] or more, with what bounds the thrust it can ask
     /// for and the likely cause: a payload, whose weight the controller's mass leaves out.
     fn altitude_warning(&self) -> Option<String> {
-        let w = &self.altitude_watch;
-        let saturated_s = w.saturated_steps.min(self.step) as f64 * self.step_s;
-        if saturated_s < ALTITUDE_SATURATION_WARNING_S {
+        let stretch = self.altitude_watch.longest();
+        let (steps, start_s, limit) = stretch?;
+        let held_s = steps as f64 * self.step_s;
+        if held_s < SATURATION_WARNING_S {
             return None;
         }
         let limits = &self.controller.config().altitude;
-        let (min, max) = (limits.output_min, limits.output_max);
         let (m, g) = (
             self.controller.total_mass_kg(),
             self.controller.config().gravity_m_s2,
         );
-        let bound =
-            |a: Option<f64>| a.map_or("unbounded".into(), |a| format!("{} m/s²", number(a)));
-        let most = max.map_or(String::new(), |a| {
-            format!(
-                ", so the thrust it asks for is at most {m:.3} kg × (g + {}) = {:.1} N",
-                number(a),
-                m * (g + a)
-            )
-        });
         let payload_kg = (self.scenario.file.payload.as_ref()).map_or(0.0, |p| p.mass_kg);
-        let cause = match (payload_kg > 0.0, self.feed_forward) {
-            (true, false) => format!(
-                "the controller's mass ({m:.3} kg) leaves out the payload ({} kg): \
-                 compensation = \"feed_forward\" adds its weight, or raise \
-                 controller.altitude.output_max",
-                number(payload_kg)
+        let (which, cause) = match (limit, limits.output_max) {
+            (Saturation::Upper, Some(a)) => {
+                // Level and without feed-forward, the thrust asked for is m (g + a).
+                let most = match self.feed_forward {
+                    true => String::new(),
+                    false => format!(
+                        ", so it asks for at most {m:.3} kg × (g + {}) = {:.1} N of thrust",
+                        number(a),
+                        m * (g + a)
+                    ),
+                };
+                let cause = match (payload_kg > 0.0, self.feed_forward) {
+                    (true, false) => format!(
+                        "the controller's mass ({m:.3} kg) leaves out the payload ({} kg): \
+                         compensation = \"feed_forward\" adds its weight, or raise \
+                         controller.altitude.output_max",
+                        number(payload_kg)
+                    ),
+                    _ => "raise controller.altitude.output_max, or check that the rotors \
+                          can lift the vehicle"
+                        .into(),
+                };
+                (format!("upper limit ({} m/s²{most})", number(a)), cause)
+            }
+            (Saturation::Upper, None) => ("upper limit".into(), String::new()),
+            (Saturation::Lower, _) => (
+                format!(
+                    "lower limit ({} m/s²)",
+                    limits.output_min.map_or("none".into(), number)
+                ),
+                "the UAV could not come down as fast as asked (a payload let go, a \
+                 set-point far below): lower controller.altitude.output_min"
+                    .into(),
             ),
-            _ => "raise controller.altitude.output_max, or check that the rotors can \
-                  lift the vehicle"
-                .into(),
+        };
+        let cause = if cause.is_empty() {
+            cause
+        } else {
+            format!(": {cause}")
         };
         Some(format!(
-            "the altitude loop's command was at its limits ({} to {}{most}) for {saturated_s:.3} s \
-             from t = {:.3} s, and the altitude error reached {:.3} m: {cause}",
-            bound(min),
-            bound(max),
-            w.first_s.unwrap_or(0.0),
+            "the altitude loop's command was at its {which} for {held_s:.3} s from \
+             t = {start_s:.3} s, and the altitude error reached {:.3} m{cause}",
             self.peaks.altitude_error_m,
         ))
     }
 
     /// The warning of a servo at a joint's effort limit for
-    /// [`ALTITUDE_SATURATION_WARNING_S`] or more: the arm did not follow its trajectory.
+    /// [`SATURATION_WARNING_S`] or more: the arm did not follow its trajectory.
     fn servo_warning(&self) -> Option<String> {
         let w = &self.servo_watch;
         let saturated_s =
             (w.saturated_ticks * self.control_every).min(self.step) as f64 * self.step_s;
         let (t, j) = w.first_saturated?;
-        if saturated_s < ALTITUDE_SATURATION_WARNING_S {
+        if saturated_s < SATURATION_WARNING_S {
             return None;
         }
         let (limit, unit) = self.effort_limits[j];
@@ -1880,7 +1917,7 @@ impl Simulation {
             _ => format!("{:.3}°", w.peak_error_rad.to_degrees()),
         };
         Some(format!(
-            "the arm's servo was at a joint's effort limit for {saturated_s:.3} s, first joint \
+            "the arm's servo was at a joint's effort limit for {saturated_s:.3} s in all, first joint \
              '{}' ({} {unit}) at t = {t:.3} s, and lagged its trajectory by up to {lag}: the \
              joints cannot drive this motion (raise their URDF effort limits, or slow the \
              trajectory)",

@@ -1249,6 +1249,17 @@ fn refused_overrides_say_what_to_write() {
             )),
         "{e}"
     );
+    // Text without a file (Python's `Scenario.from_toml`) reads from the working
+    // directory, and says so (the note named the folder of '').
+    let text = Scenario::builtin("pick-place").unwrap().to_toml().unwrap();
+    let text = text.replace("shipped:urdf/arm_3dof.urdf", "nope/arm.urdf");
+    let e = Scenario::from_toml_text(&text, "mine")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("(the path is relative to the working directory)") && !e.contains("''"),
+        "{e}"
+    );
     // A vehicle's `body_urdf` is relative to the vehicle file, which the note names (it
     // used to name the scenario's folder).
     let vehicle = std::fs::read_to_string(concat!(
@@ -3075,7 +3086,7 @@ fn a_servo_arm_past_its_effort_and_position_limits_is_warned_of() {
     let w = &summary.warnings;
     assert!(
         w.iter().any(|w| w.starts_with(
-            "the arm's servo was at a joint's effort limit for 8.000 s, first joint 'slider' (3 N)"
+            "the arm's servo was at a joint's effort limit for 8.000 s in all, first joint 'slider' (3 N)"
         )),
         "{w:?}"
     );
@@ -3148,5 +3159,53 @@ fn a_qp_allocator_that_falls_back_is_a_warning() {
             .any(|w| w.starts_with("the QP allocator failed")),
         "{:?}",
         fine.warnings
+    );
+}
+
+/// The altitude warning is about one stretch at one limit: climbs of 0.8 m, each clamped
+/// at +5 m/s² for a fraction of a second, add up past 0.5 s without a warning (each is the
+/// limit doing its job), while a 30 m drop held at −5 m/s² warns of the lower limit, not
+/// of a payload.
+#[test]
+fn the_altitude_warning_is_of_one_long_stretch_at_one_limit() {
+    let altitude_warnings = |sim: &Simulation| -> Vec<String> {
+        (sim.summary().warnings.into_iter())
+            .filter(|w| w.starts_with("the altitude loop"))
+            .collect()
+    };
+    let sc = scenario("hover", &[("simulation.duration_s", Value::Float(20.0))]);
+    let mut sim = Simulation::new(&sc).unwrap();
+    let home = Vector3::new(0.0, 0.0, 10.0);
+    for k in 0..8 {
+        let up = if k % 2 == 0 { 0.8 } else { 0.0 };
+        sim.set_position_setpoint(home + Vector3::new(0.0, 0.0, up))
+            .unwrap();
+        sim.step_n(2000).unwrap();
+    }
+    // Clamped, U1 = m (g + 5) exactly: at the log samples (every 10 ms), over 0.5 s in all.
+    let m = sim.controller().total_mass_kg();
+    let top = m * (9.81 + 5.0);
+    let log = sim.log();
+    let clamped = (log.control_u.iter())
+        .filter(|u| (u[0] - top).abs() < 1e-9 * top)
+        .count();
+    assert!(clamped as f64 * 0.01 > 0.5, "{clamped} samples at {top} N");
+    assert!(
+        altitude_warnings(&sim).is_empty(),
+        "{:?}",
+        altitude_warnings(&sim)
+    );
+    let mut sim = Simulation::new(&sc).unwrap();
+    sim.set_position_setpoint(home - Vector3::new(0.0, 0.0, 30.0))
+        .unwrap();
+    sim.step_n(6000).unwrap();
+    let w = altitude_warnings(&sim);
+    assert_eq!(w.len(), 1, "{w:?}");
+    assert!(
+        w[0].starts_with("the altitude loop's command was at its lower limit (-5 m/s²) for ")
+            && w[0].contains("from t = 0.000 s")
+            && w[0].contains("could not come down as fast as asked"),
+        "{}",
+        w[0]
     );
 }
