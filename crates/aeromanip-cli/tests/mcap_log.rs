@@ -561,6 +561,25 @@ fn real_runs_of_each_model_read_back_valid() {
     }
 }
 
+/// Runs shipped scenario `name` with `overrides` to its end and writes its log as the CLI
+/// does (`write_run_mcap`) to `path`; returns the log read back and the simulation.
+fn logged_run(
+    name: &str,
+    overrides: &[(String, toml::Value)],
+    path: &Path,
+) -> (ReadBack, aeromanip_core::sim::Simulation) {
+    use aeromanip_cli::mcap_log::write_run_mcap;
+    use aeromanip_core::sim::{Scenario, Simulation};
+    let sc = Scenario::builtin(name)
+        .unwrap()
+        .with_overrides(overrides)
+        .unwrap();
+    let mut sim = Simulation::new(&sc).unwrap();
+    let summary = sim.run_to_end().unwrap();
+    write_run_mcap(path, &sc, sim.model_kind(), sim.log(), &summary).unwrap();
+    (read_back(path), sim)
+}
+
 /// A scenario's log draws the URDFs' own `<visual>` shapes (the airframe's plate, arms
 /// and batteries, the arm's servo, tubes and gripper), each on its link's published
 /// frame and valid against the SceneUpdate schema; the generic parts only stand in for
@@ -568,17 +587,9 @@ fn real_runs_of_each_model_read_back_valid() {
 /// gives used to be ignored.
 #[test]
 fn a_scenario_log_draws_the_urdf_visuals() {
-    use aeromanip_cli::mcap_log::write_run_mcap;
-    use aeromanip_core::sim::{Scenario, Simulation};
-    let sc = Scenario::builtin("pick-place").unwrap();
     let short = [("simulation.duration_s".into(), toml::Value::Float(0.1))];
-    let sc = sc.with_overrides(&short).unwrap();
-    let mut sim = Simulation::new(&sc).unwrap();
-    let summary = sim.run_to_end().unwrap();
-    let dir = scratch_dir("urdf-visuals");
-    let path = dir.join("run.mcap");
-    write_run_mcap(&path, &sc, sim.model_kind(), sim.log(), &summary).unwrap();
-    let rb = read_back(&path);
+    let path = scratch_dir("urdf-visuals").join("run.mcap");
+    let (rb, _) = logged_run("pick-place", &short, &path);
     let scene = &rb.messages["/scene"][0].2;
     let entities = scene["entities"].as_array().unwrap();
     let ids: Vec<&str> = entities.iter().map(|e| e["id"].as_str().unwrap()).collect();
@@ -639,22 +650,14 @@ fn world_pose_in_tf(tf: &Value, frame: &str) -> (Matrix3<f64>, Vector3<f64>) {
 /// payload at all.
 #[test]
 fn the_scene_draws_the_payload_picked_up_carried_and_let_go() {
-    use aeromanip_cli::mcap_log::write_run_mcap;
-    use aeromanip_core::sim::{Scenario, Simulation};
     let set = |field: &str, x: f64| (field.to_string(), toml::Value::Float(x));
-    let sc = Scenario::builtin("pick-place").unwrap();
     let overrides = [
         set("simulation.duration_s", 11.5),
         set("payload.mass_kg", 0.5),
         set("payload.release_at_s", 11.0),
     ];
-    let sc = sc.with_overrides(&overrides).unwrap();
-    let mut sim = Simulation::new(&sc).unwrap();
-    let summary = sim.run_to_end().unwrap();
-    let dir = scratch_dir("payload-scene");
-    let path = dir.join("run.mcap");
-    write_run_mcap(&path, &sc, sim.model_kind(), sim.log(), &summary).unwrap();
-    let rb = read_back(&path);
+    let path = scratch_dir("payload-scene").join("run.mcap");
+    let (rb, _) = logged_run("pick-place", &overrides, &path);
     let scenes = &rb.messages["/scene"];
     let times: Vec<u64> = scenes.iter().map(|(t, _, _)| *t).collect();
     // Grasp at 5.5 s and release at 11 s fall on log samples (100 Hz).
@@ -710,8 +713,6 @@ fn the_scene_draws_the_payload_picked_up_carried_and_let_go() {
 /// revolute joint's degrees are its radians converted.
 #[test]
 fn arm_joints_give_each_joint_its_unit() {
-    use aeromanip_cli::mcap_log::write_run_mcap;
-    use aeromanip_core::sim::{Scenario, Simulation};
     let rod = std::fs::read_to_string(concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/../../assets/urdf/arm_1dof.urdf"
@@ -752,15 +753,7 @@ fn arm_joints_give_each_joint_its_unit() {
         ("pick-place", &short[..], "rad"),
     ];
     for (name, overrides, unit) in cases {
-        let sc = Scenario::builtin(name)
-            .unwrap()
-            .with_overrides(overrides)
-            .unwrap();
-        let mut sim = Simulation::new(&sc).unwrap();
-        let summary = sim.run_to_end().unwrap();
-        let path = dir.join(format!("{name}.mcap"));
-        write_run_mcap(&path, &sc, sim.model_kind(), sim.log(), &summary).unwrap();
-        let rb = read_back(&path);
+        let (rb, sim) = logged_run(name, overrides, &dir.join(format!("{name}.mcap")));
         let log = sim.log();
         let messages = &rb.messages["/arm/joints"];
         assert_eq!(messages.len(), log.len());

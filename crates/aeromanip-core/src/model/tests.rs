@@ -87,17 +87,19 @@ fn link_names_that_would_clash_in_the_transform_tree_are_refused() {
     let e = error_of(&world);
     assert!(e.contains("link name 'world' is taken"), "{e}");
     let airframe = UrdfSource::from_str(&robot(&link("base_link")), "body.urdf").unwrap();
-    let arm = robot(&format!(
-        r#"<link name="base_link"/>{}{}"#,
-        link("l1"),
-        revolute("j1", "base_link", "l1", "1 0 0")
-    ));
-    let arm = UrdfSource::from_str(&arm, "arm.urdf").unwrap();
-    let mut b = ModelBuilder::from_urdf(&airframe, BaseKind::Floating).unwrap();
-    let e = b
-        .attach_urdf(&arm, 0, Transform::identity())
-        .unwrap_err()
-        .to_string();
+    // The error of attaching an arm of one moving link (root `root`, joint `joint`).
+    let attached = |root: &str, joint: &str| {
+        let arm = robot(&format!(
+            r#"<link name="{root}"/>{}{}"#,
+            link("l1"),
+            revolute(joint, root, "l1", "1 0 0")
+        ));
+        let arm = UrdfSource::from_str(&arm, "arm.urdf").unwrap();
+        let mut b = ModelBuilder::from_urdf(&airframe, BaseKind::Floating).unwrap();
+        let attached = b.attach_urdf(&arm, 0, Transform::identity());
+        attached.unwrap_err().to_string()
+    };
+    let e = attached("base_link", "j1");
     assert!(
         e.contains("link name 'base_link' is taken: the model it is attached to already has a link of that name"),
         "{e}"
@@ -105,19 +107,8 @@ fn link_names_that_would_clash_in_the_transform_tree_are_refused() {
     let e = error_of(&world);
     assert!(e.contains("'world' names the world frame"), "{e}");
     // A joint named as the airframe's free joint: said whose it is (the file has one).
-    let arm = robot(&format!(
-        r#"<link name="mount"/>{}{}"#,
-        link("l1"),
-        revolute("base_link_free", "mount", "l1", "1 0 0")
-    ));
-    let arm = UrdfSource::from_str(&arm, "arm.urdf").unwrap();
-    let mut b = ModelBuilder::from_urdf(&airframe, BaseKind::Floating).unwrap();
-    let e = b
-        .attach_urdf(&arm, 0, Transform::identity())
-        .unwrap_err()
-        .to_string();
     assert_eq!(
-        e,
+        attached("mount", "base_link_free"),
         "duplicate joint name 'base_link_free' (the floating base's free joint, named after \
          its root link 'base_link')"
     );
