@@ -274,17 +274,13 @@ pub fn inspect_text(file: &str) -> Result<String, String> {
     if is_shipped_name(file) {
         return scenario_text(&Scenario::load(file).map_err(|e| e.to_string())?);
     }
-    // A shipped scenario by its name; another shipped asset (`shipped:urdf/arm_3dof.urdf`)
-    // by its text.
-    let shipped_scenario = (file.strip_prefix(aeromanip_core::assets::SHIPPED_PREFIX))
-        .and_then(|p| {
-            aeromanip_core::assets::normalize(p)
-                .strip_prefix("scenarios/")
-                .map(String::from)
-        })
-        .and_then(|p| p.strip_suffix(".toml").map(String::from));
-    if let Some(name) = shipped_scenario.filter(|n| is_shipped_name(n)) {
-        return scenario_text(&Scenario::load(&name).map_err(|e| e.to_string())?);
+    // A shipped scenario by its `shipped:` name too, as `run` takes it; another shipped
+    // asset (`shipped:urdf/arm_3dof.urdf`) by its text.
+    let scenario_asset = file.strip_prefix(aeromanip_core::assets::SHIPPED_PREFIX);
+    if scenario_asset
+        .is_some_and(|a| aeromanip_core::assets::normalize(a).starts_with("scenarios/"))
+    {
+        return scenario_text(&Scenario::load(file).map_err(|e| e.to_string())?);
     }
     // Read once, then look: a pipe (`inspect <(…)`) cannot be read a second time.
     let read = match aeromanip_core::assets::shipped(file) {

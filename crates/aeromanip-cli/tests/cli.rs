@@ -1558,6 +1558,15 @@ fn inspect_takes_shipped_assets() {
     std::fs::create_dir_all(dir.join("sub")).unwrap();
     std::fs::write(dir.join("sub/mine.toml"), mine).unwrap();
     assert!(out(&["inspect", "sub/mine.toml"]).contains(airframe));
+    // A shipped scenario by its `shipped:` name, as to_toml writes shipped files.
+    let run = [
+        "run",
+        "shipped:scenarios/hover.toml",
+        "--duration",
+        "0.2",
+        "--no-log",
+    ];
+    assert!(out(&run).starts_with("hover — coupled model"));
     let o = aeromanip(&["inspect", "shipped:urdf/nope.urdf"], &dir);
     assert_eq!(o.status.code(), Some(2));
     assert!(

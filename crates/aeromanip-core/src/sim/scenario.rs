@@ -775,6 +775,13 @@ impl Scenario {
     pub fn load(name_or_path: &str) -> Result<Self, ScenarioError> {
         if is_shipped_name(name_or_path) {
             Self::builtin(name_or_path)
+        } else if let Some(asset) = name_or_path.strip_prefix(SHIPPED_PREFIX) {
+            // `shipped:scenarios/hover.toml`, as `to_toml` names shipped files.
+            let normal = assets::normalize(asset);
+            let name = (normal.strip_prefix("scenarios/"))
+                .and_then(|file| file.strip_suffix(".toml"))
+                .unwrap_or(&normal);
+            Self::builtin(name)
         } else if looks_like_path(name_or_path) || Path::new(name_or_path).exists() {
             // A missing file is named as one.
             Self::from_file(name_or_path)

@@ -268,6 +268,18 @@ mod tests {
         assert_ne!(mine, shipped);
         let vehicle = Vehicle::from_file_text(&mine, "/some/folder/v.toml").unwrap();
         assert_eq!(vehicle.body_urdf_path(), body);
+        // `from_file` takes the shipped name too, and so `load` a shipped scenario's.
+        let by_name = Vehicle::from_file("shipped:vehicles/s1000.toml").unwrap();
+        assert_eq!(by_name.body_urdf_path(), body);
+        let e = Vehicle::from_file("shipped:vehicles/nope.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("no shipped asset 'vehicles/nope.toml'"), "{e}");
+        let hover = crate::sim::Scenario::load("shipped:scenarios/hover.toml").unwrap();
+        assert_eq!(
+            hover.file,
+            crate::sim::Scenario::builtin("hover").unwrap().file
+        );
         let src = crate::model::UrdfSource::from_file(body).unwrap();
         let text = crate::assets::embedded("urdf/s1000_body.urdf").unwrap();
         assert_eq!(

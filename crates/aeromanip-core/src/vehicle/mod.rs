@@ -73,10 +73,15 @@ impl Vehicle {
     /// folder. The only function here that does I/O.
     pub fn from_file(path: impl AsRef<Path>) -> Result<Self, VehicleError> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|source| VehicleError::Io {
+        let io = |source| VehicleError::Io {
             path: path.to_owned(),
             source,
-        })?;
+        };
+        // A shipped vehicle by its `shipped:` name, as a URDF takes one.
+        let text = match crate::assets::shipped(&path.to_string_lossy()) {
+            Some(text) => text.map_err(|e| io(std::io::Error::other(e)))?.to_string(),
+            None => std::fs::read_to_string(path).map_err(io)?,
+        };
         Self::from_file_text(&text, path)
     }
 
