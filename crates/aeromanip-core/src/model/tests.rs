@@ -85,7 +85,10 @@ fn link_names_that_would_clash_in_the_transform_tree_are_refused() {
         revolute("j1", "base", "world", "1 0 0")
     ));
     let e = error_of(&world);
-    assert!(e.contains("link name 'world' is taken"), "{e}");
+    assert!(
+        e.contains("link name 'world' is taken: 'world' names the world frame"),
+        "{e}"
+    );
     let airframe = UrdfSource::from_str(&robot(&link("base_link")), "body.urdf").unwrap();
     // The error of attaching an arm of one moving link (root `root`, joint `joint`).
     let attached = |root: &str, joint: &str| {
@@ -104,8 +107,6 @@ fn link_names_that_would_clash_in_the_transform_tree_are_refused() {
         e.contains("link name 'base_link' is taken: the model it is attached to already has a link of that name"),
         "{e}"
     );
-    let e = error_of(&world);
-    assert!(e.contains("'world' names the world frame"), "{e}");
     // A joint named as the airframe's free joint: said whose it is (the file has one).
     assert_eq!(
         attached("mount", "base_link_free"),
