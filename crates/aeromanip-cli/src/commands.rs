@@ -6,7 +6,7 @@ use aeromanip_cli::atomic::{self, writable_destination, Interrupt};
 use aeromanip_cli::mcap_log::write_run_mcap_interruptible;
 use aeromanip_cli::plot::write_svg_interruptible;
 use aeromanip_core::sim::compare::{
-    comparison_scenarios, RunResult, CANCEL_CHECK_STEPS, COMPARED_MODELS,
+    comparison_scenarios, run_each_cancellable, RunResult, COMPARED_MODELS,
 };
 use aeromanip_core::sim::{
     ignored_override, sets_model, with_named_allocator, Comparison, ModelKind, NamedAllocator,
@@ -688,19 +688,7 @@ fn run_compared_models(scenario: &Scenario) -> Result<Vec<ComparedRun>, CliError
     let mut sims: Vec<Simulation> = (scenarios.iter())
         .map(Simulation::new)
         .collect::<Result<_, _>>()?;
-    let stop = |_, _| match interrupt::requested() {
-        true => ControlFlow::Break(()),
-        false => ControlFlow::Continue(()),
-    };
-    let outcomes: Vec<Result<RunSummary, SimError>> = std::thread::scope(|scope| {
-        let running: Vec<_> = (sims.iter_mut())
-            .map(|sim| scope.spawn(move || sim.run(CANCEL_CHECK_STEPS, stop)))
-            .collect();
-        let joined = running.into_iter().map(|run| run.join());
-        joined
-            .map(|r| r.unwrap_or_else(|e| std::panic::resume_unwind(e)))
-            .collect()
-    });
+    let outcomes = run_each_cancellable(&mut sims, &interrupt::REQUESTED);
     if interrupt::requested() {
         let time_s = outcomes.iter().find_map(|r| match r {
             Err(SimError::Interrupted { time_s }) => Some(*time_s),

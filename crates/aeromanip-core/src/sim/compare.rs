@@ -27,14 +27,38 @@ pub fn run_scenario(scenario: &Scenario) -> Result<RunResult, SimError> {
 /// steps once `cancel` is set.
 fn run_unless_cancelled(scenario: &Scenario, cancel: &AtomicBool) -> Result<RunResult, SimError> {
     let mut sim = Simulation::new(scenario)?;
+    let summary = run_until_cancelled(&mut sim, cancel)?;
+    Ok(RunResult {
+        summary,
+        log: sim.log().clone(),
+    })
+}
+
+/// Runs `sim` to its end, stopped within [`CANCEL_CHECK_STEPS`] steps once `cancel` is
+/// set ([`SimError::Interrupted`]).
+fn run_until_cancelled(sim: &mut Simulation, cancel: &AtomicBool) -> Result<RunSummary, SimError> {
     let stop = |_, _| match cancel.load(Ordering::Relaxed) {
         true => ControlFlow::Break(()),
         false => ControlFlow::Continue(()),
     };
-    let summary = sim.run(CANCEL_CHECK_STEPS, stop)?;
-    Ok(RunResult {
-        summary,
-        log: sim.log().clone(),
+    sim.run(CANCEL_CHECK_STEPS, stop)
+}
+
+/// Runs every simulation of `sims` to its end, each on a thread of its own, as
+/// [`run_batch_cancellable`] stops them; returns how each ended. The simulations keep
+/// their state: a diverged one's flight so far is in its log (what `compare` writes).
+pub fn run_each_cancellable(
+    sims: &mut [Simulation],
+    cancel: &AtomicBool,
+) -> Vec<Result<RunSummary, SimError>> {
+    std::thread::scope(|scope| {
+        let running: Vec<_> = (sims.iter_mut())
+            .map(|sim| scope.spawn(move || run_until_cancelled(sim, cancel)))
+            .collect();
+        let joined = running.into_iter().map(|run| run.join());
+        joined
+            .map(|r| r.unwrap_or_else(|e| std::panic::resume_unwind(e)))
+            .collect()
     })
 }
 

@@ -332,7 +332,7 @@ struct AltitudeWatch {
     /// The stretch going on: its steps (a control period per sample), start (s) and limit.
     current: Option<(u64, f64, Saturation)>,
     /// The longest that ended.
-    longest: Option<(u64, f64, Saturation)>,
+    longest_ended: Option<(u64, f64, Saturation)>,
 }
 
 impl AltitudeWatch {
@@ -343,7 +343,7 @@ impl AltitudeWatch {
                 self.current = Some((steps + control_every, start, was));
             }
             (_, now) => {
-                self.longest = self.longest();
+                self.longest_ended = self.longest();
                 self.current = now.map(|now| (control_every, t, now));
             }
         }
@@ -351,7 +351,7 @@ impl AltitudeWatch {
 
     /// The longest stretch so far, the one going on included.
     fn longest(&self) -> Option<(u64, f64, Saturation)> {
-        match (self.longest, self.current) {
+        match (self.longest_ended, self.current) {
             (Some(a), Some(b)) => Some(if b.0 > a.0 { b } else { a }),
             (a, b) => a.or(b),
         }
