@@ -64,8 +64,9 @@ class DivergenceError(SimulationError):
     reason: str
     """What diverged, where (the message after its time)."""
     result: RunResult | None
-    """The run up to the divergence, from `run`, `Simulator.run` and `Simulator.step`;
-    None from `run_batch` and `compare`."""
+    """The run up to the divergence: from `run`, `Simulator.run`, `Simulator.step` and
+    each failed run of `run_batch`; from `compare`, the diverged model's (the first of
+    them if several diverged)."""
 
 class LogError(AeromanipError):
     """An MCAP log could not be written."""

@@ -277,9 +277,14 @@ def test_errors_map_to_their_classes(tmp_path) -> None:
     assert_same_run(sim.result(), partial)
     assert sim.done and sim.diverged and sim.step_count < sim.total_steps
     assert not aeromanip.Simulator("hover", duration_s=0.01).diverged
+    # A batch's and a comparison's diverged runs carry theirs too.
     with pytest.raises(aeromanip.DivergenceError) as batched:
-        aeromanip.run_batch([aeromanip.load_scenario("pick-place", max_tilt_deg=0.01)])
-    assert batched.value.result is None
+        aeromanip.run_batch([aeromanip.load_scenario("hover", duration_s=0.1), aeromanip.load_scenario("pick-place", max_tilt_deg=0.01)])
+    assert_same_run(batched.value.result, partial)
+    assert batched.value.result.summary["diverged"]["time_s"] == diverged.value.time_s
+    with pytest.raises(aeromanip.DivergenceError, match="coupled model: UAV tilted") as compared:
+        aeromanip.compare("pick-place", max_tilt_deg=0.01)
+    assert_same_run(compared.value.result, partial)
     with pytest.raises(aeromanip.LogError, match="cannot write MCAP log"):
         aeromanip.run("hover", duration_s=0.05).write_mcap(tmp_path / "no" / "such" / "dir" / "x.mcap")
     # The CLI's rule for names: .mcap or no extension; nothing is written otherwise.

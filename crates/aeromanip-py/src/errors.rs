@@ -45,7 +45,7 @@ create_exception!(
     AeromanipError,
     "A simulation run did not finish."
 );
-create_exception!(aeromanip, DivergenceError, SimulationError, "The simulated UAV diverged (tilt or excursion past the scenario's limits, or a non-finite state); `time_s` and `reason` say when and what, and `result` is the run up to then (a RunResult) from `run`, `Simulator.run` and `Simulator.step`, None from `run_batch` and `compare`.");
+create_exception!(aeromanip, DivergenceError, SimulationError, "The simulated UAV diverged (tilt or excursion past the scenario's limits, or a non-finite state); `time_s` and `reason` say when and what, and `result` is the run up to then (a RunResult; from `compare`, the diverged model's, the first if several diverged).");
 create_exception!(
     aeromanip,
     LogError,
@@ -101,7 +101,7 @@ pub fn to_py_err(error: impl Into<CoreError>) -> PyErr {
                     Python::attach(|py| {
                         let value = err.value(py);
                         // `result`, the run up to the failure, is set where the run is
-                        // at hand (`run`, `Simulator.run` and `.step`).
+                        // at hand (`with_run_so_far`, `with_result`).
                         value
                             .setattr("time_s", time_s)
                             .and_then(|_| value.setattr("reason", reason))

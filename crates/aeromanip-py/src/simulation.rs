@@ -12,7 +12,9 @@ use crate::run_state;
 use crate::scenario::{collect_overrides, scenario_arg, PyScenario};
 use aeromanip_cli::atomic::{extension_mismatch, Interrupt};
 use aeromanip_cli::mcap_log::write_run_mcap_interruptible;
-use aeromanip_core::sim::compare::{comparison_scenarios, default_threads, run_batch_cancellable};
+use aeromanip_core::sim::compare::{
+    comparison_scenarios, default_threads, run_batch_cancellable, BatchOutcome, FailedRun,
+};
 use aeromanip_core::sim::{
     ignored_override, sets_model, AllocationCode, Comparison, Input, ModelKind, RunResult,
     RunSummary, Scenario, SimError, SimLog, Simulation, TimedInput,
@@ -124,16 +126,19 @@ fn refused_input(py: Python<'_>, sim: &Simulation, why: String) -> PyErr {
 }
 
 fn with_run_so_far(py: Python<'_>, e: PyErr, sim: &Simulation) -> PyErr {
-    if e.is_instance_of::<DivergenceError>(py) {
-        if let Ok(result) = Bound::new(py, run_so_far(sim)) {
+    with_result(py, e, Some(run_so_far(sim)))
+}
+
+/// `e` with `so_far` as its `result` when it is a `DivergenceError` (a run that diverged
+/// in a batch or a comparison).
+fn with_result(py: Python<'_>, e: PyErr, so_far: Option<PyRunResult>) -> PyErr {
+    if let (true, Some(so_far)) = (e.is_instance_of::<DivergenceError>(py), so_far) {
+        if let Ok(result) = Bound::new(py, so_far) {
             let _ = e.value(py).setattr("result", result);
         }
     }
     e
 }
-
-/// One finished run of the batch runner.
-type Outcome = Result<RunResult, SimError>;
 
 /// Runs every scenario on up to `threads` threads, results in input order; each run is
 /// the same computation as a serial `Simulation::run_to_end` (core's
@@ -146,7 +151,7 @@ fn batch(
     scenarios: &[Scenario],
     threads: usize,
     progress: Option<&Py<PyAny>>,
-) -> PyResult<Vec<Outcome>> {
+) -> PyResult<Vec<BatchOutcome>> {
     let finished = AtomicUsize::new(0);
     let mut reported = 0;
     let report = |py: Python<'_>| match progress {
@@ -1144,7 +1149,26 @@ pub fn compare(
     let threads = thread_count(threads)?.min(3);
     let scenarios = comparison_scenarios(&sc);
     let outcomes = batch(py, &scenarios, threads, None)?;
-    let comparison = Comparison::from_runs(&sc, outcomes).map_err(to_py_err)?;
+    // The first failure is the one raised (`from_runs`): a divergence with its model's
+    // flight so far.
+    let mut so_far = None;
+    let runs = outcomes
+        .into_iter()
+        .zip(&scenarios)
+        .map(|(outcome, scenario)| {
+            outcome.map_err(
+                |FailedRun {
+                     error,
+                     so_far: flight,
+                 }| {
+                    let flight = flight.map(|r| PyRunResult::new(*r, scenario.clone()));
+                    so_far = so_far.take().or(flight);
+                    error
+                },
+            )
+        });
+    let comparison = Comparison::from_runs(&sc, runs.collect::<Vec<_>>())
+        .map_err(|e| with_result(py, to_py_err(e), so_far.take()))?;
     let errors = PyDict::new(py);
     for kind in [ModelKind::Decoupled, ModelKind::Corrected] {
         errors.set_item(kind.name(), serde_to_py(py, &comparison.error(kind))?)?;
@@ -1225,10 +1249,20 @@ pub fn run_batch<'py>(
             e @ SimError::Diverged { .. } => to_py_err(e),
             e => indexed(py, i, to_py_err(e)),
         };
-        match outcome.map_err(named) {
-            Ok(result) => out.append(Bound::new(py, PyRunResult::new(result, scenario))?)?,
-            Err(e) if return_exceptions => out.append(to_error(e).into_value(py))?,
-            Err(e) => return Err(to_error(e)),
+        let failed = match outcome {
+            Ok(result) => {
+                out.append(Bound::new(py, PyRunResult::new(result, scenario))?)?;
+                continue;
+            }
+            Err(FailedRun { error, so_far }) => {
+                let error = to_error(named(error));
+                let so_far = so_far.map(|r| PyRunResult::new(*r, scenario));
+                with_result(py, error, so_far)
+            }
+        };
+        match return_exceptions {
+            true => out.append(failed.into_value(py))?,
+            false => return Err(failed),
         }
     }
     Ok(out)

@@ -20,18 +20,53 @@ pub struct RunResult {
 
 /// Runs `scenario` to the end with the model kind it names.
 pub fn run_scenario(scenario: &Scenario) -> Result<RunResult, SimError> {
-    run_unless_cancelled(scenario, &AtomicBool::new(false))
+    run_unless_cancelled(scenario, &AtomicBool::new(false)).map_err(|failed| failed.error)
 }
 
+/// A run of a batch that did not finish: why, and for a diverged run its flight up to
+/// the divergence (summary with its `diverged` entry, and log), to look at without a
+/// rerun. An interrupted run, or one refused at its start, has none.
+#[derive(Debug)]
+pub struct FailedRun {
+    /// Why the run stopped.
+    pub error: SimError,
+    /// The diverged run so far (boxed: a summary is large, and a finished run is the
+    /// common case).
+    pub so_far: Option<Box<RunResult>>,
+}
+
+impl From<SimError> for FailedRun {
+    fn from(error: SimError) -> Self {
+        FailedRun {
+            error,
+            so_far: None,
+        }
+    }
+}
+
+/// How one run of [`run_batch_cancellable`] ended.
+pub type BatchOutcome = Result<RunResult, FailedRun>;
+
 /// [`run_scenario`], stopped with [`SimError::Interrupted`] within [`CANCEL_CHECK_STEPS`]
-/// steps once `cancel` is set.
-fn run_unless_cancelled(scenario: &Scenario, cancel: &AtomicBool) -> Result<RunResult, SimError> {
+/// steps once `cancel` is set; a diverged run keeps its flight so far.
+fn run_unless_cancelled(scenario: &Scenario, cancel: &AtomicBool) -> BatchOutcome {
     let mut sim = Simulation::new(scenario)?;
-    let summary = run_until_cancelled(&mut sim, cancel)?;
-    Ok(RunResult {
-        summary,
+    let ended = run_until_cancelled(&mut sim, cancel);
+    let so_far = |sim: &Simulation| RunResult {
+        summary: sim.summary(),
         log: sim.log().clone(),
-    })
+    };
+    match ended {
+        Ok(summary) => Ok(RunResult {
+            summary,
+            log: sim.log().clone(),
+        }),
+        Err(error @ SimError::Diverged { .. }) => Err(FailedRun {
+            error,
+            so_far: Some(Box::new(so_far(&sim))),
+        }),
+        Err(error) => Err(error.into()),
+    }
 }
 
 /// Runs `sim` to its end, stopped within [`CANCEL_CHECK_STEPS`] steps once `cancel` is
@@ -235,21 +270,23 @@ pub fn run_batch(scenarios: &[Scenario], threads: usize) -> Vec<Result<RunResult
     run_batch_cancellable(scenarios, threads, &never, &|_| {})
         .into_iter()
         .map(|r| r.expect("a batch that is never cancelled runs every scenario"))
+        .map(|outcome| outcome.map_err(|failed| failed.error))
         .collect()
 }
 
 /// [`run_batch`] that can be stopped: once `cancel` is set, runs not yet started are
 /// skipped (`None`) and running ones stop within [`CANCEL_CHECK_STEPS`] steps with
-/// [`SimError::Interrupted`]. `finished(i)` is called on the worker thread as soon as
-/// run `i` ends (a caller can wait on it, e.g. to check for Ctrl-C in between).
+/// [`SimError::Interrupted`]. A diverged run's [`FailedRun`] has its flight so far.
+/// `finished(i)` is called on the worker thread as soon as run `i` ends (a caller can
+/// wait on it, e.g. to check for Ctrl-C in between).
 pub fn run_batch_cancellable(
     scenarios: &[Scenario],
     threads: usize,
     cancel: &AtomicBool,
     finished: &(dyn Fn(usize) + Sync),
-) -> Vec<Option<Result<RunResult, SimError>>> {
+) -> Vec<Option<BatchOutcome>> {
     let next = AtomicUsize::new(0);
-    let slots: Vec<Mutex<Option<Result<RunResult, SimError>>>> =
+    let slots: Vec<Mutex<Option<BatchOutcome>>> =
         scenarios.iter().map(|_| Mutex::new(None)).collect();
     let workers = threads.clamp(1, scenarios.len().max(1));
     std::thread::scope(|scope| {

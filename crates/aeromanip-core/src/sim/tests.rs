@@ -690,9 +690,49 @@ fn cancelled_batch_skips_and_interrupts_runs() {
         runner.join().unwrap()
     });
     match &out[0] {
-        Some(Err(SimError::Interrupted { time_s })) => assert!(*time_s < 30.0),
+        Some(Err(compare::FailedRun {
+            error: SimError::Interrupted { time_s },
+            so_far: None,
+        })) => assert!(*time_s < 30.0),
         other => panic!("expected an interrupted run, got {other:?}"),
     }
+}
+
+/// A diverged run of a batch keeps its flight up to the divergence: the summary and log a
+/// serial run of it has when it stops; a run refused at its start has none.
+#[test]
+fn a_diverged_batch_run_keeps_its_flight_so_far() {
+    let diverging = scenario(
+        "rotor-failure",
+        &[("limits.max_tilt_deg", Value::Float(0.25))],
+    );
+    let refused = scenario("pick-place", &[("payload.mass_kg", Value::Float(-1.0))]);
+    let never = std::sync::atomic::AtomicBool::new(false);
+    let scenarios = [diverging.clone(), refused];
+    let out = compare::run_batch_cancellable(&scenarios, 2, &never, &|_| {});
+    let mut serial = Simulation::new(&diverging).unwrap();
+    let error = serial.run_to_end().unwrap_err().to_string();
+    match &out[0] {
+        Some(Err(compare::FailedRun {
+            error: e @ SimError::Diverged { .. },
+            so_far: Some(so_far),
+        })) => {
+            assert_eq!(e.to_string(), error);
+            let json = |log: &SimLog| serde_json::to_string(log).unwrap();
+            assert_eq!(json(&so_far.log), json(serial.log()));
+            // Wall-clock time is the one field that differs from run to run.
+            let untimed = |s: &RunSummary| RunSummary {
+                wall_s: 0.0,
+                realtime_factor: 0.0,
+                ..s.clone()
+            };
+            assert_eq!(untimed(&so_far.summary), untimed(&serial.summary()));
+            let diverged = so_far.summary.diverged.as_ref().unwrap();
+            assert!(diverged.time_s > 0.0 && diverged.time_s == so_far.summary.duration_s);
+        }
+        other => panic!("expected a diverged run with its flight, got {other:?}"),
+    }
+    assert!(matches!(&out[1], Some(Err(f)) if f.so_far.is_none()));
 }
 
 #[test]
