@@ -844,7 +844,9 @@ fn with_model_suffix(path: &Path, model: &str) -> PathBuf {
 
 /// `aeromanip inspect`.
 pub fn inspect(file: &str) -> Result<(), CliError> {
-    emit(&report::inspect_text(file).map_err(bad)?)
+    let inspected = report::inspect_text(file).map_err(bad)?;
+    emit(&inspected.text)?;
+    inspected.problem.map_or(Ok(()), |why| Err(bad(why)))
 }
 
 #[cfg(test)]

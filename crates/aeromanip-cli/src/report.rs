@@ -267,12 +267,30 @@ pub fn comparison_json(c: &Comparison) -> serde_json::Value {
     serde_json::json!({ "scenario": c.scenario, "models": models, "errors_vs_coupled": errors })
 }
 
+/// What `inspect` prints, and a problem it found in what it printed (the command then
+/// fails, after printing: a vehicle whose airframe does not load).
+pub struct Inspected {
+    /// The report.
+    pub text: String,
+    /// Why the file would not work where it is used.
+    pub problem: Option<String>,
+}
+
+impl From<String> for Inspected {
+    fn from(text: String) -> Self {
+        Inspected {
+            text,
+            problem: None,
+        }
+    }
+}
+
 /// `inspect`: a URDF, a vehicle file, a scenario, or an MCAP log.
-pub fn inspect_text(file: &str) -> Result<String, String> {
+pub fn inspect_text(file: &str) -> Result<Inspected, String> {
     let path = Path::new(file);
     // A shipped scenario's name first, as `run` takes it (a folder `hover` is not it).
     if is_shipped_name(file) {
-        return scenario_text(&Scenario::load(file).map_err(|e| e.to_string())?);
+        return scenario_text(&Scenario::load(file).map_err(|e| e.to_string())?).map(Into::into);
     }
     // A shipped scenario by its `shipped:` name too, as `run` takes it; another shipped
     // asset (`shipped:urdf/arm_3dof.urdf`) by its text.
@@ -280,7 +298,7 @@ pub fn inspect_text(file: &str) -> Result<String, String> {
     if scenario_asset
         .is_some_and(|a| aeromanip_core::assets::normalize(a).starts_with("scenarios/"))
     {
-        return scenario_text(&Scenario::load(file).map_err(|e| e.to_string())?);
+        return scenario_text(&Scenario::load(file).map_err(|e| e.to_string())?).map(Into::into);
     }
     // Read once, then look: a pipe (`inspect <(…)`) cannot be read a second time.
     let read = match aeromanip_core::assets::shipped(file) {
@@ -294,13 +312,14 @@ pub fn inspect_text(file: &str) -> Result<String, String> {
         // Not a path and not there: loading says it is not a shipped name.
         Err(_) if !path.exists() && !looks_like_path(file) => {
             let name = crate::commands::shipped_alias(file);
-            return scenario_text(&Scenario::load(name).map_err(|e| e.to_string())?);
+            return scenario_text(&Scenario::load(name).map_err(|e| e.to_string())?)
+                .map(Into::into);
         }
         Err(e) => return Err(format!("cannot read '{file}': {e}")),
     };
     let extension = path.extension().map(|e| e.to_string_lossy().to_lowercase());
     if bytes.starts_with(MCAP_MAGIC) {
-        return aeromanip_cli::mcap_info::inspect_text(file, &bytes);
+        return aeromanip_cli::mcap_info::inspect_text(file, &bytes).map(Into::into);
     }
     if bytes.is_empty() {
         return Err(format!("'{file}' is empty"));
@@ -326,7 +345,7 @@ pub fn inspect_text(file: &str) -> Result<String, String> {
         if src.first_moving_joint().is_none() {
             if let Ok(model) = Model::from_urdf(&src, BaseKind::Floating) {
                 let title = format!("URDF {file} (one rigid body, floating)");
-                return Ok(model_text(&model, &title));
+                return Ok(model_text(&model, &title).into());
             }
         }
         // An arm on its root fixed, as a scenario mounts it (on the UAV, which carries
@@ -347,7 +366,7 @@ pub fn inspect_text(file: &str) -> Result<String, String> {
              every <inertial>: {every_inertial:.4} kg",
             every_inertial - moving
         );
-        return Ok(out);
+        return Ok(out.into());
     }
     // A vehicle file has rotors or a body URDF at its top level (a scenario has neither);
     // one that is only half written is still reported as a vehicle.
@@ -357,9 +376,15 @@ pub fn inspect_text(file: &str) -> Result<String, String> {
     })?;
     if top_level.contains_key("rotors") || top_level.contains_key("body_urdf") {
         let vehicle = Vehicle::from_file_text(&text, path).map_err(|e| e.to_string())?;
-        return Ok(vehicle_text(&vehicle) + &airframe_text(&vehicle));
+        let (airframe, problem) = match airframe_text(&vehicle, file) {
+            Ok(text) => (text, None),
+            Err(why) => (String::new(), Some(why)),
+        };
+        let text = vehicle_text(&vehicle) + &airframe;
+        return Ok(Inspected { text, problem });
     }
     scenario_text(&Scenario::from_file_text(&text, path).map_err(|e| e.to_string())?)
+        .map(Into::into)
 }
 
 /// `inspect` of a scenario: its coupled model, then its vehicle.
@@ -447,9 +472,10 @@ fn limits_text(j: &Joint) -> String {
     }
 }
 
-/// `inspect` of a vehicle file: its airframe URDF's mass and the thrust-to-weight ratio,
-/// or why the URDF cannot be loaded (a scenario using the vehicle would fail there).
-fn airframe_text(v: &Vehicle) -> String {
+/// `inspect` of a vehicle file `file`: its airframe URDF's mass and the thrust-to-weight
+/// ratio, or why the URDF cannot be loaded: an error, as a scenario flying the vehicle
+/// would fail there (a check of the file in a script must not pass).
+fn airframe_text(v: &Vehicle, file: &str) -> Result<String, String> {
     let path = v.body_urdf_path();
     let loaded =
         UrdfSource::from_file(path).and_then(|src| Model::from_urdf(&src, BaseKind::Floating));
@@ -457,13 +483,16 @@ fn airframe_text(v: &Vehicle) -> String {
         Ok(model) => {
             let mass = model.total_mass();
             let weight = mass * aeromanip_core::model::STANDARD_GRAVITY_M_S2;
-            format!(
+            Ok(format!(
                 "  airframe {}: mass {mass:.4} kg; max thrust / weight {:.2} (without an arm)\n",
                 path.display(),
                 v.max_thrust_N() / weight
-            )
+            ))
         }
-        Err(e) => format!("  airframe {}: cannot be loaded: {e}\n", path.display()),
+        Err(e) => Err(format!(
+            "vehicle '{file}': its airframe {} (body_urdf) cannot be loaded: {e}",
+            path.display()
+        )),
     }
 }
 

@@ -544,7 +544,8 @@ fn inspect_prints_mass_joints_and_dofs() {
     let o = aeromanip(&["inspect", "no_rotors.toml"], &dir);
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("no rotors"), "{}", stderr(&o));
-    // A whole one: its airframe's mass and thrust-to-weight, or why its URDF does not load.
+    // A whole one: its airframe's mass and thrust-to-weight, or why its URDF does not load
+    // (an error: a scenario flying it fails there).
     let shipped = concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/../../assets/vehicles/s1000.toml"
@@ -558,8 +559,11 @@ fn inspect_prints_mass_joints_and_dofs() {
     let moved = vehicle.replace("../urdf/s1000_body.urdf", "gone.urdf");
     std::fs::write(dir.join("moved.toml"), moved).unwrap();
     let o = aeromanip(&["inspect", "moved.toml"], &dir);
-    let text = String::from_utf8_lossy(&o.stdout);
-    assert!(text.contains("gone.urdf: cannot be loaded"), "{text}");
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("8 rotors"));
+    let why =
+        "vehicle 'moved.toml': its airframe gone.urdf (body_urdf) cannot be loaded: cannot read";
+    assert!(stderr(&o).contains(why), "{}", stderr(&o));
     // What inspect cannot read says so: a file that is not MCAP, an empty file, a path
     // that is not there.
     std::fs::write(dir.join("run.mcap"), b"not a log").unwrap();
@@ -612,9 +616,20 @@ fn inspect_reads_a_pipe_once_and_tells_its_kind_by_its_contents() {
             .unwrap();
         child.stdin.take().unwrap().write_all(&bytes).unwrap();
         let o = child.wait_with_output().unwrap();
-        assert!(o.status.success(), "{needle}: {}", stderr(&o));
         let text = String::from_utf8_lossy(&o.stdout);
         assert!(text.contains(needle), "{needle}: {text}");
+        // The vehicle's airframe path is relative to its file, which a pipe has not: it
+        // is reported, and the check fails after it.
+        if needle == "8 rotors" {
+            assert_eq!(o.status.code(), Some(2));
+            assert!(
+                stderr(&o).contains("(body_urdf) cannot be loaded"),
+                "{}",
+                stderr(&o)
+            );
+        } else {
+            assert!(o.status.success(), "{needle}: {}", stderr(&o));
+        }
     }
 }
 
