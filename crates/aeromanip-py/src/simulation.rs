@@ -755,7 +755,10 @@ impl PySimulator {
         Ok(PyRunResult::new(result, st.scenario().clone()))
     }
 
-    /// The run so far (summary and log up to now).
+    /// The run so far: the summary up to now, and the log's samples so far, at the log
+    /// rate: the last is the latest sample on that rate (the state now is `state` and
+    /// `kinematics`), except at the end of the run, whose state is always logged, as is a
+    /// divergence's.
     fn result(&self) -> PyResult<PyRunResult> {
         Ok(run_so_far(&*self.lock()?))
     }

@@ -1632,7 +1632,12 @@ impl Simulation {
         // the divergence limits.
         let (position, roll, pitch) = self.position_roll_pitch();
         self.track_peaks(&position, roll, pitch);
-        self.check_divergence(&position, roll, pitch)?;
+        if let Err(diverged) = self.check_divergence(&position, roll, pitch) {
+            // The state past the limit is logged: a diverged log ends where its summary
+            // does (a step on the log period is not logged twice: it returns here).
+            self.record()?;
+            return Err(diverged);
+        }
         // The events of the time reached, before it is logged: a sample at an event's
         // time is after the event, on every model (a decoupled model's arm, recorded
         // ahead, already is). Not at the end: no step would see them, and an event at

@@ -2813,6 +2813,27 @@ fn a_tilt_past_the_limit_reads_past_it() {
     assert!(tilt > 0.25, "{e}");
 }
 
+/// A diverged run's log ends at the divergence, with the state past the limit, as its
+/// summary does: it used to end at the log sample before (what the flight looked like
+/// when it failed is what a diverged log is opened for).
+#[test]
+fn a_diverged_log_ends_at_the_divergence() {
+    let limit = ("limits.max_tilt_deg", Value::Float(0.25));
+    let mut sim = Simulation::new(&scenario("rotor-failure", &[limit])).unwrap();
+    let Err(SimError::Diverged { time_s, .. }) = sim.run_to_end() else {
+        panic!("the run should diverge");
+    };
+    let (log, summary) = (sim.log(), sim.summary());
+    // Off the log period, so that the sample is the divergence's own.
+    assert_ne!(summary.steps % 10, 0, "{}", summary.steps);
+    assert_eq!((*log.time_s.last().unwrap(), summary.duration_s), (time_s, time_s));
+    assert_eq!(*log.step.last().unwrap(), summary.steps);
+    let [roll, pitch, _] = *log.attitude_rad.last().unwrap();
+    assert!(roll.abs().max(pitch.abs()).to_degrees() > 0.25);
+    assert_eq!(log.position_m.last().unwrap()[1], summary.final_lateral_m);
+    assert_eq!(log.rotor_speed_rad_s.len(), log.len() * 8);
+}
+
 /// A prismatic arm joint takes its positions in metres (`initial.joint_positions`,
 /// `to_rad`: the joints' own units); degrees, which became metres × π/180, are refused.
 #[test]
