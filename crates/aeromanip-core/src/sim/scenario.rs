@@ -575,16 +575,29 @@ fn override_reason(message: &str, value: &toml::Value) -> String {
         return format!("expected a table (field = value, …), got {value}");
     }
     match value {
-        toml::Value::String(text)
-            if message.contains("invalid type: string") && unreadable_number(text) =>
-        {
-            format!(
-                "{message} ('{text}' is not TOML, so it was read as text: TOML writes \
-                 not-a-number nan, infinity inf, and numbers within ±1.8e308)"
-            )
+        toml::Value::String(text) if message.contains("invalid type: string") => {
+            match (toml_value(text), unreadable_number(text)) {
+                // A number in quotes (Python's "150", the command line's '"150"').
+                (Some(v), _) if !v.is_str() => format!(
+                    "{message} ('{text}' is a string: give the {} itself, without quotes)",
+                    if v.is_array() { "array" } else { "number" }
+                ),
+                // The command line takes text that is not TOML as a string.
+                (None, true) => format!(
+                    "{message} ('{text}' is not a TOML number, so it is a string: TOML \
+                     writes not-a-number nan, infinity inf, and numbers within ±1.8e308)"
+                ),
+                _ => message.to_string(),
+            }
         }
         _ => message.to_string(),
     }
+}
+
+/// `text` read as one TOML value, if it is one.
+fn toml_value(text: &str) -> Option<toml::Value> {
+    let table: toml::Table = format!("value = {text}").parse().ok()?;
+    table.get("value").cloned()
 }
 
 /// Whether `text` (an override TOML could not read) looks like a number or an array of

@@ -1265,11 +1265,21 @@ fn refused_overrides_say_what_to_write() {
         };
         let e = refused(key, s(text));
         assert!(
-            e.contains("is not TOML, so it was read as text"),
+            e.contains("is not a TOML number, so it is a string"),
             "{text}: {e}"
         );
     }
-    assert!(!refused("simulation.duration_s", s("ten")).contains("not TOML"));
+    assert!(!refused("simulation.duration_s", s("ten")).contains("TOML"));
+    // A number or an array in quotes (from Python, or quoted on the command line).
+    for (key, text, what) in [
+        ("simulation.duration_s", "150", "number"),
+        ("simulation.duration_s", "nan", "number"),
+        ("initial.attitude_deg", "[1, 0, 0]", "array"),
+    ] {
+        let e = refused(key, s(text));
+        let want = format!("('{text}' is a string: give the {what} itself, without quotes)");
+        assert!(e.ends_with(&want), "{text}: {e}");
+    }
     let e = refused("allocator.qp.max_iter", Value::Integer(10));
     assert!(e.contains("QP settings need the QP allocator"), "{e}");
     let dir = temp_dir("vehicle-path");
