@@ -434,9 +434,17 @@ fn model_text(model: &Model, title: &str) -> String {
     for j in model.joints() {
         let kind = match &j.kind {
             JointKind::Free => "free (6 DOF)".to_string(),
+            // A URDF's `continuous` joint: revolute without position limits.
             JointKind::Revolute { axis } => format!(
-                "revolute about [{:.3}, {:.3}, {:.3}]",
-                axis.x, axis.y, axis.z
+                "{} about [{:.3}, {:.3}, {:.3}]",
+                if unlimited_position(j) {
+                    "continuous"
+                } else {
+                    "revolute"
+                },
+                axis.x,
+                axis.y,
+                axis.z
             ),
             JointKind::Prismatic { axis } => format!(
                 "prismatic along [{:.3}, {:.3}, {:.3}]",
@@ -452,22 +460,40 @@ fn model_text(model: &Model, title: &str) -> String {
     out
 }
 
+/// Whether `j` has no position limits (both infinite).
+fn unlimited_position(j: &Joint) -> bool {
+    j.limits.lower == f64::NEG_INFINITY && j.limits.upper == f64::INFINITY
+}
+
+/// `x` with its unit, or "unlimited" (an infinite limit).
+fn limit(x: f64, unit: &str) -> String {
+    match x.is_infinite() {
+        true => "unlimited".into(),
+        false => format!("{x} {unit}"),
+    }
+}
+
 /// A joint's limits in its own units: a revolute joint's in degrees, N·m and rad/s, a
 /// prismatic joint's (linear) in metres, N and m/s; a free joint has none.
 fn limits_text(j: &Joint) -> String {
     let l = &j.limits;
+    let (effort, speed) = match j.kind {
+        JointKind::Prismatic { .. } => (limit(l.effort, "N"), limit(l.velocity, "m/s")),
+        _ => (limit(l.effort, "N·m"), limit(l.velocity, "rad/s")),
+    };
     match j.kind {
         JointKind::Free => String::new(),
+        JointKind::Revolute { .. } if unlimited_position(j) => {
+            format!(", no position limits, effort {effort}, speed {speed}")
+        }
         JointKind::Revolute { .. } => format!(
-            ", limits [{:.1}°, {:.1}°], effort {} N·m, speed {} rad/s",
+            ", limits [{:.1}°, {:.1}°], effort {effort}, speed {speed}",
             l.lower.to_degrees(),
             l.upper.to_degrees(),
-            l.effort,
-            l.velocity
         ),
         JointKind::Prismatic { .. } => format!(
-            ", limits [{:.3}, {:.3}] m, effort {} N, speed {} m/s",
-            l.lower, l.upper, l.effort, l.velocity
+            ", limits [{:.3}, {:.3}] m, effort {effort}, speed {speed}",
+            l.lower, l.upper
         ),
     }
 }

@@ -1476,7 +1476,7 @@ fn inspect_shows_prismatic_limits_in_metres() {
         inertial(1.0),
         inertial(0.5)
     );
-    std::fs::write(dir.join("slider.urdf"), urdf).unwrap();
+    std::fs::write(dir.join("slider.urdf"), &urdf).unwrap();
     let o = aeromanip(&["inspect", "slider.urdf"], &dir);
     assert!(o.status.success(), "{}", stderr(&o));
     let text = String::from_utf8_lossy(&o.stdout);
@@ -1489,6 +1489,20 @@ fn inspect_shows_prismatic_limits_in_metres() {
             && !line.contains('°'),
         "{text}"
     );
+    // A continuous joint is called that, and its infinite limits are none (they read
+    // "revolute …, limits [-inf°, inf°], effort inf N·m").
+    let spinner = urdf
+        .replace(r#"type="prismatic""#, r#"type="continuous""#)
+        .replace(
+            r#"lower="-0.25" upper="0.4" effort="30""#,
+            r#"effort="1e400""#,
+        );
+    std::fs::write(dir.join("spinner.urdf"), spinner).unwrap();
+    let o = aeromanip(&["inspect", "spinner.urdf"], &dir);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = String::from_utf8_lossy(&o.stdout);
+    let want = "continuous about [0.000, 0.000, 1.000], no position limits, effort unlimited, speed 0.5 rad/s";
+    assert!(text.contains(want) && !text.contains("inf"), "{text}");
 }
 
 /// `--set arm=PATH` on a shipped scenario reads PATH from the working directory, as the

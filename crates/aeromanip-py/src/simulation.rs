@@ -407,13 +407,13 @@ impl PyRunResult {
         self.joints(py, &self.log().joint_position_rad)
     }
 
-    /// Arm joint rates (rad/s), shape (n, joints).
+    /// Arm joint rates (rad/s; m/s for a prismatic joint), shape (n, joints).
     #[getter]
     fn joint_velocity_rad_s<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         self.joints(py, &self.log().joint_velocity_rad_s)
     }
 
-    /// Arm joint torques (N·m), shape (n, joints).
+    /// Arm joint torques (N·m; forces in N for a prismatic joint), shape (n, joints).
     #[getter]
     fn joint_torque_n_m<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         self.joints(py, &self.log().joint_torque_n_m)

@@ -2836,7 +2836,10 @@ fn a_diverged_log_ends_at_the_divergence() {
     let (log, summary) = (sim.log(), sim.summary());
     // Off the log period, so that the sample is the divergence's own.
     assert_ne!(summary.steps % 10, 0, "{}", summary.steps);
-    assert_eq!((*log.time_s.last().unwrap(), summary.duration_s), (time_s, time_s));
+    assert_eq!(
+        (*log.time_s.last().unwrap(), summary.duration_s),
+        (time_s, time_s)
+    );
     assert_eq!(*log.step.last().unwrap(), summary.steps);
     let [roll, pitch, _] = *log.attitude_rad.last().unwrap();
     assert!(roll.abs().max(pitch.abs()).to_degrees() > 0.25);
