@@ -492,8 +492,8 @@ impl ScenarioFile {
                     key,
                     format!(
                         "{} (the scenario has no [{table}] table, so this override starts \
-                         one; set its other fields too, or give them all in one inline \
-                         table, e.g. {table}={{field = value, …}})",
+                         one: set its other fields too, or the whole table in one override \
+                         of '{table}' by a table of its fields)",
                         e.message()
                     ),
                 ));

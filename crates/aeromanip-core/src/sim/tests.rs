@@ -824,6 +824,11 @@ fn bad_scenarios_give_errors_that_name_the_file_and_key() {
         e.contains("attach_at_s") && e.contains("no [payload] table"),
         "{e}"
     );
+    // In words that hold from Python too (it said "payload={field = value, …}").
+    assert!(
+        e.ends_with("or the whole table in one override of 'payload' by a table of its fields)"),
+        "{e}"
+    );
     // A table started by one override and completed by the next (on a scenario with an
     // arm, to which a payload can go).
     let base = Scenario::builtin("swing-1dof").unwrap();
