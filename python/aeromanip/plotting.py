@@ -9,6 +9,7 @@ decoupled dashed red, corrected dotted green).
 from __future__ import annotations
 
 import os
+import textwrap
 from typing import Any, Mapping, Optional, Sequence, Union
 
 import numpy as np
@@ -76,16 +77,28 @@ def _runs(results: Results) -> list[tuple[str, native.RunResult]]:
     return sorted(items, key=lambda kv: order.index(kv[0]) if kv[0] in order else len(order))
 
 
-def _flat(settings: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
-    """Nested settings as dotted keys (`payload.mass_kg`), lists as their text."""
+def _flat(settings: Any, prefix: str = "") -> dict[str, Any]:
+    """Nested settings as dotted keys (`payload.mass_kg`); a list of tables by index
+    (`trajectory.segments[0].duration_s`, so that a sweep over one entry is labelled by
+    it, not by the whole list); a list of numbers as its text."""
     out: dict[str, Any] = {}
-    for key, value in settings.items():
-        dotted = f"{prefix}{key}"
-        if isinstance(value, Mapping):
-            out.update(_flat(value, dotted + "."))
+    if isinstance(settings, Mapping):
+        items = [(f"{prefix}.{key}" if prefix else str(key), value) for key, value in settings.items()]
+    else:
+        items = [(f"{prefix}[{i}]", value) for i, value in enumerate(settings)]
+    for dotted, value in items:
+        nested = isinstance(value, Mapping) or (
+            isinstance(value, list) and any(isinstance(v, (Mapping, list)) for v in value)
+        )
+        if nested:
+            out.update(_flat(value, dotted))
         else:
             out[dotted] = repr(value) if isinstance(value, list) else value
     return out
+
+
+# Legend labels longer than this are wrapped, so that the legend leaves the axes room.
+_LABEL_WIDTH = 48
 
 
 def _styles(runs: list[tuple[str, native.RunResult]]) -> list[tuple[str, Any, str]]:
@@ -106,8 +119,20 @@ def _styles(runs: list[tuple[str, native.RunResult]]) -> list[tuple[str, Any, st
         for n, (k, f) in enumerate(zip(same, flat)):
             base = styles[k][0]
             told = ", ".join(f"{key} = {f.get(key)}" for key in differ) or f"[{n + 1}]"
-            styles[k] = (f"{base}: {told}", shades(0.85 * n / (len(same) - 1)), "-")
+            label = textwrap.fill(f"{base}: {told}", _LABEL_WIDTH, subsequent_indent="  ")
+            styles[k] = (label, shades(0.85 * n / (len(same) - 1)), "-")
     return styles
+
+
+def _default_title(runs: list[tuple[str, native.RunResult]]) -> str:
+    """The scenario and the models plotted: `pick-place: coupled vs decoupled models`,
+    or `pick-place: coupled model, 3 runs` for a sweep of one."""
+    models = list(dict.fromkeys(run.model for _, run in runs))
+    scenario = runs[0][1].scenario
+    if len(models) > 1:
+        return f"{scenario}: {' vs '.join(models)} models"
+    count = f", {len(runs)} runs" if len(runs) > 1 else ""
+    return f"{scenario}: {models[0]} model{count}"
 
 
 def plot_paper_figure(
@@ -127,7 +152,7 @@ def plot_paper_figure(
             where none does). A mapping's other keys label their runs
             (``{"payload 0.3 kg": run}``).
         path: where to save the figure (PNG, SVG, PDF by extension); not saved if None.
-        title: figure title; by default the scenario name.
+        title: figure title; by default the scenario and the models plotted.
         dpi: resolution of a saved raster image.
 
     Returns:
@@ -155,8 +180,7 @@ def plot_paper_figure(
     t_end = max(float(run.time_s[-1]) for _, run in runs)
     axes[-1].set_xlim(0.0, t_end)
     axes[0].legend(loc="best", fontsize="small", frameon=False)
-    scenario = runs[0][1].scenario
-    fig.suptitle(title if title is not None else f"{scenario}: coupled vs decoupled models")
+    fig.suptitle(title if title is not None else _default_title(runs))
     if path is not None:
         fig.savefig(os.fspath(path), dpi=dpi)
     return fig

@@ -110,6 +110,20 @@ def test_plot_accepts_a_mapping(tmp_path) -> None:
     labels = [l.get_label() for l in lines[:3]]
     assert labels == [f"coupled (reference): payload.mass_kg = {m}" for m in (0.0, 0.3, 0.6)], labels
     assert len({l.get_color() for l in lines[:3]}) == 3
+    # A sweep over a list of tables is labelled by the entries that differ, wrapped (the
+    # whole list, cut off, squeezed the axes), and titled by what it plots.
+    segments = lambda T: [{"to_deg": [16.4, -36.58, 20.18], "duration_s": T}, {"dwell_s": 0.5}]
+    moves = aeromanip.run_batch(
+        [aeromanip.load_scenario("pick-place", duration_s=1.0, overrides={"trajectory.segments": segments(T)}) for T in (2.0, 4.0)]
+    )
+    fig = plot_paper_figure(moves)
+    labels = [l.get_label() for l in fig.axes[0].get_lines()[:2]]
+    assert [l.replace("\n  ", " ") for l in labels] == [
+        f"coupled (reference): trajectory.segments[0].duration_s = {T}" for T in (2.0, 4.0)
+    ], labels
+    assert all(len(line) <= 48 for label in labels for line in label.split("\n")), labels
+    assert fig.get_suptitle() == "pick-place: coupled model, 2 runs"
+    assert plot_paper_figure(runs).get_suptitle() == "swing-1dof: coupled vs decoupled models"
 
 
 def test_import_needs_neither_matplotlib_nor_gymnasium() -> None:
