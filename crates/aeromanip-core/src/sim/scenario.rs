@@ -1077,8 +1077,12 @@ fn read_relative(
                     _ => String::new(),
                 };
                 let at = absolute(&p);
+                let shipped = match assets::shipped_name_like(relative) {
+                    Some(name) => format!("; '{name}' names the shipped one"),
+                    None => String::new(),
+                };
                 Err(missing(format!(
-                    "cannot read '{}'{note}: {e}",
+                    "cannot read '{}'{note}: {e}{shipped}",
                     at.display()
                 )))
             }

@@ -1304,6 +1304,18 @@ fn refused_overrides_say_what_to_write() {
             )),
         "{e}"
     );
+    assert!(!e.contains("names the shipped one"), "{e}");
+    // A scenario copied out of assets/ with its relative paths is pointed to the
+    // shipped file of that name.
+    let copied = text.replace("shipped:vehicles/s1000.toml", "../vehicles/s1000.toml");
+    std::fs::write(dir.join("copied.toml"), copied).unwrap();
+    let e = Scenario::load(dir.join("copied.toml").to_str().unwrap())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.ends_with("; 'shipped:vehicles/s1000.toml' names the shipped one"),
+        "{e}"
+    );
     // Text without a file (Python's `Scenario.from_toml`) reads from the working
     // directory, and says so (the note named the folder of '').
     let text = Scenario::builtin("pick-place").unwrap().to_toml().unwrap();
