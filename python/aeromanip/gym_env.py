@@ -275,7 +275,9 @@ class AerialManipulationEnv(gymnasium.Env):
     def _checked_action(self, action: Any) -> np.ndarray:
         a = np.asarray(action, dtype=np.float64)
         shape = self.action_space.shape
-        if a.shape != shape and a.size != shape[0]:
+        # A batch of one (1, n) or a column (n, 1) is its one action; a (2, 4) array of
+        # eight rotor speeds is not: its order would be a guess.
+        if a.shape != shape and np.squeeze(a).shape != shape:
             raise ValueError(f"action has shape {a.shape}; this env's actions have shape {shape}")
         a = a.reshape(shape)
         bad = np.flatnonzero(~np.isfinite(a))

@@ -108,6 +108,10 @@ def test_rotor_speed_actions_drive_the_motors() -> None:
         obs, *_ = env.step(np.full(8, 0.5))
     np.testing.assert_allclose(env.simulator.rotor_speed_rad_s, 1.05 * hover, rtol=1e-5)
     assert obs[2] > 0.02 and obs[5] > 0.3
+    # Eight numbers in another shape are refused (a (2, 4) array was read row by row).
+    with pytest.raises(ValueError, match=r"action has shape \(2, 4\); this env's actions have shape \(8,\)"):
+        env.step(np.zeros((2, 4)))
+    env.step(np.zeros((8, 1)))
     with pytest.raises(ValueError, match="action='torques'"):
         AerialManipulationEnv(action="torques")
     with pytest.raises(ValueError, match="max_speed_change"):
