@@ -415,7 +415,10 @@ impl ScenarioFile {
         }
         toml::from_str(text).map_err(|e| ScenarioError::Parse {
             source_name: source_name.into(),
-            message: e.to_string(),
+            message: match misplaced_key_hint(e.message()) {
+                Some(hint) => format!("{e}{hint}"),
+                None => e.to_string(),
+            },
         })
     }
 
@@ -561,6 +564,24 @@ fn insert_dotted(
             .or_insert_with(|| toml::Value::Table(Default::default()));
     }
     Ok(created)
+}
+
+/// For toml's "unknown field `arm`" in a table where `arm` is a top-level key: TOML puts
+/// a key written after a `[table]` header into that table, a rule a newcomer trips on.
+fn misplaced_key_hint(message: &str) -> Option<String> {
+    let key = message.split_once("unknown field `")?.1.split_once('`')?.0;
+    if key.is_empty() || !key.chars().all(|c| c.is_ascii_alphanumeric() || c == '_') {
+        return None;
+    }
+    // Known at the top level: a probe there fails on its value, not its name.
+    let probe = toml::from_str::<ScenarioFile>(&format!("{key} = {{}}")).err()?;
+    if probe.message().contains("unknown field") {
+        return None;
+    }
+    Some(format!(
+        "(`{key}` is a top-level key: TOML puts a key written after a [table] header into \
+         that table, so write it before the first one)"
+    ))
 }
 
 /// serde's message for an override that does not fit, with toml's word for a name

@@ -2840,6 +2840,32 @@ fn a_tilt_past_the_limit_reads_past_it() {
     assert!(tilt > 0.25, "{e}");
 }
 
+/// A top-level key written after a table header, where TOML puts it into that table, is
+/// named as one; an unknown key is not.
+#[test]
+fn a_top_level_key_in_a_table_says_where_it_goes() {
+    let file = |key: &str| {
+        format!("name = \"x\"\nvehicle = \"shipped:vehicles/s1000.toml\"\n[simulation]\nduration_s = 1.0\n{key} = \"y\"\n")
+    };
+    let e = ScenarioFile::parse(&file("arm"), "mine")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("unknown field `arm`")
+            && e.ends_with("(`arm` is a top-level key: TOML puts a key written after a [table] header into that table, so write it before the first one)"),
+        "{e}"
+    );
+    for key in ["bogus", "duration_s2"] {
+        let e = ScenarioFile::parse(&file(key), "mine")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("unknown field") && !e.contains("top-level"),
+            "{e}"
+        );
+    }
+}
+
 /// A diverged run's log ends at the divergence, with the state past the limit, as its
 /// summary does: it used to end at the log sample before (what the flight looked like
 /// when it failed is what a diverged log is opened for).
