@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import pytest
 
@@ -122,8 +124,14 @@ def test_setpoint_and_frame_arguments() -> None:
         sim.set_position_setpoint([1.0, 2.0])
     with pytest.raises(ValueError, match="not finite"):
         sim.set_position_setpoint([1.0, np.nan, 2.0])
-    sim.set_position_setpoint(np.array([0, 1, 10]))
+    # Without the position loop a new x or y changes nothing, and says so; z does act.
+    with pytest.warns(UserWarning, match="x and y are tracked only with the position loop on"):
+        sim.set_position_setpoint(np.array([0, 1, 10]))
     np.testing.assert_array_equal(sim.position_setpoint_m, [0.0, 1.0, 10.0])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        sim.set_position_setpoint([0.0, 1.0, 10.5])
+        aeromanip.Simulator("hover", compensation="position_hold").set_position_setpoint([1.0, 0.0, 10.0])
     model = aeromanip.Model.from_scenario("pick-place")
     with pytest.raises(KeyError, match="no frame or body named 'nope'"):
         model.frame_pose("nope", model.neutral_configuration())

@@ -848,13 +848,25 @@ impl PySimulator {
 
     /// Moves the position set-point (m, world, shape (3,)). The altitude loop always
     /// tracks z; x and y are tracked only when the position loop is on (scenario
-    /// `compensation` = `position_hold` or `feed_forward_and_position_hold`). Every setter
-    /// raises `DivergenceError` once the run has diverged: it takes no more inputs.
+    /// `compensation` = `position_hold` or `feed_forward_and_position_hold`): a new x or
+    /// y without it warns (`UserWarning`) that it changes nothing. Every setter raises
+    /// `DivergenceError` once the run has diverged: it takes no more inputs.
     fn set_position_setpoint(&self, py: Python<'_>, position_m: &Bound<'_, PyAny>) -> PyResult<()> {
         let p = real_vector(position_m, "position_m", 3, "3")?;
         let mut st = self.lock()?;
+        let before = st.setpoint().position_m;
         let set = st.set_position_setpoint(Vector3::new(p[0], p[1], p[2]));
-        set.map_err(|why| refused_input(py, &st, why))
+        set.map_err(|why| refused_input(py, &st, why))?;
+        let moved_xy = (before.x, before.y) != (p[0], p[1]);
+        if moved_xy && !st.controller().config().position_loop {
+            let message = c"set_position_setpoint: x and y are tracked only with the position \
+                loop on (compensation = \"position_hold\" or \"feed_forward_and_position_hold\"); \
+                without it only z acts";
+            let category = py.get_type::<pyo3::exceptions::PyUserWarning>();
+            drop(st);
+            PyErr::warn(py, category.as_any(), message, 1)?;
+        }
+        Ok(())
     }
 
     /// The position set-point (m), shape (3,); starts at the scenario's initial position.
