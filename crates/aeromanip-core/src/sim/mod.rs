@@ -20,7 +20,7 @@ pub use scenario::{
     ignored_override, is_shipped_name, looks_like_path, sets_model, with_named_allocator,
     Compensation, ModelKind, NamedAllocator, Scenario, ScenarioError, ScenarioFile, UavModelKind,
 };
-pub use simulation::{Divergence, RunEvent, RunSummary, SimError, Simulation};
+pub use simulation::{Divergence, RunEvent, RunSummary, SimError, Simulation, UNSETTLED_SPEED_M_S};
 
 #[cfg(test)]
 mod tests;

@@ -31,6 +31,10 @@ use serde::{Deserialize, Serialize};
 use std::ops::ControlFlow;
 use thiserror::Error;
 
+/// A UAV at this speed or more at the end of a run (m/s) is still moving: a warning says
+/// its final values are not settled. The shipped scenarios end below 1e-4 m/s.
+pub const UNSETTLED_SPEED_M_S: f64 = 0.01;
+
 /// Why a simulation could not be built or did not finish.
 #[derive(Debug, Error)]
 pub enum SimError {
@@ -214,6 +218,10 @@ pub struct RunSummary {
     /// Displacement of the UAV at the end from its start, world axes (m): which way it
     /// drifted (x forward at heading 0).
     pub final_displacement_m: [f64; 3],
+    /// Velocity of the UAV at the end, world axes (m/s): whether the final values are
+    /// settled (`warnings` says when it is [`UNSETTLED_SPEED_M_S`] or more).
+    #[serde(default)]
+    pub final_velocity_m_s: [f64; 3],
     /// Largest |roll| (deg).
     pub peak_roll_deg: f64,
     /// Largest |pitch| (deg).
@@ -1772,6 +1780,26 @@ impl Simulation {
     }
 
     /// The [`RunSummary::warnings`] of the run so far.
+    /// At the end of a run that did not diverge, a UAV still moving at
+    /// [`UNSETTLED_SPEED_M_S`] or more: its final values depend on when the run stopped
+    /// (a payload the hover controller does not hold drifts on; a run cut short).
+    fn unsettled_warning(&self) -> Option<String> {
+        if self.step < self.total_steps || self.diverged() {
+            return None;
+        }
+        let v = self.kinematics().velocity_m_s;
+        let speed = v.norm();
+        (speed >= UNSETTLED_SPEED_M_S).then(|| {
+            format!(
+                "the UAV still moved at {speed:.3} m/s at the end (horizontal {:.3}, \
+                 vertical {:.3} m/s; final_velocity_m_s): the final values are not settled, \
+                 a longer simulation.duration_s shows where it goes",
+                v.x.hypot(v.y),
+                v.z
+            )
+        })
+    }
+
     fn warnings(&self) -> Vec<String> {
         let mut warnings = Vec::new();
         let e = &self.effort_watch;
@@ -1824,9 +1852,11 @@ impl Simulation {
                 ));
             }
         }
+        let mut cut_short = false;
         if let Some(traj) = &self.trajectory {
             let planned_s = self.total_steps as f64 * self.step_s;
-            if traj.duration_s() > planned_s * (1.0 + 1e-12) {
+            cut_short = traj.duration_s() > planned_s * (1.0 + 1e-12);
+            if cut_short {
                 warnings.push(format!(
                     "the arm's trajectory lasts {} s, past the run's {} s \
                      (simulation.duration_s): the run ends before its last segment does",
@@ -1834,6 +1864,10 @@ impl Simulation {
                     number(planned_s)
                 ));
             }
+        }
+        // A run ended mid-motion is not settled: the warning above says why.
+        if !cut_short {
+            warnings.extend(self.unsettled_warning());
         }
         warnings
     }
@@ -2026,7 +2060,8 @@ impl Simulation {
     /// Summary of the run so far.
     pub fn summary(&self) -> RunSummary {
         let (p0, peaks) = (self.start_position, &self.peaks);
-        let last = self.kinematics().position_m;
+        let now = self.kinematics();
+        let last = now.position_m;
         let duration_s = self.time_s();
         let s = &self.scenario.file.simulation;
         RunSummary {
@@ -2054,6 +2089,7 @@ impl Simulation {
             peak_lateral_m: peaks.lateral_m,
             final_horizontal_m: ((last[0] - p0.x).powi(2) + (last[1] - p0.y).powi(2)).sqrt(),
             final_displacement_m: (last - p0).into(),
+            final_velocity_m_s: now.velocity_m_s.into(),
             peak_roll_deg: peaks.roll_rad.to_degrees(),
             peak_pitch_deg: peaks.pitch_rad.to_degrees(),
             peak_altitude_error_m: peaks.altitude_error_m,

@@ -490,12 +490,27 @@ fn the_summary_warns_of_effort_overruns_and_a_trajectory_cut_short() {
         .flat_map(|tau| tau.iter().zip(&limits).map(|(t, l)| t.abs() / l))
         .fold(0.0, f64::max);
     assert_eq!(heavy.peak_effort_use, from_log);
-    assert_eq!(heavy.warnings.len(), 1, "{:?}", heavy.warnings);
+    assert_eq!(heavy.warnings.len(), 2, "{:?}", heavy.warnings);
     let w = &heavy.warnings[0];
     assert!(
         w.starts_with("joint 'joint") && w.contains("of its effort limit"),
         "{w}"
     );
+    // The hover controller does not hold the payload's position: the UAV drifts on, so
+    // its final values are not settled, and the last warning says so, at the speed of
+    // `final_velocity_m_s` (the log's last velocity).
+    let [vx, vy, vz] = heavy.final_velocity_m_s;
+    assert_eq!(heavy.final_velocity_m_s, *log.velocity_m_s.last().unwrap());
+    let speed = (vx * vx + vy * vy + vz * vz).sqrt();
+    assert!(speed >= UNSETTLED_SPEED_M_S, "{speed}");
+    let moving = format!("the UAV still moved at {speed:.3} m/s at the end (horizontal");
+    assert!(
+        heavy.warnings[1].starts_with(&moving),
+        "{:?}",
+        heavy.warnings
+    );
+    let [px, py, pz] = plain.final_velocity_m_s;
+    assert!((px * px + py * py + pz * pz).sqrt() < 1e-4, "{plain:?}");
     // The servo holds the limits instead: it lags, in its own fields and a warning of
     // its own (joint 3, the wrist, first).
     let servo = [
@@ -507,7 +522,9 @@ fn the_summary_warns_of_effort_overruns_and_a_trajectory_cut_short() {
         held.peak_effort_use <= 1.0 + 1e-12 && held.servo_saturation_s > 0.0,
         "{held:?}"
     );
-    assert_eq!(held.warnings.len(), 1, "{:?}", held.warnings);
+    // (And the payload's drift, as above.)
+    assert_eq!(held.warnings.len(), 2, "{:?}", held.warnings);
+    assert!(held.warnings[1].starts_with("the UAV still moved at "));
     let lag = format!(
         "lagged its trajectory by up to {:.3}°",
         held.peak_servo_error_deg
