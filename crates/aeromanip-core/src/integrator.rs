@@ -8,6 +8,7 @@
 //! free joints are integrated in world axes, `ṗ = R v_B`. Quaternions stay unit.
 #![allow(non_snake_case)]
 
+use crate::algorithms::aba_joint_accelerations;
 use crate::model::{joint::quaternion_rotate_body, JointKind, Model};
 use nalgebra::Vector3;
 use thiserror::Error;
@@ -361,7 +362,8 @@ fn free_tangent_rate(qf: &[f64; 7], vf: &[f64; 6], th: &[f64; 6], out: &mut [f64
 pub struct FreeDynamics<'m> {
     /// The model.
     pub model: &'m Model,
-    /// Its workspace.
+    /// Its workspace: what `aba` writes, but for the links' accelerations `data.a[1..]`
+    /// on a floating planar chain, which RK4 does not read (`aba_joint_accelerations`).
     pub data: crate::data::Data,
     /// Generalised forces held constant over the step (nv).
     pub tau: Vec<f64>,
@@ -388,7 +390,7 @@ impl Dynamics for FreeDynamics<'_> {
         dv: &mut [f64],
         _dx: &mut [f64],
     ) -> Result<(), StepError> {
-        match crate::algorithms::aba(self.model, &mut self.data, q, v, &self.tau) {
+        match aba_joint_accelerations(self.model, &mut self.data, q, v, &self.tau) {
             Some(ddq) => {
                 dv.copy_from_slice(ddq.as_slice());
                 Ok(())

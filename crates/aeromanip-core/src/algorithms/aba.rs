@@ -49,10 +49,37 @@ pub fn aba<'d>(
     v: &[f64],
     tau: &[f64],
 ) -> Option<&'d DVector<f64>> {
+    aba_of::<true>(model, data, q, v, tau)
+}
+
+/// [`aba`] for callers that read `q̈` alone (RK4 of `FreeDynamics`): on a floating planar
+/// chain ([`Model::floating_planar_chain`]) the links' accelerations `data.a[1..]` are
+/// not written (the last pass carries only the in-plane part of each, which the next
+/// joint's `q̈` reads); otherwise it is `aba`. The same `q̈` as `aba`, bit for bit.
+pub(crate) fn aba_joint_accelerations<'d>(
+    model: &Model,
+    data: &'d mut Data,
+    q: &[f64],
+    v: &[f64],
+    tau: &[f64],
+) -> Option<&'d DVector<f64>> {
+    aba_of::<false>(model, data, q, v, tau)
+}
+
+/// [`aba`], writing the links' accelerations on a floating planar chain only when
+/// `BODY_ACCELERATIONS` (the tree passes always write them).
+#[inline(always)]
+fn aba_of<'d, const BODY_ACCELERATIONS: bool>(
+    model: &Model,
+    data: &'d mut Data,
+    q: &[f64],
+    v: &[f64],
+    tau: &[f64],
+) -> Option<&'d DVector<f64>> {
     match model.floating_planar_chain() {
-        Some(0) => floating_chain::aba::<0>(model, data, q, v, tau)?,
-        Some(1) => floating_chain::aba::<1>(model, data, q, v, tau)?,
-        Some(_) => floating_chain::aba::<2>(model, data, q, v, tau)?,
+        Some(0) => floating_chain::aba::<0, BODY_ACCELERATIONS>(model, data, q, v, tau)?,
+        Some(1) => floating_chain::aba::<1, BODY_ACCELERATIONS>(model, data, q, v, tau)?,
+        Some(_) => floating_chain::aba::<2, BODY_ACCELERATIONS>(model, data, q, v, tau)?,
         None => {
             first_pass::<true>(model, data, q, v);
             backward_pass(model, data, tau)?;

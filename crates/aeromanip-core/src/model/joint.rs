@@ -151,15 +151,7 @@ impl Joint {
         let qi = &q[self.q_index..];
         let X = &self.placement;
         match &self.kind {
-            JointKind::Free => {
-                let X_J = self.motion_transform(q);
-                // A floating base's placement is the identity but for hand-built models.
-                if self.placement_identity {
-                    X_J
-                } else {
-                    X.compose(&X_J)
-                }
-            }
+            JointKind::Free => self.free_parent_transform(q),
             JointKind::Revolute { axis } => {
                 let (s, c) = sin_cos(qi[0]);
                 match self.subspace_index {
@@ -206,6 +198,24 @@ impl Joint {
                 }
             }
             _ => RotationKind::General,
+        }
+    }
+
+    /// [`Joint::parent_transform`] of a free joint (`self.kind` is `Free`), without the
+    /// dispatch on the kind: the floating-chain passes' base (issue 6), whose joint the
+    /// model's classification makes free.
+    #[inline(always)]
+    pub(crate) fn free_parent_transform(&self, q: &[f64]) -> Transform {
+        let qi = &q[self.q_index..self.q_index + 7];
+        let X_J = Transform {
+            rotation: quaternion_to_matrix(&qi[3..7]),
+            translation: Vector3::new(qi[0], qi[1], qi[2]),
+        };
+        // A floating base's placement is the identity but for hand-built models.
+        if self.placement_identity {
+            X_J
+        } else {
+            self.placement.compose(&X_J)
         }
     }
 

@@ -29,22 +29,31 @@ use super::{
 use crate::data::Data;
 use crate::model::{joint::sin_cos, Model};
 use crate::spatial::{coordinate_rotation, Inertia, Motion, RotationKind, Transform};
+use nalgebra::Vector3;
 
-/// Forward dynamics of a floating planar chain about axis `K`; writes what `aba` does.
-pub(super) fn aba<const K: usize>(
+/// Forward dynamics of a floating planar chain about axis `K`; writes what `aba` does,
+/// but for the links' accelerations `data.a[1..]` unless `BODY_ACCELERATIONS`
+/// (`aba_joint_accelerations`).
+pub(super) fn aba<const K: usize, const BODY_ACCELERATIONS: bool>(
     model: &Model,
     data: &mut Data,
     q: &[f64],
     v: &[f64],
     tau: &[f64],
 ) -> Option<()> {
+    // The passes below are `#[inline(always)]`: each has two callers (the two
+    // `BODY_ACCELERATIONS`), and out of line they cost ≈ 190 instructions a call more
+    // (arguments, spills), as measured on `dynamics/aba_arm3`.
     let planar_base = model.floating_planar_base();
     base_first_pass(model, data, q, v, !planar_base);
     links_first_pass::<K>(model, data, q, v);
     // The base's axes are the first joint's.
     let handed = links_backward_pass::<K>(model, data, tau)?;
+    // X⁻¹ of gravity's offset, which has no angular part: `Rᵀ` of its linear part alone
+    // (`inv_act_motion` would rotate the zeros and shift by `p × 0` as well).
     let a_world = world_gravity_offset(&model.gravity);
-    let a_free = data.X_parent[0].inv_act_motion(&a_world);
+    let R = &data.X_parent[0].rotation;
+    let a_free = Motion::new(Vector3::zeros(), R.tr_mul(&a_world.linear));
     let iv = model.joints[0].v_index;
     if planar_base {
         planar_base_acceleration::<K>(model, data, &handed, &a_free, tau)?;
@@ -52,20 +61,26 @@ pub(super) fn aba<const K: usize>(
         add_handed::<K>(&handed, &mut data.IA[0], &mut data.pA[0]);
         free_joint_acceleration(data, 0, iv, &a_free, tau)?;
     }
-    links_acceleration_pass::<K>(model, data);
+    if BODY_ACCELERATIONS {
+        links_acceleration_pass::<K>(model, data);
+    } else {
+        joint_accelerations_pass::<K>(model, data);
+    }
     Some(())
 }
 
 /// The base: its pose, velocity, rigid inertia (as the 6×6 matrix the base solves with,
 /// when `matrix`) and bias force — the general first pass's root case, written out: that
 /// pass run for body 0 alone (`first_pass_of(1, …)`) measured 3–5 % slower on
-/// `step/fd_rk4_arm3`.
+/// `step/fd_rk4_arm3`. The base's joint is free (`Model::floating_planar_chain`), so its
+/// transform and velocity are read without the dispatch on the joint's kind (the calls
+/// `parent_transform` and `motion` were ≈ 100 of this pass's ≈ 310 instructions).
 fn base_first_pass(model: &Model, data: &mut Data, q: &[f64], v: &[f64], matrix: bool) {
     let (joint, body) = (&model.joints[0], &model.bodies[0]);
-    let (X, kind) = joint.parent_transform_and_rotation(q);
-    data.X_parent[0] = X;
-    data.rotation[0] = kind;
-    let v0 = joint.motion(v);
+    data.X_parent[0] = joint.free_parent_transform(q);
+    data.rotation[0] = RotationKind::General;
+    let iv = joint.v_index;
+    let v0 = Motion::from_slice(&v[iv..iv + 6]);
     data.v[0] = v0;
     data.c[0] = Motion::zero();
     if matrix {
@@ -76,6 +91,7 @@ fn base_first_pass(model: &Model, data: &mut Data, q: &[f64], v: &[f64], matrix:
 
 /// Root to tip: joint transforms, velocities, velocity-product accelerations and rigid
 /// bias forces of the links.
+#[inline(always)] // see `aba`
 fn links_first_pass<const K: usize>(model: &Model, data: &mut Data, q: &[f64], v: &[f64]) {
     // Every slice of the body count, so that indexing by a body needs no bounds check.
     let nb = model.body_count();
@@ -132,6 +148,7 @@ fn rigid_blocks<const K: usize>(I: &Inertia) -> (InPlane, OutOfPlane) {
 /// Tip to root: each link's articulated inertia (its rigid blocks plus what its child
 /// handed it), the joint's `U`, `D`, `u`, and what it hands its parent. Returns what the
 /// first link hands the base.
+#[inline(always)] // see `aba`
 fn links_backward_pass<const K: usize>(
     model: &Model,
     data: &mut Data,
@@ -200,6 +217,7 @@ fn acceleration_row<const K: usize>(
 /// out-of-plane over `(ω_1, ω_2, v_0)` (local axes) are solved apart. `a_free` is the
 /// base's parent-side acceleration (gravity's offset). Adds `handed`'s bias to
 /// `data.pA[0]`; `data.IA[0]` is not set.
+#[inline(always)] // see `aba`
 fn planar_base_acceleration<const K: usize>(
     model: &Model,
     data: &mut Data,
@@ -231,6 +249,7 @@ fn planar_base_acceleration<const K: usize>(
 
 /// Root to tip, given the base's acceleration: each joint's `q̈ = (u − Uᵀ a') / D`, from
 /// its acceleration row (`acceleration_row`), and link acceleration.
+#[inline(always)] // see `aba`
 fn links_acceleration_pass<const K: usize>(model: &Model, data: &mut Data) {
     let (g0, g1, g2) = (K, (K + 1) % 3, (K + 2) % 3);
     let nb = model.body_count();
@@ -249,9 +268,49 @@ fn links_acceleration_pass<const K: usize>(model: &Model, data: &mut Data) {
     }
 }
 
+/// [`links_acceleration_pass`] for the joints' accelerations alone: a joint's `q̈` reads
+/// its parent's in-plane components `(α_0, a_1, a_2)` only (`acceleration_row`), so only
+/// those are carried down the chain, in registers, and `data.a` of the links is not
+/// written. The same operations on those components as the full pass (so the same `q̈`,
+/// bit for bit, but for the sign of a zero), without the out-of-plane ones nobody reads.
+#[inline(always)] // see `aba`
+fn joint_accelerations_pass<const K: usize>(model: &Model, data: &mut Data) {
+    let (g0, g1, g2) = (K, (K + 1) % 3, (K + 2) % 3);
+    let nb = model.body_count();
+    let (joints, X_parent, acc_c) = (&model.joints[..nb], &data.X_parent[..nb], &data.c[..nb]);
+    let rows = &data.acceleration_row[..nb];
+    let base = &data.a[0];
+    let mut a = [base.angular[g0], base.linear[g1], base.linear[g2]];
+    for i in 1..nb {
+        let [k, e0, e1, e2] = rows[i];
+        let qdd = k - (e0 * a[0] + e1 * a[1] + e2 * a[2]);
+        data.ddq[joints[i].v_index] = qdd;
+        a = in_plane_acceleration::<K>(&X_parent[i], &acc_c[i], a, qdd);
+    }
+}
+
+/// The in-plane components `(α_0, a_1, a_2)` of the acceleration `X⁻¹ a_p + c + e_K q̈`
+/// of a link about axis `K` with `X_parent = X`, from its parent's `a_p`: as
+/// `axis_inv_act` gives them (`p_0 = 0`, so `p × α` has `p_2 α_0` and `−p_1 α_0` in the
+/// plane), and `c` has no component along the axis.
+#[inline(always)]
+fn in_plane_acceleration<const K: usize>(
+    X: &Transform,
+    c_i: &Motion,
+    [alpha0, a1, a2]: [f64; 3],
+    qdd: f64,
+) -> [f64; 3] {
+    let (g1, g2) = ((K + 1) % 3, (K + 2) % 3);
+    let (c, s) = (X.rotation[(g1, g1)], X.rotation[(g2, g1)]);
+    let p = &X.translation;
+    let (x1, x2) = (a1 - p[g2] * alpha0, a2 + p[g1] * alpha0);
+    let (y1, y2) = (c * x1 + s * x2, c * x2 - s * x1);
+    [alpha0 + qdd, y1 + c_i.linear[g1], y2 + c_i.linear[g2]]
+}
+
 #[cfg(test)]
 mod tests {
-    use super::super::aba;
+    use super::super::{aba, aba_joint_accelerations};
     use crate::algorithms::test_models::{
         builder_with_base, random_inputs, random_planar_chain, random_planar_chain_on_planar_base,
         random_planar_inertia, s1000_arm3, s1000_with_arm, Rng,
@@ -444,8 +503,13 @@ mod tests {
                 let (mut data, mut expected) = (Data::new(&model), Data::new(&reference));
                 for _ in 0..4 {
                     let (q, v, tau) = random_inputs(&model, &mut rng, &mut data, &mut expected);
+                    let mut ddq_only = data.clone();
                     let ddq = aba(&model, &mut data, &q, &v, &tau).unwrap().clone();
                     let want = aba(&reference, &mut expected, &q, &v, &tau).unwrap();
+                    // Without the links' accelerations: the same q̈, bit for bit.
+                    let lean = aba_joint_accelerations(&model, &mut ddq_only, &q, &v, &tau);
+                    let bits = |x: &nalgebra::DVector<f64>| x.map(f64::to_bits);
+                    assert_eq!(bits(lean.unwrap()), bits(&ddq), "{}", model.name);
                     let scale = 1.0 + want.amax();
                     assert!(
                         (&ddq - want).amax() < 1e-13 * scale,
