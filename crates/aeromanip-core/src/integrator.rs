@@ -75,9 +75,13 @@ impl ConfigurationSpace for Model {
     fn nv(&self) -> usize {
         self.nv
     }
+    // Inlined into `Rk4`'s step, which is generic and so compiled in the caller's crate:
+    // out of line, each of a step's nine calls paid for two calls and their checks.
+    #[inline]
     fn retract(&self, q0: &[f64], theta: &[f64], q: &mut [f64]) {
         retract(self, q0, theta, q)
     }
+    #[inline]
     fn tangent_rate(&self, q: &[f64], v: &[f64], theta: &[f64], out: &mut [f64]) {
         tangent_rate(self, q, v, theta, out)
     }
@@ -197,8 +201,12 @@ impl Rk4 {
     }
 }
 
+// The helpers of `Rk4`'s step are `#[inline]` for the reason of `Model`'s
+// `ConfigurationSpace` methods: the step is compiled in the caller's crate.
+
 /// `out = base + h k` (or `out = 0 + h k` into a fresh accumulator when `base` is `None`,
 /// which for Θ means the stage increment from `q0`).
+#[inline]
 fn axpy_into(out: &mut [f64], h: f64, k: &[f64], base: Option<&[f64]>) {
     match base {
         Some(b) => out
@@ -211,6 +219,7 @@ fn axpy_into(out: &mut [f64], h: f64, k: &[f64], base: Option<&[f64]>) {
 }
 
 /// `y += w (k₀ + 2 (k₁ + k₂) + k₃)`, element by element.
+#[inline]
 fn combine(y: &mut [f64], w: f64, k: &[Vec<f64>; 4]) {
     for (y, rk4_sum) in y.iter_mut().zip(rk4_sums(k)) {
         *y += w * rk4_sum;
@@ -218,6 +227,7 @@ fn combine(y: &mut [f64], w: f64, k: &[Vec<f64>; 4]) {
 }
 
 /// `k₀ + 2 (k₁ + k₂) + k₃`, element by element.
+#[inline]
 fn rk4_sums(k: &[Vec<f64>; 4]) -> impl Iterator<Item = f64> + '_ {
     let stages = k[0].iter().zip(&k[1]).zip(k[2].iter().zip(&k[3]));
     stages.map(|((k0, k1), (k2, k3))| k0 + 2.0 * (k1 + k2) + k3)
@@ -260,6 +270,7 @@ fn check_finite<const N: usize>(
 
 /// `q = q0 ⊕ Θ`: free joints rotate by the body-frame rotation vector `Θ[0..3]` and
 /// translate by the world-frame `Θ[3..6]`; other joints add.
+#[inline]
 pub fn retract(model: &Model, q0: &[f64], theta: &[f64], q: &mut [f64]) {
     if model.only_free_joint_first() {
         // The layout is fixed: the base's 7 coordinates, then one per joint (the same
@@ -274,6 +285,11 @@ pub fn retract(model: &Model, q0: &[f64], theta: &[f64], q: &mut [f64]) {
         add_into(q_joints, &q0[7..nq], &theta[6..nv]);
         return;
     }
+    retract_joint_by_joint(model, q0, theta, q);
+}
+
+/// [`retract`] by a walk over the joints, for any layout.
+fn retract_joint_by_joint(model: &Model, q0: &[f64], theta: &[f64], q: &mut [f64]) {
     for j in &model.joints {
         let (iq, iv) = (j.q_index, j.v_index);
         match j.kind {
@@ -319,6 +335,7 @@ fn free_v(v: &[f64], iv: usize) -> &[f64; 6] {
 }
 
 /// Rate of the local coordinate Θ at stage configuration `q` with velocity `v`.
+#[inline]
 fn tangent_rate(model: &Model, q: &[f64], v: &[f64], theta: &[f64], out: &mut [f64]) {
     if model.only_free_joint_first() {
         let nv = model.nv;
@@ -328,6 +345,17 @@ fn tangent_rate(model: &Model, q: &[f64], v: &[f64], theta: &[f64], out: &mut [f
         out_joints.copy_from_slice(&v[6..nv]);
         return;
     }
+    tangent_rate_joint_by_joint(model, q, v, theta, out);
+}
+
+/// [`tangent_rate`] by a walk over the joints, for any layout.
+fn tangent_rate_joint_by_joint(
+    model: &Model,
+    q: &[f64],
+    v: &[f64],
+    theta: &[f64],
+    out: &mut [f64],
+) {
     for j in &model.joints {
         let (iq, iv) = (j.q_index, j.v_index);
         match j.kind {
