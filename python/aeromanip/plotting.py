@@ -119,7 +119,14 @@ def _styles(runs: list[tuple[str, native.RunResult]]) -> list[tuple[str, Any, st
         for n, (k, f) in enumerate(zip(same, flat)):
             base = styles[k][0]
             told = ", ".join(f"{key} = {f.get(key)}" for key in differ) or f"[{n + 1}]"
-            label = textwrap.fill(f"{base}: {told}", _LABEL_WIDTH, subsequent_indent="  ")
+            # Wrapped between settings and words only: a key or a name stays whole.
+            label = textwrap.fill(
+                f"{base}: {told}",
+                _LABEL_WIDTH,
+                subsequent_indent="  ",
+                break_long_words=False,
+                break_on_hyphens=False,
+            )
             styles[k] = (label, shades(0.85 * n / (len(same) - 1)), "-")
     return styles
 

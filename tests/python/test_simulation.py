@@ -269,7 +269,8 @@ def test_errors_map_to_their_classes(tmp_path) -> None:
     assert 0 < diverged.value.time_s < 30 and "UAV tilted" in diverged.value.reason
     # The flight up to the failure comes with it, as the Simulator's result would be.
     partial = diverged.value.result
-    assert isinstance(partial, aeromanip.RunResult) and 0 < partial.time_s[-1] <= diverged.value.time_s
+    # Its log ends at the divergence, with the state past the limit (it ended before).
+    assert isinstance(partial, aeromanip.RunResult) and partial.time_s[-1] == diverged.value.time_s
     sim = aeromanip.Simulator("pick-place", max_tilt_deg=0.01)
     with pytest.raises(aeromanip.DivergenceError) as stepped:
         sim.step(30_000)

@@ -621,12 +621,8 @@ pub fn compare(name: &str, args: &RunArgs) -> Result<(), CliError> {
     if (runs.iter()).any(|(_, outcome)| matches!(outcome, Err(SimError::Diverged { .. }))) {
         return Err(compared_diverged(&runs, args, &logs));
     }
-    let results = runs.into_iter().map(|(sim, outcome)| {
-        outcome.map(|summary| RunResult {
-            summary,
-            log: sim.log().clone(),
-        })
-    });
+    // Each summary `run` returned is its simulation's at its end.
+    let results = (runs.into_iter()).map(|(sim, outcome)| outcome.map(|_| RunResult::from(sim)));
     let comparison = Comparison::from_runs(&scenario, results)?;
     let title = report::plot_title(&scenario);
     let written = write_outputs(compare_jobs(

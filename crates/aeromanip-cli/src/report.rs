@@ -515,10 +515,15 @@ fn airframe_text(v: &Vehicle, file: &str) -> Result<String, String> {
                 v.max_thrust_N() / weight
             ))
         }
-        Err(e) => Err(format!(
-            "vehicle '{file}': its airframe {} (body_urdf) cannot be loaded: {e}",
-            path.display()
-        )),
+        Err(e) => {
+            let path_text = path.to_string_lossy();
+            let hint = aeromanip_core::sim::scenario::shipped_hint(&path_text, "body_urdf")
+                .map_or(String::new(), |h| format!("; {h}"));
+            Err(format!(
+                "vehicle '{file}': its airframe {} (body_urdf) cannot be loaded: {e}{hint}",
+                path.display()
+            ))
+        }
     }
 }
 

@@ -563,7 +563,11 @@ fn inspect_prints_mass_joints_and_dofs() {
     assert!(String::from_utf8_lossy(&o.stdout).contains("8 rotors"));
     let why =
         "vehicle 'moved.toml': its airframe gone.urdf (body_urdf) cannot be loaded: cannot read";
-    assert!(stderr(&o).contains(why), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains(why) && !stderr(&o).contains("shipped"),
+        "{}",
+        stderr(&o)
+    );
     // What inspect cannot read says so: a file that is not MCAP, an empty file, a path
     // that is not there.
     std::fs::write(dir.join("run.mcap"), b"not a log").unwrap();
@@ -622,11 +626,11 @@ fn inspect_reads_a_pipe_once_and_tells_its_kind_by_its_contents() {
         // is reported, and the check fails after it.
         if needle == "8 rotors" {
             assert_eq!(o.status.code(), Some(2));
-            assert!(
-                stderr(&o).contains("(body_urdf) cannot be loaded"),
-                "{}",
-                stderr(&o)
-            );
+            let why = "(body_urdf) cannot be loaded: cannot read '/dev/../urdf/s1000_body.urdf'";
+            assert!(stderr(&o).contains(why), "{}", stderr(&o));
+            // A copy of the shipped vehicle is pointed to its shipped airframe.
+            let shipped = "; 'shipped:urdf/s1000_body.urdf' names the shipped one";
+            assert!(stderr(&o).trim_end().ends_with(shipped), "{}", stderr(&o));
         } else {
             assert!(o.status.success(), "{needle}: {}", stderr(&o));
         }

@@ -77,15 +77,13 @@ pub fn embedded(path: &str) -> Option<&'static str> {
         .map(|(_, text)| *text)
 }
 
-/// The `shipped:` name of the asset with the file name of `path` (`../vehicles/s1000.toml`
-/// gives `shipped:vehicles/s1000.toml`), for a path that cannot be read: a scenario copied
-/// out of `assets/` keeps its relative paths.
-pub fn shipped_name_like(path: &str) -> Option<String> {
+/// The `shipped:` name of the asset in `folder` (`vehicles`, `urdf`) with the file name
+/// of `path` (`../vehicles/s1000.toml` gives `shipped:vehicles/s1000.toml`), for a path
+/// that cannot be read: a file copied out of `assets/` keeps its relative paths.
+pub fn shipped_name_like(path: &str, folder: &str) -> Option<String> {
     let file = path.rsplit(['/', '\\']).next()?;
-    EMBEDDED
-        .iter()
-        .find(|(p, _)| p.rsplit('/').next() == Some(file))
-        .map(|(p, _)| format!("{SHIPPED_PREFIX}{p}"))
+    let asset = format!("{folder}/{file}");
+    embedded(&asset).map(|_| format!("{SHIPPED_PREFIX}{asset}"))
 }
 
 /// Names of the shipped scenarios (file stems under `scenarios/`).

@@ -104,15 +104,9 @@ fn check_progress(py: Python<'_>, progress: Option<&Py<PyAny>>, signature: &str)
 
 /// The run of `sim` so far: its log and summary up to now.
 fn run_so_far(sim: &Simulation) -> PyRunResult {
-    let result = RunResult {
-        summary: sim.summary(),
-        log: sim.log().clone(),
-    };
-    PyRunResult::new(result, sim.scenario().clone())
+    PyRunResult::new(RunResult::of(sim), sim.scenario().clone())
 }
 
-/// `e` with the run so far as its `result` when it is a `DivergenceError`: the flight up
-/// to the failure, to look at without a rerun.
 /// A setter's refusal: after a divergence, the `DivergenceError` a step raises (with the
 /// run so far); otherwise a `ValueError` saying why.
 fn refused_input(py: Python<'_>, sim: &Simulation, why: String) -> PyErr {
@@ -125,8 +119,14 @@ fn refused_input(py: Python<'_>, sim: &Simulation, why: String) -> PyErr {
     }
 }
 
+/// `e` with the run so far as its `result` when it is a `DivergenceError`: the flight up
+/// to the failure, to look at without a rerun. Other errors (Ctrl-C, a callback's) are
+/// returned as they are, without a copy of the log.
 fn with_run_so_far(py: Python<'_>, e: PyErr, sim: &Simulation) -> PyErr {
-    with_result(py, e, Some(run_so_far(sim)))
+    match e.is_instance_of::<DivergenceError>(py) {
+        true => with_result(py, e, Some(run_so_far(sim))),
+        false => e,
+    }
 }
 
 /// `e` with `so_far` as its `result` when it is a `DivergenceError` (a run that diverged
@@ -746,19 +746,14 @@ impl PySimulator {
     #[pyo3(signature = (*, progress = None))]
     fn run(&self, py: Python<'_>, progress: Option<Py<PyAny>>) -> PyResult<PyRunResult> {
         let mut st = self.lock()?;
-        let summary =
-            run_checked(py, &mut st, progress).map_err(|e| with_run_so_far(py, e, &st))?;
-        let result = RunResult {
-            summary,
-            log: st.log().clone(),
-        };
-        Ok(PyRunResult::new(result, st.scenario().clone()))
+        run_checked(py, &mut st, progress).map_err(|e| with_run_so_far(py, e, &st))?;
+        Ok(run_so_far(&st))
     }
 
     /// The run so far: the summary up to now, and the log's samples so far, at the log
     /// rate: the last is the latest sample on that rate (the state now is `state` and
     /// `kinematics`), except at the end of the run, whose state is always logged, as is a
-    /// divergence's.
+    /// divergence past the scenario's limits (a non-finite state is not).
     fn result(&self) -> PyResult<PyRunResult> {
         Ok(run_so_far(&*self.lock()?))
     }
@@ -849,7 +844,8 @@ impl PySimulator {
     /// Moves the position set-point (m, world, shape (3,)). The altitude loop always
     /// tracks z; x and y are tracked only when the position loop is on (scenario
     /// `compensation` = `position_hold` or `feed_forward_and_position_hold`): a new x or
-    /// y without it warns (`UserWarning`) that it changes nothing. Every setter raises
+    /// y without it warns (`UserWarning`) that it changes nothing; the set-point is held
+    /// all the same (also where warnings are errors, `-W error`). Every setter raises
     /// `DivergenceError` once the run has diverged: it takes no more inputs.
     fn set_position_setpoint(&self, py: Python<'_>, position_m: &Bound<'_, PyAny>) -> PyResult<()> {
         let p = real_vector(position_m, "position_m", 3, "3")?;
@@ -860,8 +856,8 @@ impl PySimulator {
         let moved_xy = (before.x, before.y) != (p[0], p[1]);
         if moved_xy && !st.controller().config().position_loop {
             let message = c"set_position_setpoint: x and y are tracked only with the position \
-                loop on (compensation = \"position_hold\" or \"feed_forward_and_position_hold\"); \
-                without it only z acts";
+                loop on (compensation = \"position_hold\" or \"feed_forward_and_position_hold\"): \
+                this set-point's x and y change nothing";
             let category = py.get_type::<pyo3::exceptions::PyUserWarning>();
             drop(st);
             PyErr::warn(py, category.as_any(), message, 1)?;
@@ -1134,14 +1130,8 @@ pub fn run(
     let sc = scenario_arg(scenario, overrides, keywords)?;
     refuse_settings_without_effect(overrides, keywords, &sc)?;
     let mut sim = py.detach(|| Simulation::new(&sc)).map_err(to_py_err)?;
-    let summary = run_checked(py, &mut sim, progress).map_err(|e| with_run_so_far(py, e, &sim))?;
-    Ok(PyRunResult::new(
-        RunResult {
-            summary,
-            log: sim.log().clone(),
-        },
-        sc,
-    ))
+    run_checked(py, &mut sim, progress).map_err(|e| with_run_so_far(py, e, &sim))?;
+    Ok(PyRunResult::new(sim.into(), sc))
 }
 
 /// Runs the coupled, decoupled and corrected models of a scenario in parallel.
@@ -1163,27 +1153,19 @@ pub fn compare(
     let sc = scenario_arg(scenario, overrides, keywords)?;
     let threads = thread_count(threads)?.min(3);
     let scenarios = comparison_scenarios(&sc);
-    let outcomes = batch(py, &scenarios, threads, None)?;
-    // The first failure is the one raised (`from_runs`): a divergence with its model's
-    // flight so far.
-    let mut so_far = None;
+    let mut outcomes = batch(py, &scenarios, threads, None)?;
+    // `from_runs` raises the first failure, in model order: with that model's flight so
+    // far, if it diverged.
+    let first_failure = outcomes.iter().position(Result::is_err);
+    let so_far = first_failure.and_then(|i| match &mut outcomes[i] {
+        Err(failed) => (failed.so_far.take()).map(|r| PyRunResult::new(*r, scenarios[i].clone())),
+        Ok(_) => None,
+    });
     let runs = outcomes
         .into_iter()
-        .zip(&scenarios)
-        .map(|(outcome, scenario)| {
-            outcome.map_err(
-                |FailedRun {
-                     error,
-                     so_far: flight,
-                 }| {
-                    let flight = flight.map(|r| PyRunResult::new(*r, scenario.clone()));
-                    so_far = so_far.take().or(flight);
-                    error
-                },
-            )
-        });
-    let comparison = Comparison::from_runs(&sc, runs.collect::<Vec<_>>())
-        .map_err(|e| with_result(py, to_py_err(e), so_far.take()))?;
+        .map(|o| o.map_err(|failed| failed.error));
+    let comparison =
+        Comparison::from_runs(&sc, runs).map_err(|e| with_result(py, to_py_err(e), so_far))?;
     let errors = PyDict::new(py);
     for kind in [ModelKind::Decoupled, ModelKind::Corrected] {
         errors.set_item(kind.name(), serde_to_py(py, &comparison.error(kind))?)?;

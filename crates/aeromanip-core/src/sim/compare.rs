@@ -18,6 +18,24 @@ pub struct RunResult {
     pub log: SimLog,
 }
 
+impl RunResult {
+    /// The run of `sim` so far: its summary now and a copy of its log.
+    pub fn of(sim: &Simulation) -> Self {
+        RunResult {
+            summary: sim.summary(),
+            log: sim.log().clone(),
+        }
+    }
+}
+
+impl From<Simulation> for RunResult {
+    /// The run of `sim` so far, its log moved, not copied.
+    fn from(sim: Simulation) -> Self {
+        let (summary, log) = sim.into_summary_and_log();
+        RunResult { summary, log }
+    }
+}
+
 /// Runs `scenario` to the end with the model kind it names.
 pub fn run_scenario(scenario: &Scenario) -> Result<RunResult, SimError> {
     run_unless_cancelled(scenario, &AtomicBool::new(false)).map_err(|failed| failed.error)
@@ -51,19 +69,12 @@ pub type BatchOutcome = Result<RunResult, FailedRun>;
 /// steps once `cancel` is set; a diverged run keeps its flight so far.
 fn run_unless_cancelled(scenario: &Scenario, cancel: &AtomicBool) -> BatchOutcome {
     let mut sim = Simulation::new(scenario)?;
-    let ended = run_until_cancelled(&mut sim, cancel);
-    let so_far = |sim: &Simulation| RunResult {
-        summary: sim.summary(),
-        log: sim.log().clone(),
-    };
-    match ended {
-        Ok(summary) => Ok(RunResult {
-            summary,
-            log: sim.log().clone(),
-        }),
+    match run_until_cancelled(&mut sim, cancel) {
+        // The summary `run` returned is the simulation's at its end.
+        Ok(_) => Ok(sim.into()),
         Err(error @ SimError::Diverged { .. }) => Err(FailedRun {
             error,
-            so_far: Some(Box::new(so_far(&sim))),
+            so_far: Some(Box::new(sim.into())),
         }),
         Err(error) => Err(error.into()),
     }

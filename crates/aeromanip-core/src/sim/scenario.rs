@@ -579,8 +579,8 @@ fn misplaced_key_hint(message: &str) -> Option<String> {
         return None;
     }
     Some(format!(
-        "(`{key}` is a top-level key: TOML puts a key written after a [table] header into \
-         that table, so write it before the first one)"
+        "(if this is the scenario's top-level `{key}`, write it before the first [table] \
+         header: TOML puts a key written after a header into that table)"
     ))
 }
 
@@ -593,16 +593,16 @@ fn override_reason(message: &str, value: &toml::Value) -> String {
     }
     // "expected struct SimulationSettings": a Rust type's name says nothing to a user.
     if message.contains("expected struct ") {
-        return format!("expected a table (field = value, …), got {value}");
+        let told = format!("expected a table (field = value, …), got {value}");
+        return match quoted_value(value) {
+            Some(hint) => format!("{told} {hint}"),
+            None => told,
+        };
     }
     match value {
         toml::Value::String(text) if message.contains("invalid type: string") => {
-            match (toml_value(text), unreadable_number(text)) {
-                // A number in quotes (Python's "150", the command line's '"150"').
-                (Some(v), _) if !v.is_str() => format!(
-                    "{message} ('{text}' is a string: give the {} itself, without quotes)",
-                    if v.is_array() { "array" } else { "number" }
-                ),
+            match (quoted_value(value), unreadable_number(text)) {
+                (Some(hint), _) => format!("{message} {hint}"),
                 // The command line takes text that is not TOML as a string.
                 (None, true) => format!(
                     "{message} ('{text}' is not a TOML number, so it is a string: TOML \
@@ -612,6 +612,29 @@ fn override_reason(message: &str, value: &toml::Value) -> String {
             }
         }
         _ => message.to_string(),
+    }
+}
+
+/// For a string that holds a TOML value of another kind (Python's "150", the command
+/// line's '"150"'): that it is a string, and to give the value itself.
+fn quoted_value(value: &toml::Value) -> Option<String> {
+    let text = value.as_str()?;
+    let inner = toml_value(text).filter(|v| !v.is_str())?;
+    Some(format!(
+        "('{text}' is a string: give the {} itself, without quotes)",
+        toml_kind(&inner)
+    ))
+}
+
+/// What a TOML value is, in a user's words.
+fn toml_kind(value: &toml::Value) -> &'static str {
+    match value {
+        toml::Value::Integer(_) | toml::Value::Float(_) => "number",
+        toml::Value::Boolean(_) => "boolean",
+        toml::Value::Array(_) => "array",
+        toml::Value::Table(_) => "table",
+        toml::Value::Datetime(_) => "date",
+        toml::Value::String(_) => "string",
     }
 }
 
@@ -1098,8 +1121,8 @@ fn read_relative(
                     _ => String::new(),
                 };
                 let at = absolute(&p);
-                let shipped = match assets::shipped_name_like(relative) {
-                    Some(name) => format!("; '{name}' names the shipped one"),
+                let shipped = match shipped_hint(relative, field) {
+                    Some(hint) => format!("; {hint}"),
                     None => String::new(),
                 };
                 Err(missing(format!(
@@ -1109,6 +1132,22 @@ fn read_relative(
             }
         },
     }
+}
+
+/// For a path of `field` that cannot be read, the shipped asset of its kind and file name
+/// (`'shipped:vehicles/s1000.toml' names the shipped one`): the paths of a scenario copied
+/// out of `assets/` are relative. The vehicle's `body_urdf` comes resolved against its
+/// file, so any path of it is looked at.
+pub fn shipped_hint(path: &str, field: &str) -> Option<String> {
+    let (folder, resolved) = match field {
+        "vehicle" => ("vehicles", false),
+        "vehicle.body_urdf" | "body_urdf" => ("urdf", true),
+        _ => ("urdf", false),
+    };
+    if !resolved && !Path::new(path).is_relative() {
+        return None;
+    }
+    assets::shipped_name_like(path, folder).map(|name| format!("'{name}' names the shipped one"))
 }
 
 /// The URDF at `relative` (see [`read_relative`]) and where it was found.

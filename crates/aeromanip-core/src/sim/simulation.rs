@@ -1195,6 +1195,11 @@ impl Simulation {
         &self.log
     }
 
+    /// The summary so far and the log, without a copy of the log.
+    pub fn into_summary_and_log(self) -> (RunSummary, SimLog) {
+        (self.summary(), self.log)
+    }
+
     /// The scenario.
     pub fn scenario(&self) -> &Scenario {
         &self.scenario
@@ -1641,9 +1646,11 @@ impl Simulation {
         let (position, roll, pitch) = self.position_roll_pitch();
         self.track_peaks(&position, roll, pitch);
         if let Err(diverged) = self.check_divergence(&position, roll, pitch) {
-            // The state past the limit is logged: a diverged log ends where its summary
-            // does (a step on the log period is not logged twice: it returns here).
-            self.record()?;
+            // The state past the limit is logged: the log of a run past its limits ends
+            // where its summary does (a step on the log period is not logged twice: it
+            // returns here). A non-finite state, caught above, is not logged. The
+            // divergence is the error to return: a record that fails pushes nothing.
+            let _ = self.record();
             return Err(diverged);
         }
         // The events of the time reached, before it is logged: a sample at an event's
@@ -1779,27 +1786,35 @@ impl Simulation {
         }
     }
 
-    /// The [`RunSummary::warnings`] of the run so far.
     /// At the end of a run that did not diverge, a UAV still moving at
-    /// [`UNSETTLED_SPEED_M_S`] or more: its final values depend on when the run stopped
-    /// (a payload the hover controller does not hold drifts on; a run cut short).
+    /// [`UNSETTLED_SPEED_M_S`] or more: its final values depend on when the run stopped.
+    /// Without the position loop, a drift (a payload the hover controller does not hold)
+    /// goes on however long the run: the loop is the remedy, not a longer run.
     fn unsettled_warning(&self) -> Option<String> {
         if self.step < self.total_steps || self.diverged() {
             return None;
         }
         let v = self.kinematics().velocity_m_s;
         let speed = v.norm();
+        let remedy = match self.controller.config().position_loop {
+            true => "a longer simulation.duration_s shows where it settles",
+            false => {
+                "without the position loop nothing stops a drift (simulation.compensation \
+                 = \"position_hold\" holds the position)"
+            }
+        };
         (speed >= UNSETTLED_SPEED_M_S).then(|| {
             format!(
-                "the UAV still moved at {speed:.3} m/s at the end (horizontal {:.3}, \
-                 vertical {:.3} m/s; final_velocity_m_s): the final values are not settled, \
-                 a longer simulation.duration_s shows where it goes",
+                "the UAV was still moving at {speed:.3} m/s at the end (horizontal {:.3}, \
+                 vertical {:.3} m/s; final_velocity_m_s): the final values are not \
+                 settled; {remedy}",
                 v.x.hypot(v.y),
                 v.z
             )
         })
     }
 
+    /// The [`RunSummary::warnings`] of the run so far.
     fn warnings(&self) -> Vec<String> {
         let mut warnings = Vec::new();
         let e = &self.effort_watch;

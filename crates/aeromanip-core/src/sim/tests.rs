@@ -503,9 +503,16 @@ fn the_summary_warns_of_effort_overruns_and_a_trajectory_cut_short() {
     assert_eq!(heavy.final_velocity_m_s, *log.velocity_m_s.last().unwrap());
     let speed = (vx * vx + vy * vy + vz * vz).sqrt();
     assert!(speed >= UNSETTLED_SPEED_M_S, "{speed}");
-    let moving = format!("the UAV still moved at {speed:.3} m/s at the end (horizontal");
+    let moving = format!("the UAV was still moving at {speed:.3} m/s at the end (horizontal");
     assert!(
         heavy.warnings[1].starts_with(&moving),
+        "{:?}",
+        heavy.warnings
+    );
+    // Without the position loop, the remedy is the loop, not a longer run.
+    assert!(
+        heavy.warnings[1]
+            .ends_with("(simulation.compensation = \"position_hold\" holds the position)"),
         "{:?}",
         heavy.warnings
     );
@@ -524,7 +531,7 @@ fn the_summary_warns_of_effort_overruns_and_a_trajectory_cut_short() {
     );
     // (And the payload's drift, as above.)
     assert_eq!(held.warnings.len(), 2, "{:?}", held.warnings);
-    assert!(held.warnings[1].starts_with("the UAV still moved at "));
+    assert!(held.warnings[1].starts_with("the UAV was still moving at "));
     let lag = format!(
         "lagged its trajectory by up to {:.3}°",
         held.peak_servo_error_deg
@@ -1264,8 +1271,8 @@ fn ignored_overrides_follow_the_order_of_the_overrides() {
 }
 
 /// Overrides that fail say what to write: a table where one is due (not a Rust type's
-/// name), a number TOML cannot read (read as text), QP settings on the pseudo-inverse
-/// allocator; a vehicle path that cannot be read is given absolute.
+/// name), a number TOML cannot read (so a string), a value in quotes, QP settings on the
+/// pseudo-inverse allocator; a vehicle path that cannot be read is given absolute.
 #[test]
 fn refused_overrides_say_what_to_write() {
     let refused = |key: &str, value: Value| {
@@ -1297,6 +1304,8 @@ fn refused_overrides_say_what_to_write() {
         ("simulation.duration_s", "150", "number"),
         ("simulation.duration_s", "nan", "number"),
         ("initial.attitude_deg", "[1, 0, 0]", "array"),
+        ("controller.position_loop", "true", "boolean"),
+        ("simulation", "{ duration_s = 1.0 }", "table"),
     ] {
         let e = refused(key, s(text));
         let want = format!("('{text}' is a string: give the {what} itself, without quotes)");
@@ -2869,7 +2878,7 @@ fn a_top_level_key_in_a_table_says_where_it_goes() {
         .to_string();
     assert!(
         e.contains("unknown field `arm`")
-            && e.ends_with("(`arm` is a top-level key: TOML puts a key written after a [table] header into that table, so write it before the first one)"),
+            && e.ends_with("(if this is the scenario's top-level `arm`, write it before the first [table] header: TOML puts a key written after a header into that table)"),
         "{e}"
     );
     for key in ["bogus", "duration_s2"] {
@@ -2905,6 +2914,18 @@ fn a_diverged_log_ends_at_the_divergence() {
     assert!(roll.abs().max(pitch.abs()).to_degrees() > 0.25);
     assert_eq!(log.position_m.last().unwrap()[1], summary.final_lateral_m);
     assert_eq!(log.rotor_speed_rad_s.len(), log.len() * 8);
+    // On the log period (decoupled pick-place diverges at step 1660), the divergence's
+    // sample is logged once.
+    let decoupled = [
+        ("simulation.model", s("decoupled")),
+        ("limits.max_tilt_deg", Value::Float(0.01)),
+    ];
+    let mut sim = Simulation::new(&scenario("pick-place", &decoupled)).unwrap();
+    assert!(sim.run_to_end().is_err());
+    let steps = &sim.log().step;
+    assert_eq!(sim.summary().steps % 10, 0, "{}", sim.summary().steps);
+    assert_eq!(*steps.last().unwrap(), sim.summary().steps);
+    assert!(steps.windows(2).all(|w| w[1] == w[0] + 10), "{steps:?}");
 }
 
 /// A prismatic arm joint takes its positions in metres (`initial.joint_positions`,

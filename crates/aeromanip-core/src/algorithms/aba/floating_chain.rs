@@ -271,8 +271,9 @@ fn links_acceleration_pass<const K: usize>(model: &Model, data: &mut Data) {
 /// [`links_acceleration_pass`] for the joints' accelerations alone: a joint's `q̈` reads
 /// its parent's in-plane components `(α_0, a_1, a_2)` only (`acceleration_row`), so only
 /// those are carried down the chain, in registers, and `data.a` of the links is not
-/// written. The same operations on those components as the full pass (so the same `q̈`,
-/// bit for bit, but for the sign of a zero), without the out-of-plane ones nobody reads.
+/// written. The same operations on those components as the full pass, without the
+/// out-of-plane ones nobody reads: the same `q̈`, bit for bit (the full pass adds `c`'s
+/// zero axial component to `α_0`, which could only turn a −0 into a +0).
 #[inline(always)] // see `aba`
 fn joint_accelerations_pass<const K: usize>(model: &Model, data: &mut Data) {
     let (g0, g1, g2) = (K, (K + 1) % 3, (K + 2) % 3);
