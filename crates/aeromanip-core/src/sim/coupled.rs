@@ -7,7 +7,8 @@
 
 use super::rotors::RotorBank;
 use crate::algorithms::{
-    aba, hybrid_accelerations, reaction_wrench_on_parent, rnea, BaseConstraint, PrescribedTree,
+    aba_joint_accelerations, hybrid_accelerations, reaction_wrench_on_parent, rnea, BaseConstraint,
+    PrescribedTree,
 };
 use crate::data::Data;
 use crate::integrator::{Dynamics, StepError};
@@ -303,8 +304,12 @@ impl Dynamics for CoupledPlant {
             return self.evaluate_prescribed_tree(t, q, v, dv);
         }
         let model = &self.models[self.active];
+        // Only the joint accelerations are read (`arm_reaction` takes them to its RNEA):
+        // the links' accelerations of a floating planar chain are not computed.
         let solved = match &self.arm {
-            ArmDrive::None => aba(model, &mut self.data, q, v, &self.tau).is_some(),
+            ArmDrive::None => {
+                aba_joint_accelerations(model, &mut self.data, q, v, &self.tau).is_some()
+            }
             ArmDrive::Prescribed(_) => hybrid_accelerations(
                 model,
                 &mut self.data,
@@ -319,7 +324,7 @@ impl Dynamics for CoupledPlant {
                 held_torque_n_m, ..
             } if self.base == BaseMotion::Free => {
                 self.tau[6..].copy_from_slice(held_torque_n_m);
-                aba(model, &mut self.data, q, v, &self.tau).is_some()
+                aba_joint_accelerations(model, &mut self.data, q, v, &self.tau).is_some()
             }
             ArmDrive::Servo {
                 held_torque_n_m, ..
