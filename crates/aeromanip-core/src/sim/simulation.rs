@@ -32,8 +32,10 @@ use std::ops::ControlFlow;
 use thiserror::Error;
 
 /// A UAV at this speed or more at the end of a run (m/s) is still moving: a warning says
-/// its final values are not settled. The shipped scenarios end below 1e-4 m/s.
-pub const UNSETTLED_SPEED_M_S: f64 = 0.01;
+/// its final values are not settled. The shipped scenarios end below 1e-4 m/s, and
+/// pick-place with a payload under the position loop below 1e-4 m/s too; without the
+/// loop a payload drifts on at about 3 mm/s per 0.1 kg.
+pub const UNSETTLED_SPEED_M_S: f64 = 0.001;
 
 /// Why a simulation could not be built or did not finish.
 #[derive(Debug, Error)]
@@ -1795,21 +1797,22 @@ impl Simulation {
             return None;
         }
         let v = self.kinematics().velocity_m_s;
-        let speed = v.norm();
-        let remedy = match self.controller.config().position_loop {
-            true => "a longer simulation.duration_s shows where it settles",
-            false => {
+        let (speed, horizontal) = (v.norm(), v.x.hypot(v.y));
+        // The position loop is the remedy for a horizontal drift only; a fall is not one.
+        let drift = horizontal >= v.z.abs();
+        let remedy = match (self.controller.config().position_loop, drift) {
+            (false, true) => {
                 "without the position loop nothing stops a drift (simulation.compensation \
                  = \"position_hold\" holds the position)"
             }
+            _ => "a longer simulation.duration_s shows whether it settles",
         };
         (speed >= UNSETTLED_SPEED_M_S).then(|| {
             format!(
                 "the UAV was still moving at {speed:.3} m/s at the end (horizontal {:.3}, \
                  vertical {:.3} m/s; final_velocity_m_s): the final values are not \
                  settled; {remedy}",
-                v.x.hypot(v.y),
-                v.z
+                horizontal, v.z
             )
         })
     }
