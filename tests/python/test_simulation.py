@@ -294,6 +294,15 @@ def test_errors_map_to_their_classes(tmp_path) -> None:
         short.write_mcap(tmp_path / "run.txt")
     assert not (tmp_path / "run.txt").exists()
     assert short.write_mcap(tmp_path / "run") == (tmp_path / "run").stat().st_size
+    # A log records the scenario it ran: loaded back, the same run, bit for bit.
+    tuned = aeromanip.run("pick-place", duration_s=0.2, payload_kg=0.2, overrides={"controller.roll.kp": 150.0})
+    tuned.write_mcap(tmp_path / "tuned.mcap")
+    again = aeromanip.load_scenario(tmp_path / "tuned.mcap")
+    assert again.to_dict()["controller"]["roll"]["kp"] == 150.0
+    assert_same_run(aeromanip.run(again), tuned)
+    (tmp_path / "fake.mcap").write_text("x")
+    with pytest.raises(aeromanip.ScenarioError, match=r"'.*fake\.mcap' is not a readable MCAP log"):
+        aeromanip.load_scenario(tmp_path / "fake.mcap")
 
 
 # ---- runs ----------------------------------------------------------------------------------

@@ -231,7 +231,7 @@ fn load_scenario(
     name: &str,
     args: &RunArgs,
 ) -> Result<(Scenario, Vec<(String, toml::Value)>), CliError> {
-    let scenario = Scenario::load(shipped_alias(name)).map_err(bad)?;
+    let scenario = scenario_named(name)?;
     let named = args.scenario.allocator.map(|a| match a {
         AllocatorArg::Pinv => NamedAllocator::PseudoInverse,
         AllocatorArg::Qp => NamedAllocator::Qp,
@@ -241,6 +241,15 @@ fn load_scenario(
     let applied = scenario.with_overrides(&overrides);
     let applied = applied.map_err(|e| in_named_option(e, &scenario, args))?;
     Ok((applied, overrides))
+}
+
+/// The scenario `name` names: a shipped one, a scenario file, or the scenario an MCAP log
+/// of aeromanip's ran (its `aeromanip.scenario` record: every setting, overrides applied).
+fn scenario_named(name: &str) -> Result<Scenario, CliError> {
+    match aeromanip_cli::mcap_info::logged_scenario(name) {
+        Some(logged) => logged.map_err(bad),
+        None => Scenario::load(shipped_alias(name)).map_err(bad),
+    }
 }
 
 /// The shipped scenario a command's short name stands for (`aeromanip swing` runs

@@ -47,9 +47,10 @@ enum Command {
     Hover(RunArgs),
     /// One rotor stops in hover (scenario `rotor-failure`).
     RotorFailure(RunArgs),
-    /// Runs a scenario file, or a shipped scenario by name.
+    /// Runs a scenario file, a shipped scenario by name, or again the scenario of a log.
     Run {
-        /// Scenario TOML file, or a shipped name (pick-place, swing-1dof, hover, rotor-failure).
+        /// Scenario TOML file, a shipped name (pick-place, swing-1dof, hover, rotor-failure),
+        /// or an MCAP log of aeromanip's (the scenario it ran, every setting and override).
         scenario: String,
         #[command(flatten)]
         args: RunArgs,

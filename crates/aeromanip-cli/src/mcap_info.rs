@@ -33,6 +33,58 @@ struct LogInfo {
     broken: Option<String>,
 }
 
+/// The scenario the MCAP log at `name` ran, when `name` is a file ending in `.mcap`
+/// (`aeromanip run LOG.mcap`, Python's `load_scenario("LOG.mcap")`); `None` otherwise.
+pub fn logged_scenario(name: &str) -> Option<Result<aeromanip_core::sim::Scenario, String>> {
+    let path = std::path::Path::new(name);
+    let is_log = path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("mcap"));
+    if !is_log || !path.is_file() {
+        return None;
+    }
+    let loaded = std::fs::read(path)
+        .map_err(|e| format!("cannot read '{name}': {e}"))
+        .and_then(|bytes| scenario_toml(name, &bytes))
+        .and_then(|toml| {
+            let source = format!("{name} (the scenario it ran)");
+            aeromanip_core::sim::Scenario::from_toml_text(&toml, &source).map_err(|e| e.to_string())
+        });
+    Some(loaded)
+}
+
+/// The scenario the MCAP log `bytes` of `file` ran, as TOML (its `aeromanip.scenario`
+/// record), for `aeromanip run LOG.mcap`.
+fn scenario_toml(file: &str, bytes: &[u8]) -> Result<String, String> {
+    let not_a_log = |why: String| format!("'{file}' is not a readable MCAP log: {why}");
+    // A damaged file must not panic the reader, as in `inspect_text`.
+    let summary = match quietly(|| Summary::read(bytes)) {
+        Ok(read) => read.map_err(|e| not_a_log(e.to_string()))?,
+        Err(_) => return Err(not_a_log("its summary section is damaged".into())),
+    };
+    let indexes = summary.map(|s| s.metadata_indexes).unwrap_or_default();
+    let record = (indexes.iter())
+        .filter(|i| i.name == crate::mcap_log::SCENARIO_RECORD)
+        .find_map(|i| read_metadata(bytes, i));
+    let toml = record.and_then(|mut m| m.metadata.remove("toml"));
+    toml.ok_or_else(|| {
+        format!(
+            "the log '{file}' has no '{}' record to run again (a log cut short, or one \
+             written before logs carried their scenario)",
+            crate::mcap_log::SCENARIO_RECORD
+        )
+    })
+}
+
+/// The metadata record at `index`, if it lies within `bytes` and reads.
+fn read_metadata(bytes: &[u8], index: &mcap::records::MetadataIndex) -> Option<Metadata> {
+    // `mcap::read::metadata` slices `offset..offset + length` unchecked.
+    let end = index.offset.checked_add(index.length)?;
+    (end <= bytes.len() as u64)
+        .then(|| mcap::read::metadata(bytes, index).ok())
+        .flatten()
+}
+
 /// The text of `inspect` for the MCAP log `bytes` read from `file`.
 pub fn inspect_text(file: &str, bytes: &[u8]) -> Result<String, String> {
     if bytes.is_empty() {
@@ -113,12 +165,7 @@ fn from_summary(bytes: &[u8], summary: &Summary) -> LogInfo {
     };
     let (mut metadata, mut unreadable) = (Vec::new(), 0);
     for index in &summary.metadata_indexes {
-        // `mcap::read::metadata` slices `offset..offset + length` unchecked.
-        let end = index.offset.checked_add(index.length);
-        let read = end
-            .filter(|&end| end <= bytes.len() as u64)
-            .and_then(|_| mcap::read::metadata(bytes, index).ok());
-        match read {
+        match read_metadata(bytes, index) {
             Some(m) => metadata.push(m),
             None => unreadable += 1,
         }
@@ -208,7 +255,21 @@ fn render(file: &str, size: usize, info: &LogInfo) -> String {
     for m in &info.metadata {
         let _ = writeln!(out, "  {}:", m.name);
         for (key, value) in &m.metadata {
-            let _ = writeln!(out, "    {key} = {value}");
+            // A text of several lines (the scenario's TOML) goes below its key, indented.
+            match value.contains('\n') {
+                true => {
+                    let _ = writeln!(out, "    {key} = ({} lines)", value.lines().count());
+                    for line in value.lines() {
+                        let _ = writeln!(out, "      {line}");
+                    }
+                }
+                false => {
+                    let _ = writeln!(out, "    {key} = {value}");
+                }
+            }
+        }
+        if m.name == crate::mcap_log::SCENARIO_RECORD {
+            let _ = writeln!(out, "    (`aeromanip run {file}` runs it again)");
         }
     }
     let span = match info.span_ns {

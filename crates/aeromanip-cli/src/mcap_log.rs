@@ -17,7 +17,9 @@
 //! | `/allocation` | `aeromanip.Allocation` | one per sample |
 //!
 //! A metadata record `aeromanip.run` names the scenario, model kind, versions and step;
-//! `aeromanip.summary` carries the run summary when one is given.
+//! `aeromanip.summary` carries the run summary when one is given, and `aeromanip.scenario`
+//! the scenario as run (its key `toml`: every setting, overrides applied, paths absolute
+//! or `shipped:`), from which the run can be made again.
 //!
 //! Log time of sample k is `step[k] * step_ns` (integer ns), never a float. The output is
 //! a pure function of the inputs (no wall clock, fixed record order), so identical runs
@@ -124,6 +126,9 @@ pub struct McapRun<'a> {
     pub log: &'a SimLog,
     /// Optional run summary, stored in the `aeromanip.summary` metadata record.
     pub summary_json: Option<&'a serde_json::Value>,
+    /// Optional scenario as run, as TOML (`Scenario::to_toml`), stored in the
+    /// `aeromanip.scenario` metadata record.
+    pub scenario_toml: Option<&'a str>,
     /// The URDFs' `<visual>` shapes (airframe and arm): a link that has one is drawn by
     /// them instead of the generic tube, servo or airframe; none gives the generic scene.
     /// A mesh is not drawn (its file is not read), and says so in its entity's metadata.
@@ -1142,8 +1147,17 @@ fn metadata_records(run: &McapRun) -> Vec<Metadata> {
             metadata: s,
         });
     }
+    if let Some(toml) = run.scenario_toml {
+        records.push(Metadata {
+            name: SCENARIO_RECORD.to_owned(),
+            metadata: BTreeMap::from([("toml".to_owned(), toml.to_owned())]),
+        });
+    }
     records
 }
+
+/// The metadata record with the scenario as run (its key `toml`).
+pub const SCENARIO_RECORD: &str = "aeromanip.scenario";
 
 // ---- scene geometry ------------------------------------------------------------------------
 
@@ -1522,6 +1536,10 @@ pub fn write_run_mcap_interruptible(
         }
     })?;
     let summary_json = deterministic_summary(summary);
+    let scenario_toml = scenario.to_toml().map_err(|e| LogError::Input {
+        path: path.to_owned(),
+        reason: e.to_string(),
+    })?;
     let mut visuals = scenario.body_urdf.visuals();
     visuals.extend(scenario.arm_urdf.iter().flat_map(|arm| arm.visuals()));
     let run = McapRun {
@@ -1531,6 +1549,7 @@ pub fn write_run_mcap_interruptible(
         vehicle: &scenario.vehicle,
         log,
         summary_json: Some(&summary_json),
+        scenario_toml: Some(&scenario_toml),
         visuals: &visuals,
         payload: logged_payload(scenario, summary, log.step_ns),
     };

@@ -1708,3 +1708,61 @@ fn inspect_names_bad_toml_and_absurd_rotor_speeds() {
         stderr(&o)
     );
 }
+
+/// `run LOG.mcap` runs again the scenario a log recorded, overrides included: the same
+/// log, byte for byte; `inspect` prints the scenario and says so. A file named `.mcap`
+/// that is no log is refused by name.
+#[test]
+fn run_takes_the_scenario_a_log_recorded() {
+    let dir = scratch("rerun-log");
+    let first = [
+        "pick-place",
+        "--duration",
+        "0.3",
+        "--payload",
+        "0.2",
+        "--set",
+        "controller.roll.kp=150",
+        "--out",
+        "first.mcap",
+        "--quiet",
+    ];
+    assert!(aeromanip(&first, &dir).status.success());
+    let o = aeromanip(
+        &["run", "first.mcap", "--out", "again.mcap", "--quiet"],
+        &dir,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let read = |name: &str| std::fs::read(dir.join(name)).unwrap();
+    assert!(read("first.mcap") == read("again.mcap"), "the logs differ");
+    let o = aeromanip(&["inspect", "first.mcap"], &dir);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        text.contains("  aeromanip.scenario:\n    toml = (")
+            && text.contains("      kp = 150.0")
+            && text.contains("(`aeromanip run first.mcap` runs it again)"),
+        "{text}"
+    );
+    // A further override goes on top of the recorded ones.
+    let o = aeromanip(
+        &[
+            "run",
+            "first.mcap",
+            "--duration",
+            "0.1",
+            "--no-log",
+            "--json",
+        ],
+        &dir,
+    );
+    let summary: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(summary["duration_s"], 0.1);
+    std::fs::write(dir.join("not-a-log.mcap"), "text").unwrap();
+    let o = aeromanip(&["run", "not-a-log.mcap", "--no-log"], &dir);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("'not-a-log.mcap' is not a readable MCAP log"),
+        "{}",
+        stderr(&o)
+    );
+}

@@ -34,6 +34,7 @@ fn run<'a>(
         vehicle,
         log,
         summary_json: summary,
+        scenario_toml: None,
         visuals: &[],
         payload: None,
     }
@@ -536,6 +537,7 @@ fn real_runs_of_each_model_read_back_valid() {
             vehicle: &sc.vehicle,
             log: sim.log(),
             summary_json: None,
+            scenario_toml: None,
             visuals: &[],
             payload: None,
         };
@@ -578,6 +580,31 @@ fn logged_run(
     let summary = sim.run_to_end().unwrap();
     write_run_mcap(path, &sc, sim.model_kind(), sim.log(), &summary).unwrap();
     (read_back(path), sim)
+}
+
+/// A scenario's log carries the scenario as run (`aeromanip.scenario`, its key `toml`),
+/// overrides applied: loaded back, it runs the same flight, bit for bit. The log said
+/// only the scenario's name, so a run with overrides could not be told from the default.
+#[test]
+fn a_scenario_log_carries_the_scenario_it_ran() {
+    use aeromanip_core::sim::{Scenario, Simulation};
+    let overrides = [
+        ("simulation.duration_s".into(), toml::Value::Float(0.5)),
+        ("controller.roll.kp".into(), toml::Value::Float(150.0)),
+        ("payload.mass_kg".into(), toml::Value::Float(0.3)),
+    ];
+    let path = scratch_dir("scenario-record").join("run.mcap");
+    let (rb, sim) = logged_run("pick-place", &overrides, &path);
+    let toml = &rb.metadata["aeromanip.scenario"]["toml"];
+    assert!(
+        toml.contains("kp = 150.0") && toml.contains("mass_kg = 0.3"),
+        "{toml}"
+    );
+    let again = Scenario::from_toml_text(toml, "run.mcap").unwrap();
+    let mut rerun = Simulation::new(&again).unwrap();
+    rerun.run_to_end().unwrap();
+    let json = |log: &aeromanip_core::sim::SimLog| serde_json::to_string(log).unwrap();
+    assert_eq!(json(rerun.log()), json(sim.log()));
 }
 
 /// A scenario's log draws the URDFs' own `<visual>` shapes (the airframe's plate, arms

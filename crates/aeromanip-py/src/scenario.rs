@@ -101,8 +101,8 @@ pub fn collect_overrides(
     Ok((out, named_allocator))
 }
 
-/// A scenario from a `Scenario`, a shipped name or a path (str or os.PathLike), with
-/// overrides applied.
+/// A scenario from a `Scenario`, a shipped name or a path (str or os.PathLike) of a
+/// scenario file or an MCAP log (the scenario it ran), with overrides applied.
 pub fn scenario_arg(
     obj: &Bound<'_, PyAny>,
     overrides: Option<&Bound<'_, PyAny>>,
@@ -114,7 +114,11 @@ pub fn scenario_arg(
     } else {
         let text = name_or_path(obj)?;
         let py = obj.py();
-        py.detach(|| Scenario::load(&text)).map_err(to_py_err)?
+        // An MCAP log of aeromanip's: the scenario it ran.
+        match py.detach(|| aeromanip_cli::mcap_info::logged_scenario(&text)) {
+            Some(logged) => logged.map_err(crate::errors::ScenarioError::new_err)?,
+            None => py.detach(|| Scenario::load(&text)).map_err(to_py_err)?,
+        }
     };
     let list =
         with_named_allocator(&base.file.allocator, named_allocator, list).map_err(to_py_err)?;

@@ -1098,7 +1098,9 @@ impl PyComparison {
 
 // ---- functions ----------------------------------------------------------------------------
 
-/// Loads a scenario: `load_scenario(name_or_path, *, overrides=None, **keywords)`.
+/// Loads a scenario: `load_scenario(name_or_path, *, overrides=None, **keywords)`: a
+/// shipped name, a scenario file, or an MCAP log of aeromanip's (the scenario it ran,
+/// every setting and override, so that the run can be made again bit for bit).
 #[pyfunction]
 #[pyo3(signature = (name_or_path, /, *, overrides = None, **keywords))]
 pub fn load_scenario(
