@@ -66,7 +66,7 @@ pub fn summary_text(
     let _ = writeln!(
         out,
         "  final lateral displacement  {:>+9.4} m{reference}",
-        s.final_lateral_m
+        unsigned_zero(s.final_lateral_m, 4)
     );
     let _ = writeln!(
         out,
@@ -74,7 +74,7 @@ pub fn summary_text(
         s.peak_lateral_m
     );
     // Off the paper's y–z plane too (an arm swinging in x–z, a disturbed start).
-    let [dx, dy, _] = s.final_displacement_m;
+    let [dx, dy] = [0, 1].map(|k| unsigned_zero(s.final_displacement_m[k], 4));
     let _ = writeln!(
         out,
         "  final horizontal distance   {:>9.4} m   (x {dx:+.4} m, y {dy:+.4} m)",
@@ -190,7 +190,9 @@ pub fn comparison_text(scenario: &Scenario, c: &Comparison) -> String {
             let e = c.error(*kind);
             (
                 e.final_lateral_relative_error
-                    .map_or("no y drift".into(), |r| format!("{:+.1} %", 100.0 * r)),
+                    .map_or("no y drift".into(), |r| {
+                        format!("{:+.1} %", unsigned_zero(100.0 * r, 1))
+                    }),
                 format!("{:.4}", e.max_lateral_error_m),
                 format!("{:.4}°", e.max_roll_error_deg),
             )
@@ -200,7 +202,7 @@ pub fn comparison_text(scenario: &Scenario, c: &Comparison) -> String {
             "  {:<10} {:<10} {:>+12.4} {:>11.4} {:>10.4} {:>12} {:>13} {:>12}",
             kind.name(),
             s.uav_model,
-            s.final_lateral_m,
+            unsigned_zero(s.final_lateral_m, 4),
             s.peak_lateral_m,
             s.peak_roll_deg,
             delta,
@@ -282,6 +284,15 @@ impl From<String> for Inspected {
             text,
             problem: None,
         }
+    }
+}
+
+/// `x`, or +0 where it rounds to zero at `decimals` places: a signed column reads
+/// `+0.0 %`, not `-0.0 %`, for a difference of −1e-12.
+fn unsigned_zero(x: f64, decimals: i32) -> f64 {
+    match (x * 10f64.powi(decimals)).round() == 0.0 {
+        true => 0.0,
+        false => x,
     }
 }
 
@@ -549,6 +560,16 @@ fn vehicle_text(v: &Vehicle) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A signed column prints a value that rounds to zero as +0 (a corrected model's
+    /// −1e-12 relative error read "-0.0 %"); other values keep their sign.
+    #[test]
+    fn a_value_that_rounds_to_zero_prints_unsigned() {
+        assert_eq!(format!("{:+.1}", unsigned_zero(-1e-12, 1)), "+0.0");
+        assert_eq!(format!("{:+.4}", unsigned_zero(-0.00004, 4)), "+0.0000");
+        assert_eq!(format!("{:+.4}", unsigned_zero(-0.00006, 4)), "-0.0001");
+        assert_eq!(format!("{:+.4}", unsigned_zero(-0.111, 4)), "-0.1110");
+    }
     use aeromanip_core::sim::compare::compare;
 
     /// The paper's figure is quoted for its own settings only, whatever the model.
