@@ -511,12 +511,19 @@ fn steps_per(scenario: &Scenario, field: &str, rate_hz: f64, step_s: f64) -> Res
         ));
     }
     if !(n >= 1.0 && ((n * step_s - period_s).abs() <= 1e-9 * period_s)) {
+        // The rates of the whole numbers of steps on either side of the period.
+        let steps = (period_s / step_s).floor().max(1.0);
+        let rate = |k: f64| format!("{:.4} Hz ({k} steps)", 1.0 / (k * step_s));
         return Err(invalid(
             scenario,
             format!(
-                "{field}: period {} s is not a whole number of steps of {} s",
+                "{field} = {}: its period {} s is not a whole number of steps of {} s \
+                 (simulation.step_s); the nearest rates are {} and {}",
+                number(rate_hz),
                 number(period_s),
-                number(step_s)
+                number(step_s),
+                rate(steps + 1.0),
+                rate(steps)
             ),
         ));
     }

@@ -821,6 +821,13 @@ fn bad_scenarios_give_errors_that_name_the_file_and_key() {
         e.contains("simulation.log_rate_hz") && e.contains("at most 1000 Hz"),
         "{e}"
     );
+    // A period between two whole numbers of steps: the rates on either side.
+    let e =
+        error_of(builtin.with_overrides(&[("simulation.log_rate_hz".into(), Value::Float(7.0))]));
+    let want = "simulation.log_rate_hz = 7: its period 0.14285714285714285 s is not a whole \
+                number of steps of 0.001 s (simulation.step_s); the nearest rates are \
+                6.9930 Hz (143 steps) and 7.0423 Hz (142 steps)";
+    assert!(e.ends_with(want), "{e}");
     let unreachable = Value::Array(vec![Value::Table(
         [
             (
