@@ -1190,12 +1190,11 @@ pub fn compare(
 /// results in input order, each identical to a serial run. A failed run raises its error,
 /// or with `return_exceptions=True` takes its place in the list as the exception; either
 /// names the run by its index (`scenarios[2]: …`; a `DivergenceError`'s `reason` starts
-/// with it). An item
-/// that is not a scenario (an unknown name, a bad file) raises before any run starts,
-/// naming its index, whatever `return_exceptions` says: it is bad input, not a run. So
-/// does a setting every run checks at its start (a negative payload, a trajectory past a
-/// joint's limits) unless `return_exceptions=True`, where it takes that run's place: it
-/// used to wait until the runs before it had run.
+/// with it, and its `result` is that run's flight up to the divergence). An item that is
+/// not a scenario (an unknown name, a bad file) raises before any run starts, naming its
+/// index, whatever `return_exceptions` says: it is bad input, not a run. So does a
+/// setting every run checks at its start (a negative payload, a trajectory past a
+/// joint's limits) unless `return_exceptions=True`, where it takes that run's place.
 /// `progress(done_runs, total_runs)`, if given, is called as runs finish (looked at every
 /// 50 ms) and at the end; an exception from it, or Ctrl-C, stops the batch and is raised.
 #[pyfunction]
