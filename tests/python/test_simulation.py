@@ -300,6 +300,19 @@ def test_errors_map_to_their_classes(tmp_path) -> None:
     again = aeromanip.load_scenario(tmp_path / "tuned.mcap")
     assert again.to_dict()["controller"]["roll"]["kp"] == 150.0
     assert_same_run(aeromanip.run(again), tuned)
+    # A Simulator's run given inputs besides its scenario is not its scenario's run: its
+    # log says so, and is not run again.
+    driven = aeromanip.Simulator("hover", duration_s=0.1, compensation="position_hold")
+    driven.set_position_setpoint([0.5, 0.0, 10.0])
+    driven.step(50)
+    driven.result().write_mcap(tmp_path / "driven.mcap")
+    with pytest.raises(aeromanip.ScenarioError, match=r"is of a run given 1 input\(s\) besides its scenario"):
+        aeromanip.load_scenario(tmp_path / "driven.mcap")
+    import pickle
+
+    pickle.loads(pickle.dumps(driven.result())).write_mcap(tmp_path / "pickled.mcap")
+    with pytest.raises(aeromanip.ScenarioError, match="besides its scenario"):
+        aeromanip.load_scenario(tmp_path / "pickled.mcap")
     (tmp_path / "fake.mcap").write_text("x")
     with pytest.raises(aeromanip.ScenarioError, match=r"'.*fake\.mcap' is not a readable MCAP log"):
         aeromanip.load_scenario(tmp_path / "fake.mcap")

@@ -211,6 +211,27 @@ fn check_outputs<'a>(
     Ok(())
 }
 
+/// A run of the scenario a log recorded (`run LOG.mcap`) must not write its log over
+/// that log: the default name of a run's log is the default name of the log it reads.
+fn refuse_overwriting_the_input<'a>(
+    input: &str,
+    logs: impl IntoIterator<Item = &'a Path>,
+) -> Result<(), CliError> {
+    let Ok(read) = std::fs::canonicalize(input) else {
+        return Ok(());
+    };
+    for log in logs {
+        if std::fs::canonicalize(log).is_ok_and(|written| written == read) {
+            return Err(bad(format!(
+                "the log '{}' is the one this run reads its scenario from: give the new log \
+                 another name (--out NAME.mcap), or --no-log",
+                log.display()
+            )));
+        }
+    }
+    Ok(())
+}
+
 /// A log is MCAP and a plot SVG (see [`atomic::extension_mismatch`]).
 fn check_extension(what: &str, path: &Path) -> Result<(), CliError> {
     let expected = if what == PLOT { "svg" } else { "mcap" };
@@ -430,6 +451,7 @@ pub fn run(name: &str, args: &RunArgs) -> Result<(), CliError> {
     let mut sim = Simulation::new(&scenario)?;
     let log_path = log_path(args, &scenario, sim.model_kind());
     let log_output = log_path.as_deref().map(|p| (LOG, p));
+    refuse_overwriting_the_input(name, log_path.iter().map(PathBuf::as_path))?;
     check_outputs(
         log_output
             .into_iter()
@@ -585,7 +607,7 @@ fn run_jobs<'a>(
     let (scenario, kind, samples) = (sim.scenario(), sim.model_kind(), sim.log());
     let log = log.map(|path| {
         Job::new(LOG, path, move |i| {
-            write_run_mcap_interruptible(path, scenario, kind, samples, summary, Some(i))
+            write_run_mcap_interruptible(path, scenario, kind, samples, summary, 0, Some(i))
         })
     });
     let plot = plot.map(|path| {
@@ -625,6 +647,7 @@ pub fn compare(name: &str, args: &RunArgs) -> Result<(), CliError> {
         None => Vec::new(),
     };
     let log_outputs = logs.iter().map(|p| (LOG, p.as_path()));
+    refuse_overwriting_the_input(name, logs.iter().map(PathBuf::as_path))?;
     check_outputs(log_outputs.chain(args.plot.as_deref().map(|p| (PLOT, p))))?;
     let runs = run_compared_models(&scenario)?;
     if (runs.iter()).any(|(_, outcome)| matches!(outcome, Err(SimError::Diverged { .. }))) {
@@ -634,8 +657,9 @@ pub fn compare(name: &str, args: &RunArgs) -> Result<(), CliError> {
     let results = (runs.into_iter()).map(|(sim, outcome)| outcome.map(|_| RunResult::from(sim)));
     let comparison = Comparison::from_runs(&scenario, results)?;
     let title = report::plot_title(&scenario);
+    let models = comparison_scenarios(&scenario);
     let written = write_outputs(compare_jobs(
-        &scenario,
+        &models,
         &comparison,
         &logs,
         args.plot.as_deref(),
@@ -736,7 +760,7 @@ fn compared_diverged(runs: &[ComparedRun], args: &RunArgs, logs: &[PathBuf]) -> 
             let path = path.as_deref()?;
             let (scenario, kind, summary) = (sim.scenario(), sim.model_kind(), sim.summary());
             Some(Job::new(LOG, path, move |i| {
-                write_run_mcap_interruptible(path, scenario, kind, sim.log(), &summary, Some(i))
+                write_run_mcap_interruptible(path, scenario, kind, sim.log(), &summary, 0, Some(i))
             }))
         })
         .collect();
@@ -791,17 +815,28 @@ fn compared_diverged(runs: &[ComparedRun], args: &RunArgs, logs: &[PathBuf]) -> 
 
 /// The outputs of `compare`: one log per run (`logs` is empty without `--out`, else one
 /// per run in `COMPARED_MODELS` order), then the plot.
+/// The logs of `comparison`'s runs, each with its model's scenario (`models`, in the
+/// order of [`COMPARED_MODELS`]: a log records the scenario it ran, so that `run LOG`
+/// runs that model again), and the plot.
 fn compare_jobs<'a>(
-    scenario: &'a Scenario,
+    models: &'a [Scenario; 3],
     comparison: &'a Comparison,
     logs: &'a [PathBuf],
     plot: Option<&'a Path>,
     title: &'a str,
 ) -> Vec<Job<'a>> {
-    let mut jobs: Vec<Job> = (comparison.runs.iter().zip(logs))
-        .map(|((kind, run), path)| {
+    let mut jobs: Vec<Job> = (comparison.runs.iter().zip(models).zip(logs))
+        .map(|(((kind, run), scenario), path)| {
             Job::new(LOG, path, move |i| {
-                write_run_mcap_interruptible(path, scenario, *kind, &run.log, &run.summary, Some(i))
+                write_run_mcap_interruptible(
+                    path,
+                    scenario,
+                    *kind,
+                    &run.log,
+                    &run.summary,
+                    0,
+                    Some(i),
+                )
             })
         })
         .collect();

@@ -58,14 +58,15 @@ enum Command {
     /// Runs the coupled, decoupled and corrected models of one scenario and prints their
     /// differences.
     Compare {
-        /// Scenario file or shipped name.
+        /// Scenario file, shipped name, or an MCAP log of aeromanip's (the scenario it ran).
         #[arg(default_value = "pick-place")]
         scenario: String,
         #[command(flatten)]
         args: CompareArgs,
     },
     /// Prints mass, centre of mass, inertia, joints and degrees of freedom of a URDF,
-    /// a vehicle file or a scenario; or the run, time span and channels of an MCAP log.
+    /// a vehicle file or a scenario; or the run, scenario, time span and channels of an
+    /// MCAP log.
     Inspect {
         /// A `.urdf`, a vehicle `.toml`, a scenario `.toml`, a shipped scenario name, or
         /// an `.mcap` log.

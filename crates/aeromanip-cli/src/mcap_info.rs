@@ -54,26 +54,35 @@ pub fn logged_scenario(name: &str) -> Option<Result<aeromanip_core::sim::Scenari
 }
 
 /// The scenario the MCAP log `bytes` of `file` ran, as TOML (its `aeromanip.scenario`
-/// record), for `aeromanip run LOG.mcap`.
+/// record), read as `inspect` reads the log: a log cut short too (its metadata comes
+/// before its messages).
 fn scenario_toml(file: &str, bytes: &[u8]) -> Result<String, String> {
-    let not_a_log = |why: String| format!("'{file}' is not a readable MCAP log: {why}");
-    // A damaged file must not panic the reader, as in `inspect_text`.
-    let summary = match quietly(|| Summary::read(bytes)) {
-        Ok(read) => read.map_err(|e| not_a_log(e.to_string()))?,
-        Err(_) => return Err(not_a_log("its summary section is damaged".into())),
-    };
-    let indexes = summary.map(|s| s.metadata_indexes).unwrap_or_default();
-    let record = (indexes.iter())
-        .filter(|i| i.name == crate::mcap_log::SCENARIO_RECORD)
-        .find_map(|i| read_metadata(bytes, i));
+    let info = log_info(file, bytes)?;
+    let record = (info.metadata.into_iter()).find(|m| m.name == crate::mcap_log::SCENARIO_RECORD);
+    if let Some(n) = record.as_ref().and_then(|m| m.metadata.get("inputs_given")) {
+        return Err(format!(
+            "the log '{file}' is of a run given {n} input(s) besides its scenario (a Python \
+             Simulator's set-points, control inputs or rotor commands): its scenario alone \
+             does not make it again (a pickled Simulator does)"
+        ));
+    }
     let toml = record.and_then(|mut m| m.metadata.remove("toml"));
     toml.ok_or_else(|| {
         format!(
-            "the log '{file}' has no '{}' record to run again (a log cut short, or one \
-             written before logs carried their scenario)",
+            "the log '{file}' has no '{}' record to run again (one written before logs \
+             carried their scenario, or not by aeromanip)",
             crate::mcap_log::SCENARIO_RECORD
         )
     })
+}
+
+/// `text` as one shell word: as it is when it is plain, else in single quotes.
+fn shell_quoted(text: &str) -> String {
+    let plain = |c: char| c.is_ascii_alphanumeric() || "-_./+=:,@%".contains(c);
+    match !text.is_empty() && text.chars().all(plain) {
+        true => text.to_string(),
+        false => format!("'{}'", text.replace('\'', r"'\''")),
+    }
 }
 
 /// The metadata record at `index`, if it lies within `bytes` and reads.
@@ -87,6 +96,13 @@ fn read_metadata(bytes: &[u8], index: &mcap::records::MetadataIndex) -> Option<M
 
 /// The text of `inspect` for the MCAP log `bytes` read from `file`.
 pub fn inspect_text(file: &str, bytes: &[u8]) -> Result<String, String> {
+    let info = log_info(file, bytes)?;
+    Ok(render(file, bytes.len(), &info))
+}
+
+/// What the MCAP log `bytes` of `file` holds: from its summary section, or, where that is
+/// missing or damaged (a log cut short), from its records as far as they go.
+fn log_info(file: &str, bytes: &[u8]) -> Result<LogInfo, String> {
     if bytes.is_empty() {
         return Err(format!("'{file}' is empty"));
     }
@@ -96,7 +112,7 @@ pub fn inspect_text(file: &str, bytes: &[u8]) -> Result<String, String> {
     let guarded = |f: &dyn Fn() -> Result<LogInfo, mcap::McapError>| {
         quietly(f).unwrap_or_else(|_| Err(mcap::McapError::BadIndex))
     };
-    let info = match quietly(|| Summary::read(bytes)) {
+    match quietly(|| Summary::read(bytes)) {
         Ok(Ok(Some(summary))) => guarded(&|| Ok(from_summary(bytes, &summary))),
         // The magic bytes that end every MCAP file are missing: written only in part.
         _ if !bytes.ends_with(MAGIC) => guarded(&|| from_messages(bytes, "no end of file")),
@@ -107,8 +123,7 @@ pub fn inspect_text(file: &str, bytes: &[u8]) -> Result<String, String> {
         }
         Err(_) => guarded(&|| from_messages(bytes, "summary section unreadable")),
     }
-    .map_err(not_mcap)?;
-    Ok(render(file, bytes.len(), &info))
+    .map_err(not_mcap)
 }
 
 /// `f()`, with a panic caught and not reported by the panic hook (on this thread; other
@@ -268,8 +283,13 @@ fn render(file: &str, size: usize, info: &LogInfo) -> String {
                 }
             }
         }
-        if m.name == crate::mcap_log::SCENARIO_RECORD {
-            let _ = writeln!(out, "    (`aeromanip run {file}` runs it again)");
+        let rerun = !m.metadata.contains_key("inputs_given");
+        if m.name == crate::mcap_log::SCENARIO_RECORD && rerun {
+            let _ = writeln!(
+                out,
+                "    (`aeromanip run {}` runs it again)",
+                shell_quoted(file)
+            );
         }
     }
     let span = match info.span_ns {

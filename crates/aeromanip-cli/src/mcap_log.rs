@@ -126,15 +126,26 @@ pub struct McapRun<'a> {
     pub log: &'a SimLog,
     /// Optional run summary, stored in the `aeromanip.summary` metadata record.
     pub summary_json: Option<&'a serde_json::Value>,
-    /// Optional scenario as run, as TOML (`Scenario::to_toml`), stored in the
-    /// `aeromanip.scenario` metadata record.
-    pub scenario_toml: Option<&'a str>,
+    /// Optional scenario as run, stored in the `aeromanip.scenario` metadata record.
+    pub scenario_record: Option<ScenarioRecord<'a>>,
     /// The URDFs' `<visual>` shapes (airframe and arm): a link that has one is drawn by
     /// them instead of the generic tube, servo or airframe; none gives the generic scene.
     /// A mesh is not drawn (its file is not read), and says so in its entity's metadata.
     pub visuals: &'a [LinkVisual],
     /// The payload the gripper holds over part of the run; none draws no payload.
     pub payload: Option<LoggedPayload<'a>>,
+}
+
+/// The scenario a run ran, for the `aeromanip.scenario` record: what makes it again.
+#[derive(Clone, Copy, Debug)]
+pub struct ScenarioRecord<'a> {
+    /// The scenario as TOML (`Scenario::to_toml`: every setting, paths absolute or
+    /// `shipped:`).
+    pub toml: &'a str,
+    /// Inputs given to the run besides its scenario (a Python `Simulator`'s set-points,
+    /// control inputs, rotor commands): with any, the scenario alone does not make the
+    /// run again, and `run LOG.mcap` refuses it.
+    pub inputs_given: usize,
 }
 
 /// A payload held over part of a run, for `/scene`: drawn where the gripper picks it up
@@ -1147,10 +1158,14 @@ fn metadata_records(run: &McapRun) -> Vec<Metadata> {
             metadata: s,
         });
     }
-    if let Some(toml) = run.scenario_toml {
+    if let Some(record) = run.scenario_record {
+        let mut m = BTreeMap::from([("toml".to_owned(), record.toml.to_owned())]);
+        if record.inputs_given > 0 {
+            m.insert("inputs_given".to_owned(), record.inputs_given.to_string());
+        }
         records.push(Metadata {
             name: SCENARIO_RECORD.to_owned(),
-            metadata: BTreeMap::from([("toml".to_owned(), toml.to_owned())]),
+            metadata: m,
         });
     }
     records
@@ -1517,16 +1532,19 @@ pub fn write_run_mcap(
     log: &SimLog,
     summary: &aeromanip_core::sim::RunSummary,
 ) -> Result<McapStats, LogError> {
-    write_run_mcap_interruptible(path, scenario, kind, log, summary, None)
+    write_run_mcap_interruptible(path, scenario, kind, log, summary, 0, None)
 }
 
-/// [`write_run_mcap`], stopped by `interrupt` where given, as [`write_mcap_interruptible`].
+/// [`write_run_mcap`] of a run given `inputs_given` inputs besides its scenario
+/// ([`ScenarioRecord::inputs_given`]), stopped by `interrupt` where given, as
+/// [`write_mcap_interruptible`].
 pub fn write_run_mcap_interruptible(
     path: &Path,
     scenario: &aeromanip_core::sim::Scenario,
     kind: aeromanip_core::sim::ModelKind,
     log: &SimLog,
     summary: &aeromanip_core::sim::RunSummary,
+    inputs_given: usize,
     interrupt: Option<Interrupt>,
 ) -> Result<McapStats, LogError> {
     let model = aeromanip_core::sim::assembly::coupled_model(scenario, 0.0).map_err(|e| {
@@ -1549,7 +1567,10 @@ pub fn write_run_mcap_interruptible(
         vehicle: &scenario.vehicle,
         log,
         summary_json: Some(&summary_json),
-        scenario_toml: Some(&scenario_toml),
+        scenario_record: Some(ScenarioRecord {
+            toml: &scenario_toml,
+            inputs_given,
+        }),
         visuals: &visuals,
         payload: logged_payload(scenario, summary, log.step_ns),
     };

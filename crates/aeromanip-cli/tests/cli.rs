@@ -1757,6 +1757,50 @@ fn run_takes_the_scenario_a_log_recorded() {
     );
     let summary: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(summary["duration_s"], 0.1);
+    // Not over the log it reads: the default name of its log is that log's name.
+    let o = aeromanip(&["pick-place", "--duration", "0.2", "--quiet"], &dir);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let before = read("pick-place-coupled.mcap");
+    let o = aeromanip(&["run", "pick-place-coupled.mcap", "--quiet"], &dir);
+    assert_eq!(o.status.code(), Some(2));
+    let why = "the log 'pick-place-coupled.mcap' is the one this run reads its scenario from";
+    assert!(stderr(&o).contains(why), "{}", stderr(&o));
+    assert!(
+        read("pick-place-coupled.mcap") == before,
+        "the log was overwritten"
+    );
+    // Each of compare's logs runs its own model again.
+    let o = aeromanip(
+        &[
+            "compare",
+            "pick-place",
+            "--duration",
+            "0.3",
+            "--out",
+            "cmp.mcap",
+        ],
+        &dir,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    for model in ["coupled", "decoupled", "corrected"] {
+        let (log, again) = (format!("cmp-{model}.mcap"), format!("again-{model}.mcap"));
+        let o = aeromanip(&["run", &log, "--out", &again, "--quiet"], &dir);
+        assert!(o.status.success(), "{model}: {}", stderr(&o));
+        assert!(read(&log) == read(&again), "{model}: the logs differ");
+    }
+    // A log cut short still holds its scenario (written before the messages), as
+    // inspect shows it.
+    let whole = read("first.mcap");
+    std::fs::write(dir.join("cut.mcap"), &whole[..whole.len() / 2]).unwrap();
+    let o = aeromanip(
+        &["run", "cut.mcap", "--out", "from-cut.mcap", "--quiet"],
+        &dir,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        read("from-cut.mcap") == whole,
+        "the run from a cut log differs"
+    );
     std::fs::write(dir.join("not-a-log.mcap"), "text").unwrap();
     let o = aeromanip(&["run", "not-a-log.mcap", "--no-log"], &dir);
     assert_eq!(o.status.code(), Some(2));

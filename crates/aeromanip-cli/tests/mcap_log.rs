@@ -34,7 +34,7 @@ fn run<'a>(
         vehicle,
         log,
         summary_json: summary,
-        scenario_toml: None,
+        scenario_record: None,
         visuals: &[],
         payload: None,
     }
@@ -537,7 +537,7 @@ fn real_runs_of_each_model_read_back_valid() {
             vehicle: &sc.vehicle,
             log: sim.log(),
             summary_json: None,
-            scenario_toml: None,
+            scenario_record: None,
             visuals: &[],
             payload: None,
         };

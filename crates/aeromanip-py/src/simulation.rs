@@ -105,6 +105,7 @@ fn check_progress(py: Python<'_>, progress: Option<&Py<PyAny>>, signature: &str)
 /// The run of `sim` so far: its log and summary up to now.
 fn run_so_far(sim: &Simulation) -> PyRunResult {
     PyRunResult::new(RunResult::of(sim), sim.scenario().clone())
+        .with_inputs_given(sim.inputs().len())
 }
 
 /// A setter's refusal: after a divergence, the `DivergenceError` a step raises (with the
@@ -267,11 +268,14 @@ pub struct PyRunResult {
     result: RunResult,
     scenario: Scenario,
     kind: ModelKind,
+    /// Inputs a `Simulator` was given besides its scenario: its log says so, as the
+    /// scenario alone does not make the run again.
+    inputs_given: usize,
 }
 
 /// What `RunResult.__reduce__` gives pickle: the function that rebuilds it and its
 /// arguments.
-type Reduced<'py> = (Bound<'py, PyAny>, (PyScenario, Bound<'py, PyBytes>));
+type Reduced<'py> = (Bound<'py, PyAny>, (PyScenario, Bound<'py, PyBytes>, usize));
 
 impl PyRunResult {
     fn new(result: RunResult, scenario: Scenario) -> Self {
@@ -280,6 +284,14 @@ impl PyRunResult {
             result,
             scenario,
             kind,
+            inputs_given: 0,
+        }
+    }
+
+    fn with_inputs_given(self, inputs_given: usize) -> Self {
+        Self {
+            inputs_given,
+            ..self
         }
     }
 
@@ -506,6 +518,7 @@ impl PyRunResult {
                     self.kind,
                     &self.result.log,
                     &self.result.summary,
+                    self.inputs_given,
                     Some(interrupt),
                 )
             },
@@ -527,15 +540,22 @@ impl PyRunResult {
             scenario: this.scenario.clone(),
         };
         let from_state = slf.get_type().getattr("_from_state")?;
-        Ok((from_state, (scenario, PyBytes::new(slf.py(), &state))))
+        let state = PyBytes::new(slf.py(), &state);
+        Ok((from_state, (scenario, state, this.inputs_given)))
     }
 
-    /// The run a pickle holds (see `__reduce__`).
+    /// The run a pickle holds (see `__reduce__`); a pickle without `inputs_given` (of an
+    /// earlier version) has none.
     #[staticmethod]
-    fn _from_state(scenario: PyRef<'_, PyScenario>, state: &[u8]) -> PyResult<Self> {
+    #[pyo3(signature = (scenario, state, inputs_given = 0))]
+    fn _from_state(
+        scenario: PyRef<'_, PyScenario>,
+        state: &[u8],
+        inputs_given: usize,
+    ) -> PyResult<Self> {
         let result = run_state::decode(state)
             .map_err(|e| PyValueError::new_err(format!("not a pickled RunResult: {e}")))?;
-        Ok(PyRunResult::new(result, scenario.scenario.clone()))
+        Ok(PyRunResult::new(result, scenario.scenario.clone()).with_inputs_given(inputs_given))
     }
 
     fn __len__(&self) -> usize {

@@ -55,7 +55,8 @@ pub fn aba<'d>(
 /// [`aba`] for callers that read `q̈` alone (RK4 of `FreeDynamics`): on a floating planar
 /// chain ([`Model::floating_planar_chain`]) the links' accelerations `data.a[1..]` are
 /// not written (the last pass carries only the in-plane part of each, which the next
-/// joint's `q̈` reads); otherwise it is `aba`. The same `q̈` as `aba`, bit for bit.
+/// joint's `q̈` reads); otherwise it is `aba`. The same `q̈` as `aba`, bit for bit (up to
+/// the sign of a zero: `aba` adds a +0 the lean pass leaves out).
 pub(crate) fn aba_joint_accelerations<'d>(
     model: &Model,
     data: &'d mut Data,

@@ -65,7 +65,9 @@ pub struct CoupledPlant {
     pub(crate) models: [Model; 2],
     /// Index into `models` of the active one (1 while the payload is held).
     pub active: usize,
-    /// Workspace (same layout for both models).
+    /// Workspace (same layout for both models). After `evaluate` of a bare UAV or a free
+    /// servo arm, the links' accelerations `data.a[1..]` are not set
+    /// (`aba_joint_accelerations`); `arm_reaction` computes its own by RNEA.
     pub data: Data,
     /// The rotors.
     pub rotors: RotorBank,

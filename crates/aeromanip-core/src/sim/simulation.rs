@@ -1816,8 +1816,8 @@ impl Simulation {
         };
         (speed >= UNSETTLED_SPEED_M_S).then(|| {
             format!(
-                "the UAV was still moving at {speed:.3} m/s at the end (horizontal {:.3}, \
-                 vertical {:.3} m/s; final_velocity_m_s): the final values are not \
+                "the UAV was still moving at {speed:.4} m/s at the end (horizontal {:.4}, \
+                 vertical {:.4} m/s; final_velocity_m_s): the final values are not \
                  settled; {remedy}",
                 horizontal, v.z
             )

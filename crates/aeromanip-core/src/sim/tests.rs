@@ -503,7 +503,7 @@ fn the_summary_warns_of_effort_overruns_and_a_trajectory_cut_short() {
     assert_eq!(heavy.final_velocity_m_s, *log.velocity_m_s.last().unwrap());
     let speed = (vx * vx + vy * vy + vz * vz).sqrt();
     assert!(speed >= UNSETTLED_SPEED_M_S, "{speed}");
-    let moving = format!("the UAV was still moving at {speed:.3} m/s at the end (horizontal");
+    let moving = format!("the UAV was still moving at {speed:.4} m/s at the end (horizontal");
     assert!(
         heavy.warnings[1].starts_with(&moving),
         "{:?}",
