@@ -528,7 +528,7 @@ fn airframe_text(v: &Vehicle, file: &str) -> Result<String, String> {
         }
         Err(e) => {
             let path_text = path.to_string_lossy();
-            let hint = aeromanip_core::sim::scenario::shipped_hint(&path_text, "body_urdf")
+            let hint = aeromanip_core::sim::scenario::shipped_hint(&path_text, "vehicle.body_urdf")
                 .map_or(String::new(), |h| format!("; {h}"));
             Err(format!(
                 "vehicle '{file}': its airframe {} (body_urdf) cannot be loaded: {e}{hint}",

@@ -1141,7 +1141,7 @@ fn read_relative(
 pub fn shipped_hint(path: &str, field: &str) -> Option<String> {
     let (folder, resolved) = match field {
         "vehicle" => ("vehicles", false),
-        "vehicle.body_urdf" | "body_urdf" => ("urdf", true),
+        "vehicle.body_urdf" => ("urdf", true),
         _ => ("urdf", false),
     };
     if !resolved && !Path::new(path).is_relative() {
