@@ -25,6 +25,12 @@ fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).to_string()
 }
 
+/// The message of a command refused as bad input (exit 2), for the test to look at.
+fn refused(o: &Output) -> String {
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(o));
+    stderr(o)
+}
+
 #[test]
 fn pick_place_prints_the_summary_and_writes_a_log() {
     let dir = scratch("summary");
@@ -308,11 +314,10 @@ fn bad_input_exits_2_and_names_the_key() {
     );
     let dir = scratch("log-extension");
     let o = aeromanip(&["hover", "--duration", "0.1", "--out", "run.log"], &dir);
-    assert_eq!(o.status.code(), Some(2));
+    let e = refused(&o);
     assert!(
-        stderr(&o).contains("'run.log'") && stderr(&o).contains(".mcap"),
-        "{}",
-        stderr(&o)
+        e.contains("'run.log'") && stderr(&o).contains(".mcap"),
+        "{e}"
     );
     assert!(
         std::fs::read_dir(&dir).unwrap().next().is_none(),
@@ -542,8 +547,8 @@ fn inspect_prints_mass_joints_and_dofs() {
     let cut = vehicle.find("[[rotors]]").unwrap();
     std::fs::write(dir.join("no_rotors.toml"), &vehicle[..cut]).unwrap();
     let o = aeromanip(&["inspect", "no_rotors.toml"], &dir);
-    assert_eq!(o.status.code(), Some(2));
-    assert!(stderr(&o).contains("no rotors"), "{}", stderr(&o));
+    let e = refused(&o);
+    assert!(e.contains("no rotors"), "{e}");
     // A whole one: its airframe's mass and thrust-to-weight, or why its URDF does not load
     // (an error: a scenario flying it fails there).
     let shipped = concat!(
@@ -559,15 +564,11 @@ fn inspect_prints_mass_joints_and_dofs() {
     let moved = vehicle.replace("../urdf/s1000_body.urdf", "gone.urdf");
     std::fs::write(dir.join("moved.toml"), moved).unwrap();
     let o = aeromanip(&["inspect", "moved.toml"], &dir);
-    assert_eq!(o.status.code(), Some(2));
+    let e = refused(&o);
     assert!(String::from_utf8_lossy(&o.stdout).contains("8 rotors"));
     let why =
         "vehicle 'moved.toml': its airframe gone.urdf (body_urdf) cannot be loaded: cannot read";
-    assert!(
-        stderr(&o).contains(why) && !stderr(&o).contains("shipped"),
-        "{}",
-        stderr(&o)
-    );
+    assert!(e.contains(why) && !e.contains("shipped"), "{e}");
     // What inspect cannot read says so: a file that is not MCAP, an empty file, a path
     // that is not there.
     std::fs::write(dir.join("run.mcap"), b"not a log").unwrap();
@@ -625,12 +626,12 @@ fn inspect_reads_a_pipe_once_and_tells_its_kind_by_its_contents() {
         // The vehicle's airframe path is relative to its file, which a pipe has not: it
         // is reported, and the check fails after it.
         if needle == "8 rotors" {
-            assert_eq!(o.status.code(), Some(2));
+            let e = refused(&o);
             let why = "(body_urdf) cannot be loaded: cannot read '/dev/../urdf/s1000_body.urdf'";
-            assert!(stderr(&o).contains(why), "{}", stderr(&o));
+            assert!(e.contains(why), "{e}");
             // A copy of the shipped vehicle is pointed to its shipped airframe.
             let shipped = "; 'shipped:urdf/s1000_body.urdf' names the shipped one";
-            assert!(stderr(&o).trim_end().ends_with(shipped), "{}", stderr(&o));
+            assert!(e.trim_end().ends_with(shipped), "{e}");
         } else {
             assert!(o.status.success(), "{needle}: {}", stderr(&o));
         }
@@ -691,8 +692,8 @@ fn inspect_summarises_a_log_and_a_log_cut_short() {
     );
     assert!(!stderr(&o).contains("panicked"), "{}", stderr(&o));
     let o = aeromanip(&["inspect", "empty.mcap"], &dir);
-    assert_eq!(o.status.code(), Some(2));
-    assert!(stderr(&o).contains("is empty"), "{}", stderr(&o));
+    let e = refused(&o);
+    assert!(e.contains("is empty"), "{e}");
 }
 
 /// `--payload -1` used to stop at clap ("unexpected argument '-1' found") instead of the
@@ -1297,12 +1298,10 @@ fn an_unwritable_folder_fails_before_the_run() {
 fn refused_options_are_named_as_typed() {
     let dir = scratch("named-options");
     let o = aeromanip(&["swing", "--payload", "0.5"], &dir);
-    assert_eq!(o.status.code(), Some(2));
+    let e = refused(&o);
     assert!(
-        stderr(&o)
-            .starts_with("error: --payload 0.5: scenario 'swing-1dof' has no [payload] table"),
-        "{}",
-        stderr(&o)
+        e.starts_with("error: --payload 0.5: scenario 'swing-1dof' has no [payload] table"),
+        "{e}"
     );
     // The `--set` it suggests runs as given (the 1-DOF arm's frame is `tip`, not the
     // default `gripper_tip`, which the hint used to leave to the default).
@@ -1601,11 +1600,10 @@ fn inspect_takes_shipped_assets() {
     ];
     assert!(out(&run).starts_with("hover — coupled model"));
     let o = aeromanip(&["inspect", "shipped:urdf/nope.urdf"], &dir);
-    assert_eq!(o.status.code(), Some(2));
+    let e = refused(&o);
     assert!(
-        stderr(&o).contains("no shipped asset 'urdf/nope.urdf' (shipped: shipped:urdf/"),
-        "{}",
-        stderr(&o)
+        e.contains("no shipped asset 'urdf/nope.urdf' (shipped: shipped:urdf/"),
+        "{e}"
     );
 }
 
@@ -1689,8 +1687,7 @@ fn inspect_names_bad_toml_and_absurd_rotor_speeds() {
     let vehicle = vehicle.replace("../urdf/s1000_body.urdf", "shipped:urdf/s1000_body.urdf");
     std::fs::write(dir.join("dup.toml"), format!("name = \"again\"\n{vehicle}")).unwrap();
     let o = aeromanip(&["inspect", "dup.toml"], &dir);
-    assert_eq!(o.status.code(), Some(2));
-    let err = stderr(&o);
+    let err = refused(&o);
     assert!(
         err.starts_with("error: 'dup.toml' is not a URDF and not valid TOML")
             && err.contains("duplicate key")
@@ -1701,11 +1698,10 @@ fn inspect_names_bad_toml_and_absurd_rotor_speeds() {
     assert_ne!(fast, vehicle);
     std::fs::write(dir.join("fast.toml"), fast).unwrap();
     let o = aeromanip(&["inspect", "fast.toml"], &dir);
-    assert_eq!(o.status.code(), Some(2));
+    let e = refused(&o);
     assert!(
-        stderr(&o).contains("rotor_defaults.speed_max_rad_s = 1e200: at most 1e6 rad/s"),
-        "{}",
-        stderr(&o)
+        e.contains("rotor_defaults.speed_max_rad_s = 1e200: at most 1e6 rad/s"),
+        "{e}"
     );
 }
 
@@ -1762,9 +1758,9 @@ fn run_takes_the_scenario_a_log_recorded() {
     assert!(o.status.success(), "{}", stderr(&o));
     let before = read("pick-place-coupled.mcap");
     let o = aeromanip(&["run", "pick-place-coupled.mcap", "--quiet"], &dir);
-    assert_eq!(o.status.code(), Some(2));
     let why = "the log 'pick-place-coupled.mcap' is the one this run reads its scenario from";
-    assert!(stderr(&o).contains(why), "{}", stderr(&o));
+    let e = refused(&o);
+    assert!(e.contains(why), "{e}");
     assert!(
         read("pick-place-coupled.mcap") == before,
         "the log was overwritten"
@@ -1803,10 +1799,9 @@ fn run_takes_the_scenario_a_log_recorded() {
     );
     std::fs::write(dir.join("not-a-log.mcap"), "text").unwrap();
     let o = aeromanip(&["run", "not-a-log.mcap", "--no-log"], &dir);
-    assert_eq!(o.status.code(), Some(2));
+    let e = refused(&o);
     assert!(
-        stderr(&o).contains("'not-a-log.mcap' is not a readable MCAP log"),
-        "{}",
-        stderr(&o)
+        e.contains("'not-a-log.mcap' is not a readable MCAP log"),
+        "{e}"
     );
 }
