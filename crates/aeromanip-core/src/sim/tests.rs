@@ -15,6 +15,13 @@ fn scenario(name: &str, overrides: &[(&str, Value)]) -> Scenario {
     Scenario::builtin(name).unwrap().with_overrides(&o).unwrap()
 }
 
+/// Why the scenario file at `path` does not load.
+fn load_error(path: &std::path::Path) -> String {
+    Scenario::load(path.to_str().unwrap())
+        .unwrap_err()
+        .to_string()
+}
+
 fn s(v: &str) -> Value {
     Value::String(v.into())
 }
@@ -1324,9 +1331,7 @@ fn refused_overrides_say_what_to_write() {
     let text = Scenario::builtin("hover").unwrap().to_toml().unwrap();
     let moved = text.replace("shipped:vehicles/s1000.toml", "../vehicles/mine.toml");
     std::fs::write(dir.join("hover.toml"), moved).unwrap();
-    let e = Scenario::load(dir.join("hover.toml").to_str().unwrap())
-        .unwrap_err()
-        .to_string();
+    let e = load_error(&dir.join("hover.toml"));
     let absolute = dir.join("../vehicles/mine.toml");
     let scenario_file = dir.join("hover.toml");
     assert!(
@@ -1342,9 +1347,7 @@ fn refused_overrides_say_what_to_write() {
     // shipped file of that name.
     let copied = text.replace("shipped:vehicles/s1000.toml", "../vehicles/s1000.toml");
     std::fs::write(dir.join("copied.toml"), copied).unwrap();
-    let e = Scenario::load(dir.join("copied.toml").to_str().unwrap())
-        .unwrap_err()
-        .to_string();
+    let e = load_error(&dir.join("copied.toml"));
     assert!(
         e.ends_with("; 'shipped:vehicles/s1000.toml' names the shipped one"),
         "{e}"
@@ -1375,9 +1378,7 @@ fn refused_overrides_say_what_to_write() {
     std::fs::write(&vehicle_file, nope).unwrap();
     let uses = text.replace("shipped:vehicles/s1000.toml", "veh/sub/quad.toml");
     std::fs::write(dir.join("uses.toml"), uses).unwrap();
-    let e = Scenario::load(dir.join("uses.toml").to_str().unwrap())
-        .unwrap_err()
-        .to_string();
+    let e = load_error(&dir.join("uses.toml"));
     assert!(
         e.contains(&format!(
             "cannot read '{}'",
