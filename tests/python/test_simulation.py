@@ -59,6 +59,31 @@ def test_a_scenario_pickles_and_comes_back_from_its_toml() -> None:
         aeromanip.Scenario.from_toml("name = 3", "mine")
 
 
+def test_a_pickle_and_a_log_keep_the_users_files_their_scenario_read(tmp_path, repo) -> None:
+    import pickle
+    import warnings
+
+    arm = (repo / "assets" / "urdf" / "arm_3dof.urdf").read_text()
+    mine = tmp_path / "my_arm.urdf"
+    mine.write_text(arm)
+    sc = aeromanip.load_scenario("pick-place", duration_s=0.2, overrides={"arm": str(mine)})
+    first = aeromanip.run(sc)
+    first.write_mcap(tmp_path / "first.mcap")
+    pickled = pickle.dumps(sc)
+    mine.write_text(arm.replace('<mass value="0.25"/>', '<mass value="0.75"/>', 1))
+    edited = aeromanip.run("pick-place", duration_s=0.2, overrides={"arm": str(mine)})
+    assert DETERMINISTIC(edited.summary) != DETERMINISTIC(first.summary)
+    # What was pickled or logged runs as it ran, whatever the file holds now.
+    assert_same_run(aeromanip.run(pickle.loads(pickled)), first)
+    with pytest.warns(UserWarning, match=r"my_arm\.urdf' has changed since the log was written: the run reads the log's copy"):
+        again = aeromanip.load_scenario(tmp_path / "first.mcap")
+    assert_same_run(aeromanip.run(again), first)
+    mine.unlink()
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert_same_run(aeromanip.run(aeromanip.load_scenario(tmp_path / "first.mcap")), first)
+
+
 def test_a_run_result_pickles_bit_for_bit() -> None:
     import pickle
 

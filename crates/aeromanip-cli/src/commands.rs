@@ -13,7 +13,7 @@ use aeromanip_core::sim::{
     RunSummary, Scenario, ScenarioError, SimError, Simulation,
 };
 use indicatif::{ProgressBar, ProgressStyle};
-use std::io::IsTerminal;
+use std::io::{self, IsTerminal, Write as _};
 use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
 
@@ -268,7 +268,13 @@ fn load_scenario(
 /// of aeromanip's ran (its `aeromanip.scenario` record: every setting, overrides applied).
 fn scenario_named(name: &str) -> Result<Scenario, CliError> {
     match aeromanip_cli::mcap_info::logged_scenario(name) {
-        Some(logged) => logged.map_err(bad),
+        Some(logged) => {
+            let logged = logged.map_err(bad)?;
+            for note in &logged.notes {
+                let _ = writeln!(io::stderr(), "note: {note}");
+            }
+            Ok(logged.scenario)
+        }
         None => Scenario::load(shipped_alias(name)).map_err(bad),
     }
 }

@@ -33,9 +33,19 @@ struct LogInfo {
     broken: Option<String>,
 }
 
+/// The scenario a log ran, made again from its record, and what may make the run differ.
+pub struct LoggedScenario {
+    /// The scenario, its user's files read from the log's copies.
+    pub scenario: aeromanip_core::sim::Scenario,
+    /// Why the run made again may differ from the logged one, or what it reads from the
+    /// log instead of from disk: another version of aeromanip wrote the log; a file it
+    /// ran on has changed on disk since (the log's copy is run).
+    pub notes: Vec<String>,
+}
+
 /// The scenario the MCAP log at `name` ran, when `name` is a file ending in `.mcap`
 /// (`aeromanip run LOG.mcap`, Python's `load_scenario("LOG.mcap")`); `None` otherwise.
-pub fn logged_scenario(name: &str) -> Option<Result<aeromanip_core::sim::Scenario, String>> {
+pub fn logged_scenario(name: &str) -> Option<Result<LoggedScenario, String>> {
     let path = std::path::Path::new(name);
     let is_log = path
         .extension()
@@ -45,34 +55,83 @@ pub fn logged_scenario(name: &str) -> Option<Result<aeromanip_core::sim::Scenari
     }
     let loaded = std::fs::read(path)
         .map_err(|e| format!("cannot read '{name}': {e}"))
-        .and_then(|bytes| scenario_toml(name, &bytes))
-        .and_then(|toml| {
+        .and_then(|bytes| scenario_record(name, &bytes))
+        .and_then(|record| {
             let source = format!("{name} (the scenario it ran)");
-            aeromanip_core::sim::Scenario::from_toml_text(&toml, &source).map_err(|e| e.to_string())
+            let notes = record.notes(name);
+            aeromanip_core::sim::Scenario::from_record(&record.toml, &source, record.files)
+                .map(|scenario| LoggedScenario { scenario, notes })
+                .map_err(|e| e.to_string())
         });
     Some(loaded)
 }
 
-/// The scenario the MCAP log `bytes` of `file` ran, as TOML (its `aeromanip.scenario`
-/// record), read as `inspect` reads the log: a log cut short too (its metadata comes
-/// before its messages).
-fn scenario_toml(file: &str, bytes: &[u8]) -> Result<String, String> {
+/// A log's record of the scenario it ran.
+struct ScenarioRecord {
+    toml: String,
+    /// The copies of the user's files it ran on.
+    files: aeromanip_core::sim::SourceFiles,
+    /// The version of aeromanip that wrote the log (its `aeromanip.run` record).
+    version: Option<String>,
+}
+
+impl ScenarioRecord {
+    /// What [`LoggedScenario::notes`] tells of making the run of the log `file` again.
+    fn notes(&self, file: &str) -> Vec<String> {
+        let this = env!("CARGO_PKG_VERSION");
+        let mut notes = Vec::new();
+        if let Some(version) = self.version.as_deref().filter(|v| *v != this) {
+            notes.push(format!(
+                "the log '{file}' was written by aeromanip {version}, and this is {this}: \
+                 the run made again may differ"
+            ));
+        }
+        for (path, text) in &self.files {
+            let changed = std::fs::read_to_string(path).is_ok_and(|now| now != *text);
+            if changed {
+                notes.push(format!(
+                    "'{}' has changed since the log was written: the run reads the log's \
+                     copy of it",
+                    path.display()
+                ));
+            }
+        }
+        notes
+    }
+}
+
+/// The scenario the MCAP log `bytes` of `file` ran (its `aeromanip.scenario` record),
+/// read as `inspect` reads the log: a log cut short too (its metadata comes before its
+/// messages).
+fn scenario_record(file: &str, bytes: &[u8]) -> Result<ScenarioRecord, String> {
     let info = log_info(file, bytes)?;
-    let record = (info.metadata.into_iter()).find(|m| m.name == crate::mcap_log::SCENARIO_RECORD);
-    if let Some(n) = record.as_ref().and_then(|m| m.metadata.get("inputs_given")) {
+    let named = |name: &str| info.metadata.iter().find(|m| m.name == name);
+    let version = named("aeromanip.run").and_then(|m| m.metadata.get("aeromanip_version"));
+    let record = named(crate::mcap_log::SCENARIO_RECORD).map(|m| &m.metadata);
+    if let Some(n) = record.and_then(|m| m.get("inputs_given")) {
         return Err(format!(
             "the log '{file}' is of a run given {n} input(s) besides its scenario (a Python \
              Simulator's set-points, control inputs or rotor commands): its scenario alone \
              does not make it again (a pickled Simulator does)"
         ));
     }
-    let toml = record.and_then(|mut m| m.metadata.remove("toml"));
-    toml.ok_or_else(|| {
-        format!(
+    let Some(toml) = record.and_then(|m| m.get("toml")) else {
+        return Err(format!(
             "the log '{file}' has no '{}' record to run again (one written before logs \
              carried their scenario, or not by aeromanip)",
             crate::mcap_log::SCENARIO_RECORD
-        )
+        ));
+    };
+    let files = (record.into_iter().flatten())
+        .filter_map(|(key, text)| {
+            let path = key.strip_prefix(crate::mcap_log::FILE_KEY)?;
+            Some((std::path::PathBuf::from(path), text.clone()))
+        })
+        .collect();
+    Ok(ScenarioRecord {
+        toml: toml.clone(),
+        files,
+        version: version.cloned(),
     })
 }
 
@@ -270,8 +329,14 @@ fn render(file: &str, size: usize, info: &LogInfo) -> String {
     for m in &info.metadata {
         let _ = writeln!(out, "  {}:", m.name);
         for (key, value) in &m.metadata {
-            // A text of several lines (the scenario's TOML) goes below its key, indented.
+            // A text of several lines (the scenario's TOML) goes below its key, indented;
+            // the copies of the user's files are only named (a URDF is hundreds of lines).
+            let file_copy = key.starts_with(crate::mcap_log::FILE_KEY);
             match value.contains('\n') {
+                _ if file_copy => {
+                    let (lines, bytes) = (value.lines().count(), value.len());
+                    let _ = writeln!(out, "    {key} = (a copy: {lines} lines, {bytes} bytes)");
+                }
                 true => {
                     let _ = writeln!(out, "    {key} = ({} lines)", value.lines().count());
                     for line in value.lines() {
@@ -362,5 +427,37 @@ mod tests {
         assert_eq!(seconds(1_500_000_000), "1.500");
         assert_eq!(seconds(1_000_000_001), "1.000000001");
         assert_eq!(seconds(12_345_600_000), "12.3456");
+    }
+
+    /// Making a log's run again names what may make it differ: another version wrote the
+    /// log; a file on disk differs from the log's copy (one that is not there, or the same,
+    /// is no news).
+    #[test]
+    fn a_record_notes_another_version_and_a_changed_file() {
+        let dir = std::env::temp_dir().join(format!("aeromanip-notes-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let [same, changed, gone] = ["same.urdf", "changed.urdf", "gone.urdf"].map(|n| dir.join(n));
+        std::fs::write(&same, "<robot/>").unwrap();
+        std::fs::write(&changed, "<robot name='new'/>").unwrap();
+        let files = [&same, &changed, &gone].map(|p| (p.clone(), "<robot/>".to_string()));
+        let record = |version: &str| ScenarioRecord {
+            toml: String::new(),
+            files: files.clone().into_iter().collect(),
+            version: Some(version.into()),
+        };
+        let notes = record(env!("CARGO_PKG_VERSION")).notes("x.mcap");
+        let want = format!(
+            "'{}' has changed since the log was written: the run reads the log's copy of it",
+            changed.display()
+        );
+        assert_eq!(notes, std::slice::from_ref(&want));
+        let notes = record("0.0.1").notes("x.mcap");
+        let this = env!("CARGO_PKG_VERSION");
+        let version = format!(
+            "the log 'x.mcap' was written by aeromanip 0.0.1, and this is {this}: the run made \
+             again may differ"
+        );
+        assert_eq!(notes, [version, want]);
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -146,6 +146,10 @@ pub struct ScenarioRecord<'a> {
     /// control inputs, rotor commands): with any, the scenario alone does not make the
     /// run again, and `run LOG.mcap` refuses it.
     pub inputs_given: usize,
+    /// The texts of the user's files the scenario was built from
+    /// (`Scenario::source_files`), each under the key `file:PATH`: a run made again from
+    /// the log reads them there, not from disk.
+    pub files: &'a aeromanip_core::sim::SourceFiles,
 }
 
 /// A payload held over part of a run, for `/scene`: drawn where the gripper picks it up
@@ -1163,6 +1167,9 @@ fn metadata_records(run: &McapRun) -> Vec<Metadata> {
         if record.inputs_given > 0 {
             m.insert("inputs_given".to_owned(), record.inputs_given.to_string());
         }
+        for (path, text) in record.files {
+            m.insert(format!("{FILE_KEY}{}", path.display()), text.clone());
+        }
         records.push(Metadata {
             name: SCENARIO_RECORD.to_owned(),
             metadata: m,
@@ -1173,6 +1180,9 @@ fn metadata_records(run: &McapRun) -> Vec<Metadata> {
 
 /// The metadata record with the scenario as run (its key `toml`).
 pub const SCENARIO_RECORD: &str = "aeromanip.scenario";
+
+/// The prefix of a key of the scenario record that holds a file's text (`file:PATH`).
+pub const FILE_KEY: &str = "file:";
 
 // ---- scene geometry ------------------------------------------------------------------------
 
@@ -1570,6 +1580,7 @@ pub fn write_run_mcap_interruptible(
         scenario_record: Some(ScenarioRecord {
             toml: &scenario_toml,
             inputs_given,
+            files: &scenario.source_files,
         }),
         visuals: &visuals,
         payload: logged_payload(scenario, summary, log.step_ns),

@@ -1705,6 +1705,76 @@ fn inspect_names_bad_toml_and_absurd_rotor_speeds() {
     );
 }
 
+/// A log keeps copies of the user's files its run read, and `run LOG.mcap` reads them
+/// there: the same log after the file was edited (with a note that says so) or removed
+/// (as on another machine). `inspect` names each copy without printing it.
+#[test]
+fn a_log_runs_again_from_its_copies_of_the_users_files() {
+    let dir = scratch("rerun-copies");
+    let shipped_arm = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../assets/urdf/arm_3dof.urdf"
+    );
+    let arm = std::fs::read_to_string(shipped_arm).unwrap();
+    std::fs::write(dir.join("my_arm.urdf"), &arm).unwrap();
+    let first = [
+        "pick-place",
+        "--duration",
+        "0.3",
+        "--set",
+        "arm=my_arm.urdf",
+    ];
+    let o = aeromanip(
+        &[&first[..], &["--out", "first.mcap", "--quiet"]].concat(),
+        &dir,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let read = |name: &str| std::fs::read(dir.join(name)).unwrap();
+    let heavier = arm.replacen("<mass value=\"0.25\"/>", "<mass value=\"0.75\"/>", 1);
+    assert_ne!(heavier, arm);
+    std::fs::write(dir.join("my_arm.urdf"), &heavier).unwrap();
+    // The edited file makes another run; the log's copy makes the logged one.
+    let o = aeromanip(
+        &[&first[..], &["--out", "edited.mcap", "--quiet"]].concat(),
+        &dir,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        read("edited.mcap") != read("first.mcap"),
+        "the edit changed nothing"
+    );
+    let o = aeromanip(
+        &["run", "first.mcap", "--out", "again.mcap", "--quiet"],
+        &dir,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let note = "my_arm.urdf' has changed since the log was written: the run reads the log's \
+                copy of it";
+    assert!(
+        stderr(&o).starts_with("note: '") && stderr(&o).contains(note),
+        "{}",
+        stderr(&o)
+    );
+    assert!(read("first.mcap") == read("again.mcap"), "the logs differ");
+    std::fs::remove_file(dir.join("my_arm.urdf")).unwrap();
+    let o = aeromanip(
+        &["run", "first.mcap", "--out", "moved.mcap", "--quiet"],
+        &dir,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(stderr(&o), "", "a file not there is no news");
+    assert!(read("first.mcap") == read("moved.mcap"), "the logs differ");
+    let o = aeromanip(&["inspect", "first.mcap"], &dir);
+    let text = String::from_utf8_lossy(&o.stdout);
+    let lines = arm.lines().count();
+    let copy = format!("my_arm.urdf = (a copy: {lines} lines, {} bytes)", arm.len());
+    assert!(
+        text.contains("    file:/") && text.contains(&copy),
+        "{text}"
+    );
+    assert!(!text.contains("<mass"), "the copy is printed: {text}");
+}
+
 /// `run LOG.mcap` runs again the scenario a log recorded, overrides included: the same
 /// log, byte for byte; `inspect` prints the scenario and says so. A file named `.mcap`
 /// that is no log is refused by name.

@@ -11,6 +11,10 @@ use aeromanip_core::sim::{with_named_allocator, NamedAllocator, Scenario};
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict, PyString};
+use std::path::PathBuf;
+
+/// What `Scenario.__reduce__` gives pickle: TOML text, source name and the user's files.
+type Pickled = (String, String, Vec<(PathBuf, String)>);
 
 /// Override keywords and the dotted scenario keys they set.
 pub const KEYWORDS: &[(&str, &str)] = &[
@@ -116,7 +120,11 @@ pub fn scenario_arg(
         let py = obj.py();
         // An MCAP log of aeromanip's: the scenario it ran.
         match py.detach(|| aeromanip_cli::mcap_info::logged_scenario(&text)) {
-            Some(logged) => logged.map_err(crate::errors::ScenarioError::new_err)?,
+            Some(logged) => {
+                let logged = logged.map_err(crate::errors::ScenarioError::new_err)?;
+                warn_each(py, &logged.notes)?;
+                logged.scenario
+            }
             None => py.detach(|| Scenario::load(&text)).map_err(to_py_err)?,
         }
     };
@@ -128,6 +136,17 @@ pub fn scenario_arg(
         let py = obj.py();
         py.detach(|| base.with_overrides(&list)).map_err(to_py_err)
     }
+}
+
+/// Each of `notes` as a `UserWarning` (of the caller's line).
+fn warn_each(py: Python<'_>, notes: &[String]) -> PyResult<()> {
+    let category = py.get_type::<pyo3::exceptions::PyUserWarning>();
+    for note in notes {
+        // A note is text of ours, without NUL; one with it would be cut there.
+        let text = std::ffi::CString::new(note.replace('\0', "")).unwrap_or_default();
+        PyErr::warn(py, category.as_any(), &text, 1)?;
+    }
+    Ok(())
 }
 
 /// A shipped scenario name or a path, from str, bytes (UTF-8) or os.PathLike.
@@ -212,12 +231,36 @@ impl PyScenario {
         })
     }
 
-    /// Pickling (for multiprocessing): the scenario as its portable TOML text.
-    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, (String, String))> {
+    /// Pickling (for multiprocessing): the scenario as its portable TOML text and the
+    /// texts of the user's files it was built from, which the copy reads instead of the
+    /// files (as a run made again from a log does): a worker runs what was pickled even
+    /// where a file has changed since, or is not there.
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, Pickled)> {
         let this = slf.get();
         let text = this.scenario.to_toml().map_err(to_py_err)?;
-        let from_toml = slf.get_type().getattr("from_toml")?;
-        Ok((from_toml, (text, this.scenario.source_name.clone())))
+        let files = (this.scenario.source_files.iter())
+            .map(|(path, text)| (path.clone(), text.clone()))
+            .collect();
+        let from_record = slf.get_type().getattr("_from_record")?;
+        Ok((
+            from_record,
+            (text, this.scenario.source_name.clone(), files),
+        ))
+    }
+
+    /// Unpickling: the scenario of `text` with the user's files' texts `files`.
+    #[staticmethod]
+    fn _from_record(
+        py: Python<'_>,
+        text: &str,
+        source_name: &str,
+        files: Vec<(PathBuf, String)>,
+    ) -> PyResult<Self> {
+        let files = files.into_iter().collect();
+        let scenario = py.detach(|| Scenario::from_record(text, source_name, files));
+        Ok(Self {
+            scenario: scenario.map_err(to_py_err)?,
+        })
     }
 
     /// A copy with more overrides applied (same keywords as the constructor).

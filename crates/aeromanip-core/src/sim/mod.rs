@@ -18,7 +18,8 @@ pub use log::{AllocationCode, SimLog};
 pub use replay::{Input, TimedInput};
 pub use scenario::{
     ignored_override, is_shipped_name, looks_like_path, sets_model, with_named_allocator,
-    Compensation, ModelKind, NamedAllocator, Scenario, ScenarioError, ScenarioFile, UavModelKind,
+    Compensation, ModelKind, NamedAllocator, Scenario, ScenarioError, ScenarioFile, SourceFiles,
+    UavModelKind,
 };
 pub use simulation::{Divergence, RunEvent, RunSummary, SimError, Simulation, UNSETTLED_SPEED_M_S};
 

@@ -11,7 +11,9 @@ use crate::model::{ModelError, UrdfSource};
 use crate::trajectory::SegmentSpec;
 use crate::vehicle::{AllocatorChoice, Vehicle, VehicleError};
 use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 use thiserror::Error;
 
 /// Why a scenario could not be loaded.
@@ -392,7 +394,18 @@ pub struct Scenario {
     pub vehicle_origin: ScenarioOrigin,
     /// Where the arm URDF was found, if any.
     pub arm_origin: Option<ScenarioOrigin>,
+    /// The texts of the user's files it was built from (the vehicle file, the airframe and
+    /// arm URDFs), by their paths as [`Scenario::to_toml`] names them: a log records them,
+    /// so that its run is made again from the same files ([`Scenario::from_record`]).
+    /// Shipped assets are not among them (they are part of the program).
+    pub source_files: SourceFiles,
+    /// Texts read instead of the files at their paths (a scenario made again from a log's
+    /// record), also after overrides.
+    pinned_files: Arc<SourceFiles>,
 }
+
+/// Texts of files by path ([`Scenario::source_files`]).
+pub type SourceFiles = BTreeMap<PathBuf, String>;
 
 pub use crate::assets::SHIPPED_PREFIX;
 
@@ -787,6 +800,7 @@ impl Scenario {
             file,
             format!("{name} (shipped)"),
             ScenarioOrigin::Embedded(path),
+            Arc::default(),
         )
     }
 
@@ -813,7 +827,12 @@ impl Scenario {
         let path = path.as_ref();
         let name = path.display().to_string();
         let file = ScenarioFile::parse(text, &name)?;
-        Self::resolve(file, name, ScenarioOrigin::File(path.to_path_buf()))
+        Self::resolve(
+            file,
+            name,
+            ScenarioOrigin::File(path.to_path_buf()),
+            Arc::default(),
+        )
     }
 
     /// A scenario from TOML text (as [`Scenario::to_toml`] writes it), named
@@ -825,6 +844,26 @@ impl Scenario {
             file,
             source_name.into(),
             ScenarioOrigin::File(PathBuf::new()),
+            Arc::default(),
+        )
+    }
+
+    /// A scenario made again from a record of it: its TOML text (as [`Scenario::to_toml`]
+    /// writes it) and the texts of the user's files it was built from
+    /// ([`Scenario::source_files`]), which are read instead of the files at those paths
+    /// (they may have changed since, or be on another machine). A path `files` does not
+    /// hold is read from disk.
+    pub fn from_record(
+        text: &str,
+        source_name: &str,
+        files: SourceFiles,
+    ) -> Result<Self, ScenarioError> {
+        let file = ScenarioFile::parse(text, source_name)?;
+        Self::resolve(
+            file,
+            source_name.into(),
+            ScenarioOrigin::File(PathBuf::new()),
+            Arc::new(files),
         )
     }
 
@@ -872,7 +911,12 @@ impl Scenario {
 
     /// Re-loads the vehicle and URDFs after `file` was changed (by overrides).
     pub fn with_file(&self, file: ScenarioFile) -> Result<Self, ScenarioError> {
-        Self::resolve(file, self.source_name.clone(), self.origin.clone())
+        Self::resolve(
+            file,
+            self.source_name.clone(),
+            self.origin.clone(),
+            self.pinned_files.clone(),
+        )
     }
 
     /// Applies dotted-key overrides and reloads. A relative path given for `arm` or
@@ -926,10 +970,12 @@ impl Scenario {
         file: ScenarioFile,
         source_name: String,
         origin: ScenarioOrigin,
+        pinned_files: Arc<SourceFiles>,
     ) -> Result<Self, ScenarioError> {
         check_name(&file.name, &source_name)?;
+        let mut files = FileReader::new(&pinned_files);
         let (vehicle_text, vehicle_name, vehicle_origin) =
-            read_relative(&origin, &file.vehicle, &source_name, "vehicle")?;
+            files.read_relative(&origin, &file.vehicle, &source_name, "vehicle")?;
         let vehicle = Vehicle::from_toml_str(&vehicle_text, &vehicle_name).map_err(|error| {
             ScenarioError::Vehicle {
                 source_name: source_name.clone(),
@@ -937,7 +983,7 @@ impl Scenario {
             }
         })?;
         let body_path = vehicle.body_urdf_path().to_string_lossy().to_string();
-        let (body_urdf, _) = load_urdf(
+        let (body_urdf, _) = files.load_urdf(
             &vehicle_origin,
             &body_path,
             &source_name,
@@ -959,7 +1005,7 @@ impl Scenario {
         }
         let (arm_urdf, arm_origin) = match &file.arm {
             Some(arm) => {
-                let (urdf, found) = load_urdf(&origin, arm, &source_name, "arm")?;
+                let (urdf, found) = files.load_urdf(&origin, arm, &source_name, "arm")?;
                 (Some(urdf), Some(found))
             }
             None => (None, None),
@@ -973,6 +1019,8 @@ impl Scenario {
             arm_urdf,
             vehicle_origin,
             arm_origin,
+            source_files: files.read,
+            pinned_files,
         })
     }
 }
@@ -1029,11 +1077,7 @@ fn absolute(path: &Path) -> PathBuf {
 fn portable_path(found: &ScenarioOrigin) -> String {
     match found {
         ScenarioOrigin::Embedded(asset) => format!("{SHIPPED_PREFIX}{asset}"),
-        ScenarioOrigin::File(path) => path
-            .canonicalize()
-            .unwrap_or_else(|_| path.clone())
-            .display()
-            .to_string(),
+        ScenarioOrigin::File(path) => record_path(path).display().to_string(),
     }
 }
 
@@ -1051,86 +1095,130 @@ fn relative_origin(origin: &ScenarioOrigin, relative: &str) -> ScenarioOrigin {
     }
 }
 
-/// Reads a file named relative to `origin`: embedded assets first for embedded origins.
-/// Returns its text, its name for messages, and where it was found (what paths in it
-/// are relative to).
-fn read_relative(
-    origin: &ScenarioOrigin,
-    relative: &str,
-    source_name: &str,
-    field: &str,
-) -> Result<(String, String, ScenarioOrigin), ScenarioError> {
-    let target = relative_origin(origin, relative);
-    let missing = |reason: String| ScenarioError::InvalidField {
-        source_name: source_name.into(),
-        field: field.into(),
-        value: format!("'{relative}'"),
-        reason,
-    };
-    if relative.trim().is_empty() {
-        return Err(missing("an empty path".into()));
+/// Reads a scenario's files: a user's file from its pinned text where there is one, else
+/// from disk, and keeps what it read ([`Scenario::source_files`]).
+struct FileReader<'p> {
+    pinned: &'p SourceFiles,
+    read: SourceFiles,
+}
+
+impl<'p> FileReader<'p> {
+    fn new(pinned: &'p SourceFiles) -> Self {
+        FileReader {
+            pinned,
+            read: SourceFiles::new(),
+        }
     }
-    match target {
-        ScenarioOrigin::Embedded(p) if relative.starts_with(SHIPPED_PREFIX) => {
-            match assets::embedded(&p) {
+
+    /// The text of the user's file at `path`.
+    fn read_user_file(&mut self, path: &Path) -> std::io::Result<String> {
+        let key = record_path(path);
+        let text = match self.pinned.get(&key) {
+            Some(text) => text.clone(),
+            None => std::fs::read_to_string(path)?,
+        };
+        self.read.insert(key, text.clone());
+        Ok(text)
+    }
+
+    /// Reads a file named relative to `origin`: embedded assets first for embedded origins.
+    /// Returns its text, its name for messages, and where it was found (what paths in it
+    /// are relative to).
+    fn read_relative(
+        &mut self,
+        origin: &ScenarioOrigin,
+        relative: &str,
+        source_name: &str,
+        field: &str,
+    ) -> Result<(String, String, ScenarioOrigin), ScenarioError> {
+        let target = relative_origin(origin, relative);
+        let missing = |reason: String| ScenarioError::InvalidField {
+            source_name: source_name.into(),
+            field: field.into(),
+            value: format!("'{relative}'"),
+            reason,
+        };
+        if relative.trim().is_empty() {
+            return Err(missing("an empty path".into()));
+        }
+        match target {
+            ScenarioOrigin::Embedded(p) if relative.starts_with(SHIPPED_PREFIX) => {
+                match assets::embedded(&p) {
+                    Some(text) => Ok((
+                        text.to_string(),
+                        format!("{p} (shipped)"),
+                        ScenarioOrigin::Embedded(p),
+                    )),
+                    None => Err(missing(format!("no shipped asset '{p}'"))),
+                }
+            }
+            // A shipped scenario's path that names no shipped asset may name a file of the
+            // user's, relative to the working directory (`--set arm=my_arm.urdf`).
+            ScenarioOrigin::Embedded(p) => match assets::embedded(&p) {
                 Some(text) => Ok((
                     text.to_string(),
                     format!("{p} (shipped)"),
                     ScenarioOrigin::Embedded(p),
                 )),
-                None => Err(missing(format!("no shipped asset '{p}'"))),
-            }
+                None => (self.read_user_file(Path::new(relative)))
+                    .map(|text| {
+                        let found = ScenarioOrigin::File(absolute(Path::new(relative)));
+                        (text, relative.to_string(), found)
+                    })
+                    .map_err(|e| {
+                        missing(format!(
+                            "no shipped asset '{p}', and the file '{relative}' cannot be read: {e}"
+                        ))
+                    }),
+            },
+            ScenarioOrigin::File(p) => match self.read_user_file(&p) {
+                Ok(text) => Ok((
+                    text,
+                    p.display().to_string(),
+                    ScenarioOrigin::File(absolute(&p)),
+                )),
+                Err(e) => {
+                    // Relative to the file that names it: the scenario, or the vehicle file
+                    // for its `body_urdf`.
+                    let note = match (Path::new(relative).is_relative(), origin) {
+                        // Text without a file (`Scenario.from_toml`): the working directory.
+                        (true, ScenarioOrigin::File(from)) if from.as_os_str().is_empty() => {
+                            " (the path is relative to the working directory)".to_string()
+                        }
+                        (true, ScenarioOrigin::File(from)) => format!(
+                            " (the path is relative to the folder of '{}')",
+                            from.display()
+                        ),
+                        _ => String::new(),
+                    };
+                    let at = absolute(&p);
+                    let shipped = match shipped_hint(relative, field) {
+                        Some(hint) => format!("; {hint}"),
+                        None => String::new(),
+                    };
+                    Err(missing(format!(
+                        "cannot read '{}'{note}: {e}{shipped}",
+                        at.display()
+                    )))
+                }
+            },
         }
-        // A shipped scenario's path that names no shipped asset may name a file of the
-        // user's, relative to the working directory (`--set arm=my_arm.urdf`).
-        ScenarioOrigin::Embedded(p) => match assets::embedded(&p) {
-            Some(text) => Ok((
-                text.to_string(),
-                format!("{p} (shipped)"),
-                ScenarioOrigin::Embedded(p),
-            )),
-            None => std::fs::read_to_string(relative)
-                .map(|text| {
-                    let found = ScenarioOrigin::File(absolute(Path::new(relative)));
-                    (text, relative.to_string(), found)
-                })
-                .map_err(|e| {
-                    missing(format!(
-                        "no shipped asset '{p}', and the file '{relative}' cannot be read: {e}"
-                    ))
-                }),
-        },
-        ScenarioOrigin::File(p) => match std::fs::read_to_string(&p) {
-            Ok(text) => Ok((
-                text,
-                p.display().to_string(),
-                ScenarioOrigin::File(absolute(&p)),
-            )),
-            Err(e) => {
-                // Relative to the file that names it: the scenario, or the vehicle file
-                // for its `body_urdf`.
-                let note = match (Path::new(relative).is_relative(), origin) {
-                    // Text without a file (`Scenario.from_toml`): the working directory.
-                    (true, ScenarioOrigin::File(from)) if from.as_os_str().is_empty() => {
-                        " (the path is relative to the working directory)".to_string()
-                    }
-                    (true, ScenarioOrigin::File(from)) => format!(
-                        " (the path is relative to the folder of '{}')",
-                        from.display()
-                    ),
-                    _ => String::new(),
-                };
-                let at = absolute(&p);
-                let shipped = match shipped_hint(relative, field) {
-                    Some(hint) => format!("; {hint}"),
-                    None => String::new(),
-                };
-                Err(missing(format!(
-                    "cannot read '{}'{note}: {e}{shipped}",
-                    at.display()
-                )))
-            }
-        },
+    }
+
+    /// The URDF at `relative` (see [`FileReader::read_relative`]) and where it was found.
+    fn load_urdf(
+        &mut self,
+        origin: &ScenarioOrigin,
+        relative: &str,
+        source_name: &str,
+        field: &str,
+    ) -> Result<(UrdfSource, ScenarioOrigin), ScenarioError> {
+        let (text, name, found) = self.read_relative(origin, relative, source_name, field)?;
+        let urdf = UrdfSource::from_str(&text, &name).map_err(|error| ScenarioError::Model {
+            source_name: source_name.into(),
+            error: error.in_file(name),
+        })?;
+        Ok((urdf, found))
     }
 }
 
@@ -1150,17 +1238,28 @@ pub fn shipped_hint(path: &str, field: &str) -> Option<String> {
     assets::shipped_name_like(path, folder).map(|name| format!("'{name}' names the shipped one"))
 }
 
-/// The URDF at `relative` (see [`read_relative`]) and where it was found.
-fn load_urdf(
-    origin: &ScenarioOrigin,
-    relative: &str,
-    source_name: &str,
-    field: &str,
-) -> Result<(UrdfSource, ScenarioOrigin), ScenarioError> {
-    let (text, name, found) = read_relative(origin, relative, source_name, field)?;
-    let urdf = UrdfSource::from_str(&text, &name).map_err(|error| ScenarioError::Model {
-        source_name: source_name.into(),
-        error: error.in_file(name),
-    })?;
-    Ok((urdf, found))
+/// The path of a file as a record names it: the same from any folder and for any
+/// spelling of it (symbolic links resolved where the file is there, `..` taken out where it
+/// is not, as for a record read on another machine).
+fn record_path(path: &Path) -> PathBuf {
+    path.canonicalize()
+        .unwrap_or_else(|_| lexically_normal(&absolute(path)))
+}
+
+/// `path` without `.` and with each `..` taking out the name before it.
+fn lexically_normal(path: &Path) -> PathBuf {
+    use std::path::Component;
+    let mut out = PathBuf::new();
+    for part in path.components() {
+        match part {
+            Component::CurDir => {}
+            Component::ParentDir
+                if matches!(out.components().next_back(), Some(Component::Normal(_))) =>
+            {
+                out.pop();
+            }
+            other => out.push(other),
+        }
+    }
+    out
 }

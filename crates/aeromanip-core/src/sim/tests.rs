@@ -1493,6 +1493,60 @@ fn a_users_vehicle_reads_its_body_urdf_beside_it() {
     assert!(!sc.body_urdf.source_name.contains("(shipped)"));
 }
 
+/// A scenario keeps the texts of the user's files it read, by the paths its TOML names
+/// (`..` and links resolved); one made again from them reads nothing from disk, also
+/// after overrides, and runs as the first did. Shipped assets are not copied.
+#[test]
+fn a_scenario_made_again_from_its_record_reads_the_files_it_was_built_from() {
+    let assets = format!("{}/../../assets", env!("CARGO_MANIFEST_DIR"));
+    let dir = temp_dir("record-files");
+    std::fs::create_dir_all(dir.join("scenarios")).unwrap();
+    std::fs::create_dir_all(dir.join("robots")).unwrap();
+    let vehicle = std::fs::read_to_string(format!("{assets}/vehicles/s1000.toml")).unwrap();
+    let vehicle = vehicle.replace(&body_urdf_line(&vehicle), r#"body_urdf = "body.urdf""#);
+    let copy = |from: &str, to: &str| std::fs::copy(format!("{assets}/{from}"), dir.join(to));
+    copy("urdf/s1000_body.urdf", "robots/body.urdf").unwrap();
+    copy("urdf/arm_3dof.urdf", "robots/arm.urdf").unwrap();
+    std::fs::write(dir.join("robots/v.toml"), &vehicle).unwrap();
+    let text = Scenario::builtin("pick-place").unwrap().to_toml().unwrap();
+    let text = (text.replace("shipped:vehicles/s1000.toml", "../robots/v.toml"))
+        .replace("shipped:urdf/arm_3dof.urdf", "../robots/./arm.urdf");
+    std::fs::write(dir.join("scenarios/mine.toml"), text).unwrap();
+    let short = [("simulation.duration_s".to_string(), Value::Float(0.2))];
+    let first = Scenario::from_file(dir.join("scenarios/mine.toml")).unwrap();
+    let first = first.with_overrides(&short).unwrap();
+    let robots = dir.canonicalize().unwrap().join("robots");
+    let read: Vec<_> = first.source_files.keys().cloned().collect();
+    let names = ["arm.urdf", "body.urdf", "v.toml"].map(|n| robots.join(n));
+    assert_eq!(read, names);
+    assert_eq!(first.source_files[&names[2]], vehicle);
+    let toml = first.to_toml().unwrap();
+    for name in [&names[0], &names[2]] {
+        assert!(toml.contains(&format!("\"{}\"", name.display())), "{toml}");
+    }
+    let run = |sc: &Scenario| {
+        let mut sim = Simulation::new(sc).unwrap();
+        sim.run_to_end().unwrap();
+        let state = sim.state();
+        [&state.q[..], &state.v, &state.x].concat()
+    };
+    let expected = run(&first);
+    drop(dir);
+    assert!(!robots.exists());
+    let again = Scenario::from_record(&toml, "again", first.source_files.clone()).unwrap();
+    assert_eq!(again.source_files, first.source_files);
+    assert_eq!(run(&again), expected);
+    let longer = [("simulation.duration_s".to_string(), Value::Float(0.3))];
+    let longer = again.with_overrides(&longer).unwrap();
+    assert_eq!(longer.source_files, first.source_files);
+    let e = Scenario::from_record(&toml, "bare", Default::default()).unwrap_err();
+    assert!(e.to_string().contains("cannot read"), "{e}");
+    assert!(Scenario::builtin("pick-place")
+        .unwrap()
+        .source_files
+        .is_empty());
+}
+
 /// The summary's per-step peaks are those of the full kinematics the log records, for
 /// each state layout: with a sample at every step, the maxima over the log, bit for bit.
 #[test]
