@@ -70,11 +70,16 @@ def test_a_pickle_and_a_log_keep_the_users_files_their_scenario_read(tmp_path, r
     first = aeromanip.run(sc)
     first.write_mcap(tmp_path / "first.mcap")
     pickled = pickle.dumps(sc)
+    model = aeromanip.Model.from_scenario(sc)
+    pickled_model = pickle.dumps(model)
     mine.write_text(arm.replace('<mass value="0.25"/>', '<mass value="0.75"/>', 1))
     edited = aeromanip.run("pick-place", duration_s=0.2, overrides={"arm": str(mine)})
     assert DETERMINISTIC(edited.summary) != DETERMINISTIC(first.summary)
     # What was pickled or logged runs as it ran, whatever the file holds now.
     assert_same_run(aeromanip.run(pickle.loads(pickled)), first)
+    assert pickle.loads(pickled_model).total_mass_kg == model.total_mass_kg
+    now = aeromanip.Model.from_scenario(aeromanip.load_scenario("pick-place", overrides={"arm": str(mine)}))
+    assert now.total_mass_kg == pytest.approx(model.total_mass_kg + 0.5)
     with pytest.warns(UserWarning, match=r"my_arm\.urdf' has changed since the log was written: the run reads the log's copy"):
         again = aeromanip.load_scenario(tmp_path / "first.mcap")
     assert_same_run(aeromanip.run(again), first)

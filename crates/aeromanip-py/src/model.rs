@@ -38,10 +38,12 @@ enum Recipe {
         floating_base: bool,
         source_name: String,
     },
-    /// `from_scenario(Scenario.from_toml(text, source_name), payload_kg=…)`.
+    /// `from_scenario(…, payload_kg=…)` of the scenario of `toml` and the texts of the
+    /// user's files it was built from (a pickled `Scenario`'s parts).
     Scenario {
         toml: String,
         source_name: String,
+        files: Vec<(PathBuf, String)>,
         payload_kg: f64,
     },
 }
@@ -53,6 +55,7 @@ impl PyModel {
         let recipe = Recipe::Scenario {
             toml: sc.to_toml().map_err(to_py_err)?,
             source_name: sc.source_name.clone(),
+            files: sc.source_files.clone().into_iter().collect(),
             payload_kg,
         };
         Ok(Self::new(model, recipe))
@@ -188,7 +191,8 @@ impl PyModel {
     }
 
     /// Pickling (multiprocessing) and `copy.deepcopy`: the model is built again from what
-    /// it was built from (the URDF text, or the scenario as its portable TOML).
+    /// it was built from (the URDF text, or the scenario as its portable TOML and the texts
+    /// of the user's files it read).
     fn __reduce__<'py>(
         slf: &Bound<'py, Self>,
     ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyTuple>)> {
@@ -206,10 +210,17 @@ impl PyModel {
             Recipe::Scenario {
                 toml,
                 source_name,
+                files,
                 payload_kg,
             } => Ok((
                 class.getattr("_from_scenario_recipe")?,
-                (toml.clone(), source_name.clone(), *payload_kg).into_pyobject(py)?,
+                (
+                    toml.clone(),
+                    source_name.clone(),
+                    files.clone(),
+                    *payload_kg,
+                )
+                    .into_pyobject(py)?,
             )),
         }
     }
@@ -220,10 +231,16 @@ impl PyModel {
         Self::from_urdf_string(text, floating_base, source_name)
     }
 
-    /// `from_scenario` of a scenario's TOML, for unpickling.
+    /// `from_scenario` of a scenario's TOML and its user's files, for unpickling.
     #[staticmethod]
-    fn _from_scenario_recipe(toml: &str, source_name: &str, payload_kg: f64) -> PyResult<Self> {
-        let sc = Scenario::from_toml_text(toml, source_name).map_err(to_py_err)?;
+    fn _from_scenario_recipe(
+        toml: &str,
+        source_name: &str,
+        files: Vec<(PathBuf, String)>,
+        payload_kg: f64,
+    ) -> PyResult<Self> {
+        let files = files.into_iter().collect();
+        let sc = Scenario::from_record(toml, source_name, files).map_err(to_py_err)?;
         Self::of_scenario(&sc, payload_kg)
     }
 
