@@ -785,7 +785,8 @@ fn compared_diverged(runs: &[ComparedRun], args: &RunArgs, logs: &[PathBuf]) -> 
             let model = sim.model_kind().name();
             match outcome {
                 Err(SimError::Diverged { time_s, reason }) => Some(format!(
-                    "the {model} model diverged at t = {time_s:.3} s: {reason}"
+                    "the {model} model diverged at t = {} s: {reason}",
+                    aeromanip_core::sim::time_text(*time_s)
                 )),
                 Err(e) => Some(format!("the {model} model failed: {e}")),
                 Ok(_) => None,

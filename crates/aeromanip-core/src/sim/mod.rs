@@ -21,7 +21,9 @@ pub use scenario::{
     Compensation, ModelKind, NamedAllocator, Scenario, ScenarioError, ScenarioFile, SourceFiles,
     UavModelKind,
 };
-pub use simulation::{Divergence, RunEvent, RunSummary, SimError, Simulation, UNSETTLED_SPEED_M_S};
+pub use simulation::{
+    time_text, Divergence, RunEvent, RunSummary, SimError, Simulation, UNSETTLED_SPEED_M_S,
+};
 
 #[cfg(test)]
 mod tests;

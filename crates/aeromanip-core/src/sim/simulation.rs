@@ -50,11 +50,23 @@ pub enum SimError {
         message: String,
     },
     /// The run diverged.
-    #[error("simulation diverged at t = {time_s:.3} s: {reason}")]
+    #[error("simulation diverged at t = {} s: {reason}", time_text(*time_s))]
     Diverged { time_s: f64, reason: String },
     /// The caller stopped the run (e.g. Ctrl-C).
-    #[error("simulation interrupted at t = {time_s:.3} s")]
+    #[error("simulation interrupted at t = {} s", time_text(*time_s))]
     Interrupted { time_s: f64 },
+}
+
+/// A run's time `t` (s) in a message: three decimals, or as many more as it has to the
+/// nanosecond. A state that is no longer finite is found at an RK4 stage, half a step
+/// into it (0.0005 s, which three decimals made 0.001 s, the summary's `time_s` not).
+pub fn time_text(t: f64) -> String {
+    let mut text = format!("{t:.9}");
+    let three_decimals = text.find('.').map_or(text.len(), |dot| dot + 4);
+    while text.len() > three_decimals && text.ends_with('0') {
+        text.pop();
+    }
+    text
 }
 
 impl From<StepError> for SimError {
@@ -1325,7 +1337,8 @@ impl Simulation {
     fn check_running(&self) -> Result<(), String> {
         match &self.diverged {
             Some((time_s, reason)) => Err(format!(
-                "the run diverged at t = {time_s:.3} s ({reason}): it takes no more inputs"
+                "the run diverged at t = {} s ({reason}): it takes no more inputs",
+                time_text(*time_s)
             )),
             None => Ok(()),
         }

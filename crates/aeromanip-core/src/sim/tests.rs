@@ -3426,3 +3426,27 @@ fn the_altitude_warning_is_of_one_long_stretch_at_one_limit() {
         w[0]
     );
 }
+
+/// A message's time keeps what three decimals would round away (an RK4 stage's half
+/// step) and shows no float noise.
+#[test]
+fn a_messages_time_is_the_summarys_to_the_nanosecond() {
+    for (t, text) in [
+        (0.0005, "0.0005"),
+        (1.0, "1.000"),
+        (0.1 + 0.2, "0.300"),
+        (12.3456, "12.3456"),
+        (29.9995, "29.9995"),
+        (0.0, "0.000"),
+    ] {
+        assert_eq!(time_text(t), text, "{t}");
+    }
+    let e = SimError::Diverged {
+        time_s: 0.0005,
+        reason: "state not finite".into(),
+    };
+    assert_eq!(
+        e.to_string(),
+        "simulation diverged at t = 0.0005 s: state not finite"
+    );
+}
