@@ -1,6 +1,6 @@
 //! The subcommands: run, compare, inspect. Physics stays in core; this is I/O.
 
-use crate::{interrupt, report};
+use crate::{inspect, interrupt, report};
 use crate::{AllocatorArg, ArmDriveArg, CompensationArg, ModelArg, RunArgs, UavModelArg};
 use aeromanip_cli::atomic::{self, writable_destination, Interrupt};
 use aeromanip_cli::mcap_log::write_run_mcap_interruptible;
@@ -890,10 +890,22 @@ fn with_model_suffix(path: &Path, model: &str) -> PathBuf {
 }
 
 /// `aeromanip inspect`.
-pub fn inspect(file: &str) -> Result<(), CliError> {
-    let inspected = report::inspect_text(file).map_err(bad)?;
-    emit(&inspected.text)?;
-    inspected.problem.map_or(Ok(()), |why| Err(bad(why)))
+pub fn inspect(file: &str, json: bool) -> Result<(), CliError> {
+    let (text, problem) = match json {
+        true => {
+            let (value, problem) = inspect::inspect_json(file).map_err(bad)?;
+            (
+                serde_json::to_string_pretty(&value).map_err(bad)? + "\n",
+                problem,
+            )
+        }
+        false => {
+            let inspected = inspect::inspect_text(file).map_err(bad)?;
+            (inspected.text, inspected.problem)
+        }
+    };
+    emit(&text)?;
+    problem.map_or(Ok(()), |why| Err(bad(why)))
 }
 
 #[cfg(test)]

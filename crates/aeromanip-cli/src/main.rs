@@ -4,6 +4,7 @@
 //! Exit codes, Ctrl-C, SIGTERM and SIGHUP: see [`AFTER_HELP`], which `--help` prints.
 
 mod commands;
+mod inspect;
 mod interrupt;
 mod report;
 
@@ -71,6 +72,10 @@ enum Command {
         /// A `.urdf`, a vehicle `.toml`, a scenario `.toml`, a shipped scenario name, or
         /// an `.mcap` log.
         file: String,
+        /// The same as one JSON object on stdout (SI units; an unlimited joint's limit
+        /// is null).
+        #[arg(long)]
+        json: bool,
     },
 }
 
@@ -230,7 +235,7 @@ fn main() -> ExitCode {
         Command::RotorFailure(args) => commands::run("rotor-failure", &args),
         Command::Run { scenario, args } => commands::run(&scenario, &args),
         Command::Compare { scenario, args } => commands::compare(&scenario, &args.into()),
-        Command::Inspect { file } => commands::inspect(&file),
+        Command::Inspect { file, json } => commands::inspect(&file, json),
     };
     match outcome {
         Ok(()) => ExitCode::SUCCESS,

@@ -159,6 +159,51 @@ pub fn inspect_text(file: &str, bytes: &[u8]) -> Result<String, String> {
     Ok(render(file, bytes.len(), &info))
 }
 
+/// `inspect --json` for the MCAP log `bytes` read from `file`: its metadata records as
+/// they are (text by key), the run's summary as the JSON it was (`summary`, from the
+/// `aeromanip.summary` record), its channels, and its time span in seconds.
+pub fn inspect_json(file: &str, bytes: &[u8]) -> Result<serde_json::Value, String> {
+    use serde_json::{json, Value};
+    let info = log_info(file, bytes)?;
+    let metadata: serde_json::Map<String, Value> = (info.metadata.iter())
+        .map(|m| (m.name.clone(), json!(m.metadata)))
+        .collect();
+    let summary = (info.metadata.iter())
+        .find(|m| m.name == "aeromanip.summary")
+        .map(|m| {
+            // Each value was written as its JSON text, a string as itself.
+            let entries = m.metadata.iter().map(|(key, text)| {
+                let value = serde_json::from_str(text).unwrap_or_else(|_| json!(text));
+                (key.clone(), value)
+            });
+            Value::Object(entries.collect())
+        });
+    let channels: Vec<Value> = (info.channels.values())
+        .map(|c| {
+            json!({
+                "topic": c.topic,
+                "schema": c.schema,
+                "encoding": c.encoding,
+                "messages": c.messages,
+            })
+        })
+        .collect();
+    let span = |pick: fn((u64, u64)) -> u64| info.span_ns.map(|s| pick(s) as f64 * 1e-9);
+    Ok(json!({
+        "kind": "log",
+        "file": file,
+        "size_bytes": bytes.len(),
+        "metadata": metadata,
+        "summary": summary,
+        "channels": channels,
+        "messages": info.messages,
+        "start_s": span(|(a, _)| a),
+        "end_s": span(|(_, b)| b),
+        "unreadable_metadata": info.unreadable_metadata,
+        "cut_short": info.broken,
+    }))
+}
+
 /// What the MCAP log `bytes` of `file` holds: from its summary section, or, where that is
 /// missing or damaged (a log cut short), from its records as far as they go.
 fn log_info(file: &str, bytes: &[u8]) -> Result<LogInfo, String> {

@@ -1456,6 +1456,102 @@ fn named_options_win_over_set_of_the_same_field() {
     }
 }
 
+/// `inspect --json` gives each kind's facts in SI units, as the model and files hold them:
+/// the shipped arm's 1.315 kg and its joints' limits in radians; a continuous joint's
+/// limits null; a vehicle's rotors; a log's summary as the run printed it. A vehicle
+/// whose airframe does not load prints its JSON, then fails.
+#[test]
+fn inspect_json_gives_each_kind_in_si_units() {
+    let dir = scratch("inspect-json");
+    let json_of = |args: &[&str]| {
+        let o = aeromanip(&[&["inspect", "--json"], args].concat(), &dir);
+        assert!(o.status.success(), "{}", stderr(&o));
+        serde_json::from_slice::<serde_json::Value>(&o.stdout).unwrap()
+    };
+    let assets = concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets");
+    let arm = json_of(&[&format!("{assets}/urdf/arm_3dof.urdf")]);
+    assert_eq!(
+        (arm["kind"].as_str(), arm["base"].as_str()),
+        (Some("urdf"), Some("fixed"))
+    );
+    assert_eq!(arm["root_link"], "arm_mount");
+    assert!((arm["inertial_mass_kg"].as_f64().unwrap() - 1.315).abs() < 1e-12);
+    let joint = &arm["model"]["joints"][0];
+    assert_eq!(
+        (joint["type"].as_str(), arm["model"]["nv"].as_u64()),
+        (Some("revolute"), Some(3))
+    );
+    assert_eq!(
+        joint["lower"].as_f64(),
+        Some(-100f64.to_radians()),
+        "{joint}"
+    );
+    let scenario = json_of(&["pick-place"]);
+    assert_eq!(scenario["kind"], "scenario");
+    assert_eq!(scenario["model"]["nv"], 9);
+    assert!((scenario["model"]["mass_kg"].as_f64().unwrap() - 10.315).abs() < 1e-12);
+    assert_eq!(scenario["model"]["joints"][0]["type"], "free");
+    assert_eq!(scenario["vehicle"]["rotor_count"], 8);
+    let spin = |i: usize| {
+        scenario["vehicle"]["rotors"][i]["spin"]
+            .as_str()
+            .unwrap()
+            .to_string()
+    };
+    assert_ne!(spin(0), spin(1), "neighbouring rotors spin opposite ways");
+    let urdf = std::fs::read_to_string(format!("{assets}/urdf/arm_1dof.urdf")).unwrap();
+    let spinning = urdf.replacen("type=\"revolute\"", "type=\"continuous\"", 1);
+    assert_ne!(spinning, urdf);
+    std::fs::write(dir.join("spin.urdf"), spinning).unwrap();
+    let joint = json_of(&["spin.urdf"])["model"]["joints"][0].clone();
+    assert_eq!(joint["type"], "continuous");
+    assert!(
+        joint["lower"].is_null() && joint["upper"].is_null(),
+        "{joint}"
+    );
+    let o = aeromanip(
+        &["hover", "--duration", "0.2", "--out", "h.mcap", "--json"],
+        &dir,
+    );
+    let printed: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let log = json_of(&["h.mcap"]);
+    assert_eq!(log["kind"], "log");
+    assert_eq!(
+        log["summary"]["final_velocity_m_s"],
+        printed["final_velocity_m_s"]
+    );
+    assert_eq!(log["summary"]["steps"], 200);
+    assert_eq!(
+        (log["start_s"].as_f64(), log["end_s"].as_f64()),
+        (Some(0.0), Some(0.2))
+    );
+    assert_eq!(log["channels"].as_array().unwrap().len(), 8);
+    assert!(log["cut_short"].is_null());
+    let toml = log["metadata"]["aeromanip.scenario"]["toml"]
+        .as_str()
+        .unwrap();
+    assert!(toml.contains("name = \"hover\""), "{toml}");
+    let vehicle = std::fs::read_to_string(format!("{assets}/vehicles/s1000.toml")).unwrap();
+    let line = vehicle
+        .lines()
+        .find(|l| l.starts_with("body_urdf"))
+        .unwrap();
+    let broken = vehicle.replace(line, "body_urdf = \"nowhere.urdf\"");
+    std::fs::write(dir.join("v.toml"), broken).unwrap();
+    let o = aeromanip(&["inspect", "--json", "v.toml"], &dir);
+    let e = refused(&o);
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(
+        (v["kind"].as_str(), v["rotor_count"].as_u64()),
+        (Some("vehicle"), Some(8))
+    );
+    let why = v["airframe"]["error"].as_str().unwrap();
+    assert!(
+        why.contains("nowhere.urdf") && e.contains(why),
+        "{why}\n{e}"
+    );
+}
+
 /// Prismatic joints used to show their limits in degrees.
 #[test]
 fn inspect_shows_prismatic_limits_in_metres() {
