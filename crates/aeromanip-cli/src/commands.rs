@@ -264,9 +264,16 @@ fn load_scenario(
     Ok((applied, overrides))
 }
 
-/// The scenario `name` names: a shipped one, a scenario file, or the scenario an MCAP log
-/// of aeromanip's ran (its `aeromanip.scenario` record: every setting, overrides applied).
+/// The scenario `name` names: a shipped one, a scenario file, the scenario an MCAP log of
+/// aeromanip's ran (its `aeromanip.scenario` record: every setting, overrides applied), or
+/// for `-` the scenario TOML on standard input (its relative paths relative to the
+/// working directory).
 fn scenario_named(name: &str) -> Result<Scenario, CliError> {
+    if name == STDIN {
+        let text = std::io::read_to_string(io::stdin())
+            .map_err(|e| bad(format!("cannot read the scenario on standard input: {e}")))?;
+        return Scenario::from_toml_text(&text, STDIN_NAME).map_err(bad);
+    }
     match aeromanip_cli::mcap_info::logged_scenario(name) {
         Some(logged) => {
             let logged = logged.map_err(bad)?;
@@ -278,6 +285,12 @@ fn scenario_named(name: &str) -> Result<Scenario, CliError> {
         None => Scenario::load(shipped_alias(name)).map_err(bad),
     }
 }
+
+/// The scenario name that stands for standard input.
+pub const STDIN: &str = "-";
+
+/// What messages call a scenario read from standard input.
+pub const STDIN_NAME: &str = "<stdin>";
 
 /// The shipped scenario a command's short name stands for (`aeromanip swing` runs
 /// `swing-1dof`, so `run swing` and `compare swing` do too), unless a file has that name.

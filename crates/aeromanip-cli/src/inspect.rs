@@ -42,8 +42,8 @@ enum Subject {
     Log(Vec<u8>),
 }
 
-/// The file `inspect` is given, loaded: a shipped scenario's name (or `shipped:` name)
-/// first, as `run` takes it; an MCAP log by its magic bytes; a URDF by its extension or
+/// The file `inspect` is given (`-`: standard input), loaded: a shipped scenario's name
+/// (or `shipped:` name) first, as `run` takes it; an MCAP log by its magic bytes; a URDF by its extension or
 /// its first `<`; a vehicle file by its `rotors` or `body_urdf`; else a scenario.
 fn subject(file: &str) -> Result<Subject, String> {
     let path = Path::new(file);
@@ -64,6 +64,12 @@ fn subject(file: &str) -> Result<Subject, String> {
         return scenario(file);
     }
     let read = match aeromanip_core::assets::shipped(file) {
+        // `-`: what is on standard input, any of the kinds.
+        None if file == crate::commands::STDIN => {
+            use std::io::Read as _;
+            let mut bytes = Vec::new();
+            std::io::stdin().read_to_end(&mut bytes).map(|_| bytes)
+        }
         Some(text) => text
             .map(|t| t.as_bytes().to_vec())
             .map_err(std::io::Error::other),

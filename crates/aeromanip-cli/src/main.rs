@@ -51,7 +51,8 @@ enum Command {
     /// Runs a scenario file, a shipped scenario by name, or again the scenario of a log.
     Run {
         /// Scenario TOML file, a shipped name (pick-place, swing-1dof, hover, rotor-failure),
-        /// or an MCAP log of aeromanip's (the scenario it ran, every setting and override).
+        /// an MCAP log of aeromanip's (the scenario it ran, every setting and override), or
+        /// `-` for scenario TOML on standard input.
         scenario: String,
         #[command(flatten)]
         args: RunArgs,
@@ -59,7 +60,8 @@ enum Command {
     /// Runs the coupled, decoupled and corrected models of one scenario and prints their
     /// differences.
     Compare {
-        /// Scenario file, shipped name, or an MCAP log of aeromanip's (the scenario it ran).
+        /// Scenario file, shipped name, an MCAP log of aeromanip's (the scenario it ran), or
+        /// `-` (standard input).
         #[arg(default_value = "pick-place")]
         scenario: String,
         #[command(flatten)]
@@ -69,8 +71,8 @@ enum Command {
     /// a vehicle file or a scenario; or the run, scenario, time span and channels of an
     /// MCAP log.
     Inspect {
-        /// A `.urdf`, a vehicle `.toml`, a scenario `.toml`, a shipped scenario name, or
-        /// an `.mcap` log.
+        /// A `.urdf`, a vehicle `.toml`, a scenario `.toml`, a shipped scenario name, an
+        /// `.mcap` log, or `-` (standard input).
         file: String,
         /// The same as one JSON object on stdout (SI units; an unlimited joint's limit
         /// is null).

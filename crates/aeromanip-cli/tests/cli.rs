@@ -15,6 +15,21 @@ fn aeromanip(args: &[&str], dir: &Path) -> Output {
         .expect("the binary runs")
 }
 
+/// `aeromanip args` in `dir` with `input` on its standard input.
+fn aeromanip_fed(args: &[&str], dir: &Path, input: &[u8]) -> Output {
+    use std::io::Write;
+    let mut child = Command::new(env!("CARGO_BIN_EXE_aeromanip"))
+        .args(args)
+        .current_dir(dir)
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("the binary runs");
+    child.stdin.take().unwrap().write_all(input).unwrap();
+    child.wait_with_output().unwrap()
+}
+
 /// A fresh, empty folder for one test, under cargo's per-target temporary directory (not
 /// the system's, which would collect one folder per test per run).
 fn scratch(test: &str) -> PathBuf {
@@ -593,7 +608,6 @@ fn inspect_prints_mass_joints_and_dofs() {
 /// told by its contents, as it has no extension.
 #[test]
 fn inspect_reads_a_pipe_once_and_tells_its_kind_by_its_contents() {
-    use std::io::Write;
     let dir = scratch("inspect-pipe");
     let o = aeromanip(
         &["pick-place", "--duration", "0.1", "--out", "run.mcap"],
@@ -612,15 +626,7 @@ fn inspect_reads_a_pipe_once_and_tells_its_kind_by_its_contents() {
             "MCAP log /dev/stdin",
         ),
     ] {
-        let mut child = Command::new(env!("CARGO_BIN_EXE_aeromanip"))
-            .args(["inspect", "/dev/stdin"])
-            .stdin(std::process::Stdio::piped())
-            .stdout(std::process::Stdio::piped())
-            .stderr(std::process::Stdio::piped())
-            .spawn()
-            .unwrap();
-        child.stdin.take().unwrap().write_all(&bytes).unwrap();
-        let o = child.wait_with_output().unwrap();
+        let o = aeromanip_fed(&["inspect", "/dev/stdin"], &dir, &bytes);
         let text = String::from_utf8_lossy(&o.stdout);
         assert!(text.contains(needle), "{needle}: {text}");
         // The vehicle's airframe path is relative to its file, which a pipe has not: it
@@ -1454,6 +1460,64 @@ fn named_options_win_over_set_of_the_same_field() {
         let out = String::from_utf8_lossy(&o.stdout);
         assert!(out.contains("\"duration_s\": 0.5"), "{out}");
     }
+}
+
+/// `-` is standard input: `run -` and `compare -` run the scenario TOML piped in (its
+/// relative paths from the working directory), `inspect -` tells its kind as for a file.
+#[test]
+fn a_dash_reads_the_scenario_from_standard_input() {
+    let dir = scratch("stdin-dash");
+    let o = aeromanip(
+        &[
+            "run",
+            "hover",
+            "--duration",
+            "0.1",
+            "--out",
+            "h.mcap",
+            "--json",
+        ],
+        &dir,
+    );
+    let from_name: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let toml = std::fs::read_to_string(format!(
+        "{}/../../assets/scenarios/hover.toml",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .unwrap()
+    .replace("../vehicles/s1000.toml", "shipped:vehicles/s1000.toml");
+    let args = [
+        "run",
+        "-",
+        "--duration",
+        "0.1",
+        "--out",
+        "piped.mcap",
+        "--json",
+    ];
+    let o = aeromanip_fed(&args, &dir, toml.as_bytes());
+    assert!(o.status.success(), "{}", stderr(&o));
+    let piped: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(piped["final_velocity_m_s"], from_name["final_velocity_m_s"]);
+    assert_eq!(piped["steps"], 100);
+    let o = aeromanip_fed(
+        &["compare", "-", "--duration", "0.1", "--quiet"],
+        &dir,
+        toml.as_bytes(),
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = aeromanip_fed(&["inspect", "-"], &dir, toml.as_bytes());
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        text.starts_with("scenario hover (-)") && text.contains("8 rotors"),
+        "{text}"
+    );
+    let o = aeromanip_fed(&["run", "-", "--no-log"], &dir, b"name = 3");
+    let e = refused(&o);
+    assert!(
+        e.starts_with("error: scenario '<stdin>': TOML parse error"),
+        "{e}"
+    );
 }
 
 /// `inspect --json` gives each kind's facts in SI units, as the model and files hold them:
