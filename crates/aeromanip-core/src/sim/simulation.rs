@@ -385,6 +385,12 @@ impl AltitudeWatch {
 /// doing its job.
 const SATURATION_WARNING_S: f64 = 0.5;
 
+/// What to do about rotors at their speed limits, in the warnings that find them.
+const ROTOR_SATURATION_REMEDY: &str = "allocator = \"qp\" gives thrust, roll and pitch \
+    first (yaw last), or retune the attitude and yaw loops for this vehicle (the \
+    controller's defaults are tuned for the S1000, and a loop that swings at the control \
+    rate saturates the rotors)";
+
 /// A simulation of one scenario with one model kind.
 ///
 /// A clone is a branch: it continues from the same state, bit for bit as the original
@@ -425,6 +431,8 @@ pub struct Simulation {
     /// Preallocated `(q, v, v̇)` of the servo's feed-forward; the base part of `v̇` stays 0.
     servo_reference: (Vec<f64>, Vec<f64>, Vec<f64>),
     saturated_steps: u64,
+    /// When the allocation first left the controller's input short (s).
+    first_saturated_s: Option<f64>,
     /// Control samples at which the QP allocator failed and the pseudo-inverse stood
     /// in, and the first one's time (s).
     fell_back: (u64, Option<f64>),
@@ -941,6 +949,7 @@ impl Simulation {
             ),
             servo_gains: servo_gains(&sc, &models[0], &arm_start)?,
             saturated_steps: 0,
+            first_saturated_s: None,
             fell_back: (0, None),
             altitude_watch: AltitudeWatch::default(),
             servo_watch: ServoWatch::default(),
@@ -1451,6 +1460,7 @@ impl Simulation {
         self.u = u;
         if self.report.status != AllocationStatus::Solved {
             self.saturated_steps += self.control_every;
+            self.first_saturated_s.get_or_insert(self.time_s());
         }
         if self.report.status == AllocationStatus::FellBack {
             let t = self.time_s();
@@ -1855,9 +1865,12 @@ impl Simulation {
                 number(limit),
             ));
         }
-        if let Some(w) = self.altitude_warning() {
-            warnings.push(w);
+        let altitude = self.altitude_warning();
+        // The altitude loop's warning names the rotors' saturation where it caused it.
+        if altitude.is_none() && self.fell_back.0 == 0 {
+            warnings.extend(self.rotor_saturation_warning());
         }
+        warnings.extend(altitude);
         if let (n, Some(first_s)) = self.fell_back {
             warnings.push(format!(
                 "the QP allocator failed at {n} control samples from t = {first_s:.3} s, \
@@ -1937,12 +1950,18 @@ impl Simulation {
                         m * (g + a)
                     ),
                 };
-                let cause = match (payload_kg > 0.0, self.feed_forward) {
+                let saturated_s = self.saturated_s();
+                let cause = match (self.payload_held_at(start_s), self.feed_forward) {
                     (true, false) => format!(
                         "the controller's mass ({m:.3} kg) leaves out the payload ({} kg): \
                          compensation = \"feed_forward\" adds its weight, or raise \
                          controller.altitude.output_max",
                         number(payload_kg)
+                    ),
+                    _ if saturated_s >= SATURATION_WARNING_S => format!(
+                        "the rotors were at their speed limits for {saturated_s:.3} s \
+                         (saturation_s), so the thrust asked for was not all given: \
+                         {ROTOR_SATURATION_REMEDY}"
                     ),
                     _ => "raise controller.altitude.output_max, or check that the rotors \
                           can lift the vehicle"
@@ -1971,6 +1990,32 @@ impl Simulation {
              t = {start_s:.3} s, and the altitude error reached {:.3} m{cause}",
             self.peaks.altitude_error_m,
         ))
+    }
+
+    /// How long the run's rotors were at their speed limits (s), in `saturation_s`.
+    fn saturated_s(&self) -> f64 {
+        self.saturated_steps.min(self.step) as f64 * self.step_s
+    }
+
+    /// The warning of a run whose rotors were at their speed limits for
+    /// [`SATURATION_WARNING_S`] or more: the controller's input was not all given.
+    fn rotor_saturation_warning(&self) -> Option<String> {
+        let saturated_s = self.saturated_s();
+        let first_s = self.first_saturated_s?;
+        (saturated_s >= SATURATION_WARNING_S).then(|| {
+            format!(
+                "the rotors were at their speed limits for {saturated_s:.3} s from t = \
+                 {first_s:.3} s (saturation_s), so the controller's thrust and torques were \
+                 not all given: {ROTOR_SATURATION_REMEDY}"
+            )
+        })
+    }
+
+    /// Whether the payload is held at `t` (s): grasped at or before it, not yet let go.
+    fn payload_held_at(&self, t: f64) -> bool {
+        let step = (t / self.step_s).round() as u64;
+        self.payload_steps
+            .is_some_and(|(attach, release)| (attach..release).contains(&step))
     }
 
     /// The warning of a servo at a joint's effort limit for
@@ -2132,7 +2177,7 @@ impl Simulation {
             peak_pitch_deg: peaks.pitch_rad.to_degrees(),
             peak_altitude_error_m: peaks.altitude_error_m,
             peak_rotor_use: peaks.rotor_use,
-            saturation_s: self.saturated_steps.min(self.step) as f64 * self.step_s,
+            saturation_s: self.saturated_s(),
             servo_saturation_s: (self.servo_watch.saturated_ticks * self.control_every)
                 .min(self.step) as f64
                 * self.step_s,

@@ -3450,3 +3450,55 @@ fn a_messages_time_is_the_summarys_to_the_nanosecond() {
         "simulation diverged at t = 0.0005 s: state not finite"
     );
 }
+
+/// Rotors at their speed limits are named, with what to do, whatever else the run did:
+/// an airframe of a twentieth of the S1000's inertia under the S1000's gains, controlled
+/// at 100 Hz, swings its attitude loops into the rotor limits before the payload is
+/// grasped, so no warning blames the payload (one did, through the altitude loop).
+#[test]
+fn rotors_at_their_limits_are_named_and_not_blamed_on_a_later_payload() {
+    let assets = format!("{}/../../assets", env!("CARGO_MANIFEST_DIR"));
+    let dir = temp_dir("light-airframe");
+    let body = std::fs::read_to_string(format!("{assets}/urdf/s1000_body.urdf")).unwrap();
+    let light = body.replace(
+        r#"ixx="0.40" ixy="0" ixz="0" iyy="0.37" iyz="0" izz="0.65""#,
+        r#"ixx="0.01" ixy="0" ixz="0" iyy="0.0095" iyz="0" izz="0.017""#,
+    );
+    assert_ne!(light, body);
+    std::fs::write(dir.join("body.urdf"), light).unwrap();
+    let vehicle = std::fs::read_to_string(format!("{assets}/vehicles/s1000.toml")).unwrap();
+    let vehicle = vehicle.replace(&body_urdf_line(&vehicle), r#"body_urdf = "body.urdf""#);
+    std::fs::write(dir.join("v.toml"), vehicle).unwrap();
+    let path = dir.join("v.toml").display().to_string();
+    let sc = scenario(
+        "pick-place",
+        &[
+            ("vehicle", s(&path)),
+            ("payload.mass_kg", Value::Float(0.2)),
+            ("simulation.duration_s", Value::Float(4.0)),
+            ("simulation.step_s", Value::Float(0.01)),
+            ("simulation.control_rate_hz", Value::Float(100.0)),
+            (
+                "initial.attitude_deg",
+                Value::Array([0.0, 0.0, 10.0].map(Value::Float).to_vec()),
+            ),
+        ],
+    );
+    let summary = Simulation::new(&sc).unwrap().run_to_end().unwrap();
+    assert!(summary.saturation_s >= 0.5, "{summary:?}");
+    let rotors: Vec<&String> = (summary.warnings.iter())
+        .filter(|w| w.starts_with("the rotors were at their speed limits"))
+        .collect();
+    assert_eq!(rotors.len(), 1, "{:?}", summary.warnings);
+    let said = format!("for {:.3} s from t = ", summary.saturation_s);
+    assert!(
+        rotors[0].contains(&said) && rotors[0].contains("tuned for the S1000"),
+        "{}",
+        rotors[0]
+    );
+    assert!(
+        !summary.warnings.iter().any(|w| w.contains("payload (")),
+        "{:?}",
+        summary.warnings
+    );
+}
