@@ -414,6 +414,10 @@ pub struct Simulation {
     log_every: u64,
     payload_steps: Option<(u64, u64)>,
     failure_step: Option<u64>,
+    /// The allocator told of the rotor failure, which replaces `allocator` at it
+    /// (`rotor_failure.allocator_informed`); built with the simulation, so that a failure
+    /// the other rotors cannot fly is refused before the run.
+    informed_allocator: Option<AnyAllocator>,
     feed_forward: bool,
     /// What drives the rotors instead of the flight controller, while set.
     command: Option<ExternalCommand>,
@@ -477,6 +481,39 @@ pub(crate) fn number(x: f64) -> String {
     } else {
         format!("{x}")
     }
+}
+
+/// The allocator of `scenario` told that its rotor `failed` is gone: that rotor's speed
+/// bound drops to (almost) zero. Refused, naming the failure, where the other rotors
+/// cannot produce every control input (a quadrotor on three rotors).
+fn allocator_without(scenario: &Scenario, failed: usize) -> Result<AnyAllocator, SimError> {
+    let mut rotors = scenario.vehicle.rotors().to_vec();
+    let Some(rotor) = rotors.get_mut(failed) else {
+        // The scenario's check names a rotor index past the vehicle's.
+        return Err(invalid(
+            scenario,
+            format!("rotor_failure.rotor = {failed}: no such rotor"),
+        ));
+    };
+    rotor.speed_min_rad_s = 0.0;
+    rotor.speed_max_rad_s = 1e-6;
+    let name = scenario.vehicle.name();
+    let degraded = Vehicle::new(name, scenario.vehicle.body_urdf_path(), rotors);
+    let degraded = degraded.map_err(|e| {
+        let others = scenario.vehicle.rotor_count() - 1;
+        invalid(
+            scenario,
+            format!(
+                "rotor_failure (rotor {failed}, allocator_informed = true): the other \
+                 {others} rotors of '{name}' cannot give every control input, so no \
+                 allocator told of the failure can fly it ({e}); set \
+                 rotor_failure.allocator_informed = false to fly it with the allocator \
+                 not told"
+            ),
+        )
+    })?;
+    AnyAllocator::new(degraded.allocation().clone(), &scenario.file.allocator)
+        .map_err(|e| invalid(scenario, e.to_string()))
 }
 
 fn invalid(scenario: &Scenario, message: impl Into<String>) -> SimError {
@@ -849,6 +886,10 @@ impl Simulation {
             FlightController::new(controller_config, controller_mass).map_err(control_error)?;
         let allocator = AnyAllocator::new(sc.vehicle.allocation().clone(), &file.allocator)
             .map_err(|e| invalid(&sc, e.to_string()))?;
+        let informed_allocator = (file.rotor_failure.as_ref())
+            .filter(|f| f.allocator_informed)
+            .map(|f| allocator_without(&sc, f.rotor))
+            .transpose()?;
         let n_rotors = sc.vehicle.rotor_count();
         let rotors = RotorBank::new(sc.vehicle.clone(), &vec![0.0; n_rotors]);
         let start_position = Vector3::from(file.initial.position_m);
@@ -926,6 +967,7 @@ impl Simulation {
             log_every,
             payload_steps,
             failure_step: file.rotor_failure.as_ref().map(|f| step_of(f.at_s, step_s)),
+            informed_allocator,
             feed_forward,
             command: None,
             inputs: Vec::new(),
@@ -1604,20 +1646,8 @@ impl Simulation {
             return Ok(());
         };
         self.plant.rotors_mut().fail(f.rotor);
-        if f.allocator_informed {
-            // The allocator learns the rotor is gone: its speed bound drops to (almost) zero.
-            let mut rotors = self.scenario.vehicle.rotors().to_vec();
-            rotors[f.rotor].speed_min_rad_s = 0.0;
-            rotors[f.rotor].speed_max_rad_s = 1e-6;
-            let degraded = Vehicle::new(
-                self.scenario.vehicle.name(),
-                self.scenario.vehicle.body_urdf_path(),
-                rotors,
-            )
-            .map_err(|e| invalid(&self.scenario, e.to_string()))?;
-            self.allocator =
-                AnyAllocator::new(degraded.allocation().clone(), &self.scenario.file.allocator)
-                    .map_err(|e| invalid(&self.scenario, e.to_string()))?;
+        if let Some(informed) = self.informed_allocator.take() {
+            self.allocator = informed;
         }
         Ok(())
     }

@@ -3502,3 +3502,54 @@ fn rotors_at_their_limits_are_named_and_not_blamed_on_a_later_payload() {
         summary.warnings
     );
 }
+
+/// A failure the other rotors cannot fly, with the allocator told of it, is refused when
+/// the simulation is built, naming `rotor_failure` and the way out (it failed mid-run,
+/// with the rank message of a vehicle file's mistake); not told, the quadrotor flies on
+/// and falls.
+#[test]
+fn a_failure_three_rotors_cannot_fly_is_refused_before_the_run() {
+    let dir = temp_dir("quad-failure");
+    let rotor = |x: f64, y: f64, spin: &str| {
+        format!("[[rotors]]\nposition_m = [{x}, {y}, 0.0]\nspin = \"{spin}\"\n")
+    };
+    let quad = [
+        "name = \"quad\"\nbody_urdf = \"shipped:urdf/s1000_body.urdf\"\n".to_string(),
+        "[rotor_defaults]\nthrust_coefficient = 7.2e-5\ndrag_torque_coefficient = 1.8e-6\n\
+         time_constant_s = 0.03\nspeed_min_rad_s = 0.0\nspeed_max_rad_s = 900.0\n\
+         inertia_kg_m2 = 1.6e-4\n"
+            .to_string(),
+        rotor(0.35, -0.35, "ccw"),
+        rotor(0.35, 0.35, "cw"),
+        rotor(-0.35, 0.35, "ccw"),
+        rotor(-0.35, -0.35, "cw"),
+    ]
+    .concat();
+    std::fs::write(dir.join("quad.toml"), quad).unwrap();
+    let with_failure = |informed: bool| {
+        let failure = format!("f = {{ rotor = 0, at_s = 1.0, allocator_informed = {informed} }}");
+        let failure: toml::Table = toml::from_str(&failure).unwrap();
+        let vehicle = dir.join("quad.toml").display().to_string();
+        scenario(
+            "hover",
+            &[
+                ("vehicle", s(&vehicle)),
+                ("simulation.duration_s", Value::Float(3.0)),
+                ("rotor_failure", failure["f"].clone()),
+            ],
+        )
+    };
+    let e = Simulation::new(&with_failure(true))
+        .map(drop)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("rotor_failure (rotor 0, allocator_informed = true): the other 3 rotors of 'quad'")
+            && e.contains("rank 3 < 4")
+            && e.ends_with("set rotor_failure.allocator_informed = false to fly it with the allocator not told"),
+        "{e}"
+    );
+    let mut sim = Simulation::new(&with_failure(false)).unwrap();
+    let fell = sim.run_to_end().map(drop).unwrap_err().to_string();
+    assert!(fell.starts_with("simulation diverged at t = "), "{fell}");
+}
