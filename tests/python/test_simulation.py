@@ -297,6 +297,13 @@ def test_errors_map_to_their_classes(tmp_path) -> None:
     # When and what, as attributes: the message's time and text after it.
     assert f"at t = {diverged.value.time_s:.3f} s: {diverged.value.reason}" in str(diverged.value)
     assert 0 < diverged.value.time_s < 30 and "UAV tilted" in diverged.value.reason
+    # The run's warnings come as notes (shown under the message from Python 3.11).
+    with pytest.raises(aeromanip.DivergenceError) as sank:
+        aeromanip.run("pick-place", payload_kg=6.0, overrides={"limits.max_excursion_m": 3.0})
+    if hasattr(sank.value, "add_note"):
+        notes = sank.value.__notes__
+        assert notes == [f"warning: {w}" for w in sank.value.result.summary["warnings"]]
+        assert any("leaves out the payload (6 kg)" in n for n in notes), notes
     # The flight up to the failure comes with it, as the Simulator's result would be.
     partial = diverged.value.result
     # Its log ends at the divergence, with the state past the limit (it ended before).

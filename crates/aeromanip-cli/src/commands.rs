@@ -525,7 +525,8 @@ pub fn run(name: &str, args: &RunArgs) -> Result<(), CliError> {
 /// A run that diverged: the flight up to the failure goes to `NAME.diverged.mcap` beside
 /// the log asked for (never under the name asked for, which stays as it was), and with
 /// `--json` the summary so far, with the divergence, to standard output; the message
-/// says what was written.
+/// says what was written, and (without `--json`, whose summary holds them) the run's
+/// warnings on lines of their own: what led to the divergence is often there.
 fn diverged(
     sim: &Simulation,
     args: &RunArgs,
@@ -575,6 +576,10 @@ fn diverged(
         // The summary has the divergence (`diverged`), as the log's summary does.
         let text = serde_json::to_string_pretty(&summary).unwrap_or_default() + "\n";
         let _ = emit_after(&text, &[]);
+    } else {
+        for warning in &summary.warnings {
+            message += &format!("\n  warning: {warning}");
+        }
     }
     CliError::Diverged(message)
 }

@@ -447,6 +447,47 @@ const DIVERGING: [&str; 5] = [
     "simulation.control_rate_hz=10",
 ];
 
+/// A diverged run's message ends with the run's warnings, one a line: what led to it (a
+/// payload the altitude loop could not lift) was only in `--json`'s summary.
+#[test]
+fn a_diverged_run_says_its_warnings() {
+    let dir = scratch("diverged-warnings");
+    let args = [
+        "pick-place",
+        "--payload",
+        "6",
+        "--set",
+        "limits.max_excursion_m=3",
+        "--no-log",
+    ];
+    let o = aeromanip(&args, &dir);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(3), "{err}");
+    let lines: Vec<&str> = err.lines().collect();
+    assert!(
+        lines[0].starts_with("error: simulation diverged at t = "),
+        "{err}"
+    );
+    let altitude = "  warning: the altitude loop's command was at its upper limit";
+    assert!(
+        lines[1..].iter().all(|l| l.starts_with("  warning: ")),
+        "{err}"
+    );
+    assert!(
+        lines
+            .iter()
+            .any(|l| l.starts_with(altitude) && l.contains("leaves out the payload (6 kg)")),
+        "{err}"
+    );
+    let o = aeromanip(&[&args[..], &["--json"]].concat(), &dir);
+    assert_eq!(
+        stderr(&o).lines().count(),
+        1,
+        "the summary has them: {}",
+        stderr(&o)
+    );
+}
+
 /// A diverged run exits 3 and leaves nothing under the names asked for; its flight up to
 /// the failure goes beside them (`run.diverged.mcap`, `run.diverged.svg`: there used to
 /// be nothing to look at, and the plot went unsaid), and `--json` gives the summary so

@@ -131,11 +131,19 @@ fn with_run_so_far(py: Python<'_>, e: PyErr, sim: &Simulation) -> PyErr {
 }
 
 /// `e` with `so_far` as its `result` when it is a `DivergenceError` (a run that diverged
-/// in a batch or a comparison).
+/// in a batch or a comparison), and the run's warnings as notes of the exception (shown
+/// under its message from Python 3.11): what led to the divergence, such as a loop at its
+/// limits, is often there.
 fn with_result(py: Python<'_>, e: PyErr, so_far: Option<PyRunResult>) -> PyErr {
     if let (true, Some(so_far)) = (e.is_instance_of::<DivergenceError>(py), so_far) {
+        let value = e.value(py);
+        for warning in &so_far.result.summary.warnings {
+            if value.hasattr("add_note").unwrap_or(false) {
+                let _ = value.call_method1("add_note", (format!("warning: {warning}"),));
+            }
+        }
         if let Ok(result) = Bound::new(py, so_far) {
-            let _ = e.value(py).setattr("result", result);
+            let _ = value.setattr("result", result);
         }
     }
     e
