@@ -483,6 +483,15 @@ pub(crate) fn number(x: f64) -> String {
     }
 }
 
+/// How far past its position limits a joint may go unremarked: a thousandth of its range
+/// (0.15 mm on a 0.15 m slider, 0.2° on a 200° joint), or of a unit (1 mm, 1 mrad) where a
+/// side is unlimited. A trajectory may end on its limit, which a servo overshoots by its
+/// tracking error, and RK4 by round-off.
+fn limit_tolerance(lower: f64, upper: f64) -> f64 {
+    let span = upper - lower;
+    1e-3 * if span.is_finite() { span } else { 1.0 }
+}
+
 /// The allocator of `scenario` told that its rotor `failed` is gone: that rotor's speed
 /// bound drops to (almost) zero. Refused, naming the failure, where the other rotors
 /// cannot produce every control input (a quadrotor on three rotors).
@@ -2158,8 +2167,7 @@ impl Simulation {
         };
         for (j, (&x, &(lower, upper, _))) in q.iter().zip(&self.position_limits).enumerate() {
             let excess = (lower - x).max(x - upper);
-            // Past round-off: a trajectory may end on its limit.
-            if excess > 1e-9 * (1.0 + x.abs()) && excess > self.range_watch.excess {
+            if excess > limit_tolerance(lower, upper) && excess > self.range_watch.excess {
                 self.range_watch = RangeWatch {
                     excess,
                     joint: j,

@@ -3311,6 +3311,29 @@ fn a_servo_arm_past_its_effort_and_position_limits_is_warned_of() {
         "joint 'slider' went past its position limits [0, 0.3] m to {x:.4} m at t = 8.000 s"
     );
     assert!(w.iter().any(|w| w.starts_with(&past)), "{w:?}");
+    // Strong enough, it ends on its lower limit within its tracking error, past it by
+    // more than round-off but far less than its range: no warning (it warned of
+    // "-0.0000 m").
+    std::fs::write(
+        dir.join("strong.urdf"),
+        urdf.replace(r#"effort="3""#, r#"effort="300""#),
+    )
+    .unwrap();
+    let strong = sc.with_overrides(&[("arm".into(), s(dir.join("strong.urdf").to_str().unwrap()))]);
+    let (summary, log) = run(&strong.unwrap());
+    let lowest = log
+        .joint_position_rad
+        .iter()
+        .fold(f64::INFINITY, |a, &b| a.min(b));
+    assert!(-3e-4 < lowest && lowest < -1e-9, "{lowest}");
+    assert!(
+        !summary
+            .warnings
+            .iter()
+            .any(|w| w.contains("position limits")),
+        "{:?}",
+        summary.warnings
+    );
     // A servo arm that keeps up warns of neither.
     let sc = scenario("pick-place", &[("simulation.arm_drive", s("servo"))]);
     let (summary, _) = run(&sc);
