@@ -909,6 +909,12 @@ impl Scenario {
         file
     }
 
+    /// The vehicle file's path as [`Scenario::to_toml`] names it (`shipped:…` for a shipped
+    /// one), for messages about the vehicle.
+    pub fn vehicle_path(&self) -> String {
+        portable_path(&self.vehicle_origin)
+    }
+
     /// Re-loads the vehicle and URDFs after `file` was changed (by overrides).
     pub fn with_file(&self, file: ScenarioFile) -> Result<Self, ScenarioError> {
         Self::resolve(

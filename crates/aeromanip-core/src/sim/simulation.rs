@@ -545,10 +545,11 @@ fn check_motor_lags(sc: &Scenario, step_s: f64) -> Result<(), SimError> {
             return Err(invalid(
                 sc,
                 format!(
-                    "vehicle rotors[{i}].time_constant_s = {} s is too fast for \
-                     simulation.step_s = {} s: RK4 is unstable on a lag shorter than \
-                     step / {RK4_LAG_STEP_LIMIT}; use a step of at most {:.3e} s, or \
-                     time_constant_s = 0 for a motor without lag",
+                    "vehicle '{}': rotor {i}'s time_constant_s = {} s (its [[rotors]] entry's \
+                     or rotor_defaults') is too fast for simulation.step_s = {} s: RK4 is \
+                     unstable on a lag shorter than step / {RK4_LAG_STEP_LIMIT}; use a step \
+                     of at most {:.3e} s, or time_constant_s = 0 for a motor without lag",
+                    sc.vehicle_path(),
                     number(tau),
                     number(step_s),
                     RK4_LAG_STEP_LIMIT * tau
