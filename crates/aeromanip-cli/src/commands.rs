@@ -252,7 +252,7 @@ fn load_scenario(
     name: &str,
     args: &RunArgs,
 ) -> Result<(Scenario, Vec<(String, toml::Value)>), CliError> {
-    let scenario = scenario_named(name)?;
+    let (scenario, logged) = scenario_named(name)?;
     let named = args.scenario.allocator.map(|a| match a {
         AllocatorArg::Pinv => NamedAllocator::PseudoInverse,
         AllocatorArg::Qp => NamedAllocator::Qp,
@@ -261,28 +261,53 @@ fn load_scenario(
         with_named_allocator(&scenario.file.allocator, named, overrides(args)?).map_err(bad)?;
     let applied = scenario.with_overrides(&overrides);
     let applied = applied.map_err(|e| in_named_option(e, &scenario, args))?;
+    if logged {
+        note_each(&aeromanip_cli::mcap_info::changed_copy_notes(&applied));
+    }
     Ok((applied, overrides))
 }
 
-/// The scenario `name` names: a shipped one, a scenario file, the scenario an MCAP log of
-/// aeromanip's ran (its `aeromanip.scenario` record: every setting, overrides applied), or
-/// for `-` the scenario TOML on standard input (its relative paths relative to the
-/// working directory).
-fn scenario_named(name: &str) -> Result<Scenario, CliError> {
-    if name == STDIN {
-        let text = std::io::read_to_string(io::stdin())
-            .map_err(|e| bad(format!("cannot read the scenario on standard input: {e}")))?;
-        return Scenario::from_toml_text(&text, STDIN_NAME).map_err(bad);
+/// Each of `notes` on standard error, a line each.
+fn note_each(notes: &[String]) {
+    for note in notes {
+        let _ = writeln!(io::stderr(), "note: {note}");
     }
-    match aeromanip_cli::mcap_info::logged_scenario(name) {
+}
+
+/// The scenario `name` names, and whether a log's record made it: a shipped one, a
+/// scenario file, the scenario an MCAP log of aeromanip's ran (its `aeromanip.scenario`
+/// record: every setting, overrides applied), or for `-` what is on standard input, a
+/// scenario's TOML (its relative paths relative to the working directory) or a log.
+fn scenario_named(name: &str) -> Result<(Scenario, bool), CliError> {
+    let logged = match name {
+        STDIN => {
+            let mut bytes = Vec::new();
+            let read = io::Read::read_to_end(&mut io::stdin(), &mut bytes);
+            read.map_err(|e| bad(format!("cannot read standard input: {e}")))?;
+            if !aeromanip_cli::mcap_info::is_mcap(&bytes) {
+                let text = String::from_utf8(bytes).map_err(|e| {
+                    bad(format!(
+                        "standard input is not a scenario's TOML, nor an MCAP log: byte {} is \
+                         not UTF-8",
+                        e.utf8_error().valid_up_to()
+                    ))
+                })?;
+                let scenario = Scenario::from_toml_text(&text, STDIN_NAME).map_err(bad)?;
+                return Ok((scenario, false));
+            }
+            Some(aeromanip_cli::mcap_info::logged_scenario_of(
+                STDIN_NAME, &bytes,
+            ))
+        }
+        _ => aeromanip_cli::mcap_info::logged_scenario(name),
+    };
+    match logged {
         Some(logged) => {
             let logged = logged.map_err(bad)?;
-            for note in &logged.notes {
-                let _ = writeln!(io::stderr(), "note: {note}");
-            }
-            Ok(logged.scenario)
+            note_each(&logged.notes);
+            Ok((logged.scenario, true))
         }
-        None => Scenario::load(shipped_alias(name)).map_err(bad),
+        None => Ok((Scenario::load(shipped_alias(name)).map_err(bad)?, false)),
     }
 }
 

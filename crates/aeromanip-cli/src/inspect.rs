@@ -43,8 +43,9 @@ enum Subject {
 }
 
 /// The file `inspect` is given (`-`: standard input), loaded: a shipped scenario's name
-/// (or `shipped:` name) first, as `run` takes it; an MCAP log by its magic bytes; a URDF by its extension or
-/// its first `<`; a vehicle file by its `rotors` or `body_urdf`; else a scenario.
+/// (or `shipped:` name) first, as `run` takes it; an MCAP log by its magic bytes; a URDF
+/// by its extension or its first `<`; a vehicle file by its `rotors` or `body_urdf`; else
+/// a scenario.
 fn subject(file: &str) -> Result<Subject, String> {
     let path = Path::new(file);
     let scenario = |name: &str| {
@@ -83,6 +84,14 @@ fn subject(file: &str) -> Result<Subject, String> {
         }
         Err(e) => return Err(format!("cannot read '{file}': {e}")),
     };
+    let stdin = file == crate::commands::STDIN;
+    let (file, path) = match stdin {
+        true => (
+            crate::commands::STDIN_NAME,
+            Path::new(crate::commands::STDIN_NAME),
+        ),
+        false => (file, path),
+    };
     let extension = path.extension().map(|e| e.to_string_lossy().to_lowercase());
     if bytes.starts_with(MCAP_MAGIC) {
         return Ok(Subject::Log(bytes));
@@ -118,8 +127,12 @@ fn subject(file: &str) -> Result<Subject, String> {
         let vehicle = Vehicle::from_file_text(&text, path).map_err(|e| e.to_string())?;
         return Ok(Subject::Vehicle(Box::new(vehicle)));
     }
-    let sc = Scenario::from_file_text(&text, path).map_err(|e| e.to_string())?;
-    Ok(Subject::Scenario(Box::new(sc)))
+    // Text without a file: its relative paths are relative to the working directory.
+    let sc = match stdin {
+        true => Scenario::from_toml_text(&text, file),
+        false => Scenario::from_file_text(&text, path),
+    };
+    Ok(Subject::Scenario(Box::new(sc.map_err(|e| e.to_string())?)))
 }
 
 /// A URDF's model: a rigid robot (no moving joint) is an airframe or a load, on a floating
@@ -153,9 +166,19 @@ fn fixed_root(src: &UrdfSource, file: &str) -> Result<(String, f64), String> {
     Ok((root.to_string(), every_inertial))
 }
 
+/// The name `inspect` gives `file` in what it prints: standard input's for `-`.
+fn shown(file: &str) -> &str {
+    match file == crate::commands::STDIN {
+        true => crate::commands::STDIN_NAME,
+        false => file,
+    }
+}
+
 /// `inspect`: a URDF, a vehicle file, a scenario, or an MCAP log.
 pub fn inspect_text(file: &str) -> Result<Inspected, String> {
-    match subject(file)? {
+    let subject = subject(file)?;
+    let file = shown(file);
+    match subject {
         Subject::Scenario(sc) => scenario_text(&sc).map(Into::into),
         Subject::Urdf(urdf) => urdf_text(file, &urdf.0, &urdf.1).map(Into::into),
         Subject::Vehicle(vehicle) => {
@@ -174,7 +197,9 @@ pub fn inspect_text(file: &str) -> Result<Inspected, String> {
 /// `kind` (`scenario`, `urdf`, `vehicle`, `log`), and the problem found (a vehicle whose
 /// airframe does not load: its `airframe.error`).
 pub fn inspect_json(file: &str) -> Result<(Value, Option<String>), String> {
-    let value = match subject(file)? {
+    let subject = subject(file)?;
+    let file = shown(file);
+    let value = match subject {
         Subject::Scenario(sc) => scenario_json(&sc)?,
         Subject::Urdf(urdf) => urdf_json(file, &urdf.0, &urdf.1)?,
         Subject::Vehicle(vehicle) => {
@@ -465,24 +490,27 @@ fn model_json(model: &Model) -> Value {
     })
 }
 
+/// A joint: its type, axis and limits, each key with its unit (a revolute joint's in
+/// rad, N·m and rad/s, a prismatic one's in m, N and m/s).
 fn joint_json(j: &Joint) -> Value {
-    let (kind, axis) = match &j.kind {
+    let (kind, axis, [position, effort, speed]) = match &j.kind {
         JointKind::Free => return json!({ "name": j.name, "type": "free" }),
-        JointKind::Revolute { axis } if unlimited_position(j) => ("continuous", axis),
-        JointKind::Revolute { axis } => ("revolute", axis),
-        JointKind::Prismatic { axis } => ("prismatic", axis),
+        JointKind::Revolute { axis } if unlimited_position(j) => ("continuous", axis, ANGULAR),
+        JointKind::Revolute { axis } => ("revolute", axis, ANGULAR),
+        JointKind::Prismatic { axis } => ("prismatic", axis, LINEAR),
     };
     let l = &j.limits;
-    json!({
-        "name": j.name,
-        "type": kind,
-        "axis": vector(axis),
-        "lower": finite(l.lower),
-        "upper": finite(l.upper),
-        "effort": finite(l.effort),
-        "velocity": finite(l.velocity),
-    })
+    let mut value = json!({ "name": j.name, "type": kind, "axis": vector(axis) });
+    value[format!("lower_limit_{position}")] = finite(l.lower);
+    value[format!("upper_limit_{position}")] = finite(l.upper);
+    value[format!("effort_limit_{effort}")] = finite(l.effort);
+    value[format!("velocity_limit_{speed}")] = finite(l.velocity);
+    value
 }
+
+/// The unit suffixes of a joint's position, effort and speed keys.
+const ANGULAR: [&str; 3] = ["rad", "n_m", "rad_s"];
+const LINEAR: [&str; 3] = ["m", "n", "m_s"];
 
 /// A vehicle's rotors (positions in the body frame about the CoM, m) and their limits.
 fn vehicle_json(v: &Vehicle) -> Value {
@@ -504,7 +532,7 @@ fn vehicle_json(v: &Vehicle) -> Value {
     json!({
         "name": v.name(),
         "rotor_count": v.rotor_count(),
-        "max_thrust_N": v.max_thrust_N(),
+        "max_thrust_n": v.max_thrust_N(),
         "rotors": rotors,
     })
 }

@@ -37,10 +37,24 @@ struct LogInfo {
 pub struct LoggedScenario {
     /// The scenario, its user's files read from the log's copies.
     pub scenario: aeromanip_core::sim::Scenario,
-    /// Why the run made again may differ from the logged one, or what it reads from the
-    /// log instead of from disk: another version of aeromanip wrote the log; a file it
-    /// ran on has changed on disk since (the log's copy is run).
+    /// Why the run made again may differ from the logged one: another version of
+    /// aeromanip wrote the log, or one that kept no copies of the user's files (they are
+    /// read from disk as they are now). See also [`changed_copy_notes`].
     pub notes: Vec<String>,
+}
+
+/// For a scenario made again from a log (after any overrides): each of the user's files
+/// it read from the log's copy that differs on disk now, which the run does not read.
+pub fn changed_copy_notes(scenario: &aeromanip_core::sim::Scenario) -> Vec<String> {
+    (scenario.files_read_from_record())
+        .filter(|(path, text)| std::fs::read_to_string(path).is_ok_and(|now| now != *text))
+        .map(|(path, _)| {
+            format!(
+                "'{}' has changed since the log was written: the run reads the log's copy of it",
+                path.display()
+            )
+        })
+        .collect()
 }
 
 /// The scenario the MCAP log at `name` ran, when `name` is a file ending in `.mcap`
@@ -55,15 +69,33 @@ pub fn logged_scenario(name: &str) -> Option<Result<LoggedScenario, String>> {
     }
     let loaded = std::fs::read(path)
         .map_err(|e| format!("cannot read '{name}': {e}"))
-        .and_then(|bytes| scenario_record(name, &bytes))
-        .and_then(|record| {
-            let source = format!("{name} (the scenario it ran)");
-            let notes = record.notes(name);
-            aeromanip_core::sim::Scenario::from_record(&record.toml, &source, record.files)
-                .map(|scenario| LoggedScenario { scenario, notes })
-                .map_err(|e| e.to_string())
-        });
+        .and_then(|bytes| logged_scenario_of(name, &bytes));
     Some(loaded)
+}
+
+/// Whether `bytes` start as an MCAP file does (a log, perhaps cut short).
+pub fn is_mcap(bytes: &[u8]) -> bool {
+    bytes.starts_with(MAGIC)
+}
+
+/// The scenario the MCAP log `bytes`, named `name` in messages, ran (see
+/// [`logged_scenario`]): for a log that is no file (on standard input).
+pub fn logged_scenario_of(name: &str, bytes: &[u8]) -> Result<LoggedScenario, String> {
+    scenario_record(name, bytes).and_then(|record| {
+        let source = format!("{name} (the scenario it ran)");
+        let mut notes = record.version_notes(name);
+        let copies = !record.files.is_empty();
+        let scenario =
+            aeromanip_core::sim::Scenario::from_record(&record.toml, &source, record.files)
+                .map_err(|e| e.to_string())?;
+        if !copies && !scenario.source_files.is_empty() {
+            notes.push(format!(
+                "the log '{name}' holds no copies of the files it ran on (an older \
+                     aeromanip wrote it): they are read from disk, as they are now"
+            ));
+        }
+        Ok(LoggedScenario { scenario, notes })
+    })
 }
 
 /// A log's record of the scenario it ran.
@@ -76,27 +108,18 @@ struct ScenarioRecord {
 }
 
 impl ScenarioRecord {
-    /// What [`LoggedScenario::notes`] tells of making the run of the log `file` again.
-    fn notes(&self, file: &str) -> Vec<String> {
+    /// The note that another version of aeromanip wrote the log `file`, if one did.
+    fn version_notes(&self, file: &str) -> Vec<String> {
         let this = env!("CARGO_PKG_VERSION");
-        let mut notes = Vec::new();
-        if let Some(version) = self.version.as_deref().filter(|v| *v != this) {
-            notes.push(format!(
-                "the log '{file}' was written by aeromanip {version}, and this is {this}: \
-                 the run made again may differ"
-            ));
-        }
-        for (path, text) in &self.files {
-            let changed = std::fs::read_to_string(path).is_ok_and(|now| now != *text);
-            if changed {
-                notes.push(format!(
-                    "'{}' has changed since the log was written: the run reads the log's \
-                     copy of it",
-                    path.display()
-                ));
-            }
-        }
-        notes
+        let other = self.version.as_deref().filter(|v| *v != this);
+        (other.into_iter())
+            .map(|version| {
+                format!(
+                    "the log '{file}' was written by aeromanip {version}, and this is \
+                     {this}: the run made again may differ"
+                )
+            })
+            .collect()
     }
 }
 
@@ -474,35 +497,22 @@ mod tests {
         assert_eq!(seconds(12_345_600_000), "12.3456");
     }
 
-    /// Making a log's run again names what may make it differ: another version wrote the
-    /// log; a file on disk differs from the log's copy (one that is not there, or the same,
-    /// is no news).
+    /// A log another version of aeromanip wrote says so when its run is made again.
     #[test]
-    fn a_record_notes_another_version_and_a_changed_file() {
-        let dir = std::env::temp_dir().join(format!("aeromanip-notes-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        let [same, changed, gone] = ["same.urdf", "changed.urdf", "gone.urdf"].map(|n| dir.join(n));
-        std::fs::write(&same, "<robot/>").unwrap();
-        std::fs::write(&changed, "<robot name='new'/>").unwrap();
-        let files = [&same, &changed, &gone].map(|p| (p.clone(), "<robot/>".to_string()));
+    fn a_record_of_another_version_says_so() {
         let record = |version: &str| ScenarioRecord {
             toml: String::new(),
-            files: files.clone().into_iter().collect(),
+            files: Default::default(),
             version: Some(version.into()),
         };
-        let notes = record(env!("CARGO_PKG_VERSION")).notes("x.mcap");
-        let want = format!(
-            "'{}' has changed since the log was written: the run reads the log's copy of it",
-            changed.display()
-        );
-        assert_eq!(notes, std::slice::from_ref(&want));
-        let notes = record("0.0.1").notes("x.mcap");
+        assert!(record(env!("CARGO_PKG_VERSION"))
+            .version_notes("x.mcap")
+            .is_empty());
         let this = env!("CARGO_PKG_VERSION");
         let version = format!(
             "the log 'x.mcap' was written by aeromanip 0.0.1, and this is {this}: the run made \
              again may differ"
         );
-        assert_eq!(notes, [version, want]);
-        std::fs::remove_dir_all(&dir).unwrap();
+        assert_eq!(record("0.0.1").version_notes("x.mcap"), [version]);
     }
 }

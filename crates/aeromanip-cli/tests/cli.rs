@@ -1503,8 +1503,9 @@ fn named_options_win_over_set_of_the_same_field() {
     }
 }
 
-/// `-` is standard input: `run -` and `compare -` run the scenario TOML piped in (its
-/// relative paths from the working directory), `inspect -` tells its kind as for a file.
+/// `-` is standard input: `run -` and `compare -` run the scenario TOML (its relative
+/// paths from the working directory) or the log piped in, `inspect -` tells its kind as
+/// for a file.
 #[test]
 fn a_dash_reads_the_scenario_from_standard_input() {
     let dir = scratch("stdin-dash");
@@ -1550,8 +1551,17 @@ fn a_dash_reads_the_scenario_from_standard_input() {
     let o = aeromanip_fed(&["inspect", "-"], &dir, toml.as_bytes());
     let text = String::from_utf8_lossy(&o.stdout);
     assert!(
-        text.starts_with("scenario hover (-)") && text.contains("8 rotors"),
+        text.starts_with("scenario hover (<stdin>)") && text.contains("8 rotors"),
         "{text}"
+    );
+    // A log piped in runs its scenario again, as `run LOG.mcap` does.
+    let log = std::fs::read(dir.join("piped.mcap")).unwrap();
+    let again = ["run", "-", "--out", "again.mcap", "--quiet"];
+    let o = aeromanip_fed(&again, &dir, &log);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        std::fs::read(dir.join("again.mcap")).unwrap() == log,
+        "the logs differ"
     );
     let o = aeromanip_fed(&["run", "-", "--no-log"], &dir, b"name = 3");
     let e = refused(&o);
@@ -1586,11 +1596,13 @@ fn inspect_json_gives_each_kind_in_si_units() {
         (joint["type"].as_str(), arm["model"]["nv"].as_u64()),
         (Some("revolute"), Some(3))
     );
+    let limit = |key: &str| joint[key].as_f64();
     assert_eq!(
-        joint["lower"].as_f64(),
+        limit("lower_limit_rad"),
         Some(-100f64.to_radians()),
         "{joint}"
     );
+    assert_eq!(limit("effort_limit_n_m"), Some(6.0), "{joint}");
     let scenario = json_of(&["pick-place"]);
     assert_eq!(scenario["kind"], "scenario");
     assert_eq!(scenario["model"]["nv"], 9);
@@ -1611,7 +1623,7 @@ fn inspect_json_gives_each_kind_in_si_units() {
     let joint = json_of(&["spin.urdf"])["model"]["joints"][0].clone();
     assert_eq!(joint["type"], "continuous");
     assert!(
-        joint["lower"].is_null() && joint["upper"].is_null(),
+        joint["lower_limit_rad"].is_null() && joint["upper_limit_rad"].is_null(),
         "{joint}"
     );
     let o = aeromanip(
@@ -1957,6 +1969,22 @@ fn a_log_runs_again_from_its_copies_of_the_users_files() {
         stderr(&o)
     );
     assert!(read("first.mcap") == read("again.mcap"), "the logs differ");
+    // An arm the rerun's own override names is read where it names it: the edited run.
+    let named = [
+        "run",
+        "first.mcap",
+        "--set",
+        "arm=my_arm.urdf",
+        "--out",
+        "named.mcap",
+    ];
+    let o = aeromanip(&[&named[..], &["--quiet"]].concat(), &dir);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(stderr(&o), "", "no copy was read");
+    assert!(
+        read("named.mcap") == read("edited.mcap"),
+        "not the edited run"
+    );
     std::fs::remove_file(dir.join("my_arm.urdf")).unwrap();
     let o = aeromanip(
         &["run", "first.mcap", "--out", "moved.mcap", "--quiet"],
@@ -1974,6 +2002,53 @@ fn a_log_runs_again_from_its_copies_of_the_users_files() {
         "{text}"
     );
     assert!(!text.contains("<mass"), "the copy is printed: {text}");
+}
+
+/// Files reached through symbolic links are found again from a log's copies with the
+/// links gone (as on another machine): a vehicle file that is a link, whose airframe is
+/// beside the file it links to, through a linked folder.
+#[test]
+fn a_log_runs_again_from_copies_of_files_reached_through_links() {
+    let dir = scratch("rerun-links");
+    let assets = concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets");
+    for folder in ["store", "elsewhere", "proj"] {
+        std::fs::create_dir_all(dir.join(folder)).unwrap();
+    }
+    let vehicle = std::fs::read_to_string(format!("{assets}/vehicles/s1000.toml")).unwrap();
+    let line = vehicle
+        .lines()
+        .find(|l| l.starts_with("body_urdf"))
+        .unwrap();
+    let vehicle = vehicle.replace(line, "body_urdf = \"models/body.urdf\"");
+    std::fs::write(dir.join("store/v.toml"), vehicle).unwrap();
+    let body = format!("{assets}/urdf/s1000_body.urdf");
+    std::fs::copy(body, dir.join("elsewhere/body.urdf")).unwrap();
+    std::os::unix::fs::symlink("../elsewhere", dir.join("store/models")).unwrap();
+    std::os::unix::fs::symlink("../store/v.toml", dir.join("proj/v.toml")).unwrap();
+    let proj = dir.join("proj");
+    let args = [
+        "hover",
+        "--duration",
+        "0.2",
+        "--set",
+        "vehicle=v.toml",
+        "--out",
+        "first.mcap",
+    ];
+    let o = aeromanip(&[&args[..], &["--quiet"]].concat(), &proj);
+    assert!(o.status.success(), "{}", stderr(&o));
+    for gone in ["store", "elsewhere"] {
+        std::fs::remove_dir_all(dir.join(gone)).unwrap();
+    }
+    std::fs::remove_file(proj.join("v.toml")).unwrap();
+    let o = aeromanip(
+        &["run", "first.mcap", "--out", "again.mcap", "--quiet"],
+        &proj,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(stderr(&o), "");
+    let read = |name: &str| std::fs::read(proj.join(name)).unwrap();
+    assert!(read("first.mcap") == read("again.mcap"), "the logs differ");
 }
 
 /// `run LOG.mcap` runs again the scenario a log recorded, overrides included: the same

@@ -13,11 +13,23 @@ use crate::model::{joint::quaternion_rotate_body, JointKind, Model};
 use nalgebra::Vector3;
 use thiserror::Error;
 
+/// A run's time `t` (s) in a message: three decimals, or as many more as it has to the
+/// nanosecond. A state that is no longer finite is found at an RK4 stage, half a step
+/// into it (0.0005 s, which three decimals made 0.001 s, the summary's `time_s` not).
+pub fn time_text(t: f64) -> String {
+    let mut text = format!("{t:.9}");
+    let three_decimals = text.find('.').map_or(text.len(), |dot| dot + 4);
+    while text.len() > three_decimals && text.ends_with('0') {
+        text.pop();
+    }
+    text
+}
+
 /// Why a step failed.
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum StepError {
     /// A state or a derivative became NaN or infinite.
-    #[error("simulation diverged at t = {time_s:.6} s: {quantity}[{index}] = {value}")]
+    #[error("simulation diverged at t = {} s: {quantity}[{index}] = {value}", time_text(*time_s))]
     Diverged {
         time_s: f64,
         quantity: &'static str,
@@ -25,7 +37,7 @@ pub enum StepError {
         value: f64,
     },
     /// The dynamics could not be evaluated (e.g. a singular inertia).
-    #[error("dynamics failed at t = {time_s:.6} s: {reason}")]
+    #[error("dynamics failed at t = {} s: {reason}", time_text(*time_s))]
     Dynamics { time_s: f64, reason: String },
 }
 
@@ -633,6 +645,6 @@ mod tests {
         let err = parts(&[1.0; 5], &[3.0, 4.0, f64::NEG_INFINITY]).unwrap_err();
         let message = err.to_string();
         assert!(message.contains("dx[2] = -inf"), "{message}");
-        assert!(message.contains("t = 2.500000 s"), "{message}");
+        assert!(message.contains("t = 2.500 s"), "{message}");
     }
 }

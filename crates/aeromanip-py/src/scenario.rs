@@ -113,29 +113,36 @@ pub fn scenario_arg(
     kwargs: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<Scenario> {
     let (list, named_allocator) = collect_overrides(overrides, kwargs)?;
-    let base = if let Ok(s) = obj.cast::<PyScenario>() {
-        s.borrow().scenario.clone()
+    let py = obj.py();
+    let (base, logged) = if let Ok(s) = obj.cast::<PyScenario>() {
+        (s.borrow().scenario.clone(), false)
     } else {
         let text = name_or_path(obj)?;
-        let py = obj.py();
         // An MCAP log of aeromanip's: the scenario it ran.
         match py.detach(|| aeromanip_cli::mcap_info::logged_scenario(&text)) {
             Some(logged) => {
                 let logged = logged.map_err(crate::errors::ScenarioError::new_err)?;
                 warn_each(py, &logged.notes)?;
-                logged.scenario
+                (logged.scenario, true)
             }
-            None => py.detach(|| Scenario::load(&text)).map_err(to_py_err)?,
+            None => (
+                py.detach(|| Scenario::load(&text)).map_err(to_py_err)?,
+                false,
+            ),
         }
     };
     let list =
         with_named_allocator(&base.file.allocator, named_allocator, list).map_err(to_py_err)?;
-    if list.is_empty() {
-        Ok(base)
-    } else {
-        let py = obj.py();
-        py.detach(|| base.with_overrides(&list)).map_err(to_py_err)
+    let scenario = match list.is_empty() {
+        true => base,
+        false => py
+            .detach(|| base.with_overrides(&list))
+            .map_err(to_py_err)?,
+    };
+    if logged {
+        warn_each(py, &aeromanip_cli::mcap_info::changed_copy_notes(&scenario))?;
     }
+    Ok(scenario)
 }
 
 /// Each of `notes` as a `UserWarning` (of the caller's line).

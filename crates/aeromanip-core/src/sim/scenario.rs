@@ -951,7 +951,42 @@ impl Scenario {
             });
         }
         file.set_all(overrides)?;
-        self.with_file(file)
+        Self::resolve(
+            file,
+            self.source_name.clone(),
+            self.origin.clone(),
+            self.pins_kept_by(overrides),
+        )
+    }
+
+    /// The pinned files that stay pinned under `overrides`: a file an override names is
+    /// read where it names it (the user typed it), so an `arm` override unpins the arm,
+    /// and a `vehicle` override the vehicle file and its airframe.
+    fn pins_kept_by(&self, overrides: &[(String, toml::Value)]) -> Arc<SourceFiles> {
+        let named = |key: &str| overrides.iter().any(|(k, _)| k == key);
+        let (arm, vehicle) = (named("arm"), named("vehicle"));
+        if !arm && !vehicle {
+            return self.pinned_files.clone();
+        }
+        let arm_path = match &self.arm_origin {
+            Some(ScenarioOrigin::File(path)) => Some(path),
+            _ => None,
+        };
+        let kept = (self.pinned_files.iter())
+            .filter(|(path, _)| match arm_path == Some(*path) {
+                true => !arm,
+                false => !vehicle,
+            })
+            .map(|(path, text)| (path.clone(), text.clone()));
+        Arc::new(kept.collect())
+    }
+
+    /// The user's files this scenario read from its record instead of from disk
+    /// ([`Scenario::from_record`]), by path, with the text read.
+    pub fn files_read_from_record(&self) -> impl Iterator<Item = (&Path, &str)> {
+        (self.source_files.iter())
+            .filter(|(path, _)| self.pinned_files.contains_key(*path))
+            .map(|(path, text)| (path.as_path(), text.as_str()))
     }
 
     /// `value` of the override `key`, a relative `arm` or `vehicle` path made absolute
@@ -1116,9 +1151,9 @@ impl<'p> FileReader<'p> {
         }
     }
 
-    /// The text of the user's file at `path`.
-    fn read_user_file(&mut self, path: &Path) -> std::io::Result<String> {
-        let key = record_path(path);
+    /// The text of the user's file at `path`, kept under `key`: the path a scenario made
+    /// again from its record reads it at ([`FileReader::read_relative`]).
+    fn read_user_file(&mut self, path: &Path, key: PathBuf) -> std::io::Result<String> {
         let text = match self.pinned.get(&key) {
             Some(text) => text.clone(),
             None => std::fs::read_to_string(path)?,
@@ -1166,22 +1201,34 @@ impl<'p> FileReader<'p> {
                     format!("{p} (shipped)"),
                     ScenarioOrigin::Embedded(p),
                 )),
-                None => (self.read_user_file(Path::new(relative)))
-                    .map(|text| {
-                        let found = ScenarioOrigin::File(absolute(Path::new(relative)));
-                        (text, relative.to_string(), found)
-                    })
-                    .map_err(|e| {
-                        missing(format!(
-                            "no shipped asset '{p}', and the file '{relative}' cannot be read: {e}"
-                        ))
-                    }),
+                None => (self
+                    .read_user_file(Path::new(relative), record_path(Path::new(relative))))
+                .map(|text| {
+                    let found = ScenarioOrigin::File(record_path(Path::new(relative)));
+                    (text, relative.to_string(), found)
+                })
+                .map_err(|e| {
+                    missing(format!(
+                        "no shipped asset '{p}', and the file '{relative}' cannot be read: {e}"
+                    ))
+                }),
             },
-            ScenarioOrigin::File(p) => match self.read_user_file(&p) {
+            // Found at its record path, which the TOML names and the paths in it are relative
+            // to, so that a run made again from the record reads the same files. A path a
+            // file names (the vehicle's `body_urdf`) is kept as derived from that file's
+            // record path: where the file is not (another machine), it can be derived the
+            // same way, not resolved.
+            ScenarioOrigin::File(p) => match self.read_user_file(
+                &p,
+                match field {
+                    "vehicle.body_urdf" => absolute(&p),
+                    _ => record_path(&p),
+                },
+            ) {
                 Ok(text) => Ok((
                     text,
                     p.display().to_string(),
-                    ScenarioOrigin::File(absolute(&p)),
+                    ScenarioOrigin::File(record_path(&p)),
                 )),
                 Err(e) => {
                     // Relative to the file that names it: the scenario, or the vehicle file
@@ -1244,28 +1291,9 @@ pub fn shipped_hint(path: &str, field: &str) -> Option<String> {
     assets::shipped_name_like(path, folder).map(|name| format!("'{name}' names the shipped one"))
 }
 
-/// The path of a file as a record names it: the same from any folder and for any
-/// spelling of it (symbolic links resolved where the file is there, `..` taken out where it
-/// is not, as for a record read on another machine).
+/// The path of a file as a record names it ([`Scenario::to_toml`]): the same from any
+/// folder and for any spelling of it (symbolic links and `..` resolved), or as it is,
+/// made absolute, where there is no file (a record's path on another machine).
 fn record_path(path: &Path) -> PathBuf {
-    path.canonicalize()
-        .unwrap_or_else(|_| lexically_normal(&absolute(path)))
-}
-
-/// `path` without `.` and with each `..` taking out the name before it.
-fn lexically_normal(path: &Path) -> PathBuf {
-    use std::path::Component;
-    let mut out = PathBuf::new();
-    for part in path.components() {
-        match part {
-            Component::CurDir => {}
-            Component::ParentDir
-                if matches!(out.components().next_back(), Some(Component::Normal(_))) =>
-            {
-                out.pop();
-            }
-            other => out.push(other),
-        }
-    }
-    out
+    path.canonicalize().unwrap_or_else(|_| absolute(path))
 }

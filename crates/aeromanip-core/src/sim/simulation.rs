@@ -17,6 +17,7 @@ use super::stage_a::StageA;
 use super::uav_only::{ArmLoad, CompositeArm, UavEquations, UavOnlyPlant};
 use crate::algorithms::rnea;
 use crate::control::{ControlError, FlightController, FlightSetpoint, FlightState, Saturation};
+pub use crate::integrator::time_text;
 use crate::integrator::{ConfigurationSpace, Dynamics, EuclideanSpace, Rk4, State, StepError};
 use crate::model::joint::matrix_to_quaternion;
 use crate::model::{JointKind, JointLimits, Model, ModelBuilder};
@@ -55,18 +56,6 @@ pub enum SimError {
     /// The caller stopped the run (e.g. Ctrl-C).
     #[error("simulation interrupted at t = {} s", time_text(*time_s))]
     Interrupted { time_s: f64 },
-}
-
-/// A run's time `t` (s) in a message: three decimals, or as many more as it has to the
-/// nanosecond. A state that is no longer finite is found at an RK4 stage, half a step
-/// into it (0.0005 s, which three decimals made 0.001 s, the summary's `time_s` not).
-pub fn time_text(t: f64) -> String {
-    let mut text = format!("{t:.9}");
-    let three_decimals = text.find('.').map_or(text.len(), |dot| dot + 4);
-    while text.len() > three_decimals && text.ends_with('0') {
-        text.pop();
-    }
-    text
 }
 
 impl From<StepError> for SimError {

@@ -198,23 +198,21 @@ impl StageA {
     }
 }
 
-/// A failure of stage A, said as one, with the coordinate of `model` that diverged named.
+/// A failure of stage A, said as one, with the coordinate of `model` that diverged named
+/// (the message it ends in gives the time once).
 fn in_stage_a(e: StepError, model: &Model) -> StepError {
-    let (time_s, what) = match &e {
+    let (time_s, what) = match e {
         StepError::Diverged {
             time_s,
             quantity,
             index,
             value,
         } => {
-            let name = multibody_coordinate(model, quantity, *index)
+            let name = multibody_coordinate(model, quantity, index)
                 .map_or_else(String::new, |n| format!(" ({n})"));
-            let what = format!(
-                "simulation diverged at t = {time_s:.6} s: {quantity}[{index}]{name} = {value}"
-            );
-            (*time_s, what)
+            (time_s, format!("{quantity}[{index}]{name} = {value}"))
         }
-        StepError::Dynamics { time_s, .. } => (*time_s, e.to_string()),
+        StepError::Dynamics { time_s, reason } => (time_s, reason),
     };
     StepError::Dynamics {
         time_s,
@@ -238,9 +236,10 @@ mod tests {
             value: f64::INFINITY,
         };
         let said = in_stage_a(diverged("dv", 6), &model).to_string();
-        let expected = "stage A (the arm on the sliding base): simulation diverged at \
-                        t = 2.500000 s: dv[6] (joint1) = inf";
-        assert!(said.contains(expected), "{said}");
+        // The time once, as the messages of the other models give it.
+        let expected = "dynamics failed at t = 2.500 s: stage A (the arm on the sliding \
+                        base): dv[6] (joint1) = inf";
+        assert_eq!(said, expected);
         let said = in_stage_a(diverged("x", 3), &model).to_string();
         assert!(said.contains("x[3] = inf"), "{said}");
     }

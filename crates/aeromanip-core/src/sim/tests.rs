@@ -2739,10 +2739,15 @@ fn a_motor_lag_too_fast_for_the_step_is_refused() {
     };
     let (fast, inside) = (with_lag(1e-6), with_lag(4e-4));
     let e = refusal(&fast);
-    assert!(
-        e.contains("rotors[0].time_constant_s = 1e-6 s is too fast"),
-        "{e}"
+    let named = format!(
+        "vehicle '{}': rotor 0's time_constant_s = 1e-6 s (its [[rotors]] entry's or \
+         rotor_defaults') is too fast",
+        dir.join(format!("lag{}.toml", 1e-6))
+            .canonicalize()
+            .unwrap()
+            .display()
     );
+    assert!(e.contains(&named), "{e}");
     assert!(e.contains("at most 2.780e-6 s"), "{e}");
     let (summary, _) = run(&inside);
     assert!(summary.peak_altitude_error_m < 1e-3, "{summary:?}");
