@@ -554,22 +554,31 @@ fn check_motor_lags(sc: &Scenario, step_s: f64) -> Result<(), SimError> {
 fn steps_per(scenario: &Scenario, field: &str, rate_hz: f64, step_s: f64) -> Result<u64, SimError> {
     let period_s = 1.0 / rate_hz;
     let n = (period_s / step_s).round();
+    // A rate of `k` steps a sample, to seven digits: typed back, it passes (to 1 ppm).
+    let rate = |k: f64| {
+        let steps = if k == 1.0 {
+            "1 step"
+        } else {
+            &format!("{k} steps")
+        };
+        format!("{} Hz ({steps})", number(seven_digits(1.0 / (k * step_s))))
+    };
     if period_s < step_s * (1.0 - 1e-9) {
         return Err(invalid(
             scenario,
             format!(
                 "{field} = {}: samples more often than the simulation steps; at most \
-                 {} Hz with simulation.step_s = {} s",
+                 {} with simulation.step_s = {} s",
                 number(rate_hz),
-                number(1.0 / step_s),
+                rate(1.0),
                 number(step_s)
             ),
         ));
     }
-    if !(n >= 1.0 && ((n * step_s - period_s).abs() <= 1e-9 * period_s)) {
+    // To 1 ppm, as the duration: a rate typed to seven digits (333.3333 Hz for 3 ms).
+    if !(n >= 1.0 && ((n * step_s - period_s).abs() <= 1e-6 * period_s)) {
         // The rates of the whole numbers of steps on either side of the period.
         let steps = (period_s / step_s).floor().max(1.0);
-        let rate = |k: f64| format!("{:.4} Hz ({k} steps)", 1.0 / (k * step_s));
         return Err(invalid(
             scenario,
             format!(
@@ -584,6 +593,12 @@ fn steps_per(scenario: &Scenario, field: &str, rate_hz: f64, step_s: f64) -> Res
         ));
     }
     Ok(n as u64)
+}
+
+/// `x` (> 0) rounded to seven significant digits.
+fn seven_digits(x: f64) -> f64 {
+    let scale = 10f64.powi(6 - x.log10().floor() as i32);
+    (x * scale).round() / scale
 }
 
 /// What the positivity checks leave: the duration is a whole number of steps (at least

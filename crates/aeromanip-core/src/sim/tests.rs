@@ -833,8 +833,23 @@ fn bad_scenarios_give_errors_that_name_the_file_and_key() {
         error_of(builtin.with_overrides(&[("simulation.log_rate_hz".into(), Value::Float(7.0))]));
     let want = "simulation.log_rate_hz = 7: its period 0.14285714285714285 s is not a whole \
                 number of steps of 0.001 s (simulation.step_s); the nearest rates are \
-                6.9930 Hz (143 steps) and 7.0423 Hz (142 steps)";
+                6.993007 Hz (143 steps) and 7.042254 Hz (142 steps)";
     assert!(e.ends_with(want), "{e}");
+    // Each rate suggested passes as typed (a 3 ms step's 333.3333 Hz was refused).
+    let at_3_ms = |key: &str, hz: f64| {
+        let step = ("simulation.step_s".to_string(), Value::Float(0.003));
+        let e = error_of(builtin.with_overrides(&[step.clone(), (key.into(), Value::Float(hz))]));
+        let at_most = "at most 333.3333 Hz (1 step) with simulation.step_s = 0.003 s";
+        assert!(e.ends_with(at_most), "{e}");
+        let rate = (
+            "simulation.control_rate_hz".to_string(),
+            Value::Float(333.3333),
+        );
+        let logged = ("simulation.log_rate_hz".to_string(), Value::Float(111.1111));
+        let typed = builtin.with_overrides(&[step, rate, logged]).unwrap();
+        assert!(Simulation::new(&typed).is_ok());
+    };
+    at_3_ms("simulation.control_rate_hz", 500.0);
     let unreachable = Value::Array(vec![Value::Table(
         [
             (

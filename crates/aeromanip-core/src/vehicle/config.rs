@@ -421,6 +421,25 @@ mod tests {
         );
     }
 
+    /// Neighbours spinning the same way (the two front rotors one way, the two back ones
+    /// the other): pitching the body yaws it too, and the hint says the spins are the
+    /// cause (it said "too few rotors, or rotors on one line").
+    #[test]
+    fn neighbours_spinning_one_way_tie_a_tilt_to_yaw() {
+        let rotors = quad(DEFAULTS, ["", "", "", ""]);
+        let mut parts: Vec<String> = rotors.split("[[rotors]]").map(str::to_string).collect();
+        // Rotors 0 and 3 are the front pair, 1 and 2 the back one.
+        parts[3] = parts[3].replace("\"ccw\"", "\"cw\"");
+        parts[4] = parts[4].replace("\"cw\"", "\"ccw\"");
+        let message = error_of(&parts.join("[[rotors]]"));
+        assert!(
+            message.contains("rank 3 < 4")
+                && message.contains("tied to the yaw torque: the rotors on one side spin")
+                && !message.contains("on one line"),
+            "{message}"
+        );
+    }
+
     #[test]
     fn rotors_all_spinning_one_way_cannot_yaw() {
         let text = quad(DEFAULTS, ["", "", "", ""]).replace("\"cw\"", "\"ccw\"");
