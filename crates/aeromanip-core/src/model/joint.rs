@@ -309,15 +309,23 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     // Nearest integer by the 1.5·2⁵² trick: `f64::round` is a library call on x86-64
     // without SSE4.1, and Rust never reassociates floating-point sums.
     const SHIFTER: f64 = 6_755_399_441_055_744.0;
-    let n = (x * std::f64::consts::FRAC_2_PI + SHIFTER) - SHIFTER;
+    let shifted = x * std::f64::consts::FRAC_2_PI + SHIFTER;
+    let n = shifted - SHIFTER;
     let r = (x - n * PIO2_1) - n * PIO2_1T;
-    let (sr, cr) = (kernel_sin(r), kernel_cos(r));
-    match (n as i64) & 3 {
-        0 => (sr, cr),
-        1 => (cr, -sr),
-        2 => (-sr, -cr),
-        _ => (-cr, sr),
-    }
+    // `shifted` is 1.5·2⁵² + n with an ulp of 1: its low bits are those of n (two's
+    // complement), so they give the quadrant without a conversion to an integer.
+    quadrant(shifted.to_bits(), kernel_sin(r), kernel_cos(r))
+}
+
+/// `(sin x, cos x)` from those of the reduced argument, `x = r + n π/2`, given the low
+/// bits of `n`: `(sr, cr)`, `(cr, −sr)`, `(−sr, −cr)` or `(−cr, sr)` for `n mod 4` = 0 to 3,
+/// that is entries `n` and `n + 1` (mod 4) of `[sr, cr, −sr, −cr]`: two loads instead of a
+/// four-way branch on the quadrant.
+#[inline(always)]
+fn quadrant(n_bits: u64, sr: f64, cr: f64) -> (f64, f64) {
+    let turns = [sr, cr, -sr, -cr];
+    let n = n_bits as usize;
+    (turns[n & 3], turns[(n + 1) & 3])
 }
 
 /// fdlibm `__kernel_sin` on [−π/4, π/4] (tail of the reduced argument dropped).
@@ -496,6 +504,28 @@ mod tests {
         }
         let (s, _) = sin_cos(-0.0);
         assert!(s.is_sign_negative());
+    }
+
+    #[test]
+    fn quadrant_is_the_four_way_match_bit_for_bit() {
+        let bits = |(s, c): (f64, f64)| (s.to_bits(), c.to_bits());
+        for (sr, cr) in [(0.3, -0.8), (-0.0, 1.0), (0.0, -0.7)] {
+            for n in -9i64..9 {
+                let expected = match n & 3 {
+                    0 => (sr, cr),
+                    1 => (cr, -sr),
+                    2 => (-sr, -cr),
+                    _ => (-cr, sr),
+                };
+                // The low bits of 1.5·2⁵² + n, as `sin_cos` reads them.
+                let shifted = 6_755_399_441_055_744.0 + n as f64;
+                assert_eq!(
+                    bits(quadrant(shifted.to_bits(), sr, cr)),
+                    bits(expected),
+                    "{n}"
+                );
+            }
+        }
     }
 
     #[test]
