@@ -8,7 +8,7 @@
 //! free joints are integrated in world axes, `ṗ = R v_B`. Quaternions stay unit.
 #![allow(non_snake_case)]
 
-use crate::algorithms::aba_joint_accelerations;
+use crate::algorithms::aba_joint_accelerations_into;
 use crate::model::{joint::quaternion_rotate_body, JointKind, Model};
 use nalgebra::Vector3;
 use thiserror::Error;
@@ -403,7 +403,8 @@ pub struct FreeDynamics<'m> {
     /// The model.
     pub model: &'m Model,
     /// Its workspace: what `aba` writes, but for the links' accelerations `data.a[1..]`
-    /// on a floating planar chain, which RK4 does not read (`aba_joint_accelerations`).
+    /// and `data.ddq` on a floating planar chain, which RK4 does not read (`q̈` goes
+    /// to RK4's stage buffer: `aba_joint_accelerations_into`).
     pub data: crate::data::Data,
     /// Generalised forces held constant over the step (nv).
     pub tau: Vec<f64>,
@@ -430,11 +431,9 @@ impl Dynamics for FreeDynamics<'_> {
         dv: &mut [f64],
         _dx: &mut [f64],
     ) -> Result<(), StepError> {
-        match aba_joint_accelerations(self.model, &mut self.data, q, v, &self.tau) {
-            Some(ddq) => {
-                dv.copy_from_slice(ddq.as_slice());
-                Ok(())
-            }
+        // `q̈` straight into RK4's stage buffer (no copy from `data.ddq`).
+        match aba_joint_accelerations_into(self.model, &mut self.data, q, v, &self.tau, dv) {
+            Some(()) => Ok(()),
             None => Err(StepError::Dynamics {
                 time_s: t,
                 reason: "singular articulated inertia".into(),

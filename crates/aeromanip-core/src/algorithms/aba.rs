@@ -49,14 +49,16 @@ pub fn aba<'d>(
     v: &[f64],
     tau: &[f64],
 ) -> Option<&'d DVector<f64>> {
-    aba_of::<true>(model, data, q, v, tau)
+    aba_of::<true>(model, data, q, v, tau, None)?;
+    Some(&data.ddq)
 }
 
 /// [`aba`] for callers that read `q̈` alone (RK4 of `FreeDynamics`): on a floating planar
 /// chain ([`Model::floating_planar_chain`]) the links' accelerations `data.a[1..]` are
 /// not written (the last pass carries only the in-plane part of each, which the next
-/// joint's `q̈` reads); otherwise it is `aba`. The same `q̈` as `aba`, bit for bit (up to
-/// the sign of a zero: `aba` adds a +0 the lean pass leaves out).
+/// joint's `q̈` reads) when its base is planar too ([`Model::floating_planar_base`]);
+/// otherwise it is `aba`. The same `q̈` as `aba`, bit for bit (up to the sign of a zero:
+/// `aba` adds a +0 the lean pass leaves out).
 pub(crate) fn aba_joint_accelerations<'d>(
     model: &Model,
     data: &'d mut Data,
@@ -64,30 +66,62 @@ pub(crate) fn aba_joint_accelerations<'d>(
     v: &[f64],
     tau: &[f64],
 ) -> Option<&'d DVector<f64>> {
-    aba_of::<false>(model, data, q, v, tau)
+    if model.floating_planar_chain().is_none() || !model.floating_planar_base() {
+        // The tree passes and a general base's 6×6 solve write `data.ddq` themselves.
+        return aba(model, data, q, v, tau);
+    }
+    // Through `aba_joint_accelerations_into`, so that the lean passes have one caller
+    // and stay inlined (out of line, up to ≈ 50 instructions a call on `fd_rk4_uav`), into
+    // `data.ddq` moved out for the call: a move of its pointer, and the empty vector
+    // left in its place allocates nothing.
+    let mut ddq = std::mem::replace(&mut data.ddq, DVector::zeros(0));
+    let solved = aba_joint_accelerations_into(model, data, q, v, tau, ddq.as_mut_slice());
+    data.ddq = ddq;
+    solved.map(|()| &data.ddq)
 }
 
-/// [`aba`], writing the links' accelerations on a floating planar chain only when
-/// `BODY_ACCELERATIONS` (the tree passes always write them).
-#[inline(always)]
-fn aba_of<'d, const BODY_ACCELERATIONS: bool>(
+/// [`aba_joint_accelerations`] writing `q̈` into `ddq` (nv) instead of `data.ddq`, which
+/// on a floating planar chain is then not set (but for a non-planar base's entries, which
+/// its 6×6 solve writes first): RK4's `FreeDynamics` hands its stage buffer, and a copy
+/// of `q̈` (a `memcpy` call per stage) is saved. Other models copy `data.ddq`. Always
+/// the lean passes on a floating planar chain, whatever its base.
+pub(crate) fn aba_joint_accelerations_into(
     model: &Model,
-    data: &'d mut Data,
+    data: &mut Data,
     q: &[f64],
     v: &[f64],
     tau: &[f64],
-) -> Option<&'d DVector<f64>> {
+    ddq: &mut [f64],
+) -> Option<()> {
+    aba_of::<false>(model, data, q, v, tau, Some(ddq))
+}
+
+/// [`aba`], writing the links' accelerations on a floating planar chain only when
+/// `BODY_ACCELERATIONS` (the tree passes always write them), and `q̈` into `out` when
+/// given (`data.ddq` otherwise).
+#[inline(always)]
+fn aba_of<const BODY_ACCELERATIONS: bool>(
+    model: &Model,
+    data: &mut Data,
+    q: &[f64],
+    v: &[f64],
+    tau: &[f64],
+    out: Option<&mut [f64]>,
+) -> Option<()> {
     match model.floating_planar_chain() {
-        Some(0) => floating_chain::aba::<0, BODY_ACCELERATIONS>(model, data, q, v, tau)?,
-        Some(1) => floating_chain::aba::<1, BODY_ACCELERATIONS>(model, data, q, v, tau)?,
-        Some(_) => floating_chain::aba::<2, BODY_ACCELERATIONS>(model, data, q, v, tau)?,
+        Some(0) => floating_chain::aba::<0, BODY_ACCELERATIONS>(model, data, q, v, tau, out),
+        Some(1) => floating_chain::aba::<1, BODY_ACCELERATIONS>(model, data, q, v, tau, out),
+        Some(_) => floating_chain::aba::<2, BODY_ACCELERATIONS>(model, data, q, v, tau, out),
         None => {
             first_pass::<true>(model, data, q, v);
             backward_pass(model, data, tau)?;
             acceleration_pass(model, data, tau)?;
+            if let Some(out) = out {
+                out.copy_from_slice(data.ddq.as_slice());
+            }
+            Some(())
         }
     }
-    Some(&data.ddq)
 }
 
 /// Bias force `v ×f I v − f_ext` of a body moving with `v`, as a 6-vector.

@@ -29,17 +29,19 @@ use super::{
 use crate::data::Data;
 use crate::model::{joint::sin_cos, Model};
 use crate::spatial::{coordinate_rotation, Inertia, Motion, RotationKind, Transform};
-use nalgebra::Vector3;
+use nalgebra::{Vector3, Vector6};
 
 /// Forward dynamics of a floating planar chain about axis `K`; writes what `aba` does,
 /// but for the links' accelerations `data.a[1..]` unless `BODY_ACCELERATIONS`
-/// (`aba_joint_accelerations`).
+/// (`aba_joint_accelerations`), and for `data.ddq` when `q̈` goes to `out` (only without
+/// `BODY_ACCELERATIONS`: `aba_joint_accelerations_into`).
 pub(super) fn aba<const K: usize, const BODY_ACCELERATIONS: bool>(
     model: &Model,
     data: &mut Data,
     q: &[f64],
     v: &[f64],
     tau: &[f64],
+    out: Option<&mut [f64]>,
 ) -> Option<()> {
     // The passes below are `#[inline(always)]`: each has two callers (the two
     // `BODY_ACCELERATIONS`), and out of line they cost ≈ 190 instructions a call more
@@ -55,16 +57,18 @@ pub(super) fn aba<const K: usize, const BODY_ACCELERATIONS: bool>(
     let R = &data.X_parent[0].rotation;
     let a_free = Motion::new(Vector3::zeros(), R.tr_mul(&a_world.linear));
     let iv = model.joints[0].v_index;
-    if planar_base {
-        planar_base_acceleration::<K>(model, data, &handed, &a_free, tau)?;
+    let base_ddq = if planar_base {
+        planar_base_acceleration::<K>(model, data, &handed, &a_free, tau)?
     } else {
         add_handed::<K>(&handed, &mut data.IA[0], &mut data.pA[0]);
         free_joint_acceleration(data, 0, iv, &a_free, tau)?;
-    }
+        data.ddq.fixed_rows::<6>(iv).into_owned()
+    };
     if BODY_ACCELERATIONS {
+        data.ddq.fixed_rows_mut::<6>(iv).copy_from(&base_ddq);
         links_acceleration_pass::<K>(model, data);
     } else {
-        joint_accelerations_pass::<K>(model, data);
+        joint_accelerations_pass::<K>(model, data, (iv, &base_ddq), out);
     }
     Some(())
 }
@@ -216,7 +220,8 @@ fn acceleration_row<const K: usize>(
 /// of its articulated inertia: the in-plane system over `(ω_0, v_1, v_2)` and the
 /// out-of-plane over `(ω_1, ω_2, v_0)` (local axes) are solved apart. `a_free` is the
 /// base's parent-side acceleration (gravity's offset). Adds `handed`'s bias to
-/// `data.pA[0]`; `data.IA[0]` is not set.
+/// `data.pA[0]` and returns the base's `q̈` (the caller writes it where `q̈` goes);
+/// `data.IA[0]` is not set.
 #[inline(always)] // see `aba`
 fn planar_base_acceleration<const K: usize>(
     model: &Model,
@@ -224,7 +229,7 @@ fn planar_base_acceleration<const K: usize>(
     handed: &Handed,
     a_free: &Motion,
     tau: &[f64],
-) -> Option<()> {
+) -> Option<Vector6<f64>> {
     let (g0, g1, g2) = (K, (K + 1) % 3, (K + 2) % 3);
     let (rp, ro) = rigid_blocks::<K>(&model.bodies[0].inertia);
     let (P, O) = (rp + handed.p, ro + handed.o);
@@ -241,10 +246,8 @@ fn planar_base_acceleration<const K: usize>(
     let mut a = Motion::zero();
     (a.angular[g0], a.angular[g1], a.angular[g2]) = (w0, w1, w2);
     (a.linear[g0], a.linear[g1], a.linear[g2]) = (v0, v1, v2);
-    let ddq = (a - *a_free).to_vector();
-    data.ddq.rows_mut(iv, 6).copy_from(&ddq);
     data.a[0] = a;
-    Some(())
+    Some((a - *a_free).to_vector())
 }
 
 /// Root to tip, given the base's acceleration: each joint's `q̈ = (u − Uᵀ a') / D`, from
@@ -274,8 +277,20 @@ fn links_acceleration_pass<const K: usize>(model: &Model, data: &mut Data) {
 /// written. The same operations on those components as the full pass, without the
 /// out-of-plane ones nobody reads: the same `q̈`, bit for bit (the full pass adds `c`'s
 /// zero axial component to `α_0`, which could only turn a −0 into a +0).
+/// Writes the base's `q̈` (`base_ddq` at `iv`) and the joints' into `out`, or into
+/// `data.ddq` when there is none.
 #[inline(always)] // see `aba`
-fn joint_accelerations_pass<const K: usize>(model: &Model, data: &mut Data) {
+fn joint_accelerations_pass<const K: usize>(
+    model: &Model,
+    data: &mut Data,
+    (iv, base_ddq): (usize, &Vector6<f64>),
+    out: Option<&mut [f64]>,
+) {
+    let ddq = match out {
+        Some(out) => out,
+        None => data.ddq.as_mut_slice(),
+    };
+    ddq[iv..iv + 6].copy_from_slice(base_ddq.as_slice());
     let (g0, g1, g2) = (K, (K + 1) % 3, (K + 2) % 3);
     let nb = model.body_count();
     let (joints, X_parent, acc_c) = (&model.joints[..nb], &data.X_parent[..nb], &data.c[..nb]);
@@ -285,7 +300,7 @@ fn joint_accelerations_pass<const K: usize>(model: &Model, data: &mut Data) {
     for i in 1..nb {
         let [k, e0, e1, e2] = rows[i];
         let qdd = k - (e0 * a[0] + e1 * a[1] + e2 * a[2]);
-        data.ddq[joints[i].v_index] = qdd;
+        ddq[joints[i].v_index] = qdd;
         a = in_plane_acceleration::<K>(&X_parent[i], &acc_c[i], a, qdd);
     }
 }
@@ -311,7 +326,7 @@ fn in_plane_acceleration<const K: usize>(
 
 #[cfg(test)]
 mod tests {
-    use super::super::{aba, aba_joint_accelerations};
+    use super::super::{aba, aba_joint_accelerations, aba_joint_accelerations_into};
     use crate::algorithms::test_models::{
         builder_with_base, random_inputs, random_planar_chain, random_planar_chain_on_planar_base,
         random_planar_inertia, s1000_arm3, s1000_with_arm, Rng,
@@ -511,6 +526,12 @@ mod tests {
                     let lean = aba_joint_accelerations(&model, &mut ddq_only, &q, &v, &tau);
                     let bits = |x: &nalgebra::DVector<f64>| x.map(f64::to_bits);
                     assert_eq!(bits(lean.unwrap()), bits(&ddq), "{}", model.name);
+                    // Into a caller's buffer (RK4's): the same bits again.
+                    let mut into = vec![0.0; model.nv];
+                    aba_joint_accelerations_into(&model, &mut ddq_only, &q, &v, &tau, &mut into)
+                        .unwrap();
+                    let into: Vec<u64> = into.iter().map(|x| x.to_bits()).collect();
+                    assert_eq!(into, bits(&ddq).as_slice(), "{}", model.name);
                     let scale = 1.0 + want.amax();
                     assert!(
                         (&ddq - want).amax() < 1e-13 * scale,
