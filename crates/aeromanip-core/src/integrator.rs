@@ -422,6 +422,10 @@ impl<'m> FreeDynamics<'m> {
 }
 
 impl Dynamics for FreeDynamics<'_> {
+    // Inlined into `Rk4`'s step (compiled in the caller's crate, see `Model`'s
+    // `ConfigurationSpace`): out of line, each of a step's four calls paid for its
+    // arguments and its `Result` in memory before the call to the ABA itself.
+    #[inline]
     fn evaluate(
         &mut self,
         t: f64,
