@@ -250,21 +250,22 @@ fn check_finite<const N: usize>(
     time_s: f64,
     parts: [(&'static str, &[f64]); N],
 ) -> Result<(), StepError> {
-    // Σ 0·xᵢ is NaN exactly when some xᵢ is NaN or infinite: one branch-free pass over
-    // all the parts (four partial sums), and the search for the index only on failure.
+    // Σ xᵢ is NaN or infinite when some xᵢ is (and, rarely, when finite terms overflow,
+    // where the search below finds nothing): one branch-free pass over all the parts
+    // (four partial sums, one addition a term), and the search for the index only then.
     let mut acc = [0.0f64; 4];
     for (_, x) in &parts {
         let mut chunks = x.chunks_exact(4);
         for c in &mut chunks {
             for k in 0..4 {
-                acc[k] += c[k] * 0.0;
+                acc[k] += c[k];
             }
         }
         for (k, v) in chunks.remainder().iter().enumerate() {
-            acc[k] += v * 0.0;
+            acc[k] += v;
         }
     }
-    if !(acc[0] + acc[1] + acc[2] + acc[3]).is_nan() {
+    if (acc[0] + acc[1] + acc[2] + acc[3]).is_finite() {
         return Ok(());
     }
     for (quantity, x) in parts {
