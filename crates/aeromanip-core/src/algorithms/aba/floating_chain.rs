@@ -57,19 +57,27 @@ pub(super) fn aba<const K: usize, const BODY_ACCELERATIONS: bool>(
     let R = &data.X_parent[0].rotation;
     let a_free = Motion::new(Vector3::zeros(), R.tr_mul(&a_world.linear));
     let iv = model.joints[0].v_index;
+    if BODY_ACCELERATIONS {
+        // `aba`: the base's q̈ into `data.ddq` where it is solved, as before `out` was
+        // added (returned and written here instead, `aba` measured 5 % slower: another
+        // pairing of its scalar operations).
+        if planar_base {
+            planar_base_acceleration::<K, true>(model, data, &handed, &a_free, tau)?;
+        } else {
+            add_handed::<K>(&handed, &mut data.IA[0], &mut data.pA[0]);
+            free_joint_acceleration(data, 0, iv, &a_free, tau)?;
+        }
+        links_acceleration_pass::<K>(model, data);
+        return Some(());
+    }
     let base_ddq = if planar_base {
-        planar_base_acceleration::<K>(model, data, &handed, &a_free, tau)?
+        planar_base_acceleration::<K, false>(model, data, &handed, &a_free, tau)?
     } else {
         add_handed::<K>(&handed, &mut data.IA[0], &mut data.pA[0]);
         free_joint_acceleration(data, 0, iv, &a_free, tau)?;
         data.ddq.fixed_rows::<6>(iv).into_owned()
     };
-    if BODY_ACCELERATIONS {
-        data.ddq.fixed_rows_mut::<6>(iv).copy_from(&base_ddq);
-        links_acceleration_pass::<K>(model, data);
-    } else {
-        joint_accelerations_pass::<K>(model, data, (iv, &base_ddq), out);
-    }
+    joint_accelerations_pass::<K>(model, data, (iv, &base_ddq), out);
     Some(())
 }
 
@@ -220,10 +228,10 @@ fn acceleration_row<const K: usize>(
 /// of its articulated inertia: the in-plane system over `(ω_0, v_1, v_2)` and the
 /// out-of-plane over `(ω_1, ω_2, v_0)` (local axes) are solved apart. `a_free` is the
 /// base's parent-side acceleration (gravity's offset). Adds `handed`'s bias to
-/// `data.pA[0]` and returns the base's `q̈` (the caller writes it where `q̈` goes);
-/// `data.IA[0]` is not set.
+/// `data.pA[0]` and returns the base's `q̈`, which it writes to `data.ddq` as well when
+/// `WRITE_DDQ`; `data.IA[0]` is not set.
 #[inline(always)] // see `aba`
-fn planar_base_acceleration<const K: usize>(
+fn planar_base_acceleration<const K: usize, const WRITE_DDQ: bool>(
     model: &Model,
     data: &mut Data,
     handed: &Handed,
@@ -246,8 +254,12 @@ fn planar_base_acceleration<const K: usize>(
     let mut a = Motion::zero();
     (a.angular[g0], a.angular[g1], a.angular[g2]) = (w0, w1, w2);
     (a.linear[g0], a.linear[g1], a.linear[g2]) = (v0, v1, v2);
+    let ddq = (a - *a_free).to_vector();
+    if WRITE_DDQ {
+        data.ddq.rows_mut(iv, 6).copy_from(&ddq);
+    }
     data.a[0] = a;
-    Some((a - *a_free).to_vector())
+    Some(ddq)
 }
 
 /// Root to tip, given the base's acceleration: each joint's `q̈ = (u − Uᵀ a') / D`, from
