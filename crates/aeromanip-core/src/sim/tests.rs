@@ -711,8 +711,9 @@ fn cancelled_batch_skips_and_interrupts_runs() {
     let out = compare::run_batch_cancellable(&[short.clone(), short.clone()], 1, &cancel, &stop);
     assert!(out[0].as_ref().is_some_and(|r| r.is_ok()) && out[1].is_none());
     assert_eq!(done.load(Ordering::Relaxed), 1);
-    // Set while a long run is going: it stops early with `Interrupted`.
-    let long = scenario("pick-place", &[]);
+    // Set while a long run is going: it stops early with `Interrupted` (600 s of flight,
+    // a fraction of a second's work: a 30 s run could end within the 20 ms wait).
+    let long = scenario("pick-place", &[("simulation.duration_s", Value::Float(600.0))]);
     let cancel = AtomicBool::new(false);
     let out = std::thread::scope(|scope| {
         let runner = scope.spawn(|| compare::run_batch_cancellable(&[long], 1, &cancel, &|_| {}));
@@ -724,7 +725,7 @@ fn cancelled_batch_skips_and_interrupts_runs() {
         Some(Err(compare::FailedRun {
             error: SimError::Interrupted { time_s },
             so_far: None,
-        })) => assert!(*time_s < 30.0),
+        })) => assert!(*time_s < 600.0),
         other => panic!("expected an interrupted run, got {other:?}"),
     }
 }

@@ -135,7 +135,7 @@ fn rank_hint(direction: &[f64; 4]) -> &'static str {
     } else if thrust > 0.3 && yaw > 0.3 && roll.max(pitch) < 0.3 {
         "thrust and yaw torque tied: e.g. all rotors spin the same way, so every rotor \
          that lifts also yaws the body"
-    } else if yaw > 0.3 && roll.max(pitch) > 0.3 {
+    } else if thrust < 0.3 && yaw > 0.3 && roll.max(pitch) > 0.3 {
         "a roll or pitch torque tied to the yaw torque: the rotors on one side spin the \
          same way (spins should alternate around the frame)"
     } else {
