@@ -133,7 +133,7 @@ def test_setpoint_and_frame_arguments() -> None:
         sim.set_position_setpoint([0.0, 1.0, 10.5])
         aeromanip.Simulator("hover", compensation="position_hold").set_position_setpoint([1.0, 0.0, 10.0])
     model = aeromanip.Model.from_scenario("pick-place")
-    with pytest.raises(KeyError, match="no frame or body named 'nope'"):
+    with pytest.raises(KeyError, match="no frame or body named 'nope' in model '.*'; it has base_link, link1, .*gripper"):
         model.frame_pose("nope", model.neutral_configuration())
 
 

@@ -285,7 +285,10 @@ fn model_text(model: &Model, title: &str) -> String {
         "  mass of the bodies {mass:.4} kg, centre of mass at q = 0: [{:.4}, {:.4}, {:.4}] m",
         com.x, com.y, com.z
     );
-    let _ = writeln!(out, "  bodies (fixed links merged):");
+    let _ = writeln!(
+        out,
+        "  bodies (fixed links merged; CoM and inertia in the body's frame):"
+    );
     for b in model.bodies() {
         let i = &b.inertia;
         let d = i.inertia_com;
@@ -418,11 +421,16 @@ fn vehicle_text(v: &Vehicle) -> String {
     for (i, r) in v.rotors().iter().enumerate() {
         let _ = writeln!(
             out,
-            "    rotor {i}: at [{:.4}, {:.4}, {:.4}] m, spin {:?}, k_f {:.3e}, k_m {:.3e}, speed {}–{} rad/s, τ {} s",
-            r.position_m.x, r.position_m.y, r.position_m.z, r.spin, r.thrust_coefficient, r.drag_torque_coefficient, r.speed_min_rad_s, r.speed_max_rad_s, r.time_constant_s
+            "    rotor {i}: at [{:.4}, {:.4}, {:.4}] m, spin {}, k_f {:.3e}, k_m {:.3e}, speed {}–{} rad/s, τ {} s",
+            r.position_m.x, r.position_m.y, r.position_m.z, spin_name(r.spin), r.thrust_coefficient, r.drag_torque_coefficient, r.speed_min_rad_s, r.speed_max_rad_s, r.time_constant_s
         );
     }
     out
+}
+
+/// A spin as vehicle files write it (`ccw`, `cw`).
+fn spin_name(spin: aeromanip_core::vehicle::Spin) -> String {
+    json!(spin).as_str().unwrap_or_default().to_string()
 }
 
 /// `inspect --json` of a scenario: its settings' name and source, its coupled model and

@@ -414,9 +414,13 @@ impl PyModel {
         } else if let Some(b) = self.model.body_index(name) {
             self.data.X_world[b]
         } else {
+            let bodies = self.model.bodies().iter().map(|b| b.name.as_str());
+            let frames = self.model.frames().iter().map(|f| f.name.as_str());
+            let known: Vec<&str> = bodies.chain(frames).collect();
             return Err(PyKeyError::new_err(format!(
-                "no frame or body named '{name}' in model '{}'",
-                self.model.name
+                "no frame or body named '{name}' in model '{}'; it has {}",
+                self.model.name,
+                known.join(", ")
             )));
         };
         matrix(py, homogeneous(&X).to_vec(), 4, 4)

@@ -118,6 +118,11 @@ impl ModelBuilder {
         self.frames.iter().find(|f| f.name == name)
     }
 
+    /// Whether a body named `name` was added.
+    pub fn has_body(&self, name: &str) -> bool {
+        self.bodies.iter().any(|b| b.name == name)
+    }
+
     /// The names of the frames added so far, in order.
     pub fn frame_names(&self) -> impl Iterator<Item = &str> {
         self.frames.iter().map(|f| f.name.as_str())

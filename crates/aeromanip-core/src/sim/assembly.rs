@@ -59,7 +59,12 @@ pub fn coupled_model(scenario: &Scenario, payload_kg: f64) -> Result<Model, Scen
                     None => "the scenario has no arm to carry a payload (set `arm`)".into(),
                     Some(_) => {
                         let names: Vec<_> = b.frame_names().collect();
-                        format!("no such frame; the frames are {}", names.join(", "))
+                        let moving = match b.has_body(&name) {
+                            true => " (it is a moving link: a payload is held on a frame, a \
+                                     link fixed to one, such as a tool tip)",
+                            false => "",
+                        };
+                        format!("no such frame{moving}; the frames are {}", names.join(", "))
                     }
                 },
             })?;

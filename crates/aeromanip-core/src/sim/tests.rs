@@ -713,7 +713,10 @@ fn cancelled_batch_skips_and_interrupts_runs() {
     assert_eq!(done.load(Ordering::Relaxed), 1);
     // Set while a long run is going: it stops early with `Interrupted` (600 s of flight,
     // a fraction of a second's work: a 30 s run could end within the 20 ms wait).
-    let long = scenario("pick-place", &[("simulation.duration_s", Value::Float(600.0))]);
+    let long = scenario(
+        "pick-place",
+        &[("simulation.duration_s", Value::Float(600.0))],
+    );
     let cancel = AtomicBool::new(false);
     let out = std::thread::scope(|scope| {
         let runner = scope.spawn(|| compare::run_batch_cancellable(&[long], 1, &cancel, &|_| {}));
@@ -2461,9 +2464,14 @@ fn arm_settings_without_an_arm_are_refused_and_a_missing_frame_lists_the_frames(
     ];
     let e = error_of(Ok(scenario("pick-place", &frame)));
     assert!(
-        e.contains("'link1'") && e.contains("arm_mount, gripper_tip"),
+        e.contains("'link1'")
+            && e.contains("(it is a moving link: a payload is held on a frame")
+            && e.contains("arm_mount, gripper_tip"),
         "{e}"
     );
+    let frame = [frame[0].clone(), ("payload.frame", s("nowhere"))];
+    let e = error_of(Ok(scenario("pick-place", &frame)));
+    assert!(e.contains("'nowhere': no such frame; the frames are"), "{e}");
 }
 
 #[test]
