@@ -47,10 +47,24 @@ _PANELS = [
 ]
 
 
+_ROUND_OFF_SPAN = 1e-3
+
+
 def _spans(values: np.ndarray) -> bool:
     """Whether a signal (m or deg) moves beyond round-off: 1 mm or 0.001°, as the CLI's."""
     finite = values[np.isfinite(values)]
-    return finite.size > 0 and float(finite.max() - finite.min()) > 1e-3
+    return finite.size > 0 and float(finite.max() - finite.min()) > _ROUND_OFF_SPAN
+
+
+def _at_least_round_off(ax: Any, signals: Sequence[np.ndarray]) -> None:
+    """Widens ``ax``'s y range about its middle to the round-off span where the signals
+    span less, as the CLI's plot does: a run that does not move there (an arm moving in
+    x-z, in the y panel) shows a flat line, not 1e-16 m of round-off drawn full height."""
+    finite = np.concatenate([v[np.isfinite(v)] for v in signals])
+    if finite.size == 0 or float(finite.max() - finite.min()) >= _ROUND_OFF_SPAN:
+        return
+    middle = 0.5 * (float(finite.max()) + float(finite.min()))
+    ax.set_ylim(middle - 0.5 * _ROUND_OFF_SPAN, middle + 0.5 * _ROUND_OFF_SPAN)
 
 
 Results = Union[native.Comparison, Mapping[str, native.RunResult], Sequence[native.RunResult]]
@@ -178,8 +192,9 @@ def plot_paper_figure(
         kwargs = dict(color=colour, linestyle=style, linewidth=_LINE_WIDTH.get(model, 1.8), label=label)
         for ax, (signal, _, _) in zip(axes, panels):
             ax.plot(run.time_s, signal(run), **kwargs)
-    for ax, (_, ylabel, _) in zip(axes, panels):
+    for ax, (signal, ylabel, _) in zip(axes, panels):
         ax.set_ylabel(ylabel)
+        _at_least_round_off(ax, [signal(run) for _, run in runs])
     axes[-1].set_xlabel("time (s)")
     for ax in axes:
         ax.grid(True, alpha=0.3)

@@ -97,6 +97,11 @@ def test_plot_accepts_a_mapping(tmp_path) -> None:
     tilted = aeromanip.run("hover", duration_s=2.0, initial_attitude_deg=[0.0, 5.0, 0.0])
     labels = [ax.get_ylabel() for ax in plot_paper_figure([tilted]).axes]
     assert "longitudinal displacement x (m)" in labels and "pitch (deg)" in labels
+    # Its y and roll panels hold round-off only: drawn flat on the round-off span (1e-3),
+    # not 1e-16 drawn full height, as the CLI's plot does.
+    y_axis = plot_paper_figure([tilted]).axes[0]
+    low, high = y_axis.get_ylim()
+    assert high - low >= 1e-3 and low < 0.0 < high, (low, high)
     # Two runs of one model are told apart: numbered, in two colours.
     twice = plot_paper_figure([runs["coupled"], runs["coupled"]])
     lines = twice.axes[0].get_lines()
