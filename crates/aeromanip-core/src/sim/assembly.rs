@@ -60,8 +60,10 @@ pub fn coupled_model(scenario: &Scenario, payload_kg: f64) -> Result<Model, Scen
                     Some(_) => {
                         let names: Vec<_> = b.frame_names().collect();
                         let moving = match b.has_body(&name) {
-                            true => " (it is a moving link: a payload is held on a frame, a \
-                                     link fixed to one, such as a tool tip)",
+                            true => {
+                                " (it is a moving link: a payload is held on a frame, a \
+                                     link fixed to one, such as a tool tip)"
+                            }
                             false => "",
                         };
                         format!("no such frame{moving}; the frames are {}", names.join(", "))

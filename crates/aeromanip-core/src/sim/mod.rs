@@ -6,6 +6,7 @@ pub mod compare;
 pub mod coupled;
 pub mod log;
 pub mod measurement;
+mod plausibility;
 pub mod replay;
 pub mod rotors;
 pub mod scenario;

@@ -407,6 +407,9 @@ pub struct Simulation {
     /// (`rotor_failure.allocator_informed`); built with the simulation, so that a failure
     /// the other rotors cannot fly is refused before the run.
     informed_allocator: Option<AnyAllocator>,
+    /// The scenario's settings that look like a unit slip (`plausibility`), warned of
+    /// first.
+    unit_slips: Vec<String>,
     feed_forward: bool,
     /// What drives the rotors instead of the flight controller, while set.
     command: Option<ExternalCommand>,
@@ -846,13 +849,17 @@ impl Simulation {
             ));
         }
         sc.vehicle.check_can_lift(weight).map_err(|e| {
-            // What to lighten: the payload, when there is one, is the usual culprit.
-            let of = match &file.payload {
-                Some(p) if p.mass_kg > 0.0 => {
-                    format!("UAV, arm and payload.mass_kg = {}", number(p.mass_kg))
-                }
-                _ => "UAV and arm".into(),
-            };
+            // What to lighten, part by part: the payload, when there is one, is the usual
+            // culprit, and an arm in grams the other.
+            let uav_kg = models[0].bodies[0].inertia.mass;
+            let arm_kg = models[0].total_mass() - uav_kg;
+            let mut of = format!("UAV {uav_kg:.3} kg");
+            if sc.arm_urdf.is_some() {
+                of += &format!(", arm's moving links {arm_kg:.3} kg");
+            }
+            if let Some(p) = file.payload.as_ref().filter(|p| p.mass_kg > 0.0) {
+                of += &format!(", payload.mass_kg = {}", number(p.mass_kg));
+            }
             let mass = models[1].total_mass();
             invalid(&sc, format!("{e} ({mass:.3} kg: {of})"))
         })?;
@@ -982,6 +989,7 @@ impl Simulation {
             payload_steps,
             failure_step: file.rotor_failure.as_ref().map(|f| step_of(f.at_s, step_s)),
             informed_allocator,
+            unit_slips: super::plausibility::unit_slips(&sc, &models[0]),
             feed_forward,
             command: None,
             inputs: Vec::new(),
@@ -1893,7 +1901,7 @@ impl Simulation {
 
     /// The [`RunSummary::warnings`] of the run so far.
     fn warnings(&self) -> Vec<String> {
-        let mut warnings = Vec::new();
+        let mut warnings = self.unit_slips.clone();
         let e = &self.effort_watch;
         // Past round-off: a servo clamped to its limit reads 1 + 1 ulp.
         if e.peak_use > 1.0 + 1e-9 {

@@ -2259,7 +2259,7 @@ fn a_load_too_heavy_to_lift_names_the_payload() {
     let e = Simulation::new(&heavy).unwrap_err().to_string();
     assert!(e.contains("is below the weight 297.39 N"), "{e}");
     assert!(
-        e.ends_with("(30.315 kg: UAV, arm and payload.mass_kg = 20)"),
+        e.ends_with("(30.315 kg: UAV 9.250 kg, arm's moving links 1.065 kg, payload.mass_kg = 20)"),
         "{e}"
     );
     // Without a payload: the UAV and the arm.
@@ -2274,7 +2274,10 @@ fn a_load_too_heavy_to_lift_names_the_payload() {
     .unwrap();
     let heavy_arm = scenario("swing-1dof", &[("arm", s(path.to_str().unwrap()))]);
     let e = Simulation::new(&heavy_arm).unwrap_err().to_string();
-    assert!(e.ends_with("kg: UAV and arm)"), "{e}");
+    assert!(
+        e.ends_with("(49.000 kg: UAV 9.000 kg, arm's moving links 40.000 kg)"),
+        "{e}"
+    );
 }
 
 /// The attitude error is the angle of the rotation between two attitudes: `θ` between
@@ -2471,7 +2474,10 @@ fn arm_settings_without_an_arm_are_refused_and_a_missing_frame_lists_the_frames(
     );
     let frame = [frame[0].clone(), ("payload.frame", s("nowhere"))];
     let e = error_of(Ok(scenario("pick-place", &frame)));
-    assert!(e.contains("'nowhere': no such frame; the frames are"), "{e}");
+    assert!(
+        e.contains("'nowhere': no such frame; the frames are"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -3604,4 +3610,69 @@ fn a_failure_three_rotors_cannot_fly_is_refused_before_the_run() {
     let mut sim = Simulation::new(&with_failure(false)).unwrap();
     let fell = sim.run_to_end().map(drop).unwrap_err().to_string();
     assert!(fell.starts_with("simulation diverged at t = "), "{fell}");
+}
+
+/// Settings most likely in the wrong unit run on, each with a warning that names it:
+/// joint limits in degrees, a mount in millimetres, a motor lag in milliseconds, an arm
+/// in grams (heavier than the UAV); the shipped scenarios give none.
+#[test]
+fn likely_unit_slips_are_warned_of() {
+    let assets = format!("{}/../../assets", env!("CARGO_MANIFEST_DIR"));
+    let dir = temp_dir("unit-slips");
+    let urdf = std::fs::read_to_string(format!("{assets}/urdf/arm_1dof.urdf")).unwrap();
+    let limits = r#"lower="-1.5707963267948966" upper="1.5707963267948966""#;
+    let file = |name: &str, text: String| {
+        std::fs::write(dir.join(name), text).unwrap();
+        s(dir.join(name).to_str().unwrap())
+    };
+    let degrees = file(
+        "deg.urdf",
+        urdf.replace(limits, r#"lower="-90" upper="90""#),
+    );
+    let heavy = urdf.replace(r#"<mass value="1.0"/>"#, r#"<mass value="10.0"/>"#);
+    let heavy = file("heavy.urdf", heavy);
+    let vehicle = std::fs::read_to_string(format!("{assets}/vehicles/s1000.toml")).unwrap();
+    let vehicle = vehicle
+        .replace(
+            &body_urdf_line(&vehicle),
+            r#"body_urdf = "shipped:urdf/s1000_body.urdf""#,
+        )
+        .replace("time_constant_s = 0.03", "time_constant_s = 30");
+    let slow = file("slow.toml", vehicle);
+    let mount = Value::Array([0.0, 0.0, -120.0].map(Value::Float).to_vec());
+    let short = ("simulation.duration_s", Value::Float(0.5));
+    for (key, value, said) in [
+        (
+            "arm",
+            degrees,
+            "joint 'joint1' has limits [-5156.6°, 5156.6°], past a full turn",
+        ),
+        (
+            "mount_xyz_m",
+            mount,
+            "puts the arm's mount 120.0 m from the UAV's centre of mass",
+        ),
+        (
+            "vehicle",
+            slow,
+            "rotor 0's time_constant_s = 30 s, a motor lag far beyond",
+        ),
+        (
+            "arm",
+            heavy,
+            "the arm's moving links weigh 10.000 kg, more than the UAV's 9.000 kg",
+        ),
+    ] {
+        let sc = scenario("swing-1dof", &[(key, value), short.clone()]);
+        let warnings = Simulation::new(&sc).unwrap().summary().warnings;
+        assert!(
+            warnings.iter().any(|w| w.contains(said)),
+            "{said}: {warnings:?}"
+        );
+    }
+    for name in crate::assets::scenario_names() {
+        let sc = Scenario::builtin(name).unwrap();
+        let warnings = Simulation::new(&sc).unwrap().summary().warnings;
+        assert!(warnings.is_empty(), "{name}: {warnings:?}");
+    }
 }
