@@ -137,6 +137,21 @@ def test_setpoint_and_frame_arguments() -> None:
         model.frame_pose("nope", model.neutral_configuration())
 
 
+def test_vehicle_overrides_sweep_a_rotor_setting_without_files() -> None:
+    import pickle
+
+    lags = [0.02, 0.05, 0.08]
+    scenarios = [
+        aeromanip.load_scenario("hover", duration_s=1.0, initial_attitude_deg=[5.0, 0.0, 0.0], overrides={"vehicle_overrides.rotor_defaults.time_constant_s": lag})
+        for lag in lags
+    ]
+    errors = [r.summary["peak_altitude_error_m"] for r in aeromanip.run_batch(scenarios)]
+    # A slower motor follows the controller later: the roll recovery costs more height.
+    assert errors[0] < errors[1] < errors[2], errors
+    back = pickle.loads(pickle.dumps(scenarios[1]))
+    assert back.to_dict()["vehicle_overrides"] == {"rotor_defaults": {"time_constant_s": 0.05}}
+
+
 def test_overrides_take_any_mapping_and_name_a_list_of_pairs() -> None:
     """`overrides` is a mapping, as the stub says: a read-only MappingProxyType works like
     a dict; a list of pairs (the usual slip) is a TypeError that names `overrides` and

@@ -332,6 +332,11 @@ pub struct ScenarioFile {
     pub description: String,
     /// Vehicle file, relative to the scenario.
     pub vehicle: String,
+    /// Settings of the vehicle file replaced for this scenario, by the file's own keys
+    /// (`rotor_defaults.thrust_coefficient`, `name`): merged into its TOML before it is
+    /// read, so that a sweep over a rotor coefficient needs no file per value.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub vehicle_overrides: Option<toml::Table>,
     /// Arm URDF, relative to the scenario; none for a bare UAV.
     #[serde(default)]
     pub arm: Option<String>,
@@ -1017,6 +1022,14 @@ impl Scenario {
         let mut files = FileReader::new(&pinned_files);
         let (vehicle_text, vehicle_name, vehicle_origin) =
             files.read_relative(&origin, &file.vehicle, &source_name, "vehicle")?;
+        // Messages about the merged text name the overrides with the file.
+        let (vehicle_text, vehicle_name) = match &file.vehicle_overrides {
+            Some(overrides) => (
+                with_vehicle_overrides(&vehicle_text, overrides, &source_name)?,
+                format!("{vehicle_name} with vehicle_overrides"),
+            ),
+            None => (vehicle_text, vehicle_name),
+        };
         let vehicle = Vehicle::from_toml_str(&vehicle_text, &vehicle_name).map_err(|error| {
             ScenarioError::Vehicle {
                 source_name: source_name.clone(),
@@ -1063,6 +1076,57 @@ impl Scenario {
             source_files: files.read,
             pinned_files,
         })
+    }
+}
+
+/// A vehicle file's `text` with `overrides` (`vehicle_overrides`) merged in, table by
+/// table, as TOML text. Refused where a default it sets changes nothing (every rotor sets
+/// its own value). A file that is no TOML is left as it is, for the vehicle's own error.
+fn with_vehicle_overrides(
+    text: &str,
+    overrides: &toml::Table,
+    source_name: &str,
+) -> Result<String, ScenarioError> {
+    let Ok(mut table) = text.parse::<toml::Table>() else {
+        return Ok(text.to_string());
+    };
+    merge_tables(&mut table, overrides);
+    let defaults = overrides
+        .get("rotor_defaults")
+        .and_then(toml::Value::as_table);
+    let rotors = table.get("rotors").and_then(toml::Value::as_array);
+    for key in defaults.into_iter().flat_map(|d| d.keys()) {
+        let every_rotor_sets_it = rotors.is_some_and(|rotors| {
+            !rotors.is_empty() && rotors.iter().all(|r| r.get(key).is_some())
+        });
+        if every_rotor_sets_it {
+            return Err(ScenarioError::InvalidField {
+                source_name: source_name.into(),
+                field: format!("vehicle_overrides.rotor_defaults.{key}"),
+                value: defaults.map_or(String::new(), |d| d[key].to_string()),
+                reason: format!(
+                    "every rotor of the vehicle file sets its own {key}, so the default \
+                     changes nothing"
+                ),
+            });
+        }
+    }
+    toml::to_string(&table).map_err(|e| ScenarioError::Parse {
+        source_name: source_name.into(),
+        message: format!("vehicle_overrides: {e}"),
+    })
+}
+
+/// `into` with `from`'s entries: a table into a table entry by entry, any other value
+/// in place of what was there.
+fn merge_tables(into: &mut toml::Table, from: &toml::Table) {
+    for (key, value) in from {
+        match (into.get_mut(key), value) {
+            (Some(toml::Value::Table(old)), toml::Value::Table(new)) => merge_tables(old, new),
+            _ => {
+                into.insert(key.clone(), value.clone());
+            }
+        }
     }
 }
 

@@ -3676,3 +3676,67 @@ fn likely_unit_slips_are_warned_of() {
         assert!(warnings.is_empty(), "{name}: {warnings:?}");
     }
 }
+
+/// `vehicle_overrides` replaces the vehicle file's settings by its own keys, for one
+/// scenario: a sweep over a rotor coefficient needs no file per value. A default every
+/// rotor overrides is refused (it would change nothing), an unknown key is named with
+/// the overrides, and the scenario's TOML keeps them.
+#[test]
+fn vehicle_overrides_replace_the_vehicle_files_settings() {
+    let set = |key: &str, value: Value| {
+        Scenario::builtin("hover")
+            .unwrap()
+            .with_overrides(&[(key.to_string(), value)])
+    };
+    let slower = set(
+        "vehicle_overrides.rotor_defaults.time_constant_s",
+        Value::Float(0.05),
+    );
+    let slower = slower.unwrap();
+    assert!(slower
+        .vehicle
+        .rotors()
+        .iter()
+        .all(|r| r.time_constant_s == 0.05));
+    assert_eq!(
+        slower.vehicle.rotors()[0].thrust_coefficient,
+        7.2e-5,
+        "the others stay"
+    );
+    let again = Scenario::from_toml_text(&slower.to_toml().unwrap(), "again").unwrap();
+    assert_eq!(again.vehicle.rotors()[0].time_constant_s, 0.05);
+    let e = error_of(set(
+        "vehicle_overrides.rotor_defaults.nope",
+        Value::Integer(1),
+    ));
+    assert!(
+        e.contains("with vehicle_overrides") && e.contains("unknown field `nope`"),
+        "{e}"
+    );
+    let dir = temp_dir("vehicle-overrides");
+    let vehicle = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../assets/vehicles/s1000.toml"
+    ))
+    .unwrap();
+    let each = vehicle.replace("spin = ", "time_constant_s = 0.02\nspin = ");
+    let each = each.replace(
+        &body_urdf_line(&each),
+        r#"body_urdf = "shipped:urdf/s1000_body.urdf""#,
+    );
+    std::fs::write(dir.join("each.toml"), each).unwrap();
+    let path = s(dir.join("each.toml").to_str().unwrap());
+    let own = Scenario::builtin("hover").unwrap().with_overrides(&[
+        ("vehicle".to_string(), path),
+        (
+            "vehicle_overrides.rotor_defaults.time_constant_s".to_string(),
+            Value::Float(0.05),
+        ),
+    ]);
+    let e = error_of(own);
+    assert!(
+        e.contains("vehicle_overrides.rotor_defaults.time_constant_s = 0.05")
+            && e.contains("every rotor of the vehicle file sets its own time_constant_s"),
+        "{e}"
+    );
+}
