@@ -114,6 +114,21 @@ impl UrdfSource {
         self.with_limit.contains(name)
     }
 
+    /// Scales every link's mass and rotational inertia by `factor` (> 0, finite): the
+    /// same shapes of a denser material; centres of mass stay where they are.
+    pub fn scale_masses(&mut self, factor: f64) {
+        for link in &mut self.robot.links {
+            let inertial = &mut link.inertial;
+            inertial.mass.value *= factor;
+            let i = &mut inertial.inertia;
+            for x in [
+                &mut i.ixx, &mut i.ixy, &mut i.ixz, &mut i.iyy, &mut i.iyz, &mut i.izz,
+            ] {
+                *x *= factor;
+            }
+        }
+    }
+
     /// Whether link `name` has an `<inertial>` element.
     pub fn link_has_inertial(&self, name: &str) -> bool {
         self.has_inertial.get(name).copied().unwrap_or(false)

@@ -317,6 +317,14 @@ fn default_max_excursion_m() -> f64 {
     100.0
 }
 
+fn default_mass_scale() -> f64 {
+    1.0
+}
+
+fn is_one(x: &f64) -> bool {
+    *x == 1.0
+}
+
 fn default_mount() -> [f64; 3] {
     [0.0, 0.0, -0.12]
 }
@@ -343,6 +351,10 @@ pub struct ScenarioFile {
     /// Position of the arm's root link in the UAV body frame (m). Default 0.12 m below the CoM.
     #[serde(default = "default_mount")]
     pub mount_xyz_m: [f64; 3],
+    /// Factor on every arm link's mass and inertia (the same arm of a denser material), for
+    /// a sweep over the arm's mass without a URDF per value. Default 1.
+    #[serde(default = "default_mass_scale", skip_serializing_if = "is_one")]
+    pub arm_mass_scale: f64,
     /// Time and model settings.
     pub simulation: SimulationSettings,
     /// Initial state.
@@ -1059,7 +1071,8 @@ impl Scenario {
         }
         let (arm_urdf, arm_origin) = match &file.arm {
             Some(arm) => {
-                let (urdf, found) = files.load_urdf(&origin, arm, &source_name, "arm")?;
+                let (mut urdf, found) = files.load_urdf(&origin, arm, &source_name, "arm")?;
+                urdf.scale_masses(checked_mass_scale(&file, &source_name)?);
                 (Some(urdf), Some(found))
             }
             None => (None, None),
@@ -1076,6 +1089,21 @@ impl Scenario {
             source_files: files.read,
             pinned_files,
         })
+    }
+}
+
+/// `arm_mass_scale`, finite and positive (and, as it multiplies masses checked below
+/// 1e6 kg, at most 1e6).
+fn checked_mass_scale(file: &ScenarioFile, source_name: &str) -> Result<f64, ScenarioError> {
+    let k = file.arm_mass_scale;
+    match k.is_finite() && k > 0.0 && k <= 1e6 {
+        true => Ok(k),
+        false => Err(ScenarioError::InvalidField {
+            source_name: source_name.into(),
+            field: "arm_mass_scale".into(),
+            value: super::simulation::number(k),
+            reason: "must be finite, > 0 and at most 1e6".into(),
+        }),
     }
 }
 

@@ -679,6 +679,8 @@ fn check_no_arm_settings(sc: &Scenario) -> Result<(), SimError> {
         "trajectory.segments"
     } else if sc.file.simulation.arm_drive == ArmDriveKind::Servo {
         "simulation.arm_drive = \"servo\""
+    } else if sc.file.arm_mass_scale != 1.0 {
+        "arm_mass_scale"
     } else {
         return Ok(());
     };

@@ -3740,3 +3740,48 @@ fn vehicle_overrides_replace_the_vehicle_files_settings() {
         "{e}"
     );
 }
+
+/// `arm_mass_scale` makes the same arm of a denser material: every link's mass and
+/// inertia times the factor, the centres of mass where they were; the scenario's TOML
+/// keeps it. Not finite and positive, or without an arm, it is refused.
+#[test]
+fn arm_mass_scale_scales_every_arm_links_mass_and_inertia() {
+    let model_of = |k: f64| {
+        let sc = scenario("pick-place", &[("arm_mass_scale", Value::Float(k))]);
+        (crate::sim::assembly::coupled_model(&sc, 0.0).unwrap(), sc)
+    };
+    let ((one, _), (two, sc)) = (model_of(1.0), model_of(2.0));
+    for (a, b) in one.bodies[1..].iter().zip(&two.bodies[1..]) {
+        assert_eq!(b.inertia.mass, 2.0 * a.inertia.mass, "{}", b.name);
+        assert_eq!(b.inertia.com, a.inertia.com, "{}", b.name);
+        assert_eq!(
+            b.inertia.inertia_com,
+            a.inertia.inertia_com * 2.0,
+            "{}",
+            b.name
+        );
+    }
+    let mount_kg = one.total_mass() - 9.0;
+    assert!((two.total_mass() - (9.0 + 2.0 * mount_kg)).abs() < 1e-12);
+    let again = Scenario::from_toml_text(&sc.to_toml().unwrap(), "again").unwrap();
+    assert_eq!(again.file.arm_mass_scale, 2.0);
+    assert!(!Scenario::builtin("pick-place")
+        .unwrap()
+        .to_toml()
+        .unwrap()
+        .contains("arm_mass_scale"));
+    for bad in [0.0, -1.0, f64::NAN, 1e7] {
+        let o = [("arm_mass_scale".to_string(), Value::Float(bad))];
+        let e = error_of(Scenario::builtin("pick-place").unwrap().with_overrides(&o));
+        assert!(
+            e.contains("arm_mass_scale") && e.contains("must be finite, > 0"),
+            "{bad}: {e}"
+        );
+    }
+    let bare = scenario("hover", &[("arm_mass_scale", Value::Float(2.0))]);
+    let e = Simulation::new(&bare).map(drop).unwrap_err().to_string();
+    assert!(
+        e.contains("arm_mass_scale is set, but the scenario has no arm"),
+        "{e}"
+    );
+}
