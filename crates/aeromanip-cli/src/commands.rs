@@ -211,17 +211,17 @@ fn check_outputs<'a>(
     Ok(())
 }
 
-/// A run of the scenario a log recorded (`run LOG.mcap`) must not write its log over
-/// that log: the default name of a run's log is the default name of the log it reads.
+/// A run of the scenario a log recorded (`run LOG.mcap`, or `run - < LOG.mcap`) must not
+/// write its log over that log: the default name of a run's log is the default name of
+/// the log it reads.
 fn refuse_overwriting_the_input<'a>(
     input: &str,
     logs: impl IntoIterator<Item = &'a Path>,
 ) -> Result<(), CliError> {
-    let Ok(read) = std::fs::canonicalize(input) else {
-        return Ok(());
-    };
+    // Standard input redirected from a file is that file.
+    let input = Path::new(if input == STDIN { "/dev/stdin" } else { input });
     for log in logs {
-        if std::fs::canonicalize(log).is_ok_and(|written| written == read) {
+        if same_file(log, input) {
             return Err(bad(format!(
                 "the log '{}' is the one this run reads its scenario from: give the new log \
                  another name (--out NAME.mcap), or --no-log",
@@ -230,6 +230,24 @@ fn refuse_overwriting_the_input<'a>(
         }
     }
     Ok(())
+}
+
+/// Whether the paths `a` and `b` name one existing file: by their canonical paths, and
+/// on Unix by device and inode too (`/dev/stdin` redirected from a file is that file).
+fn same_file(a: &Path, b: &Path) -> bool {
+    let canonical = |p: &Path| std::fs::canonicalize(p).ok();
+    if canonical(a).is_some_and(|a| Some(a) == canonical(b)) {
+        return true;
+    }
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::MetadataExt;
+        let id = |p: &Path| std::fs::metadata(p).ok().filter(|m| m.is_file());
+        let id = |p: &Path| id(p).map(|m| (m.dev(), m.ino()));
+        id(a).is_some_and(|a| Some(a) == id(b))
+    }
+    #[cfg(not(unix))]
+    false
 }
 
 /// A log is MCAP and a plot SVG (see [`atomic::extension_mismatch`]).

@@ -1563,6 +1563,19 @@ fn a_dash_reads_the_scenario_from_standard_input() {
         std::fs::read(dir.join("again.mcap")).unwrap() == log,
         "the logs differ"
     );
+    // Not over the log it reads, piped in from that file.
+    let file = std::fs::File::open(dir.join("piped.mcap")).unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_aeromanip"))
+        .args(["run", "-", "--out", "piped.mcap", "--quiet"])
+        .current_dir(&dir)
+        .stdin(file)
+        .output()
+        .unwrap();
+    assert!(refused(&o).contains("is the one this run reads its scenario from"));
+    assert!(
+        std::fs::read(dir.join("piped.mcap")).unwrap() == log,
+        "overwritten"
+    );
     let o = aeromanip_fed(&["run", "-", "--no-log"], &dir, b"name = 3");
     let e = refused(&o);
     assert!(
