@@ -260,7 +260,36 @@ fn scenario_text(scenario: &Scenario) -> Result<String, String> {
         &format!("scenario {} ({})", scenario.file.name, scenario.source_name),
     );
     out.push_str(&vehicle_text(&scenario.vehicle));
+    for line in settings_applied(scenario) {
+        out.push_str(&format!("  applied above: {line}\n"));
+    }
     Ok(out)
+}
+
+/// The scenario's settings that changed the model or vehicle shown from what their files
+/// say, as `key = value` lines: `arm_mass_scale` and each `vehicle_overrides` entry.
+fn settings_applied(scenario: &Scenario) -> Vec<String> {
+    let mut lines = Vec::new();
+    if scenario.file.arm_mass_scale != 1.0 {
+        lines.push(format!(
+            "arm_mass_scale = {} (the arm's masses and inertias)",
+            scenario.file.arm_mass_scale
+        ));
+    }
+    if let Some(overrides) = &scenario.file.vehicle_overrides {
+        dotted_entries(overrides, "vehicle_overrides", &mut lines);
+    }
+    lines
+}
+
+/// `table`'s leaves as `prefix.key = value` lines, tables entered.
+fn dotted_entries(table: &toml::Table, prefix: &str, lines: &mut Vec<String>) {
+    for (key, value) in table {
+        match value {
+            toml::Value::Table(inner) => dotted_entries(inner, &format!("{prefix}.{key}"), lines),
+            _ => lines.push(format!("{prefix}.{key} = {value}")),
+        }
+    }
 }
 
 /// The first bytes of every MCAP file.
@@ -443,6 +472,8 @@ fn scenario_json(scenario: &Scenario) -> Result<Value, String> {
         "source": scenario.source_name,
         "model": model_json(&model),
         "vehicle": vehicle_json(&scenario.vehicle),
+        "arm_mass_scale": scenario.file.arm_mass_scale,
+        "vehicle_overrides": scenario.file.vehicle_overrides,
     }))
 }
 

@@ -582,6 +582,29 @@ fn inspect_prints_mass_joints_and_dofs() {
         text.contains("links fixed to it: 1.0000 kg") && text.contains("nv = 0,"),
         "{text}"
     );
+    // A scenario's settings that change what its files say are named after the model
+    // and vehicle they changed.
+    let shipped = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../assets/scenarios/pick-place.toml"
+    );
+    let scaled = std::fs::read_to_string(shipped).unwrap().replace(
+        "arm = \"../urdf/arm_3dof.urdf\"",
+        "arm = \"shipped:urdf/arm_3dof.urdf\"\narm_mass_scale = 2.0\n\
+         vehicle_overrides = { rotor_defaults = { time_constant_s = 0.05 } }",
+    );
+    let scaled = scaled.replace("../vehicles/", "shipped:vehicles/");
+    std::fs::write(dir.join("scaled.toml"), scaled).unwrap();
+    let o = aeromanip(&["inspect", "scaled.toml"], &dir);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        text.contains("link3          mass 0.9100 kg")
+            && text.contains("τ 0.05 s")
+            && text.contains("applied above: arm_mass_scale = 2 (the arm's masses")
+            && text
+                .contains("applied above: vehicle_overrides.rotor_defaults.time_constant_s = 0.05"),
+        "{text}"
+    );
     // A shipped name is the shipped scenario, even beside a folder of that name.
     std::fs::create_dir_all(dir.join("pick-place")).unwrap();
     let o = aeromanip(&["inspect", "pick-place"], &dir);

@@ -114,6 +114,11 @@ impl UrdfSource {
         self.with_limit.contains(name)
     }
 
+    /// The sum of its links' masses (kg): a link without an `<inertial>` weighs nothing.
+    pub fn total_mass(&self) -> f64 {
+        self.robot.links.iter().map(|l| l.inertial.mass.value).sum()
+    }
+
     /// Scales every link's mass and rotational inertia by `factor` (> 0, finite): the
     /// same shapes of a denser material; centres of mass stay where they are.
     pub fn scale_masses(&mut self, factor: f64) {

@@ -20,14 +20,15 @@ pub(super) fn unit_slips(scenario: &Scenario, model: &Model) -> Vec<String> {
     let mut warnings: Vec<String> = model.joints[1..].iter().filter_map(turns_past).collect();
     warnings.extend(far_mount(scenario));
     warnings.extend(slow_motor(scenario));
-    warnings.extend(heavy_arm(model));
+    warnings.extend(heavy_arm(scenario));
     warnings
 }
 
 /// A revolute joint whose limits reach past a full turn: a URDF's are radians.
 fn turns_past(joint: &crate::model::Joint) -> Option<String> {
     let l = &joint.limits;
-    let finite_past = |x: f64| x.is_finite() && x.abs() > TAU * (1.0 + 1e-9);
+    // A percent past a turn: a limit of 2π written to four decimals (6.2832) is a turn.
+    let finite_past = |x: f64| x.is_finite() && x.abs() > TAU * 1.01;
     let revolute = matches!(joint.kind, JointKind::Revolute { .. });
     (revolute && (finite_past(l.lower) || finite_past(l.upper))).then(|| {
         format!(
@@ -65,14 +66,14 @@ fn slow_motor(scenario: &Scenario) -> Option<String> {
     ))
 }
 
-/// An arm whose moving links outweigh the UAV (its body with the arm's fixed parts).
-fn heavy_arm(model: &Model) -> Option<String> {
-    let uav_kg = model.bodies[0].inertia.mass;
-    let arm_kg: f64 = model.bodies[1..].iter().map(|b| b.inertia.mass).sum();
+/// An arm (mount and links, as its URDF gives them) that outweighs the UAV's airframe.
+fn heavy_arm(scenario: &Scenario) -> Option<String> {
+    let uav_kg = scenario.body_urdf.total_mass();
+    let arm_kg = scenario.arm_urdf.as_ref()?.total_mass();
     (arm_kg > uav_kg).then(|| {
         format!(
-            "the arm's moving links weigh {arm_kg:.3} kg, more than the UAV's {uav_kg:.3} kg \
-             (a URDF's masses are in kg: were grams written?)"
+            "the arm weighs {arm_kg:.3} kg, more than the UAV's {uav_kg:.3} kg (a URDF's \
+             masses are in kg: were grams written?)"
         )
     })
 }

@@ -927,19 +927,14 @@ impl Scenario {
     }
 
     /// The vehicle file's path as [`Scenario::to_toml`] names it (`shipped:…` for a shipped
-    /// one), for messages about the vehicle.
+    /// one), for messages about the vehicle: "with vehicle_overrides" where they changed
+    /// what the file says.
     pub fn vehicle_path(&self) -> String {
-        portable_path(&self.vehicle_origin)
-    }
-
-    /// Re-loads the vehicle and URDFs after `file` was changed (by overrides).
-    pub fn with_file(&self, file: ScenarioFile) -> Result<Self, ScenarioError> {
-        Self::resolve(
-            file,
-            self.source_name.clone(),
-            self.origin.clone(),
-            self.pinned_files.clone(),
-        )
+        let path = portable_path(&self.vehicle_origin);
+        match self.file.vehicle_overrides {
+            Some(_) => format!("{path} with vehicle_overrides"),
+            None => path,
+        }
     }
 
     /// Applies dotted-key overrides and reloads. A relative path given for `arm` or
@@ -1035,6 +1030,7 @@ impl Scenario {
         let (vehicle_text, vehicle_name, vehicle_origin) =
             files.read_relative(&origin, &file.vehicle, &source_name, "vehicle")?;
         // Messages about the merged text name the overrides with the file.
+        let (original_text, original_name) = (vehicle_text.clone(), vehicle_name.clone());
         let (vehicle_text, vehicle_name) = match &file.vehicle_overrides {
             Some(overrides) => (
                 with_vehicle_overrides(&vehicle_text, overrides, &source_name)?,
@@ -1043,6 +1039,14 @@ impl Scenario {
             None => (vehicle_text, vehicle_name),
         };
         let vehicle = Vehicle::from_toml_str(&vehicle_text, &vehicle_name).map_err(|error| {
+            // The merged text is not the user's: where the file fails alone, its own error
+            // (its line numbers) says what to mend.
+            let error = match file.vehicle_overrides {
+                Some(_) => Vehicle::from_toml_str(&original_text, &original_name)
+                    .err()
+                    .unwrap_or(error),
+                None => error,
+            };
             ScenarioError::Vehicle {
                 source_name: source_name.clone(),
                 error,
@@ -1118,7 +1122,19 @@ fn with_vehicle_overrides(
     let Ok(mut table) = text.parse::<toml::Table>() else {
         return Ok(text.to_string());
     };
-    merge_tables(&mut table, overrides);
+    merge_tables(&mut table, overrides, "vehicle_overrides").map_err(|(field, kind)| {
+        ScenarioError::InvalidField {
+            source_name: source_name.into(),
+            value: "a table".into(),
+            reason: format!(
+                "the vehicle file's `{}` is {kind}, which a table cannot be merged into: \
+                 replace it whole (`{field} = [...]`), or set the value for every rotor in \
+                 vehicle_overrides.rotor_defaults",
+                field.trim_start_matches("vehicle_overrides.")
+            ),
+            field,
+        }
+    })?;
     let defaults = overrides
         .get("rotor_defaults")
         .and_then(toml::Value::as_table);
@@ -1146,15 +1162,37 @@ fn with_vehicle_overrides(
 }
 
 /// `into` with `from`'s entries: a table into a table entry by entry, any other value
-/// in place of what was there.
-fn merge_tables(into: &mut toml::Table, from: &toml::Table) {
+/// in place of what was there. A table over a value of another kind (an array of rotors
+/// by index, `rotors.0.spin`) is refused with its dotted key under `at` and the kind.
+fn merge_tables(
+    into: &mut toml::Table,
+    from: &toml::Table,
+    at: &str,
+) -> Result<(), (String, &'static str)> {
     for (key, value) in from {
+        let field = format!("{at}.{key}");
         match (into.get_mut(key), value) {
-            (Some(toml::Value::Table(old)), toml::Value::Table(new)) => merge_tables(old, new),
+            (Some(toml::Value::Table(old)), toml::Value::Table(new)) => {
+                merge_tables(old, new, &field)?
+            }
+            (Some(old), toml::Value::Table(_)) => return Err((field, kind_of(old))),
             _ => {
                 into.insert(key.clone(), value.clone());
             }
         }
+    }
+    Ok(())
+}
+
+/// A TOML value's kind, with its article, for messages.
+fn kind_of(value: &toml::Value) -> &'static str {
+    match value {
+        toml::Value::Array(_) => "an array",
+        toml::Value::Table(_) => "a table",
+        toml::Value::String(_) => "a string",
+        toml::Value::Boolean(_) => "a boolean",
+        toml::Value::Datetime(_) => "a date",
+        toml::Value::Integer(_) | toml::Value::Float(_) => "a number",
     }
 }
 
@@ -1236,6 +1274,16 @@ struct FileReader<'p> {
 }
 
 impl<'p> FileReader<'p> {
+    /// The key a file found at `path` for `field` is kept under: its record path, but
+    /// the vehicle's `body_urdf` as derived from the vehicle file's record path, so that
+    /// a record read elsewhere derives it the same way.
+    fn key_of(field: &str, path: &Path) -> PathBuf {
+        match field {
+            "vehicle.body_urdf" => absolute(path),
+            _ => record_path(path),
+        }
+    }
+
     fn new(pinned: &'p SourceFiles) -> Self {
         FileReader {
             pinned,
@@ -1246,7 +1294,9 @@ impl<'p> FileReader<'p> {
     /// The text of the user's file at `path`, kept under `key`: the path a scenario made
     /// again from its record reads it at ([`FileReader::read_relative`]).
     fn read_user_file(&mut self, path: &Path, key: PathBuf) -> std::io::Result<String> {
-        let text = match self.pinned.get(&key) {
+        // A record written before keys were as derived named every file by its record path.
+        let pinned = (self.pinned.get(&key)).or_else(|| self.pinned.get(&record_path(path)));
+        let text = match pinned {
             Some(text) => text.clone(),
             None => std::fs::read_to_string(path)?,
         };
@@ -1293,30 +1343,24 @@ impl<'p> FileReader<'p> {
                     format!("{p} (shipped)"),
                     ScenarioOrigin::Embedded(p),
                 )),
-                None => (self
-                    .read_user_file(Path::new(relative), record_path(Path::new(relative))))
-                .map(|text| {
-                    let found = ScenarioOrigin::File(record_path(Path::new(relative)));
-                    (text, relative.to_string(), found)
-                })
-                .map_err(|e| {
-                    missing(format!(
-                        "no shipped asset '{p}', and the file '{relative}' cannot be read: {e}"
-                    ))
-                }),
+                None => {
+                    let key = record_path(Path::new(relative));
+                    (self.read_user_file(Path::new(relative), key.clone()))
+                        .map(|text| (text, relative.to_string(), ScenarioOrigin::File(key)))
+                        .map_err(|e| {
+                            missing(format!(
+                                "no shipped asset '{p}', and the file '{relative}' cannot be \
+                                 read: {e}"
+                            ))
+                        })
+                }
             },
             // Found at its record path, which the TOML names and the paths in it are relative
             // to, so that a run made again from the record reads the same files. A path a
             // file names (the vehicle's `body_urdf`) is kept as derived from that file's
             // record path: where the file is not (another machine), it can be derived the
             // same way, not resolved.
-            ScenarioOrigin::File(p) => match self.read_user_file(
-                &p,
-                match field {
-                    "vehicle.body_urdf" => absolute(&p),
-                    _ => record_path(&p),
-                },
-            ) {
+            ScenarioOrigin::File(p) => match self.read_user_file(&p, Self::key_of(field, &p)) {
                 Ok(text) => Ok((
                     text,
                     p.display().to_string(),

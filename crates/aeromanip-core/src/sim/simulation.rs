@@ -374,6 +374,11 @@ impl AltitudeWatch {
 /// doing its job.
 const SATURATION_WARNING_S: f64 = 0.5;
 
+/// The ratio of the rotors' most thrust to the weight carried below which rotors at their
+/// limits are put down to the thrust, not to the allocation or the gains (a quarter more
+/// thrust than weight leaves little to tilt and climb with).
+const THIN_THRUST_MARGIN: f64 = 1.25;
+
 /// What to do about rotors at their speed limits, in the warnings that find them.
 const ROTOR_SATURATION_REMEDY: &str = "allocator = \"qp\" gives thrust, roll and pitch \
     first (yaw last), or retune the attitude and yaw loops for this vehicle (the \
@@ -410,6 +415,8 @@ pub struct Simulation {
     /// The scenario's settings that look like a unit slip (`plausibility`), warned of
     /// first.
     unit_slips: Vec<String>,
+    /// The mass the rotors carry (kg): UAV and arm, then with the payload.
+    carried_kg: [f64; 2],
     feed_forward: bool,
     /// What drives the rotors instead of the flight controller, while set.
     command: Option<ExternalCommand>,
@@ -566,7 +573,7 @@ fn steps_per(scenario: &Scenario, field: &str, rate_hz: f64, step_s: f64) -> Res
         };
         format!("{} Hz ({steps})", number(seven_digits(1.0 / (k * step_s))))
     };
-    if period_s < step_s * (1.0 - 1e-9) {
+    if period_s < step_s * (1.0 - 1e-6) {
         return Err(invalid(
             scenario,
             format!(
@@ -853,11 +860,9 @@ impl Simulation {
         sc.vehicle.check_can_lift(weight).map_err(|e| {
             // What to lighten, part by part: the payload, when there is one, is the usual
             // culprit, and an arm in grams the other.
-            let uav_kg = models[0].bodies[0].inertia.mass;
-            let arm_kg = models[0].total_mass() - uav_kg;
-            let mut of = format!("UAV {uav_kg:.3} kg");
-            if sc.arm_urdf.is_some() {
-                of += &format!(", arm's moving links {arm_kg:.3} kg");
+            let mut of = format!("UAV {:.3} kg", sc.body_urdf.total_mass());
+            if let Some(arm) = &sc.arm_urdf {
+                of += &format!(", arm {:.3} kg", arm.total_mass());
             }
             if let Some(p) = file.payload.as_ref().filter(|p| p.mass_kg > 0.0) {
                 of += &format!(", payload.mass_kg = {}", number(p.mass_kg));
@@ -909,8 +914,9 @@ impl Simulation {
             FlightController::new(controller_config, controller_mass).map_err(control_error)?;
         let allocator = AnyAllocator::new(sc.vehicle.allocation().clone(), &file.allocator)
             .map_err(|e| invalid(&sc, e.to_string()))?;
+        // Only for a failure within the run (one at or after its end is a warning).
         let informed_allocator = (file.rotor_failure.as_ref())
-            .filter(|f| f.allocator_informed)
+            .filter(|f| f.allocator_informed && step_of(f.at_s, step_s) < total_steps)
             .map(|f| allocator_without(&sc, f.rotor))
             .transpose()?;
         let n_rotors = sc.vehicle.rotor_count();
@@ -992,6 +998,7 @@ impl Simulation {
             failure_step: file.rotor_failure.as_ref().map(|f| step_of(f.at_s, step_s)),
             informed_allocator,
             unit_slips: super::plausibility::unit_slips(&sc, &models[0]),
+            carried_kg: models.each_ref().map(Model::total_mass),
             feed_forward,
             command: None,
             inputs: Vec::new(),
@@ -1920,11 +1927,13 @@ impl Simulation {
             ));
         }
         let altitude = self.altitude_warning();
-        // The altitude loop's warning names the rotors' saturation where it caused it.
-        if altitude.is_none() && self.fell_back.0 == 0 {
+        // The altitude loop's warning names the rotors' saturation where it caused it,
+        // and the QP's fall-back warning where the clipped pseudo-inverse stood in.
+        let rotors_named = altitude.as_ref().is_some_and(|(_, rotors)| *rotors);
+        if !rotors_named && self.fell_back.0 == 0 {
             warnings.extend(self.rotor_saturation_warning());
         }
-        warnings.extend(altitude);
+        warnings.extend(altitude.map(|(text, _)| text));
         if let (n, Some(first_s)) = self.fell_back {
             warnings.push(format!(
                 "the QP allocator failed at {n} control samples from t = {first_s:.3} s, \
@@ -1979,8 +1988,9 @@ impl Simulation {
 
     /// The warning of a run whose altitude loop sat at its output limits for
     /// [`SATURATION_WARNING_S`] or more, with what bounds the thrust it can ask
-    /// for and the likely cause: a payload, whose weight the controller's mass leaves out.
-    fn altitude_warning(&self) -> Option<String> {
+    /// for and the likely cause: a payload, whose weight the controller's mass leaves out,
+    /// or rotors at their limits (then the second value is true).
+    fn altitude_warning(&self) -> Option<(String, bool)> {
         let stretch = self.altitude_watch.longest();
         let (steps, start_s, limit) = stretch?;
         let held_s = steps as f64 * self.step_s;
@@ -1993,6 +2003,7 @@ impl Simulation {
             self.controller.config().gravity_m_s2,
         );
         let payload_kg = (self.scenario.file.payload.as_ref()).map_or(0.0, |p| p.mass_kg);
+        let mut rotors_named = false;
         let (which, cause) = match (limit, limits.output_max) {
             (Saturation::Upper, Some(a)) => {
                 // Level and without feed-forward, the thrust asked for is m (g + a).
@@ -2012,11 +2023,15 @@ impl Simulation {
                          controller.altitude.output_max",
                         number(payload_kg)
                     ),
-                    _ if saturated_s >= SATURATION_WARNING_S => format!(
-                        "the rotors were at their speed limits for {saturated_s:.3} s \
-                         (saturation_s), so the thrust asked for was not all given: \
-                         {ROTOR_SATURATION_REMEDY}"
-                    ),
+                    _ if saturated_s >= SATURATION_WARNING_S => {
+                        rotors_named = true;
+                        format!(
+                            "the rotors were at their speed limits for {saturated_s:.3} s in \
+                             all (saturation_s), so the thrust asked for was not all given: \
+                             {}",
+                            self.saturation_remedy(start_s)
+                        )
+                    }
                     _ => "raise controller.altitude.output_max, or check that the rotors \
                           can lift the vehicle"
                         .into(),
@@ -2039,11 +2054,12 @@ impl Simulation {
         } else {
             format!(": {cause}")
         };
-        Some(format!(
+        let text = format!(
             "the altitude loop's command was at its {which} for {held_s:.3} s from \
              t = {start_s:.3} s, and the altitude error reached {:.3} m{cause}",
             self.peaks.altitude_error_m,
-        ))
+        );
+        Some((text, rotors_named))
     }
 
     /// How long the run's rotors were at their speed limits (s), in `saturation_s`.
@@ -2058,11 +2074,49 @@ impl Simulation {
         let first_s = self.first_saturated_s?;
         (saturated_s >= SATURATION_WARNING_S).then(|| {
             format!(
-                "the rotors were at their speed limits for {saturated_s:.3} s from t = \
-                 {first_s:.3} s (saturation_s), so the controller's thrust and torques were \
-                 not all given: {ROTOR_SATURATION_REMEDY}"
+                "the rotors were at their speed limits for {saturated_s:.3} s in all, first \
+                 at t = {first_s:.3} s (saturation_s), so the controller's thrust and \
+                 torques were not all given: {}",
+                self.saturation_remedy(first_s)
             )
         })
+    }
+
+    /// What to do about rotors at their speed limits from `t` (s): with a rotor failed by
+    /// then, the others carry its share; with little thrust above the weight carried
+    /// then, the load or the vehicle; else the allocation or the gains.
+    fn saturation_remedy(&self, t: f64) -> String {
+        let failed = (self
+            .failure_step
+            .zip(self.scenario.file.rotor_failure.as_ref()))
+        .filter(|(step, _)| (*step as f64) * self.step_s <= t + 0.5 * self.step_s);
+        if let Some((_, f)) = failed {
+            let told = match f.allocator_informed {
+                true => "",
+                false => {
+                    ", and the allocator, not told (allocator_informed = false), \
+                         still counts on it"
+                }
+            };
+            return format!(
+                "rotor {} failed at t = {} s (rotor_failure): the others carry its share \
+                 at their limits{told}",
+                f.rotor,
+                number(f.at_s)
+            );
+        }
+        let g = self.controller.config().gravity_m_s2;
+        let weight_n = self.carried_kg[usize::from(self.payload_held_at(t))] * g;
+        let most_n = self.scenario.vehicle.max_thrust_N();
+        if most_n < THIN_THRUST_MARGIN * weight_n {
+            return format!(
+                "the rotors' most thrust, {most_n:.1} N, is only {:.0} % above the \
+                 {weight_n:.1} N weight carried: lighten the load, or fly a vehicle with \
+                 more thrust",
+                100.0 * (most_n / weight_n - 1.0)
+            );
+        }
+        ROTOR_SATURATION_REMEDY.into()
     }
 
     /// Whether the payload is held at `t` (s): grasped at or before it, not yet let go.

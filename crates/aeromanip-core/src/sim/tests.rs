@@ -854,6 +854,18 @@ fn bad_scenarios_give_errors_that_name_the_file_and_key() {
         assert!(Simulation::new(&typed).is_ok());
     };
     at_3_ms("simulation.control_rate_hz", 500.0);
+    // The rate of one step, to seven digits, is a touch slower than the step (1666.667 Hz
+    // for 0.6 ms): it passes, as it is suggested.
+    let every_step = ["simulation.control_rate_hz", "simulation.log_rate_hz"]
+        .map(|key| (key.to_string(), Value::Float(1666.667)));
+    let step = ("simulation.step_s".to_string(), Value::Float(0.0006));
+    let too_fast = ("simulation.log_rate_hz".to_string(), Value::Float(1e4));
+    let e = error_of(builtin.with_overrides(&[step.clone(), every_step[0].clone(), too_fast]));
+    let at_most = "at most 1666.667 Hz (1 step) with simulation.step_s = 0.0006 s";
+    assert!(e.ends_with(at_most), "{e}");
+    let [control, log] = every_step;
+    let typed = builtin.with_overrides(&[step, control, log]).unwrap();
+    assert!(Simulation::new(&typed).is_ok());
     let unreachable = Value::Array(vec![Value::Table(
         [
             (
@@ -2259,7 +2271,7 @@ fn a_load_too_heavy_to_lift_names_the_payload() {
     let e = Simulation::new(&heavy).unwrap_err().to_string();
     assert!(e.contains("is below the weight 297.39 N"), "{e}");
     assert!(
-        e.ends_with("(30.315 kg: UAV 9.250 kg, arm's moving links 1.065 kg, payload.mass_kg = 20)"),
+        e.ends_with("(30.315 kg: UAV 9.000 kg, arm 1.315 kg, payload.mass_kg = 20)"),
         "{e}"
     );
     // Without a payload: the UAV and the arm.
@@ -2275,7 +2287,7 @@ fn a_load_too_heavy_to_lift_names_the_payload() {
     let heavy_arm = scenario("swing-1dof", &[("arm", s(path.to_str().unwrap()))]);
     let e = Simulation::new(&heavy_arm).unwrap_err().to_string();
     assert!(
-        e.ends_with("(49.000 kg: UAV 9.000 kg, arm's moving links 40.000 kg)"),
+        e.ends_with("(49.000 kg: UAV 9.000 kg, arm 40.000 kg)"),
         "{e}"
     );
 }
@@ -3548,7 +3560,7 @@ fn rotors_at_their_limits_are_named_and_not_blamed_on_a_later_payload() {
         .filter(|w| w.starts_with("the rotors were at their speed limits"))
         .collect();
     assert_eq!(rotors.len(), 1, "{:?}", summary.warnings);
-    let said = format!("for {:.3} s from t = ", summary.saturation_s);
+    let said = format!("for {:.3} s in all, first at t = ", summary.saturation_s);
     assert!(
         rotors[0].contains(&said) && rotors[0].contains("tuned for the S1000"),
         "{}",
@@ -3558,6 +3570,25 @@ fn rotors_at_their_limits_are_named_and_not_blamed_on_a_later_payload() {
         !summary.warnings.iter().any(|w| w.contains("payload (")),
         "{:?}",
         summary.warnings
+    );
+    // Rotors at their limits under a load with little thrust to spare are put down to
+    // the thrust (the S1000 was told to retune its own gains): 12 kg with its weight fed
+    // forward leaves 11 % of thrust above the weight.
+    let heavy = scenario(
+        "pick-place",
+        &[
+            ("payload.mass_kg", Value::Float(12.0)),
+            ("simulation.compensation", s("feed_forward")),
+        ],
+    );
+    let mut sim = Simulation::new(&heavy).unwrap();
+    assert!(sim.run_to_end().is_err(), "it sinks and diverges");
+    let warnings = sim.summary().warnings;
+    let thin = "the rotors' most thrust, 243.4 N, is only 11 % above the 218.9 N weight carried";
+    assert!(warnings.iter().any(|w| w.contains(thin)), "{warnings:?}");
+    assert!(
+        !warnings.iter().any(|w| w.contains("tuned for the S1000")),
+        "{warnings:?}"
     );
 }
 
@@ -3584,8 +3615,9 @@ fn a_failure_three_rotors_cannot_fly_is_refused_before_the_run() {
     ]
     .concat();
     std::fs::write(dir.join("quad.toml"), quad).unwrap();
-    let with_failure = |informed: bool| {
-        let failure = format!("f = {{ rotor = 0, at_s = 1.0, allocator_informed = {informed} }}");
+    let with_failure = |informed: bool, at_s: f64| {
+        let failure =
+            format!("f = {{ rotor = 0, at_s = {at_s:?}, allocator_informed = {informed} }}");
         let failure: toml::Table = toml::from_str(&failure).unwrap();
         let vehicle = dir.join("quad.toml").display().to_string();
         scenario(
@@ -3597,7 +3629,7 @@ fn a_failure_three_rotors_cannot_fly_is_refused_before_the_run() {
             ],
         )
     };
-    let e = Simulation::new(&with_failure(true))
+    let e = Simulation::new(&with_failure(true, 1.0))
         .map(drop)
         .unwrap_err()
         .to_string();
@@ -3607,9 +3639,11 @@ fn a_failure_three_rotors_cannot_fly_is_refused_before_the_run() {
             && e.ends_with("set rotor_failure.allocator_informed = false to fly it with the allocator not told"),
         "{e}"
     );
-    let mut sim = Simulation::new(&with_failure(false)).unwrap();
+    let mut sim = Simulation::new(&with_failure(false, 1.0)).unwrap();
     let fell = sim.run_to_end().map(drop).unwrap_err().to_string();
     assert!(fell.starts_with("simulation diverged at t = "), "{fell}");
+    // A failure after the run's end never happens in it: nothing to refuse.
+    assert!(Simulation::new(&with_failure(true, 5.0)).is_ok());
 }
 
 /// Settings most likely in the wrong unit run on, each with a warning that names it:
@@ -3660,7 +3694,7 @@ fn likely_unit_slips_are_warned_of() {
         (
             "arm",
             heavy,
-            "the arm's moving links weigh 10.000 kg, more than the UAV's 9.000 kg",
+            "the arm weighs 10.000 kg, more than the UAV's 9.000 kg",
         ),
     ] {
         let sc = scenario("swing-1dof", &[(key, value), short.clone()]);
@@ -3670,6 +3704,17 @@ fn likely_unit_slips_are_warned_of() {
             "{said}: {warnings:?}"
         );
     }
+    // A full turn written to four decimals is a turn, not a slip.
+    let turn = file(
+        "turn.urdf",
+        urdf.replace(limits, r#"lower="-6.2832" upper="6.2832""#),
+    );
+    let sc = scenario("swing-1dof", &[("arm", turn), short]);
+    let warnings = Simulation::new(&sc).unwrap().summary().warnings;
+    assert!(
+        !warnings.iter().any(|w| w.contains("past a full turn")),
+        "{warnings:?}"
+    );
     for name in crate::assets::scenario_names() {
         let sc = Scenario::builtin(name).unwrap();
         let warnings = Simulation::new(&sc).unwrap().summary().warnings;
@@ -3713,6 +3758,21 @@ fn vehicle_overrides_replace_the_vehicle_files_settings() {
         e.contains("with vehicle_overrides") && e.contains("unknown field `nope`"),
         "{e}"
     );
+    // Rotors are an array: a table by index cannot be merged into it.
+    let e = error_of(set("vehicle_overrides.rotors.0.spin", s("cw")));
+    assert!(
+        e.contains("vehicle_overrides.rotors = a table")
+            && e.contains("the vehicle file's `rotors` is an array"),
+        "{e}"
+    );
+    let plain = Scenario::builtin("hover").unwrap();
+    assert_eq!(
+        (plain.vehicle_path(), slower.vehicle_path()),
+        (
+            "shipped:vehicles/s1000.toml".to_string(),
+            "shipped:vehicles/s1000.toml with vehicle_overrides".to_string()
+        )
+    );
     let dir = temp_dir("vehicle-overrides");
     let vehicle = std::fs::read_to_string(concat!(
         env!("CARGO_MANIFEST_DIR"),
@@ -3739,6 +3799,23 @@ fn vehicle_overrides_replace_the_vehicle_files_settings() {
             && e.contains("every rotor of the vehicle file sets its own time_constant_s"),
         "{e}"
     );
+    // A file wrong by itself is reported as the file says it, at its own line (the
+    // merged text is reordered): its first line here.
+    std::fs::write(dir.join("wrong.toml"), format!("nope = 1\n{vehicle}")).unwrap();
+    let path = s(dir.join("wrong.toml").to_str().unwrap());
+    let e = error_of(Scenario::builtin("hover").unwrap().with_overrides(&[
+        ("vehicle".to_string(), path),
+        (
+            "vehicle_overrides.rotor_defaults.time_constant_s".to_string(),
+            Value::Float(0.05),
+        ),
+    ]));
+    assert!(
+        e.contains("unknown field `nope`")
+            && e.contains("line 1")
+            && !e.contains("with vehicle_overrides"),
+        "{e}"
+    );
 }
 
 /// `arm_mass_scale` makes the same arm of a denser material: every link's mass and
@@ -3761,8 +3838,8 @@ fn arm_mass_scale_scales_every_arm_links_mass_and_inertia() {
             b.name
         );
     }
-    let mount_kg = one.total_mass() - 9.0;
-    assert!((two.total_mass() - (9.0 + 2.0 * mount_kg)).abs() < 1e-12);
+    let arm_kg = one.total_mass() - 9.0;
+    assert!((two.total_mass() - (9.0 + 2.0 * arm_kg)).abs() < 1e-12);
     let again = Scenario::from_toml_text(&sc.to_toml().unwrap(), "again").unwrap();
     assert_eq!(again.file.arm_mass_scale, 2.0);
     assert!(!Scenario::builtin("pick-place")
