@@ -28,11 +28,54 @@ pub enum ArmDrive {
     /// entries are integrated alongside and put back on the trajectory after each step, so
     /// the two agree on every state a simulation reaches.
     Prescribed(JointTrajectory),
-    /// Joints are driven by torques held between control samples (`held_torque_n_m`).
+    /// Joints are driven by torques held between control samples (`held_torque_n_m`),
+    /// and stopped at their position limits (`stops`, one per joint).
     Servo {
         trajectory: JointTrajectory,
         held_torque_n_m: Vec<f64>,
+        stops: Vec<JointStop>,
     },
+}
+
+/// A stop at a joint's position limits: a spring and damper that act only past a limit
+/// and only push the joint back (never pull it in), as a penalty model of a hard stop.
+/// Nothing else keeps a torque-driven joint within its URDF limits (a prescribed one is
+/// checked against them when its trajectory is built).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct JointStop {
+    /// Position limits (rad or m); infinite where there is none.
+    pub lower: f64,
+    pub upper: f64,
+    /// Spring rate (N·m/rad or N/m) and damping (N·m·s/rad or N·s/m) past a limit.
+    pub stiffness: f64,
+    pub damping: f64,
+}
+
+impl JointStop {
+    /// A critically damped stop of natural period `period_s` on a joint of effective
+    /// inertia `inertia` (kg·m² or kg) between `lower` and `upper`.
+    pub fn new(lower: f64, upper: f64, inertia: f64, period_s: f64) -> Self {
+        let w = std::f64::consts::TAU / period_s;
+        Self {
+            lower,
+            upper,
+            stiffness: inertia * w * w,
+            damping: 2.0 * inertia * w,
+        }
+    }
+
+    /// The stop's torque (or force) at joint position `q` and rate `v`: `None` within the
+    /// limits, else towards them and never away.
+    #[inline]
+    pub fn torque(&self, q: f64, v: f64) -> Option<f64> {
+        if q > self.upper {
+            Some((-self.stiffness * (q - self.upper) - self.damping * v).min(0.0))
+        } else if q < self.lower {
+            Some((self.stiffness * (self.lower - q) - self.damping * v).max(0.0))
+        } else {
+            None
+        }
+    }
 }
 
 impl ArmDrive {
@@ -250,7 +293,8 @@ impl CoupledPlant {
 
     /// Evaluates the dynamics at `(t, q, v, x)`, then the joint torques and the wrench
     /// the arm exerts on the UAV body (body axes, about its CoM). Returns the wrench;
-    /// the torques are in `joint_torques_out`.
+    /// the torques are in `joint_torques_out`: the actuators' (a servo arm's stops not
+    /// counted).
     pub fn arm_reaction(
         &mut self,
         t: f64,
@@ -265,6 +309,14 @@ impl CoupledPlant {
         let model = &self.models[self.active];
         let tau = rnea(model, &mut self.data, q, v, &dv);
         joint_torques_out.copy_from_slice(&tau.as_slice()[6..]);
+        // The actuators' torques: a stop's is the limit's reaction, not theirs.
+        if let ArmDrive::Servo { stops, .. } = &self.arm {
+            for (j, (out, stop)) in joint_torques_out.iter_mut().zip(stops).enumerate() {
+                if let Some(pushed) = stop.torque(q[7 + j], v[6 + j]) {
+                    *out -= pushed;
+                }
+            }
+        }
         let mut w = Force::zero();
         for &child in model.children(0) {
             w += reaction_wrench_on_parent(model, &self.data, child);
@@ -277,6 +329,18 @@ impl CoupledPlant {
 
 /// Equal bit for bit (so `-0.0` differs from `0.0`, and the terms computed from one are
 /// the terms of the other exactly).
+/// The servo arm's joint torques: held ones, plus the stops' where a joint is past a
+/// limit (`q[7 + j]`, `v[6 + j]`: one coordinate a joint). Within the limits the held
+/// torque is kept as it is, bit for bit.
+fn servo_torques(tau: &mut [f64], held: &[f64], stops: &[JointStop], q: &[f64], v: &[f64]) {
+    for (j, (tau, (&held, stop))) in tau.iter_mut().zip(held.iter().zip(stops)).enumerate() {
+        *tau = match stop.torque(q[7 + j], v[6 + j]) {
+            Some(pushed) => held + pushed,
+            None => held,
+        };
+    }
+}
+
 fn same_bits(a: &[f64], b: &[f64]) -> bool {
     a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
 }
@@ -323,16 +387,20 @@ impl Dynamics for CoupledPlant {
             )
             .is_some(),
             ArmDrive::Servo {
-                held_torque_n_m, ..
+                held_torque_n_m,
+                stops,
+                ..
             } if self.base == BaseMotion::Free => {
-                self.tau[6..].copy_from_slice(held_torque_n_m);
+                servo_torques(&mut self.tau[6..], held_torque_n_m, stops, q, v);
                 aba_joint_accelerations(model, &mut self.data, q, v, &self.tau).is_some()
             }
             ArmDrive::Servo {
-                held_torque_n_m, ..
+                held_torque_n_m,
+                stops,
+                ..
             } => {
                 // On the guide the base dofs are prescribed: hybrid with free arm joints.
-                self.tau[6..].copy_from_slice(held_torque_n_m);
+                servo_torques(&mut self.tau[6..], held_torque_n_m, stops, q, v);
                 hybrid_accelerations(
                     model,
                     &mut self.data,
@@ -363,6 +431,55 @@ mod tests {
     use crate::sim::assembly::coupled_model;
     use crate::sim::Scenario;
     use crate::trajectory::{Profile, Segment};
+
+    /// A free mass thrown at a stop: critically damped, it goes in as `δ(t) = v0 t
+    /// e^(−ωt)`, by `v0 / (e ω)` at most (at `t = 1/ω`), then comes out slower than it went
+    /// in (the stop never adds energy, and it never pulls: past the point where spring and
+    /// damper would, it lets go). Integrated by RK4 at twenty steps a period, as a
+    /// simulation's stops are, it follows within 0.1 % of the depth, with RK4's order;
+    /// from a millisecond into the contact (the step across the contact itself meets the
+    /// damper's jump there, and is first-order).
+    #[test]
+    fn a_stop_takes_a_throw_as_a_critically_damped_spring_and_lets_go() {
+        let (mass, period, v0) = (0.5, 0.02, 2.0);
+        let stop = JointStop::new(-1.0, 1.0, mass, period);
+        let w = std::f64::consts::TAU / period;
+        assert_eq!(stop.torque(0.5, 10.0), None, "within the limits");
+        assert_eq!(stop.torque(1.0, 10.0), None, "on a limit");
+        assert_eq!(stop.torque(1.01, -1e6), Some(0.0), "never pulls in");
+        assert_eq!(stop.torque(-1.01, 1e6), Some(0.0), "never pulls in");
+        let accel = |x: f64, v: f64| stop.torque(x, v).unwrap_or(0.0) / mass;
+        let analytic = |t: f64| v0 * t * (-w * t).exp();
+        // The largest error while going in, and the state after twenty periods.
+        let throw = |steps_a_period: f64| {
+            let (dt, t0) = (period / steps_a_period, 1e-3);
+            let decay = (-w * t0).exp();
+            let (mut x, mut v) = (1.0 + v0 * t0 * decay, v0 * (1.0 - w * t0) * decay);
+            let mut worst: f64 = 0.0;
+            for n in 1..=(20.0 * steps_a_period) as usize {
+                let (k1x, k1v) = (v, accel(x, v));
+                let (x2, v2) = (x + 0.5 * dt * k1x, v + 0.5 * dt * k1v);
+                let (k2x, k2v) = (v2, accel(x2, v2));
+                let (x3, v3) = (x + 0.5 * dt * k2x, v + 0.5 * dt * k2v);
+                let (k3x, k3v) = (v3, accel(x3, v3));
+                let (x4, v4) = (x + dt * k3x, v + dt * k3v);
+                let (k4x, k4v) = (v4, accel(x4, v4));
+                x += dt / 6.0 * (k1x + 2.0 * k2x + 2.0 * k3x + k4x);
+                v += dt / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v);
+                if v > 0.0 {
+                    worst = worst.max((x - 1.0 - analytic(t0 + n as f64 * dt)).abs());
+                }
+            }
+            (worst, x, v)
+        };
+        let deepest = analytic(1.0 / w);
+        assert!((deepest - v0 / (std::f64::consts::E * w)).abs() < 1e-15);
+        let ((worst, x, v), (finer, _, _)) = (throw(20.0), throw(40.0));
+        assert!(worst < 1e-3 * deepest, "{worst} of {deepest}");
+        // RK4's fourth order: half the step, a sixteenth of the error.
+        assert!((12.0..20.0).contains(&(worst / finer)), "{worst} / {finer}");
+        assert!(x < 1.0 && v < 0.0 && -v < v0, "out again, slower: {x}, {v}");
+    }
 
     /// A plant of the pick-and-place scenario's models with the arm on `trajectory`; the
     /// second model holds a 0.4 kg payload at the gripper.

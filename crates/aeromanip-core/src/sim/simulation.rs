@@ -3,7 +3,7 @@
 #![allow(non_snake_case)]
 
 use super::assembly::coupled_model;
-use super::coupled::{ArmDrive, BaseMotion, CoupledPlant};
+use super::coupled::{ArmDrive, BaseMotion, CoupledPlant, JointStop};
 use super::log::{AllocationCode, SimLog};
 use super::measurement::{
     euler_rates, roll_pitch_of_quaternion, rotation_from_euler_zyx, UavKinematics,
@@ -336,6 +336,23 @@ struct RangeWatch {
     time_s: f64,
 }
 
+/// How long a servo arm's joints were held by their stops ([`JointStop`]), over the
+/// steps: a joint counts as held where its stop pushes with more than
+/// [`STOP_HOLD_SHARE`] of the joint's effort limit (a joint without one: where it is past
+/// its limit by more than [`limit_tolerance`]), so that a trajectory ending on a limit,
+/// which the servo overshoots by its tracking error, does not.
+#[derive(Clone, Copy, Debug, Default)]
+struct StopWatch {
+    held_steps: u64,
+    /// The first held step's time (s) and joint.
+    first: Option<(f64, usize)>,
+    /// The largest push of a stop (N·m or N), its joint and the limit it held.
+    peak: (f64, usize, f64),
+}
+
+/// The share of a joint's effort limit above which its stop counts as holding it.
+const STOP_HOLD_SHARE: f64 = 0.01;
+
 /// The longest stretch of control samples over which the altitude loop's command sat at
 /// one output limit: the UAV could not follow its altitude set-point there.
 #[derive(Clone, Copy, Debug, Default)]
@@ -442,6 +459,7 @@ pub struct Simulation {
     altitude_watch: AltitudeWatch,
     servo_watch: ServoWatch,
     range_watch: RangeWatch,
+    stop_watch: StopWatch,
     effort_watch: EffortWatch,
     /// The arm joints' effort limits (infinite for none), in log order, with their unit
     /// (N·m, or N for a prismatic joint).
@@ -1027,6 +1045,7 @@ impl Simulation {
             altitude_watch: AltitudeWatch::default(),
             servo_watch: ServoWatch::default(),
             range_watch: RangeWatch::default(),
+            stop_watch: StopWatch::default(),
             effort_watch: EffortWatch::default(),
             effort_limits: models[0].joints[1..].iter().map(effort_limit).collect(),
             position_limits: (models[0].joints[1..].iter())
@@ -1120,6 +1139,7 @@ impl Simulation {
                     (Some(t), ArmDriveKind::Prescribed) => ArmDrive::Prescribed(t),
                     (Some(t), ArmDriveKind::Servo) => ArmDrive::Servo {
                         held_torque_n_m: vec![0.0; t.joint_count()],
+                        stops: joint_stops(&models[0], arm_start, step_s),
                         trajectory: t,
                     },
                 };
@@ -1553,6 +1573,7 @@ impl Simulation {
         let ArmDrive::Servo {
             trajectory,
             held_torque_n_m,
+            ..
         } = &mut p.arm
         else {
             return Ok(());
@@ -1738,6 +1759,7 @@ impl Simulation {
         // the divergence limits.
         let (position, roll, pitch) = self.position_roll_pitch();
         self.track_peaks(&position, roll, pitch);
+        self.watch_stops();
         if let Err(diverged) = self.check_divergence(&position, roll, pitch) {
             // The state past the limit is logged: the log of a run past its limits ends
             // where its summary does (a step on the log period is not logged twice: it
@@ -1942,6 +1964,7 @@ impl Simulation {
             ));
         }
         warnings.extend(self.servo_warning());
+        warnings.extend(self.stop_warning());
         warnings.extend(self.range_warning());
         // A grasp or a failure scheduled at or after the end never happens in this run.
         let run_s = self.total_steps as f64 * self.step_s;
@@ -2171,7 +2194,8 @@ impl Simulation {
         };
         Some(format!(
             "joint '{}' went past its position limits [{}, {}] {unit} to {:.4} {unit} at \
-             t = {:.3} s (at the log samples): nothing stops a joint at its limits here",
+             t = {:.3} s (at the log samples), into its stop: a servo arm's stops are a \
+             stiff spring and damper, and that load or impact pressed it this far",
             self.log.joint_names[w.joint],
             number(lower * scale),
             number(upper * scale),
@@ -2223,6 +2247,74 @@ impl Simulation {
         self.watch_efforts(t);
         self.watch_ranges(t);
         Ok(())
+    }
+
+    /// Counts a step at which a servo arm's stop held a joint ([`StopWatch`]).
+    fn watch_stops(&mut self) {
+        let Plant::Coupled(p) = &self.plant else {
+            return;
+        };
+        let ArmDrive::Servo { stops, .. } = &p.arm else {
+            return;
+        };
+        let (q, v) = (&self.state.q, &self.state.v);
+        let mut held = false;
+        for (j, (stop, &(effort, _))) in stops.iter().zip(&self.effort_limits).enumerate() {
+            let Some(pushed) = stop.torque(q[7 + j], v[6 + j]) else {
+                continue;
+            };
+            let holds = match effort.is_finite() {
+                true => pushed.abs() > STOP_HOLD_SHARE * effort,
+                false => {
+                    let excess = (stop.lower - q[7 + j]).max(q[7 + j] - stop.upper);
+                    excess > limit_tolerance(stop.lower, stop.upper)
+                }
+            };
+            if !holds {
+                continue;
+            }
+            held = true;
+            let watch = &mut self.stop_watch;
+            watch
+                .first
+                .get_or_insert((self.step as f64 * self.step_s, j));
+            if pushed.abs() > watch.peak.0.abs() {
+                let limit = if pushed < 0.0 { stop.upper } else { stop.lower };
+                watch.peak = (pushed, j, limit);
+            }
+        }
+        if held {
+            self.stop_watch.held_steps += 1;
+        }
+    }
+
+    /// The warning of a servo arm whose joints were held by their stops for
+    /// [`SATURATION_WARNING_S`] or more in all.
+    fn stop_warning(&self) -> Option<String> {
+        let w = &self.stop_watch;
+        let held_s = w.held_steps as f64 * self.step_s;
+        let (first_s, first) = w.first?;
+        if held_s < SATURATION_WARNING_S {
+            return None;
+        }
+        let (pushed, j, limit) = w.peak;
+        let (_, unit) = self.effort_limits[j];
+        let scale = match self.position_limits[j].2 {
+            true => ("m", 1.0),
+            false => ("°", 1f64.to_degrees()),
+        };
+        Some(format!(
+            "the arm's joints were held by their stops (at their URDF position limits) for \
+             {held_s:.3} s in all, first joint '{}' at t = {first_s:.3} s; the most a stop \
+             pushed was {:.3} {unit}, joint '{}' at {} {}: the servo cannot keep the arm \
+             within its limits on this trajectory (raise the joints' effort limits, or \
+             change the trajectory)",
+            self.log.joint_names[first],
+            pushed.abs(),
+            self.log.joint_names[j],
+            number(limit * scale.1),
+            scale.0,
+        ))
     }
 
     /// Keeps the logged joint position (just recorded) farthest past its URDF limits: a
@@ -2469,6 +2561,40 @@ fn servo_gains(
     Ok((6..model.nv)
         .map(|k| (w * w * M[(k, k)], 2.0 * servo.damping_ratio * w * M[(k, k)]))
         .collect())
+}
+
+/// A stop's natural period in simulation steps: RK4 follows a contact over twenty steps
+/// closely (ω·dt ≈ 0.31), and a stop no stiffer than the step resolves is as hard as
+/// this integration allows (Drake's penalty joint limits take the same rule of thumb).
+const STOP_PERIOD_STEPS: f64 = 20.0;
+
+/// A stop at each arm joint's URDF position limits ([`JointStop`]) of period
+/// [`STOP_PERIOD_STEPS`] steps, for the joint's effective inertia at the start: what a
+/// unit torque on it alone accelerates, the UAV and the other joints free
+/// (`1 / (M⁻¹)_jj`). A payload only makes the joint heavier, so its stop softer.
+fn joint_stops(model: &Model, arm_start: &[f64], step_s: f64) -> Vec<JointStop> {
+    let mut data = crate::data::Data::new(model);
+    let mut q = model.neutral_configuration();
+    q[7..].copy_from_slice(arm_start);
+    let M = crate::algorithms::crba(model, &mut data, &q).clone();
+    // A model that builds has a positive definite mass matrix; without one the stops
+    // take the diagonal (never reached: the run's own solve fails first).
+    let inverse = M.clone().cholesky().map(|c| c.inverse());
+    (6..model.nv)
+        .map(|k| {
+            let limits = &model.joints[k - 5].limits;
+            let inertia = match &inverse {
+                Some(inverse) => 1.0 / inverse[(k, k)],
+                None => M[(k, k)],
+            };
+            JointStop::new(
+                limits.lower,
+                limits.upper,
+                inertia,
+                STOP_PERIOD_STEPS * step_s,
+            )
+        })
+        .collect()
 }
 
 fn format_point(p: &Vector3<f64>) -> String {

@@ -3301,10 +3301,12 @@ fn an_event_past_the_end_of_the_run_is_a_warning() {
 
 /// A servo arm that cannot hold its load: a 0.8 kg carriage on a prismatic joint
 /// (downwards) with a 3 N effort limit against its 7.85 N weight. The servo pushes back
-/// at its limit throughout, so the carriage falls at `g − 3 / 0.8` from rest under a
-/// hovering UAV: `x = ½ (g − F/m) t²` (Newton), 194 m after 8 s, far past its 0.3 m
-/// upper limit. The summary gives the lag in metres (it was 11 105 "degrees") and warns
-/// of both the saturation and the limit; it used to say nothing.
+/// at its limit throughout, so the carriage falls onto its stop at the 0.3 m upper limit
+/// (it fell on, 194 m in 8 s, before the stops), and rests there pressed in by what the
+/// servo cannot carry: `δ = (m g − F) / k`, with the stop's `k = m_eff ω²`, `ω = 2π /
+/// (20 dt)`, and the carriage's effective mass with the hovering UAV (9 kg) free,
+/// `m_eff = m M / (m + M)` (a force on the joint accelerates carriage and UAV apart).
+/// The summary warns of the saturation and of the stop.
 #[test]
 fn a_servo_arm_past_its_effort_and_position_limits_is_warned_of() {
     let dir = temp_dir("weak-slider");
@@ -3338,15 +3340,24 @@ fn a_servo_arm_past_its_effort_and_position_limits_is_warned_of() {
         ],
     );
     let (summary, log) = run(&sc);
-    let fall = 0.5 * (9.81 - 3.0 / 0.8) * 8.0f64.powi(2);
+    let (m, uav, g, effort) = (0.8, 9.0, 9.81, 3.0);
+    let w = std::f64::consts::TAU / (20.0 * 0.001);
+    let pressed = (m * g - effort) / (m * uav / (m + uav) * w * w);
     let x = *log.joint_position_rad.last().unwrap();
-    assert!((x - fall).abs() < 0.01 * fall, "{x} vs {fall}");
     assert!(
-        (summary.peak_servo_error_m - x).abs() < 0.01 * fall,
+        ((x - 0.3) - pressed).abs() < 1e-3 * pressed,
+        "{} vs {pressed}",
+        x - 0.3
+    );
+    assert!(
+        (summary.peak_servo_error_m - 0.3).abs() < 1e-3,
         "{summary:?}"
     );
     assert_eq!(summary.peak_servo_error_deg, 0.0);
     assert!(summary.servo_saturation_s > 7.9, "{summary:?}");
+    // The logged force is the servo's (at its limit), not the stop's.
+    let last = *log.joint_torque_n_m.last().unwrap();
+    assert!((last.abs() - effort).abs() < 1e-9, "{last}");
     let w = &summary.warnings;
     assert!(
         w.iter().any(|w| w.starts_with(
@@ -3354,10 +3365,15 @@ fn a_servo_arm_past_its_effort_and_position_limits_is_warned_of() {
         )),
         "{w:?}"
     );
-    let past = format!(
-        "joint 'slider' went past its position limits [0, 0.3] m to {x:.4} m at t = 8.000 s"
+    let stop = w
+        .iter()
+        .find(|w| w.contains("held by their stops"))
+        .expect("a stop warning");
+    assert!(
+        stop.contains("first joint 'slider' at t = 0.")
+            && stop.contains("N, joint 'slider' at 0.3 m: the servo cannot keep the arm"),
+        "{stop}"
     );
-    assert!(w.iter().any(|w| w.starts_with(&past)), "{w:?}");
     // Strong enough, it ends on its lower limit within its tracking error, past it by
     // more than round-off but far less than its range: no warning (it warned of
     // "-0.0000 m").
