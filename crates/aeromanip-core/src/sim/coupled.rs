@@ -327,8 +327,6 @@ impl CoupledPlant {
     }
 }
 
-/// Equal bit for bit (so `-0.0` differs from `0.0`, and the terms computed from one are
-/// the terms of the other exactly).
 /// The servo arm's joint torques: held ones, plus the stops' where a joint is past a
 /// limit (`q[7 + j]`, `v[6 + j]`: one coordinate a joint). Within the limits the held
 /// torque is kept as it is, bit for bit.
@@ -341,6 +339,8 @@ fn servo_torques(tau: &mut [f64], held: &[f64], stops: &[JointStop], q: &[f64], 
     }
 }
 
+/// Equal bit for bit (so `-0.0` differs from `0.0`, and the terms computed from one are
+/// the terms of the other exactly).
 fn same_bits(a: &[f64], b: &[f64]) -> bool {
     a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
 }

@@ -1126,12 +1126,22 @@ fn with_vehicle_overrides(
         ScenarioError::InvalidField {
             source_name: source_name.into(),
             value: "a table".into(),
-            reason: format!(
-                "the vehicle file's `{}` is {kind}, which a table cannot be merged into: \
-                 replace it whole (`{field} = [...]`), or set the value for every rotor in \
-                 vehicle_overrides.rotor_defaults",
-                field.trim_start_matches("vehicle_overrides.")
-            ),
+            reason: {
+                let key = field.trim_start_matches("vehicle_overrides.");
+                let remedy = match key {
+                    // Entries by index are what a rotor's own setting would need.
+                    "rotors" => {
+                        "replace the array whole (`vehicle_overrides.rotors = \
+                                 [...]`), or set a value the rotors leave unset in \
+                                 vehicle_overrides.rotor_defaults"
+                    }
+                    _ => "give it as the file does",
+                };
+                format!(
+                    "the vehicle file's `{key}` is {kind}, which a table cannot be merged \
+                     into: {remedy}"
+                )
+            },
             field,
         }
     })?;

@@ -432,8 +432,9 @@ pub struct Simulation {
     /// The scenario's settings that look like a unit slip (`plausibility`), warned of
     /// first.
     unit_slips: Vec<String>,
-    /// The mass the rotors carry (kg): UAV and arm, then with the payload.
-    carried_kg: [f64; 2],
+    /// The weight the rotors carry (N), in the model's gravity: UAV and arm, then with
+    /// the payload.
+    carried_n: [f64; 2],
     feed_forward: bool,
     /// What drives the rotors instead of the flight controller, while set.
     command: Option<ExternalCommand>,
@@ -1016,7 +1017,7 @@ impl Simulation {
             failure_step: file.rotor_failure.as_ref().map(|f| step_of(f.at_s, step_s)),
             informed_allocator,
             unit_slips: super::plausibility::unit_slips(&sc, &models[0]),
-            carried_kg: models.each_ref().map(Model::total_mass),
+            carried_n: models.each_ref().map(|m| m.total_mass() * -m.gravity.z),
             feed_forward,
             command: None,
             inputs: Vec::new(),
@@ -2128,8 +2129,7 @@ impl Simulation {
                 number(f.at_s)
             );
         }
-        let g = self.controller.config().gravity_m_s2;
-        let weight_n = self.carried_kg[usize::from(self.payload_held_at(t))] * g;
+        let weight_n = self.carried_n[usize::from(self.payload_held_at(t))];
         let most_n = self.scenario.vehicle.max_thrust_N();
         if most_n < THIN_THRUST_MARGIN * weight_n {
             return format!(
@@ -2265,6 +2265,8 @@ impl Simulation {
             };
             let holds = match effort.is_finite() {
                 true => pushed.abs() > STOP_HOLD_SHARE * effort,
+                // Past its limit but let go (moving back out fast) is not held.
+                false if pushed == 0.0 => false,
                 false => {
                     let excess = (stop.lower - q[7 + j]).max(q[7 + j] - stop.upper);
                     excess > limit_tolerance(stop.lower, stop.upper)
@@ -2318,8 +2320,8 @@ impl Simulation {
     }
 
     /// Keeps the logged joint position (just recorded) farthest past its URDF limits: a
-    /// servo arm that cannot hold its trajectory may leave them (nothing stops a joint
-    /// there; a prescribed trajectory is checked against them when it is built).
+    /// servo arm that cannot hold its trajectory presses into its stops, a load or an
+    /// impact that far (a prescribed trajectory is checked against them when it is built).
     fn watch_ranges(&mut self, t: f64) {
         let nj = self.log.joint_count();
         let logged = &self.log.joint_position_rad;
@@ -2569,30 +2571,46 @@ fn servo_gains(
 const STOP_PERIOD_STEPS: f64 = 20.0;
 
 /// A stop at each arm joint's URDF position limits ([`JointStop`]) of period
-/// [`STOP_PERIOD_STEPS`] steps, for the joint's effective inertia at the start: what a
-/// unit torque on it alone accelerates, the UAV and the other joints free
-/// (`1 / (M⁻¹)_jj`). A payload only makes the joint heavier, so its stop softer.
+/// [`STOP_PERIOD_STEPS`] steps, for the joint's effective inertia: what a unit torque on
+/// it alone accelerates, the UAV and the other joints free (`1 / (M⁻¹)_jj`), the least
+/// of it at the start and with any one joint at one of its limits, where a stop acts. A
+/// lighter joint than its stop was made for sees a stiffer, overdamped stop, which RK4
+/// holds to about four times lighter; a payload only makes the joint heavier.
 fn joint_stops(model: &Model, arm_start: &[f64], step_s: f64) -> Vec<JointStop> {
     let mut data = crate::data::Data::new(model);
     let mut q = model.neutral_configuration();
     q[7..].copy_from_slice(arm_start);
-    let M = crate::algorithms::crba(model, &mut data, &q).clone();
-    // A model that builds has a positive definite mass matrix; without one the stops
-    // take the diagonal (never reached: the run's own solve fails first).
-    let inverse = M.clone().cholesky().map(|c| c.inverse());
-    (6..model.nv)
-        .map(|k| {
-            let limits = &model.joints[k - 5].limits;
+    let nj = arm_start.len();
+    let mut least = vec![f64::INFINITY; nj];
+    let mut weigh = |q: &[f64]| {
+        let M = crate::algorithms::crba(model, &mut data, q);
+        // A model that builds has a positive definite mass matrix; without one the stops
+        // take the diagonal (never reached: the run's own solve fails first).
+        let inverse = M.clone().cholesky().map(|c| c.inverse());
+        for (j, least) in least.iter_mut().enumerate() {
             let inertia = match &inverse {
-                Some(inverse) => 1.0 / inverse[(k, k)],
-                None => M[(k, k)],
+                Some(inverse) => 1.0 / inverse[(6 + j, 6 + j)],
+                None => M[(6 + j, 6 + j)],
             };
-            JointStop::new(
-                limits.lower,
-                limits.upper,
-                inertia,
-                STOP_PERIOD_STEPS * step_s,
-            )
+            *least = least.min(inertia);
+        }
+    };
+    weigh(&q);
+    for j in 0..nj {
+        let limits = &model.joints[1 + j].limits;
+        for at in [limits.lower, limits.upper]
+            .into_iter()
+            .filter(|x| x.is_finite())
+        {
+            let mut at_limit = q.clone();
+            at_limit[7 + j] = at;
+            weigh(&at_limit);
+        }
+    }
+    (model.joints[1..].iter().zip(least))
+        .map(|(joint, inertia)| {
+            let l = &joint.limits;
+            JointStop::new(l.lower, l.upper, inertia, STOP_PERIOD_STEPS * step_s)
         })
         .collect()
 }
