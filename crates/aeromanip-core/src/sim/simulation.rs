@@ -2567,7 +2567,8 @@ fn servo_gains(
 
 /// A stop's natural period in simulation steps: RK4 follows a contact over twenty steps
 /// closely (ω·dt ≈ 0.31), and a stop no stiffer than the step resolves is as hard as
-/// this integration allows (Drake's penalty joint limits take the same rule of thumb).
+/// this integration allows (Drake's discrete joint limits are a penalty sized by the
+/// time step too).
 const STOP_PERIOD_STEPS: f64 = 20.0;
 
 /// A stop at each arm joint's URDF position limits ([`JointStop`]) of period
