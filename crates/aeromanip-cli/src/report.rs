@@ -106,6 +106,11 @@ pub fn summary_text(
         );
         let _ = writeln!(
             out,
+            "  held by joint stops         {:>9.3} s (at a joint's position limit)",
+            s.stop_held_s
+        );
+        let _ = writeln!(
+            out,
             "  peak servo tracking error   {:>9.4} °",
             s.peak_servo_error_deg
         );

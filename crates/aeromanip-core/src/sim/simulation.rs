@@ -245,6 +245,11 @@ pub struct RunSummary {
     /// The same for a prismatic joint (m; 0 without one).
     #[serde(default)]
     pub peak_servo_error_m: f64,
+    /// Time with a servo arm's joint held by its stop at a URDF position limit (s; 0
+    /// unless `arm_drive` is `servo`), over every step: the servo could not keep the arm
+    /// within its limits.
+    #[serde(default)]
+    pub stop_held_s: f64,
     /// Largest joint torque (or force) the arm needed, as a fraction of that joint's
     /// URDF effort limit, at the log samples (where the torques are computed); over 1,
     /// the motion asks more than the joint has (a prescribed arm follows its trajectory
@@ -2290,11 +2295,16 @@ impl Simulation {
         }
     }
 
+    /// How long a servo arm's joints were held by their stops (s), in `stop_held_s`.
+    fn stop_held_s(&self) -> f64 {
+        self.stop_watch.held_steps as f64 * self.step_s
+    }
+
     /// The warning of a servo arm whose joints were held by their stops for
     /// [`SATURATION_WARNING_S`] or more in all.
     fn stop_warning(&self) -> Option<String> {
         let w = &self.stop_watch;
-        let held_s = w.held_steps as f64 * self.step_s;
+        let held_s = self.stop_held_s();
         let (first_s, first) = w.first?;
         if held_s < SATURATION_WARNING_S {
             return None;
@@ -2307,7 +2317,7 @@ impl Simulation {
         };
         Some(format!(
             "the arm's joints were held by their stops (at their URDF position limits) for \
-             {held_s:.3} s in all, first joint '{}' at t = {first_s:.3} s; the most a stop \
+             {held_s:.3} s in all (stop_held_s), first joint '{}' at t = {first_s:.3} s; the most a stop \
              pushed was {:.3} {unit}, joint '{}' at {} {}: the servo cannot keep the arm \
              within its limits on this trajectory (raise the joints' effort limits, or \
              change the trajectory)",
@@ -2384,6 +2394,7 @@ impl Simulation {
                 * self.step_s,
             peak_servo_error_deg: self.servo_watch.peak_error_rad.to_degrees(),
             peak_servo_error_m: self.servo_watch.peak_error_m,
+            stop_held_s: self.stop_held_s(),
             peak_effort_use: self.effort_watch.peak_use,
             warnings: self.warnings(),
             wall_s: self.wall_s,

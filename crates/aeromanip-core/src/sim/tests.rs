@@ -3153,6 +3153,7 @@ fn servo_drive_tracks_the_trajectory_and_matches_prescribed_motion() {
         "{peak} vs {worst}"
     );
     assert_eq!(servo.servo_saturation_s, 0.0);
+    assert_eq!(servo.stop_held_s, 0.0);
     assert_eq!(
         (
             prescribed.peak_servo_error_deg,
@@ -3355,6 +3356,8 @@ fn a_servo_arm_past_its_effort_and_position_limits_is_warned_of() {
     );
     assert_eq!(summary.peak_servo_error_deg, 0.0);
     assert!(summary.servo_saturation_s > 7.9, "{summary:?}");
+    // Held from its fall onto the stop (0.31 s) to the end, but for the impact's bounce.
+    assert!((7.0..7.7).contains(&summary.stop_held_s), "{summary:?}");
     // The logged force is the servo's (at its limit), not the stop's.
     let last = *log.joint_torque_n_m.last().unwrap();
     assert!((last.abs() - effort).abs() < 1e-9, "{last}");
