@@ -52,6 +52,14 @@ pub struct JointStop {
 }
 
 impl JointStop {
+    /// No stop: a joint free past its limits.
+    pub const NONE: JointStop = JointStop {
+        lower: f64::NEG_INFINITY,
+        upper: f64::INFINITY,
+        stiffness: 0.0,
+        damping: 0.0,
+    };
+
     /// A critically damped stop of natural period `period_s` on a joint of effective
     /// inertia `inertia` (kg·m² or kg) between `lower` and `upper`.
     pub fn new(lower: f64, upper: f64, inertia: f64, period_s: f64) -> Self {

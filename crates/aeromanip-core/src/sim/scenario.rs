@@ -256,6 +256,11 @@ pub struct ServoSettings {
     /// Damping ratio ζ. Default 1 (critically damped).
     #[serde(default = "default_servo_damping")]
     pub damping_ratio: f64,
+    /// Whether the joints are stopped at their URDF position limits
+    /// ([`crate::sim::coupled::JointStop`]). Default true; false lets a joint the servo
+    /// cannot hold pass them (and warns of it).
+    #[serde(default = "default_true")]
+    pub joint_stops: bool,
 }
 
 impl Default for ServoSettings {
@@ -263,6 +268,7 @@ impl Default for ServoSettings {
         Self {
             bandwidth_rad_s: default_servo_bandwidth(),
             damping_ratio: default_servo_damping(),
+            joint_stops: true,
         }
     }
 }

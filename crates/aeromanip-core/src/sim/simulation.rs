@@ -1145,7 +1145,10 @@ impl Simulation {
                     (Some(t), ArmDriveKind::Prescribed) => ArmDrive::Prescribed(t),
                     (Some(t), ArmDriveKind::Servo) => ArmDrive::Servo {
                         held_torque_n_m: vec![0.0; t.joint_count()],
-                        stops: joint_stops(&models[0], arm_start, step_s),
+                        stops: match sc.file.servo.joint_stops {
+                            true => joint_stops(&models[0], arm_start, step_s),
+                            false => vec![JointStop::NONE; arm_start.len()],
+                        },
                         trajectory: t,
                     },
                 };
@@ -2199,13 +2202,18 @@ impl Simulation {
         };
         Some(format!(
             "joint '{}' went past its position limits [{}, {}] {unit} to {:.4} {unit} at \
-             t = {:.3} s (at the log samples), into its stop: a servo arm's stops are a \
-             stiff spring and damper, and that load or impact pressed it this far",
+             t = {:.3} s (at the log samples){}",
             self.log.joint_names[w.joint],
             number(lower * scale),
             number(upper * scale),
             w.position * scale,
             w.time_s,
+            match self.scenario.file.servo.joint_stops {
+                true =>
+                    ", into its stop: a servo arm's stops are a stiff spring and damper, \
+                         and that load or impact pressed it this far",
+                false => ": nothing stops it there (servo.joint_stops = false)",
+            },
         ))
     }
 

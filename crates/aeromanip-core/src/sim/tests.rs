@@ -3358,6 +3358,22 @@ fn a_servo_arm_past_its_effort_and_position_limits_is_warned_of() {
     assert!(summary.servo_saturation_s > 7.9, "{summary:?}");
     // Held from its fall onto the stop (0.31 s) to the end, but for the impact's bounce.
     assert!((7.0..7.7).contains(&summary.stop_held_s), "{summary:?}");
+    // Without the stops, it falls on: x = ½ (g − F/m) t² (Newton), 194 m after 8 s.
+    let free = sc.with_overrides(&[("servo.joint_stops".into(), Value::Boolean(false))]);
+    let (unstopped, free_log) = run(&free.unwrap());
+    let fall = 0.5 * (g - effort / m) * 8.0f64.powi(2);
+    let x_free = *free_log.joint_position_rad.last().unwrap();
+    assert!((x_free - fall).abs() < 0.01 * fall, "{x_free} vs {fall}");
+    assert_eq!(unstopped.stop_held_s, 0.0);
+    let past = format!(
+        "joint 'slider' went past its position limits [0, 0.3] m to {x_free:.4} m at t = \
+         8.000 s (at the log samples): nothing stops it there (servo.joint_stops = false)"
+    );
+    assert!(
+        unstopped.warnings.contains(&past),
+        "{:?}",
+        unstopped.warnings
+    );
     // The logged force is the servo's (at its limit), not the stop's.
     let last = *log.joint_torque_n_m.last().unwrap();
     assert!((last.abs() - effort).abs() < 1e-9, "{last}");
