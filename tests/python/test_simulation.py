@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import copy
 import os
+import pickle
 import signal
 import threading
 import time
@@ -585,6 +586,33 @@ def test_rotor_speed_commands_replace_the_controller_and_the_allocator() -> None
         sim.set_rotor_speed_command([400.0, 400.0, np.nan] + [400.0] * 5)
     with pytest.raises(ValueError, match=r"\(rotor_count,\) = \(8,\)"):
         sim.set_rotor_speed_command([400.0] * 4)
+
+
+def test_joint_torque_commands_drive_a_servo_arm() -> None:
+    sim = aeromanip.Simulator("swing-1dof", arm_drive="servo", duration_s=4.0)
+    sim.step(100)
+    # The rod, nearly hanging: pushed either way, it swings that way.
+    back = sim.copy()
+    sim.set_joint_torque_command([2.0])
+    back.set_joint_torque_command(np.full(1, -2.0))
+    sim.step(200)
+    back.step(200)
+    assert sim.arm_state[0][0] > 0.05 > -0.05 > back.arm_state[0][0]
+    # A pickled simulator replays its inputs bit for bit.
+    back = pickle.loads(pickle.dumps(sim))
+    np.testing.assert_array_equal(back.arm_state[0], sim.arm_state[0])
+    sim.set_joint_torque_command(None)  # the servo takes the arm back to its trajectory
+    summary = sim.run().summary
+    assert summary["peak_servo_error_deg"] > 1.0
+    servo = aeromanip.Simulator("swing-1dof", arm_drive="servo", duration_s=4.0)
+    servo.run()
+    assert sim.arm_state[0][0] == pytest.approx(servo.arm_state[0][0], abs=0.01)
+    with pytest.raises(ValueError, match=r"torques\[0\] = NaN is not finite"):
+        aeromanip.Simulator("swing-1dof", arm_drive="servo").set_joint_torque_command([np.nan])
+    with pytest.raises(ValueError, match=r"\(1,\)"):
+        aeromanip.Simulator("swing-1dof", arm_drive="servo").set_joint_torque_command([0.0, 0.0])
+    with pytest.raises(ValueError, match="set simulation.arm_drive"):
+        aeromanip.Simulator("swing-1dof").set_joint_torque_command([0.0])
 
 
 def test_the_simulator_reads_its_rotors_now() -> None:

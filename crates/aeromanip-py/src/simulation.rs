@@ -619,6 +619,7 @@ fn encode_input(timed: &TimedInput) -> EncodedInput {
         Input::AttitudeSetpoint(rpy) => ("attitude_setpoint", Some(rpy.to_vec())),
         Input::ControlInput(u) => ("control_input", u.map(|u| u.as_slice().to_vec())),
         Input::RotorSpeeds(w) => ("rotor_speeds", w.clone()),
+        Input::JointTorques(tau) => ("joint_torques", tau.clone()),
     };
     (timed.step, kind.to_string(), values)
 }
@@ -638,6 +639,7 @@ fn decode_input((step, kind, values): EncodedInput) -> PyResult<TimedInput> {
         "control_input" if values.is_none() => Input::ControlInput(None),
         "control_input" => Input::ControlInput(Some(Vector4::from_column_slice(&fixed(4)?))),
         "rotor_speeds" => Input::RotorSpeeds(values.clone()),
+        "joint_torques" => Input::JointTorques(values.clone()),
         _ => return Err(wrong()),
     };
     Ok(TimedInput { step, input })
@@ -704,7 +706,7 @@ impl PySimulator {
     }
 
     /// Pickling (multiprocessing, checkpoints): the scenario, the inputs given so far
-    /// (set-points, control inputs, rotor commands, each at its step) and the step count.
+    /// (set-points, control inputs, rotor and joint commands, each at its step) and the step count.
     /// Unpickling runs the simulation again to that step, with those inputs: the same
     /// simulator bit for bit, as runs are deterministic (the replay runs at the
     /// simulation's speed, a few hundred times real time); its `wall_s` is the replay's.
@@ -961,6 +963,29 @@ impl PySimulator {
             None => None,
         };
         let set = st.set_rotor_speed_command(speeds.as_deref());
+        set.map_err(|why| refused_input(py, &st, why))
+    }
+
+    /// Holds the joint torques `torques` (N·m, or N for a prismatic joint; one per arm
+    /// joint, in `arm_state`'s order) at every control sample from the next one on, in
+    /// place of the arm's servo: an arm controller of your own. Each is limited to its
+    /// joint's URDF effort limit (counted in `servo_saturation_s`), and the joints' stops
+    /// at their position limits still act. `None` hands the arm back to the servo.
+    /// `ValueError` unless the arm is torque-driven (`simulation.arm_drive = "servo"` in
+    /// the coupled model), for a wrong shape or an entry that is not finite.
+    #[pyo3(signature = (torques))]
+    fn set_joint_torque_command(
+        &self,
+        py: Python<'_>,
+        torques: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<()> {
+        let mut st = self.lock()?;
+        let n = st.log().joint_count();
+        let torques = match torques {
+            Some(tau) => Some(real_vector(tau, "torques", n, &n.to_string())?),
+            None => None,
+        };
+        let set = st.set_joint_torque_command(torques.as_deref());
         set.map_err(|why| refused_input(py, &st, why))
     }
 

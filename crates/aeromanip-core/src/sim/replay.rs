@@ -21,6 +21,8 @@ pub enum Input {
     ControlInput(Option<Vector4<f64>>),
     /// [`Simulation::set_rotor_speed_command`] (rad/s).
     RotorSpeeds(Option<Vec<f64>>),
+    /// [`Simulation::set_joint_torque_command`] (N·m or N).
+    JointTorques(Option<Vec<f64>>),
 }
 
 /// An [`Input`] and the step count when it was given (it acts from the next step on).
@@ -39,6 +41,7 @@ pub(super) enum InputKind {
     Position,
     Attitude,
     Command,
+    JointTorques,
 }
 
 impl Input {
@@ -47,6 +50,7 @@ impl Input {
             Input::PositionSetpoint(_) => InputKind::Position,
             Input::AttitudeSetpoint(_) => InputKind::Attitude,
             Input::ControlInput(_) | Input::RotorSpeeds(_) => InputKind::Command,
+            Input::JointTorques(_) => InputKind::JointTorques,
         }
     }
 }
@@ -61,6 +65,7 @@ impl Simulation {
             }
             Input::ControlInput(u) => self.set_control_input(*u),
             Input::RotorSpeeds(speeds) => self.set_rotor_speed_command(speeds.as_deref()),
+            Input::JointTorques(torques) => self.set_joint_torque_command(torques.as_deref()),
         }
     }
 

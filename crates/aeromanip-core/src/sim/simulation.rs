@@ -443,6 +443,9 @@ pub struct Simulation {
     feed_forward: bool,
     /// What drives the rotors instead of the flight controller, while set.
     command: Option<ExternalCommand>,
+    /// The joint torques (N·m or N) that drive a servo arm instead of its servo, while
+    /// set ([`Simulation::set_joint_torque_command`]).
+    joint_command: Option<Vec<f64>>,
     /// Every input given so far, in order (see [`Self::inputs`]).
     inputs: Vec<TimedInput>,
     u: Vector4<f64>,
@@ -1025,6 +1028,7 @@ impl Simulation {
             carried_n: models.each_ref().map(|m| m.total_mass() * -m.gravity.z),
             feed_forward,
             command: None,
+            joint_command: None,
             inputs: Vec::new(),
             u: Vector4::zeros(),
             report: AllocationReport {
@@ -1429,6 +1433,55 @@ impl Simulation {
         Ok(())
     }
 
+    /// Holds the joint torques `torques` (N·m, or N for a prismatic joint; one per arm
+    /// joint, in the log's joint order) at every control sample from the next one on, in
+    /// place of the arm's servo: an arm controller of the caller's. Each is limited to its
+    /// joint's URDF effort limit, as the servo's are (counted in `servo_saturation_s`),
+    /// and the joints' stops still act. `None` hands the arm back to the servo. Refused,
+    /// saying why, unless the arm is torque-driven (the coupled model with `arm_drive =
+    /// "servo"`), for a wrong count or an entry that is not finite, or once the run has
+    /// diverged.
+    pub fn set_joint_torque_command(&mut self, torques: Option<&[f64]>) -> Result<(), String> {
+        self.check_running()?;
+        let joints = match &self.plant {
+            Plant::Coupled(p) if matches!(p.arm, ArmDrive::Servo { .. }) => p.arm_joint_count(),
+            _ if self.trajectory.is_none() => return Err("the scenario has no arm".into()),
+            Plant::Coupled(_) => {
+                return Err("joint torques drive a servo arm: this one follows its \
+                            trajectory exactly (set simulation.arm_drive = \"servo\")"
+                    .into())
+            }
+            Plant::UavOnly(_) => {
+                return Err(format!(
+                    "joint torques drive the coupled model's servo arm: the {} model \
+                     replays the arm's trajectory",
+                    self.kind.name()
+                ))
+            }
+        };
+        let Some(torques) = torques else {
+            self.joint_command = None;
+            self.record_input(Input::JointTorques(None));
+            return Ok(());
+        };
+        if torques.len() != joints {
+            return Err(format!(
+                "{} joint torques given, one per arm joint: the arm has {joints}",
+                torques.len()
+            ));
+        }
+        if let Some((j, x)) = torques.iter().enumerate().find(|(_, x)| !x.is_finite()) {
+            let name = &self.log.joint_names[j];
+            return Err(format!("joint '{name}': torque {x}: must be finite"));
+        }
+        match &mut self.joint_command {
+            Some(held) => held.copy_from_slice(torques),
+            other => *other = Some(torques.to_vec()),
+        }
+        self.record_input(Input::JointTorques(Some(torques.to_vec())));
+        Ok(())
+    }
+
     /// The set-points the controller tracks now.
     pub fn setpoint(&self) -> &FlightSetpoint {
         &self.setpoint
@@ -1455,7 +1508,7 @@ impl Simulation {
         }
     }
 
-    /// The inputs given so far (set-points, control inputs, rotor commands), each with
+    /// The inputs given so far (set-points, control inputs, rotor and joint commands), each with
     /// the step count it was given at: with the scenario, all that fixes the run
     /// ([`Simulation::replayed`]). One entry per change: an input equal to what is held
     /// already is not recorded, and one replaces an earlier input of its kind at the same
@@ -1602,7 +1655,10 @@ impl Simulation {
             let e = self.joint_q[j] - self.state.q[7 + j];
             let de = self.joint_v[j] - self.state.v[6 + j];
             let limit = model.joints[1 + j].limits.effort;
-            let wanted = tau_ff[6 + j] + kp * e + kd * de;
+            let wanted = match &self.joint_command {
+                Some(given) => given[j],
+                None => tau_ff[6 + j] + kp * e + kd * de,
+            };
             if wanted.abs() > limit && !saturated {
                 saturated = true;
                 self.servo_watch.first_saturated.get_or_insert((t, j));

@@ -3429,6 +3429,92 @@ fn a_servo_arm_past_its_effort_and_position_limits_is_warned_of() {
     );
 }
 
+/// Joint torques of the caller's drive a servo arm in place of its servo. The 0.8 kg
+/// carriage below the hovering UAV (which starts trimmed for the whole weight): held by
+/// a force equal to its weight, it stays where it is (carriage and UAV each in balance);
+/// given none, it falls, faster than `g` relative to the UAV (which the lost load
+/// accelerates up at `m g / M` at most), onto its stop, and rests pressed in by its whole
+/// weight, `δ = m g / (m_eff ω²)`. The inputs replay bit for bit; a prescribed arm, a
+/// wrong count or a non-finite torque is refused.
+#[test]
+fn joint_torque_commands_drive_a_servo_arm() {
+    let dir = temp_dir("commanded-slider");
+    let urdf = r#"<robot name="prism">
+  <link name="rail"/>
+  <joint name="slider" type="prismatic">
+    <parent link="rail"/><child link="carriage"/><axis xyz="0 0 -1"/>
+    <limit lower="0" upper="0.3" effort="30" velocity="0.5"/>
+  </joint>
+  <link name="carriage">
+    <inertial><mass value="0.8"/><inertia ixx="1e-3" ixy="0" ixz="0" iyy="1e-3" iyz="0" izz="1e-3"/></inertial>
+  </link>
+</robot>"#;
+    std::fs::write(dir.join("prism.urdf"), urdf).unwrap();
+    let still: toml::Table = toml::from_str("s = [{ to_rad = [0.15], duration_s = 2.0 }]").unwrap();
+    let table = |text: &str| Value::Table(toml::from_str(text).unwrap());
+    let arm = s(dir.join("prism.urdf").to_str().unwrap());
+    let with_drive = |drive: &str| {
+        scenario(
+            "hover",
+            &[
+                ("arm", arm.clone()),
+                (
+                    "initial",
+                    table("position_m = [0.0, 0.0, 10.0]\njoint_positions = [0.15]"),
+                ),
+                ("trajectory.segments", still["s"].clone()),
+                ("simulation.duration_s", Value::Float(2.0)),
+                ("simulation.arm_drive", s(drive)),
+            ],
+        )
+    };
+    let sc = with_drive("servo");
+    let (m, uav, g) = (0.8, 9.0, 9.81);
+    // Held by its weight (upwards: the joint's axis points down).
+    let mut held = Simulation::new(&sc).unwrap();
+    held.set_joint_torque_command(Some(&[-m * g])).unwrap();
+    held.run_to_end().unwrap();
+    let x = held.state().q[7];
+    assert!((x - 0.15).abs() < 1e-9, "{x}");
+    // Let go: a fall onto the stop at 0.3 m.
+    let mut fall = Simulation::new(&sc).unwrap();
+    fall.set_joint_torque_command(Some(&[0.0])).unwrap();
+    fall.step_n(150).unwrap();
+    let (t, fallen) = (0.15, fall.state().q[7] - 0.15);
+    let (least, most) = (0.5 * g * t * t, 0.5 * g * (1.0 + m / uav) * t * t);
+    assert!(
+        least < fallen && fallen < most,
+        "{least} < {fallen} < {most}"
+    );
+    let summary = fall.run_to_end().unwrap();
+    let w = std::f64::consts::TAU / (20.0 * 0.001);
+    let pressed = m * g / (m * uav / (m + uav) * w * w);
+    let x = fall.state().q[7];
+    assert!(
+        ((x - 0.3) - pressed).abs() < 1e-3 * pressed,
+        "{} vs {pressed}",
+        x - 0.3
+    );
+    assert!(summary.stop_held_s > 1.5, "{summary:?}");
+    // The inputs, replayed, give the same bits.
+    let again = Simulation::replayed(&sc, fall.inputs(), fall.step_count(), false).unwrap();
+    assert_eq!(again.state().q[7].to_bits(), x.to_bits());
+    // Refused: a prescribed arm, a wrong count, a torque that is not finite, no arm.
+    let mut prescribed = Simulation::new(&with_drive("prescribed")).unwrap();
+    let e = prescribed
+        .set_joint_torque_command(Some(&[0.0]))
+        .unwrap_err();
+    assert!(e.contains("set simulation.arm_drive = \"servo\""), "{e}");
+    let mut sim = Simulation::new(&sc).unwrap();
+    let e = sim.set_joint_torque_command(Some(&[0.0, 1.0])).unwrap_err();
+    assert_eq!(e, "2 joint torques given, one per arm joint: the arm has 1");
+    let e = sim.set_joint_torque_command(Some(&[f64::NAN])).unwrap_err();
+    assert_eq!(e, "joint 'slider': torque NaN: must be finite");
+    let mut bare = Simulation::new(&scenario("hover", &[])).unwrap();
+    let e = bare.set_joint_torque_command(None).unwrap_err();
+    assert_eq!(e, "the scenario has no arm");
+}
+
 /// A QP allocator that fails (three interior-point iterations, on a heavy UAV that lost
 /// a rotor, where the limits bind) hands over to the clipped pseudo-inverse: the summary
 /// says so (it showed only as saturation time); enough iterations do not fall back.
