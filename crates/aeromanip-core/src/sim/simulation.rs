@@ -2233,11 +2233,22 @@ impl Simulation {
             (false, true) => format!("{:.4} m", w.peak_error_m),
             _ => format!("{:.3}°", w.peak_error_rad.to_degrees()),
         };
+        // Torques of the caller's are clamped as the servo's are: theirs to lower, then.
+        let commanded =
+            (self.inputs.iter()).any(|i| matches!(i.input, Input::JointTorques(Some(_))));
+        let remedy = match commanded {
+            true => {
+                "the joint torque commands (set_joint_torque_command) asked for more than \
+                     the joints have, or the servo did between them"
+            }
+            false => {
+                "the joints cannot drive this motion (raise their URDF effort limits, or \
+                      slow the trajectory)"
+            }
+        };
         Some(format!(
             "the arm's servo was at a joint's effort limit for {saturated_s:.3} s in all, first joint \
-             '{}' ({} {unit}) at t = {t:.3} s, and lagged its trajectory by up to {lag}: the \
-             joints cannot drive this motion (raise their URDF effort limits, or slow the \
-             trajectory)",
+             '{}' ({} {unit}) at t = {t:.3} s, and lagged its trajectory by up to {lag}: {remedy}",
             self.log.joint_names[j],
             number(limit),
         ))

@@ -3496,6 +3496,19 @@ fn joint_torque_commands_drive_a_servo_arm() {
         x - 0.3
     );
     assert!(summary.stop_held_s > 1.5, "{summary:?}");
+    // Asking more than the 30 N effort limit is clamped, and said to be the command's.
+    let mut pushed = Simulation::new(&sc).unwrap();
+    pushed.set_joint_torque_command(Some(&[-100.0])).unwrap();
+    let warnings = pushed.run_to_end().unwrap().warnings;
+    assert!(
+        warnings
+            .iter()
+            .any(|w| w.contains("first joint 'slider' (30 N)")
+                && w.contains(
+                    "the joint torque commands (set_joint_torque_command) asked for more"
+                )),
+        "{warnings:?}"
+    );
     // The inputs, replayed, give the same bits.
     let again = Simulation::replayed(&sc, fall.inputs(), fall.step_count(), false).unwrap();
     assert_eq!(again.state().q[7].to_bits(), x.to_bits());
