@@ -624,14 +624,21 @@ fn inverse_spd3(m: [f64; 6]) -> Option<[f64; 6]> {
     })
 }
 
+/// The least positive `x` whose reciprocal is finite: `1 / 2⁻¹⁰²⁴` is `2¹⁰²⁴`, which
+/// overflows, and `1 / x` of the next number up rounds to below `f64::MAX`'s half-ulp
+/// bound.
+const SMALLEST_INVERTIBLE: f64 = f64::from_bits(0x0004_0000_0000_0001);
+
 /// [`inverse_spd3`] of `m` scaled by `scale`, scaled back.
 #[inline(always)]
 fn inverse_spd3_scaled(m: [f64; 6], scale: f64) -> Option<[f64; 6]> {
     let scaled = m.map(|x| x * scale);
     let (cofactors, det) = sym3_cofactors(scaled);
     let inv = 1.0 / det;
-    let definite =
-        scaled[0] > 0.0 && cofactors[5] > 0.0 && positive_finite(det, inv) && inv.is_finite();
+    // `det > 0`, `inv > 0` and `inv` finite, as `det ≥ SMALLEST_INVERTIBLE` and `inv > 0`
+    // (which rules out `det = ∞`): tested on `inv` alone, `inv > 0 && inv.is_finite()`
+    // (or `inv < ∞`) becomes a class test of its bits, some thirty integer instructions.
+    let definite = scaled[0] > 0.0 && cofactors[5] > 0.0 && det >= SMALLEST_INVERTIBLE && inv > 0.0;
     let s = inv * scale;
     definite.then_some(cofactors.map(|c| c * s))
 }
@@ -838,6 +845,33 @@ mod tests {
         // A leaf about another axis: planar itself, its parents not.
         let turned = chain(&[0, 0, 1], &[0.0; 3], &[0.0; 3]);
         assert_eq!(axes(&turned), [None, None, None, y]);
+    }
+
+    #[test]
+    fn smallest_invertible_is_the_least_number_with_a_finite_reciprocal() {
+        let x = super::SMALLEST_INVERTIBLE;
+        assert!((1.0 / x).is_finite());
+        assert_eq!(1.0 / f64::from_bits(x.to_bits() - 1), f64::INFINITY);
+        // Its check accepts exactly what `det > 0`, `1 / det > 0` and finite did.
+        let old = |d: f64| d > 0.0 && 1.0 / d > 0.0 && (1.0 / d).is_finite();
+        let new = |d: f64| d >= x && 1.0 / d > 0.0;
+        for d in [
+            0.0,
+            -0.0,
+            x,
+            -x,
+            1e-310,
+            1e-300,
+            1.0,
+            f64::MAX,
+            f64::INFINITY,
+            f64::NAN,
+            f64::NEG_INFINITY,
+            f64::from_bits(x.to_bits() - 1),
+            f64::from_bits(1),
+        ] {
+            assert_eq!(new(d), old(d), "{d:e}");
+        }
     }
 
     #[test]
