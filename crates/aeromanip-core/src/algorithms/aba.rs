@@ -590,12 +590,27 @@ pub(super) fn free_joint_acceleration(
     a_parent_side: &Motion,
     tau: &[f64],
 ) -> Option<()> {
-    let rhs = Vector6::from_column_slice(&tau[iv..iv + 6]) - data.pA[i];
-    let a = solve_spd6(&data.IA[i], &rhs)?;
-    data.ddq
-        .rows_mut(iv, 6)
+    let (IA, pA, a) = (&data.IA[i], &data.pA[i], &mut data.a[i]);
+    free_joint_acceleration_of(IA, pA, &mut data.ddq, a, iv, a_parent_side, tau)
+}
+
+/// [`free_joint_acceleration`] of the body with articulated inertia `IA` and bias `pA`,
+/// writing its acceleration to `a`.
+#[inline(always)]
+pub(super) fn free_joint_acceleration_of(
+    IA: &Matrix6<f64>,
+    pA: &Vector6<f64>,
+    ddq: &mut DVector<f64>,
+    a_out: &mut Motion,
+    iv: usize,
+    a_parent_side: &Motion,
+    tau: &[f64],
+) -> Option<()> {
+    let rhs = Vector6::from_column_slice(&tau[iv..iv + 6]) - pA;
+    let a = solve_spd6(IA, &rhs)?;
+    ddq.rows_mut(iv, 6)
         .copy_from(&(a - a_parent_side.to_vector()));
-    data.a[i] = Motion::from_vector(&a);
+    *a_out = Motion::from_vector(&a);
     Some(())
 }
 

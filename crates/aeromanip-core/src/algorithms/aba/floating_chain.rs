@@ -21,15 +21,60 @@
 //! not set (nor the base's, on a planar base).
 #![allow(non_snake_case)]
 
-use super::planar::{add_handed, hand_to_parent, pivot_column, Handed, InPlane, OutOfPlane};
+use super::planar::{add_handed_inertia, hand_to_parent, pivot_column, InPlane, OutOfPlane};
 use super::{
-    axis_inv_act, axis_velocity, bias_force, free_joint_acceleration, pivot, solve_spd3,
+    axis_inv_act, axis_velocity, bias_force, free_joint_acceleration_of, pivot, solve_spd3,
     world_gravity_offset, write_inertia_upper,
 };
 use crate::data::Data;
-use crate::model::{joint::sin_cos, Model};
-use crate::spatial::{coordinate_rotation, Inertia, Motion, RotationKind, Transform};
-use nalgebra::{Vector3, Vector6};
+use crate::model::{joint::sin_cos, Body, Joint, Model};
+use crate::spatial::{coordinate_rotation, Force, Inertia, Motion, RotationKind, Transform};
+use nalgebra::{DVector, Matrix6, Vector3, Vector6};
+
+/// The per-body slices of the model and of `Data` that the passes read and write, each
+/// of the body count, taken once a call: sliced in each pass, their lengths (and base
+/// pointers) were loaded and checked again in each, as the passes' stores could alias
+/// `Data`'s vectors for all the compiler knows.
+struct Links<'a> {
+    joints: &'a [Joint],
+    bodies: &'a [Body],
+    f_ext: &'a [Force],
+    X_parent: &'a mut [Transform],
+    rotation: &'a mut [RotationKind],
+    v: &'a mut [Motion],
+    c: &'a mut [Motion],
+    pA: &'a mut [Vector6<f64>],
+    U: &'a mut [Vector6<f64>],
+    D: &'a mut [f64],
+    u: &'a mut [f64],
+    rows: &'a mut [[f64; 4]],
+    a: &'a mut [Motion],
+}
+
+/// `Links` of `model` and `data`, with `data`'s base inertia and `ddq` beside them.
+#[inline(always)]
+fn split<'a>(
+    model: &'a Model,
+    data: &'a mut Data,
+) -> (Links<'a>, &'a mut Matrix6<f64>, &'a mut DVector<f64>) {
+    let nb = model.body_count();
+    let links = Links {
+        joints: &model.joints[..nb],
+        bodies: &model.bodies[..nb],
+        f_ext: &data.f_ext[..nb],
+        X_parent: &mut data.X_parent[..nb],
+        rotation: &mut data.rotation[..nb],
+        v: &mut data.v[..nb],
+        c: &mut data.c[..nb],
+        pA: &mut data.pA[..nb],
+        U: &mut data.U[..nb],
+        D: &mut data.D[..nb],
+        u: &mut data.u[..nb],
+        rows: &mut data.acceleration_row[..nb],
+        a: &mut data.a[..nb],
+    };
+    (links, &mut data.IA[0], &mut data.ddq)
+}
 
 /// Forward dynamics of a floating planar chain about axis `K`; writes what `aba` does,
 /// but for the links' accelerations `data.a[1..]` unless `BODY_ACCELERATIONS`
@@ -48,36 +93,42 @@ pub(super) fn aba<const K: usize, const BODY_ACCELERATIONS: bool>(
     // (arguments, spills), as measured on `dynamics/aba_arm3`.
     let planar_base = model.floating_planar_base();
     base_first_pass(model, data, q, v, !planar_base);
-    links_first_pass::<K>(model, data, q, v);
+    let (mut l, IA0, data_ddq) = split(model, data);
+    links_first_pass::<K>(&mut l, q, v);
     // The base's axes are the first joint's.
-    let handed = links_backward_pass::<K>(model, data, tau)?;
+    let handed = links_backward_pass::<K>(&mut l, tau)?;
     // X⁻¹ of gravity's offset, which has no angular part: `Rᵀ` of its linear part alone
     // (`inv_act_motion` would rotate the zeros and shift by `p × 0` as well).
     let a_world = world_gravity_offset(&model.gravity);
-    let R = &data.X_parent[0].rotation;
+    let R = &l.X_parent[0].rotation;
     let a_free = Motion::new(Vector3::zeros(), R.tr_mul(&a_world.linear));
-    let iv = model.joints[0].v_index;
+    let iv = l.joints[0].v_index;
     if BODY_ACCELERATIONS {
         // `aba`: the base's q̈ into `data.ddq` where it is solved, as before `out` was
         // added (returned and written here instead, `aba` measured 5 % slower: another
         // pairing of its scalar operations).
         if planar_base {
-            planar_base_acceleration::<K, true>(model, data, &handed, &a_free, tau)?;
+            let ddq = planar_base_acceleration::<K>(&mut l, &handed, &a_free, tau)?;
+            data_ddq.rows_mut(iv, 6).copy_from(&ddq);
         } else {
-            add_handed::<K>(&handed, &mut data.IA[0], &mut data.pA[0]);
-            free_joint_acceleration(data, 0, iv, &a_free, tau)?;
+            add_handed_inertia::<K>(&handed, IA0);
+            free_joint_acceleration_of(IA0, &l.pA[0], data_ddq, &mut l.a[0], iv, &a_free, tau)?;
         }
-        links_acceleration_pass::<K>(model, data);
+        links_acceleration_pass::<K>(&mut l, data_ddq);
         return Some(());
     }
     let base_ddq = if planar_base {
-        planar_base_acceleration::<K, false>(model, data, &handed, &a_free, tau)?
+        planar_base_acceleration::<K>(&mut l, &handed, &a_free, tau)?
     } else {
-        add_handed::<K>(&handed, &mut data.IA[0], &mut data.pA[0]);
-        free_joint_acceleration(data, 0, iv, &a_free, tau)?;
-        data.ddq.fixed_rows::<6>(iv).into_owned()
+        add_handed_inertia::<K>(&handed, IA0);
+        free_joint_acceleration_of(IA0, &l.pA[0], data_ddq, &mut l.a[0], iv, &a_free, tau)?;
+        data_ddq.fixed_rows::<6>(iv).into_owned()
     };
-    joint_accelerations_pass::<K>(model, data, (iv, &base_ddq), out);
+    let out = match out {
+        Some(out) => out,
+        None => data_ddq.as_mut_slice(),
+    };
+    joint_accelerations_pass::<K>(&l, (iv, &base_ddq), out);
     Some(())
 }
 
@@ -104,12 +155,12 @@ fn base_first_pass(model: &Model, data: &mut Data, q: &[f64], v: &[f64], matrix:
 /// Root to tip: joint transforms, velocities, velocity-product accelerations and rigid
 /// bias forces of the links.
 #[inline(always)] // see `aba`
-fn links_first_pass<const K: usize>(model: &Model, data: &mut Data, q: &[f64], v: &[f64]) {
+fn links_first_pass<const K: usize>(l: &mut Links<'_>, q: &[f64], v: &[f64]) {
     // Every slice of the body count, so that indexing by a body needs no bounds check.
-    let nb = model.body_count();
-    let (joints, bodies, f_ext) = (&model.joints[..nb], &model.bodies[..nb], &data.f_ext[..nb]);
-    let (X_parent, rotation) = (&mut data.X_parent[..nb], &mut data.rotation[..nb]);
-    let (vel, acc_c, pA) = (&mut data.v[..nb], &mut data.c[..nb], &mut data.pA[..nb]);
+    let nb = l.joints.len();
+    let (joints, bodies, f_ext) = (l.joints, l.bodies, l.f_ext);
+    let (X_parent, rotation) = (&mut l.X_parent[..nb], &mut l.rotation[..nb]);
+    let (vel, acc_c, pA) = (&mut l.v[..nb], &mut l.c[..nb], &mut l.pA[..nb]);
     for i in 1..nb {
         let (joint, body) = (&joints[i], &bodies[i]);
         let (s, c) = sin_cos(q[joint.q_index]);
@@ -158,29 +209,28 @@ fn rigid_blocks<const K: usize>(I: &Inertia) -> (InPlane, OutOfPlane) {
 }
 
 /// Tip to root: each link's articulated inertia (its rigid blocks plus what its child
-/// handed it), the joint's `U`, `D`, `u`, and what it hands its parent. Returns what the
-/// first link hands the base.
+/// handed it), the joint's `U`, `D`, `u`, and what it hands its parent: the bias is added
+/// to the parent's `pA` at once (carried down the chain in registers, its six values
+/// were spilled), the inertia's blocks are carried. Returns the blocks the first link
+/// hands the base, whose `pA` then has the first link's bias.
 #[inline(always)] // see `aba`
 fn links_backward_pass<const K: usize>(
-    model: &Model,
-    data: &mut Data,
+    l: &mut Links<'_>,
     tau: &[f64],
-) -> Option<Handed> {
+) -> Option<(InPlane, OutOfPlane)> {
     let (g1, g2) = ((K + 1) % 3, (K + 2) % 3);
-    let nb = model.body_count();
-    let (joints, bodies) = (&model.joints[..nb], &model.bodies[..nb]);
-    let (X_parent, acc_c) = (&data.X_parent[..nb], &data.c[..nb]);
-    let (pAs, Us) = (&mut data.pA[..nb], &mut data.U[..nb]);
-    let (Ds, us) = (&mut data.D[..nb], &mut data.u[..nb]);
-    let rows = &mut data.acceleration_row[..nb];
-    let mut from_child = Handed::default();
+    let nb = l.joints.len();
+    let (joints, bodies) = (l.joints, l.bodies);
+    let (X_parent, acc_c) = (&l.X_parent[..nb], &l.c[..nb]);
+    let (pAs, Us) = (&mut l.pA[..nb], &mut l.U[..nb]);
+    let (Ds, us) = (&mut l.D[..nb], &mut l.u[..nb]);
+    let rows = &mut l.rows[..nb];
+    let mut from_child = (InPlane::default(), OutOfPlane::default());
     for i in (1..nb).rev() {
         let (rp, ro) = rigid_blocks::<K>(&bodies[i].inertia);
-        let (P, O) = (rp + from_child.p, ro + from_child.o);
-        let pA = &mut pAs[i];
-        for (x, h) in pA.iter_mut().zip(&from_child.f) {
-            *x += h;
-        }
+        let (P, O) = (rp + from_child.0, ro + from_child.1);
+        // The child's bias is in already (a leaf's is its rigid one).
+        let pA = &pAs[i];
         let (t, ci, p) = (
             tau[joints[i].v_index],
             &acc_c[i],
@@ -191,7 +241,11 @@ fn links_backward_pass<const K: usize>(
         let R = &X_parent[i].rotation;
         let (c, s) = (R[(g1, g1)], R[(g2, g1)]);
         rows[i] = acceleration_row::<K>(&P, (c, s), p, ci, (Dinv, u));
-        from_child = hand_to_parent::<K>(&P, &O, pA, ci, t, (Dinv, u), (c, s), p);
+        let h = hand_to_parent::<K>(&P, &O, pA, ci, t, (Dinv, u), (c, s), p);
+        for (x, f) in pAs[i - 1].iter_mut().zip(&h.f) {
+            *x += f;
+        }
+        from_child = (h.p, h.o);
     }
     Some(from_child)
 }
@@ -224,28 +278,24 @@ fn acceleration_row<const K: usize>(
 }
 
 /// The acceleration of a planar base ([`Model::floating_planar_base`]) whose first link
-/// hands it `handed`, as [`free_joint_acceleration`] gives it, from the two 3×3 blocks
-/// of its articulated inertia: the in-plane system over `(ω_0, v_1, v_2)` and the
-/// out-of-plane over `(ω_1, ω_2, v_0)` (local axes) are solved apart. `a_free` is the
-/// base's parent-side acceleration (gravity's offset). Adds `handed`'s bias to
-/// `data.pA[0]` and returns the base's `q̈`, which it writes to `data.ddq` as well when
-/// `WRITE_DDQ`; `data.IA[0]` is not set.
+/// hands it the inertia blocks `handed` (and has added its bias to `data.pA[0]`), as
+/// [`free_joint_acceleration`] gives it, from the two 3×3 blocks of its articulated
+/// inertia: the in-plane system over `(ω_0, v_1, v_2)` and the out-of-plane over
+/// `(ω_1, ω_2, v_0)` (local axes) are solved apart. `a_free` is the base's parent-side
+/// acceleration (gravity's offset). Writes the base's acceleration to `data.a[0]` and
+/// returns its `q̈`; `data.IA[0]` is not set.
 #[inline(always)] // see `aba`
-fn planar_base_acceleration<const K: usize, const WRITE_DDQ: bool>(
-    model: &Model,
-    data: &mut Data,
-    handed: &Handed,
+fn planar_base_acceleration<const K: usize>(
+    l: &mut Links<'_>,
+    handed: &(InPlane, OutOfPlane),
     a_free: &Motion,
     tau: &[f64],
 ) -> Option<Vector6<f64>> {
     let (g0, g1, g2) = (K, (K + 1) % 3, (K + 2) % 3);
-    let (rp, ro) = rigid_blocks::<K>(&model.bodies[0].inertia);
-    let (P, O) = (rp + handed.p, ro + handed.o);
-    let pA = &mut data.pA[0];
-    for (x, h) in pA.iter_mut().zip(&handed.f) {
-        *x += h;
-    }
-    let iv = model.joints[0].v_index;
+    let (rp, ro) = rigid_blocks::<K>(&l.bodies[0].inertia);
+    let (P, O) = (rp + handed.0, ro + handed.1);
+    let pA = &l.pA[0];
+    let iv = l.joints[0].v_index;
     let rhs = |k: usize| tau[iv + k] - pA[k];
     let in_plane = [P.ww, P.wv1, P.wv2, P.v11, P.v12, P.v22];
     let [w0, v1, v2] = solve_spd3(in_plane, [rhs(g0), rhs(3 + g1), rhs(3 + g2)])?;
@@ -255,21 +305,18 @@ fn planar_base_acceleration<const K: usize, const WRITE_DDQ: bool>(
     (a.angular[g0], a.angular[g1], a.angular[g2]) = (w0, w1, w2);
     (a.linear[g0], a.linear[g1], a.linear[g2]) = (v0, v1, v2);
     let ddq = (a - *a_free).to_vector();
-    if WRITE_DDQ {
-        data.ddq.rows_mut(iv, 6).copy_from(&ddq);
-    }
-    data.a[0] = a;
+    l.a[0] = a;
     Some(ddq)
 }
 
 /// Root to tip, given the base's acceleration: each joint's `q̈ = (u − Uᵀ a') / D`, from
 /// its acceleration row (`acceleration_row`), and link acceleration.
 #[inline(always)] // see `aba`
-fn links_acceleration_pass<const K: usize>(model: &Model, data: &mut Data) {
+fn links_acceleration_pass<const K: usize>(l: &mut Links<'_>, ddq: &mut DVector<f64>) {
     let (g0, g1, g2) = (K, (K + 1) % 3, (K + 2) % 3);
-    let nb = model.body_count();
-    let (joints, X_parent, acc_c) = (&model.joints[..nb], &data.X_parent[..nb], &data.c[..nb]);
-    let (rows, acc) = (&data.acceleration_row[..nb], &mut data.a[..nb]);
+    let nb = l.joints.len();
+    let (joints, X_parent, acc_c) = (l.joints, &l.X_parent[..nb], &l.c[..nb]);
+    let (rows, acc) = (&l.rows[..nb], &mut l.a[..nb]);
     for i in 1..nb {
         let X = &X_parent[i];
         let (c, s) = (X.rotation[(g1, g1)], X.rotation[(g2, g1)]);
@@ -277,7 +324,7 @@ fn links_acceleration_pass<const K: usize>(model: &Model, data: &mut Data) {
         let [k, e0, e1, e2] = rows[i];
         let qdd = k - (e0 * ap.angular[g0] + e1 * ap.linear[g1] + e2 * ap.linear[g2]);
         let mut ai = axis_inv_act::<K>(c, s, &X.translation, ap) + acc_c[i];
-        data.ddq[joints[i].v_index] = qdd;
+        ddq[joints[i].v_index] = qdd;
         ai.angular[g0] += qdd;
         acc[i] = ai;
     }
@@ -289,25 +336,19 @@ fn links_acceleration_pass<const K: usize>(model: &Model, data: &mut Data) {
 /// written. The same operations on those components as the full pass, without the
 /// out-of-plane ones nobody reads: the same `q̈`, bit for bit (the full pass adds `c`'s
 /// zero axial component to `α_0`, which could only turn a −0 into a +0).
-/// Writes the base's `q̈` (`base_ddq` at `iv`) and the joints' into `out`, or into
-/// `data.ddq` when there is none.
+/// Writes the base's `q̈` (`base_ddq` at `iv`) and the joints' into `ddq`.
 #[inline(always)] // see `aba`
 fn joint_accelerations_pass<const K: usize>(
-    model: &Model,
-    data: &mut Data,
+    l: &Links<'_>,
     (iv, base_ddq): (usize, &Vector6<f64>),
-    out: Option<&mut [f64]>,
+    ddq: &mut [f64],
 ) {
-    let ddq = match out {
-        Some(out) => out,
-        None => data.ddq.as_mut_slice(),
-    };
     ddq[iv..iv + 6].copy_from_slice(base_ddq.as_slice());
     let (g0, g1, g2) = (K, (K + 1) % 3, (K + 2) % 3);
-    let nb = model.body_count();
-    let (joints, X_parent, acc_c) = (&model.joints[..nb], &data.X_parent[..nb], &data.c[..nb]);
-    let rows = &data.acceleration_row[..nb];
-    let base = &data.a[0];
+    let nb = l.joints.len();
+    let (joints, X_parent, acc_c) = (l.joints, &l.X_parent[..nb], &l.c[..nb]);
+    let rows = &l.rows[..nb];
+    let base = &l.a[0];
     let mut a = [base.angular[g0], base.linear[g1], base.linear[g2]];
     for i in 1..nb {
         let [k, e0, e1, e2] = rows[i];

@@ -110,23 +110,30 @@ pub(super) fn blocks_of<const K: usize>(IA: &Matrix6<f64>) -> (InPlane, OutOfPla
 /// (upper triangle) and bias force.
 #[inline(always)]
 pub(super) fn add_handed<const K: usize>(h: &Handed, IA: &mut Matrix6<f64>, pA: &mut Vector6<f64>) {
-    let (g0, g1, g2) = (K, (K + 1) % 3, (K + 2) % 3);
-    let mut add = |r: usize, col: usize, x: f64| IA[(r.min(col), r.max(col))] += x;
-    add(g0, g0, h.p.ww);
-    add(g1, g1, h.o.w11);
-    add(g1, g2, h.o.w12);
-    add(g2, g2, h.o.w22);
-    add(g0, 3 + g1, h.p.wv1);
-    add(g0, 3 + g2, h.p.wv2);
-    add(g1, 3 + g0, h.o.w1v);
-    add(g2, 3 + g0, h.o.w2v);
-    add(3 + g0, 3 + g0, h.o.vv);
-    add(3 + g1, 3 + g1, h.p.v11);
-    add(3 + g1, 3 + g2, h.p.v12);
-    add(3 + g2, 3 + g2, h.p.v22);
+    add_handed_inertia::<K>(&(h.p, h.o), IA);
     for (x, f) in pA.iter_mut().zip(&h.f) {
         *x += f;
     }
+}
+
+/// [`add_handed`]'s inertia alone, given as its two blocks.
+#[inline(always)]
+pub(super) fn add_handed_inertia<const K: usize>(h: &(InPlane, OutOfPlane), IA: &mut Matrix6<f64>) {
+    let (g0, g1, g2) = (K, (K + 1) % 3, (K + 2) % 3);
+    let (p, o) = h;
+    let mut add = |r: usize, col: usize, x: f64| IA[(r.min(col), r.max(col))] += x;
+    add(g0, g0, p.ww);
+    add(g1, g1, o.w11);
+    add(g1, g2, o.w12);
+    add(g2, g2, o.w22);
+    add(g0, 3 + g1, p.wv1);
+    add(g0, 3 + g2, p.wv2);
+    add(g1, 3 + g0, o.w1v);
+    add(g2, 3 + g0, o.w2v);
+    add(3 + g0, 3 + g0, o.vv);
+    add(3 + g1, 3 + g1, p.v11);
+    add(3 + g1, 3 + g2, p.v12);
+    add(3 + g2, 3 + g2, p.v22);
 }
 
 /// What the joint about axis `K` with articulated inertia `(P, O)`, bias `pA`, pivot
