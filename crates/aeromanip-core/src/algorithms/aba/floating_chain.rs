@@ -77,7 +77,8 @@ fn split<'a>(
 }
 
 /// Forward dynamics of a floating planar chain about axis `K`; writes what `aba` does,
-/// but for the links' accelerations `data.a[1..]` unless `BODY_ACCELERATIONS`
+/// but for the links' accelerations `data.a[1..]`, rotation kinds and pivots
+/// (`data.rotation`, `data.U`, `data.D`, `data.u`) unless `BODY_ACCELERATIONS`
 /// (`aba_joint_accelerations`), and for `data.ddq` when `q̈` goes to `out` (only without
 /// `BODY_ACCELERATIONS`: `aba_joint_accelerations_into`).
 pub(super) fn aba<const K: usize, const BODY_ACCELERATIONS: bool>(
@@ -94,9 +95,9 @@ pub(super) fn aba<const K: usize, const BODY_ACCELERATIONS: bool>(
     let planar_base = model.floating_planar_base();
     base_first_pass(model, data, q, v, !planar_base);
     let (mut l, IA0, data_ddq) = split(model, data);
-    links_first_pass::<K>(&mut l, q, v);
+    links_first_pass::<K, BODY_ACCELERATIONS>(&mut l, q, v);
     // The base's axes are the first joint's.
-    let handed = links_backward_pass::<K>(&mut l, tau)?;
+    let handed = links_backward_pass::<K, BODY_ACCELERATIONS>(&mut l, tau)?;
     // X⁻¹ of gravity's offset, which has no angular part: `Rᵀ` of its linear part alone
     // (`inv_act_motion` would rotate the zeros and shift by `p × 0` as well).
     let a_world = world_gravity_offset(&model.gravity);
@@ -153,9 +154,9 @@ fn base_first_pass(model: &Model, data: &mut Data, q: &[f64], v: &[f64], matrix:
 }
 
 /// Root to tip: joint transforms, velocities, velocity-product accelerations and rigid
-/// bias forces of the links.
+/// bias forces of the links, and their rotation kinds when `KINDS`.
 #[inline(always)] // see `aba`
-fn links_first_pass<const K: usize>(l: &mut Links<'_>, q: &[f64], v: &[f64]) {
+fn links_first_pass<const K: usize, const KINDS: bool>(l: &mut Links<'_>, q: &[f64], v: &[f64]) {
     // Every slice of the body count, so that indexing by a body needs no bounds check.
     let nb = l.joints.len();
     let (joints, bodies, f_ext) = (l.joints, l.bodies, l.f_ext);
@@ -169,7 +170,9 @@ fn links_first_pass<const K: usize>(l: &mut Links<'_>, q: &[f64], v: &[f64]) {
             rotation: coordinate_rotation(K, c, s),
             translation: p,
         };
-        rotation[i] = RotationKind::Axis { k: K, c, s };
+        if KINDS {
+            rotation[i] = RotationKind::Axis { k: K, c, s };
+        }
         let (vi, ci) = axis_velocity::<K>(c, s, &p, &vel[i - 1], v[joint.v_index]);
         vel[i] = vi;
         acc_c[i] = ci;
@@ -209,12 +212,13 @@ fn rigid_blocks<const K: usize>(I: &Inertia) -> (InPlane, OutOfPlane) {
 }
 
 /// Tip to root: each link's articulated inertia (its rigid blocks plus what its child
-/// handed it), the joint's `U`, `D`, `u`, and what it hands its parent: the bias is added
+/// handed it), the joint's `U`, `D`, `u` (stored when `PIVOTS`), its acceleration row,
+/// and what it hands its parent: the bias is added
 /// to the parent's `pA` at once (carried down the chain in registers, its six values
 /// were spilled), the inertia's blocks are carried. Returns the blocks the first link
 /// hands the base, whose `pA` then has the first link's bias.
 #[inline(always)] // see `aba`
-fn links_backward_pass<const K: usize>(
+fn links_backward_pass<const K: usize, const PIVOTS: bool>(
     l: &mut Links<'_>,
     tau: &[f64],
 ) -> Option<(InPlane, OutOfPlane)> {
@@ -237,7 +241,9 @@ fn links_backward_pass<const K: usize>(
             &joints[i].placement.translation,
         );
         let (D, Dinv, u) = pivot(P.ww, pA[K], t)?;
-        (Us[i], Ds[i], us[i]) = (pivot_column::<K>(&P), D, u);
+        if PIVOTS {
+            (Us[i], Ds[i], us[i]) = (pivot_column::<K>(&P), D, u);
+        }
         let R = &X_parent[i].rotation;
         let (c, s) = (R[(g1, g1)], R[(g2, g1)]);
         rows[i] = acceleration_row::<K>(&P, (c, s), p, ci, (Dinv, u));
