@@ -3300,6 +3300,19 @@ fn an_event_past_the_end_of_the_run_is_a_warning() {
     assert!(w.is_empty() && events[0].happened, "{w:?}");
 }
 
+/// A 0.8 kg carriage on a prismatic joint pointing down, between 0 and 0.3 m, with a 3 N
+/// effort limit: a servo arm whose load and stops have closed forms.
+const CARRIAGE_URDF: &str = r#"<robot name="prism">
+  <link name="rail"/>
+  <joint name="slider" type="prismatic">
+    <parent link="rail"/><child link="carriage"/><axis xyz="0 0 -1"/>
+    <limit lower="0" upper="0.3" effort="3" velocity="0.5"/>
+  </joint>
+  <link name="carriage">
+    <inertial><mass value="0.8"/><inertia ixx="1e-3" ixy="0" ixz="0" iyy="1e-3" iyz="0" izz="1e-3"/></inertial>
+  </link>
+</robot>"#;
+
 /// A servo arm that cannot hold its load: a 0.8 kg carriage on a prismatic joint
 /// (downwards) with a 3 N effort limit against its 7.85 N weight. The servo pushes back
 /// at its limit throughout, so the carriage falls onto its stop at the 0.3 m upper limit
@@ -3311,16 +3324,7 @@ fn an_event_past_the_end_of_the_run_is_a_warning() {
 #[test]
 fn a_servo_arm_past_its_effort_and_position_limits_is_warned_of() {
     let dir = temp_dir("weak-slider");
-    let urdf = r#"<robot name="prism">
-  <link name="rail"/>
-  <joint name="slider" type="prismatic">
-    <parent link="rail"/><child link="carriage"/><axis xyz="0 0 -1"/>
-    <limit lower="0" upper="0.3" effort="3" velocity="0.5"/>
-  </joint>
-  <link name="carriage">
-    <inertial><mass value="0.8"/><inertia ixx="1e-3" ixy="0" ixz="0" iyy="1e-3" iyz="0" izz="1e-3"/></inertial>
-  </link>
-</robot>"#;
+    let urdf = CARRIAGE_URDF;
     std::fs::write(dir.join("prism.urdf"), urdf).unwrap();
     let moves: toml::Table = toml::from_str(
         "s = [{ to_rad = [0.3], duration_s = 2.0 }, { to_rad = [0.0], duration_s = 2.0 }]",
@@ -3439,16 +3443,7 @@ fn a_servo_arm_past_its_effort_and_position_limits_is_warned_of() {
 #[test]
 fn joint_torque_commands_drive_a_servo_arm() {
     let dir = temp_dir("commanded-slider");
-    let urdf = r#"<robot name="prism">
-  <link name="rail"/>
-  <joint name="slider" type="prismatic">
-    <parent link="rail"/><child link="carriage"/><axis xyz="0 0 -1"/>
-    <limit lower="0" upper="0.3" effort="30" velocity="0.5"/>
-  </joint>
-  <link name="carriage">
-    <inertial><mass value="0.8"/><inertia ixx="1e-3" ixy="0" ixz="0" iyy="1e-3" iyz="0" izz="1e-3"/></inertial>
-  </link>
-</robot>"#;
+    let urdf = CARRIAGE_URDF.replace(r#"effort="3""#, r#"effort="30""#);
     std::fs::write(dir.join("prism.urdf"), urdf).unwrap();
     let still: toml::Table = toml::from_str("s = [{ to_rad = [0.15], duration_s = 2.0 }]").unwrap();
     let table = |text: &str| Value::Table(toml::from_str(text).unwrap());
