@@ -159,11 +159,7 @@ fn floats(model: &Model) -> bool {
 /// `<inertial>` of the URDF (the root and the links fixed to it carry the rest).
 fn fixed_root(src: &UrdfSource, file: &str) -> Result<(String, f64), String> {
     let root = src.root_link().map_err(|e| e.in_file(file).to_string())?;
-    let every_inertial: f64 = (src.robot.links.iter())
-        .filter(|l| src.link_has_inertial(&l.name))
-        .map(|l| l.inertial.mass.value)
-        .sum();
-    Ok((root.to_string(), every_inertial))
+    Ok((root.to_string(), src.total_mass()))
 }
 
 /// The name `inspect` gives `file` in what it prints: standard input's for `-`.

@@ -72,6 +72,18 @@ impl JointStop {
         }
     }
 
+    /// Each of `stops`' torque ([`JointStop::torque`]) at the arm joints' coordinates of
+    /// a model's `q` and `v` (`q[7 + j]`, `v[6 + j]`: a floating base, then one coordinate
+    /// a joint), by joint.
+    #[inline]
+    pub fn pushes<'a>(
+        stops: &'a [JointStop],
+        q: &'a [f64],
+        v: &'a [f64],
+    ) -> impl Iterator<Item = Option<f64>> + 'a {
+        (stops.iter().enumerate()).map(|(j, stop)| stop.torque(q[7 + j], v[6 + j]))
+    }
+
     /// The stop's torque (or force) at joint position `q` and rate `v`: `None` within the
     /// limits, else towards them and never away.
     #[inline]
@@ -319,8 +331,9 @@ impl CoupledPlant {
         joint_torques_out.copy_from_slice(&tau.as_slice()[6..]);
         // The actuators' torques: a stop's is the limit's reaction, not theirs.
         if let ArmDrive::Servo { stops, .. } = &self.arm {
-            for (j, (out, stop)) in joint_torques_out.iter_mut().zip(stops).enumerate() {
-                if let Some(pushed) = stop.torque(q[7 + j], v[6 + j]) {
+            let pushes = JointStop::pushes(stops, q, v);
+            for (out, pushed) in joint_torques_out.iter_mut().zip(pushes) {
+                if let Some(pushed) = pushed {
                     *out -= pushed;
                 }
             }
@@ -336,11 +349,11 @@ impl CoupledPlant {
 }
 
 /// The servo arm's joint torques: held ones, plus the stops' where a joint is past a
-/// limit (`q[7 + j]`, `v[6 + j]`: one coordinate a joint). Within the limits the held
-/// torque is kept as it is, bit for bit.
+/// limit. Within the limits the held torque is kept as it is, bit for bit.
 fn servo_torques(tau: &mut [f64], held: &[f64], stops: &[JointStop], q: &[f64], v: &[f64]) {
-    for (j, (tau, (&held, stop))) in tau.iter_mut().zip(held.iter().zip(stops)).enumerate() {
-        *tau = match stop.torque(q[7 + j], v[6 + j]) {
+    let pushes = JointStop::pushes(stops, q, v);
+    for (tau, (&held, push)) in tau.iter_mut().zip(held.iter().zip(pushes)) {
+        *tau = match push {
             Some(pushed) => held + pushed,
             None => held,
         };
@@ -465,15 +478,7 @@ mod tests {
             let (mut x, mut v) = (1.0 + v0 * t0 * decay, v0 * (1.0 - w * t0) * decay);
             let mut worst: f64 = 0.0;
             for n in 1..=(20.0 * steps_a_period) as usize {
-                let (k1x, k1v) = (v, accel(x, v));
-                let (x2, v2) = (x + 0.5 * dt * k1x, v + 0.5 * dt * k1v);
-                let (k2x, k2v) = (v2, accel(x2, v2));
-                let (x3, v3) = (x + 0.5 * dt * k2x, v + 0.5 * dt * k2v);
-                let (k3x, k3v) = (v3, accel(x3, v3));
-                let (x4, v4) = (x + dt * k3x, v + dt * k3v);
-                let (k4x, k4v) = (v4, accel(x4, v4));
-                x += dt / 6.0 * (k1x + 2.0 * k2x + 2.0 * k3x + k4x);
-                v += dt / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v);
+                (x, v) = rk4_step(&accel, x, v, dt);
                 if v > 0.0 {
                     worst = worst.max((x - 1.0 - analytic(t0 + n as f64 * dt)).abs());
                 }
@@ -487,6 +492,52 @@ mod tests {
         // RK4's fourth order: half the step, a sixteenth of the error.
         assert!((12.0..20.0).contains(&(worst / finer)), "{worst} / {finer}");
         assert!(x < 1.0 && v < 0.0 && -v < v0, "out again, slower: {x}, {v}");
+    }
+
+    /// One RK4 step of `ẍ = accel(x, ẋ)`.
+    fn rk4_step(accel: &impl Fn(f64, f64) -> f64, x: f64, v: f64, dt: f64) -> (f64, f64) {
+        let (k1x, k1v) = (v, accel(x, v));
+        let (x2, v2) = (x + 0.5 * dt * k1x, v + 0.5 * dt * k1v);
+        let (k2x, k2v) = (v2, accel(x2, v2));
+        let (x3, v3) = (x + 0.5 * dt * k2x, v + 0.5 * dt * k2v);
+        let (k3x, k3v) = (v3, accel(x3, v3));
+        let (x4, v4) = (x + dt * k3x, v + dt * k3v);
+        let (k4x, k4v) = (v4, accel(x4, v4));
+        (
+            x + dt / 6.0 * (k1x + 2.0 * k2x + 2.0 * k3x + k4x),
+            v + dt / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v),
+        )
+    }
+
+    /// A joint `r` times lighter than its stop was made for sees it `√r` times faster and
+    /// `√r` times overdamped: its fast root `λ = −√r ω (√r + √(r − 1))`. RK4 is stable
+    /// where its stability function `R(z) = 1 + z + z²/2 + z³/6 + z⁴/24` has `|R(λ dt)| ≤
+    /// 1`: at twenty steps a period, for `r = 4` (`λ dt ≈ −2.34`), not for `r = 5` (`≈
+    /// −2.97`; the real-axis bound is −2.785), as the docs say ("about four times
+    /// lighter"). Pressed into the stop by a steady force, the `r = 4` joint comes to rest
+    /// at `F / k`; the `r = 5` one never does (the clamp keeps it bounded).
+    #[test]
+    fn a_stop_holds_a_joint_four_times_lighter_than_it_was_made_for() {
+        let (mass, period, force) = (0.5, 0.02, 3.0);
+        let stop = JointStop::new(-1.0, 1.0, mass, period);
+        let (w, dt) = (std::f64::consts::TAU / period, period / 20.0);
+        let rk4 = |z: f64| 1.0 + z + z * z / 2.0 + z.powi(3) / 6.0 + z.powi(4) / 24.0;
+        let rest = 1.0 + force / stop.stiffness;
+        let settles = |r: f64| {
+            let fast = -r.sqrt() * w * (r.sqrt() + (r - 1.0).sqrt()) * dt;
+            let light = mass / r;
+            let accel = |x: f64, v: f64| (force + stop.torque(x, v).unwrap_or(0.0)) / light;
+            let (mut x, mut v) = (rest, 0.1);
+            for _ in 0..2000 {
+                (x, v) = rk4_step(&accel, x, v, dt);
+            }
+            (
+                rk4(fast).abs() <= 1.0,
+                (x - rest).abs() < 1e-9 * rest && v.abs() < 1e-6,
+            )
+        };
+        assert_eq!(settles(4.0), (true, true));
+        assert_eq!(settles(5.0), (false, false));
     }
 
     /// A plant of the pick-and-place scenario's models with the arm on `trajectory`; the

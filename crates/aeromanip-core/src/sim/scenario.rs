@@ -1144,8 +1144,8 @@ fn with_vehicle_overrides(
                     _ => "give it as the file does",
                 };
                 format!(
-                    "the vehicle file's `{key}` is {kind}, which a table cannot be merged \
-                     into: {remedy}"
+                    "the vehicle file's `{key}` is a TOML {kind}, which a table cannot be \
+                     merged into: {remedy}"
                 )
             },
             field,
@@ -1191,25 +1191,13 @@ fn merge_tables(
             (Some(toml::Value::Table(old)), toml::Value::Table(new)) => {
                 merge_tables(old, new, &field)?
             }
-            (Some(old), toml::Value::Table(_)) => return Err((field, kind_of(old))),
+            (Some(old), toml::Value::Table(_)) => return Err((field, old.type_str())),
             _ => {
                 into.insert(key.clone(), value.clone());
             }
         }
     }
     Ok(())
-}
-
-/// A TOML value's kind, with its article, for messages.
-fn kind_of(value: &toml::Value) -> &'static str {
-    match value {
-        toml::Value::Array(_) => "an array",
-        toml::Value::Table(_) => "a table",
-        toml::Value::String(_) => "a string",
-        toml::Value::Boolean(_) => "a boolean",
-        toml::Value::Datetime(_) => "a date",
-        toml::Value::Integer(_) | toml::Value::Float(_) => "a number",
-    }
 }
 
 /// The scenario's name makes the default log and plot file names (`NAME-MODEL.mcap` in

@@ -509,6 +509,11 @@ pub(crate) fn number(x: f64) -> String {
     }
 }
 
+/// How far `x` is past the limits `[lower, upper]` (negative within them).
+fn past_limits(x: f64, lower: f64, upper: f64) -> f64 {
+    (lower - x).max(x - upper)
+}
+
 /// How far past its position limits a joint may go unremarked: a thousandth of its range
 /// (0.15 mm on a 0.15 m slider, 0.2° on a 200° joint), or of a unit (1 mm, 1 mrad) where a
 /// side is unlimited. A trajectory may end on its limit, which a servo overshoots by its
@@ -2339,8 +2344,12 @@ impl Simulation {
         };
         let (q, v) = (&self.state.q, &self.state.v);
         let mut held = false;
-        for (j, (stop, &(effort, _))) in stops.iter().zip(&self.effort_limits).enumerate() {
-            let Some(pushed) = stop.torque(q[7 + j], v[6 + j]) else {
+        let pushes = JointStop::pushes(stops, q, v);
+        for (j, (pushed, (stop, &(effort, _)))) in pushes
+            .zip(stops.iter().zip(&self.effort_limits))
+            .enumerate()
+        {
+            let Some(pushed) = pushed else {
                 continue;
             };
             let holds = match effort.is_finite() {
@@ -2348,7 +2357,7 @@ impl Simulation {
                 // Past its limit but let go (moving back out fast) is not held.
                 false if pushed == 0.0 => false,
                 false => {
-                    let excess = (stop.lower - q[7 + j]).max(q[7 + j] - stop.upper);
+                    let excess = past_limits(q[7 + j], stop.lower, stop.upper);
                     excess > limit_tolerance(stop.lower, stop.upper)
                 }
             };
@@ -2414,7 +2423,7 @@ impl Simulation {
             return;
         };
         for (j, (&x, &(lower, upper, _))) in q.iter().zip(&self.position_limits).enumerate() {
-            let excess = (lower - x).max(x - upper);
+            let excess = past_limits(x, lower, upper);
             if excess > limit_tolerance(lower, upper) && excess > self.range_watch.excess {
                 self.range_watch = RangeWatch {
                     excess,

@@ -3891,7 +3891,7 @@ fn vehicle_overrides_replace_the_vehicle_files_settings() {
     let e = error_of(set("vehicle_overrides.rotors.0.spin", s("cw")));
     assert!(
         e.contains("vehicle_overrides.rotors = a table")
-            && e.contains("the vehicle file's `rotors` is an array"),
+            && e.contains("the vehicle file's `rotors` is a TOML array"),
         "{e}"
     );
     let plain = Scenario::builtin("hover").unwrap();
