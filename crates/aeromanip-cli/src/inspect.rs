@@ -93,7 +93,7 @@ fn subject(file: &str) -> Result<Subject, String> {
         false => (file, path),
     };
     let extension = path.extension().map(|e| e.to_string_lossy().to_lowercase());
-    if bytes.starts_with(MCAP_MAGIC) {
+    if aeromanip_cli::mcap_info::is_mcap(&bytes) {
         return Ok(Subject::Log(bytes));
     }
     if bytes.is_empty() {
@@ -223,7 +223,7 @@ fn urdf_text(file: &str, src: &UrdfSource, model: &Model) -> Result<String, Stri
     }
     let (root, every_inertial) = fixed_root(src, file)?;
     let mut out = model_text(model, &format!("URDF {file} (root link '{root}' fixed)"));
-    let moving: f64 = model.bodies().iter().map(|b| b.inertia.mass).sum();
+    let moving = model.total_mass();
     let _ = writeln!(
         out,
         "  root link '{root}' and the links fixed to it: {:.4} kg (carried by the mount); \
@@ -240,7 +240,7 @@ fn urdf_json(file: &str, src: &UrdfSource, model: &Model) -> Result<Value, Strin
         return Ok(value);
     }
     let (root, every_inertial) = fixed_root(src, file)?;
-    let moving: f64 = model.bodies().iter().map(|b| b.inertia.mass).sum();
+    let moving = model.total_mass();
     value["base"] = json!("fixed");
     value["root_link"] = json!(root);
     value["root_carried_mass_kg"] = json!(every_inertial - moving);
@@ -287,9 +287,6 @@ fn dotted_entries(table: &toml::Table, prefix: &str, lines: &mut Vec<String>) {
         }
     }
 }
-
-/// The first bytes of every MCAP file.
-const MCAP_MAGIC: &[u8] = b"\x89MCAP0\r\n";
 
 fn model_text(model: &Model, title: &str) -> String {
     let mut out = String::new();

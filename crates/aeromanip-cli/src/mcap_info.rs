@@ -468,12 +468,10 @@ fn counted(n: u64, noun: &str) -> String {
     }
 }
 
-/// A log time in ns as seconds, to the nanosecond without trailing zeros (3 digits at least).
+/// A log time in ns as seconds, as messages give a run's times
+/// ([`aeromanip_core::sim::time_text`]: to the nanosecond, three decimals at least).
 fn seconds(ns: u64) -> String {
-    let text = format!("{}.{:09}", ns / 1_000_000_000, ns % 1_000_000_000);
-    let trimmed = text.trim_end_matches('0');
-    let decimals = trimmed.len() - trimmed.find('.').unwrap_or(0) - 1;
-    format!("{}{}", trimmed, "0".repeat(3usize.saturating_sub(decimals)))
+    aeromanip_core::sim::time_text(ns as f64 / 1e9)
 }
 
 fn human_size(bytes: usize) -> String {

@@ -14,6 +14,7 @@ pub mod simulation;
 pub mod stage_a;
 pub mod uav_only;
 
+pub use crate::integrator::time_text;
 pub use compare::{compare, run_batch, run_scenario, Comparison, RunResult};
 pub use log::{AllocationCode, SimLog};
 pub use replay::{Input, TimedInput};
@@ -22,9 +23,7 @@ pub use scenario::{
     Compensation, ModelKind, NamedAllocator, Scenario, ScenarioError, ScenarioFile, SourceFiles,
     UavModelKind,
 };
-pub use simulation::{
-    time_text, Divergence, RunEvent, RunSummary, SimError, Simulation, UNSETTLED_SPEED_M_S,
-};
+pub use simulation::{Divergence, RunEvent, RunSummary, SimError, Simulation, UNSETTLED_SPEED_M_S};
 
 #[cfg(test)]
 mod tests;

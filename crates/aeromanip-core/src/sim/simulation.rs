@@ -17,7 +17,7 @@ use super::stage_a::StageA;
 use super::uav_only::{ArmLoad, CompositeArm, UavEquations, UavOnlyPlant};
 use crate::algorithms::rnea;
 use crate::control::{ControlError, FlightController, FlightSetpoint, FlightState, Saturation};
-pub use crate::integrator::time_text;
+use crate::integrator::time_text;
 use crate::integrator::{ConfigurationSpace, Dynamics, EuclideanSpace, Rk4, State, StepError};
 use crate::model::joint::matrix_to_quaternion;
 use crate::model::{JointKind, JointLimits, Model, ModelBuilder};
