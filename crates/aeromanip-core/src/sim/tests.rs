@@ -3948,8 +3948,8 @@ fn vehicle_overrides_replace_the_vehicle_files_settings() {
 }
 
 /// `arm_mass_scale` makes the same arm of a denser material: every link's mass and
-/// inertia times the factor, the centres of mass where they were; the scenario's TOML
-/// keeps it. Not finite and positive, or without an arm, it is refused.
+/// inertia times the factor, the centres of mass where they were, the run bit for bit
+/// that of the URDF with those numbers written doubled; the scenario's TOML keeps it. Not finite and positive, or without an arm, it is refused.
 #[test]
 fn arm_mass_scale_scales_every_arm_links_mass_and_inertia() {
     let model_of = |k: f64| {
@@ -3969,6 +3969,46 @@ fn arm_mass_scale_scales_every_arm_links_mass_and_inertia() {
     }
     let arm_kg = one.total_mass() - 9.0;
     assert!((two.total_mass() - (9.0 + 2.0 * arm_kg)).abs() < 1e-12);
+    // The same run as the arm's URDF with every mass and inertia written doubled (2x is
+    // exact in binary, so the doubled text reads back as 2x bit for bit).
+    let dir = temp_dir("doubled-arm");
+    let urdf = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../assets/urdf/arm_3dof.urdf"
+    ))
+    .unwrap();
+    let doubled: Vec<String> = (urdf.lines())
+        .map(
+            |line| match line.contains("<mass ") || line.contains("<inertia ") {
+                true => (line.split('"').enumerate())
+                    .map(|(k, part)| match (k % 2, part.parse::<f64>()) {
+                        (1, Ok(x)) => format!("{}", 2.0 * x),
+                        _ => part.to_string(),
+                    })
+                    .collect::<Vec<_>>()
+                    .join("\""),
+                false => line.to_string(),
+            },
+        )
+        .collect();
+    std::fs::write(dir.join("doubled.urdf"), doubled.join("\n")).unwrap();
+    let short = ("simulation.duration_s", Value::Float(3.0));
+    let by_text = scenario(
+        "pick-place",
+        &[
+            ("arm", s(dir.join("doubled.urdf").to_str().unwrap())),
+            short.clone(),
+        ],
+    );
+    let by_scale = scenario(
+        "pick-place",
+        &[("arm_mass_scale", Value::Float(2.0)), short.clone()],
+    );
+    let (text_run, scale_run) = (run(&by_text).0, run(&by_scale).0);
+    assert_eq!(text_run.final_displacement_m, scale_run.final_displacement_m);
+    // And not the unscaled arm's.
+    let unscaled = run(&scenario("pick-place", &[short])).0;
+    assert_ne!(text_run.final_displacement_m, unscaled.final_displacement_m);
     let again = Scenario::from_toml_text(&sc.to_toml().unwrap(), "again").unwrap();
     assert_eq!(again.file.arm_mass_scale, 2.0);
     assert!(!Scenario::builtin("pick-place")
