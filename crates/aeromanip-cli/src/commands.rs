@@ -292,6 +292,12 @@ fn note_each(notes: &[String]) {
     }
 }
 
+/// All of standard input (`-` as a file: read once, as a pipe can be).
+pub(crate) fn read_standard_input() -> io::Result<Vec<u8>> {
+    let mut bytes = Vec::new();
+    io::Read::read_to_end(&mut io::stdin(), &mut bytes).map(|_| bytes)
+}
+
 /// The scenario `name` names, and whether a log's record made it: a shipped one, a
 /// scenario file, the scenario an MCAP log of aeromanip's ran (its `aeromanip.scenario`
 /// record: every setting, overrides applied), or for `-` what is on standard input, a
@@ -299,9 +305,8 @@ fn note_each(notes: &[String]) {
 fn scenario_named(name: &str) -> Result<(Scenario, bool), CliError> {
     let logged = match name {
         STDIN => {
-            let mut bytes = Vec::new();
-            let read = io::Read::read_to_end(&mut io::stdin(), &mut bytes);
-            read.map_err(|e| bad(format!("cannot read standard input: {e}")))?;
+            let bytes = read_standard_input()
+                .map_err(|e| bad(format!("cannot read standard input: {e}")))?;
             if !aeromanip_cli::mcap_info::is_mcap(&bytes) {
                 let text = String::from_utf8(bytes).map_err(|e| {
                     bad(format!(

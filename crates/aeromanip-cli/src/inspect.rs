@@ -66,11 +66,7 @@ fn subject(file: &str) -> Result<Subject, String> {
     }
     let read = match aeromanip_core::assets::shipped(file) {
         // `-`: what is on standard input, any of the kinds.
-        None if file == crate::commands::STDIN => {
-            use std::io::Read as _;
-            let mut bytes = Vec::new();
-            std::io::stdin().read_to_end(&mut bytes).map(|_| bytes)
-        }
+        None if file == crate::commands::STDIN => crate::commands::read_standard_input(),
         Some(text) => text
             .map(|t| t.as_bytes().to_vec())
             .map_err(std::io::Error::other),

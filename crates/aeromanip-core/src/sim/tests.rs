@@ -4005,7 +4005,10 @@ fn arm_mass_scale_scales_every_arm_links_mass_and_inertia() {
         &[("arm_mass_scale", Value::Float(2.0)), short.clone()],
     );
     let (text_run, scale_run) = (run(&by_text).0, run(&by_scale).0);
-    assert_eq!(text_run.final_displacement_m, scale_run.final_displacement_m);
+    assert_eq!(
+        text_run.final_displacement_m,
+        scale_run.final_displacement_m
+    );
     // And not the unscaled arm's.
     let unscaled = run(&scenario("pick-place", &[short])).0;
     assert_ne!(text_run.final_displacement_m, unscaled.final_displacement_m);
