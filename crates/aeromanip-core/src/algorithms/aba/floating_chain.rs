@@ -51,13 +51,15 @@ struct Links<'a> {
     a: &'a mut [Motion],
 }
 
-/// `Links` of `model` and `data`, with `data`'s base inertia and `ddq` beside them.
+/// `Links` of `model` and `data`, with `data`'s base inertia and `ddq` beside them: `NB`
+/// bodies when it is not 0 (the model's count, which the caller checked), so that the
+/// slices' length is a constant the passes' loops unroll by.
 #[inline(always)]
-fn split<'a>(
+fn split<'a, const NB: usize>(
     model: &'a Model,
     data: &'a mut Data,
 ) -> (Links<'a>, &'a mut Matrix6<f64>, &'a mut DVector<f64>) {
-    let nb = model.body_count();
+    let nb = if NB == 0 { model.body_count() } else { NB };
     let links = Links {
         joints: &model.joints[..nb],
         bodies: &model.bodies[..nb],
@@ -80,8 +82,9 @@ fn split<'a>(
 /// but for the links' accelerations `data.a[1..]`, rotation kinds and pivots
 /// (`data.rotation`, `data.U`, `data.D`, `data.u`) unless `BODY_ACCELERATIONS`
 /// (`aba_joint_accelerations`), and for `data.ddq` when `q̈` goes to `out` (only without
-/// `BODY_ACCELERATIONS`: `aba_joint_accelerations_into`).
-pub(super) fn aba<const K: usize, const BODY_ACCELERATIONS: bool>(
+/// `BODY_ACCELERATIONS`: `aba_joint_accelerations_into`). `NB` is the model's body count,
+/// fixed when compiled, or 0 for any count.
+pub(super) fn aba<const K: usize, const BODY_ACCELERATIONS: bool, const NB: usize>(
     model: &Model,
     data: &mut Data,
     q: &[f64],
@@ -94,7 +97,7 @@ pub(super) fn aba<const K: usize, const BODY_ACCELERATIONS: bool>(
     // (arguments, spills), as measured on `dynamics/aba_arm3`.
     let planar_base = model.floating_planar_base();
     base_first_pass(model, data, q, v, !planar_base);
-    let (mut l, IA0, data_ddq) = split(model, data);
+    let (mut l, IA0, data_ddq) = split::<NB>(model, data);
     links_first_pass::<K, BODY_ACCELERATIONS>(&mut l, q, v);
     // The base's axes are the first joint's.
     let handed = links_backward_pass::<K, BODY_ACCELERATIONS>(&mut l, tau)?;
