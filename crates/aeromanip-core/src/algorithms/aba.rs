@@ -128,10 +128,10 @@ fn aba_of<const BODY_ACCELERATIONS: bool>(
 
 /// The floating-chain passes about axis `K` for the model's body count: a base with one
 /// to three links gets passes of that count fixed when compiled (`floating_chain::aba`'s
-/// `NB`), whose loops unroll (`step/fd_rk4_arm3` and `fd_rk4_arm1` 2 % faster, `dynamics/aba_arm3` 4 %:
-/// seventeenth session), other counts the passes that loop over any count (`NB = 0`).
-/// The base alone stays there: compiled for its count it ran 3 % slower on
-/// `step/fd_rk4_uav`, in fewer instructions.
+/// `NB`), whose loops unroll (`step/fd_rk4_arm3` and `fd_rk4_arm1` 2 % faster,
+/// `dynamics/aba_arm3` 4 %: seventeenth session), other counts the passes that loop over
+/// any count (`NB = 0`). The base alone stays there: compiled for its count it ran 3 %
+/// slower on `step/fd_rk4_uav`, in fewer instructions.
 #[inline(always)]
 fn floating_chain_of<const K: usize, const BODY_ACCELERATIONS: bool>(
     model: &Model,
