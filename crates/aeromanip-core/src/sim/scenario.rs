@@ -331,7 +331,7 @@ fn is_one(x: &f64) -> bool {
     *x == 1.0
 }
 
-fn default_mount() -> [f64; 3] {
+pub(crate) fn default_mount() -> [f64; 3] {
     [0.0, 0.0, -0.12]
 }
 
@@ -431,6 +431,34 @@ pub struct Scenario {
 pub type SourceFiles = BTreeMap<PathBuf, String>;
 
 pub use crate::assets::SHIPPED_PREFIX;
+
+/// The fields in which the settings table `given` (named `table`) differs from
+/// `default`, each as `table.key = value` (a field `given` leaves unset as `= none`), in
+/// key order; empty when they are equal.
+pub(crate) fn changed_fields<T: Serialize + PartialEq>(
+    table: &str,
+    given: &T,
+    default: &T,
+) -> Vec<String> {
+    let tables = (toml::Table::try_from(given), toml::Table::try_from(default));
+    let (Ok(given_table), Ok(default_table)) = tables else {
+        // Settings tables always serialize; were one not to, name the table whole.
+        return if given == default {
+            vec![]
+        } else {
+            vec![table.to_string()]
+        };
+    };
+    let keys: std::collections::BTreeSet<&String> =
+        given_table.keys().chain(default_table.keys()).collect();
+    keys.into_iter()
+        .filter(|k| given_table.get(*k) != default_table.get(*k))
+        .map(|k| match given_table.get(k) {
+            Some(value) => format!("{table}.{k} = {value}"),
+            None => format!("{table}.{k} = none"),
+        })
+        .collect()
+}
 
 impl ScenarioFile {
     /// Parses scenario TOML; `source_name` names it in errors.

@@ -11,12 +11,15 @@ use super::measurement::{
 use super::replay::{Input, TimedInput};
 use super::rotors::RotorBank;
 use super::scenario::{
-    ArmDriveKind, InitialState, ModelKind, Scenario, ScenarioError, UavModelKind,
+    changed_fields, default_mount, ArmDriveKind, InitialState, ModelKind, Scenario, ScenarioError,
+    UavModelKind,
 };
 use super::stage_a::StageA;
 use super::uav_only::{ArmLoad, CompositeArm, UavEquations, UavOnlyPlant};
 use crate::algorithms::rnea;
-use crate::control::{ControlError, FlightController, FlightSetpoint, FlightState, Saturation};
+use crate::control::{
+    ControlError, FlightController, FlightControllerConfig, FlightSetpoint, FlightState, Saturation,
+};
 use crate::integrator::time_text;
 use crate::integrator::{ConfigurationSpace, Dynamics, EuclideanSpace, Rk4, State, StepError};
 use crate::model::joint::matrix_to_quaternion;
@@ -434,9 +437,9 @@ pub struct Simulation {
     /// (`rotor_failure.allocator_informed`); built with the simulation, so that a failure
     /// the other rotors cannot fly is refused before the run.
     informed_allocator: Option<AnyAllocator>,
-    /// The scenario's settings that look like a unit slip (`plausibility`), warned of
-    /// first.
-    unit_slips: Vec<String>,
+    /// The scenario's settings that look like a unit slip (`plausibility`) or that its
+    /// other choices leave unused (`unused_settings`), warned of first.
+    setting_warnings: Vec<String>,
     /// The weight the rotors carry (N), in the model's gravity: UAV and arm, then with
     /// the payload.
     carried_n: [f64; 2],
@@ -720,13 +723,71 @@ fn check_no_arm_settings(sc: &Scenario) -> Result<(), SimError> {
         "simulation.arm_drive = \"servo\""
     } else if sc.file.arm_mass_scale != 1.0 {
         "arm_mass_scale"
+    } else if sc.file.mount_xyz_m != default_mount() {
+        let [x, y, z] = sc.file.mount_xyz_m.map(number);
+        return Err(invalid(
+            sc,
+            no_arm_for(&format!("mount_xyz_m = [{x}, {y}, {z}]")),
+        ));
+    } else if let Some(servo) = changed_fields("servo", &sc.file.servo, &Default::default())
+        .into_iter()
+        .next()
+    {
+        return Err(invalid(sc, no_arm_for(&servo)));
     } else {
         return Ok(());
     };
-    Err(invalid(
-        sc,
-        format!("{field} is set, but the scenario has no arm (set `arm` to a URDF)"),
-    ))
+    Err(invalid(sc, no_arm_for(field)))
+}
+
+/// `a is` or `a, b are`.
+fn listed(settings: &[String]) -> String {
+    let verb = if settings.len() == 1 { "is" } else { "are" };
+    format!("{} {verb}", settings.join(", "))
+}
+
+fn no_arm_for(setting: &str) -> String {
+    format!("{setting} is set, but the scenario has no arm (set `arm` to a URDF)")
+}
+
+/// Settings a scenario with an arm gives that its other choices leave unused, so that a
+/// sweep over one would run the same each time: a warning for each group, naming the
+/// fields and the choice that leaves them unused. (A scenario without an arm refuses its
+/// arm's settings: `check_no_arm_settings`.)
+fn unused_settings(sc: &Scenario) -> Vec<String> {
+    let file = &sc.file;
+    let mut warnings = Vec::new();
+    let servo = changed_fields("servo", &file.servo, &Default::default());
+    let servo_drives = file.simulation.arm_drive == ArmDriveKind::Servo;
+    if sc.arm_urdf.is_some() && !servo_drives && !servo.is_empty() {
+        warnings.push(format!(
+            "{} set, but the arm is prescribed (simulation.arm_drive = \"prescribed\") and \
+             no servo drives it: unused (arm_drive = \"servo\" drives the arm through the \
+             servo settings)",
+            listed(&servo)
+        ));
+    }
+    let (c, defaults) = (&file.controller, FlightControllerConfig::default());
+    let compensation = file.simulation.compensation;
+    if !(c.position_loop || compensation.position_hold()) {
+        let mut gains =
+            changed_fields("controller.position_x", &c.position_x, &defaults.position_x);
+        gains.extend(changed_fields(
+            "controller.position_y",
+            &c.position_y,
+            &defaults.position_y,
+        ));
+        if !gains.is_empty() {
+            warnings.push(format!(
+                "{} set, but the position loop is open (controller.position_loop = false, \
+                 simulation.compensation = \"{}\"): its gains do nothing \
+                 (controller.position_loop = true closes it)",
+                listed(&gains),
+                compensation.name()
+            ));
+        }
+    }
+    warnings
 }
 
 /// The arm's start in the joints' units (rad, or m), from `initial.joint_positions_deg` or
@@ -1029,7 +1090,11 @@ impl Simulation {
             payload_steps,
             failure_step: file.rotor_failure.as_ref().map(|f| step_of(f.at_s, step_s)),
             informed_allocator,
-            unit_slips: super::plausibility::unit_slips(&sc, &models[0]),
+            setting_warnings: [
+                super::plausibility::unit_slips(&sc, &models[0]),
+                unused_settings(&sc),
+            ]
+            .concat(),
             carried_n: models.each_ref().map(|m| m.total_mass() * -m.gravity.z),
             feed_forward,
             command: None,
@@ -2002,7 +2067,7 @@ impl Simulation {
 
     /// The [`RunSummary::warnings`] of the run so far.
     fn warnings(&self) -> Vec<String> {
-        let mut warnings = self.unit_slips.clone();
+        let mut warnings = self.setting_warnings.clone();
         let e = &self.effort_watch;
         // Past round-off: a servo clamped to its limit reads 1 + 1 ulp.
         if e.peak_use > 1.0 + 1e-9 {

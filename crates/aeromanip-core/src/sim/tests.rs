@@ -4034,3 +4034,74 @@ fn arm_mass_scale_scales_every_arm_links_mass_and_inertia() {
         "{e}"
     );
 }
+
+#[test]
+fn settings_the_other_choices_leave_unused_are_warned_of_and_change_nothing() {
+    let short = ("simulation.duration_s", Value::Float(2.0));
+    let plain = run(&scenario("swing-1dof", &[short.clone()])).0;
+    let bits = |r: &RunSummary| (r.final_lateral_m.to_bits(), r.peak_roll_deg.to_bits());
+    // Servo gains on a prescribed arm, position gains with the loop open: warned of,
+    // each group naming its fields and what leaves them unused, and the run unchanged.
+    let unused = run(&scenario(
+        "swing-1dof",
+        &[
+            short.clone(),
+            ("servo.bandwidth_rad_s", Value::Float(10.0)),
+            ("servo.joint_stops", Value::Boolean(false)),
+            ("controller.position_y.kp", Value::Float(1.0)),
+        ],
+    ))
+    .0;
+    assert_eq!(bits(&unused), bits(&plain));
+    let warned = |r: &RunSummary, text: &str| r.warnings.iter().any(|w| w.contains(text));
+    assert!(
+        warned(
+            &unused,
+            "servo.bandwidth_rad_s = 10.0, servo.joint_stops = false are set, but the arm is \
+             prescribed"
+        ),
+        "{:?}",
+        unused.warnings
+    );
+    assert!(
+        warned(
+            &unused,
+            "controller.position_y.kp = 1.0 is set, but the position loop is open"
+        ),
+        "{:?}",
+        unused.warnings
+    );
+    assert!(!warned(&plain, "is set, but"), "{:?}", plain.warnings);
+    // Where they are used, no such warning, and the run changes.
+    let servo = run(&scenario(
+        "swing-1dof",
+        &[
+            short.clone(),
+            ("simulation.arm_drive", s("servo")),
+            ("servo.bandwidth_rad_s", Value::Float(10.0)),
+        ],
+    ))
+    .0;
+    assert!(!warned(&servo, "unused") && !warned(&servo, "servo.bandwidth_rad_s"));
+    for closed in [
+        ("controller.position_loop", Value::Boolean(true)),
+        ("simulation.compensation", s("position_hold")),
+    ] {
+        let gains = ("controller.position_y.kp", Value::Float(1.0));
+        let held = run(&scenario("swing-1dof", &[short.clone(), closed, gains])).0;
+        assert!(!warned(&held, "position loop is open"), "{:?}", held.warnings);
+        assert_ne!(bits(&held), bits(&plain));
+    }
+    // Without an arm, the arm's settings are refused, each with its value.
+    for (key, value, named) in [
+        ("mount_xyz_m", floats(&[0.0, 0.0, -5.0]), "mount_xyz_m = [0, 0, -5]"),
+        ("servo.damping_ratio", Value::Float(0.7), "servo.damping_ratio = 0.7"),
+    ] {
+        let bare = scenario("hover", &[(key, value)]);
+        let e = Simulation::new(&bare).map(drop).unwrap_err().to_string();
+        assert!(
+            e.contains(&format!("{named} is set, but the scenario has no arm")),
+            "{e}"
+        );
+    }
+}
