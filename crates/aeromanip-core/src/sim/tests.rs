@@ -4038,7 +4038,7 @@ fn arm_mass_scale_scales_every_arm_links_mass_and_inertia() {
 #[test]
 fn settings_the_other_choices_leave_unused_are_warned_of_and_change_nothing() {
     let short = ("simulation.duration_s", Value::Float(2.0));
-    let plain = run(&scenario("swing-1dof", &[short.clone()])).0;
+    let plain = run(&scenario("swing-1dof", std::slice::from_ref(&short))).0;
     let bits = |r: &RunSummary| (r.final_lateral_m.to_bits(), r.peak_roll_deg.to_bits());
     // Servo gains on a prescribed arm, position gains with the loop open: warned of,
     // each group naming its fields and what leaves them unused, and the run unchanged.
