@@ -229,10 +229,13 @@ pub fn comparison_text(scenario: &Scenario, c: &Comparison) -> String {
         );
     }
     if let Some(r) = paper_reference(scenario) {
-        let _ = writeln!(
-            out,
-            "  ({r}; paper §IV: decoupled within ≈ 10 % of coupled)"
-        );
+        // The paper compares the two models in §IV only (the 1-DOF swing); its §V gives
+        // the decoupled model's result alone.
+        let comparison = match scenario.file.name.as_str() {
+            "swing-1dof" => "decoupled within ≈ 10 % of coupled",
+            _ => "decoupled model only; §IV has its ≈ 10 % to coupled for the 1-DOF swing",
+        };
+        let _ = writeln!(out, "  ({r}, {comparison})");
     }
     if c.runs
         .iter()

@@ -526,17 +526,24 @@ fn limit_tolerance(lower: f64, upper: f64) -> f64 {
     1e-3 * if span.is_finite() { span } else { 1.0 }
 }
 
+/// The error of a `rotor_failure.rotor` past the vehicle's rotors.
+fn no_such_rotor(scenario: &Scenario, rotor: usize) -> SimError {
+    let n = scenario.vehicle.rotor_count();
+    let message = format!(
+        "rotor_failure.rotor = {rotor}: the vehicle has {n} rotors (0..{})",
+        n.saturating_sub(1)
+    );
+    invalid(scenario, message)
+}
+
 /// The allocator of `scenario` told that its rotor `failed` is gone: that rotor's speed
 /// bound drops to (almost) zero. Refused, naming the failure, where the other rotors
 /// cannot produce every control input (a quadrotor on three rotors).
 fn allocator_without(scenario: &Scenario, failed: usize) -> Result<AnyAllocator, SimError> {
     let mut rotors = scenario.vehicle.rotors().to_vec();
     let Some(rotor) = rotors.get_mut(failed) else {
-        // The scenario's check names a rotor index past the vehicle's.
-        return Err(invalid(
-            scenario,
-            format!("rotor_failure.rotor = {failed}: no such rotor"),
-        ));
+        // `Simulation::new` refuses such an index before it builds this allocator.
+        return Err(no_such_rotor(scenario, failed));
     };
     rotor.speed_min_rad_s = 0.0;
     rotor.speed_max_rad_s = 1e-6;
@@ -813,8 +820,9 @@ fn initial_arm_positions(sc: &Scenario, names: &[String]) -> Result<Vec<f64>, Si
         return Err(invalid(
             sc,
             format!(
-                "{field} has {} values but the arm has {} joint{} ({})",
+                "{field} has {} value{} but the arm has {} joint{} ({})",
                 start.len(),
+                if start.len() == 1 { "" } else { "s" },
                 names.len(),
                 if names.len() == 1 { "" } else { "s" },
                 names.join(", ")
@@ -1007,6 +1015,13 @@ impl Simulation {
             FlightController::new(controller_config, controller_mass).map_err(control_error)?;
         let allocator = AnyAllocator::new(sc.vehicle.allocation().clone(), &file.allocator)
             .map_err(|e| invalid(&sc, e.to_string()))?;
+        if let Some(f) = file
+            .rotor_failure
+            .as_ref()
+            .filter(|f| f.rotor >= sc.vehicle.rotor_count())
+        {
+            return Err(no_such_rotor(&sc, f.rotor));
+        }
         // Only for a failure within the run (one at or after its end is a warning).
         let informed_allocator = (file.rotor_failure.as_ref())
             .filter(|f| f.allocator_informed && step_of(f.at_s, step_s) < total_steps)
@@ -1033,18 +1048,6 @@ impl Simulation {
         )?;
         set_initial_motion(&file.initial, &space, &mut state);
         let nj = arm_start.len();
-        if let Some(f) = &file.rotor_failure {
-            if f.rotor >= n_rotors {
-                return Err(invalid(
-                    &sc,
-                    format!(
-                        "rotor_failure.rotor = {}: the vehicle has {n_rotors} rotors (0..{})",
-                        f.rotor,
-                        n_rotors - 1
-                    ),
-                ));
-            }
-        }
         let payload_steps = file.payload.as_ref().filter(|p| p.mass_kg > 0.0).map(|p| {
             (
                 step_of(p.attach_at_s, step_s),

@@ -4089,13 +4089,25 @@ fn settings_the_other_choices_leave_unused_are_warned_of_and_change_nothing() {
     ] {
         let gains = ("controller.position_y.kp", Value::Float(1.0));
         let held = run(&scenario("swing-1dof", &[short.clone(), closed, gains])).0;
-        assert!(!warned(&held, "position loop is open"), "{:?}", held.warnings);
+        assert!(
+            !warned(&held, "position loop is open"),
+            "{:?}",
+            held.warnings
+        );
         assert_ne!(bits(&held), bits(&plain));
     }
     // Without an arm, the arm's settings are refused, each with its value.
     for (key, value, named) in [
-        ("mount_xyz_m", floats(&[0.0, 0.0, -5.0]), "mount_xyz_m = [0, 0, -5]"),
-        ("servo.damping_ratio", Value::Float(0.7), "servo.damping_ratio = 0.7"),
+        (
+            "mount_xyz_m",
+            floats(&[0.0, 0.0, -5.0]),
+            "mount_xyz_m = [0, 0, -5]",
+        ),
+        (
+            "servo.damping_ratio",
+            Value::Float(0.7),
+            "servo.damping_ratio = 0.7",
+        ),
     ] {
         let bare = scenario("hover", &[(key, value)]);
         let e = Simulation::new(&bare).map(drop).unwrap_err().to_string();
