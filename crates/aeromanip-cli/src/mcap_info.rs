@@ -211,7 +211,8 @@ pub fn inspect_json(file: &str, bytes: &[u8]) -> Result<serde_json::Value, Strin
             })
         })
         .collect();
-    let span = |pick: fn((u64, u64)) -> u64| info.span_ns.map(|s| pick(s) as f64 * 1e-9);
+    // Divided, not multiplied by 1e-9: 30 s of nanoseconds is then 30.0, not 30.000000000000004.
+    let span = |pick: fn((u64, u64)) -> u64| info.span_ns.map(|s| pick(s) as f64 / 1e9);
     Ok(json!({
         "kind": "log",
         "file": file,

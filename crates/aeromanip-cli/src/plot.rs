@@ -279,7 +279,7 @@ struct Series {
 impl Series {
     fn of(log: &SimLog) -> Self {
         let n = log.step.len();
-        let t: Vec<f64> = (0..n).map(|k| log.log_time_ns(k) as f64 * 1e-9).collect();
+        let t: Vec<f64> = (0..n).map(|k| log.log_time_ns(k) as f64 / 1e9).collect();
         let p0 = log.position_m.first().copied().unwrap_or([0.0; 3]);
         let moved = |i: usize| log.position_m.iter().map(|p| p[i] - p0[i]).collect();
         let degrees = |i: usize| log.attitude_rad.iter().map(|a| a[i].to_degrees()).collect();

@@ -1663,7 +1663,7 @@ fn inspect_json_gives_each_kind_in_si_units() {
         "{joint}"
     );
     let o = aeromanip(
-        &["hover", "--duration", "0.2", "--out", "h.mcap", "--json"],
+        &["hover", "--duration", "0.3", "--out", "h.mcap", "--json"],
         &dir,
     );
     let printed: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
@@ -1673,10 +1673,11 @@ fn inspect_json_gives_each_kind_in_si_units() {
         log["summary"]["final_velocity_m_s"],
         printed["final_velocity_m_s"]
     );
-    assert_eq!(log["summary"]["steps"], 200);
+    assert_eq!(log["summary"]["steps"], 300);
+    // 0.3 s exactly (3e8 ns × 1e-9 would be 0.30000000000000004).
     assert_eq!(
         (log["start_s"].as_f64(), log["end_s"].as_f64()),
-        (Some(0.0), Some(0.2))
+        (Some(0.0), Some(0.3))
     );
     assert_eq!(log["channels"].as_array().unwrap().len(), 8);
     assert!(log["cut_short"].is_null());
