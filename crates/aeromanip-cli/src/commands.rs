@@ -275,8 +275,9 @@ fn load_scenario(
         AllocatorArg::Pinv => NamedAllocator::PseudoInverse,
         AllocatorArg::Qp => NamedAllocator::Qp,
     });
-    let overrides =
-        with_named_allocator(&scenario.file.allocator, named, overrides(args)?).map_err(bad)?;
+    let listed = overrides(args)?;
+    note_each(&overruled_sets(&listed, &args.scenario.set));
+    let overrides = with_named_allocator(&scenario.file.allocator, named, listed).map_err(bad)?;
     let applied = scenario.with_overrides(&overrides);
     let applied = applied.map_err(|e| in_named_option(e, &scenario, args))?;
     if logged {
@@ -360,10 +361,10 @@ fn in_named_option(e: ScenarioError, scenario: &Scenario, args: &RunArgs) -> Cli
         field == key || key.starts_with(&format!("{field}."))
     });
     let option = match key.as_str() {
-        "payload.mass_kg" => "--payload",
-        "simulation.step_s" => "--step",
-        "simulation.duration_s" => "--duration",
-        "simulation.log_rate_hz" => "--log-rate",
+        "payload.mass_kg"
+        | "simulation.step_s"
+        | "simulation.duration_s"
+        | "simulation.log_rate_hz" => option_of(key),
         _ => return bad(e),
     };
     if by_set {
@@ -419,7 +420,8 @@ fn overrides(args: &RunArgs) -> Result<Vec<(String, toml::Value)>, CliError> {
     use toml::Value::{Float, String as Str};
     let mut o: Vec<(String, toml::Value)> = Vec::new();
     let mut put = |k: &str, v: toml::Value| o.push((k.to_string(), v));
-    // `--set` first: a named option says the same more specifically, so it wins.
+    // `--set` first: a named option says the same more specifically, so it wins
+    // (`overruled_sets` notes where they differ).
     for item in &args.scenario.set {
         let (key, value) = item
             .split_once('=')
@@ -481,6 +483,55 @@ fn overrides(args: &RunArgs) -> Result<Vec<(String, toml::Value)>, CliError> {
         o.push(("payload.mass_kg".into(), Float(kg)));
     }
     Ok(o)
+}
+
+/// The named option that sets `field` (each of `overrides`' after the `--set`s).
+fn option_of(field: &str) -> &'static str {
+    match field {
+        "simulation.model" => "--model",
+        "simulation.uav_model" => "--uav-model",
+        "simulation.arm_drive" => "--arm-drive",
+        "simulation.compensation" => "--compensation",
+        "simulation.step_s" => "--step",
+        "simulation.duration_s" => "--duration",
+        "simulation.log_rate_hz" => "--log-rate",
+        "payload.mass_kg" => "--payload",
+        _ => "a named option",
+    }
+}
+
+/// A note for each `--set` a named option of the same field overrules with another value
+/// (`--duration 2` over `--set simulation.duration_s=5`), which would otherwise go
+/// unremarked. `overrides` holds the `set` items first, then the named options'.
+fn overruled_sets(overrides: &[(String, toml::Value)], set: &[String]) -> Vec<String> {
+    let (by_set, named) = overrides.split_at(set.len());
+    // 5 and 5.0 agree.
+    let same = |a: &toml::Value, b: &toml::Value| match (a, b) {
+        (toml::Value::Integer(i), toml::Value::Float(x))
+        | (toml::Value::Float(x), toml::Value::Integer(i)) => *i as f64 == *x,
+        _ => a == b,
+    };
+    let mut notes = Vec::new();
+    for (key, value) in named {
+        let overruled = (by_set.iter().zip(set))
+            .filter(|((k, v), _)| k == key && !same(v, value))
+            .map(|(_, item)| format!("--set '{item}'"));
+        let overruled: Vec<String> = overruled.collect();
+        if !overruled.is_empty() {
+            // As typed: `--duration 2`, `--model decoupled`.
+            let shown = match value {
+                toml::Value::String(text) => text.clone(),
+                toml::Value::Float(x) => x.to_string(),
+                other => other.to_string(),
+            };
+            notes.push(format!(
+                "{} {shown} overrules {} (a named option wins over a --set of its field)",
+                option_of(key),
+                overruled.join(" and ")
+            ));
+        }
+    }
+    notes
 }
 
 /// A `--set` value as TOML (number, bool, array, table), or else as a string.

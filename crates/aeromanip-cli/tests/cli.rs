@@ -1523,7 +1523,38 @@ fn named_options_win_over_set_of_the_same_field() {
         assert!(o.status.success(), "{}", stderr(&o));
         let out = String::from_utf8_lossy(&o.stdout);
         assert!(out.contains("\"duration_s\": 0.5"), "{out}");
+        // ... and says so, where the values differ.
+        assert!(
+            stderr(&o).contains(
+                "note: --duration 0.5 overrules --set 'simulation.duration_s=0.2' (a named \
+                 option wins over a --set of its field)"
+            ),
+            "{}",
+            stderr(&o)
+        );
     }
+    // The same value either way (1 and 1.0 too): no note.
+    for (named, set) in [
+        (["--duration", "1"], "simulation.duration_s=1"),
+        (["--model", "coupled"], "simulation.model=\"coupled\""),
+    ] {
+        let o = aeromanip(
+            &[&["hover", "--no-log"][..], &named, &["--set", set]].concat(),
+            &dir,
+        );
+        assert!(o.status.success(), "{}", stderr(&o));
+        assert!(!stderr(&o).contains("overrules"), "{}", stderr(&o));
+    }
+    let set = ["--set", "simulation.model=decoupled"];
+    let o = aeromanip(
+        &[&["hover", "--no-log", "--model", "coupled"][..], &set].concat(),
+        &dir,
+    );
+    assert!(
+        stderr(&o).contains("note: --model coupled overrules --set 'simulation.model=decoupled'"),
+        "{}",
+        stderr(&o)
+    );
 }
 
 /// `-` is standard input: `run -` and `compare -` run the scenario TOML (its relative
