@@ -344,6 +344,25 @@ struct RangeWatch {
     time_s: f64,
 }
 
+/// The fastest an arm joint went past its URDF velocity limit, at the log samples: only
+/// a servo arm can (a prescribed trajectory is checked against the limits when it is
+/// built), driven by its servo or by joint torque commands, as nothing in the simulation
+/// bounds a joint's speed.
+#[derive(Clone, Copy, Debug, Default)]
+struct SpeedWatch {
+    /// The speed over the limit, which joint, its speed (rad/s or m/s), when (s), and
+    /// whether joint torque commands drove the arm then.
+    share: f64,
+    joint: usize,
+    speed: f64,
+    time_s: f64,
+    commanded: bool,
+}
+
+/// How far past its velocity limit a joint may go unremarked, as a share of the limit: a
+/// servo tracking a trajectory that peaks at the limit overshoots it by its tracking error.
+const SPEED_TOLERANCE: f64 = 0.01;
+
 /// How long a servo arm's joints were held by their stops ([`JointStop`]), over the
 /// steps: a joint counts as held where its stop pushes with more than
 /// [`STOP_HOLD_SHARE`] of the joint's effort limit (a joint without one: where it is past
@@ -471,6 +490,7 @@ pub struct Simulation {
     altitude_watch: AltitudeWatch,
     servo_watch: ServoWatch,
     range_watch: RangeWatch,
+    speed_watch: SpeedWatch,
     stop_watch: StopWatch,
     effort_watch: EffortWatch,
     /// The arm joints' effort limits (infinite for none), in log order, with their unit
@@ -479,6 +499,8 @@ pub struct Simulation {
     /// The arm joints' position limits `(lower, upper)` and whether each is prismatic, in
     /// log order.
     position_limits: Vec<(f64, f64, bool)>,
+    /// The arm joints' velocity limits (rad/s or m/s; infinite for none), in log order.
+    speed_limits: Vec<f64>,
     peaks: Peaks,
     start_position: Vector3<f64>,
     log: SimLog,
@@ -1128,6 +1150,7 @@ impl Simulation {
             altitude_watch: AltitudeWatch::default(),
             servo_watch: ServoWatch::default(),
             range_watch: RangeWatch::default(),
+            speed_watch: SpeedWatch::default(),
             stop_watch: StopWatch::default(),
             effort_watch: EffortWatch::default(),
             effort_limits: models[0].joints[1..].iter().map(effort_limit).collect(),
@@ -1136,6 +1159,9 @@ impl Simulation {
                     let linear = matches!(j.kind, JointKind::Prismatic { .. });
                     (j.limits.lower, j.limits.upper, linear)
                 })
+                .collect(),
+            speed_limits: (models[0].joints[1..].iter())
+                .map(|j| j.limits.velocity)
                 .collect(),
             peaks: Peaks::default(),
             start_position,
@@ -2104,6 +2130,7 @@ impl Simulation {
         warnings.extend(self.servo_warning());
         warnings.extend(self.stop_warning());
         warnings.extend(self.range_warning());
+        warnings.extend(self.speed_warning());
         // A grasp or a failure scheduled at or after the end never happens in this run.
         let run_s = self.total_steps as f64 * self.step_s;
         let file = &self.scenario.file;
@@ -2399,6 +2426,7 @@ impl Simulation {
         log.saturated_rotors.push(saturated);
         self.watch_efforts(t);
         self.watch_ranges(t);
+        self.watch_speeds(t);
         Ok(())
     }
 
@@ -2501,6 +2529,56 @@ impl Simulation {
                 };
             }
         }
+    }
+
+    /// Keeps the logged joint velocity (just recorded) farthest past its URDF velocity
+    /// limit ([`SpeedWatch`]).
+    fn watch_speeds(&mut self, t: f64) {
+        let nj = self.log.joint_count();
+        let logged = &self.log.joint_velocity_rad_s;
+        let Some(v) = logged.get(logged.len().saturating_sub(nj)..) else {
+            return;
+        };
+        for (j, (&speed, &limit)) in v.iter().zip(&self.speed_limits).enumerate() {
+            // An infinite limit (none) gives −1.
+            let share = speed.abs() / limit - 1.0;
+            if share > SPEED_TOLERANCE && share > self.speed_watch.share {
+                self.speed_watch = SpeedWatch {
+                    share,
+                    joint: j,
+                    speed,
+                    time_s: t,
+                    commanded: self.joint_command.is_some(),
+                };
+            }
+        }
+    }
+
+    /// The warning of a joint that went past its URDF velocity limit ([`SpeedWatch`]).
+    fn speed_warning(&self) -> Option<String> {
+        let w = &self.speed_watch;
+        if w.share <= 0.0 {
+            return None;
+        }
+        let unit = if self.position_limits[w.joint].2 {
+            "m/s"
+        } else {
+            "rad/s"
+        };
+        let driven = match w.commanded {
+            true => "the joint torque commands drove it",
+            false => "the servo drove it",
+        };
+        Some(format!(
+            "joint '{}' reached {:.3} {unit} at t = {:.3} s, {:.0} % past its URDF velocity \
+             limit {} {unit} (at the log samples): nothing in the simulation bounds a \
+             joint's speed, and {driven}",
+            self.log.joint_names[w.joint],
+            w.speed.abs(),
+            w.time_s,
+            100.0 * w.share,
+            number(self.speed_limits[w.joint]),
+        ))
     }
 
     /// Summary of the run so far.

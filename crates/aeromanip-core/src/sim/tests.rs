@@ -4117,3 +4117,42 @@ fn settings_the_other_choices_leave_unused_are_warned_of_and_change_nothing() {
         );
     }
 }
+
+#[test]
+fn a_joint_driven_past_its_velocity_limit_is_a_warning_naming_what_drove_it() {
+    let servo = [
+        ("simulation.arm_drive", s("servo")),
+        ("simulation.duration_s", Value::Float(4.0)),
+    ];
+    // Let go (zero torque commands), the 3-DOF arm falls and swings far past its joints'
+    // 3 rad/s: the warning gives the fastest a joint went past its limit, as the log has it.
+    let sc = scenario("pick-place", &servo);
+    let mut free = Simulation::new(&sc).unwrap();
+    free.set_joint_torque_command(Some(&[0.0; 3])).unwrap();
+    let summary = free.run_to_end().unwrap();
+    let log = free.log();
+    let nj = log.joint_count();
+    let (fastest, joint, time_s) = (log.joint_velocity_rad_s.iter().enumerate())
+        .map(|(k, v)| (v.abs(), k % nj, log.time_s[k / nj]))
+        .fold((0.0, 0, 0.0), |a, b| if b.0 > a.0 { b } else { a });
+    let urdf = &sc.arm_urdf.as_ref().unwrap().robot;
+    let name = &log.joint_names[joint];
+    let limit = urdf.joints.iter().find(|j| &j.name == name).unwrap().limit.velocity;
+    assert!(fastest > 2.0 * limit, "{fastest} against {limit}");
+    let expected = format!(
+        "joint '{}' reached {fastest:.3} rad/s at t = {time_s:.3} s, {:.0} % past its URDF \
+         velocity limit {} rad/s (at the log samples): nothing in the simulation bounds a \
+         joint's speed, and the joint torque commands drove it",
+        log.joint_names[joint],
+        100.0 * (fastest / limit - 1.0),
+        super::simulation::number(limit)
+    );
+    assert!(summary.warnings.contains(&expected), "{:?}", summary.warnings);
+    // The servo on the shipped trajectory (which peaks within the limits) stays within.
+    let tracked = run(&scenario("pick-place", &servo)).0;
+    assert!(
+        !tracked.warnings.iter().any(|w| w.contains("velocity limit")),
+        "{:?}",
+        tracked.warnings
+    );
+}
