@@ -3,6 +3,7 @@ scratch folder (so that any file it writes lands there)."""
 
 from __future__ import annotations
 
+import importlib.util
 import re
 from pathlib import Path
 
@@ -22,6 +23,8 @@ def test_the_readme_has_its_python_examples() -> None:
 def test_a_readme_python_example_runs_as_written(
     index: int, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
+    if "gym_env" in BLOCKS[index] and importlib.util.find_spec("gymnasium") is None:
+        pytest.skip("gymnasium not installed (the README block uses the gym env)")
     monkeypatch.chdir(tmp_path)
     code = compile(BLOCKS[index], f"README.md, Python block {index + 1}", "exec")
     exec(code, {"__name__": "__readme__"})

@@ -500,25 +500,43 @@ fn option_of(field: &str) -> &'static str {
     }
 }
 
+/// Whether `a` and `b` give the field `key` the same value: 5 and 5.0 do, and two
+/// names of one choice (`both` and `feed_forward_and_position_hold`).
+fn same_setting(key: &str, a: &toml::Value, b: &toml::Value) -> bool {
+    use aeromanip_core::sim::scenario::{ArmDriveKind, Compensation, UavModelKind};
+    fn as_choice<T: serde::de::DeserializeOwned + PartialEq>(
+        a: &toml::Value,
+        b: &toml::Value,
+    ) -> Option<bool> {
+        Some(a.clone().try_into::<T>().ok()? == b.clone().try_into::<T>().ok()?)
+    }
+    let choice = match key {
+        "simulation.model" => as_choice::<ModelKind>(a, b),
+        "simulation.uav_model" => as_choice::<UavModelKind>(a, b),
+        "simulation.arm_drive" => as_choice::<ArmDriveKind>(a, b),
+        "simulation.compensation" => as_choice::<Compensation>(a, b),
+        _ => None,
+    };
+    choice.unwrap_or_else(|| match (a, b) {
+        (toml::Value::Integer(i), toml::Value::Float(x))
+        | (toml::Value::Float(x), toml::Value::Integer(i)) => *i as f64 == *x,
+        _ => a == b,
+    })
+}
+
 /// A note for each `--set` a named option of the same field overrules with another value
 /// (`--duration 2` over `--set simulation.duration_s=5`), which would otherwise go
 /// unremarked. `overrides` holds the `set` items first, then the named options'.
 fn overruled_sets(overrides: &[(String, toml::Value)], set: &[String]) -> Vec<String> {
     let (by_set, named) = overrides.split_at(set.len());
-    // 5 and 5.0 agree.
-    let same = |a: &toml::Value, b: &toml::Value| match (a, b) {
-        (toml::Value::Integer(i), toml::Value::Float(x))
-        | (toml::Value::Float(x), toml::Value::Integer(i)) => *i as f64 == *x,
-        _ => a == b,
-    };
     let mut notes = Vec::new();
     for (key, value) in named {
         let overruled = (by_set.iter().zip(set))
-            .filter(|((k, v), _)| k == key && !same(v, value))
+            .filter(|((k, v), _)| k == key && !same_setting(key, v, value))
             .map(|(_, item)| format!("--set '{item}'"));
         let overruled: Vec<String> = overruled.collect();
         if !overruled.is_empty() {
-            // As typed: `--duration 2`, `--model decoupled`.
+            // As the option sets it: `--duration 2`, `--model decoupled`.
             let shown = match value {
                 toml::Value::String(text) => text.clone(),
                 toml::Value::Float(x) => x.to_string(),

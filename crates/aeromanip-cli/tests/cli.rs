@@ -1533,10 +1533,11 @@ fn named_options_win_over_set_of_the_same_field() {
             stderr(&o)
         );
     }
-    // The same value either way (1 and 1.0 too): no note.
+    // The same value either way (1 and 1.0, two names of one choice too): no note.
     for (named, set) in [
         (["--duration", "1"], "simulation.duration_s=1"),
         (["--model", "coupled"], "simulation.model=\"coupled\""),
+        (["--compensation", "both"], "simulation.compensation=both"),
     ] {
         let o = aeromanip(
             &[&["hover", "--no-log"][..], &named, &["--set", set]].concat(),

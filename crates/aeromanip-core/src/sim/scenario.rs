@@ -434,11 +434,12 @@ pub use crate::assets::SHIPPED_PREFIX;
 
 /// The fields in which the settings table `given` (named `table`) differs from
 /// `default`, each as `table.key = value` (a field `given` leaves unset as `= none`), in
-/// key order; empty when they are equal.
+/// key order, but for those named in `except`; empty when they are equal.
 pub(crate) fn changed_fields<T: Serialize + PartialEq>(
     table: &str,
     given: &T,
     default: &T,
+    except: &[&str],
 ) -> Vec<String> {
     let tables = (toml::Table::try_from(given), toml::Table::try_from(default));
     let (Ok(given_table), Ok(default_table)) = tables else {
@@ -452,6 +453,7 @@ pub(crate) fn changed_fields<T: Serialize + PartialEq>(
     let keys: std::collections::BTreeSet<&String> =
         given_table.keys().chain(default_table.keys()).collect();
     keys.into_iter()
+        .filter(|k| !except.contains(&k.as_str()))
         .filter(|k| given_table.get(*k) != default_table.get(*k))
         .map(|k| match given_table.get(k) {
             Some(value) => format!("{table}.{k} = {value}"),

@@ -350,8 +350,9 @@ struct RangeWatch {
 /// bounds a joint's speed.
 #[derive(Clone, Copy, Debug, Default)]
 struct SpeedWatch {
-    /// The speed over the limit, which joint, its speed (rad/s or m/s), when (s), and
-    /// whether joint torque commands drove the arm then.
+    /// How far over its limit, as a share of the limit (0.2: 20 % over); which joint, its
+    /// speed (rad/s or m/s), when (s), and whether joint torque commands drove the arm
+    /// then (else its servo did).
     share: f64,
     joint: usize,
     speed: f64,
@@ -742,31 +743,29 @@ fn check_times_and_limits(sc: &Scenario, step_s: f64) -> Result<(), SimError> {
 fn check_no_arm_settings(sc: &Scenario) -> Result<(), SimError> {
     let initial = &sc.file.initial;
     let given = |v: &Option<Vec<f64>>| v.as_ref().is_some_and(|d| !d.is_empty());
-    let field = if given(&initial.joint_positions_deg) {
-        "initial.joint_positions_deg"
+    let servo = changed_fields("servo", &sc.file.servo, &Default::default(), &[]);
+    let [x, y, z] = sc.file.mount_xyz_m.map(number);
+    let settings = if given(&initial.joint_positions_deg) {
+        "initial.joint_positions_deg is".to_string()
     } else if given(&initial.joint_positions) {
-        "initial.joint_positions"
+        "initial.joint_positions is".to_string()
     } else if !sc.file.trajectory.segments.is_empty() {
-        "trajectory.segments"
+        "trajectory.segments is".to_string()
     } else if sc.file.simulation.arm_drive == ArmDriveKind::Servo {
-        "simulation.arm_drive = \"servo\""
+        "simulation.arm_drive = \"servo\" is".to_string()
     } else if sc.file.arm_mass_scale != 1.0 {
-        "arm_mass_scale"
+        "arm_mass_scale is".to_string()
     } else if sc.file.mount_xyz_m != default_mount() {
-        let [x, y, z] = sc.file.mount_xyz_m.map(number);
-        return Err(invalid(
-            sc,
-            no_arm_for(&format!("mount_xyz_m = [{x}, {y}, {z}]")),
-        ));
-    } else if let Some(servo) = changed_fields("servo", &sc.file.servo, &Default::default())
-        .into_iter()
-        .next()
-    {
-        return Err(invalid(sc, no_arm_for(&servo)));
+        format!("mount_xyz_m = [{x}, {y}, {z}] is")
+    } else if !servo.is_empty() {
+        listed(&servo)
     } else {
         return Ok(());
     };
-    Err(invalid(sc, no_arm_for(field)))
+    Err(invalid(
+        sc,
+        format!("{settings} set, but the scenario has no arm (set `arm` to a URDF)"),
+    ))
 }
 
 /// `a is` or `a, b are`.
@@ -775,20 +774,27 @@ fn listed(settings: &[String]) -> String {
     format!("{} {verb}", settings.join(", "))
 }
 
-fn no_arm_for(setting: &str) -> String {
-    format!("{setting} is set, but the scenario has no arm (set `arm` to a URDF)")
-}
-
-/// Settings a scenario with an arm gives that its other choices leave unused, so that a
-/// sweep over one would run the same each time: a warning for each group, naming the
-/// fields and the choice that leaves them unused. (A scenario without an arm refuses its
-/// arm's settings: `check_no_arm_settings`.)
+/// Settings a scenario gives that its other choices leave unused, so that a sweep over
+/// one would run the same each time: a warning for each group, naming the fields and the
+/// choice that leaves them unused. (A scenario without an arm refuses its arm's
+/// settings instead: `check_no_arm_settings`.)
 fn unused_settings(sc: &Scenario) -> Vec<String> {
-    let file = &sc.file;
-    let mut warnings = Vec::new();
-    let servo = changed_fields("servo", &file.servo, &Default::default());
-    let servo_drives = file.simulation.arm_drive == ArmDriveKind::Servo;
-    if sc.arm_urdf.is_some() && !servo_drives && !servo.is_empty() {
+    let (file, mut warnings) = (&sc.file, Vec::new());
+    let s = &file.simulation;
+    let mut servo = changed_fields("servo", &file.servo, &Default::default(), &[]);
+    let servo_drive = s.arm_drive == ArmDriveKind::Servo;
+    if sc.arm_urdf.is_some() && s.model != ModelKind::Coupled && servo_drive {
+        // A file's choice (an override to it is refused): the decoupled models replay
+        // the prescribed motion.
+        servo.insert(0, "simulation.arm_drive = \"servo\"".into());
+        warnings.push(format!(
+            "{} set, but the {} model replays the arm's prescribed motion and no servo \
+             drives it: unused (simulation.model = \"coupled\" drives the arm through the \
+             servo)",
+            listed(&servo),
+            s.model.name()
+        ));
+    } else if sc.arm_urdf.is_some() && !servo_drive && !servo.is_empty() {
         warnings.push(format!(
             "{} set, but the arm is prescribed (simulation.arm_drive = \"prescribed\") and \
              no servo drives it: unused (arm_drive = \"servo\" drives the arm through the \
@@ -797,22 +803,22 @@ fn unused_settings(sc: &Scenario) -> Vec<String> {
         ));
     }
     let (c, defaults) = (&file.controller, FlightControllerConfig::default());
-    let compensation = file.simulation.compensation;
-    if !(c.position_loop || compensation.position_hold()) {
-        let mut gains =
-            changed_fields("controller.position_x", &c.position_x, &defaults.position_x);
-        gains.extend(changed_fields(
-            "controller.position_y",
-            &c.position_y,
-            &defaults.position_y,
-        ));
+    if !(c.position_loop || s.compensation.position_hold()) {
+        // Not the sample period: the simulation's control period sets every loop's.
+        let period = ["sample_period_s"];
+        let gains = [
+            ("controller.position_x", &c.position_x, &defaults.position_x),
+            ("controller.position_y", &c.position_y, &defaults.position_y),
+        ]
+        .map(|(table, given, default)| changed_fields(table, given, default, &period))
+        .concat();
         if !gains.is_empty() {
             warnings.push(format!(
                 "{} set, but the position loop is open (controller.position_loop = false, \
                  simulation.compensation = \"{}\"): its gains do nothing \
                  (controller.position_loop = true closes it)",
                 listed(&gains),
-                compensation.name()
+                s.compensation.name()
             ));
         }
     }
@@ -2566,13 +2572,13 @@ impl Simulation {
             "rad/s"
         };
         let driven = match w.commanded {
-            true => "the joint torque commands drove it",
-            false => "the servo drove it",
+            true => "the arm under the joint torque commands",
+            false => "the arm under its servo",
         };
         Some(format!(
             "joint '{}' reached {:.3} {unit} at t = {:.3} s, {:.0} % past its URDF velocity \
              limit {} {unit} (at the log samples): nothing in the simulation bounds a \
-             joint's speed, and {driven}",
+             joint's speed ({driven})",
             self.log.joint_names[w.joint],
             w.speed.abs(),
             w.time_s,

@@ -4096,23 +4096,45 @@ fn settings_the_other_choices_leave_unused_are_warned_of_and_change_nothing() {
         );
         assert_ne!(bits(&held), bits(&plain));
     }
+    // The loops' sample period is not a gain (the control rate sets every loop's).
+    let period = ("controller.position_x.sample_period_s", Value::Float(0.002));
+    let quiet = run(&scenario("swing-1dof", &[short.clone(), period])).0;
+    assert!(!warned(&quiet, "is set, but"), "{:?}", quiet.warnings);
+    // A file asking the decoupled model for the servo (an override to it is refused).
+    let mut servo_file = scenario("swing-1dof", std::slice::from_ref(&short));
+    let file = &mut servo_file.file;
+    (file.simulation.model, file.simulation.arm_drive) =
+        (ModelKind::Decoupled, super::scenario::ArmDriveKind::Servo);
+    file.servo.bandwidth_rad_s = 10.0;
+    let text = servo_file.to_toml().unwrap();
+    let decoupled = run(&Scenario::from_toml_text(&text, "decoupled servo").unwrap()).0;
+    assert!(
+        warned(
+            &decoupled,
+            "simulation.arm_drive = \"servo\", servo.bandwidth_rad_s = 10.0 are set, but the \
+             decoupled model replays the arm's prescribed motion"
+        ),
+        "{:?}",
+        decoupled.warnings
+    );
     // Without an arm, the arm's settings are refused, each with its value.
-    for (key, value, named) in [
+    for (overrides, named) in [
         (
-            "mount_xyz_m",
-            floats(&[0.0, 0.0, -5.0]),
-            "mount_xyz_m = [0, 0, -5]",
+            vec![("mount_xyz_m", floats(&[0.0, 0.0, -5.0]))],
+            "mount_xyz_m = [0, 0, -5] is",
         ),
         (
-            "servo.damping_ratio",
-            Value::Float(0.7),
-            "servo.damping_ratio = 0.7",
+            vec![
+                ("servo.damping_ratio", Value::Float(0.7)),
+                ("servo.joint_stops", Value::Boolean(false)),
+            ],
+            "servo.damping_ratio = 0.7, servo.joint_stops = false are",
         ),
     ] {
-        let bare = scenario("hover", &[(key, value)]);
+        let bare = scenario("hover", &overrides);
         let e = Simulation::new(&bare).map(drop).unwrap_err().to_string();
         assert!(
-            e.contains(&format!("{named} is set, but the scenario has no arm")),
+            e.contains(&format!("{named} set, but the scenario has no arm")),
             "{e}"
         );
     }
@@ -4137,21 +4159,34 @@ fn a_joint_driven_past_its_velocity_limit_is_a_warning_naming_what_drove_it() {
         .fold((0.0, 0, 0.0), |a, b| if b.0 > a.0 { b } else { a });
     let urdf = &sc.arm_urdf.as_ref().unwrap().robot;
     let name = &log.joint_names[joint];
-    let limit = urdf.joints.iter().find(|j| &j.name == name).unwrap().limit.velocity;
+    let limit = urdf
+        .joints
+        .iter()
+        .find(|j| &j.name == name)
+        .unwrap()
+        .limit
+        .velocity;
     assert!(fastest > 2.0 * limit, "{fastest} against {limit}");
     let expected = format!(
         "joint '{}' reached {fastest:.3} rad/s at t = {time_s:.3} s, {:.0} % past its URDF \
          velocity limit {} rad/s (at the log samples): nothing in the simulation bounds a \
-         joint's speed, and the joint torque commands drove it",
+         joint's speed (the arm under the joint torque commands)",
         log.joint_names[joint],
         100.0 * (fastest / limit - 1.0),
         super::simulation::number(limit)
     );
-    assert!(summary.warnings.contains(&expected), "{:?}", summary.warnings);
+    assert!(
+        summary.warnings.contains(&expected),
+        "{:?}",
+        summary.warnings
+    );
     // The servo on the shipped trajectory (which peaks within the limits) stays within.
     let tracked = run(&scenario("pick-place", &servo)).0;
     assert!(
-        !tracked.warnings.iter().any(|w| w.contains("velocity limit")),
+        !tracked
+            .warnings
+            .iter()
+            .any(|w| w.contains("velocity limit")),
         "{:?}",
         tracked.warnings
     );

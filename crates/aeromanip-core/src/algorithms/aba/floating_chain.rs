@@ -552,6 +552,53 @@ mod tests {
         }
     }
 
+    /// The passes compiled for a body count give what the passes for any count give, bit
+    /// for bit (`q̈` and the bodies' accelerations), for every count dispatched to them,
+    /// both kinds of base and every axis, with and without the bodies' accelerations.
+    #[test]
+    fn passes_for_a_fixed_body_count_match_those_for_any_count_bit_for_bit() {
+        fn check<const K: usize, const NB: usize>(seed: u64) {
+            let links = NB - 1;
+            let models = [
+                random_planar_chain(seed, links, K),
+                random_planar_chain_on_planar_base(seed + 1, links, K),
+            ];
+            let mut rng = Rng::new(seed);
+            for model in models {
+                assert_eq!(model.body_count(), NB);
+                let (mut fixed, mut any) = (Data::new(&model), Data::new(&model));
+                for _ in 0..3 {
+                    let (q, v, tau) = random_inputs(&model, &mut rng, &mut fixed, &mut any);
+                    let bits = |d: &Data| {
+                        let a =
+                            d.a.iter()
+                                .flat_map(|a| a.to_vector().map(f64::to_bits).data.0[0]);
+                        (d.ddq.map(f64::to_bits), a.collect::<Vec<u64>>())
+                    };
+                    super::aba::<K, true, NB>(&model, &mut fixed, &q, &v, &tau, None).unwrap();
+                    super::aba::<K, true, 0>(&model, &mut any, &q, &v, &tau, None).unwrap();
+                    assert_eq!(bits(&fixed), bits(&any), "{} bodies about {K}", NB);
+                    let (mut lean_fixed, mut lean_any) = (vec![0.0; model.nv], vec![0.0; model.nv]);
+                    let out = Some(lean_fixed.as_mut_slice());
+                    super::aba::<K, false, NB>(&model, &mut fixed, &q, &v, &tau, out).unwrap();
+                    let out = Some(lean_any.as_mut_slice());
+                    super::aba::<K, false, 0>(&model, &mut any, &q, &v, &tau, out).unwrap();
+                    let b = |x: &[f64]| x.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                    assert_eq!(b(&lean_fixed), b(&lean_any), "{} bodies about {K}", NB);
+                }
+            }
+        }
+        check::<0, 2>(810);
+        check::<0, 3>(820);
+        check::<0, 4>(830);
+        check::<1, 2>(840);
+        check::<1, 3>(850);
+        check::<1, 4>(860);
+        check::<2, 2>(870);
+        check::<2, 3>(880);
+        check::<2, 4>(890);
+    }
+
     /// Against the tree passes with the planar kernel and with the general kernels, with
     /// external wrenches on every body: accelerations (joints and bodies), velocities,
     /// transforms, the joints' pivots and the articulated bias forces.
