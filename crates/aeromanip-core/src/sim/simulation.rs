@@ -345,14 +345,14 @@ struct RangeWatch {
 }
 
 /// The fastest an arm joint went past its URDF velocity limit, at the log samples: only
-/// a servo arm can (a prescribed trajectory is checked against the limits when it is
-/// built), driven by its servo or by joint torque commands, as nothing in the simulation
-/// bounds a joint's speed.
+/// a servo arm's can (a prescribed trajectory is checked against the limits when it is
+/// built), under its servo or joint torque commands, as nothing in the simulation bounds
+/// a joint's speed.
 #[derive(Clone, Copy, Debug, Default)]
 struct SpeedWatch {
     /// How far over its limit, as a share of the limit (0.2: 20 % over); which joint, its
-    /// speed (rad/s or m/s), when (s), and whether joint torque commands drove the arm
-    /// then (else its servo did).
+    /// speed (rad/s or m/s), when (s), and whether the arm was under joint torque
+    /// commands then (else under its servo).
     share: f64,
     joint: usize,
     speed: f64,
