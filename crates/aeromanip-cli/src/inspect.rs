@@ -226,7 +226,20 @@ fn urdf_text(file: &str, src: &UrdfSource, model: &Model) -> Result<String, Stri
          every <inertial>: {every_inertial:.4} kg",
         every_inertial - moving
     );
+    let _ = writeln!(
+        out,
+        "  payload frames once mounted as a scenario's arm (payload.frame): {}",
+        payload_frames(&root, model).join(", ")
+    );
     Ok(out)
+}
+
+/// The frames a payload can be held on once the arm of `model`, on its fixed root link
+/// `root`, is mounted on the UAV: the root (fixed to the airframe then) and the links
+/// fixed to a moving one (`model`'s frames), as the assembled model has them.
+fn payload_frames<'m>(root: &'m str, model: &'m Model) -> Vec<&'m str> {
+    let fixed = model.frames().iter().map(|f| f.name.as_str());
+    std::iter::once(root).chain(fixed).collect()
 }
 
 fn urdf_json(file: &str, src: &UrdfSource, model: &Model) -> Result<Value, String> {
@@ -240,6 +253,7 @@ fn urdf_json(file: &str, src: &UrdfSource, model: &Model) -> Result<Value, Strin
     value["base"] = json!("fixed");
     value["root_link"] = json!(root);
     value["root_carried_mass_kg"] = json!(every_inertial - moving);
+    value["payload_frames"] = json!(payload_frames(&root, model));
     value["inertial_mass_kg"] = json!(every_inertial);
     Ok(value)
 }

@@ -2220,3 +2220,32 @@ fn run_takes_the_scenario_a_log_recorded() {
         "{e}"
     );
 }
+
+/// `inspect` of an arm's URDF lists the frames a payload can take once it is mounted:
+/// those of the scenario that mounts it, as its assembled model has them.
+#[test]
+fn inspect_of_an_arm_lists_the_payload_frames_of_the_mounted_arm() {
+    let dir = scratch("payload-frames");
+    let json_of = |args: &[&str]| {
+        let o = aeromanip(&[&["inspect", "--json"], args].concat(), &dir);
+        assert!(o.status.success(), "{}", stderr(&o));
+        serde_json::from_slice::<serde_json::Value>(&o.stdout).unwrap()
+    };
+    for (urdf, scenario) in [("arm_3dof", "pick-place"), ("arm_1dof", "swing-1dof")] {
+        let arm = json_of(&[&format!("shipped:urdf/{urdf}.urdf")]);
+        let mounted = json_of(&[scenario]);
+        assert_eq!(arm["payload_frames"], mounted["model"]["frames"], "{urdf}");
+        let text = aeromanip(&["inspect", &format!("shipped:urdf/{urdf}.urdf")], &dir);
+        let names: Vec<&str> = (arm["payload_frames"].as_array().unwrap().iter())
+            .map(|f| f.as_str().unwrap())
+            .collect();
+        let line = format!(
+            "payload frames once mounted as a scenario's arm (payload.frame): {}",
+            names.join(", ")
+        );
+        assert!(
+            String::from_utf8_lossy(&text.stdout).contains(&line),
+            "{line}"
+        );
+    }
+}
