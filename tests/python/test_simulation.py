@@ -615,6 +615,34 @@ def test_joint_torque_commands_drive_a_servo_arm() -> None:
         aeromanip.Simulator("swing-1dof").set_joint_torque_command([0.0])
 
 
+def test_an_external_wrench_pushes_the_uav_and_pickles() -> None:
+    # A push on the level UAV at its centre of mass: x = ½ (F/m) t² (no drag; the
+    # position loop is open in hover).
+    mass = aeromanip.Model.from_scenario("hover").total_mass_kg
+    sim = aeromanip.Simulator("hover", duration_s=3.0)
+    x0 = sim.kinematics["position_m"][0]
+    sim.set_external_wrench([2.0, 0.0, 0.0])
+    sim.step(2000)
+    x = sim.kinematics["position_m"][0] - x0
+    assert x == pytest.approx(0.5 * 2.0 / mass * 2.0**2, rel=1e-6)
+    # A pickled simulator replays it bit for bit; None removes it (the velocity holds).
+    back = pickle.loads(pickle.dumps(sim))
+    np.testing.assert_array_equal(back.state["v"], sim.state["v"])
+    sim.set_external_wrench(None)
+    v = sim.kinematics["velocity_m_s"].copy()
+    sim.step(500)
+    np.testing.assert_allclose(sim.kinematics["velocity_m_s"][:2], v[:2], atol=1e-6)
+    # A torque alone (world axes) tilts it.
+    tilted = aeromanip.Simulator("hover", duration_s=1.0)
+    tilted.set_external_wrench(None, torque_n_m=[0.0, 1.0, 0.0])
+    tilted.step(300)
+    assert abs(tilted.kinematics["attitude_rad"][1]) > 1e-3
+    with pytest.raises(ValueError, match=r"force_n\[1\] = NaN is not finite"):
+        sim.set_external_wrench([0.0, np.nan, 0.0])
+    with pytest.raises(ValueError, match=r"\(3,\)"):
+        sim.set_external_wrench([1.0, 2.0])
+
+
 def test_the_simulator_reads_its_rotors_now() -> None:
     # At a log sample, what the log records; in between, the state's motor speeds.
     sim = aeromanip.Simulator("rotor-failure", duration_s=3.0)

@@ -143,8 +143,8 @@ pub struct ScenarioRecord<'a> {
     /// `shipped:`).
     pub toml: &'a str,
     /// Inputs given to the run besides its scenario (a Python `Simulator`'s set-points,
-    /// control inputs, rotor or joint commands): with any, the scenario alone does not make the
-    /// run again, and `run LOG.mcap` refuses it.
+    /// control inputs, rotor or joint commands, external wrenches): with any, the
+    /// scenario alone does not make the run again, and `run LOG.mcap` refuses it.
     pub inputs_given: usize,
     /// The texts of the user's files the scenario was built from
     /// (`Scenario::source_files`), each under the key `file:PATH`: a run made again from

@@ -620,6 +620,7 @@ fn encode_input(timed: &TimedInput) -> EncodedInput {
         Input::ControlInput(u) => ("control_input", u.map(|u| u.as_slice().to_vec())),
         Input::RotorSpeeds(w) => ("rotor_speeds", w.clone()),
         Input::JointTorques(tau) => ("joint_torques", tau.clone()),
+        Input::ExternalWrench(w) => ("external_wrench", w.map(|(f, t)| [f, t].concat())),
     };
     (timed.step, kind.to_string(), values)
 }
@@ -640,6 +641,11 @@ fn decode_input((step, kind, values): EncodedInput) -> PyResult<TimedInput> {
         "control_input" => Input::ControlInput(Some(Vector4::from_column_slice(&fixed(4)?))),
         "rotor_speeds" => Input::RotorSpeeds(values.clone()),
         "joint_torques" => Input::JointTorques(values.clone()),
+        "external_wrench" if values.is_none() => Input::ExternalWrench(None),
+        "external_wrench" => {
+            let v = fixed(6)?;
+            Input::ExternalWrench(Some(([v[0], v[1], v[2]], [v[3], v[4], v[5]])))
+        }
         _ => return Err(wrong()),
     };
     Ok(TimedInput { step, input })
@@ -986,6 +992,36 @@ impl PySimulator {
             None => None,
         };
         let set = st.set_joint_torque_command(torques.as_deref());
+        set.map_err(|why| refused_input(py, &st, why))
+    }
+
+    /// Applies a wrench from outside (wind, a push, a tether) to the UAV body from the next
+    /// step on, until changed: `force_n` (N) and `torque_n_m` (N·m, zeros when left out),
+    /// each shape (3,), world axes, at the origin of the airframe's frame (the S1000's
+    /// centre of mass), constant over each step, in every model. `None` for both removes
+    /// it. `ValueError` for a wrong shape or an entry that is not finite.
+    #[pyo3(signature = (force_n, torque_n_m=None))]
+    fn set_external_wrench(
+        &self,
+        py: Python<'_>,
+        force_n: Option<&Bound<'_, PyAny>>,
+        torque_n_m: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<()> {
+        let mut st = self.lock()?;
+        let three = |x: Option<&Bound<'_, PyAny>>, name: &str| -> PyResult<[f64; 3]> {
+            match x {
+                Some(x) => {
+                    let v = real_vector(x, name, 3, "3")?;
+                    Ok([v[0], v[1], v[2]])
+                }
+                None => Ok([0.0; 3]),
+            }
+        };
+        let wrench = match (force_n, torque_n_m) {
+            (None, None) => None,
+            (f, t) => Some((three(f, "force_n")?, three(t, "torque_n_m")?)),
+        };
+        let set = st.set_external_wrench(wrench);
         set.map_err(|why| refused_input(py, &st, why))
     }
 

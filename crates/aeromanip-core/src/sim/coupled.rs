@@ -12,6 +12,7 @@ use crate::algorithms::{
 };
 use crate::data::Data;
 use crate::integrator::{Dynamics, StepError};
+use crate::model::joint::quaternion_to_matrix;
 use crate::model::Model;
 use crate::spatial::Force;
 use crate::trajectory::JointTrajectory;
@@ -140,6 +141,9 @@ pub struct CoupledPlant {
     /// How the base moves (crate-visible: fixed at construction, see
     /// [`CoupledPlant::base`]).
     pub(crate) base: BaseMotion,
+    /// A wrench from outside on the UAV body at its frame's origin, world axes (wind, a
+    /// push: `Simulation::set_external_wrench`); the free base's only.
+    pub(crate) external_wrench_W: Option<Force>,
     prescribed: Vec<bool>,
     tau: Vec<f64>,
     accel: Vec<f64>,
@@ -188,6 +192,7 @@ impl CoupledPlant {
             .then(|| PrescribedTree::new(model).map(Box::new))
             .flatten();
         Self {
+            external_wrench_W: None,
             tree,
             tree_model: None,
             tree_checked_sample: None,
@@ -379,8 +384,14 @@ impl Dynamics for CoupledPlant {
         if self.base == BaseMotion::Free {
             let w_B = Vector3::new(v[0], v[1], v[2]);
             let wrench = self.rotors.evaluate(x, dx, &w_B);
-            self.tau[..3].copy_from_slice(wrench.torque_B.as_slice());
-            self.tau[3..6].copy_from_slice(wrench.force_B.as_slice());
+            let (mut torque_B, mut force_B) = (wrench.torque_B, wrench.force_B);
+            if let Some(w) = &self.external_wrench_W {
+                let R_WB = quaternion_to_matrix(&q[3..7]);
+                torque_B += R_WB.tr_mul(&w.torque);
+                force_B += R_WB.tr_mul(&w.force);
+            }
+            self.tau[..3].copy_from_slice(torque_B.as_slice());
+            self.tau[3..6].copy_from_slice(force_B.as_slice());
         } else {
             // Stage A's base feels no rotor wrench: the rotors are not evaluated, and their
             // states stay as they are.

@@ -23,6 +23,8 @@ pub enum Input {
     RotorSpeeds(Option<Vec<f64>>),
     /// [`Simulation::set_joint_torque_command`] (N·m or N).
     JointTorques(Option<Vec<f64>>),
+    /// [`Simulation::set_external_wrench`]: force (N) and torque (N·m), world axes.
+    ExternalWrench(Option<([f64; 3], [f64; 3])>),
 }
 
 /// An [`Input`] and the step count when it was given (it acts from the next step on).
@@ -42,6 +44,7 @@ pub(super) enum InputKind {
     Attitude,
     Command,
     JointTorques,
+    ExternalWrench,
 }
 
 impl Input {
@@ -51,6 +54,7 @@ impl Input {
             Input::AttitudeSetpoint(_) => InputKind::Attitude,
             Input::ControlInput(_) | Input::RotorSpeeds(_) => InputKind::Command,
             Input::JointTorques(_) => InputKind::JointTorques,
+            Input::ExternalWrench(_) => InputKind::ExternalWrench,
         }
     }
 }
@@ -66,6 +70,7 @@ impl Simulation {
             Input::ControlInput(u) => self.set_control_input(*u),
             Input::RotorSpeeds(speeds) => self.set_rotor_speed_command(speeds.as_deref()),
             Input::JointTorques(torques) => self.set_joint_torque_command(torques.as_deref()),
+            Input::ExternalWrench(wrench) => self.set_external_wrench(*wrench),
         }
     }
 

@@ -549,6 +549,16 @@ fn limit_tolerance(lower: f64, upper: f64) -> f64 {
     1e-3 * if span.is_finite() { span } else { 1.0 }
 }
 
+/// The entries of an external wrench ([`Simulation::set_external_wrench`]), for messages.
+const EXTERNAL_WRENCH_ENTRIES: [&str; 6] = [
+    "force x (N)",
+    "force y (N)",
+    "force z (N)",
+    "torque x (N·m)",
+    "torque y (N·m)",
+    "torque z (N·m)",
+];
+
 /// The error of a `rotor_failure.rotor` past the vehicle's rotors.
 fn no_such_rotor(scenario: &Scenario, rotor: usize) -> SimError {
     let n = scenario.vehicle.rotor_count();
@@ -1584,6 +1594,32 @@ impl Simulation {
             other => *other = Some(torques.to_vec()),
         }
         self.record_input(Input::JointTorques(Some(torques.to_vec())));
+        Ok(())
+    }
+
+    /// Applies the wrench `force_torque` from outside (wind, a push, a tether) to the UAV
+    /// body from the next step on, until changed: `[f_x, f_y, f_z]` (N) and `[τ_x, τ_y,
+    /// τ_z]` (N·m), world axes, at the origin of the airframe's frame (its centre of mass
+    /// for the S1000), as a constant over each step; `None` removes it. In every model
+    /// (the decoupled ones apply it to their UAV equations; the arm's stage A does not
+    /// feel it). Refused for an entry that is not finite, or once the run has diverged.
+    pub fn set_external_wrench(
+        &mut self,
+        force_torque: Option<([f64; 3], [f64; 3])>,
+    ) -> Result<(), String> {
+        self.check_running()?;
+        if let Some((force, torque)) = &force_torque {
+            let entries = force.iter().chain(torque).zip(EXTERNAL_WRENCH_ENTRIES);
+            if let Some((x, name)) = entries.into_iter().find(|(x, _)| !x.is_finite()) {
+                return Err(format!("external wrench {name} = {x}: must be finite"));
+            }
+        }
+        let wrench = force_torque.map(|(f, t)| Force::new(Vector3::from(t), Vector3::from(f)));
+        match &mut self.plant {
+            Plant::Coupled(p) => p.external_wrench_W = wrench,
+            Plant::UavOnly(p) => p.external_wrench_W = wrench,
+        }
+        self.record_input(Input::ExternalWrench(force_torque));
         Ok(())
     }
 

@@ -4191,3 +4191,108 @@ fn a_joint_driven_past_its_velocity_limit_is_a_warning_naming_what_drove_it() {
         tracked.warnings
     );
 }
+
+/// A constant horizontal push on the level UAV at its centre of mass: no torque, so the
+/// attitude loop keeps it level, the altitude loop holds its height, and with the
+/// position loop open it accelerates at F / m: x = ½ (F / m) t², in every model.
+#[test]
+fn an_external_force_on_the_hovering_uav_accelerates_it_at_f_over_m() {
+    let (force, duration_s) = (2.0, 2.0);
+    for (model, uav) in [
+        ("coupled", "nonlinear"),
+        ("decoupled", "nonlinear"),
+        ("decoupled", "paper"),
+    ] {
+        let sc = scenario(
+            "hover",
+            &[
+                ("simulation.model", s(model)),
+                ("simulation.uav_model", s(uav)),
+                ("simulation.duration_s", Value::Float(duration_s)),
+            ],
+        );
+        let mass = sc.body_urdf.total_mass();
+        let mut sim = Simulation::new(&sc).unwrap();
+        sim.set_external_wrench(Some(([force, 0.0, 0.0], [0.0; 3])))
+            .unwrap();
+        let summary = sim.run_to_end().unwrap();
+        let log = sim.log();
+        let x = log.position_m.last().unwrap()[0] - log.position_m[0][0];
+        let expected = 0.5 * force / mass * duration_s * duration_s;
+        assert!(
+            (x / expected - 1.0).abs() < 1e-6,
+            "{model}/{uav}: x = {x} m against ½ (F/m) t² = {expected} m"
+        );
+        let v = summary.final_velocity_m_s[0];
+        assert!((v / (force / mass * duration_s) - 1.0).abs() < 1e-6, "{v}");
+    }
+}
+
+/// The wrench is given in world axes: turned by 90° of heading, a torque about world x is
+/// one about −body y, so the UAV headed 90° under world (T, 0, 0) tilts as the UAV headed
+/// 0° does under world (0, −T, 0): the same roll and pitch, in both kinds of plant.
+#[test]
+fn an_external_torque_is_in_world_axes() {
+    let torque = 1.5;
+    for model in ["coupled", "decoupled"] {
+        let tilt = |yaw_deg: f64, torque_world: [f64; 3]| {
+            let sc = scenario(
+                "hover",
+                &[
+                    ("simulation.model", s(model)),
+                    ("simulation.duration_s", Value::Float(1.0)),
+                    ("initial.attitude_deg", floats(&[0.0, 0.0, yaw_deg])),
+                ],
+            );
+            let mut sim = Simulation::new(&sc).unwrap();
+            sim.set_external_wrench(Some(([0.0; 3], torque_world))).unwrap();
+            sim.run_to_end().unwrap();
+            let log = sim.log();
+            (log.attitude_rad.iter())
+                .map(|a| [a[0], a[1]])
+                .collect::<Vec<_>>()
+        };
+        let (turned, straight) = (
+            tilt(90.0, [torque, 0.0, 0.0]),
+            tilt(0.0, [0.0, -torque, 0.0]),
+        );
+        let peak_pitch = straight.iter().map(|a| a[1].abs()).fold(0.0, f64::max);
+        assert!(peak_pitch > 1e-3, "{model}: pitched {peak_pitch} rad");
+        for (a, b) in turned.iter().zip(&straight) {
+            let d = (a[0] - b[0]).abs().max((a[1] - b[1]).abs());
+            assert!(
+                d < 1e-9 * peak_pitch.max(1.0),
+                "{model}: {a:?} against {b:?}"
+            );
+        }
+    }
+}
+
+#[test]
+fn an_external_wrench_replays_bit_for_bit_is_removed_by_none_and_refuses_nan() {
+    let sc = scenario("hover", &[("simulation.duration_s", Value::Float(3.0))]);
+    let mut sim = Simulation::new(&sc).unwrap();
+    sim.set_external_wrench(Some(([1.0, -0.5, 0.0], [0.0, 0.0, 0.2])))
+        .unwrap();
+    sim.step_n(1000).unwrap();
+    sim.set_external_wrench(None).unwrap();
+    let v_released = sim.kinematics().velocity_m_s;
+    sim.step_n(1000).unwrap();
+    // Without it nothing pushes the UAV sideways (no drag): its horizontal velocity holds.
+    let v = sim.kinematics().velocity_m_s;
+    assert!((v.x - v_released.x).abs() < 1e-6 && (v.y - v_released.y).abs() < 1e-6);
+    assert!(v_released.x > 0.1, "{v_released}");
+    let again = Simulation::replayed(&sc, sim.inputs(), sim.step_count(), false).unwrap();
+    let bits = |s: &Simulation| {
+        let st = s.state();
+        (st.q.iter().chain(&st.v).chain(&st.x))
+            .map(|x| x.to_bits())
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(bits(&again), bits(&sim));
+    let e = sim.set_external_wrench(Some(([0.0, f64::NAN, 0.0], [0.0; 3])));
+    assert_eq!(
+        e.unwrap_err(),
+        "external wrench force y (N) = NaN: must be finite"
+    );
+}

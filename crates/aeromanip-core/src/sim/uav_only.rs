@@ -7,6 +7,7 @@
 //! the rotors' gyroscopic term `I_zr Ω`, `Ω = Ω1 − Ω2 + Ω3 − …` (eq. 2).
 #![allow(non_snake_case)]
 
+use super::measurement::rotation_from_euler_zyx;
 use super::rotors::RotorBank;
 use super::stage_a::StageA;
 use crate::algorithms::{crba, reaction_wrench_on_parent, rnea};
@@ -139,6 +140,9 @@ pub struct UavOnlyPlant {
     pub equations: UavEquations,
     /// Wrench the arm exerted on the UAV at the last evaluation (body axes).
     pub last_arm_wrench: Force,
+    /// A wrench from outside on the UAV at its centre of mass, world axes (wind, a push:
+    /// `Simulation::set_external_wrench`).
+    pub external_wrench_W: Option<Force>,
     speed_sq: Vec<f64>,
     /// Motor-lag rates of an evaluation made for [`Self::arm_wrench_at`], not for a step.
     scratch_dx: Vec<f64>,
@@ -175,6 +179,7 @@ impl UavOnlyPlant {
             load,
             equations,
             last_arm_wrench: Force::zero(),
+            external_wrench_W: None,
             speed_sq: vec![0.0; n],
             scratch_dx: vec![0.0; n],
         }
@@ -268,7 +273,10 @@ impl UavOnlyPlant {
         let rotor = Force::new(rotor.torque_B, rotor.force_B);
         let (inertia, arm) = self.load_at(t, &R, &vel)?;
         self.last_arm_wrench = arm;
-        let applied = rotor + self.weight_wrench(&inertia, &R) + arm;
+        let mut applied = rotor + self.weight_wrench(&inertia, &R) + arm;
+        if let Some(w) = &self.external_wrench_W {
+            applied += Force::new(R.tr_mul(&w.torque), R.tr_mul(&w.force));
+        }
         // Newton–Euler in body axes: I v̇ + v ×* (I v) = f.
         let bias = vel.cross_force(&inertia.mul_motion(&vel));
         let rhs: Vector6<f64> = (applied - bias).to_vector();
@@ -350,6 +358,16 @@ impl UavOnlyPlant {
             }
         };
         self.last_arm_wrench = Force::new(arm_B, arm_W);
+        // The wrench from outside, added to the arm's: its force in world axes as the
+        // translational equations are, its torque into body axes (q[3..6] are the Euler
+        // angles here).
+        let (arm_W, arm_B) = match &self.external_wrench_W {
+            Some(w) => {
+                let R_WB = rotation_from_euler_zyx(&Vector3::new(q[3], q[4], q[5]));
+                (arm_W + w.force, arm_B + R_WB.tr_mul(&w.torque))
+            }
+            None => (arm_W, arm_B),
+        };
         let m = self.inertia.mass;
         let I = self.inertia.inertia_com;
         let (ix, iy, iz) = (I[(0, 0)], I[(1, 1)], I[(2, 2)]);
