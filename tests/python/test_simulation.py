@@ -627,7 +627,8 @@ def test_an_external_wrench_pushes_the_uav_and_pickles() -> None:
     assert x == pytest.approx(0.5 * 2.0 / mass * 2.0**2, rel=1e-6)
     # A pickled simulator replays it bit for bit; None removes it (the velocity holds).
     back = pickle.loads(pickle.dumps(sim))
-    np.testing.assert_array_equal(back.state["v"], sim.state["v"])
+    for part in ("q", "v", "x"):
+        np.testing.assert_array_equal(back.state[part], sim.state[part])
     sim.set_external_wrench(None)
     v = sim.kinematics["velocity_m_s"].copy()
     sim.step(500)

@@ -712,7 +712,8 @@ impl PySimulator {
     }
 
     /// Pickling (multiprocessing, checkpoints): the scenario, the inputs given so far
-    /// (set-points, control inputs, rotor and joint commands, each at its step) and the step count.
+    /// (set-points, control inputs, rotor and joint commands, external wrenches, each at
+    /// its step) and the step count.
     /// Unpickling runs the simulation again to that step, with those inputs: the same
     /// simulator bit for bit, as runs are deterministic (the replay runs at the
     /// simulation's speed, a few hundred times real time); its `wall_s` is the replay's.
@@ -997,8 +998,8 @@ impl PySimulator {
 
     /// Applies a wrench from outside (wind, a push, a tether) to the UAV body from the next
     /// step on, until changed: `force_n` (N) and `torque_n_m` (N·m, zeros when left out),
-    /// each shape (3,), world axes, at the origin of the airframe's frame (the S1000's
-    /// centre of mass), constant over each step, in every model. `None` for both removes
+    /// each shape (3,), world axes, at the origin of the airframe's frame (the bare
+    /// S1000's centre of mass), constant over each step, in every model. `None` for both removes
     /// it. `ValueError` for a wrong shape or an entry that is not finite.
     #[pyo3(signature = (force_n, torque_n_m=None))]
     fn set_external_wrench(

@@ -1599,8 +1599,8 @@ impl Simulation {
 
     /// Applies the wrench `force_torque` from outside (wind, a push, a tether) to the UAV
     /// body from the next step on, until changed: `[f_x, f_y, f_z]` (N) and `[τ_x, τ_y,
-    /// τ_z]` (N·m), world axes, at the origin of the airframe's frame (its centre of mass
-    /// for the S1000), as a constant over each step; `None` removes it. In every model
+    /// τ_z]` (N·m), world axes, at the origin of the airframe's frame (the bare S1000's
+    /// centre of mass), as a constant over each step; `None` removes it. In every model
     /// (the decoupled ones apply it to their UAV equations; the arm's stage A does not
     /// feel it). Refused for an entry that is not finite, or once the run has diverged.
     pub fn set_external_wrench(
@@ -1649,7 +1649,8 @@ impl Simulation {
         }
     }
 
-    /// The inputs given so far (set-points, control inputs, rotor and joint commands), each with
+    /// The inputs given so far (set-points, control inputs, rotor and joint commands,
+    /// external wrenches), each with
     /// the step count it was given at: with the scenario, all that fixes the run
     /// ([`Simulation::replayed`]). One entry per change: an input equal to what is held
     /// already is not recorded, and one replaces an earlier input of its kind at the same

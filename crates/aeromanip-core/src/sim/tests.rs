@@ -4245,7 +4245,8 @@ fn an_external_torque_is_in_world_axes() {
                 ],
             );
             let mut sim = Simulation::new(&sc).unwrap();
-            sim.set_external_wrench(Some(([0.0; 3], torque_world))).unwrap();
+            sim.set_external_wrench(Some(([0.0; 3], torque_world)))
+                .unwrap();
             sim.run_to_end().unwrap();
             let log = sim.log();
             (log.attitude_rad.iter())
@@ -4294,5 +4295,75 @@ fn an_external_wrench_replays_bit_for_bit_is_removed_by_none_and_refuses_nan() {
     assert_eq!(
         e.unwrap_err(),
         "external wrench force y (N) = NaN: must be finite"
+    );
+}
+
+/// Headed 90°, the push along world x still moves the UAV along world x (the wrench is
+/// turned into body axes, not taken as given in them).
+#[test]
+fn an_external_force_pushes_along_world_axes_whatever_the_heading() {
+    let (force, duration_s) = (2.0, 2.0);
+    for model in ["coupled", "decoupled", "corrected"] {
+        let sc = scenario(
+            "hover",
+            &[
+                ("simulation.model", s(model)),
+                ("simulation.duration_s", Value::Float(duration_s)),
+                ("initial.attitude_deg", floats(&[0.0, 0.0, 90.0])),
+            ],
+        );
+        let mass = sc.body_urdf.total_mass();
+        let mut sim = Simulation::new(&sc).unwrap();
+        sim.set_external_wrench(Some(([force, 0.0, 0.0], [0.0; 3])))
+            .unwrap();
+        sim.run_to_end().unwrap();
+        let (first, last) = (
+            sim.log().position_m[0],
+            *sim.log().position_m.last().unwrap(),
+        );
+        let expected = 0.5 * force / mass * duration_s * duration_s;
+        assert!(
+            (last[0] - first[0] - expected).abs() < 1e-6 * expected,
+            "{model}: {last:?}"
+        );
+        assert!((last[1] - first[1]).abs() < 1e-9, "{model}: {last:?}");
+    }
+}
+
+/// The arm's reaction on the UAV (logged) is the arm's, the push on the airframe not in
+/// it: the corrected model, which finds the mount's wrench from the airframe's own
+/// equation, agrees with the coupled one (the arm's RNEA reaction) under a push as without.
+#[test]
+fn an_external_wrench_is_not_counted_in_the_arms_reaction() {
+    let run_pushed = |model: &str| {
+        let sc = scenario(
+            "pick-place",
+            &[
+                ("simulation.model", s(model)),
+                ("simulation.duration_s", Value::Float(4.0)),
+            ],
+        );
+        let mut sim = Simulation::new(&sc).unwrap();
+        sim.set_external_wrench(Some(([3.0, 0.0, -2.0], [0.0, 0.5, 0.0])))
+            .unwrap();
+        sim.run_to_end().unwrap();
+        let log = sim.log();
+        (log.reaction_force_n.clone(), log.position_m.clone())
+    };
+    let ((coupled, path), (corrected, corrected_path)) =
+        (run_pushed("coupled"), run_pushed("corrected"));
+    let worst = |a: &[[f64; 3]], b: &[[f64; 3]]| {
+        (a.iter().zip(b))
+            .map(|(a, b)| (Vector3::from(*a) - Vector3::from(*b)).norm())
+            .fold(0.0, f64::max)
+    };
+    // The push (3.6 N) would show whole; the models agree to round-off and RK4's error.
+    let (reaction, moved) = (worst(&coupled, &corrected), worst(&path, &corrected_path));
+    assert!(reaction < 1e-3, "the reactions differ by {reaction} N");
+    assert!(moved < 1e-6, "the paths differ by {moved} m");
+    let start = Vector3::from(path[0]);
+    assert!(
+        (Vector3::from(*path.last().unwrap()) - start).norm() > 0.5,
+        "not pushed"
     );
 }

@@ -140,8 +140,8 @@ pub struct UavOnlyPlant {
     pub equations: UavEquations,
     /// Wrench the arm exerted on the UAV at the last evaluation (body axes).
     pub last_arm_wrench: Force,
-    /// A wrench from outside on the UAV at its centre of mass, world axes (wind, a push:
-    /// `Simulation::set_external_wrench`).
+    /// A wrench from outside on the UAV at the airframe frame's origin, world axes (wind,
+    /// a push: `Simulation::set_external_wrench`).
     pub external_wrench_W: Option<Force>,
     speed_sq: Vec<f64>,
     /// Motor-lag rates of an evaluation made for [`Self::arm_wrench_at`], not for a step.
@@ -245,7 +245,20 @@ impl UavOnlyPlant {
         let airframe = &self.inertia;
         let gravity = self.weight_wrench(airframe, &quaternion_to_matrix(&q[3..7]));
         let needed = airframe.mul_motion(&a) + v_B.cross_force(&airframe.mul_motion(&v_B));
-        Ok(needed - rotor - gravity)
+        // An external wrench acts on the airframe too: the mount carries the rest.
+        let mount = needed - rotor - gravity;
+        match self.external_wrench_W {
+            Some(_) => Ok(mount - self.external_wrench_B(&quaternion_to_matrix(&q[3..7]))),
+            None => Ok(mount),
+        }
+    }
+
+    /// The external wrench (`external_wrench_W`) in body axes at attitude `R_WB`; zero
+    /// without one.
+    fn external_wrench_B(&self, R_WB: &Matrix3<f64>) -> Force {
+        self.external_wrench_W.map_or(Force::zero(), |w| {
+            Force::new(R_WB.tr_mul(&w.torque), R_WB.tr_mul(&w.force))
+        })
     }
 
     /// The gravity wrench on a body of `inertia` with attitude `R_WB`, in body axes.
@@ -274,8 +287,9 @@ impl UavOnlyPlant {
         let (inertia, arm) = self.load_at(t, &R, &vel)?;
         self.last_arm_wrench = arm;
         let mut applied = rotor + self.weight_wrench(&inertia, &R) + arm;
-        if let Some(w) = &self.external_wrench_W {
-            applied += Force::new(R.tr_mul(&w.torque), R.tr_mul(&w.force));
+        // Only where given: a run without one is unchanged bit for bit (not even a −0).
+        if self.external_wrench_W.is_some() {
+            applied += self.external_wrench_B(&R);
         }
         // Newton–Euler in body axes: I v̇ + v ×* (I v) = f.
         let bias = vel.cross_force(&inertia.mul_motion(&vel));
