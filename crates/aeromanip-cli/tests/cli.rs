@@ -1639,6 +1639,13 @@ fn a_dash_reads_the_scenario_from_standard_input() {
     );
 }
 
+/// What `inspect --json ARGS` prints, run in `dir`, which must succeed.
+fn inspected_json(args: &[&str], dir: &Path) -> serde_json::Value {
+    let o = aeromanip(&[&["inspect", "--json"], args].concat(), dir);
+    assert!(o.status.success(), "{}", stderr(&o));
+    serde_json::from_slice(&o.stdout).unwrap()
+}
+
 /// `inspect --json` gives each kind's facts in SI units, as the model and files hold them:
 /// the shipped arm's 1.315 kg and its joints' limits in radians; a continuous joint's
 /// limits null; a vehicle's rotors; a log's summary as the run printed it. A vehicle
@@ -1646,11 +1653,7 @@ fn a_dash_reads_the_scenario_from_standard_input() {
 #[test]
 fn inspect_json_gives_each_kind_in_si_units() {
     let dir = scratch("inspect-json");
-    let json_of = |args: &[&str]| {
-        let o = aeromanip(&[&["inspect", "--json"], args].concat(), &dir);
-        assert!(o.status.success(), "{}", stderr(&o));
-        serde_json::from_slice::<serde_json::Value>(&o.stdout).unwrap()
-    };
+    let json_of = |args: &[&str]| inspected_json(args, &dir);
     let assets = concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets");
     let arm = json_of(&[&format!("{assets}/urdf/arm_3dof.urdf")]);
     assert_eq!(
@@ -2226,11 +2229,7 @@ fn run_takes_the_scenario_a_log_recorded() {
 #[test]
 fn inspect_of_an_arm_lists_the_payload_frames_of_the_mounted_arm() {
     let dir = scratch("payload-frames");
-    let json_of = |args: &[&str]| {
-        let o = aeromanip(&[&["inspect", "--json"], args].concat(), &dir);
-        assert!(o.status.success(), "{}", stderr(&o));
-        serde_json::from_slice::<serde_json::Value>(&o.stdout).unwrap()
-    };
+    let json_of = |args: &[&str]| inspected_json(args, &dir);
     for (urdf, scenario) in [("arm_3dof", "pick-place"), ("arm_1dof", "swing-1dof")] {
         let arm = json_of(&[&format!("shipped:urdf/{urdf}.urdf")]);
         let mounted = json_of(&[scenario]);
