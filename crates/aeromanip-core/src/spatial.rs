@@ -154,6 +154,15 @@ spatial_vector!(
     "Spatial force vector `[n; f]`: a wrench (moment about the frame origin, force)."
 );
 
+impl Force {
+    /// The wrench, given in frame A's axes, in frame B's (about the same point): each part
+    /// turned by `R_ABᵀ`. A world wrench on a body in its axes, for `R_AB = R_WB`.
+    #[inline]
+    pub fn in_axes_of(&self, R_AB: &Matrix3<f64>) -> Force {
+        Force::new(R_AB.tr_mul(&self.torque), R_AB.tr_mul(&self.force))
+    }
+}
+
 impl Motion {
     /// Motion cross product `self ×m m` (Featherstone's `crm(self) m`).
     #[inline]
@@ -771,6 +780,19 @@ mod tests {
         assert!((X.act_motion(&m).dot(&X.act_force(&f)) - m.dot(&f)).abs() < 1e-13);
         let fb = X.inv_act_force(&X.act_force(&f));
         assert!((fb.to_vector() - f.to_vector()).norm() < 1e-14);
+    }
+
+    /// `in_axes_of` is the inverse action of a pure rotation, and keeps the power of a
+    /// motion turned the same way.
+    #[test]
+    fn a_wrench_in_another_frames_axes_is_the_pure_rotations_inverse_action() {
+        let R = sample_transform().rotation;
+        let f = Force::new(Vector3::new(0.3, 0.2, -0.1), Vector3::new(-2.0, 0.5, 4.0));
+        let turned = Transform::new(R, Vector3::zeros()).inv_act_force(&f);
+        assert!((f.in_axes_of(&R).to_vector() - turned.to_vector()).norm() < 1e-15);
+        let m_B = Motion::new(Vector3::new(0.1, -0.4, 0.7), Vector3::new(1.0, 2.0, -3.0));
+        let m_A = Motion::new(R * m_B.angular, R * m_B.linear);
+        assert!((m_B.dot(&f.in_axes_of(&R)) - m_A.dot(&f)).abs() < 1e-13);
     }
 
     #[test]

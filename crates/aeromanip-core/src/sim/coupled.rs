@@ -386,9 +386,8 @@ impl Dynamics for CoupledPlant {
             let wrench = self.rotors.evaluate(x, dx, &w_B);
             let (mut torque_B, mut force_B) = (wrench.torque_B, wrench.force_B);
             if let Some(w) = &self.external_wrench_W {
-                let R_WB = quaternion_to_matrix(&q[3..7]);
-                torque_B += R_WB.tr_mul(&w.torque);
-                force_B += R_WB.tr_mul(&w.force);
+                let w_B = w.in_axes_of(&quaternion_to_matrix(&q[3..7]));
+                (torque_B, force_B) = (torque_B + w_B.torque, force_B + w_B.force);
             }
             self.tau[..3].copy_from_slice(torque_B.as_slice());
             self.tau[3..6].copy_from_slice(force_B.as_slice());

@@ -256,9 +256,7 @@ impl UavOnlyPlant {
     /// The external wrench (`external_wrench_W`) in body axes at attitude `R_WB`; zero
     /// without one.
     fn external_wrench_B(&self, R_WB: &Matrix3<f64>) -> Force {
-        self.external_wrench_W.map_or(Force::zero(), |w| {
-            Force::new(R_WB.tr_mul(&w.torque), R_WB.tr_mul(&w.force))
-        })
+        (self.external_wrench_W).map_or(Force::zero(), |w| w.in_axes_of(R_WB))
     }
 
     /// The gravity wrench on a body of `inertia` with attitude `R_WB`, in body axes.
@@ -378,7 +376,7 @@ impl UavOnlyPlant {
         let (arm_W, arm_B) = match &self.external_wrench_W {
             Some(w) => {
                 let R_WB = rotation_from_euler_zyx(&Vector3::new(q[3], q[4], q[5]));
-                (arm_W + w.force, arm_B + R_WB.tr_mul(&w.torque))
+                (arm_W + w.force, arm_B + w.in_axes_of(&R_WB).torque)
             }
             None => (arm_W, arm_B),
         };
