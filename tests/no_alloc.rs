@@ -103,7 +103,7 @@ fn dynamics_and_rk4_steps_allocate_nothing() {
     });
     assert_eq!(n, 0, "rk4 steps");
 
-    // Whole closed-loop steps (controller, allocation, rotors, RK4, logging) of every
+    // Whole closed-loop steps (controller, allocation, rotors, RK4, logging, a push) of every
     // model kind, past the first control and log samples.
     let cases = [
         ("coupled", "prescribed"),
@@ -122,6 +122,15 @@ fn dynamics_and_rk4_steps_allocate_nothing() {
                 (
                     "simulation.arm_drive".into(),
                     toml::Value::String(arm_drive.into()),
+                ),
+                // A push that starts and ends within the steps counted.
+                (
+                    "disturbance".into(),
+                    toml::from_str::<toml::Table>(
+                        "d = [{ force_n = [1.0, 0.0, 0.0], from_s = 0.5, until_s = 1.0 }]",
+                    )
+                    .unwrap()["d"]
+                        .clone(),
                 ),
             ])
             .unwrap();

@@ -373,7 +373,8 @@ def test_run_result_arrays() -> None:
         "position_m": (n, 3), "velocity_m_s": (n, 3), "attitude_rad": (n, 3), "angular_velocity_rad_s": (n, 3),
         "quaternion_xyzw": (n, 4), "joint_position_rad": (n, 3), "joint_velocity_rad_s": (n, 3),
         "joint_torque_n_m": (n, 3), "rotor_speed_rad_s": (n, 8), "rotor_thrust_n": (n, 8),
-        "reaction_force_n": (n, 3), "reaction_torque_n_m": (n, 3), "control_u": (n, 4),
+        "reaction_force_n": (n, 3), "reaction_torque_n_m": (n, 3), "external_force_n": (n, 3),
+        "external_torque_n_m": (n, 3), "control_u": (n, 4),
         "allocation_status": (n,), "saturated_rotors": (n,),
     }
     for name, shape in shapes.items():
@@ -642,6 +643,29 @@ def test_an_external_wrench_pushes_the_uav_and_pickles() -> None:
         sim.set_external_wrench([0.0, np.nan, 0.0])
     with pytest.raises(ValueError, match=r"\(3,\)"):
         sim.set_external_wrench([1.0, 2.0])
+
+
+def test_a_scenarios_disturbances_push_log_and_pickle() -> None:
+    # A gust from 0.5 s to 1 s given as overrides (a list of tables): the run equals one
+    # that sets the wrench at those steps, and the log shows it from its samples on.
+    gust = {"force_n": [3.0, 0.0, 0.0], "from_s": 0.5, "until_s": 1.0}
+    run = aeromanip.run("hover", duration_s=2.0, overrides={"disturbance": [gust]})
+    sim = aeromanip.Simulator("hover", duration_s=2.0)
+    sim.step(500)
+    sim.set_external_wrench([3.0, 0.0, 0.0])
+    sim.step(500)
+    sim.set_external_wrench(None)
+    sim.step(1000)
+    np.testing.assert_array_equal(run.position_m[-1], sim.kinematics["position_m"])
+    t = run.time_s
+    expected = np.where(((t > 0.4999) & (t < 0.9999))[:, None], [3.0, 0.0, 0.0], 0.0)
+    np.testing.assert_array_equal(run.external_force_n, expected)
+    np.testing.assert_array_equal(run.external_torque_n_m, np.zeros((len(t), 3)))
+    assert [e["field"] for e in run.summary["events"]] == ["disturbance[0].from_s", "disturbance[0].until_s"]
+    back = pickle.loads(pickle.dumps(run))
+    np.testing.assert_array_equal(back.external_force_n, run.external_force_n)
+    with pytest.raises(aeromanip.ScenarioError, match=r"disturbance\[0\]\.until_s = 0\.5: not after its start"):
+        aeromanip.run("hover", overrides={"disturbance": [dict(gust, until_s=0.5)]})
 
 
 def test_the_simulator_reads_its_rotors_now() -> None:

@@ -15,6 +15,7 @@
 //! | `/arm/reaction_wrench` | `aeromanip.ReactionWrench` | one per sample |
 //! | `/control` | `aeromanip.Control` | one per sample |
 //! | `/allocation` | `aeromanip.Allocation` | one per sample |
+//! | `/uav/external_wrench` | `aeromanip.ExternalWrench` | one per sample: the disturbances' and Python's push (world axes), zero without one |
 //!
 //! A metadata record `aeromanip.run` names the scenario, model kind, versions and step;
 //! `aeromanip.summary` carries the run summary when one is given, and `aeromanip.scenario`
@@ -52,7 +53,7 @@ use crate::atomic::{Interrupt, Output};
 pub use aeromanip_core::model::WORLD_FRAME;
 
 /// Embedded JSON schemas: `(schema name = title, schema text)`.
-pub const SCHEMAS: [(&str, &str); 8] = [
+pub const SCHEMAS: [(&str, &str); 9] = [
     (
         "foxglove.FrameTransforms",
         include_str!("schemas/foxglove.FrameTransforms.json"),
@@ -85,10 +86,14 @@ pub const SCHEMAS: [(&str, &str); 8] = [
         "aeromanip.Allocation",
         include_str!("schemas/aeromanip.Allocation.json"),
     ),
+    (
+        "aeromanip.ExternalWrench",
+        include_str!("schemas/aeromanip.ExternalWrench.json"),
+    ),
 ];
 
 /// `(topic, schema name)` of every channel, in channel-id order.
-pub const CHANNELS: [(&str, &str); 8] = [
+pub const CHANNELS: [(&str, &str); 9] = [
     ("/tf", "foxglove.FrameTransforms"),
     ("/scene", "foxglove.SceneUpdate"),
     ("/uav/state", "aeromanip.UavState"),
@@ -97,10 +102,11 @@ pub const CHANNELS: [(&str, &str); 8] = [
     ("/arm/reaction_wrench", "aeromanip.ReactionWrench"),
     ("/control", "aeromanip.Control"),
     ("/allocation", "aeromanip.Allocation"),
+    ("/uav/external_wrench", "aeromanip.ExternalWrench"),
 ];
 
 /// Topics with exactly one message per log sample.
-pub const TIME_SERIES_TOPICS: [&str; 7] = [
+pub const TIME_SERIES_TOPICS: [&str; 8] = [
     "/tf",
     "/uav/state",
     "/arm/joints",
@@ -108,6 +114,7 @@ pub const TIME_SERIES_TOPICS: [&str; 7] = [
     "/arm/reaction_wrench",
     "/control",
     "/allocation",
+    "/uav/external_wrench",
 ];
 
 /// What to log: one run and what it ran on.
@@ -353,6 +360,16 @@ fn check_run(run: &McapRun) -> Result<(), String> {
         (
             "reaction_torque_n_m",
             Box::new(log.reaction_torque_n_m.iter().flatten().copied()),
+            3,
+        ),
+        (
+            "external_force_n",
+            Box::new(log.external_force_n.iter().flatten().copied()),
+            3,
+        ),
+        (
+            "external_torque_n_m",
+            Box::new(log.external_torque_n_m.iter().flatten().copied()),
             3,
         ),
         (
@@ -770,7 +787,8 @@ struct Rotors<'a> {
 }
 
 #[derive(Serialize)]
-struct ReactionWrench<'a> {
+/// `aeromanip.ReactionWrench` and `aeromanip.ExternalWrench`.
+struct Wrench<'a> {
     timestamp: Time,
     step: u64,
     frame_id: &'a str,
@@ -853,7 +871,8 @@ fn write_records<W: Write + Seek>(
             .add_channel(schema_ids[schema], topic, "json", &BTreeMap::new())
             .map_err(mcap_err)?;
     }
-    let [tf_ch, scene_ch, uav_ch, joints_ch, rotors_ch, wrench_ch, control_ch, alloc_ch] = channel;
+    let [tf_ch, scene_ch, uav_ch, joints_ch, rotors_ch, wrench_ch, control_ch, alloc_ch, external_ch] =
+        channel;
 
     for record in metadata_records(run) {
         w.write_metadata(&record).map_err(mcap_err)?;
@@ -1030,7 +1049,7 @@ fn write_records<W: Write + Seek>(
         serde_json::to_writer(&mut buf, &msg).map_err(json_err)?;
         emit(&mut w, rotors_ch, t_ns, &buf)?;
 
-        let msg = ReactionWrench {
+        let msg = Wrench {
             timestamp: stamp,
             step,
             frame_id: &plan.root_name,
@@ -1063,6 +1082,17 @@ fn write_records<W: Write + Seek>(
         buf.clear();
         serde_json::to_writer(&mut buf, &msg).map_err(json_err)?;
         emit(&mut w, alloc_ch, t_ns, &buf)?;
+
+        let msg = Wrench {
+            timestamp: stamp,
+            step,
+            frame_id: WORLD_FRAME,
+            force_n: log.external_force_n[k].into(),
+            torque_n_m: log.external_torque_n_m[k].into(),
+        };
+        buf.clear();
+        serde_json::to_writer(&mut buf, &msg).map_err(json_err)?;
+        emit(&mut w, external_ch, t_ns, &buf)?;
     }
 
     w.finish().map_err(mcap_err)?;

@@ -1714,7 +1714,7 @@ fn inspect_json_gives_each_kind_in_si_units() {
         (log["start_s"].as_f64(), log["end_s"].as_f64()),
         (Some(0.0), Some(0.3))
     );
-    assert_eq!(log["channels"].as_array().unwrap().len(), 8);
+    assert_eq!(log["channels"].as_array().unwrap().len(), 9);
     assert!(log["cut_short"].is_null());
     let toml = log["metadata"]["aeromanip.scenario"]["toml"]
         .as_str()
@@ -2247,4 +2247,67 @@ fn inspect_of_an_arm_lists_the_payload_frames_of_the_mounted_arm() {
             "{line}"
         );
     }
+}
+
+/// A scenario file's `[[disturbance]]`s: the summary lists them as events, the log has
+/// the wrench at every sample on `/uav/external_wrench` (world axes), and the log runs
+/// again (`run LOG.mcap`) to the same bytes.
+#[test]
+fn a_scenario_files_disturbances_are_events_and_logged() {
+    let dir = scratch("disturbance");
+    let file = r#"
+name = "gust"
+vehicle = "shipped:vehicles/s1000.toml"
+
+[simulation]
+duration_s = 1.0
+step_s = 0.001
+control_rate_hz = 500.0
+log_rate_hz = 100.0
+compensation = "position_hold"
+
+[initial]
+position_m = [0.0, 0.0, 10.0]
+
+[[disturbance]]
+force_n = [5.0, 0.0, 0.0]
+from_s = 0.2
+until_s = 0.5
+
+[[disturbance]]
+force_n = [0.0, -1.0, 0.0]
+torque_n_m = [0.0, 0.0, 0.25]
+from_s = 0.4
+"#;
+    std::fs::write(dir.join("gust.toml"), file).unwrap();
+    let o = aeromanip(&["run", "gust.toml", "--out", "gust.mcap"], &dir);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = String::from_utf8_lossy(&o.stdout);
+    for line in [
+        "0.200 s  disturbance 0 starts: force (5, 0, 0) N, world axes\n",
+        "0.400 s  disturbance 1 starts: force (0, -1, 0) N, torque (0, 0, 0.25) N·m, world axes\n",
+        "0.500 s  disturbance 0 ends\n",
+    ] {
+        assert!(text.contains(line), "missing '{line}' in\n{text}");
+    }
+    let bytes = std::fs::read(dir.join("gust.mcap")).unwrap();
+    let mut wrenches = Vec::new();
+    for m in mcap::MessageStream::new(&bytes).unwrap() {
+        let m = m.unwrap();
+        if m.channel.topic == "/uav/external_wrench" {
+            let v: serde_json::Value = serde_json::from_slice(&m.data).unwrap();
+            let xyz = |key: &str| ["x", "y", "z"].map(|c| v[key][c].as_f64().unwrap());
+            assert_eq!(v["frame_id"], "world");
+            wrenches.push((m.log_time, xyz("force_n"), xyz("torque_n_m")));
+        }
+    }
+    assert_eq!(wrenches.len(), 101);
+    let at = |ms: u64| wrenches.iter().find(|w| w.0 == ms * 1_000_000).unwrap();
+    assert_eq!(at(190).1, [0.0; 3]);
+    assert_eq!(at(200).1, [5.0, 0.0, 0.0]);
+    assert_eq!((at(450).1, at(450).2), ([5.0, -1.0, 0.0], [0.0, 0.0, 0.25]));
+    assert_eq!(at(500).1, [0.0, -1.0, 0.0]);
+    let o = aeromanip(&["run", "gust.mcap", "--out", "again.mcap"], &dir);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(std::fs::read(dir.join("again.mcap")).unwrap(), bytes);
 }

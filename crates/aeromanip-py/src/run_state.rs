@@ -7,7 +7,7 @@ use aeromanip_core::sim::{AllocationCode, RunResult, RunSummary, SimLog};
 use serde::{Deserialize, Serialize};
 
 /// First bytes of the state, with its version.
-const MAGIC: &[u8; 8] = b"amrun\x00\x00\x01";
+const MAGIC: &[u8; 8] = b"amrun\x00\x00\x02";
 
 /// What is not a column.
 #[derive(Serialize, Deserialize)]
@@ -48,6 +48,8 @@ pub fn encode(result: &RunResult) -> Result<Vec<u8>, String> {
     }
     out.floats(log.reaction_force_n.as_flattened());
     out.floats(log.reaction_torque_n_m.as_flattened());
+    out.floats(log.external_force_n.as_flattened());
+    out.floats(log.external_torque_n_m.as_flattened());
     out.floats(log.control_u.as_flattened());
     out.bytes(
         &log.allocation_status
@@ -77,6 +79,7 @@ pub fn decode(bytes: &[u8]) -> Result<RunResult, String> {
     let joint_torque_n_m = r.floats()?;
     let (rotor_speed_rad_s, rotor_thrust_n) = (r.floats()?, r.floats()?);
     let (reaction_force_n, reaction_torque_n_m) = (r.rows()?, r.rows()?);
+    let (external_force_n, external_torque_n_m) = (r.rows()?, r.rows()?);
     let control_u = r.rows()?;
     let allocation_status = (r.bytes()?.iter())
         .map(|&c| match c {
@@ -107,6 +110,8 @@ pub fn decode(bytes: &[u8]) -> Result<RunResult, String> {
         rotor_thrust_n,
         reaction_force_n,
         reaction_torque_n_m,
+        external_force_n,
+        external_torque_n_m,
         control_u,
         allocation_status,
         saturated_rotors,

@@ -465,6 +465,21 @@ impl PyRunResult {
         rows(py, &self.log().reaction_torque_n_m)
     }
 
+    /// External force on the UAV from each sample on, world axes (N), shape (n, 3): the
+    /// scenario's disturbances active then plus the one `Simulator.set_external_wrench`
+    /// set; zero without one.
+    #[getter]
+    fn external_force_n<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        rows(py, &self.log().external_force_n)
+    }
+
+    /// External torque with that force, world axes (N·m), at the airframe's origin, shape
+    /// (n, 3).
+    #[getter]
+    fn external_torque_n_m<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        rows(py, &self.log().external_torque_n_m)
+    }
+
     /// Controller outputs U1 (N), U2, U3, U4 (N·m), shape (n, 4).
     #[getter]
     fn control_u<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
@@ -599,6 +614,8 @@ pub const SIGNALS: &[&str] = &[
     "rotor_thrust_n",
     "reaction_force_n",
     "reaction_torque_n_m",
+    "external_force_n",
+    "external_torque_n_m",
     "control_u",
     "allocation_status",
     "saturated_rotors",

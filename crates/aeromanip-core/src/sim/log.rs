@@ -57,6 +57,12 @@ pub struct SimLog {
     pub reaction_force_n: Vec<[f64; 3]>,
     /// Torque the arm exerts on the UAV about its CoM, body axes (N·m), as the force.
     pub reaction_torque_n_m: Vec<[f64; 3]>,
+    /// External force on the UAV from the sample on, world axes (N): the scenario's
+    /// disturbances active then plus the one set by `Simulation::set_external_wrench`;
+    /// zero without one. At the run's last sample, the one over its last step.
+    pub external_force_n: Vec<[f64; 3]>,
+    /// External torque with that force, world axes (N·m), at the airframe's origin.
+    pub external_torque_n_m: Vec<[f64; 3]>,
     /// Controller outputs U1 (N), U2, U3, U4 (N·m).
     pub control_u: Vec<[f64; 4]>,
     /// Allocation outcome of the latest control sample.
@@ -95,6 +101,8 @@ impl Clone for SimLog {
             rotor_thrust_n: clone_with_room(&self.rotor_thrust_n),
             reaction_force_n: clone_with_room(&self.reaction_force_n),
             reaction_torque_n_m: clone_with_room(&self.reaction_torque_n_m),
+            external_force_n: clone_with_room(&self.external_force_n),
+            external_torque_n_m: clone_with_room(&self.external_torque_n_m),
             control_u: clone_with_room(&self.control_u),
             allocation_status: clone_with_room(&self.allocation_status),
             saturated_rotors: clone_with_room(&self.saturated_rotors),
@@ -133,6 +141,8 @@ impl SimLog {
             rotor_thrust_n: room(per_sample(rotor_count))?,
             reaction_force_n: room(capacity)?,
             reaction_torque_n_m: room(capacity)?,
+            external_force_n: room(capacity)?,
+            external_torque_n_m: room(capacity)?,
             control_u: room(capacity)?,
             allocation_status: room(capacity)?,
             saturated_rotors: room(capacity)?,
@@ -165,6 +175,8 @@ impl SimLog {
             ("rotor_thrust_n", self.rotor_thrust_n.len(), nr),
             ("reaction_force_n", self.reaction_force_n.len(), n),
             ("reaction_torque_n_m", self.reaction_torque_n_m.len(), n),
+            ("external_force_n", self.external_force_n.len(), n),
+            ("external_torque_n_m", self.external_torque_n_m.len(), n),
             ("control_u", self.control_u.len(), n),
             ("allocation_status", self.allocation_status.len(), n),
             ("saturated_rotors", self.saturated_rotors.len(), n),
@@ -180,9 +192,9 @@ impl SimLog {
     /// Bytes one sample takes with `joint_count` joints and `rotor_count` rotors.
     pub fn bytes_per_sample(joint_count: usize, rotor_count: usize) -> usize {
         let f = std::mem::size_of::<f64>();
-        // step; time, six three-vectors, quaternion, U; status; saturation count; and
+        // step; time, eight three-vectors, quaternion, U; status; saturation count; and
         // three values per joint and two per rotor.
-        8 + f * (1 + 6 * 3 + 4 + 4) + 1 + 4 + f * (3 * joint_count + 2 * rotor_count)
+        8 + f * (1 + 8 * 3 + 4 + 4) + 1 + 4 + f * (3 * joint_count + 2 * rotor_count)
     }
 
     /// Number of samples.

@@ -296,6 +296,26 @@ fn default_true() -> bool {
     true
 }
 
+/// A wrench from outside (wind, a gust, a push, a tether) on the UAV body over a span of
+/// the run: what [`Simulation::set_external_wrench`](super::Simulation::set_external_wrench)
+/// applies, scheduled in the file. World axes, at the airframe frame's origin; the
+/// disturbances active at a step add up (and to the one set from Python).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DisturbanceSettings {
+    /// Force, world axes (N).
+    pub force_n: [f64; 3],
+    /// Torque, world axes (N·m). Default zero.
+    #[serde(default)]
+    pub torque_n_m: [f64; 3],
+    /// When it starts (s; rounded to the nearest step, as every event). Default 0.
+    #[serde(default)]
+    pub from_s: f64,
+    /// When it ends (s); none: it lasts to the end of the run.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub until_s: Option<f64>,
+}
+
 /// When a run counts as diverged.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -384,6 +404,9 @@ pub struct ScenarioFile {
     /// A rotor failure.
     #[serde(default)]
     pub rotor_failure: Option<RotorFailureSettings>,
+    /// Wrenches from outside on the UAV, each over its span (`[[disturbance]]` tables).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub disturbance: Vec<DisturbanceSettings>,
     /// Divergence limits.
     #[serde(default)]
     pub limits: DivergenceLimits,
@@ -612,6 +635,10 @@ fn insert_dotted(
                 "allocator" => {
                     " (QP settings need the QP allocator, as a table: allocator = { qp = {} }; \
                      the CLI's --allocator qp and Python's allocator=\"qp\" choose it)"
+                }
+                _ if node.is_array() => {
+                    " (an array is set whole, by a key of its own: no \
+                     dotted key reaches into it)"
                 }
                 _ => "",
             };

@@ -453,6 +453,12 @@ pub struct Simulation {
     log_every: u64,
     payload_steps: Option<(u64, u64)>,
     failure_step: Option<u64>,
+    /// The steps `[from, until)` of the scenario's `[[disturbance]]`s, in the file's order
+    /// (`until` none: to the end of the run).
+    disturbance_steps: Vec<(u64, Option<u64>)>,
+    /// The wrench set by [`Simulation::set_external_wrench`] (world axes), while set; the
+    /// plant feels it plus the disturbances active at the step.
+    set_wrench_W: Option<Force>,
     /// The allocator told of the rotor failure, which replaces `allocator` at it
     /// (`rotor_failure.allocator_informed`); built with the simulation, so that a failure
     /// the other rotors cannot fly is refused before the run.
@@ -547,6 +553,11 @@ fn past_limits(x: f64, lower: f64, upper: f64) -> f64 {
 fn limit_tolerance(lower: f64, upper: f64) -> f64 {
     let span = upper - lower;
     1e-3 * if span.is_finite() { span } else { 1.0 }
+}
+
+/// The wrench of a force and a torque, as `[x, y, z]` each.
+fn wrench_of(force: [f64; 3], torque: [f64; 3]) -> Force {
+    Force::new(Vector3::from(torque), Vector3::from(force))
 }
 
 /// The entries of an external wrench ([`Simulation::set_external_wrench`]), for messages.
@@ -708,13 +719,7 @@ fn check_times_and_limits(sc: &Scenario, step_s: f64) -> Result<(), SimError> {
             ),
         ));
     }
-    let time = |field: &str, t: f64| match t.is_finite() && t >= 0.0 {
-        true => Ok(()),
-        false => Err(invalid(
-            sc,
-            format!("{field} = {}: must be a finite time ≥ 0 s", number(t)),
-        )),
-    };
+    let time = |field: &str, t: f64| check_time(sc, field, t);
     if let Some(f) = &file.rotor_failure {
         time("rotor_failure.at_s", f.at_s)?;
     }
@@ -735,6 +740,7 @@ fn check_times_and_limits(sc: &Scenario, step_s: f64) -> Result<(), SimError> {
             }
         }
     }
+    check_disturbances(sc)?;
     let limit = |field: &str, x: f64| match x > 0.0 {
         true => Ok(()),
         false => Err(invalid(
@@ -747,6 +753,48 @@ fn check_times_and_limits(sc: &Scenario, step_s: f64) -> Result<(), SimError> {
     };
     limit("limits.max_tilt_deg", file.limits.max_tilt_deg)?;
     limit("limits.max_excursion_m", file.limits.max_excursion_m)
+}
+
+/// `t` (the scenario's `field`) is a finite time ≥ 0.
+fn check_time(sc: &Scenario, field: &str, t: f64) -> Result<(), SimError> {
+    match t.is_finite() && t >= 0.0 {
+        true => Ok(()),
+        false => Err(invalid(
+            sc,
+            format!("{field} = {}: must be a finite time ≥ 0 s", number(t)),
+        )),
+    }
+}
+
+/// Each `[[disturbance]]` starts at a time ≥ 0, ends after it (if it ends), and has
+/// finite entries.
+fn check_disturbances(sc: &Scenario) -> Result<(), SimError> {
+    for (i, d) in sc.file.disturbance.iter().enumerate() {
+        check_time(sc, &format!("disturbance[{i}].from_s"), d.from_s)?;
+        if let Some(until) = d.until_s {
+            check_time(sc, &format!("disturbance[{i}].until_s"), until)?;
+            if until <= d.from_s {
+                let (until, from) = (number(until), number(d.from_s));
+                return Err(invalid(
+                    sc,
+                    format!(
+                        "disturbance[{i}].until_s = {until}: not after its start \
+                         (disturbance[{i}].from_s = {from} s)"
+                    ),
+                ));
+            }
+        }
+        for (name, values) in [("force_n", d.force_n), ("torque_n_m", d.torque_n_m)] {
+            if let Some((k, x)) = values.iter().enumerate().find(|(_, x)| !x.is_finite()) {
+                let message = format!(
+                    "disturbance[{i}].{name}[{k}] = {}: must be finite",
+                    number(*x)
+                );
+                return Err(invalid(sc, message));
+            }
+        }
+    }
+    Ok(())
 }
 
 /// Arm settings on a scenario without an arm, which were accepted and did nothing.
@@ -1130,6 +1178,15 @@ impl Simulation {
             log_every,
             payload_steps,
             failure_step: file.rotor_failure.as_ref().map(|f| step_of(f.at_s, step_s)),
+            disturbance_steps: (file.disturbance.iter())
+                .map(|d| {
+                    (
+                        step_of(d.from_s, step_s),
+                        d.until_s.map(|t| step_of(t, step_s)),
+                    )
+                })
+                .collect(),
+            set_wrench_W: None,
             informed_allocator,
             setting_warnings: [
                 super::plausibility::unit_slips(&sc, &models[0]),
@@ -1614,13 +1671,35 @@ impl Simulation {
                 return Err(format!("external wrench {name} = {x}: must be finite"));
             }
         }
-        let wrench = force_torque.map(|(f, t)| Force::new(Vector3::from(t), Vector3::from(f)));
+        self.set_wrench_W = force_torque.map(|(f, t)| wrench_of(f, t));
+        self.update_external_wrench();
+        self.record_input(Input::ExternalWrench(force_torque));
+        Ok(())
+    }
+
+    /// Gives the plant the external wrench of the current step: the one set
+    /// ([`Simulation::set_external_wrench`]) plus the scenario's disturbances active at
+    /// it, in the file's order. None where neither is.
+    fn update_external_wrench(&mut self) {
+        let step = self.step;
+        let active = (self.disturbance_steps.iter())
+            .zip(&self.scenario.file.disturbance)
+            .filter(|((from, until), _)| step >= *from && until.is_none_or(|u| step < u))
+            .map(|(_, d)| wrench_of(d.force_n, d.torque_n_m));
+        let wrench = active.fold(self.set_wrench_W, |sum, w| Some(sum.map_or(w, |s| s + w)));
         match &mut self.plant {
             Plant::Coupled(p) => p.external_wrench_W = wrench,
             Plant::UavOnly(p) => p.external_wrench_W = wrench,
         }
-        self.record_input(Input::ExternalWrench(force_torque));
-        Ok(())
+    }
+
+    /// The external wrench on the UAV over the current step (world axes), zero without one.
+    fn external_wrench_now(&self) -> Force {
+        let wrench = match &self.plant {
+            Plant::Coupled(p) => p.external_wrench_W,
+            Plant::UavOnly(p) => p.external_wrench_W,
+        };
+        wrench.unwrap_or(Force::zero())
     }
 
     /// The set-points the controller tracks now.
@@ -1895,6 +1974,9 @@ impl Simulation {
         }
         if Some(self.step) == self.failure_step {
             self.fail_rotor()?;
+        }
+        if !self.disturbance_steps.is_empty() {
+            self.update_external_wrench();
         }
         self.events_applied = self.step + 1;
         Ok(())
@@ -2197,6 +2279,7 @@ impl Simulation {
                 ));
             }
         }
+        warnings.extend(self.disturbance_warnings());
         let mut cut_short = false;
         if let Some(traj) = &self.trajectory {
             let planned_s = self.total_steps as f64 * self.step_s;
@@ -2432,6 +2515,7 @@ impl Simulation {
         let k = self.kinematics();
         let t = self.time_s();
         let wrench = self.arm_wrench_now()?;
+        let external = self.external_wrench_now();
         let (status, saturated) = self.allocation_now();
         let log = &mut self.log;
         log.step.push(self.step);
@@ -2464,6 +2548,8 @@ impl Simulation {
         }
         log.reaction_force_n.push(wrench.force.into());
         log.reaction_torque_n_m.push(wrench.torque.into());
+        log.external_force_n.push(external.force.into());
+        log.external_torque_n_m.push(external.torque.into());
         log.control_u.push(self.u.into());
         log.allocation_status.push(status);
         log.saturated_rotors.push(saturated);
@@ -2684,26 +2770,72 @@ impl Simulation {
         }
     }
 
+    /// The scenario's disturbances this run never applies: one that starts at or after
+    /// its end, or that ends on the step it starts on.
+    fn disturbance_warnings(&self) -> Vec<String> {
+        let run_s = self.total_steps as f64 * self.step_s;
+        let spans = self
+            .disturbance_steps
+            .iter()
+            .zip(&self.scenario.file.disturbance);
+        let mut warnings = Vec::new();
+        for (i, (&(from, until), d)) in spans.enumerate() {
+            let from_s = number(d.from_s);
+            if from >= self.total_steps {
+                warnings.push(format!(
+                    "disturbance[{i}].from_s = {from_s} s is not before the run's end ({} s, \
+                     simulation.duration_s): it is never applied",
+                    number(run_s)
+                ));
+            } else if until == Some(from) {
+                warnings.push(format!(
+                    "disturbance[{i}] (from_s = {from_s} s, until_s = {} s) starts and ends on \
+                     the same step of {} s (simulation.step_s; times round to the nearest): \
+                     it is never applied",
+                    number(d.until_s.unwrap_or(d.from_s)),
+                    number(self.step_s)
+                ));
+            }
+        }
+        warnings
+    }
+
     /// The scheduled events with the steps they fall on (as `events` applies them), in
     /// time order, each marked with whether the run has reached it.
     fn events_so_far(&self) -> Vec<RunEvent> {
         let file = &self.scenario.file;
-        let mut scheduled = Vec::new();
+        let mut scheduled: Vec<(String, String, u64)> = Vec::new();
         if let (Some(f), Some(step)) = (&file.rotor_failure, self.failure_step) {
             let what = format!("rotor {} fails", f.rotor);
-            scheduled.push(("rotor_failure.at_s", what, step));
+            scheduled.push(("rotor_failure.at_s".into(), what, step));
         }
         if let (Some(p), Some((attach, release))) = (&file.payload, self.payload_steps) {
             let grasp = format!("payload ({} kg) grasped", number(p.mass_kg));
-            scheduled.push(("payload.attach_at_s", grasp, attach));
+            scheduled.push(("payload.attach_at_s".into(), grasp, attach));
             if p.release_at_s.is_some() {
-                scheduled.push(("payload.release_at_s", "payload released".into(), release));
+                let released = "payload released".into();
+                scheduled.push(("payload.release_at_s".into(), released, release));
+            }
+        }
+        let spans = self.disturbance_steps.iter().zip(&file.disturbance);
+        for (i, (&(from, until), d)) in spans.enumerate() {
+            let [fx, fy, fz] = d.force_n.map(number);
+            let torque = match d.torque_n_m.map(number) {
+                _ if d.torque_n_m == [0.0; 3] => String::new(),
+                [tx, ty, tz] => format!(", torque ({tx}, {ty}, {tz}) N·m"),
+            };
+            let what =
+                format!("disturbance {i} starts: force ({fx}, {fy}, {fz}) N{torque}, world axes");
+            scheduled.push((format!("disturbance[{i}].from_s"), what, from));
+            if let Some(until) = until {
+                let ends = format!("disturbance {i} ends");
+                scheduled.push((format!("disturbance[{i}].until_s"), ends, until));
             }
         }
         // Stable: events on the same step keep the order `events` applies them in.
         scheduled.sort_by_key(|(_, _, step)| *step);
-        let event = |(field, what, step): (&str, String, u64)| RunEvent {
-            field: field.into(),
+        let event = |(field, what, step): (String, String, u64)| RunEvent {
+            field,
             what,
             time_s: step as f64 * self.step_s,
             happened: step < self.events_applied,

@@ -4367,3 +4367,229 @@ fn an_external_wrench_is_not_counted_in_the_arms_reaction() {
         "not pushed"
     );
 }
+
+/// A disturbance's force, torque, `from_s` and `until_s`.
+type Span = ([f64; 3], [f64; 3], f64, Option<f64>);
+
+/// The `[[disturbance]]` tables of `spans`, as an override of the whole array.
+fn disturbances(spans: &[Span]) -> Value {
+    let table = |(force, torque, from, until): &Span| {
+        let mut t = toml::Table::new();
+        t.insert("force_n".into(), floats(force));
+        t.insert("torque_n_m".into(), floats(torque));
+        t.insert("from_s".into(), Value::Float(*from));
+        if let Some(until) = until {
+            t.insert("until_s".into(), Value::Float(*until));
+        }
+        Value::Table(t)
+    };
+    Value::Array(spans.iter().map(table).collect())
+}
+
+/// The bits of a simulation's state.
+fn state_bits(sim: &Simulation) -> Vec<u64> {
+    let st = sim.state();
+    (st.q.iter().chain(&st.v).chain(&st.x))
+        .map(|x| x.to_bits())
+        .collect()
+}
+
+/// A scenario's disturbances are the external wrench, set and removed at their times: the
+/// run is bit for bit the one that calls `set_external_wrench` at those steps, in every
+/// model; the log shows each from its first sample on.
+#[test]
+fn scheduled_disturbances_are_the_external_wrench_set_at_their_times_bit_for_bit() {
+    let push = ([2.0, -1.0, 0.5], [0.0, 0.1, 0.0]);
+    let wind = ([0.0, 1.0, 0.0], [0.0; 3]);
+    for (model, uav) in [
+        ("coupled", "nonlinear"),
+        ("decoupled", "nonlinear"),
+        ("decoupled", "paper"),
+        ("corrected", "nonlinear"),
+    ] {
+        let settings = |extra: &[(&str, Value)]| {
+            let mut o = vec![
+                ("simulation.model", s(model)),
+                ("simulation.uav_model", s(uav)),
+                ("simulation.duration_s", Value::Float(3.0)),
+            ];
+            o.extend_from_slice(extra);
+            scenario("pick-place", &o)
+        };
+        let spans = [
+            (push.0, push.1, 1.0, Some(1.5)),
+            (wind.0, wind.1, 2.0, None),
+        ];
+        let scheduled = settings(&[("disturbance", disturbances(&spans))]);
+        let mut by_file = Simulation::new(&scheduled).unwrap();
+        by_file.run_to_end().unwrap();
+        let mut by_hand = Simulation::new(&settings(&[])).unwrap();
+        for (steps, wrench) in [(1000, Some(push)), (500, None), (500, Some(wind))] {
+            by_hand.step_n(steps).unwrap();
+            by_hand.set_external_wrench(wrench).unwrap();
+        }
+        by_hand.run_to_end().unwrap();
+        assert_eq!(state_bits(&by_file), state_bits(&by_hand), "{model}/{uav}");
+        let log = by_file.log();
+        let at = |t: f64| {
+            log.time_s
+                .iter()
+                .position(|&x| (x - t).abs() < 1e-9)
+                .unwrap()
+        };
+        assert_eq!(log.external_force_n[at(0.99)], [0.0; 3]);
+        assert_eq!(log.external_force_n[at(1.0)], push.0, "{model}");
+        assert_eq!(log.external_torque_n_m[at(1.49)], push.1, "{model}");
+        assert_eq!(log.external_force_n[at(1.5)], [0.0; 3]);
+        assert_eq!(log.external_force_n[at(3.0)], wind.0);
+        let moved = log.position_m[at(3.0)][0] - log.position_m[0][0];
+        assert!(
+            moved.abs() > 1e-3,
+            "{model}/{uav}: the push moved the UAV {moved} m"
+        );
+    }
+}
+
+/// Disturbances at the same step add up, in the file's order after the one set.
+#[test]
+fn overlapping_disturbances_and_a_set_wrench_add_up() {
+    let (a, b, c) = ([1.0, 0.25, 0.0], [0.5, 0.0, -0.125], [0.0, 2.0, 0.0]);
+    let spans = [
+        (a, [0.0, 0.0, 0.3], 0.0, None),
+        (b, [0.0; 3], 0.5, Some(1.0)),
+    ];
+    let sc = scenario(
+        "hover",
+        &[
+            ("simulation.duration_s", Value::Float(1.0)),
+            ("disturbance", disturbances(&spans)),
+        ],
+    );
+    let mut sim = Simulation::new(&sc).unwrap();
+    sim.set_external_wrench(Some((c, [0.0; 3]))).unwrap();
+    sim.run_to_end().unwrap();
+    let log = sim.log();
+    let sum = |xs: &[[f64; 3]]| {
+        xs.iter()
+            .fold([0.0; 3], |s, x| [s[0] + x[0], s[1] + x[1], s[2] + x[2]])
+    };
+    // Sample 0 was taken before the wrench was set; sample 1 (0.01 s) has a and c.
+    assert_eq!(log.external_force_n[0], a);
+    assert_eq!(log.external_force_n[1], sum(&[c, a]));
+    assert_eq!(log.external_force_n[50], sum(&[c, a, b]));
+    assert_eq!(log.external_torque_n_m[50], [0.0, 0.0, 0.3]);
+    // The last sample (1 s) is the wrench over the last step, b included.
+    assert_eq!(*log.external_force_n.last().unwrap(), sum(&[c, a, b]));
+}
+
+/// Each bad `[[disturbance]]` is refused, named by its index and field with the value.
+#[test]
+fn bad_disturbances_are_refused_by_field() {
+    let refused = |span: Span| {
+        let good = ([1.0, 0.0, 0.0], [0.0; 3], 0.0, None);
+        let sc = scenario("hover", &[("disturbance", disturbances(&[good, span]))]);
+        Simulation::new(&sc).err().unwrap().to_string()
+    };
+    let e = refused(([0.0, f64::NAN, 0.0], [0.0; 3], 0.0, None));
+    assert!(
+        e.contains("disturbance[1].force_n[1] = NaN: must be finite"),
+        "{e}"
+    );
+    let e = refused(([0.0; 3], [0.0, 0.0, f64::INFINITY], 0.0, None));
+    assert!(
+        e.contains("disturbance[1].torque_n_m[2] = inf: must be finite"),
+        "{e}"
+    );
+    let e = refused(([0.0; 3], [0.0; 3], -1.0, None));
+    assert!(
+        e.contains("disturbance[1].from_s = -1: must be a finite time ≥ 0 s"),
+        "{e}"
+    );
+    let e = refused(([0.0; 3], [0.0; 3], 2.0, Some(2.0)));
+    assert!(
+        e.contains("disturbance[1].until_s = 2: not after its start (disturbance[1].from_s = 2 s)"),
+        "{e}"
+    );
+    let e = refused(([0.0; 3], [0.0; 3], 2.0, Some(f64::NAN)));
+    assert!(e.contains("disturbance[1].until_s = NaN"), "{e}");
+    let sc = scenario("hover", &[]);
+    let unknown = [(
+        "disturbance".to_string(),
+        toml_value("[{ force_n = [1.0, 0.0, 0.0], at_s = 1.0 }]"),
+    )];
+    let e = sc.with_overrides(&unknown).unwrap_err().to_string();
+    assert!(
+        e.contains("unknown field `at_s`") && e.contains("from_s"),
+        "{e}"
+    );
+    // A dotted key does not reach into the array.
+    let sc = scenario(
+        "hover",
+        &[("disturbance", toml_value("[{ force_n = [1.0, 0.0, 0.0] }]"))],
+    );
+    let into = [("disturbance.0.from_s".to_string(), Value::Float(1.0))];
+    let e = sc.with_overrides(&into).unwrap_err().to_string();
+    assert!(
+        e.contains("'disturbance' is [{") && e.contains("an array is set whole"),
+        "{e}"
+    );
+}
+
+/// The TOML value written as `text`.
+fn toml_value(text: &str) -> Value {
+    toml::from_str::<toml::Table>(&format!("x = {text}")).unwrap()["x"].clone()
+}
+
+/// A disturbance the run never applies is warned of, and listed as an event that did not
+/// happen; one it applies is listed as happened.
+#[test]
+fn disturbances_out_of_the_run_are_warned_of_and_listed_as_events() {
+    let spans = [
+        ([1.0, 0.0, 0.0], [0.0; 3], 0.5, Some(0.6)),
+        ([0.0, 1.0, 0.0], [0.0; 3], 2.0, None),
+        ([0.0, 0.0, 1.0], [0.0; 3], 0.7, Some(0.7004)),
+    ];
+    let sc = scenario(
+        "hover",
+        &[
+            ("simulation.duration_s", Value::Float(1.0)),
+            ("disturbance", disturbances(&spans)),
+        ],
+    );
+    let (summary, log) = run(&sc);
+    let warned = |text: &str| summary.warnings.iter().any(|w| w.contains(text));
+    assert!(
+        warned("disturbance[1].from_s = 2 s is not before the run's end (1 s, simulation.duration_s): it is never applied"),
+        "{:?}",
+        summary.warnings
+    );
+    assert!(
+        warned(
+            "disturbance[2] (from_s = 0.7 s, until_s = 0.7004 s) starts and ends on the same step"
+        ),
+        "{:?}",
+        summary.warnings
+    );
+    assert!(!warned("disturbance[0]"), "{:?}", summary.warnings);
+    let events: Vec<_> = (summary.events.iter())
+        .map(|e| (e.field.as_str(), (e.time_s * 1e9).round() / 1e9, e.happened))
+        .collect();
+    assert_eq!(
+        events,
+        [
+            ("disturbance[0].from_s", 0.5, true),
+            ("disturbance[0].until_s", 0.6, true),
+            ("disturbance[2].from_s", 0.7, true),
+            ("disturbance[2].until_s", 0.7, true),
+            ("disturbance[1].from_s", 2.0, false),
+        ]
+    );
+    assert_eq!(
+        summary.events[0].what,
+        "disturbance 0 starts: force (1, 0, 0) N, world axes"
+    );
+    assert!(log
+        .external_force_n
+        .iter()
+        .all(|f| f[1] == 0.0 && f[2] == 0.0));
+}
