@@ -102,6 +102,24 @@ impl PidConfig {
         self.sample_period_s.unwrap_or(DEFAULT_SAMPLE_PERIOD_S)
     }
 
+    /// The largest magnitude of the closed-loop poles of this PID, continuous and with
+    /// its derivative unfiltered, on the double integrator `J ẍ = u` (rad/s): of the roots
+    /// of `J s³ + kd s² + kp s + ki`. `None` for a `J` that is not positive and finite,
+    /// or gains the eigenvalue iteration does not settle on (not finite).
+    pub fn fastest_pole_on(&self, inertia: f64) -> Option<f64> {
+        if !(inertia > 0.0 && inertia.is_finite()) {
+            return None;
+        }
+        let [a, b, c] = [self.kd, self.kp, self.ki].map(|k| k / inertia);
+        if ![a, b, c].iter().all(|x| x.is_finite()) {
+            return None;
+        }
+        let companion = nalgebra::Matrix3::new(-a, -b, -c, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0);
+        let schur = nalgebra::linalg::Schur::try_new(companion, f64::EPSILON, 1000)?;
+        let poles = schur.complex_eigenvalues();
+        poles.iter().map(|z| z.norm()).reduce(f64::max)
+    }
+
     /// Checks every field; `name` prefixes the field in errors (e.g. `roll` gives
     /// `roll.kp`).
     pub fn validate(&self, name: &str) -> Result<(), ControlError> {
@@ -340,6 +358,23 @@ impl SampleClock {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Gains on `J = 2` whose closed loop has the poles multiplied out by hand: the fastest
+    /// real (−10, −3 ± 4j: s³ + 16 s² + 85 s + 250) or complex (−1, −6 ± 8j: s³ + 13 s² +
+    /// 112 s + 100), both of magnitude 10.
+    #[test]
+    fn the_fastest_pole_is_that_of_the_closed_loop_polynomial() {
+        for (kd, kp, ki) in [(16.0, 85.0, 250.0), (13.0, 112.0, 100.0)] {
+            let config = PidConfig::with_gains(2.0 * kp, 2.0 * ki, 2.0 * kd, None);
+            let fastest = config.fastest_pole_on(2.0).unwrap();
+            assert!((fastest - 10.0).abs() < 1e-12, "{fastest}");
+        }
+        let config = PidConfig::with_gains(1.0, 1.0, 1.0, None);
+        assert_eq!(config.fastest_pole_on(0.0), None);
+        assert_eq!(config.fastest_pole_on(f64::NAN), None);
+        let nan = PidConfig::with_gains(f64::NAN, 1.0, 1.0, None);
+        assert_eq!(nan.fastest_pole_on(1.0), None);
+    }
 
     fn pid(config: PidConfig) -> Pid {
         Pid::new(config).unwrap()

@@ -1,7 +1,9 @@
 //! Settings that pass every check but are far from what a real aerial manipulator has,
 //! most likely written in the wrong unit (degrees for radians, millimetres for metres,
 //! grams for kilograms, milliseconds for seconds): a run goes on with them, and its
-//! summary warns of each, naming the field and the value.
+//! summary warns of each, naming the field and the value. And one more that is no slip
+//! but a run that is not what its settings say: a control rate too slow for the loops
+//! its gains place ([`slow_control`]).
 
 use super::scenario::Scenario;
 use super::simulation::number;
@@ -74,6 +76,43 @@ fn heavy_arm(scenario: &Scenario) -> Option<String> {
         format!(
             "the arm weighs {arm_kg:.3} kg, more than the UAV's {uav_kg:.3} kg (a URDF's \
              masses are in kg: were grams written?)"
+        )
+    })
+}
+
+/// A loop's fastest closed-loop pole times the control period above which the sampled
+/// controller is no longer the continuous design its gains place: its zero-order hold
+/// alone lags half a period, 14° of phase at that pole there.
+const FASTEST_POLE_PER_PERIOD: f64 = 0.5;
+
+/// The warning for a control period (`period_s`) long for the fastest of the attitude
+/// and altitude loops, each on the airframe's inertia about its axis (`model`'s first
+/// body; the altitude loop's gains are per unit mass): the arm's inertia only slows
+/// them, so the airframe's bounds their poles.
+pub(super) fn slow_control(scenario: &Scenario, model: &Model, period_s: f64) -> Option<String> {
+    let c = &scenario.file.controller;
+    let inertia = &model.bodies.first()?.inertia.inertia_com;
+    let loops = [
+        ("roll", &c.roll, inertia[(0, 0)]),
+        ("pitch", &c.pitch, inertia[(1, 1)]),
+        ("yaw", &c.yaw, inertia[(2, 2)]),
+        ("altitude", &c.altitude, 1.0),
+    ];
+    let poles = loops
+        .iter()
+        .filter_map(|(name, pid, j)| Some((*name, pid.fastest_pole_on(*j)?)));
+    let (name, pole) = poles.max_by(|a, b| a.1.total_cmp(&b.1))?;
+    let per_period = pole * period_s;
+    (per_period > FASTEST_POLE_PER_PERIOD).then(|| {
+        format!(
+            "simulation.control_rate_hz = {}: the {name} loop's fastest closed-loop pole, \
+             {pole:.1} rad/s (controller.{name}'s gains on the airframe), is {per_period:.2} \
+             per control period of {} s: a controller sampled this slowly is not the \
+             continuous design its gains place, and the run shows the sampling's lag \
+             ({:.0} Hz or more keeps that product under {FASTEST_POLE_PER_PERIOD})",
+            number(scenario.file.simulation.control_rate_hz),
+            number(period_s),
+            (pole / FASTEST_POLE_PER_PERIOD).ceil()
         )
     })
 }

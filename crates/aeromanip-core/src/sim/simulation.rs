@@ -1191,6 +1191,9 @@ impl Simulation {
             setting_warnings: [
                 super::plausibility::unit_slips(&sc, &models[0]),
                 unused_settings(&sc),
+                super::plausibility::slow_control(&sc, &models[0], control_every as f64 * step_s)
+                    .into_iter()
+                    .collect(),
             ]
             .concat(),
             carried_n: models.each_ref().map(|m| m.total_mass() * -m.gravity.z),

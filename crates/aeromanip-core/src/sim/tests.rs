@@ -4593,3 +4593,54 @@ fn disturbances_out_of_the_run_are_warned_of_and_listed_as_events() {
         .iter()
         .all(|f| f[1] == 0.0 && f[2] == 0.0));
 }
+
+/// A control rate slow for the attitude loops is warned of, naming the fastest loop, its
+/// pole on the airframe and the rate that would do; at 50 Hz (19 rad/s × 0.02 s = 0.38)
+/// nothing is said.
+#[test]
+fn a_control_rate_slow_for_the_attitude_loops_is_warned_of() {
+    let at = |rate: f64| {
+        let sc = scenario(
+            "pick-place",
+            &[
+                ("simulation.duration_s", Value::Float(0.2)),
+                ("simulation.control_rate_hz", Value::Float(rate)),
+            ],
+        );
+        let mut sim = Simulation::new(&sc).unwrap();
+        sim.run_to_end().unwrap().warnings
+    };
+    // The pitch loop on the bare airframe's I_y: the companion-matrix pole checked
+    // against the root of the cubic by Newton's method from a guess beyond it.
+    let sc = scenario("pick-place", &[]);
+    let model = Simulation::new(&sc).unwrap().visual_model().unwrap();
+    let i_y = model.bodies[0].inertia.inertia_com[(1, 1)];
+    let pitch = &sc.file.controller.pitch;
+    let (a, b, c) = (pitch.kd / i_y, pitch.kp / i_y, pitch.ki / i_y);
+    let mut s = -100.0;
+    for _ in 0..100 {
+        s -= (((s + a) * s + b) * s + c) / ((3.0 * s + 2.0 * a) * s + b);
+    }
+    let expected = format!("the pitch loop's fastest closed-loop pole, {:.1} rad/s", -s);
+    let warned = at(25.0);
+    let slow: Vec<_> = warned
+        .iter()
+        .filter(|w| w.contains("control_rate_hz"))
+        .collect();
+    assert_eq!(slow.len(), 1, "{warned:?}");
+    assert!(
+        slow[0].starts_with("simulation.control_rate_hz = 25: ") && slow[0].contains(&expected),
+        "{} against {expected}",
+        slow[0]
+    );
+    assert!(
+        slow[0].contains("per control period of 0.04 s"),
+        "{}",
+        slow[0]
+    );
+    let quiet = at(50.0);
+    assert!(
+        !quiet.iter().any(|w| w.contains("control_rate_hz")),
+        "{quiet:?}"
+    );
+}
