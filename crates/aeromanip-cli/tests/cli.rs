@@ -721,7 +721,7 @@ fn inspect_summarises_a_log_and_a_log_cut_short() {
     let o = aeromanip(&["inspect", "run.mcap"], &dir);
     assert!(o.status.success(), "{}", stderr(&o));
     let text = String::from_utf8_lossy(&o.stdout);
-    // 0.5 s at the shipped 100 Hz log rate: samples 0 to 50, on 7 per-sample channels.
+    // 0.5 s at the shipped 100 Hz log rate: samples 0 to 50, on 8 per-sample channels.
     for needle in [
         "scenario = hover",
         "model_kind = coupled",

@@ -467,7 +467,7 @@ impl PyRunResult {
 
     /// External force on the UAV from each sample on, world axes (N), shape (n, 3): the
     /// scenario's disturbances active then plus the one `Simulator.set_external_wrench`
-    /// set; zero without one.
+    /// set (which shows from the sample after the call); zero without one.
     #[getter]
     fn external_force_n<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         rows(py, &self.log().external_force_n)
@@ -1017,7 +1017,9 @@ impl PySimulator {
     /// step on, until changed: `force_n` (N) and `torque_n_m` (N·m, zeros when left out),
     /// each shape (3,), world axes, at the origin of the airframe's frame (the bare
     /// S1000's centre of mass), constant over each step, in every model. `None` for both removes
-    /// it. `ValueError` for a wrong shape or an entry that is not finite.
+    /// it; the scenario's `[[disturbance]]`s act besides it, added to it, and stay. The log
+    /// (`external_force_n`) shows it from the next sample on. `ValueError` for a wrong shape
+    /// or an entry that is not finite.
     #[pyo3(signature = (force_n, torque_n_m=None))]
     fn set_external_wrench(
         &self,

@@ -58,8 +58,9 @@ pub struct SimLog {
     /// Torque the arm exerts on the UAV about its CoM, body axes (N·m), as the force.
     pub reaction_torque_n_m: Vec<[f64; 3]>,
     /// External force on the UAV from the sample on, world axes (N): the scenario's
-    /// disturbances active then plus the one set by `Simulation::set_external_wrench`;
-    /// zero without one. At the run's last sample, the one over its last step.
+    /// disturbances active then plus the one set by `Simulation::set_external_wrench`
+    /// (set between steps, it shows from the next sample); zero without one. At the
+    /// run's last sample, the one over its last step.
     pub external_force_n: Vec<[f64; 3]>,
     /// External torque with that force, world axes (N·m), at the airframe's origin.
     pub external_torque_n_m: Vec<[f64; 3]>,

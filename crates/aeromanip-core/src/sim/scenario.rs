@@ -303,7 +303,8 @@ fn default_true() -> bool {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct DisturbanceSettings {
-    /// Force, world axes (N).
+    /// Force, world axes (N). Default zero.
+    #[serde(default)]
     pub force_n: [f64; 3],
     /// Torque, world axes (N·m). Default zero.
     #[serde(default)]
@@ -504,7 +505,8 @@ impl ScenarioFile {
         }
         toml::from_str(text).map_err(|e| ScenarioError::Parse {
             source_name: source_name.into(),
-            message: match misplaced_key_hint(e.message()) {
+            message: match misplaced_key_hint(e.message()).or_else(|| single_header_hint(&e, text))
+            {
                 Some(hint) => format!("{e}{hint}"),
                 None => e.to_string(),
             },
@@ -677,12 +679,34 @@ fn misplaced_key_hint(message: &str) -> Option<String> {
     ))
 }
 
+/// For a `[name]` header where an array of tables is expected (`[[disturbance]]`): serde
+/// says only "invalid type: map, expected a sequence".
+fn single_header_hint(e: &toml::de::Error, text: &str) -> Option<String> {
+    let header = text.get(e.span()?)?;
+    let single = header.starts_with('[') && !header.starts_with("[[");
+    (single
+        && e.message()
+            .contains("invalid type: map, expected a sequence"))
+    .then(|| {
+        let name = header.trim_matches(|c| c == '[' || c == ']');
+        format!(
+            "({name} is an array of tables: write its header with double brackets, \
+             [[{name}]], once per entry)"
+        )
+    })
+}
+
 /// serde's message for an override that does not fit, with toml's word for a name
 /// given as something else ("invalid type: unit variant, expected string only", said to
 /// `simulation.model = 3`) put plainly.
 fn override_reason(message: &str, value: &toml::Value) -> String {
     if message.contains("unit variant, expected string only") {
         return format!("expected a name (a string in quotes), got {value}");
+    }
+    if message.contains("invalid type: map, expected a sequence") {
+        return "expected an array here, got a table ([…]; an array of tables is given whole, \
+                as [{ … }, …], replacing the file's: no dotted key reaches into it)"
+            .into();
     }
     // "expected struct SimulationSettings": a Rust type's name says nothing to a user.
     if message.contains("expected struct ") {

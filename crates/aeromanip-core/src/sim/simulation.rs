@@ -453,9 +453,8 @@ pub struct Simulation {
     log_every: u64,
     payload_steps: Option<(u64, u64)>,
     failure_step: Option<u64>,
-    /// The steps `[from, until)` of the scenario's `[[disturbance]]`s, in the file's order
-    /// (`until` none: to the end of the run).
-    disturbance_steps: Vec<(u64, Option<u64>)>,
+    /// The scenario's `[[disturbance]]`s, in the file's order.
+    disturbances: Vec<Disturbance>,
     /// The wrench set by [`Simulation::set_external_wrench`] (world axes), while set; the
     /// plant feels it plus the disturbances active at the step.
     set_wrench_W: Option<Force>,
@@ -558,6 +557,36 @@ fn limit_tolerance(lower: f64, upper: f64) -> f64 {
 /// The wrench of a force and a torque, as `[x, y, z]` each.
 fn wrench_of(force: [f64; 3], torque: [f64; 3]) -> Force {
     Force::new(Vector3::from(torque), Vector3::from(force))
+}
+
+/// A scenario's `[[disturbance]]` as the run applies it: over the steps `from..until`.
+#[derive(Clone, Debug)]
+struct Disturbance {
+    from: u64,
+    /// None: to the end of the run.
+    until: Option<u64>,
+    /// World axes.
+    wrench_W: Force,
+}
+
+impl Disturbance {
+    /// `d` on steps of `step_s`: its times rounded to the nearest step, as every event's.
+    fn of(d: &super::scenario::DisturbanceSettings, step_s: f64) -> Self {
+        Self {
+            from: step_of(d.from_s, step_s),
+            until: d.until_s.map(|t| step_of(t, step_s)),
+            wrench_W: wrench_of(d.force_n, d.torque_n_m),
+        }
+    }
+
+    fn acts_at(&self, step: u64) -> bool {
+        step >= self.from && self.until.is_none_or(|until| step < until)
+    }
+
+    /// Whether it starts and ends on the same step (times closer than half a step).
+    fn is_empty(&self) -> bool {
+        self.until == Some(self.from)
+    }
 }
 
 /// The entries of an external wrench ([`Simulation::set_external_wrench`]), for messages.
@@ -778,7 +807,7 @@ fn check_disturbances(sc: &Scenario) -> Result<(), SimError> {
                 return Err(invalid(
                     sc,
                     format!(
-                        "disturbance[{i}].until_s = {until}: not after its start \
+                        "disturbance[{i}].until_s = {until} s: not after its start \
                          (disturbance[{i}].from_s = {from} s)"
                     ),
                 ));
@@ -1178,13 +1207,8 @@ impl Simulation {
             log_every,
             payload_steps,
             failure_step: file.rotor_failure.as_ref().map(|f| step_of(f.at_s, step_s)),
-            disturbance_steps: (file.disturbance.iter())
-                .map(|d| {
-                    (
-                        step_of(d.from_s, step_s),
-                        d.until_s.map(|t| step_of(t, step_s)),
-                    )
-                })
+            disturbances: (file.disturbance.iter())
+                .map(|d| Disturbance::of(d, step_s))
                 .collect(),
             set_wrench_W: None,
             informed_allocator,
@@ -1660,9 +1684,13 @@ impl Simulation {
     /// Applies the wrench `force_torque` from outside (wind, a push, a tether) to the UAV
     /// body from the next step on, until changed: `[f_x, f_y, f_z]` (N) and `[τ_x, τ_y,
     /// τ_z]` (N·m), world axes, at the origin of the airframe's frame (the bare S1000's
-    /// centre of mass), as a constant over each step; `None` removes it. In every model
-    /// (the decoupled ones apply it to their UAV equations; the arm's stage A does not
-    /// feel it). Refused for an entry that is not finite, or once the run has diverged.
+    /// centre of mass), as a constant over each step; `None` removes it. The scenario's
+    /// `[[disturbance]]`s act besides it, added to it; `None` leaves them be. In every
+    /// model (the decoupled ones apply it to their UAV equations; the arm's stage A does
+    /// not feel it). Like every input set between steps, the log shows it from the next
+    /// sample on: one taken at this step was taken before it (a disturbance, applied
+    /// with the step's events, shows at its first step's sample). Refused for an entry
+    /// that is not finite, or once the run has diverged.
     pub fn set_external_wrench(
         &mut self,
         force_torque: Option<([f64; 3], [f64; 3])>,
@@ -1684,12 +1712,10 @@ impl Simulation {
     /// ([`Simulation::set_external_wrench`]) plus the scenario's disturbances active at
     /// it, in the file's order. None where neither is.
     fn update_external_wrench(&mut self) {
-        let step = self.step;
-        let active = (self.disturbance_steps.iter())
-            .zip(&self.scenario.file.disturbance)
-            .filter(|((from, until), _)| step >= *from && until.is_none_or(|u| step < u))
-            .map(|(_, d)| wrench_of(d.force_n, d.torque_n_m));
-        let wrench = active.fold(self.set_wrench_W, |sum, w| Some(sum.map_or(w, |s| s + w)));
+        let active = (self.disturbances.iter()).filter(|d| d.acts_at(self.step));
+        let wrench = active.fold(self.set_wrench_W, |sum, d| {
+            Some(sum.map_or(d.wrench_W, |s| s + d.wrench_W))
+        });
         match &mut self.plant {
             Plant::Coupled(p) => p.external_wrench_W = wrench,
             Plant::UavOnly(p) => p.external_wrench_W = wrench,
@@ -1963,7 +1989,8 @@ impl Simulation {
         Ok(())
     }
 
-    /// Applies the events due at the current step: payload grasp/release, rotor failure.
+    /// Applies the events due at the current step: payload grasp/release, rotor failure,
+    /// the disturbances' starts and ends.
     fn events(&mut self) -> Result<(), SimError> {
         if self.events_applied > self.step {
             return Ok(()); // applied when the step before ended
@@ -1978,7 +2005,7 @@ impl Simulation {
         if Some(self.step) == self.failure_step {
             self.fail_rotor()?;
         }
-        if !self.disturbance_steps.is_empty() {
+        if !self.disturbances.is_empty() {
             self.update_external_wrench();
         }
         self.events_applied = self.step + 1;
@@ -2265,14 +2292,25 @@ impl Simulation {
         let grasp = (self.payload_steps.zip(file.payload.as_ref())).map(|((attach, _), p)| {
             (
                 attach,
-                "payload.attach_at_s",
+                "payload.attach_at_s".to_string(),
                 p.attach_at_s,
                 "the payload is never grasped",
             )
         });
         let failure = (self.failure_step.zip(file.rotor_failure.as_ref()))
-            .map(|(step, f)| (step, "rotor_failure.at_s", f.at_s, "no rotor fails"));
-        for (step, field, at_s, what) in grasp.into_iter().chain(failure) {
+            .map(|(step, f)| (step, "rotor_failure.at_s".into(), f.at_s, "no rotor fails"));
+        let never = "it is never applied";
+        let disturbances =
+            (self.disturbances.iter().zip(&file.disturbance).enumerate()).map(|(i, (d, set))| {
+                (
+                    d.from,
+                    format!("disturbance[{i}].from_s"),
+                    set.from_s,
+                    never,
+                )
+            });
+        let scheduled = grasp.into_iter().chain(failure).chain(disturbances);
+        for (step, field, at_s, what) in scheduled {
             if step >= self.total_steps {
                 warnings.push(format!(
                     "{field} = {} s is not before the run's end ({} s, \
@@ -2282,7 +2320,7 @@ impl Simulation {
                 ));
             }
         }
-        warnings.extend(self.disturbance_warnings());
+        warnings.extend(self.empty_disturbance_warnings());
         let mut cut_short = false;
         if let Some(traj) = &self.trajectory {
             let planned_s = self.total_steps as f64 * self.step_s;
@@ -2773,34 +2811,24 @@ impl Simulation {
         }
     }
 
-    /// The scenario's disturbances this run never applies: one that starts at or after
-    /// its end, or that ends on the step it starts on.
-    fn disturbance_warnings(&self) -> Vec<String> {
-        let run_s = self.total_steps as f64 * self.step_s;
+    /// The scenario's disturbances that start and end on the same step: never applied.
+    fn empty_disturbance_warnings(&self) -> Vec<String> {
         let spans = self
-            .disturbance_steps
+            .disturbances
             .iter()
             .zip(&self.scenario.file.disturbance);
-        let mut warnings = Vec::new();
-        for (i, (&(from, until), d)) in spans.enumerate() {
-            let from_s = number(d.from_s);
-            if from >= self.total_steps {
-                warnings.push(format!(
-                    "disturbance[{i}].from_s = {from_s} s is not before the run's end ({} s, \
-                     simulation.duration_s): it is never applied",
-                    number(run_s)
-                ));
-            } else if until == Some(from) {
-                warnings.push(format!(
-                    "disturbance[{i}] (from_s = {from_s} s, until_s = {} s) starts and ends on \
-                     the same step of {} s (simulation.step_s; times round to the nearest): \
-                     it is never applied",
-                    number(d.until_s.unwrap_or(d.from_s)),
-                    number(self.step_s)
-                ));
-            }
-        }
-        warnings
+        let empty = spans.enumerate().filter(|(_, (d, _))| d.is_empty());
+        let warning = |(i, (_, set)): (usize, (_, &super::scenario::DisturbanceSettings))| {
+            format!(
+                "disturbance[{i}] (from_s = {} s, until_s = {} s) starts and ends on the same \
+                 step of {} s (simulation.step_s; times round to the nearest): it is never \
+                 applied",
+                number(set.from_s),
+                set.until_s.map_or(String::new(), number),
+                number(self.step_s)
+            )
+        };
+        empty.map(warning).collect()
     }
 
     /// The scheduled events with the steps they fall on (as `events` applies them), in
@@ -2820,8 +2848,9 @@ impl Simulation {
                 scheduled.push(("payload.release_at_s".into(), released, release));
             }
         }
-        let spans = self.disturbance_steps.iter().zip(&file.disturbance);
-        for (i, (&(from, until), d)) in spans.enumerate() {
+        // One that starts and ends on the same step is not applied: no event.
+        let spans = self.disturbances.iter().zip(&file.disturbance).enumerate();
+        for (i, (span, d)) in spans.filter(|(_, (span, _))| !span.is_empty()) {
             let [fx, fy, fz] = d.force_n.map(number);
             let torque = match d.torque_n_m.map(number) {
                 _ if d.torque_n_m == [0.0; 3] => String::new(),
@@ -2829,8 +2858,8 @@ impl Simulation {
             };
             let what =
                 format!("disturbance {i} starts: force ({fx}, {fy}, {fz}) N{torque}, world axes");
-            scheduled.push((format!("disturbance[{i}].from_s"), what, from));
-            if let Some(until) = until {
+            scheduled.push((format!("disturbance[{i}].from_s"), what, span.from));
+            if let Some(until) = span.until {
                 let ends = format!("disturbance {i} ends");
                 scheduled.push((format!("disturbance[{i}].until_s"), ends, until));
             }

@@ -4386,6 +4386,32 @@ fn disturbances(spans: &[Span]) -> Value {
     Value::Array(spans.iter().map(table).collect())
 }
 
+/// The bits of a log's time series (all but the allocation's).
+fn log_bits(log: &SimLog) -> Vec<u64> {
+    let rows = [
+        &log.position_m,
+        &log.velocity_m_s,
+        &log.attitude_rad,
+        &log.angular_velocity_rad_s,
+        &log.reaction_force_n,
+        &log.reaction_torque_n_m,
+        &log.external_force_n,
+        &log.external_torque_n_m,
+    ];
+    let columns = [
+        &log.time_s,
+        &log.joint_position_rad,
+        &log.joint_velocity_rad_s,
+        &log.joint_torque_n_m,
+        &log.rotor_speed_rad_s,
+        &log.rotor_thrust_n,
+    ];
+    let values = rows.iter().flat_map(|r| r.as_flattened());
+    let values = values.chain(columns.into_iter().flatten());
+    let values = values.chain(log.control_u.as_flattened());
+    values.map(|x| x.to_bits()).collect()
+}
+
 /// The bits of a simulation's state.
 fn state_bits(sim: &Simulation) -> Vec<u64> {
     let st = sim.state();
@@ -4442,6 +4468,11 @@ fn scheduled_disturbances_are_the_external_wrench_set_at_their_times_bit_for_bit
         assert_eq!(log.external_torque_n_m[at(1.49)], push.1, "{model}");
         assert_eq!(log.external_force_n[at(1.5)], [0.0; 3]);
         assert_eq!(log.external_force_n[at(3.0)], wind.0);
+        // Set between steps, the wrench shows from the next sample: the one at 1 s was
+        // taken before it.
+        let hand = by_hand.log();
+        assert_eq!(hand.external_force_n[at(1.0)], [0.0; 3]);
+        assert_eq!(hand.external_force_n[at(1.01)], push.0);
         let moved = log.position_m[at(3.0)][0] - log.position_m[0][0];
         assert!(
             moved.abs() > 1e-3,
@@ -4473,7 +4504,7 @@ fn overlapping_disturbances_and_a_set_wrench_add_up() {
         xs.iter()
             .fold([0.0; 3], |s, x| [s[0] + x[0], s[1] + x[1], s[2] + x[2]])
     };
-    // Sample 0 was taken before the wrench was set; sample 1 (0.01 s) has a and c.
+    // Sample 0, taken when the simulation was built, is before the wrench was set.
     assert_eq!(log.external_force_n[0], a);
     assert_eq!(log.external_force_n[1], sum(&[c, a]));
     assert_eq!(log.external_force_n[50], sum(&[c, a, b]));
@@ -4507,7 +4538,9 @@ fn bad_disturbances_are_refused_by_field() {
     );
     let e = refused(([0.0; 3], [0.0; 3], 2.0, Some(2.0)));
     assert!(
-        e.contains("disturbance[1].until_s = 2: not after its start (disturbance[1].from_s = 2 s)"),
+        e.contains(
+            "disturbance[1].until_s = 2 s: not after its start (disturbance[1].from_s = 2 s)"
+        ),
         "{e}"
     );
     let e = refused(([0.0; 3], [0.0; 3], 2.0, Some(f64::NAN)));
@@ -4579,8 +4612,7 @@ fn disturbances_out_of_the_run_are_warned_of_and_listed_as_events() {
         [
             ("disturbance[0].from_s", 0.5, true),
             ("disturbance[0].until_s", 0.6, true),
-            ("disturbance[2].from_s", 0.7, true),
-            ("disturbance[2].until_s", 0.7, true),
+            // disturbance[2], never applied, is no event.
             ("disturbance[1].from_s", 2.0, false),
         ]
     );
@@ -4643,4 +4675,61 @@ fn a_control_rate_slow_for_the_attitude_loops_is_warned_of() {
         !quiet.iter().any(|w| w.contains("control_rate_hz")),
         "{quiet:?}"
     );
+}
+
+/// A simulation cloned mid-gust, and one replayed from the inputs of a run with both a
+/// scheduled and a set wrench, go on bit for bit as the original.
+#[test]
+fn a_run_with_disturbances_clones_and_replays_bit_for_bit() {
+    let spans = [([0.0, 2.0, 0.0], [0.0, 0.0, 0.1], 0.3, Some(0.8))];
+    let sc = scenario(
+        "pick-place",
+        &[
+            ("simulation.duration_s", Value::Float(1.2)),
+            ("disturbance", disturbances(&spans)),
+        ],
+    );
+    let mut sim = Simulation::new(&sc).unwrap();
+    sim.step_n(500).unwrap();
+    sim.set_external_wrench(Some(([1.0, 0.0, 0.0], [0.0; 3])))
+        .unwrap();
+    sim.step_n(100).unwrap();
+    let mut twin = sim.clone();
+    sim.run_to_end().unwrap();
+    twin.run_to_end().unwrap();
+    assert_eq!(state_bits(&twin), state_bits(&sim));
+    assert_eq!(log_bits(twin.log()), log_bits(sim.log()));
+    let again = Simulation::replayed(&sc, sim.inputs(), sim.step_count(), false).unwrap();
+    assert_eq!(state_bits(&again), state_bits(&sim));
+    assert_eq!(log_bits(again.log()), log_bits(sim.log()));
+}
+
+/// `[disturbance]` written with single brackets, or a table given for the array, says
+/// what to write.
+#[test]
+fn a_disturbance_written_as_a_table_says_it_is_an_array_of_tables() {
+    let dir = std::env::temp_dir().join("aeromanip-single-header");
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("single.toml");
+    let text = "name = \"x\"\nvehicle = \"shipped:vehicles/s1000.toml\"\n[simulation]\n\
+                duration_s = 1.0\n[disturbance]\nforce_n = [1.0, 0.0, 0.0]\n";
+    std::fs::write(&path, text).unwrap();
+    let e = load_error(&path);
+    assert!(
+        e.contains("(disturbance is an array of tables: write its header with double brackets, [[disturbance]], once per entry)"),
+        "{e}"
+    );
+    let table = [(
+        "disturbance".to_string(),
+        toml_value("{ force_n = [1.0, 0.0, 0.0] }"),
+    )];
+    let e = scenario("hover", &[])
+        .with_overrides(&table)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("expected an array here, got a table"), "{e}");
+    // A torque alone needs no force.
+    let torque = toml_value("[{ torque_n_m = [0.0, 0.0, 0.5] }]");
+    let sc = scenario("hover", &[("disturbance", torque)]);
+    assert_eq!(sc.file.disturbance[0].force_n, [0.0; 3]);
 }
