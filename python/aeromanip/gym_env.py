@@ -36,7 +36,14 @@ uniformly from ``payload_range_kg`` with ``self.np_random`` (scenarios with a pa
 section only, such as ``pick-place``); ``reset(options={"payload_kg": m})`` fixes it.
 With ``initial_tilt_deg=t`` each episode also starts tilted: roll and pitch drawn
 uniformly from ``[-t, t]`` degrees (the scenario's ``initial.attitude_deg``), a
-disturbance for the policy to recover from.
+disturbance for the policy to recover from. With ``wind_range_n=w`` each episode has a
+steady horizontal wind: a force on the UAV (world axes, at the airframe's origin, as
+``Simulator.set_external_wrench`` applies it) of magnitude drawn uniformly from
+``[0, w]`` N and heading uniformly from ``[0, 2π)``, for the whole episode (on top of the
+scenario's own ``[[disturbance]]``s); ``reset(options={"wind_n": [f_x, f_y]})`` fixes
+it. The observation does not include it: the policy has to infer it. The draws come in
+this order (payload, tilt, wind), each only where enabled, so a seed gives the same
+payload and tilt with or without wind.
 """
 
 from __future__ import annotations
@@ -118,6 +125,8 @@ class AerialManipulationEnv(gymnasium.Env):
             hover speed (``action="rotor_speeds"``).
         payload_range_kg: ``(low, high)`` of the payload mass drawn at each reset (kg).
         initial_tilt_deg: largest roll and pitch drawn at each reset (deg, 0: level).
+        wind_range_n: largest steady horizontal wind force drawn at each reset (N, 0:
+            none).
         action_cost: weight of ``|a|²`` in the reward.
         max_position_error_m: distance from the hover point that ends the episode (m).
         termination_penalty: reward given once when the episode terminates early.
@@ -142,6 +151,7 @@ class AerialManipulationEnv(gymnasium.Env):
         max_speed_change: float = 0.1,
         payload_range_kg: Tuple[float, float] = (0.0, 0.3),
         initial_tilt_deg: float = 0.0,
+        wind_range_n: float = 0.0,
         action_cost: float = 0.01,
         max_position_error_m: float = 2.0,
         termination_penalty: float = 10.0,
@@ -182,6 +192,7 @@ class AerialManipulationEnv(gymnasium.Env):
                 f"initial_tilt_deg must satisfy 0 <= tilt < limits.max_tilt_deg = {max_tilt}, got {initial_tilt_deg}"
             )
         self.initial_tilt_deg = tilt
+        self.wind_range_n = _checked("wind_range_n", wind_range_n)
         self._base_attitude_deg = list(settings["initial"].get("attitude_deg") or [0.0, 0.0, 0.0])
         self.payload_range_kg = (low, high)
         self.max_setpoint_offset_m = _checked("max_setpoint_offset_m", max_setpoint_offset_m, positive=True)
@@ -203,6 +214,7 @@ class AerialManipulationEnv(gymnasium.Env):
         self._hover_speeds_rad_s = self._sim.rotor_speed_rad_s
         self.payload_kg = 0.0
         self.initial_attitude_deg = list(self._base_attitude_deg)
+        self.wind_n = [0.0, 0.0]
         self._ended = False
 
     # ---- gymnasium API ------------------------------------------------------------------
@@ -212,9 +224,9 @@ class AerialManipulationEnv(gymnasium.Env):
     ) -> Tuple[np.ndarray, dict[str, Any]]:
         super().reset(seed=seed)
         options = options or {}
-        unknown = sorted(set(options) - {"payload_kg"})
+        unknown = sorted(set(options) - {"payload_kg", "wind_n"})
         if unknown:
-            raise ValueError(f"reset options {unknown} are not known; the one known is 'payload_kg'")
+            raise ValueError(f"reset options {unknown} are not known; those known are 'payload_kg', 'wind_n'")
         if "payload_kg" in options:
             payload = float(options["payload_kg"])
         elif self._has_payload:
@@ -231,10 +243,14 @@ class AerialManipulationEnv(gymnasium.Env):
             roll, pitch = self.np_random.uniform(-self.initial_tilt_deg, self.initial_tilt_deg, size=2)
             attitude[:2] = [float(roll), float(pitch)]
             changes["initial.attitude_deg"] = attitude
+        wind = self._wind_n(options)
         scenario = self._base.with_overrides(overrides=changes) if changes else self._base
         self.payload_kg = payload
         self.initial_attitude_deg = attitude
+        self.wind_n = wind
         self._sim = native.Simulator(scenario)
+        if wind != [0.0, 0.0]:
+            self._sim.set_external_wrench([wind[0], wind[1], 0.0])
         self._hover_point_m = self._sim.position_setpoint_m
         self._hover_speeds_rad_s = self._sim.rotor_speed_rad_s
         self._ended = False
@@ -271,6 +287,19 @@ class AerialManipulationEnv(gymnasium.Env):
         return None
 
     # ---- helpers ------------------------------------------------------------------------
+
+    def _wind_n(self, options: Mapping[str, Any]) -> list[float]:
+        """This episode's horizontal wind force (N): the option's, else drawn (or none)."""
+        if "wind_n" in options:
+            wind = np.asarray(options["wind_n"], dtype=np.float64)
+            if wind.shape != (2,) or not np.all(np.isfinite(wind)):
+                raise ValueError(f"reset option wind_n = {options['wind_n']!r}: expected 2 finite numbers (N)")
+            return [float(wind[0]), float(wind[1])]
+        if self.wind_range_n == 0.0:
+            return [0.0, 0.0]
+        magnitude = float(self.np_random.uniform(0.0, self.wind_range_n))
+        heading = float(self.np_random.uniform(0.0, 2.0 * math.pi))
+        return [magnitude * math.cos(heading), magnitude * math.sin(heading)]
 
     def _checked_action(self, action: Any) -> np.ndarray:
         a = np.asarray(action, dtype=np.float64)
@@ -321,6 +350,7 @@ class AerialManipulationEnv(gymnasium.Env):
             "time_s": self._sim.time_s,
             "payload_kg": self.payload_kg,
             "initial_attitude_deg": self.initial_attitude_deg,
+            "wind_n": self.wind_n,
             "setpoint_m": self._sim.position_setpoint_m,
         }
 

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
@@ -70,6 +72,34 @@ def test_resets_can_start_tilted() -> None:
     np.testing.assert_array_equal(level.reset(seed=3)[0][6:8], 0.0)
     with pytest.raises(ValueError, match="initial_tilt_deg must satisfy"):
         AerialManipulationEnv(initial_tilt_deg=85.0)
+
+
+def test_resets_can_draw_a_steady_wind_that_pushes_the_uav_downwind() -> None:
+    env = AerialManipulationEnv("hover", duration_s=2.0, wind_range_n=4.0)
+    _, info = env.reset(seed=7)
+    fx, fy = info["wind_n"]
+    assert 0.0 < math.hypot(fx, fy) <= 4.0
+    assert env.reset(seed=7)[1]["wind_n"] == [fx, fy]
+    assert env.reset(seed=8)[1]["wind_n"] != [fx, fy]
+    # Zero set-point offset: the position loop holds against it, but the UAV first gives
+    # way downwind, and its log shows the push.
+    env.reset(seed=7)
+    for _ in range(25):
+        obs, *_ = env.step(np.zeros(2))
+    error = obs[:2].astype(np.float64)
+    assert error @ np.array([fx, fy]) > 0.0, (error, (fx, fy))
+    # A fixed wind, and none: the same payload and tilt draws as without wind.
+    _, info = env.reset(seed=7, options={"wind_n": [1.0, -2.0]})
+    assert info["wind_n"] == [1.0, -2.0]
+    calm = AerialManipulationEnv("pick-place", duration_s=1.0, initial_tilt_deg=3.0)
+    windy = AerialManipulationEnv("pick-place", duration_s=1.0, initial_tilt_deg=3.0, wind_range_n=2.0)
+    a, b = calm.reset(seed=11)[1], windy.reset(seed=11)[1]
+    assert (a["payload_kg"], a["initial_attitude_deg"]) == (b["payload_kg"], b["initial_attitude_deg"])
+    assert a["wind_n"] == [0.0, 0.0] and b["wind_n"] != [0.0, 0.0]
+    with pytest.raises(ValueError, match="wind_range_n"):
+        AerialManipulationEnv(wind_range_n=-1.0)
+    with pytest.raises(ValueError, match="wind_n"):
+        env.reset(options={"wind_n": [1.0, float("nan")]})
 
 
 def test_episode_truncates_at_the_scenario_end() -> None:

@@ -664,7 +664,7 @@ def test_a_scenarios_disturbances_push_log_and_pickle() -> None:
     assert [e["field"] for e in run.summary["events"]] == ["disturbance[0].from_s", "disturbance[0].until_s"]
     back = pickle.loads(pickle.dumps(run))
     np.testing.assert_array_equal(back.external_force_n, run.external_force_n)
-    with pytest.raises(aeromanip.ScenarioError, match=r"disturbance\[0\]\.until_s = 0\.5: not after its start"):
+    with pytest.raises(aeromanip.ScenarioError, match=r"disturbance\[0\]\.until_s = 0\.5 s: not after its start"):
         aeromanip.run("hover", overrides={"disturbance": [dict(gust, until_s=0.5)]})
 
 
