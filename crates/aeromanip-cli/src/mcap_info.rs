@@ -134,7 +134,8 @@ fn scenario_record(file: &str, bytes: &[u8]) -> Result<ScenarioRecord, String> {
     if let Some(n) = record.and_then(|m| m.get("inputs_given")) {
         return Err(format!(
             "the log '{file}' is of a run given {n} input(s) besides its scenario (a Python \
-             Simulator's set-points, control inputs, rotor or joint commands): its scenario alone \
+             Simulator's set-points, control inputs, rotor or joint commands, external \
+             wrenches): its scenario alone \
              does not make it again (a pickled Simulator does)"
         ));
     }

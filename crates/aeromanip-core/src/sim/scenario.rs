@@ -618,8 +618,9 @@ fn without_tables<'a>(root: &toml::Value, tables: impl Iterator<Item = &'a str>)
 }
 
 /// Inserts `value` at dotted `key` in the table `root`, creating the tables on the way;
-/// returns the first table it created, as a dotted key. Fails when a part of the key is
-/// not a table.
+/// returns the first table it created, as a dotted key. A part may index an existing
+/// array of tables, as the summary names its entries (`disturbance[1].from_s`). Fails
+/// when a part of the key is not a table, or indexes past an array.
 fn insert_dotted(
     root: &mut toml::Value,
     key: &str,
@@ -629,36 +630,90 @@ fn insert_dotted(
     let mut node = root;
     let mut created: Option<String> = None;
     for (i, part) in parts.iter().enumerate() {
+        let path = parts[..i].join(".");
         if !node.is_table() {
-            let path = parts[..i].join(".");
-            // The pseudo-inverse allocator has no settings: `allocator.qp.*` needs the QP
-            // allocator chosen first.
-            let hint = match path.as_str() {
-                "allocator" => {
-                    " (QP settings need the QP allocator, as a table: allocator = { qp = {} }; \
-                     the CLI's --allocator qp and Python's allocator=\"qp\" choose it)"
-                }
-                _ if node.is_array() => {
-                    " (an array is set whole, by a key of its own: no \
-                     dotted key reaches into it)"
-                }
-                _ => "",
-            };
-            return Err(format!("'{path}' is {node}, not a table{hint}"));
+            return Err(not_a_table(&path, node));
         }
         let table = node.as_table_mut().expect("a table");
-        if i + 1 == parts.len() {
-            table.insert((*part).to_string(), value.clone());
+        let (name, index) = indexed(part)?;
+        let last = i + 1 == parts.len();
+        if let Some(index) = index {
+            let here = if path.is_empty() {
+                name.to_string()
+            } else {
+                format!("{path}.{name}")
+            };
+            node = array_entry(table.get_mut(name), &here, index)?;
+            if last {
+                *node = value.clone();
+            }
+            continue;
+        }
+        if last {
+            table.insert(name.to_string(), value.clone());
             break;
         }
-        if created.is_none() && !table.contains_key(*part) {
+        if created.is_none() && !table.contains_key(name) {
             created = Some(parts[..=i].join("."));
         }
         node = table
-            .entry((*part).to_string())
+            .entry(name.to_string())
             .or_insert_with(|| toml::Value::Table(Default::default()));
     }
     Ok(created)
+}
+
+/// The error of a dotted key going through `node` at `path`, which is not a table.
+fn not_a_table(path: &str, node: &toml::Value) -> String {
+    // The pseudo-inverse allocator has no settings: `allocator.qp.*` needs the QP
+    // allocator chosen first.
+    let hint = match path {
+        "allocator" => " (QP settings need the QP allocator, as a table: allocator = { qp = {} }; \
+                         the CLI's --allocator qp and Python's allocator=\"qp\" choose it)"
+            .to_string(),
+        _ if node.is_array() => format!(
+            " (an entry's field is set by its index, {path}[0].field; the array whole by \
+             '{path}' = [{{ … }}, …])"
+        ),
+        _ => String::new(),
+    };
+    format!("'{path}' is {node}, not a table{hint}")
+}
+
+/// A key's part `name` or `name[index]`.
+fn indexed(part: &str) -> Result<(&str, Option<usize>), String> {
+    let Some((name, rest)) = part.split_once('[') else {
+        return Ok((part, None));
+    };
+    let index = rest.strip_suffix(']').and_then(|i| i.parse().ok());
+    match index {
+        Some(index) if !name.is_empty() => Ok((name, Some(index))),
+        _ => Err(format!("'{part}': an index is written name[0], name[1], …")),
+    }
+}
+
+/// Entry `index` of the array `value` at dotted `path`, which must have it.
+fn array_entry<'a>(
+    value: Option<&'a mut toml::Value>,
+    path: &str,
+    index: usize,
+) -> Result<&'a mut toml::Value, String> {
+    let Some(toml::Value::Array(entries)) = value else {
+        return Err(match value {
+            None => format!(
+                "the scenario has no '{path}' to index (set it whole: '{path}' = [{{ … }}])"
+            ),
+            Some(other) => format!("'{path}' is {other}, not an array"),
+        });
+    };
+    let n = entries.len();
+    entries.get_mut(index).ok_or_else(|| match n {
+        0 => format!("'{path}' is empty: no entry {path}[{index}]"),
+        _ => format!(
+            "'{path}' has {n} entries ({path}[0] to {path}[{}]): no {path}[{index}]",
+            n - 1
+        ),
+    })
 }
 
 /// For toml's "unknown field `arm`" in a table where `arm` is a top-level key: TOML puts
@@ -704,8 +759,8 @@ fn override_reason(message: &str, value: &toml::Value) -> String {
         return format!("expected a name (a string in quotes), got {value}");
     }
     if message.contains("invalid type: map, expected a sequence") {
-        return "expected an array here, got a table ([…]; an array of tables is given whole, \
-                as [{ … }, …], replacing the file's: no dotted key reaches into it)"
+        return "expected an array here, not a table: an array of tables is set whole, as \
+                [{ … }, …], or an existing entry's field by its index, as name[0].field"
             .into();
     }
     // "expected struct SimulationSettings": a Rust type's name says nothing to a user.

@@ -814,9 +814,12 @@ fn check_disturbances(sc: &Scenario) -> Result<(), SimError> {
             }
         }
         for (name, values) in [("force_n", d.force_n), ("torque_n_m", d.torque_n_m)] {
-            if let Some((k, x)) = values.iter().enumerate().find(|(_, x)| !x.is_finite()) {
+            // A mega-newton on a vehicle of kilograms is a slip (the step would overflow).
+            let unfit = |x: &f64| !(x.is_finite() && x.abs() < 1e6);
+            if let Some((k, x)) = values.iter().enumerate().find(|(_, x)| unfit(x)) {
                 let message = format!(
-                    "disturbance[{i}].{name}[{k}] = {}: must be finite",
+                    "disturbance[{i}].{name}[{k}] = {}: must be finite and under 1e6 in \
+                     magnitude",
                     number(*x)
                 );
                 return Err(invalid(sc, message));
@@ -2320,7 +2323,7 @@ impl Simulation {
                 ));
             }
         }
-        warnings.extend(self.empty_disturbance_warnings());
+        warnings.extend(self.unseen_disturbance_warnings());
         let mut cut_short = false;
         if let Some(traj) = &self.trajectory {
             let planned_s = self.total_steps as f64 * self.step_s;
@@ -2811,24 +2814,56 @@ impl Simulation {
         }
     }
 
-    /// The scenario's disturbances that start and end on the same step: never applied.
-    fn empty_disturbance_warnings(&self) -> Vec<String> {
+    /// The scenario's disturbances a user would not see act: one that starts and ends on
+    /// the same step (never applied), one of zero force and torque (applied, and does
+    /// nothing), and one between two log samples (applied, and never logged: its impulse
+    /// shows only in the motion). One that starts after the run's end is warned of with
+    /// the other events.
+    fn unseen_disturbance_warnings(&self) -> Vec<String> {
         let spans = self
             .disturbances
             .iter()
             .zip(&self.scenario.file.disturbance);
-        let empty = spans.enumerate().filter(|(_, (d, _))| d.is_empty());
-        let warning = |(i, (_, set)): (usize, (_, &super::scenario::DisturbanceSettings))| {
-            format!(
-                "disturbance[{i}] (from_s = {} s, until_s = {} s) starts and ends on the same \
-                 step of {} s (simulation.step_s; times round to the nearest): it is never \
-                 applied",
-                number(set.from_s),
-                set.until_s.map_or(String::new(), number),
-                number(self.step_s)
-            )
-        };
-        empty.map(warning).collect()
+        let mut warnings = Vec::new();
+        for (i, (d, set)) in spans.enumerate() {
+            let span = match set.until_s {
+                Some(until) => format!(
+                    "from_s = {} s, until_s = {} s",
+                    number(set.from_s),
+                    number(until)
+                ),
+                None => format!("from_s = {} s", number(set.from_s)),
+            };
+            let why = if d.from >= self.total_steps {
+                continue;
+            } else if d.is_empty() {
+                format!(
+                    "starts and ends on the same step of {} s (simulation.step_s; times round \
+                     to the nearest): it is never applied",
+                    number(self.step_s)
+                )
+            } else if d.wrench_W == Force::zero() {
+                "has neither force nor torque: it does nothing".to_string()
+            } else if !self.logs_a_step_of(d) {
+                format!(
+                    "falls between two log samples (every {} s, simulation.log_rate_hz): the \
+                     run applies it, the log never shows it",
+                    number(self.log_every as f64 * self.step_s)
+                )
+            } else {
+                continue;
+            };
+            warnings.push(format!("disturbance[{i}] ({span}) {why}"));
+        }
+        warnings
+    }
+
+    /// Whether a log sample shows `d`: one at a step it acts on, or the run's last (which
+    /// shows the last step's wrench).
+    fn logs_a_step_of(&self, d: &Disturbance) -> bool {
+        let end = d.until.unwrap_or(self.total_steps).min(self.total_steps);
+        let first_sample = d.from.div_ceil(self.log_every) * self.log_every;
+        first_sample < end || end == self.total_steps
     }
 
     /// The scheduled events with the steps they fall on (as `events` applies them), in

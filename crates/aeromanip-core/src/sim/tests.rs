@@ -4563,7 +4563,8 @@ fn bad_disturbances_are_refused_by_field() {
     let into = [("disturbance.0.from_s".to_string(), Value::Float(1.0))];
     let e = sc.with_overrides(&into).unwrap_err().to_string();
     assert!(
-        e.contains("'disturbance' is [{") && e.contains("an array is set whole"),
+        e.contains("'disturbance' is [{")
+            && e.contains("an entry's field is set by its index, disturbance[0].field"),
         "{e}"
     );
 }
@@ -4727,9 +4728,102 @@ fn a_disturbance_written_as_a_table_says_it_is_an_array_of_tables() {
         .with_overrides(&table)
         .unwrap_err()
         .to_string();
-    assert!(e.contains("expected an array here, got a table"), "{e}");
+    assert!(e.contains("expected an array here, not a table"), "{e}");
     // A torque alone needs no force.
     let torque = toml_value("[{ torque_n_m = [0.0, 0.0, 0.5] }]");
     let sc = scenario("hover", &[("disturbance", torque)]);
     assert_eq!(sc.file.disturbance[0].force_n, [0.0; 3]);
+}
+
+/// An override may index an existing array, as the summary's events name its entries;
+/// past its end, or on a scenario without it, it says what there is.
+#[test]
+fn an_override_indexes_an_array_by_the_events_names() {
+    let two = disturbances(&[
+        ([1.0, 0.0, 0.0], [0.0; 3], 0.0, None),
+        ([0.0, 1.0, 0.0], [0.0; 3], 1.0, None),
+    ]);
+    let sc = scenario("hover", &[("disturbance", two)]);
+    let moved = [("disturbance[1].from_s".to_string(), Value::Float(3.0))];
+    let changed = sc.with_overrides(&moved).unwrap();
+    assert_eq!(changed.file.disturbance[1].from_s, 3.0);
+    assert_eq!(changed.file.disturbance[0], sc.file.disturbance[0]);
+    let whole = [(
+        "disturbance[0]".to_string(),
+        toml_value("{ torque_n_m = [0.0, 0.0, 1.0] }"),
+    )];
+    let replaced = sc.with_overrides(&whole).unwrap();
+    assert_eq!(replaced.file.disturbance[0].torque_n_m, [0.0, 0.0, 1.0]);
+    assert_eq!(replaced.file.disturbance[0].force_n, [0.0; 3]);
+    let refused = |sc: &Scenario, key: &str| {
+        let o = [(key.to_string(), Value::Float(1.0))];
+        sc.with_overrides(&o).unwrap_err().to_string()
+    };
+    let e = refused(&sc, "disturbance[2].from_s");
+    assert!(
+        e.contains(
+            "'disturbance' has 2 entries (disturbance[0] to disturbance[1]): no disturbance[2]"
+        ),
+        "{e}"
+    );
+    let e = refused(&scenario("hover", &[]), "disturbance[0].from_s");
+    assert!(
+        e.contains("the scenario has no 'disturbance' to index"),
+        "{e}"
+    );
+    let e = refused(&sc, "disturbance[x].from_s");
+    assert!(e.contains("an index is written name[0], name[1], …"), "{e}");
+    // Any array: one entry of the initial position.
+    let up = [("initial.position_m[2]".to_string(), Value::Float(12.0))];
+    let raised = scenario("hover", &[]).with_overrides(&up).unwrap();
+    assert_eq!(raised.file.initial.position_m, [0.0, 0.0, 12.0]);
+}
+
+/// A disturbance between two log samples, or of zero wrench, is warned of; a huge one
+/// is refused before the run.
+#[test]
+fn a_disturbance_the_log_cannot_show_is_warned_of() {
+    let warnings = |spans: &[Span]| {
+        let sc = scenario(
+            "hover",
+            &[
+                ("simulation.duration_s", Value::Float(1.0)),
+                ("disturbance", disturbances(spans)),
+            ],
+        );
+        run(&sc).0.warnings
+    };
+    let push = [5.0, 0.0, 0.0];
+    // Samples every 10 ms: steps 2..7 of the 0.5 s sample's interval show in none.
+    let between = warnings(&[(push, [0.0; 3], 0.502, Some(0.507))]);
+    let expected = "disturbance[0] (from_s = 0.502 s, until_s = 0.507 s) falls between two log \
+                    samples (every 0.01 s, simulation.log_rate_hz): the run applies it, the log \
+                    never shows it";
+    assert!(between.iter().any(|w| w == expected), "{between:?}");
+    // One that reaches a sample, or the run's last step, is shown.
+    for span in [(0.502, Some(0.511)), (0.995, None), (0.995, Some(2.0))] {
+        let seen = warnings(&[(push, [0.0; 3], span.0, span.1)]);
+        assert!(
+            !seen.iter().any(|w| w.contains("disturbance")),
+            "{span:?}: {seen:?}"
+        );
+    }
+    let zero = warnings(&[([0.0; 3], [0.0; 3], 0.2, None)]);
+    assert!(
+        zero.iter().any(|w| w
+            == "disturbance[0] (from_s = 0.2 s) has neither force nor torque: it does nothing"),
+        "{zero:?}"
+    );
+    let huge = scenario(
+        "hover",
+        &[(
+            "disturbance",
+            disturbances(&[([1e300, 0.0, 0.0], [0.0; 3], 1.0, None)]),
+        )],
+    );
+    let e = Simulation::new(&huge).err().unwrap().to_string();
+    assert!(
+        e.contains("disturbance[0].force_n[0] = 1e300: must be finite and under 1e6 in magnitude"),
+        "{e}"
+    );
 }
