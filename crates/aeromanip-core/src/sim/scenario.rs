@@ -315,6 +315,28 @@ pub struct DisturbanceSettings {
     /// When it ends (s); none: it lasts to the end of the run.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub until_s: Option<f64>,
+    /// How it varies over its span. Default constant.
+    #[serde(default, skip_serializing_if = "DisturbanceShape::is_constant")]
+    pub shape: DisturbanceShape,
+}
+
+/// The time course of a [`DisturbanceSettings`] over its span, as a factor on its wrench.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum DisturbanceShape {
+    /// The whole wrench from start to end (a step up and down).
+    #[default]
+    Constant,
+    /// The discrete gust of the airworthiness codes: `½ (1 − cos(2π (t − from) / (until −
+    /// from)))`, rising from zero to the whole wrench at the span's middle and back;
+    /// needs `until_s`. Its impulse is half the constant one's.
+    OneMinusCosine,
+}
+
+impl DisturbanceShape {
+    fn is_constant(&self) -> bool {
+        *self == DisturbanceShape::Constant
+    }
 }
 
 /// When a run counts as diverged.

@@ -11,8 +11,8 @@ use super::measurement::{
 use super::replay::{Input, TimedInput};
 use super::rotors::RotorBank;
 use super::scenario::{
-    changed_fields, default_mount, ArmDriveKind, InitialState, ModelKind, Scenario, ScenarioError,
-    UavModelKind,
+    changed_fields, default_mount, ArmDriveKind, DisturbanceShape, InitialState, ModelKind,
+    Scenario, ScenarioError, UavModelKind,
 };
 use super::stage_a::StageA;
 use super::uav_only::{ArmLoad, CompositeArm, UavEquations, UavOnlyPlant};
@@ -565,8 +565,9 @@ struct Disturbance {
     from: u64,
     /// None: to the end of the run.
     until: Option<u64>,
-    /// World axes.
+    /// World axes; its peak, for a shape that varies.
     wrench_W: Force,
+    shape: DisturbanceShape,
 }
 
 impl Disturbance {
@@ -576,6 +577,24 @@ impl Disturbance {
             from: step_of(d.from_s, step_s),
             until: d.until_s.map(|t| step_of(t, step_s)),
             wrench_W: wrench_of(d.force_n, d.torque_n_m),
+            shape: d.shape,
+        }
+    }
+
+    /// Its wrench over `step`, where it acts: constant over the step, the shape's factor
+    /// at the step's middle (a 1 − cos gust's samples then sum to half its span exactly).
+    fn wrench_at(&self, step: u64) -> Option<Force> {
+        if !self.acts_at(step) {
+            return None;
+        }
+        match (self.shape, self.until) {
+            (DisturbanceShape::OneMinusCosine, Some(until)) => {
+                let phase = (step - self.from) as f64 + 0.5;
+                let span = (until - self.from) as f64;
+                let factor = 0.5 * (1.0 - (std::f64::consts::TAU * phase / span).cos());
+                Some(self.wrench_W * factor)
+            }
+            _ => Some(self.wrench_W),
         }
     }
 
@@ -800,6 +819,15 @@ fn check_time(sc: &Scenario, field: &str, t: f64) -> Result<(), SimError> {
 fn check_disturbances(sc: &Scenario) -> Result<(), SimError> {
     for (i, d) in sc.file.disturbance.iter().enumerate() {
         check_time(sc, &format!("disturbance[{i}].from_s"), d.from_s)?;
+        if d.shape == DisturbanceShape::OneMinusCosine && d.until_s.is_none() {
+            return Err(invalid(
+                sc,
+                format!(
+                    "disturbance[{i}].shape = \"one_minus_cosine\" needs until_s: the gust \
+                     rises and falls back between from_s and until_s"
+                ),
+            ));
+        }
         if let Some(until) = d.until_s {
             check_time(sc, &format!("disturbance[{i}].until_s"), until)?;
             if until <= d.from_s {
@@ -1715,10 +1743,8 @@ impl Simulation {
     /// ([`Simulation::set_external_wrench`]) plus the scenario's disturbances active at
     /// it, in the file's order. None where neither is.
     fn update_external_wrench(&mut self) {
-        let active = (self.disturbances.iter()).filter(|d| d.acts_at(self.step));
-        let wrench = active.fold(self.set_wrench_W, |sum, d| {
-            Some(sum.map_or(d.wrench_W, |s| s + d.wrench_W))
-        });
+        let active = (self.disturbances.iter()).filter_map(|d| d.wrench_at(self.step));
+        let wrench = active.fold(self.set_wrench_W, |sum, w| Some(sum.map_or(w, |s| s + w)));
         match &mut self.plant {
             Plant::Coupled(p) => p.external_wrench_W = wrench,
             Plant::UavOnly(p) => p.external_wrench_W = wrench,
@@ -2891,8 +2917,17 @@ impl Simulation {
                 _ if d.torque_n_m == [0.0; 3] => String::new(),
                 [tx, ty, tz] => format!(", torque ({tx}, {ty}, {tz}) N·m"),
             };
-            let what =
-                format!("disturbance {i} starts: force ({fx}, {fy}, {fz}) N{torque}, world axes");
+            let what = match d.shape {
+                DisturbanceShape::Constant => {
+                    format!(
+                        "disturbance {i} starts: force ({fx}, {fy}, {fz}) N{torque}, world axes"
+                    )
+                }
+                DisturbanceShape::OneMinusCosine => format!(
+                    "disturbance {i} starts: a 1 − cos gust to force ({fx}, {fy}, {fz}) \
+                     N{torque} at its middle, world axes"
+                ),
+            };
             scheduled.push((format!("disturbance[{i}].from_s"), what, span.from));
             if let Some(until) = span.until {
                 let ends = format!("disturbance {i} ends");

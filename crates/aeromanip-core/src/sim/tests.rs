@@ -4827,3 +4827,58 @@ fn a_disturbance_the_log_cannot_show_is_warned_of() {
         "{e}"
     );
 }
+
+/// A 1 − cos gust on the hovering UAV at its centre of mass, the position loop open: the
+/// velocity it leaves is its impulse over the mass, F T / (2 m) (the midpoint samples of
+/// a whole cosine period sum to zero), and the log shows it rising to F at the middle.
+#[test]
+fn a_one_minus_cosine_gust_gives_half_the_constant_impulse() {
+    let (force, from, until) = (4.0, 1.0, 1.5);
+    let mut gust = toml::Table::new();
+    gust.insert("force_n".into(), floats(&[force, 0.0, 0.0]));
+    gust.insert("from_s".into(), Value::Float(from));
+    gust.insert("until_s".into(), Value::Float(until));
+    gust.insert("shape".into(), s("one_minus_cosine"));
+    let sc = scenario(
+        "hover",
+        &[
+            ("simulation.duration_s", Value::Float(2.0)),
+            (
+                "disturbance",
+                Value::Array(vec![Value::Table(gust.clone())]),
+            ),
+        ],
+    );
+    let mass = sc.body_urdf.total_mass();
+    let (summary, log) = run(&sc);
+    let expected = force * (until - from) / (2.0 * mass);
+    let v = summary.final_velocity_m_s[0];
+    assert!(
+        (v / expected - 1.0).abs() < 1e-6,
+        "{v} against F T / 2m = {expected}"
+    );
+    let at = |t: f64| {
+        log.time_s
+            .iter()
+            .position(|&x| (x - t).abs() < 1e-9)
+            .unwrap()
+    };
+    let peak = log.external_force_n[at(1.25)][0];
+    assert!((peak / force - 1.0).abs() < 1e-4, "{peak}");
+    assert!(log.external_force_n[at(1.0)][0] < 1e-4 * force);
+    assert_eq!(log.external_force_n[at(1.5)], [0.0; 3]);
+    assert!(summary.events[0]
+        .what
+        .contains("a 1 − cos gust to force (4, 0, 0) N at its middle"));
+    // It needs an end.
+    gust.remove("until_s");
+    let open = scenario(
+        "hover",
+        &[("disturbance", Value::Array(vec![Value::Table(gust)]))],
+    );
+    let e = Simulation::new(&open).err().unwrap().to_string();
+    assert!(
+        e.contains("disturbance[0].shape = \"one_minus_cosine\" needs until_s"),
+        "{e}"
+    );
+}
