@@ -193,6 +193,8 @@ class AerialManipulationEnv(gymnasium.Env):
             )
         self.initial_tilt_deg = tilt
         self.wind_range_n = _checked("wind_range_n", wind_range_n)
+        if self.wind_range_n >= 1e6:
+            raise ValueError(f"wind_range_n = {wind_range_n!r}: must be under 1e6 N (as every external force)")
         self._base_attitude_deg = list(settings["initial"].get("attitude_deg") or [0.0, 0.0, 0.0])
         self.payload_range_kg = (low, high)
         self.max_setpoint_offset_m = _checked("max_setpoint_offset_m", max_setpoint_offset_m, positive=True)
@@ -349,8 +351,8 @@ class AerialManipulationEnv(gymnasium.Env):
         return {
             "time_s": self._sim.time_s,
             "payload_kg": self.payload_kg,
-            "initial_attitude_deg": self.initial_attitude_deg,
-            "wind_n": self.wind_n,
+            "initial_attitude_deg": list(self.initial_attitude_deg),
+            "wind_n": list(self.wind_n),
             "setpoint_m": self._sim.position_setpoint_m,
         }
 

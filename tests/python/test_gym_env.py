@@ -98,6 +98,13 @@ def test_resets_can_draw_a_steady_wind_that_pushes_the_uav_downwind() -> None:
     assert a["wind_n"] == [0.0, 0.0] and b["wind_n"] != [0.0, 0.0]
     with pytest.raises(ValueError, match="wind_range_n"):
         AerialManipulationEnv(wind_range_n=-1.0)
+    with pytest.raises(ValueError, match="under 1e6"):
+        AerialManipulationEnv(wind_range_n=1e7)
+    with pytest.raises(ValueError, match="under 1e6"):
+        env.reset(options={"wind_n": [1e300, 0.0]})
+    # What info hands out is a copy.
+    info["wind_n"][0] = 99.0
+    assert env.wind_n == [1.0, -2.0]
     with pytest.raises(ValueError, match="wind_n"):
         env.reset(options={"wind_n": [1.0, float("nan")]})
 
@@ -208,11 +215,12 @@ def test_a_step_after_the_end_asks_for_a_reset() -> None:
 def test_an_env_pickles_mid_episode() -> None:
     import pickle
 
-    env = AerialManipulationEnv(duration_s=2.0)
+    env = AerialManipulationEnv(duration_s=2.0, wind_range_n=3.0)
     env.reset(seed=5)
     for _ in range(10):
         env.step(np.array([0.3, -0.2]))
     twin = pickle.loads(pickle.dumps(env))
+    assert twin.wind_n == env.wind_n != [0.0, 0.0]
     for _ in range(10):
         a, b = env.step(np.array([-0.1, 0.4])), twin.step(np.array([-0.1, 0.4]))
         np.testing.assert_array_equal(a[0], b[0])

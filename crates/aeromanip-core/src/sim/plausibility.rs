@@ -6,7 +6,7 @@
 //! its gains place ([`slow_control`]).
 
 use super::scenario::Scenario;
-use super::simulation::number;
+use super::simulation::{number, rate_of_steps};
 use crate::model::{JointKind, Model};
 use std::f64::consts::TAU;
 
@@ -85,11 +85,16 @@ fn heavy_arm(scenario: &Scenario) -> Option<String> {
 /// alone lags half a period, 14° of phase at that pole there.
 const FASTEST_POLE_PER_PERIOD: f64 = 0.5;
 
-/// The warning for a control period (`period_s`) long for the fastest of the attitude
-/// and altitude loops, each on the airframe's inertia about its axis (`model`'s first
-/// body; the altitude loop's gains are per unit mass): the arm's inertia only slows
-/// them, so the airframe's bounds their poles.
-pub(super) fn slow_control(scenario: &Scenario, model: &Model, period_s: f64) -> Option<String> {
+/// The warning for a control period (`control_steps` steps of `step_s`) long for the
+/// fastest of the attitude and altitude loops, each on the airframe's inertia about its
+/// axis (`model`'s first body; the altitude loop's gains are per unit mass): the arm's
+/// inertia only slows them, so the airframe's bounds their poles.
+pub(super) fn slow_control(
+    scenario: &Scenario,
+    model: &Model,
+    control_steps: u64,
+    step_s: f64,
+) -> Option<String> {
     let c = &scenario.file.controller;
     let inertia = &model.bodies.first()?.inertia.inertia_com;
     let loops = [
@@ -102,17 +107,38 @@ pub(super) fn slow_control(scenario: &Scenario, model: &Model, period_s: f64) ->
         .iter()
         .filter_map(|(name, pid, j)| Some((*name, pid.fastest_pole_on(*j)?)));
     let (name, pole) = poles.max_by(|a, b| a.1.total_cmp(&b.1))?;
+    let period_s = control_steps as f64 * step_s;
     let per_period = pole * period_s;
+    let on = match name {
+        "altitude" => "per unit mass",
+        _ => "on the airframe's inertia",
+    };
     (per_period > FASTEST_POLE_PER_PERIOD).then(|| {
         format!(
             "simulation.control_rate_hz = {}: the {name} loop's fastest closed-loop pole, \
-             {pole:.1} rad/s (controller.{name}'s gains on the airframe), is {per_period:.2} \
-             per control period of {} s: a controller sampled this slowly is not the \
-             continuous design its gains place, and the run shows the sampling's lag \
-             ({:.0} Hz or more keeps that product under {FASTEST_POLE_PER_PERIOD})",
+             {pole:.1} rad/s (controller.{name}'s gains {on}), is {per_period:.2} per control \
+             period of {} s: a controller sampled this slowly is not the continuous design \
+             its gains place, and the run shows the sampling's lag ({})",
             number(scenario.file.simulation.control_rate_hz),
             number(period_s),
-            (pole / FASTEST_POLE_PER_PERIOD).ceil()
+            fast_enough(pole, step_s)
         )
     })
+}
+
+/// The slowest control rate of whole steps of `step_s` that keeps `pole` × period under
+/// [`FASTEST_POLE_PER_PERIOD`], as advice.
+fn fast_enough(pole: f64, step_s: f64) -> String {
+    let steps = (FASTEST_POLE_PER_PERIOD / (pole * step_s)).floor();
+    if steps < 1.0 {
+        return format!(
+            "even one step a sample is too long: a shorter simulation.step_s than {} s is \
+             needed",
+            number(step_s)
+        );
+    }
+    format!(
+        "{} or faster keeps that product under {FASTEST_POLE_PER_PERIOD}",
+        rate_of_steps(steps, step_s)
+    )
 }

@@ -329,7 +329,8 @@ pub enum DisturbanceShape {
     Constant,
     /// The discrete gust of the airworthiness codes: `½ (1 − cos(2π (t − from) / (until −
     /// from)))`, rising from zero to the whole wrench at the span's middle and back;
-    /// needs `until_s`. Its impulse is half the constant one's.
+    /// needs `until_s`, two steps or more after `from_s`. Its impulse is half the
+    /// constant one's.
     OneMinusCosine,
 }
 
@@ -693,24 +694,40 @@ fn not_a_table(path: &str, node: &toml::Value) -> String {
         "allocator" => " (QP settings need the QP allocator, as a table: allocator = { qp = {} }; \
                          the CLI's --allocator qp and Python's allocator=\"qp\" choose it)"
             .to_string(),
-        _ if node.is_array() => format!(
-            " (an entry's field is set by its index, {path}[0].field; the array whole by \
-             '{path}' = [{{ … }}, …])"
-        ),
+        _ if node.is_array() => {
+            let of_tables = node
+                .as_array()
+                .and_then(|a| a.first())
+                .is_some_and(|e| e.is_table());
+            match of_tables {
+                true => format!(
+                    " (an entry's field is set by its index, {path}[0].field; the array whole \
+                     by '{path}' = [{{ … }}, …])"
+                ),
+                false => format!(
+                    " (an entry is set by its index, {path}[0]; the array whole by \
+                     '{path}' = [ … ])"
+                ),
+            }
+        }
         _ => String::new(),
     };
     format!("'{path}' is {node}, not a table{hint}")
 }
 
-/// A key's part `name` or `name[index]`.
+/// A key's part `name` or `name[index]`: one index, of decimal digits alone.
 fn indexed(part: &str) -> Result<(&str, Option<usize>), String> {
     let Some((name, rest)) = part.split_once('[') else {
         return Ok((part, None));
     };
-    let index = rest.strip_suffix(']').and_then(|i| i.parse().ok());
-    match index {
-        Some(index) if !name.is_empty() => Ok((name, Some(index))),
-        _ => Err(format!("'{part}': an index is written name[0], name[1], …")),
+    let digits =
+        (rest.strip_suffix(']')).filter(|i| !i.is_empty() && i.bytes().all(|b| b.is_ascii_digit()));
+    let plain_name = !name.is_empty() && !name.contains(char::is_whitespace);
+    match digits.map(str::parse) {
+        Some(Ok(index)) if plain_name => Ok((name, Some(index))),
+        _ => Err(format!(
+            "'{part}': an index is written name[0], name[1], … (one index a part, no spaces)"
+        )),
     }
 }
 
@@ -722,9 +739,9 @@ fn array_entry<'a>(
 ) -> Result<&'a mut toml::Value, String> {
     let Some(toml::Value::Array(entries)) = value else {
         return Err(match value {
-            None => format!(
-                "the scenario has no '{path}' to index (set it whole: '{path}' = [{{ … }}])"
-            ),
+            None => {
+                format!("the scenario has no '{path}' to index (set it whole: '{path}' = [ … ])")
+            }
             Some(other) => format!("'{path}' is {other}, not an array"),
         });
     };

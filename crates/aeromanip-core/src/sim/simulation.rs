@@ -608,6 +608,15 @@ impl Disturbance {
     }
 }
 
+/// The largest magnitude of an external wrench's entry (N, N·m): a mega-newton on a
+/// vehicle of kilograms is a slip, and the steps would overflow to NaN far from its cause.
+const LARGEST_WRENCH_ENTRY: f64 = 1e6;
+
+/// Whether `x` may be an external wrench's entry.
+fn fits_a_wrench(x: f64) -> bool {
+    x.is_finite() && x.abs() < LARGEST_WRENCH_ENTRY
+}
+
 /// The entries of an external wrench ([`Simulation::set_external_wrench`]), for messages.
 const EXTERNAL_WRENCH_ENTRIES: [&str; 6] = [
     "force x (N)",
@@ -695,18 +704,21 @@ fn check_motor_lags(sc: &Scenario, step_s: f64) -> Result<(), SimError> {
 
 /// Steps per sample of the rate `rate_hz` given by `field`: its period must be a whole
 /// number of steps of `step_s`.
+/// The rate of a sample every `k` steps of `step_s`, to seven digits, and its steps
+/// (`40 Hz (25 steps)`): typed back, it passes [`steps_per`] (to 1 ppm).
+pub(super) fn rate_of_steps(k: f64, step_s: f64) -> String {
+    let steps = if k == 1.0 {
+        "1 step".to_string()
+    } else {
+        format!("{k} steps")
+    };
+    format!("{} Hz ({steps})", number(seven_digits(1.0 / (k * step_s))))
+}
+
 fn steps_per(scenario: &Scenario, field: &str, rate_hz: f64, step_s: f64) -> Result<u64, SimError> {
     let period_s = 1.0 / rate_hz;
     let n = (period_s / step_s).round();
-    // A rate of `k` steps a sample, to seven digits: typed back, it passes (to 1 ppm).
-    let rate = |k: f64| {
-        let steps = if k == 1.0 {
-            "1 step"
-        } else {
-            &format!("{k} steps")
-        };
-        format!("{} Hz ({steps})", number(seven_digits(1.0 / (k * step_s))))
-    };
+    let rate = |k: f64| rate_of_steps(k, step_s);
     if period_s < step_s * (1.0 - 1e-6) {
         return Err(invalid(
             scenario,
@@ -788,7 +800,7 @@ fn check_times_and_limits(sc: &Scenario, step_s: f64) -> Result<(), SimError> {
             }
         }
     }
-    check_disturbances(sc)?;
+    check_disturbances(sc, step_s)?;
     let limit = |field: &str, x: f64| match x > 0.0 {
         true => Ok(()),
         false => Err(invalid(
@@ -814,20 +826,12 @@ fn check_time(sc: &Scenario, field: &str, t: f64) -> Result<(), SimError> {
     }
 }
 
-/// Each `[[disturbance]]` starts at a time ≥ 0, ends after it (if it ends), and has
-/// finite entries.
-fn check_disturbances(sc: &Scenario) -> Result<(), SimError> {
+/// Each `[[disturbance]]` starts at a time ≥ 0, ends after it (if it ends), has finite
+/// entries of a plausible size, and a gust's span is at least two steps of `step_s`.
+fn check_disturbances(sc: &Scenario, step_s: f64) -> Result<(), SimError> {
     for (i, d) in sc.file.disturbance.iter().enumerate() {
         check_time(sc, &format!("disturbance[{i}].from_s"), d.from_s)?;
-        if d.shape == DisturbanceShape::OneMinusCosine && d.until_s.is_none() {
-            return Err(invalid(
-                sc,
-                format!(
-                    "disturbance[{i}].shape = \"one_minus_cosine\" needs until_s: the gust \
-                     rises and falls back between from_s and until_s"
-                ),
-            ));
-        }
+        check_gust(sc, i, d, step_s)?;
         if let Some(until) = d.until_s {
             check_time(sc, &format!("disturbance[{i}].until_s"), until)?;
             if until <= d.from_s {
@@ -842,9 +846,7 @@ fn check_disturbances(sc: &Scenario) -> Result<(), SimError> {
             }
         }
         for (name, values) in [("force_n", d.force_n), ("torque_n_m", d.torque_n_m)] {
-            // A mega-newton on a vehicle of kilograms is a slip (the step would overflow).
-            let unfit = |x: &f64| !(x.is_finite() && x.abs() < 1e6);
-            if let Some((k, x)) = values.iter().enumerate().find(|(_, x)| unfit(x)) {
+            if let Some((k, x)) = values.iter().enumerate().find(|(_, x)| !fits_a_wrench(**x)) {
                 let message = format!(
                     "disturbance[{i}].{name}[{k}] = {}: must be finite and under 1e6 in \
                      magnitude",
@@ -855,6 +857,43 @@ fn check_disturbances(sc: &Scenario) -> Result<(), SimError> {
         }
     }
     Ok(())
+}
+
+/// A 1 − cos gust has an end, and two steps or more to rise and fall in (over one step
+/// it would be the whole wrench: the constant's impulse, not half of it).
+fn check_gust(
+    sc: &Scenario,
+    i: usize,
+    d: &super::scenario::DisturbanceSettings,
+    step_s: f64,
+) -> Result<(), SimError> {
+    if d.shape != DisturbanceShape::OneMinusCosine {
+        return Ok(());
+    }
+    let Some(until) = d.until_s else {
+        return Err(invalid(
+            sc,
+            format!(
+                "disturbance[{i}].shape = \"one_minus_cosine\" needs until_s: the gust rises \
+                 and falls back between from_s and until_s"
+            ),
+        ));
+    };
+    let steps = step_of(until, step_s).saturating_sub(step_of(d.from_s, step_s));
+    if steps >= 2 || until <= d.from_s {
+        return Ok(()); // an end before the start is refused by its own message
+    }
+    Err(invalid(
+        sc,
+        format!(
+            "disturbance[{i}] (shape = \"one_minus_cosine\", from_s = {} s, until_s = {} s) \
+             spans {steps} step(s) of {} s (simulation.step_s): a gust needs 2 or more to \
+             rise and fall in",
+            number(d.from_s),
+            number(until),
+            number(step_s)
+        ),
+    ))
 }
 
 /// Arm settings on a scenario without an arm, which were accepted and did nothing.
@@ -1246,7 +1285,7 @@ impl Simulation {
             setting_warnings: [
                 super::plausibility::unit_slips(&sc, &models[0]),
                 unused_settings(&sc),
-                super::plausibility::slow_control(&sc, &models[0], control_every as f64 * step_s)
+                super::plausibility::slow_control(&sc, &models[0], control_every, step_s)
                     .into_iter()
                     .collect(),
             ]
@@ -1729,8 +1768,11 @@ impl Simulation {
         self.check_running()?;
         if let Some((force, torque)) = &force_torque {
             let entries = force.iter().chain(torque).zip(EXTERNAL_WRENCH_ENTRIES);
-            if let Some((x, name)) = entries.into_iter().find(|(x, _)| !x.is_finite()) {
-                return Err(format!("external wrench {name} = {x}: must be finite"));
+            if let Some((x, name)) = entries.into_iter().find(|(x, _)| !fits_a_wrench(**x)) {
+                return Err(format!(
+                    "external wrench {name} = {}: must be finite and under 1e6 in magnitude",
+                    number(*x)
+                ));
             }
         }
         self.set_wrench_W = force_torque.map(|(f, t)| wrench_of(f, t));

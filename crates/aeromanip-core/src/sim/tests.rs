@@ -4294,8 +4294,12 @@ fn an_external_wrench_replays_bit_for_bit_is_removed_by_none_and_refuses_nan() {
     let e = sim.set_external_wrench(Some(([0.0, f64::NAN, 0.0], [0.0; 3])));
     assert_eq!(
         e.unwrap_err(),
-        "external wrench force y (N) = NaN: must be finite"
+        "external wrench force y (N) = NaN: must be finite and under 1e6 in magnitude"
     );
+    let e = sim.set_external_wrench(Some(([1e300, 0.0, 0.0], [0.0; 3])));
+    assert!(e
+        .unwrap_err()
+        .contains("force x (N) = 1e300: must be finite and under 1e6"));
 }
 
 /// Headed 90°, the push along world x still moves the UAV along world x (the wrench is
@@ -4671,6 +4675,17 @@ fn a_control_rate_slow_for_the_attitude_loops_is_warned_of() {
         "{}",
         slow[0]
     );
+    // The rate it names is one of whole steps, and quiet.
+    assert!(
+        slow[0].contains("(38.46154 Hz (26 steps) or faster keeps"),
+        "{}",
+        slow[0]
+    );
+    let named = at(38.46154);
+    assert!(
+        !named.iter().any(|w| w.contains("control_rate_hz")),
+        "{named:?}"
+    );
     let quiet = at(50.0);
     assert!(
         !quiet.iter().any(|w| w.contains("control_rate_hz")),
@@ -4870,7 +4885,20 @@ fn a_one_minus_cosine_gust_gives_half_the_constant_impulse() {
     assert!(summary.events[0]
         .what
         .contains("a 1 − cos gust to force (4, 0, 0) N at its middle"));
-    // It needs an end.
+    // It needs two steps or more, and an end.
+    gust.insert("until_s".into(), Value::Float(from + 0.0012));
+    let short = scenario(
+        "hover",
+        &[(
+            "disturbance",
+            Value::Array(vec![Value::Table(gust.clone())]),
+        )],
+    );
+    let e = Simulation::new(&short).err().unwrap().to_string();
+    assert!(
+        e.contains("spans 1 step(s) of 0.001 s (simulation.step_s): a gust needs 2 or more"),
+        "{e}"
+    );
     gust.remove("until_s");
     let open = scenario(
         "hover",
