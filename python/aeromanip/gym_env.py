@@ -294,8 +294,11 @@ class AerialManipulationEnv(gymnasium.Env):
         """This episode's horizontal wind force (N): the option's, else drawn (or none)."""
         if "wind_n" in options:
             wind = np.asarray(options["wind_n"], dtype=np.float64)
-            if wind.shape != (2,) or not np.all(np.isfinite(wind)):
-                raise ValueError(f"reset option wind_n = {options['wind_n']!r}: expected 2 finite numbers (N)")
+            if wind.shape != (2,) or not np.all(np.isfinite(wind) & (np.abs(wind) < 1e6)):
+                raise ValueError(
+                    f"reset option wind_n = {options['wind_n']!r}: expected 2 finite numbers (N), "
+                    f"each under 1e6 in magnitude"
+                )
             return [float(wind[0]), float(wind[1])]
         if self.wind_range_n == 0.0:
             return [0.0, 0.0]

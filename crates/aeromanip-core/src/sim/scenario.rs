@@ -624,7 +624,9 @@ impl ScenarioFile {
     }
 }
 
-/// `root` without the tables at the dotted keys `tables`.
+/// `root` without the tables at the dotted keys `tables`. Those keys never index an array
+/// (`insert_dotted` creates no table inside one: no array's entries have sub-tables), so
+/// their parts are names alone.
 fn without_tables<'a>(root: &toml::Value, tables: impl Iterator<Item = &'a str>) -> toml::Value {
     let mut out = root.clone();
     for key in tables {
