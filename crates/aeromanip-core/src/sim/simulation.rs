@@ -428,7 +428,8 @@ const THIN_THRUST_MARGIN: f64 = 1.25;
 const ROTOR_SATURATION_REMEDY: &str = "allocator = \"qp\" gives thrust, roll and pitch \
     first (yaw last), or retune the attitude and yaw loops for this vehicle (the \
     controller's defaults are tuned for the S1000, and a loop that swings at the control \
-    rate saturates the rotors)";
+    rate saturates the rotors: a control_rate_hz warning, if any, names the rate its \
+    gains need)";
 
 /// A simulation of one scenario with one model kind.
 ///
