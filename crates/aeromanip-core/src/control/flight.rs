@@ -429,7 +429,7 @@ fn wrap_angle(angle_rad: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use nalgebra::{Matrix3, Vector3};
+    use nalgebra::Vector3;
 
     const MASS_KG: f64 = 9.0;
 
@@ -445,25 +445,13 @@ mod tests {
         }
     }
 
-    /// Roots of the monic cubic s³ + a s² + b s + c (companion matrix eigenvalues).
-    fn cubic_roots(a: f64, b: f64, c: f64) -> Vec<(f64, f64)> {
-        let companion = Matrix3::new(-a, -b, -c, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0);
-        let mut roots: Vec<(f64, f64)> = companion
-            .complex_eigenvalues()
-            .iter()
-            .map(|z| (z.re, z.im.abs()))
-            .collect();
+    /// Closed-loop poles of `J s² = PID` for gains (kp, ki, kd) on inertia J, as
+    /// `(re, |im|)` in order.
+    fn poles(config: &PidConfig, inertia: f64) -> Vec<(f64, f64)> {
+        let poles = config.closed_loop_poles_on(inertia).unwrap();
+        let mut roots: Vec<(f64, f64)> = poles.iter().map(|z| (z.re, z.im.abs())).collect();
         roots.sort_by(|p, q| p.partial_cmp(q).unwrap());
         roots
-    }
-
-    /// Closed-loop poles of `J s² = PID` for gains (kp, ki, kd) on inertia J.
-    fn poles(config: &PidConfig, inertia: f64) -> Vec<(f64, f64)> {
-        cubic_roots(
-            config.kd / inertia,
-            config.kp / inertia,
-            config.ki / inertia,
-        )
     }
 
     fn assert_poles(actual: Vec<(f64, f64)>, expected: &[(f64, f64)], tolerance: f64) {

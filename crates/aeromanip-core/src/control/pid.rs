@@ -102,11 +102,11 @@ impl PidConfig {
         self.sample_period_s.unwrap_or(DEFAULT_SAMPLE_PERIOD_S)
     }
 
-    /// The largest magnitude of the closed-loop poles of this PID, continuous and with
-    /// its derivative unfiltered, on the double integrator `J ẍ = u` (rad/s): of the roots
-    /// of `J s³ + kd s² + kp s + ki`. `None` for a `J` that is not positive and finite,
-    /// or gains the eigenvalue iteration does not settle on (not finite).
-    pub fn fastest_pole_on(&self, inertia: f64) -> Option<f64> {
+    /// The closed-loop poles of this PID, continuous and with its derivative unfiltered,
+    /// on the double integrator `J ẍ = u` (rad/s): the roots of `J s³ + kd s² + kp s +
+    /// ki`, as the eigenvalues of its companion matrix. `None` for a `J` that is not
+    /// positive and finite, or gains that are not finite over it.
+    pub fn closed_loop_poles_on(&self, inertia: f64) -> Option<[nalgebra::Complex<f64>; 3]> {
         if !(inertia > 0.0 && inertia.is_finite()) {
             return None;
         }
@@ -115,8 +115,14 @@ impl PidConfig {
             return None;
         }
         let companion = nalgebra::Matrix3::new(-a, -b, -c, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0);
+        // Bounded: the iteration settles in a few sweeps on finite entries.
         let schur = nalgebra::linalg::Schur::try_new(companion, f64::EPSILON, 1000)?;
-        let poles = schur.complex_eigenvalues();
+        Some(schur.complex_eigenvalues().into())
+    }
+
+    /// The largest magnitude of [`PidConfig::closed_loop_poles_on`] (rad/s).
+    pub fn fastest_pole_on(&self, inertia: f64) -> Option<f64> {
+        let poles = self.closed_loop_poles_on(inertia)?;
         poles.iter().map(|z| z.norm()).reduce(f64::max)
     }
 

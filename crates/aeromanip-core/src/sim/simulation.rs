@@ -115,6 +115,19 @@ impl Plant {
             Plant::UavOnly(p) => &mut p.rotors,
         }
     }
+    /// The wrench from outside on the UAV (world axes), while one acts.
+    fn external_wrench_W(&self) -> Option<Force> {
+        match self {
+            Plant::Coupled(p) => p.external_wrench_W,
+            Plant::UavOnly(p) => p.external_wrench_W,
+        }
+    }
+    fn external_wrench_W_mut(&mut self) -> &mut Option<Force> {
+        match self {
+            Plant::Coupled(p) => &mut p.external_wrench_W,
+            Plant::UavOnly(p) => &mut p.external_wrench_W,
+        }
+    }
 }
 
 /// The configuration manifold of the plant.
@@ -1788,19 +1801,12 @@ impl Simulation {
     fn update_external_wrench(&mut self) {
         let active = (self.disturbances.iter()).filter_map(|d| d.wrench_at(self.step));
         let wrench = active.fold(self.set_wrench_W, |sum, w| Some(sum.map_or(w, |s| s + w)));
-        match &mut self.plant {
-            Plant::Coupled(p) => p.external_wrench_W = wrench,
-            Plant::UavOnly(p) => p.external_wrench_W = wrench,
-        }
+        *self.plant.external_wrench_W_mut() = wrench;
     }
 
     /// The external wrench on the UAV over the current step (world axes), zero without one.
     fn external_wrench_now(&self) -> Force {
-        let wrench = match &self.plant {
-            Plant::Coupled(p) => p.external_wrench_W,
-            Plant::UavOnly(p) => p.external_wrench_W,
-        };
-        wrench.unwrap_or(Force::zero())
+        self.plant.external_wrench_W().unwrap_or(Force::zero())
     }
 
     /// The set-points the controller tracks now.

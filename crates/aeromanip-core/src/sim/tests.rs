@@ -4644,8 +4644,7 @@ fn a_control_rate_slow_for_the_attitude_loops_is_warned_of() {
                 ("simulation.control_rate_hz", Value::Float(rate)),
             ],
         );
-        let mut sim = Simulation::new(&sc).unwrap();
-        sim.run_to_end().unwrap().warnings
+        run(&sc).0.warnings
     };
     // The pitch loop on the bare airframe's I_y: the companion-matrix pole checked
     // against the root of the cubic by Newton's method from a guess beyond it.
