@@ -644,7 +644,8 @@ fn without_tables<'a>(root: &toml::Value, tables: impl Iterator<Item = &'a str>)
 
 /// Inserts `value` at dotted `key` in the table `root`, creating the tables on the way;
 /// returns the first table it created, as a dotted key. A part may index an existing
-/// array of tables, as the summary names its entries (`disturbance[1].from_s`). Fails
+/// array, as the summary names its entries (`disturbance[1].from_s`,
+/// `initial.position_m[2]`). Fails
 /// when a part of the key is not a table, or indexes past an array.
 fn insert_dotted(
     root: &mut toml::Value,
