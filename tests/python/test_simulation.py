@@ -692,6 +692,17 @@ def test_the_summary_lists_the_events_and_whether_the_run_reached_them() -> None
     assert [e["happened"] for e in late.summary["events"]] == [False]
 
 
+def test_the_plan_says_before_the_run_what_it_does() -> None:
+    sim = aeromanip.Simulator("rotor-failure", duration_s=3.0, log_rate_hz=40.0, overrides={"rotor_failure.at_s": 5.0})
+    plan = sim.plan
+    assert (plan["model"], plan["allocator"], plan["steps"], plan["log_samples"]) == ("coupled", "qp", 3000, 121)
+    assert plan["events"] == [{"field": "rotor_failure.at_s", "what": "rotor 0 fails", "time_s": 5.0, "happened": False}]
+    assert plan["warnings"] == ["rotor_failure.at_s = 5 s is not before the run's end (3 s, simulation.duration_s): no rotor fails"]
+    result = sim.run()
+    assert len(result.time_s) == plan["log_samples"]
+    assert result.summary["warnings"] == plan["warnings"]
+
+
 def test_decoupled_arm_state_is_the_prescribed_motion_now() -> None:
     # A sparse log: the arm state is the time's, not the last sample's (t = 2.0 s).
     sims = {m: aeromanip.Simulator("pick-place", duration_s=3.0, model=m, log_rate_hz=1.0) for m in ("coupled", "decoupled")}

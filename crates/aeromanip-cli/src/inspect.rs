@@ -6,7 +6,7 @@ use aeromanip_core::algorithms::{center_of_mass, forward_kinematics};
 use aeromanip_core::data::Data;
 use aeromanip_core::model::{BaseKind, Joint, JointKind, Model, UrdfSource};
 use aeromanip_core::sim::assembly::coupled_model;
-use aeromanip_core::sim::{is_shipped_name, looks_like_path, Scenario};
+use aeromanip_core::sim::{is_shipped_name, looks_like_path, RunPlan, Scenario, Simulation};
 use aeromanip_core::vehicle::Vehicle;
 use serde_json::{json, Value};
 use std::fmt::Write;
@@ -171,7 +171,7 @@ pub fn inspect_text(file: &str) -> Result<Inspected, String> {
     let subject = subject(file)?;
     let file = shown(file);
     match subject {
-        Subject::Scenario(sc) => scenario_text(&sc).map(Into::into),
+        Subject::Scenario(sc) => scenario_text(&sc),
         Subject::Urdf(urdf) => urdf_text(file, &urdf.0, &urdf.1).map(Into::into),
         Subject::Vehicle(vehicle) => {
             let (airframe, problem) = match airframe_text(&vehicle, file) {
@@ -192,7 +192,7 @@ pub fn inspect_json(file: &str) -> Result<(Value, Option<String>), String> {
     let subject = subject(file)?;
     let file = shown(file);
     let value = match subject {
-        Subject::Scenario(sc) => scenario_json(&sc)?,
+        Subject::Scenario(sc) => return scenario_json(&sc),
         Subject::Urdf(urdf) => urdf_json(file, &urdf.0, &urdf.1)?,
         Subject::Vehicle(vehicle) => {
             let airframe = airframe_json(&vehicle, file);
@@ -258,18 +258,57 @@ fn urdf_json(file: &str, src: &UrdfSource, model: &Model) -> Result<Value, Strin
     Ok(value)
 }
 
-/// `inspect` of a scenario: its coupled model, then its vehicle.
-fn scenario_text(scenario: &Scenario) -> Result<String, String> {
+/// `inspect` of a scenario: its coupled model, its vehicle, then what a run of it does
+/// (or why it would be refused: the problem, after the rest is printed).
+fn scenario_text(scenario: &Scenario) -> Result<Inspected, String> {
     let model = coupled_model(scenario, 0.0).map_err(|e| e.to_string())?;
-    let mut out = model_text(
+    let mut text = model_text(
         &model,
         &format!("scenario {} ({})", scenario.file.name, scenario.source_name),
     );
-    out.push_str(&vehicle_text(&scenario.vehicle));
+    text.push_str(&vehicle_text(&scenario.vehicle));
     for line in settings_applied(scenario) {
-        out.push_str(&format!("  applied above: {line}\n"));
+        text.push_str(&format!("  applied above: {line}\n"));
     }
-    Ok(out)
+    let (plan, problem) = match Simulation::new(scenario) {
+        Ok(sim) => (plan_text(&sim.plan()), None),
+        Err(e) => (String::new(), Some(format!("a run of it is refused: {e}"))),
+    };
+    text.push_str(&plan);
+    Ok(Inspected { text, problem })
+}
+
+/// What a run of the scenario does: its model and choices, length and rates, its
+/// scheduled events and the warnings known before it runs.
+fn plan_text(plan: &RunPlan) -> String {
+    let mut out = format!(
+        "run: {} model ({} UAV), allocator {}, arm {}, compensation {}\n",
+        plan.model, plan.uav_model, plan.allocator, plan.arm_drive, plan.compensation
+    );
+    let _ = writeln!(
+        out,
+        "  {} s in {} steps of {} s; control at {} Hz, log at {} Hz ({} samples)",
+        plan.duration_s,
+        plan.steps,
+        plan.step_s,
+        plan.control_rate_hz,
+        plan.log_rate_hz,
+        plan.log_samples
+    );
+    if plan.events.is_empty() {
+        out.push_str("  no scheduled events\n");
+    }
+    for e in &plan.events {
+        let _ = writeln!(
+            out,
+            "  event at {:>9.3} s  {} ({})",
+            e.time_s, e.what, e.field
+        );
+    }
+    for warning in &plan.warnings {
+        let _ = writeln!(out, "  warning: {warning}");
+    }
+    out
 }
 
 /// The scenario's settings that changed the model or vehicle shown from what their files
@@ -465,11 +504,19 @@ fn spin_name(spin: aeromanip_core::vehicle::Spin) -> String {
     json!(spin).as_str().unwrap_or_default().to_string()
 }
 
-/// `inspect --json` of a scenario: its settings' name and source, its coupled model and
-/// its vehicle.
-fn scenario_json(scenario: &Scenario) -> Result<Value, String> {
+/// `inspect --json` of a scenario: its settings' name and source, its coupled model, its
+/// vehicle, and what a run of it does (`run`: `Simulation::plan`), or why it is refused
+/// (`run.error`, and the problem).
+fn scenario_json(scenario: &Scenario) -> Result<(Value, Option<String>), String> {
     let model = coupled_model(scenario, 0.0).map_err(|e| e.to_string())?;
-    Ok(json!({
+    let (run, problem) = match Simulation::new(scenario) {
+        Ok(sim) => (json!(sim.plan()), None),
+        Err(e) => {
+            let why = format!("a run of it is refused: {e}");
+            (json!({ "error": e.to_string() }), Some(why))
+        }
+    };
+    let value = json!({
         "kind": "scenario",
         "name": scenario.file.name,
         "source": scenario.source_name,
@@ -477,7 +524,9 @@ fn scenario_json(scenario: &Scenario) -> Result<Value, String> {
         "vehicle": vehicle_json(&scenario.vehicle),
         "arm_mass_scale": scenario.file.arm_mass_scale,
         "vehicle_overrides": scenario.file.vehicle_overrides,
-    }))
+        "run": run,
+    });
+    Ok((value, problem))
 }
 
 /// A finite number, or `null` (JSON has no infinity: an unlimited joint's limit).

@@ -68,7 +68,8 @@ enum Command {
         args: CompareArgs,
     },
     /// Prints mass, centre of mass, inertia, joints and degrees of freedom of a URDF,
-    /// a vehicle file or a scenario; or the run, scenario, time span and channels of an
+    /// a vehicle file or a scenario (and for a scenario what a run does: its length,
+    /// rates, events and warnings); or the run, scenario, time span and channels of an
     /// MCAP log.
     Inspect {
         /// A `.urdf`, a vehicle `.toml`, a scenario `.toml`, a shipped scenario name, an

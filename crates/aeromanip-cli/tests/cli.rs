@@ -668,6 +668,80 @@ fn inspect_prints_mass_joints_and_dofs() {
     }
 }
 
+/// `inspect` of a scenario says what a run of it does, as the run then does it: its
+/// choices, length and rates, its events and the warnings known before it; a scenario
+/// whose run would be refused prints what it can, then fails with the run's error.
+#[test]
+fn inspect_of_a_scenario_tells_what_its_run_does() {
+    let dir = scratch("inspect-plan");
+    let o = aeromanip(&["inspect", "rotor-failure"], &dir);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let plan = [
+        "run: coupled model (multibody UAV), allocator qp, arm none, compensation none\n",
+        "  10 s in 10000 steps of 0.001 s; control at 500 Hz, log at 100 Hz (1001 samples)\n",
+        "  event at     2.000 s  rotor 0 fails (rotor_failure.at_s)\n",
+    ]
+    .concat();
+    assert!(text.ends_with(&plan), "{text}");
+    let run = &inspected_json(&["pick-place"], &dir)["run"];
+    assert_eq!(run["steps"], 30000);
+    assert_eq!(run["log_samples"], 3001);
+    assert_eq!(run["events"], serde_json::json!([]));
+    // The run's log and summary say the same: its samples, its event.
+    let o = aeromanip(
+        &[
+            "rotor-failure",
+            "--json",
+            "--out",
+            "run.mcap",
+            "--duration",
+            "3",
+        ],
+        &dir,
+    );
+    let summary: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let planned = &inspected_json(&["rotor-failure"], &dir)["run"];
+    let mut event = planned["events"][0].clone();
+    event["happened"] = true.into();
+    assert_eq!(summary["events"][0], event);
+    let log = inspected_json(&["run.mcap"], &dir);
+    let samples = log["channels"][0]["messages"].as_u64().unwrap();
+    assert_eq!(samples, 301, "{log}");
+    // A failure after the end warns; a control rate the step cannot take is refused.
+    let shipped = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../assets/scenarios/rotor-failure.toml"
+    );
+    let file = std::fs::read_to_string(shipped)
+        .unwrap()
+        .replace("../vehicles/", "shipped:vehicles/");
+    let late = file.replace("at_s = 2.0", "at_s = 20.0");
+    assert_ne!(late, file);
+    std::fs::write(dir.join("late.toml"), late).unwrap();
+    let o = aeromanip(&["inspect", "late.toml"], &dir);
+    let text = String::from_utf8_lossy(&o.stdout);
+    let warned = "  warning: rotor_failure.at_s = 20 s is not before the run's end (10 s, \
+                  simulation.duration_s): no rotor fails\n";
+    assert!(o.status.success() && text.ends_with(warned), "{text}");
+    let rate = file.replace("control_rate_hz = 500.0", "control_rate_hz = 300.0");
+    assert_ne!(rate, file);
+    std::fs::write(dir.join("rate.toml"), rate).unwrap();
+    let o = aeromanip(&["inspect", "rate.toml"], &dir);
+    let e = refused(&o);
+    assert!(String::from_utf8_lossy(&o.stdout).contains("8 rotors"));
+    let why = "a run of it is refused: scenario 'rate.toml': simulation.control_rate_hz = 300";
+    assert!(e.contains(why), "{e}");
+    let o = aeromanip(&["inspect", "--json", "rate.toml"], &dir);
+    let value: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let error = value["run"]["error"].as_str().unwrap();
+    assert!(
+        error.contains("simulation.control_rate_hz = 300"),
+        "{error}"
+    );
+    assert_eq!(o.status.code(), Some(2));
+}
+
 /// `inspect /dev/stdin` (or `<(cat file)`): a pipe is read once, and what it holds is
 /// told by its contents, as it has no extension.
 #[test]

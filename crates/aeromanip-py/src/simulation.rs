@@ -819,6 +819,15 @@ impl PySimulator {
         summary_dict(py, &st.summary())
     }
 
+    /// What the run does, known before it runs (dict, as `aeromanip inspect --json`'s
+    /// `run`): model and choices, `duration_s`, `steps`, `control_rate_hz`,
+    /// `log_rate_hz`, `log_samples` (the whole run's log), `events` (each with whether
+    /// the run has reached it) and the `warnings` its settings and schedule give.
+    #[getter]
+    fn plan<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        serde_to_py(py, &self.lock()?.plan())
+    }
+
     /// The integrated state: `q`, `v` (multibody coordinates of the plant: the full UAV +
     /// arm for the coupled model, the UAV alone otherwise: `q = [p_WB, quaternion xyzw,
     /// joints]`, `v = [ω_B, v_B, joint rates]`), `x` (motor speeds, rad/s), `time_s` and

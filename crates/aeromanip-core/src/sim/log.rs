@@ -30,7 +30,9 @@ pub struct SimLog {
     pub step_ns: u64,
     /// Step counter of each sample.
     pub step: Vec<u64>,
-    /// Time of each sample (s), `step * step_ns / 1e9`.
+    /// Time of each sample (s), `step × step_s` (the MCAP log time is the exact integer
+    /// `step × step_ns` ns: the two can differ by rounding, `2.0020000000000002` against
+    /// `2_002_000_000`).
     pub time_s: Vec<f64>,
     /// UAV CoM position in the world `p_WB` (m).
     pub position_m: Vec<[f64; 3]>,

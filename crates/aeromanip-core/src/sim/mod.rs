@@ -23,7 +23,9 @@ pub use scenario::{
     Compensation, ModelKind, NamedAllocator, Scenario, ScenarioError, ScenarioFile, SourceFiles,
     UavModelKind,
 };
-pub use simulation::{Divergence, RunEvent, RunSummary, SimError, Simulation, UNSETTLED_SPEED_M_S};
+pub use simulation::{
+    Divergence, RunEvent, RunPlan, RunSummary, SimError, Simulation, UNSETTLED_SPEED_M_S,
+};
 
 #[cfg(test)]
 mod tests;

@@ -313,6 +313,42 @@ pub struct RunEvent {
     pub happened: bool,
 }
 
+/// What a run will do, known before it runs ([`Simulation::plan`]): the summary's
+/// choices and length, the rates, the scheduled events and the warnings of the
+/// settings and the schedule.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RunPlan {
+    /// Scenario name.
+    pub scenario: String,
+    /// Model kind, as [`RunSummary::model`].
+    pub model: String,
+    /// UAV equations, as [`RunSummary::uav_model`].
+    pub uav_model: String,
+    /// Thrust allocator, as [`RunSummary::allocator`].
+    pub allocator: String,
+    /// Arm drive, as [`RunSummary::arm_drive`].
+    pub arm_drive: String,
+    /// Compensation, as [`RunSummary::compensation`].
+    pub compensation: String,
+    /// Simulated time the run is to reach (s): its steps times the step.
+    pub duration_s: f64,
+    /// RK4 step (s).
+    pub step_s: f64,
+    /// Number of steps.
+    pub steps: u64,
+    /// Flight controller rate (Hz).
+    pub control_rate_hz: f64,
+    /// Log rate (Hz).
+    pub log_rate_hz: f64,
+    /// Samples the whole run's log holds (the initial state, one a period, the final).
+    pub log_samples: u64,
+    /// The scheduled events, in time order.
+    pub events: Vec<RunEvent>,
+    /// The warnings known before the run (settings, schedule); a run's summary adds
+    /// those of what happened.
+    pub warnings: Vec<String>,
+}
+
 /// Extremes over every step of a run (not only the logged ones), for [`RunSummary`].
 #[derive(Clone, Copy, Debug, Default)]
 struct Peaks {
@@ -2364,8 +2400,21 @@ impl Simulation {
         warnings.extend(self.stop_warning());
         warnings.extend(self.range_warning());
         warnings.extend(self.speed_warning());
+        warnings.extend(self.schedule_warnings());
+        // A run ended mid-motion is not settled: the trajectory's warning says why.
+        if !self.trajectory_cut_short() {
+            warnings.extend(self.unsettled_warning());
+        }
+        warnings
+    }
+
+    /// The warnings the schedule gives before a run: an event at or after the end, a
+    /// disturbance no log sample sees or that pushes with nothing, an arm trajectory
+    /// longer than the run.
+    fn schedule_warnings(&self) -> Vec<String> {
+        let mut warnings = Vec::new();
         // A grasp or a failure scheduled at or after the end never happens in this run.
-        let run_s = self.total_steps as f64 * self.step_s;
+        let run_s = self.planned_s();
         let file = &self.scenario.file;
         let grasp = (self.payload_steps.zip(file.payload.as_ref())).map(|((attach, _), p)| {
             (
@@ -2399,24 +2448,33 @@ impl Simulation {
             }
         }
         warnings.extend(self.unseen_disturbance_warnings());
-        let mut cut_short = false;
-        if let Some(traj) = &self.trajectory {
-            let planned_s = self.total_steps as f64 * self.step_s;
-            cut_short = traj.duration_s() > planned_s * (1.0 + 1e-12);
-            if cut_short {
-                warnings.push(format!(
-                    "the arm's trajectory lasts {} s, past the run's {} s \
-                     (simulation.duration_s): the run ends before its last segment does",
-                    number(traj.duration_s()),
-                    number(planned_s)
-                ));
-            }
-        }
-        // A run ended mid-motion is not settled: the warning above says why.
-        if !cut_short {
-            warnings.extend(self.unsettled_warning());
+        if let (true, Some(traj)) = (self.trajectory_cut_short(), &self.trajectory) {
+            warnings.push(format!(
+                "the arm's trajectory lasts {} s, past the run's {} s \
+                 (simulation.duration_s): the run ends before its last segment does",
+                number(traj.duration_s()),
+                number(run_s)
+            ));
         }
         warnings
+    }
+
+    /// The run's planned length (s): its steps, not the time reached so far.
+    fn planned_s(&self) -> f64 {
+        self.total_steps as f64 * self.step_s
+    }
+
+    /// The samples a whole run's log holds: the initial state, one each log period, and
+    /// the final state when the period does not divide the run.
+    fn planned_log_samples(&self) -> u64 {
+        let ragged_end = !self.total_steps.is_multiple_of(self.log_every);
+        1 + self.total_steps / self.log_every + u64::from(ragged_end)
+    }
+
+    /// Whether the arm's trajectory lasts past the run's end.
+    fn trajectory_cut_short(&self) -> bool {
+        let planned_s = self.planned_s();
+        (self.trajectory.as_ref()).is_some_and(|t| t.duration_s() > planned_s * (1.0 + 1e-12))
     }
 
     /// The warning of a run whose altitude loop sat at its output limits for
@@ -2839,20 +2897,9 @@ impl Simulation {
         RunSummary {
             scenario: self.scenario.file.name.clone(),
             model: self.kind.name().into(),
-            uav_model: match (self.kind, s.uav_model) {
-                (ModelKind::Coupled, _) => "multibody".into(),
-                (_, UavModelKind::Nonlinear) => "nonlinear".into(),
-                (_, UavModelKind::Paper) => "paper".into(),
-            },
-            allocator: match self.scenario.file.allocator {
-                AllocatorChoice::PseudoInverse => "pseudo_inverse".into(),
-                AllocatorChoice::Qp(_) => "qp".into(),
-            },
-            arm_drive: match (&self.trajectory, self.kind, s.arm_drive) {
-                (None, _, _) => "none".into(),
-                (Some(_), ModelKind::Coupled, ArmDriveKind::Servo) => "servo".into(),
-                (Some(_), _, _) => "prescribed".into(),
-            },
+            uav_model: self.uav_model_name().into(),
+            allocator: self.allocator_name().into(),
+            arm_drive: self.arm_drive_name().into(),
             compensation: s.compensation.name().into(),
             duration_s,
             step_s: self.step_s,
@@ -2881,7 +2928,7 @@ impl Simulation {
             } else {
                 f64::INFINITY
             },
-            events: self.events_so_far(),
+            events: self.scheduled_events(),
             diverged: (self.divergence()).map(|(time_s, reason)| Divergence {
                 time_s,
                 reason: reason.to_string(),
@@ -2941,9 +2988,60 @@ impl Simulation {
         first_sample < end || end == self.total_steps
     }
 
+    /// The summary's `uav_model`.
+    fn uav_model_name(&self) -> &'static str {
+        match (self.kind, self.scenario.file.simulation.uav_model) {
+            (ModelKind::Coupled, _) => "multibody",
+            (_, UavModelKind::Nonlinear) => "nonlinear",
+            (_, UavModelKind::Paper) => "paper",
+        }
+    }
+
+    /// The summary's `allocator`.
+    fn allocator_name(&self) -> &'static str {
+        match self.scenario.file.allocator {
+            AllocatorChoice::PseudoInverse => "pseudo_inverse",
+            AllocatorChoice::Qp(_) => "qp",
+        }
+    }
+
+    /// The summary's `arm_drive`.
+    fn arm_drive_name(&self) -> &'static str {
+        let drive = self.scenario.file.simulation.arm_drive;
+        match (&self.trajectory, self.kind, drive) {
+            (None, _, _) => "none",
+            (Some(_), ModelKind::Coupled, ArmDriveKind::Servo) => "servo",
+            (Some(_), _, _) => "prescribed",
+        }
+    }
+
+    /// What a run of this simulation will do, known before it runs: its model and
+    /// choices, its length and rates, its scheduled events (each marked with whether
+    /// the run has reached it) and the warnings its settings and schedule give
+    /// (`inspect` of a scenario prints it).
+    pub fn plan(&self) -> RunPlan {
+        let s = &self.scenario.file.simulation;
+        RunPlan {
+            scenario: self.scenario.file.name.clone(),
+            model: self.kind.name().into(),
+            uav_model: self.uav_model_name().into(),
+            allocator: self.allocator_name().into(),
+            arm_drive: self.arm_drive_name().into(),
+            compensation: s.compensation.name().into(),
+            duration_s: self.planned_s(),
+            step_s: self.step_s,
+            steps: self.total_steps,
+            control_rate_hz: s.control_rate_hz,
+            log_rate_hz: s.log_rate_hz,
+            log_samples: self.planned_log_samples(),
+            events: self.scheduled_events(),
+            warnings: [self.setting_warnings.clone(), self.schedule_warnings()].concat(),
+        }
+    }
+
     /// The scheduled events with the steps they fall on (as `events` applies them), in
     /// time order, each marked with whether the run has reached it.
-    fn events_so_far(&self) -> Vec<RunEvent> {
+    fn scheduled_events(&self) -> Vec<RunEvent> {
         let file = &self.scenario.file;
         let mut scheduled: Vec<(String, String, u64)> = Vec::new();
         if let (Some(f), Some(step)) = (&file.rotor_failure, self.failure_step) {

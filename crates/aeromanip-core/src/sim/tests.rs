@@ -475,6 +475,90 @@ fn the_summary_lists_each_event_at_its_step_and_whether_the_run_reached_it() {
     .is_empty());
 }
 
+/// A plan made before the run says what its summary then says: the choices, the length,
+/// the events (none reached yet), the log's sample count (a period that divides the run
+/// and one that does not), and the warnings known before it, which the summary repeats.
+#[test]
+fn the_plan_before_a_run_agrees_with_its_summary_and_log() {
+    let f = Value::Float;
+    for (log_rate, duration) in [(100.0, 7.0), (40.0, 7.005)] {
+        let sc = scenario(
+            "pick-place",
+            &[
+                ("payload.mass_kg", f(0.5)),
+                ("payload.release_at_s", f(9.0)),
+                ("rotor_failure.rotor", Value::Integer(3)),
+                ("rotor_failure.at_s", f(1.5)),
+                ("simulation.duration_s", f(duration)),
+                ("simulation.log_rate_hz", f(log_rate)),
+                ("allocator", s("qp")),
+            ],
+        );
+        let sim = Simulation::new(&sc).unwrap();
+        let plan = sim.plan();
+        let (summary, log) = run(&sc);
+        let choices = |p: &RunPlan| {
+            let names = [&p.model, &p.uav_model, &p.allocator, &p.arm_drive];
+            (names.map(|n| n.clone()), p.compensation.clone())
+        };
+        let summary_choices = (
+            [
+                summary.model.clone(),
+                summary.uav_model.clone(),
+                summary.allocator.clone(),
+                summary.arm_drive.clone(),
+            ],
+            summary.compensation.clone(),
+        );
+        assert_eq!(choices(&plan), summary_choices);
+        assert_eq!(plan.allocator, "qp");
+        assert_eq!(
+            (plan.duration_s, plan.step_s, plan.steps),
+            (summary.duration_s, summary.step_s, summary.steps)
+        );
+        assert_eq!((plan.control_rate_hz, plan.log_rate_hz), (500.0, log_rate));
+        assert_eq!(
+            plan.log_samples,
+            log.time_s.len() as u64,
+            "log at {log_rate} Hz"
+        );
+        let unreached = |events: &[RunEvent]| {
+            let mut events = events.to_vec();
+            events.iter_mut().for_each(|e| e.happened = false);
+            events
+        };
+        assert!(plan.events.iter().all(|e| !e.happened));
+        assert_eq!(plan.events, unreached(&summary.events));
+        assert_eq!(plan.events.len(), 3);
+        for warning in &plan.warnings {
+            assert!(summary.warnings.contains(warning), "{warning}");
+        }
+    }
+    // A schedule's warning and a setting's: a failure after the end, a slow controller.
+    let sc = scenario(
+        "rotor-failure",
+        &[
+            ("rotor_failure.at_s", f(5.0)),
+            ("simulation.duration_s", f(3.0)),
+            ("simulation.control_rate_hz", f(25.0)),
+            ("simulation.log_rate_hz", f(25.0)),
+        ],
+    );
+    let plan = Simulation::new(&sc).unwrap().plan();
+    let starts = |text: &str| plan.warnings.iter().any(|w| w.starts_with(text));
+    assert!(
+        starts("rotor_failure.at_s = 5 s is not before the run's end (3 s"),
+        "{:?}",
+        plan.warnings
+    );
+    assert!(
+        starts("simulation.control_rate_hz = 25: the pitch loop"),
+        "{:?}",
+        plan.warnings
+    );
+    assert_eq!(plan.log_samples, 76);
+}
+
 /// What no error stops but a user should know is said: a prescribed arm asking a joint
 /// for more than its effort limit (a heavy payload), a servo arm lagging at its limits,
 /// a trajectory longer than the run.
