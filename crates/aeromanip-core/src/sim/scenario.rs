@@ -645,8 +645,9 @@ fn without_tables<'a>(root: &toml::Value, tables: impl Iterator<Item = &'a str>)
 /// Inserts `value` at dotted `key` in the table `root`, creating the tables on the way;
 /// returns the first table it created, as a dotted key. A part may index an existing
 /// array, as the summary names its entries (`disturbance[1].from_s`,
-/// `initial.position_m[2]`). Fails
-/// when a part of the key is not a table, or indexes past an array.
+/// `initial.position_m[2]`); a table given for an existing table merges into it
+/// (`set_or_merge`). Fails when a part of the key is not a table, or indexes past an
+/// array.
 fn insert_dotted(
     root: &mut toml::Value,
     key: &str,
@@ -671,12 +672,16 @@ fn insert_dotted(
             };
             node = array_entry(table.get_mut(name), &here, index)?;
             if last {
-                *node = value.clone();
+                set_or_merge(node, value, &here);
             }
             continue;
         }
         if last {
-            table.insert(name.to_string(), value.clone());
+            drop_alternative(table, name);
+            match table.get_mut(name) {
+                Some(node) => set_or_merge(node, value, &parts.join(".")),
+                None => drop(table.insert(name.to_string(), value.clone())),
+            }
             break;
         }
         if created.is_none() && !table.contains_key(name) {
@@ -687,6 +692,58 @@ fn insert_dotted(
             .or_insert_with(|| toml::Value::Table(Default::default()));
     }
     Ok(created)
+}
+
+/// Sets `node` (at dotted `path`) to `value`, or merges `value` into it where both are
+/// tables: a table given for an existing one sets the fields it names and keeps the
+/// others, as the same fields by dotted keys would (`simulation = { duration_s = 1 }`
+/// keeps the file's `step_s`); its sub-tables merge likewise, its arrays replace. The
+/// allocator is a choice whose one key names it: a table naming another allocator
+/// replaces the file's (merged, the two would sit side by side).
+fn set_or_merge(node: &mut toml::Value, value: &toml::Value, path: &str) {
+    match (node, value) {
+        (toml::Value::Table(old), toml::Value::Table(new)) if !another_choice(path, old, new) => {
+            for (key, v) in new {
+                if !alternative_of(key).is_some_and(|other| new.contains_key(other)) {
+                    drop_alternative(old, key);
+                }
+                match old.get_mut(key) {
+                    Some(existing) => set_or_merge(existing, v, &format!("{path}.{key}")),
+                    None => drop(old.insert(key.clone(), v.clone())),
+                }
+            }
+        }
+        (node, value) => *node = value.clone(),
+    }
+}
+
+/// Fields that give one setting in two units: an override of one drops the file's
+/// other (`initial.joint_positions` over a file's `joint_positions_deg`), which would
+/// otherwise be refused as both set.
+const ALTERNATIVES: [(&str, &str); 2] = [
+    ("joint_positions_deg", "joint_positions"),
+    ("to_deg", "to_rad"),
+];
+
+/// The field that gives `name`'s setting in other units, if any.
+fn alternative_of(name: &str) -> Option<&'static str> {
+    ALTERNATIVES.iter().find_map(|&(a, b)| match name {
+        _ if name == a => Some(b),
+        _ if name == b => Some(a),
+        _ => None,
+    })
+}
+
+/// Removes from `table` the alternative of the field `name` being set.
+fn drop_alternative(table: &mut toml::Table, name: &str) {
+    if let Some(other) = alternative_of(name) {
+        table.remove(other);
+    }
+}
+
+/// Whether `new`, given for the allocator table `old`, names another allocator.
+fn another_choice(path: &str, old: &toml::Table, new: &toml::Table) -> bool {
+    path == "allocator" && !old.keys().eq(new.keys())
 }
 
 /// The error of a dotted key going through `node` at `path`, which is not a table.

@@ -1034,17 +1034,15 @@ fn bad_scenarios_give_errors_that_name_the_file_and_key() {
         "{e}"
     );
     // A whole table that lacks a field while another is being filled: that override.
+    // (A table given for one the file has merges into it, so it lacks nothing.)
     let mut partial = toml::Table::new();
-    partial.insert("step_s".into(), Value::Float(0.002));
+    partial.insert("mass_kg".into(), Value::Float(0.3));
     let e = error_of(set(&[
         rotor.clone(),
-        ("simulation", Value::Table(partial)),
+        ("payload", Value::Table(partial)),
         ("rotor_failure.at_s", Value::Float(1.5)),
     ]));
-    assert!(
-        e.contains("'simulation'") && e.contains("duration_s"),
-        "{e}"
-    );
+    assert!(e.contains("'payload'") && e.contains("attach_at_s"), "{e}");
     assert!(!e.contains("rotor_failure"), "{e}");
     // A wrong type in the second table started while the first lacks a field: that override.
     let e = error_of(set(&[
@@ -3171,7 +3169,7 @@ fn a_prismatic_arm_moves_in_metres_and_refuses_degrees() {
         e.contains("initial.joint_positions_deg: joint 'joint1' is prismatic"),
         "{e}"
     );
-    let initial = ("initial", table("position_m = [0.0, 0.0, 10.0]"));
+    let initial = ("initial.joint_positions", floats(&[0.0]));
     let e = error_of(Ok(scenario("swing-1dof", &[arm.clone(), initial])));
     assert!(
         e.contains("trajectory.segments[0].to_deg: joint 'joint1' is prismatic"),
@@ -4850,9 +4848,10 @@ fn an_override_indexes_an_array_by_the_events_names() {
         "disturbance[0]".to_string(),
         toml_value("{ torque_n_m = [0.0, 0.0, 1.0] }"),
     )];
-    let replaced = sc.with_overrides(&whole).unwrap();
-    assert_eq!(replaced.file.disturbance[0].torque_n_m, [0.0, 0.0, 1.0]);
-    assert_eq!(replaced.file.disturbance[0].force_n, [0.0; 3]);
+    // A table for an entry sets the fields it names, keeps the others.
+    let merged = sc.with_overrides(&whole).unwrap();
+    assert_eq!(merged.file.disturbance[0].torque_n_m, [0.0, 0.0, 1.0]);
+    assert_eq!(merged.file.disturbance[0].force_n, [1.0, 0.0, 0.0]);
     let refused = |sc: &Scenario, key: &str| {
         let o = [(key.to_string(), Value::Float(1.0))];
         sc.with_overrides(&o).unwrap_err().to_string()
@@ -4875,6 +4874,98 @@ fn an_override_indexes_an_array_by_the_events_names() {
     let up = [("initial.position_m[2]".to_string(), Value::Float(12.0))];
     let raised = scenario("hover", &[]).with_overrides(&up).unwrap();
     assert_eq!(raised.file.initial.position_m, [0.0, 0.0, 12.0]);
+}
+
+/// A table given for one the scenario has sets the fields it names and keeps the file's
+/// others, at any depth, as dotted keys would; arrays in it replace the file's; a table
+/// naming another allocator replaces the file's choice.
+#[test]
+fn a_table_override_merges_into_the_files_table() {
+    use crate::vehicle::AllocatorChoice;
+    let f = Value::Float;
+    let file = scenario(
+        "hover",
+        &[
+            ("simulation.step_s", f(0.0005)),
+            ("simulation.compensation", s("position_hold")),
+            ("controller.roll.ki", f(600.0)),
+        ],
+    );
+    let set = |key: &str, value: &str| {
+        let o = [(key.to_string(), toml_value(value))];
+        file.with_overrides(&o).unwrap().file
+    };
+    let dotted = |key: &str, value: Value| {
+        let o = [(key.to_string(), value)];
+        file.with_overrides(&o).unwrap().file
+    };
+    let merged = set("simulation", "{ duration_s = 1.0 }");
+    assert_eq!(merged, dotted("simulation.duration_s", f(1.0)));
+    assert_eq!(merged.simulation.step_s, 0.0005);
+    assert_eq!(merged.simulation.compensation, Compensation::PositionHold);
+    let roll = set("controller", "{ roll = { kp = 150.0 } }");
+    assert_eq!(roll, dotted("controller.roll.kp", f(150.0)));
+    assert_eq!(
+        (roll.controller.roll.kp, roll.controller.roll.ki),
+        (150.0, 600.0)
+    );
+    let moved = set("initial", "{ position_m = [1.0, 2.0, 3.0] }");
+    assert_eq!(moved.initial.position_m, [1.0, 2.0, 3.0]);
+    assert_eq!(
+        moved.initial,
+        dotted("initial.position_m", floats(&[1.0, 2.0, 3.0])).initial
+    );
+    // The allocator: the QP's settings merge; another allocator replaces it.
+    let qp = scenario(
+        "rotor-failure",
+        &[("allocator.qp.max_iterations", Value::Integer(7))],
+    );
+    let set_qp = |value: &str| {
+        let o = [("allocator".to_string(), toml_value(value))];
+        qp.with_overrides(&o).unwrap().file.allocator
+    };
+    let AllocatorChoice::Qp(settings) = set_qp("{ qp = { solver_tolerance = 1e-7 } }") else {
+        panic!("the QP allocator");
+    };
+    assert_eq!(
+        (settings.max_iterations, settings.solver_tolerance),
+        (7, 1e-7)
+    );
+    assert_eq!(
+        set_qp("{ pseudo_inverse = {} }"),
+        AllocatorChoice::PseudoInverse
+    );
+    // A setting in other units replaces the file's: the arm's start in rad over degrees
+    // (dotted or in a table), a segment's target likewise; both in one override are
+    // refused as both in a file are.
+    let swing = scenario("swing-1dof", &[]);
+    let rad = |o: &[(&str, &str)]| {
+        let o: Vec<_> = o
+            .iter()
+            .map(|(k, v)| (k.to_string(), toml_value(v)))
+            .collect();
+        swing.with_overrides(&o)
+    };
+    for (key, value) in [
+        ("initial.joint_positions", "[0.1]"),
+        ("initial", "{ joint_positions = [0.1] }"),
+    ] {
+        let initial = rad(&[(key, value)]).unwrap().file.initial;
+        assert_eq!(initial.joint_positions, Some(vec![0.1]), "{key}");
+        assert_eq!(initial.joint_positions_deg, None, "{key}");
+        assert_eq!(initial.position_m, swing.file.initial.position_m, "{key}");
+    }
+    let target = rad(&[("trajectory.segments[0].to_rad", "[0.5]")]).unwrap();
+    let run_to = |sc: &Scenario| {
+        let mut sim = Simulation::new(sc).unwrap();
+        sim.step_n(5000).unwrap();
+        sim.arm_state().0[0]
+    };
+    assert_eq!(run_to(&target), 0.5);
+    let both = "{ joint_positions = [0.1], joint_positions_deg = [5.0] }";
+    let sc = rad(&[("initial", both)]).unwrap();
+    let refused = Simulation::new(&sc).map(|_| ()).unwrap_err().to_string();
+    assert!(refused.contains("are both set: give one"), "{refused}");
 }
 
 /// A disturbance between two log samples, or of zero wrench, is warned of; a huge one
