@@ -289,6 +289,102 @@ fn a_urdf_error_without_a_place_is_located() {
     assert!(!e.contains("line "), "{e}");
 }
 
+/// What urdf-rs skips in silence is refused with the line and the link or joint: a
+/// misspelt element (a fixed joint's `<orgin>` put its child at the parent's origin), an
+/// element outside the one that takes it, nesting deep enough to overflow urdf-rs's
+/// parser. Unknown elements that are no such mistake (extensions) still load.
+#[test]
+fn misspelt_misplaced_and_deeply_nested_elements_are_refused() {
+    let two = |joint: &str| {
+        let lines = [
+            r#"<?xml version="1.0"?>"#.to_string(),
+            r#"<robot name="t">"#.into(),
+            link("base"),
+            link("arm"),
+            joint.to_string(),
+            "</robot>".into(),
+        ];
+        lines.join("\n")
+    };
+    let fixed = |inner: &str| {
+        two(&format!(
+            r#"<joint name="tool" type="fixed"><parent link="base"/><child link="arm"/>{inner}</joint>"#
+        ))
+    };
+    let e = error_of(&fixed(r#"<orgin xyz="0 0 -0.2"/>"#));
+    assert!(
+        e.contains(
+            "invalid URDF 'test.urdf': line 5: joint 'tool': <orgin> in <joint> is not a URDF \
+             element: <origin> misspelt? (a <joint> takes <origin>, <parent>, <child>"
+        ),
+        "{e}"
+    );
+    assert!(load(&fixed(r#"<origin xyz="0 0 -0.2"/>"#)).is_ok());
+    // Two letters apart in a long name, one in a short one; case counts, as in XML.
+    for (inner, meant) in [
+        (r#"<saftey_controler/>"#, "<safety_controller>"),
+        (r#"<Origin xyz="0 0 1"/>"#, "<origin>"),
+        (
+            r#"<limits lower="0" upper="1" effort="1" velocity="1"/>"#,
+            "<limit>",
+        ),
+    ] {
+        let e = error_of(&fixed(inner));
+        assert!(e.contains(&format!("{meant} misspelt?")), "{inner}: {e}");
+    }
+    let in_link = |inner: &str| {
+        robot(&format!(
+            r#"{}<link name="arm">{inner}</link>{}"#,
+            link("base"),
+            revolute("j1", "base", "arm", "1 0 0")
+        ))
+    };
+    let e = error_of(&in_link(r#"<inertail><mass value="1"/></inertail>"#));
+    assert!(
+        e.contains("link 'arm': <inertail> in <link> is not a URDF element: <inertial> misspelt?"),
+        "{e}"
+    );
+    let e = error_of(&in_link(r#"<mass value="1"/>"#));
+    assert!(
+        e.contains("link 'arm': <mass> belongs in <inertial>, not directly in <link>"),
+        "{e}"
+    );
+    let e = error_of(&in_link(
+        r#"<visual><geometry><box size="1 1 1"/></geometry><color rgba="1 0 0 1"/></visual>"#,
+    ));
+    assert!(
+        e.contains("<color> belongs in <material>, not directly in <visual>"),
+        "{e}"
+    );
+    let e = error_of(&in_link(
+        r#"<visual><geometry><sphre radius="1"/></geometry></visual>"#,
+    ));
+    assert!(
+        e.contains("<sphre> in <geometry> is not a URDF element: <sphere> misspelt?"),
+        "{e}"
+    );
+    // Extensions load: unknown elements in a link, a joint, the robot, and anything in
+    // <gazebo>.
+    let extended = robot(&format!(
+        r#"{}<link name="arm">{LINK_OK}<contact><lateral_friction value="1"/></contact></link>{}<gazebo reference="arm"><mu1>0.2</mu1><orgin/></gazebo><my_tool/>"#,
+        link("base"),
+        revolute("j1", "base", "arm", "1 0 0").replace("</joint>", "<my_extension/></joint>")
+    ));
+    assert!(load(&extended).is_ok(), "{:?}", load(&extended).err());
+    // Deep nesting: refused at the limit, with the line (it aborted near 30 000 levels).
+    let deep = |levels: usize| {
+        let open: String = (0..levels).map(|_| "<x>").collect();
+        let close: String = (0..levels).map(|_| "</x>").collect();
+        robot(&format!("{}<gazebo>{open}{close}</gazebo>", link("base")))
+    };
+    assert!(load(&deep(90)).is_ok());
+    let e = error_of(&deep(30_000));
+    assert!(
+        e.contains("line 1: <x> is nested 101 elements deep, past the 100 a URDF can take"),
+        "{e}"
+    );
+}
+
 #[test]
 fn non_positive_mass_is_named() {
     let bad = LINK_OK.replace(r#"<mass value="1"/>"#, r#"<mass value="-2"/>"#);

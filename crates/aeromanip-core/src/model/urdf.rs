@@ -68,6 +68,10 @@ impl UrdfSource {
 
     /// Parses and checks URDF text; `source_name` names it in errors.
     pub fn from_str(text: &str, source_name: &str) -> Result<Self, ModelError> {
+        check_structure(text).map_err(|message| ModelError::Parse {
+            source_name: source_name.into(),
+            message,
+        })?;
         let robot = urdf_rs::read_from_string(text).map_err(|e| ModelError::Parse {
             source_name: source_name.into(),
             // urdf-rs says "invalid float literal" or "missing field `izz`" without
@@ -353,6 +357,171 @@ fn scan_elements(
         }
     }
     Ok((out, with_limit))
+}
+
+/// Deepest nesting of elements read: a URDF's own nest five deep (`robot`, `link`,
+/// `visual`, `geometry`, `mesh`), extensions a few more. urdf-rs's parser recurses per
+/// level and overflowed the stack (an abort) near 30 000.
+const MAX_URDF_DEPTH: usize = 100;
+
+/// The children that URDF elements take (the URDF specification's), for the elements
+/// urdf-rs reads: the robot's and its links' and joints' subtrees.
+const URDF_CHILDREN: &[(&str, &[&str])] = &[
+    (
+        "robot",
+        &["link", "joint", "material", "transmission", "gazebo"],
+    ),
+    ("link", &["inertial", "visual", "collision"]),
+    (
+        "joint",
+        &[
+            "origin",
+            "parent",
+            "child",
+            "axis",
+            "calibration",
+            "dynamics",
+            "limit",
+            "mimic",
+            "safety_controller",
+        ],
+    ),
+    ("inertial", &["origin", "mass", "inertia"]),
+    ("visual", &["origin", "geometry", "material"]),
+    ("collision", &["origin", "geometry"]),
+    (
+        "geometry",
+        &["box", "cylinder", "sphere", "mesh", "capsule"],
+    ),
+    ("material", &["color", "texture"]),
+];
+
+/// The structural mistakes urdf-rs passes over in silence, as an error with the line and
+/// the link or joint: an element nested past [`MAX_URDF_DEPTH`], and, in the elements it
+/// reads, a child that is a misspelling of one it takes (`<orgin>` in a joint: the joint
+/// then sat at its parent's origin) or an element it takes elsewhere (`<mass>` directly
+/// in a `<link>`). Other unknown elements (extensions: `<contact>`, `<gazebo>`'s) pass.
+/// Malformed XML passes too: urdf-rs's error, located after it, says so.
+fn check_structure(text: &str) -> Result<(), String> {
+    use xml::common::Position;
+    use xml::reader::XmlEvent;
+    let mut reader = xml_events(text);
+    // The open elements' names, and the link or joint they are in.
+    let (mut open, mut owner) = (Vec::<String>::new(), String::new());
+    loop {
+        let Ok(event) = reader.next() else {
+            return Ok(());
+        };
+        match event {
+            XmlEvent::StartElement {
+                name, attributes, ..
+            } => {
+                let line = reader.position().row + 1;
+                let element = name.local_name;
+                if open.len() >= MAX_URDF_DEPTH {
+                    return Err(format!(
+                        "line {line}: <{element}> is nested {} elements deep, past the {} \
+                         a URDF can take",
+                        open.len() + 1,
+                        MAX_URDF_DEPTH
+                    ));
+                }
+                if open.len() == 1 {
+                    let named = attributes.iter().find(|a| a.name.local_name == "name");
+                    let name = named.map_or("", |a| a.value.as_str());
+                    owner = format!("{element} '{name}': ");
+                }
+                if let Some(parent) = open.last() {
+                    let within = open.len() == 1 || read_subtree(&open);
+                    if within {
+                        misplaced_child(parent, &element)
+                            .map_err(|why| format!("line {line}: {owner}{why}"))?;
+                    }
+                }
+                open.push(element);
+            }
+            XmlEvent::EndElement { .. } => {
+                open.pop();
+                if open.is_empty() {
+                    return Ok(()); // urdf-rs reads the first root element alone
+                }
+            }
+            XmlEvent::EndDocument => return Ok(()),
+            _ => {}
+        }
+    }
+}
+
+/// Whether the open elements `open` (root first) are inside a subtree urdf-rs reads: a
+/// link, joint or material of the robot, through elements of the URDF specification.
+fn read_subtree(open: &[String]) -> bool {
+    let known = |e: &String| URDF_CHILDREN.iter().any(|(p, _)| p == e);
+    matches!(open[1].as_str(), "link" | "joint" | "material") && open.iter().all(known)
+}
+
+/// Why `child` in `parent` is a mistake: a misspelling of a child `parent` takes, or a
+/// child of another element; `Ok` for one `parent` takes or an unknown one.
+fn misplaced_child(parent: &str, child: &str) -> Result<(), String> {
+    let Some((_, takes)) = URDF_CHILDREN.iter().find(|(p, _)| *p == parent) else {
+        return Ok(());
+    };
+    if takes.contains(&child) {
+        return Ok(());
+    }
+    let list = takes.iter().map(|t| format!("<{t}>")).collect::<Vec<_>>();
+    let takes_text = format!("a <{parent}> takes {}", list.join(", "));
+    if let Some(meant) = takes.iter().find(|t| is_misspelling(child, t)) {
+        return Err(format!(
+            "<{child}> in <{parent}> is not a URDF element: <{meant}> misspelt? ({takes_text}; \
+             the parser would skip it)"
+        ));
+    }
+    let elsewhere = URDF_CHILDREN
+        .iter()
+        .filter(|(p, c)| *p != "robot" && c.contains(&child));
+    let parents: Vec<String> = elsewhere.map(|(p, _)| format!("<{p}>")).collect();
+    if parents.is_empty() || parent == "robot" {
+        return Ok(());
+    }
+    Err(format!(
+        "<{child}> belongs in {}, not directly in <{parent}> ({takes_text}; the parser would \
+         skip it)",
+        parents.join(" or ")
+    ))
+}
+
+/// Whether `name` is a misspelling of `word`: one or two letters apart (inserted,
+/// dropped, changed or swapped), for a word long enough that such a name is not a word
+/// of its own (`box`, `mesh`: one letter apart only).
+fn is_misspelling(name: &str, word: &str) -> bool {
+    let allowed = if word.len() >= 5 { 2 } else { 1 };
+    name != word && edit_distance(name, word) <= allowed
+}
+
+/// The optimal-string-alignment distance between `a` and `b`: insertions, deletions,
+/// substitutions and swaps of neighbours, each 1.
+fn edit_distance(a: &str, b: &str) -> usize {
+    let (a, b): (Vec<char>, Vec<char>) = (a.chars().collect(), b.chars().collect());
+    let mut d = vec![vec![0usize; b.len() + 1]; a.len() + 1];
+    for (i, row) in d.iter_mut().enumerate() {
+        row[0] = i;
+    }
+    for (j, cell) in d[0].iter_mut().enumerate() {
+        *cell = j;
+    }
+    for i in 1..=a.len() {
+        for j in 1..=b.len() {
+            let cost = usize::from(a[i - 1] != b[j - 1]);
+            let mut best = (d[i - 1][j] + 1)
+                .min(d[i][j - 1] + 1)
+                .min(d[i - 1][j - 1] + cost);
+            if i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1] {
+                best = best.min(d[i - 2][j - 2] + 1);
+            }
+            d[i][j] = best;
+        }
+    }
+    d[a.len()][b.len()]
 }
 
 /// The XML events of a URDF read as urdf-rs reads it: UTF-8 whatever the declaration
