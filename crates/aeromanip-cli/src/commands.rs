@@ -12,7 +12,7 @@ use aeromanip_core::sim::{
     ignored_override, sets_model, with_named_allocator, Comparison, ModelKind, NamedAllocator,
     RunSummary, Scenario, ScenarioError, SimError, Simulation,
 };
-use indicatif::{ProgressBar, ProgressStyle};
+use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 use std::io::{self, IsTerminal, Write as _};
 use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
@@ -560,18 +560,56 @@ fn parse_value(text: &str) -> toml::Value {
         .unwrap_or_else(|| toml::Value::String(text.to_string()))
 }
 
-fn progress_bar(args: &RunArgs, total: u64) -> ProgressBar {
-    if args.quiet || args.json || !std::io::stdout().is_terminal() {
-        return ProgressBar::hidden();
+/// Whether `run` and `compare` show progress: not with `--quiet` or `--json`, nor when
+/// standard output is no terminal (a script reads it, or the log goes there with
+/// `--out -`). The bars go to standard error, and indicatif draws nothing where that is
+/// no terminal either.
+fn shows_progress(args: &RunArgs) -> bool {
+    !(args.quiet || args.json) && std::io::stdout().is_terminal()
+}
+
+/// The progress bar of `sim`'s run, hidden unless [`shows_progress`].
+fn progress_bar(args: &RunArgs, sim: &Simulation) -> ProgressBar {
+    match shows_progress(args) {
+        true => labelled_bar(&progress_label(sim), sim.total_steps()),
+        false => ProgressBar::hidden(),
     }
-    let bar = ProgressBar::new(total);
-    let style = ProgressStyle::with_template(
-        "{spinner} {msg} [{bar:40}] {percent:>3}% ({elapsed} elapsed, ETA {eta})",
+}
+
+/// One progress bar per simulation of `sims`, one under the other (they run at the same
+/// time), their labels padded so that the bars line up; hidden unless [`shows_progress`].
+fn progress_bars(args: &RunArgs, sims: &[Simulation]) -> Vec<ProgressBar> {
+    if !shows_progress(args) {
+        return sims.iter().map(|_| ProgressBar::hidden()).collect();
+    }
+    let labels: Vec<String> = sims.iter().map(progress_label).collect();
+    let width = labels.iter().map(|l| l.chars().count()).max().unwrap_or(0);
+    let lines = MultiProgress::new();
+    (sims.iter().zip(&labels))
+        .map(|(sim, label)| lines.add(labelled_bar(&format!("{label:width$}"), sim.total_steps())))
+        .collect()
+}
+
+/// What `sim`'s progress bar says it runs: `pick-place (coupled)`.
+fn progress_label(sim: &Simulation) -> String {
+    format!("{} ({})", sim.scenario().file.name, sim.model_kind().name())
+}
+
+/// `⠖ pick-place (coupled) [=====>      ]  26% (2s elapsed, ETA 6s)` over `total` steps.
+fn labelled_bar(label: &str, total: u64) -> ProgressBar {
+    (ProgressBar::new(total))
+        .with_style(progress_style())
+        .with_message(label.to_string())
+}
+
+/// The bar takes the columns the text leaves, so that the line fits the terminal: a
+/// 40-column bar made `pick-place (coupled)` two lines at 80 columns.
+fn progress_style() -> ProgressStyle {
+    ProgressStyle::with_template(
+        "{spinner} {msg} [{wide_bar}] {percent:>3}% ({elapsed} elapsed, ETA {eta})",
     )
     .unwrap_or_else(|_| ProgressStyle::default_bar())
-    .progress_chars("=> ");
-    bar.set_style(style);
-    bar
+    .progress_chars("=> ")
 }
 
 /// `aeromanip run` and the named scenario commands.
@@ -593,12 +631,7 @@ pub fn run(name: &str, args: &RunArgs) -> Result<(), CliError> {
             .into_iter()
             .chain(args.plot.as_deref().map(|p| (PLOT, p))),
     )?;
-    let bar = progress_bar(args, sim.total_steps());
-    bar.set_message(format!(
-        "{} ({})",
-        scenario.file.name,
-        sim.model_kind().name()
-    ));
+    let bar = progress_bar(args, &sim);
     let result = sim.run(1000, |done, _| {
         bar.set_position(done);
         if interrupt::requested() {
@@ -790,7 +823,7 @@ pub fn compare(name: &str, args: &RunArgs) -> Result<(), CliError> {
     let log_outputs = logs.iter().map(|p| (LOG, p.as_path()));
     refuse_overwriting_the_input(name, logs.iter().map(PathBuf::as_path))?;
     check_outputs(log_outputs.chain(args.plot.as_deref().map(|p| (PLOT, p))))?;
-    let runs = run_compared_models(&scenario)?;
+    let runs = run_compared_models(&scenario, args)?;
     if (runs.iter()).any(|(_, outcome)| matches!(outcome, Err(SimError::Diverged { .. }))) {
         return Err(compared_diverged(&runs, args, &logs));
     }
@@ -850,15 +883,20 @@ fn refuse_options_without_effect(
     Err(bad(format!("{option}: {why} ({remedy})")))
 }
 
-/// The three models of `scenario` in parallel, as `sim::compare` runs them, stopped by
-/// Ctrl-C. The time reported is that of the first model that was stopped.
-fn run_compared_models(scenario: &Scenario) -> Result<Vec<ComparedRun>, CliError> {
+/// The three models of `scenario` in parallel, as `sim::compare` runs them, each with its
+/// progress bar as `run` shows one, stopped by Ctrl-C. The time reported is that of the
+/// first model that was stopped.
+fn run_compared_models(scenario: &Scenario, args: &RunArgs) -> Result<Vec<ComparedRun>, CliError> {
     let scenarios = comparison_scenarios(scenario);
     // Each simulation is built first: a setting one refuses is bad input, not a run.
     let mut sims: Vec<Simulation> = (scenarios.iter())
         .map(Simulation::new)
         .collect::<Result<_, _>>()?;
-    let outcomes = run_each_cancellable(&mut sims, &interrupt::REQUESTED);
+    let bars = progress_bars(args, &sims);
+    let show = |i: usize, done, _total| bars[i].set_position(done);
+    let outcomes = run_each_cancellable(&mut sims, &interrupt::REQUESTED, &show);
+    // Cleared before anything else is written: the table, an error or the interruption.
+    bars.iter().for_each(ProgressBar::finish_and_clear);
     if interrupt::requested() {
         let time_s = outcomes.iter().find_map(|r| match r {
             Err(SimError::Interrupted { time_s }) => Some(*time_s),
@@ -1048,6 +1086,78 @@ mod tests {
     use super::*;
     use std::cell::Cell;
     use std::sync::atomic::Ordering;
+
+    /// A terminal of `width` columns that keeps each text drawn on it.
+    #[derive(Debug)]
+    struct Terminal {
+        width: u16,
+        drawn: std::sync::Arc<std::sync::Mutex<Vec<String>>>,
+    }
+
+    impl indicatif::TermLike for Terminal {
+        fn width(&self) -> u16 {
+            self.width
+        }
+        fn move_cursor_up(&self, _: usize) -> io::Result<()> {
+            Ok(())
+        }
+        fn move_cursor_down(&self, _: usize) -> io::Result<()> {
+            Ok(())
+        }
+        fn move_cursor_right(&self, _: usize) -> io::Result<()> {
+            Ok(())
+        }
+        fn move_cursor_left(&self, _: usize) -> io::Result<()> {
+            Ok(())
+        }
+        fn write_line(&self, s: &str) -> io::Result<()> {
+            self.write_str(s)
+        }
+        fn write_str(&self, s: &str) -> io::Result<()> {
+            self.drawn.lock().unwrap().push(s.to_string());
+            Ok(())
+        }
+        fn clear_line(&self) -> io::Result<()> {
+            Ok(())
+        }
+        fn flush(&self) -> io::Result<()> {
+            Ok(())
+        }
+    }
+
+    /// The bar line of `sim` drawn at 26 % on a terminal of `width` columns.
+    fn drawn_bar(sim: &Simulation, width: u16) -> String {
+        let drawn = std::sync::Arc::default();
+        let terminal = Terminal {
+            width,
+            drawn: std::sync::Arc::clone(&drawn),
+        };
+        let bar = labelled_bar(&progress_label(sim), sim.total_steps());
+        bar.set_draw_target(indicatif::ProgressDrawTarget::term_like(Box::new(terminal)));
+        bar.set_position(sim.total_steps() * 26 / 100);
+        bar.force_draw();
+        let lines = drawn.lock().unwrap();
+        let bar_line = lines.iter().rev().find(|text| text.contains('['));
+        bar_line.expect("the bar was drawn").clone()
+    }
+
+    /// The bar took two lines at 80 columns: `⠖ pick-place (coupled) [` and a 40-column
+    /// bar made 93. It now fits for every shipped scenario and compared model, with
+    /// room left for the bar and for longer times (`89s elapsed, ETA 89m`).
+    #[test]
+    fn the_progress_bar_fits_80_columns() {
+        for name in aeromanip_core::assets::scenario_names() {
+            let scenario = Scenario::builtin(name).unwrap();
+            for model in comparison_scenarios(&scenario) {
+                let sim = Simulation::new(&model).unwrap();
+                let line = drawn_bar(&sim, 80);
+                assert_eq!(line.chars().count(), 80, "{line}");
+                let bar = line.split_once('[').unwrap().1.split_once(']').unwrap().0;
+                assert!(bar.len() >= 20, "{line}");
+                assert!(line.contains("]  26% (0s elapsed, ETA "), "{line}");
+            }
+        }
+    }
 
     #[test]
     fn an_interruption_says_when_it_is_known() {

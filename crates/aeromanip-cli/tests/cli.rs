@@ -98,6 +98,22 @@ fn compare_with_a_servo_says_that_only_the_coupled_arm_is_servo_driven() {
     assert!(!String::from_utf8_lossy(&o.stdout).contains(note));
 }
 
+/// On a terminal `compare` draws a progress bar per model on standard error (it used to
+/// show a blank screen until its table); without one, as here, there is no bar: the
+/// table alone, on standard output, and nothing on standard error.
+#[test]
+fn compare_without_a_terminal_writes_its_table_and_no_progress() {
+    let dir = scratch("compare-no-terminal");
+    let o = aeromanip(&["compare", "hover", "--duration", "0.5"], &dir);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(o.stderr.is_empty(), "{}", stderr(&o));
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        text.starts_with("hover — coupled vs decoupled vs corrected"),
+        "{text}"
+    );
+}
+
 #[test]
 fn json_summary_has_the_documented_fields() {
     let dir = scratch("json");

@@ -69,7 +69,7 @@ pub type BatchOutcome = Result<RunResult, FailedRun>;
 /// steps once `cancel` is set; a diverged run keeps its flight so far.
 fn run_unless_cancelled(scenario: &Scenario, cancel: &AtomicBool) -> BatchOutcome {
     let mut sim = Simulation::new(scenario)?;
-    match run_until_cancelled(&mut sim, cancel) {
+    match run_until_cancelled(&mut sim, cancel, |_, _| {}) {
         // The summary `run` returned is the simulation's at its end.
         Ok(_) => Ok(sim.into()),
         Err(error @ SimError::Diverged { .. }) => Err(FailedRun {
@@ -81,11 +81,19 @@ fn run_unless_cancelled(scenario: &Scenario, cancel: &AtomicBool) -> BatchOutcom
 }
 
 /// Runs `sim` to its end, stopped within [`CANCEL_CHECK_STEPS`] steps once `cancel` is
-/// set ([`SimError::Interrupted`]).
-fn run_until_cancelled(sim: &mut Simulation, cancel: &AtomicBool) -> Result<RunSummary, SimError> {
-    let stop = |_, _| match cancel.load(Ordering::Relaxed) {
-        true => ControlFlow::Break(()),
-        false => ControlFlow::Continue(()),
+/// set ([`SimError::Interrupted`]). `progress(done, total)` is called at each look at
+/// `cancel` (before it) and at the end, as [`Simulation::run`] calls its callback.
+fn run_until_cancelled(
+    sim: &mut Simulation,
+    cancel: &AtomicBool,
+    mut progress: impl FnMut(u64, u64),
+) -> Result<RunSummary, SimError> {
+    let stop = |done, total| {
+        progress(done, total);
+        match cancel.load(Ordering::Relaxed) {
+            true => ControlFlow::Break(()),
+            false => ControlFlow::Continue(()),
+        }
     };
     sim.run(CANCEL_CHECK_STEPS, stop)
 }
@@ -93,13 +101,20 @@ fn run_until_cancelled(sim: &mut Simulation, cancel: &AtomicBool) -> Result<RunS
 /// Runs every simulation of `sims` to its end, each on a thread of its own, as
 /// [`run_batch_cancellable`] stops them; returns how each ended. The simulations keep
 /// their state: a diverged one's flight so far is in its log (what `compare` writes).
+/// `progress(i, done, total)` reports the steps of `sims[i]` done and in all, on its
+/// thread, every [`CANCEL_CHECK_STEPS`] steps and at its end (a caller draws a progress
+/// bar from it; it does not change the runs).
 pub fn run_each_cancellable(
     sims: &mut [Simulation],
     cancel: &AtomicBool,
+    progress: &(dyn Fn(usize, u64, u64) + Sync),
 ) -> Vec<Result<RunSummary, SimError>> {
     std::thread::scope(|scope| {
-        let running: Vec<_> = (sims.iter_mut())
-            .map(|sim| scope.spawn(move || run_until_cancelled(sim, cancel)))
+        let running: Vec<_> = (sims.iter_mut().enumerate())
+            .map(|(i, sim)| {
+                let report = move |done, total| progress(i, done, total);
+                scope.spawn(move || run_until_cancelled(sim, cancel, report))
+            })
             .collect();
         let joined = running.into_iter().map(|run| run.join());
         joined

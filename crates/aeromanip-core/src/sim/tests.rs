@@ -854,6 +854,56 @@ fn a_diverged_batch_run_keeps_its_flight_so_far() {
     assert!(matches!(&out[1], Some(Err(f)) if f.so_far.is_none()));
 }
 
+/// `run_each_cancellable` (what the CLI's `compare` runs) reports each run's progress: steps
+/// done growing by `CANCEL_CHECK_STEPS`, ending at the total even when that is no
+/// multiple of it (the bar reaches 100 %), and the runs are bit for bit those without a
+/// report.
+#[test]
+fn run_each_reports_growing_progress_and_the_same_runs() {
+    use compare::CANCEL_CHECK_STEPS;
+    use std::sync::{atomic::AtomicBool, Mutex};
+    let sc = scenario(
+        "pick-place",
+        &[("simulation.duration_s", Value::Float(4.5))],
+    );
+    let new_sims = || compare::comparison_scenarios(&sc).map(|s| Simulation::new(&s).unwrap());
+    let never = AtomicBool::new(false);
+    let reports = Mutex::new(vec![Vec::new(); 3]);
+    let record = |i: usize, done, total| reports.lock().unwrap()[i].push((done, total));
+    let mut reported = new_sims();
+    let reported_outcomes = compare::run_each_cancellable(&mut reported, &never, &record);
+    let mut silent = new_sims();
+    let silent_outcomes = compare::run_each_cancellable(&mut silent, &never, &|_, _, _| {});
+    for (sim, counts) in reported.iter().zip(reports.into_inner().unwrap()) {
+        let total = sim.total_steps();
+        assert_eq!(total, 4500, "a total that is no multiple of the interval");
+        let multiples = (1..).map(|k| k * CANCEL_CHECK_STEPS);
+        let expected: Vec<(u64, u64)> = (multiples.take_while(|&done| done < total))
+            .chain([total])
+            .map(|done| (done, total))
+            .collect();
+        assert_eq!(counts, expected, "{}", sim.model_kind().name());
+    }
+    // Wall-clock time is the one field that differs from run to run; JSON writes each
+    // float so that it reads back to the same bits.
+    let untimed = |s: &Result<RunSummary, SimError>| {
+        let s = s.as_ref().unwrap();
+        let untimed = RunSummary {
+            wall_s: 0.0,
+            realtime_factor: 0.0,
+            ..s.clone()
+        };
+        serde_json::to_string(&untimed).unwrap()
+    };
+    for (a, b) in reported_outcomes.iter().zip(&silent_outcomes) {
+        assert_eq!(untimed(a), untimed(b));
+    }
+    let json = |sim: &Simulation| serde_json::to_string(sim.log()).unwrap();
+    for (a, b) in reported.iter().zip(&silent) {
+        assert_eq!(json(a), json(b), "{}: logs differ", a.model_kind().name());
+    }
+}
+
 #[test]
 fn compare_runs_corrected_on_the_nonlinear_equations() {
     let sc = scenario(
