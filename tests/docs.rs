@@ -196,3 +196,52 @@ fn the_summary_reference_names_every_field() {
         "CLI keys not in docs/summary.md: {missing:?}"
     );
 }
+
+/// The example of `docs/summary.md` is its command's summary, every value but the wall
+/// clock's (it showed no warnings after the run had come to warn of a UAV still moving).
+#[test]
+fn the_summary_example_is_its_commands_summary() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(root.join("docs/summary.md")).unwrap();
+    let example = section(&text, "Example");
+    assert!(example.contains("`aeromanip rotor-failure --no-log --json --duration 3`"));
+    let start = example.find("```json\n").expect("a JSON block") + "```json\n".len();
+    let end = start + example[start..].find("\n```").unwrap();
+    let mut shown: serde_json::Value = serde_json::from_str(&example[start..end]).unwrap();
+    let mut scenario = Scenario::builtin("rotor-failure").unwrap();
+    scenario.file.simulation.duration_s = 3.0;
+    let summary = Simulation::new(&scenario).unwrap().run_to_end().unwrap();
+    let mut actual = serde_json::to_value(&summary).unwrap();
+    for key in ["wall_s", "realtime_factor"] {
+        for value in [&mut shown, &mut actual] {
+            value.as_object_mut().unwrap().remove(key);
+        }
+    }
+    assert_eq!(shown, actual);
+}
+
+/// Every key of a run's plan (`Simulation::plan`) is a summary field or a row of the
+/// section on it.
+#[test]
+fn the_summary_reference_names_every_plan_field() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(root.join("docs/summary.md")).unwrap();
+    let plan = Simulation::new(&Scenario::builtin("rotor-failure").unwrap())
+        .unwrap()
+        .plan();
+    let keys = serialized_keys(&toml::Table::try_from(&plan).unwrap());
+    let fields = section(&text, "Fields");
+    let before = section(&text, "Before a run: the plan");
+    let missing: Vec<_> = (keys.iter())
+        .filter(|k| {
+            !before.contains(&format!("`{k}`")) || {
+                let row = format!("| `{k}` |");
+                !fields.contains(&row) && !before.contains(&row)
+            }
+        })
+        .collect();
+    assert!(
+        missing.is_empty(),
+        "plan fields not in docs/summary.md: {missing:?}"
+    );
+}

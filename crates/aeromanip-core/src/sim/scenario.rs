@@ -530,8 +530,8 @@ impl ScenarioFile {
             source_name: source_name.into(),
             message: match misplaced_key_hint(e.message()).or_else(|| single_header_hint(&e, text))
             {
-                Some(hint) => format!("{e}{hint}"),
-                None => e.to_string(),
+                Some(hint) => plain_type_names(&format!("{e}{hint}")),
+                None => plain_type_names(&e.to_string()),
             },
         })
     }
@@ -850,10 +850,32 @@ fn single_header_hint(e: &toml::de::Error, text: &str) -> Option<String> {
     })
 }
 
+/// serde's message with the Rust types it expected in words: "expected usize" said
+/// nothing to a user giving a rotor's index as −1.
+pub(crate) fn plain_type_names(message: &str) -> String {
+    const WORDS: [(&str, &str); 9] = [
+        ("expected usize", "expected a whole number, 0 or more"),
+        ("expected u64", "expected a whole number, 0 or more"),
+        ("expected u32", "expected a whole number, 0 or more"),
+        ("expected u16", "expected a whole number, 0 or more"),
+        ("expected u8", "expected a whole number, 0 or more"),
+        ("expected i64", "expected a whole number"),
+        ("expected i32", "expected a whole number"),
+        ("expected f64", "expected a number"),
+        ("expected f32", "expected a number"),
+    ];
+    let mut out = message.to_string();
+    for (rust, words) in WORDS {
+        out = out.replace(rust, words);
+    }
+    out
+}
+
 /// serde's message for an override that does not fit, with toml's word for a name
 /// given as something else ("invalid type: unit variant, expected string only", said to
 /// `simulation.model = 3`) put plainly.
 fn override_reason(message: &str, value: &toml::Value) -> String {
+    let message = &plain_type_names(message);
     if message.contains("unit variant, expected string only") {
         return format!("expected a name (a string in quotes), got {value}");
     }

@@ -1154,12 +1154,14 @@ impl Simulation {
         if s.duration_s / step_s > MAX_STEPS {
             return Err(invalid(
                 &sc,
+                // Not the step count itself: it is infinite for a duration near f64's
+                // largest.
                 format!(
-                    "simulation.duration_s = {}: {:e} steps of {} s, more than the \
-                     {MAX_STEPS:e} a run can count",
+                    "simulation.duration_s = {} s is more than the {MAX_STEPS:e} steps of {} s \
+                     a run can count (at most {:e} s)",
                     number(s.duration_s),
-                    s.duration_s / step_s,
-                    number(step_s)
+                    number(step_s),
+                    MAX_STEPS * step_s
                 ),
             ));
         }

@@ -1217,6 +1217,12 @@ fn impossible_settings_are_refused_before_the_run_with_the_field() {
         e.contains("simulation.duration_s") && e.contains("steps"),
         "{e}"
     );
+    // Near f64's largest, where the step count is infinite: the bound, not "inf steps".
+    let sc = scenario("hover", &[("simulation.duration_s", Value::Float(1e308))]);
+    let e = refusal(&sc);
+    let bound = "simulation.duration_s = 1e308 s is more than the 4.503599627370496e15 steps \
+                 of 0.001 s a run can count (at most 4.503599627370496e12 s)";
+    assert!(e.contains(bound) && !e.contains("inf"), "{e}");
     // A run whose record cannot be allocated: an error that says why, not an abort.
     for model in ["coupled", "decoupled"] {
         let sc = scenario(
@@ -1462,6 +1468,25 @@ fn refused_overrides_say_what_to_write() {
     let e = refused("simulation", Value::Integer(3));
     assert!(
         e.ends_with("expected a table (field = value, …), got 3"),
+        "{e}"
+    );
+    // Rust's type names in words, in overrides and in files.
+    let e = refused("rotor_failure", toml_value("{ rotor = -1, at_s = 1.0 }"));
+    assert!(
+        e.ends_with("invalid value: integer `-1`, expected a whole number, 0 or more"),
+        "{e}"
+    );
+    let e = refused("simulation.duration_s", s("abc"));
+    assert!(
+        e.contains("invalid type: string \"abc\", expected a number"),
+        "{e}"
+    );
+    let text = "name = \"x\"\nvehicle = \"shipped:vehicles/s1000.toml\"\n[simulation]\nduration_s = \"a\"\n";
+    let e = Scenario::from_toml_text(text, "t.toml")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("invalid type: string \"a\", expected a number"),
         "{e}"
     );
     for text in ["1e400", "[NaN, 0, 0]", "-Infinity"] {

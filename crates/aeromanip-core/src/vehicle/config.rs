@@ -73,7 +73,7 @@ impl VehicleFile {
     pub fn parse(text: &str, source_name: &str) -> Result<Self, VehicleError> {
         toml::from_str(text).map_err(|e| VehicleError::Parse {
             source_name: source_name.to_owned(),
-            message: e.to_string(),
+            message: crate::sim::scenario::plain_type_names(&e.to_string()),
         })
     }
 
