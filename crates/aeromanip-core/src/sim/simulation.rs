@@ -2079,11 +2079,17 @@ impl Simulation {
         let t = self.time_s();
         let tilt = roll.abs().max(pitch.abs()).to_degrees();
         if tilt > limits.max_tilt_deg {
-            // One decimal more than the limit is written with: a 0.01° limit read
-            // "roll -0.0°", and 0.25° "pitch 0.25° (limit 0.25°)".
+            // One decimal more than the limit is written with (a 0.01° limit read
+            // "roll -0.0°"), and more until the angle past it reads past it (a 2° limit
+            // read "roll 2.0° (limit 2°)").
             let written = limits.max_tilt_deg.to_string();
             let decimals = written.split_once('.').map_or(0, |(_, d)| d.len());
-            let digits = (decimals + 1).min(9);
+            let reads_past = |d: usize| {
+                format!("{tilt:.d$}").parse::<f64>().unwrap_or(tilt) > limits.max_tilt_deg
+            };
+            let digits = ((decimals + 1).min(9)..9)
+                .find(|&d| reads_past(d))
+                .unwrap_or(9);
             return Err(SimError::Diverged {
                 time_s: t,
                 reason: format!(

@@ -3107,7 +3107,8 @@ fn a_diverging_run_stops_with_time_and_place() {
 }
 
 /// The tilt in a divergence message has one decimal more than the limit is written
-/// with, so that it reads past the limit ("pitch 0.25° (limit 0.25°)" did not).
+/// with, and more until it reads past the limit ("pitch 0.25° (limit 0.25°)" and "roll
+/// 2.0° (limit 2°)" did not).
 #[test]
 fn a_tilt_past_the_limit_reads_past_it() {
     let limit = ("limits.max_tilt_deg", Value::Float(0.25));
@@ -3116,6 +3117,24 @@ fn a_tilt_past_the_limit_reads_past_it() {
         .run_to_end()
         .unwrap_err()
         .to_string();
+    let read_tilt = |e: &str| {
+        let angle = |name: &str| -> f64 {
+            let after = e.split(&format!("{name} ")).nth(1).unwrap();
+            after.split('°').next().unwrap().parse().unwrap()
+        };
+        angle("roll").abs().max(angle("pitch").abs())
+    };
+    let spun = [
+        ("limits.max_tilt_deg", Value::Float(2.0)),
+        ("initial.angular_velocity_deg_s", floats(&[100.0, 0.0, 0.0])),
+    ];
+    let two = Simulation::new(&scenario("hover", &spun))
+        .unwrap()
+        .run_to_end()
+        .unwrap_err()
+        .to_string();
+    assert!(two.contains("(limit 2°") && read_tilt(&two) > 2.0, "{two}");
+    assert!(read_tilt(&e) > 0.25, "{e}");
     let angle = |name: &str| -> String {
         let after = e.split(&format!("{name} ")).nth(1).unwrap();
         after.split('°').next().unwrap().to_string()
