@@ -1238,6 +1238,11 @@ pub fn scenario_names() -> Vec<&'static str> {
 }
 
 /// Runs a scenario to the end: `run(scenario, *, progress=None, overrides=None, **keywords)`.
+/// `scenario` is a shipped name, a file, an MCAP log of aeromanip's or a `Scenario`;
+/// `overrides` and `keywords` as for `load_scenario`. `progress(done_steps, total_steps)`,
+/// if given, is called every few thousand steps and at the end; an exception it raises
+/// (or Ctrl-C) stops the run. Returns the `RunResult`; a run that diverges raises
+/// `DivergenceError`, whose `result` is the flight up to the divergence.
 #[pyfunction]
 #[pyo3(signature = (scenario, /, *, progress = None, overrides = None, **keywords))]
 pub fn run(

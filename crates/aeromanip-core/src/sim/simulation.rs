@@ -2354,7 +2354,12 @@ impl Simulation {
         let (speed, horizontal) = (v.norm(), v.x.hypot(v.y));
         // The position loop is the remedy for a horizontal drift only; a fall is not one.
         let drift = horizontal >= v.z.abs();
+        let last_step_s = self.step.saturating_sub(1) as f64 * self.step_s;
         let remedy = match (self.controller.config().position_loop, drift) {
+            // A push lasting to the end keeps it moving however long the run.
+            _ if self.disturbance_at(last_step_s).is_some() => {
+                "a [[disturbance]] was still pushing it at the end (its until_s ends the push)"
+            }
             (false, true) => {
                 "without the position loop nothing stops a drift (simulation.compensation \
                  = \"position_hold\" holds the position)"
@@ -2548,10 +2553,13 @@ impl Simulation {
                     .into(),
             ),
         };
-        let cause = if cause.is_empty() {
-            cause
-        } else {
-            format!(": {cause}")
+        // A disturbance pushing then is the likelier cause (a 1e5 N push was put down to
+        // a payload let go).
+        let cause = match (self.disturbance_at(start_s), cause.is_empty()) {
+            (Some(push), true) => format!(": {push}"),
+            (Some(push), false) => format!(": {push}; else {cause}"),
+            (None, true) => cause,
+            (None, false) => format!(": {cause}"),
         };
         let text = format!(
             "the altitude loop's command was at its {which} for {held_s:.3} s from \
@@ -2559,6 +2567,20 @@ impl Simulation {
             self.peaks.altitude_error_m,
         );
         Some((text, rotors_named))
+    }
+
+    /// The first `[[disturbance]]` acting at `time_s` with a force, named with it.
+    fn disturbance_at(&self, time_s: f64) -> Option<String> {
+        let step = step_of(time_s, self.step_s);
+        let file = &self.scenario.file.disturbance;
+        let (i, d) = (self.disturbances.iter().zip(file).enumerate())
+            .find(|(_, (d, set))| d.acts_at(step) && set.force_n != [0.0; 3])
+            .map(|(i, (_, set))| (i, set))?;
+        let [fx, fy, fz] = d.force_n.map(number);
+        Some(format!(
+            "disturbance[{i}] was pushing the UAV then, with force ({fx}, {fy}, {fz}) N \
+             (world axes): more than the loop's limits let it answer"
+        ))
     }
 
     /// How long the run's rotors were at their speed limits (s), in `saturation_s`.

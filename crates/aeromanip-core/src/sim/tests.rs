@@ -5062,6 +5062,38 @@ fn a_table_override_merges_into_the_files_table() {
     assert!(refused.contains("are both set: give one"), "{refused}");
 }
 
+/// A push the altitude loop cannot answer is named as the cause of its saturation, and
+/// one lasting to the end as what kept the UAV moving (they were put down to a payload
+/// let go and a run too short).
+#[test]
+fn warnings_name_the_disturbance_that_caused_them() {
+    let warnings = |until_s: Option<f64>, duration: f64| {
+        let push = [0.0, 0.0, 1e5];
+        let sc = scenario(
+            "hover",
+            &[
+                ("simulation.duration_s", Value::Float(duration)),
+                ("limits.max_excursion_m", Value::Float(f64::INFINITY)),
+                (
+                    "disturbance",
+                    disturbances(&[(push, [0.0; 3], 0.1, until_s)]),
+                ),
+            ],
+        );
+        run(&sc).0.warnings
+    };
+    let ongoing = warnings(None, 2.0);
+    let pushed = "disturbance[0] was pushing the UAV then, with force (0, 0, 100000) N (world \
+                  axes): more than the loop's limits let it answer; else";
+    assert!(ongoing.iter().any(|w| w.contains(pushed)), "{ongoing:?}");
+    let at_end = "a [[disturbance]] was still pushing it at the end";
+    assert!(ongoing.iter().any(|w| w.contains(at_end)), "{ongoing:?}");
+    // Ended before the end: still the cause of the saturation, not of the motion at the end.
+    let ended = warnings(Some(0.5), 2.0);
+    assert!(ended.iter().any(|w| w.contains(pushed)), "{ended:?}");
+    assert!(ended.iter().all(|w| !w.contains(at_end)), "{ended:?}");
+}
+
 /// A disturbance between two log samples, or of zero wrench, is warned of; a huge one
 /// is refused before the run.
 #[test]
@@ -5087,7 +5119,7 @@ fn a_disturbance_the_log_cannot_show_is_warned_of() {
     for span in [(0.502, Some(0.511)), (0.995, None), (0.995, Some(2.0))] {
         let seen = warnings(&[(push, [0.0; 3], span.0, span.1)]);
         assert!(
-            !seen.iter().any(|w| w.contains("disturbance")),
+            !seen.iter().any(|w| w.contains("the log never shows it")),
             "{span:?}: {seen:?}"
         );
     }
