@@ -85,6 +85,11 @@ pub fn summary_text(
     );
     let _ = writeln!(
         out,
+        "  peak tilt                   {:>9.4} ° (roll and pitch together)",
+        s.peak_tilt_deg
+    );
+    let _ = writeln!(
+        out,
         "  peak altitude error         {:>9.4} m",
         s.peak_altitude_error_m
     );

@@ -245,6 +245,11 @@ pub struct RunSummary {
     pub peak_roll_deg: f64,
     /// Largest |pitch| (deg).
     pub peak_pitch_deg: f64,
+    /// Largest tilt (deg): the angle between the body's z axis and the world's, roll and
+    /// pitch together (`acos(cos roll · cos pitch)`). Absent in summaries stored before
+    /// it (read as 0).
+    #[serde(default)]
+    pub peak_tilt_deg: f64,
     /// Largest |altitude − start altitude| (m).
     pub peak_altitude_error_m: f64,
     /// Largest rotor speed as a fraction of its limit.
@@ -355,6 +360,8 @@ struct Peaks {
     lateral_m: f64,
     roll_rad: f64,
     pitch_rad: f64,
+    /// `sin²(tilt / 2)`, which grows with the tilt and is cheap to take at every step.
+    half_tilt_sin_sq: f64,
     altitude_error_m: f64,
     rotor_use: f64,
 }
@@ -2055,13 +2062,33 @@ impl Simulation {
         (position, roll, pitch)
     }
 
+    /// `sin²(tilt / 2) = (1 − cos tilt) / 2` of the UAV now, given its roll and pitch: from
+    /// the quaternion `(x, y, z, w)` as `x² + y²` (the body z axis's world z is
+    /// `1 − 2 (x² + y²)`), else from the angles as `sin²(r/2) + cos r sin²(p/2)` (`1 − cos r
+    /// cos p` without its cancellation).
+    fn half_tilt_sin_sq(&self, roll: f64, pitch: f64) -> f64 {
+        match self.space {
+            Space::Multibody(_) => {
+                let q = &self.state.q;
+                let norm_sq = q[3] * q[3] + q[4] * q[4] + q[5] * q[5] + q[6] * q[6];
+                (q[3] * q[3] + q[4] * q[4]) / norm_sq
+            }
+            Space::Euclidean(_) => {
+                let (sr, sp) = ((0.5 * roll).sin(), (0.5 * pitch).sin());
+                sr * sr + roll.cos() * sp * sp
+            }
+        }
+    }
+
     fn track_peaks(&mut self, position: &Vector3<f64>, roll: f64, pitch: f64) {
+        let half_tilt = self.half_tilt_sin_sq(roll, pitch);
         let d = position - self.start_position;
         let p = &mut self.peaks;
         p.lateral_m = p.lateral_m.max(d.y.abs());
         p.altitude_error_m = p.altitude_error_m.max(d.z.abs());
         p.roll_rad = p.roll_rad.max(roll.abs());
         p.pitch_rad = p.pitch_rad.max(pitch.abs());
+        p.half_tilt_sin_sq = p.half_tilt_sin_sq.max(half_tilt);
         let rotors = self.plant.rotors();
         rotors.speeds_now(&self.state.x, &mut self.speeds);
         for (r, w) in rotors.vehicle.rotors().iter().zip(&self.speeds) {
@@ -2941,6 +2968,7 @@ impl Simulation {
             final_velocity_m_s: now.velocity_m_s.into(),
             peak_roll_deg: peaks.roll_rad.to_degrees(),
             peak_pitch_deg: peaks.pitch_rad.to_degrees(),
+            peak_tilt_deg: (2.0 * peaks.half_tilt_sin_sq.sqrt().min(1.0).asin()).to_degrees(),
             peak_altitude_error_m: peaks.altitude_error_m,
             peak_rotor_use: peaks.rotor_use,
             saturation_s: self.saturated_s(),

@@ -5062,6 +5062,53 @@ fn a_table_override_merges_into_the_files_table() {
     assert!(refused.contains("are both set: give one"), "{refused}");
 }
 
+/// The peak tilt is the angle between the body's z axis and the world's: at the start,
+/// `acos(cos roll · cos pitch)` of the initial attitude, in the multibody and the paper's
+/// UAV equations; with roll alone, the roll.
+#[test]
+fn the_peak_tilt_is_roll_and_pitch_together() {
+    let at_start = |attitude: [f64; 3], model: &str| {
+        let sc = scenario(
+            "hover",
+            &[
+                ("initial.attitude_deg", floats(&attitude)),
+                ("simulation.model", s(model)),
+                ("simulation.uav_model", s("paper")),
+            ],
+        );
+        Simulation::new(&sc).unwrap().summary()
+    };
+    let (r, p) = (3f64.to_radians(), 4f64.to_radians());
+    let tilt = (r.cos() * p.cos()).acos().to_degrees();
+    for model in ["coupled", "decoupled"] {
+        let summary = at_start([3.0, 4.0, 0.0], model);
+        assert!(
+            (summary.peak_tilt_deg - tilt).abs() < 1e-12,
+            "{model}: {summary:?}"
+        );
+        assert!(summary.peak_tilt_deg > summary.peak_pitch_deg.max(summary.peak_roll_deg));
+        let rolled = at_start([3.0, 0.0, 0.0], model).peak_tilt_deg;
+        assert!((rolled - 3.0).abs() < 1e-12, "{model}: {rolled}");
+    }
+    // The heading does not tilt (the multibody UAV turns; the paper's holds heading 0).
+    let turned = at_start([3.0, 4.0, 20.0], "coupled").peak_tilt_deg;
+    assert!((turned - tilt).abs() < 1e-12, "{turned}");
+    // Over a run: at least the start's, and the level flight's none.
+    let (summary, _) = run(&scenario(
+        "hover",
+        &[
+            ("initial.attitude_deg", floats(&[3.0, 4.0, 0.0])),
+            ("simulation.duration_s", Value::Float(2.0)),
+        ],
+    ));
+    assert!(summary.peak_tilt_deg >= tilt - 1e-12, "{summary:?}");
+    let level = run(&scenario(
+        "hover",
+        &[("simulation.duration_s", Value::Float(1.0))],
+    ));
+    assert!(level.0.peak_tilt_deg < 1e-6, "{:?}", level.0);
+}
+
 /// A push the altitude loop cannot answer is named as the cause of its saturation, and
 /// one lasting to the end as what kept the UAV moving (they were put down to a payload
 /// let go and a run too short).
