@@ -496,6 +496,15 @@ fn vehicle_text(v: &Vehicle) -> String {
             r.position_m.x, r.position_m.y, r.position_m.z, spin_name(r.spin), r.thrust_coefficient, r.drag_torque_coefficient, r.speed_min_rad_s, r.speed_max_rad_s, r.time_constant_s
         );
     }
+    let drag = v.drag();
+    let _ = match drag.is_none() {
+        true => writeln!(out, "    airframe drag: none"),
+        false => writeln!(
+            out,
+            "    airframe drag: linear {:?} N·s/m, quadratic {:?} N·s²/m² (body axes)",
+            drag.linear_n_s_m, drag.quadratic_n_s2_m2
+        ),
+    };
     out
 }
 
@@ -625,5 +634,6 @@ fn vehicle_json(v: &Vehicle) -> Value {
         "rotor_count": v.rotor_count(),
         "max_thrust_n": v.max_thrust_N(),
         "rotors": rotors,
+        "drag": v.drag(),
     })
 }

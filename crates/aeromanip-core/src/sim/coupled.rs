@@ -144,6 +144,8 @@ pub struct CoupledPlant {
     /// A wrench from outside on the UAV body at its frame's origin, world axes (wind, a
     /// push: `Simulation::set_external_wrench`); the free base's only.
     pub(crate) external_wrench_W: Option<Force>,
+    /// The airframe's drag in the wind, on the free base's frame; `None` without drag.
+    pub(crate) drag: Option<super::drag::Drag>,
     prescribed: Vec<bool>,
     tau: Vec<f64>,
     accel: Vec<f64>,
@@ -193,6 +195,7 @@ impl CoupledPlant {
             .flatten();
         Self {
             external_wrench_W: None,
+            drag: None,
             tree,
             tree_model: None,
             tree_checked_sample: None,
@@ -388,6 +391,10 @@ impl Dynamics for CoupledPlant {
             if let Some(w) = &self.external_wrench_W {
                 let w_B = w.in_axes_of(&quaternion_to_matrix(&q[3..7]));
                 (torque_B, force_B) = (torque_B + w_B.torque, force_B + w_B.force);
+            }
+            if let Some(drag) = &self.drag {
+                let v_B = Vector3::new(v[3], v[4], v[5]);
+                force_B += drag.force_B(&quaternion_to_matrix(&q[3..7]), &v_B);
             }
             self.tau[..3].copy_from_slice(torque_B.as_slice());
             self.tau[3..6].copy_from_slice(force_B.as_slice());

@@ -4,6 +4,7 @@
 pub mod assembly;
 pub mod compare;
 pub mod coupled;
+pub mod drag;
 pub mod log;
 pub mod measurement;
 mod plausibility;

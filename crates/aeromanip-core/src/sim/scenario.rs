@@ -296,6 +296,14 @@ fn default_true() -> bool {
     true
 }
 
+/// A steady wind (`[wind]`): the air's velocity, which the airframe's drag acts against.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WindSettings {
+    /// The air's velocity, world axes (m/s): `[5, 0, 0]` blows towards +x.
+    pub velocity_m_s: [f64; 3],
+}
+
 /// A wrench from outside (wind, a gust, a push, a tether) on the UAV body over a span of
 /// the run: what [`Simulation::set_external_wrench`](super::Simulation::set_external_wrench)
 /// applies, scheduled in the file. World axes, at the airframe frame's origin; the
@@ -431,6 +439,10 @@ pub struct ScenarioFile {
     /// Wrenches from outside on the UAV, each over its span (`[[disturbance]]` tables).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub disturbance: Vec<DisturbanceSettings>,
+    /// A steady wind, which the airframe feels through its drag (the vehicle file's
+    /// `[drag]`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub wind: Option<WindSettings>,
     /// Divergence limits.
     #[serde(default)]
     pub limits: DivergenceLimits,

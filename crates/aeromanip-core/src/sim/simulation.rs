@@ -858,6 +858,7 @@ fn check_times_and_limits(sc: &Scenario, step_s: f64) -> Result<(), SimError> {
         }
     }
     check_disturbances(sc, step_s)?;
+    check_wind(sc)?;
     let limit = |field: &str, x: f64| match x > 0.0 {
         true => Ok(()),
         false => Err(invalid(
@@ -885,6 +886,40 @@ fn check_time(sc: &Scenario, field: &str, t: f64) -> Result<(), SimError> {
 
 /// Each `[[disturbance]]` starts at a time ≥ 0, ends after it (if it ends), has finite
 /// entries of a plausible size, and a gust's span is at least two steps of `step_s`.
+/// The fastest wind a scenario takes (m/s): far past any a multirotor flies in (a
+/// tornado's is about 100), so that a larger one is a slip, not a weather.
+const FASTEST_WIND_M_S: f64 = 1000.0;
+
+/// The wind's entries finite and within [`FASTEST_WIND_M_S`].
+fn check_wind(sc: &Scenario) -> Result<(), SimError> {
+    let Some(wind) = &sc.file.wind else {
+        return Ok(());
+    };
+    let entries = wind.velocity_m_s.iter().enumerate();
+    match entries
+        .into_iter()
+        .find(|(_, w)| !w.is_finite() || w.abs() > FASTEST_WIND_M_S)
+    {
+        Some((k, w)) => Err(invalid(
+            sc,
+            format!(
+                "wind.velocity_m_s[{k}] = {} m/s: must be finite and at most {} m/s in \
+                 magnitude",
+                number(*w),
+                number(FASTEST_WIND_M_S)
+            ),
+        )),
+        None => Ok(()),
+    }
+}
+
+/// The scenario's drag on the airframe: the vehicle's `[drag]` in the scenario's wind
+/// (still air without one); `None` for a vehicle without drag.
+fn drag_of(sc: &Scenario) -> Option<super::drag::Drag> {
+    let wind = (sc.file.wind.as_ref()).map_or([0.0; 3], |w| w.velocity_m_s);
+    super::drag::Drag::of(sc.vehicle.drag(), Vector3::from(wind))
+}
+
 fn check_disturbances(sc: &Scenario, step_s: f64) -> Result<(), SimError> {
     for (i, d) in sc.file.disturbance.iter().enumerate() {
         check_time(sc, &format!("disturbance[{i}].from_s"), d.from_s)?;
@@ -1035,6 +1070,15 @@ fn unused_settings(sc: &Scenario) -> Vec<String> {
                 s.compensation.name()
             ));
         }
+    }
+    let wind = file.wind.as_ref().map_or([0.0; 3], |w| w.velocity_m_s);
+    if wind != [0.0; 3] && sc.vehicle.drag().is_none() {
+        warnings.push(format!(
+            "wind.velocity_m_s set, but vehicle '{}' has no drag (its file's [drag] is zero): \
+             the wind does nothing (vehicle_overrides = {{ drag = {{ linear_n_s_m = [0.3, \
+             0.3, 0.5] }} }} gives the airframe some)",
+            sc.vehicle.name()
+        ));
     }
     warnings
 }
@@ -1492,7 +1536,8 @@ impl Simulation {
                     q,
                     x: vec![0.0; nx],
                 };
-                let plant = CoupledPlant::new(models.clone(), rotors, arm, BaseMotion::Free);
+                let mut plant = CoupledPlant::new(models.clone(), rotors, arm, BaseMotion::Free);
+                plant.drag = drag_of(sc);
                 Ok((
                     Plant::Coupled(Box::new(plant)),
                     Space::Multibody(models[0].clone()),
@@ -1514,7 +1559,8 @@ impl Simulation {
                     }
                     UavModelKind::Paper => UavEquations::Paper,
                 };
-                let plant = UavOnlyPlant::new(uav_inertia, gravity, rotors, load, equations);
+                let mut plant = UavOnlyPlant::new(uav_inertia, gravity, rotors, load, equations);
+                plant.drag = drag_of(sc);
                 let (space, q, nv) = match equations {
                     UavEquations::Nonlinear => {
                         let body = single_body_model(models)?;

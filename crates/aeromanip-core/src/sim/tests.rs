@@ -259,14 +259,28 @@ fn paper_numbers_are_reproduced_and_the_decoupled_error_explained() {
 /// reaction), and so do the logs.
 #[test]
 fn corrected_matches_coupled_under_every_compensation() {
-    for compensation in ["none", "feed_forward", "feed_forward_and_position_hold"] {
-        let sc = scenario(
-            "pick-place",
-            &[
-                ("simulation.duration_s", Value::Float(12.0)),
-                ("simulation.compensation", s(compensation)),
-            ],
-        );
+    // The last case in a wind on an airframe with drag: both models apply it at the
+    // airframe frame's origin.
+    let windy = [
+        (
+            "vehicle_overrides",
+            toml_value("{ drag = { linear_n_s_m = [0.3, 0.3, 0.5], quadratic_n_s2_m2 = [0.05, 0.05, 0.1] } }"),
+        ),
+        ("wind.velocity_m_s", floats(&[1.0, 3.0, 0.0])),
+    ];
+    let cases = [
+        ("none", &[][..]),
+        ("feed_forward", &[][..]),
+        ("feed_forward_and_position_hold", &[][..]),
+        ("none", &windy[..]),
+    ];
+    for (compensation, extra) in cases {
+        let mut overrides = vec![
+            ("simulation.duration_s", Value::Float(12.0)),
+            ("simulation.compensation", s(compensation)),
+        ];
+        overrides.extend(extra.iter().cloned());
+        let sc = scenario("pick-place", &overrides);
         let c = compare(&sc).unwrap();
         let corrected = c.error(ModelKind::Corrected);
         assert!(
@@ -5060,6 +5074,142 @@ fn a_table_override_merges_into_the_files_table() {
     let sc = rad(&[("initial", both)]).unwrap();
     let refused = Simulation::new(&sc).map(|_| ()).unwrap_err().to_string();
     assert!(refused.contains("are both set: give one"), "{refused}");
+}
+
+/// The hover scenario in a wind along x with drag coefficients (linear, quadratic) on a
+/// vehicle of isotropic drag, run for `duration` s under `model` (and the paper's UAV
+/// equations when `paper`), with `extra` overrides; its log.
+fn windy_hover(
+    (linear, quadratic): (f64, f64),
+    wind: f64,
+    model: &str,
+    paper: bool,
+    duration: f64,
+    extra: &[(&str, Value)],
+) -> (RunSummary, SimLog) {
+    let drag = format!(
+        "{{ drag = {{ linear_n_s_m = [{linear:?}, {linear:?}, {linear:?}], quadratic_n_s2_m2 = \
+         [{quadratic:?}, {quadratic:?}, {quadratic:?}] }} }}"
+    );
+    let mut overrides = vec![
+        ("vehicle_overrides", toml_value(&drag)),
+        ("wind.velocity_m_s", floats(&[wind, 0.0, 0.0])),
+        ("simulation.duration_s", Value::Float(duration)),
+        ("simulation.model", s(model)),
+        (
+            "simulation.uav_model",
+            s(if paper { "paper" } else { "nonlinear" }),
+        ),
+    ];
+    overrides.extend(extra.iter().cloned());
+    run(&scenario("hover", &overrides))
+}
+
+/// A level UAV holding its altitude in a wind along x (no torque: the drag acts at the
+/// S1000's centre of mass) is carried along as `m v̇ = −(k + c |u|) u`, `u = v − w`: with
+/// linear drag `v = w (1 − e^{−k t / m})`, with quadratic `v = w − w / (1 + c w t / m)`,
+/// in every model; still air with drag, or a wind without it, moves nothing.
+#[test]
+fn a_wind_carries_the_uav_as_its_drag_says() {
+    let m: f64 = 9.0; // the S1000 airframe, kg
+    let (w, t): (f64, f64) = (4.0, 3.0);
+    let cases: [((f64, f64), f64); 2] = [
+        ((0.6, 0.0), w * (1.0 - (-0.6 * t / m).exp())),
+        ((0.0, 0.2), w - w / (1.0 + 0.2 * w * t / m)),
+    ];
+    for (drag, expected) in cases {
+        for (model, paper) in [
+            ("coupled", false),
+            ("decoupled", false),
+            ("decoupled", true),
+        ] {
+            let (_, log) = windy_hover(drag, w, model, paper, t, &[]);
+            let v = log.velocity_m_s.last().unwrap();
+            assert!(
+                (v[0] - expected).abs() < 1e-9 * expected,
+                "{model} (paper {paper}), drag {drag:?}: v_x {} against {expected}",
+                v[0]
+            );
+            assert!(v[1].abs() < 1e-12 && v[2].abs() < 1e-9, "{model}: {v:?}");
+        }
+    }
+    let still = windy_hover((0.6, 0.2), 0.0, "coupled", false, 1.0, &[]).1;
+    assert!(still.velocity_m_s.iter().flatten().all(|x| x.abs() < 1e-12));
+    // A wind on an airframe without drag: nothing moves, and a warning says why.
+    let sc = scenario(
+        "hover",
+        &[
+            ("wind.velocity_m_s", floats(&[4.0, 0.0, 0.0])),
+            ("simulation.duration_s", Value::Float(1.0)),
+        ],
+    );
+    let (summary, log) = run(&sc);
+    assert!(log.velocity_m_s.iter().flatten().all(|x| x.abs() < 1e-12));
+    assert!(
+        summary
+            .warnings
+            .iter()
+            .any(|w| w.starts_with("wind.velocity_m_s set, but vehicle 'DJI S1000' has no drag")),
+        "{:?}",
+        summary.warnings
+    );
+}
+
+/// Holding its position in a steady wind, the UAV leans into it until its thrust's
+/// horizontal part meets the drag: `tan θ = k w / (m g)` (isotropic drag, so the
+/// airspeed's force is `−k u` in any axes).
+#[test]
+fn holding_position_in_a_wind_leans_as_the_drag_asks() {
+    let (k, w, m, g) = (0.5, 5.0, 9.0, 9.81);
+    let hold = [("simulation.compensation", s("position_hold"))];
+    let (summary, log) = windy_hover((k, 0.0), w, "coupled", false, 40.0, &hold);
+    let pitch = log.attitude_rad.last().unwrap()[1];
+    // Into the wind, which blows towards +x: its thrust tilts towards −x, a negative
+    // pitch.
+    let expected = -(k * w / (m * g)).atan();
+    assert!(
+        (pitch - expected).abs() < 1e-4 * expected.abs(),
+        "pitch {} against {expected}",
+        pitch
+    );
+    let v = log.velocity_m_s.last().unwrap();
+    assert!(
+        v.iter().all(|x| x.abs() < 1e-4),
+        "{v:?}, {:?}",
+        summary.warnings
+    );
+}
+
+/// Bad drag and wind values are refused, naming the field and the value.
+#[test]
+fn bad_drag_and_wind_are_refused_with_the_field() {
+    let refused = |overrides: &[(&str, Value)]| {
+        let o: Vec<_> = overrides
+            .iter()
+            .map(|(k, v)| (k.to_string(), v.clone()))
+            .collect();
+        match Scenario::builtin("hover").unwrap().with_overrides(&o) {
+            Err(e) => e.to_string(),
+            Ok(sc) => Simulation::new(&sc).map(|_| ()).unwrap_err().to_string(),
+        }
+    };
+    let e = refused(&[(
+        "vehicle_overrides",
+        toml_value("{ drag = { linear_n_s_m = [0.1, -0.2, 0.0] } }"),
+    )]);
+    assert!(
+        e.contains("drag.linear_n_s_m[1] = -0.2: must be finite, ≥ 0"),
+        "{e}"
+    );
+    let e = refused(&[("wind.velocity_m_s", floats(&[0.0, f64::NAN, 0.0]))]);
+    assert!(
+        e.contains("wind.velocity_m_s[1] = NaN m/s: must be finite"),
+        "{e}"
+    );
+    let e = refused(&[("wind.velocity_m_s", floats(&[2000.0, 0.0, 0.0]))]);
+    assert!(e.contains("wind.velocity_m_s[0] = 2000 m/s"), "{e}");
+    let e = refused(&[("wind", toml_value("{ speed_m_s = 3.0 }"))]);
+    assert!(e.contains("unknown field `speed_m_s`"), "{e}");
 }
 
 /// The peak tilt is the angle between the body's z axis and the world's: at the start,

@@ -143,6 +143,8 @@ pub struct UavOnlyPlant {
     /// A wrench from outside on the UAV at the airframe frame's origin, world axes (wind,
     /// a push: `Simulation::set_external_wrench`).
     pub external_wrench_W: Option<Force>,
+    /// The airframe's drag in the wind; `None` without drag.
+    pub drag: Option<super::drag::Drag>,
     speed_sq: Vec<f64>,
     /// Motor-lag rates of an evaluation made for [`Self::arm_wrench_at`], not for a step.
     scratch_dx: Vec<f64>,
@@ -180,6 +182,7 @@ impl UavOnlyPlant {
             equations,
             last_arm_wrench: Force::zero(),
             external_wrench_W: None,
+            drag: None,
             speed_sq: vec![0.0; n],
             scratch_dx: vec![0.0; n],
         }
@@ -245,12 +248,17 @@ impl UavOnlyPlant {
         let airframe = &self.inertia;
         let gravity = self.weight_wrench(airframe, &quaternion_to_matrix(&q[3..7]));
         let needed = airframe.mul_motion(&a) + v_B.cross_force(&airframe.mul_motion(&v_B));
-        // An external wrench acts on the airframe too: the mount carries the rest.
-        let mount = needed - rotor - gravity;
-        match self.external_wrench_W {
-            Some(_) => Ok(mount - self.external_wrench_B(&quaternion_to_matrix(&q[3..7]))),
-            None => Ok(mount),
+        // An external wrench and the drag act on the airframe too: the mount carries the
+        // rest.
+        let R = quaternion_to_matrix(&q[3..7]);
+        let mut mount = needed - rotor - gravity;
+        if self.external_wrench_W.is_some() {
+            mount -= self.external_wrench_B(&R);
         }
+        if let Some(drag) = &self.drag {
+            mount.force -= drag.force_B(&R, &v_B.linear);
+        }
+        Ok(mount)
     }
 
     /// The external wrench (`external_wrench_W`) in body axes at attitude `R_WB`; zero
@@ -288,6 +296,9 @@ impl UavOnlyPlant {
         // Only where given: a run without one is unchanged bit for bit (not even a −0).
         if self.external_wrench_W.is_some() {
             applied += self.external_wrench_B(&R);
+        }
+        if let Some(drag) = &self.drag {
+            applied.force += drag.force_B(&R, &vel.linear);
         }
         // Newton–Euler in body axes: I v̇ + v ×* (I v) = f.
         let bias = vel.cross_force(&inertia.mul_motion(&vel));
@@ -379,6 +390,11 @@ impl UavOnlyPlant {
                 (arm_W + w.force, arm_B + w.in_axes_of(&R_WB).torque)
             }
             None => (arm_W, arm_B),
+        };
+        // The drag in world axes, body ones taken as those (small angles).
+        let arm_W = match &self.drag {
+            Some(drag) => arm_W + drag.force_small_angle_W(&Vector3::new(v[0], v[1], v[2])),
+            None => arm_W,
         };
         let m = self.inertia.mass;
         let I = self.inertia.inertia_com;

@@ -17,6 +17,10 @@
 //! axis = [0.0, 0.0, 1.0]                  # optional, default +z; normalised on load
 //! spin = "ccw"                            # or "cw"
 //! thrust_coefficient = 7.0e-5             # optional per-rotor override
+//!
+//! [drag]                                  # optional: the airframe's drag, body axes
+//! linear_n_s_m = [0.3, 0.3, 0.5]          # N per m/s of airspeed
+//! quadratic_n_s2_m2 = [0.0, 0.0, 0.0]     # N per (m/s)², times the airspeed's norm
 //! ```
 //!
 //! Unknown keys are rejected. Errors name fields as `rotors[i].<field>` (index from 0,
@@ -38,6 +42,8 @@ pub(crate) struct VehicleFile {
     pub rotor_defaults: RotorParameters,
     #[serde(default)]
     pub rotors: Vec<RotorEntry>,
+    #[serde(default)]
+    pub drag: super::AirframeDrag,
 }
 
 /// Rotor parameters that `[rotor_defaults]` may set and each rotor may override.

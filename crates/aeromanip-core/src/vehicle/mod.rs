@@ -37,6 +37,58 @@ pub struct Vehicle {
     rotors: Vec<Rotor>,
     wrench_terms: RotorWrenchTerms,
     allocation: AllocationMatrix,
+    drag: AirframeDrag,
+}
+
+/// The airframe's aerodynamic drag (a vehicle file's `[drag]`): a force at the airframe
+/// frame's origin against its airspeed `u` (body axes, the body's velocity less the
+/// wind's), `F_i = −(k_i + c_i |u|) u_i` for each body axis `i`: linear coefficients `k`
+/// (rotor and induced drag, N/(m/s)) and quadratic `c` (parasitic drag, ½ ρ C_d A,
+/// N/(m/s)²). No torque. Zero by default: no drag, as the paper's model has none.
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Deserialize, serde::Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct AirframeDrag {
+    /// `k` (N·s/m), body axes x, y, z.
+    #[serde(default)]
+    pub linear_n_s_m: [f64; 3],
+    /// `c` (N·s²/m²), body axes x, y, z.
+    #[serde(default)]
+    pub quadratic_n_s2_m2: [f64; 3],
+}
+
+impl AirframeDrag {
+    /// Whether it is zero: no drag, nothing to evaluate.
+    pub fn is_none(&self) -> bool {
+        self.linear_n_s_m == [0.0; 3] && self.quadratic_n_s2_m2 == [0.0; 3]
+    }
+
+    /// The drag force (N, body axes) at airspeed `u` (m/s, body axes).
+    #[inline]
+    pub fn force(&self, u: &Vector3<f64>) -> Vector3<f64> {
+        let speed = u.norm();
+        Vector3::from_fn(|i, _| -(self.linear_n_s_m[i] + self.quadratic_n_s2_m2[i] * speed) * u[i])
+    }
+
+    /// Each coefficient finite and ≥ 0 (a negative one would feed the motion energy).
+    fn validate(&self) -> Result<(), VehicleError> {
+        let fields = [
+            ("drag.linear_n_s_m", self.linear_n_s_m),
+            ("drag.quadratic_n_s2_m2", self.quadratic_n_s2_m2),
+        ];
+        for (name, values) in fields {
+            for (i, &value) in values.iter().enumerate() {
+                if !(value.is_finite() && (0.0..1e6).contains(&value)) {
+                    return Err(VehicleError::InvalidValue {
+                        field: format!("{name}[{i}]"),
+                        value,
+                        requirement: "must be finite, ≥ 0 (a negative drag would push the \
+                                      airframe along its airspeed) and under 1e6",
+                    });
+                }
+            }
+        }
+        Ok(())
+    }
 }
 
 impl Vehicle {
@@ -58,6 +110,7 @@ impl Vehicle {
             wrench_terms: RotorWrenchTerms::new(&rotors),
             rotors,
             allocation,
+            drag: AirframeDrag::default(),
         })
     }
 
@@ -66,7 +119,22 @@ impl Vehicle {
     pub fn from_toml_str(text: &str, source_name: &str) -> Result<Self, VehicleError> {
         let file = VehicleFile::parse(text, source_name)?;
         let rotors = file.rotors().map_err(|e| e.in_source(source_name))?;
-        Vehicle::new(file.name, file.body_urdf, rotors).map_err(|e| e.in_source(source_name))
+        let vehicle = Vehicle::new(file.name, file.body_urdf, rotors);
+        vehicle
+            .and_then(|v| v.with_drag(file.drag))
+            .map_err(|e| e.in_source(source_name))
+    }
+
+    /// The vehicle with the airframe's drag `drag` (validated).
+    pub fn with_drag(mut self, drag: AirframeDrag) -> Result<Self, VehicleError> {
+        drag.validate()?;
+        self.drag = drag;
+        Ok(self)
+    }
+
+    /// The airframe's drag (zero unless the vehicle file's `[drag]` sets it).
+    pub fn drag(&self) -> &AirframeDrag {
+        &self.drag
     }
 
     /// Reads and parses a vehicle file; `body_urdf` is resolved relative to the file's
