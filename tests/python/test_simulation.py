@@ -645,6 +645,17 @@ def test_an_external_wrench_pushes_the_uav_and_pickles() -> None:
         sim.set_external_wrench([1.0, 2.0])
 
 
+def test_a_wind_carries_an_airframe_with_drag_as_the_analytic_solution() -> None:
+    # 9 kg airframe, linear drag k = 0.6 N·s/m, wind 4 m/s along x: v = w (1 - exp(-k t / m)).
+    drag = {"drag": {"linear_n_s_m": [0.6, 0.6, 0.6]}}
+    result = aeromanip.run("hover", duration_s=3.0, overrides={"vehicle_overrides": drag, "wind": {"velocity_m_s": [4.0, 0.0, 0.0]}})
+    expected = 4.0 * (1.0 - np.exp(-0.6 * 3.0 / 9.0))
+    assert result.velocity_m_s[-1, 0] == pytest.approx(expected, rel=1e-9)
+    still = aeromanip.run("hover", duration_s=1.0, overrides={"wind": {"velocity_m_s": [4.0, 0.0, 0.0]}})
+    assert np.all(still.velocity_m_s == 0.0)
+    assert any(w.startswith("wind.velocity_m_s set, but vehicle") for w in still.summary["warnings"])
+
+
 def test_a_scenarios_disturbances_push_log_and_pickle() -> None:
     # A gust from 0.5 s to 1 s given as overrides (a list of tables): the run equals one
     # that sets the wrench at those steps, and the log shows it from its samples on.
