@@ -6,6 +6,10 @@ use crate::model::{BaseKind, Model, ModelBuilder, ModelError, UrdfSource};
 use crate::spatial::{Inertia, Transform};
 use nalgebra::{Matrix3, Vector3};
 
+/// What a payload's mass must be, in the messages of every path that takes one (the
+/// scenario's `payload.mass_kg`, the CLI's `--payload`, Python's `payload_kg`).
+pub(crate) const PAYLOAD_RANGE: &str = "must be finite, ≥ 0 and under 1e6 kg";
+
 /// The coupled model of `scenario`: airframe on a floating base, the arm's root fixed at
 /// the mount, and, when `payload_kg > 0`, a point mass at the payload frame.
 pub fn coupled_model(scenario: &Scenario, payload_kg: f64) -> Result<Model, ScenarioError> {
@@ -39,7 +43,7 @@ pub fn coupled_model(scenario: &Scenario, payload_kg: f64) -> Result<Model, Scen
             source_name: scenario.source_name.clone(),
             field: "payload.mass_kg".into(),
             value: super::simulation::number(payload_kg),
-            reason: "must be ≥ 0 and under 1e6 kg".into(),
+            reason: PAYLOAD_RANGE.into(),
         });
     }
     if payload_kg > 0.0 {

@@ -1219,12 +1219,13 @@ impl Simulation {
         check_times_and_limits(&sc, step_s)?;
         let total_steps = step_of(s.duration_s, step_s);
         let payload_kg = file.payload.as_ref().map_or(0.0, |p| p.mass_kg);
-        if !(payload_kg.is_finite() && payload_kg >= 0.0) {
+        if !(0.0..1e6).contains(&payload_kg) {
             return Err(invalid(
                 &sc,
                 format!(
-                    "payload.mass_kg = {}: must be finite and ≥ 0",
-                    number(payload_kg)
+                    "payload.mass_kg = {}: {}",
+                    number(payload_kg),
+                    super::assembly::PAYLOAD_RANGE
                 ),
             ));
         }

@@ -2121,7 +2121,7 @@ fn the_short_names_of_the_command_line_load() {
         .unwrap_err()
         .to_string();
     assert!(
-        e.contains("payload.mass_kg = NaN: must be finite and ≥ 0"),
+        e.contains("payload.mass_kg = NaN: must be finite, ≥ 0 and under 1e6 kg"),
         "{e}"
     );
 }
