@@ -652,7 +652,7 @@ def test_a_wind_carries_an_airframe_with_drag_as_the_analytic_solution() -> None
     expected = 4.0 * (1.0 - np.exp(-0.6 * 3.0 / 9.0))
     assert result.velocity_m_s[-1, 0] == pytest.approx(expected, rel=1e-9)
     still = aeromanip.run("hover", duration_s=1.0, overrides={"wind": {"velocity_m_s": [4.0, 0.0, 0.0]}})
-    assert np.all(still.velocity_m_s == 0.0)
+    assert np.all(np.abs(still.velocity_m_s) < 1e-12)  # as in still air: rounding only
     assert any(w.startswith("wind.velocity_m_s set, but vehicle") for w in still.summary["warnings"])
 
 
