@@ -90,6 +90,17 @@ def test_a_pickle_and_a_log_keep_the_users_files_their_scenario_read(tmp_path, r
         assert_same_run(aeromanip.run(aeromanip.load_scenario(tmp_path / "first.mcap")), first)
 
 
+def without_drag_column(state: bytes) -> bytes:
+    """A RunResult pickle's state as the version before the drag's column wrote it: its
+    magic, header (a length-prefixed block) and 16 columns of 8-byte values (step to
+    external_torque_n_m), then the rest without the drag's column."""
+    pos = 8
+    pos += 8 + int.from_bytes(state[pos : pos + 8], "little")
+    for _ in range(16):
+        pos += 8 + 8 * int.from_bytes(state[pos : pos + 8], "little")
+    end = pos + 8 + 8 * int.from_bytes(state[pos : pos + 8], "little")
+    return b"amrun\x00\x00\x02" + state[8:pos] + state[end:]
+
 def test_a_run_result_pickles_bit_for_bit() -> None:
     import pickle
 
@@ -103,8 +114,13 @@ def test_a_run_result_pickles_bit_for_bit() -> None:
         assert back.summary == run.summary  # the timing too: the same run, not a rerun
         assert_same_run(back, run)
         assert (back.model, back.scenario, back.joint_names) == (run.model, run.scenario, run.joint_names)
-    # Bytes that are not a pickled run say so.
+    # A pickle of the version before the drag's column loads, with the drag zero.
     scenario = aeromanip.load_scenario("hover")
+    _, (_, state, inputs_given) = runs[2].__reduce__()
+    older = aeromanip.RunResult._from_state(scenario, without_drag_column(state), inputs_given)
+    assert_same_run(older, runs[2])
+    assert older.drag_force_n.shape == (len(runs[2]), 3) and np.all(older.drag_force_n == 0.0)
+    # Bytes that are not a pickled run say so.
     for junk in (b"", b"amrun\x00\x00\x01" + b"\xff" * 9, pickle.dumps(runs[2])[:-40]):
         with pytest.raises(ValueError, match="not a pickled RunResult"):
             aeromanip.RunResult._from_state(scenario, junk)
@@ -651,6 +667,10 @@ def test_a_wind_carries_an_airframe_with_drag_as_the_analytic_solution() -> None
     result = aeromanip.run("hover", duration_s=3.0, overrides={"vehicle_overrides": drag, "wind": {"velocity_m_s": [4.0, 0.0, 0.0]}})
     expected = 4.0 * (1.0 - np.exp(-0.6 * 3.0 / 9.0))
     assert result.velocity_m_s[-1, 0] == pytest.approx(expected, rel=1e-9)
+    # The log's drag is -k u at every sample (level flight: body and world axes agree).
+    airspeed = result.velocity_m_s - [4.0, 0.0, 0.0]
+    np.testing.assert_allclose(result.drag_force_n, -0.6 * airspeed, rtol=0, atol=1e-12)
+    assert np.all(result.external_force_n == 0.0)  # the drag is not an external push
     still = aeromanip.run("hover", duration_s=1.0, overrides={"wind": {"velocity_m_s": [4.0, 0.0, 0.0]}})
     assert np.all(np.abs(still.velocity_m_s) < 1e-12)  # as in still air: rounding only
     assert any(w.startswith("wind.velocity_m_s set, but vehicle") for w in still.summary["warnings"])

@@ -15,7 +15,7 @@
 //! | `/arm/reaction_wrench` | `aeromanip.ReactionWrench` | one per sample |
 //! | `/control` | `aeromanip.Control` | one per sample |
 //! | `/allocation` | `aeromanip.Allocation` | one per sample |
-//! | `/uav/external_wrench` | `aeromanip.ExternalWrench` | one per sample: the disturbances' and Python's push (world axes), zero without one |
+//! | `/uav/external_wrench` | `aeromanip.ExternalWrench` | one per sample: the disturbances' and Python's push (world axes), zero without one; and the airframe's drag beside it (`drag_force_n`) |
 //!
 //! A metadata record `aeromanip.run` names the scenario, model kind, versions and step;
 //! `aeromanip.summary` carries the run summary when one is given, and `aeromanip.scenario`
@@ -370,6 +370,11 @@ fn check_run(run: &McapRun) -> Result<(), String> {
         (
             "external_torque_n_m",
             Box::new(log.external_torque_n_m.iter().flatten().copied()),
+            3,
+        ),
+        (
+            "drag_force_n",
+            Box::new(log.drag_force_n.iter().flatten().copied()),
             3,
         ),
         (
@@ -787,13 +792,21 @@ struct Rotors<'a> {
 }
 
 #[derive(Serialize)]
-/// `aeromanip.ReactionWrench` and `aeromanip.ExternalWrench`.
+/// `aeromanip.ReactionWrench`, and `aeromanip.ExternalWrench`'s wrench.
 struct Wrench<'a> {
     timestamp: Time,
     step: u64,
     frame_id: &'a str,
     force_n: Vec3,
     torque_n_m: Vec3,
+}
+
+#[derive(Serialize)]
+/// `aeromanip.ExternalWrench`: the wrench from outside, and the drag beside it.
+struct ExternalWrench<'a> {
+    #[serde(flatten)]
+    wrench: Wrench<'a>,
+    drag_force_n: Vec3,
 }
 
 #[derive(Serialize)]
@@ -1083,12 +1096,15 @@ fn write_records<W: Write + Seek>(
         serde_json::to_writer(&mut buf, &msg).map_err(json_err)?;
         emit(&mut w, alloc_ch, t_ns, &buf)?;
 
-        let msg = Wrench {
-            timestamp: stamp,
-            step,
-            frame_id: WORLD_FRAME,
-            force_n: log.external_force_n[k].into(),
-            torque_n_m: log.external_torque_n_m[k].into(),
+        let msg = ExternalWrench {
+            wrench: Wrench {
+                timestamp: stamp,
+                step,
+                frame_id: WORLD_FRAME,
+                force_n: log.external_force_n[k].into(),
+                torque_n_m: log.external_torque_n_m[k].into(),
+            },
+            drag_force_n: log.drag_force_n[k].into(),
         };
         buf.clear();
         serde_json::to_writer(&mut buf, &msg).map_err(json_err)?;

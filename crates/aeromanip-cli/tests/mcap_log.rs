@@ -916,3 +916,38 @@ fn overwriting_a_log_keeps_its_permissions() {
     let mode = std::fs::metadata(&path).unwrap().permissions().mode();
     assert_eq!(mode & 0o777, 0o600);
 }
+
+/// `/uav/external_wrench` carries the airframe's drag beside the push, as the log holds
+/// it: world axes, at every sample; zero in still air without drag.
+#[test]
+fn the_external_wrench_channel_carries_the_drag() {
+    let drag = toml::from_str::<toml::Table>("x = { drag = { linear_n_s_m = [0.6, 0.6, 0.6] } }")
+        .unwrap()["x"]
+        .clone();
+    let windy = [
+        ("vehicle_overrides".to_string(), drag),
+        (
+            "wind".to_string(),
+            toml::from_str::<toml::Value>("velocity_m_s = [4.0, 0.0, 0.0]").unwrap(),
+        ),
+        ("simulation.duration_s".into(), toml::Value::Float(1.0)),
+    ];
+    let path = scratch_dir("drag-channel").join("run.mcap");
+    let (rb, sim) = logged_run("hover", &windy, &path);
+    let log = sim.log();
+    let messages = &rb.messages["/uav/external_wrench"];
+    assert_eq!(messages.len(), log.len());
+    for ((_, _, m), want) in messages.iter().zip(&log.drag_force_n) {
+        let got = [
+            m["drag_force_n"]["x"].as_f64(),
+            m["drag_force_n"]["y"].as_f64(),
+        ];
+        assert_eq!(got, [Some(want[0]), Some(want[1])]);
+        assert_eq!(m["force_n"]["x"].as_f64(), Some(0.0));
+    }
+    assert!(
+        log.drag_force_n.last().unwrap()[0] > 0.5,
+        "{:?}",
+        log.drag_force_n.last()
+    );
+}

@@ -7,7 +7,11 @@ use aeromanip_core::sim::{AllocationCode, RunResult, RunSummary, SimLog};
 use serde::{Deserialize, Serialize};
 
 /// First bytes of the state, with its version.
-const MAGIC: &[u8; 8] = b"amrun\x00\x00\x02";
+const MAGIC: &[u8; 8] = b"amrun\x00\x00\x03";
+
+/// The version before the drag's column: read with the drag zero (no run before it had
+/// any).
+const MAGIC_V2: &[u8; 8] = b"amrun\x00\x00\x02";
 
 /// What is not a column.
 #[derive(Serialize, Deserialize)]
@@ -50,6 +54,7 @@ pub fn encode(result: &RunResult) -> Result<Vec<u8>, String> {
     out.floats(log.reaction_torque_n_m.as_flattened());
     out.floats(log.external_force_n.as_flattened());
     out.floats(log.external_torque_n_m.as_flattened());
+    out.floats(log.drag_force_n.as_flattened());
     out.floats(log.control_u.as_flattened());
     out.bytes(
         &log.allocation_status
@@ -65,7 +70,8 @@ pub fn encode(result: &RunResult) -> Result<Vec<u8>, String> {
 /// these bytes at all), never a panic.
 pub fn decode(bytes: &[u8]) -> Result<RunResult, String> {
     let mut r = Reader(bytes);
-    if r.take(MAGIC.len())? != MAGIC {
+    let magic = r.take(MAGIC.len())?;
+    if magic != MAGIC && magic != MAGIC_V2 {
         return Err("not the state of a pickled RunResult of this version".into());
     }
     let header = std::str::from_utf8(r.bytes()?).map_err(|e| e.to_string())?;
@@ -80,6 +86,10 @@ pub fn decode(bytes: &[u8]) -> Result<RunResult, String> {
     let (rotor_speed_rad_s, rotor_thrust_n) = (r.floats()?, r.floats()?);
     let (reaction_force_n, reaction_torque_n_m) = (r.rows()?, r.rows()?);
     let (external_force_n, external_torque_n_m) = (r.rows()?, r.rows()?);
+    let drag_force_n = match magic == MAGIC_V2 {
+        true => vec![[0.0; 3]; step.len()],
+        false => r.rows()?,
+    };
     let control_u = r.rows()?;
     let allocation_status = (r.bytes()?.iter())
         .map(|&c| match c {
@@ -112,6 +122,7 @@ pub fn decode(bytes: &[u8]) -> Result<RunResult, String> {
         reaction_torque_n_m,
         external_force_n,
         external_torque_n_m,
+        drag_force_n,
         control_u,
         allocation_status,
         saturated_rotors,

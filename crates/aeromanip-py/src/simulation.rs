@@ -480,6 +480,14 @@ impl PyRunResult {
         rows(py, &self.log().external_torque_n_m)
     }
 
+    /// The airframe's aerodynamic drag at each sample (the vehicle's `[drag]` in the
+    /// scenario's `[wind]`), world axes (N), shape (n, 3); zero without drag. Not part of
+    /// `external_force_n`.
+    #[getter]
+    fn drag_force_n<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        rows(py, &self.log().drag_force_n)
+    }
+
     /// Controller outputs U1 (N), U2, U3, U4 (N·m), shape (n, 4).
     #[getter]
     fn control_u<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
@@ -616,6 +624,7 @@ pub const SIGNALS: &[&str] = &[
     "reaction_torque_n_m",
     "external_force_n",
     "external_torque_n_m",
+    "drag_force_n",
     "control_u",
     "allocation_status",
     "saturated_rotors",

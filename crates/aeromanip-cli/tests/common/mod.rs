@@ -78,6 +78,7 @@ pub fn synthetic_log(n: usize, phase: f64) -> SimLog {
         log.reaction_torque_n_m.push([0.2 * s, 0.0, 0.0]);
         log.external_force_n.push([1.5 * s, 0.0, 0.0]);
         log.external_torque_n_m.push([0.0, 0.0, 0.05 * s]);
+        log.drag_force_n.push([-0.3 * s, 0.0, 0.0]);
         log.control_u.push([101.2 + s, 0.2 * s, 0.01 * s, 0.0]);
         let saturated = if k % 17 == 5 { 2 } else { 0 };
         log.allocation_status.push(if saturated > 0 {

@@ -66,6 +66,9 @@ pub struct SimLog {
     pub external_force_n: Vec<[f64; 3]>,
     /// External torque with that force, world axes (N·m), at the airframe's origin.
     pub external_torque_n_m: Vec<[f64; 3]>,
+    /// The airframe's aerodynamic drag at the sample (the vehicle's `[drag]` in the
+    /// scenario's `[wind]`), world axes (N), at the airframe's origin; zero without drag.
+    pub drag_force_n: Vec<[f64; 3]>,
     /// Controller outputs U1 (N), U2, U3, U4 (N·m).
     pub control_u: Vec<[f64; 4]>,
     /// Allocation outcome of the latest control sample.
@@ -106,6 +109,7 @@ impl Clone for SimLog {
             reaction_torque_n_m: clone_with_room(&self.reaction_torque_n_m),
             external_force_n: clone_with_room(&self.external_force_n),
             external_torque_n_m: clone_with_room(&self.external_torque_n_m),
+            drag_force_n: clone_with_room(&self.drag_force_n),
             control_u: clone_with_room(&self.control_u),
             allocation_status: clone_with_room(&self.allocation_status),
             saturated_rotors: clone_with_room(&self.saturated_rotors),
@@ -146,6 +150,7 @@ impl SimLog {
             reaction_torque_n_m: room(capacity)?,
             external_force_n: room(capacity)?,
             external_torque_n_m: room(capacity)?,
+            drag_force_n: room(capacity)?,
             control_u: room(capacity)?,
             allocation_status: room(capacity)?,
             saturated_rotors: room(capacity)?,
@@ -180,6 +185,7 @@ impl SimLog {
             ("reaction_torque_n_m", self.reaction_torque_n_m.len(), n),
             ("external_force_n", self.external_force_n.len(), n),
             ("external_torque_n_m", self.external_torque_n_m.len(), n),
+            ("drag_force_n", self.drag_force_n.len(), n),
             ("control_u", self.control_u.len(), n),
             ("allocation_status", self.allocation_status.len(), n),
             ("saturated_rotors", self.saturated_rotors.len(), n),
@@ -195,9 +201,9 @@ impl SimLog {
     /// Bytes one sample takes with `joint_count` joints and `rotor_count` rotors.
     pub fn bytes_per_sample(joint_count: usize, rotor_count: usize) -> usize {
         let f = std::mem::size_of::<f64>();
-        // step; time, eight three-vectors, quaternion, U; status; saturation count; and
+        // step; time, nine three-vectors, quaternion, U; status; saturation count; and
         // three values per joint and two per rotor.
-        8 + f * (1 + 8 * 3 + 4 + 4) + 1 + 4 + f * (3 * joint_count + 2 * rotor_count)
+        8 + f * (1 + 9 * 3 + 4 + 4) + 1 + 4 + f * (3 * joint_count + 2 * rotor_count)
     }
 
     /// Number of samples.

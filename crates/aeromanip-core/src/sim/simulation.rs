@@ -122,6 +122,14 @@ impl Plant {
             Plant::UavOnly(p) => p.external_wrench_W,
         }
     }
+    /// The airframe's drag in the wind, if it has any.
+    fn drag(&self) -> Option<&super::drag::Drag> {
+        match self {
+            Plant::Coupled(p) => p.drag.as_ref(),
+            Plant::UavOnly(p) => p.drag.as_ref(),
+        }
+    }
+
     fn external_wrench_W_mut(&mut self) -> &mut Option<Force> {
         match self {
             Plant::Coupled(p) => &mut p.external_wrench_W,
@@ -1901,6 +1909,22 @@ impl Simulation {
         self.plant.external_wrench_W().unwrap_or(Force::zero())
     }
 
+    /// The airframe's drag at the state now, world axes (N): as the plant evaluates it
+    /// at a stage at this state (in the paper's equations, world axes as they are).
+    fn drag_force_now(&self) -> Vector3<f64> {
+        let Some(drag) = self.plant.drag() else {
+            return Vector3::zeros();
+        };
+        let (q, v) = (&self.state.q, &self.state.v);
+        match self.space {
+            Space::Multibody(_) => {
+                let R = crate::model::joint::quaternion_to_matrix(&q[3..7]);
+                R * drag.force_B(&R, &Vector3::new(v[3], v[4], v[5]))
+            }
+            Space::Euclidean(_) => drag.force_small_angle_W(&Vector3::new(v[0], v[1], v[2])),
+        }
+    }
+
     /// The set-points the controller tracks now.
     pub fn setpoint(&self) -> &FlightSetpoint {
         &self.setpoint
@@ -2797,6 +2821,7 @@ impl Simulation {
         let t = self.time_s();
         let wrench = self.arm_wrench_now()?;
         let external = self.external_wrench_now();
+        let drag = self.drag_force_now();
         let (status, saturated) = self.allocation_now();
         let log = &mut self.log;
         log.step.push(self.step);
@@ -2831,6 +2856,7 @@ impl Simulation {
         log.reaction_torque_n_m.push(wrench.torque.into());
         log.external_force_n.push(external.force.into());
         log.external_torque_n_m.push(external.torque.into());
+        log.drag_force_n.push(drag.into());
         log.control_u.push(self.u.into());
         log.allocation_status.push(status);
         log.saturated_rotors.push(saturated);

@@ -5131,6 +5131,15 @@ fn a_wind_carries_the_uav_as_its_drag_says() {
                 v[0]
             );
             assert!(v[1].abs() < 1e-12 && v[2].abs() < 1e-9, "{model}: {v:?}");
+            // The log's drag at each sample: −(k + c |u|) u, level (body axes are world's).
+            for (f, v) in log.drag_force_n.iter().zip(&log.velocity_m_s) {
+                let u = v[0] - w;
+                let want = -(drag.0 + drag.1 * u.abs()) * u;
+                assert!(
+                    (f[0] - want).abs() < 1e-12 && f[1].abs() < 1e-12,
+                    "{model}: {f:?}"
+                );
+            }
         }
     }
     let still = windy_hover((0.6, 0.2), 0.0, "coupled", false, 1.0, &[]).1;
