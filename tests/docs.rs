@@ -197,6 +197,27 @@ fn the_summary_reference_names_every_field() {
     );
 }
 
+/// Whether two JSON values agree: numbers to 1e-9 (relative; the example's digits are
+/// one machine's, and a libm's last bit may differ on another), the rest exactly.
+fn close_json(a: &serde_json::Value, b: &serde_json::Value) -> bool {
+    use serde_json::Value;
+    match (a, b) {
+        (Value::Number(x), Value::Number(y)) => {
+            let (x, y) = (x.as_f64().unwrap(), y.as_f64().unwrap());
+            (x - y).abs() <= 1e-9 * x.abs().max(y.abs()) + 1e-300
+        }
+        (Value::Array(x), Value::Array(y)) => {
+            x.len() == y.len() && x.iter().zip(y).all(|(x, y)| close_json(x, y))
+        }
+        (Value::Object(x), Value::Object(y)) => {
+            x.len() == y.len()
+                && x.iter()
+                    .all(|(k, v)| y.get(k).is_some_and(|w| close_json(v, w)))
+        }
+        _ => a == b,
+    }
+}
+
 /// The example of `docs/summary.md` is its command's summary, every value but the wall
 /// clock's (it showed no warnings after the run had come to warn of a UAV still moving).
 #[test]
@@ -217,7 +238,10 @@ fn the_summary_example_is_its_commands_summary() {
             value.as_object_mut().unwrap().remove(key);
         }
     }
-    assert_eq!(shown, actual);
+    assert!(
+        close_json(&shown, &actual),
+        "{shown:#}\nagainst the run's\n{actual:#}"
+    );
 }
 
 /// Every key of a run's plan (`Simulation::plan`) is a summary field or a row of the

@@ -295,6 +295,13 @@ fn plan_text(plan: &RunPlan) -> String {
         plan.log_rate_hz,
         plan.log_samples
     );
+    if plan.wind_m_s != [0.0; 3] {
+        let [x, y, z] = plan.wind_m_s;
+        let _ = writeln!(
+            out,
+            "  wind [{x}, {y}, {z}] m/s, world axes (against the drag)"
+        );
+    }
     if plan.events.is_empty() {
         out.push_str("  no scheduled events\n");
     }

@@ -349,6 +349,19 @@ fn misspelt_misplaced_and_deeply_nested_elements_are_refused() {
         e.contains("link 'arm': <mass> belongs in <inertial>, not directly in <link>"),
         "{e}"
     );
+    // Misplaced before misspelt: <inertia> is one letter from <inertial>, and misplaced.
+    let e = error_of(&in_link(
+        r#"<inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/>"#,
+    ));
+    assert!(
+        e.contains("<inertia> belongs in <inertial>, not directly in <link>"),
+        "{e}"
+    );
+    // A collision's material, which some exporters write, loads.
+    let painted = in_link(&format!(
+        r#"{LINK_OK}<collision><geometry><box size="1 1 1"/></geometry><material name="red"/></collision>"#
+    ));
+    assert!(load(&painted).is_ok(), "{:?}", load(&painted).err());
     let e = error_of(&in_link(
         r#"<visual><geometry><box size="1 1 1"/></geometry><color rgba="1 0 0 1"/></visual>"#,
     ));

@@ -388,7 +388,9 @@ const URDF_CHILDREN: &[(&str, &[&str])] = &[
     ),
     ("inertial", &["origin", "mass", "inertia"]),
     ("visual", &["origin", "geometry", "material"]),
-    ("collision", &["origin", "geometry"]),
+    // Not the specification's, but some exporters write a collision's material, which
+    // urdf-rs skips harmlessly.
+    ("collision", &["origin", "geometry", "material"]),
     (
         "geometry",
         &["box", "cylinder", "sphere", "mesh", "capsule"],
@@ -470,24 +472,26 @@ fn misplaced_child(parent: &str, child: &str) -> Result<(), String> {
     }
     let list = takes.iter().map(|t| format!("<{t}>")).collect::<Vec<_>>();
     let takes_text = format!("a <{parent}> takes {}", list.join(", "));
-    if let Some(meant) = takes.iter().find(|t| is_misspelling(child, t)) {
-        return Err(format!(
-            "<{child}> in <{parent}> is not a URDF element: <{meant}> misspelt? ({takes_text}; \
-             the parser would skip it)"
-        ));
-    }
+    // An element of another parent first: `<inertia>` in a `<link>` is misplaced, not a
+    // misspelt `<inertial>`.
     let elsewhere = URDF_CHILDREN
         .iter()
         .filter(|(p, c)| *p != "robot" && c.contains(&child));
     let parents: Vec<String> = elsewhere.map(|(p, _)| format!("<{p}>")).collect();
-    if parents.is_empty() || parent == "robot" {
-        return Ok(());
+    if !parents.is_empty() && parent != "robot" {
+        return Err(format!(
+            "<{child}> belongs in {}, not directly in <{parent}> ({takes_text}; the parser \
+             would skip it)",
+            parents.join(" or ")
+        ));
     }
-    Err(format!(
-        "<{child}> belongs in {}, not directly in <{parent}> ({takes_text}; the parser would \
-         skip it)",
-        parents.join(" or ")
-    ))
+    match takes.iter().find(|t| is_misspelling(child, t)) {
+        Some(meant) => Err(format!(
+            "<{child}> in <{parent}> is not a URDF element: <{meant}> misspelt? ({takes_text}; \
+             the parser would skip it)"
+        )),
+        None => Ok(()),
+    }
 }
 
 /// Whether `name` is a misspelling of `word`: one or two letters apart (inserted,

@@ -684,7 +684,9 @@ fn insert_dotted(
             };
             node = array_entry(table.get_mut(name), &here, index)?;
             if last {
-                set_or_merge(node, value, &here);
+                // An entry is replaced whole, not merged: a segment's move becomes a
+                // dwell, a disturbance another (their fields would mix).
+                *node = value.clone();
             }
             continue;
         }
@@ -1002,8 +1004,8 @@ fn ignored_setting(
 /// The setting a single run of `model` would ignore (the decoupled models' UAV equations
 /// on the coupled model, the servo drive on the others) among those `overrides` name
 /// (the CLI's named options and `--set`, Python's keywords and `overrides`), in order: a
-/// later one replaces an earlier, and a whole `simulation` table replaces both fields,
-/// naming only those it holds. `simulation.uav_model` counts when named at all,
+/// later one replaces an earlier; a `simulation` table merges into the scenario's, so it
+/// replaces only the fields it holds. `simulation.uav_model` counts when named at all,
 /// `simulation.arm_drive` when named `"servo"`. Returns the field and why.
 pub fn ignored_override(
     model: ModelKind,
@@ -1015,8 +1017,8 @@ pub fn ignored_override(
             ("simulation.uav_model", _) => uav_model = true,
             ("simulation.arm_drive", v) => arm_drive = v.as_str(),
             ("simulation", toml::Value::Table(t)) => {
-                uav_model = t.contains_key("uav_model");
-                arm_drive = t.get("arm_drive").and_then(|v| v.as_str());
+                uav_model |= t.contains_key("uav_model");
+                arm_drive = t.get("arm_drive").and_then(|v| v.as_str()).or(arm_drive);
             }
             _ => {}
         }

@@ -355,6 +355,8 @@ pub struct RunPlan {
     pub log_rate_hz: f64,
     /// Samples the whole run's log holds (the initial state, one a period, the final).
     pub log_samples: u64,
+    /// The wind (`wind.velocity_m_s`, world axes, m/s); zero without one.
+    pub wind_m_s: [f64; 3],
     /// The scheduled events, in time order.
     pub events: Vec<RunEvent>,
     /// The warnings known before the run (settings, schedule); a run's summary adds
@@ -767,8 +769,40 @@ fn check_motor_lags(sc: &Scenario, step_s: f64) -> Result<(), SimError> {
     Ok(())
 }
 
-/// Steps per sample of the rate `rate_hz` given by `field`: its period must be a whole
-/// number of steps of `step_s`.
+/// The vehicle's drag slow enough for RK4 at `step_s` on an airframe of `mass_kg`: the
+/// airspeed decays at the rate `(k + 2 c |u|) / m` (`|u|` the wind's speed, where the UAV
+/// starts at rest), which, as a motor lag's `1 / τ`, RK4 follows only while
+/// `step × rate ≤ 2.78`. A faster one diverged a few steps in with a message about
+/// the excursion, not the drag.
+fn check_drag(sc: &Scenario, step_s: f64, mass_kg: f64) -> Result<(), SimError> {
+    let drag = sc.vehicle.drag();
+    let wind = (sc.file.wind.as_ref()).map_or(0.0, |w| Vector3::from(w.velocity_m_s).norm());
+    for i in 0..3 {
+        let (k, c) = (drag.linear_n_s_m[i], drag.quadratic_n_s2_m2[i]);
+        let rate = (k + 2.0 * c * wind) / mass_kg;
+        if step_s * rate > RK4_LAG_STEP_LIMIT {
+            return Err(invalid(
+                sc,
+                format!(
+                    "vehicle '{}': drag.linear_n_s_m[{i}] = {} and drag.quadratic_n_s2_m2[{i}] \
+                     = {} in a {} m/s wind slow the {} kg airframe at {} /s, too fast for \
+                     simulation.step_s = {} s: RK4 is unstable past step × rate = \
+                     {RK4_LAG_STEP_LIMIT}; use a step of at most {:.3e} s",
+                    sc.vehicle_path(),
+                    number(k),
+                    number(c),
+                    number(wind),
+                    number(mass_kg),
+                    number(seven_digits(rate)),
+                    number(step_s),
+                    RK4_LAG_STEP_LIMIT / rate
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// The rate of a sample every `k` steps of `step_s`, to seven digits, and its steps
 /// (`40 Hz (25 steps)`): typed back, it passes [`steps_per`] (to 1 ppm).
 pub(super) fn rate_of_steps(k: f64, step_s: f64) -> String {
@@ -780,6 +814,8 @@ pub(super) fn rate_of_steps(k: f64, step_s: f64) -> String {
     format!("{} Hz ({steps})", number(seven_digits(1.0 / (k * step_s))))
 }
 
+/// Steps per sample of the rate `rate_hz` given by `field`: its period must be a whole
+/// number of steps of `step_s`.
 fn steps_per(scenario: &Scenario, field: &str, rate_hz: f64, step_s: f64) -> Result<u64, SimError> {
     let period_s = 1.0 / rate_hz;
     let n = (period_s / step_s).round();
@@ -892,8 +928,6 @@ fn check_time(sc: &Scenario, field: &str, t: f64) -> Result<(), SimError> {
     }
 }
 
-/// Each `[[disturbance]]` starts at a time ≥ 0, ends after it (if it ends), has finite
-/// entries of a plausible size, and a gust's span is at least two steps of `step_s`.
 /// The fastest wind a scenario takes (m/s): far past any a multirotor flies in (a
 /// tornado's is about 100), so that a larger one is a slip, not a weather.
 const FASTEST_WIND_M_S: f64 = 1000.0;
@@ -903,11 +937,8 @@ fn check_wind(sc: &Scenario) -> Result<(), SimError> {
     let Some(wind) = &sc.file.wind else {
         return Ok(());
     };
-    let entries = wind.velocity_m_s.iter().enumerate();
-    match entries
-        .into_iter()
-        .find(|(_, w)| !w.is_finite() || w.abs() > FASTEST_WIND_M_S)
-    {
+    let mut entries = wind.velocity_m_s.iter().enumerate();
+    match entries.find(|(_, w)| !w.is_finite() || w.abs() > FASTEST_WIND_M_S) {
         Some((k, w)) => Err(invalid(
             sc,
             format!(
@@ -928,6 +959,8 @@ fn drag_of(sc: &Scenario) -> Option<super::drag::Drag> {
     super::drag::Drag::of(sc.vehicle.drag(), Vector3::from(wind))
 }
 
+/// Each `[[disturbance]]` starts at a time ≥ 0, ends after it (if it ends), has finite
+/// entries of a plausible size, and a gust's span is at least two steps of `step_s`.
 fn check_disturbances(sc: &Scenario, step_s: f64) -> Result<(), SimError> {
     for (i, d) in sc.file.disturbance.iter().enumerate() {
         check_time(sc, &format!("disturbance[{i}].from_s"), d.from_s)?;
@@ -1083,8 +1116,8 @@ fn unused_settings(sc: &Scenario) -> Vec<String> {
     if wind != [0.0; 3] && sc.vehicle.drag().is_none() {
         warnings.push(format!(
             "wind.velocity_m_s set, but vehicle '{}' has no drag (its file's [drag] is zero): \
-             the wind does nothing (vehicle_overrides = {{ drag = {{ linear_n_s_m = [0.3, \
-             0.3, 0.5] }} }} gives the airframe some)",
+             the wind does nothing (vehicle_overrides.drag.linear_n_s_m = [0.3, 0.3, 0.5] \
+             gives the airframe some)",
             sc.vehicle.name()
         ));
     }
@@ -1239,6 +1272,7 @@ impl Simulation {
         }
         check_initial_state(&sc)?;
         let models = [coupled_model(&sc, 0.0)?, coupled_model(&sc, payload_kg)?];
+        check_drag(&sc, step_s, models[0].bodies[0].inertia.mass)?;
         let trajectory = Self::trajectory(&sc, &models[0])?;
         let weight = (models[1].total_mass()) * -models[0].gravity.z;
         if !weight.is_finite() {
@@ -2453,9 +2487,14 @@ impl Simulation {
         // The position loop is the remedy for a horizontal drift only; a fall is not one.
         let drift = horizontal >= v.z.abs();
         let last_step_s = self.step.saturating_sub(1) as f64 * self.step_s;
+        // A push counts if it pushes along the motion that dominates: a drift or a fall.
+        let dominant = match drift {
+            true => Vector3::new(v.x, v.y, 0.0),
+            false => Vector3::new(0.0, 0.0, v.z),
+        };
         let remedy = match (self.controller.config().position_loop, drift) {
             // A push lasting to the end keeps it moving however long the run.
-            _ if self.disturbance_at(last_step_s).is_some() => {
+            _ if self.disturbance_at(last_step_s, &dominant).is_some() => {
                 "a [[disturbance]] was still pushing it at the end (its until_s ends the push)"
             }
             (false, true) => {
@@ -2653,7 +2692,13 @@ impl Simulation {
         };
         // A disturbance pushing then is the likelier cause (a 1e5 N push was put down to
         // a payload let go).
-        let cause = match (self.disturbance_at(start_s), cause.is_empty()) {
+        // Only one pushing the way the loop could not answer: down at its upper limit
+        // (it asked for its most thrust), up at its lower one.
+        let against = match limit {
+            Saturation::Upper => -Vector3::z(),
+            Saturation::Lower => Vector3::z(),
+        };
+        let cause = match (self.disturbance_at(start_s, &against), cause.is_empty()) {
             (Some(push), true) => format!(": {push}"),
             (Some(push), false) => format!(": {push}; else {cause}"),
             (None, true) => cause,
@@ -2667,12 +2712,17 @@ impl Simulation {
         Some((text, rotors_named))
     }
 
-    /// The first `[[disturbance]]` acting at `time_s` with a force, named with it.
-    fn disturbance_at(&self, time_s: f64) -> Option<String> {
+    /// The first `[[disturbance]]` acting at `time_s` with a force that has a component
+    /// along `direction` (world axes), named with it: a sideways push is not why a UAV
+    /// falls.
+    fn disturbance_at(&self, time_s: f64, direction: &Vector3<f64>) -> Option<String> {
         let step = step_of(time_s, self.step_s);
         let file = &self.scenario.file.disturbance;
+        let along = |set: &super::scenario::DisturbanceSettings| {
+            Vector3::from(set.force_n).dot(direction) > 0.0
+        };
         let (i, d) = (self.disturbances.iter().zip(file).enumerate())
-            .find(|(_, (d, set))| d.acts_at(step) && set.force_n != [0.0; 3])
+            .find(|(_, (d, set))| d.acts_at(step) && along(set))
             .map(|(i, (_, set))| (i, set))?;
         let [fx, fy, fz] = d.force_n.map(number);
         Some(format!(
@@ -3165,6 +3215,7 @@ impl Simulation {
             control_rate_hz: s.control_rate_hz,
             log_rate_hz: s.log_rate_hz,
             log_samples: self.planned_log_samples(),
+            wind_m_s: (self.scenario.file.wind.as_ref()).map_or([0.0; 3], |w| w.velocity_m_s),
             events: self.scheduled_events(),
             warnings: [self.setting_warnings.clone(), self.schedule_warnings()].concat(),
         }

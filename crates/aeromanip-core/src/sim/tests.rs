@@ -1457,11 +1457,17 @@ fn ignored_overrides_follow_the_order_of_the_overrides() {
     let (servo, drive) = (key("arm_drive", "servo"), "simulation.arm_drive");
     assert_eq!(field(decoupled, std::slice::from_ref(&servo)), Some(drive));
     assert_eq!(field(coupled, std::slice::from_ref(&servo)), None);
-    // A later override of the field, or a table without it, takes it back.
+    // A later override of the field takes it back; a table without it does not (it merges
+    // into the scenario's `simulation`, keeping the field).
     let prescribed = key("arm_drive", "prescribed");
     assert_eq!(field(decoupled, &[servo.clone(), prescribed]), None);
     let without = table(&[("duration_s", "5")]);
-    assert_eq!(field(decoupled, &[servo.clone(), without]), None);
+    assert_eq!(
+        field(decoupled, &[servo.clone(), without.clone()]),
+        Some(drive)
+    );
+    let paper = key("uav_model", "paper");
+    assert_eq!(field(coupled, &[paper, without]), Some(uav));
     let servo_in_table = table(&[("arm_drive", "servo")]);
     assert_eq!(field(decoupled, &[servo_in_table]), Some(drive));
     assert_eq!(field(coupled, &[]), None);
@@ -4956,10 +4962,16 @@ fn an_override_indexes_an_array_by_the_events_names() {
         "disturbance[0]".to_string(),
         toml_value("{ torque_n_m = [0.0, 0.0, 1.0] }"),
     )];
-    // A table for an entry sets the fields it names, keeps the others.
-    let merged = sc.with_overrides(&whole).unwrap();
-    assert_eq!(merged.file.disturbance[0].torque_n_m, [0.0, 0.0, 1.0]);
-    assert_eq!(merged.file.disturbance[0].force_n, [1.0, 0.0, 0.0]);
+    // A table for an entry replaces it whole (a move becomes a dwell, not both).
+    let replaced = sc.with_overrides(&whole).unwrap();
+    assert_eq!(replaced.file.disturbance[0].torque_n_m, [0.0, 0.0, 1.0]);
+    assert_eq!(replaced.file.disturbance[0].force_n, [0.0; 3]);
+    let dwell = [(
+        "trajectory.segments[0]".to_string(),
+        toml_value("{ dwell_s = 2.0 }"),
+    )];
+    let paused = scenario("pick-place", &[]).with_overrides(&dwell).unwrap();
+    assert!(Simulation::new(&paused).is_ok());
     let refused = |sc: &Scenario, key: &str| {
         let o = [(key.to_string(), Value::Float(1.0))];
         sc.with_overrides(&o).unwrap_err().to_string()
@@ -5164,6 +5176,36 @@ fn a_wind_carries_the_uav_as_its_drag_says() {
     );
 }
 
+/// Drag in body axes: a UAV heading 90° (body x along world y) in a wind along world x
+/// feels its body-y coefficient: `v_x = w (1 − e^{−k_y t / m})`, in both nonlinear UAV
+/// equations.
+#[test]
+fn the_drag_acts_in_body_axes() {
+    let (w, t, m, ky): (f64, f64, f64, f64) = (4.0, 5.0, 9.0, 1.2);
+    for model in ["coupled", "decoupled"] {
+        let sc = scenario(
+            "hover",
+            &[
+                (
+                    "vehicle_overrides",
+                    toml_value("{ drag = { linear_n_s_m = [0.3, 1.2, 0.5] } }"),
+                ),
+                ("wind.velocity_m_s", floats(&[w, 0.0, 0.0])),
+                ("initial.attitude_deg", floats(&[0.0, 0.0, 90.0])),
+                ("simulation.duration_s", Value::Float(t)),
+                ("simulation.model", s(model)),
+            ],
+        );
+        let v = run(&sc).1.velocity_m_s.last().copied().unwrap();
+        let expected = w * (1.0 - (-ky * t / m).exp());
+        assert!(
+            (v[0] - expected).abs() < 1e-9 * expected,
+            "{model}: {v:?} against {expected}"
+        );
+        assert!(v[1].abs() < 1e-9, "{model}: {v:?}");
+    }
+}
+
 /// Holding its position in a steady wind, the UAV leans into it until its thrust's
 /// horizontal part meets the drag: `tan θ = k w / (m g)` (isotropic drag, so the
 /// airspeed's force is `−k u` in any axes).
@@ -5219,6 +5261,43 @@ fn bad_drag_and_wind_are_refused_with_the_field() {
     assert!(e.contains("wind.velocity_m_s[0] = 2000 m/s"), "{e}");
     let e = refused(&[("wind", toml_value("{ speed_m_s = 3.0 }"))]);
     assert!(e.contains("unknown field `speed_m_s`"), "{e}");
+    // A drag RK4 cannot follow at the step (it diverged a few steps in, blaming the
+    // excursion); the quadratic part counts at the wind's speed.
+    let stiff = |drag: &str, wind: f64| {
+        refused(&[
+            ("vehicle_overrides", toml_value(drag)),
+            ("wind.velocity_m_s", floats(&[wind, 0.0, 0.0])),
+        ])
+    };
+    let e = stiff("{ drag = { linear_n_s_m = [50000.0, 0.0, 0.0] } }", 0.0);
+    assert!(
+        e.contains(
+            "drag.linear_n_s_m[0] = 50000 and drag.quadratic_n_s2_m2[0] = 0 in a 0 m/s \
+                    wind slow the 9 kg airframe at 5555.556 /s, too fast for simulation.step_s"
+        ),
+        "{e}"
+    );
+    let e = stiff(
+        "{ drag = { quadratic_n_s2_m2 = [0.0, 2000.0, 0.0] } }",
+        10.0,
+    );
+    assert!(
+        e.contains("drag.quadratic_n_s2_m2[1] = 2000 in a 10 m/s wind"),
+        "{e}"
+    );
+    let fine = [
+        (
+            "vehicle_overrides",
+            toml_value("{ drag = { linear_n_s_m = [20000.0, 0.0, 0.0] } }"),
+        ),
+        ("simulation.duration_s", Value::Float(0.1)),
+    ];
+    assert!(run(&scenario("hover", &fine))
+        .1
+        .velocity_m_s
+        .iter()
+        .flatten()
+        .all(|x| x.abs() < 1e-9));
 }
 
 /// The peak tilt is the angle between the body's z axis and the world's: at the start,
@@ -5298,6 +5377,28 @@ fn warnings_name_the_disturbance_that_caused_them() {
     let ended = warnings(Some(0.5), 2.0);
     assert!(ended.iter().any(|w| w.contains(pushed)), "{ended:?}");
     assert!(ended.iter().all(|w| !w.contains(at_end)), "{ended:?}");
+    // A sideways push is not why a UAV too heavy to hold falls: the payload is named.
+    let sideways = disturbances(&[([0.5, 0.0, 0.0], [0.0; 3], 5.5, None)]);
+    let heavy = scenario(
+        "pick-place",
+        &[
+            ("payload.mass_kg", Value::Float(8.0)),
+            ("simulation.duration_s", Value::Float(12.0)),
+            ("limits.max_excursion_m", Value::Float(f64::INFINITY)),
+            ("disturbance", sideways),
+        ],
+    );
+    let fell = run(&heavy).0.warnings;
+    assert!(
+        fell.iter().any(|w| w.contains("leaves out the payload")),
+        "{fell:?}"
+    );
+    assert!(
+        fell.iter()
+            .all(|w| !w.contains("disturbance[0] was pushing")),
+        "{fell:?}"
+    );
+    assert!(fell.iter().all(|w| !w.contains(at_end)), "{fell:?}");
 }
 
 /// A disturbance between two log samples, or of zero wrench, is warned of; a huge one
