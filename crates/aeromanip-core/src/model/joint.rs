@@ -288,37 +288,87 @@ impl Joint {
 
 /// `(sin x, cos x)` to within an ulp or so of the correctly rounded values, about three
 /// times cheaper than the C library's `sincos` for the angles of joints: Cody–Waite
-/// reduction by π/2 (exact for |x| < 2¹⁹ π/2), then the fdlibm kernels on [−π/4, π/4].
-/// Falls back to `f64::sin_cos` for larger or non-finite arguments.
+/// reduction by π/32 (`n · PI32_1` exact for |n| < 2²⁰, so |x| < 1e5), the sine and cosine
+/// of the multiple `a = (n mod 16) π/32` from a table, and short series in the rest
+/// `r` (|r| ≤ π/64: Taylor to r⁷ and r⁸, truncated below half an ulp), combined as
+/// `sin(a + r) = sin a + (sin a (cos r − 1) + cos a sin r)` (and the cosine alike), which
+/// keeps the table's accuracy; then the quadrant `⌊n / 16⌋`. Its dependency chain is a
+/// third shorter than the fdlibm kernels' after a reduction by π/2, which it replaced
+/// (the links' `sin_cos` heads each link's chain in the ABA passes: `step/fd_rk4_arm3`
+/// 2–3 % faster, nineteenth session). Falls back to `f64::sin_cos` for larger or
+/// non-finite arguments.
 #[inline]
-#[allow(clippy::excessive_precision)] // fdlibm's constants, digit for digit
+#[allow(clippy::excessive_precision)]
 pub fn sin_cos(x: f64) -> (f64, f64) {
     if x.abs() < 7.45e-9 {
         // Below 2⁻²⁷, sin x rounds to x (sign of zero kept) and cos x to 1.
         return (x, 1.0);
     }
-    if x.abs() <= std::f64::consts::FRAC_PI_4 {
-        return (kernel_sin(x), kernel_cos(x));
-    }
-    if x.abs() >= 8.0e5 || x.is_nan() {
+    if x.abs() >= 1.0e5 || x.is_nan() {
         return x.sin_cos();
     }
-    // π/2 = PIO2_1 + PIO2_1T, PIO2_1 with 33 significant bits so that n·PIO2_1 is exact.
-    const PIO2_1: f64 = 1.570_796_326_734_125_614_17e+00;
-    const PIO2_1T: f64 = 6.077_100_506_506_192_249_32e-11;
+    // π/32 = PI32_1 + PI32_1T: fdlibm's split of π/2 (33 significant bits in the first
+    // part) over 16, exactly.
+    const PI32_1: f64 = 1.570_796_326_734_125_614_17e+00 / 16.0;
+    const PI32_1T: f64 = 6.077_100_506_506_192_249_32e-11 / 16.0;
     // Nearest integer by the 1.5·2⁵² trick: `f64::round` is a library call on x86-64
     // without SSE4.1, and Rust never reassociates floating-point sums.
     const SHIFTER: f64 = 6_755_399_441_055_744.0;
-    let shifted = x * std::f64::consts::FRAC_2_PI + SHIFTER;
+    let shifted = x * (32.0 / std::f64::consts::PI) + SHIFTER;
     let n = shifted - SHIFTER;
-    let r = (x - n * PIO2_1) - n * PIO2_1T;
+    let r = (x - n * PI32_1) - n * PI32_1T;
     // `shifted` is 1.5·2⁵² + n with an ulp of 1: its low bits are those of n (two's
-    // complement), so they give the quadrant without a conversion to an integer.
-    quadrant(shifted.to_bits(), kernel_sin(r), kernel_cos(r))
+    // complement), so they give the table's index and the quadrant without a conversion
+    // to an integer.
+    let bits = shifted.to_bits();
+    let j = (bits & 15) as usize;
+    let (sa, ca) = (SIN_PI_32THS[j], COS_PI_32THS[j]);
+    let z = r * r;
+    let z2 = z * z;
+    // Estrin's scheme: the two halves of each series in parallel.
+    let cos_r_minus_1 = z * ((-0.5 + z * (1.0 / 24.0)) + z2 * (-1.0 / 720.0 + z * (1.0 / 40320.0)));
+    let sin_r = r + (r * z) * ((-1.0 / 6.0 + z * (1.0 / 120.0)) + z2 * (-1.0 / 5040.0));
+    let s = sa + (sa * cos_r_minus_1 + ca * sin_r);
+    let c = ca + (ca * cos_r_minus_1 - sa * sin_r);
+    quadrant(bits >> 4, s, c)
 }
 
-/// `(sin x, cos x)` from those of the reduced argument, `x = r + n π/2`, given the low
-/// bits of `n`: `(sr, cr)`, `(cr, −sr)`, `(−sr, −cr)` or `(−cr, sr)` for `n mod 4` = 0 to 3,
+/// `cos(k π/32)` for k = 0..16: [`SIN_PI_32THS`] backwards, a table of its own (read at
+/// `16 − k` with the sine's series to r⁹, that table measured no faster than the fdlibm
+/// kernels; this form, 2–3 % faster).
+const COS_PI_32THS: [f64; 16] = {
+    let mut cos = [0.0; 16];
+    let mut k = 0;
+    while k < 16 {
+        cos[k] = SIN_PI_32THS[16 - k];
+        k += 1;
+    }
+    cos
+};
+
+/// `sin(k π/32)` for k = 0..=16, each correctly rounded (from 60-digit series).
+#[allow(clippy::excessive_precision)]
+const SIN_PI_32THS: [f64; 17] = [
+    0.0,
+    0.0980171403295606,
+    0.19509032201612828,
+    0.2902846772544624,
+    0.3826834323650898,
+    0.47139673682599764,
+    0.5555702330196022,
+    0.6343932841636455,
+    std::f64::consts::FRAC_1_SQRT_2,
+    0.773010453362737,
+    0.8314696123025452,
+    0.881921264348355,
+    0.9238795325112867,
+    0.9569403357322088,
+    0.9807852804032304,
+    0.9951847266721969,
+    1.0,
+];
+
+/// `(sin x, cos x)` from those of `y`, `x = y + n π/2`, given the low bits of `n`: `(sr, cr)`, `(cr, −sr)`, `(−sr, −cr)` or `(−cr, sr)` for `n mod 4` = 0 to 3,
 /// that is entries `n` and `n + 1` (mod 4) of `[sr, cr, −sr, −cr]`: two loads instead of a
 /// four-way branch on the quadrant.
 #[inline(always)]
@@ -326,40 +376,6 @@ fn quadrant(n_bits: u64, sr: f64, cr: f64) -> (f64, f64) {
     let turns = [sr, cr, -sr, -cr];
     let n = n_bits as usize;
     (turns[n & 3], turns[(n + 1) & 3])
-}
-
-/// fdlibm `__kernel_sin` on [−π/4, π/4] (tail of the reduced argument dropped).
-#[inline(always)]
-#[allow(clippy::excessive_precision)]
-fn kernel_sin(x: f64) -> f64 {
-    const S1: f64 = -1.666_666_666_666_663_243_48e-01;
-    const S2: f64 = 8.333_333_333_322_489_461_24e-03;
-    const S3: f64 = -1.984_126_982_985_794_931_34e-04;
-    const S4: f64 = 2.755_731_370_707_006_767_89e-06;
-    const S5: f64 = -2.505_076_025_340_686_341_95e-08;
-    const S6: f64 = 1.589_690_995_211_550_102_21e-10;
-    let z = x * x;
-    let w = z * z;
-    let r = S2 + z * (S3 + z * S4) + z * w * (S5 + z * S6);
-    x + z * x * (S1 + z * r)
-}
-
-/// fdlibm `__kernel_cos` on [−π/4, π/4] (tail of the reduced argument dropped).
-#[inline(always)]
-#[allow(clippy::excessive_precision)]
-fn kernel_cos(x: f64) -> f64 {
-    const C1: f64 = 4.166_666_666_666_660_190_37e-02;
-    const C2: f64 = -1.388_888_888_887_410_957_49e-03;
-    const C3: f64 = 2.480_158_728_947_672_941_78e-05;
-    const C4: f64 = -2.755_731_435_139_066_330_35e-07;
-    const C5: f64 = 2.087_572_321_298_174_827_90e-09;
-    const C6: f64 = -1.135_964_755_778_819_482_65e-11;
-    let z = x * x;
-    let w = z * z;
-    let r = z * (C1 + z * (C2 + z * C3)) + w * w * (C4 + z * (C5 + z * C6));
-    let hz = 0.5 * z;
-    let one_minus = 1.0 - hz;
-    one_minus + (((1.0 - one_minus) - hz) + z * r)
 }
 
 /// `Some(k)` when `axis` is exactly the unit vector `e_k` (URDF axes such as `1 0 0`).
@@ -504,6 +520,35 @@ mod tests {
         }
         let (s, _) = sin_cos(-0.0);
         assert!(s.is_sign_negative());
+    }
+
+    /// Relative to the result where it is small: tiny angles (where the table's first
+    /// entry leaves the series alone) and angles near the table's multiples and the
+    /// quadrants' edges; and the table against the library's sines.
+    #[test]
+    fn sin_cos_is_accurate_relative_to_small_results() {
+        let ulps = |a: f64, b: f64| (a - b).abs() / (f64::EPSILON * b.abs().max(f64::MIN_POSITIVE));
+        let mut worst: f64 = 0.0;
+        for k in 0..2000 {
+            let x = 1e-8 * 1.01f64.powi(k); // 1e-8 to 4e0
+            for x in [x, -x] {
+                let (s, c) = sin_cos(x);
+                let (se, ce) = x.sin_cos();
+                worst = worst.max(ulps(s, se));
+                if x.abs() < 1.5 {
+                    worst = worst.max(ulps(c, ce));
+                }
+            }
+        }
+        // Against the library's, itself within an ulp of the truth.
+        assert!(worst <= 2.0, "worst {worst} ulp relative");
+        for (k, &entry) in super::SIN_PI_32THS.iter().enumerate() {
+            let expected = (k as f64 * std::f64::consts::PI / 32.0).sin();
+            assert!(
+                (entry - expected).abs() <= f64::EPSILON * expected,
+                "entry {k}"
+            );
+        }
     }
 
     #[test]
