@@ -522,6 +522,12 @@ pub(crate) fn changed_fields<T: Serialize + PartialEq>(
 }
 
 impl ScenarioFile {
+    /// The wind's velocity (`wind.velocity_m_s`, world axes, m/s); zero without a
+    /// `[wind]`.
+    pub fn wind_m_s(&self) -> [f64; 3] {
+        self.wind.as_ref().map_or([0.0; 3], |w| w.velocity_m_s)
+    }
+
     /// Parses scenario TOML; `source_name` names it in errors.
     pub fn parse(text: &str, source_name: &str) -> Result<Self, ScenarioError> {
         if text.trim().is_empty() {

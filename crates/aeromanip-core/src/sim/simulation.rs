@@ -776,7 +776,7 @@ fn check_motor_lags(sc: &Scenario, step_s: f64) -> Result<(), SimError> {
 /// the excursion, not the drag.
 fn check_drag(sc: &Scenario, step_s: f64, mass_kg: f64) -> Result<(), SimError> {
     let drag = sc.vehicle.drag();
-    let wind = (sc.file.wind.as_ref()).map_or(0.0, |w| Vector3::from(w.velocity_m_s).norm());
+    let wind = Vector3::from(sc.file.wind_m_s()).norm();
     for i in 0..3 {
         let (k, c) = (drag.linear_n_s_m[i], drag.quadratic_n_s2_m2[i]);
         let rate = (k + 2.0 * c * wind) / mass_kg;
@@ -955,7 +955,7 @@ fn check_wind(sc: &Scenario) -> Result<(), SimError> {
 /// The scenario's drag on the airframe: the vehicle's `[drag]` in the scenario's wind
 /// (still air without one); `None` for a vehicle without drag.
 fn drag_of(sc: &Scenario) -> Option<super::drag::Drag> {
-    let wind = (sc.file.wind.as_ref()).map_or([0.0; 3], |w| w.velocity_m_s);
+    let wind = sc.file.wind_m_s();
     super::drag::Drag::of(sc.vehicle.drag(), Vector3::from(wind))
 }
 
@@ -1112,8 +1112,7 @@ fn unused_settings(sc: &Scenario) -> Vec<String> {
             ));
         }
     }
-    let wind = file.wind.as_ref().map_or([0.0; 3], |w| w.velocity_m_s);
-    if wind != [0.0; 3] && sc.vehicle.drag().is_none() {
+    if file.wind_m_s() != [0.0; 3] && sc.vehicle.drag().is_none() {
         warnings.push(format!(
             "wind.velocity_m_s set, but vehicle '{}' has no drag (its file's [drag] is zero): \
              the wind does nothing (vehicle_overrides.drag.linear_n_s_m = [0.3, 0.3, 0.5] \
@@ -3215,7 +3214,7 @@ impl Simulation {
             control_rate_hz: s.control_rate_hz,
             log_rate_hz: s.log_rate_hz,
             log_samples: self.planned_log_samples(),
-            wind_m_s: (self.scenario.file.wind.as_ref()).map_or([0.0; 3], |w| w.velocity_m_s),
+            wind_m_s: self.scenario.file.wind_m_s(),
             events: self.scheduled_events(),
             warnings: [self.setting_warnings.clone(), self.schedule_warnings()].concat(),
         }
