@@ -2172,10 +2172,10 @@ impl Simulation {
     /// cos p` without its cancellation).
     fn half_tilt_sin_sq(&self, roll: f64, pitch: f64) -> f64 {
         match self.space {
+            // The retraction keeps the quaternion unit to rounding: no norm to divide by.
             Space::Multibody(_) => {
                 let q = &self.state.q;
-                let norm_sq = q[3] * q[3] + q[4] * q[4] + q[5] * q[5] + q[6] * q[6];
-                (q[3] * q[3] + q[4] * q[4]) / norm_sq
+                q[3] * q[3] + q[4] * q[4]
             }
             Space::Euclidean(_) => {
                 let (sr, sp) = ((0.5 * roll).sin(), (0.5 * pitch).sin());
