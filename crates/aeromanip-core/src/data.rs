@@ -5,6 +5,7 @@
 //! algorithms allocate nothing.
 #![allow(non_snake_case)]
 
+use crate::model::joint::AngleAnchor;
 use crate::model::Model;
 use crate::spatial::{Force, Inertia, Motion, RotationKind, Transform};
 use nalgebra::{DMatrix, DVector, Matrix6, Vector6};
@@ -69,6 +70,12 @@ pub struct Data {
     /// folded in, so the acceleration pass waits on one dot product per link, not on a
     /// transform and a division; set by `aba`.
     pub(crate) acceleration_row: Vec<[f64; 4]>,
+    /// Joint i's angle where the lean passes of a floating planar chain last anchored it
+    /// (`anchor_angles_at_next_call`), with its sine and cosine; `AngleAnchor::NONE`
+    /// until then. Those passes find the `sin_cos` of angles near it from it.
+    pub(crate) angle_anchor: Vec<AngleAnchor>,
+    /// Whether the next call of those passes sets `angle_anchor`.
+    pub(crate) anchor_next_call: bool,
 
     // ---- outputs and scratch ----------------------------------------------------------
     /// Generalised forces (nv); set by `rnea`, and by `hybrid_dynamics` (the full τ).
@@ -99,9 +106,21 @@ impl Data {
             u: vec![0.0; nb],
             c: vec![Motion::zero(); nb],
             acceleration_row: vec![[0.0; 4]; nb],
+            angle_anchor: vec![AngleAnchor::NONE; nb],
+            anchor_next_call: false,
             tau: DVector::zeros(nv),
             ddq: DVector::zeros(nv),
         }
+    }
+
+    /// Has the next call of the lean passes of a floating planar chain
+    /// (`aba_joint_accelerations`) anchor the joints' angles where it finds them, for the
+    /// calls after it to find their `sin_cos` from (RK4's first stage, then the others:
+    /// `Dynamics::begin_step`). Results within an ulp or so of those without anchors,
+    /// whatever the anchors (`AngleAnchor::sin_cos`), and the same bits for the same
+    /// sequence of calls.
+    pub fn anchor_angles_at_next_call(&mut self) {
+        self.anchor_next_call = true;
     }
 
     /// Sets every external wrench to zero.

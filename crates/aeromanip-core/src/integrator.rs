@@ -53,6 +53,11 @@ pub trait Dynamics {
         dv: &mut [f64],
         dx: &mut [f64],
     ) -> Result<(), StepError>;
+
+    /// Called by [`Rk4`] before a step's first stage, so that the stages can share what
+    /// the first finds (`FreeDynamics`: each joint's angle and its sine and cosine, from
+    /// which the other stages find theirs). Nothing by default.
+    fn begin_step(&mut self) {}
 }
 
 /// State integrated by [`Rk4`].
@@ -182,6 +187,7 @@ impl Rk4 {
             sizes, workspace,
             "state sizes (nq, nv, nx) against the Rk4 workspace"
         );
+        sys.begin_step();
         const C: [f64; 4] = [0.0, 0.5, 0.5, 1.0];
         let times = [t, t + 0.5 * dt, t + 0.5 * dt, t_end];
         for (s, (&c, &ts)) in C.iter().zip(&times).enumerate() {
@@ -445,6 +451,11 @@ impl Dynamics for FreeDynamics<'_> {
             }),
         }
     }
+
+    #[inline]
+    fn begin_step(&mut self) {
+        self.data.anchor_angles_at_next_call();
+    }
 }
 
 #[cfg(test)]
@@ -453,6 +464,7 @@ mod tests {
     use crate::algorithms::test_models::{random_state, random_tree, s1000_alone, s1000_arm3, Rng};
     use crate::algorithms::{forward_kinematics_velocity, kinetic_energy, momentum};
     use crate::data::Data;
+    use crate::model::joint::AngleAnchor;
     use crate::spatial::Inertia;
     use nalgebra::{Matrix3, Vector3};
 
@@ -614,6 +626,74 @@ mod tests {
                 .unwrap();
         }
         assert!(!two.build().unwrap().only_free_joint_first());
+    }
+
+    /// `FreeDynamics` without its `begin_step`: every stage's `sin_cos` in full.
+    struct Unanchored<'m>(FreeDynamics<'m>);
+
+    impl Dynamics for Unanchored<'_> {
+        fn evaluate(
+            &mut self,
+            t: f64,
+            q: &[f64],
+            v: &[f64],
+            x: &[f64],
+            dv: &mut [f64],
+            dx: &mut [f64],
+        ) -> Result<(), StepError> {
+            self.0.evaluate(t, q, v, x, dv, dx)
+        }
+    }
+
+    #[test]
+    fn stages_from_the_first_stages_angles_agree_with_full_sin_cos_to_rounding() {
+        let model = s1000_arm3();
+        let worst_gap = |a: &[f64], b: &[f64]| {
+            let gap = a.iter().zip(b).map(|(x, y)| (x - y).abs());
+            gap.fold(0.0, f64::max) / b.iter().fold(1.0f64, |m, v| m.max(v.abs()))
+        };
+        for (dt, arm_rate) in [(1e-3, 2.0), (1e-2, 4.0)] {
+            // At 4 rad/s and 10 ms a stage moves a joint by up to 0.04 rad, near the
+            // anchor's bound (π/64): some stages beyond it, which take `sin_cos` in full.
+            let mut start = moving_state(&model, 8);
+            start.v[6..].copy_from_slice(&[arm_rate, -arm_rate, 0.5 * arm_rate]);
+            let mut anchored = start.clone();
+            let mut sys = FreeDynamics::new(&model);
+            let mut plain = Unanchored(FreeDynamics::new(&model));
+            let mut rk = Rk4::new(&model, 0);
+            let mut steps_in_other_bits = 0;
+            for k in 0..300 {
+                let t = k as f64 * dt;
+                // Each step from the same state both ways: rounding, not its growth over
+                // a run (a tumbling body with an arm amplifies it).
+                let mut full = anchored.clone();
+                let q0 = anchored.q.clone();
+                rk.step(&model, &mut sys, t, dt, &mut anchored).unwrap();
+                rk.step(&model, &mut plain, t, dt, &mut full).unwrap();
+                let gap = worst_gap(&anchored.v, &full.v).max(worst_gap(&anchored.q, &full.q));
+                assert!(gap < 1e-14, "dt {dt}, step {k}: states differ by {gap:e}");
+                steps_in_other_bits += usize::from(bits(&anchored.v) != bits(&full.v));
+                // The anchors are the step's first-stage angles.
+                let links = sys.data.angle_anchor.iter().zip(model.joints()).skip(1);
+                for (anchor, joint) in links {
+                    assert_eq!(*anchor, AngleAnchor::at(q0[joint.q_index]));
+                }
+            }
+            // The later stages did take the anchors' path.
+            assert!(
+                steps_in_other_bits > 100,
+                "dt {dt}: {steps_in_other_bits} of 300"
+            );
+            // And the same bits run to run.
+            let mut again = start.clone();
+            let mut sys = FreeDynamics::new(&model);
+            for k in 0..300 {
+                rk.step(&model, &mut sys, k as f64 * dt, dt, &mut again)
+                    .unwrap();
+            }
+            assert_eq!(bits(&again.q), bits(&anchored.q));
+            assert_eq!(bits(&again.v), bits(&anchored.v));
+        }
     }
 
     #[test]

@@ -333,6 +333,63 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     quadrant(bits >> 4, s, c)
 }
 
+/// A joint angle and its sine and cosine, from which [`AngleAnchor::sin_cos`] finds those
+/// of angles near it by the angle-addition formula alone: RK4's later stages move a joint
+/// by `c h q̇` from the first's angle, so an anchor set at the first stage
+/// (`Data::anchor_angles_at_next_call`) gives theirs without a range reduction, a table
+/// or a quadrant (issue 6).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AngleAnchor {
+    angle: f64,
+    sin: f64,
+    cos: f64,
+}
+
+impl AngleAnchor {
+    /// No anchor: every angle takes [`sin_cos`] (a NaN angle is near none).
+    pub const NONE: Self = Self {
+        angle: f64::NAN,
+        sin: f64::NAN,
+        cos: f64::NAN,
+    };
+
+    /// Anchored at `angle`.
+    #[inline(always)]
+    pub fn at(angle: f64) -> Self {
+        let (sin, cos) = sin_cos(angle);
+        Self { angle, sin, cos }
+    }
+
+    /// The anchor's own `(sin, cos)`.
+    #[inline(always)]
+    pub fn sin_cos_of_anchor(&self) -> (f64, f64) {
+        (self.sin, self.cos)
+    }
+
+    /// `(sin x, cos x)`: for `|x − angle| ≤ π/64` from the anchor's and the series of
+    /// [`sin_cos`] in the difference `r` (exact when `|angle| ≥ π/32`, Sterbenz, and off by
+    /// half an ulp of `r` at most nearer zero), combined as there; within an ulp of 1 of the
+    /// library's, as [`sin_cos`] (tests). [`sin_cos`]
+    /// otherwise, and for no anchor.
+    #[inline(always)]
+    pub fn sin_cos(&self, x: f64) -> (f64, f64) {
+        let r = x - self.angle;
+        // A NaN `r`: no anchor, or a NaN `x`.
+        if r.abs() > std::f64::consts::PI / 64.0 || r.is_nan() {
+            return sin_cos(x);
+        }
+        let (sa, ca) = (self.sin, self.cos);
+        let z = r * r;
+        let z2 = z * z;
+        let cos_r_minus_1 =
+            z * ((-0.5 + z * (1.0 / 24.0)) + z2 * (-1.0 / 720.0 + z * (1.0 / 40320.0)));
+        let sin_r = r + (r * z) * ((-1.0 / 6.0 + z * (1.0 / 120.0)) + z2 * (-1.0 / 5040.0));
+        let s = sa + (sa * cos_r_minus_1 + ca * sin_r);
+        let c = ca + (ca * cos_r_minus_1 - sa * sin_r);
+        (s, c)
+    }
+}
+
 /// `cos(k π/32)` for k = 0..16: [`SIN_PI_32THS`] backwards, a table of its own (read at
 /// `16 − k` with the sine's series to r⁹, that table measured no faster than the fdlibm
 /// kernels; this form, 2–3 % faster).
@@ -548,6 +605,49 @@ mod tests {
                 (entry - expected).abs() <= f64::EPSILON * expected,
                 "entry {k}"
             );
+        }
+    }
+
+    #[test]
+    fn an_angle_anchor_gives_near_angles_within_an_ulp_of_the_library() {
+        let bound = std::f64::consts::PI / 64.0;
+        let mut worst: f64 = 0.0;
+        // Anchors across several turns (and next to zero, where the difference is
+        // rounded), each with angles up to the bound on either side.
+        let mut angle = -20.0;
+        while angle < 20.0 {
+            let anchor = AngleAnchor::at(angle);
+            assert_eq!(anchor.sin_cos_of_anchor(), sin_cos(angle));
+            for k in -64..=64 {
+                let x = angle + bound * (k as f64 / 64.0);
+                let (s, c) = anchor.sin_cos(x);
+                let (se, ce) = x.sin_cos();
+                worst = worst.max((s - se).abs().max((c - ce).abs()) / f64::EPSILON);
+            }
+            angle += 0.013_7;
+        }
+        assert!(worst <= 1.0, "worst error {worst} ulp of 1");
+        // At the anchor itself, its own values, bit for bit (RK4's first stage).
+        let anchor = AngleAnchor::at(0.7);
+        assert_eq!(anchor.sin_cos(0.7), sin_cos(0.7));
+    }
+
+    #[test]
+    fn an_angle_anchor_leaves_far_angles_and_no_anchor_to_sin_cos() {
+        let bits = |(s, c): (f64, f64)| (s.to_bits(), c.to_bits());
+        let anchor = AngleAnchor::at(1.0);
+        let far = 1.0 + std::f64::consts::PI / 64.0 * 1.001;
+        for x in [far, 2.0 - far, -1.0, 40.0, f64::NAN, f64::INFINITY] {
+            let (s, c) = anchor.sin_cos(x);
+            let (se, ce) = sin_cos(x);
+            assert!(
+                (s.to_bits() == se.to_bits() || (s.is_nan() && se.is_nan()))
+                    && (c.to_bits() == ce.to_bits() || (c.is_nan() && ce.is_nan())),
+                "{x}"
+            );
+        }
+        for x in [0.0, 0.3, -2.0, 1e-12] {
+            assert_eq!(bits(AngleAnchor::NONE.sin_cos(x)), bits(sin_cos(x)), "{x}");
         }
     }
 

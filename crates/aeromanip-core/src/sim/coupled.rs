@@ -460,6 +460,12 @@ impl Dynamics for CoupledPlant {
         dv.copy_from_slice(self.data.ddq.as_slice());
         Ok(())
     }
+
+    fn begin_step(&mut self) {
+        // A servo-driven arm on the free base takes the lean passes, which then find the
+        // later stages' `sin_cos` from the first's (the other drives never read them).
+        self.data.anchor_angles_at_next_call();
+    }
 }
 
 #[cfg(test)]

@@ -27,7 +27,8 @@ use super::{
     world_gravity_offset, write_inertia_upper,
 };
 use crate::data::Data;
-use crate::model::{joint::sin_cos, Body, Joint, Model};
+use crate::model::joint::{sin_cos, AngleAnchor};
+use crate::model::{Body, Joint, Model};
 use crate::spatial::{coordinate_rotation, Force, Inertia, Motion, RotationKind, Transform};
 use nalgebra::{DVector, Matrix6, Vector3, Vector6};
 
@@ -49,6 +50,8 @@ struct Links<'a> {
     u: &'a mut [f64],
     rows: &'a mut [[f64; 4]],
     a: &'a mut [Motion],
+    anchors: &'a mut [AngleAnchor],
+    anchor_now: &'a mut bool,
 }
 
 /// `Links` of `model` and `data`, with `data`'s base inertia and `ddq` beside them: `NB`
@@ -74,6 +77,8 @@ fn split<'a, const NB: usize>(
         u: &mut data.u[..nb],
         rows: &mut data.acceleration_row[..nb],
         a: &mut data.a[..nb],
+        anchors: &mut data.angle_anchor[..nb],
+        anchor_now: &mut data.anchor_next_call,
     };
     (links, &mut data.IA[0], &mut data.ddq)
 }
@@ -157,17 +162,20 @@ fn base_first_pass(model: &Model, data: &mut Data, q: &[f64], v: &[f64], matrix:
 }
 
 /// Root to tip: joint transforms, velocities, velocity-product accelerations and rigid
-/// bias forces of the links, and their rotation kinds when `KINDS`.
+/// bias forces of the links, and their rotation kinds when `KINDS` (`aba`); without them
+/// (the lean passes) the joints' `sin_cos` come from the anchors (`link_sin_cos`).
 #[inline(always)] // see `aba`
 fn links_first_pass<const K: usize, const KINDS: bool>(l: &mut Links<'_>, q: &[f64], v: &[f64]) {
     // Every slice of the body count, so that indexing by a body needs no bounds check.
     let nb = l.joints.len();
     let (joints, bodies, f_ext) = (l.joints, l.bodies, l.f_ext);
+    let anchors = &mut l.anchors[..nb];
+    let anchor_now = std::mem::take(l.anchor_now);
     let (X_parent, rotation) = (&mut l.X_parent[..nb], &mut l.rotation[..nb]);
     let (vel, acc_c, pA) = (&mut l.v[..nb], &mut l.c[..nb], &mut l.pA[..nb]);
     for i in 1..nb {
         let (joint, body) = (&joints[i], &bodies[i]);
-        let (s, c) = sin_cos(q[joint.q_index]);
+        let (s, c) = link_sin_cos::<KINDS>(&mut anchors[i], anchor_now, q[joint.q_index]);
         let p = joint.placement.translation;
         X_parent[i] = Transform {
             rotation: coordinate_rotation(K, c, s),
@@ -180,6 +188,29 @@ fn links_first_pass<const K: usize, const KINDS: bool>(l: &mut Links<'_>, q: &[f
         vel[i] = vi;
         acc_c[i] = ci;
         pA[i] = bias_force(&vi, &body.inertia, &f_ext[i]);
+    }
+}
+
+/// `(sin, cos)` of a joint's angle: `aba`'s (`EXACT`) from [`sin_cos`] as always; the
+/// lean passes' from the joint's anchor, set here first when `anchor_now` (RK4's first
+/// stage), so that the later stages skip the range reduction, the table and the
+/// quadrant (≈ 28 of `sin_cos`'s ≈ 67 instructions, and half its chain at the head of
+/// the link's: `step/fd_rk4_arm3` −3 % in time, −1.5 % in instructions, twentieth
+/// session). Plain `aba` never reads the anchors: its results are a function of its
+/// arguments alone.
+#[inline(always)]
+fn link_sin_cos<const EXACT: bool>(
+    anchor: &mut AngleAnchor,
+    anchor_now: bool,
+    q: f64,
+) -> (f64, f64) {
+    if EXACT {
+        sin_cos(q)
+    } else if anchor_now {
+        *anchor = AngleAnchor::at(q);
+        anchor.sin_cos_of_anchor()
+    } else {
+        anchor.sin_cos(q)
     }
 }
 
