@@ -82,10 +82,13 @@ pub enum ModelError {
         value: f64,
     },
     /// A joint type the simulator does not support.
-    #[error("joint '{joint}' has type '{kind}', which is not supported (use revolute, continuous, prismatic or fixed, without <mimic>)")]
+    #[error("joint '{joint}' has type '{kind}', which is not supported (use revolute, continuous, prismatic or fixed)")]
     UnsupportedJoint { joint: String, kind: String },
+    /// A joint that follows another (`<mimic>`): a constraint the simulator does not model.
+    #[error("joint '{joint}' mimics joint '{leader}' (<mimic>), which is not supported: a constraint between joints (remove the <mimic>, and the joint moves on its own, or make the joint fixed)")]
+    MimicJoint { joint: String, leader: String },
     /// A joint's effort or velocity limit is negative.
-    #[error("joint '{joint}' has {field} limit {value}: it must be > 0 (0 in a URDF means none)")]
+    #[error("joint '{joint}' has {field} limit {value}: it must be positive, or 0 for none (as in a URDF)")]
     NegativeLimit {
         joint: String,
         field: &'static str,

@@ -257,7 +257,10 @@ fn a_urdf_error_without_a_place_is_located() {
     ];
     let e = error_of(&lines.join("\n"));
     assert!(
-        e.ends_with("line 4: link 'arm': missing field `izz`"),
+        e.ends_with(
+            "line 4: link 'arm': <inertia> has no `izz` (an <inertia> needs ixx, ixy, ixz, \
+             iyy, iyz, izz)"
+        ),
         "{e}"
     );
     assert!(!e.contains("custom:"), "{e}");
@@ -275,18 +278,92 @@ fn a_urdf_error_without_a_place_is_located() {
     ));
     let e = error_of(&short_axis);
     assert!(
-        e.contains("joint 'j1': Wrong vector element count, expected 3 found 2"),
+        e.contains("line 1: joint 'j1' <axis xyz=\"1 0\">: 2 numbers, where it takes 3"),
         "{e}"
     );
     // Cut short: the XML parser says where.
-    let cut = &lines.join("\n")[..lines[..4].join("\n").len()];
-    let e = error_of(cut);
+    let mut whole = lines.clone();
+    whole[3] = link("arm");
+    let e = error_of(&whole[..4].join("\n"));
     assert!(e.contains("malformed XML at 4:"), "{e}");
     // A robot without links says so (it said "no root link").
     assert!(error_of(&robot("")).contains("the robot has no <link>"));
     // No robot element at all: urdf-rs's own words.
     let e = error_of(r#"<?xml version="1.0"?><notarobot/>"#);
     assert!(!e.contains("line "), "{e}");
+}
+
+/// A misspelt attribute, which urdf-rs skips (a limit, a rotation, then read as 0), and
+/// a missing one, which it reports at the enclosing link's line, are refused at the
+/// element's own line, with the link or joint and what the element takes.
+#[test]
+fn misspelt_and_missing_attributes_are_refused_at_their_element() {
+    let on_lines = |joint: &str, arm: &str| {
+        [
+            r#"<?xml version="1.0"?>"#.to_string(),
+            r#"<robot name="t">"#.into(),
+            link("base"),
+            format!(r#"<link name="arm">"#),
+            arm.to_string(),
+            "</link>".into(),
+            joint.to_string(),
+            "</robot>".into(),
+        ]
+        .join("\n")
+    };
+    let joint = revolute("j1", "base", "arm", "1 0 0");
+    let cases = [
+        (
+            joint.replace(r#"lower="-1""#, r#"lowr="-1""#),
+            LINK_OK.to_string(),
+            "line 7: joint 'j1': <limit lowr=\"-1\">: `lowr` is not an attribute of <limit>: \
+             `lower` misspelt? (a <limit> takes lower, upper, effort, velocity",
+        ),
+        (
+            joint.replace("<axis", r#"<origin xyz="0 0 1" rpi="0 0 0"/><axis"#),
+            LINK_OK.to_string(),
+            "line 7: joint 'j1': <origin rpi=\"0 0 0\">: `rpi` is not an attribute of <origin>: \
+             `rpy` misspelt?",
+        ),
+        (
+            joint.replace(r#"<axis xyz="#, r#"<axis xzy="#),
+            LINK_OK.to_string(),
+            "line 7: joint 'j1': <axis xzy=\"1 0 0\">: `xzy` is not an attribute of <axis>: \
+             `xyz` misspelt?",
+        ),
+        (
+            joint.clone(),
+            LINK_OK.replace(r#"<mass value="#, r#"<mass valeu="#),
+            "line 5: link 'arm': <mass valeu=\"1\">: `valeu` is not an attribute of <mass>: \
+             `value` misspelt? (a <mass> takes value; the parser would skip it)",
+        ),
+        (
+            joint.clone(),
+            LINK_OK.replace(r#"ixx="#, r#"ixxx="#),
+            "line 5: link 'arm': <inertia ixxx=\"0.01\">: `ixxx` is not an attribute of \
+             <inertia>: `ixx` misspelt?",
+        ),
+        (
+            joint.replace(r#" velocity="2""#, ""),
+            LINK_OK.to_string(),
+            "line 7: joint 'j1': <limit> has no `velocity` (a <limit> needs velocity)",
+        ),
+        (
+            joint.replace(r#"<child link="arm"/>"#, "<child/>"),
+            LINK_OK.to_string(),
+            "line 7: joint 'j1': <child> has no `link` (a <child> needs link)",
+        ),
+    ];
+    for (joint, arm, expected) in cases {
+        let e = error_of(&on_lines(&joint, &arm));
+        assert!(e.contains(expected), "{e}\nexpected: {expected}");
+    }
+    // Unknown attributes that are no misspelling, and namespaced ones, still load.
+    let extended = joint.replace(
+        "<limit",
+        r#"<limit xmlns:x="urn:x" x:lowr="0" hardware_id="7""#,
+    );
+    load(&on_lines(&extended, LINK_OK)).unwrap();
 }
 
 /// What urdf-rs skips in silence is refused with the line and the link or joint: a
@@ -566,7 +643,7 @@ fn a_mimic_joint_is_refused_with_the_joint_it_mimics() {
     ));
     let e = error_of(&text);
     assert!(
-        e.contains("joint 'k' has type 'mimic (of joint 'j1')'"),
+        e.contains("joint 'k' mimics joint 'j1' (<mimic>), which is not supported"),
         "{e}"
     );
 }

@@ -9,6 +9,7 @@ use crate::spatial::{Inertia, Transform};
 use nalgebra::{Matrix3, Vector3};
 use std::collections::{HashMap, HashSet};
 use std::path::Path;
+use xml::attribute::OwnedAttribute;
 
 /// How the URDF's root link is attached to the world.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -398,12 +399,106 @@ const URDF_CHILDREN: &[(&str, &[&str])] = &[
     ("material", &["color", "texture"]),
 ];
 
+/// The attributes of the URDF elements urdf-rs reads (the specification's, with URDF
+/// 1.1's limits), and those of them it cannot do without.
+const URDF_ATTRIBUTES: &[(&str, &[&str], &[&str])] = &[
+    ("link", &["name"], &["name"]),
+    ("joint", &["name", "type"], &["name", "type"]),
+    ("origin", &["xyz", "rpy"], &[]),
+    ("parent", &["link"], &["link"]),
+    ("child", &["link"], &["link"]),
+    ("axis", &["xyz"], &["xyz"]),
+    (
+        "calibration",
+        &["rising", "falling", "reference_position"],
+        &[],
+    ),
+    ("dynamics", &["damping", "friction"], &[]),
+    (
+        "limit",
+        &[
+            "lower",
+            "upper",
+            "effort",
+            "velocity",
+            "acceleration",
+            "deceleration",
+            "jerk",
+        ],
+        &["velocity"],
+    ),
+    ("mimic", &["joint", "multiplier", "offset"], &["joint"]),
+    (
+        "safety_controller",
+        &[
+            "soft_lower_limit",
+            "soft_upper_limit",
+            "k_position",
+            "k_velocity",
+        ],
+        &["k_velocity"],
+    ),
+    ("mass", &["value"], &["value"]),
+    ("inertia", INERTIA_ENTRIES, INERTIA_ENTRIES),
+    ("visual", &["name"], &[]),
+    ("collision", &["name"], &[]),
+    ("box", &["size"], &["size"]),
+    ("cylinder", &["radius", "length"], &["radius", "length"]),
+    ("capsule", &["radius", "length"], &["radius", "length"]),
+    ("sphere", &["radius"], &["radius"]),
+    ("mesh", &["filename", "scale"], &["filename"]),
+    ("material", &["name"], &["name"]),
+    ("color", &["rgba"], &["rgba"]),
+    ("texture", &["filename"], &["filename"]),
+];
+
+const INERTIA_ENTRIES: &[&str] = &["ixx", "ixy", "ixz", "iyy", "iyz", "izz"];
+
+/// Why the attributes of `element` are a mistake: one is a misspelling of an attribute
+/// the element takes (`<limit lowr="-2">`: urdf-rs then reads the lower limit as 0), or
+/// one it needs is missing (urdf-rs says "missing field `value`" at the enclosing link's
+/// line). Unknown attributes that are no misspelling (extensions, namespaced ones) pass.
+fn attribute_mistake(element: &str, attributes: &[OwnedAttribute]) -> Result<(), String> {
+    let Some((_, takes, needs)) = URDF_ATTRIBUTES.iter().find(|(e, ..)| *e == element) else {
+        return Ok(());
+    };
+    let an = if element.starts_with(['a', 'e', 'i', 'o', 'u']) {
+        "an"
+    } else {
+        "a"
+    };
+    let plain = attributes.iter().filter(|a| a.name.prefix.is_none());
+    for attribute in plain {
+        let key = attribute.name.local_name.as_str();
+        if takes.contains(&key) {
+            continue;
+        }
+        if let Some(meant) = takes.iter().find(|t| is_misspelling(key, t)) {
+            return Err(format!(
+                "<{element} {key}=\"{}\">: `{key}` is not an attribute of <{element}>: \
+                 `{meant}` misspelt? ({an} <{element}> takes {}; the parser would skip it)",
+                attribute.value,
+                takes.join(", ")
+            ));
+        }
+    }
+    let has = |key: &&str| attributes.iter().any(|a| a.name.local_name == *key);
+    match needs.iter().find(|key| !has(key)) {
+        Some(missing) => Err(format!(
+            "<{element}> has no `{missing}` ({an} <{element}> needs {})",
+            needs.join(", ")
+        )),
+        None => Ok(()),
+    }
+}
+
 /// The structural mistakes urdf-rs passes over in silence, as an error with the line and
 /// the link or joint: an element nested past [`MAX_URDF_DEPTH`], and, in the elements it
 /// reads, a child that is a misspelling of one it takes (`<orgin>` in a joint: the joint
 /// then sat at its parent's origin) or an element it takes elsewhere (`<mass>` directly
-/// in a `<link>`). Other unknown elements (extensions: `<contact>`, `<gazebo>`'s) pass.
-/// Malformed XML passes too: urdf-rs's error, located after it, says so.
+/// in a `<link>`), and an attribute misspelt or missing ([`attribute_mistake`]). Other
+/// unknown elements (extensions: `<contact>`, `<gazebo>`'s) pass. Malformed XML passes
+/// too: urdf-rs's error, located after it, says so.
 fn check_structure(text: &str) -> Result<(), String> {
     use xml::common::Position;
     use xml::reader::XmlEvent;
@@ -433,12 +528,22 @@ fn check_structure(text: &str) -> Result<(), String> {
                     let name = named.map_or("", |a| a.value.as_str());
                     owner = format!("{element} '{name}': ");
                 }
+                let mut read = false;
                 if let Some(parent) = open.last() {
                     let within = open.len() == 1 || read_subtree(&open);
                     if within {
                         misplaced_child(parent, &element)
                             .map_err(|why| format!("line {line}: {owner}{why}"))?;
                     }
+                    read = if open.len() == 1 {
+                        matches!(element.as_str(), "link" | "joint" | "material")
+                    } else {
+                        within
+                    };
+                }
+                if read {
+                    attribute_mistake(&element, &attributes)
+                        .map_err(|why| format!("line {line}: {owner}{why}"))?;
                 }
                 open.push(element);
             }
@@ -603,11 +708,20 @@ fn locate_refused_element(text: &str, message: &str) -> Option<String> {
     }
 }
 
-/// The first numeric attribute of the URDF that does not read as numbers, as "link 'l'
-/// <inertia ixx=\"abc\">: 'abc' is not a number"; `None` if every one reads (or the XML
-/// itself is malformed, which the parser's own message says better).
+/// The first numeric attribute of the URDF that does not read as numbers, or a vector of
+/// another length than its three (`rgba`: four), as "line 9: link 'l' <inertia
+/// ixx=\"abc\">: 'abc' is not a number"; `None` if every one reads (or the XML itself is
+/// malformed, which the parser's own message says better).
 fn misread_number(text: &str) -> Option<String> {
+    use xml::common::Position;
     use xml::reader::XmlEvent;
+    const VECTORS: &[(&str, usize)] = &[
+        ("xyz", 3),
+        ("rpy", 3),
+        ("size", 3),
+        ("scale", 3),
+        ("rgba", 4),
+    ];
     const NUMERIC: &[(&str, &[&str])] = &[
         ("mass", &["value"]),
         ("inertia", &["ixx", "ixy", "ixz", "iyy", "iyz", "izz"]),
@@ -624,12 +738,14 @@ fn misread_number(text: &str) -> Option<String> {
     ];
     // Only the subtrees urdf-rs reads (not <gazebo>, <transmission>, …).
     let (mut depth, mut owner) = (0usize, None::<String>);
-    for event in xml_events(text) {
-        match event.ok()? {
+    let mut reader = xml_events(text);
+    loop {
+        match reader.next().ok()? {
             XmlEvent::StartElement {
                 name, attributes, ..
             } => {
                 depth += 1;
+                let line = reader.position().row + 1;
                 let element = name.local_name.as_str();
                 let attribute = |key: &str| {
                     let a = attributes.iter().find(|a| a.name.local_name == key);
@@ -651,7 +767,16 @@ fn misread_number(text: &str) -> Option<String> {
                     let bad = value.split_whitespace().find(|x| x.parse::<f64>().is_err());
                     if let Some(word) = bad {
                         return Some(format!(
-                            "{owner} <{element} {key}=\"{value}\">: '{word}' is not a number"
+                            "line {line}: {owner} <{element} {key}=\"{value}\">: '{word}' is \
+                             not a number"
+                        ));
+                    }
+                    let wanted = VECTORS.iter().find(|(k, _)| *k == key).map(|(_, n)| *n);
+                    let count = value.split_whitespace().count();
+                    if let Some(n) = wanted.filter(|n| *n != count) {
+                        return Some(format!(
+                            "line {line}: {owner} <{element} {key}=\"{value}\">: {count} \
+                             numbers, where it takes {n}"
                         ));
                     }
                 }
@@ -659,13 +784,13 @@ fn misread_number(text: &str) -> Option<String> {
             XmlEvent::EndElement { .. } => {
                 depth -= 1;
                 if depth == 0 {
-                    break;
+                    return None;
                 }
             }
+            XmlEvent::EndDocument => return None,
             _ => {}
         }
     }
-    None
 }
 
 impl Model {
@@ -752,9 +877,9 @@ fn add_subtree(
         if let Some(mimic) = &joint.mimic {
             // A mimic joint is a constraint between two joints; simulated as a free joint
             // it moved on its own, unsaid.
-            return Err(ModelError::UnsupportedJoint {
+            return Err(ModelError::MimicJoint {
                 joint: joint.name.clone(),
-                kind: format!("mimic (of joint '{}')", mimic.joint),
+                leader: mimic.joint.clone(),
             });
         }
         let child = joint.child.link.as_str();
