@@ -303,7 +303,7 @@ fn misspelt_and_missing_attributes_are_refused_at_their_element() {
             r#"<?xml version="1.0"?>"#.to_string(),
             r#"<robot name="t">"#.into(),
             link("base"),
-            format!(r#"<link name="arm">"#),
+            r#"<link name="arm">"#.to_string(),
             arm.to_string(),
             "</link>".into(),
             joint.to_string(),
