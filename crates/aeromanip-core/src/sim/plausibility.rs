@@ -3,11 +3,14 @@
 //! grams for kilograms, milliseconds for seconds): a run goes on with them, and its
 //! summary warns of each, naming the field and the value. And one more that is no slip
 //! but a run that is not what its settings say: a control rate too slow for the loops
-//! its gains place ([`slow_control`]).
+//! its gains place ([`slow_control`]), and loops the motors' lag makes unstable
+//! ([`unstable_loops`]).
 
 use super::scenario::Scenario;
 use super::simulation::{number, rate_of_steps};
+use crate::control::PidConfig;
 use crate::model::{JointKind, Model};
+use nalgebra::{Complex, DMatrix};
 use std::f64::consts::TAU;
 
 /// A mount farther than this from the UAV's centre of mass (m).
@@ -124,6 +127,98 @@ pub(super) fn slow_control(
             fast_enough(pole, step_s)
         )
     })
+}
+
+/// The attitude and altitude loops that the rotors' motor lag and the control period's
+/// hold make unstable, each a warning naming the loop, its gains and the growing pole;
+/// as [`slow_control`], on the airframe's inertia (the altitude loop's gains per unit
+/// mass). Its gains place stable poles on the bare double integrator (the design), but
+/// the torque lags the command by the motor's first-order lag `τ` (the slowest rotor's),
+/// and a zero-order hold by half a control period `T`: the loop is `(τ s + 1)(T/2 s + 1)
+/// J s³ + kd s² + kp s + ki = 0`, whose Hurwitz bound (`kp < kd/τ` without `ki` and
+/// hold) a stiff `kp` crosses. On the S1000's roll loop (`kd` = 12, `ki` = 513, `J` =
+/// 0.40, `τ` = 0.03 s, 500 Hz) the bound is `kp` ≈ 359, where runs start to oscillate
+/// (tests). `loop_name` of the first such loop is returned beside the warnings.
+pub(super) fn unstable_loops(
+    scenario: &Scenario,
+    model: &Model,
+    control_steps: u64,
+    step_s: f64,
+) -> (Vec<String>, Option<&'static str>) {
+    let c = &scenario.file.controller;
+    let Some(body) = model.bodies.first() else {
+        return (Vec::new(), None);
+    };
+    let inertia = &body.inertia.inertia_com;
+    let rotors = scenario.vehicle.rotors().iter();
+    let motor_lag_s = rotors.map(|r| r.time_constant_s).fold(0.0, f64::max);
+    let hold_s = 0.5 * control_steps as f64 * step_s;
+    let loops = [
+        ("roll", &c.roll, inertia[(0, 0)]),
+        ("pitch", &c.pitch, inertia[(1, 1)]),
+        ("yaw", &c.yaw, inertia[(2, 2)]),
+        ("altitude", &c.altitude, 1.0),
+    ];
+    let mut first = None;
+    let warnings = (loops.iter())
+        .filter_map(|&(name, pid, j)| {
+            let pole = growing_pole(pid, j, [motor_lag_s, hold_s])?;
+            first = first.or(Some(name));
+            let on = match name {
+                "altitude" => "per unit mass".to_string(),
+                _ => format!("on the airframe's {j:.4} kg·m² alone"),
+            };
+            Some(format!(
+                "controller.{name}: the {name} loop is unstable with the rotors' {} s motor lag \
+                 and the control period's hold ({} s): kp = {}, ki = {}, kd = {} ({on}) place a \
+                 pole at {:+.3} ± {:.3}j rad/s, which grows e-fold every {:.3} s (a lower kp or \
+                 a higher kd steadies it)",
+                number(motor_lag_s),
+                number(2.0 * hold_s),
+                number(pid.kp),
+                number(pid.ki),
+                number(pid.kd),
+                pole.re,
+                pole.im.abs(),
+                1.0 / pole.re
+            ))
+        })
+        .collect();
+    (warnings, first)
+}
+
+/// The pole of the largest real part of `(τ s + 1)(h s + 1) J s³ + kd s² + kp s + ki`
+/// (`lags_s` = `[τ, h]`, either 0 for none) when it is past zero by more than rounding;
+/// `None` for a stable loop, or numbers that give no polynomial.
+fn growing_pole(pid: &PidConfig, inertia: f64, lags_s: [f64; 2]) -> Option<Complex<f64>> {
+    // Coefficients, the highest power first.
+    let mut p = vec![inertia, 0.0, 0.0, 0.0];
+    for lag in lags_s {
+        let times_s: Vec<f64> = (p.iter().map(|c| c * lag)).chain([0.0]).collect();
+        let times_1 = [0.0].into_iter().chain(p.iter().copied());
+        p = times_s.iter().zip(times_1).map(|(a, b)| a + b).collect();
+    }
+    let n = p.len();
+    for (k, gain) in [pid.kd, pid.kp, pid.ki].into_iter().enumerate() {
+        p[n - 3 + k] += gain;
+    }
+    let leading = p.iter().position(|c| *c != 0.0)?;
+    let p = &p[leading..];
+    let degree = p.len() - 1;
+    if degree == 0 || !p.iter().all(|c| c.is_finite()) {
+        return None;
+    }
+    // The companion matrix's eigenvalues are the roots.
+    let companion = DMatrix::from_fn(degree, degree, |i, j| match i {
+        0 => -p[j + 1] / p[0],
+        _ => f64::from(u8::from(j + 1 == i)),
+    });
+    let schur = nalgebra::linalg::Schur::try_new(companion, f64::EPSILON, 1000)?;
+    let roots = schur.complex_eigenvalues();
+    let scale = roots.iter().map(|z| z.norm()).fold(1.0, f64::max);
+    let pole = roots.iter().copied().max_by(|a, b| a.re.total_cmp(&b.re))?;
+    // A loop without ki has a root at 0, found to rounding on either side.
+    (pole.re > 1e-9 * scale).then_some(pole)
 }
 
 /// The slowest control rate of whole steps of `step_s` that keeps `pole` × period under

@@ -532,6 +532,9 @@ pub struct Simulation {
     /// The scenario's settings that look like a unit slip (`plausibility`) or that its
     /// other choices leave unused (`unused_settings`), warned of first.
     setting_warnings: Vec<String>,
+    /// The first attitude or altitude loop that the motors' lag makes unstable
+    /// (`plausibility::unstable_loops`), which the end-of-run warnings blame.
+    unstable_loop: Option<&'static str>,
     /// The weight the rotors carry (N), in the model's gravity: UAV and arm, then with
     /// the payload.
     carried_n: [f64; 2],
@@ -1400,6 +1403,8 @@ impl Simulation {
             })?;
         let nx = state.x.len();
         let rk4 = Rk4::new(&space, nx);
+        let (unstable_warnings, unstable_loop) =
+            super::plausibility::unstable_loops(&sc, &models[0], control_every, step_s);
         let mut sim = Simulation {
             kind: s.model,
             plant,
@@ -1433,8 +1438,10 @@ impl Simulation {
                 super::plausibility::slow_control(&sc, &models[0], control_every, step_s)
                     .into_iter()
                     .collect(),
+                unstable_warnings,
             ]
             .concat(),
+            unstable_loop,
             carried_n: models.each_ref().map(|m| m.total_mass() * -m.gravity.z),
             feed_forward,
             command: None,
@@ -2491,10 +2498,19 @@ impl Simulation {
             true => Vector3::new(v.x, v.y, 0.0),
             false => Vector3::new(0.0, 0.0, v.z),
         };
+        let unstable;
         let remedy = match (self.controller.config().position_loop, drift) {
             // A push lasting to the end keeps it moving however long the run.
             _ if self.disturbance_at(last_step_s, &dominant).is_some() => {
                 "a [[disturbance]] was still pushing it at the end (its until_s ends the push)"
+            }
+            _ if self.unstable_loop.is_some() => {
+                let name = self.unstable_loop.unwrap_or_default();
+                unstable = format!(
+                    "the {name} loop is unstable with the motors' lag (the warning on \
+                     controller.{name}): its gains, not the run, need changing"
+                );
+                &unstable
             }
             (false, true) => {
                 "without the position loop nothing stops a drift (simulation.compensation \

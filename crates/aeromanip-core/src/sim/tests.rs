@@ -573,6 +573,73 @@ fn the_plan_before_a_run_agrees_with_its_summary_and_log() {
     assert_eq!(plan.log_samples, 76);
 }
 
+/// A loop stiff enough for the motors' lag (and the control period's hold) to destabilise
+/// is warned of before the run, with its growing pole, and the end-of-run warning blames
+/// it rather than advising the position loop. The bound is the runs' own: on the S1000's
+/// roll loop (kd 12, ki 513, 0.03 s lag, 500 Hz) it is kp ≈ 359, and a run at 340
+/// settles while one at 400 oscillates ever wider.
+#[test]
+fn a_loop_the_motor_lag_destabilises_is_warned_of_and_blamed() {
+    let f = Value::Float;
+    let roll_kp = |kp: f64| {
+        let duration = ("simulation.duration_s", f(15.0));
+        scenario("pick-place", &[("controller.roll.kp", f(kp)), duration])
+    };
+    let blamed = |warnings: &[String]| {
+        let unstable = warnings
+            .iter()
+            .filter(|w| w.contains("loop is unstable with the rotors'"));
+        unstable.cloned().collect::<Vec<_>>()
+    };
+    for name in crate::assets::scenario_names() {
+        let plan = Simulation::new(&Scenario::builtin(name).unwrap())
+            .unwrap()
+            .plan();
+        assert_eq!(blamed(&plan.warnings), Vec::<String>::new(), "{name}");
+    }
+    let (calm, _) = run(&roll_kp(340.0));
+    assert!(calm.peak_roll_deg < 0.1, "{}", calm.peak_roll_deg);
+    assert_eq!(blamed(&calm.warnings), Vec::<String>::new());
+    let (shaking, _) = run(&roll_kp(400.0));
+    assert!(shaking.peak_roll_deg > 5.0, "{}", shaking.peak_roll_deg);
+    let warned = blamed(&shaking.warnings);
+    assert_eq!(warned.len(), 1, "{warned:?}");
+    assert!(
+        warned[0].starts_with(
+            "controller.roll: the roll loop is unstable with the rotors' 0.03 s motor lag and \
+             the control period's hold (0.002 s): kp = 400, ki = 513, kd = 12 (on the \
+             airframe's 0.4036 kg·m² alone) place a pole at +0.84"
+        ),
+        "{}",
+        warned[0]
+    );
+    let end = shaking
+        .warnings
+        .iter()
+        .find(|w| w.starts_with("the UAV was still moving"));
+    let end = end.expect("an unsettled end");
+    assert!(
+        end.contains("the roll loop is unstable with the motors' lag"),
+        "{end}"
+    );
+    assert!(!end.contains("position_hold"), "{end}");
+    // Without the lag and at a fast control rate, the same gains are the stable design.
+    let no_lag = scenario(
+        "pick-place",
+        &[
+            ("controller.roll.kp", f(400.0)),
+            ("simulation.step_s", f(1e-4)),
+            ("simulation.control_rate_hz", f(10_000.0)),
+            (
+                "vehicle_overrides",
+                toml_value("{rotor_defaults = {time_constant_s = 0}}"),
+            ),
+        ],
+    );
+    let plan = Simulation::new(&no_lag).unwrap().plan();
+    assert_eq!(blamed(&plan.warnings), Vec::<String>::new());
+}
+
 /// What no error stops but a user should know is said: a prescribed arm asking a joint
 /// for more than its effort limit (a heavy payload), a servo arm lagging at its limits,
 /// a trajectory longer than the run.
