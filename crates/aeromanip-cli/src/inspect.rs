@@ -211,8 +211,17 @@ pub fn inspect_json(file: &str) -> Result<(Value, Option<String>), String> {
     Ok((value, None))
 }
 
-/// `inspect` of a URDF: its model, and for an arm the mass its fixed root carries.
+/// `inspect` of a URDF: its model, and for an arm the mass its fixed root carries, then
+/// its limits that look like degrees.
 fn urdf_text(file: &str, src: &UrdfSource, model: &Model) -> Result<String, String> {
+    let mut out = urdf_model_text(file, src, model)?;
+    for warning in model.limits_past_a_turn() {
+        let _ = writeln!(out, "  warning: {warning}");
+    }
+    Ok(out)
+}
+
+fn urdf_model_text(file: &str, src: &UrdfSource, model: &Model) -> Result<String, String> {
     if floats(model) {
         let title = format!("URDF {file} (one rigid body, floating)");
         return Ok(model_text(model, &title));
@@ -243,7 +252,12 @@ fn payload_frames<'m>(root: &'m str, model: &'m Model) -> Vec<&'m str> {
 }
 
 fn urdf_json(file: &str, src: &UrdfSource, model: &Model) -> Result<Value, String> {
-    let mut value = json!({ "kind": "urdf", "file": file, "model": model_json(model) });
+    let mut value = json!({
+        "kind": "urdf",
+        "file": file,
+        "model": model_json(model),
+        "warnings": model.limits_past_a_turn(),
+    });
     if floats(model) {
         value["base"] = json!("floating");
         return Ok(value);

@@ -598,6 +598,23 @@ fn inspect_prints_mass_joints_and_dofs() {
         text.contains("links fixed to it: 1.0000 kg") && text.contains("nv = 0,"),
         "{text}"
     );
+    // Limits in degrees, where a URDF takes radians: warned of by the URDF's own inspect,
+    // not only by a scenario's run.
+    let arm = std::fs::read_to_string(urdf).unwrap();
+    let degrees = arm.replacen(r#"lower="-1.7453292519943295""#, r#"lower="-140""#, 1);
+    assert_ne!(degrees, arm, "the arm's first lower limit");
+    std::fs::write(dir.join("degrees.urdf"), degrees).unwrap();
+    let o = aeromanip(&["inspect", "degrees.urdf"], &dir);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        text.contains("  warning: joint 'joint1' has limits [-8021.4°,")
+            && text.contains("past a full turn: a URDF gives them in radians"),
+        "{text}"
+    );
+    let json = inspected_json(&["degrees.urdf"], &dir);
+    assert_eq!(json["warnings"].as_array().map(Vec::len), Some(1), "{json}");
+    let json = inspected_json(&[urdf], &dir);
+    assert_eq!(json["warnings"], serde_json::json!([]), "{json}");
     // A scenario's settings that change what its files say are named after the model
     // and vehicle they changed.
     let shipped = concat!(

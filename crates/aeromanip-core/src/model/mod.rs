@@ -110,6 +110,12 @@ impl Model {
         &self.joints
     }
 
+    /// A warning for each revolute joint whose limits reach past a full turn: a URDF's
+    /// are radians, so degrees were likely written (a scenario's run warns of them too).
+    pub fn limits_past_a_turn(&self) -> Vec<String> {
+        self.joints.iter().filter_map(limits_past_a_turn).collect()
+    }
+
     /// Operational frames.
     pub fn frames(&self) -> &[Frame] {
         &self.frames
@@ -325,3 +331,20 @@ pub(crate) fn check_vector(field: &str, x: &[f64], expected: usize) -> Result<()
 
 #[cfg(test)]
 mod tests;
+
+/// [`Model::limits_past_a_turn`] of one joint.
+fn limits_past_a_turn(joint: &Joint) -> Option<String> {
+    let l = &joint.limits;
+    // A percent past a turn: a limit of 2π written to four decimals (6.2832) is a turn.
+    let finite_past = |x: f64| x.is_finite() && x.abs() > std::f64::consts::TAU * 1.01;
+    let revolute = matches!(joint.kind, JointKind::Revolute { .. });
+    (revolute && (finite_past(l.lower) || finite_past(l.upper))).then(|| {
+        format!(
+            "joint '{}' has limits [{:.1}°, {:.1}°], past a full turn: a URDF gives them in \
+             radians (were degrees written?)",
+            joint.name,
+            l.lower.to_degrees(),
+            l.upper.to_degrees()
+        )
+    })
+}

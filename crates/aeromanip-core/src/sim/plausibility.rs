@@ -9,9 +9,8 @@
 use super::scenario::Scenario;
 use super::simulation::{number, rate_of_steps};
 use crate::control::PidConfig;
-use crate::model::{JointKind, Model};
+use crate::model::Model;
 use nalgebra::{Complex, DMatrix};
-use std::f64::consts::TAU;
 
 /// A mount farther than this from the UAV's centre of mass (m).
 const FARTHEST_MOUNT_M: f64 = 2.0;
@@ -22,28 +21,11 @@ const SLOWEST_MOTOR_S: f64 = 1.0;
 /// The warnings of `scenario`'s settings that look like a unit slip; `model` is its
 /// coupled model (the UAV's body first, then the arm's).
 pub(super) fn unit_slips(scenario: &Scenario, model: &Model) -> Vec<String> {
-    let mut warnings: Vec<String> = model.joints[1..].iter().filter_map(turns_past).collect();
+    let mut warnings = model.limits_past_a_turn();
     warnings.extend(far_mount(scenario));
     warnings.extend(slow_motor(scenario));
     warnings.extend(heavy_arm(scenario));
     warnings
-}
-
-/// A revolute joint whose limits reach past a full turn: a URDF's are radians.
-fn turns_past(joint: &crate::model::Joint) -> Option<String> {
-    let l = &joint.limits;
-    // A percent past a turn: a limit of 2π written to four decimals (6.2832) is a turn.
-    let finite_past = |x: f64| x.is_finite() && x.abs() > TAU * 1.01;
-    let revolute = matches!(joint.kind, JointKind::Revolute { .. });
-    (revolute && (finite_past(l.lower) || finite_past(l.upper))).then(|| {
-        format!(
-            "joint '{}' has limits [{:.1}°, {:.1}°], past a full turn: a URDF gives them in \
-             radians (were degrees written?)",
-            joint.name,
-            l.lower.to_degrees(),
-            l.upper.to_degrees()
-        )
-    })
 }
 
 fn far_mount(scenario: &Scenario) -> Option<String> {
