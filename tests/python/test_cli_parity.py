@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
 import pytest
 
 import aeromanip
@@ -78,3 +79,7 @@ def test_mcap_reads_back(tmp_path) -> None:
         metadata = {m.name: m.metadata for m in r.iter_metadata()}
         assert metadata["aeromanip.run"]["scenario"] == "pick-place"
         assert "wall_s" not in metadata["aeromanip.summary"]
+        # The arrays' times are the log's, to the bit, and the decimals a user writes.
+        times = [m.log_time for _, c, m in r.iter_messages() if c.topic == "/uav/state"]
+        assert np.array_equal(np.array(times) / 1e9, result.time_s)
+        assert result.time_s[35] == 0.35

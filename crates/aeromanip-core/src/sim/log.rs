@@ -30,9 +30,9 @@ pub struct SimLog {
     pub step_ns: u64,
     /// Step counter of each sample.
     pub step: Vec<u64>,
-    /// Time of each sample (s), `step × step_s` (the MCAP log time is the exact integer
-    /// `step × step_ns` ns: the two can differ by rounding, `2.0020000000000002` against
-    /// `2_002_000_000`).
+    /// Time of each sample (s): the MCAP log time `step × step_ns` ns over 1e9, bit for
+    /// bit, when the step is a whole number of nanoseconds (`Simulation::time_s`), so
+    /// that a sample at 2.002 s reads `2.002`, not `2.0020000000000002`.
     pub time_s: Vec<f64>,
     /// UAV CoM position in the world `p_WB` (m).
     pub position_m: Vec<[f64; 3]>,

@@ -924,7 +924,52 @@ fn override_reason(message: &str, value: &toml::Value) -> String {
                 _ => message.to_string(),
             }
         }
+        // numpy's (3, 1) for a field of 3 numbers: the message says what was wanted, the
+        // shape what was given.
+        toml::Value::Array(_)
+            if message.contains("invalid type") || message.contains("invalid length") =>
+        {
+            let text = value.to_string();
+            let shown = match text.chars().count() > 60 {
+                true => format!("{}…", text.chars().take(60).collect::<String>()),
+                false => text,
+            };
+            format!("{message} (given {}: {shown})", shape_of(value))
+        }
         _ => message.to_string(),
+    }
+}
+
+/// What kind of value `value` is, with an array's shape: "a number", "an array of 3
+/// numbers", "a 3×1 array" (of numbers, in rows of one length), "an array of 2 entries".
+fn shape_of(value: &toml::Value) -> String {
+    let number = |v: &toml::Value| v.is_float() || v.is_integer();
+    let of = |n: usize, one: &str, many: &str| match n {
+        1 => format!("an array of 1 {one}"),
+        _ => format!("an array of {n} {many}"),
+    };
+    let toml::Value::Array(rows) = value else {
+        return match value {
+            toml::Value::Table(_) => "a table".into(),
+            toml::Value::String(_) => "a string".into(),
+            toml::Value::Boolean(_) => "a boolean".into(),
+            _ => "a number".into(),
+        };
+    };
+    if rows.is_empty() {
+        return "an empty array".into();
+    }
+    if rows.iter().all(number) {
+        return of(rows.len(), "number", "numbers");
+    }
+    let row_of_numbers =
+        |r: &toml::Value| r.as_array().filter(|r| r.iter().all(number)).map(Vec::len);
+    let lengths: Option<Vec<usize>> = rows.iter().map(row_of_numbers).collect();
+    match lengths.as_deref() {
+        Some([n, rest @ ..]) if rest.iter().all(|m| m == n) => {
+            format!("a {}×{n} array", rows.len())
+        }
+        _ => of(rows.len(), "entry", "entries"),
     }
 }
 

@@ -1689,7 +1689,7 @@ impl Simulation {
     /// Wrench the arm exerts on the UAV now (body axes), and the joint torques into
     /// `self.joint_torque`.
     fn arm_wrench_now(&mut self) -> Result<Force, SimError> {
-        let t = self.time_s();
+        let t = self.clock_s();
         match &mut self.plant {
             Plant::Coupled(p) => {
                 if p.arm_joint_count() == 0 {
@@ -1713,8 +1713,24 @@ impl Simulation {
         uav_kinematics(&self.space, &self.state)
     }
 
-    /// Simulated time (s), from the step counter.
+    /// Simulated time (s), as the log, the summary and the errors give it: the step
+    /// counter times the step in whole nanoseconds, over 1e9, when the step is a whole
+    /// number of nanoseconds (every shipped scenario's), so that it is the MCAP log time
+    /// to the bit and the decimal time a user writes (`0.35`, where `35 × 0.01` is
+    /// `0.35000000000000003`); else the step counter times the step. The dynamics run on
+    /// the latter ([`Simulation::clock_s`]), within an ulp of it.
     pub fn time_s(&self) -> f64 {
+        let step_ns = self.log.step_ns;
+        let whole_ns = (step_ns as f64 - self.step_s * 1e9).abs() <= 1e-6;
+        match self.step.checked_mul(step_ns) {
+            Some(ns) if whole_ns => ns as f64 / 1e9,
+            _ => self.clock_s(),
+        }
+    }
+
+    /// The dynamics' time (s): the step counter times the step, as RK4's stages are
+    /// timed (the plants cache by time, bit for bit).
+    fn clock_s(&self) -> f64 {
         self.step as f64 * self.step_s
     }
 
@@ -1742,7 +1758,7 @@ impl Simulation {
             (Plant::UavOnly(_), Some(traj)) => {
                 let n = traj.joint_count();
                 let (mut q, mut v, mut a) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
-                traj.sample(self.time_s(), &mut q, &mut v, &mut a);
+                traj.sample(self.clock_s(), &mut q, &mut v, &mut a);
                 (q, v)
             }
             (Plant::UavOnly(_), None) => (Vec::new(), Vec::new()),
@@ -2112,7 +2128,7 @@ impl Simulation {
     /// PD servo with inverse-dynamics feed-forward (base assumed unaccelerated),
     /// clamped to each joint's effort limit; held until the next sample.
     fn servo(&mut self) -> Result<(), SimError> {
-        let t = self.time_s();
+        let t = self.clock_s();
         let Plant::Coupled(p) = &mut self.plant else {
             return Ok(());
         };
@@ -2317,7 +2333,7 @@ impl Simulation {
         if self.step.is_multiple_of(self.control_every) {
             self.control()?;
         }
-        let t = self.time_s();
+        let t = self.clock_s();
         // The step ends where the next begins, bit for bit (the plant caches by time).
         let t_end = (self.step + 1) as f64 * self.step_s;
         let stepped = self.rk4.step_ending_at(

@@ -803,6 +803,12 @@ fn the_log_ends_with_the_final_state() {
         assert_eq!(log.step.len(), 1 + 123 + 1, "{model}");
         assert_eq!(log.step[123..], [1230, 1234], "{model}");
         assert_eq!(*log.time_s.last().unwrap(), sim.time_s());
+        // The log's times are its MCAP times to the bit, and the decimals written.
+        assert_eq!(sim.time_s(), 1.234, "{model}");
+        for (k, &t) in log.time_s.iter().enumerate() {
+            assert_eq!(t, log.log_time_ns(k) as f64 / 1e9, "{model}: sample {k}");
+        }
+        assert_eq!(log.time_s[35], 0.35, "{model}");
         let last = log.position_m.last().unwrap();
         assert_eq!(
             last[1] - log.position_m[0][1],
@@ -1555,6 +1561,26 @@ fn refused_overrides_say_what_to_write() {
     let e = refused("simulation", Value::Integer(3));
     assert!(
         e.ends_with("expected a table (field = value, …), got 3"),
+        "{e}"
+    );
+    // An array of another shape (numpy's (3, 1) for 3 numbers) says what it was given.
+    for (value, given) in [
+        ("[[0], [0], [1]]", "(given a 3×1 array: [[0], [0], [1]])"),
+        ("[[0, 0, 1]]", "(given a 1×3 array: [[0, 0, 1]])"),
+        ("[1, 2]", "(given an array of 2 numbers: [1, 2])"),
+        ("[]", "(given an empty array: [])"),
+        ("[[1, 2], 3]", "(given an array of 2 entries: [[1, 2], 3])"),
+    ] {
+        let e = refused("initial.position_m", toml_value(value));
+        assert!(
+            e.starts_with("override 'initial.position_m': invalid "),
+            "{e}"
+        );
+        assert!(e.ends_with(given), "{e}");
+    }
+    let e = refused("simulation.duration_s", toml_value("[1.5]"));
+    assert!(
+        e.ends_with("expected a number (given an array of 1 number: [1.5])"),
         "{e}"
     );
     // Rust's type names in words, in overrides and in files.
