@@ -43,7 +43,7 @@ def test_batch_accepts_names_and_paths_and_keeps_order(repo) -> None:
     assert aeromanip.run_batch([]) == []
 
 
-def test_batch_errors() -> None:
+def test_batch_errors(tmp_path) -> None:
     good = aeromanip.load_scenario("hover", duration_s=0.1)
     diverging = aeromanip.load_scenario("pick-place", max_tilt_deg=0.01)
     # The failed run is named by its index and scenario.
@@ -61,16 +61,21 @@ def test_batch_errors() -> None:
     assert "diverged" not in results[0].summary
     with pytest.raises(aeromanip.ScenarioError, match=r"^scenarios\[1\]: no shipped scenario named 'nope'"):
         aeromanip.run_batch(["hover", "nope"])
-    # A setting refused when its run starts is named by its index too.
-    heavy = aeromanip.load_scenario("pick-place", payload_kg=20.0)
-    refused = r"^scenarios\[2\]: scenario 'pick-place \(shipped\)': .* below the weight .*payload.mass_kg = 20\)$"
+    # A setting refused when its run starts is named by its index too (a scenario file's:
+    # a Scenario object with it cannot be made, below).
+    heavy = tmp_path / "heavy.toml"
+    text = aeromanip.load_scenario("pick-place").to_toml()
+    assert text.count("mass_kg = 0.0") == 1
+    heavy.write_text(text.replace("mass_kg = 0.0", "mass_kg = 20.0"))
+    refused = r"^scenarios\[2\]: scenario '.*heavy\.toml': .* below the weight .*payload.mass_kg = 20\)$"
     with pytest.raises(aeromanip.ScenarioError, match=refused):
         aeromanip.run_batch([good, good, heavy])
     results = aeromanip.run_batch([heavy, good], return_exceptions=True)
     assert isinstance(results[0], aeromanip.ScenarioError) and str(results[0]).startswith("scenarios[0]: ")
     # ... and before any run: a sweep with one bad point used to run the others first.
     finished = []
-    negative = aeromanip.load_scenario("pick-place", payload_kg=-1.0)
+    negative = tmp_path / "negative.toml"
+    negative.write_text(heavy.read_text().replace("mass_kg = 20.0", "mass_kg = -1.0"))
     with pytest.raises(aeromanip.ScenarioError, match=r"^scenarios\[3\]: .*payload.mass_kg = -1"):
         aeromanip.run_batch([good] * 3 + [negative], threads=1, progress=lambda done, total: finished.append(done))
     assert finished == []

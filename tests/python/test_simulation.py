@@ -228,11 +228,17 @@ def test_a_table_of_to_dict_can_be_given_back_and_paths_are_paths(repo) -> None:
 def test_a_loop_period_is_unset_unless_given_and_then_must_be_the_control_rates() -> None:
     sc = aeromanip.load_scenario("hover")
     assert sc.to_dict()["controller"]["roll"]["sample_period_s"] is None
-    given = aeromanip.load_scenario("hover", overrides={"controller.roll.sample_period_s": 0.005})
+    period = {"controller.roll.sample_period_s": 0.005}
+    # Refused where the scenario is made, as a run would refuse it.
+    with pytest.raises(aeromanip.ScenarioError, match=r"controller\.roll\.sample_period_s = 0\.005: .*control_rate_hz"):
+        aeromanip.load_scenario("hover", overrides=period)
+    with pytest.raises(aeromanip.ScenarioError, match=r"controller\.roll\.sample_period_s = 0\.005: .*control_rate_hz"):
+        sc.with_overrides(overrides=period)
+    given = aeromanip.load_scenario("hover", control_rate_hz=200.0, overrides=period)
     assert given.to_dict()["controller"]["roll"]["sample_period_s"] == 0.005
     with pytest.raises(aeromanip.ScenarioError, match=r"controller\.roll\.sample_period_s = 0\.005: .*control_rate_hz"):
-        aeromanip.Simulator(given)
-    assert len(aeromanip.run(given, control_rate_hz=200.0, duration_s=0.01)) > 0
+        aeromanip.Simulator(given, control_rate_hz=500.0)
+    assert len(aeromanip.run(given, duration_s=0.01)) > 0
 
 
 def test_a_named_allocator_takes_qp_settings_from_overrides() -> None:
@@ -455,6 +461,25 @@ def test_a_payload_out_of_range_is_a_scenario_error_wherever_it_is_given() -> No
     ):
         with pytest.raises(aeromanip.ScenarioError, match="payload.mass_kg"):
             call()
+
+
+def test_a_setting_a_run_refuses_is_refused_where_the_scenario_is_made() -> None:
+    # For a sweep: the bad point raises on its own line, not when the batch runs.
+    cases = [
+        ({"payload_kg": -1.0}, r"payload\.mass_kg = -1"),
+        ({"payload_kg": float("nan")}, r"payload\.mass_kg = NaN"),
+        ({"duration_s": -1.0}, r"simulation\.duration_s = -1"),
+        ({"initial_joint_positions_deg": [0.0, 0.0]}, r"initial\.joint_positions"),
+    ]
+    base = aeromanip.load_scenario("pick-place")
+    for keywords, message in cases:
+        for make in (
+            lambda: aeromanip.load_scenario("pick-place", **keywords),
+            lambda: aeromanip.Scenario("pick-place", **keywords),
+            lambda: base.with_overrides(**keywords),
+        ):
+            with pytest.raises(aeromanip.ScenarioError, match=message):
+                make()
 
 
 def test_a_keyword_the_model_ignores_is_refused_as_on_the_command_line() -> None:

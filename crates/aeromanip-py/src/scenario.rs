@@ -145,6 +145,17 @@ pub fn scenario_arg(
     Ok(scenario)
 }
 
+/// `scenario` if a run of it would start: a setting a run refuses (a negative payload, a
+/// duration of no whole step, an initial joint position past a limit, an arm that cannot
+/// be lifted) raises `ScenarioError` where the scenario is made, on the caller's line,
+/// not where it is run. The check is building the run itself (its log reserved, not
+/// written): no second list of rules to drift from the run's.
+pub fn runnable(py: Python<'_>, scenario: Scenario) -> PyResult<Scenario> {
+    py.detach(|| aeromanip_core::sim::Simulation::new(&scenario).map(drop))
+        .map_err(to_py_err)?;
+    Ok(scenario)
+}
+
 /// Each of `notes` as a `UserWarning` (of the caller's line).
 fn warn_each(py: Python<'_>, notes: &[String]) -> PyResult<()> {
     let category = py.get_type::<pyo3::exceptions::PyUserWarning>();
@@ -216,8 +227,9 @@ impl PyScenario {
         overrides: Option<&Bound<'_, PyAny>>,
         keywords: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
+        let scenario = scenario_arg(name_or_path, overrides, keywords)?;
         Ok(Self {
-            scenario: scenario_arg(name_or_path, overrides, keywords)?,
+            scenario: runnable(name_or_path.py(), scenario)?,
         })
     }
 
@@ -277,8 +289,9 @@ impl PyScenario {
         overrides: Option<&Bound<'_, PyAny>>,
         keywords: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
+        let scenario = scenario_arg(slf.as_any(), overrides, keywords)?;
         Ok(Self {
-            scenario: scenario_arg(slf.as_any(), overrides, keywords)?,
+            scenario: runnable(slf.py(), scenario)?,
         })
     }
 

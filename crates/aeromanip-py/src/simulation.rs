@@ -1227,7 +1227,8 @@ impl PyComparison {
 
 /// Loads a scenario: `load_scenario(name_or_path, *, overrides=None, **keywords)`: a
 /// shipped name, a scenario file, or an MCAP log of aeromanip's (the scenario it ran,
-/// every setting and override, so that the run can be made again bit for bit).
+/// every setting and override, so that the run can be made again bit for bit). A setting
+/// that a run would refuse raises `ScenarioError` here.
 #[pyfunction]
 #[pyo3(signature = (name_or_path, /, *, overrides = None, **keywords))]
 pub fn load_scenario(
@@ -1235,8 +1236,9 @@ pub fn load_scenario(
     overrides: Option<&Bound<'_, PyAny>>,
     keywords: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<PyScenario> {
+    let scenario = scenario_arg(name_or_path, overrides, keywords)?;
     Ok(PyScenario {
-        scenario: scenario_arg(name_or_path, overrides, keywords)?,
+        scenario: crate::scenario::runnable(name_or_path.py(), scenario)?,
     })
 }
 
