@@ -1372,7 +1372,7 @@ impl Scenario {
             let error = match file.vehicle_overrides {
                 Some(_) => Vehicle::from_toml_str(&original_text, &original_name)
                     .err()
-                    .unwrap_or(error),
+                    .unwrap_or_else(|| at_overridden_key(error, &vehicle_text)),
                 None => error,
             };
             ScenarioError::Vehicle {
@@ -1436,6 +1436,44 @@ fn checked_mass_scale(file: &ScenarioFile, source_name: &str) -> Result<f64, Sce
             value: super::simulation::number(k),
             reason: "must be finite, > 0 and at most 1e6".into(),
         }),
+    }
+}
+
+/// A parse error of a vehicle's text `merged` with its `vehicle_overrides` (the file alone
+/// parses), named by the dotted key at fault, as the overrides give it: a line of the
+/// merged text, which the user never wrote, says nothing. Other errors are left as they
+/// are.
+fn at_overridden_key(error: VehicleError, merged: &str) -> VehicleError {
+    let VehicleError::Parse { source_name, .. } = &error else {
+        return error;
+    };
+    let Err(e) = toml::from_str::<crate::vehicle::config::VehicleFile>(merged) else {
+        return error;
+    };
+    let Some(start) = e
+        .span()
+        .map(|span| span.start)
+        .filter(|&i| i <= merged.len())
+    else {
+        return error;
+    };
+    let (before, after) = merged.split_at(start);
+    let line_start = before.rfind('\n').map_or(0, |i| i + 1);
+    let line_end = after.find('\n').map_or(merged.len(), |i| start + i);
+    let line = &merged[line_start..line_end];
+    let key = line.split_once('=').map_or(line, |(k, _)| k).trim();
+    let header = merged[..line_start]
+        .lines()
+        .rev()
+        .find(|l| l.trim_start().starts_with('['));
+    let table = header.map(|h| h.trim().trim_matches(['[', ']']).trim());
+    let at = match table {
+        Some(table) if !key.starts_with('[') => format!("{table}.{key}"),
+        _ => key.trim_matches(['[', ']']).to_string(),
+    };
+    VehicleError::Parse {
+        source_name: source_name.clone(),
+        message: format!("at {at}: {}", plain_type_names(e.message().trim())),
     }
 }
 

@@ -4176,6 +4176,25 @@ fn vehicle_overrides_replace_the_vehicle_files_settings() {
         e.contains("with vehicle_overrides") && e.contains("unknown field `nope`"),
         "{e}"
     );
+    // By the key the override gave, not a line of the merged text.
+    for (key, value, at) in [
+        (
+            "vehicle_overrides.drag.linar_n_s_m",
+            floats(&[1.0, 1.0, 1.0]),
+            "at drag.linar_n_s_m: unknown field `linar_n_s_m`, expected `linear_n_s_m` or \
+             `quadratic_n_s2_m2`",
+        ),
+        (
+            "vehicle_overrides.rotor_defaults.time_constant_s",
+            s("fast"),
+            "at rotor_defaults.time_constant_s: invalid type: string \"fast\", expected a \
+             number",
+        ),
+    ] {
+        let e = error_of(set(key, value));
+        assert!(e.ends_with(at), "{e}");
+        assert!(!e.contains("line "), "{e}");
+    }
     // Rotors are an array: a table by index cannot be merged into it.
     let e = error_of(set("vehicle_overrides.rotors.0.spin", s("cw")));
     assert!(
