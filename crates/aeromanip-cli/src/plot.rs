@@ -107,6 +107,9 @@ pub fn render_svg(title: &str, runs: &[(&str, &SimLog)]) -> Result<String, Strin
         let panel = &PANELS[p];
         let top = PANEL_TOP + row as f64 * (PANEL_H + PANEL_GAP);
         let (lo, hi) = range(series.iter().flat_map(|s| s.values[p].iter().copied()));
+        // A panel widened past its data (round-off, or nothing moving) says so: its axis
+        // alone reads as a signal.
+        let flat = hi - lo < panel.min_span;
         let (lo, hi) = at_least(lo, hi, panel.min_span);
         let y_axis = Axis::nice(lo, hi);
         let x_px = |t: f64| LEFT + (t - t_axis.lo) / (t_axis.hi - t_axis.lo) * PLOT_W;
@@ -125,6 +128,15 @@ pub fn render_svg(title: &str, runs: &[(&str, &SimLog)]) -> Result<String, Strin
             top - 9.0,
             escape(panel.title)
         );
+        if flat {
+            let _ = writeln!(
+                svg,
+                r##"<text x="{:.1}" y="{:.1}" font-size="12" fill="#777" text-anchor="end">flat: it varies by less than {} here</text>"##,
+                LEFT + PLOT_W,
+                top - 9.0,
+                panel.min_span
+            );
+        }
         // Grid and tick labels.
         for v in y_axis.ticks() {
             let y = y_px(v);
@@ -603,11 +615,25 @@ mod tests {
     }
 
     /// The paper's three panels always; x and pitch when a run moves there (a forward
-    /// drift used to be drawn as three flat lines).
+    /// drift used to be drawn as three flat lines). A flat panel says it is.
     #[test]
     fn panels_for_x_and_pitch_appear_when_a_run_moves_there() {
         let still = panel_titles(&hover_log(&[]));
         assert_eq!(still, ["Lateral displacement", "Altitude change", "Roll"]);
+        let svg = render_svg("t", &[("coupled", &hover_log(&[]))]).unwrap();
+        let flat = ">flat: it varies by less than 0.001 here</text>";
+        assert_eq!(
+            svg.matches(flat).count(),
+            2,
+            "a hover moves in y and roll by round-off"
+        );
+        let v = toml::Value::Array(vec![0.0.into(), 0.5.into(), 0.0.into()]);
+        let svg = render_svg(
+            "t",
+            &[("coupled", &hover_log(&[("initial.velocity_m_s", v)]))],
+        )
+        .unwrap();
+        assert!(svg.matches(flat).count() < 2, "a sideways drift moves y");
         let v = toml::Value::Array(vec![0.5.into(), 0.0.into(), 0.0.into()]);
         let forward = panel_titles(&hover_log(&[("initial.velocity_m_s", v)]));
         assert!(
