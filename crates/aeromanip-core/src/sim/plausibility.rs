@@ -120,7 +120,7 @@ pub(super) fn slow_control(
 /// J s³ + kd s² + kp s + ki = 0`, whose Hurwitz bound (`kp < kd/τ` without `ki` and
 /// hold) a stiff `kp` crosses. On the S1000's roll loop (`kd` = 12, `ki` = 513, `J` =
 /// 0.40, `τ` = 0.03 s, 500 Hz) the bound is `kp` ≈ 359, where runs start to oscillate
-/// (tests). `loop_name` of the first such loop is returned beside the warnings.
+/// (tests). The first such loop's name comes beside the warnings.
 pub(super) fn unstable_loops(
     scenario: &Scenario,
     model: &Model,

@@ -1718,7 +1718,7 @@ impl Simulation {
     /// number of nanoseconds (every shipped scenario's), so that it is the MCAP log time
     /// to the bit and the decimal time a user writes (`0.35`, where `35 × 0.01` is
     /// `0.35000000000000003`); else the step counter times the step. The dynamics run on
-    /// the latter ([`Simulation::clock_s`]), within an ulp of it.
+    /// the latter (`clock_s`), within an ulp of it.
     pub fn time_s(&self) -> f64 {
         let step_ns = self.log.step_ns;
         let whole_ns = (step_ns as f64 - self.step_s * 1e9).abs() <= 1e-6;
