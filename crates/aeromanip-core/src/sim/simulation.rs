@@ -100,6 +100,13 @@ impl Dynamics for Plant {
             Plant::UavOnly(p) => p.evaluate(t, q, v, x, dv, dx),
         }
     }
+
+    fn begin_step(&mut self) {
+        match self {
+            Plant::Coupled(p) => p.begin_step(),
+            Plant::UavOnly(p) => p.begin_step(),
+        }
+    }
 }
 
 impl Plant {
@@ -3564,4 +3571,35 @@ fn stage_a(
         let remedy = "lengthen simulation.step_s";
         too_long(sc, record, samples, StageA::bytes_per_sample(nj), remedy)
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::joint::AngleAnchor;
+
+    /// A servo-driven arm on the free base takes the lean passes: the simulation's steps
+    /// reach its plant's `begin_step` (through `Plant`), so that every arm joint is
+    /// anchored at the step's first stage.
+    #[test]
+    fn a_servo_arms_steps_anchor_its_joint_angles() {
+        let servo = (
+            "simulation.arm_drive".to_string(),
+            toml::Value::from("servo"),
+        );
+        let sc = Scenario::builtin("pick-place")
+            .unwrap()
+            .with_overrides(&[servo])
+            .unwrap();
+        let mut sim = Simulation::new(&sc).unwrap();
+        sim.step_n(5).unwrap();
+        let Plant::Coupled(plant) = &sim.plant else {
+            panic!("the coupled plant");
+        };
+        let anchors = &plant.data.angle_anchor[1..];
+        assert_eq!(anchors.len(), 3);
+        // `AngleAnchor::NONE` is NaN throughout (and so unequal even to itself).
+        let set = |a: &AngleAnchor| a.sin_cos_of_anchor().0.is_finite();
+        assert!(anchors.iter().all(set), "{anchors:?}");
+    }
 }
