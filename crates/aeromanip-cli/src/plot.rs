@@ -106,10 +106,15 @@ pub fn render_svg(title: &str, runs: &[(&str, &SimLog)]) -> Result<String, Strin
     for (row, &p) in shown.iter().enumerate() {
         let panel = &PANELS[p];
         let top = PANEL_TOP + row as f64 * (PANEL_H + PANEL_GAP);
-        let (lo, hi) = range(series.iter().flat_map(|s| s.values[p].iter().copied()));
+        let values = || series.iter().flat_map(|s| s.values[p].iter().copied());
+        let (lo, hi) = range(values());
         // A panel widened past its data (round-off, or nothing moving) says so: its axis
-        // alone reads as a signal.
-        let flat = hi - lo < panel.min_span;
+        // alone reads as a signal. The data's own span: `range` widens a constant.
+        let finite = values().filter(|v| v.is_finite());
+        let (data_lo, data_hi) = finite.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+            (a.min(v), b.max(v))
+        });
+        let flat = data_hi - data_lo < panel.min_span;
         let (lo, hi) = at_least(lo, hi, panel.min_span);
         let y_axis = Axis::nice(lo, hi);
         let x_px = |t: f64| LEFT + (t - t_axis.lo) / (t_axis.hi - t_axis.lo) * PLOT_W;
@@ -131,10 +136,11 @@ pub fn render_svg(title: &str, runs: &[(&str, &SimLog)]) -> Result<String, Strin
         if flat {
             let _ = writeln!(
                 svg,
-                r##"<text x="{:.1}" y="{:.1}" font-size="12" fill="#777" text-anchor="end">flat: it varies by less than {} here</text>"##,
+                r##"<text x="{:.1}" y="{:.1}" font-size="12" fill="#777" text-anchor="end">flat: it varies by less than {} {} here</text>"##,
                 LEFT + PLOT_W,
                 top - 9.0,
-                panel.min_span
+                panel.min_span,
+                unit_of(panel.axis_label)
             );
         }
         // Grid and tick labels.
@@ -424,6 +430,12 @@ fn legend(svg: &mut String, runs: &[(&str, &SimLog)], styles: &[Style]) {
 
 // ---- axes ----------------------------------------------------------------------------------
 
+/// The unit of an axis label, in its parentheses: "m" of "y − y₀ (m)".
+fn unit_of(label: &str) -> &str {
+    let inner = label.rsplit_once('(').map_or("", |(_, u)| u);
+    inner.trim_end_matches(')')
+}
+
 /// Range of the finite values; a flat or empty range is widened so the axis has extent.
 fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
@@ -621,19 +633,24 @@ mod tests {
         let still = panel_titles(&hover_log(&[]));
         assert_eq!(still, ["Lateral displacement", "Altitude change", "Roll"]);
         let svg = render_svg("t", &[("coupled", &hover_log(&[]))]).unwrap();
-        let flat = ">flat: it varies by less than 0.001 here</text>";
+        let flat = |unit: &str| format!(">flat: it varies by less than 0.001 {unit} here</text>");
         assert_eq!(
-            svg.matches(flat).count(),
+            svg.matches(&flat("m")).count(),
             2,
-            "a hover moves in y and roll by round-off"
+            "a hover moves in y and z by round-off"
         );
+        assert_eq!(svg.matches(&flat("deg")).count(), 1, "and in roll");
         let v = toml::Value::Array(vec![0.0.into(), 0.5.into(), 0.0.into()]);
         let svg = render_svg(
             "t",
             &[("coupled", &hover_log(&[("initial.velocity_m_s", v)]))],
         )
         .unwrap();
-        assert!(svg.matches(flat).count() < 2, "a sideways drift moves y");
+        assert_eq!(
+            svg.matches(&flat("m")).count(),
+            1,
+            "a sideways drift moves y (z stays)"
+        );
         let v = toml::Value::Array(vec![0.5.into(), 0.0.into(), 0.0.into()]);
         let forward = panel_titles(&hover_log(&[("initial.velocity_m_s", v)]));
         assert!(

@@ -373,7 +373,8 @@ impl PyRunResult {
     }
 
     /// Integration step (ns); sample k was logged at `step[k] * step_ns` ns (the MCAP
-    /// log's timestamps; `time_s` is `step[k] * step_s`, equal to within rounding).
+    /// log's timestamps; `time_s` is that over 1e9, bit for bit, when the step is a whole
+    /// number of nanoseconds, as every shipped scenario's).
     #[getter]
     fn step_ns(&self) -> u64 {
         self.log().step_ns
@@ -1328,7 +1329,9 @@ pub fn compare(
 /// not a scenario (an unknown name, a bad file) raises before any run starts, naming its
 /// index, whatever `return_exceptions` says: it is bad input, not a run. So does a
 /// setting every run checks at its start (a negative payload, a trajectory past a
-/// joint's limits) unless `return_exceptions=True`, where it takes that run's place.
+/// joint's limits) in a name or file given here, unless `return_exceptions=True`, where
+/// it takes that run's place (a `Scenario` object with one cannot be made: its
+/// `load_scenario` raised already).
 /// `progress(done_runs, total_runs)`, if given, is called as runs finish (looked at every
 /// 50 ms) and at the end; an exception from it, or Ctrl-C, stops the batch and is raised.
 #[pyfunction]

@@ -60,7 +60,9 @@ pub fn aba<'d>(
 /// nor the links' `data.rotation`, `data.U`, `data.D` and `data.u`, which nothing after
 /// reads (their stores were ≈ 1.7 % of `step/fd_rk4_arm3`'s instructions); otherwise it
 /// is `aba`. The same `q̈` as `aba`, bit for bit (up to the sign of a zero:
-/// `aba` adds a +0 the lean pass leaves out).
+/// `aba` adds a +0 the lean pass leaves out), but where the joints' angles are anchored
+/// (`Data::anchor_angles_at_next_call`, RK4's first stage): calls after the anchoring one
+/// find their `sin_cos` from the anchors, within an ulp of 1 of `aba`'s.
 pub(crate) fn aba_joint_accelerations<'d>(
     model: &Model,
     data: &'d mut Data,

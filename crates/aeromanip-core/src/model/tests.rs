@@ -358,6 +358,14 @@ fn misspelt_and_missing_attributes_are_refused_at_their_element() {
         let e = error_of(&on_lines(&joint, &arm));
         assert!(e.contains(expected), "{e}\nexpected: {expected}");
     }
+    // A collision's material, which urdf-rs does not read, is not held to a material's
+    // attributes (a visual's is).
+    let collision = r#"<collision><geometry><box size="1 1 1"/></geometry><material><color/><texture/></material></collision>"#;
+    let with_collision = LINK_OK.to_string() + collision;
+    load(&on_lines(&joint, &with_collision)).unwrap();
+    let visual = collision.replace("collision", "visual");
+    let e = error_of(&on_lines(&joint, &(LINK_OK.to_string() + &visual)));
+    assert!(e.contains("<material> has no `name`"), "{e}");
     // Unknown attributes that are no misspelling, and namespaced ones, still load.
     let extended = joint.replace(
         "<limit",

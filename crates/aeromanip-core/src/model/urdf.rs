@@ -535,10 +535,14 @@ fn check_structure(text: &str) -> Result<(), String> {
                         misplaced_child(parent, &element)
                             .map_err(|why| format!("line {line}: {owner}{why}"))?;
                     }
+                    // A collision's material is not read by urdf-rs (its `Collision`
+                    // has none): nothing in it is held to the material's attributes.
+                    let in_collision_material = open.iter().any(|e| e == "collision")
+                        && (element == "material" || open.iter().any(|e| e == "material"));
                     read = if open.len() == 1 {
                         matches!(element.as_str(), "link" | "joint" | "material")
                     } else {
-                        within
+                        within && !in_collision_material
                     };
                 }
                 if read {

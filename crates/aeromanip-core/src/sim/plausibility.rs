@@ -150,20 +150,35 @@ pub(super) fn unstable_loops(
                 "altitude" => "per unit mass".to_string(),
                 _ => format!("on the airframe's {j:.4} kg·m² alone"),
             };
-            Some(format!(
-                "controller.{name}: the {name} loop is unstable with the rotors' {} s motor lag \
-                 and the control period's hold ({} s): kp = {}, ki = {}, kd = {} ({on}) place a \
-                 pole at {:+.3} ± {:.3}j rad/s, which grows e-fold every {:.3} s (a lower kp or \
-                 a higher kd steadies it)",
-                number(motor_lag_s),
-                number(2.0 * hold_s),
+            let gains = format!(
+                "kp = {}, ki = {}, kd = {} ({on})",
                 number(pid.kp),
                 number(pid.ki),
-                number(pid.kd),
+                number(pid.kd)
+            );
+            let grows = format!(
+                "a pole at {:+.3} ± {:.3}j rad/s, which grows e-fold every {:.3} s",
                 pole.re,
                 pole.im.abs(),
                 1.0 / pole.re
-            ))
+            );
+            // Unstable without any lag: the integral outweighs the rest (Hurwitz on
+            // J s³ + kd s² + kp s + ki needs kd kp > ki J), which a lower kp worsens.
+            let by_design = growing_pole(pid, j, [0.0, 0.0]).is_some();
+            Some(match by_design {
+                true => format!(
+                    "controller.{name}: the {name} loop is unstable even without the rotors' \
+                     lag: {gains} place {grows} (a PID on the double integrator needs kd·kp > \
+                     ki·J; a higher kp or a lower ki steadies it)"
+                ),
+                false => format!(
+                    "controller.{name}: the {name} loop is unstable with the rotors' {} s \
+                     motor lag and the control period's hold ({} s): {gains} place {grows} (a \
+                     lower kp or a higher kd steadies it)",
+                    number(motor_lag_s),
+                    number(2.0 * hold_s)
+                ),
+            })
         })
         .collect();
     (warnings, first)
@@ -184,8 +199,11 @@ fn growing_pole(pid: &PidConfig, inertia: f64, lags_s: [f64; 2]) -> Option<Compl
     for (k, gain) in [pid.kd, pid.kp, pid.ki].into_iter().enumerate() {
         p[n - 3 + k] += gain;
     }
+    // Roots at 0 exactly (no ki; no gains at all) are taken out: found by the companion
+    // matrix, a triple one splits by rounding into poles of ±1e-7 that read as growing.
+    let trailing = p.iter().rev().take_while(|c| **c == 0.0).count();
     let leading = p.iter().position(|c| *c != 0.0)?;
-    let p = &p[leading..];
+    let p = &p[leading..p.len() - trailing];
     let degree = p.len() - 1;
     if degree == 0 || !p.iter().all(|c| c.is_finite()) {
         return None;
@@ -199,7 +217,6 @@ fn growing_pole(pid: &PidConfig, inertia: f64, lags_s: [f64; 2]) -> Option<Compl
     let roots = schur.complex_eigenvalues();
     let scale = roots.iter().map(|z| z.norm()).fold(1.0, f64::max);
     let pole = roots.iter().copied().max_by(|a, b| a.re.total_cmp(&b.re))?;
-    // A loop without ki has a root at 0, found to rounding on either side.
     (pole.re > 1e-9 * scale).then_some(pole)
 }
 

@@ -1727,11 +1727,16 @@ impl Simulation {
     /// `0.35000000000000003`); else the step counter times the step. The dynamics run on
     /// the latter (`clock_s`), within an ulp of it.
     pub fn time_s(&self) -> f64 {
+        self.time_of_step(self.step)
+    }
+
+    /// [`Simulation::time_s`] at `step`: the time events, warnings and the log give it.
+    fn time_of_step(&self, step: u64) -> f64 {
         let step_ns = self.log.step_ns;
         let whole_ns = (step_ns as f64 - self.step_s * 1e9).abs() <= 1e-6;
-        match self.step.checked_mul(step_ns) {
+        match step.checked_mul(step_ns) {
             Some(ns) if whole_ns => ns as f64 / 1e9,
-            _ => self.clock_s(),
+            _ => step as f64 * self.step_s,
         }
     }
 
@@ -2530,8 +2535,8 @@ impl Simulation {
             _ if self.unstable_loop.is_some() => {
                 let name = self.unstable_loop.unwrap_or_default();
                 unstable = format!(
-                    "the {name} loop is unstable with the motors' lag (the warning on \
-                     controller.{name}): its gains, not the run, need changing"
+                    "the {name} loop is unstable (the warning on controller.{name}): its \
+                     gains, not the run, need changing"
                 );
                 &unstable
             }
@@ -2649,7 +2654,7 @@ impl Simulation {
 
     /// The run's planned length (s): its steps, not the time reached so far.
     fn planned_s(&self) -> f64 {
-        self.total_steps as f64 * self.step_s
+        self.time_of_step(self.total_steps)
     }
 
     /// The samples a whole run's log holds: the initial state, one each log period, and
@@ -2985,10 +2990,9 @@ impl Simulation {
                 continue;
             }
             held = true;
+            let now = self.time_of_step(self.step);
             let watch = &mut self.stop_watch;
-            watch
-                .first
-                .get_or_insert((self.step as f64 * self.step_s, j));
+            watch.first.get_or_insert((now, j));
             if pushed.abs() > watch.peak.0.abs() {
                 let limit = if pushed < 0.0 { stop.upper } else { stop.lower };
                 watch.peak = (pushed, j, limit);
@@ -3306,7 +3310,7 @@ impl Simulation {
         let event = |(field, what, step): (String, String, u64)| RunEvent {
             field,
             what,
-            time_s: step as f64 * self.step_s,
+            time_s: self.time_of_step(step),
             happened: step < self.events_applied,
         };
         scheduled.into_iter().map(event).collect()

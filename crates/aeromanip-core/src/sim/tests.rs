@@ -586,9 +586,8 @@ fn a_loop_the_motor_lag_destabilises_is_warned_of_and_blamed() {
         scenario("pick-place", &[("controller.roll.kp", f(kp)), duration])
     };
     let blamed = |warnings: &[String]| {
-        let unstable = warnings
-            .iter()
-            .filter(|w| w.contains("loop is unstable with the rotors'"));
+        let own = |w: &&String| w.starts_with("controller.") && w.contains("loop is unstable");
+        let unstable = warnings.iter().filter(own);
         unstable.cloned().collect::<Vec<_>>()
     };
     for name in crate::assets::scenario_names() {
@@ -619,7 +618,7 @@ fn a_loop_the_motor_lag_destabilises_is_warned_of_and_blamed() {
         .find(|w| w.starts_with("the UAV was still moving"));
     let end = end.expect("an unsettled end");
     assert!(
-        end.contains("the roll loop is unstable with the motors' lag"),
+        end.contains("the roll loop is unstable (the warning on controller.roll)"),
         "{end}"
     );
     assert!(!end.contains("position_hold"), "{end}");
@@ -638,6 +637,28 @@ fn a_loop_the_motor_lag_destabilises_is_warned_of_and_blamed() {
     );
     let plan = Simulation::new(&no_lag).unwrap().plan();
     assert_eq!(blamed(&plan.warnings), Vec::<String>::new());
+    // A loop switched off (no gains: a triple root at 0) is no unstable one, at any rate.
+    let off = ["kp", "ki", "kd"].map(|k| (format!("controller.yaw.{k}"), f(0.0)));
+    for rate in [50.0, 500.0] {
+        let mut settings: Vec<(&str, Value)> =
+            off.iter().map(|(k, v)| (k.as_str(), v.clone())).collect();
+        settings.push(("simulation.control_rate_hz", f(rate)));
+        let plan = Simulation::new(&scenario("hover", &settings))
+            .unwrap()
+            .plan();
+        assert_eq!(blamed(&plan.warnings), Vec::<String>::new(), "{rate} Hz");
+    }
+    // Too little kp for its ki is unstable without any lag: the remedy is the other way.
+    let weak = Simulation::new(&roll_kp(10.0)).unwrap().plan();
+    let by_design =
+        |w: &&String| w.contains("the roll loop is unstable even without the rotors' lag");
+    let warned: Vec<&String> = weak.warnings.iter().filter(by_design).collect();
+    assert_eq!(warned.len(), 1, "{:?}", weak.warnings);
+    assert!(
+        warned[0].ends_with("a higher kp or a lower ki steadies it)"),
+        "{}",
+        warned[0]
+    );
 }
 
 /// What no error stops but a user should know is said: a prescribed arm asking a joint
@@ -817,6 +838,19 @@ fn the_log_ends_with_the_final_state() {
         );
         assert_eq!(*last, <[f64; 3]>::from(sim.kinematics().position_m));
     }
+    // An event's time is the log's too.
+    let f = Value::Float;
+    let sc = scenario(
+        "rotor-failure",
+        &[
+            ("rotor_failure.at_s", f(0.036)),
+            ("simulation.log_rate_hz", f(1000.0)),
+            ("simulation.duration_s", f(0.1)),
+        ],
+    );
+    let (summary, log) = run(&sc);
+    assert_eq!(summary.events[0].time_s, 0.036);
+    assert!(log.time_s.contains(&summary.events[0].time_s));
     // A period that divides the run logs its last step once.
     let sc = scenario("hover", &[("simulation.duration_s", Value::Float(1.0))]);
     let mut sim = Simulation::new(&sc).unwrap();

@@ -170,8 +170,9 @@ fn links_first_pass<const K: usize, const KINDS: bool>(l: &mut Links<'_>, q: &[f
     let nb = l.joints.len();
     let (joints, bodies, f_ext) = (l.joints, l.bodies, l.f_ext);
     let anchors = &mut l.anchors[..nb];
-    // The base alone has no joint to anchor (its flag is left set, and read by nothing).
-    let anchor_now = nb > 1 && std::mem::take(l.anchor_now);
+    // Plain `aba` (`KINDS`) leaves the flag to the lean call it is meant for; the base
+    // alone has no joint to anchor (its flag is left set, and read by nothing).
+    let anchor_now = !KINDS && nb > 1 && std::mem::take(l.anchor_now);
     let (X_parent, rotation) = (&mut l.X_parent[..nb], &mut l.rotation[..nb]);
     let (vel, acc_c, pA) = (&mut l.v[..nb], &mut l.c[..nb], &mut l.pA[..nb]);
     for i in 1..nb {
