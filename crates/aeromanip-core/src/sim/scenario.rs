@@ -1466,7 +1466,18 @@ fn at_overridden_key(error: VehicleError, merged: &str) -> VehicleError {
         .lines()
         .rev()
         .find(|l| l.trim_start().starts_with('['));
-    let table = header.map(|h| h.trim().trim_matches(['[', ']']).trim());
+    // An array of tables' entry by its index (`[[rotors]]`, the third: `rotors[2]`).
+    let table = header.map(|h| {
+        let name = h.trim().trim_matches(['[', ']']).trim();
+        match h.trim_start().starts_with("[[") {
+            true => {
+                let same = |l: &&str| l.trim() == h.trim();
+                let index = merged[..line_start].lines().filter(same).count() - 1;
+                format!("{name}[{index}]")
+            }
+            false => name.to_string(),
+        }
+    });
     let at = match table {
         Some(table) if !key.starts_with('[') => format!("{table}.{key}"),
         _ => key.trim_matches(['[', ']']).to_string(),

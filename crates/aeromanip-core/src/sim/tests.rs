@@ -4229,6 +4229,12 @@ fn vehicle_overrides_replace_the_vehicle_files_settings() {
         assert!(e.ends_with(at), "{e}");
         assert!(!e.contains("line "), "{e}");
     }
+    // An entry of a replaced array of rotors, by its index.
+    let rotor = "{ position_m = [0.5, 0.0, 0.0], spin = \"ccw\" }";
+    let bad = "{ position_m = [-0.5, 0.0, 0.0], spn = \"cw\" }";
+    let rotors = toml_value(&format!("[{rotor}, {bad}]"));
+    let e = error_of(set("vehicle_overrides.rotors", rotors));
+    assert!(e.contains("at rotors[1].spn: unknown field `spn`"), "{e}");
     // Rotors are an array: a table by index cannot be merged into it.
     let e = error_of(set("vehicle_overrides.rotors.0.spin", s("cw")));
     assert!(
