@@ -110,14 +110,34 @@ impl PidConfig {
         if !(inertia > 0.0 && inertia.is_finite()) {
             return None;
         }
-        let [a, b, c] = [self.kd, self.kp, self.ki].map(|k| k / inertia);
-        if ![a, b, c].iter().all(|x| x.is_finite()) {
-            return None;
+        let roots = polynomial_roots(&[inertia, self.kd, self.kp, self.ki])?;
+        roots.try_into().ok()
+    }
+
+    /// [`PidConfig::closed_loop_poles_on`] with the command delayed by first-order lags
+    /// `lags_s` (s; 0 for none), such as a motor's and half a control period's hold: the
+    /// roots of `(τ₁ s + 1)(τ₂ s + 1) J s³ + kd s² + kp s + ki`, less those at 0 exactly
+    /// (no `ki`, or no gains at all: found by the companion matrix, a triple root at 0
+    /// splits by rounding into poles of ±1e-7 that would read as growing).
+    pub fn closed_loop_poles_with_lags(
+        &self,
+        inertia: f64,
+        lags_s: [f64; 2],
+    ) -> Option<Vec<nalgebra::Complex<f64>>> {
+        // Coefficients, the highest power first: J s³, times each (τ s + 1).
+        let mut p = vec![inertia, 0.0, 0.0, 0.0];
+        for lag in lags_s {
+            let times_s = (p.iter().map(|c| c * lag)).chain([0.0]);
+            let times_1 = [0.0].into_iter().chain(p.iter().copied());
+            p = times_s.zip(times_1).map(|(a, b)| a + b).collect();
         }
-        let companion = nalgebra::Matrix3::new(-a, -b, -c, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0);
-        // Bounded: the iteration settles in a few sweeps on finite entries.
-        let schur = nalgebra::linalg::Schur::try_new(companion, f64::EPSILON, 1000)?;
-        Some(schur.complex_eigenvalues().into())
+        let n = p.len();
+        for (k, gain) in [self.kd, self.kp, self.ki].into_iter().enumerate() {
+            p[n - 3 + k] += gain;
+        }
+        let trailing = p.iter().rev().take_while(|c| **c == 0.0).count();
+        let leading = p.iter().position(|c| *c != 0.0)?;
+        polynomial_roots(&p[leading..p.len() - trailing])
     }
 
     /// The largest magnitude of [`PidConfig::closed_loop_poles_on`] (rad/s).
@@ -361,9 +381,61 @@ impl SampleClock {
     }
 }
 
+/// The roots of the polynomial `p` (coefficients, the highest power first; `p[0] ≠ 0`),
+/// as the eigenvalues of its companion matrix; `None` for a constant, or coefficients
+/// that are not finite over `p[0]`.
+fn polynomial_roots(p: &[f64]) -> Option<Vec<nalgebra::Complex<f64>>> {
+    let degree = p.len().checked_sub(1).filter(|d| *d > 0)?;
+    let monic: Vec<f64> = p[1..].iter().map(|c| c / p[0]).collect();
+    if !monic.iter().all(|c| c.is_finite()) {
+        return None;
+    }
+    let companion = nalgebra::DMatrix::from_fn(degree, degree, |i, j| match i {
+        0 => -monic[j],
+        _ => f64::from(u8::from(j + 1 == i)),
+    });
+    // Bounded: the iteration settles in a few sweeps on finite entries.
+    let schur = nalgebra::linalg::Schur::try_new(companion, f64::EPSILON, 1000)?;
+    Some(schur.complex_eigenvalues().iter().copied().collect())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Against Routh–Hurwitz by hand: a PD on `J s²` behind one lag `τ`, `τ J s³ + J s² +
+    /// kd s + kp`, is stable exactly for `kp < kd / τ`; with no lags the poles are the
+    /// cubic's; no gains leave no pole (the roots at 0 are taken out).
+    #[test]
+    fn lagged_poles_cross_at_the_hurwitz_bound() {
+        let (inertia, kd, tau) = (0.4, 12.0, 0.03);
+        let max_re = |kp: f64| {
+            let pd = PidConfig::with_gains(kp, 0.0, kd, None);
+            let poles = pd.closed_loop_poles_with_lags(inertia, [tau, 0.0]).unwrap();
+            assert_eq!(poles.len(), 3, "ki = 0: the root at 0 is taken out");
+            poles.iter().map(|z| z.re).fold(f64::NEG_INFINITY, f64::max)
+        };
+        let bound = kd / tau;
+        assert!(max_re(0.99 * bound) < 0.0 && max_re(1.01 * bound) > 0.0);
+        let pid = PidConfig::with_gains(120.0, 513.0, 12.0, None);
+        let mut lagless = pid
+            .closed_loop_poles_with_lags(inertia, [0.0, 0.0])
+            .unwrap();
+        let mut cubic = pid.closed_loop_poles_on(inertia).unwrap().to_vec();
+        for poles in [&mut lagless, &mut cubic] {
+            poles.sort_by(|a, b| (a.re, a.im).partial_cmp(&(b.re, b.im)).unwrap());
+        }
+        for (a, b) in lagless.iter().zip(&cubic) {
+            assert!((a - b).norm() < 1e-9 * b.norm(), "{a} against {b}");
+        }
+        let off = PidConfig::with_gains(0.0, 0.0, 0.0, None);
+        assert_eq!(
+            off.closed_loop_poles_with_lags(inertia, [tau, 0.001])
+                .unwrap()
+                .len(),
+            2
+        );
+    }
 
     /// Gains on `J = 2` whose closed loop has the poles multiplied out by hand: the fastest
     /// real (−10, −3 ± 4j: s³ + 16 s² + 85 s + 250) or complex (−1, −6 ± 8j: s³ + 13 s² +

@@ -10,7 +10,7 @@ use super::scenario::Scenario;
 use super::simulation::{number, rate_of_steps};
 use crate::control::PidConfig;
 use crate::model::Model;
-use nalgebra::{Complex, DMatrix};
+use nalgebra::Complex;
 
 /// A mount farther than this from the UAV's centre of mass (m).
 const FARTHEST_MOUNT_M: f64 = 2.0;
@@ -65,6 +65,23 @@ fn heavy_arm(scenario: &Scenario) -> Option<String> {
     })
 }
 
+/// The attitude loops, each with the airframe's inertia about its axis (`model`'s first
+/// body: an arm's inertia only slows them), and the altitude loop, whose gains are per
+/// unit mass: what [`slow_control`] and [`unstable_loops`] place poles on.
+fn airframe_loops<'s>(
+    scenario: &'s Scenario,
+    model: &Model,
+) -> Option<[(&'static str, &'s PidConfig, f64); 4]> {
+    let c = &scenario.file.controller;
+    let inertia = &model.bodies.first()?.inertia.inertia_com;
+    Some([
+        ("roll", &c.roll, inertia[(0, 0)]),
+        ("pitch", &c.pitch, inertia[(1, 1)]),
+        ("yaw", &c.yaw, inertia[(2, 2)]),
+        ("altitude", &c.altitude, 1.0),
+    ])
+}
+
 /// A loop's fastest closed-loop pole times the control period above which the sampled
 /// controller is no longer the continuous design its gains place: its zero-order hold
 /// alone lags half a period, 14° of phase at that pole there.
@@ -80,14 +97,7 @@ pub(super) fn slow_control(
     control_steps: u64,
     step_s: f64,
 ) -> Option<String> {
-    let c = &scenario.file.controller;
-    let inertia = &model.bodies.first()?.inertia.inertia_com;
-    let loops = [
-        ("roll", &c.roll, inertia[(0, 0)]),
-        ("pitch", &c.pitch, inertia[(1, 1)]),
-        ("yaw", &c.yaw, inertia[(2, 2)]),
-        ("altitude", &c.altitude, 1.0),
-    ];
+    let loops = airframe_loops(scenario, model)?;
     let poles = loops
         .iter()
         .filter_map(|(name, pid, j)| Some((*name, pid.fastest_pole_on(*j)?)));
@@ -127,20 +137,12 @@ pub(super) fn unstable_loops(
     control_steps: u64,
     step_s: f64,
 ) -> (Vec<String>, Option<&'static str>) {
-    let c = &scenario.file.controller;
-    let Some(body) = model.bodies.first() else {
+    let Some(loops) = airframe_loops(scenario, model) else {
         return (Vec::new(), None);
     };
-    let inertia = &body.inertia.inertia_com;
     let rotors = scenario.vehicle.rotors().iter();
     let motor_lag_s = rotors.map(|r| r.time_constant_s).fold(0.0, f64::max);
     let hold_s = 0.5 * control_steps as f64 * step_s;
-    let loops = [
-        ("roll", &c.roll, inertia[(0, 0)]),
-        ("pitch", &c.pitch, inertia[(1, 1)]),
-        ("yaw", &c.yaw, inertia[(2, 2)]),
-        ("altitude", &c.altitude, 1.0),
-    ];
     let mut first = None;
     let warnings = (loops.iter())
         .filter_map(|&(name, pid, j)| {
@@ -184,39 +186,13 @@ pub(super) fn unstable_loops(
     (warnings, first)
 }
 
-/// The pole of the largest real part of `(τ s + 1)(h s + 1) J s³ + kd s² + kp s + ki`
-/// (`lags_s` = `[τ, h]`, either 0 for none) when it is past zero by more than rounding;
-/// `None` for a stable loop, or numbers that give no polynomial.
+/// The pole of the largest real part of [`PidConfig::closed_loop_poles_with_lags`] when
+/// it is past zero by more than rounding; `None` for a stable loop, or numbers that give
+/// no polynomial.
 fn growing_pole(pid: &PidConfig, inertia: f64, lags_s: [f64; 2]) -> Option<Complex<f64>> {
-    // Coefficients, the highest power first.
-    let mut p = vec![inertia, 0.0, 0.0, 0.0];
-    for lag in lags_s {
-        let times_s: Vec<f64> = (p.iter().map(|c| c * lag)).chain([0.0]).collect();
-        let times_1 = [0.0].into_iter().chain(p.iter().copied());
-        p = times_s.iter().zip(times_1).map(|(a, b)| a + b).collect();
-    }
-    let n = p.len();
-    for (k, gain) in [pid.kd, pid.kp, pid.ki].into_iter().enumerate() {
-        p[n - 3 + k] += gain;
-    }
-    // Roots at 0 exactly (no ki; no gains at all) are taken out: found by the companion
-    // matrix, a triple one splits by rounding into poles of ±1e-7 that read as growing.
-    let trailing = p.iter().rev().take_while(|c| **c == 0.0).count();
-    let leading = p.iter().position(|c| *c != 0.0)?;
-    let p = &p[leading..p.len() - trailing];
-    let degree = p.len() - 1;
-    if degree == 0 || !p.iter().all(|c| c.is_finite()) {
-        return None;
-    }
-    // The companion matrix's eigenvalues are the roots.
-    let companion = DMatrix::from_fn(degree, degree, |i, j| match i {
-        0 => -p[j + 1] / p[0],
-        _ => f64::from(u8::from(j + 1 == i)),
-    });
-    let schur = nalgebra::linalg::Schur::try_new(companion, f64::EPSILON, 1000)?;
-    let roots = schur.complex_eigenvalues();
+    let roots = pid.closed_loop_poles_with_lags(inertia, lags_s)?;
     let scale = roots.iter().map(|z| z.norm()).fold(1.0, f64::max);
-    let pole = roots.iter().copied().max_by(|a, b| a.re.total_cmp(&b.re))?;
+    let pole = roots.into_iter().max_by(|a, b| a.re.total_cmp(&b.re))?;
     (pole.re > 1e-9 * scale).then_some(pole)
 }
 
