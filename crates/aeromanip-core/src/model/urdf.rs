@@ -390,7 +390,7 @@ const URDF_CHILDREN: &[(&str, &[&str])] = &[
     ("inertial", &["origin", "mass", "inertia"]),
     ("visual", &["origin", "geometry", "material"]),
     // Not the specification's, but some exporters write a collision's material, which
-    // urdf-rs skips harmlessly.
+    // urdf-rs skips harmlessly (`SKIPPED_CHILDREN`).
     ("collision", &["origin", "geometry", "material"]),
     (
         "geometry",
@@ -528,28 +528,17 @@ fn check_structure(text: &str) -> Result<(), String> {
                     let name = named.map_or("", |a| a.value.as_str());
                     owner = format!("{element} '{name}': ");
                 }
-                let mut read = false;
                 if let Some(parent) = open.last() {
-                    let within = open.len() == 1 || read_subtree(&open);
-                    if within {
+                    if open.len() == 1 || urdf_rs_reads(&open) {
                         misplaced_child(parent, &element)
                             .map_err(|why| format!("line {line}: {owner}{why}"))?;
                     }
-                    // A collision's material is not read by urdf-rs (its `Collision`
-                    // has none): nothing in it is held to the material's attributes.
-                    let in_collision_material = open.iter().any(|e| e == "collision")
-                        && (element == "material" || open.iter().any(|e| e == "material"));
-                    read = if open.len() == 1 {
-                        matches!(element.as_str(), "link" | "joint" | "material")
-                    } else {
-                        within && !in_collision_material
-                    };
-                }
-                if read {
-                    attribute_mistake(&element, &attributes)
-                        .map_err(|why| format!("line {line}: {owner}{why}"))?;
                 }
                 open.push(element);
+                if urdf_rs_reads(&open) {
+                    attribute_mistake(&open[open.len() - 1], &attributes)
+                        .map_err(|why| format!("line {line}: {owner}{why}"))?;
+                }
             }
             XmlEvent::EndElement { .. } => {
                 open.pop();
@@ -563,11 +552,20 @@ fn check_structure(text: &str) -> Result<(), String> {
     }
 }
 
-/// Whether the open elements `open` (root first) are inside a subtree urdf-rs reads: a
-/// link, joint or material of the robot, through elements of the URDF specification.
-fn read_subtree(open: &[String]) -> bool {
+/// Children that URDF elements may hold but urdf-rs passes over: a collision's material
+/// (some exporters write one; urdf-rs's `Collision` has none).
+const SKIPPED_CHILDREN: &[(&str, &str)] = &[("collision", "material")];
+
+/// Whether urdf-rs reads the element at the end of `path` (the open elements, root
+/// first): one in a link, joint or material of the robot, below elements of the URDF
+/// specification only, none of them a child it passes over ([`SKIPPED_CHILDREN`]).
+fn urdf_rs_reads(path: &[String]) -> bool {
     let known = |e: &String| URDF_CHILDREN.iter().any(|(p, _)| p == e);
-    matches!(open[1].as_str(), "link" | "joint" | "material") && open.iter().all(known)
+    let skipped = |w: &[String]| SKIPPED_CHILDREN.contains(&(w[0].as_str(), w[1].as_str()));
+    path.len() >= 2
+        && matches!(path[1].as_str(), "link" | "joint" | "material")
+        && path[..path.len() - 1].iter().all(known)
+        && !path.windows(2).any(skipped)
 }
 
 /// Why `child` in `parent` is a mistake: a misspelling of a child `parent` takes, or a
