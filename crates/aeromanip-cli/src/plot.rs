@@ -106,15 +106,11 @@ pub fn render_svg(title: &str, runs: &[(&str, &SimLog)]) -> Result<String, Strin
     for (row, &p) in shown.iter().enumerate() {
         let panel = &PANELS[p];
         let top = PANEL_TOP + row as f64 * (PANEL_H + PANEL_GAP);
-        let values = || series.iter().flat_map(|s| s.values[p].iter().copied());
-        let (lo, hi) = range(values());
+        let data = finite_span(series.iter().flat_map(|s| s.values[p].iter().copied()));
         // A panel widened past its data (round-off, or nothing moving) says so: its axis
-        // alone reads as a signal. The data's own span: `range` widens a constant.
-        let finite = values().filter(|v| v.is_finite());
-        let (data_lo, data_hi) = finite.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
-            (a.min(v), b.max(v))
-        });
-        let flat = data_hi - data_lo < panel.min_span;
+        // alone reads as a signal.
+        let flat = data.is_some_and(|(lo, hi)| hi - lo < panel.min_span);
+        let (lo, hi) = widened(data);
         let (lo, hi) = at_least(lo, hi, panel.min_span);
         let y_axis = Axis::nice(lo, hi);
         let x_px = |t: f64| LEFT + (t - t_axis.lo) / (t_axis.hi - t_axis.lo) * PLOT_W;
@@ -438,14 +434,23 @@ fn unit_of(label: &str) -> &str {
 
 /// Range of the finite values; a flat or empty range is widened so the axis has extent.
 fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
-    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-    for v in values.filter(|v| v.is_finite()) {
-        lo = lo.min(v);
-        hi = hi.max(v);
-    }
-    if lo > hi {
+    widened(finite_span(values))
+}
+
+/// The least and greatest of the finite values; `None` when there are none.
+fn finite_span(values: impl Iterator<Item = f64>) -> Option<(f64, f64)> {
+    let finite = values.filter(|v| v.is_finite());
+    finite.fold(None, |span, v| match span {
+        None => Some((v, v)),
+        Some((lo, hi)) => Some((f64::min(lo, v), f64::max(hi, v))),
+    })
+}
+
+/// [`range`] of a span: `(0, 1)` for none, a flat one widened so the axis has extent.
+fn widened(span: Option<(f64, f64)>) -> (f64, f64) {
+    let Some((lo, hi)) = span else {
         return (0.0, 1.0);
-    }
+    };
     let scale = lo.abs().max(hi.abs());
     if hi - lo <= 1e-9 * scale.max(1e-300) || hi - lo < 1e-12 {
         let half = if scale > 0.0 { 0.1 * scale } else { 1.0 };

@@ -119,7 +119,7 @@ impl Data {
     /// `Dynamics::begin_step`). Results within an ulp or so of those without anchors,
     /// whatever the anchors (`AngleAnchor::sin_cos`), and the same bits for the same
     /// sequence of calls.
-    pub fn anchor_angles_at_next_call(&mut self) {
+    pub(crate) fn anchor_angles_at_next_call(&mut self) {
         self.anchor_next_call = true;
     }
 
