@@ -673,10 +673,13 @@ mod tests {
                 let gap = worst_gap(&anchored.v, &full.v).max(worst_gap(&anchored.q, &full.q));
                 assert!(gap < 1e-14, "dt {dt}, step {k}: states differ by {gap:e}");
                 steps_in_other_bits += usize::from(bits(&anchored.v) != bits(&full.v));
-                // The anchors are the step's first-stage angles.
+                // The anchors are the step's first-stage angles of the links in the base
+                // (the mass-matrix form's: the sums of the joint angles up to each).
                 let links = sys.data.angle_anchor.iter().zip(model.joints()).skip(1);
+                let mut theta = 0.0;
                 for (anchor, joint) in links {
-                    assert_eq!(*anchor, AngleAnchor::at(q0[joint.q_index]));
+                    theta += q0[joint.q_index];
+                    assert_eq!(*anchor, AngleAnchor::at(theta));
                 }
             }
             // The later stages did take the anchors' path.

@@ -31,6 +31,7 @@ use crate::spatial::{sym3_cofactors, Force, Inertia, Motion, RotationKind};
 use nalgebra::{DVector, Matrix6, Vector3, Vector6};
 
 mod floating_chain;
+mod mass_matrix_chain;
 mod planar;
 
 /// Accelerations produced by generalised forces `tau` at `(q, v)`, with gravity and
@@ -141,15 +142,32 @@ fn floating_chain_of<const K: usize, const BODY_ACCELERATIONS: bool>(
     q: &[f64],
     v: &[f64],
     tau: &[f64],
-    out: Option<&mut [f64]>,
+    mut out: Option<&mut [f64]>,
 ) -> Option<()> {
     use floating_chain::aba as chain;
+    if let (false, true, Some(ddq)) = (BODY_ACCELERATIONS, by_mass_matrix(model), &mut out) {
+        use mass_matrix_chain::joint_accelerations as by_mass_matrix;
+        match model.body_count() {
+            2 => return by_mass_matrix::<K, 2>(model, data, q, v, tau, ddq),
+            3 => return by_mass_matrix::<K, 3>(model, data, q, v, tau, ddq),
+            4 => return by_mass_matrix::<K, 4>(model, data, q, v, tau, ddq),
+            _ => {}
+        }
+    }
     match model.body_count() {
         2 => chain::<K, BODY_ACCELERATIONS, 2>(model, data, q, v, tau, out),
         3 => chain::<K, BODY_ACCELERATIONS, 3>(model, data, q, v, tau, out),
         4 => chain::<K, BODY_ACCELERATIONS, 4>(model, data, q, v, tau, out),
         _ => chain::<K, BODY_ACCELERATIONS, 0>(model, data, q, v, tau, out),
     }
+}
+
+/// True when the lean calls (`aba_joint_accelerations`) take the mass-matrix form
+/// (`aba/mass_matrix_chain.rs`) on `model`: a floating planar chain on a planar base
+/// with one to three links. Measured against the lean articulated passes it replaces
+/// there: `step/fd_rk4_arm3` −8 % (twenty-first session, `BENCHMARKS.md`).
+pub(super) fn by_mass_matrix(model: &Model) -> bool {
+    model.floating_planar_base() && (2..=4).contains(&model.body_count())
 }
 
 /// Bias force `v ×f I v − f_ext` of a body moving with `v`, as a 6-vector.

@@ -421,7 +421,9 @@ fn in_plane_acceleration<const K: usize>(
 
 #[cfg(test)]
 mod tests {
-    use super::super::{aba, aba_joint_accelerations, aba_joint_accelerations_into};
+    use super::super::{
+        aba, aba_joint_accelerations, aba_joint_accelerations_into, by_mass_matrix,
+    };
     use crate::algorithms::test_models::{
         builder_with_base, random_inputs, random_planar_chain, random_planar_chain_on_planar_base,
         random_planar_inertia, s1000_arm3, s1000_with_arm, Rng,
@@ -664,16 +666,23 @@ mod tests {
                     let mut ddq_only = data.clone();
                     let ddq = aba(&model, &mut data, &q, &v, &tau).unwrap().clone();
                     let want = aba(&reference, &mut expected, &q, &v, &tau).unwrap();
-                    // Without the links' accelerations: the same q̈, bit for bit.
+                    // Without the links' accelerations: the same q̈, bit for bit, where the
+                    // lean call takes these passes (the mass-matrix form's is tested
+                    // against `aba` in its own module).
                     let lean = aba_joint_accelerations(&model, &mut ddq_only, &q, &v, &tau);
                     let bits = |x: &nalgebra::DVector<f64>| x.map(f64::to_bits);
-                    assert_eq!(bits(lean.unwrap()), bits(&ddq), "{}", model.name);
+                    let lean_here = !by_mass_matrix(&model);
+                    if lean_here {
+                        assert_eq!(bits(lean.unwrap()), bits(&ddq), "{}", model.name);
+                    }
                     // Into a caller's buffer (RK4's): the same bits again.
                     let mut into = vec![0.0; model.nv];
                     aba_joint_accelerations_into(&model, &mut ddq_only, &q, &v, &tau, &mut into)
                         .unwrap();
                     let into: Vec<u64> = into.iter().map(|x| x.to_bits()).collect();
-                    assert_eq!(into, bits(&ddq).as_slice(), "{}", model.name);
+                    if lean_here {
+                        assert_eq!(into, bits(&ddq).as_slice(), "{}", model.name);
+                    }
                     let scale = 1.0 + want.amax();
                     assert!(
                         (&ddq - want).amax() < 1e-13 * scale,

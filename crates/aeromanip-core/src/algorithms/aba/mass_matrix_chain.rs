@@ -1,0 +1,482 @@
+//! The joint accelerations of a floating planar chain on a planar base
+//! ([`Model::floating_planar_chain`], [`Model::floating_planar_base`]: the paper's UAV
+//! with either arm) from its mass matrix, for one to three links: what RK4's lean calls
+//! (`aba_joint_accelerations_into`) take there instead of the articulated-body passes.
+//!
+//! Everything is written in the base's axes, relabelled `(K, K+1, K+2)` so that local
+//! axis 0 is the joints' common axis (a cyclic relabelling keeps cross products). Every
+//! link then turns about axis 0 through its joint's origin `o_i`, in the plane through the
+//! base's origin (`o_{i,0} = 0`), by the sum `θ_i` of the joint angles up to it, and its
+//! inertia about the base's origin has no product between axis 0 and the plane. So:
+//! - the mass matrix splits: the base's out-of-plane velocities `(ω_1, ω_2, v_0)` couple
+//!   with nothing but each other (a 3×3 system of the whole body's inertia), and the
+//!   base's in-plane ones `(ω_0, v_1, v_2)` with the joints; that 3 + n system is solved
+//!   by its Schur complement on the joints, with the base's 3×3 block (a planar rigid
+//!   body: its mass, first moment and inertia about axis 0) inverted in closed form;
+//! - its entries come from the subtrees' composite planar inertias (mass, first moment,
+//!   inertia about axis 0), sums over the links;
+//! - the bias `C(q, q̇) + g` is Newton–Euler in base axes: each body's velocity is the
+//!   base's plus its joints' `S_j q̇_j` (three additions a link), and its force
+//!   `I A⁰ + V ×* I V − f_ext` depends on no other body's, so the links' forces are
+//!   independent of each other and summed tip to root.
+//!
+//! Against the articulated-body passes (three chains of dependent operations over the
+//! links: velocities root to tip, inertias and biases tip to root, accelerations root to
+//! tip), the work here is as much but its chains are short: what waits on what is the
+//! composite sums, two divisions and the 3×3 solves, which the core's window overlaps
+//! with the links' forces (issue 6, `BENCHMARKS.md`). The results agree with `aba` to
+//! rounding (tested at 1e-12), not bit for bit.
+#![allow(non_snake_case)]
+
+use super::{inverse_spd3, rotate_sym2, solve_spd3, sym3_mul, world_gravity_offset};
+use crate::data::Data;
+use crate::model::joint::AngleAnchor;
+use crate::model::Model;
+use crate::spatial::{Force, Inertia};
+
+/// A spatial vector in local axes: angular `(0, 1, 2)`, then linear `(0, 1, 2)`.
+type Local6 = [f64; 6];
+
+/// A rigid body's inertia about the base's origin, in its local axes, for a body whose
+/// centre of mass lies in the plane and whose rotational inertia has no product between
+/// axis 0 and the plane: mass, first moment `h = m c` (`h_0 = 0`) and rotational inertia
+/// `Ī` about the origin (`Ī_01 = Ī_02 = 0`).
+#[derive(Clone, Copy, Debug, Default)]
+struct PlanarInertia {
+    m: f64,
+    h1: f64,
+    h2: f64,
+    i00: f64,
+    i11: f64,
+    i12: f64,
+    i22: f64,
+}
+
+impl PlanarInertia {
+    /// The inertia of a body of mass `m` whose centre of mass is at `(c1, c2)` and whose
+    /// rotational inertia about it is `i_c00` about axis 0 and `(j11, j12, j22)` in the
+    /// plane's axes: `Ī = I_c + m (|c|² 1 − c cᵀ)`.
+    #[inline(always)]
+    fn at(m: f64, (c1, c2): (f64, f64), i_c00: f64, (j11, j12, j22): (f64, f64, f64)) -> Self {
+        let (h1, h2) = (m * c1, m * c2);
+        Self {
+            m,
+            h1,
+            h2,
+            i00: i_c00 + (h1 * c1 + h2 * c2),
+            i11: j11 + h2 * c2,
+            i12: j12 - h1 * c2,
+            i22: j22 + h1 * c1,
+        }
+    }
+
+    /// `I x = (Ī ω + h × v, m v + ω × h)`.
+    #[inline(always)]
+    fn mul(&self, [w0, w1, w2, v0, v1, v2]: &Local6) -> Local6 {
+        let Self {
+            m,
+            h1,
+            h2,
+            i00,
+            i11,
+            i12,
+            i22,
+        } = *self;
+        [
+            i00 * w0 + (h1 * v2 - h2 * v1),
+            (i11 * w1 + i12 * w2) + h2 * v0,
+            (i12 * w1 + i22 * w2) - h1 * v0,
+            m * v0 + (w1 * h2 - w2 * h1),
+            m * v1 - w0 * h2,
+            m * v2 + w0 * h1,
+        ]
+    }
+}
+
+/// `a × b` of 3-vectors.
+#[inline(always)]
+fn cross([a0, a1, a2]: [f64; 3], [b0, b1, b2]: [f64; 3]) -> [f64; 3] {
+    [a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0]
+}
+
+/// `V ×* F = (ω × n + v × f, ω × f)`.
+#[inline(always)]
+fn cross_force(V: &Local6, F: &Local6) -> Local6 {
+    let (w, v) = ([V[0], V[1], V[2]], [V[3], V[4], V[5]]);
+    let (n, f) = ([F[0], F[1], F[2]], [F[3], F[4], F[5]]);
+    let (wn, vf, wf) = (cross(w, n), cross(v, f), cross(w, f));
+    [
+        wn[0] + vf[0],
+        wn[1] + vf[1],
+        wn[2] + vf[2],
+        wf[0],
+        wf[1],
+        wf[2],
+    ]
+}
+
+/// `a + b − c`, componentwise.
+#[inline(always)]
+fn add_sub(a: &Local6, b: &Local6, c: &Local6) -> Local6 {
+    std::array::from_fn(|k| (a[k] + b[k]) - c[k])
+}
+
+/// The 3-vector `x` (global index order) in local axes.
+#[inline(always)]
+fn local3<const K: usize>(x: &[f64]) -> [f64; 3] {
+    [x[K], x[(K + 1) % 3], x[(K + 2) % 3]]
+}
+
+/// A body's external wrench (its own axes, at its origin) in the base's local axes: its
+/// axes turned by `(c, s)` about axis 0, its origin at `(0, o1, o2)`.
+#[inline(always)]
+fn wrench_in_base<const K: usize>(f: &Force, (c, s): (f64, f64), [o1, o2]: [f64; 2]) -> Local6 {
+    let turn = |[x0, x1, x2]: [f64; 3]| [x0, c * x1 - s * x2, s * x1 + c * x2];
+    let n = turn(local3::<K>(f.torque.as_slice()));
+    let [f0, f1, f2] = turn(local3::<K>(f.force.as_slice()));
+    // n + o × f.
+    [
+        n[0] + (o1 * f2 - o2 * f1),
+        n[1] + o2 * f0,
+        n[2] - o1 * f0,
+        f0,
+        f1,
+        f2,
+    ]
+}
+
+/// A body's inertia in the base's local axes: its axes turned by `(c, s)` about axis 0,
+/// its origin at `(0, o1, o2)` (`Model::planar_axis`).
+#[inline(always)]
+fn link_inertia<const K: usize>(
+    I: &Inertia,
+    (c, s): (f64, f64),
+    [o1, o2]: [f64; 2],
+) -> PlanarInertia {
+    let (g0, g1, g2) = (K, (K + 1) % 3, (K + 2) % 3);
+    let (l1, l2) = (I.com[g1], I.com[g2]);
+    let com = (o1 + (c * l1 - s * l2), o2 + (s * l1 + c * l2));
+    let Ic = &I.inertia_com;
+    let j = rotate_sym2(
+        c,
+        s,
+        Ic[(g1, g1)],
+        Ic[(g1.min(g2), g1.max(g2))],
+        Ic[(g2, g2)],
+    );
+    PlanarInertia::at(I.mass, com, Ic[(g0, g0)], j)
+}
+
+/// `(sin θ, cos θ)` of a link's angle in the base, from its anchor (set here first when
+/// `anchor_now`: RK4's first stage), as the articulated passes find their joints'.
+#[inline(always)]
+fn anchored_sin_cos(anchor: &mut AngleAnchor, anchor_now: bool, theta: f64) -> (f64, f64) {
+    if anchor_now {
+        *anchor = AngleAnchor::at(theta);
+        anchor.sin_cos_of_anchor()
+    } else {
+        anchor.sin_cos(theta)
+    }
+}
+
+/// The bodies' poses and motions in the base's local axes, one array per component
+/// over the bodies (the base is body 0): each body's axes turned by `(c, s)` about
+/// axis 0, its origin at `(0, o1, o2)`, its velocity `V` and its acceleration `A⁰` at
+/// `q̈ = 0` (gravity's offset and the velocity products). Body by body, the forces
+/// computed from them are independent of each other, and laid out so they are computed
+/// two bodies at a time (LLVM's vectoriser: one body at a time measured
+/// ≈ 2 370 instructions a call, against ≈ … in pairs).
+struct Motions<const NB: usize> {
+    turn: [[f64; NB]; 2],
+    o: [[f64; NB]; 2],
+    V: [[f64; NB]; 6],
+    A: [[f64; NB]; 6],
+}
+
+/// Root to tip: the links' angles in the base (anchored in `data.angle_anchor[i]`),
+/// joint origins, velocities `V_i = V_{i−1} + S_i q̇_i` and accelerations
+/// `A_i = A_{i−1} + V_{i−1} × S_i q̇_i`, from the base's `nu` and `a_free`.
+#[inline(always)]
+fn motions<const K: usize, const NB: usize>(
+    model: &Model,
+    data: &mut Data,
+    q: &[f64],
+    v: &[f64],
+    nu: Local6,
+    a_free: Local6,
+) -> Motions<NB> {
+    let (g1, g2) = ((K + 1) % 3, (K + 2) % 3);
+    let joints = &model.joints[..NB];
+    let anchors = &mut data.angle_anchor[..NB];
+    let anchor_now = std::mem::take(&mut data.anchor_next_call);
+    let mut m = Motions {
+        turn: [[1.0; NB], [0.0; NB]],
+        o: [[0.0; NB]; 2],
+        V: [[0.0; NB]; 6],
+        A: [[0.0; NB]; 6],
+    };
+    let (mut theta, mut turn, mut o) = (0.0, (1.0, 0.0), [0.0, 0.0]);
+    let (mut V, mut A) = (nu, a_free);
+    for k in 0..6 {
+        (m.V[k][0], m.A[k][0]) = (V[k], A[k]);
+    }
+    for i in 1..NB {
+        let joint = &joints[i];
+        let (c, s) = turn;
+        let p = &joint.placement.translation;
+        let (p1, p2) = (p[g1], p[g2]);
+        o = [o[0] + (c * p1 - s * p2), o[1] + (s * p1 + c * p2)];
+        theta += q[joint.q_index];
+        let (s, c) = anchored_sin_cos(&mut anchors[i], anchor_now, theta);
+        turn = (c, s);
+        // S_i = (e_0 | o_i × e_0) = (1, 0, 0 | 0, o_2, −o_1); A gains V_{i−1} × S_i q̇.
+        let qd = v[joint.v_index];
+        let [w0, w1, w2, _, u1, u2] = V;
+        let [o1, o2] = o;
+        let c_i = [
+            0.0,
+            w2 * qd,
+            -w1 * qd,
+            -(w1 * o1 + w2 * o2) * qd,
+            (w0 * o1 + u2) * qd,
+            (w0 * o2 - u1) * qd,
+        ];
+        A = std::array::from_fn(|k| A[k] + c_i[k]);
+        (V[0], V[4], V[5]) = (w0 + qd, u1 + qd * o2, u2 - qd * o1);
+        (m.turn[0][i], m.turn[1][i], m.o[0][i], m.o[1][i]) = (c, s, o1, o2);
+        for k in 0..6 {
+            (m.V[k][i], m.A[k][i]) = (V[k], A[k]);
+        }
+    }
+    m
+}
+
+/// Each body's inertia about the base's origin and its force `I A⁰ + V ×* I V − f_ext`,
+/// in local axes (independent of each other's).
+#[inline(always)]
+fn forces<const K: usize, const NB: usize>(
+    model: &Model,
+    f_ext: &[Force],
+    m: &Motions<NB>,
+) -> ([PlanarInertia; NB], [Local6; NB]) {
+    let (bodies, f_ext) = (&model.bodies[..NB], &f_ext[..NB]);
+    let mut inertia = [PlanarInertia::default(); NB];
+    let mut force = [[0.0; 6]; NB];
+    for b in 0..NB {
+        let turn = (m.turn[0][b], m.turn[1][b]);
+        let o = [m.o[0][b], m.o[1][b]];
+        let I = link_inertia::<K>(&bodies[b].inertia, turn, o);
+        let V: Local6 = std::array::from_fn(|k| m.V[k][b]);
+        let A: Local6 = std::array::from_fn(|k| m.A[k][b]);
+        let fe = wrench_in_base::<K>(&f_ext[b], turn, o);
+        force[b] = add_sub(&I.mul(&A), &cross_force(&V, &I.mul(&V)), &fe);
+        inertia[b] = I;
+    }
+    (inertia, force)
+}
+
+/// What the links give the solve: per link, its joint's origin `o` and the column `B`
+/// of the mass matrix between the base's in-plane velocities and its joint; the joints'
+/// bias `β` (with gravity); and the whole body's inertia and bias force.
+struct Assembled<const NB: usize> {
+    o: [[f64; 2]; NB],
+    B: [[f64; 3]; NB],
+    beta: [f64; NB],
+    whole: PlanarInertia,
+    force: Local6,
+}
+
+/// The links' poses, velocities and forces root to tip, and their sums tip to root: the
+/// mass matrix's entries with the joints and the bias (`Assembled`).
+#[inline(always)]
+fn assemble<const K: usize, const NB: usize>(
+    model: &Model,
+    data: &mut Data,
+    q: &[f64],
+    v: &[f64],
+    nu: Local6,
+    a_free: Local6,
+) -> Assembled<NB> {
+    let m = motions::<K, NB>(model, data, q, v, nu, a_free);
+    let (inertia, force) = forces::<K, NB>(model, &data.f_ext, &m);
+    let o: [[f64; 2]; NB] = std::array::from_fn(|b| [m.o[0][b], m.o[1][b]]);
+    // Tip to root: the subtree's force and composite planar inertia at each joint.
+    let (mut B, mut beta) = ([[0.0; 3]; NB], [0.0; NB]);
+    let mut sub = PlanarInertia::default();
+    let mut F = [0.0; 6];
+    for k in (1..NB).rev() {
+        F = std::array::from_fn(|r| F[r] + force[k][r]);
+        sub = sum(&sub, &inertia[k]);
+        let [o1, o2] = o[k];
+        // I_sub S_k, in-plane rows; its other rows are 0.
+        B[k] = [
+            sub.i00 - (sub.h1 * o1 + sub.h2 * o2),
+            sub.m * o2 - sub.h2,
+            sub.h1 - sub.m * o1,
+        ];
+        beta[k] = F[0] + (o2 * F[4] - o1 * F[5]);
+    }
+    Assembled {
+        o,
+        B,
+        beta,
+        whole: sum(&sub, &inertia[0]),
+        force: std::array::from_fn(|r| F[r] + force[0][r]),
+    }
+}
+
+/// The composite of two inertias about the same origin.
+#[inline(always)]
+fn sum(a: &PlanarInertia, b: &PlanarInertia) -> PlanarInertia {
+    PlanarInertia {
+        m: a.m + b.m,
+        h1: a.h1 + b.h1,
+        h2: a.h2 + b.h2,
+        i00: a.i00 + b.i00,
+        i11: a.i11 + b.i11,
+        i12: a.i12 + b.i12,
+        i22: a.i22 + b.i22,
+    }
+}
+
+/// `q̈` of a floating planar chain on a planar base with `NB − 1` links (1 to 3) about
+/// axis `K`, into `ddq` (nv; the base's six entries are its acceleration, as `aba`
+/// gives it). Reads `data.f_ext`, sets `data.angle_anchor` when anchoring
+/// (`Data::anchor_angles_at_next_call`) and writes nothing else of `data`. `None` when
+/// the mass matrix is not positive definite (a validated model's always is).
+pub(super) fn joint_accelerations<const K: usize, const NB: usize>(
+    model: &Model,
+    data: &mut Data,
+    q: &[f64],
+    v: &[f64],
+    tau: &[f64],
+    ddq: &mut [f64],
+) -> Option<()> {
+    const { assert!(NB >= 2 && NB <= 4) };
+    let (g0, g1, g2) = (K, (K + 1) % 3, (K + 2) % 3);
+    let base = &model.joints[0];
+    let iv = base.v_index;
+    // Gravity as the base's acceleration `(0, Rᵀ (−g))` (its axes, local order).
+    let R = base.free_parent_transform(q).rotation;
+    let up = R.tr_mul(&world_gravity_offset(&model.gravity).linear);
+    let a_free = [0.0, 0.0, 0.0, up[g0], up[g1], up[g2]];
+    let vb = &v[iv..iv + 6];
+    let nu = [vb[g0], vb[g1], vb[g2], vb[3 + g0], vb[3 + g1], vb[3 + g2]];
+    let Assembled {
+        o,
+        B,
+        beta,
+        whole: W,
+        force,
+    } = assemble::<K, NB>(model, data, q, v, nu, a_free);
+    let tb = &tau[iv..iv + 6];
+    let r = |k: usize, f: f64| tb[k] - f;
+    // Out of the plane: the whole body's inertia over (ω_1, ω_2, v_0).
+    let out_of_plane = [W.i11, W.i12, W.h2, W.i22, -W.h1, W.m];
+    let rhs = [r(g1, force[1]), r(g2, force[2]), r(3 + g0, force[3])];
+    let [w1, w2, v0] = solve_spd3(out_of_plane, rhs)?;
+    // In the plane, A = [[J, −h_2, h_1], [−h_2, m, 0], [h_1, 0, m]] over (ω_0, v_1, v_2):
+    // A⁻¹ y by eliminating v first, which leaves J less m |c|², the inertia about the
+    // centre of mass.
+    let mu = 1.0 / W.m;
+    let about_com = W.i00 - mu * (W.h1 * W.h1 + W.h2 * W.h2);
+    let jinv = 1.0 / about_com;
+    if !(about_com > 0.0 && jinv > 0.0 && mu > 0.0) {
+        return None;
+    }
+    let solve_A = |[y0, y1, y2]: [f64; 3]| {
+        let w = (y0 + mu * (W.h2 * y1 - W.h1 * y2)) * jinv;
+        [w, (y1 + W.h2 * w) * mu, (y2 - W.h1 * w) * mu]
+    };
+    let rb = [r(g0, force[0]), r(3 + g1, force[4]), r(3 + g2, force[5])];
+    let dot = |x: &[f64; 3], y: &[f64; 3]| x[0] * y[0] + x[1] * y[1] + x[2] * y[2];
+    let Ainv_B: [[f64; 3]; NB] =
+        std::array::from_fn(|k| if k == 0 { [0.0; 3] } else { solve_A(B[k]) });
+    // The joints' Schur complement M_qq − Bᵀ A⁻¹ B, padded to 3×3 by the identity;
+    // M_qq[j][k] = S_jᵀ I_sub(k) S_k for j ≤ k.
+    let mut S = [1.0, 0.0, 0.0, 1.0, 0.0, 1.0];
+    let mut z = [0.0; 3];
+    let entry = |j: usize, k: usize| {
+        let [o1, o2] = o[j];
+        let Mjk = B[k][0] + (o2 * B[k][1] - o1 * B[k][2]);
+        Mjk - dot(&B[j], &Ainv_B[k])
+    };
+    const SLOT: [[usize; 3]; 3] = [[0, 1, 2], [1, 3, 4], [2, 4, 5]];
+    for j in 1..NB {
+        for k in j..NB {
+            S[SLOT[j - 1][k - 1]] = entry(j, k);
+        }
+        let t = tau[model.joints[j].v_index];
+        z[j - 1] = (t - beta[j]) - dot(&Ainv_B[j], &rb);
+    }
+    let qdd = sym3_mul(&inverse_spd3(S)?, z);
+    let mut x = solve_A(rb);
+    for k in 1..NB {
+        for (xr, kr) in x.iter_mut().zip(&Ainv_B[k]) {
+            *xr -= kr * qdd[k - 1];
+        }
+    }
+    let out = &mut ddq[iv..iv + 6];
+    (out[g0], out[g1], out[g2]) = (x[0], w1, w2);
+    (out[3 + g0], out[3 + g1], out[3 + g2]) = (v0, x[1], x[2]);
+    for j in 1..NB {
+        ddq[model.joints[j].v_index] = qdd[j - 1];
+    }
+    Some(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::aba;
+    use crate::algorithms::test_models::{
+        random_inputs, random_planar_chain_on_planar_base, s1000_arm3, s1000_with_arm, Rng,
+    };
+    use crate::data::Data;
+
+    /// `q̈` against `aba`'s on the paper's arms and random chains of 1 to 3 links about
+    /// each axis, with external wrenches on every body, at random states.
+    #[test]
+    fn joint_accelerations_agree_with_aba() {
+        let mut models = vec![s1000_arm3(), s1000_with_arm("urdf/arm_1dof.urdf")];
+        for k in 0..3 {
+            for links in 1..=3 {
+                let seed = 900 + 10 * k as u64 + links as u64;
+                models.push(random_planar_chain_on_planar_base(seed, links, k));
+            }
+        }
+        let mut rng = Rng::new(31);
+        for model in models {
+            let (mut data, mut expected) = (Data::new(&model), Data::new(&model));
+            for _ in 0..6 {
+                let (q, v, tau) = random_inputs(&model, &mut rng, &mut data, &mut expected);
+                let want = aba(&model, &mut expected, &q, &v, &tau).unwrap();
+                let mut got = vec![0.0; model.nv];
+                let solved = match model.floating_planar_chain() {
+                    Some(0) => dispatch::<0>(&model, &mut data, &q, &v, &tau, &mut got),
+                    Some(1) => dispatch::<1>(&model, &mut data, &q, &v, &tau, &mut got),
+                    _ => dispatch::<2>(&model, &mut data, &q, &v, &tau, &mut got),
+                };
+                assert!(solved.is_some(), "{}", model.name);
+                let scale = 1.0 + want.amax();
+                let gap = got.iter().zip(want.iter()).map(|(a, b)| (a - b).abs());
+                let gap = gap.fold(0.0, f64::max);
+                assert!(gap < 1e-12 * scale, "{}: {got:?} vs {want}", model.name);
+            }
+        }
+    }
+
+    fn dispatch<const K: usize>(
+        model: &crate::model::Model,
+        data: &mut Data,
+        q: &[f64],
+        v: &[f64],
+        tau: &[f64],
+        out: &mut [f64],
+    ) -> Option<()> {
+        match model.body_count() {
+            2 => super::joint_accelerations::<K, 2>(model, data, q, v, tau, out),
+            3 => super::joint_accelerations::<K, 3>(model, data, q, v, tau, out),
+            _ => super::joint_accelerations::<K, 4>(model, data, q, v, tau, out),
+        }
+    }
+}
