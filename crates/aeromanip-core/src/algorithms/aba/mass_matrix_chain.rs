@@ -179,18 +179,18 @@ fn anchored_sin_cos(anchor: &mut AngleAnchor, anchor_now: bool, theta: f64) -> (
     }
 }
 
-/// The bodies' poses and motions in the base's local axes, one array per component
-/// over the bodies (the base is body 0): each body's axes turned by `(c, s)` about
-/// axis 0, its origin at `(0, o1, o2)`, its velocity `V` and its acceleration `A⁰` at
-/// `q̈ = 0` (gravity's offset and the velocity products). Body by body, the forces
-/// computed from them are independent of each other, and laid out so they are computed
-/// two bodies at a time (LLVM's vectoriser: one body at a time measured
-/// ≈ 2 370 instructions a call, against ≈ … in pairs).
+/// The bodies' poses and motions in the base's local axes (the base is body 0): each
+/// body's axes turned by `(c, s)` about axis 0, its origin at `(0, o1, o2)`, its
+/// velocity `V` and its acceleration `A⁰` at `q̈ = 0` (gravity's offset and the velocity
+/// products). Found root to tip before any force, which depends on its own body's
+/// alone: fused into one loop with the forces (`step/fd_rk4_arm3` ≈ 12 100 instructions),
+/// or laid out one array per component (≈ 11 000, 790 ns), the step measured slower than
+/// with this (≈ 10 700, 700 ns; twenty-first session).
 struct Motions<const NB: usize> {
-    turn: [[f64; NB]; 2],
-    o: [[f64; NB]; 2],
-    V: [[f64; NB]; 6],
-    A: [[f64; NB]; 6],
+    turn: [(f64, f64); NB],
+    o: [[f64; 2]; NB],
+    V: [Local6; NB],
+    A: [Local6; NB],
 }
 
 /// Root to tip: the links' angles in the base (anchored in `data.angle_anchor[i]`),
@@ -210,16 +210,13 @@ fn motions<const K: usize, const NB: usize>(
     let anchors = &mut data.angle_anchor[..NB];
     let anchor_now = std::mem::take(&mut data.anchor_next_call);
     let mut m = Motions {
-        turn: [[1.0; NB], [0.0; NB]],
-        o: [[0.0; NB]; 2],
-        V: [[0.0; NB]; 6],
-        A: [[0.0; NB]; 6],
+        turn: [(1.0, 0.0); NB],
+        o: [[0.0; 2]; NB],
+        V: [nu; NB],
+        A: [a_free; NB],
     };
     let (mut theta, mut turn, mut o) = (0.0, (1.0, 0.0), [0.0, 0.0]);
     let (mut V, mut A) = (nu, a_free);
-    for k in 0..6 {
-        (m.V[k][0], m.A[k][0]) = (V[k], A[k]);
-    }
     for i in 1..NB {
         let joint = &joints[i];
         let (c, s) = turn;
@@ -243,10 +240,7 @@ fn motions<const K: usize, const NB: usize>(
         ];
         A = std::array::from_fn(|k| A[k] + c_i[k]);
         (V[0], V[4], V[5]) = (w0 + qd, u1 + qd * o2, u2 - qd * o1);
-        (m.turn[0][i], m.turn[1][i], m.o[0][i], m.o[1][i]) = (c, s, o1, o2);
-        for k in 0..6 {
-            (m.V[k][i], m.A[k][i]) = (V[k], A[k]);
-        }
+        (m.turn[i], m.o[i], m.V[i], m.A[i]) = (turn, o, V, A);
     }
     m
 }
@@ -263,13 +257,11 @@ fn forces<const K: usize, const NB: usize>(
     let mut inertia = [PlanarInertia::default(); NB];
     let mut force = [[0.0; 6]; NB];
     for b in 0..NB {
-        let turn = (m.turn[0][b], m.turn[1][b]);
-        let o = [m.o[0][b], m.o[1][b]];
+        let (turn, o) = (m.turn[b], m.o[b]);
         let I = link_inertia::<K>(&bodies[b].inertia, turn, o);
-        let V: Local6 = std::array::from_fn(|k| m.V[k][b]);
-        let A: Local6 = std::array::from_fn(|k| m.A[k][b]);
+        let (V, A) = (&m.V[b], &m.A[b]);
         let fe = wrench_in_base::<K>(&f_ext[b], turn, o);
-        force[b] = add_sub(&I.mul(&A), &cross_force(&V, &I.mul(&V)), &fe);
+        force[b] = add_sub(&I.mul(A), &cross_force(V, &I.mul(V)), &fe);
         inertia[b] = I;
     }
     (inertia, force)
@@ -299,7 +291,7 @@ fn assemble<const K: usize, const NB: usize>(
 ) -> Assembled<NB> {
     let m = motions::<K, NB>(model, data, q, v, nu, a_free);
     let (inertia, force) = forces::<K, NB>(model, &data.f_ext, &m);
-    let o: [[f64; 2]; NB] = std::array::from_fn(|b| [m.o[0][b], m.o[1][b]]);
+    let o = m.o;
     // Tip to root: the subtree's force and composite planar inertia at each joint.
     let (mut B, mut beta) = ([[0.0; 3]; NB], [0.0; NB]);
     let mut sub = PlanarInertia::default();
