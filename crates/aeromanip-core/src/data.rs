@@ -72,7 +72,9 @@ pub struct Data {
     pub(crate) acceleration_row: Vec<[f64; 4]>,
     /// Joint i's angle where the lean passes of a floating planar chain last anchored it
     /// (`anchor_angles_at_next_call`), with its sine and cosine; `AngleAnchor::NONE`
-    /// until then. Those passes find the `sin_cos` of angles near it from it.
+    /// until then. Those passes find the `sin_cos` of angles near it from it. The
+    /// mass-matrix form of those calls (two or three links on a planar base) anchors
+    /// link i's angle in the base instead: the sum of the joint angles up to it.
     pub(crate) angle_anchor: Vec<AngleAnchor>,
     /// Whether the next call of those passes sets `angle_anchor`.
     pub(crate) anchor_next_call: bool,

@@ -411,7 +411,9 @@ pub struct FreeDynamics<'m> {
     pub model: &'m Model,
     /// Its workspace: what `aba` writes, but for the links' accelerations `data.a[1..]`
     /// and `data.ddq` on a floating planar chain, which RK4 does not read (`q̈` goes
-    /// to RK4's stage buffer: `aba_joint_accelerations_into`).
+    /// to RK4's stage buffer: `aba_joint_accelerations_into`); on such a chain of two or
+    /// three links on a planar base (the paper's 3-DOF arm), solved by its mass matrix,
+    /// nothing of it but the angle anchors.
     pub data: crate::data::Data,
     /// Generalised forces held constant over the step (nv).
     pub tau: Vec<f64>,

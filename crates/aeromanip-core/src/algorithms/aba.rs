@@ -18,6 +18,10 @@
 //!   carry each link's articulated inertia as its two 3×3 blocks, in registers, and
 //!   give each joint's acceleration as one dot product with its parent's
 //!   (`Data::acceleration_row`: no transform nor division waits in the last pass);
+//! - RK4's lean calls on such a chain of two or three links on a planar base (the
+//!   paper's 3-DOF arm) take no articulated passes at all: the joint accelerations come
+//!   from the mass matrix in the base's axes (`aba/mass_matrix_chain.rs`), whose
+//!   operations wait on each other in shorter chains;
 //! - a floating base solves `IA a = τ − pA` for its acceleration (no `IA a'` product);
 //! - the floating base's 6×6 system is solved by its 3×3 blocks (`solve_spd6`), or, when
 //!   the base of a floating planar chain is planar too ([`Model::floating_planar_base`]:
@@ -63,7 +67,10 @@ pub fn aba<'d>(
 /// is `aba`. The same `q̈` as `aba`, bit for bit (up to the sign of a zero:
 /// `aba` adds a +0 the lean pass leaves out), but where the joints' angles are anchored
 /// (`Data::anchor_angles_at_next_call`, RK4's first stage): calls after the anchoring one
-/// find their `sin_cos` from the anchors, within an ulp of 1 of `aba`'s.
+/// find their `sin_cos` from the anchors, within an ulp of 1 of `aba`'s. A floating
+/// planar chain of two or three links on a planar base (`by_mass_matrix`) takes the
+/// mass-matrix form instead: the same `q̈` to rounding (tested at 1e-12 of `aba`'s),
+/// and nothing of `data` written but the anchors.
 pub(crate) fn aba_joint_accelerations<'d>(
     model: &Model,
     data: &'d mut Data,
@@ -148,7 +155,6 @@ fn floating_chain_of<const K: usize, const BODY_ACCELERATIONS: bool>(
     if let (false, true, Some(ddq)) = (BODY_ACCELERATIONS, by_mass_matrix(model), &mut out) {
         use mass_matrix_chain::joint_accelerations as by_mass_matrix;
         match model.body_count() {
-            2 => return by_mass_matrix::<K, 2>(model, data, q, v, tau, ddq),
             3 => return by_mass_matrix::<K, 3>(model, data, q, v, tau, ddq),
             4 => return by_mass_matrix::<K, 4>(model, data, q, v, tau, ddq),
             _ => {}
@@ -164,10 +170,12 @@ fn floating_chain_of<const K: usize, const BODY_ACCELERATIONS: bool>(
 
 /// True when the lean calls (`aba_joint_accelerations`) take the mass-matrix form
 /// (`aba/mass_matrix_chain.rs`) on `model`: a floating planar chain on a planar base
-/// with one to three links. Measured against the lean articulated passes it replaces
-/// there: `step/fd_rk4_arm3` −8 % (twenty-first session, `BENCHMARKS.md`).
+/// with two or three links. Measured against the lean articulated passes it replaces:
+/// `step/fd_rk4_arm3` −17 %; with one link (`step/fd_rk4_arm1`, which it also solves,
+/// tested) +1 % and +3 % in instructions, so a lone link keeps the articulated passes
+/// (twenty-first session, `BENCHMARKS.md`).
 pub(super) fn by_mass_matrix(model: &Model) -> bool {
-    model.floating_planar_base() && (2..=4).contains(&model.body_count())
+    model.floating_planar_base() && (3..=4).contains(&model.body_count())
 }
 
 /// Bias force `v ×f I v − f_ext` of a body moving with `v`, as a 6-vector.
