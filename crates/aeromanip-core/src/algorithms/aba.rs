@@ -96,7 +96,8 @@ pub(crate) fn aba_joint_accelerations<'d>(
 /// on a floating planar chain is then not set (but for a non-planar base's entries, which
 /// its 6×6 solve writes first): RK4's `FreeDynamics` hands its stage buffer, and a copy
 /// of `q̈` (a `memcpy` call per stage) is saved. Other models copy `data.ddq`. Always
-/// the lean passes on a floating planar chain, whatever its base.
+/// the lean passes on a floating planar chain, whatever its base, but for two or three
+/// links on a planar base, which take the mass-matrix form (`by_mass_matrix`).
 pub(crate) fn aba_joint_accelerations_into(
     model: &Model,
     data: &mut Data,
