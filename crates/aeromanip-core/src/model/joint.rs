@@ -219,6 +219,24 @@ impl Joint {
         }
     }
 
+    /// `Rᵀ x` for the rotation `R` of a free joint's [`Joint::free_parent_transform`] at
+    /// `q`: `x` in the body's axes, given in its parent's. By the quaternion `(u, w)`
+    /// itself, `x − w t + u × t` with `t = 2 u × x` (its conjugate's rotation), without
+    /// the matrix: the mass-matrix form of the floating chain needs gravity alone in the
+    /// base's axes.
+    #[inline(always)]
+    pub(crate) fn free_rotation_tr_mul(&self, q: &[f64], x: &Vector3<f64>) -> Vector3<f64> {
+        let x = if self.placement_unrotated {
+            *x
+        } else {
+            self.placement.rotation.tr_mul(x)
+        };
+        let qi = &q[self.q_index + 3..self.q_index + 7];
+        let (u, w) = (Vector3::new(qi[0], qi[1], qi[2]), qi[3]);
+        let t = 2.0 * u.cross(&x);
+        x - w * t + u.cross(&t)
+    }
+
     /// [`Joint::parent_transform`] with its [`Joint::rotation_kind`]; a revolute joint about
     /// a coordinate axis whose placement does not rotate builds both from one sine and
     /// cosine (same bits as the two calls).

@@ -202,8 +202,7 @@ struct Motions<const NB: usize> {
 fn motions<const K: usize, const NB: usize>(
     model: &Model,
     data: &mut Data,
-    q: &[f64],
-    v: &[f64],
+    (q, v): (&[f64], &[f64]),
     nu: Local6,
     a_free: Local6,
 ) -> Motions<NB> {
@@ -225,11 +224,11 @@ fn motions<const K: usize, const NB: usize>(
         let p = &joint.placement.translation;
         let (p1, p2) = (p[g1], p[g2]);
         o = [o[0] + (c * p1 - s * p2), o[1] + (s * p1 + c * p2)];
-        theta += q[joint.q_index];
+        theta += q[i - 1];
         let (s, c) = anchored_sin_cos(&mut anchors[i], anchor_now, theta);
         turn = (c, s);
         // S_i = (e_0 | o_i × e_0) = (1, 0, 0 | 0, o_2, −o_1); A gains V_{i−1} × S_i q̇.
-        let qd = v[joint.v_index];
+        let qd = v[i - 1];
         let [w0, w1, w2, _, u1, u2] = V;
         let [o1, o2] = o;
         let c_i = [
@@ -261,8 +260,8 @@ fn forces<const K: usize, const NB: usize>(
     for b in 0..NB {
         let (turn, o) = (m.turn[b], m.o[b]);
         let I = link_inertia::<K>(&bodies[b].inertia, turn, o);
-        let (V, A) = (&m.V[b], &m.A[b]);
         let fe = wrench_in_base::<K>(&f_ext[b], turn, o);
+        let (V, A) = (&m.V[b], &m.A[b]);
         force[b] = add_sub(&I.mul(A), &cross_force(V, &I.mul(V)), &fe);
         inertia[b] = I;
     }
@@ -286,12 +285,11 @@ struct Assembled<const NB: usize> {
 fn assemble<const K: usize, const NB: usize>(
     model: &Model,
     data: &mut Data,
-    q: &[f64],
-    v: &[f64],
+    joints: (&[f64], &[f64]),
     nu: Local6,
     a_free: Local6,
 ) -> Assembled<NB> {
-    let m = motions::<K, NB>(model, data, q, v, nu, a_free);
+    let m = motions::<K, NB>(model, data, joints, nu, a_free);
     let (inertia, force) = forces::<K, NB>(model, &data.f_ext, &m);
     let o = m.o;
     // Tip to root: the subtree's force and composite planar inertia at each joint.
@@ -347,14 +345,17 @@ pub(super) fn joint_accelerations<const K: usize, const NB: usize>(
     ddq: &mut [f64],
 ) -> Option<()> {
     const { assert!(NB >= 2 && NB <= 4) };
+    // A floating planar chain's layout is fixed: the base's 7 and 6 entries first, then
+    // one of each per link in order (`Model::only_free_joint_first`).
+    debug_assert!(model.only_free_joint_first() && model.joints[1].q_index == 7);
+    let links = NB - 1;
+    let (qj, vj, tj) = (&q[7..7 + links], &v[6..6 + links], &tau[6..6 + links]);
     let (g0, g1, g2) = (K, (K + 1) % 3, (K + 2) % 3);
     let base = &model.joints[0];
-    let iv = base.v_index;
     // Gravity as the base's acceleration `(0, Rᵀ (−g))` (its axes, local order).
-    let R = base.free_parent_transform(q).rotation;
-    let up = R.tr_mul(&world_gravity_offset(&model.gravity).linear);
+    let up = base.free_rotation_tr_mul(q, &world_gravity_offset(&model.gravity).linear);
     let a_free = [0.0, 0.0, 0.0, up[g0], up[g1], up[g2]];
-    let vb = &v[iv..iv + 6];
+    let vb = &v[..6];
     let nu = [vb[g0], vb[g1], vb[g2], vb[3 + g0], vb[3 + g1], vb[3 + g2]];
     let Assembled {
         o,
@@ -362,8 +363,8 @@ pub(super) fn joint_accelerations<const K: usize, const NB: usize>(
         beta,
         whole: W,
         force,
-    } = assemble::<K, NB>(model, data, q, v, nu, a_free);
-    let tb = &tau[iv..iv + 6];
+    } = assemble::<K, NB>(model, data, (qj, vj), nu, a_free);
+    let tb = &tau[..6];
     let r = |k: usize, f: f64| tb[k] - f;
     // Out of the plane: the whole body's inertia over (ω_1, ω_2, v_0).
     let out_of_plane = [W.i11, W.i12, W.h2, W.i22, -W.h1, W.m];
@@ -400,8 +401,7 @@ pub(super) fn joint_accelerations<const K: usize, const NB: usize>(
         for k in j..NB {
             S[SLOT[j - 1][k - 1]] = entry(j, k);
         }
-        let t = tau[model.joints[j].v_index];
-        z[j - 1] = (t - beta[j]) - dot(&Ainv_B[j], &rb);
+        z[j - 1] = (tj[j - 1] - beta[j]) - dot(&Ainv_B[j], &rb);
     }
     let qdd = sym3_mul(&inverse_spd3(S)?, z);
     let mut x = solve_A(rb);
@@ -410,12 +410,10 @@ pub(super) fn joint_accelerations<const K: usize, const NB: usize>(
             *xr -= kr * qdd[k - 1];
         }
     }
-    let out = &mut ddq[iv..iv + 6];
+    let (out, joint_out) = ddq[..6 + links].split_at_mut(6);
     (out[g0], out[g1], out[g2]) = (x[0], w1, w2);
     (out[3 + g0], out[3 + g1], out[3 + g2]) = (v0, x[1], x[2]);
-    for j in 1..NB {
-        ddq[model.joints[j].v_index] = qdd[j - 1];
-    }
+    joint_out.copy_from_slice(&qdd[..links]);
     Some(())
 }
 
