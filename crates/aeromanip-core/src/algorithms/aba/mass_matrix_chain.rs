@@ -181,23 +181,27 @@ fn anchored_sin_cos(anchor: &mut AngleAnchor, anchor_now: bool, theta: f64) -> (
     }
 }
 
-/// The bodies' poses and motions in the base's local axes (the base is body 0): each
-/// body's axes turned by `(c, s)` about axis 0, its origin at `(0, o1, o2)`, its
-/// velocity `V` and its acceleration `A⁰` at `q̈ = 0` (gravity's offset and the velocity
-/// products). Found root to tip before any force, which depends on its own body's
-/// alone: fused into one loop with the forces (`step/fd_rk4_arm3` ≈ 12 100 instructions),
-/// or laid out one array per component (≈ 11 000, 790 ns), the step measured slower than
-/// with this (≈ 10 700, 700 ns; twenty-first session).
-struct Motions<const NB: usize> {
-    turn: [(f64, f64); NB],
-    o: [[f64; 2]; NB],
-    V: [Local6; NB],
-    A: [Local6; NB],
+/// A body's pose and motion in the base's local axes (the base is body 0): its axes
+/// turned by `(c, s)` about axis 0, its origin at `(0, o1, o2)`, its velocity `V` and its
+/// acceleration `A⁰` at `q̈ = 0` (gravity's offset and the velocity products). Found
+/// root to tip for every body before any force, which depends on its own body's alone,
+/// each array built by `array::from_fn` (nothing written twice). Measured on the way
+/// (`step/fd_rk4_arm3`, twenty-first session): each body's motion and force in one loop,
+/// ≈ 12 100 instructions; one array per component over the bodies, ≈ 11 000 (790 ns);
+/// arrays of these written into after a first fill, ≈ 10 460 (690 ns); built by
+/// `from_fn`, ≈ 10 200 (640 ns).
+#[derive(Clone, Copy)]
+struct BodyMotion {
+    turn: (f64, f64),
+    o: [f64; 2],
+    V: Local6,
+    A: Local6,
 }
 
 /// Root to tip: the links' angles in the base (anchored in `data.angle_anchor[i]`),
 /// joint origins, velocities `V_i = V_{i−1} + S_i q̇_i` and accelerations
-/// `A_i = A_{i−1} + V_{i−1} × S_i q̇_i`, from the base's `nu` and `a_free`.
+/// `A_i = A_{i−1} + V_{i−1} × S_i q̇_i`, from the base's `nu` and `a_free`, given the
+/// joints' `(q, q̇)`.
 #[inline(always)]
 fn motions<const K: usize, const NB: usize>(
     model: &Model,
@@ -205,32 +209,32 @@ fn motions<const K: usize, const NB: usize>(
     (q, v): (&[f64], &[f64]),
     nu: Local6,
     a_free: Local6,
-) -> Motions<NB> {
+) -> [BodyMotion; NB] {
     let (g1, g2) = ((K + 1) % 3, (K + 2) % 3);
     let joints = &model.joints[..NB];
     let anchors = &mut data.angle_anchor[..NB];
     let anchor_now = std::mem::take(&mut data.anchor_next_call);
-    let mut m = Motions {
-        turn: [(1.0, 0.0); NB],
-        o: [[0.0; 2]; NB],
-        V: [nu; NB],
-        A: [a_free; NB],
+    let mut theta = 0.0;
+    let mut m = BodyMotion {
+        turn: (1.0, 0.0),
+        o: [0.0; 2],
+        V: nu,
+        A: a_free,
     };
-    let (mut theta, mut turn, mut o) = (0.0, (1.0, 0.0), [0.0, 0.0]);
-    let (mut V, mut A) = (nu, a_free);
-    for i in 1..NB {
-        let joint = &joints[i];
-        let (c, s) = turn;
-        let p = &joint.placement.translation;
+    // `from_fn` calls its closure in order of the index: each link from its parent.
+    std::array::from_fn(|i| {
+        if i == 0 {
+            return m;
+        }
+        let (c, s) = m.turn;
+        let p = &joints[i].placement.translation;
         let (p1, p2) = (p[g1], p[g2]);
-        o = [o[0] + (c * p1 - s * p2), o[1] + (s * p1 + c * p2)];
+        let [o1, o2] = [m.o[0] + (c * p1 - s * p2), m.o[1] + (s * p1 + c * p2)];
         theta += q[i - 1];
         let (s, c) = anchored_sin_cos(&mut anchors[i], anchor_now, theta);
-        turn = (c, s);
         // S_i = (e_0 | o_i × e_0) = (1, 0, 0 | 0, o_2, −o_1); A gains V_{i−1} × S_i q̇.
         let qd = v[i - 1];
-        let [w0, w1, w2, _, u1, u2] = V;
-        let [o1, o2] = o;
+        let [w0, w1, w2, _, u1, u2] = m.V;
         let c_i = [
             0.0,
             w2 * qd,
@@ -239,11 +243,11 @@ fn motions<const K: usize, const NB: usize>(
             (w0 * o1 + u2) * qd,
             (w0 * o2 - u1) * qd,
         ];
-        A = std::array::from_fn(|k| A[k] + c_i[k]);
-        (V[0], V[4], V[5]) = (w0 + qd, u1 + qd * o2, u2 - qd * o1);
-        (m.turn[i], m.o[i], m.V[i], m.A[i]) = (turn, o, V, A);
-    }
-    m
+        m.A = std::array::from_fn(|k| m.A[k] + c_i[k]);
+        (m.V[0], m.V[4], m.V[5]) = (w0 + qd, u1 + qd * o2, u2 - qd * o1);
+        (m.turn, m.o) = ((c, s), [o1, o2]);
+        m
+    })
 }
 
 /// Each body's inertia about the base's origin and its force `I A⁰ + V ×* I V − f_ext`,
@@ -252,20 +256,16 @@ fn motions<const K: usize, const NB: usize>(
 fn forces<const K: usize, const NB: usize>(
     model: &Model,
     f_ext: &[Force],
-    m: &Motions<NB>,
-) -> ([PlanarInertia; NB], [Local6; NB]) {
+    m: &[BodyMotion; NB],
+) -> [(PlanarInertia, Local6); NB] {
     let (bodies, f_ext) = (&model.bodies[..NB], &f_ext[..NB]);
-    let mut inertia = [PlanarInertia::default(); NB];
-    let mut force = [[0.0; 6]; NB];
-    for b in 0..NB {
-        let (turn, o) = (m.turn[b], m.o[b]);
+    std::array::from_fn(|b| {
+        let (turn, o) = (m[b].turn, m[b].o);
         let I = link_inertia::<K>(&bodies[b].inertia, turn, o);
         let fe = wrench_in_base::<K>(&f_ext[b], turn, o);
-        let (V, A) = (&m.V[b], &m.A[b]);
-        force[b] = add_sub(&I.mul(A), &cross_force(V, &I.mul(V)), &fe);
-        inertia[b] = I;
-    }
-    (inertia, force)
+        let (V, A) = (&m[b].V, &m[b].A);
+        (I, add_sub(&I.mul(A), &cross_force(V, &I.mul(V)), &fe))
+    })
 }
 
 /// What the links give the solve: per link, its joint's origin `o` and the column `B`
@@ -290,15 +290,16 @@ fn assemble<const K: usize, const NB: usize>(
     a_free: Local6,
 ) -> Assembled<NB> {
     let m = motions::<K, NB>(model, data, joints, nu, a_free);
-    let (inertia, force) = forces::<K, NB>(model, &data.f_ext, &m);
-    let o = m.o;
+    let bodies = forces::<K, NB>(model, &data.f_ext, &m);
+    let o = m.map(|b| b.o);
     // Tip to root: the subtree's force and composite planar inertia at each joint.
     let (mut B, mut beta) = ([[0.0; 3]; NB], [0.0; NB]);
     let mut sub = PlanarInertia::default();
     let mut F = [0.0; 6];
     for k in (1..NB).rev() {
-        F = std::array::from_fn(|r| F[r] + force[k][r]);
-        sub = sum(&sub, &inertia[k]);
+        let (I, force) = &bodies[k];
+        F = std::array::from_fn(|r| F[r] + force[r]);
+        sub = sum(&sub, I);
         let [o1, o2] = o[k];
         // I_sub S_k, in-plane rows; its other rows are 0.
         B[k] = [
@@ -312,8 +313,8 @@ fn assemble<const K: usize, const NB: usize>(
         o,
         B,
         beta,
-        whole: sum(&sub, &inertia[0]),
-        force: std::array::from_fn(|r| F[r] + force[0][r]),
+        whole: sum(&sub, &bodies[0].0),
+        force: std::array::from_fn(|r| F[r] + bodies[0].1[r]),
     }
 }
 
