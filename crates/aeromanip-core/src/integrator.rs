@@ -55,8 +55,9 @@ pub trait Dynamics {
     ) -> Result<(), StepError>;
 
     /// Called by [`Rk4`] before a step's first stage, so that the stages can share what
-    /// the first finds (`FreeDynamics`: each joint's angle and its sine and cosine, from
-    /// which the other stages find theirs). Nothing by default.
+    /// the first finds (`FreeDynamics`: each joint's angle, or each link's in the base on
+    /// the mass-matrix form, and its sine and cosine, from which the other stages find
+    /// theirs). Nothing by default.
     fn begin_step(&mut self) {}
 }
 
@@ -449,7 +450,7 @@ impl Dynamics for FreeDynamics<'_> {
             Some(()) => Ok(()),
             None => Err(StepError::Dynamics {
                 time_s: t,
-                reason: "singular articulated inertia".into(),
+                reason: "singular mass matrix".into(),
             }),
         }
     }
@@ -647,9 +648,19 @@ mod tests {
         }
     }
 
+    /// On the 3-DOF arm (the mass-matrix form, anchoring each link's angle in the base)
+    /// and the 1-DOF arm (the articulated lean passes, anchoring each joint's angle).
     #[test]
     fn stages_from_the_first_stages_angles_agree_with_full_sin_cos_to_rounding() {
-        let model = s1000_arm3();
+        let arm1 = crate::algorithms::test_models::s1000_with_arm("urdf/arm_1dof.urdf");
+        for model in [s1000_arm3(), arm1] {
+            stages_from_the_first_stages_angles_agree_on(&model);
+        }
+    }
+
+    fn stages_from_the_first_stages_angles_agree_on(model: &Model) {
+        let model = model.clone();
+        let in_the_base = crate::algorithms::by_mass_matrix(&model);
         let worst_gap = |a: &[f64], b: &[f64]| {
             let gap = a.iter().zip(b).map(|(x, y)| (x - y).abs());
             gap.fold(0.0, f64::max) / b.iter().fold(1.0f64, |m, v| m.max(v.abs()))
@@ -658,7 +669,9 @@ mod tests {
             // At 4 rad/s and 10 ms a stage moves a joint by up to 0.04 rad, near the
             // anchor's bound (π/64): some stages beyond it, which take `sin_cos` in full.
             let mut start = moving_state(&model, 8);
-            start.v[6..].copy_from_slice(&[arm_rate, -arm_rate, 0.5 * arm_rate]);
+            let rates = [arm_rate, -arm_rate, 0.5 * arm_rate];
+            let links = model.nv - 6;
+            start.v[6..].copy_from_slice(&rates[..links]);
             let mut anchored = start.clone();
             let mut sys = FreeDynamics::new(&model);
             let mut plain = Unanchored(FreeDynamics::new(&model));
@@ -675,19 +688,24 @@ mod tests {
                 let gap = worst_gap(&anchored.v, &full.v).max(worst_gap(&anchored.q, &full.q));
                 assert!(gap < 1e-14, "dt {dt}, step {k}: states differ by {gap:e}");
                 steps_in_other_bits += usize::from(bits(&anchored.v) != bits(&full.v));
-                // The anchors are the step's first-stage angles of the links in the base
-                // (the mass-matrix form's: the sums of the joint angles up to each).
+                // The anchors are the step's first-stage angles: of the joints, or of the
+                // links in the base on the mass-matrix form (the sums of the joint angles
+                // up to each).
                 let links = sys.data.angle_anchor.iter().zip(model.joints()).skip(1);
                 let mut theta = 0.0;
                 for (anchor, joint) in links {
-                    theta += q0[joint.q_index];
-                    assert_eq!(*anchor, AngleAnchor::at(theta));
+                    let q = q0[joint.q_index];
+                    theta = if in_the_base { theta + q } else { q };
+                    assert_eq!(*anchor, AngleAnchor::at(theta), "{}", model.name);
                 }
             }
-            // The later stages did take the anchors' path.
+            // The later stages did take the anchors' path (one joint's angle rounds as the
+            // library's in all but a few steps: 2 of 300 at 1 ms).
+            let fewest = if links > 1 { 100 } else { 0 };
             assert!(
-                steps_in_other_bits > 100,
-                "dt {dt}: {steps_in_other_bits} of 300"
+                steps_in_other_bits > fewest,
+                "{} at dt {dt}: {steps_in_other_bits} of 300",
+                model.name
             );
             // And the same bits run to run.
             let mut again = start.clone();

@@ -70,7 +70,7 @@ pub fn aba<'d>(
 /// find their `sin_cos` from the anchors, within an ulp of 1 of `aba`'s. A floating
 /// planar chain of two or three links on a planar base (`by_mass_matrix`) takes the
 /// mass-matrix form instead: the same `q̈` to rounding (tested at 1e-12 of `aba`'s),
-/// and nothing of `data` written but the anchors.
+/// and nothing of `data` written but `data.ddq` and the anchors.
 pub(crate) fn aba_joint_accelerations<'d>(
     model: &Model,
     data: &'d mut Data,
@@ -154,10 +154,10 @@ fn floating_chain_of<const K: usize, const BODY_ACCELERATIONS: bool>(
 ) -> Option<()> {
     use floating_chain::aba as chain;
     if let (false, true, Some(ddq)) = (BODY_ACCELERATIONS, by_mass_matrix(model), &mut out) {
-        use mass_matrix_chain::joint_accelerations as by_mass_matrix;
+        use mass_matrix_chain::joint_accelerations as solved_by_mass_matrix;
         match model.body_count() {
-            3 => return by_mass_matrix::<K, 3>(model, data, q, v, tau, ddq),
-            4 => return by_mass_matrix::<K, 4>(model, data, q, v, tau, ddq),
+            3 => return solved_by_mass_matrix::<K, 3>(model, data, q, v, tau, ddq),
+            4 => return solved_by_mass_matrix::<K, 4>(model, data, q, v, tau, ddq),
             _ => {}
         }
     }
@@ -175,7 +175,7 @@ fn floating_chain_of<const K: usize, const BODY_ACCELERATIONS: bool>(
 /// `step/fd_rk4_arm3` −17 %; with one link (`step/fd_rk4_arm1`, which it also solves,
 /// tested) +1 % and +3 % in instructions, so a lone link keeps the articulated passes
 /// (twenty-first session, `BENCHMARKS.md`).
-pub(super) fn by_mass_matrix(model: &Model) -> bool {
+pub(crate) fn by_mass_matrix(model: &Model) -> bool {
     model.floating_planar_base() && (3..=4).contains(&model.body_count())
 }
 

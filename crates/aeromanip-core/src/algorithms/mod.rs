@@ -13,6 +13,8 @@ mod rnea;
 
 pub use aba::aba;
 pub(crate) use aba::{aba_joint_accelerations, aba_joint_accelerations_into};
+#[cfg(test)]
+pub(crate) use aba::by_mass_matrix;
 pub use center_of_mass::center_of_mass;
 pub use crba::crba;
 pub use energy::{kinetic_energy, momentum, potential_energy};

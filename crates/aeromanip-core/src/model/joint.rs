@@ -532,6 +532,34 @@ pub fn quaternion_rotate_body(q0: &[f64], theta: &Vector3<f64>) -> [f64; 4] {
 mod tests {
     use super::*;
 
+    /// `free_rotation_tr_mul` is `Rᵀ x` of the transform's matrix, with a placement that
+    /// rotates, one that does not, and a quaternion off unit length (the same polynomial).
+    #[test]
+    fn free_rotation_tr_mul_is_the_transposed_matrix_times_the_vector() {
+        let turned = Transform {
+            rotation: UnitQuaternion::from_euler_angles(0.4, -1.0, 2.0)
+                .to_rotation_matrix()
+                .into_inner(),
+            translation: Vector3::new(0.1, 0.0, -0.2),
+        };
+        let shifted = Transform::from_translation(Vector3::new(0.0, 0.3, 0.0));
+        let q = [1.0, 2.0, 3.0, 0.3, -0.6, 0.2, 0.8];
+        let x = Vector3::new(0.2, -9.81, 3.0);
+        for placement in [turned, shifted, Transform::identity()] {
+            let joint = Joint::new(
+                "free",
+                JointKind::Free,
+                placement,
+                0,
+                0,
+                JointLimits::unlimited(),
+            );
+            let want = joint.free_parent_transform(&q).rotation.tr_mul(&x);
+            let got = joint.free_rotation_tr_mul(&q, &x);
+            assert!((got - want).amax() < 1e-14, "{got} vs {want}");
+        }
+    }
+
     #[test]
     fn quaternion_rotate_body_matches_the_exponential_on_both_sides_of_the_series() {
         let q0 = UnitQuaternion::from_euler_angles(0.3, -0.2, 1.1);

@@ -131,7 +131,9 @@ pub struct CoupledPlant {
     pub active: usize,
     /// Workspace (same layout for both models). After `evaluate` of a bare UAV or a free
     /// servo arm, the links' accelerations `data.a[1..]` are not set
-    /// (`aba_joint_accelerations`); `arm_reaction` computes its own by RNEA.
+    /// (`aba_joint_accelerations`), nor anything but `data.ddq` and the angle anchors
+    /// for the paper's 3-DOF servo arm (its mass-matrix form); `arm_reaction` computes
+    /// its own by RNEA.
     pub data: Data,
     /// The rotors.
     pub rotors: RotorBank,

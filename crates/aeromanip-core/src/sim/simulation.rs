@@ -3582,9 +3582,9 @@ mod tests {
     use super::*;
     use crate::model::joint::AngleAnchor;
 
-    /// A servo-driven arm on the free base takes the lean passes: the simulation's steps
-    /// reach its plant's `begin_step` (through `Plant`), so that every arm joint is
-    /// anchored at the step's first stage.
+    /// A servo-driven arm on the free base takes the lean calls: the simulation's steps
+    /// reach its plant's `begin_step` (through `Plant`), so that every arm link's angle
+    /// is anchored at the step's first stage.
     #[test]
     fn a_servo_arms_steps_anchor_its_joint_angles() {
         let servo = (

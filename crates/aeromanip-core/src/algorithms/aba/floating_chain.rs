@@ -672,13 +672,21 @@ mod tests {
                     let lean = aba_joint_accelerations(&model, &mut ddq_only, &q, &v, &tau);
                     let bits = |x: &nalgebra::DVector<f64>| x.map(f64::to_bits);
                     let lean_here = !by_mass_matrix(&model);
+                    let lean = lean.unwrap().clone();
+                    let near = |x: &[f64]| {
+                        let gap = x.iter().zip(ddq.iter()).map(|(a, b)| (a - b).abs());
+                        gap.fold(0.0, f64::max) < 1e-12 * (1.0 + ddq.amax())
+                    };
                     if lean_here {
-                        assert_eq!(bits(lean.unwrap()), bits(&ddq), "{}", model.name);
+                        assert_eq!(bits(&lean), bits(&ddq), "{}", model.name);
+                    } else {
+                        assert!(near(lean.as_slice()), "{}: {lean} vs {ddq}", model.name);
                     }
                     // Into a caller's buffer (RK4's): the same bits again.
                     let mut into = vec![0.0; model.nv];
                     aba_joint_accelerations_into(&model, &mut ddq_only, &q, &v, &tau, &mut into)
                         .unwrap();
+                    assert!(near(&into), "{}: {into:?} vs {ddq}", model.name);
                     let into: Vec<u64> = into.iter().map(|x| x.to_bits()).collect();
                     if lean_here {
                         assert_eq!(into, bits(&ddq).as_slice(), "{}", model.name);

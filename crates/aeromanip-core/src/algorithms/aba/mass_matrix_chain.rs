@@ -30,7 +30,9 @@
 //! rounding (tested at 1e-12), not bit for bit.
 #![allow(non_snake_case)]
 
-use super::{inverse_spd3, rotate_sym2, solve_spd3, sym3_mul, world_gravity_offset};
+use super::{
+    inverse_spd3, rotate_sym2, solve_spd3, sym3_mul, world_gravity_offset, SMALLEST_INVERTIBLE,
+};
 use crate::data::Data;
 use crate::model::joint::AngleAnchor;
 use crate::model::Model;
@@ -335,7 +337,8 @@ fn sum(a: &PlanarInertia, b: &PlanarInertia) -> PlanarInertia {
 /// `q̈` of a floating planar chain on a planar base with `NB − 1` links (1 to 3) about
 /// axis `K`, into `ddq` (nv; the base's six entries are its acceleration, as `aba`
 /// gives it). Reads `data.f_ext`, sets `data.angle_anchor` when anchoring
-/// (`Data::anchor_angles_at_next_call`) and writes nothing else of `data`. `None` when
+/// (`Data::anchor_angles_at_next_call`, whose flag it clears) and writes nothing else of
+/// `data`. `None` when
 /// the mass matrix is not positive definite (a validated model's always is).
 pub(super) fn joint_accelerations<const K: usize, const NB: usize>(
     model: &Model,
@@ -346,9 +349,10 @@ pub(super) fn joint_accelerations<const K: usize, const NB: usize>(
     ddq: &mut [f64],
 ) -> Option<()> {
     const { assert!(NB >= 2 && NB <= 4) };
-    // A floating planar chain's layout is fixed: the base's 7 and 6 entries first, then
-    // one of each per link in order (`Model::only_free_joint_first`).
-    debug_assert!(model.only_free_joint_first() && model.joints[1].q_index == 7);
+    // A floating planar chain's layout is fixed by its structure (a free root, then a
+    // chain of one-DOF joints, numbered in order): the base's 7 and 6 entries first, then
+    // one of each per link.
+    debug_assert!(model.joints[1].q_index == 7 && model.joints[1].v_index == 6);
     let links = NB - 1;
     let (qj, vj, tj) = (&q[7..7 + links], &v[6..6 + links], &tau[6..6 + links]);
     let (g0, g1, g2) = (K, (K + 1) % 3, (K + 2) % 3);
@@ -377,7 +381,9 @@ pub(super) fn joint_accelerations<const K: usize, const NB: usize>(
     let mu = 1.0 / W.m;
     let about_com = W.i00 - mu * (W.h1 * W.h1 + W.h2 * W.h2);
     let jinv = 1.0 / about_com;
-    if !(about_com > 0.0 && jinv > 0.0 && mu > 0.0) {
+    // `about_com` positive with a finite reciprocal (as `inverse_spd3` tests its
+    // determinant), so that a subnormal one is refused, not turned into an infinite q̈.
+    if !(about_com >= SMALLEST_INVERTIBLE && jinv > 0.0 && mu > 0.0) {
         return None;
     }
     let solve_A = |[y0, y1, y2]: [f64; 3]| {
@@ -388,9 +394,10 @@ pub(super) fn joint_accelerations<const K: usize, const NB: usize>(
     let dot = |x: &[f64; 3], y: &[f64; 3]| x[0] * y[0] + x[1] * y[1] + x[2] * y[2];
     let Ainv_B: [[f64; 3]; NB] =
         std::array::from_fn(|k| if k == 0 { [0.0; 3] } else { solve_A(B[k]) });
-    // The joints' Schur complement M_qq − Bᵀ A⁻¹ B, padded to 3×3 by the identity;
-    // M_qq[j][k] = S_jᵀ I_sub(k) S_k for j ≤ k.
-    let mut S = [1.0, 0.0, 0.0, 1.0, 0.0, 1.0];
+    // The joints' Schur complement M_qq − Bᵀ A⁻¹ B, padded to 3×3 by a diagonal of its
+    // first entry (so that `inverse_spd3`'s rescaling of a tiny or huge matrix scales by
+    // the joints' own size); M_qq[j][k] = S_jᵀ I_sub(k) S_k for j ≤ k.
+    let mut S = [0.0; 6];
     let mut z = [0.0; 3];
     let entry = |j: usize, k: usize| {
         let [o1, o2] = o[j];
@@ -403,6 +410,9 @@ pub(super) fn joint_accelerations<const K: usize, const NB: usize>(
             S[SLOT[j - 1][k - 1]] = entry(j, k);
         }
         z[j - 1] = (tj[j - 1] - beta[j]) - dot(&Ainv_B[j], &rb);
+    }
+    for j in links..3 {
+        S[SLOT[j][j]] = S[0];
     }
     let qdd = sym3_mul(&inverse_spd3(S)?, z);
     let mut x = solve_A(rb);
@@ -456,6 +466,33 @@ mod tests {
                 assert!(gap < 1e-12 * scale, "{}: {got:?} vs {want}", model.name);
             }
         }
+    }
+
+    /// Links a hundred and sixty orders of magnitude lighter than the base: the joints'
+    /// 2×2 Schur complement's determinant is below `inverse_spd3`'s range, whose rescaled
+    /// retry then scales by the joints' own size (the padding is their first entry, not 1)
+    /// and solves as `aba` does. And a NaN joint angle is refused, not returned.
+    #[test]
+    fn tiny_links_solve_and_a_nan_angle_is_refused() {
+        let mut model = random_planar_chain_on_planar_base(950, 2, 1);
+        for body in &mut model.bodies[1..] {
+            body.inertia.mass *= 1e-160;
+            body.inertia.inertia_com *= 1e-160;
+        }
+        let mut rng = Rng::new(4);
+        let (mut data, mut expected) = (Data::new(&model), Data::new(&model));
+        let (mut q, v, mut tau) = random_inputs(&model, &mut rng, &mut data, &mut expected);
+        data.clear_external_forces();
+        expected.clear_external_forces();
+        tau[6..].iter_mut().for_each(|t| *t *= 1e-160);
+        let want = aba(&model, &mut expected, &q, &v, &tau).unwrap();
+        let mut got = vec![0.0; model.nv];
+        dispatch::<1>(&model, &mut data, &q, &v, &tau, &mut got).unwrap();
+        for (a, b) in got.iter().zip(want.iter()) {
+            assert!((a - b).abs() <= 1e-9 * (1.0 + b.abs()), "{got:?} vs {want}");
+        }
+        q[7] = f64::NAN;
+        assert!(dispatch::<1>(&model, &mut data, &q, &v, &tau, &mut got).is_none());
     }
 
     fn dispatch<const K: usize>(
