@@ -172,9 +172,9 @@ fn floating_chain_of<const K: usize, const BODY_ACCELERATIONS: bool>(
 /// True when the lean calls (`aba_joint_accelerations`) take the mass-matrix form
 /// (`aba/mass_matrix_chain.rs`) on `model`: a floating planar chain on a planar base
 /// with two or three links. Measured against the lean articulated passes it replaces:
-/// `step/fd_rk4_arm3` −17 %; with one link (`step/fd_rk4_arm1`, which it also solves,
-/// tested) +1 % and +3 % in instructions, so a lone link keeps the articulated passes
-/// (twenty-first session, `BENCHMARKS.md`).
+/// `step/fd_rk4_arm3` −26 %; with one link (`step/fd_rk4_arm1`, which it also solves,
+/// tested) +3 % in time for 2 % fewer instructions, so a lone link keeps the articulated
+/// passes (twenty-first session, `BENCHMARKS.md`).
 pub(crate) fn by_mass_matrix(model: &Model) -> bool {
     model.floating_planar_base() && (3..=4).contains(&model.body_count())
 }
