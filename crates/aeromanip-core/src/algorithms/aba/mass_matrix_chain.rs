@@ -3,7 +3,7 @@
 //! with either arm) from its mass matrix, for one to three links: what RK4's lean calls
 //! (`aba_joint_accelerations_into`) take there instead of the articulated-body passes,
 //! with two or three links (`aba::by_mass_matrix`: with one, the articulated passes
-//! measured 1 % faster).
+//! measured 3 % faster).
 //!
 //! Everything is written in the base's axes, relabelled `(K, K+1, K+2)` so that local
 //! axis 0 is the joints' common axis (a cyclic relabelling keeps cross products). Every
