@@ -12,9 +12,9 @@ mod reaction;
 mod rnea;
 
 pub use aba::aba;
-pub(crate) use aba::{aba_joint_accelerations, aba_joint_accelerations_into};
 #[cfg(test)]
 pub(crate) use aba::by_mass_matrix;
+pub(crate) use aba::{aba_joint_accelerations, aba_joint_accelerations_into};
 pub use center_of_mass::center_of_mass;
 pub use crba::crba;
 pub use energy::{kinetic_energy, momentum, potential_energy};
