@@ -320,6 +320,32 @@ fn assemble<const K: usize, const NB: usize>(
     }
 }
 
+/// `(ω_1, ω_2, v_0)` of `[[I_11, I_12, h_2], [I_12, I_22, −h_1], [h_2, −h_1, m]] x = r` for
+/// the whole body's inertia `W` (`mu = 1 / m`): `v_0 = (r_2 − h_2 ω_1 + h_1 ω_2) / m`
+/// leaves the 2×2 system of the rotational inertia about the centre of mass. `None`
+/// unless that is positive definite with a determinant in range (and `mu > 0`).
+#[inline(always)]
+fn out_of_plane_closed_form(
+    W: &PlanarInertia,
+    mu: f64,
+    [r0, r1, r2]: [f64; 3],
+) -> Option<[f64; 3]> {
+    let (h1, h2) = (W.h1, W.h2);
+    let (a, b, d) = (
+        W.i11 - mu * (h2 * h2),
+        W.i12 + mu * (h1 * h2),
+        W.i22 - mu * (h1 * h1),
+    );
+    let (y1, y2) = (r0 - mu * (h2 * r2), r1 + mu * (h1 * r2));
+    let det = a * d - b * b;
+    let inv = 1.0 / det;
+    if !(a > 0.0 && det >= SMALLEST_INVERTIBLE && inv > 0.0 && mu > 0.0) {
+        return None;
+    }
+    let (w1, w2) = ((d * y1 - b * y2) * inv, (a * y2 - b * y1) * inv);
+    Some([w1, w2, (r2 - (h2 * w1 - h1 * w2)) * mu])
+}
+
 /// The composite of two inertias about the same origin.
 #[inline(always)]
 fn sum(a: &PlanarInertia, b: &PlanarInertia) -> PlanarInertia {
@@ -371,14 +397,18 @@ pub(super) fn joint_accelerations<const K: usize, const NB: usize>(
     } = assemble::<K, NB>(model, data, (qj, vj), nu, a_free);
     let tb = &tau[..6];
     let r = |k: usize, f: f64| tb[k] - f;
-    // Out of the plane: the whole body's inertia over (ω_1, ω_2, v_0).
-    let out_of_plane = [W.i11, W.i12, W.h2, W.i22, -W.h1, W.m];
+    let mu = 1.0 / W.m;
+    // Out of the plane: the whole body's inertia over (ω_1, ω_2, v_0), a rigid body's
+    // block again: `v_0` eliminated, the 2×2 inertia about the centre of mass is left
+    // (`solve_spd3` where its determinant is out of range).
     let rhs = [r(g1, force[1]), r(g2, force[2]), r(3 + g0, force[3])];
-    let [w1, w2, v0] = solve_spd3(out_of_plane, rhs)?;
+    let [w1, w2, v0] = match out_of_plane_closed_form(&W, mu, rhs) {
+        Some(x) => x,
+        None => solve_spd3([W.i11, W.i12, W.h2, W.i22, -W.h1, W.m], rhs)?,
+    };
     // In the plane, A = [[J, −h_2, h_1], [−h_2, m, 0], [h_1, 0, m]] over (ω_0, v_1, v_2):
     // A⁻¹ y by eliminating v first, which leaves J less m |c|², the inertia about the
     // centre of mass.
-    let mu = 1.0 / W.m;
     let about_com = W.i00 - mu * (W.h1 * W.h1 + W.h2 * W.h2);
     let jinv = 1.0 / about_com;
     // `about_com` positive with a finite reciprocal (as `inverse_spd3` tests its
@@ -493,6 +523,41 @@ mod tests {
         }
         q[7] = f64::NAN;
         assert!(dispatch::<1>(&model, &mut data, &q, &v, &tau, &mut got).is_none());
+    }
+
+    /// The out-of-plane closed form solves what `solve_spd3` solves, and leaves to it a
+    /// system whose determinant is out of range (an inertia of 1e-160 of the S1000's).
+    #[test]
+    fn the_out_of_plane_closed_form_is_the_3x3_solve_within_its_range() {
+        let W = super::PlanarInertia {
+            m: 8.3,
+            h1: 0.4,
+            h2: -0.7,
+            i00: 0.9,
+            i11: 0.5,
+            i12: 0.03,
+            i22: 0.45,
+        };
+        let r = [0.3, -1.2, 80.0];
+        let want = super::solve_spd3([W.i11, W.i12, W.h2, W.i22, -W.h1, W.m], r).unwrap();
+        let got = super::out_of_plane_closed_form(&W, 1.0 / W.m, r).unwrap();
+        for (a, b) in got.iter().zip(&want) {
+            assert!(
+                (a - b).abs() <= 1e-13 * (1.0 + b.abs()),
+                "{got:?} vs {want:?}"
+            );
+        }
+        let s = 1e-160;
+        let tiny = super::PlanarInertia {
+            m: W.m * s,
+            h1: W.h1 * s,
+            h2: W.h2 * s,
+            i00: W.i00 * s,
+            i11: W.i11 * s,
+            i12: W.i12 * s,
+            i22: W.i22 * s,
+        };
+        assert!(super::out_of_plane_closed_form(&tiny, 1.0 / tiny.m, r).is_none());
     }
 
     fn dispatch<const K: usize>(
