@@ -11,7 +11,8 @@
 //! base's origin (`o_{i,0} = 0`), by the sum `θ_i` of the joint angles up to it, and its
 //! inertia about the base's origin has no product between axis 0 and the plane. So:
 //! - the mass matrix splits: the base's out-of-plane velocities `(ω_1, ω_2, v_0)` couple
-//!   with nothing but each other (a 3×3 system of the whole body's inertia), and the
+//!   with nothing but each other (a 3×3 system of the whole body's inertia, solved in
+//!   closed form as a rigid body's block), and the
 //!   base's in-plane ones `(ω_0, v_1, v_2)` with the joints; that 3 + n system is solved
 //!   by its Schur complement on the joints, with the base's 3×3 block (a planar rigid
 //!   body: its mass, first moment and inertia about axis 0) inverted in closed form;
@@ -25,7 +26,7 @@
 //! Against the articulated-body passes (three chains of dependent operations over the
 //! links: velocities root to tip, inertias and biases tip to root, accelerations root to
 //! tip), the work here is as much but its chains are short: what waits on what is the
-//! composite sums, two divisions and the 3×3 solves, which the core's window overlaps
+//! composite sums, three divisions and the small solves, which the core's window overlaps
 //! with the links' forces (issue 6, `BENCHMARKS.md`). The results agree with `aba` to
 //! rounding (tested at 1e-12), not bit for bit.
 #![allow(non_snake_case)]
@@ -364,8 +365,8 @@ fn sum(a: &PlanarInertia, b: &PlanarInertia) -> PlanarInertia {
 /// axis `K`, into `ddq` (nv; the base's six entries are its acceleration, as `aba`
 /// gives it). Reads `data.f_ext`, sets `data.angle_anchor` when anchoring
 /// (`Data::anchor_angles_at_next_call`, whose flag it clears) and writes nothing else of
-/// `data`. `None` when
-/// the mass matrix is not positive definite (a validated model's always is).
+/// `data`. `None` when the mass matrix is not positive definite (a validated model's
+/// always is).
 pub(super) fn joint_accelerations<const K: usize, const NB: usize>(
     model: &Model,
     data: &mut Data,
