@@ -384,6 +384,20 @@ impl AngleAnchor {
         (self.sin, self.cos)
     }
 
+    /// `(sin x, cos x)` of a lean call's angle: anchored at `x` first when `anchor_now`
+    /// (RK4's first stage, `Data::anchor_angles_at_next_call`), else from the anchor
+    /// ([`AngleAnchor::sin_cos`]). The floating chain's articulated passes and its
+    /// mass-matrix form both take their angles' sines so.
+    #[inline(always)]
+    pub fn sin_cos_anchoring(&mut self, anchor_now: bool, x: f64) -> (f64, f64) {
+        if anchor_now {
+            *self = Self::at(x);
+            self.sin_cos_of_anchor()
+        } else {
+            self.sin_cos(x)
+        }
+    }
+
     /// `(sin x, cos x)`: for `|x − angle| ≤ π/64` from the anchor's and the series of
     /// [`sin_cos`] in the difference `r` (exact when `|angle| ≥ π/32`, Sterbenz, and off by
     /// half an ulp of `r` at most nearer zero), combined as there; within an ulp of 1 of the

@@ -208,11 +208,8 @@ fn link_sin_cos<const EXACT: bool>(
 ) -> (f64, f64) {
     if EXACT {
         sin_cos(q)
-    } else if anchor_now {
-        *anchor = AngleAnchor::at(q);
-        anchor.sin_cos_of_anchor()
     } else {
-        anchor.sin_cos(q)
+        anchor.sin_cos_anchoring(anchor_now, q)
     }
 }
 

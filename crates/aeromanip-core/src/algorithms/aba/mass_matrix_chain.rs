@@ -35,7 +35,6 @@ use super::{
     inverse_spd3, rotate_sym2, solve_spd3, sym3_mul, world_gravity_offset, SMALLEST_INVERTIBLE,
 };
 use crate::data::Data;
-use crate::model::joint::AngleAnchor;
 use crate::model::Model;
 use crate::spatial::{Force, Inertia};
 
@@ -172,18 +171,6 @@ fn link_inertia<const K: usize>(
     PlanarInertia::at(I.mass, com, Ic[(g0, g0)], j)
 }
 
-/// `(sin θ, cos θ)` of a link's angle in the base, from its anchor (set here first when
-/// `anchor_now`: RK4's first stage), as the articulated passes find their joints'.
-#[inline(always)]
-fn anchored_sin_cos(anchor: &mut AngleAnchor, anchor_now: bool, theta: f64) -> (f64, f64) {
-    if anchor_now {
-        *anchor = AngleAnchor::at(theta);
-        anchor.sin_cos_of_anchor()
-    } else {
-        anchor.sin_cos(theta)
-    }
-}
-
 /// A body's pose and motion in the base's local axes (the base is body 0): its axes
 /// turned by `(c, s)` about axis 0, its origin at `(0, o1, o2)`, its velocity `V` and its
 /// acceleration `A⁰` at `q̈ = 0` (gravity's offset and the velocity products). Found
@@ -234,7 +221,7 @@ fn motions<const K: usize, const NB: usize>(
         let (p1, p2) = (p[g1], p[g2]);
         let [o1, o2] = [m.o[0] + (c * p1 - s * p2), m.o[1] + (s * p1 + c * p2)];
         theta += q[i - 1];
-        let (s, c) = anchored_sin_cos(&mut anchors[i], anchor_now, theta);
+        let (s, c) = anchors[i].sin_cos_anchoring(anchor_now, theta);
         // S_i = (e_0 | o_i × e_0) = (1, 0, 0 | 0, o_2, −o_1); A gains V_{i−1} × S_i q̇.
         let qd = v[i - 1];
         let [w0, w1, w2, _, u1, u2] = m.V;
