@@ -21,7 +21,9 @@
 //! not set (nor the base's, on a planar base).
 #![allow(non_snake_case)]
 
-use super::planar::{add_handed_inertia, hand_to_parent, pivot_column, InPlane, OutOfPlane};
+use super::planar::{
+    add_handed_inertia, hand_to_parent, pivot_column, InPlane, OutOfPlane, PlanarInertia,
+};
 use super::{
     axis_inv_act, axis_velocity, bias_force, free_joint_acceleration_of, pivot, solve_spd3,
     world_gravity_offset, write_inertia_upper,
@@ -219,29 +221,11 @@ fn link_sin_cos<const EXACT: bool>(
 #[inline(always)]
 fn rigid_blocks<const K: usize>(I: &Inertia) -> (InPlane, OutOfPlane) {
     let (g0, g1, g2) = (K, (K + 1) % 3, (K + 2) % 3);
-    let (m, Ic) = (I.mass, &I.inertia_com);
-    let (c1, c2) = (I.com[g1], I.com[g2]);
-    let (mc1, mc2) = (m * c1, m * c2);
-    // I_o = I_c + m (|c|² 1 − c cᵀ), and the coupling m [c]×.
-    let p = InPlane {
-        ww: Ic[(g0, g0)] + (mc1 * c1 + mc2 * c2),
-        wv1: -mc2,
-        wv2: mc1,
-        v11: m,
-        v12: 0.0,
-        v22: m,
-    };
-    let o = OutOfPlane {
-        w11: Ic[(g1, g1)] + mc2 * c2,
-        // The upper triangle's entry, as the tree passes read it (`Inertia` is symmetric
-        // to the builder's tolerance, not bit for bit).
-        w12: Ic[(g1.min(g2), g1.max(g2))] - mc1 * c2,
-        w22: Ic[(g2, g2)] + mc1 * c1,
-        w1v: mc2,
-        w2v: -mc1,
-        vv: m,
-    };
-    (p, o)
+    let Ic = &I.inertia_com;
+    // The upper triangle's product, as the tree passes read it (`Inertia` is symmetric to
+    // the builder's tolerance, not bit for bit).
+    let j = (Ic[(g1, g1)], Ic[(g1.min(g2), g1.max(g2))], Ic[(g2, g2)]);
+    PlanarInertia::at(I.mass, (I.com[g1], I.com[g2]), Ic[(g0, g0)], j).blocks()
 }
 
 /// Tip to root: each link's articulated inertia (its rigid blocks plus what its child

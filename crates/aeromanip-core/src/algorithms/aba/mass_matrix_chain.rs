@@ -31,6 +31,7 @@
 //! rounding (tested at 1e-12), not bit for bit.
 #![allow(non_snake_case)]
 
+use super::planar::PlanarInertia;
 use super::{
     inverse_spd3, rotate_sym2, solve_spd3, sym3_mul, world_gravity_offset, SMALLEST_INVERTIBLE,
 };
@@ -41,39 +42,7 @@ use crate::spatial::{Force, Inertia};
 /// A spatial vector in local axes: angular `(0, 1, 2)`, then linear `(0, 1, 2)`.
 type Local6 = [f64; 6];
 
-/// A rigid body's inertia about the base's origin, in its local axes, for a body whose
-/// centre of mass lies in the plane and whose rotational inertia has no product between
-/// axis 0 and the plane: mass, first moment `h = m c` (`h_0 = 0`) and rotational inertia
-/// `Ī` about the origin (`Ī_01 = Ī_02 = 0`).
-#[derive(Clone, Copy, Debug, Default)]
-struct PlanarInertia {
-    m: f64,
-    h1: f64,
-    h2: f64,
-    i00: f64,
-    i11: f64,
-    i12: f64,
-    i22: f64,
-}
-
 impl PlanarInertia {
-    /// The inertia of a body of mass `m` whose centre of mass is at `(c1, c2)` and whose
-    /// rotational inertia about it is `i_c00` about axis 0 and `(j11, j12, j22)` in the
-    /// plane's axes: `Ī = I_c + m (|c|² 1 − c cᵀ)`.
-    #[inline(always)]
-    fn at(m: f64, (c1, c2): (f64, f64), i_c00: f64, (j11, j12, j22): (f64, f64, f64)) -> Self {
-        let (h1, h2) = (m * c1, m * c2);
-        Self {
-            m,
-            h1,
-            h2,
-            i00: i_c00 + (h1 * c1 + h2 * c2),
-            i11: j11 + h2 * c2,
-            i12: j12 - h1 * c2,
-            i22: j22 + h1 * c1,
-        }
-    }
-
     /// `I x = (Ī ω + h × v, m v + ω × h)`.
     #[inline(always)]
     fn mul(&self, [w0, w1, w2, v0, v1, v2]: &Local6) -> Local6 {
@@ -289,7 +258,7 @@ fn assemble<const K: usize, const NB: usize>(
     for k in (1..NB).rev() {
         let (I, force) = &bodies[k];
         F = std::array::from_fn(|r| F[r] + force[r]);
-        sub = sum(&sub, I);
+        sub = sub + *I;
         let [o1, o2] = o[k];
         // I_sub S_k, in-plane rows; its other rows are 0.
         B[k] = [
@@ -303,7 +272,7 @@ fn assemble<const K: usize, const NB: usize>(
         o,
         B,
         beta,
-        whole: sum(&sub, &bodies[0].0),
+        whole: sub + bodies[0].0,
         force: std::array::from_fn(|r| F[r] + bodies[0].1[r]),
     }
 }
@@ -332,20 +301,6 @@ fn out_of_plane_closed_form(
     }
     let (w1, w2) = ((d * y1 - b * y2) * inv, (a * y2 - b * y1) * inv);
     Some([w1, w2, (r2 - (h2 * w1 - h1 * w2)) * mu])
-}
-
-/// The composite of two inertias about the same origin.
-#[inline(always)]
-fn sum(a: &PlanarInertia, b: &PlanarInertia) -> PlanarInertia {
-    PlanarInertia {
-        m: a.m + b.m,
-        h1: a.h1 + b.h1,
-        h2: a.h2 + b.h2,
-        i00: a.i00 + b.i00,
-        i11: a.i11 + b.i11,
-        i12: a.i12 + b.i12,
-        i22: a.i22 + b.i22,
-    }
 }
 
 /// `q̈` of a floating planar chain on a planar base with `NB − 1` links (1 to 3) about

@@ -71,6 +71,90 @@ impl Add for OutOfPlane {
     }
 }
 
+/// A rigid body's inertia about an origin in the plane, in local axes, for a body whose
+/// centre of mass lies in the plane and whose rotational inertia has no product between
+/// axis 0 and the plane: mass, first moment `h = m c` (`h_0 = 0`) and rotational inertia
+/// `Ī` about the origin (`Ī_01 = Ī_02 = 0`). The floating chain's passes take its two
+/// blocks (`blocks`); its mass-matrix form sums it over subtrees.
+#[derive(Clone, Copy, Debug, Default)]
+pub(super) struct PlanarInertia {
+    pub m: f64,
+    pub h1: f64,
+    pub h2: f64,
+    pub i00: f64,
+    pub i11: f64,
+    pub i12: f64,
+    pub i22: f64,
+}
+
+impl PlanarInertia {
+    /// The inertia of a body of mass `m` whose centre of mass is at `(c1, c2)` and whose
+    /// rotational inertia about it is `i_c00` about axis 0 and `(j11, j12, j22)` in the
+    /// plane's axes: `Ī = I_c + m (|c|² 1 − c cᵀ)`.
+    #[inline(always)]
+    pub fn at(m: f64, (c1, c2): (f64, f64), i_c00: f64, (j11, j12, j22): (f64, f64, f64)) -> Self {
+        let (h1, h2) = (m * c1, m * c2);
+        Self {
+            m,
+            h1,
+            h2,
+            i00: i_c00 + (h1 * c1 + h2 * c2),
+            i11: j11 + h2 * c2,
+            i12: j12 - h1 * c2,
+            i22: j22 + h1 * c1,
+        }
+    }
+
+    /// The in-plane and out-of-plane blocks of the spatial inertia: `Ī` and the coupling
+    /// `[h]×` (`m [c]×`), split by [`InPlane`] and [`OutOfPlane`].
+    #[inline(always)]
+    pub fn blocks(&self) -> (InPlane, OutOfPlane) {
+        let Self {
+            m,
+            h1,
+            h2,
+            i00,
+            i11,
+            i12,
+            i22,
+        } = *self;
+        let p = InPlane {
+            ww: i00,
+            wv1: -h2,
+            wv2: h1,
+            v11: m,
+            v12: 0.0,
+            v22: m,
+        };
+        let o = OutOfPlane {
+            w11: i11,
+            w12: i12,
+            w22: i22,
+            w1v: h2,
+            w2v: -h1,
+            vv: m,
+        };
+        (p, o)
+    }
+}
+
+impl Add for PlanarInertia {
+    type Output = Self;
+    /// The composite of two inertias about the same origin.
+    #[inline(always)]
+    fn add(self, b: Self) -> Self {
+        Self {
+            m: self.m + b.m,
+            h1: self.h1 + b.h1,
+            h2: self.h2 + b.h2,
+            i00: self.i00 + b.i00,
+            i11: self.i11 + b.i11,
+            i12: self.i12 + b.i12,
+            i22: self.i22 + b.i22,
+        }
+    }
+}
+
 /// What a joint hands its parent: the articulated inertia less the joint's share, and
 /// the bias force, both in the parent's axes.
 #[derive(Clone, Copy, Debug, Default)]
